@@ -1,0 +1,158 @@
+//! Bit-packed planes over caller memory: one bit per pixel, rows padded to whole `u64` words.
+//!
+//! Every per-pixel map the planner keeps (the free space, the configuration space, the covered
+//! area, search marks) is a plane, so a 640 x 640 map costs 51 200 bytes a plane.
+
+/// Number of `u64` words per row of a plane `width` pixels wide.
+pub const fn words_per_row(width: usize) -> usize {
+    width.div_ceil(64)
+}
+
+/// Number of `u64` words of a plane of `width` x `height` pixels.
+pub const fn plane_words(width: usize, height: usize) -> usize {
+    words_per_row(width) * height
+}
+
+/// A read-only bit plane.
+#[derive(Clone, Copy, Debug)]
+pub struct BitPlane<'a> {
+    width: usize,
+    height: usize,
+    stride: usize,
+    words: &'a [u64],
+}
+
+/// A mutable bit plane.
+#[derive(Debug)]
+pub struct BitPlaneMut<'a> {
+    width: usize,
+    height: usize,
+    stride: usize,
+    words: &'a mut [u64],
+}
+
+impl<'a> BitPlane<'a> {
+    /// A view of `words` as a `width` x `height` plane; `None` if `words` is too short.
+    pub fn new(width: usize, height: usize, words: &'a [u64]) -> Option<Self> {
+        let stride = words_per_row(width);
+        let need = stride.checked_mul(height)?;
+        (words.len() >= need).then(|| Self { width, height, stride, words: &words[..need] })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Words per row.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The bit of pixel `(x, y)`; `false` outside the plane.
+    #[inline]
+    pub fn get(&self, x: i32, y: i32) -> bool {
+        if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+            return false;
+        }
+        let (x, y) = (x as usize, y as usize);
+        (self.words[y * self.stride + x / 64] >> (x % 64)) & 1 == 1
+    }
+
+    /// The words of row `y`.
+    pub fn row(&self, y: usize) -> &'a [u64] {
+        &self.words[y * self.stride..(y + 1) * self.stride]
+    }
+
+    /// All words.
+    pub fn words(&self) -> &'a [u64] {
+        self.words
+    }
+
+    /// Number of set bits.
+    pub fn count_ones(&self) -> u64 {
+        self.words.iter().map(|w| u64::from(w.count_ones())).sum()
+    }
+}
+
+impl<'a> BitPlaneMut<'a> {
+    /// A mutable view of `words` as a `width` x `height` plane; `None` if `words` is too short.
+    pub fn new(width: usize, height: usize, words: &'a mut [u64]) -> Option<Self> {
+        let stride = words_per_row(width);
+        let need = stride.checked_mul(height)?;
+        if words.len() < need {
+            return None;
+        }
+        Some(Self { width, height, stride, words: &mut words[..need] })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// A read-only view.
+    pub fn view(&self) -> BitPlane<'_> {
+        BitPlane { width: self.width, height: self.height, stride: self.stride, words: self.words }
+    }
+
+    /// The bit of pixel `(x, y)`; `false` outside the plane.
+    #[inline]
+    pub fn get(&self, x: i32, y: i32) -> bool {
+        self.view().get(x, y)
+    }
+
+    /// Sets the bit of pixel `(x, y)` to `v`; ignored outside the plane.
+    #[inline]
+    pub fn set(&mut self, x: i32, y: i32, v: bool) {
+        if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+            return;
+        }
+        let (x, y) = (x as usize, y as usize);
+        let w = &mut self.words[y * self.stride + x / 64];
+        let m = 1u64 << (x % 64);
+        if v {
+            *w |= m
+        } else {
+            *w &= !m
+        }
+    }
+
+    /// Clears every bit.
+    pub fn clear(&mut self) {
+        self.words.fill(0);
+    }
+
+    /// The words of row `y`, mutable.
+    pub fn row_mut(&mut self, y: usize) -> &mut [u64] {
+        &mut self.words[y * self.stride..(y + 1) * self.stride]
+    }
+
+    /// All words, mutable.
+    pub fn words_mut(&mut self) -> &mut [u64] {
+        self.words
+    }
+
+    /// Clears the padding bits past `width` in every row, so counts stay exact.
+    pub fn mask_padding(&mut self) {
+        let rem = self.width % 64;
+        if rem == 0 {
+            return;
+        }
+        let mask = (1u64 << rem) - 1;
+        for y in 0..self.height {
+            let i = y * self.stride + self.stride - 1;
+            self.words[i] &= mask;
+        }
+    }
+}

@@ -1,0 +1,2 @@
+//! khepera-protocol: the Khepera III serial command set, `no_std`, no allocator.
+#![no_std]
