@@ -1,2 +1,9 @@
 //! khepera-protocol: the Khepera III serial command set, `no_std`, no allocator.
+//!
+//! - [`text`]: typed requests and replies of the ASCII command table, encode / parse;
+//! - [`line`]: incremental, bounded line splitter for both directions.
 #![no_std]
+#![deny(missing_docs)]
+
+pub mod line;
+pub mod text;
