@@ -1,1 +1,1 @@
-
+//! Visiting order of the main segments (paper, section 2.2).

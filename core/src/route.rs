@@ -1,1 +1,1105 @@
+//! Auxiliary segments routed around obstacles (paper, section 2.2).
+//!
+//! [`Router::route`] finds a short collision-free polyline between two points of the
+//! configuration space: every leg of the result passes [`Clearance::segment_clear`], so the route
+//! never crosses an obstacle.
+//!
+//! # Method
+//! 1. Fast path: if the straight segment is clear, that is the route.
+//! 2. Otherwise an A* search on a coarse grid of `s x s` pixel cells (the cell size comes from the
+//!    map size, see [`route_cell_size`]). A cell is usable when it holds a c-space pixel; its
+//!    *representative* is the c-space pixel nearest to the cell centre (the cells of the two
+//!    endpoints use the endpoints themselves). A move between 8-neighbouring cells is allowed when
+//!    the straight segment between their representatives is clear at full resolution, or, failing
+//!    that, when a pixel path joins them inside the two cells (a tiny local breadth-first search
+//!    in a window of at most [`LOCAL_SIDE`] x [`LOCAL_SIDE`] pixels); so corridors one pixel wide
+//!    still route. Costs are the Euclidean lengths of those legs and the heuristic is the
+//!    Euclidean distance to the goal (consistent, so the search is exact on that graph).
+//! 3. If the coarse search fails, it is retried with finer cells (halving down to 1 px) as far as
+//!    the caller's scratch allows.
+//! 4. The cell path is shortened by line of sight (string pulling), then each bend is pulled
+//!    toward the chord of its neighbours as far as the legs stay clear, so the route hugs the
+//!    corners.
+//!
+//! # Memory
+//! The scratch (caller `u64` words, see [`route_scratch_words`]) holds one nibble per coarse cell
+//! (closed flag and parent direction) and a binary heap of packed `u64` entries
+//! (`f32` priority bits | cell index | direction) with lazy deletion; when the heap fills it is
+//! compacted (stale and duplicate entries dropped) and, if still full, the search stops with
+//! [`RouteError::SearchBudgetExceeded`]. For 640 x 640 the scratch is 21.9 KiB (4 px cells), for
+//! 4000 x 4000 it is 213.6 KiB (8 px cells).
 
+use core::fmt;
+
+use crate::cspace::Clearance;
+use crate::geometry::Point;
+
+/// Maximum number of points of one route, both ends included.
+pub const MAX_ROUTE_POINTS: usize = 256;
+
+/// A routed polyline, both ends included.
+pub type RoutePath = heapless::Vec<Point, MAX_ROUTE_POINTS>;
+
+/// Largest side, in pixels, of the window of the local pixel search between two cells.
+pub const LOCAL_SIDE: usize = 16;
+const LOCAL_PIXELS: usize = LOCAL_SIDE * LOCAL_SIDE;
+
+/// Small maps use the finest cell size that keeps the coarse grid at most this many cells.
+const SMALL_GRID_CELLS: usize = 1 << 15;
+/// Large maps: cells of [`LARGE_MAP_CELL`] px unless the grid would exceed this many cells.
+const LARGE_GRID_CELLS: usize = 1 << 18;
+/// Cell size never needed to go above this for maps up to [`LARGE_GRID_CELLS`] cells of it.
+const LARGE_MAP_CELL: usize = 8;
+/// Largest cell size considered.
+const MAX_CELL: usize = 256;
+/// Minimum heap capacity (entries).
+const HEAP_MIN: usize = 1024;
+/// Cell indices must fit in 28 bits of a heap entry.
+const MAX_CELLS: usize = 1 << 28;
+
+/// Why no route was produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RouteError {
+    /// The scratch given to [`Router::new`] is shorter than [`route_scratch_words`].
+    ScratchTooSmall,
+    /// An endpoint is outside the configuration space (or not finite).
+    EndpointBlocked,
+    /// No collision-free path was found between the endpoints.
+    Unreachable,
+    /// The route needs more than [`MAX_ROUTE_POINTS`] points.
+    TooManyPoints,
+    /// The open list outgrew the scratch.
+    SearchBudgetExceeded,
+}
+
+impl fmt::Display for RouteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RouteError::ScratchTooSmall => "route scratch too small for the map",
+            RouteError::EndpointBlocked => "route endpoint outside the configuration space",
+            RouteError::Unreachable => "no collision-free route between the endpoints",
+            RouteError::TooManyPoints => "route needs more points than MAX_ROUTE_POINTS",
+            RouteError::SearchBudgetExceeded => "route search outgrew its scratch",
+        })
+    }
+}
+
+const fn grid_cells(width: usize, height: usize, cell: usize) -> usize {
+    width.div_ceil(cell) * height.div_ceil(cell)
+}
+
+const fn heap_capacity(cells: usize) -> usize {
+    let c = cells * 3 / 64;
+    if c < HEAP_MIN {
+        HEAP_MIN
+    } else {
+        c
+    }
+}
+
+const fn level_words(width: usize, height: usize, cell: usize) -> usize {
+    let cells = grid_cells(width, height, cell);
+    cells.div_ceil(16) + heap_capacity(cells)
+}
+
+/// Coarse cell size (px) the router uses for a map of `width` x `height` pixels: the finest
+/// size giving at most 2^15 cells, but never coarser than 8 px unless 8 px cells would exceed
+/// 2^18 cells (so 640 x 640 uses 4 px, 4000 x 4000 uses 8 px, 300 x 300 uses 2 px).
+pub const fn route_cell_size(width: usize, height: usize) -> usize {
+    let mut small = 1;
+    while small < MAX_CELL && grid_cells(width, height, small) > SMALL_GRID_CELLS {
+        small += 1;
+    }
+    let mut big = 1;
+    while big < MAX_CELL && grid_cells(width, height, big) > LARGE_GRID_CELLS {
+        big += 1;
+    }
+    let big = if big > LARGE_MAP_CELL { big } else { LARGE_MAP_CELL };
+    if small < big {
+        small
+    } else {
+        big
+    }
+}
+
+/// Number of `u64` words of scratch a [`Router`] needs for a map of `width` x `height` pixels.
+pub const fn route_scratch_words(width: usize, height: usize) -> usize {
+    level_words(width, height, route_cell_size(width, height))
+}
+
+/// Neighbour offsets, indexed by direction; `opposite(d) = (d + 4) % 8`.
+const DIRS: [(i32, i32); 8] =
+    [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+
+/// Heap entry direction codes past the 8 neighbour directions.
+const DIR_SOURCE: u32 = 8;
+const DIR_GOAL: u32 = 9;
+
+/// Nibble states: 0 open/unseen, 1..=8 closed with parent direction `v - 1`, then these.
+const NIB_SOURCE: u8 = 9;
+const NIB_BLOCKED: u8 = 10;
+/// After reconstruction: 1..=8 successor direction `v - 1`, or the goal follows.
+const NIB_TO_GOAL: u8 = 11;
+
+/// Router over caller scratch: shortest collision-free paths in a configuration space.
+#[derive(Debug)]
+pub struct Router<'a> {
+    width: usize,
+    height: usize,
+    cell: usize,
+    scratch: &'a mut [u64],
+}
+
+impl<'a> Router<'a> {
+    /// A router for maps of `width` x `height` pixels over `scratch`, which must hold at least
+    /// [`route_scratch_words`]`(width, height)` words. Extra scratch is used to retry failed
+    /// searches with finer cells.
+    pub fn new(width: usize, height: usize, scratch: &'a mut [u64]) -> Result<Self, RouteError> {
+        let cell = route_cell_size(width, height);
+        if grid_cells(width, height, cell) >= MAX_CELLS
+            || scratch.len() < level_words(width, height, cell)
+        {
+            return Err(RouteError::ScratchTooSmall);
+        }
+        Ok(Self { width, height, cell, scratch })
+    }
+
+    /// Coarse cell size (px) of the first search.
+    pub fn cell_size(&self) -> usize {
+        self.cell
+    }
+
+    /// Full route `a..b` (both included) in `cs` (which must be `width` x `height`), shortened by
+    /// line of sight; every leg passes `cs.segment_clear`. Returns its length in px.
+    pub fn route<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        out.clear();
+        if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
+            return Err(RouteError::EndpointBlocked);
+        }
+        if cs.segment_clear(a, b) {
+            // Both fit: capacity is far above 2.
+            let _ = out.push(a);
+            let _ = out.push(b);
+            return Ok(a.dist(b));
+        }
+        let mut s = self.cell;
+        let mut err = RouteError::Unreachable;
+        loop {
+            if grid_cells(self.width, self.height, s) < MAX_CELLS
+                && self.scratch.len() >= level_words(self.width, self.height, s)
+            {
+                match self.search(cs, s, a, b, out) {
+                    Ok(len) => return Ok(len),
+                    Err(e @ (RouteError::Unreachable | RouteError::SearchBudgetExceeded)) => {
+                        err = e
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+            if s == 1 {
+                out.clear();
+                return Err(err);
+            }
+            s /= 2;
+        }
+    }
+
+    /// Length only (same value as [`Router::route`] returns).
+    pub fn distance<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+    ) -> Result<f32, RouteError> {
+        if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
+            return Err(RouteError::EndpointBlocked);
+        }
+        if cs.segment_clear(a, b) {
+            return Ok(a.dist(b));
+        }
+        let mut path = RoutePath::new();
+        self.route(cs, a, b, &mut path)
+    }
+
+    fn endpoint_ok<C: Clearance>(&self, cs: &C, p: Point) -> bool {
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return false;
+        }
+        let (x, y) = p.pixel();
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && cs.is_free(x, y)
+    }
+
+    /// One A* search with `s` px cells; on success fills `out` and returns the length.
+    fn search<C: Clearance>(
+        &mut self,
+        cs: &C,
+        s: usize,
+        a: Point,
+        b: Point,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        let grid = Grid::new(self.width, self.height, s, a, b);
+        let nib_words = grid.cells.div_ceil(16);
+        let (nib, heap) = self.scratch.split_at_mut(nib_words);
+        let mut st = Search { nib, heap, len: 0 };
+        st.nib.fill(0);
+        let h0 = a.dist(b);
+        st.push(pack(h0, grid.ca, DIR_SOURCE));
+        let mut lpath = [0u8; LOCAL_PIXELS];
+        while let Some(e) = st.pop() {
+            let (f, c, d) = unpack(e);
+            if d == DIR_GOAL {
+                return reconstruct(cs, &grid, &mut st, c, a, b, out);
+            }
+            if st.get(c) != 0 {
+                continue;
+            }
+            st.set(c, if d == DIR_SOURCE { NIB_SOURCE } else { d as u8 + 1 });
+            let Some(rc) = grid.rep(cs, c) else { continue };
+            let g = (f - rc.dist(b)).max(0.0);
+            if st.len + 10 > st.heap.len() {
+                st.compact(&grid);
+                if st.len + 10 > st.heap.len() {
+                    return Err(RouteError::SearchBudgetExceeded);
+                }
+            }
+            let (cx, cy) = grid.xy(c);
+            let (bx, by) = grid.xy(grid.cb);
+            if (cx - bx).abs() <= 1 && (cy - by).abs() <= 1 {
+                if let Some(w) = grid.window(rc, b, c, grid.cb) {
+                    if let Some(lc) = link_cost(cs, rc, b, w, &mut lpath) {
+                        st.push(pack(g + lc, c, DIR_GOAL));
+                    }
+                }
+            }
+            for (dir, &(dx, dy)) in DIRS.iter().enumerate() {
+                let (nx, ny) = (cx + dx, cy + dy);
+                if nx < 0 || ny < 0 || nx >= grid.gw as i32 || ny >= grid.gh as i32 {
+                    continue;
+                }
+                let n = ny as usize * grid.gw + nx as usize;
+                if st.get(n) != 0 {
+                    continue;
+                }
+                let Some(rn) = grid.rep(cs, n) else {
+                    st.set(n, NIB_BLOCKED);
+                    continue;
+                };
+                let Some(w) = grid.window(rc, rn, c, n) else { continue };
+                if let Some(lc) = link_cost(cs, rc, rn, w, &mut lpath) {
+                    st.push(pack(g + lc + rn.dist(b), n, (dir as u32 + 4) % 8));
+                }
+            }
+        }
+        Err(RouteError::Unreachable)
+    }
+}
+
+/// Geometry of one coarse grid and the endpoint overrides.
+struct Grid {
+    w: usize,
+    h: usize,
+    s: usize,
+    gw: usize,
+    gh: usize,
+    cells: usize,
+    a: Point,
+    b: Point,
+    ca: usize,
+    cb: usize,
+}
+
+impl Grid {
+    fn new(w: usize, h: usize, s: usize, a: Point, b: Point) -> Self {
+        let gw = w.div_ceil(s);
+        let gh = h.div_ceil(s);
+        let cell_of = |p: Point| {
+            let (x, y) = p.pixel();
+            (y as usize / s) * gw + x as usize / s
+        };
+        Self { w, h, s, gw, gh, cells: gw * gh, a, b, ca: cell_of(a), cb: cell_of(b) }
+    }
+
+    fn xy(&self, c: usize) -> (i32, i32) {
+        ((c % self.gw) as i32, (c / self.gw) as i32)
+    }
+
+    /// Pixel range `[x0, x1) x [y0, y1)` of cell `c`.
+    fn bounds(&self, c: usize) -> (i32, i32, i32, i32) {
+        let (cx, cy) = self.xy(c);
+        let s = self.s as i32;
+        let x0 = cx * s;
+        let y0 = cy * s;
+        (x0, y0, (x0 + s).min(self.w as i32), (y0 + s).min(self.h as i32))
+    }
+
+    /// Representative point of cell `c`: the endpoint for the endpoints' cells, else the centre of
+    /// the c-space pixel nearest to the cell centre; `None` if the cell has no c-space pixel.
+    fn rep<C: Clearance>(&self, cs: &C, c: usize) -> Option<Point> {
+        if c == self.ca {
+            return Some(self.a);
+        }
+        if c == self.cb {
+            return Some(self.b);
+        }
+        let (x0, y0, x1, y1) = self.bounds(c);
+        let mx = (x0 + x1) as f32 * 0.5;
+        let my = (y0 + y1) as f32 * 0.5;
+        // The pixel containing the centre is a nearest one.
+        let (fx, fy) = ((x0 + x1) / 2, (y0 + y1) / 2);
+        if cs.is_free(fx, fy) {
+            return Some(Point::pixel_centre(fx as usize, fy as usize));
+        }
+        let mut best: Option<(f32, i32, i32)> = None;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                if !cs.is_free(x, y) {
+                    continue;
+                }
+                let dx = x as f32 + 0.5 - mx;
+                let dy = y as f32 + 0.5 - my;
+                let d = dx * dx + dy * dy;
+                if best.is_none_or(|(bd, _, _)| d < bd) {
+                    best = Some((d, x, y));
+                }
+            }
+        }
+        best.map(|(_, x, y)| Point::pixel_centre(x as usize, y as usize))
+    }
+
+    /// Window for a local pixel search between `p` (in cell `cu`) and `q` (in cell `cv`): the
+    /// bounding box of both cells, cut to at most [`LOCAL_SIDE`] px a side around the points.
+    fn window(&self, p: Point, q: Point, cu: usize, cv: usize) -> Option<Win> {
+        let (ux0, uy0, ux1, uy1) = self.bounds(cu);
+        let (vx0, vy0, vx1, vy1) = self.bounds(cv);
+        let (px, py) = p.pixel();
+        let (qx, qy) = q.pixel();
+        let (x0, w) = axis_window(ux0.min(vx0), ux1.max(vx1), px, qx)?;
+        let (y0, h) = axis_window(uy0.min(vy0), uy1.max(vy1), py, qy)?;
+        Some(Win { x0, y0, w, h })
+    }
+}
+
+/// One axis of a local window: `[lo, hi)` cut to [`LOCAL_SIDE`] around `p` and `q`.
+fn axis_window(lo: i32, hi: i32, p: i32, q: i32) -> Option<(i32, i32)> {
+    let side = LOCAL_SIDE as i32;
+    if hi - lo <= side {
+        return Some((lo, hi - lo));
+    }
+    let (mn, mx) = (p.min(q), p.max(q));
+    if mx - mn >= side {
+        return None;
+    }
+    let start = ((mn + mx + 1) / 2 - side / 2).clamp(lo, hi - side);
+    Some((start, side))
+}
+
+/// A pixel window of at most [`LOCAL_SIDE`] x [`LOCAL_SIDE`].
+#[derive(Clone, Copy, Debug)]
+struct Win {
+    x0: i32,
+    y0: i32,
+    w: i32,
+    h: i32,
+}
+
+/// Cost of the leg(s) from `p` to `q`: the straight segment if clear, else a pixel path inside
+/// `win` (its pixels left in `path`). `None` if neither exists.
+fn link_cost<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> Option<f32> {
+    if cs.segment_clear(p, q) {
+        return Some(p.dist(q));
+    }
+    let k = local_path(cs, p, q, win, path)?;
+    let mut len = 0.0;
+    let mut prev = p;
+    for next in path[..k].iter().map(|&i| win.centre(i)).chain(core::iter::once(q)) {
+        if !cs.segment_clear(prev, next) {
+            return None;
+        }
+        len += prev.dist(next);
+        prev = next;
+    }
+    Some(len)
+}
+
+impl Win {
+    fn centre(&self, i: u8) -> Point {
+        let i = i as i32;
+        Point::new((self.x0 + i % self.w) as f32 + 0.5, (self.y0 + i / self.w) as f32 + 0.5)
+    }
+}
+
+/// Breadth-first search (8-connected, free pixels) inside `win` from `p`'s pixel to `q`'s;
+/// writes the pixel path (both ends included) into `path` and returns its length.
+fn local_path<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> Option<usize> {
+    let (px, py) = p.pixel();
+    let (qx, qy) = q.pixel();
+    let inside =
+        |x: i32, y: i32| x >= win.x0 && y >= win.y0 && x < win.x0 + win.w && y < win.y0 + win.h;
+    if !inside(px, py) || !inside(qx, qy) {
+        return None;
+    }
+    let idx = |x: i32, y: i32| ((y - win.y0) * win.w + (x - win.x0)) as usize;
+    let mut free = [0u64; LOCAL_PIXELS / 64];
+    for y in win.y0..win.y0 + win.h {
+        for x in win.x0..win.x0 + win.w {
+            if cs.is_free(x, y) {
+                let i = idx(x, y);
+                free[i / 64] |= 1 << (i % 64);
+            }
+        }
+    }
+    let bit = |m: &[u64; LOCAL_PIXELS / 64], i: usize| (m[i / 64] >> (i % 64)) & 1 == 1;
+    let (s, t) = (idx(px, py), idx(qx, qy));
+    if !bit(&free, s) || !bit(&free, t) {
+        return None;
+    }
+    let mut seen = [0u64; LOCAL_PIXELS / 64];
+    let mut parent = [0u8; LOCAL_PIXELS];
+    let mut queue = [0u8; LOCAL_PIXELS];
+    let (mut head, mut tail) = (0usize, 1usize);
+    queue[0] = s as u8;
+    seen[s / 64] |= 1 << (s % 64);
+    let mut found = s == t;
+    while head < tail && !found {
+        let u = queue[head] as i32;
+        head += 1;
+        let (ux, uy) = (u % win.w, u / win.w);
+        for &(dx, dy) in &DIRS {
+            let (vx, vy) = (ux + dx, uy + dy);
+            if vx < 0 || vy < 0 || vx >= win.w || vy >= win.h {
+                continue;
+            }
+            let v = (vy * win.w + vx) as usize;
+            if bit(&seen, v) || !bit(&free, v) {
+                continue;
+            }
+            seen[v / 64] |= 1 << (v % 64);
+            parent[v] = u as u8;
+            queue[tail] = v as u8;
+            tail += 1;
+            if v == t {
+                found = true;
+                break;
+            }
+        }
+    }
+    if !found {
+        return None;
+    }
+    let mut k = 0;
+    let mut v = t;
+    loop {
+        path[k] = v as u8;
+        k += 1;
+        if v == s {
+            break;
+        }
+        v = parent[v] as usize;
+    }
+    path[..k].reverse();
+    Some(k)
+}
+
+/// Emits the points after `p` of the leg(s) `p -> q` chosen by [`link_cost`] (ending with `q`).
+fn emit_link<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Option<Win>,
+    path: &mut [u8; LOCAL_PIXELS],
+    pull: &mut Puller,
+    out: &mut RoutePath,
+) -> Result<(), RouteError> {
+    if !cs.segment_clear(p, q) {
+        // The search accepted this link, so the local path exists.
+        let win = win.ok_or(RouteError::Unreachable)?;
+        let k = local_path(cs, p, q, win, path).ok_or(RouteError::Unreachable)?;
+        for &i in &path[..k] {
+            pull.push(cs, win.centre(i), out)?;
+        }
+    }
+    pull.push(cs, q, out)
+}
+
+/// Streaming line-of-sight shortening: keeps `anchor -> last` clear.
+struct Puller {
+    anchor: Point,
+    last: Option<Point>,
+}
+
+impl Puller {
+    fn push<C: Clearance>(
+        &mut self,
+        cs: &C,
+        p: Point,
+        out: &mut RoutePath,
+    ) -> Result<(), RouteError> {
+        match self.last {
+            Some(l) if l == p => {}
+            None if p == self.anchor => {}
+            None => self.last = Some(p),
+            Some(l) => {
+                if !cs.segment_clear(self.anchor, p) {
+                    out.push(l).map_err(|_| RouteError::TooManyPoints)?;
+                    self.anchor = l;
+                }
+                self.last = Some(p);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Walks back from `last` (parent of the goal), reverses the parent chain in place, then emits
+/// the route forward through the puller and post-processes it.
+fn reconstruct<C: Clearance>(
+    cs: &C,
+    grid: &Grid,
+    st: &mut Search,
+    last: usize,
+    a: Point,
+    b: Point,
+    out: &mut RoutePath,
+) -> Result<f32, RouteError> {
+    // Reverse the parent pointers into successor pointers.
+    let mut cur = last;
+    let mut code = NIB_TO_GOAL;
+    let mut guard = 0usize;
+    let start = loop {
+        let v = st.get(cur);
+        st.set(cur, code);
+        if v == NIB_SOURCE {
+            break cur;
+        }
+        guard += 1;
+        if !(1..=8).contains(&v) || guard > grid.cells {
+            return Err(RouteError::Unreachable);
+        }
+        let d = (v - 1) as usize;
+        let (cx, cy) = grid.xy(cur);
+        let parent = (cy + DIRS[d].1) as usize * grid.gw + (cx + DIRS[d].0) as usize;
+        code = ((d + 4) % 8) as u8 + 1;
+        cur = parent;
+    };
+    out.clear();
+    out.push(a).map_err(|_| RouteError::TooManyPoints)?;
+    let mut pull = Puller { anchor: a, last: None };
+    let mut lpath = [0u8; LOCAL_PIXELS];
+    let mut cur = start;
+    let mut rc = a;
+    let mut steps = 0usize;
+    loop {
+        let code = st.get(cur);
+        if code == NIB_TO_GOAL {
+            let win = grid.window(rc, b, cur, grid.cb);
+            emit_link(cs, rc, b, win, &mut lpath, &mut pull, out)?;
+            break;
+        }
+        steps += 1;
+        if !(1..=8).contains(&code) || steps > grid.cells {
+            return Err(RouteError::Unreachable);
+        }
+        let d = (code - 1) as usize;
+        let (cx, cy) = grid.xy(cur);
+        let next = (cy + DIRS[d].1) as usize * grid.gw + (cx + DIRS[d].0) as usize;
+        let rn = grid.rep(cs, next).ok_or(RouteError::Unreachable)?;
+        let win = grid.window(rc, rn, cur, next);
+        emit_link(cs, rc, rn, win, &mut lpath, &mut pull, out)?;
+        cur = next;
+        rc = rn;
+    }
+    if let Some(l) = pull.last {
+        out.push(l).map_err(|_| RouteError::TooManyPoints)?;
+    }
+    Ok(refine(cs, out))
+}
+
+/// Post-processing of a clear polyline: farthest line-of-sight jumps, then each bend slid along
+/// its legs (and pulled toward its neighbours' chord) as far as both legs stay clear, which moves
+/// bends onto the obstacle corners. Every accepted move keeps all legs clear and never lengthens
+/// the route. Returns the length.
+fn refine<C: Clearance>(cs: &C, out: &mut RoutePath) -> f32 {
+    shortcut(cs, out);
+    for _ in 0..4 {
+        let mut gain = 0.0f32;
+        let mut i = 1;
+        while i + 1 < out.len() {
+            let (p, v, n) = (out[i - 1], out[i], out[i + 1]);
+            if cs.segment_clear(p, n) {
+                gain += p.dist(v) + v.dist(n) - p.dist(n);
+                out.remove(i);
+                continue;
+            }
+            let mut v = v;
+            // Slide toward p keeping v -> n clear, toward n keeping p -> v clear, then toward the
+            // chord p-n keeping both clear.
+            for target in 0..3 {
+                let t = match target {
+                    0 => p,
+                    1 => n,
+                    _ => closest_on_segment(v, p, n),
+                };
+                let ok = |x: Point| cs.segment_clear(p, x) && cs.segment_clear(x, n);
+                let (mut lo, mut hi) = (0.0f32, 1.0f32);
+                let span = v.dist(t);
+                while (hi - lo) * span > 0.2 {
+                    let mid = 0.5 * (lo + hi);
+                    if ok(v.lerp(t, mid)) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                if lo > 0.0 {
+                    let nv = v.lerp(t, lo);
+                    let d = p.dist(v) + v.dist(n) - p.dist(nv) - nv.dist(n);
+                    if d > 0.0 {
+                        gain += d;
+                        v = nv;
+                    }
+                }
+            }
+            out[i] = v;
+            i += 1;
+        }
+        if gain < 0.05 {
+            break;
+        }
+    }
+    shortcut(cs, out);
+    out.windows(2).map(|w| w[0].dist(w[1])).sum()
+}
+
+/// From each point, jump to the farthest later point in line of sight (in place).
+fn shortcut<C: Clearance>(cs: &C, out: &mut RoutePath) {
+    let n = out.len();
+    if n < 3 {
+        return;
+    }
+    let mut w = 1; // next write slot; out[w - 1] is the current anchor
+    let mut i = 0; // index (in the original order) of the anchor
+    while i < n - 1 {
+        let mut j = n - 1;
+        while j > i + 1 && !cs.segment_clear(out[i], out[j]) {
+            j -= 1;
+        }
+        out[w] = out[j];
+        w += 1;
+        i = j;
+    }
+    out.truncate(w);
+}
+
+fn closest_on_segment(p: Point, a: Point, b: Point) -> Point {
+    let ab = b.sub(a);
+    let l2 = ab.dot(ab);
+    if l2 <= 0.0 {
+        return a;
+    }
+    a.add(ab.scale((p.sub(a).dot(ab) / l2).clamp(0.0, 1.0)))
+}
+
+/// Packs a heap entry: priority bits (non-negative `f32`, so bit order is numeric order) in the
+/// high word, then the cell index and a 4-bit direction code.
+fn pack(f: f32, cell: usize, dir: u32) -> u64 {
+    (u64::from(f.max(0.0).to_bits()) << 32) | ((cell as u64) << 4) | u64::from(dir)
+}
+
+fn unpack(e: u64) -> (f32, usize, u32) {
+    (f32::from_bits((e >> 32) as u32), ((e as u32) >> 4) as usize, (e as u32) & 15)
+}
+
+/// Nibble plane and binary min-heap over the scratch.
+struct Search<'s> {
+    nib: &'s mut [u64],
+    heap: &'s mut [u64],
+    len: usize,
+}
+
+impl Search<'_> {
+    #[inline]
+    fn get(&self, c: usize) -> u8 {
+        ((self.nib[c / 16] >> ((c % 16) * 4)) & 15) as u8
+    }
+
+    #[inline]
+    fn set(&mut self, c: usize, v: u8) {
+        let sh = (c % 16) * 4;
+        let w = &mut self.nib[c / 16];
+        *w = (*w & !(15 << sh)) | (u64::from(v) << sh);
+    }
+
+    fn push(&mut self, e: u64) {
+        if self.len >= self.heap.len() {
+            return; // callers keep headroom; never reached
+        }
+        let mut i = self.len;
+        self.len += 1;
+        while i > 0 {
+            let p = (i - 1) / 2;
+            if self.heap[p] <= e {
+                break;
+            }
+            self.heap[i] = self.heap[p];
+            i = p;
+        }
+        self.heap[i] = e;
+    }
+
+    fn pop(&mut self) -> Option<u64> {
+        if self.len == 0 {
+            return None;
+        }
+        let top = self.heap[0];
+        self.len -= 1;
+        let e = self.heap[self.len];
+        let n = self.len;
+        let mut i = 0;
+        loop {
+            let l = 2 * i + 1;
+            if l >= n {
+                break;
+            }
+            let r = l + 1;
+            let c = if r < n && self.heap[r] < self.heap[l] { r } else { l };
+            if self.heap[c] >= e {
+                break;
+            }
+            self.heap[i] = self.heap[c];
+            i = c;
+        }
+        if n > 0 {
+            self.heap[i] = e;
+        }
+        Some(top)
+    }
+
+    /// Drops entries of closed or blocked cells and duplicates (keeps each open cell's best entry
+    /// and the best goal entry), then rebuilds the heap (a sorted array is a heap).
+    fn compact(&mut self, grid: &Grid) {
+        let n = self.len;
+        let key = |e: &u64| {
+            let (_, c, d) = unpack(*e);
+            let c = if d == DIR_GOAL { grid.cells } else { c };
+            ((c as u64) << 32) | (e >> 32)
+        };
+        self.heap[..n].sort_unstable_by_key(key);
+        let mut w = 0;
+        let mut prev_cell = usize::MAX;
+        for i in 0..n {
+            let e = self.heap[i];
+            let (_, c, d) = unpack(e);
+            let cell = if d == DIR_GOAL { grid.cells } else { c };
+            if cell == prev_cell {
+                continue;
+            }
+            prev_cell = cell;
+            if d != DIR_GOAL && self.get(c) != 0 {
+                continue;
+            }
+            self.heap[w] = e;
+            w += 1;
+        }
+        self.len = w;
+        self.heap[..w].sort_unstable();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
+    use std::collections::BinaryHeap;
+    use std::vec;
+    use std::vec::Vec;
+
+    struct Map {
+        w: usize,
+        h: usize,
+        words: Vec<u64>,
+    }
+
+    impl Map {
+        fn open(w: usize, h: usize) -> Self {
+            let mut m = Map { w, h, words: vec![0; plane_words(w, h)] };
+            m.fill(0, 0, w as i32, h as i32, true);
+            m
+        }
+        fn closed(w: usize, h: usize) -> Self {
+            Map { w, h, words: vec![0; plane_words(w, h)] }
+        }
+        fn fill(&mut self, x0: i32, y0: i32, x1: i32, y1: i32, v: bool) {
+            let mut p = BitPlaneMut::new(self.w, self.h, &mut self.words).unwrap();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    p.set(x, y, v);
+                }
+            }
+        }
+        fn set(&mut self, x: i32, y: i32, v: bool) {
+            BitPlaneMut::new(self.w, self.h, &mut self.words).unwrap().set(x, y, v);
+        }
+        fn plane(&self) -> BitPlane<'_> {
+            BitPlane::new(self.w, self.h, &self.words).unwrap()
+        }
+    }
+
+    /// Full-resolution 8-connected Dijkstra between pixel centres (diagonals between free
+    /// pixels, as `segment_clear` allows them). `None` if unreachable.
+    fn dijkstra(cs: &BitPlane, a: (i32, i32), b: (i32, i32)) -> Option<f32> {
+        let (w, h) = (cs.width() as i32, cs.height() as i32);
+        let mut dist = vec![f64::INFINITY; (w * h) as usize];
+        let mut heap = BinaryHeap::new();
+        let id = |x: i32, y: i32| (y * w + x) as usize;
+        dist[id(a.0, a.1)] = 0.0;
+        heap.push((core::cmp::Reverse(0u64), a.0, a.1));
+        while let Some((core::cmp::Reverse(dk), x, y)) = heap.pop() {
+            let d = dk as f64 / 1e6;
+            if d > dist[id(x, y)] + 1e-9 {
+                continue;
+            }
+            if (x, y) == b {
+                return Some(d as f32);
+            }
+            for &(dx, dy) in &DIRS {
+                let (nx, ny) = (x + dx, y + dy);
+                if !cs.get(nx, ny) {
+                    continue;
+                }
+                let step = if dx != 0 && dy != 0 { core::f64::consts::SQRT_2 } else { 1.0 };
+                let nd = d + step;
+                if nd + 1e-9 < dist[id(nx, ny)] {
+                    dist[id(nx, ny)] = nd;
+                    heap.push((core::cmp::Reverse((nd * 1e6) as u64), nx, ny));
+                }
+            }
+        }
+        None
+    }
+
+    fn scratch(w: usize, h: usize) -> Vec<u64> {
+        vec![0; route_scratch_words(w, h)]
+    }
+
+    /// Asserts the path runs from `a` to `b`, every leg is clear, and returns its length.
+    fn check_path(cs: &BitPlane, path: &RoutePath, a: Point, b: Point, len: f32) -> f32 {
+        assert!(path.len() >= 2);
+        assert_eq!(path[0], a);
+        assert_eq!(*path.last().unwrap(), b);
+        for leg in path.windows(2) {
+            assert!(cs.segment_clear(leg[0], leg[1]), "leg {:?} -> {:?} not clear", leg[0], leg[1]);
+        }
+        let total: f32 = path.windows(2).map(|l| l[0].dist(l[1])).sum();
+        assert!((total - len).abs() < 1e-3 * total.max(1.0), "len {len} vs polyline {total}");
+        total
+    }
+
+    fn c(x: i32, y: i32) -> Point {
+        Point::pixel_centre(x as usize, y as usize)
+    }
+
+    #[test]
+    fn sizes() {
+        assert_eq!(route_cell_size(640, 640), 4);
+        assert_eq!(route_scratch_words(640, 640), 2800);
+        assert!(route_scratch_words(640, 640) * 8 <= 24 * 1024);
+        assert_eq!(route_cell_size(4000, 4000), 8);
+        assert!(route_scratch_words(4000, 4000) * 8 <= 256 * 1024);
+        assert_eq!(route_cell_size(100, 100), 1);
+        assert_eq!(route_cell_size(300, 300), 2);
+    }
+
+    #[test]
+    fn straight_line_when_clear() {
+        let m = Map::open(640, 640);
+        let cs = m.plane();
+        let mut s = scratch(640, 640);
+        let mut r = Router::new(640, 640, &mut s).unwrap();
+        let mut path = RoutePath::new();
+        let (a, b) = (Point::new(10.2, 20.7), Point::new(600.1, 500.9));
+        let len = r.route(&cs, a, b, &mut path).unwrap();
+        assert_eq!(path.len(), 2);
+        assert!((len - a.dist(b)).abs() < 1e-4);
+        assert_eq!(r.distance(&cs, a, b).unwrap(), len);
+    }
+
+    #[test]
+    fn around_a_box() {
+        let mut m = Map::open(640, 640);
+        m.fill(200, 250, 440, 390, false);
+        let cs = m.plane();
+        let mut s = scratch(640, 640);
+        let mut r = Router::new(640, 640, &mut s).unwrap();
+        let mut path = RoutePath::new();
+        let (a, b) = (c(100, 320), c(540, 320));
+        let len = r.route(&cs, a, b, &mut path).unwrap();
+        let len = check_path(&cs, &path, a, b, len);
+        // Continuous optimum: around the bottom corners (200, 390), (440, 390) (b is 0.5 px
+        // nearer the bottom edge); half-pixel sampling may cut a corner by a fraction of a pixel.
+        let top = a.dist(Point::new(200.0, 250.0)) + 240.0 + Point::new(440.0, 250.0).dist(b);
+        let opt = a.dist(Point::new(200.0, 390.0)) + 240.0 + Point::new(440.0, 390.0).dist(b);
+        assert!(opt < top);
+        assert!(len >= opt - 1.0 && len <= opt + 1.0, "len {len}, optimum {opt}, {path:?}");
+        let reference = dijkstra(&cs, (100, 320), (540, 320)).unwrap();
+        assert!(len <= reference, "len {len}, 8-connected reference {reference}");
+        assert!(path.len() <= 6, "route should hug the corners: {path:?}");
+        assert_eq!(r.distance(&cs, a, b).unwrap(), len);
+        // Reverse direction: same quality.
+        let back = r.route(&cs, b, a, &mut path).unwrap();
+        assert!((back - len).abs() < 1.0);
+    }
+
+    /// Two rooms joined by corridors 1 and 2 px wide at awkward slopes.
+    #[test]
+    fn narrow_corridors() {
+        for width in [1, 2] {
+            let mut m = Map::closed(640, 640);
+            m.fill(20, 20, 200, 200, true);
+            m.fill(440, 440, 620, 620, true);
+            // Digital line from (199, 150) to (440, 480), `width` px thick (vertical thickness).
+            let (x0, y0, x1, y1) = (199.0f32, 150.0f32, 441.0f32, 480.0f32);
+            let n = 2000;
+            for i in 0..=n {
+                let t = i as f32 / n as f32;
+                let x = (x0 + (x1 - x0) * t) as i32;
+                let y = (y0 + (y1 - y0) * t) as i32;
+                for k in 0..width {
+                    m.set(x, y + k, true);
+                }
+            }
+            let cs = m.plane();
+            let mut s = scratch(640, 640);
+            let mut r = Router::new(640, 640, &mut s).unwrap();
+            let mut path = RoutePath::new();
+            let (a, b) = (c(50, 60), c(600, 560));
+            let len =
+                r.route(&cs, a, b, &mut path).unwrap_or_else(|e| panic!("width {width}: {e}"));
+            let len = check_path(&cs, &path, a, b, len);
+            let reference = dijkstra(&cs, (50, 60), (600, 560)).unwrap();
+            assert!(len <= reference + 0.01, "width {width}: {len} vs {reference}");
+            assert!(len >= reference / 1.0824 - 1.0, "width {width}: {len} vs {reference}");
+        }
+    }
+
+    #[test]
+    fn unreachable_and_blocked() {
+        let mut m = Map::open(640, 640);
+        m.fill(300, 0, 304, 640, false);
+        let cs = m.plane();
+        let mut s = scratch(640, 640);
+        let mut r = Router::new(640, 640, &mut s).unwrap();
+        let mut path = RoutePath::new();
+        assert_eq!(r.route(&cs, c(10, 10), c(600, 600), &mut path), Err(RouteError::Unreachable));
+        assert!(path.is_empty());
+        assert_eq!(r.distance(&cs, c(10, 10), c(600, 600)), Err(RouteError::Unreachable));
+        assert_eq!(
+            r.route(&cs, c(301, 10), c(600, 600), &mut path),
+            Err(RouteError::EndpointBlocked)
+        );
+        assert_eq!(
+            r.route(&cs, Point::new(-3.0, 5.0), c(600, 600), &mut path),
+            Err(RouteError::EndpointBlocked)
+        );
+        assert_eq!(
+            r.route(&cs, Point::new(f32::NAN, 5.0), c(600, 600), &mut path),
+            Err(RouteError::EndpointBlocked)
+        );
+        // Still usable after errors.
+        assert!(r.route(&cs, c(10, 10), c(200, 600), &mut path).is_ok());
+    }
+
+    #[test]
+    fn scratch_too_small() {
+        let mut s = vec![0u64; route_scratch_words(640, 640) - 1];
+        assert_eq!(Router::new(640, 640, &mut s).err(), Some(RouteError::ScratchTooSmall));
+    }
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        fn below(&mut self, n: i32) -> i32 {
+            (self.next() % n as u64) as i32
+        }
+    }
+
+    fn random_map(rng: &mut Rng, w: usize, h: usize, boxes: usize) -> Map {
+        let mut m = Map::open(w, h);
+        for _ in 0..boxes {
+            let x = rng.below(w as i32);
+            let y = rng.below(h as i32);
+            let bw = 3 + rng.below(80);
+            let bh = 3 + rng.below(80);
+            m.fill(x, y, x + bw, y + bh, false);
+        }
+        m
+    }
+
+    fn random_free(rng: &mut Rng, cs: &BitPlane) -> (i32, i32) {
+        loop {
+            let x = rng.below(cs.width() as i32);
+            let y = rng.below(cs.height() as i32);
+            if cs.get(x, y) {
+                return (x, y);
+            }
+        }
+    }
+
+    #[test]
+    fn random_maps_against_reference() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (w, h) = (320, 320);
+        let mut routed = 0;
+        for _ in 0..6 {
+            let m = random_map(&mut rng, w, h, 40);
+            let cs = m.plane();
+            let mut s = scratch(w, h);
+            let mut r = Router::new(w, h, &mut s).unwrap();
+            let mut path = RoutePath::new();
+            for _ in 0..15 {
+                let (pa, pb) = (random_free(&mut rng, &cs), random_free(&mut rng, &cs));
+                let (a, b) = (c(pa.0, pa.1), c(pb.0, pb.1));
+                let reference = dijkstra(&cs, pa, pb);
+                match (r.route(&cs, a, b, &mut path), reference) {
+                    (Ok(len), Some(refl)) => {
+                        let len = check_path(&cs, &path, a, b, len);
+                        assert!(len <= refl + 0.01, "{len} vs {refl}");
+                        assert!(len >= refl / 1.0824 - 1.0, "{len} vs {refl}");
+                        routed += 1;
+                    }
+                    (Err(RouteError::Unreachable), None) => {}
+                    (got, want) => panic!("{pa:?} -> {pb:?}: got {got:?}, reference {want:?}"),
+                }
+            }
+        }
+        assert!(routed > 50);
+    }
+}
