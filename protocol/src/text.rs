@@ -33,7 +33,8 @@ use core::fmt;
 
 /// Bounded line length used by the robot and the host for every line on the link, in bytes
 /// without the terminator. It is sized for the longest line that exists: a `Q` line carrying a
-/// hex-encoded frame (`2 + 2 * frame::MAX_FRAME_WIRE` = 2 + 2·261 = 524 bytes), rounded up.
+/// hex-encoded frame ([`crate::frame::MAX_Q_LINE`] = `2 + 2 * MAX_FRAME_COBS` = 428 bytes in
+/// format version 1), with headroom for later format versions (checked at compile time).
 /// Text commands need at most [`MAX_COMMAND_LEN`], text replies [`MAX_REPLY_LEN`].
 pub const MAX_LINE: usize = 600;
 
@@ -589,7 +590,7 @@ pub fn encode_reply(r: &Reply, buf: &mut [u8]) -> Result<usize, EncodeError> {
 // Parsing
 
 /// Parse one decimal field: optional `d`/`l` prefix, optional sign, 1..=19 digits.
-fn parse_field(field: &[u8]) -> Result<i64, ParseError> {
+pub(crate) fn parse_field(field: &[u8]) -> Result<i64, ParseError> {
     let (limit_lo, limit_hi, rest) = match field.first() {
         Some(b'd') => (i64::from(i16::MIN), i64::from(i16::MAX), &field[1..]),
         Some(b'l') => (i64::from(i32::MIN), i64::from(i32::MAX), &field[1..]),
