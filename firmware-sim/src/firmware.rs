@@ -1,0 +1,563 @@
+//! The firmware main loop: bytes in, bytes out, and a clock — no I/O of its own.
+//!
+//! [`Firmware::poll`] is what a microcontroller's main loop would do each time round: advance the
+//! motor controllers and the robot to the current time, send whatever reply bytes are due, and
+//! take request bytes from the UART while no reply is pending. Time is injected as microseconds
+//! of simulated time, so a test drives it deterministically; the std shell ([`crate::serve`])
+//! feeds it wall-clock time multiplied by the speed-up.
+//!
+//! Determinism: the model advances in fixed steps of [`FirmwareConfig::step_us`] on a grid that
+//! starts at 0, whatever the polling pattern; a command is executed at the last grid time not
+//! after the `now` it arrived with.
+
+use khepera_protocol::line::{LineEvent, LineReader};
+use khepera_protocol::text::{
+    encode_reply, parse_command, Command, Echo, ParseError, Reply, MAX_LINE, MAX_REPLY_LEN,
+    US_ECHOES,
+};
+
+use crate::faults::{FaultConfig, FaultInjector, FaultStats, ReplyFate};
+use crate::map::World;
+use crate::model::{DriveParams, Pose, Robot};
+use crate::sensors;
+
+/// Simulated time, microseconds since power-on.
+pub type Micros = u64;
+
+/// Period of the Braitenberg controller (`A,0` / `A,1`), µs.
+pub const BRAITENBERG_PERIOD_US: Micros = 10_000;
+
+/// Capacity of the pending-reply buffer.
+pub const REPLY_CAP: usize = MAX_REPLY_LEN;
+
+/// Observer of what happens inside the simulation (trace samples, collisions, resets).
+/// All methods default to doing nothing; `()` is the no-op observer.
+pub trait Probe {
+    /// A sample of the executed pose track.
+    fn pose(&mut self, _t_us: Micros, _pose: &Pose) {}
+    /// The body hit an obstacle at `pose` (the last collision-free pose); the robot stopped.
+    fn collision(&mut self, _t_us: Micros, _pose: &Pose) {}
+    /// An injected power-glitch reset happened.
+    fn reset(&mut self, _t_us: Micros) {}
+}
+
+impl Probe for () {}
+
+/// Static configuration of the simulated robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FirmwareConfig {
+    /// Drive train constants.
+    pub drive: DriveParams,
+    /// Fault injection.
+    pub faults: FaultConfig,
+    /// `b` reply: firmware version.
+    pub version: u16,
+    /// `b` reply: firmware revision.
+    pub revision: u16,
+    /// Model step, µs of simulated time.
+    pub step_us: Micros,
+    /// Trace sampling period while moving, µs of simulated time.
+    pub trace_period_us: Micros,
+}
+
+impl Default for FirmwareConfig {
+    fn default() -> Self {
+        Self {
+            drive: DriveParams::KHEPERA3,
+            faults: FaultConfig::NONE,
+            version: 2,
+            revision: 0,
+            step_us: 1_000,
+            trace_period_us: 20_000,
+        }
+    }
+}
+
+/// Counts kept by the firmware.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FirmwareStats {
+    /// Lines answered (including those answered with `$`).
+    pub commands: u32,
+    /// Lines answered with `$`.
+    pub rejected: u32,
+    /// Collisions.
+    pub collisions: u32,
+    /// Reply bytes put on the link.
+    pub bytes_out: u64,
+}
+
+/// Result of one [`Firmware::poll`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PollResult {
+    /// Input bytes taken (the rest must be offered again).
+    pub consumed: usize,
+    /// Output bytes written.
+    pub written: usize,
+}
+
+/// Braitenberg mode selected by `A`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Braitenberg {
+    Off,
+    Ir,
+    Ultrasound,
+}
+
+/// The simulated Khepera III firmware.
+#[derive(Clone, Debug)]
+pub struct Firmware<'w> {
+    config: FirmwareConfig,
+    robot: Robot,
+    world: Option<World<'w>>,
+    reader: LineReader<MAX_LINE>,
+    faults: FaultInjector,
+    now_us: Micros,
+    started: bool,
+    last_trace_us: Micros,
+    was_moving: bool,
+    timestamp_base_us: Micros,
+    out: [u8; REPLY_CAP],
+    out_len: usize,
+    out_sent: usize,
+    out_due_us: Micros,
+    leds: u8,
+    braitenberg: Braitenberg,
+    next_braitenberg_us: Micros,
+    stats: FirmwareStats,
+}
+
+/// Why a start pose is refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StartError {
+    /// The body disc at the start pose overlaps an obstacle or leaves the map.
+    Collides,
+}
+
+impl core::fmt::Display for StartError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("the robot's body overlaps an obstacle (or the map border) at the start pose")
+    }
+}
+
+impl<'w> Firmware<'w> {
+    /// A robot powered on at time 0 at `start` (image frame, mm) in `world` (or in empty space).
+    pub fn new(
+        config: FirmwareConfig,
+        world: Option<World<'w>>,
+        start: Pose,
+    ) -> Result<Self, StartError> {
+        if let Some(w) = &world {
+            if w.disc_collides(start.x_mm, start.y_mm, 0.5 * config.drive.body_diameter_mm) {
+                return Err(StartError::Collides);
+            }
+        }
+        Ok(Self {
+            config,
+            robot: Robot::new(config.drive, start),
+            world,
+            reader: LineReader::new(),
+            faults: FaultInjector::new(config.faults),
+            now_us: 0,
+            started: false,
+            last_trace_us: 0,
+            was_moving: false,
+            timestamp_base_us: 0,
+            out: [0; REPLY_CAP],
+            out_len: 0,
+            out_sent: 0,
+            out_due_us: 0,
+            leds: 0,
+            braitenberg: Braitenberg::Off,
+            next_braitenberg_us: 0,
+            stats: FirmwareStats::default(),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FirmwareConfig {
+        &self.config
+    }
+
+    /// The simulated base (wheels, profile, pose).
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The current pose (image frame, mm).
+    pub fn pose(&self) -> Pose {
+        self.robot.pose
+    }
+
+    /// Simulated time reached so far, µs.
+    pub fn now_us(&self) -> Micros {
+        self.now_us
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> FirmwareStats {
+        self.stats
+    }
+
+    /// Faults injected so far.
+    pub fn fault_stats(&self) -> FaultStats {
+        self.faults.stats()
+    }
+
+    /// LED states set by `K` (bit n = LED n).
+    pub fn leds(&self) -> u8 {
+        self.leds
+    }
+
+    /// `true` while a reply is waiting to be sent (no input is taken meanwhile).
+    pub fn reply_pending(&self) -> bool {
+        self.out_sent < self.out_len
+    }
+
+    /// When the pending reply becomes due, if one is waiting.
+    pub fn next_reply_due(&self) -> Option<Micros> {
+        self.reply_pending().then_some(self.out_due_us)
+    }
+
+    /// `true` while the robot moves or will move by itself.
+    pub fn is_busy(&self) -> bool {
+        !self.robot.is_idle() || self.braitenberg != Braitenberg::Off
+    }
+
+    /// One round of the main loop at time `now`: advance the model, send due reply bytes into
+    /// `output`, and take bytes from `input` while no reply is pending.
+    pub fn poll(
+        &mut self,
+        now: Micros,
+        input: &[u8],
+        output: &mut [u8],
+        probe: &mut impl Probe,
+    ) -> PollResult {
+        self.advance(now, probe);
+        let mut res = PollResult { consumed: 0, written: self.flush(output) };
+        while res.consumed < input.len() && !self.reply_pending() {
+            let b = input[res.consumed];
+            res.consumed += 1;
+            self.receive(b, probe);
+            res.written += self.flush(&mut output[res.written..]);
+        }
+        res
+    }
+
+    /// Advance the simulation by `dt` µs (see [`Firmware::advance`]).
+    pub fn step(&mut self, dt: Micros, probe: &mut impl Probe) {
+        self.advance(self.now_us.saturating_add(dt), probe);
+    }
+
+    /// Advance the model in fixed steps up to the last step boundary not after `now`.
+    pub fn advance(&mut self, now: Micros, probe: &mut impl Probe) {
+        if !self.started {
+            self.started = true;
+            probe.pose(self.now_us, &self.robot.pose);
+        }
+        let step = self.config.step_us.max(1);
+        let dt = step as f64 * 1e-6;
+        while self.now_us + step <= now {
+            if !self.is_busy() {
+                // Nothing moves: jump to the last grid point.
+                self.now_us += (now - self.now_us) / step * step;
+                break;
+            }
+            if self.braitenberg != Braitenberg::Off && self.now_us >= self.next_braitenberg_us {
+                self.next_braitenberg_us = self.now_us + BRAITENBERG_PERIOD_US;
+                self.braitenberg_update();
+            }
+            let before = self.robot;
+            self.robot.step(dt);
+            self.now_us += step;
+            if let Some(w) = &self.world {
+                let p = self.robot.pose;
+                let moved = self.robot.is_moving() || before.pose != p;
+                if moved && w.disc_collides(p.x_mm, p.y_mm, self.body_radius()) {
+                    // The body stops at the last free pose; the wheels stall there too.
+                    self.robot = before;
+                    self.robot.halt();
+                    self.braitenberg = Braitenberg::Off;
+                    self.stats.collisions += 1;
+                    probe.collision(self.now_us, &self.robot.pose);
+                }
+            }
+            let moving = self.robot.is_moving();
+            let due = self.now_us - self.last_trace_us >= self.config.trace_period_us;
+            if (moving && due) || (self.was_moving && !moving) {
+                self.last_trace_us = self.now_us;
+                probe.pose(self.now_us, &self.robot.pose);
+            }
+            self.was_moving = moving;
+        }
+    }
+
+    fn flush(&mut self, output: &mut [u8]) -> usize {
+        if !self.reply_pending() || self.out_due_us > self.now_us {
+            return 0;
+        }
+        let n = (self.out_len - self.out_sent).min(output.len());
+        output[..n].copy_from_slice(&self.out[self.out_sent..self.out_sent + n]);
+        self.out_sent += n;
+        self.stats.bytes_out += n as u64;
+        n
+    }
+
+    /// Take one byte from the link.
+    fn receive(&mut self, byte: u8, probe: &mut impl Probe) {
+        let mut line = [0u8; MAX_LINE];
+        let len = match self.reader.push(byte) {
+            None => return,
+            Some(LineEvent::Line(l)) => {
+                line[..l.len()].copy_from_slice(l);
+                Some(l.len())
+            }
+            Some(LineEvent::Error(_)) => None,
+        };
+        let reply = match len {
+            Some(n) => self.execute(&line[..n]),
+            None => Reply::Unknown,
+        };
+        if reply == Reply::Unknown {
+            self.stats.rejected += 1;
+        }
+        self.stats.commands += 1;
+        self.queue_reply(&reply);
+        if self.faults.on_command_answered() {
+            self.power_glitch();
+            probe.reset(self.now_us);
+        }
+    }
+
+    fn queue_reply(&mut self, reply: &Reply) {
+        let n = match encode_reply(reply, &mut self.out) {
+            Ok(n) => n,
+            // Cannot happen (REPLY_CAP = MAX_REPLY_LEN); answer `$` rather than nothing.
+            Err(_) => encode_reply(&Reply::Unknown, &mut self.out).unwrap_or(0),
+        };
+        match self.faults.on_reply(&mut self.out[..n]) {
+            ReplyFate::Drop => {
+                self.out_len = 0;
+                self.out_sent = 0;
+            }
+            ReplyFate::Deliver | ReplyFate::Corrupt { .. } => {
+                self.out_len = n;
+                self.out_sent = 0;
+                self.out_due_us = self.now_us + self.faults.latency_us();
+            }
+        }
+    }
+
+    /// As after a power glitch: counters zero, motors stopped, power-on profile, timestamp zero,
+    /// LEDs off, partial input forgotten. The pose stays where the robot is.
+    fn power_glitch(&mut self) {
+        self.robot.power_on_reset();
+        self.braitenberg = Braitenberg::Off;
+        self.timestamp_base_us = self.now_us;
+        self.leds = 0;
+        self.reader.reset();
+    }
+
+    fn timestamp_ms(&self) -> u32 {
+        ((self.now_us - self.timestamp_base_us) / 1000) as u32
+    }
+
+    fn body_radius(&self) -> f64 {
+        0.5 * self.config.drive.body_diameter_mm
+    }
+
+    /// Execute one request line; returns the reply.
+    fn execute(&mut self, line: &[u8]) -> Reply {
+        match parse_command(line) {
+            Ok(cmd) => self.execute_command(cmd),
+            Err(ParseError::FrameLine) => self.execute_frame(line),
+            Err(_) => Reply::Unknown,
+        }
+    }
+
+    /// `Q` lines: on-board planning extension (not implemented yet: answered `$`).
+    fn execute_frame(&mut self, _line: &[u8]) -> Reply {
+        Reply::Unknown
+    }
+
+    fn execute_command(&mut self, cmd: Command) -> Reply {
+        let ack = cmd.ack();
+        match cmd {
+            Command::Braitenberg(mode) => {
+                self.braitenberg = match mode {
+                    0 => Braitenberg::Ir,
+                    1 => Braitenberg::Ultrasound,
+                    2 => {
+                        if self.braitenberg != Braitenberg::Off {
+                            self.robot.set_speed(0, 0);
+                        }
+                        Braitenberg::Off
+                    }
+                    _ => return Reply::Unknown,
+                };
+            }
+            Command::Version => {
+                return Reply::Version {
+                    version: self.config.version,
+                    revision: self.config.revision,
+                }
+            }
+            Command::Configure { .. } | Command::Pid { .. } => {}
+            Command::SetSpeed { left, right } => {
+                self.braitenberg = Braitenberg::Off;
+                self.robot.set_speed(left, right);
+            }
+            Command::ReadSpeed => {
+                let (left, right) = self.robot.speeds();
+                return Reply::Speed { left, right };
+            }
+            Command::MoveTo { left, right } => {
+                self.braitenberg = Braitenberg::Off;
+                self.robot.move_to(left, right, true);
+            }
+            Command::MoveToDirect { left, right } => {
+                self.braitenberg = Braitenberg::Off;
+                self.robot.move_to(left, right, false);
+            }
+            Command::Ultrasound(n) => {
+                if !(1..=5).contains(&n) {
+                    return Reply::Unknown;
+                }
+                return self.ultrasound(n);
+            }
+            Command::SetPosition { left, right } => self.robot.set_counters(left, right),
+            Command::SpeedProfile { max_speed, acc } => self.robot.set_profile(max_speed, acc),
+            Command::Led { led, state } => {
+                if led >= 8 {
+                    return Reply::Unknown;
+                }
+                if state != 0 {
+                    self.leds |= 1 << led;
+                } else {
+                    self.leds &= !(1 << led);
+                }
+            }
+            Command::OpenLoop { left, right } => {
+                self.braitenberg = Braitenberg::Off;
+                self.robot.set_open_loop(left, right);
+            }
+            Command::ResetMotors => {
+                self.braitenberg = Braitenberg::Off;
+                self.robot.power_on_reset();
+            }
+            Command::Proximity => {
+                let values =
+                    sensors::proximity(self.world.as_ref(), &self.robot.pose, self.body_radius());
+                return Reply::Proximity { values, timestamp: self.timestamp_ms() };
+            }
+            Command::Ambient => {
+                return Reply::Ambient {
+                    values: sensors::ambient(),
+                    timestamp: self.timestamp_ms(),
+                };
+            }
+            Command::ReadPosition => {
+                let (left, right) = self.robot.counters();
+                return Reply::Position { left, right };
+            }
+            Command::Battery(n) => {
+                return match n {
+                    0 => Reply::Battery { value: 7_400, aux: Some(0) }, // mV
+                    1 => Reply::Battery { value: 250, aux: Some(0) },   // mA
+                    2 => Reply::Battery { value: 250, aux: Some(0) },   // mA
+                    3 => Reply::Battery { value: 1_200, aux: None },    // mAh
+                    4 => Reply::Battery { value: 30, aux: Some(0) },    // °C
+                    5 => Reply::Battery { value: 90, aux: None },       // %
+                    _ => Reply::Unknown,
+                };
+            }
+            Command::ResetTimestamp => self.timestamp_base_us = self.now_us,
+        }
+        ack.unwrap_or(Reply::Unknown)
+    }
+
+    /// `g` reply of transceiver `n` (1 left 90, 2 left 45, 3 front, 4 right 45, 5 right 90):
+    /// one echo at the first obstacle within 2.5 m, distance in cm.
+    fn ultrasound(&self, n: u8) -> Reply {
+        const DIRS_DEG: [f64; 5] = [90.0, 45.0, 0.0, -45.0, -90.0];
+        let mut echo = [Echo::default(); US_ECHOES];
+        let mut echoes = 0;
+        if let Some(w) = &self.world {
+            let p = &self.robot.pose;
+            let angle = p.heading - DIRS_DEG[(n - 1) as usize].to_radians();
+            if let Some(d) = w.ray_distance_mm(p.x_mm, p.y_mm, angle, 2_500.0) {
+                let cm = ((d - self.body_radius()).max(0.0) / 10.0) as u16;
+                echo[0] = Echo { distance: cm, amplitude: 1_000, timestamp: self.timestamp_ms() };
+                echoes = 1;
+            }
+        }
+        Reply::Ultrasound { echoes, echo, noise: 0 }
+    }
+
+    /// Obstacle avoidance from the IR readings (`A,0`; `A,1` uses the same sensors).
+    fn braitenberg_update(&mut self) {
+        let s = sensors::proximity(self.world.as_ref(), &self.robot.pose, self.body_radius());
+        let f = |i: usize| (s[i].saturating_sub(sensors::BASE)) as i32;
+        // Obstacles on the left speed up the left wheel (turn right), and vice versa.
+        let left_obst = f(1) / 2 + f(2) + 2 * f(3);
+        let right_obst = f(6) / 2 + f(5) + 2 * f(4);
+        let base = 12_000;
+        let l = base + 12 * left_obst - 12 * right_obst - 6 * (f(3) + f(4));
+        let r = base + 12 * right_obst - 12 * left_obst - 6 * (f(3) + f(4));
+        self.robot.set_speed(l, r);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn talk(fw: &mut Firmware<'_>, now: Micros, line: &[u8]) -> heapless::Vec<u8, 256> {
+        let mut out = [0u8; 256];
+        let mut got = heapless::Vec::new();
+        let mut input = line;
+        let mut t = now;
+        // Offer input until consumed, collecting output, for at most 1 s of simulated time.
+        while t < now + 1_000_000 {
+            let r = fw.poll(t, input, &mut out, &mut ());
+            input = &input[r.consumed..];
+            got.extend_from_slice(&out[..r.written]).unwrap();
+            if input.is_empty() && !fw.reply_pending() {
+                break;
+            }
+            t += 1_000;
+        }
+        got
+    }
+
+    #[test]
+    fn replies_to_basic_commands() {
+        let mut fw = Firmware::new(FirmwareConfig::default(), None, Pose::default()).unwrap();
+        assert_eq!(&talk(&mut fw, 0, b"B\n")[..], b"b,2,0\r\n");
+        assert_eq!(&talk(&mut fw, 0, b"R\n")[..], b"r,0,0\r\n");
+        assert_eq!(&talk(&mut fw, 0, b"X\n")[..], b"$\r\n");
+        assert_eq!(&talk(&mut fw, 0, b"D,l1,l2,l3\n")[..], b"$\r\n");
+        assert_eq!(&talk(&mut fw, 0, b"\x00\xffD\n")[..], b"$\r\n");
+        assert_eq!(&talk(&mut fw, 0, b"I,l-5,l7\r\n")[..], b"i\r\n");
+        assert_eq!(&talk(&mut fw, 0, b"R\r")[..], b"r,-5,7\r\n");
+        assert_eq!(fw.stats().commands, 7);
+        assert_eq!(fw.stats().rejected, 3);
+    }
+
+    #[test]
+    fn latency_delays_and_blocks_input() {
+        let cfg = FirmwareConfig {
+            faults: FaultConfig { latency_us: 50_000, ..FaultConfig::NONE },
+            ..FirmwareConfig::default()
+        };
+        let mut fw = Firmware::new(cfg, None, Pose::default()).unwrap();
+        let mut out = [0u8; 64];
+        let r = fw.poll(0, b"R\nB\n", &mut out, &mut ());
+        assert_eq!(r, PollResult { consumed: 2, written: 0 });
+        let r = fw.poll(49_000, b"B\n", &mut out, &mut ());
+        assert_eq!(r, PollResult { consumed: 0, written: 0 });
+        let r = fw.poll(50_000, b"B\n", &mut out, &mut ());
+        assert_eq!(r, PollResult { consumed: 2, written: 7 });
+        assert_eq!(&out[..7], b"r,0,0\r\n");
+        assert_eq!(fw.next_reply_due(), Some(100_000));
+    }
+}

@@ -1,0 +1,231 @@
+//! `khepera-sim`: a simulated Khepera III on a pseudo-terminal or a serial device.
+//!
+//! ```text
+//! khepera-sim [--pty | --device <PATH>] [--map <MAP> --resolution <MM_PER_PX> --start <X_PX>,<Y_PX>,<HEADING_DEG>]
+//!             [--trace trace.csv] [--speedup <N>] [--seed <S>]
+//!             [--drop-rate <P>] [--corrupt-rate <P>] [--latency-ms <MS>] [--reset-after <N>]
+//! ```
+
+use std::io::{self, Read, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+
+use clap::Parser;
+use khepera_sim::map::MapImage;
+use khepera_sim::serve::{serve, EndReason, SimConfig};
+use khepera_sim::{DriveParams, FaultConfig, FirmwareConfig, Pose};
+use serialport::{SerialPort, TTYPort};
+
+/// A simulated Khepera III robot speaking the stock serial text protocol.
+#[derive(Parser, Debug)]
+#[command(name = "khepera-sim", version, about)]
+struct Cli {
+    /// Open a pseudo-terminal pair and serve its slave side; prints `pty: <path>` first (default).
+    #[arg(long, conflicts_with = "device")]
+    pty: bool,
+    /// Serve an existing serial device instead of a pty.
+    #[arg(long, value_name = "PATH")]
+    device: Option<PathBuf>,
+    /// Baud rate for --device.
+    #[arg(long, default_value_t = 115_200)]
+    baud: u32,
+    /// With --pty: keep serving when the client closes the pty (and across reconnections);
+    /// by default the simulator exits (status 0) when its client hangs up.
+    #[arg(long)]
+    persist: bool,
+    /// Map image (PNG or PGM): grey >= 128 is free, darker is obstacle.
+    #[arg(long, value_name = "MAP", requires = "resolution")]
+    map: Option<PathBuf>,
+    /// Map scale, millimetres per pixel.
+    #[arg(long, value_name = "MM_PER_PX")]
+    resolution: Option<f64>,
+    /// Start pose in map pixels (continuous, image frame: x right, y down) and heading in degrees
+    /// from +x towards +y. Default: the map centre (or the origin without a map), heading 0.
+    #[arg(long, value_name = "X_PX,Y_PX,HEADING_DEG", value_parser = parse_start, allow_hyphen_values = true)]
+    start: Option<(f64, f64, f64)>,
+    /// Write the executed pose track as CSV (t_s,x_mm,y_mm,heading_deg).
+    #[arg(long, value_name = "CSV")]
+    trace: Option<PathBuf>,
+    /// Simulated seconds per real second.
+    #[arg(long, default_value_t = 1.0)]
+    speedup: f64,
+    /// Seed of the fault injector.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Probability of dropping a reply.
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = parse_probability)]
+    drop_rate: f64,
+    /// Probability of corrupting one byte of a reply.
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = parse_probability)]
+    corrupt_rate: f64,
+    /// Delay every reply by this many milliseconds of simulated time.
+    #[arg(long, value_name = "MS", default_value_t = 0.0)]
+    latency_ms: f64,
+    /// Reset the robot (counters zero, motors stopped) once, after this many commands.
+    #[arg(long, value_name = "N")]
+    reset_after: Option<u32>,
+    /// Wheel travel per encoder pulse, mm (firmware 3.x documents 0.03068).
+    #[arg(long, default_value_t = DriveParams::KHEPERA3.mm_per_pulse)]
+    mm_per_pulse: f64,
+    /// Distance between the wheels, mm.
+    #[arg(long, default_value_t = DriveParams::KHEPERA3.wheel_base_mm)]
+    wheel_base: f64,
+    /// Do not log collisions and resets on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn parse_start(s: &str) -> Result<(f64, f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err("expected X_PX,Y_PX,HEADING_DEG".into());
+    }
+    let num = |t: &str| {
+        t.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("not a number: {t:?}"))
+    };
+    Ok((num(parts[0])?, num(parts[1])?, num(parts[2])?))
+}
+
+fn parse_probability(s: &str) -> Result<f64, String> {
+    let p: f64 = s.parse().map_err(|_| format!("not a number: {s:?}"))?;
+    if (0.0..=1.0).contains(&p) {
+        Ok(p)
+    } else {
+        Err("a probability must be in [0, 1]".into())
+    }
+}
+
+/// The pty master, holding the slave side open until a client has spoken (so that the master
+/// does not read EIO before anyone opened the slave), then letting it go, so that the client's
+/// hang-up ends the run.
+struct PtyMaster {
+    master: TTYPort,
+    slave: Option<TTYPort>,
+    persist: bool,
+}
+
+impl Read for PtyMaster {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.master.read(buf)?;
+        if n > 0 && !self.persist {
+            self.slave = None;
+        }
+        Ok(n)
+    }
+}
+
+impl Write for PtyMaster {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.master.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.master.flush()
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    if !(cli.speedup.is_finite() && cli.speedup > 0.0) {
+        return Err("--speedup must be a positive number".into());
+    }
+    if !(cli.latency_ms.is_finite() && cli.latency_ms >= 0.0) {
+        return Err("--latency-ms must be a non-negative number".into());
+    }
+    if !(cli.mm_per_pulse > 0.0 && cli.wheel_base > 0.0) {
+        return Err("--mm-per-pulse and --wheel-base must be positive".into());
+    }
+    let map = match (&cli.map, cli.resolution) {
+        (Some(path), Some(res)) => Some(Arc::new(
+            MapImage::load(path, res).map_err(|e| format!("{}: {e}", path.display()))?,
+        )),
+        _ => None,
+    };
+    let res = cli.resolution.unwrap_or(1.0);
+    if !(res.is_finite() && res > 0.0) {
+        return Err("--resolution must be a positive number".into());
+    }
+    let start = match (cli.start, &map) {
+        (Some((x, y, h)), _) => SimConfig::start_px(x, y, h, res),
+        (None, Some(m)) => {
+            SimConfig::start_px(m.width() as f64 / 2.0, m.height() as f64 / 2.0, 0.0, res)
+        }
+        (None, None) => Pose::default(),
+    };
+    let drive = DriveParams {
+        mm_per_pulse: cli.mm_per_pulse,
+        wheel_base_mm: cli.wheel_base,
+        ..DriveParams::KHEPERA3
+    };
+    let faults = FaultConfig {
+        seed: cli.seed,
+        drop_rate: cli.drop_rate,
+        corrupt_rate: cli.corrupt_rate,
+        latency_us: (cli.latency_ms * 1000.0).round() as u64,
+        reset_after: cli.reset_after,
+    };
+    let cfg = SimConfig {
+        firmware: FirmwareConfig { drive, faults, ..FirmwareConfig::default() },
+        map,
+        start,
+        speedup: cli.speedup,
+        trace_csv: cli.trace.clone(),
+        log: !cli.quiet,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let timeout = Duration::from_millis(20);
+    let report = if let Some(dev) = &cli.device {
+        let port = serialport::new(dev.to_string_lossy(), cli.baud)
+            .timeout(timeout)
+            .open_native()
+            .map_err(|e| format!("{}: {e}", dev.display()))?;
+        serve(port, cfg, stop)
+    } else {
+        let (mut master, slave) =
+            TTYPort::pair().map_err(|e| format!("cannot open a pty pair: {e}"))?;
+        master.set_timeout(timeout).map_err(|e| e.to_string())?;
+        let path = slave.name().ok_or("the pty slave has no name")?;
+        let mut stdout = io::stdout().lock();
+        writeln!(stdout, "pty: {path}").and_then(|_| stdout.flush()).map_err(|e| e.to_string())?;
+        drop(stdout);
+        serve(PtyMaster { master, slave: Some(slave), persist: cli.persist }, cfg, stop)
+    }
+    .map_err(|e| e.to_string())?;
+    if !cli.quiet {
+        let s = report.stats;
+        let f = report.faults;
+        eprintln!(
+            "khepera-sim: {} ({} lines, {} answered '$', {} collisions, {} dropped, {} corrupted, {} resets), {:.3} s simulated, final pose x={:.1} mm y={:.1} mm heading={:.1} deg",
+            match report.end {
+                EndReason::PeerClosed => "client closed the link",
+                EndReason::Stopped => "stopped",
+            },
+            s.commands,
+            s.rejected,
+            s.collisions,
+            f.dropped,
+            f.corrupted,
+            f.resets,
+            report.sim_time_s,
+            report.final_pose.x_mm,
+            report.final_pose.y_mm,
+            report.final_pose.heading_deg(),
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("khepera-sim: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

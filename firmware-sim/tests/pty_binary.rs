@@ -1,0 +1,170 @@
+//! The `khepera-sim` binary over a real pseudo-terminal, talked to with the `serialport` crate as
+//! a stock client would: the `pty:` line, the manual's replies, survival of bad lines, a clean
+//! exit when the client hangs up, and the trace file.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const TIMEOUT: Duration = Duration::from_secs(10);
+
+struct Sim {
+    child: Child,
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Start the binary and return it with the slave path it printed.
+fn spawn(args: &[&str]) -> (Sim, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_khepera-sim"))
+        .arg("--pty")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn khepera-sim");
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    let line = rx.recv_timeout(TIMEOUT).expect("the pty: line within 10 s");
+    let path = line
+        .trim_end()
+        .strip_prefix("pty: ")
+        .unwrap_or_else(|| panic!("first line {line:?}"))
+        .to_string();
+    (Sim { child }, path)
+}
+
+struct Port {
+    port: Box<dyn serialport::SerialPort>,
+    rx: Vec<u8>,
+}
+
+impl Port {
+    fn open(path: &str) -> Self {
+        let port = serialport::new(path, 115_200)
+            .timeout(Duration::from_millis(100))
+            .open()
+            .expect("open the pty slave");
+        Port { port, rx: Vec::new() }
+    }
+
+    fn cmd(&mut self, line: &[u8]) -> String {
+        self.port.write_all(line).unwrap();
+        self.port.write_all(b"\n").unwrap();
+        self.port.flush().unwrap();
+        self.read_line()
+    }
+
+    fn read_line(&mut self) -> String {
+        let start = Instant::now();
+        let mut buf = [0u8; 256];
+        loop {
+            if let Some(pos) = self.rx.windows(2).position(|w| w == b"\r\n") {
+                let line = String::from_utf8_lossy(&self.rx[..pos]).into_owned();
+                self.rx.drain(..pos + 2);
+                return line;
+            }
+            assert!(start.elapsed() < TIMEOUT, "no reply within 10 s (got {:?})", self.rx);
+            match self.port.read(&mut buf) {
+                Ok(n) => self.rx.extend_from_slice(&buf[..n]),
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(e) => panic!("read: {e}"),
+            }
+        }
+    }
+}
+
+fn pair(reply: &str) -> (i32, i32) {
+    let f: Vec<&str> = reply.split(',').collect();
+    assert_eq!(f.len(), 3, "{reply:?}");
+    (f[1].parse().unwrap(), f[2].parse().unwrap())
+}
+
+#[test]
+fn manual_client_over_a_pty() {
+    let dir = std::env::temp_dir().join(format!("khepera-sim-pty-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("trace.csv");
+    let (mut sim, path) = spawn(&["--speedup", "50", "--trace", trace.to_str().unwrap()]);
+    let mut p = Port::open(&path);
+
+    assert_eq!(p.cmd(b"B"), "b,2,0");
+    assert_eq!(p.cmd(b"D,l20000,l20000"), "d");
+    // 200 ms real = 10 s simulated: well past the ramp.
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(p.cmd(b"E"), "e,20000,20000");
+    let (l, r) = pair(&p.cmd(b"R"));
+    assert!(l > 0 && l == r, "{l} {r}");
+    assert_eq!(p.cmd(b"D,l0,l0"), "d");
+    std::thread::sleep(Duration::from_millis(100));
+    assert_eq!(p.cmd(b"E"), "e,0,0");
+    assert_eq!(p.cmd(b"I,l0,l0"), "i");
+    assert_eq!(p.cmd(b"F,l2764,l2764"), "f");
+    let start = Instant::now();
+    loop {
+        let r = p.cmd(b"R");
+        if r == "r,2764,2764" && p.cmd(b"E") == "e,0,0" {
+            break;
+        }
+        assert!(start.elapsed() < TIMEOUT, "F did not finish: {r}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(p.cmd(b"X"), "$");
+    assert_eq!(p.cmd(b"\x01\x02\xff garbage"), "$");
+    assert_eq!(p.cmd(&[b'J'; 3000]), "$");
+    assert_eq!(p.cmd(b"D,l1"), "$");
+    assert_eq!(p.cmd(b"R"), "r,2764,2764", "still serving");
+
+    // Hanging up ends the simulator cleanly.
+    drop(p);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = sim.child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(start.elapsed() < TIMEOUT, "simulator still running after the client closed");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "{status:?}");
+    let mut err = String::new();
+    sim.child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(err.contains("client closed the link"), "{err}");
+
+    let csv = std::fs::read_to_string(&trace).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t_s,x_mm,y_mm,heading_deg"));
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!(rows.len() > 10, "{} rows", rows.len());
+    assert!(rows.windows(2).all(|w| w[0][0] <= w[1][0]), "time increases");
+    let last = rows.last().unwrap();
+    // D at 139 mm/s for a while, then one wheel turn: far ahead along +x, y and heading 0.
+    assert!(last[1] > 128.8 && last[2].abs() < 1e-6 && last[3].abs() < 1e-6, "{last:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_arguments_are_refused() {
+    let out = Command::new(env!("CARGO_BIN_EXE_khepera-sim"))
+        .args(["--drop-rate", "1.5"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let out = Command::new(env!("CARGO_BIN_EXE_khepera-sim"))
+        .args(["--map", "/nonexistent.png", "--resolution", "5"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent"));
+}
