@@ -27,6 +27,10 @@
 //!    of moves. Rotations use the finest heading step the encoders allow (`mm_per_pulse / B`,
 //!    by letting the two wheels differ by one pulse, which shifts the robot by half a pulse).
 //!
+//! Two rules keep the stream short: a corner closer than one pulse to where the robot already
+//! is gets no move at all, and a rotation is skipped when driving on without it would miss the
+//! corner sideways by at most half a pulse.
+//!
 //! The error left at a corner is bounded by about `mm_per_pulse + d·mm_per_pulse/(2B)` for a
 //! straight of length `d` (heading quantisation times lever arm): below one pulse for straights
 //! shorter than `B`, ~0.3 mm for a 1 m straight with the default constants. The compiler
@@ -651,12 +655,21 @@ impl Iterator for Compiler<'_> {
             }
             // Aim from where the integer counts actually put the robot.
             let (dx, dy) = (corner.0 - self.pose.x_mm, corner.1 - self.pose.y_mm);
+            if libm::hypot(dx, dy) < self.cfg.mm_per_pulse {
+                // Already there (closer than one pulse): aiming would be noise, a rotation
+                // towards it wasted. Skip the corner.
+                continue;
+            }
             let aim = libm::atan2(dy, dx);
             let turn = wrap_angle(aim - self.pose.heading_rad);
             // Finest heading step: the wheels may differ by one pulse (k odd).
             let k = Self::round(turn * self.cfg.wheel_base_mm / self.cfg.mm_per_pulse);
             self.pending_straight = Some((corner, plan_heading));
-            if k != 0 {
+            // Skip a rotation whose leg would miss the corner by at most half a pulse sideways
+            // anyway (rounding alone costs that much): no command for nothing.
+            let miss = libm::hypot(dx, dy) * libm::sin(turn.abs().min(PI / 2.0));
+            let worth_it = turn.abs() > PI / 2.0 || miss > self.cfg.mm_per_pulse / 2.0;
+            if k != 0 && worth_it {
                 let dl = (k + 1).div_euclid(2);
                 let dr = dl - k;
                 let t = (self.counts.0.saturating_add(dl), self.counts.1.saturating_add(dr));

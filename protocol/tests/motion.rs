@@ -223,3 +223,17 @@ proptest! {
         prop_assert!(s.max_rounding_error_mm <= 1.5 * cfg.mm_per_pulse, "{}", s.max_rounding_error_mm);
     }
 }
+
+#[test]
+fn corner_closer_than_a_pulse_costs_no_rotation() {
+    let cfg = DriveConfig::default();
+    // A corner 0.03 mm from the previous one (less than one pulse): no detour to it.
+    let plan = [(0.0, 0.0), (100.0, 0.0), (100.0, 0.03), (100.0, 100.0)];
+    let (moves, s) = run(&plan, None, &cfg);
+    assert_eq!((s.rotations, s.straights), (1, 2), "{moves:?}");
+    // A 0.02 mm jog over 10 mm: driving on misses by < half a pulse, so no 1-pulse rotation.
+    let plan = [(0.0, 0.0), (100.0, 0.0), (110.0, 0.02)];
+    let (moves, s) = run(&plan, None, &cfg);
+    assert_eq!((s.rotations, s.straights), (0, 2), "{moves:?}");
+    assert!(s.max_rounding_error_mm < cfg.mm_per_pulse);
+}
