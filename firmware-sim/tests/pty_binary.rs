@@ -168,3 +168,40 @@ fn bad_arguments_are_refused() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent"));
 }
+
+#[test]
+fn device_mode_serves_an_existing_tty() {
+    use serialport::{SerialPort, TTYPort};
+    // The test owns a pty pair and hands the slave to the simulator as its "serial device".
+    let (mut master, slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(100)).unwrap();
+    let path = slave.name().unwrap();
+    let mut sim = Sim {
+        child: Command::new(env!("CARGO_BIN_EXE_khepera-sim"))
+            .args(["--device", &path, "--speedup", "50", "--quiet"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    };
+    // Keep asking until the simulator has opened the device and answers.
+    let start = Instant::now();
+    let mut got = Vec::new();
+    let mut buf = [0u8; 64];
+    while !got.ends_with(b"b,2,0\r\n") {
+        assert!(start.elapsed() < TIMEOUT, "no answer on --device: {got:?}");
+        master.write_all(b"B\n").unwrap();
+        std::thread::sleep(Duration::from_millis(50));
+        while let Ok(n) = master.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            got.extend_from_slice(&buf[..n]);
+            if got.ends_with(b"\r\n") {
+                break;
+            }
+        }
+    }
+    assert!(sim.child.try_wait().unwrap().is_none(), "still serving");
+    drop(slave);
+}
