@@ -140,6 +140,21 @@ const NIB_SOURCE: u8 = 9;
 const NIB_BLOCKED: u8 = 10;
 /// After reconstruction: 1..=8 successor direction `v - 1`, or the goal follows.
 const NIB_TO_GOAL: u8 = 11;
+/// Open cells whose pixels are known to be all free / not all free (with a c-space pixel).
+const NIB_OPEN_FULL: u8 = 12;
+const NIB_OPEN_PARTIAL: u8 = 13;
+
+/// `true` for the nibble states of cells not yet closed nor blocked.
+#[inline]
+fn is_open(v: u8) -> bool {
+    v == 0 || v >= NIB_OPEN_FULL
+}
+
+/// Euclidean distance (sqrt of the squared distance: cheaper than `hypotf`).
+#[inline]
+fn edist(a: Point, b: Point) -> f32 {
+    libm::sqrtf(a.dist2(b))
+}
 
 /// Router over caller scratch: shortest collision-free paths in a configuration space.
 #[derive(Debug)]
@@ -148,6 +163,18 @@ pub struct Router<'a> {
     height: usize,
     cell: usize,
     scratch: &'a mut [u64],
+    stats: RouteStats,
+}
+
+/// Counters of the last [`Router::route`] call (for tuning and tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RouteStats {
+    /// Grid searches run (0: straight line; more than 1: finer retries).
+    pub searches: u32,
+    /// Cells expanded over all searches.
+    pub expanded: u32,
+    /// Largest open-list length reached.
+    pub peak_open: u32,
 }
 
 impl<'a> Router<'a> {
@@ -161,7 +188,12 @@ impl<'a> Router<'a> {
         {
             return Err(RouteError::ScratchTooSmall);
         }
-        Ok(Self { width, height, cell, scratch })
+        Ok(Self { width, height, cell, scratch, stats: RouteStats::default() })
+    }
+
+    /// Counters of the last route.
+    pub fn stats(&self) -> RouteStats {
+        self.stats
     }
 
     /// Coarse cell size (px) of the first search.
@@ -179,6 +211,7 @@ impl<'a> Router<'a> {
         out: &mut RoutePath,
     ) -> Result<f32, RouteError> {
         out.clear();
+        self.stats = RouteStats::default();
         if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
             return Err(RouteError::EndpointBlocked);
         }
@@ -251,25 +284,30 @@ impl<'a> Router<'a> {
         let grid = Grid::new(self.width, self.height, s, a, b);
         let nib_words = grid.cells.div_ceil(16);
         let (nib, heap) = self.scratch.split_at_mut(nib_words);
-        let mut st = Search { nib, heap, len: 0 };
+        let mut st = Search { nib, heap, len: 0, peak: 0 };
+        self.stats.searches += 1;
         st.nib.fill(0);
-        let h0 = a.dist(b);
+        let h0 = edist(a, b);
         st.push(pack(h0, grid.ca, DIR_SOURCE));
         let mut lpath = [0u8; LOCAL_PIXELS];
         while let Some(e) = st.pop() {
             let (f, c, d) = unpack(e);
             if d == DIR_GOAL {
+                self.stats.peak_open = self.stats.peak_open.max(st.peak as u32);
                 return reconstruct(cs, &grid, &mut st, c, a, b, out);
             }
-            if st.get(c) != 0 {
+            let prior = st.get(c);
+            if !is_open(prior) {
                 continue;
             }
             st.set(c, if d == DIR_SOURCE { NIB_SOURCE } else { d as u8 + 1 });
+            self.stats.expanded += 1;
             let Some(rc) = grid.rep(cs, c) else { continue };
-            let g = (f - rc.dist(b)).max(0.0);
+            let g = (f - edist(rc, b)).max(0.0);
             if st.len + 10 > st.heap.len() {
                 st.compact(&grid);
                 if st.len + 10 > st.heap.len() {
+                    self.stats.peak_open = self.stats.peak_open.max(st.peak as u32);
                     return Err(RouteError::SearchBudgetExceeded);
                 }
             }
@@ -282,25 +320,79 @@ impl<'a> Router<'a> {
                     }
                 }
             }
+            // Neighbour cells and whether all their pixels are free (lazily: 0 unknown, 1 full,
+            // 2 not full). A chord inside a fully free box (two cells side by side, or the 2 x 2
+            // block of a diagonal move) is clear without sampling it.
+            let mut nbr = [usize::MAX; 8];
             for (dir, &(dx, dy)) in DIRS.iter().enumerate() {
                 let (nx, ny) = (cx + dx, cy + dy);
-                if nx < 0 || ny < 0 || nx >= grid.gw as i32 || ny >= grid.gh as i32 {
+                if nx >= 0 && ny >= 0 && nx < grid.gw as i32 && ny < grid.gh as i32 {
+                    nbr[dir] = ny as usize * grid.gw + nx as usize;
+                }
+            }
+            // Side cells of diagonal moves are the orthogonal neighbours; their fullness is
+            // cached in the nibble while they are open.
+            let mut full = [0u8; 8];
+            let mut is_full = |st: &mut Search, dir: usize| {
+                if full[dir] == 0 {
+                    let n = nbr[dir];
+                    let f = if n == usize::MAX {
+                        false
+                    } else {
+                        match st.get(n) {
+                            NIB_OPEN_FULL => true,
+                            NIB_OPEN_PARTIAL | NIB_BLOCKED => false,
+                            0 => {
+                                let f = grid.full(cs, n);
+                                if f {
+                                    st.set(n, NIB_OPEN_FULL);
+                                }
+                                f
+                            }
+                            _ => grid.full(cs, n),
+                        }
+                    };
+                    full[dir] = if f { 1 } else { 2 };
+                }
+                full[dir] == 1
+            };
+            let full_c = match prior {
+                NIB_OPEN_FULL => true,
+                NIB_OPEN_PARTIAL => false,
+                _ => grid.full(cs, c),
+            };
+            for dir in 0..8 {
+                let n = nbr[dir];
+                if n == usize::MAX {
                     continue;
                 }
-                let n = ny as usize * grid.gw + nx as usize;
-                if st.get(n) != 0 {
+                let state = st.get(n);
+                if !is_open(state) {
                     continue;
                 }
                 let Some(rn) = grid.rep(cs, n) else {
                     st.set(n, NIB_BLOCKED);
                     continue;
                 };
-                let Some(w) = grid.window(rc, rn, c, n) else { continue };
-                if let Some(lc) = link_cost(cs, rc, rn, w, &mut lpath) {
-                    st.push(pack(g + lc + rn.dist(b), n, (dir as u32 + 4) % 8));
+                let full_n = is_full(&mut st, dir);
+                if !full_n {
+                    st.set(n, NIB_OPEN_PARTIAL);
+                }
+                let inside_free_box = full_c
+                    && full_n
+                    && (dir % 2 == 0
+                        || (is_full(&mut st, (dir + 7) % 8) && is_full(&mut st, (dir + 1) % 8)));
+                let lc = if inside_free_box {
+                    Some(edist(rc, rn))
+                } else {
+                    grid.window(rc, rn, c, n).and_then(|w| link_cost(cs, rc, rn, w, &mut lpath))
+                };
+                if let Some(lc) = lc {
+                    st.push(pack(g + lc + edist(rn, b), n, (dir as u32 + 4) % 8));
                 }
             }
         }
+        self.stats.peak_open = self.stats.peak_open.max(st.peak as u32);
         Err(RouteError::Unreachable)
     }
 }
@@ -377,6 +469,12 @@ impl Grid {
         best.map(|(_, x, y)| Point::pixel_centre(x as usize, y as usize))
     }
 
+    /// `true` if every pixel of cell `c` is free.
+    fn full<C: Clearance>(&self, cs: &C, c: usize) -> bool {
+        let (x0, y0, x1, y1) = self.bounds(c);
+        (y0..y1).all(|y| (x0..x1).all(|x| cs.is_free(x, y)))
+    }
+
     /// Window for a local pixel search between `p` (in cell `cu`) and `q` (in cell `cv`): the
     /// bounding box of both cells, cut to at most [`LOCAL_SIDE`] px a side around the points.
     fn window(&self, p: Point, q: Point, cu: usize, cv: usize) -> Option<Win> {
@@ -423,7 +521,7 @@ fn link_cost<C: Clearance>(
     path: &mut [u8; LOCAL_PIXELS],
 ) -> Option<f32> {
     if cs.segment_clear(p, q) {
-        return Some(p.dist(q));
+        return Some(edist(p, q));
     }
     let k = local_path(cs, p, q, win, path)?;
     let mut len = 0.0;
@@ -432,7 +530,7 @@ fn link_cost<C: Clearance>(
         if !cs.segment_clear(prev, next) {
             return None;
         }
-        len += prev.dist(next);
+        len += edist(prev, next);
         prev = next;
     }
     Some(len)
@@ -523,58 +621,106 @@ fn local_path<C: Clearance>(
     Some(k)
 }
 
-/// Emits the points after `p` of the leg(s) `p -> q` chosen by [`link_cost`] (ending with `q`).
+/// Raw route points kept in the (no longer needed) heap area, packed as `f32` bit pairs.
+struct RawPoints<'s> {
+    buf: &'s mut [u64],
+    len: usize,
+}
+
+impl RawPoints<'_> {
+    fn get(&self, i: usize) -> Point {
+        let e = self.buf[i];
+        Point::new(f32::from_bits((e >> 32) as u32), f32::from_bits(e as u32))
+    }
+
+    fn set(&mut self, i: usize, p: Point) {
+        self.buf[i] = (u64::from(p.x.to_bits()) << 32) | u64::from(p.y.to_bits());
+    }
+
+    /// Appends `p` (every raw leg is clear); compresses by line of sight when full.
+    fn push<C: Clearance>(&mut self, cs: &C, p: Point) -> Result<(), RouteError> {
+        if self.len > 0 && self.get(self.len - 1) == p {
+            return Ok(());
+        }
+        if self.len == self.buf.len() {
+            self.compress(cs);
+            if self.len + 8 > self.buf.len() {
+                return Err(RouteError::TooManyPoints);
+            }
+        }
+        self.set(self.len, p);
+        self.len += 1;
+        Ok(())
+    }
+
+    /// Line-of-sight shortening in place: from each kept point jump to a far visible later
+    /// point, found by exponential then binary search (`O(log n)` checks per kept point). Every
+    /// new leg is checked with `segment_clear`; the first and last points stay.
+    fn compress<C: Clearance>(&mut self, cs: &C) {
+        let n = self.len;
+        if n < 3 {
+            return;
+        }
+        let mut w = 1;
+        let mut i = 0;
+        while i < n - 1 {
+            let pi = self.get(i);
+            // `lo`: visible (a raw leg for i + 1); `hi`: first failure found (or n).
+            let mut lo = i + 1;
+            let mut step = 2;
+            let mut hi = n;
+            while lo < n - 1 {
+                let k = (i + step).min(n - 1);
+                if cs.segment_clear(pi, self.get(k)) {
+                    lo = k;
+                    if k == n - 1 {
+                        break;
+                    }
+                    step *= 2;
+                } else {
+                    hi = k;
+                    break;
+                }
+            }
+            while hi - lo > 1 {
+                let mid = (lo + hi) / 2;
+                if cs.segment_clear(pi, self.get(mid)) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let p = self.get(lo);
+            self.set(w, p);
+            w += 1;
+            i = lo;
+        }
+        self.len = w;
+    }
+}
+
+/// Appends the points after `p` of the leg(s) `p -> q` chosen by [`link_cost`] (ending with `q`).
 fn emit_link<C: Clearance>(
     cs: &C,
     p: Point,
     q: Point,
     win: Option<Win>,
     path: &mut [u8; LOCAL_PIXELS],
-    pull: &mut Puller,
-    out: &mut RoutePath,
+    raw: &mut RawPoints,
 ) -> Result<(), RouteError> {
     if !cs.segment_clear(p, q) {
         // The search accepted this link, so the local path exists.
         let win = win.ok_or(RouteError::Unreachable)?;
         let k = local_path(cs, p, q, win, path).ok_or(RouteError::Unreachable)?;
         for &i in &path[..k] {
-            pull.push(cs, win.centre(i), out)?;
+            raw.push(cs, win.centre(i))?;
         }
     }
-    pull.push(cs, q, out)
-}
-
-/// Streaming line-of-sight shortening: keeps `anchor -> last` clear.
-struct Puller {
-    anchor: Point,
-    last: Option<Point>,
-}
-
-impl Puller {
-    fn push<C: Clearance>(
-        &mut self,
-        cs: &C,
-        p: Point,
-        out: &mut RoutePath,
-    ) -> Result<(), RouteError> {
-        match self.last {
-            Some(l) if l == p => {}
-            None if p == self.anchor => {}
-            None => self.last = Some(p),
-            Some(l) => {
-                if !cs.segment_clear(self.anchor, p) {
-                    out.push(l).map_err(|_| RouteError::TooManyPoints)?;
-                    self.anchor = l;
-                }
-                self.last = Some(p);
-            }
-        }
-        Ok(())
-    }
+    raw.push(cs, q)
 }
 
 /// Walks back from `last` (parent of the goal), reverses the parent chain in place, then emits
-/// the route forward through the puller and post-processes it.
+/// the raw route forward into the heap area, shortens it by line of sight and refines it.
 fn reconstruct<C: Clearance>(
     cs: &C,
     grid: &Grid,
@@ -604,18 +750,19 @@ fn reconstruct<C: Clearance>(
         code = ((d + 4) % 8) as u8 + 1;
         cur = parent;
     };
-    out.clear();
-    out.push(a).map_err(|_| RouteError::TooManyPoints)?;
-    let mut pull = Puller { anchor: a, last: None };
+    let Search { nib, heap, .. } = st;
+    let nibs = Search { nib, heap: &mut [], len: 0, peak: 0 };
+    let mut raw = RawPoints { buf: heap, len: 0 };
+    raw.push(cs, a)?;
     let mut lpath = [0u8; LOCAL_PIXELS];
     let mut cur = start;
     let mut rc = a;
     let mut steps = 0usize;
     loop {
-        let code = st.get(cur);
+        let code = nibs.get(cur);
         if code == NIB_TO_GOAL {
             let win = grid.window(rc, b, cur, grid.cb);
-            emit_link(cs, rc, b, win, &mut lpath, &mut pull, out)?;
+            emit_link(cs, rc, b, win, &mut lpath, &mut raw)?;
             break;
         }
         steps += 1;
@@ -627,12 +774,14 @@ fn reconstruct<C: Clearance>(
         let next = (cy + DIRS[d].1) as usize * grid.gw + (cx + DIRS[d].0) as usize;
         let rn = grid.rep(cs, next).ok_or(RouteError::Unreachable)?;
         let win = grid.window(rc, rn, cur, next);
-        emit_link(cs, rc, rn, win, &mut lpath, &mut pull, out)?;
+        emit_link(cs, rc, rn, win, &mut lpath, &mut raw)?;
         cur = next;
         rc = rn;
     }
-    if let Some(l) = pull.last {
-        out.push(l).map_err(|_| RouteError::TooManyPoints)?;
+    raw.compress(cs);
+    out.clear();
+    for i in 0..raw.len {
+        out.push(raw.get(i)).map_err(|_| RouteError::TooManyPoints)?;
     }
     Ok(refine(cs, out))
 }
@@ -647,24 +796,29 @@ fn refine<C: Clearance>(cs: &C, out: &mut RoutePath) -> f32 {
         let mut gain = 0.0f32;
         let mut i = 1;
         while i + 1 < out.len() {
-            let (p, v, n) = (out[i - 1], out[i], out[i + 1]);
-            if cs.segment_clear(p, n) {
-                gain += p.dist(v) + v.dist(n) - p.dist(n);
-                out.remove(i);
-                continue;
-            }
-            let mut v = v;
-            // Slide toward p keeping v -> n clear, toward n keeping p -> v clear, then toward the
-            // chord p-n keeping both clear.
+            let (p, v0, n) = (out[i - 1], out[i], out[i + 1]);
+            let mut v = v0;
+            // Slide toward p (only v -> n changes), toward n (only p -> v changes), then toward
+            // the chord p-n (both change).
             for target in 0..3 {
                 let t = match target {
                     0 => p,
                     1 => n,
                     _ => closest_on_segment(v, p, n),
                 };
-                let ok = |x: Point| cs.segment_clear(p, x) && cs.segment_clear(x, n);
-                let (mut lo, mut hi) = (0.0f32, 1.0f32);
+                let ok = |x: Point| match target {
+                    0 => cs.segment_clear(x, n),
+                    1 => cs.segment_clear(p, x),
+                    _ => cs.segment_clear(p, x) && cs.segment_clear(x, n),
+                };
                 let span = v.dist(t);
+                if span < 0.2 {
+                    continue;
+                }
+                let (mut lo, mut hi) = (0.0f32, 1.0f32);
+                if target == 2 && ok(t) {
+                    lo = 1.0;
+                }
                 while (hi - lo) * span > 0.2 {
                     let mid = 0.5 * (lo + hi);
                     if ok(v.lerp(t, mid)) {
@@ -675,12 +829,19 @@ fn refine<C: Clearance>(cs: &C, out: &mut RoutePath) -> f32 {
                 }
                 if lo > 0.0 {
                     let nv = v.lerp(t, lo);
+                    // The unchanged leg is a sub-segment of a clear one; check it anyway, since
+                    // sampling differs.
                     let d = p.dist(v) + v.dist(n) - p.dist(nv) - nv.dist(n);
-                    if d > 0.0 {
+                    if d > 0.0 && cs.segment_clear(p, nv) && cs.segment_clear(nv, n) {
                         gain += d;
                         v = nv;
                     }
                 }
+            }
+            if cs.segment_clear(p, n) {
+                gain += p.dist(v) + v.dist(n) - p.dist(n);
+                out.remove(i);
+                continue;
             }
             out[i] = v;
             i += 1;
@@ -737,6 +898,7 @@ struct Search<'s> {
     nib: &'s mut [u64],
     heap: &'s mut [u64],
     len: usize,
+    peak: usize,
 }
 
 impl Search<'_> {
@@ -758,6 +920,7 @@ impl Search<'_> {
         }
         let mut i = self.len;
         self.len += 1;
+        self.peak = self.peak.max(self.len);
         while i > 0 {
             let p = (i - 1) / 2;
             if self.heap[p] <= e {
@@ -817,7 +980,7 @@ impl Search<'_> {
                 continue;
             }
             prev_cell = cell;
-            if d != DIR_GOAL && self.get(c) != 0 {
+            if d != DIR_GOAL && !is_open(self.get(c)) {
                 continue;
             }
             self.heap[w] = e;
@@ -1101,5 +1264,115 @@ mod tests {
             }
         }
         assert!(routed > 50);
+    }
+
+    /// Timing on 640 x 640 random maps (run with `--release --ignored --nocapture`): pairs
+    /// anywhere on the map, and local pairs (at most 120 px apart, like links between
+    /// neighbouring segments); only pairs whose straight segment is blocked are counted.
+    #[test]
+    #[ignore]
+    fn timing_640() {
+        let (w, h) = (640, 640);
+        for max_d in [f32::INFINITY, 120.0] {
+            let mut rng = Rng(12345);
+            let mut total = std::time::Duration::ZERO;
+            let mut worst = std::time::Duration::ZERO;
+            let (mut n, mut fails, mut expanded, mut peak) = (0u32, 0, 0u64, 0);
+            for _ in 0..5 {
+                let m = random_map(&mut rng, w, h, 60);
+                let cs = m.plane();
+                let mut s = scratch(w, h);
+                let mut r = Router::new(w, h, &mut s).unwrap();
+                let mut path = RoutePath::new();
+                let mut k = 0;
+                while k < 200 {
+                    let (pa, pb) = (random_free(&mut rng, &cs), random_free(&mut rng, &cs));
+                    let (a, b) = (c(pa.0, pa.1), c(pb.0, pb.1));
+                    if a.dist(b) > max_d || cs.segment_clear(a, b) {
+                        continue;
+                    }
+                    k += 1;
+                    let t = std::time::Instant::now();
+                    let res = r.route(&cs, a, b, &mut path);
+                    let dt = t.elapsed();
+                    total += dt;
+                    worst = worst.max(dt);
+                    n += 1;
+                    expanded += u64::from(r.stats().expanded);
+                    peak = peak.max(r.stats().peak_open);
+                    if res.is_err() {
+                        fails += 1;
+                    }
+                }
+            }
+            std::println!(
+                "640x640 pairs <= {max_d} px: {n} blocked-line routes, mean {:?}, worst {:?}, \
+                 mean expanded {}, peak open {peak}, {fails} unreachable",
+                total / n,
+                worst,
+                expanded / u64::from(n)
+            );
+        }
+    }
+
+    struct Counting<'a> {
+        p: BitPlane<'a>,
+        free: core::cell::Cell<u64>,
+        clear: core::cell::Cell<u64>,
+        samples: core::cell::Cell<u64>,
+    }
+    impl Clearance for Counting<'_> {
+        fn width(&self) -> usize {
+            self.p.width()
+        }
+        fn height(&self) -> usize {
+            self.p.height()
+        }
+        fn is_free(&self, x: i32, y: i32) -> bool {
+            self.free.set(self.free.get() + 1);
+            self.p.get(x, y)
+        }
+        fn segment_clear(&self, a: Point, b: Point) -> bool {
+            self.clear.set(self.clear.get() + 1);
+            self.samples.set(self.samples.get() + (a.dist(b) * 2.0) as u64 + 2);
+            self.p.segment_clear(a, b)
+        }
+    }
+
+    #[test]
+    #[ignore]
+    fn diag_640() {
+        let mut rng = Rng(12345);
+        let (w, h) = (640, 640);
+        let m = random_map(&mut rng, w, h, 60);
+        let cs = Counting { p: m.plane(), free: 0.into(), clear: 0.into(), samples: 0.into() };
+        let mut s = scratch(w, h);
+        let mut r = Router::new(w, h, &mut s).unwrap();
+        let mut path = RoutePath::new();
+        let mut k = 0;
+        while k < 20 {
+            let (pa, pb) = (random_free(&mut rng, &cs.p), random_free(&mut rng, &cs.p));
+            let (a, b) = (c(pa.0, pa.1), c(pb.0, pb.1));
+            if cs.p.segment_clear(a, b) {
+                continue;
+            }
+            k += 1;
+            cs.free.set(0);
+            cs.clear.set(0);
+            cs.samples.set(0);
+            let t = std::time::Instant::now();
+            let res = r.route(&cs, a, b, &mut path);
+            std::println!(
+                "{:?} {:?} {:?} free {} clear {} samples {} pts {} dist {}",
+                t.elapsed(),
+                res,
+                r.stats(),
+                cs.free.get(),
+                cs.clear.get(),
+                cs.samples.get(),
+                path.len(),
+                a.dist(b)
+            );
+        }
     }
 }
