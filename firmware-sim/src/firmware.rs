@@ -17,8 +17,11 @@ use khepera_protocol::text::{
 };
 
 use crate::faults::{FaultConfig, FaultInjector, FaultStats, ReplyFate};
+use khepera_protocol::frame::{encode_q_reply, QReply};
+
 use crate::map::World;
 use crate::model::{DriveParams, Pose, Robot};
+use crate::onboard::{OnBoard, OnBoardEvent, OnBoardMemory, Start};
 use crate::sensors;
 
 /// Simulated time, microseconds since power-on.
@@ -39,6 +42,8 @@ pub trait Probe {
     fn collision(&mut self, _t_us: Micros, _pose: &Pose) {}
     /// An injected power-glitch reset happened.
     fn reset(&mut self, _t_us: Micros) {}
+    /// The on-board mission executor (the `Q` extension) started, finished or stopped.
+    fn onboard(&mut self, _t_us: Micros, _event: OnBoardEvent) {}
 }
 
 impl Probe for () {}
@@ -104,7 +109,7 @@ enum Braitenberg {
 }
 
 /// The simulated Khepera III firmware.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Firmware<'w> {
     config: FirmwareConfig,
     robot: Robot,
@@ -123,7 +128,14 @@ pub struct Firmware<'w> {
     leds: u8,
     braitenberg: Braitenberg,
     next_braitenberg_us: Micros,
+    onboard: Option<OnBoard<'w>>,
     stats: FirmwareStats,
+}
+
+/// What a request line is answered with.
+enum Answer {
+    Text(Reply),
+    Frame(QReply),
 }
 
 /// Why a start pose is refused.
@@ -169,8 +181,27 @@ impl<'w> Firmware<'w> {
             leds: 0,
             braitenberg: Braitenberg::Off,
             next_braitenberg_us: 0,
+            onboard: None,
             stats: FirmwareStats::default(),
         })
+    }
+
+    /// Like [`Firmware::new`], with memory for the `Q` extension (compact frames: missions, and
+    /// maps planned on board); see [`crate::onboard`].
+    pub fn with_onboard(
+        config: FirmwareConfig,
+        world: Option<World<'w>>,
+        start: Pose,
+        memory: OnBoardMemory<'w>,
+    ) -> Result<Self, StartError> {
+        let mut fw = Self::new(config, world, start)?;
+        fw.onboard = Some(OnBoard::new(memory));
+        Ok(fw)
+    }
+
+    /// The on-board mission in progress: `(move being driven, number of moves)`.
+    pub fn mission_progress(&self) -> Option<(usize, usize)> {
+        self.onboard.as_ref()?.exec.map(|e| (e.current, e.total))
     }
 
     /// The configuration.
@@ -220,7 +251,9 @@ impl<'w> Firmware<'w> {
 
     /// `true` while the robot moves or will move by itself.
     pub fn is_busy(&self) -> bool {
-        !self.robot.is_idle() || self.braitenberg != Braitenberg::Off
+        !self.robot.is_idle()
+            || self.braitenberg != Braitenberg::Off
+            || self.onboard.as_ref().is_some_and(|o| o.exec.is_some())
     }
 
     /// One round of the main loop at time `now`: advance the model, send due reply bytes into
@@ -279,8 +312,10 @@ impl<'w> Firmware<'w> {
                     self.braitenberg = Braitenberg::Off;
                     self.stats.collisions += 1;
                     probe.collision(self.now_us, &self.robot.pose);
+                    self.stop_mission(probe);
                 }
             }
+            self.drive_mission(probe);
             let moving = self.robot.is_moving();
             let due = self.now_us - self.last_trace_us >= self.config.trace_period_us;
             if (moving && due) || (self.was_moving && !moving) {
@@ -313,27 +348,33 @@ impl<'w> Firmware<'w> {
             }
             Some(LineEvent::Error(_)) => None,
         };
-        let reply = match len {
-            Some(n) => self.execute(&line[..n]),
-            None => Reply::Unknown,
+        let answer = match len {
+            Some(n) => self.execute(&line[..n], probe),
+            None => Answer::Text(Reply::Unknown),
         };
-        if reply == Reply::Unknown {
-            self.stats.rejected += 1;
-        }
+        let encoded = match &answer {
+            Answer::Text(reply) => {
+                if *reply == Reply::Unknown {
+                    self.stats.rejected += 1;
+                }
+                encode_reply(reply, &mut self.out).ok()
+            }
+            Answer::Frame(q) => encode_q_reply(q, &mut self.out).ok(),
+        };
+        // Encoding cannot fail (the buffer fits the longest reply); answer `$` rather than nothing.
+        let n =
+            encoded.unwrap_or_else(|| encode_reply(&Reply::Unknown, &mut self.out).unwrap_or(0));
         self.stats.commands += 1;
-        self.queue_reply(&reply);
+        self.queue_reply(n);
         if self.faults.on_command_answered() {
             self.power_glitch();
+            self.stop_mission(probe);
             probe.reset(self.now_us);
         }
     }
 
-    fn queue_reply(&mut self, reply: &Reply) {
-        let n = match encode_reply(reply, &mut self.out) {
-            Ok(n) => n,
-            // Cannot happen (REPLY_CAP = MAX_REPLY_LEN); answer `$` rather than nothing.
-            Err(_) => encode_reply(&Reply::Unknown, &mut self.out).unwrap_or(0),
-        };
+    /// Send the `n` reply bytes in `self.out` (through the fault injector).
+    fn queue_reply(&mut self, n: usize) {
         match self.faults.on_reply(&mut self.out[..n]) {
             ReplyFate::Drop => {
                 self.out_len = 0;
@@ -366,17 +407,84 @@ impl<'w> Firmware<'w> {
     }
 
     /// Execute one request line; returns the reply.
-    fn execute(&mut self, line: &[u8]) -> Reply {
+    fn execute(&mut self, line: &[u8], probe: &mut impl Probe) -> Answer {
         match parse_command(line) {
-            Ok(cmd) => self.execute_command(cmd),
-            Err(ParseError::FrameLine) => self.execute_frame(line),
-            Err(_) => Reply::Unknown,
+            Ok(cmd) => {
+                if matches!(
+                    cmd,
+                    Command::Braitenberg(_)
+                        | Command::SetSpeed { .. }
+                        | Command::MoveTo { .. }
+                        | Command::MoveToDirect { .. }
+                        | Command::OpenLoop { .. }
+                        | Command::ResetMotors
+                        | Command::SetPosition { .. }
+                ) {
+                    self.stop_mission(probe);
+                }
+                Answer::Text(self.execute_command(cmd))
+            }
+            Err(ParseError::FrameLine) => self.execute_frame(line, probe),
+            Err(_) => Answer::Text(Reply::Unknown),
         }
     }
 
-    /// `Q` lines: on-board planning extension (not implemented yet: answered `$`).
-    fn execute_frame(&mut self, _line: &[u8]) -> Reply {
-        Reply::Unknown
+    /// `Q` lines: the compact-frame extension; a stock robot (no on-board memory) answers `$`.
+    fn execute_frame(&mut self, line: &[u8], probe: &mut impl Probe) -> Answer {
+        let drive = self.config.drive.to_drive_config();
+        let Some(onboard) = &mut self.onboard else {
+            return Answer::Text(Reply::Unknown);
+        };
+        let (reply, start, event) = onboard.handle_line(line, &drive);
+        if let Some(e) = event {
+            probe.onboard(self.now_us, e);
+        }
+        if let Some(start) = start {
+            self.start_mission(start, probe);
+        }
+        Answer::Frame(reply)
+    }
+
+    /// Begin driving a committed mission: `I,l0,l0`, the `J` profile, the first target.
+    fn start_mission(&mut self, start: Start, probe: &mut impl Probe) {
+        self.braitenberg = Braitenberg::Off;
+        self.robot.halt();
+        self.robot.set_counters(0, 0);
+        if let Some((max_speed, acc)) = start.profile {
+            self.robot.set_profile(max_speed, acc);
+        }
+        probe.onboard(self.now_us, start.event);
+        self.next_target(probe);
+    }
+
+    /// Command the current move's target, or finish the mission.
+    fn next_target(&mut self, probe: &mut impl Probe) {
+        let Some(onboard) = &mut self.onboard else { return };
+        let Some(exec) = onboard.exec else { return };
+        match onboard.target(&exec, exec.current) {
+            Some(m) => self.robot.move_to(m.left, m.right, exec.profiled),
+            None => {
+                onboard.exec = None;
+                probe.onboard(self.now_us, OnBoardEvent::Finished { moves: exec.total });
+            }
+        }
+    }
+
+    /// Between steps: when the current target is reached, go on to the next.
+    fn drive_mission(&mut self, probe: &mut impl Probe) {
+        let reached = self.robot.is_idle();
+        let Some(onboard) = &mut self.onboard else { return };
+        let Some(exec) = &mut onboard.exec else { return };
+        if reached {
+            exec.current += 1;
+            self.next_target(probe);
+        }
+    }
+
+    fn stop_mission(&mut self, probe: &mut impl Probe) {
+        if let Some(e) = self.onboard.as_mut().and_then(|o| o.abort()) {
+            probe.onboard(self.now_us, e);
+        }
     }
 
     fn execute_command(&mut self, cmd: Command) -> Reply {

@@ -18,6 +18,7 @@ pub mod faults;
 pub mod firmware;
 pub mod map;
 pub mod model;
+pub mod onboard;
 pub mod sensors;
 #[cfg(feature = "std")]
 pub mod serve;

@@ -73,6 +73,10 @@ struct Cli {
     /// Distance between the wheels, mm.
     #[arg(long, default_value_t = DriveParams::KHEPERA3.wheel_base_mm)]
     wheel_base: f64,
+    /// Behave as a stock robot: answer `$` to the `Q` extension (compact frames, on-board
+    /// missions and planning).
+    #[arg(long)]
+    stock: bool,
     /// Do not log collisions and resets on stderr.
     #[arg(long, short)]
     quiet: bool,
@@ -175,6 +179,7 @@ fn run(cli: Cli) -> Result<(), String> {
         speedup: cli.speedup,
         trace_csv: cli.trace.clone(),
         log: !cli.quiet,
+        onboard: !cli.stock,
     };
     let stop = Arc::new(AtomicBool::new(false));
     let timeout = Duration::from_millis(20);

@@ -67,6 +67,17 @@ impl DriveParams {
         }
     }
 
+    /// The shared [`khepera_protocol::motion::DriveConfig`] with these drive constants (for the
+    /// on-board motion compiler); compiler settings are the defaults.
+    pub fn to_drive_config(&self) -> khepera_protocol::motion::DriveConfig {
+        khepera_protocol::motion::DriveConfig {
+            mm_per_pulse: self.mm_per_pulse,
+            wheel_base_mm: self.wheel_base_mm,
+            speed_units_per_mm_s: self.units_per_mm_s,
+            ..khepera_protocol::motion::DriveConfig::default()
+        }
+    }
+
     /// A `J` acceleration value to pulses per second squared.
     pub fn acc_to_pulses_s2(&self, acc: i32) -> f64 {
         acc as f64 * self.acc_mm_s2_per_unit / self.mm_per_pulse

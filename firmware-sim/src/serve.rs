@@ -28,6 +28,7 @@ use crate::faults::FaultStats;
 use crate::firmware::{Firmware, FirmwareConfig, FirmwareStats, Micros, Probe, StartError};
 use crate::map::MapImage;
 use crate::model::Pose;
+use crate::onboard::{OnBoardBuffers, OnBoardEvent};
 
 /// Everything [`serve`] needs to build and run the simulated robot.
 #[derive(Clone, Debug)]
@@ -42,8 +43,11 @@ pub struct SimConfig {
     pub speedup: f64,
     /// Also stream the trace as CSV to this file (flushed at the end of every move and on exit).
     pub trace_csv: Option<PathBuf>,
-    /// Log collisions and resets on stderr.
+    /// Log collisions, resets and on-board missions on stderr.
     pub log: bool,
+    /// Answer the `Q` extension (compact frames: missions, maps planned on board). `false`: a
+    /// stock robot, which answers `$` to `Q`.
+    pub onboard: bool,
 }
 
 impl Default for SimConfig {
@@ -55,6 +59,7 @@ impl Default for SimConfig {
             speedup: 1.0,
             trace_csv: None,
             log: true,
+            onboard: true,
         }
     }
 }
@@ -120,6 +125,8 @@ pub struct SimReport {
     pub collisions: Vec<Collision>,
     /// Simulated time of the injected reset, if one happened, s.
     pub resets: Vec<f64>,
+    /// What the on-board mission executor (`Q` extension) did, with the simulated time, s.
+    pub onboard: Vec<(f64, OnBoardEvent)>,
     /// Firmware counters (commands, rejected lines, bytes out, ...).
     pub stats: FirmwareStats,
     /// Faults injected.
@@ -177,6 +184,7 @@ struct Recorder {
     trace: Vec<TracePoint>,
     collisions: Vec<Collision>,
     resets: Vec<f64>,
+    onboard: Vec<(f64, OnBoardEvent)>,
     csv: Option<BufWriter<File>>,
     csv_error: Option<io::Error>,
     log: bool,
@@ -221,6 +229,13 @@ impl Probe for Recorder {
         }
         self.resets.push(t_us as f64 * 1e-6);
     }
+
+    fn onboard(&mut self, t_us: Micros, event: OnBoardEvent) {
+        if self.log {
+            eprintln!("khepera-sim: on-board mission at t={:.3} s: {event:?}", t_us as f64 * 1e-6);
+        }
+        self.onboard.push((t_us as f64 * 1e-6, event));
+    }
 }
 
 fn is_peer_closed(e: &io::Error) -> bool {
@@ -255,7 +270,12 @@ pub fn serve<P: Read + Write>(
         return Err(SimError::BadSpeedup);
     }
     let world = sim.map.as_deref().map(MapImage::world);
-    let mut fw = Firmware::new(sim.firmware, world, sim.start).map_err(SimError::Start)?;
+    let mut buffers = sim.onboard.then(OnBoardBuffers::new);
+    let mut fw = match &mut buffers {
+        Some(b) => Firmware::with_onboard(sim.firmware, world, sim.start, b.memory()),
+        None => Firmware::new(sim.firmware, world, sim.start),
+    }
+    .map_err(SimError::Start)?;
     let csv = match &sim.trace_csv {
         Some(path) => {
             let mut w = BufWriter::new(File::create(path)?);
@@ -268,6 +288,7 @@ pub fn serve<P: Read + Write>(
         trace: Vec::new(),
         collisions: Vec::new(),
         resets: Vec::new(),
+        onboard: Vec::new(),
         csv,
         csv_error: None,
         log: sim.log,
@@ -369,6 +390,7 @@ pub fn serve<P: Read + Write>(
         trace: rec.trace,
         collisions: rec.collisions,
         resets: rec.resets,
+        onboard: rec.onboard,
         stats: fw.stats(),
         faults: fw.fault_stats(),
         final_pose,

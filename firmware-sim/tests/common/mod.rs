@@ -9,6 +9,7 @@ pub struct Log {
     pub poses: Vec<(Micros, khepera_sim::Pose)>,
     pub collisions: Vec<(Micros, khepera_sim::Pose)>,
     pub resets: Vec<Micros>,
+    pub onboard: Vec<(Micros, khepera_sim::onboard::OnBoardEvent)>,
 }
 
 impl Probe for Log {
@@ -20,6 +21,9 @@ impl Probe for Log {
     }
     fn reset(&mut self, t: Micros) {
         self.resets.push(t);
+    }
+    fn onboard(&mut self, t: Micros, e: khepera_sim::onboard::OnBoardEvent) {
+        self.onboard.push((t, e));
     }
 }
 
@@ -65,6 +69,11 @@ impl<'w> Client<'w> {
         let mut b = line.as_bytes().to_vec();
         b.push(b'\n');
         self.send_raw(&b, 1_000_000).unwrap_or_else(|| panic!("no reply to {line:?}"))
+    }
+
+    /// The on-board events so far.
+    pub fn log_onboard(&self) -> Vec<khepera_sim::onboard::OnBoardEvent> {
+        self.log.onboard.iter().map(|e| e.1).collect()
     }
 
     /// Let simulated time pass.

@@ -1,0 +1,265 @@
+//! The `Q` extension: compact frames (`khepera_protocol::frame`) carrying a compiled mission, or
+//! an occupancy map that the robot plans on board with `isoc-core`; the robot then drives the
+//! moves itself, as the host would (`I,l0,l0`, `J`, then `F`/`P` to each target in turn).
+//!
+//! A stock Khepera III answers `$` to `Q`; so does this simulator when it is built without
+//! on-board memory ([`crate::Firmware::new`]). With memory ([`crate::Firmware::with_onboard`]),
+//! `Q` answers `q,version,1` and frames are answered as `protocol/FORMAT.md` specifies.
+//!
+//! All memory is the caller's ([`OnBoardMemory`]): on a controller, `static` buffers; in the std
+//! shell, [`OnBoardBuffers`]. Nothing allocates.
+//!
+//! While a mission runs, every text command still works (`R`, `E`, `N`, ...); a motion command
+//! (`A`, `D`, `F`, `L`, `M`, `P`), an `Abort` frame or a new header stops it.
+
+use khepera_protocol::frame::{
+    parse_q_line, Body, Envelope, FrameStatus, QReply, QRequest, Receiver, WireMove, FORMAT_VERSION,
+};
+
+/// Largest map side accepted on board, cells (640 x 640 = 51 200 bytes = 256 chunks).
+pub const MAX_MAP_SIDE: usize = 640;
+/// Bytes of the largest packed map.
+pub const MAX_MAP_BYTES: usize = MAX_MAP_SIDE * MAX_MAP_SIDE / 8;
+/// Largest mission (received or planned on board), moves.
+pub const MAX_MOVES: usize = 16_384;
+
+/// The caller's memory for the `Q` extension.
+#[derive(Debug)]
+pub struct OnBoardMemory<'a> {
+    /// Packed map of a map transfer (at least `ceil(w * h / 8)` bytes of the largest map).
+    pub map_bits: &'a mut [u8],
+    /// Moves of a mission transfer.
+    pub mission_moves: &'a mut [WireMove],
+    /// Moves of a mission planned on board.
+    pub plan_moves: &'a mut [WireMove],
+}
+
+/// What the on-board executor did (reported to the [`crate::Probe`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnBoardEvent {
+    /// A committed mission transfer started executing.
+    MissionStarted {
+        /// Moves in the mission.
+        moves: usize,
+    },
+    /// A committed map was planned on board; its mission started executing.
+    PlanStarted {
+        /// Waypoints of the plan.
+        waypoints: usize,
+        /// Moves compiled from them.
+        moves: usize,
+    },
+    /// A committed map could not be planned (the robot does not move).
+    PlanFailed(PlanFailure),
+    /// The last move was reached.
+    Finished {
+        /// Moves executed.
+        moves: usize,
+    },
+    /// Stopped before the end (a motion command, an `Abort`, a new transfer, a reset).
+    Aborted {
+        /// Moves completed.
+        done: usize,
+    },
+}
+
+/// Why on-board planning failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlanFailure {
+    /// This build has no on-board planner.
+    Unavailable,
+    /// The map or the plan does not fit the robot's buffers.
+    TooLarge,
+    /// The planner rejected the map (no free space, robot wider than the map, ...).
+    Rejected,
+    /// The motion compiler rejected the plan.
+    Compile,
+}
+
+/// Where the moves being executed come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Source {
+    Mission,
+    Plan,
+}
+
+/// A mission being driven.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Execution {
+    source: Source,
+    /// Index of the move being driven.
+    pub(crate) current: usize,
+    /// Number of moves.
+    pub(crate) total: usize,
+    /// `F` (true) or `P`.
+    pub(crate) profiled: bool,
+}
+
+/// The first move of a mission and how to drive it (the executor's instructions to the robot).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Start {
+    pub(crate) profile: Option<(i32, i32)>,
+    pub(crate) event: OnBoardEvent,
+}
+
+/// State of the `Q` extension.
+#[derive(Debug)]
+pub(crate) struct OnBoard<'a> {
+    receiver: Receiver<'a>,
+    plan_moves: &'a mut [WireMove],
+    plan_len: usize,
+    pub(crate) exec: Option<Execution>,
+}
+
+impl<'a> OnBoard<'a> {
+    pub(crate) fn new(mem: OnBoardMemory<'a>) -> Self {
+        Self {
+            receiver: Receiver::new(mem.map_bits, mem.mission_moves),
+            plan_moves: mem.plan_moves,
+            plan_len: 0,
+            exec: None,
+        }
+    }
+
+    /// The move `i` of the running mission.
+    pub(crate) fn target(&self, exec: &Execution, i: usize) -> Option<WireMove> {
+        match exec.source {
+            Source::Mission => self.receiver.mission.mission().and_then(|(_, m)| m.get(i).copied()),
+            Source::Plan => self.plan_moves[..self.plan_len].get(i).copied(),
+        }
+    }
+
+    /// Handle one `Q` line. Returns the reply and, when a transfer was committed for the first
+    /// time, what to start.
+    pub(crate) fn handle_line(
+        &mut self,
+        line: &[u8],
+        drive: &khepera_protocol::motion::DriveConfig,
+    ) -> (QReply, Option<Start>, Option<OnBoardEvent>) {
+        let env = match parse_q_line(line) {
+            Ok(QRequest::Probe) => return (QReply::Version(FORMAT_VERSION), None, None),
+            Ok(QRequest::Frame(env)) => env,
+            Err(e) => return (QReply::from_error(e), None, None),
+        };
+        self.handle_frame(&env, drive)
+    }
+
+    fn handle_frame(
+        &mut self,
+        env: &Envelope,
+        drive: &khepera_protocol::motion::DriveConfig,
+    ) -> (QReply, Option<Start>, Option<OnBoardEvent>) {
+        let mission_was_committed = self.receiver.mission.mission().is_some();
+        let map_was_committed = self.receiver.map.map().is_some();
+        // Anything that replaces a transfer stops a mission that drives from it.
+        let stops = match &env.body {
+            Body::Abort => self.exec.is_some(),
+            Body::MissionHeader(_) => self.exec.is_some_and(|e| e.source == Source::Mission),
+            Body::MapHeader(_) => self.exec.is_some_and(|e| e.source == Source::Plan),
+            _ => false,
+        };
+        let aborted = if stops { self.abort() } else { None };
+        let reply = self.receiver.accept(env);
+        let QReply::Status { status: FrameStatus::Done, seq } = reply else {
+            return (reply, None, aborted);
+        };
+        match &env.body {
+            Body::MissionEnd(_) if !mission_was_committed => {
+                let (header, moves) = self.receiver.mission.mission().expect("committed");
+                let profiled = header.target == 0;
+                let profile = profiled.then_some((header.max_speed, header.acc));
+                let total = moves.len();
+                let aborted = self.abort().or(aborted);
+                self.exec =
+                    Some(Execution { source: Source::Mission, current: 0, total, profiled });
+                let start = Start { profile, event: OnBoardEvent::MissionStarted { moves: total } };
+                (reply, Some(start), aborted)
+            }
+            Body::MapEnd(_) if !map_was_committed => {
+                let aborted = self.abort().or(aborted);
+                match self.plan(drive) {
+                    Ok((waypoints, moves, profile)) => {
+                        self.exec = Some(Execution {
+                            source: Source::Plan,
+                            current: 0,
+                            total: moves,
+                            profiled: true,
+                        });
+                        let start = Start {
+                            profile: Some(profile),
+                            event: OnBoardEvent::PlanStarted { waypoints, moves },
+                        };
+                        (reply, Some(start), aborted)
+                    }
+                    Err(f) => {
+                        let status = match f {
+                            PlanFailure::TooLarge => FrameStatus::Full,
+                            _ => FrameStatus::Malformed,
+                        };
+                        (QReply::Status { status, seq }, None, Some(OnBoardEvent::PlanFailed(f)))
+                    }
+                }
+            }
+            _ => (reply, None, aborted),
+        }
+    }
+
+    /// Plan the committed map: `(waypoints, moves, J profile)`.
+    fn plan(
+        &mut self,
+        _drive: &khepera_protocol::motion::DriveConfig,
+    ) -> Result<(usize, usize, (i32, i32)), PlanFailure> {
+        self.plan_len = 0;
+        Err(PlanFailure::Unavailable)
+    }
+
+    /// Stop the running mission, if any.
+    pub(crate) fn abort(&mut self) -> Option<OnBoardEvent> {
+        self.exec.take().map(|e| OnBoardEvent::Aborted { done: e.current })
+    }
+}
+
+#[cfg(feature = "std")]
+pub use owned::OnBoardBuffers;
+
+#[cfg(feature = "std")]
+mod owned {
+    extern crate std;
+    use super::*;
+    use std::vec;
+    use std::vec::Vec;
+
+    /// Heap-allocated [`OnBoardMemory`] for the std shell, sized by the constants of this module.
+    #[derive(Debug)]
+    pub struct OnBoardBuffers {
+        map_bits: Vec<u8>,
+        mission_moves: Vec<WireMove>,
+        plan_moves: Vec<WireMove>,
+    }
+
+    impl Default for OnBoardBuffers {
+        fn default() -> Self {
+            Self::new()
+        }
+    }
+
+    impl OnBoardBuffers {
+        /// Buffers for maps up to [`MAX_MAP_SIDE`]² and missions up to [`MAX_MOVES`] moves.
+        pub fn new() -> Self {
+            Self {
+                map_bits: vec![0; MAX_MAP_BYTES],
+                mission_moves: vec![WireMove::default(); MAX_MOVES],
+                plan_moves: vec![WireMove::default(); MAX_MOVES],
+            }
+        }
+
+        /// The borrowed view the firmware takes.
+        pub fn memory(&mut self) -> OnBoardMemory<'_> {
+            OnBoardMemory {
+                map_bits: &mut self.map_bits,
+                mission_moves: &mut self.mission_moves,
+                plan_moves: &mut self.plan_moves,
+            }
+        }
+    }
+}
