@@ -26,7 +26,7 @@ impl Point {
 
     /// The pixel `(c, r)` that contains this point (may be out of the map).
     pub fn pixel(self) -> (i32, i32) {
-        (libm::floorf(self.x) as i32, libm::floorf(self.y) as i32)
+        (floor_i32(self.x), floor_i32(self.y))
     }
 
     /// Euclidean distance to `o`.
@@ -74,6 +74,17 @@ impl Point {
     /// Linear interpolation between `self` (t = 0) and `o` (t = 1).
     pub fn lerp(self, o: Point, t: f32) -> Point {
         Point::new(self.x + (o.x - self.x) * t, self.y + (o.y - self.y) * t)
+    }
+}
+
+/// `floor(v)` as an integer, without a libm call (saturates for huge or NaN values).
+#[inline]
+pub fn floor_i32(v: f32) -> i32 {
+    let i = v as i32;
+    if (i as f32) > v {
+        i - 1
+    } else {
+        i
     }
 }
 

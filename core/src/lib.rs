@@ -5,10 +5,19 @@
 #![no_std]
 #![warn(missing_docs)]
 
+pub mod bcdc;
+pub mod beam;
 pub mod bitplane;
+pub mod coverage;
 pub mod cspace;
+pub mod flood;
 pub mod geometry;
+pub mod morph;
+pub mod plan;
 pub mod order;
+pub mod regions;
 pub mod route;
+pub mod segments;
+pub mod workspace;
 
 pub use geometry::Point;

@@ -1,0 +1,274 @@
+//! What a path covers, and what is left to cover.
+//!
+//! A free pixel is *covered* when its centre lies within `w/2` of the path; it is *coverable*
+//! when its centre lies within `w/2` of some pixel centre of the c-space region being covered
+//! (no disc position can reach the others). Coverage = covered coverable / coverable.
+//!
+//! The covered set of a straight leg is a capsule, convex, so each pixel row meets it in one
+//! interval: rasterising costs a few word writes per row, never a per-pixel distance.
+
+use crate::bitplane::{words_per_row, BitPlane, BitPlaneMut};
+use crate::geometry::Point;
+use crate::morph::{dilated_row, last_word_mask, set_run, Disc, RowBuf, MAX_ROW_WORDS};
+
+/// Interval `[x_lo, x_hi]` of the line `y = yc` inside the capsule of radius `r` around `a`-`b`.
+fn capsule_row(a: Point, b: Point, r: f32, yc: f32) -> Option<(f32, f32)> {
+    let mut lo = f32::MAX;
+    let mut hi = f32::MIN;
+    for c in [a, b] {
+        let dy = yc - c.y;
+        let s = r * r - dy * dy;
+        if s >= 0.0 {
+            let h = libm::sqrtf(s);
+            lo = lo.min(c.x - h);
+            hi = hi.max(c.x + h);
+        }
+    }
+    // the band |cross(d, p - a)| <= r, 0 <= dot(d, p - a) <= len, with p = (x, yc)
+    let ab = b.sub(a);
+    let len = ab.norm();
+    if len > 1e-6 {
+        let d = ab.scale(1.0 / len);
+        let (mut t0, mut t1) = (f32::MIN, f32::MAX);
+        let ry = yc - a.y;
+        // cross = d.x * ry - d.y * (x - a.x); dot = d.x * (x - a.x) + d.y * ry
+        for (coef, off, lo_b, hi_b) in [(-d.y, d.x * ry, -r, r), (d.x, d.y * ry, 0.0, len)] {
+            // coef * (x - a.x) + off in [lo_b, hi_b]
+            if libm::fabsf(coef) < 1e-9 {
+                if off < lo_b || off > hi_b {
+                    t0 = f32::MAX;
+                    t1 = f32::MIN;
+                }
+            } else {
+                let u = (lo_b - off) / coef;
+                let v = (hi_b - off) / coef;
+                t0 = t0.max(u.min(v));
+                t1 = t1.min(u.max(v));
+            }
+        }
+        if t0 <= t1 {
+            lo = lo.min(a.x + t0);
+            hi = hi.max(a.x + t1);
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Marks in `cover` every pixel whose centre lies within `r` of the segment `a`-`b`.
+pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
+    let (w, h) = (cover.width(), cover.height());
+    let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
+    let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
+    for y in y0..=y1 {
+        let yc = y as f32 + 0.5;
+        if let Some((lo, hi)) = capsule_row(a, b, r, yc) {
+            // centres c + 0.5 in [lo, hi]
+            let x0 = libm::ceilf(lo - 0.5) as i32;
+            let x1 = libm::floorf(hi - 0.5) as i32;
+            set_run(cover.row_mut(y), w, x0, x1);
+        }
+    }
+}
+
+/// Marks everything a polyline covers.
+pub fn rasterize_path(cover: &mut BitPlaneMut, points: impl Iterator<Item = Point>, r: f32) {
+    let mut prev: Option<Point> = None;
+    for p in points {
+        rasterize_leg(cover, prev.unwrap_or(p), p, r);
+        prev = Some(p);
+    }
+}
+
+/// Row `y` of the coverable set: free pixels within `r` (centre to centre) of the region.
+pub fn coverable_row(free: &BitPlane, region: &BitPlane, disc: &Disc, y: usize, out: &mut [u64]) {
+    let mut tmp: RowBuf = [0; MAX_ROW_WORDS];
+    dilated_row(region, disc, y, out, &mut tmp);
+    for (o, f) in out.iter_mut().zip(free.row(y)) {
+        *o &= *f;
+    }
+}
+
+/// Counts of a coverage measurement.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CoverageCount {
+    /// Covered coverable pixels.
+    pub covered: u64,
+    /// Coverable pixels.
+    pub coverable: u64,
+}
+
+impl CoverageCount {
+    /// Covered share of the coverable pixels, percent (100 when nothing is coverable).
+    pub fn percent(&self) -> f32 {
+        if self.coverable == 0 {
+            100.0
+        } else {
+            (self.covered as f64 * 100.0 / self.coverable as f64) as f32
+        }
+    }
+}
+
+/// Measures `cover` against the coverable set of `region` for a disc of radius `r`.
+pub fn measure(free: &BitPlane, region: &BitPlane, cover: &BitPlane, r: f32) -> CoverageCount {
+    let disc = Disc::centres(r);
+    let n = words_per_row(free.width());
+    let mut row: RowBuf = [0; MAX_ROW_WORDS];
+    let mut count = CoverageCount::default();
+    for y in 0..free.height() {
+        coverable_row(free, region, &disc, y, &mut row[..n]);
+        for (c, k) in row[..n].iter().zip(cover.row(y)) {
+            count.coverable += u64::from(c.count_ones());
+            count.covered += u64::from((c & k).count_ones());
+        }
+    }
+    count
+}
+
+/// `true` if pixel `(x, y)` is free and within `disc` (centre to centre) of a region pixel.
+pub fn is_coverable(free: &BitPlane, region: &BitPlane, disc: &Disc, x: i32, y: i32) -> bool {
+    if !free.get(x, y) {
+        return false;
+    }
+    let reach = disc.reach();
+    (-reach..=reach).any(|dy| {
+        disc.half_width(dy).is_some_and(|hw| (-hw..=hw).any(|dx| region.get(x + dx, y + dy)))
+    })
+}
+
+/// Finds robot positions (region pixel centres) that cover what `cover` leaves uncovered, in
+/// scan order, greedily: for each uncovered coverable pixel, the candidate position within `r`
+/// (on a coarse grid, plus the nearest region pixel) that covers most uncovered free pixels.
+/// Each chosen position is marked covered and handed to `on_target(position, gain)`; stops early
+/// when that returns `false`. Returns the pixels gained.
+pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
+    free: &BitPlane,
+    region: &BitPlane,
+    cover: &mut BitPlaneMut,
+    r: f32,
+    mut on_target: F,
+) -> u64 {
+    let disc = Disc::centres(r);
+    let reach = disc.reach();
+    let (w, h) = (free.width(), free.height());
+    let n = words_per_row(w);
+    let mut gained = 0u64;
+    let step = (reach / 2).max(1);
+    let gain_at = |cover: &BitPlaneMut, cx: i32, cy: i32| -> u32 {
+        let mut g = 0;
+        for dy in -reach..=reach {
+            let Some(hw) = disc.half_width(dy) else { continue };
+            for dx in -hw..=hw {
+                let (x, y) = (cx + dx, cy + dy);
+                if free.get(x, y) && !cover.get(x, y) {
+                    g += 1;
+                }
+            }
+        }
+        g
+    };
+    for y in 0..h {
+        // pixels of this row found not coverable (skipped from then on)
+        let mut skip: RowBuf = [0; MAX_ROW_WORDS];
+        for wi in 0..n {
+            loop {
+                let mut pending = free.row(y)[wi] & !cover.row_mut(y)[wi] & !skip[wi];
+                if wi == n - 1 {
+                    pending &= last_word_mask(w);
+                }
+                if pending == 0 {
+                    break;
+                }
+                let bit = pending.trailing_zeros() as usize;
+                let x = (wi * 64 + bit) as i32;
+                let y = y as i32;
+                // candidates: region pixels within r of (x, y), on a coarse grid plus the nearest
+                let mut best: Option<((i32, i32), u32)> = None;
+                let mut nearest: Option<((i32, i32), i32)> = None;
+                for dy in -reach..=reach {
+                    let Some(hw) = disc.half_width(dy) else { continue };
+                    for dx in -hw..=hw {
+                        let (cx, cy) = (x + dx, y + dy);
+                        if !region.get(cx, cy) {
+                            continue;
+                        }
+                        let d2 = dx * dx + dy * dy;
+                        if nearest.is_none_or(|(_, nd)| d2 < nd) {
+                            nearest = Some(((cx, cy), d2));
+                        }
+                        if dx % step == 0 && dy % step == 0 {
+                            let g = gain_at(cover, cx, cy);
+                            if best.is_none_or(|(_, bg)| g > bg) {
+                                best = Some(((cx, cy), g));
+                            }
+                        }
+                    }
+                }
+                let Some((np, _)) = nearest else {
+                    // not coverable: no disc position reaches it
+                    skip[wi] |= 1u64 << bit;
+                    continue;
+                };
+                let (p, g) = match best {
+                    Some(b) if b.1 > 0 => b,
+                    _ => (np, gain_at(cover, np.0, np.1)),
+                };
+                let centre = Point::pixel_centre(p.0 as usize, p.1 as usize);
+                rasterize_leg(cover, centre, centre, r);
+                if !cover.get(x, y) {
+                    // the coarse candidate missed (x, y) itself: take the nearest as well
+                    let c2 = Point::pixel_centre(np.0 as usize, np.1 as usize);
+                    let g2 = gain_at(cover, np.0, np.1);
+                    rasterize_leg(cover, c2, c2, r);
+                    gained += u64::from(g2);
+                    if !on_target(c2, g2) {
+                        return gained;
+                    }
+                }
+                gained += u64::from(g);
+                if !on_target(centre, g) {
+                    return gained;
+                }
+            }
+        }
+    }
+    gained
+}
+
+/// Covered pixels of `cover` that are free (all of them coverable when `cover` was drawn by a
+/// path inside the region).
+pub fn covered_free(free: &BitPlane, cover: &BitPlane) -> u64 {
+    free.words().iter().zip(cover.words()).map(|(f, c)| u64::from((f & c).count_ones())).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::bitplane::plane_words;
+    use crate::geometry::dist_point_segment;
+    use std::vec;
+
+    #[test]
+    fn leg_raster_matches_distance() {
+        let (w, h) = (80usize, 60usize);
+        let mut words = vec![0u64; plane_words(w, h)];
+        let mut cover = BitPlaneMut::new(w, h, &mut words).unwrap();
+        let legs = [
+            (Point::new(10.3, 12.7), Point::new(70.1, 40.2)),
+            (Point::new(40.0, 5.0), Point::new(40.0, 55.0)),
+            (Point::new(5.5, 50.5), Point::new(5.5, 50.5)),
+        ];
+        for (a, b) in legs {
+            cover.clear();
+            rasterize_leg(&mut cover, a, b, 8.5);
+            for y in 0..h {
+                for x in 0..w {
+                    let d = dist_point_segment(Point::pixel_centre(x, y), a, b);
+                    if (d - 8.5).abs() > 1e-3 {
+                        assert_eq!(cover.get(x as i32, y as i32), d <= 8.5, "{x},{y} d {d}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! Bounded scanline flood fill over bit planes.
+//!
+//! The seed stack is fixed-capacity ([`FLOOD_STACK`]). When it overflows the fill does not lose
+//! pixels: it finishes what the stack holds, then sweeps the plane for fillable pixels next to
+//! marked ones (they can only belong to the component being filled) and resumes from them.
+
+use crate::bitplane::BitPlaneMut;
+
+/// Capacity of the seed stack of one fill.
+pub const FLOOD_STACK: usize = 1024;
+
+/// Fills the component of `seed` (4- or 8-connected) made of pixels where `inside` holds and the
+/// mark is unset, setting their marks. `on_span(y, x0, x1)` sees every filled run. Returns the
+/// number of pixels filled (0 if the seed is not fillable).
+pub fn flood<I, S>(inside: I, mark: &mut BitPlaneMut, seed: (i32, i32), eight: bool, mut on_span: S) -> u64
+where
+    I: Fn(i32, i32) -> bool,
+    S: FnMut(i32, i32, i32),
+{
+    let (w, h) = (mark.width() as i32, mark.height() as i32);
+    let fillable = |m: &BitPlaneMut, x: i32, y: i32| {
+        x >= 0 && y >= 0 && x < w && y < h && !m.get(x, y) && inside(x, y)
+    };
+    if !fillable(mark, seed.0, seed.1) {
+        return 0;
+    }
+    let mut stack: heapless::Vec<(i32, i32), FLOOD_STACK> = heapless::Vec::new();
+    let _ = stack.push(seed);
+    let mut area = 0u64;
+    loop {
+        let mut overflowed = false;
+        while let Some((sx, y)) = stack.pop() {
+            if !fillable(mark, sx, y) {
+                continue;
+            }
+            let mut l = sx;
+            while fillable(mark, l - 1, y) {
+                l -= 1;
+            }
+            let mut r = sx;
+            while fillable(mark, r + 1, y) {
+                r += 1;
+            }
+            for x in l..=r {
+                mark.set(x, y, true);
+            }
+            area += (r - l + 1) as u64;
+            on_span(y, l, r);
+            let (a, b) = if eight { (l - 1, r + 1) } else { (l, r) };
+            for ny in [y - 1, y + 1] {
+                let mut x = a;
+                while x <= b {
+                    if fillable(mark, x, ny) {
+                        if stack.push((x, ny)).is_err() {
+                            overflowed = true;
+                        }
+                        while x <= b && fillable(mark, x, ny) {
+                            x += 1;
+                        }
+                    } else {
+                        x += 1;
+                    }
+                }
+            }
+        }
+        if !overflowed {
+            return area;
+        }
+        // Repair sweep: fillable pixels adjacent to marks belong to this component.
+        for y in 0..h {
+            for x in 0..w {
+                if stack.is_full() {
+                    break;
+                }
+                if !fillable(mark, x, y) {
+                    continue;
+                }
+                let touches = mark.get(x - 1, y)
+                    || mark.get(x + 1, y)
+                    || mark.get(x, y - 1)
+                    || mark.get(x, y + 1)
+                    || (eight
+                        && (mark.get(x - 1, y - 1)
+                            || mark.get(x + 1, y - 1)
+                            || mark.get(x - 1, y + 1)
+                            || mark.get(x + 1, y + 1)));
+                if touches {
+                    let _ = stack.push((x, y));
+                }
+            }
+        }
+        if stack.is_empty() {
+            return area;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::bitplane::plane_words;
+    use std::vec;
+
+    #[test]
+    fn fills_spiral_even_when_stack_overflows() {
+        // A comb: many teeth force many seeds.
+        let (w, h) = (300usize, 300usize);
+        let inside = |x: i32, y: i32| y == 0 || (x % 2 == 0);
+        let mut words = vec![0u64; plane_words(w, h)];
+        let mut mark = BitPlaneMut::new(w, h, &mut words).unwrap();
+        let area = flood(inside, &mut mark, (0, 0), false, |_, _, _| {});
+        let want = (w as u64) + (w as u64 / 2) * (h as u64 - 1);
+        assert_eq!(area, want);
+        assert_eq!(mark.view().count_ones(), want);
+    }
+
+    #[test]
+    fn eight_connectivity_crosses_diagonals() {
+        let (w, h) = (10usize, 10usize);
+        let inside = |x: i32, y: i32| x == y;
+        let mut words = vec![0u64; plane_words(w, h)];
+        let mut mark = BitPlaneMut::new(w, h, &mut words).unwrap();
+        assert_eq!(flood(inside, &mut mark, (0, 0), false, |_, _, _| {}), 1);
+        mark.clear();
+        assert_eq!(flood(inside, &mut mark, (0, 0), true, |_, _, _| {}), 10);
+    }
+}

@@ -1,0 +1,252 @@
+//! Row-wise binary morphology on bit planes: dilation by a disc, one row at a time.
+//!
+//! The disc is described by a half-width per row offset `dy` (see [`Disc`]), so the same
+//! routine serves two distance conventions: the robot's clearance (distance from a pixel
+//! centre to an obstacle pixel *square*) and coverage (distance between pixel *centres*).
+//! Working a row at a time needs only two row buffers, never a per-pixel distance map.
+
+use crate::bitplane::{words_per_row, BitPlane};
+
+/// Widest map the row buffers support, in pixels.
+pub const MAX_MAP_SIDE: usize = 8192;
+/// `u64` words of one row buffer.
+pub const MAX_ROW_WORDS: usize = MAX_MAP_SIDE / 64;
+/// Largest disc radius, in pixels.
+pub const MAX_DISC_RADIUS: usize = 512;
+
+/// A row buffer.
+pub type RowBuf = [u64; MAX_ROW_WORDS];
+
+/// A digital disc: for each row offset `dy` in `-reach..=reach`, the half-width `hw` such that
+/// the pixels `x - hw ..= x + hw` of row `y + dy` lie within the disc around pixel `(x, y)`.
+#[derive(Clone, Debug)]
+pub struct Disc {
+    reach: i32,
+    half_widths: heapless::Vec<i16, { 2 * MAX_DISC_RADIUS + 1 }>,
+}
+
+impl Disc {
+    /// Pixels whose *square* comes closer than `radius` to the centre of pixel `(x, y)`:
+    /// the obstacles that forbid the robot's centre on `(x, y)`. Touching (distance exactly
+    /// `radius`) is allowed.
+    pub fn clearance(radius: f32) -> Self {
+        // gap along an axis between a pixel centre and a square `d` pixels away: max(0, |d| - 0.5)
+        Self::build(radius, |d| if d == 0 { 0.0 } else { d as f32 - 0.5 }, true)
+    }
+
+    /// Pixels whose *centre* lies within `radius` (inclusive) of the centre of pixel `(x, y)`.
+    pub fn centres(radius: f32) -> Self {
+        Self::build(radius, |d| d as f32, false)
+    }
+
+    fn build(radius: f32, gap: impl Fn(i32) -> f32, strict: bool) -> Self {
+        let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
+        let r2 = r * r;
+        let inside = |g: f32| if strict { g * g < r2 } else { g * g <= r2 + 1e-4 };
+        let mut reach = 0;
+        while reach + 1 < MAX_DISC_RADIUS as i32 && inside(gap(reach + 1)) {
+            reach += 1;
+        }
+        let mut half_widths = heapless::Vec::new();
+        for dy in -reach..=reach {
+            let gy = gap(dy.abs());
+            let mut hw: i32 = -1;
+            while hw + 1 <= reach && {
+                let gx = gap(hw + 1);
+                if strict {
+                    gx * gx + gy * gy < r2
+                } else {
+                    gx * gx + gy * gy <= r2 + 1e-4
+                }
+            } {
+                hw += 1;
+            }
+            // capacity is 2 * MAX_DISC_RADIUS + 1 and reach < MAX_DISC_RADIUS
+            let _ = half_widths.push(hw as i16);
+        }
+        Self { reach, half_widths }
+    }
+
+    /// Largest `|dy|` (and `|dx|`) the disc reaches.
+    pub fn reach(&self) -> i32 {
+        self.reach
+    }
+
+    /// Half-width of the disc at row offset `dy`, or `None` if that row is outside the disc.
+    pub fn half_width(&self, dy: i32) -> Option<i32> {
+        if dy.abs() > self.reach {
+            return None;
+        }
+        let hw = self.half_widths[(dy + self.reach) as usize];
+        (hw >= 0).then_some(hw as i32)
+    }
+}
+
+/// `dst[x] |= src[x - k]` over a row of words (bits move towards higher x). `dst` may be `src`.
+fn shl_or_inplace(t: &mut [u64], k: usize) {
+    let n = t.len();
+    let ws = k / 64;
+    let bs = k % 64;
+    for i in (0..n).rev() {
+        if i < ws {
+            break;
+        }
+        let j = i - ws;
+        let mut v = t[j] << bs;
+        if bs > 0 && j > 0 {
+            v |= t[j - 1] >> (64 - bs);
+        }
+        t[i] |= v;
+    }
+}
+
+/// `t[x] |= t[x + k]` over a row of words (bits move towards lower x), in place.
+fn shr_or_inplace(t: &mut [u64], k: usize) {
+    let n = t.len();
+    let ws = k / 64;
+    let bs = k % 64;
+    for i in 0..n {
+        let j = i + ws;
+        if j >= n {
+            break;
+        }
+        let mut v = t[j] >> bs;
+        if bs > 0 && j + 1 < n {
+            v |= t[j + 1] << (64 - bs);
+        }
+        t[i] |= v;
+    }
+}
+
+/// Spreads every set bit over `k` more positions in one direction, in place.
+fn spread(t: &mut [u64], k: usize, up: bool) {
+    let window = k + 1;
+    let mut len = 1;
+    let step = |t: &mut [u64], s: usize| {
+        if up {
+            shl_or_inplace(t, s)
+        } else {
+            shr_or_inplace(t, s)
+        }
+    };
+    while len * 2 <= window {
+        step(t, len);
+        len *= 2;
+    }
+    if len < window {
+        step(t, window - len);
+    }
+}
+
+/// ORs into `out` the dilation of `src` by the window `[x - hw, x + hw]`; `tmp` is scratch of
+/// at least the same length. Bits outside the row count as unset.
+pub fn dilate_row_or(src: &[u64], hw: usize, out: &mut [u64], tmp: &mut [u64]) {
+    let n = src.len();
+    let tmp = &mut tmp[..n];
+    for up in [true, false] {
+        tmp.copy_from_slice(src);
+        spread(tmp, hw, up);
+        for (o, t) in out[..n].iter_mut().zip(tmp.iter()) {
+            *o |= *t;
+        }
+    }
+}
+
+/// Mask of the valid bits of the last word of a row `width` pixels wide.
+pub fn last_word_mask(width: usize) -> u64 {
+    match width % 64 {
+        0 => u64::MAX,
+        r => (1u64 << r) - 1,
+    }
+}
+
+/// Sets bits `x0 ..= x1` (clipped to the row) of a row of words.
+pub fn set_run(row: &mut [u64], width: usize, x0: i32, x1: i32) {
+    let x0 = x0.max(0) as usize;
+    if x1 < 0 {
+        return;
+    }
+    let x1 = (x1 as usize).min(width.saturating_sub(1));
+    if x0 > x1 || width == 0 {
+        return;
+    }
+    let (w0, w1) = (x0 / 64, x1 / 64);
+    let lo = u64::MAX << (x0 % 64);
+    let hi = u64::MAX >> (63 - x1 % 64);
+    if w0 == w1 {
+        row[w0] |= lo & hi;
+    } else {
+        row[w0] |= lo;
+        for w in &mut row[w0 + 1..w1] {
+            *w = u64::MAX;
+        }
+        row[w1] |= hi;
+    }
+}
+
+/// Computes into `out` row `y` of the dilation of `src` by `disc` (set bits grow). `tmp` is
+/// scratch. Rows outside the plane count as empty.
+pub fn dilated_row(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64], tmp: &mut [u64]) {
+    let n = words_per_row(src.width());
+    out[..n].fill(0);
+    for dy in -disc.reach()..=disc.reach() {
+        let yy = y as i32 + dy;
+        if yy < 0 || yy as usize >= src.height() {
+            continue;
+        }
+        if let Some(hw) = disc.half_width(dy) {
+            dilate_row_or(src.row(yy as usize), hw as usize, &mut out[..n], tmp);
+        }
+    }
+    out[n - 1] &= last_word_mask(src.width());
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    #[test]
+    fn dilate_matches_brute_force() {
+        let width = 200;
+        let n = words_per_row(width);
+        let mut src = [0u64; 4];
+        for &x in &[0usize, 5, 63, 64, 130, 199] {
+            src[x / 64] |= 1 << (x % 64);
+        }
+        for hw in [0usize, 1, 3, 8, 17, 70] {
+            let mut out = [0u64; 4];
+            let mut tmp = [0u64; 4];
+            dilate_row_or(&src[..n], hw, &mut out[..n], &mut tmp);
+            for x in 0..width {
+                let want = (0..width).any(|s| {
+                    src[s / 64] >> (s % 64) & 1 == 1 && (x as i64 - s as i64).unsigned_abs() as usize <= hw
+                });
+                let got = out[x / 64] >> (x % 64) & 1 == 1;
+                assert_eq!(want, got, "hw {hw} x {x}");
+            }
+        }
+    }
+
+    #[test]
+    fn disc_half_widths() {
+        let d = Disc::centres(8.5);
+        assert_eq!(d.reach(), 8);
+        assert_eq!(d.half_width(0), Some(8));
+        assert_eq!(d.half_width(8), Some(2)); // 2^2 + 8^2 = 68 <= 72.25
+        let c = Disc::clearance(8.5);
+        // a square 9 px away is at 8.5: touching is allowed
+        assert_eq!(c.half_width(0), Some(8));
+        assert_eq!(c.reach(), 8);
+    }
+
+    #[test]
+    fn set_run_edges() {
+        let mut row = [0u64; 3];
+        set_run(&mut row, 150, 60, 130);
+        for x in 0..192 {
+            let got = row[x / 64] >> (x % 64) & 1 == 1;
+            assert_eq!(got, (60..=130).contains(&x));
+        }
+    }
+}

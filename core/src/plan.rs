@@ -1,0 +1,772 @@
+//! The ISOC algorithm (paper, Section 2.3): Step A (map, robot), Step B (main lines and main
+//! segments), Step C (visiting order and auxiliary segments), then completion and measurement.
+//!
+//! On top of the paper:
+//! - the configuration space is exact for a disc robot, and only the region holding the start is
+//!   covered (the rest is reported as unreachable);
+//! - *completion*: lanes one robot width apart leave slivers uncovered along walls that are not
+//!   parallel to the beam and in corners; the planner finds robot positions that cover them
+//!   ([`completion_targets`]) and visits them as zero-length segments in the same tour;
+//! - `auto` orients the beam by the length of the complete path rather than by `Gamma`.
+
+use core::f32::consts::PI;
+use core::fmt;
+
+use crate::beam::{beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents};
+use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use crate::coverage::{completion_targets, covered_free, measure, rasterize_path, CoverageCount};
+use crate::cspace::build_cspace;
+use crate::geometry::Point;
+use crate::order::{order_segments, OrderError, Visit};
+use crate::regions::{extract_region, find_regions, remove_specks};
+use crate::route::{RouteError, RoutePath, Router};
+use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE};
+use crate::workspace::Workspace;
+
+/// How the beam is oriented.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Approach {
+    /// Best of the candidate orientations by the length of the complete path (default).
+    Auto,
+    /// The paper's first approach: slope search over `[0, pi)`.
+    Exhaustive,
+    /// The paper's second approach: four-quadrant map composition over `[0, pi/4]`.
+    Quadrant,
+    /// The paper's third approach: the map's inertia axis.
+    Inertia,
+    /// Boustrophedon cellular decomposition (the paper's baseline).
+    Bcdc,
+}
+
+impl Approach {
+    /// The three approaches of the paper.
+    pub const PAPER: [Approach; 3] = [Approach::Exhaustive, Approach::Quadrant, Approach::Inertia];
+
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Approach::Auto => "auto",
+            Approach::Exhaustive => "exhaustive",
+            Approach::Quadrant => "quadrant",
+            Approach::Inertia => "inertia",
+            Approach::Bcdc => "bcdc",
+        }
+    }
+
+    /// Parses a command-line name.
+    pub fn from_name(s: &str) -> Option<Approach> {
+        [Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia, Approach::Bcdc]
+            .into_iter()
+            .find(|a| a.name() == s)
+    }
+}
+
+/// What to plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanParams {
+    /// Robot (disc) diameter `w`, px; also the main line spacing `b`.
+    pub robot_width_px: f32,
+    /// Orientation approach.
+    pub approach: Approach,
+    /// Start point; `None`: the top-left corner of the largest region.
+    pub start: Option<Point>,
+    /// Speck filter: 8-connected obstacle components smaller than this many pixels are treated
+    /// as free space (0 = off). At most [`crate::regions::MAX_SPECK_AREA`].
+    pub min_obstacle_area_px: u32,
+    /// Force the beam orientation, degrees (skips the search).
+    pub angle_deg: Option<f32>,
+    /// Completion adds visits until this share of the coverable pixels is covered, percent
+    /// (it picks the visits with the best gain per detour length first).
+    pub coverage_goal_pct: f32,
+}
+
+impl Default for PlanParams {
+    fn default() -> Self {
+        PlanParams {
+            robot_width_px: 17.0,
+            approach: Approach::Auto,
+            start: None,
+            min_obstacle_area_px: 0,
+            angle_deg: None,
+            coverage_goal_pct: DEFAULT_COVERAGE_GOAL_PCT,
+        }
+    }
+}
+
+/// Default of [`PlanParams::coverage_goal_pct`].
+pub const DEFAULT_COVERAGE_GOAL_PCT: f32 = 99.7;
+
+/// Kind of a leg of the path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LegKind {
+    /// Along a main segment.
+    Main,
+    /// An auxiliary segment (link between main segments, or to a completion target).
+    #[default]
+    Auxiliary,
+}
+
+/// A waypoint; `leg` is the kind of the leg that ends here (waypoint 0 is the start).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Waypoint {
+    /// Position, px.
+    pub p: Point,
+    /// Kind of the leg arriving here.
+    pub leg: LegKind,
+}
+
+/// Figures of a plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlanStats {
+    /// Path length, px.
+    pub length_px: f32,
+    /// Length along main segments, px.
+    pub main_length_px: f32,
+    /// Length of auxiliary segments, px.
+    pub aux_length_px: f32,
+    /// Covered share of the coverable pixels, percent.
+    pub coverage_pct: f32,
+    /// Covered coverable pixels.
+    pub covered_px: u32,
+    /// Coverable pixels (free pixels within w/2 of the covered region's c-space).
+    pub coverable_px: u32,
+    /// Free pixels of the map (after the speck filter).
+    pub free_px: u32,
+    /// Free pixels no robot position in the covered region can reach.
+    pub unreachable_px: u32,
+    /// Number of c-space regions.
+    pub regions: u32,
+    /// Heading changes along the path.
+    pub turns: u32,
+    /// Summed absolute heading change, radians.
+    pub turning_rad: f32,
+    /// Number of main segments.
+    pub main_segments: u32,
+    /// Completion targets visited.
+    pub extra_targets: u32,
+    /// Segments or targets the router could not reach (left out of the path).
+    pub skipped: u32,
+    /// Obstacle specks removed by the filter.
+    pub specks_removed: u32,
+}
+
+/// Result of [`plan`]: the path is `out[..waypoints]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanSummary {
+    /// Approach used.
+    pub approach: Approach,
+    /// Beam orientation, radians in `[0, pi)` (image frame, from +x towards +y).
+    pub angle_rad: f32,
+    /// Start point.
+    pub start: Point,
+    /// Number of waypoints written.
+    pub waypoints: usize,
+    /// Figures.
+    pub stats: PlanStats,
+}
+
+/// Why planning failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlanError {
+    /// Robot width not a positive finite number.
+    InvalidRobotWidth,
+    /// Robot wider than the map.
+    RobotWiderThanMap,
+    /// The map has no pixel, or no free pixel.
+    EmptyMap,
+    /// The map is larger than the workspace.
+    MapTooLarge {
+        /// Map width.
+        width: usize,
+        /// Map height.
+        height: usize,
+        /// Largest width supported.
+        max_width: usize,
+        /// Largest height supported.
+        max_height: usize,
+    },
+    /// The workspace slices are shorter than the layout.
+    WorkspaceTooSmall,
+    /// The robot fits nowhere on the map.
+    NoRoomForRobot,
+    /// The start is outside the map.
+    StartOutsideMap,
+    /// The start is on an obstacle pixel.
+    StartInObstacle,
+    /// The start is free, but the robot does not fit there.
+    StartTooCloseToObstacle,
+    /// A fixed-capacity buffer is full.
+    CapacityExceeded(&'static str),
+    /// The output slice cannot hold the path.
+    OutputFull {
+        /// Its capacity.
+        capacity: usize,
+    },
+    /// The visiting order failed.
+    Order(OrderError),
+    /// The router failed.
+    Route(RouteError),
+    /// The BCDC baseline failed.
+    Bcdc(crate::bcdc::BcdcError),
+}
+
+impl fmt::Display for PlanError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanError::InvalidRobotWidth => write!(f, "robot width must be a positive number of pixels"),
+            PlanError::RobotWiderThanMap => write!(f, "the robot is wider than the map"),
+            PlanError::EmptyMap => write!(f, "the map has no free space"),
+            PlanError::MapTooLarge { width, height, max_width, max_height } => write!(
+                f,
+                "map of {width} x {height} px is larger than the workspace ({max_width} x {max_height} px supported)"
+            ),
+            PlanError::WorkspaceTooSmall => write!(f, "workspace buffers are smaller than their layout"),
+            PlanError::NoRoomForRobot => write!(f, "the robot fits nowhere on the map (no free area wide enough)"),
+            PlanError::StartOutsideMap => write!(f, "the start is outside the map"),
+            PlanError::StartInObstacle => write!(f, "the start is inside an obstacle"),
+            PlanError::StartTooCloseToObstacle => {
+                write!(f, "the start is too close to an obstacle: the robot does not fit there")
+            }
+            PlanError::CapacityExceeded(what) => write!(f, "capacity exceeded: {what}"),
+            PlanError::OutputFull { capacity } => write!(f, "the path needs more than {capacity} waypoints"),
+            PlanError::Order(e) => write!(f, "visiting order: {e}"),
+            PlanError::Route(e) => write!(f, "routing: {e}"),
+            PlanError::Bcdc(e) => write!(f, "bcdc: {e}"),
+        }
+    }
+}
+
+impl From<OrderError> for PlanError {
+    fn from(e: OrderError) -> Self {
+        PlanError::Order(e)
+    }
+}
+
+impl From<RouteError> for PlanError {
+    fn from(e: RouteError) -> Self {
+        PlanError::Route(e)
+    }
+}
+
+/// debug
+pub static DEBUG_ROUNDS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+/// Cost of a link the router cannot make: large, so the order avoids it, finite.
+const UNREACHABLE_COST: f32 = 1.0e7;
+/// Heading changes below this (radians) are not turns.
+const TURN_EPS: f32 = 0.5 * PI / 180.0;
+/// `auto`: orientations scanned by the proxy.
+const AUTO_SCAN_STEPS: u32 = 180;
+/// `auto`: candidate orientations planned in full.
+const AUTO_CANDIDATES: usize = 2;
+/// `auto`: weight of a segment in the proxy, in line spacings (one link per segment).
+const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
+
+/// Everything one path construction needs.
+struct Ctx<'a, 'w> {
+    free: BitPlane<'a>,
+    region: BitPlane<'a>,
+    cover: BitPlaneMut<'a>,
+    router: Router<'a>,
+    ext: RowExtents<'a>,
+    segs: &'w mut [MainSegment],
+    visits: &'w mut [Visit],
+    order_scratch: &'w mut [u32],
+    r: f32,
+    b: f32,
+    start: Point,
+    goal_pct: f32,
+    coverable: u64,
+}
+
+/// A built path's figures (the waypoints are in `out`).
+#[derive(Clone, Copy, Debug, Default)]
+struct Built {
+    waypoints: usize,
+    length: f32,
+    main_segments: u32,
+    targets: u32,
+    skipped: u32,
+}
+
+/// Plans a coverage path over `map` (bit = 1: free pixel), writing the waypoints into `out`.
+pub fn plan(
+    map: &BitPlane,
+    params: &PlanParams,
+    ws: &mut Workspace,
+    out: &mut [Waypoint],
+) -> Result<PlanSummary, PlanError> {
+    let (w, h) = (map.width(), map.height());
+    let rw = params.robot_width_px;
+    if !rw.is_finite() || rw <= 0.0 {
+        return Err(PlanError::InvalidRobotWidth);
+    }
+    if w == 0 || h == 0 {
+        return Err(PlanError::EmptyMap);
+    }
+    let lay = ws.layout;
+    if w > lay.width || h > lay.height {
+        return Err(PlanError::MapTooLarge { width: w, height: h, max_width: lay.width, max_height: lay.height });
+    }
+    if rw > w as f32 || rw > h as f32 {
+        return Err(PlanError::RobotWiderThanMap);
+    }
+    let pw = plane_words(w, h);
+    let (free_w, rest) = ws.words.split_at_mut(lay.plane_words);
+    let (region_w, rest) = rest.split_at_mut(lay.plane_words);
+    let (cover_w, route_w) = rest.split_at_mut(lay.plane_words);
+    let (free_w, region_w, cover_w) = (&mut free_w[..pw], &mut region_w[..pw], &mut cover_w[..pw]);
+
+    // Step A: the map (with the speck filter) and the configuration space.
+    free_w.copy_from_slice(&map.words()[..pw]);
+    let mut free_m = BitPlaneMut::new(w, h, free_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    free_m.mask_padding();
+    let mut region_m = BitPlaneMut::new(w, h, region_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let specks = remove_specks(&mut free_m, params.min_obstacle_area_px, &mut region_m);
+    let free = free_m.view().words();
+    let free = BitPlane::new(w, h, free).ok_or(PlanError::WorkspaceTooSmall)?;
+    let free_px = free.count_ones();
+    if free_px == 0 {
+        return Err(PlanError::EmptyMap);
+    }
+    let mut cover_m = BitPlaneMut::new(w, h, cover_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    if build_cspace(&free, rw, &mut cover_m) == 0 {
+        return Err(PlanError::NoRoomForRobot);
+    }
+    let regions = find_regions(&cover_m.view(), &mut region_m);
+    let seed = match params.start {
+        Some(p) => {
+            if !(p.x.is_finite() && p.y.is_finite()) || p.x < 0.0 || p.y < 0.0 || p.x >= w as f32 || p.y >= h as f32 {
+                return Err(PlanError::StartOutsideMap);
+            }
+            let (x, y) = p.pixel();
+            if !free.get(x, y) {
+                return Err(PlanError::StartInObstacle);
+            }
+            if !cover_m.get(x, y) {
+                return Err(PlanError::StartTooCloseToObstacle);
+            }
+            (x, y)
+        }
+        None => regions.largest.first().map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
+    };
+    let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
+    extract_region(&cover_m.view(), seed, &mut region_m);
+    let region = BitPlane::new(w, h, region_m.view().words()).ok_or(PlanError::WorkspaceTooSmall)?;
+    // region_m's borrow ends here: `region` is a shared view of the same words
+    let region_words: &[u64] = region.words();
+    let region = BitPlane::new(w, h, region_words).ok_or(PlanError::WorkspaceTooSmall)?;
+
+    let (ext_buf, order_scratch) = ws.ints.split_at_mut(lay.height);
+    let ext = RowExtents::compute(&region, ext_buf);
+    let router = Router::new(w, h, route_w)?;
+    let mut ctx = Ctx {
+        free,
+        region,
+        cover: cover_m,
+        router,
+        ext,
+        segs: &mut ws.segments[..lay.segments],
+        visits: &mut ws.visits[..lay.segments],
+        order_scratch,
+        r: rw * 0.5,
+        b: rw,
+        start,
+        goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
+        coverable: 0,
+    };
+    ctx.coverable = measure(&ctx.free, &ctx.region, &ctx.cover.view(), ctx.r).coverable;
+
+    // Step B: orientation.
+    let angle = match (params.angle_deg, params.approach) {
+        (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
+        (None, Approach::Exhaustive) => exhaustive_search(&ctx.region, &ctx.ext, ctx.b).0,
+        (None, Approach::Quadrant) => quadrant_search(&ctx.region, ctx.b).0,
+        (None, Approach::Inertia) => inertia_axis(&ctx.region),
+        (None, Approach::Auto) => auto_angle(&mut ctx, out)?,
+        (None, Approach::Bcdc) => bcdc_angle(&mut ctx, out)?,
+    };
+
+    // Steps B (segments) and C (order, auxiliary segments), completion.
+    let built = if params.approach == Approach::Bcdc {
+        build_bcdc_path(&mut ctx, angle, out)?
+    } else {
+        build_path(&mut ctx, angle, out)?
+    };
+    let path = &out[..built.waypoints];
+    ctx.cover.clear();
+    rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
+    let cov: CoverageCount = measure(&ctx.free, &ctx.region, &ctx.cover.view(), ctx.r);
+    let mut stats = path_stats(path);
+    stats.coverage_pct = cov.percent();
+    stats.covered_px = cov.covered as u32;
+    stats.coverable_px = cov.coverable as u32;
+    stats.free_px = free_px as u32;
+    stats.unreachable_px = (free_px - cov.coverable.min(free_px)) as u32;
+    stats.regions = regions.count;
+    stats.main_segments = built.main_segments;
+    stats.extra_targets = built.targets;
+    stats.skipped = built.skipped;
+    stats.specks_removed = specks;
+    Ok(PlanSummary { approach: params.approach, angle_rad: angle, start, waypoints: built.waypoints, stats })
+}
+
+/// Lengths and turns of a path.
+fn path_stats(path: &[Waypoint]) -> PlanStats {
+    let mut s = PlanStats::default();
+    let mut heading: Option<f32> = None;
+    for pair in path.windows(2) {
+        let (a, b) = (pair[0].p, pair[1].p);
+        let d = a.dist(b);
+        if d < 1e-4 {
+            continue;
+        }
+        s.length_px += d;
+        match pair[1].leg {
+            LegKind::Main => s.main_length_px += d,
+            LegKind::Auxiliary => s.aux_length_px += d,
+        }
+        let hd = libm::atan2f(b.y - a.y, b.x - a.x);
+        if let Some(prev) = heading {
+            let mut dh = hd - prev;
+            while dh > PI {
+                dh -= 2.0 * PI;
+            }
+            while dh < -PI {
+                dh += 2.0 * PI;
+            }
+            if libm::fabsf(dh) > TURN_EPS {
+                s.turns += 1;
+                s.turning_rad += libm::fabsf(dh);
+            }
+        }
+        heading = Some(hd);
+    }
+    s
+}
+
+/// `auto`: scan orientations by a cheap proxy (`Gamma` plus a link per segment), plan the best
+/// few and the inertia axis in full, refine around the winner; returns the best angle.
+fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
+    let mut cands: heapless::Vec<(f32, f32), 16> = heapless::Vec::new();
+    let mut proxy = [0f32; AUTO_SCAN_STEPS as usize];
+    for (i, p) in proxy.iter_mut().enumerate() {
+        let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
+        let beam = Beam::new(&ctx.ext, a, lane_spacing(ctx.b));
+        let c = beam_cost(&ctx.region, &ctx.ext, &beam, 1.0);
+        *p = c.gamma + AUTO_SEGMENT_WEIGHT * c.segments as f32 * beam.spacing;
+    }
+    // local minima of the circular proxy, best first
+    let n = proxy.len();
+    for i in 0..n {
+        let (l, r) = (proxy[(i + n - 1) % n], proxy[(i + 1) % n]);
+        if proxy[i] <= l && proxy[i] <= r {
+            let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
+            if cands.push((proxy[i], a)).is_err() {
+                // keep the best 16
+                cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+                cands.pop();
+                let _ = cands.push((proxy[i], a));
+            }
+        }
+    }
+    cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    cands.truncate(AUTO_CANDIDATES);
+    let _ = cands.push((0.0, inertia_axis(&ctx.region)));
+    let mut best = (f32::MAX, 0.0f32);
+    for &(_, a) in cands.iter() {
+        let built = build_path(ctx, a, out)?;
+        let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+        if score < best.0 {
+            best = (score, a);
+        }
+    }
+    // refine: hill-climb with shrinking steps
+    let mut step = PI / AUTO_SCAN_STEPS as f32;
+    for _ in 0..2 {
+        for a in [best.1 - step, best.1 + step] {
+            let a = crate::beam::normalize_angle(a);
+            let built = build_path(ctx, a, out)?;
+            let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+            if score < best.0 {
+                best = (score, a);
+            }
+        }
+        step *= 0.5;
+    }
+    Ok(best.1)
+}
+
+/// Builds the path for one orientation: main segments, order, routes, completion, re-order,
+/// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
+fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
+    let beam = Beam::new(&ctx.ext, angle, lane_spacing(ctx.b));
+    let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs)
+        .map_err(|_| PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)"))?;
+    let built = order_and_emit(ctx, n_main, out)?;
+    let n = add_completion_targets(ctx, n_main, &out[..built.waypoints])?;
+    let mut built = if n > n_main { order_and_emit(ctx, n, out)? } else { built };
+    // The re-order changed the links, and with them what they covered: a last round adds what
+    // is still missing as out-and-back spurs, which keep every leg already there.
+    let n2 = add_completion_targets(ctx, n, &out[..built.waypoints])?;
+    DEBUG_ROUNDS.store(((n - n_main) as u32) << 16 | (n2 - n) as u32, core::sync::atomic::Ordering::Relaxed);
+    for t in n..n2 {
+        let target = ctx.segs[t].a;
+        match add_spur(ctx, out, built.waypoints, target)? {
+            Some((len, extra)) => {
+                built.waypoints = len;
+                built.length += extra;
+            }
+            None => built.skipped += 1,
+        }
+    }
+    built.main_segments = n_main as u32;
+    built.targets = (n2 - n_main) as u32;
+    Ok(built)
+}
+
+/// Lane spacing for robot width `w`: a quarter pixel under `w`, so the pixel centres midway
+/// between two lanes are within `w / 2` of one of them despite rounding.
+fn lane_spacing(w: f32) -> f32 {
+    (w - 0.25).max(w * 0.5)
+}
+
+/// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`.
+/// Returns the new length and the added distance, or `None` if the router cannot reach it.
+fn add_spur(ctx: &mut Ctx, out: &mut [Waypoint], len: usize, target: Point) -> Result<Option<(usize, f32)>, PlanError> {
+    if len == 0 {
+        return Ok(None);
+    }
+    let best = nearest_on_path(&out[..len], target);
+    let (_, i, p) = best;
+    let mut route = RoutePath::new();
+    let dist = match ctx.router.route(&ctx.region, p, target, &mut route) {
+        Ok(d) => d,
+        Err(_) => return Ok(None),
+    };
+    // new points: p, route[1..], reversed route[..len-1] (back to p)
+    let k = route.len();
+    let leg = if i < len { out[i].leg } else { LegKind::Auxiliary };
+    let add = 1 + (k - 1) + (k - 1);
+    if len + add > out.len() {
+        return Err(PlanError::OutputFull { capacity: out.len() });
+    }
+    out.copy_within(i..len, i + add);
+    let mut j = i;
+    out[j] = Waypoint { p, leg };
+    j += 1;
+    for &q in route.iter().skip(1) {
+        out[j] = Waypoint { p: q, leg: LegKind::Auxiliary };
+        j += 1;
+    }
+    for &q in route.iter().rev().skip(1) {
+        out[j] = Waypoint { p: q, leg: LegKind::Auxiliary };
+        j += 1;
+    }
+    Ok(Some((len + add, 2.0 * dist)))
+}
+
+/// The BCDC baseline for one sweep direction: cells, cell order and lanes from
+/// [`crate::bcdc`], routed and completed like ISOC (targets inserted into the fixed order).
+fn build_bcdc_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
+    let n_main = {
+        let router = &mut ctx.router;
+        let region = &ctx.region;
+        let mut cost = |p: Point, q: Point| router.distance(region, p, q).unwrap_or(UNREACHABLE_COST);
+        crate::bcdc::bcdc_order(&ctx.region, &ctx.ext, ctx.b, angle, ctx.start, ctx.segs, ctx.visits, ctx.order_scratch, &mut cost)
+            .map_err(PlanError::Bcdc)?
+            .segments
+    };
+    let built = emit(ctx, n_main, out)?;
+    let n = add_completion_targets(ctx, n_main, &out[..built.waypoints])?;
+    let mut built = if n > n_main {
+        insert_targets(ctx, n_main, n);
+        emit(ctx, n, out)?
+    } else {
+        built
+    };
+    built.main_segments = n_main as u32;
+    built.targets = (n - n_main) as u32;
+    Ok(built)
+}
+
+/// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis).
+fn bcdc_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
+    let mut best = (f32::MAX, PI / 2.0);
+    for a in [PI / 2.0, 0.0] {
+        let built = build_bcdc_path(ctx, a, out)?;
+        let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+        if score < best.0 {
+            best = (score, a);
+        }
+    }
+    Ok(best.1)
+}
+
+/// Completion: rasterises `path`, finds positions that cover what it leaves, and keeps the
+/// ones with the best gain per detour length until the coverage goal is met; appends them to
+/// `ctx.segs` after the first `n` as zero-length targets and returns the new count.
+fn add_completion_targets(ctx: &mut Ctx, n: usize, path: &[Waypoint]) -> Result<usize, PlanError> {
+    ctx.cover.clear();
+    rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
+    let covered = covered_free(&ctx.free, &ctx.cover.view());
+    let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
+    let missing = ctx.coverable.saturating_sub(covered);
+    if missing <= allowed {
+        return Ok(n);
+    }
+    let need = missing - allowed;
+    // candidates into segs[n..], their gains into the order scratch (free at this point)
+    let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 2);
+    let mut m = 0usize;
+    {
+        let segs = &mut ctx.segs[n..n + cap];
+        let (gains, costs) = ctx.order_scratch.split_at_mut(cap);
+        completion_targets(&ctx.free, &ctx.region, &mut ctx.cover, ctx.r, |p, g| {
+            if m >= cap {
+                return false;
+            }
+            segs[m] = MainSegment { a: p, b: p, line: TARGET_LINE };
+            gains[m] = g;
+            // detour estimate: out and back from the nearest point of the path
+            let d = nearest_on_path(path, p).0;
+            costs[m] = (2.0 * d + 1.0).to_bits();
+            m += 1;
+            true
+        });
+    }
+    // best gain per length first, until the goal is met
+    let mut got = 0u64;
+    let mut kept = 0usize;
+    while got < need && kept < m {
+        let (gains, costs) = ctx.order_scratch.split_at_mut(cap);
+        let mut best = (f32::MIN, kept);
+        for i in kept..m {
+            let ratio = gains[i] as f32 / f32::from_bits(costs[i]);
+            if ratio > best.0 {
+                best = (ratio, i);
+            }
+        }
+        let i = best.1;
+        got += u64::from(gains[i]);
+        gains.swap(kept, i);
+        costs.swap(kept, i);
+        ctx.segs.swap(n + kept, n + i);
+        kept += 1;
+    }
+    Ok(n + kept)
+}
+
+/// Distance from `p` to the nearest point of the polyline, and that point's leg index (the
+/// leg ending at waypoint `i`) and position.
+fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point) {
+    let mut best = (f32::MAX, 0usize, path.first().map_or(p, |w| w.p));
+    if path.len() == 1 {
+        return (path[0].p.dist(p), 1, path[0].p);
+    }
+    for i in 1..path.len() {
+        let (a, b) = (path[i - 1].p, path[i].p);
+        let ab = b.sub(a);
+        let l2 = ab.dot(ab);
+        let t = if l2 > 0.0 { (p.sub(a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let q = a.add(ab.scale(t));
+        let d = q.dist2(p);
+        if d < best.0 {
+            best = (d, i, q);
+        }
+    }
+    (libm::sqrtf(best.0), best.1, best.2)
+}
+
+/// Orders `ctx.segs[..n]` (the TSP-like order of Step C) and writes the path.
+fn order_and_emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built, PlanError> {
+    {
+        let segs = &ctx.segs[..n];
+        let visits = &mut ctx.visits[..n];
+        let router = &mut ctx.router;
+        let region = &ctx.region;
+        let mut cost = |p: Point, q: Point| router.distance(region, p, q).unwrap_or(UNREACHABLE_COST);
+        order_segments(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+    }
+    emit(ctx, n, out)
+}
+
+/// Inserts the visits `ctx.visits[n_old..n]` (fresh completion targets, `segment == index`)
+/// into the fixed order `ctx.visits[..n_old]` at their cheapest positions (Euclidean estimate).
+/// Used where the order is not ours to change (BCDC's cell order).
+fn insert_targets(ctx: &mut Ctx, n_old: usize, n: usize) {
+    let segs = &ctx.segs[..n];
+    let visits = &mut ctx.visits[..n];
+    let ends = |v: Visit| {
+        let s = segs[v.segment as usize];
+        if v.reversed {
+            (s.b, s.a)
+        } else {
+            (s.a, s.b)
+        }
+    };
+    for t in n_old..n {
+        let tp = segs[t].a;
+        // position i: insert before visits[i] (i == len: append)
+        let len = t;
+        let mut best = (f32::MAX, len);
+        let mut prev_exit = ctx.start;
+        for i in 0..=len {
+            let next_entry = if i < len { Some(ends(visits[i]).0) } else { None };
+            let add = prev_exit.dist(tp) + next_entry.map_or(0.0, |q| tp.dist(q) - prev_exit.dist(q));
+            if add < best.0 {
+                best = (add, i);
+            }
+            if i < len {
+                prev_exit = ends(visits[i]).1;
+            }
+        }
+        let pos = best.1;
+        visits.copy_within(pos..len, pos + 1);
+        visits[pos] = Visit { segment: t as u32, reversed: false };
+    }
+}
+
+/// Writes the path of the order `ctx.visits[..n]`: start, then for each visit the auxiliary
+/// route to its entry and the main segment to its exit.
+fn emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built, PlanError> {
+    let segs = &ctx.segs[..n];
+    let visits = &ctx.visits[..n];
+    let mut len = 0usize;
+    let cap = out.len();
+    let mut push = |out: &mut [Waypoint], p: Point, leg: LegKind| -> Result<(), PlanError> {
+        if len > 0 && out[len - 1].p == p {
+            return Ok(());
+        }
+        if len >= cap {
+            return Err(PlanError::OutputFull { capacity: cap });
+        }
+        out[len] = Waypoint { p, leg };
+        len += 1;
+        Ok(())
+    };
+    push(out, ctx.start, LegKind::Auxiliary)?;
+    let mut cur = ctx.start;
+    let mut length = 0.0f32;
+    let mut skipped = 0u32;
+    let mut route = RoutePath::new();
+    for v in visits.iter() {
+        let s = segs[v.segment as usize];
+        let (entry, exit) = if v.reversed { (s.b, s.a) } else { (s.a, s.b) };
+        route.clear();
+        match ctx.router.route(&ctx.region, cur, entry, &mut route) {
+            Ok(l) => length += l,
+            Err(_) => {
+                skipped += 1;
+                continue;
+            }
+        }
+        for &p in route.iter().skip(1) {
+            push(out, p, LegKind::Auxiliary)?;
+        }
+        push(out, entry, LegKind::Auxiliary)?;
+        push(out, exit, LegKind::Main)?;
+        length += entry.dist(exit);
+        cur = exit;
+    }
+    Ok(Built { waypoints: len, length, main_segments: 0, targets: 0, skipped })
+}

@@ -1,0 +1,128 @@
+//! The planner's memory: everything it needs, carved from slices the caller provides once.
+//!
+//! A host allocates the slices (e.g. `vec![0; layout.words]`); a controller declares them as
+//! `static`s sized by [`WorkspaceLayout::for_map`] (a `const fn`). The planner never allocates.
+//!
+//! | part | size |
+//! |---|---|
+//! | three bit planes: free space, c-space region, covered area | `3 * ceil(w/64) * h` words |
+//! | router scratch (coarse grid + heap) | [`route_scratch_words`] |
+//! | main segments and completion targets | [`WorkspaceLayout::segments`] |
+//! | visiting order | one [`Visit`] per segment |
+//! | row extents + order scratch | `h + order_scratch_words(segments)` `u32`s |
+
+use crate::bitplane::plane_words;
+use crate::morph::MAX_MAP_SIDE;
+use crate::order::{order_scratch_words, Visit};
+use crate::plan::{PlanError, Waypoint};
+use crate::route::route_scratch_words;
+use crate::segments::MainSegment;
+
+/// Bit planes kept per map.
+pub const PLANES: usize = 3;
+/// Main segments budgeted per main line (each obstacle a line crosses adds one).
+pub const SEGMENTS_PER_LINE: usize = 10;
+/// Segments budgeted on top (short lines, noise).
+pub const SEGMENTS_EXTRA: usize = 64;
+/// Waypoints budgeted per segment (its two ends plus the route to it).
+pub const WAYPOINTS_PER_SEGMENT: usize = 6;
+
+/// Sizes of every buffer of a [`Workspace`] for maps up to `width` x `height`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WorkspaceLayout {
+    /// Largest map width, px.
+    pub width: usize,
+    /// Largest map height, px.
+    pub height: usize,
+    /// `u64` words of one bit plane.
+    pub plane_words: usize,
+    /// `u64` words of the router scratch.
+    pub route_words: usize,
+    /// Total `u64` words (`PLANES` planes + router).
+    pub words: usize,
+    /// Capacity for main segments plus completion targets (and visits).
+    pub segments: usize,
+    /// `u32` words: row extents plus the order scratch.
+    pub ints: usize,
+    /// Waypoints the output slice should hold.
+    pub max_waypoints: usize,
+}
+
+impl WorkspaceLayout {
+    /// The layout for maps up to `width` x `height` and a robot at least `robot_width_px` wide.
+    pub const fn for_map(width: usize, height: usize, robot_width_px: f32) -> WorkspaceLayout {
+        let pw = plane_words(width, height);
+        let rw = route_scratch_words(width, height);
+        let b = if robot_width_px >= 1.0 { robot_width_px } else { 1.0 };
+        // lines of the beam: at most the diagonal over the spacing, plus the two extremes
+        let diag = width + height; // >= the diagonal, exact enough for a budget
+        let lines = (diag as f32 / b) as usize + 2;
+        let main = lines * SEGMENTS_PER_LINE + SEGMENTS_EXTRA;
+        let segments = 2 * main; // as many completion targets as main segments
+        WorkspaceLayout {
+            width,
+            height,
+            plane_words: pw,
+            route_words: rw,
+            words: PLANES * pw + rw,
+            segments,
+            ints: height + order_scratch_words(segments),
+            max_waypoints: segments * WAYPOINTS_PER_SEGMENT,
+        }
+    }
+
+    /// Bytes of the workspace (all buffers but the output waypoints).
+    pub const fn bytes(&self) -> usize {
+        self.words * 8
+            + self.segments * (core::mem::size_of::<MainSegment>() + core::mem::size_of::<Visit>())
+            + self.ints * 4
+    }
+
+    /// Bytes of an output slice of [`Self::max_waypoints`] waypoints.
+    pub const fn waypoint_bytes(&self) -> usize {
+        self.max_waypoints * core::mem::size_of::<Waypoint>()
+    }
+}
+
+/// The planner's working memory, borrowed from the caller.
+#[derive(Debug)]
+pub struct Workspace<'a> {
+    pub(crate) layout: WorkspaceLayout,
+    pub(crate) words: &'a mut [u64],
+    pub(crate) segments: &'a mut [MainSegment],
+    pub(crate) visits: &'a mut [Visit],
+    pub(crate) ints: &'a mut [u32],
+}
+
+impl<'a> Workspace<'a> {
+    /// A workspace over caller slices at least as long as `layout` says.
+    pub fn new(
+        layout: &WorkspaceLayout,
+        words: &'a mut [u64],
+        segments: &'a mut [MainSegment],
+        visits: &'a mut [Visit],
+        ints: &'a mut [u32],
+    ) -> Result<Self, PlanError> {
+        if layout.width > MAX_MAP_SIDE || layout.height > MAX_MAP_SIDE {
+            return Err(PlanError::MapTooLarge {
+                width: layout.width,
+                height: layout.height,
+                max_width: MAX_MAP_SIDE,
+                max_height: MAX_MAP_SIDE,
+            });
+        }
+        if words.len() < layout.words
+            || segments.len() < layout.segments
+            || visits.len() < layout.segments
+            || ints.len() < layout.ints
+        {
+            return Err(PlanError::WorkspaceTooSmall);
+        }
+        Ok(Workspace { layout: *layout, words, segments, visits, ints })
+    }
+
+    /// The layout this workspace was built for.
+    pub fn layout(&self) -> &WorkspaceLayout {
+        &self.layout
+    }
+}

@@ -1,0 +1,118 @@
+//! Plans every map shipped in `maps/` and checks the core's promises on each.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use isoc_core::bitplane::{plane_words, BitPlaneMut};
+use isoc_core::order::Visit;
+use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
+use isoc_core::segments::MainSegment;
+use isoc_core::workspace::{Workspace, WorkspaceLayout};
+
+fn maps_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps")
+}
+
+/// Loads a PNG into free bits (white = free, threshold 128).
+fn load(path: &std::path::Path) -> (usize, usize, Vec<u64>) {
+    let img = image::open(path).expect("map").to_luma8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let mut words = vec![0u64; plane_words(w, h)];
+    let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+    for (x, y, px) in img.enumerate_pixels() {
+        p.set(x as i32, y as i32, px.0[0] >= 128);
+    }
+    (w, h, words)
+}
+
+/// Minimum distance from a point to any obstacle pixel square or the border (brute force over a window).
+fn clearance(words: &[u64], w: usize, h: usize, x: f32, y: f32, reach: i32) -> f32 {
+    let plane = isoc_core::bitplane::BitPlane::new(w, h, words).unwrap();
+    let mut best = x.min(y).min(w as f32 - x).min(h as f32 - y);
+    let (cx, cy) = (x.floor() as i32, y.floor() as i32);
+    for oy in cy - reach..=cy + reach {
+        for ox in cx - reach..=cx + reach {
+            if ox < 0 || oy < 0 || ox >= w as i32 || oy >= h as i32 || plane.get(ox, oy) {
+                continue;
+            }
+            let gx = ((x - (ox as f32 + 0.5)).abs() - 0.5).max(0.0);
+            let gy = ((y - (oy as f32 + 0.5)).abs() - 0.5).max(0.0);
+            best = best.min((gx * gx + gy * gy).sqrt());
+        }
+    }
+    best
+}
+
+fn run(approach: Approach) {
+    let mut entries: Vec<_> = std::fs::read_dir(maps_dir()).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.retain(|p| p.extension().is_some_and(|e| e == "png"));
+    entries.sort();
+    assert!(entries.len() >= 10);
+    for path in entries {
+        let (w, h, words) = load(&path);
+        let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+        let layout = WorkspaceLayout::for_map(w, h, 17.0);
+        let mut ww = vec![0u64; layout.words];
+        let mut segs = vec![MainSegment::default(); layout.segments];
+        let mut visits = vec![Visit::default(); layout.segments];
+        let mut ints = vec![0u32; layout.ints];
+        let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+        let mut out = vec![Waypoint::default(); layout.max_waypoints];
+        let params = PlanParams { approach, coverage_goal_pct: std::env::var("GOAL").map(|v| v.parse().unwrap()).unwrap_or(99.7), ..PlanParams::default() };
+        let t = Instant::now();
+        let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let d = isoc_core::plan::DEBUG_ROUNDS.load(std::sync::atomic::Ordering::Relaxed);
+        println!("rounds {} {}", d >> 16, d & 0xffff);
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let path = &out[..s.waypoints];
+        if let Ok(dir) = std::env::var("DUMP") {
+            let mut txt = String::new();
+            for wp in path {
+                txt += &format!("{} {} {}\n", wp.p.x, wp.p.y, if wp.leg == isoc_core::plan::LegKind::Main { "m" } else { "a" });
+            }
+            std::fs::write(format!("{dir}/{}-{}.txt", name, approach.name()), txt).unwrap();
+        }
+        // collisions: sample every 0.25 px
+        let mut worst = f32::MAX;
+        for pair in path.windows(2) {
+            let (a, b) = (pair[0].p, pair[1].p);
+            let n = (a.dist(b) * 4.0) as usize + 1;
+            for i in 0..=n {
+                let p = a.lerp(b, i as f32 / n as f32);
+                worst = worst.min(clearance(&words, w, h, p.x, p.y, 10));
+            }
+        }
+        let ideal = (s.stats.coverable_px as f32 - std::f32::consts::PI * 8.5 * 8.5) / 17.0;
+        println!(
+            "{:<22} {:<10} angle {:6.1} len {:8.0} eff {:.3} cov {:6.2}% segs {:4} tgts {:4} skip {} turns {:4} clear {:.2} unreach {} {:.1} ms",
+            name,
+            approach.name(),
+            s.angle_rad.to_degrees(),
+            s.stats.length_px,
+            ideal / s.stats.length_px,
+            s.stats.coverage_pct,
+            s.stats.main_segments,
+            s.stats.extra_targets,
+            s.stats.skipped,
+            s.stats.turns,
+            worst,
+            s.stats.unreachable_px,
+            ms
+        );
+        assert!(worst >= 8.5 - 1.0, "collision: clearance {worst}");
+        assert!(s.stats.coverage_pct >= 99.5, "coverage {}", s.stats.coverage_pct);
+    }
+}
+
+#[test]
+fn auto_covers_every_map() {
+    run(Approach::Auto);
+}
+
+#[test]
+fn paper_approaches_cover_every_map() {
+    for a in Approach::PAPER {
+        run(a);
+    }
+}
