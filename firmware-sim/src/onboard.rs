@@ -32,6 +32,9 @@ pub struct OnBoardMemory<'a> {
     pub mission_moves: &'a mut [WireMove],
     /// Moves of a mission planned on board.
     pub plan_moves: &'a mut [WireMove],
+    /// The planner's memory; `None`: map transfers are received but not planned.
+    #[cfg(feature = "planner")]
+    pub planner: Option<planner::PlannerMemory<'a>>,
 }
 
 /// What the on-board executor did (reported to the [`crate::Probe`]).
@@ -109,6 +112,8 @@ pub(crate) struct OnBoard<'a> {
     plan_moves: &'a mut [WireMove],
     plan_len: usize,
     pub(crate) exec: Option<Execution>,
+    #[cfg(feature = "planner")]
+    planner: Option<planner::PlannerMemory<'a>>,
 }
 
 impl<'a> OnBoard<'a> {
@@ -118,6 +123,8 @@ impl<'a> OnBoard<'a> {
             plan_moves: mem.plan_moves,
             plan_len: 0,
             exec: None,
+            #[cfg(feature = "planner")]
+            planner: mem.planner,
         }
     }
 
@@ -178,15 +185,16 @@ impl<'a> OnBoard<'a> {
             Body::MapEnd(_) if !map_was_committed => {
                 let aborted = self.abort().or(aborted);
                 match self.plan(drive) {
-                    Ok((waypoints, moves, profile)) => {
+                    Ok((waypoints, moves)) => {
                         self.exec = Some(Execution {
                             source: Source::Plan,
                             current: 0,
                             total: moves,
                             profiled: true,
                         });
+                        // The robot's current `J` profile drives the plan.
                         let start = Start {
-                            profile: Some(profile),
+                            profile: None,
                             event: OnBoardEvent::PlanStarted { waypoints, moves },
                         };
                         (reply, Some(start), aborted)
@@ -204,13 +212,31 @@ impl<'a> OnBoard<'a> {
         }
     }
 
-    /// Plan the committed map: `(waypoints, moves, J profile)`.
+    /// Plan the committed map: `(waypoints, moves)`.
+    #[cfg(not(feature = "planner"))]
     fn plan(
         &mut self,
         _drive: &khepera_protocol::motion::DriveConfig,
-    ) -> Result<(usize, usize, (i32, i32)), PlanFailure> {
+    ) -> Result<(usize, usize), PlanFailure> {
         self.plan_len = 0;
         Err(PlanFailure::Unavailable)
+    }
+
+    /// Plan the committed map: `(waypoints, moves)`.
+    #[cfg(feature = "planner")]
+    fn plan(
+        &mut self,
+        drive: &khepera_protocol::motion::DriveConfig,
+    ) -> Result<(usize, usize), PlanFailure> {
+        self.plan_len = 0;
+        let Some(mem) = self.planner.as_mut() else {
+            return Err(PlanFailure::Unavailable);
+        };
+        let (header, bits) = self.receiver.map.map().ok_or(PlanFailure::Rejected)?;
+        let (waypoints, moves) =
+            planner::plan_and_compile(header, bits, mem, drive, self.plan_moves)?;
+        self.plan_len = moves;
+        Ok((waypoints, moves))
     }
 
     /// Stop the running mission, if any.
@@ -218,6 +244,9 @@ impl<'a> OnBoard<'a> {
         self.exec.take().map(|e| OnBoardEvent::Aborted { done: e.current })
     }
 }
+
+#[cfg(feature = "planner")]
+pub mod planner;
 
 #[cfg(feature = "std")]
 pub use owned::OnBoardBuffers;
@@ -235,6 +264,8 @@ mod owned {
         map_bits: Vec<u8>,
         mission_moves: Vec<WireMove>,
         plan_moves: Vec<WireMove>,
+        #[cfg(feature = "planner")]
+        planner: super::planner::PlannerBuffers,
     }
 
     impl Default for OnBoardBuffers {
@@ -250,6 +281,8 @@ mod owned {
                 map_bits: vec![0; MAX_MAP_BYTES],
                 mission_moves: vec![WireMove::default(); MAX_MOVES],
                 plan_moves: vec![WireMove::default(); MAX_MOVES],
+                #[cfg(feature = "planner")]
+                planner: super::planner::PlannerBuffers::new(),
             }
         }
 
@@ -259,6 +292,8 @@ mod owned {
                 map_bits: &mut self.map_bits,
                 mission_moves: &mut self.mission_moves,
                 plan_moves: &mut self.plan_moves,
+                #[cfg(feature = "planner")]
+                planner: Some(self.planner.memory()),
             }
         }
     }
