@@ -1,7 +1,7 @@
 //! khepera-protocol: the Khepera III serial command set, `no_std`, no allocator.
 //!
 //! - [`text`]: typed requests and replies of the ASCII command table, encode / parse;
-//! - [`line`]: incremental, bounded line splitter for both directions;
+//! - [`line`](mod@line): incremental, bounded line splitter for both directions;
 //! - [`motion`]: plan → wheel-position commands compiler and drive-train helpers;
 //! - [`frame`]: compact, CRC-checked binary frames for missions and maps (`Q` lines),
 //!   specified in `protocol/FORMAT.md`.
