@@ -361,8 +361,7 @@ impl<'a> Router<'a> {
                 NIB_OPEN_PARTIAL => false,
                 _ => grid.full(cs, c),
             };
-            for dir in 0..8 {
-                let n = nbr[dir];
+            for (dir, &n) in nbr.iter().enumerate() {
                 if n == usize::MAX {
                     continue;
                 }
