@@ -739,3 +739,13 @@ pub fn replay<'m>(
 }
 
 const _: () = assert!(MAX_COMMAND_LEN >= 28, "an F/P command must fit a command buffer");
+
+/// The largest pose error the integer targets leave, recomputed independently of the compiler:
+/// replays `moves` from `start` by dead reckoning ([`replay`]) and compares each pose with the
+/// planned [`Move::pose_after`]. Returns `(max position error mm, max heading error rad)`.
+/// `start` must be the compiler's start (first waypoint, [`MissionStats::start_heading_rad`]).
+pub fn rounding_error(moves: &[Move], start: Pose, cfg: &DriveConfig) -> (f64, f64) {
+    replay(moves, start, cfg).zip(moves).fold((0.0, 0.0), |(d, h), (p, m)| {
+        (d.max(p.distance_mm(&m.pose_after)), h.max(p.heading_error_rad(&m.pose_after)))
+    })
+}

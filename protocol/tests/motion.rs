@@ -1,9 +1,9 @@
 //! Motion compiler: conventions, merging, overflow, and that rounding does not accumulate.
 
 use khepera_protocol::motion::{
-    compile, mission_commands, mission_stats, odometry_step_mm, replay, speed_mm_s_to_units,
-    speed_units_to_mm_s, wheel_travel_for_turn, wrap_angle, CompileError, DriveConfig, Move,
-    MoveKind, Pose, TargetCommand,
+    compile, mission_commands, mission_stats, odometry_step_mm, replay, rounding_error,
+    speed_mm_s_to_units, speed_units_to_mm_s, wheel_travel_for_turn, wrap_angle, CompileError,
+    DriveConfig, Move, MoveKind, Pose, TargetCommand,
 };
 use khepera_protocol::text::{encode_command, Command, MAX_COMMAND_LEN};
 use proptest::prelude::*;
@@ -170,6 +170,10 @@ fn rounding_does_not_accumulate_over_thousands_of_moves() {
         assert!(p.distance_mm(&m.pose_counts) < 1e-6);
         assert!(wrap_angle(p.heading_rad - m.pose_counts.heading_rad).abs() < 1e-9);
     }
+    let (d, h) = rounding_error(&moves, start, &cfg);
+    assert!(
+        (d - s.max_rounding_error_mm).abs() < 1e-6 && (h - s.max_heading_error_rad).abs() < 1e-9
+    );
     let last = moves.last().unwrap().pose_counts;
     let goal = plan.last().unwrap();
     assert!(libm_hypot(last.x_mm - goal.0, last.y_mm - goal.1) <= bound(&cfg, 3000.0));
@@ -236,4 +240,13 @@ fn corner_closer_than_a_pulse_costs_no_rotation() {
     let (moves, s) = run(&plan, None, &cfg);
     assert_eq!((s.rotations, s.straights), (0, 2), "{moves:?}");
     assert!(s.max_rounding_error_mm < cfg.mm_per_pulse);
+}
+
+#[test]
+fn firmware3_constants() {
+    let c = DriveConfig::KHEPERA3_FW3;
+    assert_eq!(c.mm_per_pulse, 0.03068);
+    assert_eq!(speed_mm_s_to_units(1.0, &c), 219);
+    let s = mission_stats(&[(0.0, 0.0), (100.0, 0.0)], None, &c).unwrap();
+    assert_eq!(s.final_counts, (3259, 3259)); // 100 / 0.03068 = 3259.4
 }
