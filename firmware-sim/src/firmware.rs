@@ -27,6 +27,10 @@ use crate::sensors;
 /// Simulated time, microseconds since power-on.
 pub type Micros = u64;
 
+/// How far beyond the body the collision check measures the room left, mm (see
+/// [`World::disc_slack_mm`]).
+pub const SLACK_MARGIN_MM: f64 = 5.0;
+
 /// Period of the Braitenberg controller (`A,0` / `A,1`), µs.
 pub const BRAITENBERG_PERIOD_US: Micros = 10_000;
 
@@ -129,6 +133,10 @@ pub struct Firmware<'w> {
     braitenberg: Braitenberg,
     next_braitenberg_us: Micros,
     onboard: Option<OnBoard<'w>>,
+    /// The body can move this far before it may touch an obstacle, mm.
+    slack_mm: f64,
+    /// Distance moved since the last collision check, mm.
+    moved_mm: f64,
     stats: FirmwareStats,
 }
 
@@ -182,6 +190,8 @@ impl<'w> Firmware<'w> {
             braitenberg: Braitenberg::Off,
             next_braitenberg_us: 0,
             onboard: None,
+            slack_mm: 0.0,
+            moved_mm: 0.0,
             stats: FirmwareStats::default(),
         })
     }
@@ -304,15 +314,23 @@ impl<'w> Firmware<'w> {
             self.now_us += step;
             if let Some(w) = &self.world {
                 let p = self.robot.pose;
-                let moved = self.robot.is_moving() || before.pose != p;
-                if moved && w.disc_collides(p.x_mm, p.y_mm, self.body_radius()) {
-                    // The body stops at the last free pose; the wheels stall there too.
-                    self.robot = before;
-                    self.robot.halt();
-                    self.braitenberg = Braitenberg::Off;
-                    self.stats.collisions += 1;
-                    probe.collision(self.now_us, &self.robot.pose);
-                    self.stop_mission(probe);
+                self.moved_mm += libm::hypot(p.x_mm - before.pose.x_mm, p.y_mm - before.pose.y_mm);
+                // Exact checks, but only once the body may have reached an obstacle.
+                if self.moved_mm >= self.slack_mm {
+                    self.moved_mm = 0.0;
+                    match w.disc_slack_mm(p.x_mm, p.y_mm, self.body_radius(), SLACK_MARGIN_MM) {
+                        Some(slack) => self.slack_mm = slack,
+                        None => {
+                            // The body stops at the last free pose; the wheels stall there too.
+                            self.robot = before;
+                            self.robot.halt();
+                            self.braitenberg = Braitenberg::Off;
+                            self.stats.collisions += 1;
+                            self.slack_mm = 0.0;
+                            probe.collision(self.now_us, &self.robot.pose);
+                            self.stop_mission(probe);
+                        }
+                    }
                 }
             }
             self.drive_mission(probe);

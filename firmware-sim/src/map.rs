@@ -94,27 +94,44 @@ impl<'a> World<'a> {
 
     /// `true` if a disc of radius `radius_mm` centred at `(x_mm, y_mm)` overlaps an obstacle
     /// pixel (pixels as unit squares) or leaves the map.
+    pub fn disc_collides(&self, x_mm: f64, y_mm: f64, radius_mm: f64) -> bool {
+        self.disc_slack_mm(x_mm, y_mm, radius_mm, 0.0).is_none()
+    }
+
+    /// `None` if the disc of radius `radius_mm` at `(x_mm, y_mm)` overlaps an obstacle pixel
+    /// (exact, pixels as unit squares) or leaves the map; otherwise `Some(slack)`: the disc's
+    /// centre can move at least `slack` mm in any direction before it can touch one (exact up to
+    /// `margin_mm` plus one pixel, a lower bound beyond). A caller that re-checks only after
+    /// moving `slack` misses no collision.
     ///
     /// Cost: O(1) away from obstacles; near them only the annulus between the clearance bound
-    /// and the rim is scanned (a few times the perimeter, in pixels).
-    pub fn disc_collides(&self, x_mm: f64, y_mm: f64, radius_mm: f64) -> bool {
+    /// and `radius + margin` is scanned (a few times the perimeter, in pixels).
+    pub fn disc_slack_mm(
+        &self,
+        x_mm: f64,
+        y_mm: f64,
+        radius_mm: f64,
+        margin_mm: f64,
+    ) -> Option<f64> {
         let s = self.mm_per_px;
         let (cx, cy, r) = (x_mm / s, y_mm / s, radius_mm / s);
         let fd = self.free_distance_px(cx, cy);
-        if fd >= r {
-            return false;
+        let reach = r + margin_mm.max(0.0) / s;
+        if fd >= reach {
+            return Some((fd - r) * s);
         }
-        let (r2, fd2) = (r * r, fd * fd);
-        let y0 = libm::floor(cy - r) as i64;
-        let y1 = libm::floor(cy + r) as i64;
+        let (r2, reach2, fd2) = (r * r, reach * reach, fd * fd);
+        let mut nearest2 = reach2;
+        let y0 = libm::floor(cy - reach) as i64;
+        let y1 = libm::floor(cy + reach) as i64;
         for py in y0..=y1 {
             // Vertical offset from the centre to the nearest point of this row's squares.
             let ny = cy.clamp(py as f64, py as f64 + 1.0) - cy;
             let ny2 = ny * ny;
-            if ny2 >= r2 {
+            if ny2 >= nearest2 {
                 continue;
             }
-            let half = libm::sqrt(r2 - ny2);
+            let half = libm::sqrt(nearest2 - ny2);
             let x0 = libm::floor(cx - half) as i64;
             let x1 = libm::floor(cx + half) as i64;
             // Squares nearer than `fd` are known free: skip the inner run of the row.
@@ -132,14 +149,16 @@ impl<'a> World<'a> {
                 }
                 if self.is_obstacle(px, py) {
                     let nx = cx.clamp(px as f64, px as f64 + 1.0) - cx;
-                    if nx * nx + ny2 < r2 {
-                        return true;
+                    let d2 = nx * nx + ny2;
+                    if d2 < r2 {
+                        return None;
                     }
+                    nearest2 = nearest2.min(d2);
                 }
                 px += 1;
             }
         }
-        false
+        Some((libm::sqrt(nearest2) - r).max(0.0) * s)
     }
 
     /// Distance in mm from `(x_mm, y_mm)` along direction `angle` (image frame) to the first
@@ -399,6 +418,42 @@ mod tests {
         assert!(w.disc_collides(74.5, 150.0, 65.0));
         // Outside the map.
         assert!(w.disc_collides(-100.0, 150.0, 65.0));
+    }
+
+    #[test]
+    fn slack_is_the_distance_to_touch() {
+        let m = room();
+        let w = m.world();
+        // Block face at x = 300 mm; disc r = 65 centred at 200: 35 mm to go.
+        let slack = w.disc_slack_mm(200.0, 150.0, 65.0, 50.0).unwrap();
+        assert!((slack - 35.0).abs() < 1e-9, "{slack}");
+        // Beyond the margin: a lower bound, never more than the truth.
+        let slack = w.disc_slack_mm(200.0, 150.0, 65.0, 10.0).unwrap();
+        assert!(slack <= 35.0 + 1e-9 && slack >= 10.0 - 1e-9, "{slack}");
+        assert_eq!(w.disc_slack_mm(240.0, 150.0, 65.0, 10.0), None);
+        // Moving by the slack never skips a collision: sample positions along a line.
+        let (mut x, mut checked_at, mut slack) = (100.0f64, 100.0f64, 0.0f64);
+        let mut first_hit_by_slack = None;
+        while x < 300.0 {
+            if x - checked_at >= slack {
+                match w.disc_slack_mm(x, 150.0, 65.0, 5.0) {
+                    Some(s) => {
+                        slack = s;
+                        checked_at = x;
+                    }
+                    None => {
+                        first_hit_by_slack = Some(x);
+                        break;
+                    }
+                }
+            }
+            x += 0.1;
+        }
+        let mut x = 100.0f64;
+        while !w.disc_collides(x, 150.0, 65.0) {
+            x += 0.1;
+        }
+        assert!((first_hit_by_slack.unwrap() - x).abs() < 1e-6);
     }
 
     #[test]
