@@ -429,7 +429,7 @@ mod tests {
         assert!((slack - 35.0).abs() < 1e-9, "{slack}");
         // Beyond the margin: a lower bound, never more than the truth.
         let slack = w.disc_slack_mm(200.0, 150.0, 65.0, 10.0).unwrap();
-        assert!(slack <= 35.0 + 1e-9 && slack >= 10.0 - 1e-9, "{slack}");
+        assert!((10.0 - 1e-9..=35.0 + 1e-9).contains(&slack), "{slack}");
         assert_eq!(w.disc_slack_mm(240.0, 150.0, 65.0, 10.0), None);
         // Moving by the slack never skips a collision: sample positions along a line.
         let (mut x, mut checked_at, mut slack) = (100.0f64, 100.0f64, 0.0f64);
