@@ -1,0 +1,3 @@
+//! The `isoc` subcommands, one module each.
+
+pub mod plan;

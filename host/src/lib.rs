@@ -1,0 +1,17 @@
+//! The host side of isoc: map loading, plan files, pictures, an independent path checker, and
+//! the `isoc` subcommands built on them.
+
+#![warn(missing_docs)]
+
+pub mod check;
+pub mod cmd;
+pub mod error;
+pub mod mapio;
+pub mod planio;
+pub mod planning;
+pub mod raster;
+pub mod scene;
+pub mod svg;
+pub mod units;
+
+mod font;

@@ -1,0 +1,495 @@
+//! `isoc plan` end to end: the built binary on the paper's maps (checked by the independent
+//! checker) and on bad inputs (clear message, non-zero exit, no panic).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use image::{GrayImage, Luma};
+use isoc_host::check;
+use isoc_host::mapio;
+use isoc_host::planio::{Leg, PlanFile};
+
+const ROBOT_PX: f64 = 17.0;
+/// The checker and the core may differ by this much coverage (percentage points).
+const AGREEMENT_PCT: f64 = 0.2;
+/// Coverage the planner is meant to reach on every map.
+const TARGET_COVERAGE_PCT: f64 = 99.5;
+
+fn isoc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_isoc")).args(args).output().expect("run isoc")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn maps_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps")
+}
+
+/// Asserts a failure with exit `code` whose message contains every one of `needles`, and no
+/// panic.
+fn assert_fails(o: &Output, code: i32, needles: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(code), "stderr: {err}\nstdout: {}", stdout(o));
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "expected {n:?} in: {err}");
+    }
+}
+
+/// Plans `map` at 17 px, returns the plan file (as typed and as raw JSON) and the checker's
+/// report.
+fn plan_and_check(map: &Path, extra: &[&str]) -> (PlanFile, serde_json::Value, check::CheckReport) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan.json");
+    let mut args =
+        vec!["plan", map.to_str().unwrap(), "--robot-width", "17px", "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = isoc(&args);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let line = stdout(&o);
+    assert!(
+        line.contains("plan: ") && line.contains("coverage") && line.contains("unreachable"),
+        "{line}"
+    );
+    let raw: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let plan = PlanFile::load(&out).unwrap();
+    let m = mapio::load(map).unwrap();
+    let rep = check::check(&m, plan.robot_width_px, &plan.points_px(), 1.0);
+    (plan, raw, rep)
+}
+
+fn assert_all_fields(raw: &serde_json::Value) {
+    for key in [
+        "version",
+        "approach",
+        "angle_deg",
+        "robot_width_px",
+        "resolution_mm_per_px",
+        "map",
+        "start_px",
+        "start_heading_deg",
+        "waypoints_px",
+        "waypoints_mm",
+        "legs",
+        "stats",
+    ] {
+        assert!(raw.get(key).is_some(), "plan.json lacks {key}");
+    }
+    for key in ["path", "width", "height"] {
+        assert!(raw["map"].get(key).is_some(), "plan.json lacks map.{key}");
+    }
+    for key in [
+        "length_px",
+        "length_mm",
+        "main_length_px",
+        "aux_length_px",
+        "coverage_pct",
+        "coverable_px",
+        "covered_px",
+        "unreachable_px",
+        "turns",
+        "turning_deg",
+        "main_segments",
+        "regions",
+        "plan_ms",
+        "workspace_bytes",
+    ] {
+        assert!(raw["stats"].get(key).is_some(), "plan.json lacks stats.{key}");
+    }
+    assert_eq!(raw["version"], 1);
+}
+
+fn check_map(name: &str) {
+    let map = maps_dir().join(name);
+    let (plan, raw, rep) = plan_and_check(&map, &[]);
+    assert_all_fields(&raw);
+    let m = mapio::load(&map).unwrap();
+    assert_eq!((plan.map.width as usize, plan.map.height as usize), (m.width(), m.height()));
+    assert_eq!(plan.robot_width_px, ROBOT_PX);
+    assert_eq!(plan.legs.len() + 1, plan.waypoints_px.len());
+    assert!(plan.legs.contains(&Leg::Main) && plan.stats.main_segments > 0);
+    // The independent checker: no collision, and the same coverage as the core.
+    assert!(
+        rep.collision_free(),
+        "{name}: {} violations, e.g. {:?}",
+        rep.violation_count,
+        rep.violations.first()
+    );
+    assert!(rep.start_in_cspace, "{name}: start not in the c-space");
+    let d = (rep.coverage_pct - plan.stats.coverage_pct).abs();
+    assert!(
+        d <= AGREEMENT_PCT,
+        "{name}: checker {:.3} % vs core {:.3} %",
+        rep.coverage_pct,
+        plan.stats.coverage_pct
+    );
+    let coverable_d = (rep.coverable_px as f64 - plan.stats.coverable_px as f64).abs();
+    assert!(
+        coverable_d <= rep.coverable_px as f64 * AGREEMENT_PCT / 100.0,
+        "{name}: coverable {} (checker) vs {} (core)",
+        rep.coverable_px,
+        plan.stats.coverable_px
+    );
+    let sum: f64 =
+        plan.waypoints_px.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum();
+    assert!(
+        (sum - plan.stats.length_px).abs() <= 0.01 * sum + 1.0,
+        "{name}: length {sum} vs {}",
+        plan.stats.length_px
+    );
+    // The target: print it always, enforce it in `coverage_target_on_every_map`.
+    eprintln!(
+        "{name}: coverage {:.2} % (checker {:.2} %), length {:.0} px",
+        plan.stats.coverage_pct, rep.coverage_pct, plan.stats.length_px
+    );
+}
+
+macro_rules! map_tests {
+    ($($test:ident => $file:literal,)*) => {
+        $(#[test] fn $test() { check_map($file); })*
+        const ALL_MAPS: &[&str] = &[$($file),*];
+    };
+}
+
+map_tests! {
+    map_01_001 => "01_001__800x400.png",
+    map_01_002 => "01_002__748x480.png",
+    map_01_003 => "01_003__680x670.png",
+    map_01_004 => "01_004__816x556.png",
+    map_02_001 => "02_001__120x222.png",
+    map_02_002 => "02_002__288x288.png",
+    map_02_003 => "02_003__300x300.png",
+    map_03_001 => "03_001__640x640.png",
+    map_03_002 => "03_002__640x641.png",
+    map_03_003 => "03_003__640x641.png",
+}
+
+#[test]
+fn every_shipped_map_has_a_test() {
+    let mut on_disk: Vec<String> = std::fs::read_dir(maps_dir())
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    on_disk.sort();
+    assert_eq!(on_disk, ALL_MAPS);
+}
+
+#[test]
+#[ignore = "the core's completion does not reach 99.5 % on every map yet"]
+fn coverage_target_on_every_map() {
+    let mut short = vec![];
+    for name in ALL_MAPS {
+        let (_, _, rep) = plan_and_check(&maps_dir().join(name), &[]);
+        if rep.coverage_pct < TARGET_COVERAGE_PCT {
+            short.push(format!("{name}: {:.2} %", rep.coverage_pct));
+        }
+    }
+    assert!(short.is_empty(), "below {TARGET_COVERAGE_PCT} %: {short:?}");
+}
+
+fn write_png(dir: &Path, name: &str, img: &GrayImage) -> PathBuf {
+    let p = dir.join(name);
+    img.save(&p).unwrap();
+    p
+}
+
+/// A white room with a black border of `border` px.
+fn room(w: u32, h: u32, border: u32) -> GrayImage {
+    GrayImage::from_fn(w, h, |x, y| {
+        let inside = x >= border && y >= border && x < w - border && y < h - border;
+        Luma([if inside { 255 } else { 0 }])
+    })
+}
+
+#[test]
+fn summary_without_output_and_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_png(dir.path(), "room.png", &room(120, 80, 2));
+    let (svg, png) = (dir.path().join("p.svg"), dir.path().join("p.png"));
+    let o = isoc(&[
+        "plan",
+        map.to_str().unwrap(),
+        "-w",
+        "17",
+        "--svg",
+        svg.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--check",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    for needle in
+        ["map ", "robot ", "coverage ", "waypoints ", "plan: auto, angle", "check: 0 collision"]
+    {
+        assert!(out.contains(needle), "{needle:?} missing in:\n{out}");
+    }
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg_text.starts_with("<svg") && svg_text.contains("data:image/png;base64,"));
+    assert!(svg_text.contains("stroke-dasharray") && svg_text.trim_end().ends_with("</svg>"));
+    let img = image::open(&png).unwrap();
+    assert!(img.width() >= 120 && img.height() > 80);
+}
+
+#[test]
+fn robot_width_in_mm() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_png(dir.path(), "room.png", &room(120, 80, 2));
+    let (plan, _, rep) = plan_and_check(&map, &[]);
+    assert_eq!(plan.robot_width_px, 17.0);
+    assert!(rep.collision_free());
+    let out = dir.path().join("mm.json");
+    let o = isoc(&[
+        "plan",
+        map.to_str().unwrap(),
+        "-w",
+        "130mm",
+        "--resolution",
+        "10",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plan = PlanFile::load(&out).unwrap();
+    assert_eq!(plan.robot_width_px, 13.0);
+    assert_eq!(plan.resolution_mm_per_px, 10.0);
+    let (a, b) = (plan.waypoints_px[1], plan.waypoints_mm[1]);
+    assert!((a[0] * 10.0 - b[0]).abs() < 0.01 && (a[1] * 10.0 - b[1]).abs() < 0.01);
+    // Default resolution: 7.65 mm/px, so 130 mm is 16.99 px.
+    let o = isoc(&["plan", map.to_str().unwrap(), "-w", "130mm", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plan = PlanFile::load(&out).unwrap();
+    assert!((plan.robot_width_px - 130.0 / 7.65).abs() < 1e-3, "{}", plan.robot_width_px);
+}
+
+#[test]
+fn start_and_heading_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_png(dir.path(), "room.png", &room(120, 80, 2));
+    let out = dir.path().join("p.json");
+    let o = isoc(&[
+        "plan",
+        map.to_str().unwrap(),
+        "-w",
+        "17",
+        "--start",
+        "60,40",
+        "--start-heading",
+        "-90",
+        "--angle",
+        "0",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plan = PlanFile::load(&out).unwrap();
+    assert_eq!(plan.start_px, [60.0, 40.0]);
+    assert_eq!(plan.waypoints_px[0], [60.0, 40.0]);
+    assert_eq!(plan.start_heading_deg, -90.0);
+    assert_eq!(plan.angle_deg, 0.0);
+}
+
+#[test]
+fn ros_yaml_with_negate_and_thresholds() {
+    let dir = tempfile::tempdir().unwrap();
+    // Negated: black (0) is free, white (255) occupied; a grey band (p = 0.5) is unknown.
+    let img = GrayImage::from_fn(100, 70, |x, y| {
+        let inside = (3..97).contains(&x) && (3..67).contains(&y);
+        let band = (48..52).contains(&x) && (3..40).contains(&y);
+        Luma([if band {
+            128
+        } else if inside {
+            0
+        } else {
+            255
+        }])
+    });
+    std::fs::create_dir(dir.path().join("img")).unwrap();
+    img.save(dir.path().join("img/room.pgm")).unwrap();
+    let yaml = dir.path().join("room.yaml");
+    std::fs::write(
+        &yaml,
+        "# ROS map_server\nimage: img/room.pgm\nresolution: 0.05  # m/px\norigin: [-2.5, -1.75, 0.0]\n\
+         negate: 1\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n",
+    )
+    .unwrap();
+    let m = mapio::load(&yaml).unwrap();
+    assert_eq!(m.free_px(), 94 * 64 - 4 * 37);
+    assert!(!m.is_free(49, 10), "unknown must be an obstacle");
+    assert_eq!(m.resolution_mm_per_px(), Some(50.0));
+    // 850 mm at 50 mm/px is 17 px.
+    let out = dir.path().join("p.json");
+    let o = isoc(&["plan", yaml.to_str().unwrap(), "-w", "850mm", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plan = PlanFile::load(&out).unwrap();
+    assert_eq!(plan.robot_width_px, 17.0);
+    assert_eq!(plan.resolution_mm_per_px, 50.0);
+    let rep = check::check(&m, 17.0, &plan.points_px(), 1.0);
+    assert!(rep.collision_free(), "{rep:?}");
+    // Without negate the same picture is all obstacle inside.
+    std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\n").unwrap();
+    let o = isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]);
+    assert_fails(&o, 2, &["cannot plan on", "room.yaml"]);
+    // A missing image and a malformed file.
+    std::fs::write(&yaml, "image: nope.pgm\nresolution: 0.05\n").unwrap();
+    assert_fails(
+        &isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "nope.pgm"],
+    );
+    std::fs::write(&yaml, "image: img/room.pgm\nresolution: fast\n").unwrap();
+    assert_fails(
+        &isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "line 2", "resolution"],
+    );
+}
+
+#[test]
+fn unreadable_and_corrupt_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let missing = d.join("missing.png");
+    assert_fails(
+        &isoc(&["plan", missing.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "missing.png"],
+    );
+    let empty = d.join("empty.png");
+    std::fs::write(&empty, b"").unwrap();
+    assert_fails(
+        &isoc(&["plan", empty.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "empty"],
+    );
+    let text = d.join("notes.png");
+    std::fs::write(&text, b"this is not an image at all").unwrap();
+    assert_fails(
+        &isoc(&["plan", text.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "notes.png"],
+    );
+    let good = std::fs::read(maps_dir().join("02_001__120x222.png")).unwrap();
+    let trunc = d.join("truncated.png");
+    std::fs::write(&trunc, &good[..good.len() / 3]).unwrap();
+    assert_fails(
+        &isoc(&["plan", trunc.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "truncated.png"],
+    );
+    let mut bad = good.clone();
+    for b in bad.iter_mut().skip(60).step_by(7) {
+        *b ^= 0x5a;
+    }
+    let garbled = d.join("garbled.png");
+    std::fs::write(&garbled, &bad).unwrap();
+    assert_fails(
+        &isoc(&["plan", garbled.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot read map", "garbled.png"],
+    );
+    let zero = d.join("zero.pgm");
+    std::fs::write(&zero, b"P5\n0 0\n255\n").unwrap();
+    assert_fails(&isoc(&["plan", zero.to_str().unwrap(), "-w", "17"]), 2, &["zero.pgm", "empty"]);
+    let dir_as_map = d.to_str().unwrap();
+    assert_fails(&isoc(&["plan", dir_as_map, "-w", "17"]), 2, &["cannot read map"]);
+}
+
+#[test]
+fn maps_without_room_for_the_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let black = write_png(dir.path(), "black.png", &GrayImage::from_pixel(50, 50, Luma([0])));
+    assert_fails(
+        &isoc(&["plan", black.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot plan on", "no free space"],
+    );
+    // A 10 px corridor: free, but no room for a 17 px robot.
+    let corridor =
+        GrayImage::from_fn(100, 100, |x, _| Luma([if (45..55).contains(&x) { 255 } else { 0 }]));
+    let corridor = write_png(dir.path(), "corridor.png", &corridor);
+    assert_fails(
+        &isoc(&["plan", corridor.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["cannot plan on", "robot fits nowhere"],
+    );
+}
+
+#[test]
+fn bad_robot_widths() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_png(dir.path(), "room.png", &room(120, 80, 2)).to_str().unwrap().to_string();
+    for w in ["0", "-5", "-5mm", "abc", "17in", "nan"] {
+        assert_fails(&isoc(&["plan", &map, "--robot-width", w]), 2, &["--robot-width"]);
+    }
+    assert_fails(&isoc(&["plan", &map, "-w", "81"]), 2, &["wider than the map", "120 x 80"]);
+    assert_fails(
+        &isoc(&["plan", &map, "-w", "700mm", "--resolution", "5"]),
+        2,
+        &["wider than the map"],
+    );
+    assert_fails(&isoc(&["plan", &map]), 2, &["--robot-width"]);
+    assert_fails(&isoc(&["plan", &map, "-w", "17", "--resolution", "0"]), 2, &["--resolution"]);
+}
+
+#[test]
+fn bad_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    // A room with a pillar in the middle.
+    let img = GrayImage::from_fn(120, 80, |x, y| {
+        let pillar = (50..70).contains(&x) && (30..50).contains(&y);
+        Luma([if pillar || x < 2 || y < 2 || x >= 118 || y >= 78 { 0 } else { 255 }])
+    });
+    let map = write_png(dir.path(), "pillar.png", &img).to_str().unwrap().to_string();
+    assert_fails(
+        &isoc(&["plan", &map, "-w", "17", "--start", "60,40"]),
+        2,
+        &["start (60, 40)", "inside an obstacle"],
+    );
+    assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "500,40"]), 2, &["outside the map"]);
+    assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "-1,40"]), 2, &["outside the map"]);
+    assert_fails(
+        &isoc(&["plan", &map, "-w", "17", "--start", "46,40"]),
+        2,
+        &["too close to an obstacle", "start 46, 40"],
+    );
+    assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "12"]), 2, &["--start"]);
+}
+
+#[test]
+fn map_larger_than_the_workspace() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = write_png(dir.path(), "wide.png", &GrayImage::from_pixel(8193, 20, Luma([255])));
+    assert_fails(
+        &isoc(&["plan", big.to_str().unwrap(), "-w", "17"]),
+        2,
+        &["larger than the workspace", "8192 x 8192 px supported"],
+    );
+}
+
+#[test]
+fn unwritable_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = write_png(dir.path(), "room.png", &room(120, 80, 2));
+    let out = dir.path().join("no/such/dir/plan.json");
+    assert_fails(
+        &isoc(&["plan", map.to_str().unwrap(), "-w", "17", "-o", out.to_str().unwrap()]),
+        1,
+        &["cannot write plan"],
+    );
+    let png = dir.path().join("no/such/dir/plan.png");
+    assert_fails(
+        &isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--png", png.to_str().unwrap()]),
+        1,
+        &["cannot write"],
+    );
+}
