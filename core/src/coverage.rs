@@ -70,6 +70,35 @@ pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
     }
 }
 
+/// Counts the free pixels not yet in `cover` whose centre lies within `r` of `a`-`b`.
+pub fn count_uncovered_capsule(free: &BitPlane, cover: &BitPlaneMut, a: Point, b: Point, r: f32) -> u32 {
+    let (w, h) = (free.width(), free.height());
+    let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
+    let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
+    let mut n = 0;
+    for y in y0..=y1 {
+        let Some((lo, hi)) = capsule_row(a, b, r, y as f32 + 0.5) else { continue };
+        let x0 = (libm::ceilf(lo - 0.5) as i32).max(0);
+        let x1 = (libm::floorf(hi - 0.5) as i32).min(w as i32 - 1);
+        if x0 > x1 {
+            continue;
+        }
+        let (x0, x1) = (x0 as usize, x1 as usize);
+        let (fr, cr) = (free.row(y), cover.view().row(y));
+        for wi in x0 / 64..=x1 / 64 {
+            let mut m = u64::MAX;
+            if wi == x0 / 64 {
+                m &= u64::MAX << (x0 % 64);
+            }
+            if wi == x1 / 64 {
+                m &= u64::MAX >> (63 - x1 % 64);
+            }
+            n += (fr[wi] & !cr[wi] & m).count_ones();
+        }
+    }
+    n
+}
+
 /// Marks everything a polyline covers.
 pub fn rasterize_path(cover: &mut BitPlaneMut, points: impl Iterator<Item = Point>, r: f32) {
     let mut prev: Option<Point> = None;

@@ -14,13 +14,14 @@ use core::fmt;
 
 use crate::beam::{beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents};
 use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use crate::coverage::{completion_targets, covered_free, measure, rasterize_path, CoverageCount};
+use crate::coverage::{completion_targets, count_uncovered_capsule, covered_free, measure, rasterize_path, CoverageCount};
 use crate::cspace::build_cspace;
 use crate::geometry::Point;
 use crate::order::{order_segments, OrderError, Visit};
 use crate::regions::{extract_region, find_regions, remove_specks};
 use crate::route::{RouteError, RoutePath, Router};
-use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE};
+use crate::cspace::Clearance;
+use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE, WALL_LINE};
 use crate::workspace::Workspace;
 
 /// How the beam is oriented.
@@ -94,7 +95,7 @@ impl Default for PlanParams {
 }
 
 /// Default of [`PlanParams::coverage_goal_pct`].
-pub const DEFAULT_COVERAGE_GOAL_PCT: f32 = 99.7;
+pub const DEFAULT_COVERAGE_GOAL_PCT: f32 = 99.6;
 
 /// Kind of a leg of the path.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -472,10 +473,12 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     cands.truncate(AUTO_CANDIDATES);
     let _ = cands.push((0.0, inertia_axis(&ctx.region)));
+    // the map's axes: rooms are mostly rectilinear
+    let _ = cands.push((0.0, 0.0));
+    let _ = cands.push((0.0, PI / 2.0));
     let mut best = (f32::MAX, 0.0f32);
     for &(_, a) in cands.iter() {
-        let built = build_path(ctx, a, out)?;
-        let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+        let score = estimate_path(ctx, a, out)?;
         if score < best.0 {
             best = (score, a);
         }
@@ -485,8 +488,7 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
     for _ in 0..2 {
         for a in [best.1 - step, best.1 + step] {
             let a = crate::beam::normalize_angle(a);
-            let built = build_path(ctx, a, out)?;
-            let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+            let score = estimate_path(ctx, a, out)?;
             if score < best.0 {
                 best = (score, a);
             }
@@ -499,16 +501,11 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
-    let beam = Beam::new(&ctx.ext, angle, lane_spacing(ctx.b));
-    let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs)
-        .map_err(|_| PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)"))?;
-    let built = order_and_emit(ctx, n_main, out)?;
-    let n = add_completion_targets(ctx, n_main, &out[..built.waypoints])?;
+    let (built, n_main, n) = lanes_and_completion(ctx, angle, out)?;
     let mut built = if n > n_main { order_and_emit(ctx, n, out)? } else { built };
     // The re-order changed the links, and with them what they covered: a last round adds what
     // is still missing as out-and-back spurs, which keep every leg already there.
-    let n2 = add_completion_targets(ctx, n, &out[..built.waypoints])?;
-    DEBUG_ROUNDS.store(((n - n_main) as u32) << 16 | (n2 - n) as u32, core::sync::atomic::Ordering::Relaxed);
+    let n2 = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
     for t in n..n2 {
         let target = ctx.segs[t].a;
         match add_spur(ctx, out, built.waypoints, target)? {
@@ -522,6 +519,31 @@ fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, 
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
+}
+
+/// Main segments, their order and path, and the first completion round (selection only).
+/// Returns the lanes' path figures, the number of main segments and the number of segments
+/// including the selected completion items.
+fn lanes_and_completion(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<(Built, usize, usize), PlanError> {
+    let beam = Beam::new(&ctx.ext, angle, lane_spacing(ctx.b));
+    let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs)
+        .map_err(|_| PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)"))?;
+    let built = order_and_emit(ctx, n_main, out)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], true)?;
+    Ok((built, n_main, n))
+}
+
+/// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
+/// tour plus the length of the wall pieces and the detours to the point targets that the first
+/// completion round selects (no re-order).
+fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32, PlanError> {
+    let (built, n_main, n) = lanes_and_completion(ctx, angle, out)?;
+    let path = &out[..built.waypoints];
+    let mut extra = 0.0;
+    for s in &ctx.segs[n_main..n] {
+        extra += if s.line == WALL_LINE { s.length() } else { 2.0 * nearest_on_path(path, s.a).0 };
+    }
+    Ok(built.length + extra + UNREACHABLE_COST * built.skipped as f32)
 }
 
 /// Lane spacing for robot width `w`: a quarter pixel under `w`, so the pixel centres midway
@@ -577,7 +599,7 @@ fn build_bcdc_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Bu
             .segments
     };
     let built = emit(ctx, n_main, out)?;
-    let n = add_completion_targets(ctx, n_main, &out[..built.waypoints])?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], false)?;
     let mut built = if n > n_main {
         insert_targets(ctx, n_main, n);
         emit(ctx, n, out)?
@@ -602,10 +624,17 @@ fn bcdc_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
     Ok(best.1)
 }
 
-/// Completion: rasterises `path`, finds positions that cover what it leaves, and keeps the
-/// ones with the best gain per detour length until the coverage goal is met; appends them to
-/// `ctx.segs` after the first `n` as zero-length targets and returns the new count.
-fn add_completion_targets(ctx: &mut Ctx, n: usize, path: &[Waypoint]) -> Result<usize, PlanError> {
+/// Completion: rasterises `path`, then adds what covers the rest until the coverage goal is
+/// met, best gain per length first: wall pieces (if `walls`: the border between the ends of
+/// main segments on neighbouring lines, `ctx.segs[..n_main]`) and point targets. Appends them
+/// to `ctx.segs` after the first `n`; returns the new count.
+fn add_completion_targets(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    path: &[Waypoint],
+    walls: bool,
+) -> Result<usize, PlanError> {
     ctx.cover.clear();
     rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
     let covered = covered_free(&ctx.free, &ctx.cover.view());
@@ -614,7 +643,11 @@ fn add_completion_targets(ctx: &mut Ctx, n: usize, path: &[Waypoint]) -> Result<
     if missing <= allowed {
         return Ok(n);
     }
-    let need = missing - allowed;
+    let mut need = missing - allowed;
+    let n = if walls { add_wall_pieces(ctx, n_main, n, &mut need) } else { n };
+    if need == 0 {
+        return Ok(n);
+    }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
     let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 2);
     let mut m = 0usize;
@@ -656,6 +689,85 @@ fn add_completion_targets(ctx: &mut Ctx, n: usize, path: &[Waypoint]) -> Result<
     Ok(n + kept)
 }
 
+/// Wall pieces with a gain below this many pixels are not worth a pass.
+const MIN_WALL_GAIN: u32 = 4;
+/// Longest wall piece, in line spacings.
+const MAX_WALL_PIECE: f32 = 3.0;
+
+/// Greedy (lazy) selection of wall pieces by uncovered pixels gained per pixel driven, until
+/// `need` pixels are gained or no piece gains enough. Candidates join the same-side ends of main
+/// segments on neighbouring lines when the straight piece between them is collision-free.
+fn add_wall_pieces(ctx: &mut Ctx, n_main: usize, n: usize, need: &mut u64) -> usize {
+    let cap = ctx.segs.len();
+    let limit = MAX_WALL_PIECE * lane_spacing(ctx.b);
+    let mut m = n;
+    let mut i = 0;
+    while i < n_main {
+        let line = ctx.segs[i].line;
+        let mut j = i;
+        while j < n_main && ctx.segs[j].line == line {
+            j += 1;
+        }
+        let mut k = j;
+        while k < n_main && ctx.segs[k].line == line + 1 {
+            k += 1;
+        }
+        for s in i..j {
+            for t in j..k {
+                let (p, q) = (ctx.segs[s], ctx.segs[t]);
+                for (e1, e2) in [(p.a, q.a), (p.b, q.b)] {
+                    let d = e1.dist(e2);
+                    if d > 0.5 && d <= limit && m < cap && ctx.region.segment_clear(e1, e2) {
+                        ctx.segs[m] = MainSegment { a: e1, b: e2, line: WALL_LINE };
+                        m += 1;
+                    }
+                }
+            }
+        }
+        i = j;
+    }
+    // lazy greedy: cached gains only shrink as coverage grows
+    let scratch_cap = ctx.order_scratch.len();
+    let count = (m - n).min(scratch_cap);
+    for c in 0..count {
+        let s = ctx.segs[n + c];
+        ctx.order_scratch[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+    }
+    let mut kept = 0usize;
+    while *need > 0 && kept < count {
+        let ratio = |ctx: &Ctx, c: usize| {
+            ctx.order_scratch[c] as f32 / (ctx.segs[n + c].length() + 1.0)
+        };
+        let mut best = kept;
+        for c in kept + 1..count {
+            if ratio(ctx, c) > ratio(ctx, best) {
+                best = c;
+            }
+        }
+        let s = ctx.segs[n + best];
+        let g = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+        ctx.order_scratch[best] = g;
+        if g < MIN_WALL_GAIN {
+            // re-evaluated below the bar; is it still the best? if so nothing is worth it
+            let still_best = (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best));
+            if still_best {
+                break;
+            }
+            continue;
+        }
+        let still_best = (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best) + 1e-6);
+        if !still_best {
+            continue;
+        }
+        rasterize_path(&mut ctx.cover, [s.a, s.b].into_iter(), ctx.r);
+        *need = need.saturating_sub(u64::from(g));
+        ctx.segs.swap(n + kept, n + best);
+        ctx.order_scratch.swap(kept, best);
+        kept += 1;
+    }
+    n + kept
+}
+
 /// Distance from `p` to the nearest point of the polyline, and that point's leg index (the
 /// leg ending at waypoint `i`) and position.
 fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point) {
@@ -684,10 +796,31 @@ fn order_and_emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built
         let visits = &mut ctx.visits[..n];
         let router = &mut ctx.router;
         let region = &ctx.region;
-        let mut cost = |p: Point, q: Point| router.distance(region, p, q).unwrap_or(UNREACHABLE_COST);
+        let w = ctx.b;
+        let mut cost = |p: Point, q: Point| link_cost(router, region, w, p, q);
         order_segments(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
     }
     emit(ctx, n, out)
+}
+
+/// Links longer than this many robot widths that are not in line of sight are estimated, not
+/// routed, while ordering (the order asks for many; a grid search each would dominate the
+/// planning time).
+const ROUTE_EXACT_WIDTHS: f32 = 6.0;
+/// Estimate of a long blocked link: its straight length times this.
+const DETOUR_FACTOR: f32 = 1.4;
+
+/// Length of the auxiliary segment `p`-`q` as the order sees it: exact when in line of sight or
+/// short, estimated when long and blocked.
+fn link_cost(router: &mut Router, region: &BitPlane, w: f32, p: Point, q: Point) -> f32 {
+    let d = p.dist(q);
+    if region.segment_clear(p, q) {
+        return d;
+    }
+    if d > ROUTE_EXACT_WIDTHS * w {
+        return d * DETOUR_FACTOR;
+    }
+    router.distance(region, p, q).unwrap_or(UNREACHABLE_COST)
 }
 
 /// Inserts the visits `ctx.visits[n_old..n]` (fresh completion targets, `segment == index`)

@@ -215,7 +215,7 @@ impl<'a> Router<'a> {
         if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
             return Err(RouteError::EndpointBlocked);
         }
-        if cs.segment_clear(a, b) {
+        if clear(cs, a, b) {
             // Both fit: capacity is far above 2.
             let _ = out.push(a);
             let _ = out.push(b);
@@ -253,7 +253,7 @@ impl<'a> Router<'a> {
         if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
             return Err(RouteError::EndpointBlocked);
         }
-        if cs.segment_clear(a, b) {
+        if clear(cs, a, b) {
             return Ok(a.dist(b));
         }
         let mut path = RoutePath::new();
@@ -396,6 +396,72 @@ impl<'a> Router<'a> {
     }
 }
 
+/// `true` if the segment `a`-`b` is clear. A fast exact pixel walk first: when every pixel the
+/// segment touches is free the segment stays in the c-space, so `segment_clear` (which only
+/// samples points of the segment) holds too; otherwise `segment_clear` decides.
+#[inline]
+fn clear<C: Clearance>(cs: &C, a: Point, b: Point) -> bool {
+    touched_free(cs, a, b) || cs.segment_clear(a, b)
+}
+
+/// `true` if every pixel the closed segment `a`-`b` touches is free (a supercover walk in
+/// `f64`; where the segment passes within 1e-9 of a pixel corner both side pixels are checked,
+/// so it errs on the blocked side).
+fn touched_free<C: Clearance>(cs: &C, a: Point, b: Point) -> bool {
+    let (mut x, mut y) = a.pixel();
+    let (xe, ye) = b.pixel();
+    if !cs.is_free(x, y) {
+        return false;
+    }
+    let (ax, ay) = (f64::from(a.x), f64::from(a.y));
+    let (dx, dy) = (f64::from(b.x) - ax, f64::from(b.y) - ay);
+    let sx = if dx > 0.0 { 1 } else { -1 };
+    let sy = if dy > 0.0 { 1 } else { -1 };
+    // t of the k-th vertical / horizontal boundary crossing: (k + first) * step.
+    let (step_x, first_x) = if dx != 0.0 {
+        let fx = ax - f64::from(x);
+        (1.0 / dx.abs(), if dx > 0.0 { 1.0 - fx } else { fx })
+    } else {
+        (f64::INFINITY, 1.0)
+    };
+    let (step_y, first_y) = if dy != 0.0 {
+        let fy = ay - f64::from(y);
+        (1.0 / dy.abs(), if dy > 0.0 { 1.0 - fy } else { fy })
+    } else {
+        (f64::INFINITY, 1.0)
+    };
+    let (mut kx, mut ky) = (0.0f64, 0.0f64);
+    let budget = (xe - x).abs() + (ye - y).abs() + 2;
+    let mut steps = 0;
+    while (x, y) != (xe, ye) {
+        steps += 1;
+        if steps > budget {
+            return false;
+        }
+        let tx = (kx + first_x) * step_x;
+        let ty = (ky + first_y) * step_y;
+        if (tx - ty).abs() <= 1e-9 {
+            if !cs.is_free(x + sx, y) || !cs.is_free(x, y + sy) {
+                return false;
+            }
+            x += sx;
+            y += sy;
+            kx += 1.0;
+            ky += 1.0;
+        } else if tx < ty {
+            x += sx;
+            kx += 1.0;
+        } else {
+            y += sy;
+            ky += 1.0;
+        }
+        if !cs.is_free(x, y) {
+            return false;
+        }
+    }
+    true
+}
+
 /// Geometry of one coarse grid and the endpoint overrides.
 struct Grid {
     w: usize,
@@ -519,14 +585,14 @@ fn link_cost<C: Clearance>(
     win: Win,
     path: &mut [u8; LOCAL_PIXELS],
 ) -> Option<f32> {
-    if cs.segment_clear(p, q) {
+    if clear(cs, p, q) {
         return Some(edist(p, q));
     }
     let k = local_path(cs, p, q, win, path)?;
     let mut len = 0.0;
     let mut prev = p;
     for next in path[..k].iter().map(|&i| win.centre(i)).chain(core::iter::once(q)) {
-        if !cs.segment_clear(prev, next) {
+        if !clear(cs, prev, next) {
             return None;
         }
         len += edist(prev, next);
@@ -670,7 +736,7 @@ impl RawPoints<'_> {
             let mut hi = n;
             while lo < n - 1 {
                 let k = (i + step).min(n - 1);
-                if cs.segment_clear(pi, self.get(k)) {
+                if clear(cs, pi, self.get(k)) {
                     lo = k;
                     if k == n - 1 {
                         break;
@@ -683,7 +749,7 @@ impl RawPoints<'_> {
             }
             while hi - lo > 1 {
                 let mid = (lo + hi) / 2;
-                if cs.segment_clear(pi, self.get(mid)) {
+                if clear(cs, pi, self.get(mid)) {
                     lo = mid;
                 } else {
                     hi = mid;
@@ -707,7 +773,7 @@ fn emit_link<C: Clearance>(
     path: &mut [u8; LOCAL_PIXELS],
     raw: &mut RawPoints,
 ) -> Result<(), RouteError> {
-    if !cs.segment_clear(p, q) {
+    if !clear(cs, p, q) {
         // The search accepted this link, so the local path exists.
         let win = win.ok_or(RouteError::Unreachable)?;
         let k = local_path(cs, p, q, win, path).ok_or(RouteError::Unreachable)?;
@@ -806,9 +872,9 @@ fn refine<C: Clearance>(cs: &C, out: &mut RoutePath) -> f32 {
                     _ => closest_on_segment(v, p, n),
                 };
                 let ok = |x: Point| match target {
-                    0 => cs.segment_clear(x, n),
-                    1 => cs.segment_clear(p, x),
-                    _ => cs.segment_clear(p, x) && cs.segment_clear(x, n),
+                    0 => clear(cs, x, n),
+                    1 => clear(cs, p, x),
+                    _ => clear(cs, p, x) && clear(cs, x, n),
                 };
                 let span = v.dist(t);
                 if span < 0.2 {
@@ -831,13 +897,13 @@ fn refine<C: Clearance>(cs: &C, out: &mut RoutePath) -> f32 {
                     // The unchanged leg is a sub-segment of a clear one; check it anyway, since
                     // sampling differs.
                     let d = p.dist(v) + v.dist(n) - p.dist(nv) - nv.dist(n);
-                    if d > 0.0 && cs.segment_clear(p, nv) && cs.segment_clear(nv, n) {
+                    if d > 0.0 && clear(cs, p, nv) && clear(cs, nv, n) {
                         gain += d;
                         v = nv;
                     }
                 }
             }
-            if cs.segment_clear(p, n) {
+            if clear(cs, p, n) {
                 gain += p.dist(v) + v.dist(n) - p.dist(n);
                 out.remove(i);
                 continue;
@@ -863,7 +929,7 @@ fn shortcut<C: Clearance>(cs: &C, out: &mut RoutePath) {
     let mut i = 0; // index (in the original order) of the anchor
     while i < n - 1 {
         let mut j = n - 1;
-        while j > i + 1 && !cs.segment_clear(out[i], out[j]) {
+        while j > i + 1 && !clear(cs, out[i], out[j]) {
             j -= 1;
         }
         out[w] = out[j];
@@ -1233,6 +1299,43 @@ mod tests {
                 return (x, y);
             }
         }
+    }
+
+    /// The fast pixel walk only ever accepts segments `segment_clear` accepts, and it agrees
+    /// with a brute-force "every touched pixel is free" on random segments.
+    #[test]
+    fn pixel_walk_is_conservative() {
+        let mut rng = Rng(77);
+        let m = random_map(&mut rng, 200, 200, 12);
+        let cs = m.plane();
+        let (mut accepted, mut rejected_but_clear) = (0, 0);
+        for i in 0..20000 {
+            let f = |rng: &mut Rng| rng.below(200 * 64) as f32 / 64.0;
+            let a = Point::new(f(&mut rng), f(&mut rng));
+            let b = if i % 3 == 0 {
+                // short, often axis-aligned or diagonal, through pixel corners
+                let d = (rng.below(9) - 4, rng.below(9) - 4);
+                Point::new(libm::floorf(a.x) + d.0 as f32, libm::floorf(a.y) + d.1 as f32)
+            } else {
+                Point::new(f(&mut rng), f(&mut rng))
+            };
+            let fast = touched_free(&cs, a, b);
+            let sampled = cs.segment_clear(a, b);
+            if fast {
+                assert!(sampled, "walk accepted {a:?} -> {b:?}");
+                accepted += 1;
+                // brute force: dense sampling never meets a blocked pixel
+                for k in 0..=4000 {
+                    let (x, y) = a.lerp(b, k as f32 / 4000.0).pixel();
+                    assert!(cs.get(x, y), "{a:?} -> {b:?} touches blocked ({x}, {y})");
+                }
+            } else if sampled {
+                rejected_but_clear += 1;
+            }
+        }
+        assert!(accepted > 2000, "{accepted}");
+        // grazing corners only: rare
+        assert!(rejected_but_clear < accepted / 10, "{rejected_but_clear}");
     }
 
     #[test]

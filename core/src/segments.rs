@@ -13,16 +13,26 @@ pub const CUT_STEP: f32 = 0.5;
 /// `line` value of a completion target (a point to visit, not a piece of a main line).
 pub const TARGET_LINE: u32 = u32::MAX;
 
+/// `line` value of a wall piece: a completion segment joining the ends of two main segments of
+/// neighbouring lines along the region's border.
+pub const WALL_LINE: u32 = u32::MAX - 1;
+
 /// A main segment: a maximal piece of one main line inside the c-space region, driven from one
-/// end to the other. A segment with `a == b` and `line == TARGET_LINE` is a completion target.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct MainSegment {
-    /// First end (smaller parameter along the beam direction).
-    pub a: Point,
-    /// Second end.
-    pub b: Point,
-    /// Index of the main line (the intercept index `k`), or [`TARGET_LINE`].
-    pub line: u32,
+/// end to the other (fields `a`, `b`: its ends, `a` first along the beam direction; `line`: the
+/// intercept index `k` of its main line). A segment with `a == b` and `line == TARGET_LINE` is
+/// a completion target. The same type is what the visiting order works on.
+pub type MainSegment = crate::order::SegmentEnds;
+
+impl Default for MainSegment {
+    fn default() -> Self {
+        MainSegment { a: Point::default(), b: Point::default(), line: 0 }
+    }
+}
+
+impl Default for crate::order::Visit {
+    fn default() -> Self {
+        crate::order::Visit { segment: 0, reversed: false }
+    }
 }
 
 impl MainSegment {

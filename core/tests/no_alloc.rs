@@ -1,0 +1,81 @@
+//! Proves the planning path allocates nothing: a counting global allocator around a full plan
+//! of a shipped map, after a negative control that shows the counter works.
+//! (`harness = false`: the test harness itself allocates on other threads.)
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use isoc_core::order::Visit;
+use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
+use isoc_core::segments::MainSegment;
+use isoc_core::workspace::{Workspace, WorkspaceLayout};
+
+struct Counting;
+
+static ARMED: AtomicBool = AtomicBool::new(false);
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::SeqCst) {
+            COUNT.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.load(Ordering::SeqCst) {
+            COUNT.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    COUNT.store(0, Ordering::SeqCst);
+    ARMED.store(true, Ordering::SeqCst);
+    let r = f();
+    ARMED.store(false, Ordering::SeqCst);
+    (r, COUNT.load(Ordering::SeqCst))
+}
+
+fn main() {
+    // negative control: the counter sees an allocation
+    let (b, n) = counted(|| Box::new(7u64));
+    assert_eq!(*b, 7);
+    assert!(n >= 1, "counting allocator is not live");
+
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../maps/03_001__640x640.png");
+    let img = image::open(path).expect("map").to_luma8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let mut words = vec![0u64; plane_words(w, h)];
+    {
+        let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+        for (x, y, px) in img.enumerate_pixels() {
+            p.set(x as i32, y as i32, px.0[0] >= 128);
+        }
+    }
+    let layout = WorkspaceLayout::for_map(w, h, 17.0);
+    let mut ww = vec![0u64; layout.words];
+    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut visits = vec![Visit::default(); layout.segments];
+    let mut ints = vec![0u32; layout.ints];
+    let mut out = vec![Waypoint::default(); layout.max_waypoints];
+    for approach in [Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia] {
+        let map = BitPlane::new(w, h, &words).unwrap();
+        let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+        let params = PlanParams { approach, ..PlanParams::default() };
+        let (res, n) = counted(|| plan(&map, &params, &mut ws, &mut out));
+        let s = res.expect("plan");
+        assert!(s.waypoints > 100);
+        assert_eq!(n, 0, "{} allocated {n} times while planning", approach.name());
+        println!("no_alloc: {} planned {} waypoints with 0 allocations", approach.name(), s.waypoints);
+    }
+    println!("1 passed, 0 failed");
+}
