@@ -67,6 +67,10 @@ pub struct FirmwareConfig {
     pub step_us: Micros,
     /// Trace sampling period while moving, µs of simulated time.
     pub trace_period_us: Micros,
+    /// Overlap of the body with an obstacle tolerated before it counts as a collision, mm
+    /// (0: the exact 130 mm disc). A plan with zero clearance puts the body exactly against the
+    /// walls, and the sub-pulse rounding of rotations then grazes them by ~0.02 mm.
+    pub contact_tolerance_mm: f64,
 }
 
 impl Default for FirmwareConfig {
@@ -78,6 +82,7 @@ impl Default for FirmwareConfig {
             revision: 0,
             step_us: 1_000,
             trace_period_us: 20_000,
+            contact_tolerance_mm: 0.0,
         }
     }
 }
@@ -167,7 +172,8 @@ impl<'w> Firmware<'w> {
         start: Pose,
     ) -> Result<Self, StartError> {
         if let Some(w) = &world {
-            if w.disc_collides(start.x_mm, start.y_mm, 0.5 * config.drive.body_diameter_mm) {
+            let r = 0.5 * config.drive.body_diameter_mm - config.contact_tolerance_mm.max(0.0);
+            if w.disc_collides(start.x_mm, start.y_mm, r.max(0.0)) {
                 return Err(StartError::Collides);
             }
         }
@@ -318,7 +324,8 @@ impl<'w> Firmware<'w> {
                 // Exact checks, but only once the body may have reached an obstacle.
                 if self.moved_mm >= self.slack_mm {
                     self.moved_mm = 0.0;
-                    match w.disc_slack_mm(p.x_mm, p.y_mm, self.body_radius(), SLACK_MARGIN_MM) {
+                    let r = self.contact_radius();
+                    match w.disc_slack_mm(p.x_mm, p.y_mm, r, SLACK_MARGIN_MM) {
                         Some(slack) => self.slack_mm = slack,
                         None => {
                             // The body stops at the last free pose; the wheels stall there too.
@@ -422,6 +429,11 @@ impl<'w> Firmware<'w> {
 
     fn body_radius(&self) -> f64 {
         0.5 * self.config.drive.body_diameter_mm
+    }
+
+    /// Radius of the disc that must not overlap an obstacle.
+    fn contact_radius(&self) -> f64 {
+        (self.body_radius() - self.config.contact_tolerance_mm.max(0.0)).max(0.0)
     }
 
     /// Execute one request line; returns the reply.

@@ -70,6 +70,9 @@ struct Cli {
     /// Wheel travel per encoder pulse, mm (firmware 3.x documents 0.03068).
     #[arg(long, default_value_t = DriveParams::KHEPERA3.mm_per_pulse)]
     mm_per_pulse: f64,
+    /// Body overlap with an obstacle tolerated before it counts as a collision, mm.
+    #[arg(long, value_name = "MM", default_value_t = 0.0)]
+    contact_tolerance: f64,
     /// Distance between the wheels, mm.
     #[arg(long, default_value_t = DriveParams::KHEPERA3.wheel_base_mm)]
     wheel_base: f64,
@@ -140,6 +143,9 @@ fn run(cli: Cli) -> Result<(), String> {
     if !(cli.latency_ms.is_finite() && cli.latency_ms >= 0.0) {
         return Err("--latency-ms must be a non-negative number".into());
     }
+    if !(cli.contact_tolerance.is_finite() && cli.contact_tolerance >= 0.0) {
+        return Err("--contact-tolerance must be a non-negative number".into());
+    }
     if !(cli.mm_per_pulse > 0.0 && cli.wheel_base > 0.0) {
         return Err("--mm-per-pulse and --wheel-base must be positive".into());
     }
@@ -173,7 +179,12 @@ fn run(cli: Cli) -> Result<(), String> {
         reset_after: cli.reset_after,
     };
     let cfg = SimConfig {
-        firmware: FirmwareConfig { drive, faults, ..FirmwareConfig::default() },
+        firmware: FirmwareConfig {
+            drive,
+            faults,
+            contact_tolerance_mm: cli.contact_tolerance,
+            ..FirmwareConfig::default()
+        },
         map,
         start,
         speedup: cli.speedup,

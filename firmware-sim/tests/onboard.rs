@@ -139,3 +139,87 @@ fn bad_frames_get_their_status() {
     let _ = MapFrames::new; // (map transfers are exercised in the planning test)
     assert_eq!(c.cmd("B"), "b,2,0");
 }
+
+/// A map sent in frames is planned on board with isoc-core and driven to the end without a
+/// collision, the robot starting where the header says.
+#[cfg(feature = "planner")]
+#[test]
+fn a_map_in_frames_is_planned_and_covered_on_board() {
+    use khepera_protocol::frame::{packed_len, set_cell};
+    use khepera_sim::map::MapImage;
+
+    // 80 x 50 cells at 10 mm (0.8 m x 0.5 m), 2-cell walls and a pillar.
+    let (w, h) = (80u16, 50u16);
+    let mut bits = vec![0u8; packed_len(w, h)];
+    let mut grey = vec![255u8; usize::from(w) * usize::from(h)];
+    for y in 0..h {
+        for x in 0..w {
+            let wall = x < 2 || y < 2 || x >= w - 2 || y >= h - 2;
+            let pillar = (40..48).contains(&x) && (20..30).contains(&y);
+            if wall || pillar {
+                set_cell(&mut bits, w, x, y, true);
+                grey[usize::from(y) * usize::from(w) + usize::from(x)] = 0;
+            }
+        }
+    }
+    let header = MapHeader {
+        map_id: 3,
+        width: w,
+        height: h,
+        resolution_mm: 10.0,
+        // Planned one cell wider on each side than the body: the planner checks paths at pixel
+        // resolution (up to ~0.7 cell closer than w/2 to an obstacle corner), and the compiled
+        // rotations shift the robot by a fraction of a pulse; with zero margin the exact body
+        // disc grazes walls and corners.
+        robot_width_mm: 150.0,
+        start_x: 10,
+        start_y: 10,
+        start_heading_rad: 0.0,
+    };
+    let map = MapImage::from_grey(usize::from(w), usize::from(h), &grey, 10.0).unwrap();
+    let start = Pose::from_degrees(105.0, 105.0, 0.0); // the centre of cell (10, 10)
+    let mut buffers = OnBoardBuffers::new();
+    let fw = Firmware::with_onboard(
+        FirmwareConfig::default(),
+        Some(map.world()),
+        start,
+        buffers.memory(),
+    )
+    .unwrap();
+    let mut c = Client::new(fw);
+    let frames = MapFrames::new(header, &bits).unwrap();
+    let n = frames.frame_count();
+    for (i, body) in frames.enumerate() {
+        let reply = c.cmd(&q_line(i as u16, body));
+        let want = if i + 1 == n { format!("q,done,{i}") } else { format!("q,ok,{i}") };
+        assert_eq!(reply, want);
+    }
+    let events = c.log_onboard();
+    let Some(OnBoardEvent::PlanStarted { waypoints, moves }) = events.first().copied() else {
+        panic!("not planned: {events:?}");
+    };
+    assert!(waypoints > 4 && moves > 4, "{waypoints} waypoints, {moves} moves");
+    let mut t = 0;
+    while c.fw.mission_progress().is_some() {
+        c.wait(1_000_000);
+        t += 1;
+        assert!(t < 3_600, "mission did not finish in an hour of simulated time");
+    }
+    assert_eq!(c.log.collisions.len(), 0, "collisions: {:?}", c.log.collisions);
+    assert_eq!(c.log_onboard().last(), Some(&OnBoardEvent::Finished { moves }));
+    // The track visited the whole room: both ends of the free width and height.
+    let xs: Vec<f64> = c.log.poses.iter().map(|p| p.1.x_mm).collect();
+    let ys: Vec<f64> = c.log.poses.iter().map(|p| p.1.y_mm).collect();
+    let (xmin, xmax) =
+        (xs.iter().cloned().fold(f64::MAX, f64::min), xs.iter().cloned().fold(f64::MIN, f64::max));
+    let (ymin, ymax) =
+        (ys.iter().cloned().fold(f64::MAX, f64::min), ys.iter().cloned().fold(f64::MIN, f64::max));
+    assert!(
+        xmin < 100.0 && xmax > 700.0 && ymin < 100.0 && ymax > 400.0,
+        "{xmin} {xmax} {ymin} {ymax}"
+    );
+    eprintln!(
+        "on-board plan: {waypoints} waypoints, {moves} moves, {} s simulated",
+        c.now / 1_000_000
+    );
+}
