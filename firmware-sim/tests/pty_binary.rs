@@ -205,3 +205,61 @@ fn device_mode_serves_an_existing_tty() {
     assert!(sim.child.try_wait().unwrap().is_none(), "still serving");
     drop(slave);
 }
+
+#[test]
+fn map_start_and_collision_from_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("khepera-sim-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A PGM arena, 100 x 60 px at 10 mm/px, 5-px walls: free inside [50, 950] x [50, 550] mm.
+    let (w, h) = (100usize, 60usize);
+    let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
+    for y in 0..h {
+        for x in 0..w {
+            let wall = x < 5 || y < 5 || x >= w - 5 || y >= h - 5;
+            pgm.push(if wall { 0 } else { 255 });
+        }
+    }
+    let map = dir.join("arena.pgm");
+    std::fs::write(&map, pgm).unwrap();
+    let trace = dir.join("trace.csv");
+    let (mut sim, path) = spawn(&[
+        "--map",
+        map.to_str().unwrap(),
+        "--resolution",
+        "10",
+        "--start",
+        "30,30,180",
+        "--speedup",
+        "100",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    let mut p = Port::open(&path);
+    let n = p.cmd(b"N");
+    assert!(n.starts_with("n,"), "{n}");
+    // Heading 180°: forward is -x; the wall face is at x = 50 mm, 250 mm ahead.
+    assert_eq!(p.cmd(b"D,l20000,l20000"), "d");
+    let start = Instant::now();
+    while p.cmd(b"E") != "e,0,0" {
+        assert!(start.elapsed() < TIMEOUT, "never stopped at the wall");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let n = p.cmd(b"N");
+    let front: Vec<u16> = n.split(',').skip(4).take(2).map(|v| v.parse().unwrap()).collect();
+    assert!(front.iter().all(|&v| v > 1000), "front sensors at contact: {n}");
+    drop(p);
+    let start = Instant::now();
+    while sim.child.try_wait().unwrap().is_none() {
+        assert!(start.elapsed() < TIMEOUT, "simulator still running");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut err = String::new();
+    sim.child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert!(err.contains("collision at"), "{err}");
+    let csv = std::fs::read_to_string(&trace).unwrap();
+    let last: Vec<f64> =
+        csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((last[1] - 115.0).abs() < 1.0 && (last[2] - 300.0).abs() < 1e-6, "{last:?}");
+    assert!((last[3].abs() - 180.0).abs() < 1e-6, "{last:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
