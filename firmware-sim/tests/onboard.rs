@@ -223,3 +223,33 @@ fn a_map_in_frames_is_planned_and_covered_on_board() {
         c.now / 1_000_000
     );
 }
+
+#[test]
+fn random_q_lines_are_answered_and_survived() {
+    let mut buffers = OnBoardBuffers::new();
+    let fw =
+        Firmware::with_onboard(FirmwareConfig::default(), None, Pose::default(), buffers.memory())
+            .unwrap();
+    let mut c = Client::new(fw);
+    let mut rng = khepera_sim::faults::XorShift64::new(5);
+    const HEX: &[u8; 16] = b"0123456789abcdef";
+    for i in 0..2_000 {
+        let len = rng.below(440) as usize;
+        let mut line = b"Q,".to_vec();
+        for _ in 0..len {
+            line.push(HEX[rng.below(16) as usize]);
+        }
+        // Now and then a real frame with a flipped byte.
+        if i % 10 == 0 {
+            let q = q_line(i as u16, Body::Abort);
+            line = q.into_bytes();
+            let k = 2 + rng.below(line.len() as u64 - 2) as usize;
+            line[k] = HEX[rng.below(16) as usize];
+        }
+        line.push(b'\n');
+        let reply = c.send_raw(&line, 1_000_000).unwrap();
+        assert!(reply.starts_with("q,"), "{reply:?} for {:?}", String::from_utf8_lossy(&line));
+    }
+    assert_eq!(c.cmd("Q"), "q,version,1");
+    assert_eq!(c.cmd("B"), "b,2,0");
+}
