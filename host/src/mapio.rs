@@ -158,6 +158,55 @@ impl Map {
     }
 }
 
+impl Map {
+    /// The map with every 8-connected obstacle component of fewer than `min_area` pixels made
+    /// free (the planner's `--min-obstacle-area` speck filter, computed independently), and the
+    /// number of components removed.
+    pub fn without_specks(&self, min_area: u32) -> (Map, u32) {
+        let mut out = self.clone();
+        if min_area == 0 {
+            return (out, 0);
+        }
+        let (w, h) = (self.width, self.height);
+        let mut seen = vec![false; w * h];
+        let mut removed = 0;
+        let mut stack = Vec::new();
+        let mut component = Vec::new();
+        for start in 0..w * h {
+            if self.free[start] || seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            stack.push(start);
+            component.clear();
+            while let Some(i) = stack.pop() {
+                component.push(i);
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                for (dx, dy) in
+                    [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)]
+                {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                        continue;
+                    }
+                    let j = ny as usize * w + nx as usize;
+                    if !self.free[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            if component.len() < min_area as usize {
+                removed += 1;
+                for &i in &component {
+                    out.free[i] = true;
+                }
+            }
+        }
+        (out, removed)
+    }
+}
+
 /// Loads a map: a ROS YAML file (by extension `.yaml` / `.yml`) or an image (PNG, PGM; the
 /// format is recognised from the content).
 pub fn load(path: &Path) -> Result<Map, MapError> {
@@ -459,6 +508,25 @@ mod tests {
         std::fs::write(&p, b"GIF89a....").unwrap();
         let e = load(&p).unwrap_err().to_string();
         assert!(e.contains("x.png"), "{e}");
+    }
+
+    #[test]
+    fn speck_filter() {
+        let m = Map::from_ascii(
+            "
+            ..........
+            .#.....##.
+            ......###.
+            ..........
+            #.........",
+        );
+        let (f, n) = m.without_specks(2);
+        assert_eq!(n, 2); // the single pixels; the 5-pixel blob stays
+        assert_eq!(f.free_px(), m.free_px() + 2);
+        assert!(f.is_free(1, 1) && f.is_free(0, 4) && !f.is_free(7, 1));
+        let (f, n) = m.without_specks(6);
+        assert_eq!((n, f.free_px()), (3, 50));
+        assert_eq!(m.without_specks(0).0, m);
     }
 
     #[test]

@@ -13,8 +13,9 @@ use crate::scene::{
     UNREACHABLE_STRIPE,
 };
 
-/// The larger side of the picture is scaled up towards this many pixels (whole factors only).
-const TARGET_SIDE: usize = 900;
+/// Small maps are scaled up by the whole factor that brings their larger side nearest to this
+/// many pixels.
+const TARGET_SIDE: usize = 1000;
 const HEADER_BG: Rgb = [248, 249, 250];
 
 /// The map alone, one picture pixel per map pixel: obstacles, free, striped unreachable.
@@ -143,10 +144,16 @@ impl Layer {
     }
 }
 
+/// The whole factor by which a `w` x `h` map is scaled up.
+pub fn scale_factor(w: usize, h: usize) -> usize {
+    let side = w.max(h).max(1);
+    ((TARGET_SIDE + side / 2) / side).max(1)
+}
+
 /// Renders `scene` as an RGB picture.
 pub fn render(scene: &Scene) -> RgbImage {
     let (mw, mh) = (scene.map.width(), scene.map.height());
-    let k = (TARGET_SIDE / mw.max(mh).max(1)).max(1);
+    let k = scale_factor(mw, mh);
     let (w, h) = (mw * k, mh * k);
 
     // Header layout: the text lines, then the legend row.
@@ -343,7 +350,7 @@ mod tests {
             header: &header,
         };
         let img = render(&scene);
-        let k = (TARGET_SIDE / 120) as u32;
+        let k = scale_factor(120, 80) as u32;
         assert_eq!(img.width(), 120 * k);
         let header_h = img.height() - 80 * k;
         let at = |p: (f64, f64)| {

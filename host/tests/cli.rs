@@ -493,3 +493,35 @@ fn unwritable_output() {
         &["cannot write"],
     );
 }
+
+#[test]
+fn speck_filter_is_checked_on_the_filtered_map() {
+    let map = maps_dir().join("03_002__640x641.png");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.json");
+    let o = isoc(&[
+        "plan",
+        map.to_str().unwrap(),
+        "-w",
+        "17",
+        "--approach",
+        "inertia",
+        "--min-obstacle-area",
+        "50",
+        "--check",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("check: 0 collision"), "{}", stdout(&o));
+    let plan = PlanFile::load(&out).unwrap();
+    assert!(plan.stats.specks_removed > 0);
+    let (filtered, removed) = mapio::load(&map).unwrap().without_specks(50);
+    assert_eq!(u64::from(removed), plan.stats.specks_removed);
+    assert_eq!(filtered.free_px() as u64, plan.stats.free_px);
+    assert_fails(
+        &isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--min-obstacle-area", "5000"]),
+        2,
+        &["--min-obstacle-area"],
+    );
+}

@@ -242,8 +242,14 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         );
     }
 
-    // The independent check: needed for pictures (unreachable shading, covered tint).
+    // The independent check: needed for pictures (unreachable shading, covered tint). It sees
+    // the map the planner planned on: with the speck filter applied (independently).
     let need_check = args.check || args.svg.is_some() || args.png.is_some();
+    let map = if args.min_obstacle_area > 0 && need_check {
+        map.without_specks(args.min_obstacle_area).0
+    } else {
+        map
+    };
     let checked = need_check
         .then(|| check::check_with_masks(&map, robot_px, &plan.points_px(), CHECK_TOLERANCE_PX));
 
