@@ -71,6 +71,10 @@ pub struct FirmwareConfig {
     /// (0: the exact 130 mm disc). A plan with zero clearance puts the body exactly against the
     /// walls, and the sub-pulse rounding of rotations then grazes them by ~0.02 mm.
     pub contact_tolerance_mm: f64,
+    /// Model the serial link at this many baud (10 bits a byte): a reply is sent when the request
+    /// and the reply would have crossed the wire (`(request + reply bytes) × 10 / baud` after the
+    /// request was taken, plus the latency). 0: an ideal link (a pty has no baud rate).
+    pub link_baud: u32,
 }
 
 impl Default for FirmwareConfig {
@@ -83,6 +87,7 @@ impl Default for FirmwareConfig {
             step_us: 1_000,
             trace_period_us: 20_000,
             contact_tolerance_mm: 0.0,
+            link_baud: 0,
         }
     }
 }
@@ -390,7 +395,10 @@ impl<'w> Firmware<'w> {
         let n =
             encoded.unwrap_or_else(|| encode_reply(&Reply::Unknown, &mut self.out).unwrap_or(0));
         self.stats.commands += 1;
-        self.queue_reply(n);
+        // The request's bytes on the wire: its line (a rejected one: what was read of it) and
+        // the line end.
+        let request = len.unwrap_or(self.reader.capacity().min(32)) + 1;
+        self.queue_reply(n, request);
         if self.faults.on_command_answered() {
             self.power_glitch();
             self.stop_mission(probe);
@@ -399,7 +407,7 @@ impl<'w> Firmware<'w> {
     }
 
     /// Send the `n` reply bytes in `self.out` (through the fault injector).
-    fn queue_reply(&mut self, n: usize) {
+    fn queue_reply(&mut self, n: usize, request_len: usize) {
         match self.faults.on_reply(&mut self.out[..n]) {
             ReplyFate::Drop => {
                 self.out_len = 0;
@@ -408,8 +416,17 @@ impl<'w> Firmware<'w> {
             ReplyFate::Deliver | ReplyFate::Corrupt { .. } => {
                 self.out_len = n;
                 self.out_sent = 0;
-                self.out_due_us = self.now_us + self.faults.latency_us();
+                self.out_due_us =
+                    self.now_us + self.faults.latency_us() + self.wire_us(request_len + n);
             }
+        }
+    }
+
+    /// Time `bytes` take on the modelled link, µs (0 for an ideal link).
+    fn wire_us(&self, bytes: usize) -> Micros {
+        match self.config.link_baud {
+            0 => 0,
+            baud => (bytes as u64 * 10 * 1_000_000).div_ceil(u64::from(baud)),
         }
     }
 
@@ -679,6 +696,19 @@ mod tests {
         assert_eq!(&talk(&mut fw, 0, b"R\r")[..], b"r,-5,7\r\n");
         assert_eq!(fw.stats().commands, 7);
         assert_eq!(fw.stats().rejected, 3);
+    }
+
+    #[test]
+    fn link_model_delays_by_the_bytes_on_the_wire() {
+        let cfg = FirmwareConfig { link_baud: 115_200, ..FirmwareConfig::default() };
+        let mut fw = Firmware::new(cfg, None, Pose::default()).unwrap();
+        let mut out = [0u8; 64];
+        // "R\n" (2 bytes) + "r,0,0\r\n" (7 bytes) = 90 bits = 781.25 µs: due at 782 µs, sent at the
+        // first step boundary after it.
+        let r = fw.poll(0, b"R\n", &mut out, &mut ());
+        assert_eq!(r.written, 0);
+        assert_eq!(fw.next_reply_due(), Some(782));
+        assert_eq!(fw.poll(1_000, b"", &mut out, &mut ()).written, 7);
     }
 
     #[test]

@@ -70,6 +70,9 @@ struct Cli {
     /// Wheel travel per encoder pulse, mm (firmware 3.x documents 0.03068).
     #[arg(long, default_value_t = DriveParams::KHEPERA3.mm_per_pulse)]
     mm_per_pulse: f64,
+    /// Model the serial link's speed (baud, 10 bits a byte) in simulated time; 0: ideal link.
+    #[arg(long, value_name = "BAUD", default_value_t = 0)]
+    link_baud: u32,
     /// Body overlap with an obstacle tolerated before it counts as a collision, mm.
     #[arg(long, value_name = "MM", default_value_t = 0.0)]
     contact_tolerance: f64,
@@ -183,6 +186,7 @@ fn run(cli: Cli) -> Result<(), String> {
             drive,
             faults,
             contact_tolerance_mm: cli.contact_tolerance,
+            link_baud: cli.link_baud,
             ..FirmwareConfig::default()
         },
         map,
