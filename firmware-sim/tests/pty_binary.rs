@@ -263,3 +263,40 @@ fn map_start_and_collision_from_the_command_line() {
     assert!((last[3].abs() - 180.0).abs() < 1e-6, "{last:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_mission_in_q_lines_over_the_pty() {
+    use khepera_protocol::frame::{encode_q_line, Envelope, MissionFrames, MAX_Q_LINE};
+    use khepera_protocol::motion::{compile, DriveConfig, Move, Pose};
+    let (_sim, path) = spawn(&["--speedup", "100", "--quiet"]);
+    let mut p = Port::open(&path);
+    assert_eq!(p.cmd(b"Q"), "q,version,1");
+    let cfg = DriveConfig::default();
+    // 40 legs: enough moves for several chunks (20 moves each), long Q lines.
+    let plan: Vec<(f64, f64)> =
+        (0..=40).map(|i| (f64::from(i % 2) * 60.0, f64::from(i / 2) * 20.0)).collect();
+    let mut moves = vec![Move::ZERO; 200];
+    let stats = compile(&plan, Some(0.0), &cfg, &mut moves).unwrap();
+    let moves = &moves[..stats.moves];
+    let frames = MissionFrames::new(1, moves, &cfg, Pose::new(0.0, 0.0, 0.0)).unwrap();
+    let n = frames.frame_count();
+    assert!(n > 4);
+    let mut buf = [0u8; MAX_Q_LINE + 1];
+    for (i, body) in frames.enumerate() {
+        let len = encode_q_line(&Envelope::new(i as u16, body), &mut buf).unwrap();
+        let reply = p.cmd(&buf[..len - 1]);
+        let want = if i + 1 == n { format!("q,done,{i}") } else { format!("q,ok,{i}") };
+        assert_eq!(reply, want);
+    }
+    let last = moves.last().unwrap();
+    let want = format!("r,{},{}", last.left, last.right);
+    let start = Instant::now();
+    loop {
+        let r = p.cmd(b"R");
+        if r == want && p.cmd(b"E") == "e,0,0" {
+            break;
+        }
+        assert!(start.elapsed() < TIMEOUT, "mission not finished: {r}, want {want}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
