@@ -84,3 +84,12 @@ impl Error {
         }
     }
 }
+
+/// Writes `line` and a newline to stderr, ignoring failures (a closed stderr is no reason to
+/// panic, which `eprintln!` would).
+pub fn eprint_line(line: &str) {
+    use std::io::Write as _;
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(line.as_bytes());
+    let _ = err.write_all(b"\n");
+}

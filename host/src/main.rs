@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use isoc_host::cmd;
-use isoc_host::error::Error;
+use isoc_host::error::{eprint_line, Error};
 
 #[derive(Parser, Debug)]
 #[command(name = "isoc", version, about = "Coverage path planning for mobile robots (ISOC)")]
@@ -30,7 +30,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprint_line(&format!("error: {e}"));
             ExitCode::from(e.exit_code() as u8)
         }
     }

@@ -94,7 +94,7 @@ pub struct PlanFile {
     pub map: MapInfo,
     /// Start position, pixels.
     pub start_px: [f64; 2],
-    /// Heading at the start, degrees: the direction of the first leg unless given.
+    /// Heading at the start, degrees in [0, 360): the direction of the first leg unless given.
     pub start_heading_deg: f64,
     /// The path, pixels; waypoint 0 is the start.
     pub waypoints_px: Vec<[f64; 2]>,

@@ -294,7 +294,7 @@ fn start_and_heading_options() {
     let plan = PlanFile::load(&out).unwrap();
     assert_eq!(plan.start_px, [60.0, 40.0]);
     assert_eq!(plan.waypoints_px[0], [60.0, 40.0]);
-    assert_eq!(plan.start_heading_deg, -90.0);
+    assert_eq!(plan.start_heading_deg, 270.0);
     assert_eq!(plan.angle_deg, 0.0);
 }
 

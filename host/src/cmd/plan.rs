@@ -9,7 +9,7 @@ use isoc_core::regions::MAX_SPECK_AREA;
 use isoc_core::Point;
 
 use crate::check::{self, CheckReport, Masks};
-use crate::error::Error;
+use crate::error::{eprint_line, Error};
 use crate::mapio::{self, Map};
 use crate::planio::{heading_deg, round_to, Leg, MapInfo, PlanFile, PlanStats, PLAN_FILE_VERSION};
 use crate::planning::{check_map_size, plan_map, Planned};
@@ -97,7 +97,8 @@ pub struct PlanArgs {
     #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
     pub start: Option<(f64, f64)>,
 
-    /// Heading of the robot at the start, degrees [default: the direction of the first leg].
+    /// Heading of the robot at the start, degrees (stored in [0, 360)) [default: the direction
+    /// of the first leg].
     #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
     pub start_heading: Option<f64>,
 
@@ -148,7 +149,8 @@ pub struct PlanOutcome {
 /// Runs `isoc plan`: plans, writes the requested files, prints the summary.
 pub fn run(args: &PlanArgs) -> Result<(), Error> {
     let outcome = execute(args)?;
-    print!("{}", outcome.text);
+    // A closed stdout (`isoc plan ... | head -1`) is not an error worth a panic.
+    let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), outcome.text.as_bytes());
     if let Some(rep) = &outcome.check {
         if args.check && !rep.collision_free() {
             return Err(Error::CheckFailed {
@@ -166,9 +168,9 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
     let map = mapio::load(&args.map)?;
     let resolution = match (args.resolution, map.resolution_mm_per_px()) {
         (Some(r), Some(y)) if (r - y).abs() > 1e-9 * y => {
-            eprintln!(
+            eprint_line(&format!(
                 "warning: --resolution {r} mm/px overrides the map's resolution of {y} mm/px"
-            );
+            ));
             r
         }
         (Some(r), _) => r,
@@ -236,10 +238,10 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
     })?;
     let plan = plan_file(&args.map, &map, robot_px, resolution, args.start_heading, &planned);
     if plan.stats.skipped > 0 {
-        eprintln!(
+        eprint_line(&format!(
             "warning: the planner could not reach {} segments or targets; they are left out",
             plan.stats.skipped
-        );
+        ));
     }
 
     // The independent check: needed for pictures (unreachable shading, covered tint). It sees
@@ -324,7 +326,7 @@ fn plan_file(
             height: map.height() as u32,
         },
         start_px: [round_to(f64::from(s.start.x), 3), round_to(f64::from(s.start.y), 3)],
-        start_heading_deg: round_to(start_heading.unwrap_or(first_heading), 3),
+        start_heading_deg: round_to(start_heading.unwrap_or(first_heading).rem_euclid(360.0), 3),
         waypoints_px: px,
         waypoints_mm: mm,
         legs,
