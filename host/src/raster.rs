@@ -107,6 +107,43 @@ impl Layer {
         }
     }
 
+    /// A filled triangle (any winding), edges anti-aliased.
+    fn triangle(&mut self, p: [(f64, f64); 3]) {
+        let area = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[1].1 - p[0].1) * (p[2].0 - p[0].0);
+        if area == 0.0 {
+            return;
+        }
+        let sign = area.signum();
+        let xs =
+            (p.iter().map(|q| q.0).fold(f64::INFINITY, f64::min) - 1.0).floor().max(0.0) as usize;
+        let xe = ((p.iter().map(|q| q.0).fold(f64::NEG_INFINITY, f64::max) + 1.0).ceil().max(0.0)
+            as usize)
+            .min(self.w);
+        let ys =
+            (p.iter().map(|q| q.1).fold(f64::INFINITY, f64::min) - 1.0).floor().max(0.0) as usize;
+        let ye = ((p.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max) + 1.0).ceil().max(0.0)
+            as usize)
+            .min(self.h);
+        for y in ys..ye {
+            for x in xs..xe {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                // Signed distance inside each edge; the smallest decides.
+                let mut inside = f64::INFINITY;
+                for i in 0..3 {
+                    let (a, b) = (p[i], p[(i + 1) % 3]);
+                    let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+                    let len = ex.hypot(ey);
+                    if len > 0.0 {
+                        inside = inside.min(sign * (ex * (py - a.1) - ey * (px - a.0)) / len);
+                    }
+                }
+                let alpha = (inside + 0.5).clamp(0.0, 1.0) as f32;
+                let v = &mut self.a[y * self.w + x];
+                *v = v.max(alpha);
+            }
+        }
+    }
+
     /// A filled disc.
     fn disc(&mut self, c: (f64, f64), r: f64) {
         self.shape(c, r, |px, py| r + 0.5 - (px - c.0).hypot(py - c.1));
@@ -207,6 +244,9 @@ pub fn render(scene: &Scene) -> RgbImage {
                 phase += (b.0 - a.0).hypot(b.1 - a.1);
             }
         }
+    }
+    for tri in scene.arrows() {
+        main.triangle(tri.map(to_pic));
     }
     aux.paint(&mut img, AUX, y0);
     main.paint(&mut img, MAIN, y0);

@@ -97,6 +97,29 @@ impl Scene<'_> {
         (4.0 * u, 3.0 * u)
     }
 
+    /// Direction arrows, one per main leg long enough to carry one: triangles
+    /// `[tip, left, right]` in map pixels.
+    pub fn arrows(&self) -> Vec<[(f64, f64); 3]> {
+        let size = self.main_stroke() * 2.2;
+        self.legs_with_kind()
+            .filter(|&(a, b, k)| {
+                k == Leg::Main && (b.0 - a.0).hypot(b.1 - a.1) >= 3.0 * self.robot_width_px
+            })
+            .map(|(a, b, _)| {
+                let len = (b.0 - a.0).hypot(b.1 - a.1);
+                let (ux, uy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+                let (nx, ny) = (-uy, ux);
+                let m = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+                let back = (m.0 - ux * size * 0.7, m.1 - uy * size * 0.7);
+                [
+                    (m.0 + ux * size, m.1 + uy * size),
+                    (back.0 + nx * size * 0.85, back.1 + ny * size * 0.85),
+                    (back.0 - nx * size * 0.85, back.1 - ny * size * 0.85),
+                ]
+            })
+            .collect()
+    }
+
     /// Radius of the start / end markers, map pixels.
     pub fn marker_radius(&self) -> f64 {
         (self.robot_width_px * 0.3).max(2.0)

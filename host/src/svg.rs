@@ -119,6 +119,25 @@ pub fn render(scene: &Scene) -> String {
         }
     }
 
+    // Direction of travel along the main segments.
+    let arrows = scene.arrows();
+    if !arrows.is_empty() {
+        let mut d = String::new();
+        for [t, l, r] in arrows {
+            let _ = write!(
+                d,
+                "M{},{}L{},{}L{},{}Z",
+                num(t.0),
+                num(t.1),
+                num(l.0),
+                num(l.1),
+                num(r.0),
+                num(r.1)
+            );
+        }
+        let _ = writeln!(s, r##"<path d="{d}" fill="{}"/>"##, hex(MAIN));
+    }
+
     // Start and end.
     let mr = scene.marker_radius();
     if let (Some(&a), Some(&b)) = (scene.path.first(), scene.path.last()) {

@@ -335,6 +335,33 @@ fn ros_yaml_with_negate_and_thresholds() {
     assert_eq!(plan.resolution_mm_per_px, 50.0);
     let rep = check::check(&m, 17.0, &plan.points_px(), 1.0);
     assert!(rep.collision_free(), "{rep:?}");
+    // --resolution overrides the YAML's, with a warning.
+    let o = isoc(&[
+        "plan",
+        yaml.to_str().unwrap(),
+        "-w",
+        "17",
+        "--resolution",
+        "25",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o)
+            .contains("warning: --resolution 25 mm/px overrides the map's resolution of 50 mm/px"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(PlanFile::load(&out).unwrap().resolution_mm_per_px, 25.0);
+    // Thresholds: with free_thresh above 0.5 the grey band (p = 0.498) is free.
+    std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\nnegate: 1\noccupied_thresh: 0.9\nfree_thresh: 0.55\n").unwrap();
+    let m = mapio::load(&yaml).unwrap();
+    assert_eq!(m.free_px(), 94 * 64);
+    // And with occupied_thresh below it, occupied.
+    std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\nnegate: 1\noccupied_thresh: 0.45\nfree_thresh: 0.3\n").unwrap();
+    let m = mapio::load(&yaml).unwrap();
+    assert_eq!(m.free_px(), 94 * 64 - 4 * 37);
     // Without negate the same picture is all obstacle inside.
     std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\n").unwrap();
     let o = isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]);
