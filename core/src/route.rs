@@ -44,12 +44,11 @@ pub type RoutePath = heapless::Vec<Point, MAX_ROUTE_POINTS>;
 pub const LOCAL_SIDE: usize = 16;
 const LOCAL_PIXELS: usize = LOCAL_SIDE * LOCAL_SIDE;
 
-/// Small maps use the finest cell size that keeps the coarse grid at most this many cells.
-const SMALL_GRID_CELLS: usize = 1 << 15;
-/// Large maps: cells of [`LARGE_MAP_CELL`] px unless the grid would exceed this many cells.
-const LARGE_GRID_CELLS: usize = 1 << 18;
-/// Cell size never needed to go above this for maps up to [`LARGE_GRID_CELLS`] cells of it.
-const LARGE_MAP_CELL: usize = 8;
+/// Preferred cell size (px): measured fastest on the shipped maps (3-4 px), with route lengths
+/// the same as with 1 px cells to within 0.1 %.
+const PREFERRED_CELL: usize = 4;
+/// Larger maps use the finest cell size keeping the grid at most this many cells.
+const MAX_GRID_CELLS: usize = 1 << 18;
 /// Largest cell size considered.
 const MAX_CELL: usize = 256;
 /// Slots of the lossy table of the best priority pushed per open cell (skips useless pushes).
@@ -104,29 +103,25 @@ const fn level_words(width: usize, height: usize, cell: usize) -> usize {
     cells.div_ceil(16) + BEST_SLOTS + heap_capacity(cells)
 }
 
-/// Coarse cell size (px) the router uses for a map of `width` x `height` pixels: the finest
-/// size giving at most 2^15 cells, but never coarser than 8 px unless 8 px cells would exceed
-/// 2^18 cells (so 640 x 640 uses 4 px, 4000 x 4000 uses 8 px, 300 x 300 uses 2 px).
+/// Coarse cell size (px) the router uses for a map of `width` x `height` pixels: 4 px, or the
+/// finest size keeping the grid at most 2^18 cells on larger maps (4000 x 4000: 8 px).
 pub const fn route_cell_size(width: usize, height: usize) -> usize {
-    let mut small = 1;
-    while small < MAX_CELL && grid_cells(width, height, small) > SMALL_GRID_CELLS {
-        small += 1;
+    let mut s = PREFERRED_CELL;
+    while s < MAX_CELL && grid_cells(width, height, s) > MAX_GRID_CELLS {
+        s += 1;
     }
-    let mut big = 1;
-    while big < MAX_CELL && grid_cells(width, height, big) > LARGE_GRID_CELLS {
-        big += 1;
-    }
-    let big = if big > LARGE_MAP_CELL { big } else { LARGE_MAP_CELL };
-    if small < big {
-        small
-    } else {
-        big
-    }
+    s
 }
 
 /// Number of `u64` words of scratch a [`Router`] needs for a map of `width` x `height` pixels.
 pub const fn route_scratch_words(width: usize, height: usize) -> usize {
     level_words(width, height, route_cell_size(width, height))
+}
+
+/// Number of `u64` words of scratch a [`Router`] with `cell` px cells needs
+/// (see [`Router::with_cell_size`]).
+pub const fn route_scratch_words_for_cell(width: usize, height: usize, cell: usize) -> usize {
+    level_words(width, height, if cell == 0 { 1 } else { cell })
 }
 
 /// Neighbour offsets, indexed by direction; `opposite(d) = (d + 4) % 8`.
@@ -184,7 +179,18 @@ impl<'a> Router<'a> {
     /// [`route_scratch_words`]`(width, height)` words. Extra scratch is used to retry failed
     /// searches with finer cells.
     pub fn new(width: usize, height: usize, scratch: &'a mut [u64]) -> Result<Self, RouteError> {
-        let cell = route_cell_size(width, height);
+        Self::with_cell_size(width, height, route_cell_size(width, height), scratch)
+    }
+
+    /// A router whose first search uses `cell` px cells (clamped to at least 1); `scratch` must
+    /// hold [`route_scratch_words_for_cell`]`(width, height, cell)` words.
+    pub fn with_cell_size(
+        width: usize,
+        height: usize,
+        cell: usize,
+        scratch: &'a mut [u64],
+    ) -> Result<Self, RouteError> {
+        let cell = cell.max(1);
         if grid_cells(width, height, cell) >= MAX_CELLS
             || scratch.len() < level_words(width, height, cell)
         {
@@ -1186,8 +1192,10 @@ mod tests {
         assert!(route_scratch_words(640, 640) * 8 <= 24 * 1024);
         assert_eq!(route_cell_size(4000, 4000), 8);
         assert!(route_scratch_words(4000, 4000) * 8 <= 256 * 1024);
-        assert_eq!(route_cell_size(100, 100), 1);
-        assert_eq!(route_cell_size(300, 300), 2);
+        assert_eq!(route_cell_size(100, 100), 4);
+        assert_eq!(route_cell_size(300, 300), 4);
+        assert_eq!(route_cell_size(8000, 8000), 16);
+        assert!(route_scratch_words(8000, 8000) * 8 <= 256 * 1024);
     }
 
     #[test]
