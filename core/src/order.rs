@@ -1,1 +1,1188 @@
+//! Visiting order of the main segments (paper, section 2.2, graph (14)-(16)).
+//!
+//! Each main segment has two ends `a` and `b`; the path enters a segment at one end and leaves at
+//! the other ("after a node is reached it is mandatory to visit the second node of the
+//! segment"). The path is open: it starts at a given point and does not return. The order
+//! minimises the total length of the auxiliary segments (start -> first entry, then each exit ->
+//! next entry), measured by a caller cost `link_cost(p, q)` (in the planner: the routed length,
+//! expensive).
+//!
+//! # Method
+//! 1. Two constructions, the better (by exact cost) is kept:
+//!    - *beam order*: lines in beam order (both sweeps tried, by the Euclidean bound), each line's
+//!      segments left to right or right to left, whichever starts nearer the current position
+//!      (the boustrophedon snake);
+//!    - *greedy*: from the current position, the nearest unvisited end among the few nearest by
+//!      Euclid (exact costs compared).
+//! 2. Local search until no improving move (at most [`MAX_PASSES`] passes): 2-opt on the visit
+//!    sequence (reversing a run of visits flips each segment), Or-opt (a chain of 1 to 3 visits
+//!    moved elsewhere, either direction) and single segment flips. Candidate moves come from
+//!    neighbour lists (the [`NEIGHBOURS`] nearest ends by Euclid); the Euclidean distance is a
+//!    lower bound of every link cost, so a move is only priced exactly when its bound says it
+//!    might improve.
+//! 3. Exact costs are cached in an open-addressing table in the scratch keyed by the unordered
+//!    pair of end ids (`2 * segment + {0: a, 1: b}`, the start is `2 * n`), so each pair is
+//!    requested at most once while the table has room.
+//!
+//! The cost is assumed symmetric: `link_cost` is always called with the lower end id first.
+//! Non-finite costs (an unreachable pair) count as [`UNREACHABLE_COST`].
 
+use core::fmt;
+
+use crate::geometry::Point;
+
+/// The two ends of a main segment and the index of its main line in the beam.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentEnds {
+    /// First end.
+    pub a: Point,
+    /// Second end.
+    pub b: Point,
+    /// Index of its main line in the beam.
+    pub line: u32,
+}
+
+/// One step of the visiting order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Visit {
+    /// Index of the segment in the input slice.
+    pub segment: u32,
+    /// `true`: driven `b -> a`.
+    pub reversed: bool,
+}
+
+/// Why no order was produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OrderError {
+    /// The scratch is shorter than [`order_scratch_words`].
+    ScratchTooSmall,
+    /// `out` holds fewer visits than there are segments.
+    OutputTooSmall,
+    /// More than [`MAX_ORDER_SEGMENTS`] segments.
+    TooManySegments,
+}
+
+impl fmt::Display for OrderError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            OrderError::ScratchTooSmall => "order scratch too small",
+            OrderError::OutputTooSmall => "order output shorter than the segment list",
+            OrderError::TooManySegments => "too many segments to order",
+        })
+    }
+}
+
+/// Most segments [`order_segments`] accepts (end-pair keys must fit in a `u32`).
+pub const MAX_ORDER_SEGMENTS: usize = 32_000;
+/// Length of each end's neighbour list.
+pub const NEIGHBOURS: usize = 8;
+/// Most local-search passes.
+pub const MAX_PASSES: usize = 50;
+/// Cost given to a pair whose `link_cost` is not finite.
+pub const UNREACHABLE_COST: f32 = 1.0e6;
+/// Local search: at most this many applied moves per segment (plus 1000).
+const MOVES_PER_SEGMENT: u64 = 64;
+/// Greedy construction: exact costs compared among this many nearest candidates.
+const GREEDY_CANDIDATES: usize = 3;
+/// Cache probe length before an entry is evicted.
+const MAX_PROBE: usize = 16;
+/// Smallest gain (px) a move must bring.
+const EPS: f32 = 1.0e-3;
+const EPS64: f64 = EPS as f64;
+const NONE: u32 = u32::MAX;
+
+const fn n_ends(n_segments: usize) -> usize {
+    2 * n_segments + 1
+}
+
+const fn cache_slots(n_segments: usize) -> usize {
+    let want = 4 * n_ends(n_segments);
+    let mut s = 64;
+    while s < want {
+        s *= 2;
+    }
+    s
+}
+
+/// Number of `u32` words of scratch [`order_segments`] needs for `n_segments` segments.
+///
+/// About `19 * (2 n + 1)` words: tour, second tour, positions, neighbour lists and the cost cache
+/// (2 words a slot, at least 4 slots an end); 500 segments take 76 KiB, 4000 take 614 KiB.
+pub const fn order_scratch_words(n_segments: usize) -> usize {
+    let e = n_ends(n_segments);
+    3 * e + NEIGHBOURS * e + 2 * cache_slots(n_segments) + n_segments.div_ceil(32)
+}
+
+/// Computes the visiting order of `segs` from `start` into `out[..segs.len()]`.
+///
+/// `link_cost(p, q)` is the exact length of the auxiliary segment from `p` to `q` (expensive: a
+/// routed path; at least the Euclidean distance). Returns the total auxiliary length (start ->
+/// first entry, plus every exit -> next entry).
+pub fn order_segments<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    out: &mut [Visit],
+) -> Result<f32, OrderError> {
+    let n = segs.len();
+    if n > MAX_ORDER_SEGMENTS {
+        return Err(OrderError::TooManySegments);
+    }
+    if out.len() < n {
+        return Err(OrderError::OutputTooSmall);
+    }
+    if scratch.len() < order_scratch_words(n) {
+        return Err(OrderError::ScratchTooSmall);
+    }
+    if n == 0 {
+        return Ok(0.0);
+    }
+    let e = n_ends(n);
+    let (tour, rest) = scratch.split_at_mut(e);
+    let (alt, rest) = rest.split_at_mut(e);
+    let (pos, rest) = rest.split_at_mut(e);
+    let (neigh, rest) = rest.split_at_mut(NEIGHBOURS * e);
+    let (cache, rest) = rest.split_at_mut(2 * cache_slots(n));
+    let visited = &mut rest[..n.div_ceil(32)];
+
+    let ends = Ends { segs, start, e };
+    build_neighbours(&ends, cache, neigh);
+    cache.fill(0);
+    let moves = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
+    let mut ctx = Costs { ends, link: link_cost, cache, calls: 0, moves_left: moves };
+
+    // Construction 1: beam order (sort buffer in `alt`).
+    beam_order(&ctx, alt, tour);
+    let beam_cost = tour_cost(&mut ctx, tour);
+    // Construction 2: greedy into `alt`.
+    let greedy_cost = greedy(&mut ctx, neigh, visited, alt);
+    if greedy_cost < beam_cost {
+        tour.copy_from_slice(alt);
+    }
+    for (i, &id) in tour.iter().enumerate() {
+        pos[id as usize] = i as u32;
+    }
+
+    let mut ls = Tour { t: tour, pos };
+    for _ in 0..MAX_PASSES {
+        let mut improved = two_opt_pass(&mut ctx, &mut ls, neigh);
+        improved |= or_opt_pass(&mut ctx, &mut ls, neigh);
+        improved |= flip_pass(&mut ctx, &mut ls);
+        if !improved {
+            break;
+        }
+    }
+
+    for (k, v) in out[..n].iter_mut().enumerate() {
+        let entry = ls.t[2 * k + 1];
+        *v = Visit { segment: entry / 2, reversed: entry % 2 == 1 };
+    }
+    Ok(tour_cost(&mut ctx, ls.t))
+}
+
+/// End points by id and their Euclidean distances.
+#[derive(Clone, Copy)]
+struct Ends<'s> {
+    segs: &'s [SegmentEnds],
+    start: Point,
+    /// Number of ends, the start included (`2 n + 1`).
+    e: usize,
+}
+
+impl Ends<'_> {
+    #[inline]
+    fn pt(&self, id: u32) -> Point {
+        let id = id as usize;
+        if id + 1 == self.e {
+            self.start
+        } else if id % 2 == 0 {
+            self.segs[id / 2].a
+        } else {
+            self.segs[id / 2].b
+        }
+    }
+
+    /// Euclidean lower bound of the link cost.
+    #[inline]
+    fn lb(&self, i: u32, j: u32) -> f32 {
+        libm::sqrtf(self.pt(i).dist2(self.pt(j)))
+    }
+
+    fn start_id(&self) -> u32 {
+        (self.e - 1) as u32
+    }
+}
+
+/// Exact-cost cache over the caller's cost function.
+struct Costs<'s, F> {
+    ends: Ends<'s>,
+    link: &'s mut F,
+    /// `2 * slots` words: key (`lo * e + hi + 1`, 0 = empty), value (`f32` bits).
+    cache: &'s mut [u32],
+    /// Calls of `link`.
+    calls: u32,
+    /// Local-search moves still allowed (a hard bound on the work, whatever the costs).
+    moves_left: u32,
+}
+
+impl<F: FnMut(Point, Point) -> f32> Costs<'_, F> {
+    #[inline]
+    fn lb(&self, i: u32, j: u32) -> f32 {
+        self.ends.lb(i, j)
+    }
+
+    /// Exact cost in `f64`, so gains of a few costs are computed without rounding and an
+    /// accepted move always lowers the total.
+    #[inline]
+    fn c(&mut self, i: u32, j: u32) -> f64 {
+        f64::from(self.cost(i, j))
+    }
+
+    /// Takes one move from the budget; `false` when it is spent.
+    fn spend(&mut self) -> bool {
+        if self.moves_left == 0 {
+            return false;
+        }
+        self.moves_left -= 1;
+        true
+    }
+
+    /// Exact (cached) cost of the link between ends `i` and `j`.
+    fn cost(&mut self, i: u32, j: u32) -> f32 {
+        if i == j {
+            return 0.0;
+        }
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        let key = lo * self.ends.e as u32 + hi + 1;
+        let slots = self.cache.len() / 2;
+        let mask = slots - 1;
+        let home = (key.wrapping_mul(0x9E37_79B1) >> 7) as usize & mask;
+        let mut free = None;
+        for k in 0..MAX_PROBE.min(slots) {
+            let s = (home + k) & mask;
+            let stored = self.cache[2 * s];
+            if stored == key {
+                return f32::from_bits(self.cache[2 * s + 1]);
+            }
+            if stored == 0 {
+                free = Some(s);
+                break;
+            }
+        }
+        let mut v = (self.link)(self.ends.pt(lo), self.ends.pt(hi));
+        self.calls = self.calls.wrapping_add(1);
+        if !v.is_finite() {
+            v = UNREACHABLE_COST;
+        }
+        // A full probe run evicts the home slot (the cache stays correct, only slower).
+        let s = free.unwrap_or(home);
+        self.cache[2 * s] = key;
+        self.cache[2 * s + 1] = v.to_bits();
+        v
+    }
+}
+
+/// Total exact cost of a tour (`t[0]` is the start, then entry/exit pairs).
+fn tour_cost<F: FnMut(Point, Point) -> f32>(ctx: &mut Costs<F>, t: &[u32]) -> f32 {
+    let mut total = 0.0f64;
+    for k in 0..(t.len() - 1) / 2 {
+        total += f64::from(ctx.cost(t[2 * k], t[2 * k + 1]));
+    }
+    total as f32
+}
+
+/// Neighbour lists: the [`NEIGHBOURS`] nearest ends of every end (itself and its segment mate
+/// excluded), nearest first, `NONE`-padded; found through a uniform grid of about `e / 2` cells
+/// built in `buf`.
+fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) {
+    let e = ends.e;
+    let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for id in 0..e as u32 {
+        let p = ends.pt(id);
+        x0 = x0.min(p.x);
+        y0 = y0.min(p.y);
+        x1 = x1.max(p.x);
+        y1 = y1.max(p.y);
+    }
+    let mut g = 1usize;
+    while 2 * g * g < e {
+        g += 1;
+    }
+    let cw = ((x1 - x0) / g as f32).max(1e-3);
+    let ch = ((y1 - y0) / g as f32).max(1e-3);
+    let cell_of = |p: Point| {
+        let cx = (((p.x - x0) / cw).max(0.0) as usize).min(g - 1);
+        let cy = (((p.y - y0) / ch).max(0.0) as usize).min(g - 1);
+        (cx, cy)
+    };
+    // Counting sort of the ends by cell: `start[c]..start[c + 1]` index `items`
+    // (g * g + 1 + e <= 2 e + 2 g words, within the cache's 8 e).
+    let (start, items) = buf.split_at_mut(g * g + 1);
+    let items = &mut items[..e];
+    start.fill(0);
+    for id in 0..e as u32 {
+        let (cx, cy) = cell_of(ends.pt(id));
+        start[cy * g + cx + 1] += 1;
+    }
+    for c in 0..g * g {
+        start[c + 1] += start[c];
+    }
+    for id in 0..e as u32 {
+        let (cx, cy) = cell_of(ends.pt(id));
+        let c = cy * g + cx;
+        items[start[c] as usize] = id; // start[c]: next free slot of cell c in this pass
+        start[c] += 1;
+    }
+    for c in (1..=g * g).rev() {
+        start[c] = start[c - 1];
+    }
+    start[0] = 0;
+    let cell_min = cw.min(ch);
+    for q in 0..e as u32 {
+        let pq = ends.pt(q);
+        let mate = if q == ends.start_id() { NONE } else { q ^ 1 };
+        let mut best = [(f32::MAX, NONE); NEIGHBOURS];
+        let mut count = 0;
+        let (qx, qy) = cell_of(pq);
+        let mut r = 0usize;
+        loop {
+            let (ylo, yhi) = (qy.saturating_sub(r), (qy + r).min(g - 1));
+            let (xlo, xhi) = (qx.saturating_sub(r), (qx + r).min(g - 1));
+            for cy in ylo..=yhi {
+                // Ring cells only: whole edge rows, else the two edge columns (when in the grid).
+                let edge_row = cy + r == qy || cy == qy + r;
+                let (left, right) = (qx.checked_sub(r), (qx + r < g).then_some(qx + r));
+                let mut visit = |cx: usize| {
+                    let c = cy * g + cx;
+                    for &id in &items[start[c] as usize..start[c + 1] as usize] {
+                        if id == q || id == mate {
+                            continue;
+                        }
+                        let d = pq.dist2(ends.pt(id));
+                        if count < NEIGHBOURS {
+                            best[count] = (d, id);
+                            count += 1;
+                        } else if d < best[NEIGHBOURS - 1].0 {
+                            best[NEIGHBOURS - 1] = (d, id);
+                        } else {
+                            continue;
+                        }
+                        let mut k = count - 1;
+                        while k > 0 && best[k].0 < best[k - 1].0 {
+                            best.swap(k, k - 1);
+                            k -= 1;
+                        }
+                    }
+                };
+                if edge_row {
+                    (xlo..=xhi).for_each(&mut visit);
+                } else {
+                    if let Some(l) = left {
+                        visit(l);
+                    }
+                    if let Some(rc) = right.filter(|&rc| Some(rc) != left) {
+                        visit(rc);
+                    }
+                }
+            }
+            let reach = r as f32 * cell_min;
+            if (count == NEIGHBOURS && best[NEIGHBOURS - 1].0 <= reach * reach) || r >= g {
+                break;
+            }
+            r += 1;
+        }
+        let row = &mut neigh[q as usize * NEIGHBOURS..(q as usize + 1) * NEIGHBOURS];
+        for (slot, &(_, id)) in row.iter_mut().zip(best.iter()) {
+            *slot = id;
+        }
+    }
+}
+
+/// Beam-order construction into `tour`; `buf` (n words) sorts the segments by line and by
+/// position along the beam direction.
+fn beam_order<F: FnMut(Point, Point) -> f32>(ctx: &Costs<F>, buf: &mut [u32], tour: &mut [u32]) {
+    let ends = ctx.ends;
+    let segs = ends.segs;
+    let n = segs.len();
+    // Beam direction: the segments' directions, made to agree with the first one.
+    let mut dir = Point::new(0.0, 0.0);
+    for s in segs {
+        let d = s.b.sub(s.a);
+        dir = if d.dot(dir) < 0.0 { dir.sub(d) } else { dir.add(d) };
+    }
+    if dir.dot(dir) <= 0.0 {
+        dir = Point::new(1.0, 0.0);
+    }
+    let proj = |i: u32| {
+        let s = &segs[i as usize];
+        s.a.add(s.b).scale(0.5).dot(dir)
+    };
+    let order = &mut buf[..n];
+    for (i, o) in order.iter_mut().enumerate() {
+        *o = i as u32;
+    }
+    order.sort_unstable_by(|&i, &j| {
+        let (li, lj) = (segs[i as usize].line, segs[j as usize].line);
+        li.cmp(&lj).then(proj(i).total_cmp(&proj(j))).then(i.cmp(&j))
+    });
+    // Both sweeps (first line first / last line first), priced by the Euclidean bound.
+    let mut best = (f32::MAX, false);
+    for descending in [false, true] {
+        let c = snake(&ends, order, dir, descending, None);
+        if c < best.0 {
+            best = (c, descending);
+        }
+    }
+    snake(&ends, order, dir, best.1, Some(tour));
+}
+
+/// Walks the lines of `order` (sorted by line, then along `dir`), each in the direction whose
+/// first entry is nearer; returns the Euclidean length and writes the tour if asked.
+fn snake(
+    ends: &Ends,
+    order: &[u32],
+    dir: Point,
+    descending: bool,
+    mut tour: Option<&mut [u32]>,
+) -> f32 {
+    let segs = ends.segs;
+    let n = order.len();
+    let mut cur = ends.start;
+    let mut total = 0.0f32;
+    let mut k = 0usize; // visits written
+    if let Some(t) = tour.as_deref_mut() {
+        t[0] = ends.start_id();
+    }
+    // Line groups in sweep order: `[lo, hi)` runs of equal `line`, scanned from either end.
+    let line = |k: usize| segs[order[k] as usize].line;
+    let mut done = 0usize;
+    while done < n {
+        let (lo, hi) = if descending {
+            let hi = n - done;
+            let mut lo = hi - 1;
+            while lo > 0 && line(lo - 1) == line(hi - 1) {
+                lo -= 1;
+            }
+            (lo, hi)
+        } else {
+            let lo = done;
+            let mut hi = lo + 1;
+            while hi < n && line(hi) == line(lo) {
+                hi += 1;
+            }
+            (lo, hi)
+        };
+        done += hi - lo;
+        // Entry of a segment driven along +dir is its end with the smaller projection.
+        let entry = |i: u32, forward: bool| {
+            let s = &segs[i as usize];
+            let a_first = s.a.dot(dir) <= s.b.dot(dir);
+            let enter_a = a_first == forward;
+            if enter_a {
+                2 * i
+            } else {
+                2 * i + 1
+            }
+        };
+        let fwd_d = cur.dist2(ends.pt(entry(order[lo], true)));
+        let bwd_d = cur.dist2(ends.pt(entry(order[hi - 1], false)));
+        let forward = fwd_d <= bwd_d;
+        for step in 0..hi - lo {
+            let i = if forward { order[lo + step] } else { order[hi - 1 - step] };
+            let en = entry(i, forward);
+            total += libm::sqrtf(cur.dist2(ends.pt(en)));
+            cur = ends.pt(en ^ 1);
+            if let Some(t) = tour.as_deref_mut() {
+                t[2 * k + 1] = en;
+                t[2 * k + 2] = en ^ 1;
+            }
+            k += 1;
+        }
+    }
+    total
+}
+
+/// Greedy construction into `tour`: from the current position, among the
+/// [`GREEDY_CANDIDATES`] nearest (Euclid) ends of unvisited segments, the one with the smallest
+/// exact cost. Returns the exact cost of the tour.
+fn greedy<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    neigh: &[u32],
+    visited: &mut [u32],
+    tour: &mut [u32],
+) -> f32 {
+    let n = ctx.ends.segs.len();
+    visited.fill(0);
+    let is_visited = |v: &[u32], id: u32| (v[(id / 2) as usize / 32] >> ((id / 2) % 32)) & 1 == 1;
+    let mut cur = ctx.ends.start_id();
+    tour[0] = cur;
+    let mut total = 0.0f64;
+    for k in 0..n {
+        let mut cand = [NONE; GREEDY_CANDIDATES];
+        let mut m = 0;
+        for &c in &neigh[cur as usize * NEIGHBOURS..(cur as usize + 1) * NEIGHBOURS] {
+            if c == NONE || c == ctx.ends.start_id() || is_visited(visited, c) {
+                continue;
+            }
+            cand[m] = c;
+            m += 1;
+            if m == GREEDY_CANDIDATES {
+                break;
+            }
+        }
+        if m == 0 {
+            // Every neighbour is taken: scan the unvisited ends.
+            let pc = ctx.ends.pt(cur);
+            let mut best = [(f32::MAX, NONE); GREEDY_CANDIDATES];
+            for id in 0..2 * n as u32 {
+                if is_visited(visited, id) {
+                    continue;
+                }
+                let d = pc.dist2(ctx.ends.pt(id));
+                if d < best[GREEDY_CANDIDATES - 1].0 {
+                    best[GREEDY_CANDIDATES - 1] = (d, id);
+                    let mut j = GREEDY_CANDIDATES - 1;
+                    while j > 0 && best[j].0 < best[j - 1].0 {
+                        best.swap(j, j - 1);
+                        j -= 1;
+                    }
+                }
+            }
+            for (slot, &(_, id)) in cand.iter_mut().zip(best.iter()) {
+                *slot = id;
+            }
+            m = best.iter().filter(|b| b.1 != NONE).count();
+        }
+        let mut pick = (f32::MAX, cand[0]);
+        for &c in &cand[..m] {
+            let v = ctx.cost(cur, c);
+            if v < pick.0 {
+                pick = (v, c);
+            }
+        }
+        let c = pick.1;
+        total += f64::from(pick.0);
+        tour[2 * k + 1] = c;
+        tour[2 * k + 2] = c ^ 1;
+        visited[(c / 2) as usize / 32] |= 1 << ((c / 2) % 32);
+        cur = c ^ 1;
+    }
+    total as f32
+}
+
+/// The visit sequence as end ids (`t[0]` the start, then entry/exit pairs) and each end's
+/// position. Links join `t[2k]` and `t[2k + 1]`.
+struct Tour<'s> {
+    t: &'s mut [u32],
+    pos: &'s mut [u32],
+}
+
+impl Tour<'_> {
+    /// Position of the link partner of position `i` (`None` past the last exit).
+    #[inline]
+    fn partner(&self, i: usize) -> Option<usize> {
+        if i % 2 == 0 {
+            (i + 1 < self.t.len()).then_some(i + 1)
+        } else {
+            Some(i - 1)
+        }
+    }
+
+    fn reverse(&mut self, lo: usize, hi: usize) {
+        self.t[lo..=hi].reverse();
+        self.reindex(lo, hi);
+    }
+
+    fn reindex(&mut self, lo: usize, hi: usize) {
+        for i in lo..=hi {
+            self.pos[self.t[i] as usize] = i as u32;
+        }
+    }
+}
+
+/// One pass of 2-opt moves (segment flips included) driven by the neighbour lists.
+fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    neigh: &[u32],
+) -> bool {
+    let e = ctx.ends.e;
+    let mut improved = false;
+    for a in 0..e as u32 {
+        'again: loop {
+            let i = tour.pos[a as usize] as usize;
+            let Some(pi) = tour.partner(i) else { break };
+            let pa = tour.t[pi];
+            let d_a = ctx.c(a, pa);
+            for &c in &neigh[a as usize * NEIGHBOURS..(a as usize + 1) * NEIGHBOURS] {
+                if c == NONE {
+                    break;
+                }
+                let lb_ac = f64::from(ctx.lb(a, c));
+                if lb_ac >= d_a - EPS64 {
+                    break;
+                }
+                let j = tour.pos[c as usize] as usize;
+                if j % 2 != i % 2 {
+                    continue;
+                }
+                let pj = tour.partner(j);
+                let pc = pj.map(|p| tour.t[p]);
+                let d_c = pc.map_or(0.0, |pc| ctx.c(c, pc));
+                let lb_new = lb_ac + pc.map_or(0.0, |pc| f64::from(ctx.lb(pa, pc)));
+                if d_a + d_c - lb_new <= EPS64 {
+                    continue;
+                }
+                let new = ctx.c(a, c) + pc.map_or(0.0, |pc| ctx.c(pa, pc));
+                if d_a + d_c - new > EPS64 {
+                    if !ctx.spend() {
+                        return improved;
+                    }
+                    let (lo, hi) = if i % 2 == 0 {
+                        (i.min(j) + 1, i.max(j))
+                    } else {
+                        (i.min(j), i.max(j) - 1)
+                    };
+                    tour.reverse(lo, hi);
+                    improved = true;
+                    continue 'again;
+                }
+            }
+            break;
+        }
+    }
+    improved
+}
+
+/// One pass of Or-opt moves: chains of 1 to 3 visits moved next to a neighbour of one of their
+/// ends, in either direction.
+fn or_opt_pass<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    neigh: &[u32],
+) -> bool {
+    let e = ctx.ends.e;
+    let n = (e - 1) / 2;
+    let mut improved = false;
+    for len in 1..=3usize {
+        if len > n {
+            break;
+        }
+        let mut k = 1;
+        while k + len - 1 <= n {
+            if try_move_chain(ctx, tour, neigh, 2 * k - 1, len) {
+                improved = true;
+            }
+            k += 1;
+        }
+    }
+    improved
+}
+
+/// Tries to move the chain of `len` visits starting at position `p`; applies the first
+/// improving insertion found.
+fn try_move_chain<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    neigh: &[u32],
+    p: usize,
+    len: usize,
+) -> bool {
+    let last = tour.t.len() - 1;
+    let q = p + 2 * len - 1;
+    let (u, v) = (tour.t[p], tour.t[q]);
+    let prev = tour.t[p - 1];
+    let next = (q < last).then(|| tour.t[q + 1]);
+    let d_prev = ctx.c(prev, u);
+    let d_next = next.map_or(0.0, |x| ctx.c(v, x));
+    let rem_ub = d_prev + d_next - next.map_or(0.0, |x| f64::from(ctx.lb(prev, x)));
+    if rem_ub <= EPS64 {
+        return false;
+    }
+    let mut rem_exact: Option<f64> = None;
+    for (w, w_other) in [(u, v), (v, u)] {
+        for &c in &neigh[w as usize * NEIGHBOURS..(w as usize + 1) * NEIGHBOURS] {
+            if c == NONE {
+                break;
+            }
+            if f64::from(ctx.lb(w, c)) >= rem_ub - EPS64 {
+                break;
+            }
+            let jc = tour.pos[c as usize] as usize;
+            if (p..=q).contains(&jc) {
+                continue;
+            }
+            // Insertion link (X, Y) = (t[jx], t[jx + 1]); c is X (even) or Y (odd).
+            let jx = if jc % 2 == 0 { jc } else { jc - 1 };
+            if jx == p - 1 || jx == q {
+                continue;
+            }
+            let x = tour.t[jx];
+            let y = (jx < last).then(|| tour.t[jx + 1]);
+            // Chain ends adjacent to X and to Y.
+            let (first, lastn) = if jc % 2 == 0 { (w, w_other) } else { (w_other, w) };
+            let d_xy = y.map_or(0.0, |y| ctx.c(x, y));
+            let ins_lb =
+                f64::from(ctx.lb(x, first)) + y.map_or(0.0, |y| f64::from(ctx.lb(lastn, y))) - d_xy;
+            if rem_ub - ins_lb <= EPS64 {
+                continue;
+            }
+            let rem = match rem_exact {
+                Some(r) => r,
+                None => {
+                    let r = d_prev + d_next - next.map_or(0.0, |x| ctx.c(prev, x));
+                    rem_exact = Some(r);
+                    r
+                }
+            };
+            if rem - ins_lb <= EPS64 {
+                continue;
+            }
+            let ins = ctx.c(x, first) + y.map_or(0.0, |y| ctx.c(lastn, y)) - d_xy;
+            if rem - ins > EPS64 {
+                if !ctx.spend() {
+                    return false;
+                }
+                let reversed = first != u;
+                let m = 2 * len;
+                if jx > q {
+                    tour.t[p..=jx].rotate_left(m);
+                    if reversed {
+                        tour.t[jx + 1 - m..=jx].reverse();
+                    }
+                    tour.reindex(p, jx);
+                } else {
+                    tour.t[jx + 1..=q].rotate_right(m);
+                    if reversed {
+                        tour.t[jx + 1..=jx + m].reverse();
+                    }
+                    tour.reindex(jx + 1, q);
+                }
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// One pass of single segment flips.
+fn flip_pass<F: FnMut(Point, Point) -> f32>(ctx: &mut Costs<F>, tour: &mut Tour) -> bool {
+    let last = tour.t.len() - 1;
+    let mut improved = false;
+    let mut p = 1;
+    while p < last {
+        let (prev, en, ex) = (tour.t[p - 1], tour.t[p], tour.t[p + 1]);
+        let next = (p + 1 < last).then(|| tour.t[p + 2]);
+        let old = ctx.c(prev, en) + next.map_or(0.0, |x| ctx.c(ex, x));
+        let lb = f64::from(ctx.lb(prev, ex)) + next.map_or(0.0, |x| f64::from(ctx.lb(en, x)));
+        if old - lb > EPS64 {
+            let new = ctx.c(prev, ex) + next.map_or(0.0, |x| ctx.c(en, x));
+            if old - new > EPS64 && ctx.spend() {
+                tour.reverse(p, p + 1);
+                improved = true;
+            }
+        }
+        p += 2;
+    }
+    improved
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::collections::HashSet;
+    use std::vec;
+    use std::vec::Vec;
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        fn f(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * ((self.next() >> 40) as f32 / (1u64 << 24) as f32)
+        }
+    }
+
+    fn euclid(p: Point, q: Point) -> f32 {
+        p.dist(q)
+    }
+
+    /// Shortest path around vertical walls `(x, y0, y1)`: through the nearer end of the first
+    /// wall crossed (symmetric, never below Euclid).
+    fn wall_cost(walls: &[(f32, f32, f32)], p: Point, q: Point) -> f32 {
+        for &(x, y0, y1) in walls {
+            if (p.x - x) * (q.x - x) < 0.0 {
+                let t = (x - p.x) / (q.x - p.x);
+                let y = p.y + (q.y - p.y) * t;
+                if y >= y0 && y <= y1 {
+                    let up = Point::new(x, y0 - 1.0);
+                    let down = Point::new(x, y1 + 1.0);
+                    return (p.dist(up) + up.dist(q)).min(p.dist(down) + down.dist(q));
+                }
+            }
+        }
+        p.dist(q)
+    }
+
+    fn run<F: FnMut(Point, Point) -> f32>(
+        segs: &[SegmentEnds],
+        start: Point,
+        cost: &mut F,
+    ) -> (f32, Vec<Visit>) {
+        let mut scratch = vec![0u32; order_scratch_words(segs.len())];
+        let mut out = vec![Visit { segment: 0, reversed: false }; segs.len()];
+        let total = order_segments(segs, start, cost, &mut scratch, &mut out).unwrap();
+        (total, out)
+    }
+
+    /// Asserts every segment is visited once and the returned total matches the order.
+    fn check<F: FnMut(Point, Point) -> f32>(
+        segs: &[SegmentEnds],
+        start: Point,
+        visits: &[Visit],
+        total: f32,
+        cost: &mut F,
+    ) {
+        let mut seen = vec![false; segs.len()];
+        for v in visits {
+            assert!(!seen[v.segment as usize], "segment {} twice", v.segment);
+            seen[v.segment as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s));
+        let recomputed = aux_length(segs, start, visits, cost);
+        assert!(
+            (recomputed - total).abs() <= 1e-3 * recomputed.max(1.0),
+            "{recomputed} vs {total}"
+        );
+    }
+
+    fn ends_of(s: &SegmentEnds, v: &Visit) -> (Point, Point) {
+        if v.reversed {
+            (s.b, s.a)
+        } else {
+            (s.a, s.b)
+        }
+    }
+
+    fn aux_length<F: FnMut(Point, Point) -> f32>(
+        segs: &[SegmentEnds],
+        start: Point,
+        visits: &[Visit],
+        cost: &mut F,
+    ) -> f32 {
+        let mut cur = start;
+        let mut total = 0.0f64;
+        for v in visits {
+            let (en, ex) = ends_of(&segs[v.segment as usize], v);
+            total += f64::from(cost(cur, en));
+            cur = ex;
+        }
+        total as f32
+    }
+
+    /// Reference greedy nearest neighbour with exact costs over all unvisited ends.
+    fn greedy_reference<F: FnMut(Point, Point) -> f32>(
+        segs: &[SegmentEnds],
+        start: Point,
+        cost: &mut F,
+    ) -> f32 {
+        let mut left: Vec<usize> = (0..segs.len()).collect();
+        let mut cur = start;
+        let mut total = 0.0f64;
+        while !left.is_empty() {
+            let mut best = (f32::MAX, 0, false);
+            for (k, &i) in left.iter().enumerate() {
+                for rev in [false, true] {
+                    let en = if rev { segs[i].b } else { segs[i].a };
+                    let c = cost(cur, en);
+                    if c < best.0 {
+                        best = (c, k, rev);
+                    }
+                }
+            }
+            let i = left.swap_remove(best.1);
+            total += f64::from(best.0);
+            cur = if best.2 { segs[i].a } else { segs[i].b };
+        }
+        total as f32
+    }
+
+    /// A beam-like set: `lines` horizontal lines `gap` apart over [0, width], each split into
+    /// 1 to 4 segments by random gaps (obstacles); input order shuffled.
+    fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<SegmentEnds> {
+        let mut segs = Vec::new();
+        for k in 0..lines {
+            let y = 10.0 + k as f32 * gap;
+            let cuts = (rng.next() % 4) as usize;
+            let mut xs = vec![0.0f32, width];
+            for _ in 0..cuts {
+                let x = rng.f(0.1 * width, 0.9 * width);
+                xs.push(x);
+                xs.push(x + rng.f(5.0, 0.15 * width));
+            }
+            xs.sort_by(f32::total_cmp);
+            for pair in xs.chunks(2) {
+                if pair[1] - pair[0] > 2.0 {
+                    let (a, b) = (Point::new(pair[0], y), Point::new(pair[1], y));
+                    segs.push(if rng.next() % 2 == 0 {
+                        SegmentEnds { a, b, line: k as u32 }
+                    } else {
+                        SegmentEnds { a: b, b: a, line: k as u32 }
+                    });
+                }
+            }
+        }
+        for i in (1..segs.len()).rev() {
+            let j = (rng.next() % (i as u64 + 1)) as usize;
+            segs.swap(i, j);
+        }
+        segs
+    }
+
+    fn random_segments(rng: &mut Rng, n: usize) -> Vec<SegmentEnds> {
+        (0..n)
+            .map(|i| {
+                let a = Point::new(rng.f(0.0, 600.0), rng.f(0.0, 600.0));
+                let b = a.add(Point::new(rng.f(-40.0, 40.0), rng.f(-40.0, 40.0)));
+                SegmentEnds { a, b, line: i as u32 }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn parallel_beam_is_the_snake() {
+        // 30 parallel segments 10 px apart, given out of order and in mixed directions.
+        let mut rng = Rng(7);
+        let mut segs: Vec<SegmentEnds> = (0..30)
+            .map(|k| {
+                let (a, b) = (Point::new(0.0, 10.0 * k as f32), Point::new(200.0, 10.0 * k as f32));
+                if k % 3 == 0 {
+                    SegmentEnds { a: b, b: a, line: k }
+                } else {
+                    SegmentEnds { a, b, line: k }
+                }
+            })
+            .collect();
+        for i in (1..segs.len()).rev() {
+            let j = (rng.next() % (i as u64 + 1)) as usize;
+            segs.swap(i, j);
+        }
+        let start = Point::new(-5.0, 0.0);
+        let (total, visits) = run(&segs, start, &mut euclid);
+        check(&segs, start, &visits, total, &mut euclid);
+        // Minimum: 5 px to the first end, then 29 rungs of 10 px.
+        assert!((total - 295.0).abs() < 1e-3, "total {total}");
+        let mut cur = start;
+        for (k, v) in visits.iter().enumerate() {
+            let s = &segs[v.segment as usize];
+            assert_eq!(s.line, k as u32, "line order");
+            let (en, ex) = ends_of(s, v);
+            assert!((en.dist(cur) - if k == 0 { 5.0 } else { 10.0 }).abs() < 1e-3);
+            // snake: even lines left to right, odd lines right to left
+            assert_eq!(en.x < ex.x, k % 2 == 0);
+            cur = ex;
+        }
+    }
+
+    #[test]
+    fn beats_greedy() {
+        let mut rng = Rng(0xDEAD_BEEF);
+        let walls = [(150.0, 0.0, 200.0), (330.0, 120.0, 400.0), (500.0, 0.0, 260.0)];
+        let mut sum_ours = 0.0f64;
+        let mut sum_greedy = 0.0f64;
+        for trial in 0..24 {
+            let segs = match trial % 3 {
+                0 => random_segments(&mut rng, 60 + 10 * trial),
+                1 => beam(&mut rng, 40, 8.0, 600.0),
+                _ => beam(&mut rng, 25, 15.0, 600.0),
+            };
+            let start = Point::new(rng.f(0.0, 600.0), rng.f(0.0, 400.0));
+            let with_walls = trial % 2 == 1;
+            let mut cost = |p: Point, q: Point| {
+                if with_walls {
+                    wall_cost(&walls, p, q)
+                } else {
+                    p.dist(q)
+                }
+            };
+            let (ours, visits) = run(&segs, start, &mut cost);
+            check(&segs, start, &visits, ours, &mut cost);
+            let greedy = greedy_reference(&segs, start, &mut cost);
+            assert!(ours <= greedy + 1e-2, "trial {trial}: ours {ours} > greedy {greedy}");
+            sum_ours += f64::from(ours);
+            sum_greedy += f64::from(greedy);
+        }
+        let gain = 1.0 - sum_ours / sum_greedy;
+        std::println!("mean auxiliary length {:.1}% below greedy", 100.0 * gain);
+        assert!(gain > 0.08, "only {:.1}% better than greedy", 100.0 * gain);
+    }
+
+    #[test]
+    fn costs_are_cached() {
+        let mut rng = Rng(99);
+        let segs = beam(&mut rng, 40, 10.0, 500.0);
+        let n = segs.len();
+        let start = Point::new(0.0, 0.0);
+        let mut asked: HashSet<(u32, u32, u32, u32)> = HashSet::new();
+        let mut calls = 0usize;
+        let mut dup = 0usize;
+        let mut cost = |p: Point, q: Point| {
+            calls += 1;
+            let k = (p.x.to_bits(), p.y.to_bits(), q.x.to_bits(), q.y.to_bits());
+            let r = (q.x.to_bits(), q.y.to_bits(), p.x.to_bits(), p.y.to_bits());
+            if !asked.insert(k) || asked.contains(&r) && k != r {
+                dup += 1;
+            }
+            p.dist(q)
+        };
+        let (total, visits) = run(&segs, start, &mut cost);
+        assert_eq!(dup, 0, "a pair was priced twice");
+        // Far fewer calls than pairs of ends ((2n+1)^2 / 2).
+        assert!(calls < 30 * n, "{calls} calls for {n} segments");
+        assert!(calls >= n, "every link of the result is priced");
+        check(&segs, start, &visits, total, &mut euclid);
+    }
+
+    #[test]
+    fn errors_and_edge_cases() {
+        let segs = [
+            SegmentEnds { a: Point::new(0.0, 0.0), b: Point::new(10.0, 0.0), line: 0 },
+            SegmentEnds { a: Point::new(10.0, 5.0), b: Point::new(0.0, 5.0), line: 1 },
+        ];
+        let start = Point::new(12.0, 0.0);
+        let mut out = [Visit { segment: 9, reversed: false }; 2];
+        let mut small = vec![0u32; order_scratch_words(2) - 1];
+        assert_eq!(
+            order_segments(&segs, start, &mut euclid, &mut small, &mut out),
+            Err(OrderError::ScratchTooSmall)
+        );
+        let mut scratch = vec![0u32; order_scratch_words(2)];
+        assert_eq!(
+            order_segments(&segs, start, &mut euclid, &mut scratch, &mut out[..1]),
+            Err(OrderError::OutputTooSmall)
+        );
+        assert_eq!(order_segments(&[], start, &mut euclid, &mut scratch, &mut []), Ok(0.0));
+        let total = order_segments(&segs, start, &mut euclid, &mut scratch, &mut out).unwrap();
+        // start (12,0) -> b of 0 (2 px), drive to (0,0), up to (0,5) = a... of segment 1 is
+        // (10,5): enter at b (0,5): 5 px.
+        assert!((total - 7.0).abs() < 1e-4, "{total}");
+        assert_eq!(out[0], Visit { segment: 0, reversed: true });
+        assert_eq!(out[1], Visit { segment: 1, reversed: true });
+        // One segment, and degenerate (point) segments.
+        let one = [SegmentEnds { a: Point::new(3.0, 4.0), b: Point::new(3.0, 4.0), line: 0 }];
+        let mut o1 = [Visit { segment: 9, reversed: false }];
+        let t = order_segments(&one, Point::new(0.0, 0.0), &mut euclid, &mut scratch, &mut o1);
+        assert_eq!(t, Ok(5.0));
+        assert_eq!(o1[0].segment, 0);
+        // Unreachable pairs (infinite cost) are avoided when possible, never break the order.
+        let mut inf =
+            |p: Point, q: Point| if p.x > 11.0 || q.x > 11.0 { f32::INFINITY } else { p.dist(q) };
+        let t = order_segments(&segs, start, &mut inf, &mut scratch, &mut out).unwrap();
+        assert!((UNREACHABLE_COST..2.0 * UNREACHABLE_COST).contains(&t));
+    }
+
+    /// The grid neighbour lists hold the true nearest ends (brute force), also with duplicate
+    /// points and a degenerate (collinear) layout.
+    #[test]
+    fn neighbour_lists_are_exact() {
+        let mut rng = Rng(5);
+        for layout in 0..3 {
+            let mut segs = random_segments(&mut rng, 150);
+            if layout == 1 {
+                for s in segs.iter_mut().take(40) {
+                    s.a = Point::new(100.0, 100.0); // many coincident ends
+                }
+            }
+            if layout == 2 {
+                for s in segs.iter_mut() {
+                    s.a.y = 50.0; // all on two horizontal lines
+                    s.b.y = 50.0 + (s.b.x as i32 % 2) as f32;
+                }
+            }
+            let start = Point::new(300.0, 300.0);
+            let ends = Ends { segs: &segs, start, e: 2 * segs.len() + 1 };
+            let mut buf = vec![0u32; 2 * cache_slots(segs.len())];
+            let mut neigh = vec![0u32; NEIGHBOURS * ends.e];
+            build_neighbours(&ends, &mut buf, &mut neigh);
+            for q in 0..ends.e as u32 {
+                let mate = if q == ends.start_id() { NONE } else { q ^ 1 };
+                let mut all: Vec<f32> = (0..ends.e as u32)
+                    .filter(|&j| j != q && j != mate)
+                    .map(|j| ends.pt(q).dist2(ends.pt(j)))
+                    .collect();
+                all.sort_by(f32::total_cmp);
+                let row = &neigh[q as usize * NEIGHBOURS..(q as usize + 1) * NEIGHBOURS];
+                let got: Vec<f32> = row.iter().map(|&j| ends.pt(q).dist2(ends.pt(j))).collect();
+                assert_eq!(&got[..], &all[..NEIGHBOURS], "layout {layout}, end {q}");
+                let mut ids = row.to_vec();
+                ids.sort();
+                ids.dedup();
+                assert_eq!(ids.len(), NEIGHBOURS, "duplicate neighbour");
+            }
+        }
+    }
+
+    /// Unreachable pairs, coincident ends and adversarial costs: the order stays valid and the
+    /// search terminates.
+    #[test]
+    fn adversarial_costs_terminate() {
+        let mut rng = Rng(31);
+        let mut segs = random_segments(&mut rng, 120);
+        for s in segs.iter_mut().take(30) {
+            s.a = Point::new(10.0, 10.0);
+            s.b = Point::new(10.0, 10.0);
+        }
+        let start = Point::new(0.0, 0.0);
+        let mut cost = |p: Point, q: Point| {
+            let h = (p.x.to_bits() ^ q.x.to_bits().rotate_left(7) ^ q.y.to_bits()) % 5;
+            match h {
+                0 => f32::INFINITY,
+                1 => f32::NAN,
+                _ => p.dist(q) * (1.0 + h as f32),
+            }
+        };
+        let (total, visits) = run(&segs, start, &mut cost);
+        let mut seen = vec![false; segs.len()];
+        for v in &visits {
+            assert!(!core::mem::replace(&mut seen[v.segment as usize], true));
+        }
+        assert!(seen.iter().all(|&x| x));
+        assert!(total.is_finite() && total > 0.0);
+    }
+
+    /// Timing (run with `--release --ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn timing() {
+        let mut rng = Rng(4242);
+        for (lines, gap, width) in [(200usize, 3.0f32, 640.0f32), (1600, 2.5, 4000.0)] {
+            let segs = beam(&mut rng, lines, gap, width);
+            let start = Point::new(0.0, 0.0);
+            let mut calls = 0usize;
+            let mut cost = |p: Point, q: Point| {
+                calls += 1;
+                p.dist(q)
+            };
+            let t = std::time::Instant::now();
+            let (total, visits) = run(&segs, start, &mut cost);
+            let dt = t.elapsed();
+            check(&segs, start, &visits, total, &mut euclid);
+            let g = greedy_reference(&segs, start, &mut euclid);
+            std::println!(
+                "{} segments: {:?}, {} link_cost calls, aux {:.0} vs greedy {:.0} ({:.1}% less)",
+                segs.len(),
+                dt,
+                calls,
+                total,
+                g,
+                100.0 * (1.0 - total / g)
+            );
+        }
+    }
+}
