@@ -423,7 +423,9 @@ mod tests {
     fn searches_return_the_minimum_gamma() {
         let (w, h) = (160, 120);
         let words = rect(w, h, |x, y| {
-            (5..155).contains(&x) && (5..115).contains(&y) && !((60..90).contains(&x) && (40..70).contains(&y))
+            (5..155).contains(&x)
+                && (5..115).contains(&y)
+                && !((60..90).contains(&x) && (40..70).contains(&y))
         });
         let region = BitPlane::new(w, h, &words).unwrap();
         let mut buf = vec![0u32; h];
@@ -442,5 +444,101 @@ mod tests {
                 assert!(g <= discrete_gamma(&region, quad, q, QUADRANT_SLOPES, 17.0));
             }
         }
+    }
+}
+
+/// Bins of the wall-direction histogram over `[0, pi)`.
+const WALL_BINS: usize = 180;
+
+/// The dominant directions of the region's border, radians in `[0, pi)`, strongest first: the
+/// orientations at which lanes run parallel to the most wall, so the fewest lane ends meet walls
+/// obliquely. A histogram of the border's Sobel gradient directions (weighted by magnitude),
+/// smoothed, with peaks at least 10 degrees apart. Writes up to `out.len()`; returns the count.
+pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
+    let mut hist = [0f32; WALL_BINS];
+    let (w, h) = (region.width() as i32, region.height() as i32);
+    let v = |x: i32, y: i32| if region.get(x, y) { 1.0f32 } else { 0.0 };
+    for y in 0..h {
+        for x in 0..w {
+            if !region.get(x, y) {
+                continue;
+            }
+            let inner = region.get(x - 1, y)
+                && region.get(x + 1, y)
+                && region.get(x, y - 1)
+                && region.get(x, y + 1);
+            if inner {
+                continue;
+            }
+            let gx = v(x + 1, y - 1) + 2.0 * v(x + 1, y) + v(x + 1, y + 1)
+                - v(x - 1, y - 1)
+                - 2.0 * v(x - 1, y)
+                - v(x - 1, y + 1);
+            let gy = v(x - 1, y + 1) + 2.0 * v(x, y + 1) + v(x + 1, y + 1)
+                - v(x - 1, y - 1)
+                - 2.0 * v(x, y - 1)
+                - v(x + 1, y - 1);
+            let mag = libm::sqrtf(gx * gx + gy * gy);
+            if mag < 1e-3 {
+                continue;
+            }
+            let wall = normalize_angle(libm::atan2f(gy, gx) + PI / 2.0);
+            let bin = ((wall / PI * WALL_BINS as f32) as usize).min(WALL_BINS - 1);
+            hist[bin] += mag;
+        }
+    }
+    // circular smoothing, +-3 bins
+    let mut smooth = [0f32; WALL_BINS];
+    for (i, s) in smooth.iter_mut().enumerate() {
+        for d in 0..7 {
+            *s += hist[(i + WALL_BINS + d - 3) % WALL_BINS];
+        }
+    }
+    let mut n = 0;
+    while n < out.len() {
+        let (i, &m) =
+            smooth.iter().enumerate().fold((0, &0.0), |b, c| if c.1 > b.1 { c } else { b });
+        if m <= 0.0 {
+            break;
+        }
+        // refine to the centroid of the raw histogram around the peak
+        let (mut sw, mut sa) = (0f32, 0f32);
+        for d in -3i32..=3 {
+            let j = (i as i32 + d).rem_euclid(WALL_BINS as i32) as usize;
+            sw += hist[j];
+            sa += hist[j] * d as f32;
+        }
+        let centre = i as f32 + if sw > 0.0 { sa / sw } else { 0.0 } + 0.5;
+        out[n] = normalize_angle(centre * PI / WALL_BINS as f32);
+        n += 1;
+        for d in -10i32..=10 {
+            smooth[(i as i32 + d).rem_euclid(WALL_BINS as i32) as usize] = 0.0;
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod wall_tests {
+    extern crate std;
+    use super::*;
+    use crate::bitplane::{plane_words, BitPlaneMut};
+    use std::vec;
+
+    #[test]
+    fn diamond_walls_are_diagonal() {
+        let (w, h) = (200usize, 200usize);
+        let mut words = vec![0u64; plane_words(w, h)];
+        let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                p.set(x, y, (x - 100).abs() + (y - 100).abs() < 80);
+            }
+        }
+        let mut dirs = [0f32; 2];
+        assert_eq!(wall_directions(&p.view(), &mut dirs), 2);
+        let deg: std::vec::Vec<f32> = dirs.iter().map(|a| a.to_degrees()).collect();
+        assert!(deg.iter().any(|d| (d - 45.0).abs() < 2.0), "{deg:?}");
+        assert!(deg.iter().any(|d| (d - 135.0).abs() < 2.0), "{deg:?}");
     }
 }

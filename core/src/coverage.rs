@@ -71,7 +71,13 @@ pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
 }
 
 /// Counts the free pixels not yet in `cover` whose centre lies within `r` of `a`-`b`.
-pub fn count_uncovered_capsule(free: &BitPlane, cover: &BitPlaneMut, a: Point, b: Point, r: f32) -> u32 {
+pub fn count_uncovered_capsule(
+    free: &BitPlane,
+    cover: &BitPlaneMut,
+    a: Point,
+    b: Point,
+    r: f32,
+) -> u32 {
     let (w, h) = (free.width(), free.height());
     let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
     let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
@@ -110,8 +116,7 @@ pub fn rasterize_path(cover: &mut BitPlaneMut, points: impl Iterator<Item = Poin
 
 /// Row `y` of the coverable set: free pixels within `r` (centre to centre) of the region.
 pub fn coverable_row(free: &BitPlane, region: &BitPlane, disc: &Disc, y: usize, out: &mut [u64]) {
-    let mut tmp: RowBuf = [0; MAX_ROW_WORDS];
-    dilated_row(region, disc, y, out, &mut tmp);
+    dilated_row(region, disc, y, out);
     for (o, f) in out.iter_mut().zip(free.row(y)) {
         *o &= *f;
     }
@@ -198,6 +203,7 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
     for y in 0..h {
         // pixels of this row found not coverable (skipped from then on)
         let mut skip: RowBuf = [0; MAX_ROW_WORDS];
+        #[allow(clippy::needless_range_loop)] // the cover row is re-read each step
         for wi in 0..n {
             loop {
                 let mut pending = free.row(y)[wi] & !cover.row_mut(y)[wi] & !skip[wi];

@@ -72,7 +72,6 @@ pub fn build_cspace(free: &BitPlane, robot_width: f32, out: &mut BitPlaneMut) ->
     let mask = last_word_mask(w);
     let mut acc: RowBuf = [0; MAX_ROW_WORDS];
     let mut inv: RowBuf = [0; MAX_ROW_WORDS];
-    let mut tmp: RowBuf = [0; MAX_ROW_WORDS];
     let mut total = 0u64;
     for y in 0..h {
         let blocked_row = (y as i32) < border || (y as i32) >= h as i32 - border;
@@ -91,7 +90,7 @@ pub fn build_cspace(free: &BitPlane, robot_width: f32, out: &mut BitPlaneMut) ->
                     *d &= mask;
                 }
             }
-            dilate_row_or(&inv[..n], hw as usize, &mut acc[..n], &mut tmp);
+            dilate_row_or(&inv[..n], hw as usize, &mut acc[..n], w);
         }
         for (d, a) in row_out.iter_mut().zip(&acc[..n]) {
             *d = !*a;
@@ -154,7 +153,11 @@ mod build_tests {
             build_cspace(&free.view(), width, &mut cs);
             for y in 0..h as i32 {
                 for x in 0..w as i32 {
-                    assert_eq!(cs.get(x, y), brute(&free.view(), width / 2.0, x, y), "w {width} at {x},{y}");
+                    assert_eq!(
+                        cs.get(x, y),
+                        brute(&free.view(), width / 2.0, x, y),
+                        "w {width} at {x},{y}"
+                    );
                 }
             }
         }

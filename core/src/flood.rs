@@ -4,7 +4,8 @@
 //! pixels: it finishes what the stack holds, then sweeps the plane for fillable pixels next to
 //! marked ones (they can only belong to the component being filled) and resumes from them.
 
-use crate::bitplane::BitPlaneMut;
+use crate::bitplane::{words_per_row, BitPlane, BitPlaneMut};
+use crate::morph::{last_word_mask, set_run};
 
 /// Capacity of the seed stack of one fill.
 pub const FLOOD_STACK: usize = 1024;
@@ -12,7 +13,13 @@ pub const FLOOD_STACK: usize = 1024;
 /// Fills the component of `seed` (4- or 8-connected) made of pixels where `inside` holds and the
 /// mark is unset, setting their marks. `on_span(y, x0, x1)` sees every filled run. Returns the
 /// number of pixels filled (0 if the seed is not fillable).
-pub fn flood<I, S>(inside: I, mark: &mut BitPlaneMut, seed: (i32, i32), eight: bool, mut on_span: S) -> u64
+pub fn flood<I, S>(
+    inside: I,
+    mark: &mut BitPlaneMut,
+    seed: (i32, i32),
+    eight: bool,
+    mut on_span: S,
+) -> u64
 where
     I: Fn(i32, i32) -> bool,
     S: FnMut(i32, i32, i32),
@@ -95,6 +102,134 @@ where
     }
 }
 
+/// Word-level scanline fill: like [`flood`] for `inside` given as a plane (`invert`: fill the
+/// unset pixels instead), with spans found by bit scanning.
+pub fn flood_plane<S>(
+    inside: &BitPlane,
+    invert: bool,
+    mark: &mut BitPlaneMut,
+    seed: (i32, i32),
+    eight: bool,
+    mut on_span: S,
+) -> u64
+where
+    S: FnMut(i32, i32, i32),
+{
+    let (w, h) = (mark.width(), mark.height());
+    let n = words_per_row(w);
+    let last = last_word_mask(w);
+    let flip = if invert { u64::MAX } else { 0 };
+    let fill_word = |m: &BitPlaneMut, y: usize, wi: usize| -> u64 {
+        let v = (inside.row(y)[wi] ^ flip) & !m.view().row(y)[wi];
+        if wi == n - 1 {
+            v & last
+        } else {
+            v
+        }
+    };
+    let fillable = |m: &BitPlaneMut, x: i32, y: i32| {
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && (fill_word(m, y as usize, x as usize / 64) >> (x as usize % 64)) & 1 == 1
+    };
+    if !fillable(mark, seed.0, seed.1) {
+        return 0;
+    }
+    let mut stack: heapless::Vec<(i32, i32), FLOOD_STACK> = heapless::Vec::new();
+    let _ = stack.push(seed);
+    let mut area = 0u64;
+    loop {
+        let mut overflowed = false;
+        while let Some((sx, y)) = stack.pop() {
+            if !fillable(mark, sx, y) {
+                continue;
+            }
+            let yu = y as usize;
+            // extend right
+            let (mut wi, mut b) = (sx as usize / 64, sx as usize % 64);
+            let r = loop {
+                let ones = (fill_word(mark, yu, wi) >> b).trailing_ones() as usize;
+                if ones < 64 - b || wi + 1 >= n {
+                    break wi * 64 + b + ones - 1;
+                }
+                wi += 1;
+                b = 0;
+            };
+            // extend left
+            let (mut wi, mut b) = (sx as usize / 64, sx as usize % 64);
+            let l = loop {
+                let ones = (fill_word(mark, yu, wi) << (63 - b)).leading_ones() as usize;
+                if ones < b + 1 || wi == 0 {
+                    break wi * 64 + b + 1 - ones;
+                }
+                wi -= 1;
+                b = 63;
+            };
+            set_run(mark.row_mut(yu), w, l as i32, r as i32);
+            area += (r - l + 1) as u64;
+            on_span(y, l as i32, r as i32);
+            let (a, bb) = if eight { (l.saturating_sub(1), (r + 1).min(w - 1)) } else { (l, r) };
+            for ny in [y - 1, y + 1] {
+                if ny < 0 || ny as usize >= h {
+                    continue;
+                }
+                let nyu = ny as usize;
+                let mut carry = 0u64;
+                for wi in a / 64..=bb / 64 {
+                    let mut m = u64::MAX;
+                    if wi == a / 64 {
+                        m &= u64::MAX << (a % 64);
+                    }
+                    if wi == bb / 64 {
+                        m &= u64::MAX >> (63 - bb % 64);
+                    }
+                    let f = fill_word(mark, nyu, wi) & m;
+                    let mut starts = f & !((f << 1) | carry);
+                    carry = f >> 63;
+                    while starts != 0 {
+                        let x = (wi * 64 + starts.trailing_zeros() as usize) as i32;
+                        starts &= starts - 1;
+                        if stack.push((x, ny)).is_err() {
+                            overflowed = true;
+                        }
+                    }
+                }
+            }
+        }
+        if !overflowed {
+            return area;
+        }
+        // Repair sweep, as in `flood`.
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                if stack.is_full() {
+                    break;
+                }
+                if !fillable(mark, x, y) {
+                    continue;
+                }
+                let touches = mark.get(x - 1, y)
+                    || mark.get(x + 1, y)
+                    || mark.get(x, y - 1)
+                    || mark.get(x, y + 1)
+                    || (eight
+                        && (mark.get(x - 1, y - 1)
+                            || mark.get(x + 1, y - 1)
+                            || mark.get(x - 1, y + 1)
+                            || mark.get(x + 1, y + 1)));
+                if touches {
+                    let _ = stack.push((x, y));
+                }
+            }
+        }
+        if stack.is_empty() {
+            return area;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;
@@ -113,6 +248,34 @@ mod tests {
         let want = (w as u64) + (w as u64 / 2) * (h as u64 - 1);
         assert_eq!(area, want);
         assert_eq!(mark.view().count_ones(), want);
+    }
+
+    #[test]
+    fn word_fill_matches_pixel_fill() {
+        let (w, h) = (150usize, 90usize);
+        let mut iw = vec![0u64; plane_words(w, h)];
+        let mut inside = BitPlaneMut::new(w, h, &mut iw).unwrap();
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                let v = ((x * 7 + y * 13) % 11) > 3 || (x + y) % 17 == 0;
+                inside.set(x, y, v);
+            }
+        }
+        for eight in [false, true] {
+            for invert in [false, true] {
+                let mut a = vec![0u64; plane_words(w, h)];
+                let mut b = vec![0u64; plane_words(w, h)];
+                let mut ma = BitPlaneMut::new(w, h, &mut a).unwrap();
+                let mut mb = BitPlaneMut::new(w, h, &mut b).unwrap();
+                let view = inside.view();
+                let seed =
+                    (0..w as i32).find(|&x| view.get(x, 5) != invert).map(|x| (x, 5)).unwrap();
+                let na = flood(|x, y| view.get(x, y) != invert, &mut ma, seed, eight, |_, _, _| {});
+                let nb = flood_plane(&view, invert, &mut mb, seed, eight, |_, _, _| {});
+                assert_eq!(na, nb);
+                assert_eq!(a, b);
+            }
+        }
     }
 
     #[test]

@@ -13,6 +13,7 @@ pub struct Point {
     pub y: f32,
 }
 
+#[allow(clippy::should_implement_trait)] // plain methods keep no_std call sites short
 impl Point {
     /// A point from its coordinates.
     pub const fn new(x: f32, y: f32) -> Self {

@@ -51,7 +51,7 @@ impl Disc {
         for dy in -reach..=reach {
             let gy = gap(dy.abs());
             let mut hw: i32 = -1;
-            while hw + 1 <= reach && {
+            while hw < reach && {
                 let gx = gap(hw + 1);
                 if strict {
                     gx * gx + gy * gy < r2
@@ -82,73 +82,38 @@ impl Disc {
     }
 }
 
-/// `dst[x] |= src[x - k]` over a row of words (bits move towards higher x). `dst` may be `src`.
-fn shl_or_inplace(t: &mut [u64], k: usize) {
-    let n = t.len();
-    let ws = k / 64;
-    let bs = k % 64;
-    for i in (0..n).rev() {
-        if i < ws {
-            break;
-        }
-        let j = i - ws;
-        let mut v = t[j] << bs;
-        if bs > 0 && j > 0 {
-            v |= t[j - 1] >> (64 - bs);
-        }
-        t[i] |= v;
-    }
+/// ORs into `out` the dilation of `src` by the window `[x - hw, x + hw]`, run by run (rows of
+/// maps are mostly long runs, so this touches few words). `width` bounds the output. Bits
+/// outside the row count as unset.
+pub fn dilate_row_or(src: &[u64], hw: usize, out: &mut [u64], width: usize) {
+    for_each_run(src, |s, e| set_run(out, width, s as i32 - hw as i32, e as i32 + hw as i32));
 }
 
-/// `t[x] |= t[x + k]` over a row of words (bits move towards lower x), in place.
-fn shr_or_inplace(t: &mut [u64], k: usize) {
-    let n = t.len();
-    let ws = k / 64;
-    let bs = k % 64;
-    for i in 0..n {
-        let j = i + ws;
-        if j >= n {
-            break;
+/// Calls `f(start, end)` (inclusive) for every run of set bits of a row of words.
+pub fn for_each_run<F: FnMut(usize, usize)>(row: &[u64], mut f: F) {
+    let n = row.len();
+    let mut wi = 0;
+    let mut bit = 0u32; // bits below `bit` of row[wi] are done
+    while wi < n {
+        let word = if bit >= 64 { 0 } else { row[wi] & (u64::MAX << bit) };
+        if word == 0 {
+            wi += 1;
+            bit = 0;
+            continue;
         }
-        let mut v = t[j] >> bs;
-        if bs > 0 && j + 1 < n {
-            v |= t[j + 1] << (64 - bs);
+        let start_bit = word.trailing_zeros();
+        let start = wi * 64 + start_bit as usize;
+        // extend over ones
+        let mut ew = wi;
+        let mut ones = (row[ew] >> start_bit).trailing_ones() + start_bit;
+        while ones == 64 && ew + 1 < n {
+            ew += 1;
+            ones = row[ew].trailing_ones();
         }
-        t[i] |= v;
-    }
-}
-
-/// Spreads every set bit over `k` more positions in one direction, in place.
-fn spread(t: &mut [u64], k: usize, up: bool) {
-    let window = k + 1;
-    let mut len = 1;
-    let step = |t: &mut [u64], s: usize| {
-        if up {
-            shl_or_inplace(t, s)
-        } else {
-            shr_or_inplace(t, s)
-        }
-    };
-    while len * 2 <= window {
-        step(t, len);
-        len *= 2;
-    }
-    if len < window {
-        step(t, window - len);
-    }
-}
-
-/// ORs into `out` the dilation of `src` by the window `[x - hw, x + hw]`; `tmp` is scratch of
-/// at least the same length. Bits outside the row count as unset.
-pub fn dilate_row_or(src: &[u64], hw: usize, out: &mut [u64], tmp: &mut [u64]) {
-    let n = src.len();
-    let tmp = &mut tmp[..n];
-    for up in [true, false] {
-        tmp.copy_from_slice(src);
-        spread(tmp, hw, up);
-        for (o, t) in out[..n].iter_mut().zip(tmp.iter()) {
-            *o |= *t;
-        }
+        let end = ew * 64 + ones as usize - 1;
+        f(start, end);
+        wi = ew;
+        bit = ones;
     }
 }
 
@@ -186,7 +151,7 @@ pub fn set_run(row: &mut [u64], width: usize, x0: i32, x1: i32) {
 
 /// Computes into `out` row `y` of the dilation of `src` by `disc` (set bits grow). `tmp` is
 /// scratch. Rows outside the plane count as empty.
-pub fn dilated_row(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64], tmp: &mut [u64]) {
+pub fn dilated_row(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64]) {
     let n = words_per_row(src.width());
     out[..n].fill(0);
     for dy in -disc.reach()..=disc.reach() {
@@ -195,7 +160,7 @@ pub fn dilated_row(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64], tmp: 
             continue;
         }
         if let Some(hw) = disc.half_width(dy) {
-            dilate_row_or(src.row(yy as usize), hw as usize, &mut out[..n], tmp);
+            dilate_row_or(src.row(yy as usize), hw as usize, &mut out[..n], src.width());
         }
     }
     out[n - 1] &= last_word_mask(src.width());
@@ -216,11 +181,11 @@ mod tests {
         }
         for hw in [0usize, 1, 3, 8, 17, 70] {
             let mut out = [0u64; 4];
-            let mut tmp = [0u64; 4];
-            dilate_row_or(&src[..n], hw, &mut out[..n], &mut tmp);
+            dilate_row_or(&src[..n], hw, &mut out[..n], width);
             for x in 0..width {
-                let want = (0..width).any(|s| {
-                    src[s / 64] >> (s % 64) & 1 == 1 && (x as i64 - s as i64).unsigned_abs() as usize <= hw
+                let want = (0..256).any(|s| {
+                    src[s / 64] >> (s % 64) & 1 == 1
+                        && (x as i64 - s as i64).unsigned_abs() as usize <= hw
                 });
                 let got = out[x / 64] >> (x % 64) & 1 == 1;
                 assert_eq!(want, got, "hw {hw} x {x}");

@@ -12,15 +12,21 @@
 use core::f32::consts::PI;
 use core::fmt;
 
-use crate::beam::{beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents};
+use crate::beam::{
+    beam_cost, exhaustive_search, inertia_axis, quadrant_search, wall_directions, Beam, RowExtents,
+};
 use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use crate::coverage::{completion_targets, count_uncovered_capsule, covered_free, measure, rasterize_path, CoverageCount};
+use crate::boundary::boundary_pieces;
+use crate::coverage::{
+    completion_targets, count_uncovered_capsule, covered_free, measure, rasterize_path,
+    CoverageCount,
+};
 use crate::cspace::build_cspace;
+use crate::cspace::Clearance;
 use crate::geometry::Point;
 use crate::order::{order_segments, OrderError, Visit};
 use crate::regions::{extract_region, find_regions, remove_specks};
 use crate::route::{RouteError, RoutePath, Router};
-use crate::cspace::Clearance;
 use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE, WALL_LINE};
 use crate::workspace::Workspace;
 
@@ -56,9 +62,15 @@ impl Approach {
 
     /// Parses a command-line name.
     pub fn from_name(s: &str) -> Option<Approach> {
-        [Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia, Approach::Bcdc]
-            .into_iter()
-            .find(|a| a.name() == s)
+        [
+            Approach::Auto,
+            Approach::Exhaustive,
+            Approach::Quadrant,
+            Approach::Inertia,
+            Approach::Bcdc,
+        ]
+        .into_iter()
+        .find(|a| a.name() == s)
     }
 }
 
@@ -255,10 +267,16 @@ pub static DEBUG_ROUNDS: core::sync::atomic::AtomicU32 = core::sync::atomic::Ato
 const UNREACHABLE_COST: f32 = 1.0e7;
 /// Heading changes below this (radians) are not turns.
 const TURN_EPS: f32 = 0.5 * PI / 180.0;
+/// One segment slot in this many holds boundary pieces.
+const BORDER_SHARE: usize = 3;
+/// Longest boundary piece, in robot widths.
+const BORDER_PIECE_WIDTHS: f32 = 2.0;
 /// `auto`: orientations scanned by the proxy.
 const AUTO_SCAN_STEPS: u32 = 180;
 /// `auto`: candidate orientations planned in full.
 const AUTO_CANDIDATES: usize = 2;
+/// `auto`: dominant wall directions tried.
+const AUTO_WALL_DIRECTIONS: usize = 3;
 /// `auto`: weight of a segment in the proxy, in line spacings (one link per segment).
 const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
 
@@ -270,6 +288,7 @@ struct Ctx<'a, 'w> {
     router: Router<'a>,
     ext: RowExtents<'a>,
     segs: &'w mut [MainSegment],
+    border: &'w [MainSegment],
     visits: &'w mut [Visit],
     order_scratch: &'w mut [u32],
     r: f32,
@@ -306,7 +325,12 @@ pub fn plan(
     }
     let lay = ws.layout;
     if w > lay.width || h > lay.height {
-        return Err(PlanError::MapTooLarge { width: w, height: h, max_width: lay.width, max_height: lay.height });
+        return Err(PlanError::MapTooLarge {
+            width: w,
+            height: h,
+            max_width: lay.width,
+            max_height: lay.height,
+        });
     }
     if rw > w as f32 || rw > h as f32 {
         return Err(PlanError::RobotWiderThanMap);
@@ -336,7 +360,12 @@ pub fn plan(
     let regions = find_regions(&cover_m.view(), &mut region_m);
     let seed = match params.start {
         Some(p) => {
-            if !(p.x.is_finite() && p.y.is_finite()) || p.x < 0.0 || p.y < 0.0 || p.x >= w as f32 || p.y >= h as f32 {
+            if !(p.x.is_finite() && p.y.is_finite())
+                || p.x < 0.0
+                || p.y < 0.0
+                || p.x >= w as f32
+                || p.y >= h as f32
+            {
                 return Err(PlanError::StartOutsideMap);
             }
             let (x, y) = p.pixel();
@@ -352,7 +381,8 @@ pub fn plan(
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
     extract_region(&cover_m.view(), seed, &mut region_m);
-    let region = BitPlane::new(w, h, region_m.view().words()).ok_or(PlanError::WorkspaceTooSmall)?;
+    let region =
+        BitPlane::new(w, h, region_m.view().words()).ok_or(PlanError::WorkspaceTooSmall)?;
     // region_m's borrow ends here: `region` is a shared view of the same words
     let region_words: &[u64] = region.words();
     let region = BitPlane::new(w, h, region_words).ok_or(PlanError::WorkspaceTooSmall)?;
@@ -360,13 +390,18 @@ pub fn plan(
     let (ext_buf, order_scratch) = ws.ints.split_at_mut(lay.height);
     let ext = RowExtents::compute(&region, ext_buf);
     let router = Router::new(w, h, route_w)?;
+    // boundary pieces do not depend on the orientation: cut them once, into the segments' tail
+    let (segs, border) =
+        ws.segments[..lay.segments].split_at_mut(lay.segments - lay.segments / BORDER_SHARE);
+    let n_border = boundary_pieces(&region, &mut cover_m, BORDER_PIECE_WIDTHS * rw, border);
     let mut ctx = Ctx {
         free,
         region,
         cover: cover_m,
         router,
         ext,
-        segs: &mut ws.segments[..lay.segments],
+        segs,
+        border: &border[..n_border],
         visits: &mut ws.visits[..lay.segments],
         order_scratch,
         r: rw * 0.5,
@@ -408,7 +443,13 @@ pub fn plan(
     stats.extra_targets = built.targets;
     stats.skipped = built.skipped;
     stats.specks_removed = specks;
-    Ok(PlanSummary { approach: params.approach, angle_rad: angle, start, waypoints: built.waypoints, stats })
+    Ok(PlanSummary {
+        approach: params.approach,
+        angle_rad: angle,
+        start,
+        waypoints: built.waypoints,
+        stats,
+    })
 }
 
 /// Lengths and turns of a path.
@@ -473,9 +514,12 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     cands.truncate(AUTO_CANDIDATES);
     let _ = cands.push((0.0, inertia_axis(&ctx.region)));
-    // the map's axes: rooms are mostly rectilinear
-    let _ = cands.push((0.0, 0.0));
-    let _ = cands.push((0.0, PI / 2.0));
+    // lanes parallel to the main walls meet the fewest walls obliquely
+    let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
+    let nd = wall_directions(&ctx.region, &mut dirs);
+    for &d in &dirs[..nd] {
+        let _ = cands.push((0.0, d));
+    }
     let mut best = (f32::MAX, 0.0f32);
     for &(_, a) in cands.iter() {
         let score = estimate_path(ctx, a, out)?;
@@ -502,7 +546,12 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
     let (built, n_main, n) = lanes_and_completion(ctx, angle, out)?;
-    let mut built = if n > n_main { order_and_emit(ctx, n, out)? } else { built };
+    let mut built = if n > n_main {
+        insert_targets(ctx, n_main, n);
+        emit(ctx, n, out)?
+    } else {
+        built
+    };
     // The re-order changed the links, and with them what they covered: a last round adds what
     // is still missing as out-and-back spurs, which keep every leg already there.
     let n2 = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
@@ -524,10 +573,15 @@ fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, 
 /// Main segments, their order and path, and the first completion round (selection only).
 /// Returns the lanes' path figures, the number of main segments and the number of segments
 /// including the selected completion items.
-fn lanes_and_completion(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<(Built, usize, usize), PlanError> {
+fn lanes_and_completion(
+    ctx: &mut Ctx,
+    angle: f32,
+    out: &mut [Waypoint],
+) -> Result<(Built, usize, usize), PlanError> {
     let beam = Beam::new(&ctx.ext, angle, lane_spacing(ctx.b));
-    let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs)
-        .map_err(|_| PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)"))?;
+    let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs).map_err(|_| {
+        PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
+    })?;
     let built = order_and_emit(ctx, n_main, out)?;
     let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], true)?;
     Ok((built, n_main, n))
@@ -554,7 +608,12 @@ fn lane_spacing(w: f32) -> f32 {
 
 /// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`.
 /// Returns the new length and the added distance, or `None` if the router cannot reach it.
-fn add_spur(ctx: &mut Ctx, out: &mut [Waypoint], len: usize, target: Point) -> Result<Option<(usize, f32)>, PlanError> {
+fn add_spur(
+    ctx: &mut Ctx,
+    out: &mut [Waypoint],
+    len: usize,
+    target: Point,
+) -> Result<Option<(usize, f32)>, PlanError> {
     if len == 0 {
         return Ok(None);
     }
@@ -593,10 +652,21 @@ fn build_bcdc_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Bu
     let n_main = {
         let router = &mut ctx.router;
         let region = &ctx.region;
-        let mut cost = |p: Point, q: Point| router.distance(region, p, q).unwrap_or(UNREACHABLE_COST);
-        crate::bcdc::bcdc_order(&ctx.region, &ctx.ext, ctx.b, angle, ctx.start, ctx.segs, ctx.visits, ctx.order_scratch, &mut cost)
-            .map_err(PlanError::Bcdc)?
-            .segments
+        let mut cost =
+            |p: Point, q: Point| router.distance(region, p, q).unwrap_or(UNREACHABLE_COST);
+        crate::bcdc::bcdc_order(
+            &ctx.region,
+            &ctx.ext,
+            ctx.b,
+            angle,
+            ctx.start,
+            ctx.segs,
+            ctx.visits,
+            ctx.order_scratch,
+            &mut cost,
+        )
+        .map_err(PlanError::Bcdc)?
+        .segments
     };
     let built = emit(ctx, n_main, out)?;
     let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], false)?;
@@ -644,7 +714,7 @@ fn add_completion_targets(
         return Ok(n);
     }
     let mut need = missing - allowed;
-    let n = if walls { add_wall_pieces(ctx, n_main, n, &mut need) } else { n };
+    let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
     if need == 0 {
         return Ok(n);
     }
@@ -697,7 +767,13 @@ const MAX_WALL_PIECE: f32 = 3.0;
 /// Greedy (lazy) selection of wall pieces by uncovered pixels gained per pixel driven, until
 /// `need` pixels are gained or no piece gains enough. Candidates join the same-side ends of main
 /// segments on neighbouring lines when the straight piece between them is collision-free.
-fn add_wall_pieces(ctx: &mut Ctx, n_main: usize, n: usize, need: &mut u64) -> usize {
+fn add_wall_pieces(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    path: &[Waypoint],
+    need: &mut u64,
+) -> usize {
     let cap = ctx.segs.len();
     let limit = MAX_WALL_PIECE * lane_spacing(ctx.b);
     let mut m = n;
@@ -726,17 +802,32 @@ fn add_wall_pieces(ctx: &mut Ctx, n_main: usize, n: usize, need: &mut u64) -> us
         }
         i = j;
     }
-    // lazy greedy: cached gains only shrink as coverage grows
-    let scratch_cap = ctx.order_scratch.len();
+    let lane_pieces = m;
+    for &piece in ctx.border {
+        if m >= cap {
+            break;
+        }
+        ctx.segs[m] = piece;
+        m += 1;
+    }
+    // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
+    // length plus the way to and from the path (zero for the lane-end pieces)
+    let scratch_cap = ctx.order_scratch.len() / 2;
     let count = (m - n).min(scratch_cap);
     for c in 0..count {
         let s = ctx.segs[n + c];
         ctx.order_scratch[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+        let approach = if n + c < lane_pieces {
+            0.0
+        } else {
+            nearest_on_path(path, s.a).0 + nearest_on_path(path, s.b).0
+        };
+        ctx.order_scratch[scratch_cap + c] = (s.length() + approach + 1.0).to_bits();
     }
     let mut kept = 0usize;
     while *need > 0 && kept < count {
         let ratio = |ctx: &Ctx, c: usize| {
-            ctx.order_scratch[c] as f32 / (ctx.segs[n + c].length() + 1.0)
+            ctx.order_scratch[c] as f32 / f32::from_bits(ctx.order_scratch[scratch_cap + c])
         };
         let mut best = kept;
         for c in kept + 1..count {
@@ -755,7 +846,8 @@ fn add_wall_pieces(ctx: &mut Ctx, n_main: usize, n: usize, need: &mut u64) -> us
             }
             continue;
         }
-        let still_best = (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best) + 1e-6);
+        let still_best =
+            (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best) + 1e-6);
         if !still_best {
             continue;
         }
@@ -763,6 +855,7 @@ fn add_wall_pieces(ctx: &mut Ctx, n_main: usize, n: usize, need: &mut u64) -> us
         *need = need.saturating_sub(u64::from(g));
         ctx.segs.swap(n + kept, n + best);
         ctx.order_scratch.swap(kept, best);
+        ctx.order_scratch.swap(scratch_cap + kept, scratch_cap + best);
         kept += 1;
     }
     n + kept
@@ -806,7 +899,7 @@ fn order_and_emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built
 /// Links longer than this many robot widths that are not in line of sight are estimated, not
 /// routed, while ordering (the order asks for many; a grid search each would dominate the
 /// planning time).
-const ROUTE_EXACT_WIDTHS: f32 = 6.0;
+const ROUTE_EXACT_WIDTHS: f32 = 0.0;
 /// Estimate of a long blocked link: its straight length times this.
 const DETOUR_FACTOR: f32 = 1.4;
 
@@ -823,9 +916,9 @@ fn link_cost(router: &mut Router, region: &BitPlane, w: f32, p: Point, q: Point)
     router.distance(region, p, q).unwrap_or(UNREACHABLE_COST)
 }
 
-/// Inserts the visits `ctx.visits[n_old..n]` (fresh completion targets, `segment == index`)
-/// into the fixed order `ctx.visits[..n_old]` at their cheapest positions (Euclidean estimate).
-/// Used where the order is not ours to change (BCDC's cell order).
+/// Inserts the segments `ctx.segs[n_old..n]` (completion items) into the order
+/// `ctx.visits[..n_old]`, each at its cheapest position and orientation (Euclidean estimate of
+/// the links it replaces and adds).
 fn insert_targets(ctx: &mut Ctx, n_old: usize, n: usize) {
     let segs = &ctx.segs[..n];
     let visits = &mut ctx.visits[..n];
@@ -837,25 +930,28 @@ fn insert_targets(ctx: &mut Ctx, n_old: usize, n: usize) {
             (s.a, s.b)
         }
     };
-    for t in n_old..n {
-        let tp = segs[t].a;
+    for (t, &s) in segs.iter().enumerate().skip(n_old) {
         // position i: insert before visits[i] (i == len: append)
         let len = t;
-        let mut best = (f32::MAX, len);
+        let mut best = (f32::MAX, len, false);
         let mut prev_exit = ctx.start;
+        #[allow(clippy::needless_range_loop)] // i == len is the append position
         for i in 0..=len {
             let next_entry = if i < len { Some(ends(visits[i]).0) } else { None };
-            let add = prev_exit.dist(tp) + next_entry.map_or(0.0, |q| tp.dist(q) - prev_exit.dist(q));
-            if add < best.0 {
-                best = (add, i);
+            for (rev, (e, x)) in [(false, (s.a, s.b)), (true, (s.b, s.a))] {
+                let add =
+                    prev_exit.dist(e) + next_entry.map_or(0.0, |q| x.dist(q) - prev_exit.dist(q));
+                if add < best.0 {
+                    best = (add, i, rev);
+                }
             }
             if i < len {
                 prev_exit = ends(visits[i]).1;
             }
         }
-        let pos = best.1;
+        let (_, pos, rev) = best;
         visits.copy_within(pos..len, pos + 1);
-        visits[pos] = Visit { segment: t as u32, reversed: false };
+        visits[pos] = Visit { segment: t as u32, reversed: rev };
     }
 }
 

@@ -7,7 +7,7 @@
 //! area into free space first.
 
 use crate::bitplane::{BitPlane, BitPlaneMut};
-use crate::flood::flood;
+use crate::flood::flood_plane;
 
 /// Most regions tracked individually (the largest ones are kept).
 pub const MAX_REGIONS: usize = 64;
@@ -46,7 +46,7 @@ pub fn find_regions(cspace: &BitPlane, visited: &mut BitPlaneMut) -> Regions {
                 if visited.get(x, y as i32) {
                     continue;
                 }
-                let area = flood(|px, py| cspace.get(px, py), visited, (x, y as i32), true, |_, _, _| {});
+                let area = flood_plane(cspace, false, visited, (x, y as i32), true, |_, _, _| {});
                 out.count += 1;
                 insert_largest(&mut out.largest, Region { seed: (x, y as i32), area });
             }
@@ -69,7 +69,7 @@ fn insert_largest(list: &mut heapless::Vec<Region, MAX_REGIONS>, r: Region) {
 /// Copies into `out` the region of `cspace` that holds `seed` (cleared first); returns its area.
 pub fn extract_region(cspace: &BitPlane, seed: (i32, i32), out: &mut BitPlaneMut) -> u64 {
     out.clear();
-    flood(|x, y| cspace.get(x, y), out, seed, true, |_, _, _| {})
+    flood_plane(cspace, false, out, seed, true, |_, _, _| {})
 }
 
 /// Turns every 8-connected obstacle component of fewer than `min_area` pixels into free space.
@@ -83,7 +83,8 @@ pub fn remove_specks(free: &mut BitPlaneMut, min_area: u32, visited: &mut BitPla
     let (w, h) = (free.width() as i32, free.height() as i32);
     let mut removed = 0;
     // Spans of the current component, kept while it is small enough to be a speck.
-    let mut spans: heapless::Vec<(i32, i32, i32), { MAX_SPECK_AREA as usize }> = heapless::Vec::new();
+    let mut spans: heapless::Vec<(i32, i32, i32), { MAX_SPECK_AREA as usize }> =
+        heapless::Vec::new();
     for y in 0..h {
         for x in 0..w {
             if free.get(x, y) || visited.get(x, y) {
@@ -92,7 +93,7 @@ pub fn remove_specks(free: &mut BitPlaneMut, min_area: u32, visited: &mut BitPla
             spans.clear();
             let mut too_many = false;
             let view = free.view();
-            let area = flood(|px, py| !view.get(px, py), visited, (x, y), true, |sy, x0, x1| {
+            let area = flood_plane(&view, true, visited, (x, y), true, |sy, x0, x1| {
                 if spans.push((sy, x0, x1)).is_err() {
                     too_many = true;
                 }

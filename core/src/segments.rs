@@ -23,12 +23,14 @@ pub const WALL_LINE: u32 = u32::MAX - 1;
 /// a completion target. The same type is what the visiting order works on.
 pub type MainSegment = crate::order::SegmentEnds;
 
+#[allow(clippy::derivable_impls)] // the type is defined in `order`, without a derive
 impl Default for MainSegment {
     fn default() -> Self {
         MainSegment { a: Point::default(), b: Point::default(), line: 0 }
     }
 }
 
+#[allow(clippy::derivable_impls)]
 impl Default for crate::order::Visit {
     fn default() -> Self {
         crate::order::Visit { segment: 0, reversed: false }

@@ -44,7 +44,8 @@ fn clearance(words: &[u64], w: usize, h: usize, x: f32, y: f32, reach: i32) -> f
 }
 
 fn run(approach: Approach) {
-    let mut entries: Vec<_> = std::fs::read_dir(maps_dir()).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut entries: Vec<_> =
+        std::fs::read_dir(maps_dir()).unwrap().map(|e| e.unwrap().path()).collect();
     entries.retain(|p| p.extension().is_some_and(|e| e == "png"));
     entries.sort();
     assert!(entries.len() >= 10);
@@ -58,7 +59,12 @@ fn run(approach: Approach) {
         let mut ints = vec![0u32; layout.ints];
         let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
-        let params = PlanParams { approach, coverage_goal_pct: std::env::var("GOAL").map(|v| v.parse().unwrap()).unwrap_or(99.7), ..PlanParams::default() };
+        let params = PlanParams {
+            approach,
+            angle_deg: std::env::var("ANGLE").ok().map(|v| v.parse().unwrap()),
+            coverage_goal_pct: std::env::var("GOAL").map(|v| v.parse().unwrap()).unwrap_or(99.7),
+            ..PlanParams::default()
+        };
         let t = Instant::now();
         let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
         let ms = t.elapsed().as_secs_f64() * 1e3;
@@ -69,7 +75,12 @@ fn run(approach: Approach) {
         if let Ok(dir) = std::env::var("DUMP") {
             let mut txt = String::new();
             for wp in path {
-                txt += &format!("{} {} {}\n", wp.p.x, wp.p.y, if wp.leg == isoc_core::plan::LegKind::Main { "m" } else { "a" });
+                txt += &format!(
+                    "{} {} {}\n",
+                    wp.p.x,
+                    wp.p.y,
+                    if wp.leg == isoc_core::plan::LegKind::Main { "m" } else { "a" }
+                );
             }
             std::fs::write(format!("{dir}/{}-{}.txt", name, approach.name()), txt).unwrap();
         }

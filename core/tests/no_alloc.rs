@@ -75,7 +75,11 @@ fn main() {
         let s = res.expect("plan");
         assert!(s.waypoints > 100);
         assert_eq!(n, 0, "{} allocated {n} times while planning", approach.name());
-        println!("no_alloc: {} planned {} waypoints with 0 allocations", approach.name(), s.waypoints);
+        println!(
+            "no_alloc: {} planned {} waypoints with 0 allocations",
+            approach.name(),
+            s.waypoints
+        );
     }
     println!("1 passed, 0 failed");
 }

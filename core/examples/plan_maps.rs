@@ -1,0 +1,77 @@
+//! Plans the maps given on the command line (PNG, white free) and prints figures and timings:
+//! `cargo run --release -p isoc-core --example plan_maps -- [--approach NAME] [--repeat N] MAP...`
+
+use std::time::Instant;
+
+use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use isoc_core::order::Visit;
+use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
+use isoc_core::segments::MainSegment;
+use isoc_core::workspace::{Workspace, WorkspaceLayout};
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut approach = Approach::Auto;
+    let mut repeat = 5;
+    let mut angle = None;
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--approach" => {
+                approach = Approach::from_name(&args[i + 1]).expect("approach");
+                args.drain(i..i + 2);
+            }
+            "--repeat" => {
+                repeat = args[i + 1].parse().expect("repeat");
+                args.drain(i..i + 2);
+            }
+            "--angle" => {
+                angle = Some(args[i + 1].parse().expect("angle"));
+                args.drain(i..i + 2);
+            }
+            _ => i += 1,
+        }
+    }
+    let mut medians = Vec::new();
+    for path in &args {
+        let img = image::open(path).expect("map").to_luma8();
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let mut words = vec![0u64; plane_words(w, h)];
+        let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+        for (x, y, px) in img.enumerate_pixels() {
+            p.set(x as i32, y as i32, px.0[0] >= 128);
+        }
+        let map = BitPlane::new(w, h, &words).unwrap();
+        let layout = WorkspaceLayout::for_map(w, h, 17.0);
+        let mut ww = vec![0u64; layout.words];
+        let mut segs = vec![MainSegment::default(); layout.segments];
+        let mut visits = vec![Visit::default(); layout.segments];
+        let mut ints = vec![0u32; layout.ints];
+        let mut out = vec![Waypoint::default(); layout.max_waypoints];
+        let params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..repeat {
+            let mut ws =
+                Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+            let t = Instant::now();
+            let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+            last = Some(s);
+        }
+        times.sort_by(f64::total_cmp);
+        let med = times[times.len() / 2];
+        medians.push(med);
+        let s = last.unwrap();
+        let ideal = (s.stats.coverable_px as f32 - std::f32::consts::PI * 72.25) / 17.0;
+        println!(
+            "{:<40} {:<10} angle {:6.1} len {:8.0} eff {:.3} cov {:6.2}% items {:4}+{:<4} median {:7.2} ms  ws {} B",
+            path, approach.name(), s.angle_rad.to_degrees(), s.stats.length_px, ideal / s.stats.length_px,
+            s.stats.coverage_pct, s.stats.main_segments, s.stats.extra_targets, med, layout.bytes()
+        );
+    }
+    medians.sort_by(f64::total_cmp);
+    if !medians.is_empty() {
+        println!("median of medians: {:.2} ms", medians[medians.len() / 2]);
+    }
+}
