@@ -39,11 +39,17 @@ use crate::order::Visit;
 use crate::segments::{MainSegment, CUT_STEP};
 
 /// Most cells of a decomposition.
-pub const MAX_CELLS: usize = 1024;
+pub const MAX_CELLS: usize = 512;
 /// Most adjacencies (edges of the cell graph).
 pub const MAX_ADJACENCIES: usize = 4 * MAX_CELLS;
 /// Most intervals of one slice.
 pub const MAX_SLICE_INTERVALS: usize = 128;
+/// Most runs (maximal pieces inside the region) of one slice.
+pub const MAX_SLICE_RUNS: usize = 512;
+/// Runs of a slice closer than this (px) form one interval for the decomposition: a slice
+/// almost parallel to a pixelated wall grazes its staircase, and the noise must not split cells.
+/// (Lanes still follow the runs: a lane across such a gap is several segments.)
+pub const TOPOLOGY_GAP: f32 = 3.0;
 /// Distance between two slice positions of the sweep, px (critical points are found to this).
 pub const SLICE_STEP: f32 = 1.0;
 /// Sampling step along a slice, px.
@@ -69,7 +75,8 @@ pub enum BcdcError {
     TooManyCells,
     /// The cell graph has more than [`MAX_ADJACENCIES`] edges.
     TooManyAdjacencies,
-    /// A slice meets the region in more than [`MAX_SLICE_INTERVALS`] intervals.
+    /// A slice meets the region in more than [`MAX_SLICE_INTERVALS`] intervals or
+    /// [`MAX_SLICE_RUNS`] runs.
     TooManyIntervals,
     /// `segs` or `visits` cannot hold the lanes.
     SegmentsFull {
@@ -100,8 +107,11 @@ impl fmt::Display for BcdcError {
 /// What [`bcdc_order`] produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BcdcResult {
-    /// Lanes written to `segs` (and visits to `visits`).
+    /// Lane segments written to `segs` (and visits to `visits`); a lane crossing a gap of the
+    /// region narrower than [`TOPOLOGY_GAP`] is several segments.
     pub segments: usize,
+    /// Lanes.
+    pub lanes: u32,
     /// Cells of the decomposition.
     pub cells: u32,
     /// Cells that got at least one lane (the others are covered by their neighbours' lanes).
@@ -111,6 +121,8 @@ pub struct BcdcResult {
     /// Estimated tour length: links between cells by `link_cost`, lanes and the turns between
     /// them by straight-line length, px.
     pub cost: f32,
+    /// Calls of `link_cost` (the cache answers the others).
+    pub link_evaluations: u32,
 }
 
 /// One cell: slices `first..=last` of the fine sweep, one interval on each.
@@ -122,9 +134,13 @@ struct Cell {
     open_first: bool,
     /// The last slice's side needs no lane.
     open_last: bool,
-    /// Lanes, and where they start in `segs`.
+    /// Lanes; their segments (`nsegs`, lane by lane, each in order along the slice) start at
+    /// `offset` in `segs`.
     lanes: u32,
+    nsegs: u32,
     offset: u32,
+    /// Corners: first lane's a, first lane's b, last lane's a, last lane's b.
+    corners: [Point; 4],
     /// Summed turn lengths between the lanes, per orientation.
     internal: [f32; 4],
     /// Orientation that drives the cell backwards, per orientation.
@@ -172,15 +188,17 @@ impl LanePlan {
     }
 }
 
-/// An interval of a slice.
+/// An interval of a slice: runs `r0..r1` of the slice, from `t0` to `t1` along the slice.
 #[derive(Clone, Copy, Debug)]
 struct Interval {
-    a: Point,
-    b: Point,
+    r0: u16,
+    r1: u16,
     t0: f32,
     t1: f32,
     cell: u16,
 }
+
+type Runs = Vec<(Point, Point), MAX_SLICE_RUNS>;
 
 fn overlaps(p: &Interval, q: &Interval) -> bool {
     p.t0 <= q.t1 && q.t0 <= p.t1
@@ -203,8 +221,9 @@ type Cells = Vec<Cell, MAX_CELLS>;
 type Adjacency = Vec<(u16, u16), MAX_ADJACENCIES>;
 
 /// The sweep. With `build`, it creates the cells and the adjacency; without, it replays the same
-/// labelling (cell ids are given in the same order). Calls `on_interval(slice, cell, a, b)` for every interval.
-fn sweep<F: FnMut(u32, usize, Point, Point)>(
+/// labelling (cell ids are given in the same order). Calls `on_interval(slice, cell, runs)` for
+/// every interval.
+fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
     region: &BitPlane,
     bx: (f32, f32, f32, f32),
     beam: &Beam,
@@ -215,10 +234,19 @@ fn sweep<F: FnMut(u32, usize, Point, Point)>(
     let mut next_cell = 0usize;
     for j in 0..beam.lines {
         let mut cur: Vec<Interval, MAX_SLICE_INTERVALS> = Vec::new();
+        let mut runs: Runs = Vec::new();
         let mut full = false;
         for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
             let (t0, t1) = (a.dot(beam.dir), b.dot(beam.dir));
-            full |= cur.push(Interval { a, b, t0, t1, cell: 0 }).is_err();
+            let r = runs.len() as u16;
+            full |= runs.push((a, b)).is_err();
+            match cur.last_mut() {
+                Some(iv) if t0 - iv.t1 <= TOPOLOGY_GAP => {
+                    iv.t1 = t1;
+                    iv.r1 = r + 1;
+                }
+                _ => full |= cur.push(Interval { r0: r, r1: r + 1, t0, t1, cell: 0 }).is_err(),
+            }
         });
         if full {
             return Err(BcdcError::TooManyIntervals);
@@ -277,7 +305,7 @@ fn sweep<F: FnMut(u32, usize, Point, Point)>(
             }
         }
         for c in cur.iter() {
-            on_interval(j, c.cell as usize, c.a, c.b);
+            on_interval(j, c.cell as usize, &runs[c.r0 as usize..c.r1 as usize]);
         }
         prev = cur;
     }
@@ -305,6 +333,38 @@ fn entry_code(n: u32, o: u8) -> u8 {
 fn exit_code(n: u32, o: u8) -> u8 {
     let (idx, rev) = lane_at(n, o, n - 1);
     corner_code(idx, !rev)
+}
+
+/// Calls `f(segment, reversed)` for the segments of `cell` in the order orientation `o` drives
+/// them: lane by lane (the lanes of a cell are told apart by their `line`), alternating.
+fn drive(cell: &Cell, segs: &[MainSegment], o: u8, mut f: impl FnMut(u32, bool)) {
+    let (start, end) = (cell.offset as usize, (cell.offset + cell.nsegs) as usize);
+    let backwards = o & 1 == 1;
+    let mut i = if backwards { end } else { start };
+    for k in 0..cell.lanes {
+        let (s, e) = if backwards {
+            let e = i;
+            let mut s = e - 1;
+            while s > start && segs[s - 1].line == segs[e - 1].line {
+                s -= 1;
+            }
+            i = s;
+            (s, e)
+        } else {
+            let s = i;
+            let mut e = s + 1;
+            while e < end && segs[e].line == segs[s].line {
+                e += 1;
+            }
+            i = e;
+            (s, e)
+        };
+        if ((o >> 1) & 1 == 1) ^ (k & 1 == 1) {
+            (s..e).rev().for_each(|x| f(x as u32, true));
+        } else {
+            (s..e).for_each(|x| f(x as u32, false));
+        }
+    }
 }
 
 /// The link-cost cache over the caller's scratch: open addressing, `[key, value bits]` pairs.
@@ -360,7 +420,6 @@ impl<'s, 'f, F: FnMut(Point, Point) -> f32> CostCache<'s, 'f, F> {
 /// The cells with lanes, their corner points, and the tour over them.
 struct Tour<'c> {
     cells: &'c Cells,
-    segs: &'c [MainSegment],
     start: Point,
     /// Cell per position.
     order: Vec<u16, MAX_CELLS>,
@@ -372,14 +431,7 @@ struct Tour<'c> {
 
 impl Tour<'_> {
     fn corner(&self, c: u16, code: u8) -> Point {
-        let cell = &self.cells[c as usize];
-        let idx = if code < 2 { 0 } else { cell.lanes - 1 };
-        let s = self.segs[(cell.offset + idx) as usize];
-        if code & 1 == 1 {
-            s.b
-        } else {
-            s.a
-        }
+        self.cells[c as usize].corners[code as usize]
     }
 
     fn entry(&self, c: u16, o: u8) -> (u32, Point) {
@@ -718,41 +770,58 @@ fn decompose(
     let max_gap = (libm::floorf(b / fine.spacing) as i64).max(1);
 
     // 1. decomposition
-    sweep(region, bx, &fine, Some((&mut *cells, &mut *adj)), |_, _, _, _| {})?;
+    sweep(region, bx, &fine, Some((&mut *cells, &mut *adj)), |_, _, _| {})?;
 
-    // 2. lanes
-    let mut total = 0u32;
+    // 2. lanes: count them and their segments, then write the segments cell by cell
     for c in cells.iter_mut() {
         c.lanes = LanePlan::of(c, max_gap).count();
+    }
+    sweep(region, bx, &fine, None, |j, c, runs| {
+        let cell = &mut cells[c];
+        if LanePlan::of(cell, max_gap).lane_on(j as i64).is_some() {
+            cell.nsegs += runs.len() as u32;
+        }
+    })?;
+    let mut total = 0u32;
+    for c in cells.iter_mut() {
         c.offset = total;
-        total += c.lanes;
+        total += c.nsegs;
     }
     let needed = total as usize;
     if needed > segs.len() || needed > visits_cap {
         return Err(BcdcError::SegmentsFull { needed, capacity: segs.len().min(visits_cap) });
     }
-    sweep(region, bx, &fine, None, |j, c, a, bb| {
+    let mut fill = [0u32; MAX_CELLS];
+    sweep(region, bx, &fine, None, |j, c, runs| {
         let cell = &cells[c];
-        if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
-            segs[(cell.offset + i) as usize] = MainSegment { a, b: bb, line: j };
+        if LanePlan::of(cell, max_gap).lane_on(j as i64).is_some() {
+            for &(a, b) in runs {
+                segs[(cell.offset + fill[c]) as usize] = MainSegment { a, b, line: j };
+                fill[c] += 1;
+            }
         }
     })?;
     for c in cells.iter_mut() {
         if c.lanes == 0 {
             continue;
         }
+        let block = &segs[c.offset as usize..(c.offset + c.nsegs) as usize];
+        let first_line = block[0].line;
+        let last_line = block[block.len() - 1].line;
+        let first_end = block.iter().rposition(|s| s.line == first_line).unwrap_or(0);
+        let last_start = block.iter().position(|s| s.line == last_line).unwrap_or(0);
+        c.corners = [block[0].a, block[first_end].b, block[last_start].a, block[block.len() - 1].b];
         for o in 0..4u8 {
             let mut t = 0.0;
             let mut prev: Option<Point> = None;
-            for k in 0..c.lanes {
-                let (idx, rev) = lane_at(c.lanes, o, k);
-                let s = segs[(c.offset + idx) as usize];
+            drive(c, segs, o, |x, rev| {
+                let s = segs[x as usize];
                 let (en, ex) = if rev { (s.b, s.a) } else { (s.a, s.b) };
                 if let Some(p) = prev {
                     t += p.dist(en);
                 }
                 prev = Some(ex);
-            }
+            });
             c.internal[o as usize] = t;
             let (e, x) = (entry_code(c.lanes, o), exit_code(c.lanes, o));
             c.rev[o as usize] = (0..4u8)
@@ -778,8 +847,15 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     link_cost: &mut F,
 ) -> Result<BcdcResult, BcdcError> {
-    let mut result =
-        BcdcResult { segments: 0, cells: 0, cells_with_lanes: 0, adjacencies: 0, cost: 0.0 };
+    let mut result = BcdcResult {
+        segments: 0,
+        lanes: 0,
+        cells: 0,
+        cells_with_lanes: 0,
+        adjacencies: 0,
+        cost: 0.0,
+        link_evaluations: 0,
+    };
     if ext.is_empty() {
         return Ok(result);
     }
@@ -792,7 +868,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
         cells.iter().enumerate().filter(|(_, c)| c.lanes > 0).map(|(i, _)| i as u16).collect();
     let mut cache = CostCache::new(scratch, link_cost);
     let mut tour =
-        Tour { cells: &cells, segs, start, order: Vec::new(), ori: Vec::new(), link: Vec::new() };
+        Tour { cells: &cells, start, order: Vec::new(), ori: Vec::new(), link: Vec::new() };
     greedy(&mut tour, &adj, &with_lanes, &mut cache);
     let mut cost = tour.total(&mut cache);
     for _ in 0..MAX_ROUNDS {
@@ -811,19 +887,19 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     // visits: all lanes of a cell consecutive, alternating
     let mut n = 0usize;
     for (pos, &c) in tour.order.iter().enumerate() {
-        let cell = &cells[c as usize];
-        for k in 0..cell.lanes {
-            let (idx, rev) = lane_at(cell.lanes, tour.ori[pos], k);
-            visits[n] = Visit { segment: cell.offset + idx, reversed: rev };
+        drive(&cells[c as usize], segs, tour.ori[pos], |segment, reversed| {
+            visits[n] = Visit { segment, reversed };
             n += 1;
-        }
+        });
     }
     debug_assert_eq!(n, needed);
     result.segments = needed;
+    result.lanes = cells.iter().map(|c| c.lanes).sum();
     result.cells = cells.len() as u32;
     result.cells_with_lanes = with_lanes.len() as u32;
     result.adjacencies = adj.len() as u32;
     result.cost = cost + lanes_len;
+    result.link_evaluations = cache.calls;
     Ok(result)
 }
 
@@ -893,6 +969,20 @@ mod tests {
             assert_eq!(out.res.cells, 4, "angle {angle}: {:?}", out.res);
             assert_eq!(out.res.adjacencies, 4, "angle {angle}");
             assert_eq!(out.res.cells_with_lanes, 4);
+        }
+    }
+
+    #[test]
+    fn pixel_staircase_parallel_to_the_slice_makes_no_cells() {
+        // a square turned by 45 degrees, swept along its sides: one cell, lanes about b apart
+        let (w, h) = (200usize, 200usize);
+        let f = |x: i32, y: i32| (x - 100).abs() + (y - 100).abs() < 80;
+        let words = plane(w, h, f);
+        for angle in [PI / 4.0, 3.0 * PI / 4.0] {
+            let out = run(&words, w, h, 17.0, angle, Point::new(100.0, 25.0));
+            assert!(out.res.cells <= 3, "angle {angle}: {:?}", out.res);
+            // side 80 * sqrt 2 = 113 px: 8 gaps of at most 17 px
+            assert!((8..=10).contains(&out.res.lanes), "angle {angle}: {:?}", out.res);
         }
     }
 
@@ -1010,28 +1100,33 @@ mod tests {
                 .zip(&out.segs)
                 .all(|(p, q)| p.a == q.a && p.b == q.b && p.line == q.line));
             let cell_of = |seg: u32| {
-                cells.iter().position(|c| (c.offset..c.offset + c.lanes).contains(&seg)).unwrap()
+                cells.iter().position(|c| (c.offset..c.offset + c.nsegs).contains(&seg)).unwrap()
             };
+            let line = |v: &Visit| out.segs[v.segment as usize].line;
             let mut entered = vec![0; cells.len()];
             let mut k = 0;
             while k < out.visits.len() {
                 let c = cell_of(out.visits[k].segment);
                 entered[c] += 1;
-                let lanes = cells[c].lanes as usize;
-                let block = &out.visits[k..k + lanes];
+                let block = &out.visits[k..k + cells[c].nsegs as usize];
+                let mut lanes = 1;
                 for pair in block.windows(2) {
                     assert_eq!(cell_of(pair[1].segment), c, "lanes of cell {c} not consecutive");
-                    assert_ne!(
-                        pair[0].reversed, pair[1].reversed,
-                        "lanes of cell {c} do not alternate"
-                    );
-                    assert_eq!(
-                        (pair[0].segment as i64 - pair[1].segment as i64).abs(),
-                        1,
-                        "cell {c} skips a lane"
-                    );
+                    if line(&pair[0]) == line(&pair[1]) {
+                        // pieces of one lane: same direction, in order
+                        assert_eq!(pair[0].reversed, pair[1].reversed);
+                        let step = pair[1].segment as i64 - pair[0].segment as i64;
+                        assert_eq!(step, if pair[0].reversed { -1 } else { 1 });
+                    } else {
+                        lanes += 1;
+                        assert_ne!(
+                            pair[0].reversed, pair[1].reversed,
+                            "lanes of cell {c} do not alternate"
+                        );
+                    }
                 }
-                k += lanes;
+                assert_eq!(lanes, cells[c].lanes, "cell {c} skips a lane");
+                k += block.len();
             }
             for (c, &e) in entered.iter().enumerate() {
                 assert_eq!(e, (cells[c].lanes > 0) as i32, "cell {c} entered {e} times");
@@ -1221,5 +1316,81 @@ mod tests {
             std::println!("total: bcdc {sum_b:.0} auto {sum_a:.0} ratio {:.3}", sum_a / sum_b);
         }
         assert!(failures.is_empty(), "{failures:?}");
+    }
+
+    /// Decomposition figures and timings on the maps (release, `--ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn maps_decomposition_stats() {
+        use crate::route::{route_scratch_words, Router};
+        let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps");
+        let mut maps: StdVec<_> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        maps.retain(|p| p.extension().is_some_and(|e| e == "png"));
+        maps.sort();
+        for path in maps {
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            let img = image::open(&path).unwrap().to_luma8();
+            let (w, h) = (img.width() as usize, img.height() as usize);
+            let mut words = vec![0u64; plane_words(w, h)];
+            let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+            for (x, y, px) in img.enumerate_pixels() {
+                p.set(x as i32, y as i32, px.0[0] >= 128);
+            }
+            let map = BitPlane::new(w, h, &words).unwrap();
+            let mut cw = vec![0u64; plane_words(w, h)];
+            let mut cs = BitPlaneMut::new(w, h, &mut cw).unwrap();
+            crate::cspace::build_cspace(&map, 17.0, &mut cs);
+            let mut rw = vec![0u64; plane_words(w, h)];
+            let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
+            let regions = crate::regions::find_regions(&cs.view(), &mut reg);
+            let seed = regions.largest[0].seed;
+            crate::regions::extract_region(&cs.view(), seed, &mut reg);
+            let region = reg.view();
+            let mut buf = vec![0u32; h];
+            let ext = RowExtents::compute(&region, &mut buf);
+            let layout = crate::workspace::WorkspaceLayout::for_map(w, h, 17.0);
+            let mut segs = vec![MainSegment::default(); layout.segments];
+            let mut visits = vec![Visit::default(); layout.segments];
+            let mut scratch = vec![0u32; layout.ints - h];
+            let mut route_words = vec![0u64; route_scratch_words(w, h)];
+            for deg in [0.0f32, 90.0] {
+                let t = std::time::Instant::now();
+                let (mut cells, mut adj) = (Cells::new(), Adjacency::new());
+                decompose(
+                    &region,
+                    &ext,
+                    17.0,
+                    deg.to_radians(),
+                    &mut segs,
+                    visits.len(),
+                    &mut cells,
+                    &mut adj,
+                )
+                .unwrap();
+                let t_dec = t.elapsed().as_secs_f64() * 1e3;
+                let mut router = Router::new(w, h, &mut route_words).unwrap();
+                let mut cost = |p: Point, q: Point| router.distance(&region, p, q).unwrap_or(1.0e7);
+                let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
+                let t = std::time::Instant::now();
+                let r = bcdc_order(
+                    &region,
+                    &ext,
+                    17.0,
+                    deg.to_radians(),
+                    start,
+                    &mut segs,
+                    &mut visits,
+                    &mut scratch,
+                    &mut cost,
+                )
+                .unwrap();
+                let t_all = t.elapsed().as_secs_f64() * 1e3;
+                std::println!(
+                    "{name:<18} {deg:4.0} deg: cells {:4} with lanes {:4} adjacencies {:4} lanes {:4} links {:6} est {:7.0} px, decompose {t_dec:6.1} ms, all {t_all:7.1} ms (cache {} entries)",
+                    r.cells, r.cells_with_lanes, r.adjacencies, r.segments, r.link_evaluations, r.cost, scratch.len() / 2
+                );
+            }
+        }
     }
 }
