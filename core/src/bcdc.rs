@@ -519,19 +519,31 @@ fn greedy<F: FnMut(Point, Point) -> f32>(
                 }
             }
         }
-        let mut best = (f32::MAX, 0u16, 0u8, 0.0f32);
+        // (cell, orientation) by straight-line lower bound, evaluated cheapest first
+        let mut options: Vec<(f32, u16, u8), { 4 * (NEAREST_CANDIDATES + 16) }> = Vec::new();
         for &(_, c) in cand.iter() {
             for o in 0..4u8 {
-                let (qi, q) = tour.entry(c, o);
-                if cur.1.dist(q) + tour.internal(c, o) >= best.0 {
-                    continue;
-                }
-                let l = cache.get(cur.0, cur.1, qi, q);
-                let v = l + tour.internal(c, o);
-                if v < best.0 {
-                    best = (v, c, o, l);
-                }
+                let _ = options.push((cur.1.dist(tour.entry(c, o).1) + tour.internal(c, o), c, o));
             }
+        }
+        options.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        // the first option stands unless a cheaper one is found (costs may be infinite)
+        let (_, c0, o0) = options[0];
+        let mut best = (f32::MAX, c0, o0, f32::MAX);
+        for &(lb, c, o) in options.iter() {
+            if lb >= best.0 {
+                break;
+            }
+            let (qi, q) = tour.entry(c, o);
+            let l = cache.get(cur.0, cur.1, qi, q);
+            let v = l + tour.internal(c, o);
+            if v < best.0 {
+                best = (v, c, o, l);
+            }
+        }
+        if best.3 == f32::MAX {
+            let (qi, q) = tour.entry(c0, o0);
+            best.3 = cache.get(cur.0, cur.1, qi, q);
         }
         let (_, c, o, l) = best;
         visited[c as usize] = true;
