@@ -32,6 +32,10 @@ fn main() {
             _ => i += 1,
         }
     }
+    if std::env::var("LAYOUT").is_ok() {
+        layout_report(640, 640);
+        layout_report(4000, 4000);
+    }
     let mut medians = Vec::new();
     for path in &args {
         let img = image::open(path).expect("map").to_luma8();
@@ -74,4 +78,22 @@ fn main() {
     if !medians.is_empty() {
         println!("median of medians: {:.2} ms", medians[medians.len() / 2]);
     }
+}
+
+#[allow(dead_code)]
+fn layout_report(w: usize, h: usize) {
+    let l = WorkspaceLayout::for_map(w, h, 17.0);
+    println!(
+        "{w}x{h}: planes {} B, router {} B, segments {} x {} B, visits {} B, ints {} B (order {} B), total {} B, waypoints {} x {} B",
+        3 * l.plane_words * 8,
+        l.route_words * 8,
+        l.segments,
+        std::mem::size_of::<MainSegment>(),
+        l.segments * std::mem::size_of::<Visit>(),
+        l.ints * 4,
+        (l.ints - h) * 4,
+        l.bytes(),
+        l.max_waypoints,
+        std::mem::size_of::<Waypoint>()
+    );
 }

@@ -59,12 +59,20 @@ pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
     let (w, h) = (cover.width(), cover.height());
     let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
     let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
+    let (lo_end, hi_end) = if a.y <= b.y { (a, b) } else { (b, a) };
     for y in y0..=y1 {
         let yc = y as f32 + 0.5;
-        if let Some((lo, hi)) = capsule_row(a, b, r, yc) {
+        // rows strictly between the two end discs' reach of a near-vertical leg: the band alone
+        let interval = if libm::fabsf(b.x - a.x) < 1e-6 && yc >= lo_end.y && yc <= hi_end.y {
+            Some((a.x - r, a.x + r))
+        } else {
+            capsule_row(a, b, r, yc)
+        };
+        if let Some((lo, hi)) = interval {
             // centres c + 0.5 in [lo, hi]
-            let x0 = libm::ceilf(lo - 0.5) as i32;
-            let x1 = libm::floorf(hi - 0.5) as i32;
+            let x0 = crate::geometry::floor_i32(lo - 0.5);
+            let x0 = if (x0 as f32) < lo - 0.5 { x0 + 1 } else { x0 };
+            let x1 = crate::geometry::floor_i32(hi - 0.5);
             set_run(cover.row_mut(y), w, x0, x1);
         }
     }

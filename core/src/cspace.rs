@@ -4,7 +4,7 @@
 //! intersects no obstacle pixel (exact Euclidean clearance, pixels as unit squares).
 
 use crate::bitplane::{BitPlane, BitPlaneMut};
-use crate::geometry::Point;
+use crate::geometry::{floor_i32, Point};
 
 /// Read access to a configuration space: the robot's centre may stand on pixel `(x, y)`.
 pub trait Clearance {
@@ -19,12 +19,17 @@ pub trait Clearance {
     fn segment_clear(&self, a: Point, b: Point) -> bool {
         let d = a.dist(b);
         let n = (d * 2.0) as usize + 1;
+        let (sx, sy) = ((b.x - a.x) / n as f32, (b.y - a.y) / n as f32);
+        let (mut last_x, mut last_y) = (i32::MIN, i32::MIN);
         for i in 0..=n {
-            let p = a.lerp(b, i as f32 / n as f32);
-            let (x, y) = p.pixel();
+            let (x, y) = (floor_i32(a.x + sx * i as f32), floor_i32(a.y + sy * i as f32));
+            if (x, y) == (last_x, last_y) {
+                continue;
+            }
             if !self.is_free(x, y) {
                 return false;
             }
+            (last_x, last_y) = (x, y);
         }
         true
     }

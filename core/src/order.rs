@@ -12,8 +12,7 @@
 //!    - *beam order*: lines in beam order (both sweeps tried, by the Euclidean bound), each line's
 //!      segments left to right or right to left, whichever starts nearer the current position
 //!      (the boustrophedon snake);
-//!    - *greedy*: from the current position, the nearest unvisited end among the few nearest by
-//!      Euclid (exact costs compared).
+//!    - *greedy*: from the current position, the nearest (Euclid) end of an unvisited segment.
 //! 2. Local search until no improving move (at most [`MAX_PASSES`] passes): 2-opt on the visit
 //!    sequence (reversing a run of visits flips each segment), Or-opt (a chain of 1 to 3 visits
 //!    moved elsewhere, either direction) and single segment flips. Candidate moves come from
@@ -82,8 +81,6 @@ pub const MAX_PASSES: usize = 50;
 pub const UNREACHABLE_COST: f32 = 1.0e6;
 /// Local search: at most this many applied moves per segment (plus 1000).
 const MOVES_PER_SEGMENT: u64 = 64;
-/// Greedy construction: exact costs compared among this many nearest candidates.
-const GREEDY_CANDIDATES: usize = 3;
 /// Cache probe length before an entry is evicted.
 const MAX_PROBE: usize = 16;
 /// Smallest gain (px) a move must bring.
@@ -95,22 +92,40 @@ const fn n_ends(n_segments: usize) -> usize {
     2 * n_segments + 1
 }
 
+/// `u32` words of the neighbour lists of one end (two `u16` ids a word).
+const NEIGH_WORDS: usize = NEIGHBOURS / 2;
+/// Fewest cache slots accepted.
+const MIN_CACHE_SLOTS: usize = 64;
+
+/// Cache slots of the recommended scratch: the power of two at or above `2 (2 n + 1)` (the
+/// local search prices about two pairs per end).
 const fn cache_slots(n_segments: usize) -> usize {
-    let want = 4 * n_ends(n_segments);
-    let mut s = 64;
+    let want = 2 * n_ends(n_segments);
+    let mut s = MIN_CACHE_SLOTS;
     while s < want {
         s *= 2;
     }
     s
 }
 
-/// Number of `u32` words of scratch [`order_segments`] needs for `n_segments` segments.
-///
-/// About `19 * (2 n + 1)` words: tour, second tour, positions, neighbour lists and the cost cache
-/// (2 words a slot, at least 4 slots an end); 500 segments take 76 KiB, 4000 take 614 KiB.
-pub const fn order_scratch_words(n_segments: usize) -> usize {
+/// Words of everything but the cache: tour and positions, neighbour lists, visited bits.
+const fn fixed_words(n_segments: usize) -> usize {
     let e = n_ends(n_segments);
-    3 * e + NEIGHBOURS * e + 2 * cache_slots(n_segments) + n_segments.div_ceil(32)
+    2 * e + NEIGH_WORDS * e + n_segments.div_ceil(32)
+}
+
+/// Number of `u32` words of scratch [`order_segments`] should get for `n_segments` segments:
+/// about `6 (2 n + 1)` words plus a cost cache of 2 words per slot, the power of two at or above
+/// `2 (2 n + 1)` slots (500 segments: 40 KiB; 1668: 142 KiB; 4000: 222 KiB).
+pub const fn order_scratch_words(n_segments: usize) -> usize {
+    fixed_words(n_segments) + 2 * cache_slots(n_segments)
+}
+
+/// Fewest `u32` words [`order_segments`] accepts: a 64-slot cache. Between this and
+/// [`order_scratch_words`] the cache takes what is left (the largest power of two of slots that
+/// fits): a smaller cache only means more repeated `link_cost` calls.
+pub const fn order_min_scratch_words(n_segments: usize) -> usize {
+    fixed_words(n_segments) + 2 * MIN_CACHE_SLOTS
 }
 
 /// Computes the visiting order of `segs` from `start` into `out[..segs.len()]`.
@@ -125,6 +140,30 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
 ) -> Result<f32, OrderError> {
+    order_impl(segs, start, link_cost, scratch, out, false)
+}
+
+/// Improves the order given in `visits[..segs.len()]` (every segment exactly once) by the same
+/// local search as [`order_segments`], in place; for an order built elsewhere (e.g. items
+/// inserted into an existing tour). Returns the total auxiliary length.
+pub fn improve_order<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    visits: &mut [Visit],
+) -> Result<f32, OrderError> {
+    order_impl(segs, start, link_cost, scratch, visits, true)
+}
+
+fn order_impl<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    out: &mut [Visit],
+    initial: bool,
+) -> Result<f32, OrderError> {
     let n = segs.len();
     if n > MAX_ORDER_SEGMENTS {
         return Err(OrderError::TooManySegments);
@@ -132,33 +171,51 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     if out.len() < n {
         return Err(OrderError::OutputTooSmall);
     }
-    if scratch.len() < order_scratch_words(n) {
+    if scratch.len() < order_min_scratch_words(n) {
         return Err(OrderError::ScratchTooSmall);
     }
     if n == 0 {
         return Ok(0.0);
     }
     let e = n_ends(n);
-    let (tour, rest) = scratch.split_at_mut(e);
-    let (alt, rest) = rest.split_at_mut(e);
-    let (pos, rest) = rest.split_at_mut(e);
-    let (neigh, rest) = rest.split_at_mut(NEIGHBOURS * e);
-    let (cache, rest) = rest.split_at_mut(2 * cache_slots(n));
-    let visited = &mut rest[..n.div_ceil(32)];
+    let (tp, rest) = scratch.split_at_mut(2 * e);
+    let (neigh, rest) = rest.split_at_mut(NEIGH_WORDS * e);
+    let (visited, rest) = rest.split_at_mut(n.div_ceil(32));
+    let mut slots = MIN_CACHE_SLOTS;
+    while slots * 4 <= rest.len() && slots < 2 * cache_slots(n) {
+        slots *= 2;
+    }
+    let cache = &mut rest[..2 * slots];
 
     let ends = Ends { segs, start, e };
-    build_neighbours(&ends, cache, neigh);
+    // The grid of the neighbour search lives in the tour and position words until then.
+    build_neighbours(&ends, tp, neigh);
+    let neigh = Neighbours { w: neigh };
     cache.fill(0);
+    let (tour, pos) = tp.split_at_mut(e);
     let moves = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
     let mut ctx = Costs { ends, link: link_cost, cache, calls: 0, moves_left: moves };
 
-    // Construction 1: beam order (sort buffer in `alt`).
-    beam_order(&ctx, alt, tour);
-    let beam_cost = tour_cost(&mut ctx, tour);
-    // Construction 2: greedy into `alt`.
-    let greedy_cost = greedy(&mut ctx, neigh, visited, alt);
-    if greedy_cost < beam_cost {
-        tour.copy_from_slice(alt);
+    if initial {
+        tour[0] = ends.start_id();
+        for (k, v) in out[..n].iter().enumerate() {
+            let entry = 2 * v.segment + u32::from(v.reversed);
+            tour[2 * k + 1] = entry;
+            tour[2 * k + 2] = entry ^ 1;
+        }
+    } else {
+        // Beam order (its sort buffer in `pos`) and greedy (into `tour`): keep the cheaper.
+        let beam = BeamOrder::new(&ends, pos);
+        let greedy_cost = greedy(&mut ctx, &neigh, visited, tour);
+        let mut beam_cost = 0.0f64;
+        beam.walk(&ends, pos, |prev, entry, _| beam_cost += ctx.c(prev, entry));
+        if beam_cost < f64::from(greedy_cost) {
+            tour[0] = ends.start_id();
+            beam.walk(&ends, pos, |_, entry, k| {
+                tour[2 * k + 1] = entry;
+                tour[2 * k + 2] = entry ^ 1;
+            });
+        }
     }
     for (i, &id) in tour.iter().enumerate() {
         pos[id as usize] = i as u32;
@@ -166,8 +223,8 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
 
     let mut ls = Tour { t: tour, pos };
     for _ in 0..MAX_PASSES {
-        let mut improved = two_opt_pass(&mut ctx, &mut ls, neigh);
-        improved |= or_opt_pass(&mut ctx, &mut ls, neigh);
+        let mut improved = two_opt_pass(&mut ctx, &mut ls, &neigh);
+        improved |= or_opt_pass(&mut ctx, &mut ls, &neigh);
         improved |= flip_pass(&mut ctx, &mut ls);
         if !improved {
             break;
@@ -293,8 +350,8 @@ fn tour_cost<F: FnMut(Point, Point) -> f32>(ctx: &mut Costs<F>, t: &[u32]) -> f3
 }
 
 /// Neighbour lists: the [`NEIGHBOURS`] nearest ends of every end (itself and its segment mate
-/// excluded), nearest first, `NONE`-padded; found through a uniform grid of about `e / 2` cells
-/// built in `buf`.
+/// excluded), nearest first, packed as [`Neighbours`]; found through a uniform grid of about
+/// `e / 2` cells built in `buf` (at least `2 e` words).
 fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) {
     let e = ends.e;
     let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
@@ -309,6 +366,9 @@ fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) {
     while 2 * g * g < e {
         g += 1;
     }
+    while g > 1 && g * g + 1 > e {
+        g -= 1; // the grid and the sorted ids must fit in `buf` (2 e words)
+    }
     let cw = ((x1 - x0) / g as f32).max(1e-3);
     let ch = ((y1 - y0) / g as f32).max(1e-3);
     let cell_of = |p: Point| {
@@ -317,7 +377,7 @@ fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) {
         (cx, cy)
     };
     // Counting sort of the ends by cell: `start[c]..start[c + 1]` index `items`
-    // (g * g + 1 + e <= 2 e + 2 g words, within the cache's 8 e).
+    // (g * g + 1 + e <= 2 e words).
     let (start, items) = buf.split_at_mut(g * g + 1);
     let items = &mut items[..e];
     start.fill(0);
@@ -392,123 +452,133 @@ fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) {
             }
             r += 1;
         }
-        let row = &mut neigh[q as usize * NEIGHBOURS..(q as usize + 1) * NEIGHBOURS];
-        for (slot, &(_, id)) in row.iter_mut().zip(best.iter()) {
-            *slot = id;
+        let row = &mut neigh[q as usize * NEIGH_WORDS..(q as usize + 1) * NEIGH_WORDS];
+        for (k, slot) in row.iter_mut().enumerate() {
+            *slot = (best[2 * k].1 & 0xFFFF) | ((best[2 * k + 1].1 & 0xFFFF) << 16);
         }
     }
 }
 
-/// Beam-order construction into `tour`; `buf` (n words) sorts the segments by line and by
-/// position along the beam direction.
-fn beam_order<F: FnMut(Point, Point) -> f32>(ctx: &Costs<F>, buf: &mut [u32], tour: &mut [u32]) {
-    let ends = ctx.ends;
-    let segs = ends.segs;
-    let n = segs.len();
-    // Beam direction: the segments' directions, made to agree with the first one.
-    let mut dir = Point::new(0.0, 0.0);
-    for s in segs {
-        let d = s.b.sub(s.a);
-        dir = if d.dot(dir) < 0.0 { dir.sub(d) } else { dir.add(d) };
-    }
-    if dir.dot(dir) <= 0.0 {
-        dir = Point::new(1.0, 0.0);
-    }
-    let proj = |i: u32| {
-        let s = &segs[i as usize];
-        s.a.add(s.b).scale(0.5).dot(dir)
-    };
-    let order = &mut buf[..n];
-    for (i, o) in order.iter_mut().enumerate() {
-        *o = i as u32;
-    }
-    order.sort_unstable_by(|&i, &j| {
-        let (li, lj) = (segs[i as usize].line, segs[j as usize].line);
-        li.cmp(&lj).then(proj(i).total_cmp(&proj(j))).then(i.cmp(&j))
-    });
-    // Both sweeps (first line first / last line first), priced by the Euclidean bound.
-    let mut best = (f32::MAX, false);
-    for descending in [false, true] {
-        let c = snake(&ends, order, dir, descending, None);
-        if c < best.0 {
-            best = (c, descending);
-        }
-    }
-    snake(&ends, order, dir, best.1, Some(tour));
+/// Neighbour lists packed two `u16` end ids a word (`0xFFFF`: none).
+struct Neighbours<'s> {
+    w: &'s [u32],
 }
 
-/// Walks the lines of `order` (sorted by line, then along `dir`), each in the direction whose
-/// first entry is nearer; returns the Euclidean length and writes the tour if asked.
-fn snake(
-    ends: &Ends,
-    order: &[u32],
+impl Neighbours<'_> {
+    /// The neighbours of end `q`, nearest first.
+    #[inline]
+    fn of(&self, q: u32) -> impl Iterator<Item = u32> + '_ {
+        let row = &self.w[q as usize * NEIGH_WORDS..(q as usize + 1) * NEIGH_WORDS];
+        row.iter()
+            .flat_map(|&w| [w & 0xFFFF, w >> 16])
+            .take_while(|&id| id != 0xFFFF)
+    }
+}
+
+/// The beam-order construction: segments sorted by line, then along the beam direction (the
+/// sorted indices live in a caller buffer), and the sweep (first or last line first) with the
+/// smaller Euclidean length.
+struct BeamOrder {
     dir: Point,
     descending: bool,
-    mut tour: Option<&mut [u32]>,
-) -> f32 {
-    let segs = ends.segs;
-    let n = order.len();
-    let mut cur = ends.start;
-    let mut total = 0.0f32;
-    let mut k = 0usize; // visits written
-    if let Some(t) = tour.as_deref_mut() {
-        t[0] = ends.start_id();
-    }
-    // Line groups in sweep order: `[lo, hi)` runs of equal `line`, scanned from either end.
-    let line = |k: usize| segs[order[k] as usize].line;
-    let mut done = 0usize;
-    while done < n {
-        let (lo, hi) = if descending {
-            let hi = n - done;
-            let mut lo = hi - 1;
-            while lo > 0 && line(lo - 1) == line(hi - 1) {
-                lo -= 1;
-            }
-            (lo, hi)
-        } else {
-            let lo = done;
-            let mut hi = lo + 1;
-            while hi < n && line(hi) == line(lo) {
-                hi += 1;
-            }
-            (lo, hi)
-        };
-        done += hi - lo;
-        // Entry of a segment driven along +dir is its end with the smaller projection.
-        let entry = |i: u32, forward: bool| {
-            let s = &segs[i as usize];
-            let a_first = s.a.dot(dir) <= s.b.dot(dir);
-            let enter_a = a_first == forward;
-            if enter_a {
-                2 * i
-            } else {
-                2 * i + 1
-            }
-        };
-        let fwd_d = cur.dist2(ends.pt(entry(order[lo], true)));
-        let bwd_d = cur.dist2(ends.pt(entry(order[hi - 1], false)));
-        let forward = fwd_d <= bwd_d;
-        for step in 0..hi - lo {
-            let i = if forward { order[lo + step] } else { order[hi - 1 - step] };
-            let en = entry(i, forward);
-            total += libm::sqrtf(cur.dist2(ends.pt(en)));
-            cur = ends.pt(en ^ 1);
-            if let Some(t) = tour.as_deref_mut() {
-                t[2 * k + 1] = en;
-                t[2 * k + 2] = en ^ 1;
-            }
-            k += 1;
-        }
-    }
-    total
 }
 
-/// Greedy construction into `tour`: from the current position, among the
-/// [`GREEDY_CANDIDATES`] nearest (Euclid) ends of unvisited segments, the one with the smallest
-/// exact cost. Returns the exact cost of the tour.
+impl BeamOrder {
+    /// Sorts the segments into `buf[..n]` and picks the sweep.
+    fn new(ends: &Ends, buf: &mut [u32]) -> Self {
+        let segs = ends.segs;
+        let n = segs.len();
+        // Beam direction: the segments' directions, made to agree with the first one.
+        let mut dir = Point::new(0.0, 0.0);
+        for s in segs {
+            let d = s.b.sub(s.a);
+            dir = if d.dot(dir) < 0.0 { dir.sub(d) } else { dir.add(d) };
+        }
+        if dir.dot(dir) <= 0.0 {
+            dir = Point::new(1.0, 0.0);
+        }
+        let proj = |i: u32| {
+            let s = &segs[i as usize];
+            s.a.add(s.b).scale(0.5).dot(dir)
+        };
+        let order = &mut buf[..n];
+        for (i, o) in order.iter_mut().enumerate() {
+            *o = i as u32;
+        }
+        order.sort_unstable_by(|&i, &j| {
+            let (li, lj) = (segs[i as usize].line, segs[j as usize].line);
+            li.cmp(&lj).then(proj(i).total_cmp(&proj(j))).then(i.cmp(&j))
+        });
+        let mut best = (f32::MAX, false);
+        for descending in [false, true] {
+            let mut len = 0.0f32;
+            Self { dir, descending }.walk(ends, buf, |p, q, _| len += ends.lb(p, q));
+            if len < best.0 {
+                best = (len, descending);
+            }
+        }
+        Self { dir, descending: best.1 }
+    }
+
+    /// Walks the lines of `buf[..n]` in sweep order, each in the direction whose first entry is
+    /// nearer the current position; calls `visit(previous exit, entry, k)` for the k-th visit.
+    fn walk(&self, ends: &Ends, buf: &[u32], mut visit: impl FnMut(u32, u32, usize)) {
+        let segs = ends.segs;
+        let n = segs.len();
+        let order = &buf[..n];
+        let dir = self.dir;
+        let mut cur = ends.start_id();
+        let mut k = 0usize;
+        // Line groups: `[lo, hi)` runs of equal `line`, taken from either end.
+        let line = |k: usize| segs[order[k] as usize].line;
+        let mut done = 0usize;
+        while done < n {
+            let (lo, hi) = if self.descending {
+                let hi = n - done;
+                let mut lo = hi - 1;
+                while lo > 0 && line(lo - 1) == line(hi - 1) {
+                    lo -= 1;
+                }
+                (lo, hi)
+            } else {
+                let lo = done;
+                let mut hi = lo + 1;
+                while hi < n && line(hi) == line(lo) {
+                    hi += 1;
+                }
+                (lo, hi)
+            };
+            done += hi - lo;
+            // Entry of a segment driven along +dir is its end with the smaller projection.
+            let entry = |i: u32, forward: bool| {
+                let s = &segs[i as usize];
+                let a_first = s.a.dot(dir) <= s.b.dot(dir);
+                if a_first == forward {
+                    2 * i
+                } else {
+                    2 * i + 1
+                }
+            };
+            let pc = ends.pt(cur);
+            let forward = pc.dist2(ends.pt(entry(order[lo], true)))
+                <= pc.dist2(ends.pt(entry(order[hi - 1], false)));
+            for step in 0..hi - lo {
+                let i = if forward { order[lo + step] } else { order[hi - 1 - step] };
+                let en = entry(i, forward);
+                visit(cur, en, k);
+                cur = en ^ 1;
+                k += 1;
+            }
+        }
+    }
+}
+
+/// Greedy construction into `tour`: from the current position, the nearest (Euclid) end of an
+/// unvisited segment, from the neighbour list, else by a scan of the unvisited segments (whole
+/// visited words skipped). Only the chosen links are priced; returns the exact cost.
 fn greedy<F: FnMut(Point, Point) -> f32>(
     ctx: &mut Costs<F>,
-    neigh: &[u32],
+    neigh: &Neighbours,
     visited: &mut [u32],
     tour: &mut [u32],
 ) -> f32 {
@@ -519,50 +589,29 @@ fn greedy<F: FnMut(Point, Point) -> f32>(
     tour[0] = cur;
     let mut total = 0.0f64;
     for k in 0..n {
-        let mut cand = [NONE; GREEDY_CANDIDATES];
-        let mut m = 0;
-        for &c in &neigh[cur as usize * NEIGHBOURS..(cur as usize + 1) * NEIGHBOURS] {
-            if c == NONE || c == ctx.ends.start_id() || is_visited(visited, c) {
-                continue;
-            }
-            cand[m] = c;
-            m += 1;
-            if m == GREEDY_CANDIDATES {
-                break;
-            }
-        }
-        if m == 0 {
-            // Every neighbour is taken: scan the unvisited ends.
+        let near = neigh.of(cur).find(|&c| c != ctx.ends.start_id() && !is_visited(visited, c));
+        let c = near.unwrap_or_else(|| {
             let pc = ctx.ends.pt(cur);
-            let mut best = [(f32::MAX, NONE); GREEDY_CANDIDATES];
-            for id in 0..2 * n as u32 {
-                if is_visited(visited, id) {
-                    continue;
-                }
-                let d = pc.dist2(ctx.ends.pt(id));
-                if d < best[GREEDY_CANDIDATES - 1].0 {
-                    best[GREEDY_CANDIDATES - 1] = (d, id);
-                    let mut j = GREEDY_CANDIDATES - 1;
-                    while j > 0 && best[j].0 < best[j - 1].0 {
-                        best.swap(j, j - 1);
-                        j -= 1;
+            let mut best = (f32::MAX, NONE);
+            for (wi, &w) in visited.iter().enumerate() {
+                let mut free = !w;
+                while free != 0 {
+                    let seg = wi * 32 + free.trailing_zeros() as usize;
+                    free &= free - 1;
+                    if seg >= n {
+                        break;
+                    }
+                    for id in [2 * seg as u32, 2 * seg as u32 + 1] {
+                        let d = pc.dist2(ctx.ends.pt(id));
+                        if d < best.0 {
+                            best = (d, id);
+                        }
                     }
                 }
             }
-            for (slot, &(_, id)) in cand.iter_mut().zip(best.iter()) {
-                *slot = id;
-            }
-            m = best.iter().filter(|b| b.1 != NONE).count();
-        }
-        let mut pick = (f32::MAX, cand[0]);
-        for &c in &cand[..m] {
-            let v = ctx.cost(cur, c);
-            if v < pick.0 {
-                pick = (v, c);
-            }
-        }
-        let c = pick.1;
-        total += f64::from(pick.0);
+            best.1
+        });
+        total += ctx.c(cur, c);
         tour[2 * k + 1] = c;
         tour[2 * k + 2] = c ^ 1;
         visited[(c / 2) as usize / 32] |= 1 << ((c / 2) % 32);
@@ -605,7 +654,7 @@ impl Tour<'_> {
 fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
     ctx: &mut Costs<F>,
     tour: &mut Tour,
-    neigh: &[u32],
+    neigh: &Neighbours,
 ) -> bool {
     let e = ctx.ends.e;
     let mut improved = false;
@@ -615,10 +664,7 @@ fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
             let Some(pi) = tour.partner(i) else { break };
             let pa = tour.t[pi];
             let d_a = ctx.c(a, pa);
-            for &c in &neigh[a as usize * NEIGHBOURS..(a as usize + 1) * NEIGHBOURS] {
-                if c == NONE {
-                    break;
-                }
+            for c in neigh.of(a) {
                 let lb_ac = f64::from(ctx.lb(a, c));
                 if lb_ac >= d_a - EPS64 {
                     break;
@@ -660,7 +706,7 @@ fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
 fn or_opt_pass<F: FnMut(Point, Point) -> f32>(
     ctx: &mut Costs<F>,
     tour: &mut Tour,
-    neigh: &[u32],
+    neigh: &Neighbours,
 ) -> bool {
     let e = ctx.ends.e;
     let n = (e - 1) / 2;
@@ -685,7 +731,7 @@ fn or_opt_pass<F: FnMut(Point, Point) -> f32>(
 fn try_move_chain<F: FnMut(Point, Point) -> f32>(
     ctx: &mut Costs<F>,
     tour: &mut Tour,
-    neigh: &[u32],
+    neigh: &Neighbours,
     p: usize,
     len: usize,
 ) -> bool {
@@ -702,10 +748,7 @@ fn try_move_chain<F: FnMut(Point, Point) -> f32>(
     }
     let mut rem_exact: Option<f64> = None;
     for (w, w_other) in [(u, v), (v, u)] {
-        for &c in &neigh[w as usize * NEIGHBOURS..(w as usize + 1) * NEIGHBOURS] {
-            if c == NONE {
-                break;
-            }
+        for c in neigh.of(w) {
             if f64::from(ctx.lb(w, c)) >= rem_ub - EPS64 {
                 break;
             }
@@ -1107,9 +1150,10 @@ mod tests {
             }
             let start = Point::new(300.0, 300.0);
             let ends = Ends { segs: &segs, start, e: 2 * segs.len() + 1 };
-            let mut buf = vec![0u32; 2 * cache_slots(segs.len())];
-            let mut neigh = vec![0u32; NEIGHBOURS * ends.e];
-            build_neighbours(&ends, &mut buf, &mut neigh);
+            let mut buf = vec![0u32; 2 * ends.e];
+            let mut words = vec![0u32; NEIGH_WORDS * ends.e];
+            build_neighbours(&ends, &mut buf, &mut words);
+            let neigh = Neighbours { w: &words };
             for q in 0..ends.e as u32 {
                 let mate = if q == ends.start_id() { NONE } else { q ^ 1 };
                 let mut all: Vec<f32> = (0..ends.e as u32)
@@ -1117,7 +1161,7 @@ mod tests {
                     .map(|j| ends.pt(q).dist2(ends.pt(j)))
                     .collect();
                 all.sort_by(f32::total_cmp);
-                let row = &neigh[q as usize * NEIGHBOURS..(q as usize + 1) * NEIGHBOURS];
+                let row: Vec<u32> = neigh.of(q).collect();
                 let got: Vec<f32> = row.iter().map(|&j| ends.pt(q).dist2(ends.pt(j))).collect();
                 assert_eq!(&got[..], &all[..NEIGHBOURS], "layout {layout}, end {q}");
                 let mut ids = row.to_vec();

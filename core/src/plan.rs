@@ -24,7 +24,7 @@ use crate::coverage::{
 use crate::cspace::build_cspace;
 use crate::cspace::Clearance;
 use crate::geometry::Point;
-use crate::order::{order_segments, OrderError, Visit};
+use crate::order::{improve_order, order_segments, OrderError, Visit};
 use crate::regions::{extract_region, find_regions, remove_specks};
 use crate::route::{RouteError, RoutePath, Router};
 use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE, WALL_LINE};
@@ -275,6 +275,10 @@ const BORDER_PIECE_WIDTHS: f32 = 2.0;
 const AUTO_SCAN_STEPS: u32 = 180;
 /// `auto`: candidate orientations planned in full.
 const AUTO_CANDIDATES: usize = 2;
+/// `auto`: candidates built in full (the best by estimate).
+const AUTO_FULL_BUILDS: usize = 3;
+/// `auto`: candidates closer than this (radians) count as one.
+const AUTO_SAME_ANGLE: f32 = 0.75 * PI / 180.0;
 /// `auto`: dominant wall directions tried.
 const AUTO_WALL_DIRECTIONS: usize = 3;
 /// `auto`: weight of a segment in the proxy, in line spacings (one link per segment).
@@ -413,20 +417,25 @@ pub fn plan(
     ctx.coverable = measure(&ctx.free, &ctx.region, &ctx.cover.view(), ctx.r).coverable;
 
     // Step B: orientation.
+    let mut prebuilt: Option<Built> = None;
     let angle = match (params.angle_deg, params.approach) {
         (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
         (None, Approach::Exhaustive) => exhaustive_search(&ctx.region, &ctx.ext, ctx.b).0,
         (None, Approach::Quadrant) => quadrant_search(&ctx.region, ctx.b).0,
         (None, Approach::Inertia) => inertia_axis(&ctx.region),
-        (None, Approach::Auto) => auto_angle(&mut ctx, out)?,
+        (None, Approach::Auto) => {
+            let (a, built) = auto_angle(&mut ctx, out)?;
+            prebuilt = built;
+            a
+        }
         (None, Approach::Bcdc) => bcdc_angle(&mut ctx, out)?,
     };
 
     // Steps B (segments) and C (order, auxiliary segments), completion.
-    let built = if params.approach == Approach::Bcdc {
-        build_bcdc_path(&mut ctx, angle, out)?
-    } else {
-        build_path(&mut ctx, angle, out)?
+    let built = match prebuilt {
+        Some(b) => b,
+        None if params.approach == Approach::Bcdc => build_bcdc_path(&mut ctx, angle, out)?,
+        None => build_path(&mut ctx, angle, out)?,
     };
     let path = &out[..built.waypoints];
     ctx.cover.clear();
@@ -486,60 +495,74 @@ fn path_stats(path: &[Waypoint]) -> PlanStats {
     s
 }
 
-/// `auto`: scan orientations by a cheap proxy (`Gamma` plus a link per segment), plan the best
-/// few and the inertia axis in full, refine around the winner; returns the best angle.
-fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
+/// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best
+/// local minima of a cheap proxy: `Gamma` plus a link per segment), rank them by an estimate of
+/// the complete path, build the best few in full and keep the shortest. Returns the angle and,
+/// when the last full build is the winner, its figures (its path is still in `out`).
+fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>), PlanError> {
     let mut cands: heapless::Vec<(f32, f32), 16> = heapless::Vec::new();
-    let mut proxy = [0f32; AUTO_SCAN_STEPS as usize];
-    for (i, p) in proxy.iter_mut().enumerate() {
-        let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
-        let beam = Beam::new(&ctx.ext, a, lane_spacing(ctx.b));
-        let c = beam_cost(&ctx.region, &ctx.ext, &beam, 1.0);
-        *p = c.gamma + AUTO_SEGMENT_WEIGHT * c.segments as f32 * beam.spacing;
-    }
-    // local minima of the circular proxy, best first
-    let n = proxy.len();
-    for i in 0..n {
-        let (l, r) = (proxy[(i + n - 1) % n], proxy[(i + 1) % n]);
-        if proxy[i] <= l && proxy[i] <= r {
-            let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
-            if cands.push((proxy[i], a)).is_err() {
-                // keep the best 16
-                cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-                cands.pop();
-                let _ = cands.push((proxy[i], a));
-            }
+    let push = |cands: &mut heapless::Vec<(f32, f32), 16>, a: f32| {
+        let a = crate::beam::normalize_angle(a);
+        let close = |b: f32| {
+            let d = libm::fabsf(a - b);
+            d.min(PI - d) < AUTO_SAME_ANGLE
+        };
+        if !cands.iter().any(|&(_, b)| close(b)) {
+            let _ = cands.push((0.0, a));
         }
-    }
-    cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-    cands.truncate(AUTO_CANDIDATES);
-    let _ = cands.push((0.0, inertia_axis(&ctx.region)));
+    };
     // lanes parallel to the main walls meet the fewest walls obliquely
     let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
     let nd = wall_directions(&ctx.region, &mut dirs);
     for &d in &dirs[..nd] {
-        let _ = cands.push((0.0, d));
+        push(&mut cands, d);
     }
-    let mut best = (f32::MAX, 0.0f32);
-    for &(_, a) in cands.iter() {
-        let score = estimate_path(ctx, a, out)?;
-        if score < best.0 {
-            best = (score, a);
-        }
+    push(&mut cands, inertia_axis(&ctx.region));
+    let mut proxy = [0f32; AUTO_SCAN_STEPS as usize];
+    for (i, p) in proxy.iter_mut().enumerate() {
+        let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
+        let beam = Beam::new(&ctx.ext, a, lane_spacing(ctx.b));
+        let c = beam_cost(&ctx.region, &ctx.ext, &beam, 2.0);
+        *p = c.gamma + AUTO_SEGMENT_WEIGHT * c.segments as f32 * beam.spacing;
     }
-    // refine: hill-climb with shrinking steps
-    let mut step = PI / AUTO_SCAN_STEPS as f32;
-    for _ in 0..2 {
-        for a in [best.1 - step, best.1 + step] {
-            let a = crate::beam::normalize_angle(a);
-            let score = estimate_path(ctx, a, out)?;
-            if score < best.0 {
-                best = (score, a);
+    // local minima of the circular proxy, best first
+    let n = proxy.len();
+    let mut minima: heapless::Vec<(f32, f32), 8> = heapless::Vec::new();
+    for i in 0..n {
+        let (l, r) = (proxy[(i + n - 1) % n], proxy[(i + 1) % n]);
+        if proxy[i] <= l && proxy[i] < r {
+            let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
+            if minima.is_full() {
+                minima.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+                if minima[minima.len() - 1].0 <= proxy[i] {
+                    continue;
+                }
+                minima.pop();
             }
+            let _ = minima.push((proxy[i], a));
         }
-        step *= 0.5;
     }
-    Ok(best.1)
+    minima.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    for &(_, a) in minima.iter().take(AUTO_CANDIDATES) {
+        push(&mut cands, a);
+    }
+    for c in cands.iter_mut() {
+        c.0 = estimate_path(ctx, c.1, out)?;
+    }
+    cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    let mut best: Option<(f32, f32)> = None;
+    let mut last: Option<(f32, Built)> = None;
+    for &(_, a) in cands.iter().take(AUTO_FULL_BUILDS) {
+        let built = build_path(ctx, a, out)?;
+        let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+        if best.is_none_or(|(s, _)| score < s) {
+            best = Some((score, a));
+        }
+        last = Some((a, built));
+    }
+    let angle = best.map_or(0.0, |b| b.1);
+    let built = last.and_then(|(a, b)| (a == angle).then_some(b));
+    Ok((angle, built))
 }
 
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
@@ -548,6 +571,15 @@ fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, 
     let (built, n_main, n) = lanes_and_completion(ctx, angle, out)?;
     let mut built = if n > n_main {
         insert_targets(ctx, n_main, n);
+        {
+            let segs = &ctx.segs[..n];
+            let visits = &mut ctx.visits[..n];
+            let router = &mut ctx.router;
+            let region = &ctx.region;
+            let w = ctx.b;
+            let mut cost = |p: Point, q: Point| link_cost(router, region, w, p, q);
+            improve_order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+        }
         emit(ctx, n, out)?
     } else {
         built
