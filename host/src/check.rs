@@ -61,7 +61,8 @@ pub struct CheckReport {
     pub covered_coverable_px: usize,
     /// Free pixels that are not coverable.
     pub unreachable_px: usize,
-    /// `covered_coverable_px / coverable_px * 100` (100 when nothing is coverable).
+    /// `covered_coverable_px / coverable_px * 100` (0 when nothing is coverable, e.g. the start
+    /// is not in the c-space).
     pub coverage_pct: f64,
 }
 
@@ -166,7 +167,7 @@ pub fn check_with_masks(
     let covered_px = count(&covered);
     let covered_coverable_px = covered.iter().zip(&coverable).filter(|(&a, &b)| a && b).count();
     let coverage_pct = if coverable_px == 0 {
-        100.0
+        0.0
     } else {
         covered_coverable_px as f64 * 100.0 / coverable_px as f64
     };

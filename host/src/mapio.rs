@@ -339,11 +339,10 @@ pub fn parse_ros_yaml(text: &str) -> Result<RosMapMeta, (usize, String)> {
             "occupied_thresh" => occupied_thresh = num("occupied_thresh")?,
             "free_thresh" => free_thresh = num("free_thresh")?,
             "origin" => {
-                let ok = value.starts_with('[')
-                    && value.ends_with(']')
-                    && value[1..value.len() - 1]
-                        .split(',')
-                        .all(|v| v.trim().parse::<f64>().is_ok());
+                let ok = value
+                    .strip_prefix('[')
+                    .and_then(|v| v.strip_suffix(']'))
+                    .is_some_and(|v| v.split(',').all(|x| x.trim().parse::<f64>().is_ok()));
                 if !ok {
                     return Err((line_no, format!("origin must be [x, y, theta], got '{value}'")));
                 }
@@ -468,6 +467,10 @@ mod tests {
         assert_eq!(parse_ros_yaml("image a.png\n").unwrap_err().0, 1);
         assert!(parse_ros_yaml("image: a\nresolution: 1\nnegate: 2\n").is_err());
         assert!(parse_ros_yaml("image: a\nresolution: 1\norigin: 3\n").is_err());
+        assert!(parse_ros_yaml("image: a\nresolution: 1\norigin: [\n").is_err());
+        assert!(parse_ros_yaml("image: a\nresolution: 1\norigin: ]\n").is_err());
+        assert!(parse_ros_yaml("image: '\nresolution: 1\n").is_ok());
+        assert!(parse_ros_yaml("image: \"\nresolution: 1\n").is_ok());
         assert!(parse_ros_yaml("image: a\nresolution: 1\nfree_thresh: 0.9\n").is_err());
     }
 
