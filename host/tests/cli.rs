@@ -145,7 +145,11 @@ fn check_map(name: &str) {
         "{name}: length {sum} vs {}",
         plan.stats.length_px
     );
-    // The target: print it always, enforce it in `coverage_target_on_every_map`.
+    assert!(
+        rep.coverage_pct >= TARGET_COVERAGE_PCT,
+        "{name}: coverage {:.3} % < {TARGET_COVERAGE_PCT} %",
+        rep.coverage_pct
+    );
     eprintln!(
         "{name}: coverage {:.2} % (checker {:.2} %), length {:.0} px",
         plan.stats.coverage_pct, rep.coverage_pct, plan.stats.length_px
@@ -181,19 +185,6 @@ fn every_shipped_map_has_a_test() {
         .collect();
     on_disk.sort();
     assert_eq!(on_disk, ALL_MAPS);
-}
-
-#[test]
-#[ignore = "the core's completion does not reach 99.5 % on every map yet"]
-fn coverage_target_on_every_map() {
-    let mut short = vec![];
-    for name in ALL_MAPS {
-        let (_, _, rep) = plan_and_check(&maps_dir().join(name), &[]);
-        if rep.coverage_pct < TARGET_COVERAGE_PCT {
-            short.push(format!("{name}: {:.2} %", rep.coverage_pct));
-        }
-    }
-    assert!(short.is_empty(), "below {TARGET_COVERAGE_PCT} %: {short:?}");
 }
 
 fn write_png(dir: &Path, name: &str, img: &GrayImage) -> PathBuf {
