@@ -23,6 +23,12 @@
 //!
 //! All lanes of a cell are consecutive in the visiting order.
 //!
+//! # Output
+//! Lanes are written cell by cell, each lane in order along the slice (a lane crossing a gap of
+//! the region narrower than [`TOPOLOGY_GAP`] is several segments). `MainSegment::line` numbers
+//! the lanes: a cell's lanes get consecutive numbers, and consecutive cells are one number apart,
+//! so `line + 1` is the next lane of the same cell (as neighbouring main lines are for ISOC).
+//!
 //! # Memory
 //! Cells, adjacency and the tour are fixed-capacity ([`MAX_CELLS`], [`MAX_ADJACENCIES`],
 //! [`MAX_SLICE_INTERVALS`]); the link-cost cache uses the caller's `scratch` (two `u32` per
@@ -141,6 +147,8 @@ struct Cell {
     offset: u32,
     /// Corners: first lane's a, first lane's b, last lane's a, last lane's b.
     corners: [Point; 4],
+    /// `line` of the cell's first lane (the others follow).
+    line0: u32,
     /// Summed turn lengths between the lanes, per orientation.
     internal: [f32; 4],
     /// Orientation that drives the cell backwards, per orientation.
@@ -794,10 +802,12 @@ fn decompose(
             cell.nsegs += runs.len() as u32;
         }
     })?;
-    let mut total = 0u32;
+    let (mut total, mut line) = (0u32, 0u32);
     for c in cells.iter_mut() {
         c.offset = total;
         total += c.nsegs;
+        c.line0 = line;
+        line += c.lanes + 1;
     }
     let needed = total as usize;
     if needed > segs.len() || needed > visits_cap {
@@ -806,9 +816,9 @@ fn decompose(
     let mut fill = [0u32; MAX_CELLS];
     sweep(region, bx, &fine, None, |j, c, runs| {
         let cell = &cells[c];
-        if LanePlan::of(cell, max_gap).lane_on(j as i64).is_some() {
+        if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
             for &(a, b) in runs {
-                segs[(cell.offset + fill[c]) as usize] = MainSegment { a, b, line: j };
+                segs[(cell.offset + fill[c]) as usize] = MainSegment { a, b, line: cell.line0 + i };
                 fill[c] += 1;
             }
         }
@@ -1131,6 +1141,7 @@ mod tests {
                         assert_eq!(step, if pair[0].reversed { -1 } else { 1 });
                     } else {
                         lanes += 1;
+                        assert_eq!((line(&pair[1]) as i64 - line(&pair[0]) as i64).abs(), 1);
                         assert_ne!(
                             pair[0].reversed, pair[1].reversed,
                             "lanes of cell {c} do not alternate"
