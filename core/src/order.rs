@@ -116,7 +116,7 @@ const fn fixed_words(n_segments: usize) -> usize {
 
 /// Number of `u32` words of scratch [`order_segments`] should get for `n_segments` segments:
 /// about `6 (2 n + 1)` words plus a cost cache of 2 words per slot, the power of two at or above
-/// `2 (2 n + 1)` slots (500 segments: 40 KiB; 1668: 142 KiB; 4000: 222 KiB).
+/// `2 (2 n + 1)` slots (500 segments: 39.5 KiB; 1668: 142.4 KiB; 4000: 316 KiB).
 pub const fn order_scratch_words(n_segments: usize) -> usize {
     fixed_words(n_segments) + 2 * cache_slots(n_segments)
 }
@@ -233,7 +233,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
 
     for (k, v) in out[..n].iter_mut().enumerate() {
         let entry = ls.t[2 * k + 1];
-        *v = Visit { segment: entry / 2, reversed: entry % 2 == 1 };
+        *v = Visit { segment: entry / 2, reversed: (entry & 1) == 1 };
     }
     Ok(tour_cost(&mut ctx, ls.t))
 }
@@ -253,7 +253,7 @@ impl Ends<'_> {
         let id = id as usize;
         if id + 1 == self.e {
             self.start
-        } else if id % 2 == 0 {
+        } else if (id & 1) == 0 {
             self.segs[id / 2].a
         } else {
             self.segs[id / 2].b
@@ -469,9 +469,7 @@ impl Neighbours<'_> {
     #[inline]
     fn of(&self, q: u32) -> impl Iterator<Item = u32> + '_ {
         let row = &self.w[q as usize * NEIGH_WORDS..(q as usize + 1) * NEIGH_WORDS];
-        row.iter()
-            .flat_map(|&w| [w & 0xFFFF, w >> 16])
-            .take_while(|&id| id != 0xFFFF)
+        row.iter().flat_map(|&w| [w & 0xFFFF, w >> 16]).take_while(|&id| id != 0xFFFF)
     }
 }
 
@@ -631,7 +629,7 @@ impl Tour<'_> {
     /// Position of the link partner of position `i` (`None` past the last exit).
     #[inline]
     fn partner(&self, i: usize) -> Option<usize> {
-        if i % 2 == 0 {
+        if (i & 1) == 0 {
             (i + 1 < self.t.len()).then_some(i + 1)
         } else {
             Some(i - 1)
@@ -670,7 +668,7 @@ fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
                     break;
                 }
                 let j = tour.pos[c as usize] as usize;
-                if j % 2 != i % 2 {
+                if (j & 1) != (i & 1) {
                     continue;
                 }
                 let pj = tour.partner(j);
@@ -685,7 +683,7 @@ fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
                     if !ctx.spend() {
                         return improved;
                     }
-                    let (lo, hi) = if i % 2 == 0 {
+                    let (lo, hi) = if (i & 1) == 0 {
                         (i.min(j) + 1, i.max(j))
                     } else {
                         (i.min(j), i.max(j) - 1)
@@ -757,14 +755,14 @@ fn try_move_chain<F: FnMut(Point, Point) -> f32>(
                 continue;
             }
             // Insertion link (X, Y) = (t[jx], t[jx + 1]); c is X (even) or Y (odd).
-            let jx = if jc % 2 == 0 { jc } else { jc - 1 };
+            let jx = if (jc & 1) == 0 { jc } else { jc - 1 };
             if jx == p - 1 || jx == q {
                 continue;
             }
             let x = tour.t[jx];
             let y = (jx < last).then(|| tour.t[jx + 1]);
             // Chain ends adjacent to X and to Y.
-            let (first, lastn) = if jc % 2 == 0 { (w, w_other) } else { (w_other, w) };
+            let (first, lastn) = if (jc & 1) == 0 { (w, w_other) } else { (w_other, w) };
             let d_xy = y.map_or(0.0, |y| ctx.c(x, y));
             let ins_lb =
                 f64::from(ctx.lb(x, first)) + y.map_or(0.0, |y| f64::from(ctx.lb(lastn, y))) - d_xy;
@@ -973,7 +971,7 @@ mod tests {
             for pair in xs.chunks(2) {
                 if pair[1] - pair[0] > 2.0 {
                     let (a, b) = (Point::new(pair[0], y), Point::new(pair[1], y));
-                    segs.push(if rng.next() % 2 == 0 {
+                    segs.push(if rng.next() & 1 == 0 {
                         SegmentEnds { a, b, line: k as u32 }
                     } else {
                         SegmentEnds { a: b, b: a, line: k as u32 }
@@ -1028,7 +1026,7 @@ mod tests {
             let (en, ex) = ends_of(s, v);
             assert!((en.dist(cur) - if k == 0 { 5.0 } else { 10.0 }).abs() < 1e-3);
             // snake: even lines left to right, odd lines right to left
-            assert_eq!(en.x < ex.x, k % 2 == 0);
+            assert_eq!(en.x < ex.x, (k & 1) == 0);
             cur = ex;
         }
     }
@@ -1046,7 +1044,7 @@ mod tests {
                 _ => beam(&mut rng, 25, 15.0, 600.0),
             };
             let start = Point::new(rng.f(0.0, 600.0), rng.f(0.0, 400.0));
-            let with_walls = trial % 2 == 1;
+            let with_walls = (trial & 1) == 1;
             let mut cost = |p: Point, q: Point| {
                 if with_walls {
                     wall_cost(&walls, p, q)
@@ -1093,6 +1091,25 @@ mod tests {
     }
 
     #[test]
+    fn scratch_sizes() {
+        assert_eq!(order_scratch_words(500) * 4, 40_472);
+        assert_eq!(order_scratch_words(1668) * 4, 145_836);
+        assert_eq!(order_scratch_words(4000) * 4, 323_596);
+        assert!(order_min_scratch_words(500) < order_scratch_words(500));
+        // A smaller cache still works (more repeated calls), down to the minimum.
+        let mut rng = Rng(3);
+        let segs = beam(&mut rng, 30, 10.0, 300.0);
+        let start = Point::new(0.0, 0.0);
+        let mut out = vec![Visit { segment: 0, reversed: false }; segs.len()];
+        let mut full = vec![0u32; order_scratch_words(segs.len())];
+        let t_full = order_segments(&segs, start, &mut euclid, &mut full, &mut out).unwrap();
+        let mut small = vec![0u32; order_min_scratch_words(segs.len())];
+        let t_small = order_segments(&segs, start, &mut euclid, &mut small, &mut out).unwrap();
+        check(&segs, start, &out, t_small, &mut euclid);
+        assert!((t_small - t_full).abs() < 1e-3, "{t_small} vs {t_full}");
+    }
+
+    #[test]
     fn errors_and_edge_cases() {
         let segs = [
             SegmentEnds { a: Point::new(0.0, 0.0), b: Point::new(10.0, 0.0), line: 0 },
@@ -1100,7 +1117,7 @@ mod tests {
         ];
         let start = Point::new(12.0, 0.0);
         let mut out = [Visit { segment: 9, reversed: false }; 2];
-        let mut small = vec![0u32; order_scratch_words(2) - 1];
+        let mut small = vec![0u32; order_min_scratch_words(2) - 1];
         assert_eq!(
             order_segments(&segs, start, &mut euclid, &mut small, &mut out),
             Err(OrderError::ScratchTooSmall)
@@ -1200,7 +1217,7 @@ mod tests {
         assert!(total.is_finite() && total > 0.0);
     }
 
-    /// Timing (run with `--release --ignored --nocapture`).
+    /// Timing in thread CPU time (run with `--release --ignored --nocapture`).
     #[test]
     #[ignore]
     fn timing() {
@@ -1213,9 +1230,15 @@ mod tests {
                 calls += 1;
                 p.dist(q)
             };
-            let t = std::time::Instant::now();
-            let (total, visits) = run(&segs, start, &mut cost);
-            let dt = t.elapsed();
+            // CPU time is accounted at scheduler ticks: repeat small cases for a stable mean.
+            let reps = if segs.len() < 1000 { 20 } else { 2 };
+            let t = crate::route::tests::cpu_ns();
+            let (mut total, mut visits) = run(&segs, start, &mut cost);
+            for _ in 1..reps {
+                (total, visits) = run(&segs, start, &mut cost);
+            }
+            let dt = std::time::Duration::from_nanos(crate::route::tests::cpu_ns() - t) / reps;
+            calls /= reps as usize;
             check(&segs, start, &visits, total, &mut euclid);
             let g = greedy_reference(&segs, start, &mut euclid);
             std::println!(

@@ -389,7 +389,7 @@ impl<'a> Router<'a> {
                 }
                 let inside_free_box = full_c
                     && full_n
-                    && (dir % 2 == 0
+                    && ((dir & 1) == 0
                         || (is_full(&mut st, (dir + 7) % 8) && is_full(&mut st, (dir + 1) % 8)));
                 let lc = if inside_free_box {
                     Some(edist(rc, rn))
@@ -1092,7 +1092,7 @@ impl Search<'_> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     extern crate std;
     use super::*;
     use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
