@@ -145,7 +145,8 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
 
 /// Improves the order given in `visits[..segs.len()]` (every segment exactly once) by the same
 /// local search as [`order_segments`], in place; for an order built elsewhere (e.g. items
-/// inserted into an existing tour). Returns the total auxiliary length.
+/// inserted into an existing tour). Returns the total auxiliary length. If `visits` is not a
+/// permutation of the segments, it is ignored and the order is built as by [`order_segments`].
 pub fn improve_order<F: FnMut(Point, Point) -> f32>(
     segs: &[SegmentEnds],
     start: Point,
@@ -196,6 +197,18 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     let moves = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
     let mut ctx = Costs { ends, link: link_cost, cache, calls: 0, moves_left: moves };
 
+    let initial = initial && {
+        // A valid permutation? (visited bits as the check marks)
+        visited.fill(0);
+        out[..n].iter().all(|v| {
+            let s = v.segment as usize;
+            let fresh = s < n && (visited[s / 32] >> (s % 32)) & 1 == 0;
+            if fresh {
+                visited[s / 32] |= 1 << (s % 32);
+            }
+            fresh
+        })
+    };
     if initial {
         tour[0] = ends.start_id();
         for (k, v) in out[..n].iter().enumerate() {
@@ -1215,6 +1228,36 @@ mod tests {
         }
         assert!(seen.iter().all(|&x| x));
         assert!(total.is_finite() && total > 0.0);
+    }
+
+    #[test]
+    fn improve_order_improves_a_given_order() {
+        let mut rng = Rng(11);
+        let walls = [(150.0, 0.0, 200.0), (330.0, 120.0, 400.0)];
+        let mut cost = |p: Point, q: Point| wall_cost(&walls, p, q);
+        for trial in 0..6 {
+            let segs = if trial % 2 == 0 {
+                beam(&mut rng, 30, 10.0, 500.0)
+            } else {
+                random_segments(&mut rng, 80)
+            };
+            let n = segs.len();
+            let start = Point::new(0.0, 0.0);
+            // Input order: as given, every other segment reversed (a poor tour).
+            let mut visits: Vec<Visit> =
+                (0..n as u32).map(|i| Visit { segment: i, reversed: i % 2 == 1 }).collect();
+            let before = aux_length(&segs, start, &visits, &mut cost);
+            let mut scratch = vec![0u32; order_scratch_words(n)];
+            let after = improve_order(&segs, start, &mut cost, &mut scratch, &mut visits).unwrap();
+            check(&segs, start, &visits, after, &mut cost);
+            assert!(after < 0.8 * before, "trial {trial}: {before} -> {after}");
+        }
+        // Not a permutation: built from scratch instead (still valid, no panic).
+        let segs = beam(&mut rng, 10, 10.0, 200.0);
+        let mut visits = vec![Visit { segment: 0, reversed: false }; segs.len()];
+        let mut scratch = vec![0u32; order_scratch_words(segs.len())];
+        let t = improve_order(&segs, Point::new(0.0, 0.0), &mut euclid, &mut scratch, &mut visits);
+        check(&segs, Point::new(0.0, 0.0), &visits, t.unwrap(), &mut euclid);
     }
 
     /// Timing in thread CPU time (run with `--release --ignored --nocapture`).
