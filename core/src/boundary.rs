@@ -6,10 +6,9 @@
 //! The border is chained pixel by pixel and cut into short straight *boundary pieces*; the
 //! completion step picks the pieces worth driving (most uncovered area per length).
 
-use crate::bitplane::{words_per_row, BitPlane, BitPlaneMut};
+use crate::bitplane::{BitPlane, BitPlaneMut};
 use crate::cspace::Clearance;
 use crate::geometry::{dist2_point_segment, Point};
-use crate::morph::{RowBuf, MAX_ROW_WORDS};
 use crate::segments::{MainSegment, WALL_LINE};
 
 /// Most border points held while growing one piece.
@@ -17,18 +16,65 @@ const PIECE_POINTS: usize = 256;
 /// Largest distance of a border pixel centre from its piece's chord, px.
 const PIECE_TOLERANCE: f32 = 1.0;
 
-fn is_border(region: &BitPlane, x: i32, y: i32) -> bool {
-    region.get(x, y)
-        && !(region.get(x - 1, y)
-            && region.get(x + 1, y)
-            && region.get(x, y - 1)
-            && region.get(x, y + 1))
+/// Clockwise 8-neighbourhood (image frame, y down), starting west.
+const DIRS: [(i32, i32); 8] =
+    [(-1, 0), (-1, -1), (0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1)];
+
+fn dir_index(dx: i32, dy: i32) -> usize {
+    DIRS.iter().position(|&d| d == (dx, dy)).unwrap_or(0)
 }
 
-/// Chains the border pixels of `region` and cuts the chains into straight pieces at most
-/// `max_len` long (each piece collision-free), written to `out` as segments with
-/// `line == WALL_LINE`. `visited` is scratch (cleared first). Returns the number written;
-/// stops when `out` is full.
+/// Grows straight pieces from a stream of border points.
+struct PieceBuilder<'o> {
+    pts: heapless::Vec<Point, PIECE_POINTS>,
+    out: &'o mut [MainSegment],
+    n: usize,
+    max_len: f32,
+}
+
+impl PieceBuilder<'_> {
+    fn emit(&mut self, a: Point, b: Point) {
+        if self.n < self.out.len() && a != b {
+            self.out[self.n] = MainSegment { a, b, line: WALL_LINE };
+            self.n += 1;
+        }
+    }
+
+    fn push(&mut self, region: &BitPlane, p: Point) {
+        if let Some(&start) = self.pts.first() {
+            let straight = self
+                .pts
+                .iter()
+                .all(|&q| dist2_point_segment(q, start, p) <= PIECE_TOLERANCE * PIECE_TOLERANCE);
+            if !straight
+                || start.dist(p) > self.max_len
+                || self.pts.is_full()
+                || !region.segment_clear(start, p)
+            {
+                let last = self.pts[self.pts.len() - 1];
+                self.emit(start, last);
+                self.pts.clear();
+                let _ = self.pts.push(last);
+            }
+        }
+        let _ = self.pts.push(p);
+    }
+
+    fn finish(&mut self, region: &BitPlane) {
+        if self.pts.len() > 1 {
+            let (a, b) = (self.pts[0], self.pts[self.pts.len() - 1]);
+            if region.segment_clear(a, b) {
+                self.emit(a, b);
+            }
+        }
+        self.pts.clear();
+    }
+}
+
+/// Traces every contour of `region` (Moore-neighbour tracing, outer borders and the borders of
+/// holes alike) and cuts it into straight pieces at most `max_len` long (each collision-free),
+/// written to `out` as segments with `line == WALL_LINE`. `visited` is scratch (cleared
+/// first). Returns the number written; stops when `out` is full.
 pub fn boundary_pieces(
     region: &BitPlane,
     visited: &mut BitPlaneMut,
@@ -37,75 +83,51 @@ pub fn boundary_pieces(
 ) -> usize {
     visited.clear();
     let (w, h) = (region.width() as i32, region.height() as i32);
-    let mut n = 0usize;
-    const STEPS: [(i32, i32); 8] =
-        [(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1)];
-    let nw = words_per_row(w as usize);
-    let mut border: RowBuf = [0; MAX_ROW_WORDS];
+    let max_steps = 4 * (w as usize) * (h as usize) + 8;
+    let mut pb = PieceBuilder { pts: heapless::Vec::new(), out, n: 0, max_len };
     for y in 0..h {
-        // border pixels of this row: in the region, some 4-neighbour outside
-        let row = region.row(y as usize);
-        #[allow(clippy::needless_range_loop)] // neighbours of word wi are read too
-        for wi in 0..nw {
-            let up = if y > 0 { region.row(y as usize - 1)[wi] } else { 0 };
-            let down = if y + 1 < h { region.row(y as usize + 1)[wi] } else { 0 };
-            let left = (row[wi] << 1) | if wi > 0 { row[wi - 1] >> 63 } else { 0 };
-            let right = (row[wi] >> 1) | if wi + 1 < nw { row[wi + 1] << 63 } else { 0 };
-            border[wi] = row[wi] & !(up & down & left & right);
-        }
-        for (wi, &word) in border.iter().enumerate().take(nw) {
-            let mut bits = word;
-            while bits != 0 {
-                let x = (wi * 64 + bits.trailing_zeros() as usize) as i32;
-                bits &= bits - 1;
-                if visited.get(x, y) {
-                    continue;
-                }
-                // follow the chain from (x, y)
-                let mut pts: heapless::Vec<Point, PIECE_POINTS> = heapless::Vec::new();
-                let mut cur = (x, y);
-                visited.set(x, y, true);
-                let _ = pts.push(Point::pixel_centre(x as usize, y as usize));
-                loop {
-                    let next = STEPS
-                        .iter()
-                        .map(|&(dx, dy)| (cur.0 + dx, cur.1 + dy))
-                        .find(|&(nx, ny)| !visited.get(nx, ny) && is_border(region, nx, ny));
-                    let Some(nx) = next else { break };
-                    visited.set(nx.0, nx.1, true);
-                    cur = nx;
-                    let p = Point::pixel_centre(nx.0 as usize, nx.1 as usize);
-                    let start = pts[0];
-                    let straight = pts.iter().all(|&q| {
-                        dist2_point_segment(q, start, p) <= PIECE_TOLERANCE * PIECE_TOLERANCE
-                    });
-                    if !straight
-                        || start.dist(p) > max_len
-                        || pts.is_full()
-                        || !region.segment_clear(start, p)
-                    {
-                        let last = pts[pts.len() - 1];
-                        if n < out.len() && last != start {
-                            out[n] = MainSegment { a: start, b: last, line: WALL_LINE };
-                            n += 1;
-                        }
-                        pts.clear();
-                        let _ = pts.push(last);
+        for x in 0..w {
+            // a contour start: a region pixel whose west neighbour is outside
+            if !region.get(x, y) || region.get(x - 1, y) || visited.get(x, y) {
+                continue;
+            }
+            let start = (x, y);
+            let mut cur = start;
+            let mut back = 0usize; // direction from cur to the last outside pixel seen
+            let mut steps = 0usize;
+            loop {
+                visited.set(cur.0, cur.1, true);
+                pb.push(region, Point::pixel_centre(cur.0 as usize, cur.1 as usize));
+                let mut next = None;
+                for k in 1..=8 {
+                    let d = (back + k) % 8;
+                    let q = (cur.0 + DIRS[d].0, cur.1 + DIRS[d].1);
+                    if region.get(q.0, q.1) {
+                        let pd = (back + k - 1) % 8; // the outside neighbour examined before q
+                        let b = (cur.0 + DIRS[pd].0, cur.1 + DIRS[pd].1);
+                        back = dir_index(b.0 - q.0, b.1 - q.1);
+                        next = Some(q);
+                        break;
                     }
-                    let _ = pts.push(p);
                 }
-                let (start, last) = (pts[0], pts[pts.len() - 1]);
-                if n < out.len() && pts.len() > 1 && region.segment_clear(start, last) {
-                    out[n] = MainSegment { a: start, b: last, line: WALL_LINE };
-                    n += 1;
+                steps += 1;
+                match next {
+                    Some(q) if q != start && steps < max_steps => cur = q,
+                    Some(q) => {
+                        // closed: end the piece on the start
+                        pb.push(region, Point::pixel_centre(q.0 as usize, q.1 as usize));
+                        break;
+                    }
+                    None => break,
                 }
-                if n >= out.len() {
-                    return n;
-                }
+            }
+            pb.finish(region);
+            if pb.n >= pb.out.len() {
+                return pb.n;
             }
         }
     }
-    n
+    pb.n
 }
 
 #[cfg(test)]
