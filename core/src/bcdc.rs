@@ -1202,8 +1202,12 @@ mod tests {
         }
     }
 
-    /// End to end on the ten maps of `maps/` (release: `cargo test -p isoc-core --release bcdc::tests::maps -- --ignored --nocapture`):
-    /// BCDC through `plan` (no collision, coverage >= 99.5 %), its length against `auto`'s.
+    /// End to end on the ten maps of `maps/` (release: `cargo test -p isoc-core --release
+    /// --lib bcdc::tests::maps_end -- --ignored --nocapture`): BCDC through `plan` (coverage
+    /// >= 99.5 %, nothing skipped), its length against `auto`'s. Environment: `BCDC_MAP`
+    /// (name filter), `BCDC_ANGLES` (comma-separated forced BCDC angles, degrees),
+    /// `BCDC_NO_AUTO`, `BCDC_AUTO_ANGLE` (force ISOC's angle), `BCDC_DUMP` (directory for PNG
+    /// pictures: covered grey, uncovered red, lanes blue, links green).
     #[test]
     #[ignore]
     fn maps_end_to_end() {
@@ -1244,7 +1248,9 @@ mod tests {
             let mut runs: StdVec<(Approach, Option<f32>)> =
                 angles.iter().map(|&a| (Approach::Bcdc, a)).collect();
             if std::env::var("BCDC_NO_AUTO").is_err() {
-                runs.push((Approach::Auto, None));
+                // BCDC_AUTO_ANGLE: ISOC at a forced angle (e.g. BCDC's) instead of auto's choice
+                let forced = std::env::var("BCDC_AUTO_ANGLE").ok().map(|a| a.parse().unwrap());
+                runs.push((Approach::Auto, forced));
             }
             for (approach, angle_deg) in runs {
                 let mut ws =
