@@ -1204,7 +1204,7 @@ mod tests {
 
     /// End to end on the ten maps of `maps/` (release: `cargo test -p isoc-core --release
     /// --lib bcdc::tests::maps_end -- --ignored --nocapture`): BCDC through `plan` (coverage
-    /// >= 99.5 %, nothing skipped), its length against `auto`'s. Environment: `BCDC_MAP`
+    /// at least 99.5 %, nothing skipped), its length against `auto`'s. Environment: `BCDC_MAP`
     /// (name filter), `BCDC_ANGLES` (comma-separated forced BCDC angles, degrees),
     /// `BCDC_NO_AUTO`, `BCDC_AUTO_ANGLE` (force ISOC's angle), `BCDC_DUMP` (directory for PNG
     /// pictures: covered grey, uncovered red, lanes blue, links green).
