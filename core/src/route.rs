@@ -1,33 +1,47 @@
 //! Auxiliary segments routed around obstacles (paper, section 2.2).
 //!
 //! [`Router::route`] finds a short collision-free polyline between two points of the
-//! configuration space: every leg of the result passes [`Clearance::segment_clear`], so the route
-//! never crosses an obstacle.
+//! configuration space: every leg of the result is clear (all pixels it touches are free, or
+//! [`Clearance::segment_clear`] accepts it), so the route never crosses an obstacle.
 //!
 //! # Method
 //! 1. Fast path: if the straight segment is clear, that is the route.
-//! 2. Otherwise an A* search on a coarse grid of `s x s` pixel cells (the cell size comes from the
-//!    map size, see [`route_cell_size`]). A cell is usable when it holds a c-space pixel; its
+//! 2. Otherwise an A* search on a coarse grid of `s x s` pixel cells (4 px, coarser on very large
+//!    maps: [`route_cell_size`]). A cell is usable when it holds a c-space pixel; its
 //!    *representative* is the c-space pixel nearest to the cell centre (the cells of the two
 //!    endpoints use the endpoints themselves). A move between 8-neighbouring cells is allowed when
-//!    the straight segment between their representatives is clear at full resolution, or, failing
-//!    that, when a pixel path joins them inside the two cells (a tiny local breadth-first search
-//!    in a window of at most [`LOCAL_SIDE`] x [`LOCAL_SIDE`] pixels); so corridors one pixel wide
-//!    still route. Costs are the Euclidean lengths of those legs and the heuristic is the
-//!    Euclidean distance to the goal (consistent, so the search is exact on that graph).
-//! 3. If the coarse search fails, it is retried with finer cells (halving down to 1 px) as far as
-//!    the caller's scratch allows.
-//! 4. The cell path is shortened by line of sight (string pulling), then each bend is pulled
-//!    toward the chord of its neighbours as far as the legs stay clear, so the route hugs the
-//!    corners.
+//!    the straight segment between their representatives is clear at full resolution (free
+//!    without a check when the cells, and for a diagonal move the 2 x 2 block, are all free), or,
+//!    failing that, when a pixel path joins them inside the two cells (a breadth-first search in
+//!    a window of at most [`LOCAL_SIDE`] x [`LOCAL_SIDE`] pixels); so corridors one pixel wide
+//!    still route. Costs are the Euclidean lengths of those legs; the heuristic is the Euclidean
+//!    distance to the goal (consistent for these Euclidean edge costs, where the octile distance
+//!    would overestimate), so the search is exact on that graph.
+//! 3. If the coarse search fails, it is retried with halved cells (down to 1 px) as far as the
+//!    caller's scratch allows ([`route_scratch_words_for_cell`]); otherwise the error stands.
+//! 4. The cell path is shortened by line of sight (from each kept point, the farthest visible
+//!    later point by exponential and binary search), then each bend is slid along its legs as far
+//!    as the other leg stays clear, so the route hugs the corners.
+//!
+//! On the shipped maps (robot 17 px) routes come out about 5 % shorter than 8-connected
+//! full-resolution Dijkstra paths (any-angle), never longer, and the lengths with 4 px cells
+//! match those with 1 px cells to within 0.1 %.
+//!
+//! Clearance checks use an exact walk over the pixels a segment touches (fast; if they are all
+//! free the segment stays in the c-space, so `segment_clear` holds too) and fall back to
+//! `segment_clear` when the walk meets a blocked pixel.
 //!
 //! # Memory
 //! The scratch (caller `u64` words, see [`route_scratch_words`]) holds one nibble per coarse cell
-//! (closed flag and parent direction) and a binary heap of packed `u64` entries
-//! (`f32` priority bits | cell index | direction) with lazy deletion; when the heap fills it is
-//! compacted (stale and duplicate entries dropped) and, if still full, the search stops with
-//! [`RouteError::SearchBudgetExceeded`]. For 640 x 640 the scratch is 21.9 KiB (4 px cells), for
-//! 4000 x 4000 it is 213.6 KiB (8 px cells).
+//! (closed flag and parent direction, or open/full/blocked marks), a 256-slot lossy table of the
+//! best priority pushed per open cell (skips useless duplicate pushes), and a binary heap of
+//! packed `u64` entries (`f32` priority bits | cell index | direction) with lazy deletion; when
+//! the heap fills it is compacted (stale and duplicate entries dropped) and, if still nearly full,
+//! the search stops with [`RouteError::SearchBudgetExceeded`]. After the search the heap words
+//! hold the raw route. Scratch: 640 x 640: 23.9 KiB (4 px cells); 800 x 400: 19.8 KiB;
+//! 4000 x 4000: 215.6 KiB (8 px cells); at least 10.8 KiB (the minimum heap of 1024 entries).
+//! Stack: about 1.5 KiB (grid tables and the local search window) plus a [`RoutePath`] (2 KiB) in
+//! [`Router::distance`].
 
 use core::fmt;
 
@@ -161,6 +175,8 @@ pub struct Router<'a> {
     cell: usize,
     scratch: &'a mut [u64],
     stats: RouteStats,
+    /// Cap on the heap entries (tests force the budget path with it).
+    heap_limit: usize,
 }
 
 /// Counters of the last [`Router::route`] call (for tuning and tests).
@@ -196,7 +212,14 @@ impl<'a> Router<'a> {
         {
             return Err(RouteError::ScratchTooSmall);
         }
-        Ok(Self { width, height, cell, scratch, stats: RouteStats::default() })
+        Ok(Self {
+            width,
+            height,
+            cell,
+            scratch,
+            stats: RouteStats::default(),
+            heap_limit: usize::MAX,
+        })
     }
 
     /// Counters of the last route.
@@ -293,6 +316,8 @@ impl<'a> Router<'a> {
         let nib_words = grid.cells.div_ceil(16);
         let (nib, rest) = self.scratch.split_at_mut(nib_words);
         let (best, heap) = rest.split_at_mut(BEST_SLOTS);
+        let heap_len = heap.len().min(self.heap_limit);
+        let heap = &mut heap[..heap_len];
         let mut st = Search { nib, best, heap, len: 0, peak: 0 };
         self.stats.searches += 1;
         st.nib.fill(0);
@@ -1191,6 +1216,9 @@ pub(crate) mod tests {
         assert_eq!(route_scratch_words(640, 640), 3056);
         assert!(route_scratch_words(640, 640) * 8 <= 24 * 1024);
         assert_eq!(route_cell_size(4000, 4000), 8);
+        assert_eq!(route_scratch_words(4000, 4000), 27_599);
+        assert_eq!(route_scratch_words(800, 400), 2_530);
+        assert_eq!(route_scratch_words(120, 222), 1_385);
         assert!(route_scratch_words(4000, 4000) * 8 <= 256 * 1024);
         assert_eq!(route_cell_size(100, 100), 4);
         assert_eq!(route_cell_size(300, 300), 4);
@@ -1295,6 +1323,100 @@ pub(crate) mod tests {
         );
         // Still usable after errors.
         assert!(r.route(&cs, c(10, 10), c(200, 600), &mut path).is_ok());
+    }
+
+    /// A serpentine of `walls` walls 2 px thick, 2 px apart, gaps alternately at the top and the
+    /// bottom: every wall costs two bends.
+    fn serpentine(walls: i32) -> Map {
+        let (w, h) = (640, 120);
+        let mut m = Map::open(w, h);
+        for k in 0..walls {
+            let x = 10 + 4 * k;
+            if k % 2 == 0 {
+                m.fill(x, 3, x + 2, h as i32, false);
+            } else {
+                m.fill(x, 0, x + 2, h as i32 - 3, false);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn serpentine_many_bends_and_too_many_points() {
+        let mut s = scratch(640, 120);
+        let mut path = RoutePath::new();
+        let m = serpentine(60);
+        let cs = m.plane();
+        let mut r = Router::new(640, 120, &mut s).unwrap();
+        let (a, b) = (c(2, 60), c(600, 60));
+        let len = r.route(&cs, a, b, &mut path).unwrap();
+        let len = check_path(&cs, &path, a, b, len);
+        let reference = dijkstra(&cs, (2, 60), (600, 60)).unwrap();
+        assert!(len <= reference && len >= reference / 1.0824 - 1.0, "{len} vs {reference}");
+        assert!(path.len() >= 2 * 60, "{} points for 60 walls", path.len());
+        // 150 walls need about 300 bends: more than a route holds.
+        let m = serpentine(150);
+        let cs = m.plane();
+        let mut r = Router::new(640, 120, &mut s).unwrap();
+        assert_eq!(
+            r.route(&cs, a, Point::new(630.5, 60.5), &mut path),
+            Err(RouteError::TooManyPoints)
+        );
+        assert!(path.is_empty() || path.len() <= MAX_ROUTE_POINTS);
+    }
+
+    /// The open list is bounded: with the heap capped at 64 entries, a search that needs more
+    /// stops with `SearchBudgetExceeded` (after compactions), and small searches still succeed.
+    #[test]
+    fn search_budget_is_bounded() {
+        let (w, h) = (640, 640);
+        let mut m = Map::open(w, h);
+        m.fill(300, 0, 304, 630, false); // a wall with a far gap: the search floods first
+        let cs = m.plane();
+        let mut s = scratch(w, h);
+        let mut r = Router::new(w, h, &mut s).unwrap();
+        r.heap_limit = 64;
+        let mut path = RoutePath::new();
+        let res = r.route(&cs, c(290, 5), c(320, 5), &mut path);
+        assert_eq!(res, Err(RouteError::SearchBudgetExceeded));
+        assert!(path.is_empty());
+        assert!(r.stats().peak_open <= 64);
+        // A short detour fits in 64 entries.
+        m.fill(100, 100, 104, 140, false);
+        let cs = m.plane();
+        let mut r = Router::new(w, h, &mut s).unwrap();
+        r.heap_limit = 64;
+        let len = r.route(&cs, c(95, 120), c(110, 120), &mut path).unwrap();
+        check_path(&cs, &path, c(95, 120), c(110, 120), len);
+    }
+
+    /// A 1 px corridor whose cells' nearest-to-centre pixels are isolated islands: the 4 px grid
+    /// cannot use it (Unreachable with the default scratch); with scratch for finer cells the
+    /// router retries at 2 px and routes.
+    #[test]
+    fn finer_retry_when_the_coarse_grid_fails() {
+        let (w, h) = (400, 400);
+        let mut m = Map::closed(w, h);
+        m.fill(10, 40, 301, 41, true); // corridor along row 40 ...
+        m.fill(300, 40, 301, 300, true); // ... then down column 300
+        for x in (8..300).step_by(4) {
+            m.set(x + 2, 42, true); // islands at the centres of the corridor's cells
+        }
+        for y in (40..300).step_by(4) {
+            m.set(302, y + 2, true);
+        }
+        let cs = m.plane();
+        let (a, b) = (c(10, 40), c(300, 290));
+        let mut path = RoutePath::new();
+        let mut s = scratch(w, h);
+        let mut r = Router::new(w, h, &mut s).unwrap();
+        assert_eq!(r.route(&cs, a, b, &mut path), Err(RouteError::Unreachable));
+        let mut big = vec![0u64; route_scratch_words_for_cell(w, h, 2)];
+        let mut r = Router::new(w, h, &mut big).unwrap();
+        let len = r.route(&cs, a, b, &mut path).unwrap();
+        assert_eq!(r.stats().searches, 2);
+        let len = check_path(&cs, &path, a, b, len);
+        assert!((len - (290.0 + 250.0)).abs() < 1.0, "{len}");
     }
 
     #[test]
