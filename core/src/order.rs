@@ -1077,6 +1077,80 @@ mod tests {
         assert!(gain > 0.08, "only {:.1}% better than greedy", 100.0 * gain);
     }
 
+    /// Exhaustive optimum of a small instance (every permutation and orientation).
+    fn brute_force<F: FnMut(Point, Point) -> f32>(
+        segs: &[SegmentEnds],
+        start: Point,
+        cost: &mut F,
+    ) -> f32 {
+        fn rec<F: FnMut(Point, Point) -> f32>(
+            segs: &[SegmentEnds],
+            cur: Point,
+            used: &mut Vec<bool>,
+            acc: f32,
+            best: &mut f32,
+            cost: &mut F,
+        ) {
+            if acc >= *best {
+                return;
+            }
+            if used.iter().all(|&u| u) {
+                *best = acc;
+                return;
+            }
+            for i in 0..segs.len() {
+                if used[i] {
+                    continue;
+                }
+                used[i] = true;
+                for (en, ex) in [(segs[i].a, segs[i].b), (segs[i].b, segs[i].a)] {
+                    rec(segs, ex, used, acc + cost(cur, en), best, cost);
+                }
+                used[i] = false;
+            }
+        }
+        let mut best = f32::MAX;
+        rec(segs, start, &mut vec![false; segs.len()], 0.0, &mut best, cost);
+        best
+    }
+
+    /// On small instances the order is optimal or close to it.
+    #[test]
+    fn near_optimal_on_small_instances() {
+        let mut rng = Rng(2024);
+        let walls = [(150.0, 0.0, 200.0), (330.0, 120.0, 400.0)];
+        let (mut sum_gap, mut worst, mut optimal) = (0.0f64, 0.0f32, 0);
+        let trials = 40;
+        for trial in 0..trials {
+            let n = 5 + trial % 3;
+            let segs = random_segments(&mut rng, n);
+            let start = Point::new(rng.f(0.0, 600.0), rng.f(0.0, 600.0));
+            let mut cost = |p: Point, q: Point| {
+                if trial % 2 == 0 {
+                    p.dist(q)
+                } else {
+                    wall_cost(&walls, p, q)
+                }
+            };
+            let (ours, _) = run(&segs, start, &mut cost);
+            let best = brute_force(&segs, start, &mut cost);
+            assert!(ours >= best - 1e-2);
+            let gap = ours / best - 1.0;
+            sum_gap += f64::from(gap);
+            worst = worst.max(gap);
+            if gap < 1e-4 {
+                optimal += 1;
+            }
+        }
+        std::println!(
+            "small instances: {optimal}/{trials} optimal, mean gap {:.2}%, worst {:.2}%",
+            100.0 * sum_gap / f64::from(trials as u32),
+            100.0 * worst
+        );
+        assert!(sum_gap / (trials as f64) < 0.02, "mean gap {}", sum_gap / trials as f64);
+        assert!(optimal >= trials / 2, "{optimal} optimal");
+    }
+
     #[test]
     fn costs_are_cached() {
         let mut rng = Rng(99);
