@@ -471,7 +471,7 @@ fn bad_starts() {
     assert_fails(
         &isoc(&["plan", &map, "-w", "17", "--start", "60,40"]),
         2,
-        &["start (60, 40)", "inside an obstacle"],
+        &["inside an obstacle", "start 60, 40"],
     );
     assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "500,40"]), 2, &["outside the map"]);
     assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "-1,40"]), 2, &["outside the map"]);

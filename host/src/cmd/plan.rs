@@ -204,12 +204,6 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
                 shown(&args.map)
             )));
         }
-        if !map.is_free(x.floor() as i64, y.floor() as i64) {
-            return Err(Error::Usage(format!(
-                "start ({x}, {y}) is inside an obstacle of the map '{}'",
-                shown(&args.map)
-            )));
-        }
     }
     let params = PlanParams {
         robot_width_px: robot_px as f32,
