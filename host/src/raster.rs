@@ -339,7 +339,7 @@ fn fill(img: &mut RgbImage, x: usize, y: usize, w: usize, h: usize, c: Rgb) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::check::check_with_masks;
     use crate::mapio::Map;

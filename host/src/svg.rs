@@ -280,3 +280,48 @@ pub fn render(scene: &Scene) -> String {
     s.push_str("</svg>\n");
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::check_with_masks;
+    use crate::raster::tests::demo;
+    use crate::scene::hex;
+
+    #[test]
+    fn svg_has_every_layer() {
+        let (map, path, legs) = demo();
+        let (_, masks) = check_with_masks(&map, 10.0, &path, 1.0);
+        let header = vec!["isoc · demo <&>".to_string()];
+        let scene = Scene {
+            map: &map,
+            masks: Some(&masks),
+            robot_width_px: 10.0,
+            path: &path,
+            legs: &legs,
+            header: &header,
+        };
+        let s = render(&scene);
+        assert!(s.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+        assert!(s.trim_end().ends_with("</svg>"));
+        // viewBox in map pixels, the header above y = 0.
+        assert!(s.contains(" 120 ") && s.contains("viewBox=\"0 -"), "{}", &s[..300]);
+        assert!(s.contains("href=\"data:image/png;base64,iVBORw0KGgo"));
+        // The footprint: one stroke as wide as the robot, translucent.
+        assert!(s.contains(&format!(
+            "stroke=\"{}\" stroke-opacity=\"0.35\" stroke-width=\"10\"",
+            hex(FOOTPRINT)
+        )));
+        assert!(s.contains(&format!("stroke=\"{}\"", hex(MAIN))));
+        assert!(s.contains(&format!("stroke=\"{}\"", hex(AUX))) && s.contains("stroke-dasharray"));
+        assert!(
+            s.contains(&format!("<circle cx=\"5.5\" cy=\"5.5\" r=\"3\" fill=\"{}\"", hex(START)))
+        );
+        assert!(s.contains(&format!("fill=\"{}\" stroke=\"#ffffff\"", hex(END))));
+        // Text is escaped.
+        assert!(s.contains("isoc · demo &lt;&amp;&gt;"));
+        for label in ["main", "auxiliary", "start", "end", "unreachable", "covered"] {
+            assert!(s.contains(&format!(">{label}</text>")), "legend lacks {label}");
+        }
+    }
+}
