@@ -6,10 +6,12 @@
 pub mod check;
 pub mod cmd;
 pub mod error;
+pub mod journal;
 pub mod mapio;
 pub mod planio;
 pub mod planning;
 pub mod raster;
+pub mod robot;
 pub mod scene;
 pub mod svg;
 pub mod units;

@@ -17,16 +17,23 @@ struct Cli {
 enum Command {
     /// Plan a coverage path over a map.
     Plan(cmd::plan::PlanArgs),
+    /// Drive a Khepera III through a plan over its serial port.
+    Send(cmd::send::SendArgs),
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Plan(args) => cmd::plan::run(&args),
+        // Dispatched in `main` (its own exit codes).
+        Command::Send(_) => Ok(()),
     }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Command::Send(args) = &cli.command {
+        return cmd::send::main(args);
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,3 +1,4 @@
 //! The `isoc` subcommands, one module each.
 
 pub mod plan;
+pub mod send;

@@ -1,0 +1,556 @@
+//! `isoc send`: drive a Khepera III through a plan over its serial port.
+
+use std::io::{IsTerminal as _, Read, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use khepera_protocol::motion::{
+    counts_to_mm, speed_mm_s_to_units, Compiler, DriveConfig, MissionStats, Move, MoveKind,
+    TargetCommand,
+};
+use khepera_protocol::text::Command;
+
+use crate::error::eprint_line;
+use crate::journal::{Journal, JournalError};
+use crate::planio::PlanFile;
+use crate::robot::{
+    command_text, run_mission, Event, Link, LinkConfig, MissionConfig, MissionReport, Observer,
+    ResumePoint, RobotError, SystemClock, TestHooks,
+};
+
+/// Exit code: the robot or the link failed.
+pub const EXIT_ROBOT: u8 = 1;
+/// Exit code: bad arguments or input files.
+pub const EXIT_INPUT: u8 = 2;
+/// Exit code: interrupted (Ctrl-C); the journal is resumable.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
+}
+
+/// Arguments of `isoc send`.
+#[derive(Args, Debug, Clone)]
+#[command(after_help = "\
+The robot must stand at the plan's start pose (printed first) when the mission starts: its
+counters are zeroed there and every move is an absolute wheel target from that pose.
+
+Each move is sent once (F, or P with --direct) and confirmed by polling R until both wheels are
+within --tolerance of their targets. Lost or garbled replies are re-sent (moves are absolute, so
+a re-send is harmless); a robot reset mid-mission is detected from its counters, which are then
+re-based (I) to where it was last seen, and the mission goes on. With --journal every confirmed
+move is written and fsync'd; after a crash, a cable or power loss, or Ctrl-C (which stops the
+robot), run the same command with --resume to continue where it stopped.
+
+Exit codes: 0 mission complete; 1 robot or link failure; 2 bad arguments or input;
+130 interrupted (journal resumable).")]
+pub struct SendArgs {
+    /// The plan (plan.json written by `isoc plan -o`).
+    #[arg(value_name = "PLAN")]
+    pub plan: PathBuf,
+
+    /// Serial port of the robot (e.g. /dev/ttyUSB0); not needed with --dry-run.
+    #[arg(long, value_name = "PATH", required_unless_present = "dry_run")]
+    pub port: Option<String>,
+
+    /// Baud rate (8N1, no flow control).
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+
+    /// Record every confirmed move in this file (append-only, fsync'd), for --resume.
+    #[arg(long, value_name = "FILE")]
+    pub journal: Option<PathBuf>,
+
+    /// Continue the mission recorded in --journal.
+    #[arg(long, requires = "journal")]
+    pub resume: bool,
+
+    /// Print the lines that would be sent, the mission's size and estimated duration; no port.
+    #[arg(long)]
+    pub dry_run: bool,
+
+    /// Wheel travel per encoder pulse, mm [default: 0.0466, firmware 2.x; 3.x: 0.03068].
+    #[arg(long, value_name = "MM", value_parser = positive)]
+    pub mm_per_pulse: Option<f64>,
+
+    /// Distance between the wheels, mm.
+    #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
+    pub wheel_base_mm: f64,
+
+    /// Cruise speed of the moves, mm/s [default: 104, i.e. J,l15000].
+    #[arg(long, value_name = "MM_S", value_parser = positive)]
+    pub speed: Option<f64>,
+
+    /// Acceleration of the J profile, firmware units.
+    #[arg(long, value_name = "N", default_value_t = 10,
+          value_parser = clap::value_parser!(i32).range(1..))]
+    pub acc: i32,
+
+    /// Speed units per mm/s (firmware 2.x: 144.01; 3.x: 218.72).
+    #[arg(long, value_name = "UNITS", value_parser = positive, default_value_t = 144.01)]
+    pub speed_units: f64,
+
+    /// Send P (position without profile) instead of F.
+    #[arg(long)]
+    pub direct: bool,
+
+    /// A move is reached when both counters are within this many pulses of the target.
+    #[arg(long, value_name = "PULSES", default_value_t = 3,
+          value_parser = clap::value_parser!(i32).range(0..=10_000))]
+    pub tolerance: i32,
+
+    /// Reply timeout of one attempt, ms.
+    #[arg(long, value_name = "MS", default_value_t = 500,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub timeout_ms: u64,
+
+    /// Re-sends of a request that got no (valid) reply before giving up.
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub retries: u32,
+
+    /// Pause between position polls while a move runs, ms (0: back to back).
+    #[arg(long, value_name = "MS", default_value_t = 10)]
+    pub poll_ms: u64,
+
+    /// Re-send a move when the counters have not changed for this long, ms.
+    #[arg(long, value_name = "MS", default_value_t = 3000,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub stall_ms: u64,
+}
+
+/// Why `isoc send` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SendError {
+    /// Bad arguments or input.
+    #[error("{0}")]
+    Input(String),
+    /// The journal cannot be used.
+    #[error(transparent)]
+    Journal(#[from] JournalError),
+    /// The robot or link failed.
+    #[error("{error}")]
+    Robot {
+        /// What failed.
+        error: RobotError,
+        /// Moves confirmed in total when it failed.
+        confirmed: usize,
+    },
+}
+
+impl SendError {
+    /// The process exit code.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            SendError::Input(_) | SendError::Journal(JournalError::Invalid { .. }) => EXIT_INPUT,
+            SendError::Journal(_) => EXIT_ROBOT,
+            SendError::Robot { error: RobotError::Interrupted { .. }, .. } => EXIT_INTERRUPTED,
+            SendError::Robot { .. } => EXIT_ROBOT,
+        }
+    }
+}
+
+/// A compiled mission.
+#[derive(Clone, Debug)]
+pub struct Mission {
+    /// The plan.
+    pub plan: PlanFile,
+    /// Drive settings.
+    pub drive: DriveConfig,
+    /// The moves.
+    pub moves: Vec<Move>,
+    /// The compiler's figures.
+    pub stats: MissionStats,
+    /// Distance driven by the end of each move, mm.
+    pub distance_mm: Vec<f64>,
+}
+
+impl Mission {
+    /// Total distance, mm.
+    pub fn total_mm(&self) -> f64 {
+        self.distance_mm.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// The drive settings the arguments ask for.
+pub fn drive_config(args: &SendArgs) -> Result<DriveConfig, SendError> {
+    let mut d = DriveConfig::default();
+    if let Some(m) = args.mm_per_pulse {
+        d.mm_per_pulse = m;
+    }
+    d.wheel_base_mm = args.wheel_base_mm;
+    d.speed_units_per_mm_s = args.speed_units;
+    if let Some(v) = args.speed {
+        d.max_speed = speed_mm_s_to_units(v, &d);
+        if !(1..=43_000).contains(&d.max_speed) {
+            return Err(SendError::Input(format!(
+                "--speed {v} mm/s is {} speed units, outside 1..=43000",
+                d.max_speed
+            )));
+        }
+    }
+    d.acc = args.acc;
+    d.target = if args.direct { TargetCommand::Direct } else { TargetCommand::Profiled };
+    d.validate().map_err(|e| SendError::Input(format!("drive settings: {e}")))?;
+    Ok(d)
+}
+
+/// Compile `plan` into moves.
+pub fn compile_plan(plan: PlanFile, drive: DriveConfig) -> Result<Mission, SendError> {
+    let wp: Vec<(f64, f64)> = plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect();
+    let heading = plan.start_heading_deg.to_radians();
+    let mut c = Compiler::new(&wp, Some(heading), &drive);
+    let moves: Vec<Move> = c.by_ref().collect();
+    if let Some(e) = c.error() {
+        return Err(SendError::Input(format!("cannot compile the plan into moves: {e}")));
+    }
+    let stats = c.stats();
+    let mut prev = (0i64, 0i64);
+    let mut total = 0.0;
+    let distance_mm = moves
+        .iter()
+        .map(|m| {
+            let (l, r) = (i64::from(m.left), i64::from(m.right));
+            if m.kind == MoveKind::Straight {
+                total += counts_to_mm(((l - prev.0) + (r - prev.1)).abs(), &drive) / 2.0;
+            }
+            prev = (l, r);
+            total
+        })
+        .collect();
+    Ok(Mission { plan, drive, moves, stats, distance_mm })
+}
+
+/// Load the plan and compile it with the arguments' drive settings.
+pub fn load_mission(args: &SendArgs) -> Result<Mission, SendError> {
+    let plan = PlanFile::load(&args.plan).map_err(|e| SendError::Input(e.to_string()))?;
+    compile_plan(plan, drive_config(args)?)
+}
+
+/// The mission runner's settings from the arguments.
+pub fn mission_config(args: &SendArgs, drive: DriveConfig) -> MissionConfig {
+    MissionConfig {
+        drive,
+        tolerance: args.tolerance,
+        poll_interval: Duration::from_millis(args.poll_ms),
+        stall_timeout: Duration::from_millis(args.stall_ms),
+        ..MissionConfig::default()
+    }
+}
+
+/// The link's settings from the arguments.
+pub fn link_config(args: &SendArgs) -> LinkConfig {
+    LinkConfig { timeout: Duration::from_millis(args.timeout_ms), retries: args.retries }
+}
+
+fn hms(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}
+
+/// The start pose line.
+pub fn start_text(m: &Mission) -> String {
+    let p = &m.plan;
+    let r = p.resolution_mm_per_px;
+    format!(
+        "start: place the robot at ({:.2}, {:.2}) px = ({:.1}, {:.1}) mm, heading {:.2} deg (image frame: x right, y down, degrees from +x towards +y)",
+        p.start_px[0],
+        p.start_px[1],
+        p.start_px[0] * r,
+        p.start_px[1] * r,
+        p.start_heading_deg
+    )
+}
+
+/// The size and duration summary.
+pub fn summary_text(m: &Mission) -> String {
+    let s = &m.stats;
+    format!(
+        "mission: {} moves ({} rotations, {} straights), {} commands, {} bytes to send, {} bytes of acknowledgements; {:.1} m, {:.0} deg of turning; estimated {} driving + {:.1} s on the wire (plus R polls)",
+        s.moves,
+        s.rotations,
+        s.straights,
+        s.commands + 1,
+        s.wire_bytes + Command::Version.wire_len() + 1,
+        s.reply_bytes,
+        s.path_length_mm / 1000.0,
+        s.total_rotation_rad.to_degrees(),
+        hms(s.est_duration_s),
+        s.link_time_s
+    )
+}
+
+/// The exact lines `isoc send` writes before the first poll, in order: the empty sync line,
+/// `B`, the prelude (`I,l0,l0`, `J`), then one position command per move (each followed on the
+/// wire by `R` polls).
+pub fn dry_run_lines(m: &Mission) -> Vec<String> {
+    let mut out = vec![String::new(), "B".to_string()];
+    out.extend(
+        khepera_protocol::motion::mission_commands(&m.moves, &m.drive).map(|c| command_text(&c)),
+    );
+    out
+}
+
+/// Progress display and journal, as the mission's [`Observer`].
+struct Progress<'a> {
+    mission: &'a Mission,
+    journal: Option<Journal>,
+    bar: Option<ProgressBar>,
+    started: Instant,
+    first: usize,
+    last_log: Instant,
+    last_pct: f64,
+    quiet: bool,
+    /// Moves confirmed in total.
+    confirmed: usize,
+}
+
+impl Progress<'_> {
+    fn log(&self, line: &str) {
+        if self.quiet {
+            return;
+        }
+        match &self.bar {
+            Some(b) => b.println(line),
+            None => eprint_line(&format!("isoc send: {line}")),
+        }
+    }
+}
+
+impl Observer for Progress<'_> {
+    fn confirmed(&mut self, index: usize, mv: &Move) -> Result<(), String> {
+        if let Some(j) = &mut self.journal {
+            j.record(index, mv).map_err(|e| e.to_string())?;
+        }
+        self.confirmed = index + 1;
+        let n = self.mission.moves.len();
+        let done_mm = self.mission.distance_mm.get(index).copied().unwrap_or(0.0);
+        let total_m = self.mission.total_mm() / 1000.0;
+        match &self.bar {
+            Some(b) => {
+                b.set_position(index as u64 + 1);
+                b.set_message(format!("{:.1}/{:.1} m", done_mm / 1000.0, total_m));
+            }
+            None => {
+                let pct = (index + 1) as f64 * 100.0 / n.max(1) as f64;
+                let now = Instant::now();
+                if index + 1 == n
+                    || pct - self.last_pct >= 10.0
+                    || now - self.last_log >= Duration::from_secs(10)
+                {
+                    self.last_pct = pct;
+                    self.last_log = now;
+                    let el = self.started.elapsed().as_secs_f64();
+                    let done_here = (index + 1 - self.first).max(1) as f64;
+                    let eta = el / done_here * (n - index - 1) as f64;
+                    self.log(&format!(
+                        "move {}/{n} ({pct:.1} %), {:.1} of {total_m:.1} m, {} elapsed, ETA {}",
+                        index + 1,
+                        done_mm / 1000.0,
+                        hms(el),
+                        hms(eta)
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, e: &Event) {
+        if let Some(j) = &mut self.journal {
+            if !matches!(e, Event::Connected { .. }) {
+                let _ = j.note(&e.to_string());
+            }
+        }
+        self.log(&e.to_string());
+    }
+}
+
+/// What a completed `isoc send` did.
+#[derive(Clone, Debug)]
+pub struct SendOutcome {
+    /// The runner's report.
+    pub report: MissionReport,
+    /// The move the run started with (0, or the resume point).
+    pub first_move: usize,
+    /// Moves of the mission.
+    pub moves: usize,
+}
+
+/// Run the mission of `args` over an already open `port` (the CLI opens the serial device;
+/// tests pass one side of a pty pair). `stop` interrupts it (Ctrl-C).
+pub fn send_over<P: Read + Write>(
+    args: &SendArgs,
+    mission: &Mission,
+    port: P,
+    port_name: &str,
+    stop: &AtomicBool,
+    hooks: TestHooks,
+    quiet: bool,
+) -> Result<SendOutcome, SendError> {
+    let (journal, resume) = match (&args.journal, args.resume) {
+        (Some(path), true) => {
+            let (j, c) = Journal::resume(path, &mission.moves)?;
+            if c.done || c.confirmed.len() == mission.moves.len() {
+                if !quiet {
+                    eprint_line(&format!(
+                        "isoc send: the journal '{}' records a complete mission: nothing to do",
+                        path.display()
+                    ));
+                }
+                return Ok(SendOutcome {
+                    report: MissionReport::default(),
+                    first_move: mission.moves.len(),
+                    moves: mission.moves.len(),
+                });
+            }
+            (Some(j), Some(c.resume_point()))
+        }
+        (Some(path), false) => (Some(Journal::create(path, &mission.moves)?), None),
+        (None, _) => (None, None),
+    };
+    let first = resume.map_or(0, |p: ResumePoint| p.next);
+    let n = mission.moves.len();
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} moves, {msg}, ETA {eta_precise}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b.set_position(first as u64);
+        b.reset_eta();
+        b
+    });
+    let mut obs = Progress {
+        mission,
+        journal,
+        bar,
+        started: Instant::now(),
+        first,
+        last_log: Instant::now(),
+        last_pct: -100.0,
+        quiet,
+        confirmed: first,
+    };
+    let mut link = Link::new(port, port_name, SystemClock::new(), link_config(args));
+    let cfg = mission_config(args, mission.drive);
+    let result = run_mission(&mut link, &mission.moves, &cfg, resume, stop, &mut obs, hooks);
+    if let Some(b) = &obs.bar {
+        b.abandon();
+    }
+    match result {
+        Ok(report) => {
+            if let Some(j) = &mut obs.journal {
+                j.finish()?;
+            }
+            Ok(SendOutcome { report, first_move: first, moves: n })
+        }
+        Err(error) => {
+            let confirmed = obs.confirmed;
+            if let Some(j) = &mut obs.journal {
+                let _ = j.note(&format!("stopped: {error}"));
+            }
+            Err(SendError::Robot { error, confirmed })
+        }
+    }
+}
+
+/// Open the serial port of `args` (115 200 8N1 by default, no flow control, short read timeout:
+/// the link does its own waiting).
+pub fn open_port(
+    args: &SendArgs,
+    path: &str,
+) -> Result<Box<dyn serialport::SerialPort>, SendError> {
+    serialport::new(path, args.baud)
+        .data_bits(serialport::DataBits::Eight)
+        .parity(serialport::Parity::None)
+        .stop_bits(serialport::StopBits::One)
+        .flow_control(serialport::FlowControl::None)
+        .timeout(Duration::from_millis(10))
+        .open()
+        .map_err(|e| SendError::Input(format!("cannot open serial port {path}: {e}")))
+}
+
+/// `isoc send` without the exit code.
+pub fn run(args: &SendArgs) -> Result<(), SendError> {
+    let mission = load_mission(args)?;
+    let out = &mut std::io::stdout().lock();
+    let _ = writeln!(out, "{}", start_text(&mission));
+    if args.dry_run {
+        for line in dry_run_lines(&mission) {
+            let _ = writeln!(out, "{line}");
+        }
+        let _ = out.flush();
+        eprint_line(&summary_text(&mission));
+        return Ok(());
+    }
+    let _ = out.flush();
+    eprint_line(&summary_text(&mission));
+    let Some(path) = args.port.as_deref() else {
+        return Err(SendError::Input("--port is required (or use --dry-run)".into()));
+    };
+    let port = open_port(args, path)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let set = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                // A second Ctrl-C: leave now (the robot was already being stopped).
+                std::process::exit(i32::from(EXIT_INTERRUPTED));
+            }
+        });
+        if let Err(e) = set {
+            eprint_line(&format!("warning: cannot catch Ctrl-C ({e}); it will not stop the robot"));
+        }
+    }
+    let res = send_over(args, &mission, port, path, &stop, TestHooks::default(), false);
+    match res {
+        Ok(o) => {
+            let r = &o.report;
+            eprint_line(&format!(
+                "isoc send: mission complete: {} moves driven (from move {}), {} resets re-based, {} stall re-sends, {} timeouts, {} garbled replies, {} re-sent commands, {} in {}",
+                r.moves_driven,
+                o.first_move,
+                r.rebases,
+                r.stall_resends,
+                r.link.timeouts,
+                r.link.garbage,
+                r.link.resends,
+                format_args!("{} polls", r.polls),
+                hms(r.elapsed_s)
+            ));
+            Ok(())
+        }
+        Err(e) => {
+            if let Some(j) = &args.journal {
+                eprint_line(&format!(
+                    "isoc send: journal '{}' holds the confirmed moves: continue with --journal {} --resume",
+                    j.display(),
+                    j.display()
+                ));
+            }
+            Err(e)
+        }
+    }
+}
+
+/// `isoc send`, printing its error and returning the exit code.
+pub fn main(args: &SendArgs) -> ExitCode {
+    match run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprint_line(&format!("error: {e}"));
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

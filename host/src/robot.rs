@@ -1,0 +1,895 @@
+//! Driving a Khepera III over its serial text protocol: a request/reply [`Link`] over any
+//! `Read + Write` byte port, and the [`run_mission`] loop that streams a compiled mission
+//! (`khepera_protocol::motion`) one position move at a time.
+//!
+//! # The link
+//! One request is outstanding at a time. [`Link::request`] writes the command, then reads reply
+//! lines until one answers it (same letter, lower case) or the timeout passes; lines that do not
+//! parse (line noise, a corrupted reply) are counted and skipped, replies with another letter
+//! (late answers to an earlier request) are skipped, and `$` or a timeout re-sends the command,
+//! up to [`LinkConfig::retries`] times. Every command the mission sends is safe to repeat: moves
+//! are absolute targets, `I` is only sent while the robot stands still, `R`/`B` only read.
+//!
+//! # The mission
+//! [`run_mission`] checks the robot (`B`), zeroes its counters (`I,l0,l0`) or takes over from a
+//! resume point, sets the profile (`J`), then for each move sends `F` (or `P`) and polls `R` until
+//! both wheels are within [`MissionConfig::tolerance`] of their targets, twice in a row (so a
+//! corrupted reading cannot confirm a move). A move is *confirmed* then, and only then, and the
+//! [`Observer`] hears of it (the journal writes it durably before the next move starts).
+//!
+//! Readings are checked against the move in progress: while driving from counts `P` to `T`
+//! every reading lies, per wheel, between `P` and `T` (plus [`MissionConfig::slack`]) and does
+//! not move away from `T`. Two identical readings that break that rule mean the counters jumped
+//! while the wheels stand still: the robot was reset (power glitch, brown-out, `M` from
+//! elsewhere). The runner then re-bases the counters with `I` to the last good reading (the
+//! robot stopped where it was then), sends `J` again (a reset restores the power-on profile) and
+//! re-sends the current move. A robot that stops making progress for
+//! [`MissionConfig::stall_timeout`] gets its move re-sent, and after
+//! [`MissionConfig::stall_resends`] of those the mission ends with [`RobotError::Stuck`].
+//!
+//! Time comes from a [`Clock`], so tests can run the loop on a simulated clock.
+
+use std::collections::VecDeque;
+use std::fmt;
+use std::io::{self, Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use khepera_protocol::line::{LineEvent, LineReader};
+use khepera_protocol::motion::{DriveConfig, Move};
+use khepera_protocol::text::{
+    encode_command, parse_reply, Command, Reply, MAX_COMMAND_LEN, MAX_LINE,
+};
+
+/// Monotonic time and sleeping, injectable for tests.
+pub trait Clock {
+    /// Time since an arbitrary, fixed origin.
+    fn now(&self) -> Duration;
+    /// Wait for `d`.
+    fn sleep(&self, d: Duration);
+}
+
+/// The real clock.
+#[derive(Clone, Copy, Debug)]
+pub struct SystemClock {
+    origin: Instant,
+}
+
+impl SystemClock {
+    /// A clock whose origin is now.
+    pub fn new() -> Self {
+        Self { origin: Instant::now() }
+    }
+}
+
+impl Default for SystemClock {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Clock for SystemClock {
+    fn now(&self) -> Duration {
+        self.origin.elapsed()
+    }
+    fn sleep(&self, d: Duration) {
+        std::thread::sleep(d);
+    }
+}
+
+impl<C: Clock + ?Sized> Clock for &C {
+    fn now(&self) -> Duration {
+        (**self).now()
+    }
+    fn sleep(&self, d: Duration) {
+        (**self).sleep(d)
+    }
+}
+
+/// Why talking to the robot failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// Nothing that answers the command came back.
+    #[error(
+        "no reply from robot on {port} after {attempts} attempts of {timeout_ms} ms each (command '{command}')"
+    )]
+    NoReply {
+        /// The port.
+        port: String,
+        /// Attempts made.
+        attempts: u32,
+        /// Timeout of each attempt, ms.
+        timeout_ms: u64,
+        /// The command, as sent (without the line end).
+        command: String,
+    },
+    /// Bytes came back, but never a valid Khepera III reply.
+    #[error(
+        "the device on {port} does not speak the Khepera III protocol ({garbage} unreadable lines, no valid reply to '{command}')"
+    )]
+    NotKhepera {
+        /// The port.
+        port: String,
+        /// Lines that did not parse.
+        garbage: u64,
+        /// The command.
+        command: String,
+    },
+    /// The robot answered `$` (unknown command) every time.
+    #[error("the robot on {port} rejects '{command}' (it answers '$')")]
+    Rejected {
+        /// The port.
+        port: String,
+        /// The command.
+        command: String,
+    },
+    /// The port went away (cable pulled, device gone, peer closed).
+    #[error("lost the serial port {port}: {detail}")]
+    PortClosed {
+        /// The port.
+        port: String,
+        /// What the OS said.
+        detail: String,
+    },
+    /// Another I/O error on the port.
+    #[error("serial I/O error on {port}: {source}")]
+    Io {
+        /// The port.
+        port: String,
+        /// The error.
+        source: io::Error,
+    },
+    /// The robot does not reach the target of a move.
+    #[error(
+        "the robot on {port} does not reach move {index}: counters ({}, {}), target ({}, {}), no progress after {resends} re-sends (blocked wheel or obstacle?)",
+        counts.0, counts.1, target.0, target.1
+    )]
+    Stuck {
+        /// The port.
+        port: String,
+        /// Move index.
+        index: usize,
+        /// Last counters read.
+        counts: (i32, i32),
+        /// The move's targets.
+        target: (i32, i32),
+        /// Re-sends tried.
+        resends: u32,
+    },
+    /// Stopped on request (Ctrl-C); the robot was told to stop.
+    #[error("interrupted after {confirmed} confirmed moves; the robot was stopped")]
+    Interrupted {
+        /// Moves confirmed in total (the next one to drive is this index).
+        confirmed: usize,
+    },
+    /// The observer (the journal) failed: the mission stops rather than drive unrecorded moves.
+    #[error("{0}")]
+    Observer(String),
+}
+
+/// Timeouts and retries of the [`Link`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LinkConfig {
+    /// How long to wait for the reply to one attempt.
+    pub timeout: Duration,
+    /// Re-sends after the first attempt (so `retries + 1` attempts in all).
+    pub retries: u32,
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        Self { timeout: Duration::from_millis(500), retries: 5 }
+    }
+}
+
+/// Counts kept by the [`Link`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LinkStats {
+    /// Request lines written.
+    pub lines_sent: u64,
+    /// Bytes written.
+    pub bytes_sent: u64,
+    /// Bytes read.
+    pub bytes_received: u64,
+    /// Valid reply lines read.
+    pub replies: u64,
+    /// Lines that were not valid replies (noise, corrupted replies).
+    pub garbage: u64,
+    /// Valid replies to another command (late answers), skipped.
+    pub stale: u64,
+    /// `$` answers.
+    pub rejected: u64,
+    /// Attempts that timed out.
+    pub timeouts: u64,
+    /// Commands sent again after a timeout or `$`.
+    pub resends: u64,
+}
+
+/// What one attempt got back.
+enum Attempt {
+    Answer(Reply),
+    Rejected,
+    Timeout,
+}
+
+/// A request/reply link to a Khepera III over `port`.
+pub struct Link<P, C> {
+    port: P,
+    clock: C,
+    name: String,
+    cfg: LinkConfig,
+    reader: LineReader<MAX_LINE>,
+    pending: VecDeque<u8>,
+    stats: LinkStats,
+    ever_valid: bool,
+}
+
+fn is_no_data(e: &io::Error) -> bool {
+    matches!(e.kind(), io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock)
+}
+
+fn is_closed(e: &io::Error) -> bool {
+    matches!(
+        e.kind(),
+        io::ErrorKind::BrokenPipe
+            | io::ErrorKind::ConnectionReset
+            | io::ErrorKind::ConnectionAborted
+            | io::ErrorKind::UnexpectedEof
+            | io::ErrorKind::NotConnected
+    ) || matches!(e.raw_os_error(), Some(5) | Some(6) | Some(19)) // EIO, ENXIO, ENODEV
+}
+
+/// A command as text, without its line end.
+pub fn command_text(cmd: &Command) -> String {
+    let mut buf = [0u8; MAX_COMMAND_LEN];
+    let n = encode_command(cmd, &mut buf).unwrap_or(0);
+    String::from_utf8_lossy(&buf[..n]).trim_end().to_string()
+}
+
+impl<P: Read + Write, C: Clock> Link<P, C> {
+    /// A link over `port` (named `name` in messages). The port's own read timeout should be
+    /// short (1-50 ms); the link waits for replies up to `cfg.timeout` by reading repeatedly.
+    pub fn new(port: P, name: impl Into<String>, clock: C, cfg: LinkConfig) -> Self {
+        Self {
+            port,
+            clock,
+            name: name.into(),
+            cfg,
+            reader: LineReader::new(),
+            pending: VecDeque::new(),
+            stats: LinkStats::default(),
+            ever_valid: false,
+        }
+    }
+
+    /// The port's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Counts so far.
+    pub fn stats(&self) -> LinkStats {
+        self.stats
+    }
+
+    /// The clock.
+    pub fn clock(&self) -> &C {
+        &self.clock
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> LinkConfig {
+        self.cfg
+    }
+
+    /// Gives the port back.
+    pub fn into_port(self) -> P {
+        self.port
+    }
+
+    fn io_error(&self, e: io::Error) -> RobotError {
+        if is_closed(&e) {
+            RobotError::PortClosed { port: self.name.clone(), detail: e.to_string() }
+        } else {
+            RobotError::Io { port: self.name.clone(), source: e }
+        }
+    }
+
+    /// Write raw bytes (a command line).
+    fn write_all(&mut self, mut bytes: &[u8]) -> Result<(), RobotError> {
+        let deadline = self.clock.now() + self.cfg.timeout;
+        while !bytes.is_empty() {
+            match self.port.write(bytes) {
+                Ok(0) => {
+                    return Err(RobotError::PortClosed {
+                        port: self.name.clone(),
+                        detail: "write returned 0 bytes".into(),
+                    })
+                }
+                Ok(n) => {
+                    self.stats.bytes_sent += n as u64;
+                    bytes = &bytes[n..];
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) if is_no_data(&e) => {
+                    if self.clock.now() >= deadline {
+                        return Err(RobotError::NoReply {
+                            port: self.name.clone(),
+                            attempts: 1,
+                            timeout_ms: self.cfg.timeout.as_millis() as u64,
+                            command: "(write blocked)".into(),
+                        });
+                    }
+                    self.clock.sleep(Duration::from_millis(1));
+                }
+                Err(e) => return Err(self.io_error(e)),
+            }
+        }
+        match self.port.flush() {
+            Ok(()) => Ok(()),
+            Err(e) if is_no_data(&e) || e.kind() == io::ErrorKind::Interrupted => Ok(()),
+            Err(e) => Err(self.io_error(e)),
+        }
+    }
+
+    /// Send one command line.
+    pub fn send(&mut self, cmd: &Command) -> Result<(), RobotError> {
+        let mut buf = [0u8; MAX_COMMAND_LEN];
+        let n = encode_command(cmd, &mut buf).unwrap_or(0);
+        self.stats.lines_sent += 1;
+        self.write_all(&buf[..n])
+    }
+
+    /// Send an empty line: ends whatever partial line the robot may hold (it ignores empty
+    /// lines).
+    pub fn sync(&mut self) -> Result<(), RobotError> {
+        self.write_all(b"\n")
+    }
+
+    /// Read until a valid reply line arrives or `deadline` passes (`Ok(None)`).
+    fn read_reply(&mut self, deadline: Duration) -> Result<Option<Reply>, RobotError> {
+        let mut buf = [0u8; 256];
+        loop {
+            while let Some(b) = self.pending.pop_front() {
+                match self.reader.push(b) {
+                    Some(LineEvent::Line(line)) => match parse_reply(line) {
+                        Ok(r) => {
+                            self.stats.replies += 1;
+                            return Ok(Some(r));
+                        }
+                        Err(_) => self.stats.garbage += 1,
+                    },
+                    Some(LineEvent::Error(_)) => self.stats.garbage += 1,
+                    None => {}
+                }
+            }
+            let now = self.clock.now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            match self.port.read(&mut buf) {
+                Ok(0) => {
+                    return Err(RobotError::PortClosed {
+                        port: self.name.clone(),
+                        detail: "end of file".into(),
+                    })
+                }
+                Ok(n) => {
+                    self.stats.bytes_received += n as u64;
+                    self.pending.extend(&buf[..n]);
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) if is_no_data(&e) => {
+                    // A port whose reads return at once must not make us spin.
+                    if self.clock.now() == now {
+                        self.clock.sleep(Duration::from_micros(500));
+                    }
+                }
+                Err(e) => return Err(self.io_error(e)),
+            }
+        }
+    }
+
+    fn attempt(&mut self, cmd: &Command) -> Result<Attempt, RobotError> {
+        self.send(cmd)?;
+        let deadline = self.clock.now() + self.cfg.timeout;
+        loop {
+            match self.read_reply(deadline)? {
+                None => {
+                    self.stats.timeouts += 1;
+                    return Ok(Attempt::Timeout);
+                }
+                Some(Reply::Unknown) => {
+                    self.stats.rejected += 1;
+                    return Ok(Attempt::Rejected);
+                }
+                Some(r) if r.answers(cmd) => return Ok(Attempt::Answer(r)),
+                Some(_) => self.stats.stale += 1,
+            }
+        }
+    }
+
+    /// Send `cmd` and return the robot's answer to it, re-sending after a timeout or `$` up to
+    /// [`LinkConfig::retries`] times.
+    pub fn request(&mut self, cmd: &Command) -> Result<Reply, RobotError> {
+        let garbage_before = self.stats.garbage;
+        let bytes_before = self.stats.bytes_received;
+        let mut rejected = 0;
+        let attempts = self.cfg.retries.saturating_add(1);
+        for n in 0..attempts {
+            if n > 0 {
+                self.stats.resends += 1;
+            }
+            match self.attempt(cmd)? {
+                Attempt::Answer(r) => {
+                    self.ever_valid = true;
+                    return Ok(r);
+                }
+                Attempt::Rejected => rejected += 1,
+                Attempt::Timeout => {}
+            }
+        }
+        let command = command_text(cmd);
+        let port = self.name.clone();
+        let garbage = self.stats.garbage - garbage_before;
+        if rejected > 0 {
+            Err(RobotError::Rejected { port, command })
+        } else if !self.ever_valid && (garbage > 0 || self.stats.bytes_received > bytes_before) {
+            Err(RobotError::NotKhepera { port, garbage, command })
+        } else {
+            Err(RobotError::NoReply {
+                port,
+                attempts,
+                timeout_ms: self.cfg.timeout.as_millis() as u64,
+                command,
+            })
+        }
+    }
+
+    /// `R`: the position counters.
+    pub fn read_counters(&mut self) -> Result<(i32, i32), RobotError> {
+        match self.request(&Command::ReadPosition)? {
+            Reply::Position { left, right } => Ok((left, right)),
+            // `answers` guarantees the letter; the variant follows from it.
+            _ => Err(RobotError::NotKhepera {
+                port: self.name.clone(),
+                garbage: 0,
+                command: "R".into(),
+            }),
+        }
+    }
+
+    /// `E`: the wheel speeds, speed units.
+    pub fn read_speeds(&mut self) -> Result<(i32, i32), RobotError> {
+        match self.request(&Command::ReadSpeed)? {
+            Reply::Speed { left, right } => Ok((left, right)),
+            _ => Err(RobotError::NotKhepera {
+                port: self.name.clone(),
+                garbage: 0,
+                command: "E".into(),
+            }),
+        }
+    }
+
+    /// `B`: firmware version and revision; proves a Khepera III is listening.
+    pub fn version(&mut self) -> Result<(u16, u16), RobotError> {
+        self.sync()?;
+        match self.request(&Command::Version)? {
+            Reply::Version { version, revision } => Ok((version, revision)),
+            _ => Err(RobotError::NotKhepera {
+                port: self.name.clone(),
+                garbage: 0,
+                command: "B".into(),
+            }),
+        }
+    }
+
+    /// `D,l0,l0`: stop both wheels.
+    pub fn stop_wheels(&mut self) -> Result<(), RobotError> {
+        self.request(&Command::SetSpeed { left: 0, right: 0 }).map(|_| ())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The mission
+
+/// How the mission runner drives and checks the moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MissionConfig {
+    /// Drive train and profile (`J`), and `F` or `P`.
+    pub drive: DriveConfig,
+    /// A move is reached when both counters are within this many pulses of their targets.
+    pub tolerance: i32,
+    /// Pause between two `R` polls while a move runs (zero: poll back to back).
+    pub poll_interval: Duration,
+    /// No change of the counters for this long (while not at the target): re-send the move.
+    pub stall_timeout: Duration,
+    /// Re-sends after a stall before giving up ([`RobotError::Stuck`]).
+    pub stall_resends: u32,
+    /// Pulses a reading may lie outside the move's range (or fall back) before it is suspect.
+    pub slack: i32,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        Self {
+            drive: DriveConfig::default(),
+            tolerance: 3,
+            poll_interval: Duration::from_millis(10),
+            stall_timeout: Duration::from_secs(3),
+            stall_resends: 3,
+            slack: 50,
+        }
+    }
+}
+
+/// Where a resumed mission takes over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ResumePoint {
+    /// The first move still to drive (the number of moves confirmed before).
+    pub next: usize,
+    /// The counters after the last confirmed move (`(0, 0)` when none was).
+    pub counts: (i32, i32),
+}
+
+/// Something worth telling the user.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// The robot answered `B`.
+    Connected {
+        /// Firmware version.
+        version: u16,
+        /// Firmware revision.
+        revision: u16,
+    },
+    /// A resumed mission found the robot's counters as expected (`rebased: false`) or had to set
+    /// them (`rebased: true`).
+    Resumed {
+        /// First move to drive.
+        next: usize,
+        /// Counters read.
+        read: (i32, i32),
+        /// Whether `I` was sent.
+        rebased: bool,
+    },
+    /// A reset was detected during move `index`; the counters were set to `counts`.
+    Rebased {
+        /// Move in progress.
+        index: usize,
+        /// The two identical readings that gave the reset away.
+        read: (i32, i32),
+        /// Counters set.
+        counts: (i32, i32),
+    },
+    /// Move `index` was re-sent after the robot stopped making progress.
+    StallResend {
+        /// Move in progress.
+        index: usize,
+        /// Counters read.
+        read: (i32, i32),
+    },
+}
+
+impl fmt::Display for Event {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Event::Connected { version, revision } => {
+                write!(f, "Khepera III firmware {version}.{revision}")
+            }
+            Event::Resumed { next, read, rebased } => {
+                write!(f, "resuming at move {next}: robot counters ({}, {})", read.0, read.1)?;
+                if *rebased {
+                    f.write_str(", re-based to the journal's last confirmed move")?;
+                }
+                Ok(())
+            }
+            Event::Rebased { index, read, counts } => write!(
+                f,
+                "robot reset detected during move {index} (counters read ({}, {})): counters re-based to ({}, {}), move re-sent",
+                read.0, read.1, counts.0, counts.1
+            ),
+            Event::StallResend { index, read } => write!(
+                f,
+                "no progress on move {index} (counters ({}, {})): move re-sent",
+                read.0, read.1
+            ),
+        }
+    }
+}
+
+/// Hears of confirmed moves and events; an error from [`Observer::confirmed`] stops the mission.
+pub trait Observer {
+    /// Move `index` reached its targets.
+    fn confirmed(&mut self, index: usize, mv: &Move) -> Result<(), String>;
+    /// Something happened.
+    fn event(&mut self, _e: &Event) {}
+}
+
+impl Observer for () {
+    fn confirmed(&mut self, _index: usize, _mv: &Move) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// What a finished mission did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MissionReport {
+    /// Moves confirmed in this run.
+    pub moves_driven: usize,
+    /// Resets detected and re-based.
+    pub rebases: u32,
+    /// Moves re-sent after a stall.
+    pub stall_resends: u32,
+    /// `R` polls.
+    pub polls: u64,
+    /// The link's counts.
+    pub link: LinkStats,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+}
+
+/// Hooks for tests: stop (as if killed) after some confirmed moves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TestHooks {
+    /// Return [`RobotError::Interrupted`] right after this many moves are confirmed in total,
+    /// without stopping the robot (as a killed program would), when the next move's command
+    /// has already been sent if `kill_mid_move` is set.
+    pub abort_after: Option<usize>,
+    /// With `abort_after`: send the next move's command before aborting.
+    pub kill_mid_move: bool,
+}
+
+fn within(v: i32, a: i32, b: i32, slack: i32) -> bool {
+    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+    i64::from(v) >= i64::from(lo) - i64::from(slack)
+        && i64::from(v) <= i64::from(hi) + i64::from(slack)
+}
+
+fn dist(a: i32, b: i32) -> i64 {
+    (i64::from(a) - i64::from(b)).abs()
+}
+
+/// Is `read` a plausible reading while driving from `from` to `to`, after `last`?
+fn plausible(
+    read: (i32, i32),
+    from: (i32, i32),
+    to: (i32, i32),
+    last: (i32, i32),
+    slack: i32,
+) -> bool {
+    let s = i64::from(slack);
+    within(read.0, from.0, to.0, slack)
+        && within(read.1, from.1, to.1, slack)
+        && dist(read.0, to.0) <= dist(last.0, to.0) + s
+        && dist(read.1, to.1) <= dist(last.1, to.1) + s
+}
+
+struct Runner<'a, P, C> {
+    link: &'a mut Link<P, C>,
+    cfg: MissionConfig,
+    stop: &'a AtomicBool,
+    obs: &'a mut dyn Observer,
+    report: MissionReport,
+}
+
+impl<P: Read + Write, C: Clock> Runner<'_, P, C> {
+    fn check_stop(&self, confirmed: usize) -> Result<(), RobotError> {
+        if self.stop.load(Ordering::Relaxed) {
+            Err(RobotError::Interrupted { confirmed })
+        } else {
+            Ok(())
+        }
+    }
+
+    fn profile(&mut self) -> Result<(), RobotError> {
+        let (prelude, n) = self.cfg.drive.prelude();
+        for cmd in &prelude[..n] {
+            if matches!(cmd, Command::SpeedProfile { .. }) {
+                self.link.request(cmd)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn set_counters(&mut self, c: (i32, i32)) -> Result<(), RobotError> {
+        self.link.request(&Command::SetPosition { left: c.0, right: c.1 }).map(|_| ())
+    }
+
+    /// Drive move `index` from counters `from`; returns when it is confirmed.
+    fn drive(&mut self, index: usize, mv: &Move, from: (i32, i32)) -> Result<(), RobotError> {
+        let target = (mv.left, mv.right);
+        let cmd = mv.command(&self.cfg.drive);
+        self.link.request(&cmd)?;
+        let tol = i64::from(self.cfg.tolerance.max(0));
+        let mut from = from;
+        let mut last_good = from;
+        let mut suspect: Option<(i32, i32)> = None;
+        let mut stopped = false;
+        let mut at_target_since: Option<Duration> = None;
+        let mut last_read: Option<(i32, i32)> = None;
+        let mut last_change = self.link.clock().now();
+        let mut resends = 0;
+        loop {
+            self.check_stop(index)?;
+            let read = self.link.read_counters()?;
+            self.report.polls += 1;
+            let now = self.link.clock().now();
+            let ok = plausible(read, from, target, last_good, self.cfg.slack);
+            if ok {
+                last_good = read;
+                suspect = None;
+            }
+            if dist(read.0, target.0) <= tol && dist(read.1, target.1) <= tol {
+                // Reached only once the wheels stand still: a move started while the last one
+                // still turns a wheel inherits its speed difference, which the profile then
+                // carries through the whole acceleration (a heading error of degrees).
+                if stopped {
+                    return Ok(());
+                }
+                let since = *at_target_since.get_or_insert(now);
+                stopped = self.link.read_speeds()? == (0, 0)
+                    || now.saturating_sub(since) >= self.cfg.stall_timeout;
+                if !stopped && !self.cfg.poll_interval.is_zero() {
+                    self.link.clock().sleep(self.cfg.poll_interval);
+                }
+                // `stopped`: one more reading at the target confirms (a corrupted reading
+                // alone cannot).
+                continue;
+            }
+            stopped = false;
+            at_target_since = None;
+            if last_read != Some(read) {
+                last_read = Some(read);
+                last_change = now;
+            }
+            if ok {
+                // A plausible reading on the way.
+            } else if suspect == Some(read) {
+                // Two identical implausible readings: the counters jumped and the wheels stand
+                // still. Re-base to where the robot was last seen.
+                self.set_counters(last_good)?;
+                self.profile()?;
+                self.link.request(&cmd)?;
+                self.report.rebases += 1;
+                self.observer_event(Event::Rebased { index, read, counts: last_good });
+                from = last_good;
+                suspect = None;
+                last_read = None;
+                last_change = self.link.clock().now();
+                continue;
+            } else {
+                suspect = Some(read);
+            }
+            if now.saturating_sub(last_change) >= self.cfg.stall_timeout {
+                if resends >= self.cfg.stall_resends {
+                    return Err(RobotError::Stuck {
+                        port: self.link.name().to_string(),
+                        index,
+                        counts: read,
+                        target,
+                        resends,
+                    });
+                }
+                resends += 1;
+                self.report.stall_resends += 1;
+                self.link.request(&cmd)?;
+                self.observer_event(Event::StallResend { index, read });
+                last_change = self.link.clock().now();
+            }
+            if !self.cfg.poll_interval.is_zero() {
+                self.link.clock().sleep(self.cfg.poll_interval);
+            }
+        }
+    }
+
+    fn observer_event(&mut self, e: Event) {
+        self.obs.event(&e);
+    }
+}
+
+/// Drive `moves` on the robot behind `link`.
+///
+/// - `resume`: `None` starts afresh (`I,l0,l0`); `Some(point)` takes over after the moves a
+///   previous run confirmed: if the robot's counters are not where that run left them (at
+///   `point.counts`, or on the way to the next move's targets), they are re-based with `I`.
+/// - `stop`: checked between polls; when set, the robot is stopped (`D,l0,l0`) and the result
+///   is [`RobotError::Interrupted`].
+///
+/// The robot is stopped (best effort) on every error but a lost port.
+pub fn run_mission<P: Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    moves: &[Move],
+    cfg: &MissionConfig,
+    resume: Option<ResumePoint>,
+    stop: &AtomicBool,
+    obs: &mut dyn Observer,
+    hooks: TestHooks,
+) -> Result<MissionReport, RobotError> {
+    let t0 = link.clock().now();
+    let stats0 = link.stats();
+    let mut runner = Runner { link, cfg: *cfg, stop, obs, report: MissionReport::default() };
+    let result = drive_all(&mut runner, moves, resume, hooks);
+    let mut report = runner.report;
+    report.elapsed_s = runner.link.clock().now().saturating_sub(t0).as_secs_f64();
+    let s = runner.link.stats();
+    report.link = LinkStats {
+        lines_sent: s.lines_sent - stats0.lines_sent,
+        bytes_sent: s.bytes_sent - stats0.bytes_sent,
+        bytes_received: s.bytes_received - stats0.bytes_received,
+        replies: s.replies - stats0.replies,
+        garbage: s.garbage - stats0.garbage,
+        stale: s.stale - stats0.stale,
+        rejected: s.rejected - stats0.rejected,
+        timeouts: s.timeouts - stats0.timeouts,
+        resends: s.resends - stats0.resends,
+    };
+    match result {
+        Ok(()) => Ok(report),
+        Err(e) => {
+            match &e {
+                RobotError::PortClosed { .. } => {}
+                RobotError::Interrupted { .. } if hooks.abort_after.is_some() => {}
+                RobotError::Interrupted { .. } => {
+                    // Ctrl-C: the robot must stop; say so if it could not be told.
+                    runner.link.stop_wheels()?;
+                }
+                _ => {
+                    let _ = runner.link.stop_wheels();
+                }
+            }
+            Err(e)
+        }
+    }
+}
+
+fn drive_all<P: Read + Write, C: Clock>(
+    r: &mut Runner<'_, P, C>,
+    moves: &[Move],
+    resume: Option<ResumePoint>,
+    hooks: TestHooks,
+) -> Result<(), RobotError> {
+    let first = resume.map_or(0, |p| p.next);
+    r.check_stop(first)?;
+    let (version, revision) = r.link.version()?;
+    r.obs.event(&Event::Connected { version, revision });
+    let mut counts = match resume {
+        None => {
+            r.set_counters((0, 0))?;
+            (0, 0)
+        }
+        Some(p) => {
+            let read = r.link.read_counters()?;
+            // Where the robot may be: at the last confirmed move's targets, or on the way to
+            // (or at) the next move's, if the previous run had sent it.
+            let ok = match moves.get(p.next) {
+                Some(m) => plausible(read, p.counts, (m.left, m.right), p.counts, r.cfg.slack),
+                None => {
+                    dist(read.0, p.counts.0) <= i64::from(r.cfg.slack)
+                        && dist(read.1, p.counts.1) <= i64::from(r.cfg.slack)
+                }
+            };
+            if !ok {
+                r.set_counters(p.counts)?;
+            }
+            r.obs.event(&Event::Resumed { next: p.next, read, rebased: !ok });
+            p.counts
+        }
+    };
+    r.profile()?;
+    for (index, mv) in moves.iter().enumerate().skip(first) {
+        r.check_stop(index)?;
+        r.drive(index, mv, counts)?;
+        counts = (mv.left, mv.right);
+        r.report.moves_driven += 1;
+        r.obs.confirmed(index, mv).map_err(RobotError::Observer)?;
+        if hooks.abort_after == Some(index + 1) {
+            if hooks.kill_mid_move {
+                if let Some(next) = moves.get(index + 1) {
+                    r.link.send(&next.command(&r.cfg.drive))?;
+                }
+            }
+            return Err(RobotError::Interrupted { confirmed: index + 1 });
+        }
+    }
+    Ok(())
+}
