@@ -19,7 +19,10 @@
 //!    neighbour lists (the [`NEIGHBOURS`] nearest ends by Euclid); the Euclidean distance is a
 //!    lower bound of every link cost, so a move is only priced exactly when its bound says it
 //!    might improve.
-//! 3. Exact costs are cached in an open-addressing table in the scratch keyed by the unordered
+//! 3. Iterated local search: a bounded number of perturbations (two short adjacent runs of
+//!    visits swapped, one maybe reversed), each repaired by the same moves from the ends it
+//!    touched and kept only if the total fell (at most `n` extra `link_cost` calls).
+//! 4. Exact costs are cached in an open-addressing table in the scratch keyed by the unordered
 //!    pair of end ids (`2 * segment + {0: a, 1: b}`, the start is `2 * n`), so each pair is
 //!    requested at most once while the table has room.
 //!
@@ -31,10 +34,11 @@
 //! [`improve_order`] runs the same local search on an order built elsewhere.
 //!
 //! # Measured (release, thread CPU time, Euclidean cost)
-//! - 500 segments of a beam with obstacle gaps: about 3 ms, 1 300 `link_cost` calls (2.6 per
-//!   segment), auxiliary length 29 % below greedy nearest neighbour; 4000 segments: about 50 ms.
-//! - Random segment sets and beams, with and without walls: 20 % below greedy on average, never
-//!   above it; on 5-7 segments the exhaustive optimum in 37 of 40 cases (mean gap 0.3 %).
+//! - 500 segments of a beam with obstacle gaps: 3-4 ms, 1 830 `link_cost` calls (3.6 per
+//!   segment), auxiliary length 29.5 % below greedy nearest neighbour; 4000 segments: about
+//!   60 ms, 15 500 calls.
+//! - Random segment sets and beams, with and without walls: 22 % below greedy on average, never
+//!   above it; on 5-7 segments the exhaustive optimum in 39 of 40 cases (mean gap 0.24 %).
 
 use core::fmt;
 
@@ -118,15 +122,16 @@ const fn cache_slots(n_segments: usize) -> usize {
     s
 }
 
-/// Words of everything but the cache: tour and positions, neighbour lists, visited bits.
+/// Words of everything but the cache: tour and positions, neighbour lists, visited bits, the
+/// saved tour and the active-end bits of the perturbation phase.
 const fn fixed_words(n_segments: usize) -> usize {
     let e = n_ends(n_segments);
-    2 * e + NEIGH_WORDS * e + n_segments.div_ceil(32)
+    3 * e + NEIGH_WORDS * e + n_segments.div_ceil(32) + e.div_ceil(32)
 }
 
 /// Number of `u32` words of scratch [`order_segments`] should get for `n_segments` segments:
-/// about `6 (2 n + 1)` words plus a cost cache of 2 words per slot, the power of two at or above
-/// `2 (2 n + 1)` slots (500 segments: 39.5 KiB; 1668: 142.4 KiB; 4000: 316 KiB).
+/// about `7 (2 n + 1)` words plus a cost cache of 2 words per slot, the power of two at or above
+/// `2 (2 n + 1)` slots (500 segments: 43.6 KiB; 1668: 155.9 KiB; 4000: 348.2 KiB).
 pub const fn order_scratch_words(n_segments: usize) -> usize {
     fixed_words(n_segments) + 2 * cache_slots(n_segments)
 }
@@ -192,6 +197,8 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     let (tp, rest) = scratch.split_at_mut(2 * e);
     let (neigh, rest) = rest.split_at_mut(NEIGH_WORDS * e);
     let (visited, rest) = rest.split_at_mut(n.div_ceil(32));
+    let (saved, rest) = rest.split_at_mut(e);
+    let (active, rest) = rest.split_at_mut(e.div_ceil(32));
     let mut slots = MIN_CACHE_SLOTS;
     while slots * 4 <= rest.len() && slots < 2 * cache_slots(n) {
         slots *= 2;
@@ -245,14 +252,16 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     }
 
     let mut ls = Tour { t: tour, pos };
+    let mut act = Active { bits: active, cursor: 0 };
     for _ in 0..MAX_PASSES {
-        let mut improved = two_opt_pass(&mut ctx, &mut ls, &neigh);
-        improved |= or_opt_pass(&mut ctx, &mut ls, &neigh);
-        improved |= flip_pass(&mut ctx, &mut ls);
+        let mut improved = two_opt_pass(&mut ctx, &mut ls, &neigh, &mut act);
+        improved |= or_opt_pass(&mut ctx, &mut ls, &neigh, &mut act);
+        improved |= flip_pass(&mut ctx, &mut ls, &mut act);
         if !improved {
             break;
         }
     }
+    perturb(&mut ctx, &mut ls, &neigh, &mut act, saved);
 
     for (k, v) in out[..n].iter_mut().enumerate() {
         let entry = ls.t[2 * k + 1];
@@ -676,48 +685,65 @@ fn two_opt_pass<F: FnMut(Point, Point) -> f32>(
     ctx: &mut Costs<F>,
     tour: &mut Tour,
     neigh: &Neighbours,
+    act: &mut Active,
 ) -> bool {
-    let e = ctx.ends.e;
     let mut improved = false;
-    for a in 0..e as u32 {
-        'again: loop {
-            let i = tour.pos[a as usize] as usize;
-            let Some(pi) = tour.partner(i) else { break };
-            let pa = tour.t[pi];
-            let d_a = ctx.c(a, pa);
-            for c in neigh.of(a) {
-                let lb_ac = f64::from(ctx.lb(a, c));
-                if lb_ac >= d_a - EPS64 {
-                    break;
-                }
-                let j = tour.pos[c as usize] as usize;
-                if (j & 1) != (i & 1) {
-                    continue;
-                }
-                let pj = tour.partner(j);
-                let pc = pj.map(|p| tour.t[p]);
-                let d_c = pc.map_or(0.0, |pc| ctx.c(c, pc));
-                let lb_new = lb_ac + pc.map_or(0.0, |pc| f64::from(ctx.lb(pa, pc)));
-                if d_a + d_c - lb_new <= EPS64 {
-                    continue;
-                }
-                let new = ctx.c(a, c) + pc.map_or(0.0, |pc| ctx.c(pa, pc));
-                if d_a + d_c - new > EPS64 {
-                    if !ctx.spend() {
-                        return improved;
-                    }
-                    let (lo, hi) = if (i & 1) == 0 {
-                        (i.min(j) + 1, i.max(j))
-                    } else {
-                        (i.min(j), i.max(j) - 1)
-                    };
-                    tour.reverse(lo, hi);
-                    improved = true;
-                    continue 'again;
-                }
+    for a in 0..ctx.ends.e as u32 {
+        improved |= two_opt_node(ctx, tour, neigh, a, act);
+    }
+    improved
+}
+
+/// 2-opt moves that give end `a` a new link partner among its neighbours, applied while they
+/// improve. The ends of changed links are marked active.
+fn two_opt_node<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    neigh: &Neighbours,
+    a: u32,
+    act: &mut Active,
+) -> bool {
+    let mut improved = false;
+    'again: loop {
+        let i = tour.pos[a as usize] as usize;
+        let Some(pi) = tour.partner(i) else { break };
+        let pa = tour.t[pi];
+        let d_a = ctx.c(a, pa);
+        for c in neigh.of(a) {
+            let lb_ac = f64::from(ctx.lb(a, c));
+            if lb_ac >= d_a - EPS64 {
+                break;
             }
-            break;
+            let j = tour.pos[c as usize] as usize;
+            if (j & 1) != (i & 1) {
+                continue;
+            }
+            let pj = tour.partner(j);
+            let pc = pj.map(|p| tour.t[p]);
+            let d_c = pc.map_or(0.0, |pc| ctx.c(c, pc));
+            let lb_new = lb_ac + pc.map_or(0.0, |pc| f64::from(ctx.lb(pa, pc)));
+            if d_a + d_c - lb_new <= EPS64 {
+                continue;
+            }
+            let new = ctx.c(a, c) + pc.map_or(0.0, |pc| ctx.c(pa, pc));
+            if d_a + d_c - new > EPS64 {
+                if !ctx.spend() {
+                    return improved;
+                }
+                let (lo, hi) =
+                    if (i & 1) == 0 { (i.min(j) + 1, i.max(j)) } else { (i.min(j), i.max(j) - 1) };
+                tour.reverse(lo, hi);
+                for id in [a, pa, c] {
+                    act.mark(id);
+                }
+                if let Some(pc) = pc {
+                    act.mark(pc);
+                }
+                improved = true;
+                continue 'again;
+            }
         }
+        break;
     }
     improved
 }
@@ -728,6 +754,7 @@ fn or_opt_pass<F: FnMut(Point, Point) -> f32>(
     ctx: &mut Costs<F>,
     tour: &mut Tour,
     neigh: &Neighbours,
+    act: &mut Active,
 ) -> bool {
     let e = ctx.ends.e;
     let n = (e - 1) / 2;
@@ -738,7 +765,7 @@ fn or_opt_pass<F: FnMut(Point, Point) -> f32>(
         }
         let mut k = 1;
         while k + len - 1 <= n {
-            if try_move_chain(ctx, tour, neigh, 2 * k - 1, len) {
+            if try_move_chain(ctx, tour, neigh, 2 * k - 1, len, act) {
                 improved = true;
             }
             k += 1;
@@ -755,6 +782,7 @@ fn try_move_chain<F: FnMut(Point, Point) -> f32>(
     neigh: &Neighbours,
     p: usize,
     len: usize,
+    act: &mut Active,
 ) -> bool {
     let last = tour.t.len() - 1;
     let q = p + 2 * len - 1;
@@ -808,6 +836,12 @@ fn try_move_chain<F: FnMut(Point, Point) -> f32>(
                 if !ctx.spend() {
                     return false;
                 }
+                for id in [prev, u, v, x] {
+                    act.mark(id);
+                }
+                for id in [next, y].into_iter().flatten() {
+                    act.mark(id);
+                }
                 let reversed = first != u;
                 let m = 2 * len;
                 if jx > q {
@@ -831,25 +865,170 @@ fn try_move_chain<F: FnMut(Point, Point) -> f32>(
 }
 
 /// One pass of single segment flips.
-fn flip_pass<F: FnMut(Point, Point) -> f32>(ctx: &mut Costs<F>, tour: &mut Tour) -> bool {
+fn flip_pass<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    act: &mut Active,
+) -> bool {
     let last = tour.t.len() - 1;
     let mut improved = false;
     let mut p = 1;
     while p < last {
-        let (prev, en, ex) = (tour.t[p - 1], tour.t[p], tour.t[p + 1]);
-        let next = (p + 1 < last).then(|| tour.t[p + 2]);
-        let old = ctx.c(prev, en) + next.map_or(0.0, |x| ctx.c(ex, x));
-        let lb = f64::from(ctx.lb(prev, ex)) + next.map_or(0.0, |x| f64::from(ctx.lb(en, x)));
-        if old - lb > EPS64 {
-            let new = ctx.c(prev, ex) + next.map_or(0.0, |x| ctx.c(en, x));
-            if old - new > EPS64 && ctx.spend() {
-                tour.reverse(p, p + 1);
-                improved = true;
-            }
-        }
+        improved |= flip_at(ctx, tour, p, act);
         p += 2;
     }
     improved
+}
+
+/// Flips the visit at positions `p`, `p + 1` (`p` odd) if that improves.
+fn flip_at<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    p: usize,
+    act: &mut Active,
+) -> bool {
+    let last = tour.t.len() - 1;
+    let (prev, en, ex) = (tour.t[p - 1], tour.t[p], tour.t[p + 1]);
+    let next = (p + 1 < last).then(|| tour.t[p + 2]);
+    let old = ctx.c(prev, en) + next.map_or(0.0, |x| ctx.c(ex, x));
+    let lb = f64::from(ctx.lb(prev, ex)) + next.map_or(0.0, |x| f64::from(ctx.lb(en, x)));
+    if old - lb > EPS64 {
+        let new = ctx.c(prev, ex) + next.map_or(0.0, |x| ctx.c(en, x));
+        if old - new > EPS64 && ctx.spend() {
+            tour.reverse(p, p + 1);
+            for id in [prev, en, ex].into_iter().chain(next) {
+                act.mark(id);
+            }
+            return true;
+        }
+    }
+    false
+}
+
+/// Ends whose neighbourhood changed (bits over end ids), scanned round-robin.
+struct Active<'s> {
+    bits: &'s mut [u32],
+    cursor: usize,
+}
+
+impl Active<'_> {
+    #[inline]
+    fn mark(&mut self, id: u32) {
+        self.bits[id as usize / 32] |= 1 << (id % 32);
+    }
+
+    fn clear(&mut self) {
+        self.bits.fill(0);
+        self.cursor = 0;
+    }
+
+    /// Takes an active end (`None` when there is none).
+    fn pop(&mut self) -> Option<u32> {
+        let n = self.bits.len();
+        for k in 0..=n {
+            let wi = (self.cursor + k) % n;
+            let w = self.bits[wi];
+            if w != 0 {
+                let b = w.trailing_zeros();
+                self.bits[wi] &= !(1 << b);
+                self.cursor = wi;
+                return Some(wi as u32 * 32 + b);
+            }
+        }
+        None
+    }
+}
+
+/// Perturbation rounds: at least this many, and about one per four segments up to the maximum.
+const PERTURB_MIN_ROUNDS: usize = 16;
+const PERTURB_MAX_ROUNDS: usize = 400;
+/// Largest run of visits a perturbation moves.
+const PERTURB_SPAN: usize = 8;
+
+/// Iterated local search: swaps two short adjacent runs of visits (a segment-level
+/// double bridge), repairs by local search from the ends it touched, keeps the result if the
+/// total fell, else restores the saved tour. Deterministic (xorshift with a fixed seed); at most
+/// `n` extra `link_cost` calls overall.
+fn perturb<F: FnMut(Point, Point) -> f32>(
+    ctx: &mut Costs<F>,
+    tour: &mut Tour,
+    neigh: &Neighbours,
+    act: &mut Active,
+    saved: &mut [u32],
+) {
+    let e = tour.t.len();
+    let n = (e - 1) / 2;
+    if n < 4 {
+        return;
+    }
+    let rounds = (n / 4).clamp(PERTURB_MIN_ROUNDS, PERTURB_MAX_ROUNDS);
+    let call_budget = ctx.calls.saturating_add(n as u32);
+    let mut best = f64::from(tour_cost(ctx, tour.t));
+    let mut rng = 0x9E37_79B9_7F4A_7C15u64 ^ n as u64;
+    let mut next = move |m: usize| {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng % m as u64) as usize
+    };
+    for _ in 0..rounds {
+        if ctx.calls >= call_budget || ctx.moves_left == 0 {
+            break;
+        }
+        saved.copy_from_slice(tour.t);
+        act.clear();
+        // Visits c1 .. c1 + lb (run B) and the lc after them (run C) become C then B.
+        let lb = 1 + next(PERTURB_SPAN.min(n - 2));
+        let lc = 1 + next(PERTURB_SPAN.min(n - 1 - lb));
+        let c1 = 1 + next(n + 1 - lb - lc);
+        let c3 = c1 + lb + lc;
+        let (lo, hi) = (2 * c1 - 1, 2 * c3 - 2);
+        tour.t[lo..=hi].rotate_left(2 * lb);
+        if next(2) == 1 {
+            tour.t[lo..lo + 2 * lc].reverse(); // and run C reversed
+        }
+        tour.reindex(lo, hi);
+        for p in [lo - 1, lo, lo + 2 * lc - 1, lo + 2 * lc, hi, hi + 1] {
+            if p < e {
+                act.mark(tour.t[p]);
+            }
+        }
+        // Local repair from the touched ends.
+        while let Some(a) = act.pop() {
+            if ctx.moves_left == 0 {
+                break;
+            }
+            two_opt_node(ctx, tour, neigh, a, act);
+            let i = tour.pos[a as usize] as usize;
+            if i == 0 {
+                continue;
+            }
+            let first = if (i & 1) == 1 { i } else { i - 1 };
+            flip_at(ctx, tour, first, act);
+            for len in 1..=3usize {
+                // chains starting at a's visit, and ending at it
+                let i = tour.pos[a as usize] as usize;
+                let first = if (i & 1) == 1 { i } else { i - 1 };
+                if first + 2 * len - 1 < e && try_move_chain(ctx, tour, neigh, first, len, act) {
+                    break;
+                }
+                let last_of = first + 1;
+                if last_of + 1 >= 2 * len && last_of + 1 - 2 * len >= 1 {
+                    let p = last_of + 1 - 2 * len;
+                    if try_move_chain(ctx, tour, neigh, p, len, act) {
+                        break;
+                    }
+                }
+            }
+        }
+        let cost = f64::from(tour_cost(ctx, tour.t));
+        if cost < best - EPS64 {
+            best = cost;
+        } else {
+            tour.t.copy_from_slice(saved);
+            tour.reindex(0, e - 1);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -1189,9 +1368,9 @@ mod tests {
 
     #[test]
     fn scratch_sizes() {
-        assert_eq!(order_scratch_words(500) * 4, 40_472);
-        assert_eq!(order_scratch_words(1668) * 4, 145_836);
-        assert_eq!(order_scratch_words(4000) * 4, 323_596);
+        assert_eq!(order_scratch_words(500) * 4, 44_604);
+        assert_eq!(order_scratch_words(1668) * 4, 159_604);
+        assert_eq!(order_scratch_words(4000) * 4, 356_604);
         assert!(order_min_scratch_words(500) < order_scratch_words(500));
         // A smaller cache still works (more repeated calls), down to the minimum.
         let mut rng = Rng(3);
