@@ -1523,6 +1523,41 @@ mod tests {
         check(&segs, Point::new(0.0, 0.0), &visits, t.unwrap(), &mut euclid);
     }
 
+    /// Every size from 0 to 40 segments, beams and random sets, plain and walled costs, fresh
+    /// and improved orders: always a valid order whose total matches its links.
+    #[test]
+    fn every_small_size_is_valid() {
+        let mut rng = Rng(123);
+        let walls = [(150.0, 0.0, 200.0), (330.0, 120.0, 400.0)];
+        for n in 0..=40usize {
+            for variant in 0..4 {
+                let segs = if variant < 2 {
+                    random_segments(&mut rng, n)
+                } else {
+                    let mut b = beam(&mut rng, n.div_ceil(2).max(1), 9.0, 400.0);
+                    b.truncate(n);
+                    b
+                };
+                let n = segs.len();
+                let start = Point::new(rng.f(0.0, 600.0), rng.f(0.0, 600.0));
+                let mut cost = |p: Point, q: Point| {
+                    if variant % 2 == 0 {
+                        p.dist(q)
+                    } else {
+                        wall_cost(&walls, p, q)
+                    }
+                };
+                let (total, visits) = run(&segs, start, &mut cost);
+                check(&segs, start, &visits, total, &mut cost);
+                let mut again = visits.clone();
+                again.reverse();
+                let mut scratch = vec![0u32; order_min_scratch_words(n)];
+                let t = improve_order(&segs, start, &mut cost, &mut scratch, &mut again).unwrap();
+                check(&segs, start, &again, t, &mut cost);
+            }
+        }
+    }
+
     /// Timing in thread CPU time (run with `--release --ignored --nocapture`).
     #[test]
     #[ignore]
