@@ -105,10 +105,22 @@ pub fn sim_config(
     }
 }
 
+/// Set close-on-exec on a pty fd.
+pub fn cloexec(port: &TTYPort) {
+    use std::os::fd::AsRawFd;
+    // SAFETY: fcntl on a file descriptor we own; F_SETFD takes an int flag.
+    let r = unsafe { libc::fcntl(port.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
+    assert_eq!(r, 0, "fcntl(FD_CLOEXEC)");
+}
+
 impl Sim {
     /// Start serving `cfg` on a new pty pair.
     pub fn start(cfg: SimConfig) -> Sim {
         let (master, mut slave) = TTYPort::pair().expect("pty pair");
+        // `pair()` opens both sides without close-on-exec: a sender started as a child process
+        // would inherit the master and keep the pty alive after the simulator is gone.
+        cloexec(&master);
+        cloexec(&slave);
         slave.set_timeout(Duration::from_millis(5)).unwrap();
         let path = slave.name().expect("pty slave path");
         let stop = Arc::new(AtomicBool::new(false));
