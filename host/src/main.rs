@@ -19,11 +19,14 @@ enum Command {
     Plan(cmd::plan::PlanArgs),
     /// Drive a Khepera III through a plan over its serial port.
     Send(cmd::send::SendArgs),
+    /// Benchmark the approaches on maps: length, coverage, time, collisions, ratios to BCDC.
+    Bench(cmd::bench::BenchArgs),
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Plan(args) => cmd::plan::run(&args),
+        Command::Bench(args) => cmd::bench::run(&args),
         // Dispatched in `main` (its own exit codes).
         Command::Send(_) => Ok(()),
     }

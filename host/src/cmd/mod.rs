@@ -1,4 +1,5 @@
 //! The `isoc` subcommands, one module each.
 
+pub mod bench;
 pub mod plan;
 pub mod send;

@@ -1,0 +1,333 @@
+//! `isoc bench`: plan every map with every approach, check and time each plan, and report the
+//! figures beside the paper's (the measurement and the rendering are in [`crate::bench`]).
+
+use std::io::IsTerminal as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use isoc_core::plan::{Approach, PlanError};
+
+use crate::bench::{self, BenchMap, BenchSettings, Drive, Report, DEFAULT_APPROACHES};
+use crate::cmd::plan::DEFAULT_RESOLUTION_MM_PER_PX;
+use crate::error::{eprint_line, Error};
+use crate::mapio;
+use crate::planio::round_to;
+use crate::planning::check_map_size;
+use crate::units::Length;
+
+/// The progress bar appears once the benchmark has run this long.
+const PROGRESS_AFTER: Duration = Duration::from_millis(700);
+
+/// Report format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Aligned text for a terminal.
+    Table,
+    /// CSV: one `run` record per map × approach, one `summary` record per approach.
+    Csv,
+    /// JSON: settings, runs, per-approach summary, the paper's ratios.
+    Json,
+    /// Markdown tables, ready for a README.
+    Md,
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
+}
+
+/// Names tried for the error message (those the core knows are listed).
+const APPROACH_NAMES: [&str; 6] =
+    ["auto", "exhaustive", "quadrant", "inertia", "bcdc", "bcdc-best"];
+
+fn approach(s: &str) -> Result<Approach, String> {
+    Approach::from_name(s.trim()).ok_or_else(|| {
+        let names: Vec<&str> =
+            APPROACH_NAMES.into_iter().filter(|n| Approach::from_name(n).is_some()).collect();
+        format!("unknown approach '{s}' (expected one of: {})", names.join(", "))
+    })
+}
+
+/// Arguments of `isoc bench`.
+#[derive(Args, Debug, Clone)]
+#[command(after_help = "\
+For each map and approach: path length (px, m), main / auxiliary length, coverage, turns and
+turning angle, estimated Khepera III drive time, planning time (median of --repeat runs),
+workspace bytes, efficiency = (coverable - pi (w/2)^2) / w / length, and the independent
+checker's minimum clearance and collision samples. Then each approach's length over BCDC's per
+map beside the paper's Table 2 ratios (01_004 = Fig. 9(b), 03_001 = 9(c), 02_003 = 9(d)), and
+per approach the mean ratio, mean and worst coverage, mean efficiency, median planning time.
+
+Drive time: the waypoints (mm) through the Khepera III motion compiler, trapezoidal profiles at
+the straight speed and turn rate [defaults: the compiler's, 104.2 mm/s (15000 speed units,
+firmware 2.x) and 135.6 deg/s (those wheel speeds in opposite directions, 88 mm wheel base),
+acceleration 200 mm/s^2].
+
+Exit codes: 0 all planned and collision-free; 2 bad arguments or unusable input; 1 a plan failed
+or collided (the report is still written).")]
+pub struct BenchArgs {
+    /// Maps (PNG, PGM, ROS YAML) or directories (every PNG / PGM / YAML in them, sorted).
+    #[arg(value_name = "MAP|DIR", required = true)]
+    pub inputs: Vec<PathBuf>,
+
+    /// Robot (disc) diameter, also the spacing of the main lines: 17, 17px, 130mm (a plain
+    /// number is pixels).
+    #[arg(long, short = 'w', value_name = "N[px|mm]", allow_hyphen_values = true)]
+    pub robot_width: Length,
+
+    /// Millimetres per pixel [default: a YAML map's resolution, else 7.65].
+    #[arg(long, value_name = "MM_PER_PX", value_parser = positive, allow_hyphen_values = true)]
+    pub resolution: Option<f64>,
+
+    /// Approaches, comma-separated: auto, exhaustive, quadrant, inertia, bcdc, bcdc-best.
+    #[arg(long, short = 'a', value_name = "LIST", value_delimiter = ',',
+          value_parser = approach, default_value = "auto,exhaustive,quadrant,inertia,bcdc")]
+    pub approach: Vec<Approach>,
+
+    /// Planning runs per map and approach (the time is their median).
+    #[arg(long, value_name = "N", default_value_t = 3,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
+
+    /// Report format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+
+    /// Write the report to this file instead of stdout.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+
+    /// Straight speed of the drive-time estimate, mm/s [default: 104.2].
+    #[arg(long, value_name = "V", value_parser = positive, allow_hyphen_values = true)]
+    pub speed_mm_s: Option<f64>,
+
+    /// Turn rate of the drive-time estimate, degrees/s [default: 2 V / 88 mm, 135.6 at the
+    /// default speed].
+    #[arg(long, value_name = "W", value_parser = positive, allow_hyphen_values = true)]
+    pub turn_deg_s: Option<f64>,
+}
+
+fn is_map_file(p: &Path) -> bool {
+    let ext = p.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("png" | "pgm" | "yaml" | "yml"))
+}
+
+/// The map files: files as given, directories expanded to their maps, sorted.
+pub fn map_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
+    let mut files = Vec::new();
+    for input in inputs {
+        if !input.is_dir() {
+            files.push(input.clone());
+            continue;
+        }
+        let entries = std::fs::read_dir(input).map_err(|e| {
+            Error::Usage(format!("cannot read directory '{}': {e}", input.display()))
+        })?;
+        let mut found: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && is_map_file(p))
+            .collect();
+        if found.is_empty() {
+            return Err(Error::Usage(format!(
+                "no map (PNG, PGM or YAML file) in directory '{}'",
+                input.display()
+            )));
+        }
+        found.sort();
+        files.extend(found);
+    }
+    Ok(files)
+}
+
+fn load_maps(args: &BenchArgs) -> Result<Vec<BenchMap>, Error> {
+    let mut maps = Vec::new();
+    for path in map_files(&args.inputs)? {
+        let map = mapio::load(&path)?;
+        let resolution =
+            args.resolution.or(map.resolution_mm_per_px()).unwrap_or(DEFAULT_RESOLUTION_MM_PER_PX);
+        let robot_px = args.robot_width.to_px(resolution);
+        let (w, h) = (map.width(), map.height());
+        check_map_size(w, h).map_err(|error| Error::Plan {
+            map: path.display().to_string(),
+            error,
+            context: String::new(),
+        })?;
+        if !(robot_px.is_finite() && robot_px > 0.0) {
+            return Err(Error::Usage(format!(
+                "robot width {} is not a positive size",
+                args.robot_width
+            )));
+        }
+        if robot_px > w.min(h) as f64 {
+            return Err(Error::Usage(format!(
+                "robot width {} px is wider than the map '{}' ({w} x {h} px)",
+                round_to(robot_px, 2),
+                path.display()
+            )));
+        }
+        let name = path
+            .file_stem()
+            .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned());
+        maps.push(BenchMap {
+            name,
+            path,
+            map,
+            resolution_mm_per_px: resolution,
+            robot_width_px: robot_px,
+        });
+    }
+    Ok(maps)
+}
+
+/// The approaches in the order given, without repeats.
+fn approaches(args: &BenchArgs) -> Vec<Approach> {
+    let given = if args.approach.is_empty() { &DEFAULT_APPROACHES[..] } else { &args.approach[..] };
+    let mut v: Vec<Approach> = Vec::new();
+    for &a in given {
+        if !v.contains(&a) {
+            v.push(a);
+        }
+    }
+    v
+}
+
+/// A progress bar on stderr that appears only when stderr is a terminal and the run is long.
+struct Progress {
+    bar: Option<ProgressBar>,
+    shown: bool,
+    started: Instant,
+}
+
+impl Progress {
+    fn new(total: u64) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:30}] {pos}/{len} plans, {msg}, ETA {eta_precise}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            b
+        });
+        Progress { bar, shown: false, started: Instant::now() }
+    }
+
+    fn set_message(&self, msg: String) {
+        if let Some(b) = &self.bar {
+            b.set_message(msg);
+        }
+    }
+
+    fn tick(&mut self) {
+        if let Some(b) = &self.bar {
+            if !self.shown && self.started.elapsed() >= PROGRESS_AFTER {
+                b.set_draw_target(ProgressDrawTarget::stderr());
+                self.shown = true;
+            }
+            b.inc(1);
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Runs the benchmark and returns the report.
+pub fn execute(args: &BenchArgs) -> Result<Report, Error> {
+    let maps = load_maps(args)?;
+    let aps = approaches(args);
+    let repeat = args.repeat.max(1) as usize;
+    let drive = Drive::with(args.speed_mm_s, args.turn_deg_s);
+    let mut progress = Progress::new((maps.len() * aps.len() * repeat) as u64);
+    let mut runs = Vec::new();
+    for m in &maps {
+        for &a in &aps {
+            progress.set_message(format!("{} {}", m.name, a.name()));
+            // The first call only counts the previous run: tick after each planning call.
+            let mut first = true;
+            let row = bench::measure(m, a, repeat, &drive, &mut || {
+                if !first {
+                    progress.tick();
+                }
+                first = false;
+            });
+            progress.tick();
+            runs.push(row);
+        }
+    }
+    progress.finish();
+    let settings = BenchSettings {
+        robot_width: args.robot_width.to_string(),
+        resolution_mm_per_px: args.resolution,
+        repeat,
+        drive,
+        build: if cfg!(debug_assertions) { "debug" } else { "release" },
+        check_tolerance_px: bench::CHECK_TOLERANCE_PX,
+    };
+    Ok(Report::new(settings, runs, &aps))
+}
+
+/// Renders `rep` in `format`.
+pub fn render(rep: &Report, format: Format) -> String {
+    match format {
+        Format::Table => bench::render_table(rep),
+        Format::Csv => bench::render_csv(rep),
+        Format::Json => bench::render_json(rep),
+        Format::Md => bench::render_md(rep),
+    }
+}
+
+/// Runs `isoc bench`: measures, writes the report, fails if a plan failed or collided.
+pub fn run(args: &BenchArgs) -> Result<(), Error> {
+    let rep = execute(args)?;
+    let text = render(&rep, args.format);
+    match &args.output {
+        Some(path) => std::fs::write(path, &text)
+            .map_err(|source| Error::Write { path: path.clone(), source })?,
+        // A closed stdout (`isoc bench ... | head`) is not an error worth a panic.
+        None => {
+            let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());
+        }
+    }
+    let failed: Vec<&bench::Row> = rep.runs.iter().filter(|r| r.metrics.is_none()).collect();
+    let collided: Vec<&bench::Row> =
+        rep.runs.iter().filter(|r| r.metrics.as_ref().is_some_and(|m| m.violations > 0)).collect();
+    for r in &failed {
+        eprint_line(&format!(
+            "warning: {} with {} failed: {}",
+            r.map,
+            r.approach,
+            r.error.as_deref().unwrap_or("?")
+        ));
+    }
+    if let Some(r) = failed.first() {
+        let more = failed.len() - 1;
+        return Err(Error::Plan {
+            map: r.map.clone(),
+            error: r.plan_error().unwrap_or(PlanError::EmptyMap),
+            context: format!(
+                " (approach {}{})",
+                r.approach,
+                if more > 0 { format!("; {more} more plans failed") } else { String::new() }
+            ),
+        });
+    }
+    if let Some(r) = collided.first() {
+        let m = r.metrics.as_ref().expect("collided rows have metrics");
+        return Err(Error::CheckFailed {
+            map: format!("{} ({})", r.map, r.approach),
+            violations: m.violations as usize,
+            min_clearance_px: m.min_clearance_px,
+        });
+    }
+    Ok(())
+}
