@@ -483,7 +483,7 @@ pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
                 continue;
             }
             let wall = normalize_angle(libm::atan2f(gy, gx) + PI / 2.0);
-            let bin = ((wall / PI * WALL_BINS as f32) as usize).min(WALL_BINS - 1);
+            let bin = (libm::roundf(wall / PI * WALL_BINS as f32) as usize) % WALL_BINS;
             hist[bin] += mag;
         }
     }
@@ -508,7 +508,7 @@ pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
             sw += hist[j];
             sa += hist[j] * d as f32;
         }
-        let centre = i as f32 + if sw > 0.0 { sa / sw } else { 0.0 } + 0.5;
+        let centre = i as f32 + if sw > 0.0 { sa / sw } else { 0.0 };
         out[n] = normalize_angle(centre * PI / WALL_BINS as f32);
         n += 1;
         for d in -10i32..=10 {

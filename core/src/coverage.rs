@@ -195,16 +195,22 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
     let n = words_per_row(w);
     let mut gained = 0u64;
     let step = (reach / 2).max(1);
+    // uncovered free pixels within r of (cx, cy): a masked popcount per disc row
     let gain_at = |cover: &BitPlaneMut, cx: i32, cy: i32| -> u32 {
         let mut g = 0;
         for dy in -reach..=reach {
-            let Some(hw) = disc.half_width(dy) else { continue };
-            for dx in -hw..=hw {
-                let (x, y) = (cx + dx, cy + dy);
-                if free.get(x, y) && !cover.get(x, y) {
-                    g += 1;
-                }
+            let y = cy + dy;
+            if y < 0 || y as usize >= h {
+                continue;
             }
+            let Some(hw) = disc.half_width(dy) else { continue };
+            g += count_row_span(
+                free.row(y as usize),
+                cover.view().row(y as usize),
+                w,
+                cx - hw,
+                cx + hw,
+            );
         }
         g
     };
@@ -228,21 +234,28 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
                 let mut best: Option<((i32, i32), u32)> = None;
                 let mut nearest: Option<((i32, i32), i32)> = None;
                 for dy in -reach..=reach {
+                    let cy = y + dy;
+                    if cy < 0 || cy as usize >= h {
+                        continue;
+                    }
                     let Some(hw) = disc.half_width(dy) else { continue };
-                    for dx in -hw..=hw {
-                        let (cx, cy) = (x + dx, y + dy);
-                        if !region.get(cx, cy) {
-                            continue;
-                        }
+                    let row = region.row(cy as usize);
+                    if let Some(dx) = nearest_set(row, w, x, hw) {
                         let d2 = dx * dx + dy * dy;
                         if nearest.is_none_or(|(_, nd)| d2 < nd) {
-                            nearest = Some(((cx, cy), d2));
+                            nearest = Some(((x + dx, cy), d2));
                         }
-                        if dx % step == 0 && dy % step == 0 {
-                            let g = gain_at(cover, cx, cy);
-                            if best.is_none_or(|(_, bg)| g > bg) {
-                                best = Some(((cx, cy), g));
+                    }
+                    if dy % step == 0 {
+                        let mut dx = -(hw / step) * step;
+                        while dx <= hw {
+                            if region.get(x + dx, cy) {
+                                let g = gain_at(cover, x + dx, cy);
+                                if best.is_none_or(|(_, bg)| g > bg) {
+                                    best = Some(((x + dx, cy), g));
+                                }
                             }
+                            dx += step;
                         }
                     }
                 }
@@ -275,6 +288,78 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
         }
     }
     gained
+}
+
+/// Offset `dx` in `-hw..=hw` of the set bit of `row` nearest to column `x`, if any.
+fn nearest_set(row: &[u64], width: usize, x: i32, hw: i32) -> Option<i32> {
+    let bit = |c: i32| {
+        c >= 0 && (c as usize) < width && (row[c as usize / 64] >> (c as usize % 64)) & 1 == 1
+    };
+    // lowest set bit at or right of x within the span
+    let right = {
+        let (mut c, end) = (x.max(0), (x + hw).min(width as i32 - 1));
+        let mut found = None;
+        while c <= end {
+            let wi = c as usize / 64;
+            let word = row[wi] >> (c as usize % 64);
+            if word != 0 {
+                let cand = c + word.trailing_zeros() as i32;
+                if cand <= end {
+                    found = Some(cand - x);
+                }
+                break;
+            }
+            c = (wi as i32 + 1) * 64;
+        }
+        found
+    };
+    if right == Some(0) || bit(x) {
+        return Some(0);
+    }
+    // highest set bit left of x within the span
+    let left = {
+        let (mut c, end) = ((x - 1).min(width as i32 - 1), (x - hw).max(0));
+        let mut found = None;
+        while c >= end {
+            let wi = c as usize / 64;
+            let word = row[wi] << (63 - c as usize % 64);
+            if word != 0 {
+                let cand = c - word.leading_zeros() as i32;
+                if cand >= end {
+                    found = Some(cand - x);
+                }
+                break;
+            }
+            c = wi as i32 * 64 - 1;
+        }
+        found
+    };
+    match (left, right) {
+        (Some(l), Some(r)) => Some(if -l <= r { l } else { r }),
+        (l, r) => l.or(r),
+    }
+}
+
+/// Number of pixels set in `a` and not in `b` among columns `x0..=x1` (clipped to the row).
+fn count_row_span(a: &[u64], b: &[u64], width: usize, x0: i32, x1: i32) -> u32 {
+    let x0 = x0.max(0);
+    let x1 = x1.min(width as i32 - 1);
+    if x0 > x1 {
+        return 0;
+    }
+    let (x0, x1) = (x0 as usize, x1 as usize);
+    let mut n = 0;
+    for wi in x0 / 64..=x1 / 64 {
+        let mut m = u64::MAX;
+        if wi == x0 / 64 {
+            m &= u64::MAX << (x0 % 64);
+        }
+        if wi == x1 / 64 {
+            m &= u64::MAX >> (63 - x1 % 64);
+        }
+        n += (a[wi] & !b[wi] & m).count_ones();
+    }
+    n
 }
 
 /// Covered pixels of `cover` that are free (all of them coverable when `cover` was drawn by a
@@ -311,6 +396,30 @@ mod tests {
                         assert_eq!(cover.get(x as i32, y as i32), d <= 8.5, "{x},{y} d {d}");
                     }
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod span_tests {
+    use super::*;
+
+    #[test]
+    fn nearest_set_matches_scan() {
+        let row = [0x0000_0100_0000_0001u64, 0x8000_0000_0000_0010, 0x1];
+        let width = 150;
+        let get = |c: i32| {
+            c >= 0 && (c as usize) < width && (row[c as usize / 64] >> (c as usize % 64)) & 1 == 1
+        };
+        for x in 0..width as i32 {
+            for hw in [0, 1, 5, 17, 70] {
+                let want = (0..=hw).flat_map(|d| [-d, d]).find(|&d| get(x + d));
+                assert_eq!(
+                    nearest_set(&row, width, x, hw).map(i32::abs),
+                    want.map(i32::abs),
+                    "x {x} hw {hw}"
+                );
             }
         }
     }

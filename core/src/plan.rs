@@ -18,7 +18,7 @@ use crate::beam::{
 use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use crate::boundary::boundary_pieces;
 use crate::coverage::{
-    completion_targets, count_uncovered_capsule, covered_free, measure, rasterize_path,
+    completion_targets, count_uncovered_capsule, coverable_row, covered_free, rasterize_path,
     CoverageCount,
 };
 use crate::cspace::build_cspace;
@@ -41,11 +41,23 @@ pub enum Approach {
     Quadrant,
     /// The paper's third approach: the map's inertia axis.
     Inertia,
-    /// Boustrophedon cellular decomposition (the paper's baseline).
+    /// Boustrophedon cellular decomposition (the paper's baseline), swept along the better axis.
     Bcdc,
+    /// BCDC swept along the best of four directions (0, 45, 90, 135 degrees).
+    BcdcBest,
 }
 
 impl Approach {
+    /// Every approach.
+    pub const ALL: [Approach; 6] = [
+        Approach::Auto,
+        Approach::Exhaustive,
+        Approach::Quadrant,
+        Approach::Inertia,
+        Approach::Bcdc,
+        Approach::BcdcBest,
+    ];
+
     /// The three approaches of the paper.
     pub const PAPER: [Approach; 3] = [Approach::Exhaustive, Approach::Quadrant, Approach::Inertia];
 
@@ -57,20 +69,13 @@ impl Approach {
             Approach::Quadrant => "quadrant",
             Approach::Inertia => "inertia",
             Approach::Bcdc => "bcdc",
+            Approach::BcdcBest => "bcdc-best",
         }
     }
 
     /// Parses a command-line name.
     pub fn from_name(s: &str) -> Option<Approach> {
-        [
-            Approach::Auto,
-            Approach::Exhaustive,
-            Approach::Quadrant,
-            Approach::Inertia,
-            Approach::Bcdc,
-        ]
-        .into_iter()
-        .find(|a| a.name() == s)
+        Approach::ALL.into_iter().find(|a| a.name() == s)
     }
 }
 
@@ -272,7 +277,7 @@ const BORDER_SHARE: usize = 3;
 /// Longest boundary piece, in robot widths.
 const BORDER_PIECE_WIDTHS: f32 = 2.0;
 /// `auto`: orientations scanned by the proxy.
-const AUTO_SCAN_STEPS: u32 = 180;
+const AUTO_SCAN_STEPS: u32 = 90;
 /// `auto`: candidate orientations planned in full.
 const AUTO_CANDIDATES: usize = 2;
 /// `auto`: candidates built in full (the best by estimate).
@@ -286,6 +291,7 @@ const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
 
 /// Everything one path construction needs.
 struct Ctx<'a, 'w> {
+    /// The coverable set: free pixels within w/2 of the region (the rest cannot be covered).
     free: BitPlane<'a>,
     region: BitPlane<'a>,
     cover: BitPlaneMut<'a>,
@@ -300,6 +306,8 @@ struct Ctx<'a, 'w> {
     start: Point,
     goal_pct: f32,
     coverable: u64,
+    /// Completion may add wall pieces (else only point targets).
+    walls: bool,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -347,21 +355,23 @@ pub fn plan(
 
     // Step A: the map (with the speck filter) and the configuration space.
     free_w.copy_from_slice(&map.words()[..pw]);
-    let mut free_m = BitPlaneMut::new(w, h, free_w).ok_or(PlanError::WorkspaceTooSmall)?;
-    free_m.mask_padding();
     let mut region_m = BitPlaneMut::new(w, h, region_w).ok_or(PlanError::WorkspaceTooSmall)?;
-    let specks = remove_specks(&mut free_m, params.min_obstacle_area_px, &mut region_m);
-    let free = free_m.view().words();
-    let free = BitPlane::new(w, h, free).ok_or(PlanError::WorkspaceTooSmall)?;
+    let specks = {
+        let mut free_m =
+            BitPlaneMut::new(w, h, &mut *free_w).ok_or(PlanError::WorkspaceTooSmall)?;
+        free_m.mask_padding();
+        remove_specks(&mut free_m, params.min_obstacle_area_px, &mut region_m)
+    };
+    let free = BitPlane::new(w, h, &*free_w).ok_or(PlanError::WorkspaceTooSmall)?;
     let free_px = free.count_ones();
     if free_px == 0 {
         return Err(PlanError::EmptyMap);
     }
-    let mut cover_m = BitPlaneMut::new(w, h, cover_w).ok_or(PlanError::WorkspaceTooSmall)?;
-    if build_cspace(&free, rw, &mut cover_m) == 0 {
+    let mut cs_m = BitPlaneMut::new(w, h, &mut *cover_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    if build_cspace(&free, rw, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
-    let regions = find_regions(&cover_m.view(), &mut region_m);
+    let regions = find_regions(&cs_m.view(), &mut region_m);
     let seed = match params.start {
         Some(p) => {
             if !(p.x.is_finite() && p.y.is_finite())
@@ -376,7 +386,7 @@ pub fn plan(
             if !free.get(x, y) {
                 return Err(PlanError::StartInObstacle);
             }
-            if !cover_m.get(x, y) {
+            if !cs_m.get(x, y) {
                 return Err(PlanError::StartTooCloseToObstacle);
             }
             (x, y)
@@ -384,12 +394,18 @@ pub fn plan(
         None => regions.largest.first().map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
-    extract_region(&cover_m.view(), seed, &mut region_m);
-    let region =
-        BitPlane::new(w, h, region_m.view().words()).ok_or(PlanError::WorkspaceTooSmall)?;
-    // region_m's borrow ends here: `region` is a shared view of the same words
-    let region_words: &[u64] = region.words();
-    let region = BitPlane::new(w, h, region_words).ok_or(PlanError::WorkspaceTooSmall)?;
+    extract_region(&cs_m.view(), seed, &mut region_m);
+    let region = BitPlane::new(w, h, &*region_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    // The c-space is no longer needed: its plane takes the coverable set (free pixels within
+    // w/2 of the region), which is all the planner needs of the free space from here on; the
+    // free plane becomes the covered-area scratch.
+    let disc = crate::morph::Disc::centres(rw * 0.5);
+    for y in 0..h {
+        coverable_row(&free, &region, &disc, y, cs_m.row_mut(y));
+    }
+    let coverable_plane = BitPlane::new(w, h, &*cover_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let coverable = coverable_plane.count_ones();
+    let mut scratch_m = BitPlaneMut::new(w, h, free_w).ok_or(PlanError::WorkspaceTooSmall)?;
 
     let (ext_buf, order_scratch) = ws.ints.split_at_mut(lay.height);
     let ext = RowExtents::compute(&region, ext_buf);
@@ -397,11 +413,11 @@ pub fn plan(
     // boundary pieces do not depend on the orientation: cut them once, into the segments' tail
     let (segs, border) =
         ws.segments[..lay.segments].split_at_mut(lay.segments - lay.segments / BORDER_SHARE);
-    let n_border = boundary_pieces(&region, &mut cover_m, BORDER_PIECE_WIDTHS * rw, border);
+    let n_border = boundary_pieces(&region, &mut scratch_m, BORDER_PIECE_WIDTHS * rw, border);
     let mut ctx = Ctx {
-        free,
+        free: coverable_plane,
         region,
-        cover: cover_m,
+        cover: scratch_m,
         router,
         ext,
         segs,
@@ -412,9 +428,9 @@ pub fn plan(
         b: rw,
         start,
         goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
-        coverable: 0,
+        coverable,
+        walls: true,
     };
-    ctx.coverable = measure(&ctx.free, &ctx.region, &ctx.cover.view(), ctx.r).coverable;
 
     // Step B: orientation.
     let mut prebuilt: Option<Built> = None;
@@ -428,19 +444,28 @@ pub fn plan(
             prebuilt = built;
             a
         }
-        (None, Approach::Bcdc) => bcdc_angle(&mut ctx, out)?,
+        (None, Approach::Bcdc | Approach::BcdcBest) => {
+            let (a, built) = bcdc_angle(&mut ctx, out, params.approach == Approach::BcdcBest)?;
+            prebuilt = built;
+            a
+        }
     };
 
     // Steps B (segments) and C (order, auxiliary segments), completion.
     let built = match prebuilt {
         Some(b) => b,
-        None if params.approach == Approach::Bcdc => build_bcdc_path(&mut ctx, angle, out)?,
+        None if matches!(params.approach, Approach::Bcdc | Approach::BcdcBest) => {
+            build_bcdc_path(&mut ctx, angle, out)?
+        }
         None => build_path(&mut ctx, angle, out)?,
     };
     let path = &out[..built.waypoints];
     ctx.cover.clear();
     rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
-    let cov: CoverageCount = measure(&ctx.free, &ctx.region, &ctx.cover.view(), ctx.r);
+    let cov = CoverageCount {
+        covered: covered_free(&ctx.free, &ctx.cover.view()),
+        coverable: ctx.coverable,
+    };
     let mut stats = path_stats(path);
     stats.coverage_pct = cov.percent();
     stats.covered_px = cov.covered as u32;
@@ -550,19 +575,34 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
         c.0 = estimate_path(ctx, c.1, out)?;
     }
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-    let mut best: Option<(f32, f32)> = None;
-    let mut last: Option<(f32, Built)> = None;
+    // full builds, each with both completion variants (wall pieces, or point targets only):
+    // which is shorter depends on the map
+    let mut best: Option<(f32, f32, bool)> = None;
+    let mut last: Option<(f32, bool, Built)> = None;
     for &(_, a) in cands.iter().take(AUTO_FULL_BUILDS) {
-        let built = build_path(ctx, a, out)?;
-        let score = built.length + UNREACHABLE_COST * built.skipped as f32;
-        if best.is_none_or(|(s, _)| score < s) {
-            best = Some((score, a));
+        for walls in [true, false] {
+            ctx.walls = walls;
+            let built = build_path(ctx, a, out)?;
+            let short = if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
+            let score = built.length + UNREACHABLE_COST * built.skipped as f32 + short;
+            if best.is_none_or(|(s, _, _)| score < s) {
+                best = Some((score, a, walls));
+            }
+            last = Some((a, walls, built));
         }
-        last = Some((a, built));
     }
-    let angle = best.map_or(0.0, |b| b.1);
-    let built = last.and_then(|(a, b)| (a == angle).then_some(b));
+    let (angle, walls) = best.map_or((0.0, true), |b| (b.1, b.2));
+    ctx.walls = walls;
+    let built = last.and_then(|(a, wl, b)| (a == angle && wl == walls).then_some(b));
     Ok((angle, built))
+}
+
+/// `true` if `path` covers the coverage goal (rasterises into `ctx.cover`).
+fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
+    ctx.cover.clear();
+    rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
+    let covered = covered_free(&ctx.free, &ctx.cover.view());
+    covered as f64 >= ctx.coverable as f64 * f64::from(ctx.goal_pct) / 100.0 - 0.5
 }
 
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
@@ -584,8 +624,21 @@ fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, 
     } else {
         built
     };
-    // The re-order changed the links, and with them what they covered: a last round adds what
-    // is still missing as out-and-back spurs, which keep every leg already there.
+    let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    built.main_segments = n_main as u32;
+    built.targets = (n2 - n_main) as u32;
+    Ok(built)
+}
+
+/// The last completion round: the re-order changed the links, and with them what they covered,
+/// so what is still missing is added as out-and-back spurs, which keep every leg already there.
+fn spur_round(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    built: &mut Built,
+    out: &mut [Waypoint],
+) -> Result<usize, PlanError> {
     let n2 = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
     for t in n..n2 {
         let target = ctx.segs[t].a;
@@ -597,9 +650,7 @@ fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, 
             None => built.skipped += 1,
         }
     }
-    built.main_segments = n_main as u32;
-    built.targets = (n2 - n_main) as u32;
-    Ok(built)
+    Ok(n2)
 }
 
 /// Main segments, their order and path, and the first completion round (selection only).
@@ -615,7 +666,7 @@ fn lanes_and_completion(
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
     })?;
     let built = order_and_emit(ctx, n_main, out)?;
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], true)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
     Ok((built, n_main, n))
 }
 
@@ -708,22 +759,34 @@ fn build_bcdc_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Bu
     } else {
         built
     };
+    let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
     built.main_segments = n_main as u32;
-    built.targets = (n - n_main) as u32;
+    built.targets = (n2 - n_main) as u32;
     Ok(built)
 }
 
-/// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis).
-fn bcdc_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<f32, PlanError> {
-    let mut best = (f32::MAX, PI / 2.0);
-    for a in [PI / 2.0, 0.0] {
+/// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis),
+/// or of four directions for [`Approach::BcdcBest`]. Returns the angle and, when the last build
+/// is the winner, its figures (its path is still in `out`).
+fn bcdc_angle(
+    ctx: &mut Ctx,
+    out: &mut [Waypoint],
+    four: bool,
+) -> Result<(f32, Option<Built>), PlanError> {
+    let angles = [PI / 2.0, 0.0, PI / 4.0, 3.0 * PI / 4.0];
+    let tried = if four { &angles[..] } else { &angles[..2] };
+    let mut best: Option<(f32, f32)> = None;
+    let mut last: Option<(f32, Built)> = None;
+    for &a in tried {
         let built = build_bcdc_path(ctx, a, out)?;
         let score = built.length + UNREACHABLE_COST * built.skipped as f32;
-        if score < best.0 {
-            best = (score, a);
+        if best.is_none_or(|(s, _)| score < s) {
+            best = Some((score, a));
         }
+        last = Some((a, built));
     }
-    Ok(best.1)
+    let angle = best.map_or(PI / 2.0, |b| b.1);
+    Ok((angle, last.and_then(|(a, b)| (a == angle).then_some(b))))
 }
 
 /// Completion: rasterises `path`, then adds what covers the rest until the coverage goal is
@@ -739,6 +802,8 @@ fn add_completion_targets(
 ) -> Result<usize, PlanError> {
     ctx.cover.clear();
     rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
+    // covered coverable pixels (a path point off a pixel centre can also reach a few free
+    // pixels no centre reaches: those do not count)
     let covered = covered_free(&ctx.free, &ctx.cover.view());
     let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
     let missing = ctx.coverable.saturating_sub(covered);

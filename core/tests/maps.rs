@@ -122,6 +122,11 @@ fn auto_covers_every_map() {
 }
 
 #[test]
+fn bcdc_covers_every_map() {
+    run(Approach::Bcdc);
+}
+
+#[test]
 fn paper_approaches_cover_every_map() {
     for a in Approach::PAPER {
         run(a);
