@@ -36,8 +36,10 @@ pub enum ApproachArg {
     Quadrant,
     /// The paper's third approach: the map's inertia axis.
     Inertia,
-    /// Boustrophedon cellular decomposition (the paper's baseline).
+    /// Boustrophedon cellular decomposition (the paper's baseline), swept along the better axis.
     Bcdc,
+    /// BCDC swept along the best of 0, 45, 90 and 135 degrees.
+    BcdcBest,
 }
 
 impl From<ApproachArg> for Approach {
@@ -48,6 +50,7 @@ impl From<ApproachArg> for Approach {
             ApproachArg::Quadrant => Approach::Quadrant,
             ApproachArg::Inertia => Approach::Inertia,
             ApproachArg::Bcdc => Approach::Bcdc,
+            ApproachArg::BcdcBest => Approach::BcdcBest,
         }
     }
 }
