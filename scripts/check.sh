@@ -1,7 +1,25 @@
 #!/usr/bin/env bash
-# One script for every check, used by developers and by CI alike.
+# Every check, in the order a developer wants the answers; CI runs exactly this (.ci/run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "format"
 cargo fmt --all -- --check
+
+step "clippy (all targets, warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
-cargo test --workspace
+
+step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair)"
+cargo test --workspace --no-fail-fast
+
+step "no_std canaries: isoc-core + khepera-protocol without std or an allocator"
+cargo build --release --manifest-path canary/Cargo.toml
+cargo build --release --manifest-path protocol/canary/Cargo.toml
+
+step "benchmarks compile"
+cargo bench -p isoc-core --no-run
+
+echo
+echo "all checks passed"
