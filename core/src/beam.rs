@@ -93,7 +93,19 @@ pub struct Beam {
     pub v0: f32,
     /// Number of lines.
     pub lines: u32,
+    /// Piecewise spacing of a beam anchored on walls ([`Beam::anchored`]): the first `pieces`
+    /// entries are `(intercept of the piece's first line, spacing, index of that line)`; none for
+    /// a uniform beam.
+    pub piece: [(f32, f32, u32); MAX_ANCHORS],
+    /// Number of valid `piece` entries.
+    pub pieces: usize,
 }
+
+/// Most wall anchors of one beam (extremes included).
+pub const MAX_ANCHORS: usize = 32;
+/// A wall parallel to the beam becomes an anchor when at least this many robot widths of it
+/// lie on one line.
+const ANCHOR_MIN_WIDTHS: f32 = 4.0;
 
 /// Normalises an angle to `[0, pi)`.
 pub fn normalize_angle(a: f32) -> f32 {
@@ -125,12 +137,103 @@ impl Beam {
         } else {
             (gaps as u32 + 1, (extent - 2.0 * eps) / gaps, lo + eps)
         };
-        Beam { angle, dir, normal, spacing, v0, lines }
+        Beam {
+            angle,
+            dir,
+            normal,
+            spacing,
+            v0,
+            lines,
+            piece: [(0.0, 0.0, 0); MAX_ANCHORS],
+            pieces: 0,
+        }
+    }
+
+    /// The beam at `angle` with lines also on the long walls parallel to it, so that lanes run
+    /// right along those walls (as a boustrophedon cell's lanes do) instead of leaving a strip
+    /// beside them. Between two anchors (walls, or the region's extremes) the lines are spaced
+    /// evenly, at most `b` apart. `hist` is scratch, one `u32` per pixel of extent (with too
+    /// little the beam stays uniform).
+    pub fn anchored(
+        region: &BitPlane,
+        ext: &RowExtents,
+        angle: f32,
+        b: f32,
+        hist: &mut [u32],
+    ) -> Beam {
+        let mut beam = Beam::new(ext, angle, b);
+        let (lo, hi) = ext.project(beam.normal);
+        let bins = libm::ceilf(hi - lo) as usize + 2;
+        if beam.lines < 2 || bins > hist.len() {
+            return beam;
+        }
+        let hist = &mut hist[..bins];
+        hist.fill(0);
+        // border pixels with the outside across the beam: walls parallel to the lines
+        let (nx, ny) = (libm::roundf(beam.normal.x) as i32, libm::roundf(beam.normal.y) as i32);
+        let (dx, dy) = (libm::roundf(beam.dir.x) as i32, libm::roundf(beam.dir.y) as i32);
+        for y in 0..region.height() as i32 {
+            for (wi, &word) in region.row(y as usize).iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let x = (wi * 64 + bits.trailing_zeros() as usize) as i32;
+                    bits &= bits - 1;
+                    let across = !region.get(x + nx, y + ny) || !region.get(x - nx, y - ny);
+                    let along = region.get(x + dx, y + dy) && region.get(x - dx, y - dy);
+                    if !(across && along) {
+                        continue;
+                    }
+                    let v = beam.normal.dot(Point::pixel_centre(x as usize, y as usize)) - lo;
+                    let bin = (libm::floorf(v + 0.5).max(0.0) as usize).min(bins - 1);
+                    hist[bin] += 1;
+                }
+            }
+        }
+        let min_count = (ANCHOR_MIN_WIDTHS * b) as u32;
+        let mut anchors: heapless::Vec<f32, MAX_ANCHORS> = heapless::Vec::new();
+        let _ = anchors.push(lo + 0.01);
+        for i in 1..bins - 1 {
+            let c = hist[i];
+            if c < min_count || c < hist[i - 1] || c < hist[i + 1] {
+                continue;
+            }
+            let v = lo + i as f32;
+            let last = anchors[anchors.len() - 1];
+            if v > lo + 0.5 * b
+                && v < hi - 0.5 * b
+                && v - last > 0.5 * b
+                && anchors.len() + 2 < MAX_ANCHORS
+            {
+                let _ = anchors.push(v);
+            }
+        }
+        if anchors.len() > 1 && anchors[anchors.len() - 1] > hi - 0.5 * b {
+            anchors.pop();
+        }
+        let _ = anchors.push(hi - 0.01);
+        if anchors.len() <= 2 {
+            return beam;
+        }
+        let mut line = 0u32;
+        for pair in anchors.windows(2) {
+            let gap = pair[1] - pair[0];
+            let k = libm::ceilf(gap / b - 1e-3).max(1.0);
+            beam.piece[beam.pieces] = (pair[0], gap / k, line);
+            beam.pieces += 1;
+            line += k as u32;
+        }
+        beam.lines = line + 1;
+        beam.v0 = anchors[0];
+        beam
     }
 
     /// Intercept of line `k`.
     pub fn intercept(&self, k: u32) -> f32 {
-        self.v0 + k as f32 * self.spacing
+        if self.pieces == 0 {
+            return self.v0 + k as f32 * self.spacing;
+        }
+        let p = self.piece[..self.pieces].iter().rev().find(|p| p.2 <= k).unwrap_or(&self.piece[0]);
+        p.0 + (k - p.2) as f32 * p.1
     }
 
     /// The part of line `k` inside the box `[x0, x1] x [y0, y1]`, as parameters `(u_min, u_max)`

@@ -308,6 +308,8 @@ struct Ctx<'a, 'w> {
     coverable: u64,
     /// Completion may add wall pieces (else only point targets).
     walls: bool,
+    /// Lines also on the long walls parallel to the beam ([`Beam::anchored`]).
+    anchored: bool,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -430,6 +432,7 @@ pub fn plan(
         goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
         coverable,
         walls: true,
+        anchored: false,
     };
 
     // Step B: orientation.
@@ -577,23 +580,28 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     // full builds, each with both completion variants (wall pieces, or point targets only):
     // which is shorter depends on the map
-    let mut best: Option<(f32, f32, bool)> = None;
-    let mut last: Option<(f32, bool, Built)> = None;
+    let mut best: Option<(f32, f32, bool, bool)> = None;
+    let mut last: Option<(f32, bool, bool, Built)> = None;
     for &(_, a) in cands.iter().take(AUTO_FULL_BUILDS) {
-        for walls in [true, false] {
+        // uniform and wall-anchored beams, each with both completion variants
+        let variants = [(true, false), (false, false), (true, true), (false, true)];
+        for &(walls, anchored) in &variants {
             ctx.walls = walls;
+            ctx.anchored = anchored;
             let built = build_path(ctx, a, out)?;
             let short = if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
             let score = built.length + UNREACHABLE_COST * built.skipped as f32 + short;
-            if best.is_none_or(|(s, _, _)| score < s) {
-                best = Some((score, a, walls));
+            if best.is_none_or(|(s, _, _, _)| score < s) {
+                best = Some((score, a, walls, anchored));
             }
-            last = Some((a, walls, built));
+            last = Some((a, walls, anchored, built));
         }
     }
-    let (angle, walls) = best.map_or((0.0, true), |b| (b.1, b.2));
+    let (angle, walls, anchored) = best.map_or((0.0, true, false), |b| (b.1, b.2, b.3));
     ctx.walls = walls;
-    let built = last.and_then(|(a, wl, b)| (a == angle && wl == walls).then_some(b));
+    ctx.anchored = anchored;
+    let built =
+        last.and_then(|(a, wl, an, b)| (a == angle && wl == walls && an == anchored).then_some(b));
     Ok((angle, built))
 }
 
@@ -661,7 +669,11 @@ fn lanes_and_completion(
     angle: f32,
     out: &mut [Waypoint],
 ) -> Result<(Built, usize, usize), PlanError> {
-    let beam = Beam::new(&ctx.ext, angle, lane_spacing(ctx.b));
+    let beam = if ctx.anchored {
+        Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
+    } else {
+        Beam::new(&ctx.ext, angle, lane_spacing(ctx.b))
+    };
     let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs).map_err(|_| {
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
     })?;
