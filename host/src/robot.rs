@@ -893,3 +893,276 @@ fn drive_all<P: Read + Write, C: Clock>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use khepera_protocol::text::{encode_reply, parse_command, MAX_REPLY_LEN};
+    use std::cell::{Cell, RefCell};
+    use std::rc::Rc;
+
+    /// Simulated time: reads that find nothing advance it by 1 ms, sleeps by their length.
+    #[derive(Clone, Default)]
+    struct FakeClock(Rc<Cell<Duration>>);
+
+    impl Clock for FakeClock {
+        fn now(&self) -> Duration {
+            self.0.get()
+        }
+        fn sleep(&self, d: Duration) {
+            self.0.set(self.0.get() + d.max(Duration::from_micros(1)));
+        }
+    }
+
+    /// A toy robot: counters move 400 pulses per `R` towards the `F` target.
+    #[derive(Default)]
+    struct Toy {
+        counts: (i32, i32),
+        target: (i32, i32),
+        log: Vec<String>,
+        answered: u32,
+        /// Drop the reply to every n-th line.
+        drop_every: Option<u32>,
+        /// Reset (counters zero, target lost) right after answering this many lines.
+        reset_after: Option<u32>,
+        /// Never move.
+        stuck: bool,
+        /// Answer nothing at all.
+        silent: bool,
+        /// Answer every line with noise.
+        noise: bool,
+    }
+
+    fn step(c: i32, t: i32) -> i32 {
+        c + (t - c).clamp(-400, 400)
+    }
+
+    impl Toy {
+        fn answer(&mut self, line: &[u8]) -> Vec<u8> {
+            self.log.push(String::from_utf8_lossy(line).into_owned());
+            if self.silent || line.is_empty() {
+                return Vec::new();
+            }
+            if self.noise {
+                return b"\x07#%garbage!!\r\nzz,1\r\n".to_vec();
+            }
+            let reply = match parse_command(line) {
+                Ok(Command::ReadPosition) => {
+                    if !self.stuck {
+                        self.counts = (
+                            step(self.counts.0, self.target.0),
+                            step(self.counts.1, self.target.1),
+                        );
+                    }
+                    Reply::Position { left: self.counts.0, right: self.counts.1 }
+                }
+                Ok(Command::ReadSpeed) => {
+                    let v = if self.counts == self.target || self.stuck { 0 } else { 100 };
+                    Reply::Speed { left: v, right: v }
+                }
+                Ok(Command::Version) => Reply::Version { version: 2, revision: 0 },
+                Ok(Command::MoveTo { left, right }) => {
+                    self.target = (left, right);
+                    Reply::MoveTo
+                }
+                Ok(Command::SetPosition { left, right }) => {
+                    self.counts = (left, right);
+                    self.target = (left, right);
+                    Reply::SetPosition
+                }
+                Ok(Command::SetSpeed { .. }) => {
+                    self.target = self.counts;
+                    Reply::SetSpeed
+                }
+                Ok(c) => c.ack().unwrap_or(Reply::Unknown),
+                Err(_) => Reply::Unknown,
+            };
+            self.answered += 1;
+            let mut buf = [0u8; MAX_REPLY_LEN];
+            let n = encode_reply(&reply, &mut buf).unwrap();
+            if self.reset_after == Some(self.answered) {
+                self.counts = (0, 0);
+                self.target = (0, 0);
+            }
+            if self.drop_every.is_some_and(|k| self.answered % k == 0) {
+                return Vec::new();
+            }
+            buf[..n].to_vec()
+        }
+    }
+
+    struct ToyPort {
+        toy: Rc<RefCell<Toy>>,
+        clock: FakeClock,
+        line: Vec<u8>,
+        rx: VecDeque<u8>,
+    }
+
+    impl Read for ToyPort {
+        fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+            if self.rx.is_empty() {
+                self.clock.sleep(Duration::from_millis(1));
+                return Err(io::Error::new(io::ErrorKind::TimedOut, "no data"));
+            }
+            let n = buf.len().min(self.rx.len());
+            for b in buf.iter_mut().take(n) {
+                *b = self.rx.pop_front().unwrap_or(0);
+            }
+            Ok(n)
+        }
+    }
+
+    impl Write for ToyPort {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            for &b in buf {
+                if b == b'\n' {
+                    // A line takes time on the wire.
+                    self.clock.sleep(Duration::from_millis(1));
+                    let line = std::mem::take(&mut self.line);
+                    let out = self.toy.borrow_mut().answer(&line);
+                    self.rx.extend(out);
+                } else {
+                    self.line.push(b);
+                }
+            }
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    fn link(toy: Toy) -> (Link<ToyPort, FakeClock>, Rc<RefCell<Toy>>) {
+        let toy = Rc::new(RefCell::new(toy));
+        let clock = FakeClock::default();
+        let port = ToyPort {
+            toy: toy.clone(),
+            clock: clock.clone(),
+            line: Vec::new(),
+            rx: VecDeque::new(),
+        };
+        (Link::new(port, "toy", clock, LinkConfig::default()), toy)
+    }
+
+    fn moves() -> Vec<Move> {
+        [(2000, 2000), (2900, 1100), (6000, 4200), (5000, 5200), (9000, 9200)]
+            .iter()
+            .map(|&(l, r)| Move { left: l, right: r, ..Move::ZERO })
+            .collect()
+    }
+
+    #[derive(Default)]
+    struct Rec {
+        confirmed: Vec<usize>,
+        events: Vec<Event>,
+        stop_after: Option<(usize, Rc<AtomicBool>)>,
+    }
+
+    impl Observer for Rec {
+        fn confirmed(&mut self, index: usize, _mv: &Move) -> Result<(), String> {
+            self.confirmed.push(index);
+            if let Some((k, flag)) = &self.stop_after {
+                if index + 1 == *k {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            }
+            Ok(())
+        }
+        fn event(&mut self, e: &Event) {
+            self.events.push(e.clone());
+        }
+    }
+
+    fn run(
+        l: &mut Link<ToyPort, FakeClock>,
+        resume: Option<ResumePoint>,
+        rec: &mut Rec,
+        stop: &AtomicBool,
+    ) -> Result<MissionReport, RobotError> {
+        let cfg = MissionConfig { poll_interval: Duration::ZERO, ..MissionConfig::default() };
+        run_mission(l, &moves(), &cfg, resume, stop, rec, TestHooks::default())
+    }
+
+    #[test]
+    fn mission_with_lost_replies_completes_in_order() {
+        let (mut l, toy) = link(Toy { drop_every: Some(4), ..Toy::default() });
+        let mut rec = Rec::default();
+        let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+        assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4]);
+        assert_eq!(rep.moves_driven, 5);
+        assert!(rep.link.timeouts > 5, "{rep:?}");
+        assert_eq!(toy.borrow().counts, (9000, 9200));
+        let log = &toy.borrow().log;
+        assert_eq!(&log[..4], ["", "B", "I,l0,l0", "J,l15000,l10"]);
+    }
+
+    #[test]
+    fn silent_and_noisy_ports_fail_fast_in_simulated_time() {
+        let t0 = Instant::now();
+        let (mut l, _) = link(Toy { silent: true, ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(
+            e.to_string().starts_with("no reply from robot on toy after 6 attempts of 500 ms"),
+            "{e}"
+        );
+        assert!(l.clock().now() >= Duration::from_secs(3));
+        let (mut l, _) = link(Toy { noise: true, ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(
+            e.to_string().starts_with("the device on toy does not speak the Khepera III protocol"),
+            "{e}"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(2), "no real waiting");
+    }
+
+    #[test]
+    fn reset_mid_move_is_rebased_to_the_last_reading() {
+        // Lines: "", B, I, J, then F0 + R polls ...; the reset lands during move 1 or 2.
+        let (mut l, toy) = link(Toy { reset_after: Some(16), ..Toy::default() });
+        let mut rec = Rec::default();
+        let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+        assert_eq!(rep.rebases, 1);
+        assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4]);
+        let rebased: Vec<_> =
+            rec.events.iter().filter(|e| matches!(e, Event::Rebased { .. })).collect();
+        assert_eq!(rebased.len(), 1, "{:?}", rec.events);
+        let Event::Rebased { counts, read, .. } = rebased[0] else { unreachable!() };
+        assert_eq!(*read, (0, 0));
+        assert_ne!(*counts, (0, 0));
+        assert!(toy.borrow().log.iter().any(|c| c == &format!("I,l{},l{}", counts.0, counts.1)));
+        assert_eq!(toy.borrow().counts, (9000, 9200));
+    }
+
+    #[test]
+    fn stop_flag_stops_the_robot_and_resume_continues() {
+        let stop = Rc::new(AtomicBool::new(false));
+        let (mut l, toy) = link(Toy::default());
+        let mut rec = Rec { stop_after: Some((2, stop.clone())), ..Rec::default() };
+        let e = run(&mut l, None, &mut rec, &stop).unwrap_err();
+        assert!(matches!(e, RobotError::Interrupted { confirmed: 2 }), "{e}");
+        assert_eq!(toy.borrow().log.last().unwrap(), "D,l0,l0");
+        // Resume from the record: counters match, no I; moves 2.. are driven.
+        stop.store(false, Ordering::Relaxed);
+        let mut rec2 = Rec::default();
+        let point = ResumePoint { next: 2, counts: (2900, 1100) };
+        let before = toy.borrow().log.len();
+        run(&mut l, Some(point), &mut rec2, &stop).unwrap();
+        assert_eq!(rec2.confirmed, vec![2, 3, 4]);
+        assert!(!toy.borrow().log[before..].iter().any(|c| c.starts_with('I')));
+        // A robot whose counters were lost is re-based on resume.
+        toy.borrow_mut().counts = (0, 0);
+        toy.borrow_mut().target = (0, 0);
+        let point = ResumePoint { next: 4, counts: (5000, 5200) };
+        let mut rec3 = Rec::default();
+        run(&mut l, Some(point), &mut rec3, &stop).unwrap();
+        assert!(toy.borrow().log.iter().any(|c| c == "I,l5000,l5200"));
+        assert_eq!(rec3.confirmed, vec![4]);
+    }
+
+    #[test]
+    fn a_robot_that_does_not_move_is_stuck_not_hung() {
+        let (mut l, _) = link(Toy { stuck: true, ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(matches!(e, RobotError::Stuck { index: 0, resends: 3, .. }), "{e}");
+    }
+}

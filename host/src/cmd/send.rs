@@ -44,7 +44,8 @@ The robot must stand at the plan's start pose (printed first) when the mission s
 counters are zeroed there and every move is an absolute wheel target from that pose.
 
 Each move is sent once (F, or P with --direct) and confirmed by polling R until both wheels are
-within --tolerance of their targets. Lost or garbled replies are re-sent (moves are absolute, so
+within --tolerance of their targets and stand still (E reads 0, 0): a move started while the
+last one still turns a wheel would inherit its speed difference. Lost or garbled replies are re-sent (moves are absolute, so
 a re-send is harmless); a robot reset mid-mission is detected from its counters, which are then
 re-based (I) to where it was last seen, and the mission goes on. With --journal every confirmed
 move is written and fsync'd; after a crash, a cable or power loss, or Ctrl-C (which stops the
@@ -73,7 +74,8 @@ pub struct SendArgs {
     #[arg(long, requires = "journal")]
     pub resume: bool,
 
-    /// Print the lines that would be sent, the mission's size and estimated duration; no port.
+    /// Print the lines that would be sent (stdout, the first one empty: it ends any partial line
+    /// on the robot), the start pose, the mission's size and estimated duration (stderr); no port.
     #[arg(long)]
     pub dry_run: bool,
 
@@ -485,8 +487,9 @@ pub fn open_port(
 pub fn run(args: &SendArgs) -> Result<(), SendError> {
     let mission = load_mission(args)?;
     let out = &mut std::io::stdout().lock();
-    let _ = writeln!(out, "{}", start_text(&mission));
     if args.dry_run {
+        // stdout: exactly the lines; the rest on stderr.
+        eprint_line(&start_text(&mission));
         for line in dry_run_lines(&mission) {
             let _ = writeln!(out, "{line}");
         }
@@ -494,6 +497,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         eprint_line(&summary_text(&mission));
         return Ok(());
     }
+    let _ = writeln!(out, "{}", start_text(&mission));
     let _ = out.flush();
     eprint_line(&summary_text(&mission));
     let Some(path) = args.port.as_deref() else {
