@@ -399,6 +399,12 @@ pub fn send_over<P: Read + Write>(
 ) -> Result<SendOutcome, SendError> {
     let (journal, resume) = match (&args.journal, args.resume) {
         (Some(path), true) => {
+            if !path.exists() {
+                return Err(SendError::Input(format!(
+                    "--resume: the journal '{}' does not exist (start the mission without --resume)",
+                    path.display()
+                )));
+            }
             let (j, c) = Journal::resume(path, &mission.moves)?;
             if c.done || c.confirmed.len() == mission.moves.len() {
                 if !quiet {
