@@ -508,6 +508,9 @@ pub struct MissionConfig {
     pub stall_resends: u32,
     /// Pulses a reading may lie outside the move's range (or fall back) before it is suspect.
     pub slack: i32,
+    /// A robot whose counters are within the tolerance but whose `E` never reads `(0, 0)`
+    /// (speed noise at rest) is taken as stopped after this long.
+    pub settle_timeout: Duration,
 }
 
 impl Default for MissionConfig {
@@ -519,6 +522,7 @@ impl Default for MissionConfig {
             stall_timeout: Duration::from_secs(3),
             stall_resends: 3,
             slack: 50,
+            settle_timeout: Duration::from_millis(300),
         }
     }
 }
@@ -728,7 +732,7 @@ impl<P: Read + Write, C: Clock> Runner<'_, P, C> {
                 }
                 let since = *at_target_since.get_or_insert(now);
                 stopped = self.link.read_speeds()? == (0, 0)
-                    || now.saturating_sub(since) >= self.cfg.stall_timeout;
+                    || now.saturating_sub(since) >= self.cfg.settle_timeout;
                 if !stopped && !self.cfg.poll_interval.is_zero() {
                     self.link.clock().sleep(self.cfg.poll_interval);
                 }
