@@ -8,18 +8,15 @@ step() { printf '\n==> %s\n' "$*"; }
 step "format"
 cargo fmt --all -- --check
 
-step "clippy (all targets, warnings are errors)"
+step "clippy (all targets, benches included; warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair)"
 cargo test --workspace --no-fail-fast
 
 step "no_std canaries: isoc-core + khepera-protocol without std or an allocator"
-cargo build --release --manifest-path canary/Cargo.toml
-cargo build --release --manifest-path protocol/canary/Cargo.toml
-
-step "benchmarks compile"
-cargo bench -p isoc-core --no-run
+cargo build --manifest-path canary/Cargo.toml
+cargo build --manifest-path protocol/canary/Cargo.toml
 
 echo
 echo "all checks passed"
