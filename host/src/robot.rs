@@ -237,6 +237,9 @@ fn is_closed(e: &io::Error) -> bool {
             | io::ErrorKind::UnexpectedEof
             | io::ErrorKind::NotConnected
     ) || matches!(e.raw_os_error(), Some(5) | Some(6) | Some(19)) // EIO, ENXIO, ENODEV
+        // serialport's flush (tcdrain) drops the errno and says only this; on a pty or USB
+        // adapter that has gone away tcdrain fails with EIO
+        || (e.kind() == io::ErrorKind::Other && e.to_string() == "flush failed")
 }
 
 /// A command as text, without its line end.
