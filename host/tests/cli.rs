@@ -12,11 +12,8 @@ use isoc_host::planio::{Leg, PlanFile};
 const ROBOT_PX: f64 = 17.0;
 /// The checker and the core may differ by this much coverage (percentage points).
 const AGREEMENT_PCT: f64 = 0.2;
-/// Coverage the planner is meant to reach on every map (checked by the ignored
-/// `coverage_target_on_every_map`: the core hovers around it, 99.49-99.67 %, as it changes).
-const TARGET_COVERAGE_PCT: f64 = 99.5;
-/// Coverage below which a map's test fails: a regression, not a near miss.
-const FLOOR_COVERAGE_PCT: f64 = 99.0;
+/// Coverage every map must reach, by the independent checker (the planner aims at 99.6 %).
+const FLOOR_COVERAGE_PCT: f64 = 99.5;
 
 fn isoc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_isoc")).args(args).output().expect("run isoc")
@@ -188,19 +185,6 @@ fn every_shipped_map_has_a_test() {
         .collect();
     on_disk.sort();
     assert_eq!(on_disk, ALL_MAPS);
-}
-
-#[test]
-#[ignore = "a target, not yet a guarantee: 02_003 is at 99.49 % on core 00c4371"]
-fn coverage_target_on_every_map() {
-    let mut short = vec![];
-    for name in ALL_MAPS {
-        let (_, _, rep) = plan_and_check(&maps_dir().join(name), &[]);
-        if rep.coverage_pct < TARGET_COVERAGE_PCT {
-            short.push(format!("{name}: {:.3} %", rep.coverage_pct));
-        }
-    }
-    assert!(short.is_empty(), "below {TARGET_COVERAGE_PCT} %: {short:?}");
 }
 
 fn write_png(dir: &Path, name: &str, img: &GrayImage) -> PathBuf {
