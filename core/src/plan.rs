@@ -282,6 +282,8 @@ const AUTO_SCAN_STEPS: u32 = 90;
 const AUTO_CANDIDATES: usize = 2;
 /// `auto`: candidates built in full (the best by estimate).
 const AUTO_FULL_BUILDS: usize = 3;
+/// `auto`: maps larger than this many pixels build only the best estimate in full.
+const AUTO_LARGE_MAP_PX: usize = 4_000_000;
 /// `auto`: candidates closer than this (radians) count as one.
 const AUTO_SAME_ANGLE: f32 = 0.75 * PI / 180.0;
 /// `auto`: dominant wall directions tried.
@@ -582,7 +584,13 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     // which is shorter depends on the map
     let mut best: Option<(f32, f32, bool, bool)> = None;
     let mut last: Option<(f32, bool, bool, Built)> = None;
-    for &(_, a) in cands.iter().take(AUTO_FULL_BUILDS) {
+    // large maps: one orientation built in full keeps them within seconds
+    let full = if ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
+        1
+    } else {
+        AUTO_FULL_BUILDS
+    };
+    for &(_, a) in cands.iter().take(full) {
         // uniform and wall-anchored beams, each with both completion variants
         let variants = [(true, false), (false, false), (true, true), (false, true)];
         for &(walls, anchored) in &variants {
