@@ -286,6 +286,12 @@ mod owned {
             }
         }
 
+        /// The planner's buffers (to read back what the robot planned).
+        #[cfg(feature = "planner")]
+        pub fn planner(&self) -> &super::planner::PlannerBuffers {
+            &self.planner
+        }
+
         /// The borrowed view the firmware takes.
         pub fn memory(&mut self) -> OnBoardMemory<'_> {
             OnBoardMemory {

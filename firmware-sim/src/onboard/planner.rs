@@ -161,6 +161,11 @@ mod owned {
             }
         }
 
+        /// The waypoints of the last on-board plan (as many as its `PlanStarted` event says).
+        pub fn waypoints(&self) -> &[Waypoint] {
+            &self.waypoints
+        }
+
         /// The borrowed view.
         pub fn memory(&mut self) -> PlannerMemory<'_> {
             PlannerMemory {
