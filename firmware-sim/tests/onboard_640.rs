@@ -152,7 +152,6 @@ fn main() {
     let text = String::from_utf8_lossy(&reply[..n]).to_string();
     assert!(text.starts_with("q,done"), "{text}");
     assert_eq!(allocs, 0, "on-board planning allocated {allocs} times");
-    drop(fw);
     let got = &buffers.planner().waypoints()[..want.len()];
     assert_eq!(s1.waypoints, want.len());
     assert!(got.iter().zip(&want).all(|(a, b)| a == b), "on-board plan differs from isoc plan");
