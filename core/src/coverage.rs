@@ -166,17 +166,6 @@ pub fn measure(free: &BitPlane, region: &BitPlane, cover: &BitPlane, r: f32) -> 
     count
 }
 
-/// `true` if pixel `(x, y)` is free and within `disc` (centre to centre) of a region pixel.
-pub fn is_coverable(free: &BitPlane, region: &BitPlane, disc: &Disc, x: i32, y: i32) -> bool {
-    if !free.get(x, y) {
-        return false;
-    }
-    let reach = disc.reach();
-    (-reach..=reach).any(|dy| {
-        disc.half_width(dy).is_some_and(|hw| (-hw..=hw).any(|dx| region.get(x + dx, y + dy)))
-    })
-}
-
 /// Finds robot positions (region pixel centres) that cover what `cover` leaves uncovered, in
 /// scan order, greedily: for each uncovered coverable pixel, the candidate position within `r`
 /// (on a coarse grid, plus the nearest region pixel) that covers most uncovered free pixels.

@@ -74,28 +74,7 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        for y in 0..h {
-            for x in 0..w {
-                if stack.is_full() {
-                    break;
-                }
-                if !fillable(mark, x, y) {
-                    continue;
-                }
-                let touches = mark.get(x - 1, y)
-                    || mark.get(x + 1, y)
-                    || mark.get(x, y - 1)
-                    || mark.get(x, y + 1)
-                    || (eight
-                        && (mark.get(x - 1, y - 1)
-                            || mark.get(x + 1, y - 1)
-                            || mark.get(x - 1, y + 1)
-                            || mark.get(x + 1, y + 1)));
-                if touches {
-                    let _ = stack.push((x, y));
-                }
-            }
-        }
+        push_repair_seeds(&fillable, mark, eight, &mut stack);
         if stack.is_empty() {
             return area;
         }
@@ -201,31 +180,43 @@ where
         if !overflowed {
             return area;
         }
-        // Repair sweep, as in `flood`.
-        for y in 0..h as i32 {
-            for x in 0..w as i32 {
-                if stack.is_full() {
-                    break;
-                }
-                if !fillable(mark, x, y) {
-                    continue;
-                }
-                let touches = mark.get(x - 1, y)
-                    || mark.get(x + 1, y)
-                    || mark.get(x, y - 1)
-                    || mark.get(x, y + 1)
-                    || (eight
-                        && (mark.get(x - 1, y - 1)
-                            || mark.get(x + 1, y - 1)
-                            || mark.get(x - 1, y + 1)
-                            || mark.get(x + 1, y + 1)));
-                if touches {
-                    let _ = stack.push((x, y));
-                }
-            }
-        }
+        // Repair sweep: fillable pixels adjacent to marks belong to this component.
+        push_repair_seeds(&fillable, mark, eight, &mut stack);
         if stack.is_empty() {
             return area;
+        }
+    }
+}
+
+/// The overflow repair of both fills: pushes (up to the stack's capacity) every fillable pixel
+/// next to a marked one; after an overflow those can only belong to the component being filled.
+fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
+    fillable: &F,
+    mark: &BitPlaneMut,
+    eight: bool,
+    stack: &mut heapless::Vec<(i32, i32), FLOOD_STACK>,
+) {
+    let (w, h) = (mark.width() as i32, mark.height() as i32);
+    for y in 0..h {
+        for x in 0..w {
+            if stack.is_full() {
+                return;
+            }
+            if !fillable(mark, x, y) {
+                continue;
+            }
+            let touches = mark.get(x - 1, y)
+                || mark.get(x + 1, y)
+                || mark.get(x, y - 1)
+                || mark.get(x, y + 1)
+                || (eight
+                    && (mark.get(x - 1, y - 1)
+                        || mark.get(x + 1, y - 1)
+                        || mark.get(x - 1, y + 1)
+                        || mark.get(x + 1, y + 1)));
+            if touches {
+                let _ = stack.push((x, y));
+            }
         }
     }
 }

@@ -465,12 +465,7 @@ pub fn plan(
         None => build_path(&mut ctx, angle, out)?,
     };
     let path = &out[..built.waypoints];
-    ctx.cover.clear();
-    rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
-    let cov = CoverageCount {
-        covered: covered_free(&ctx.free, &ctx.cover.view()),
-        coverable: ctx.coverable,
-    };
+    let cov = CoverageCount { covered: cover_path(&mut ctx, path), coverable: ctx.coverable };
     let mut stats = path_stats(path);
     stats.coverage_pct = cov.percent();
     stats.covered_px = cov.covered as u32;
@@ -613,11 +608,17 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     Ok((angle, built))
 }
 
-/// `true` if `path` covers the coverage goal (rasterises into `ctx.cover`).
-fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
+/// Draws what `path` covers into `ctx.cover` (cleared first) and counts the covered coverable
+/// pixels.
+fn cover_path(ctx: &mut Ctx, path: &[Waypoint]) -> u64 {
     ctx.cover.clear();
     rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
-    let covered = covered_free(&ctx.free, &ctx.cover.view());
+    covered_free(&ctx.free, &ctx.cover.view())
+}
+
+/// `true` if `path` covers the coverage goal (rasterises into `ctx.cover`).
+fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
+    let covered = cover_path(ctx, path);
     covered as f64 >= ctx.coverable as f64 * f64::from(ctx.goal_pct) / 100.0 - 0.5
 }
 
@@ -820,11 +821,9 @@ fn add_completion_targets(
     path: &[Waypoint],
     walls: bool,
 ) -> Result<usize, PlanError> {
-    ctx.cover.clear();
-    rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
     // covered coverable pixels (a path point off a pixel centre can also reach a few free
     // pixels no centre reaches: those do not count)
-    let covered = covered_free(&ctx.free, &ctx.cover.view());
+    let covered = cover_path(ctx, path);
     let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
     let missing = ctx.coverable.saturating_sub(covered);
     if missing <= allowed {
