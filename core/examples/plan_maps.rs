@@ -55,7 +55,10 @@ fn main() {
         let mut visits = vec![Visit::default(); layout.segments];
         let mut ints = vec![0u32; layout.ints];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
-        let params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
+        let mut params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
+        if let Ok(g) = std::env::var("GOAL") {
+            params.coverage_goal_pct = g.parse().expect("GOAL: a percentage");
+        }
         let mut times = Vec::new();
         let mut last = None;
         for _ in 0..repeat {

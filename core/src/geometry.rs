@@ -32,7 +32,9 @@ impl Point {
 
     /// Euclidean distance to `o`.
     pub fn dist(self, o: Point) -> f32 {
-        libm::hypotf(self.x - o.x, self.y - o.y)
+        // not `hypotf`: map coordinates cannot overflow the squares, and this is several times
+        // faster (the order and the completion measure many distances)
+        libm::sqrtf(self.dist2(o))
     }
 
     /// Squared Euclidean distance to `o`.

@@ -312,6 +312,9 @@ struct Ctx<'a, 'w> {
     walls: bool,
     /// Lines also on the long walls parallel to the beam ([`Beam::anchored`]).
     anchored: bool,
+    /// With wall pieces: also point targets in the first completion round (else every point
+    /// target is left to the spurs of the last round).
+    first_points: bool,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -435,6 +438,7 @@ pub fn plan(
         coverable,
         walls: true,
         anchored: false,
+        first_points: true,
     };
 
     // Step B: orientation.
@@ -577,35 +581,63 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     // full builds, each with both completion variants (wall pieces, or point targets only):
     // which is shorter depends on the map
-    let mut best: Option<(f32, f32, bool, bool)> = None;
-    let mut last: Option<(f32, bool, bool, Built)> = None;
+    let mut best: Option<(f32, f32, (bool, bool, bool))> = None;
+    let mut last: Option<(f32, (bool, bool, bool), Built)> = None;
     // large maps: one orientation built in full keeps them within seconds
     let full = if ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
         1
     } else {
         AUTO_FULL_BUILDS
     };
+    // completion variants: (wall pieces, point targets in the first round)
+    let variants = [(true, true), (false, true), (true, false)];
     for &(_, a) in cands.iter().take(full) {
-        // uniform and wall-anchored beams, each with both completion variants
-        let variants = [(true, false), (false, false), (true, true), (false, true)];
-        for &(walls, anchored) in &variants {
-            ctx.walls = walls;
-            ctx.anchored = anchored;
-            let built = build_path(ctx, a, out)?;
-            let short = if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
-            let score = built.length + UNREACHABLE_COST * built.skipped as f32 + short;
-            if best.is_none_or(|(s, _, _, _)| score < s) {
-                best = Some((score, a, walls, anchored));
+        for anchored in [false, true] {
+            if anchored && !anchors_differ(ctx, a) {
+                continue; // the anchored beam is the uniform one
             }
-            last = Some((a, walls, anchored, built));
+            ctx.anchored = anchored;
+            // the lanes and their order are the same for every completion variant: computed
+            // once, the order kept in the free tail of the visits buffer
+            let (lanes_built, n_main) = lanes(ctx, a, out)?;
+            let keep = n_main <= ctx.visits.len() - ctx.segs.len();
+            if keep {
+                let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
+                tail[..n_main].copy_from_slice(&head[..n_main]);
+            }
+            for (k, &(walls, first_points)) in variants.iter().enumerate() {
+                ctx.walls = walls;
+                ctx.first_points = first_points;
+                let built = if k == 0 {
+                    finish(ctx, n_main, lanes_built, out)?
+                } else if keep {
+                    let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
+                    head[..n_main].copy_from_slice(&tail[..n_main]);
+                    let lanes_built = emit(ctx, n_main, out)?;
+                    finish(ctx, n_main, lanes_built, out)?
+                } else {
+                    build_path(ctx, a, out)?
+                };
+                let short =
+                    if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
+                let score = built.length + UNREACHABLE_COST * built.skipped as f32 + short;
+                let v = (walls, anchored, first_points);
+                if best.is_none_or(|(s, _, _)| score < s) {
+                    best = Some((score, a, v));
+                }
+                last = Some((a, v, built));
+            }
         }
     }
-    let (angle, walls, anchored) = best.map_or((0.0, true, false), |b| (b.1, b.2, b.3));
-    ctx.walls = walls;
-    ctx.anchored = anchored;
-    let built =
-        last.and_then(|(a, wl, an, b)| (a == angle && wl == walls && an == anchored).then_some(b));
+    let (angle, v) = best.map_or((0.0, (true, false, true)), |b| (b.1, b.2));
+    (ctx.walls, ctx.anchored, ctx.first_points) = v;
+    let built = last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b));
     Ok((angle, built))
+}
+
+/// `true` if the wall-anchored beam at `angle` differs from the uniform one.
+fn anchors_differ(ctx: &mut Ctx, angle: f32) -> bool {
+    Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch).pieces > 0
 }
 
 /// Draws what `path` covers into `ctx.cover` (cleared first) and counts the covered coverable
@@ -625,7 +657,20 @@ fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
-    let (built, n_main, n) = lanes_and_completion(ctx, angle, out)?;
+    let (built, n_main) = lanes(ctx, angle, out)?;
+    finish(ctx, n_main, built, out)
+}
+
+/// Everything after the lanes (`ctx.segs[..n_main]` in the order `ctx.visits[..n_main]`, their
+/// path `lanes` in `out`): the first completion round, the re-order with its items, the path,
+/// the spurs.
+fn finish(
+    ctx: &mut Ctx,
+    n_main: usize,
+    lanes: Built,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..lanes.waypoints], ctx.walls)?;
     let mut built = if n > n_main {
         insert_targets(ctx, n_main, n);
         {
@@ -639,7 +684,7 @@ fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, 
         }
         emit(ctx, n, out)?
     } else {
-        built
+        lanes
     };
     let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
     built.main_segments = n_main as u32;
@@ -670,14 +715,10 @@ fn spur_round(
     Ok(n2)
 }
 
-/// Main segments, their order and path, and the first completion round (selection only).
-/// Returns the lanes' path figures, the number of main segments and the number of segments
-/// including the selected completion items.
-fn lanes_and_completion(
-    ctx: &mut Ctx,
-    angle: f32,
-    out: &mut [Waypoint],
-) -> Result<(Built, usize, usize), PlanError> {
+/// Main segments of the beam at `angle` (uniform or anchored as `ctx.anchored` says), their
+/// order (into `ctx.visits`) and path (into `out`). Returns the path's figures and the number of
+/// main segments.
+fn lanes(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<(Built, usize), PlanError> {
     let beam = if ctx.anchored {
         Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
     } else {
@@ -687,15 +728,15 @@ fn lanes_and_completion(
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
     })?;
     let built = order_and_emit(ctx, n_main, out)?;
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
-    Ok((built, n_main, n))
+    Ok((built, n_main))
 }
 
 /// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
 /// tour plus the length of the wall pieces and the detours to the point targets that the first
 /// completion round selects (no re-order).
 fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32, PlanError> {
-    let (built, n_main, n) = lanes_and_completion(ctx, angle, out)?;
+    let (built, n_main) = lanes(ctx, angle, out)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
     let path = &out[..built.waypoints];
     let mut extra = 0.0;
     for s in &ctx.segs[n_main..n] {
@@ -831,11 +872,12 @@ fn add_completion_targets(
     }
     let mut need = missing - allowed;
     let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
-    if need == 0 {
+    if need == 0 || (walls && !ctx.first_points) {
         return Ok(n);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
     let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 2);
+    let mut hint = 1usize;
     let mut m = 0usize;
     {
         let segs = &mut ctx.segs[n..n + cap];
@@ -847,7 +889,9 @@ fn add_completion_targets(
             segs[m] = MainSegment { a: p, b: p, line: TARGET_LINE };
             gains[m] = g;
             // detour estimate: out and back from the nearest point of the path
-            let d = nearest_on_path(path, p).0;
+            let near = nearest_on_path_from(path, p, hint);
+            hint = near.1;
+            let d = near.0;
             costs[m] = (2.0 * d + 1.0).to_bits();
             m += 1;
             true
@@ -980,20 +1024,38 @@ fn add_wall_pieces(
 /// Distance from `p` to the nearest point of the polyline, and that point's leg index (the
 /// leg ending at waypoint `i`) and position.
 fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point) {
-    let mut best = (f32::MAX, 0usize, path.first().map_or(p, |w| w.p));
+    nearest_on_path_from(path, p, 1)
+}
+
+/// [`nearest_on_path`], trying leg `hint` first: a near leg (the previous query's answer, for
+/// queries in scan order) makes the bounding-box test reject almost every other leg.
+fn nearest_on_path_from(path: &[Waypoint], p: Point, hint: usize) -> (f32, usize, Point) {
     if path.len() == 1 {
         return (path[0].p.dist(p), 1, path[0].p);
     }
-    for i in 1..path.len() {
+    let mut best = (f32::MAX, 0usize, path.first().map_or(p, |w| w.p));
+    let visit = |i: usize, best: &mut (f32, usize, Point)| {
         let (a, b) = (path[i - 1].p, path[i].p);
+        // the leg's bounding box is a cheap lower bound
+        let dx = (a.x.min(b.x) - p.x).max(p.x - a.x.max(b.x)).max(0.0);
+        let dy = (a.y.min(b.y) - p.y).max(p.y - a.y.max(b.y)).max(0.0);
+        if dx * dx + dy * dy >= best.0 {
+            return;
+        }
         let ab = b.sub(a);
         let l2 = ab.dot(ab);
         let t = if l2 > 0.0 { (p.sub(a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
         let q = a.add(ab.scale(t));
         let d = q.dist2(p);
         if d < best.0 {
-            best = (d, i, q);
+            *best = (d, i, q);
         }
+    };
+    if (1..path.len()).contains(&hint) {
+        visit(hint, &mut best);
+    }
+    for i in 1..path.len() {
+        visit(i, &mut best);
     }
     (libm::sqrtf(best.0), best.1, best.2)
 }
