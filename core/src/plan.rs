@@ -96,6 +96,10 @@ pub struct PlanParams {
     /// Completion adds visits until this share of the coverable pixels is covered, percent
     /// (it picks the visits with the best gain per detour length first).
     pub coverage_goal_pct: f32,
+    /// What a radian of turning costs when `auto` (and BCDC's sweep choice) compare complete
+    /// paths, in px of straight driving: 0 compares lengths only (the paper's measure); the
+    /// straight speed over the turn rate (in px) compares driving times.
+    pub turn_cost_px_per_rad: f32,
 }
 
 impl Default for PlanParams {
@@ -107,6 +111,7 @@ impl Default for PlanParams {
             min_obstacle_area_px: 0,
             angle_deg: None,
             coverage_goal_pct: DEFAULT_COVERAGE_GOAL_PCT,
+            turn_cost_px_per_rad: 0.0,
         }
     }
 }
@@ -188,6 +193,8 @@ pub struct PlanSummary {
 pub enum PlanError {
     /// Robot width not a positive finite number.
     InvalidRobotWidth,
+    /// [`PlanParams::turn_cost_px_per_rad`] negative or not finite.
+    InvalidTurnCost,
     /// Robot wider than the map.
     RobotWiderThanMap,
     /// The map has no pixel, or no free pixel.
@@ -232,6 +239,9 @@ impl fmt::Display for PlanError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             PlanError::InvalidRobotWidth => write!(f, "robot width must be a positive number of pixels"),
+            PlanError::InvalidTurnCost => {
+                write!(f, "the turn cost must be a finite number of pixels per radian, at least 0")
+            }
             PlanError::RobotWiderThanMap => write!(f, "the robot is wider than the map"),
             PlanError::EmptyMap => write!(f, "the map has no free space"),
             PlanError::MapTooLarge { width, height, max_width, max_height } => write!(
@@ -315,6 +325,8 @@ struct Ctx<'a, 'w> {
     /// With wall pieces: also point targets in the first completion round (else every point
     /// target is left to the spurs of the last round).
     first_points: bool,
+    /// [`PlanParams::turn_cost_px_per_rad`].
+    turn_cost: f32,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -338,6 +350,10 @@ pub fn plan(
     let rw = params.robot_width_px;
     if !rw.is_finite() || rw <= 0.0 {
         return Err(PlanError::InvalidRobotWidth);
+    }
+    let turn_cost = params.turn_cost_px_per_rad;
+    if !turn_cost.is_finite() || turn_cost < 0.0 {
+        return Err(PlanError::InvalidTurnCost);
     }
     if w == 0 || h == 0 {
         return Err(PlanError::EmptyMap);
@@ -439,6 +455,7 @@ pub fn plan(
         walls: true,
         anchored: false,
         first_points: true,
+        turn_cost,
     };
 
     // Step B: orientation.
@@ -620,7 +637,7 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
                 };
                 let short =
                     if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
-                let score = built.length + UNREACHABLE_COST * built.skipped as f32 + short;
+                let score = path_score(ctx, &built, out) + short;
                 let v = (walls, anchored, first_points);
                 if best.is_none_or(|(s, _, _)| score < s) {
                     best = Some((score, a, v));
@@ -633,6 +650,17 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     (ctx.walls, ctx.anchored, ctx.first_points) = v;
     let built = last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b));
     Ok((angle, built))
+}
+
+/// What complete paths are compared by: the length, plus the turning at
+/// [`PlanParams::turn_cost_px_per_rad`], plus [`UNREACHABLE_COST`] per skipped segment.
+fn path_score(ctx: &Ctx, built: &Built, out: &[Waypoint]) -> f32 {
+    let turning = if ctx.turn_cost > 0.0 {
+        ctx.turn_cost * path_stats(&out[..built.waypoints]).turning_rad
+    } else {
+        0.0
+    };
+    built.length + turning + UNREACHABLE_COST * built.skipped as f32
 }
 
 /// `true` if the wall-anchored beam at `angle` differs from the uniform one.
@@ -841,7 +869,7 @@ fn bcdc_angle(
     let mut last: Option<(f32, Built)> = None;
     for &a in tried {
         let built = build_bcdc_path(ctx, a, out)?;
-        let score = built.length + UNREACHABLE_COST * built.skipped as f32;
+        let score = path_score(ctx, &built, out);
         if best.is_none_or(|(s, _)| score < s) {
             best = Some((score, a));
         }

@@ -132,3 +132,53 @@ fn paper_approaches_cover_every_map() {
         run(a);
     }
 }
+
+/// Plans `name` from `maps/` with `params`.
+fn plan_map(
+    name: &str,
+    params: &PlanParams,
+) -> Result<isoc_core::plan::PlanSummary, isoc_core::plan::PlanError> {
+    let (w, h, words) = load(&maps_dir().join(name));
+    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let layout = WorkspaceLayout::for_map(w, h, params.robot_width_px);
+    let mut ww = vec![0u64; layout.words];
+    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut visits = vec![Visit::default(); layout.segments];
+    let mut ints = vec![0u32; layout.ints];
+    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut out = vec![Waypoint::default(); layout.max_waypoints];
+    plan(&map, params, &mut ws, &mut out)
+}
+
+#[test]
+fn turn_cost_trades_length_for_turning() {
+    // 02_002: the shortest auto plan reaches its last pixels by many short spurs, each two
+    // half turns; pricing turns (a Khepera III's straight speed over its turn rate at 7.65
+    // mm/px: 5.8 px per radian) must pick a plan that turns less, for a little more length
+    let by_length = plan_map("02_002__288x288.png", &PlanParams::default()).unwrap();
+    let cost = 5.8;
+    let by_time = plan_map(
+        "02_002__288x288.png",
+        &PlanParams { turn_cost_px_per_rad: cost, ..PlanParams::default() },
+    )
+    .unwrap();
+    let (l, t) = (&by_length.stats, &by_time.stats);
+    println!(
+        "length objective: {:.0} px, {:.0} deg; time objective: {:.0} px, {:.0} deg",
+        l.length_px,
+        l.turning_rad.to_degrees(),
+        t.length_px,
+        t.turning_rad.to_degrees()
+    );
+    assert!(t.turning_rad < 0.5 * l.turning_rad, "turning {} vs {}", t.turning_rad, l.turning_rad);
+    assert!(t.length_px >= l.length_px, "the length objective found the shorter path");
+    assert!(t.length_px + cost * t.turning_rad < l.length_px + cost * l.turning_rad);
+    assert!(t.coverage_pct >= 99.5 && l.coverage_pct >= 99.5);
+    for bad in [-1.0, f32::NAN, f32::INFINITY] {
+        let r = plan_map(
+            "02_001__120x222.png",
+            &PlanParams { turn_cost_px_per_rad: bad, ..PlanParams::default() },
+        );
+        assert_eq!(r.unwrap_err(), isoc_core::plan::PlanError::InvalidTurnCost);
+    }
+}

@@ -115,6 +115,29 @@ impl Drive {
     }
 }
 
+/// What `auto` (and BCDC's choice of sweep) minimises over the complete paths it builds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Objective {
+    /// The path length (the paper's measure).
+    #[default]
+    Length,
+    /// The driving time: each radian of turning costs the straight distance driven meanwhile
+    /// (straight speed over turn rate of the drive model).
+    Time,
+}
+
+impl Objective {
+    /// [`PlanParams::turn_cost_px_per_rad`] for this objective, `drive` and a map resolution.
+    pub fn turn_cost_px_per_rad(self, drive: &Drive, resolution_mm_per_px: f64) -> f32 {
+        match self {
+            Objective::Length => 0.0,
+            Objective::Time => {
+                (drive.speed_mm_s / (drive.turn_deg_s.to_radians() * resolution_mm_per_px)) as f32
+            }
+        }
+    }
+}
+
 /// Estimated time for a Khepera III to drive `waypoints_mm` (starting already facing the first
 /// leg), s: the moves of the motion compiler, each a trapezoidal profile. `None` if the compiler
 /// refuses the path (e.g. a counter overflow).
@@ -274,17 +297,22 @@ impl Row {
     }
 }
 
-/// Plans `m` with `approach` `repeat` times (at least once) and measures the result;
-/// `before_run` is called before each planning call.
+/// Plans `m` with `approach` `repeat` times (at least once), choosing by `objective`, and
+/// measures the result; `before_run` is called before each planning call.
 pub fn measure(
     m: &BenchMap,
     approach: Approach,
     repeat: usize,
     drive: &Drive,
+    objective: Objective,
     before_run: &mut dyn FnMut(),
 ) -> Row {
-    let params =
-        PlanParams { robot_width_px: m.robot_width_px as f32, approach, ..PlanParams::default() };
+    let params = PlanParams {
+        robot_width_px: m.robot_width_px as f32,
+        approach,
+        turn_cost_px_per_rad: objective.turn_cost_px_per_rad(drive, m.resolution_mm_per_px),
+        ..PlanParams::default()
+    };
     let mut row = Row {
         map: m.name.clone(),
         approach: approach.name().to_string(),

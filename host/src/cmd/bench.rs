@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use isoc_core::plan::{Approach, PlanError};
 
-use crate::bench::{self, BenchMap, BenchSettings, Drive, Report, DEFAULT_APPROACHES};
+use crate::bench::{self, BenchMap, BenchSettings, Drive, Objective, Report, DEFAULT_APPROACHES};
 use crate::cmd::plan::DEFAULT_RESOLUTION_MM_PER_PX;
 use crate::error::{eprint_line, Error};
 use crate::mapio;
@@ -109,6 +109,11 @@ pub struct BenchArgs {
     /// default speed].
     #[arg(long, value_name = "W", value_parser = positive, allow_hyphen_values = true)]
     pub turn_deg_s: Option<f64>,
+
+    /// What auto (and BCDC's choice of sweep) minimises: the path length (the paper's measure),
+    /// or the estimated driving time (turns cost what the drive model says).
+    #[arg(long, value_enum, default_value_t = Objective::Length)]
+    pub objective: Objective,
 }
 
 fn is_map_file(p: &Path) -> bool {
@@ -254,7 +259,7 @@ pub fn execute(args: &BenchArgs) -> Result<Report, Error> {
             progress.set_message(format!("{} {}", m.name, a.name()));
             // The first call only counts the previous run: tick after each planning call.
             let mut first = true;
-            let row = bench::measure(m, a, repeat, &drive, &mut || {
+            let row = bench::measure(m, a, repeat, &drive, args.objective, &mut || {
                 if !first {
                     progress.tick();
                 }

@@ -8,6 +8,7 @@ use isoc_core::plan::{Approach, LegKind, PlanParams};
 use isoc_core::regions::MAX_SPECK_AREA;
 use isoc_core::Point;
 
+use crate::bench::{Drive, Objective};
 use crate::check::{self, CheckReport, Masks};
 use crate::error::{eprint_line, Error};
 use crate::mapio::{self, Map};
@@ -115,6 +116,12 @@ pub struct PlanArgs {
     #[arg(long, value_name = "DEG", value_parser = finite, allow_hyphen_values = true)]
     pub angle: Option<f64>,
 
+    /// What auto (and BCDC's choice of sweep) minimises: the path length (the paper's measure),
+    /// or the Khepera III's estimated driving time (a radian of turning costs the distance the
+    /// robot drives straight meanwhile).
+    #[arg(long, value_enum, default_value_t = Objective::Length)]
+    pub objective: Objective,
+
     /// Write the plan as JSON to this file (without it, a summary is printed).
     #[arg(long, short = 'o', value_name = "plan.json")]
     pub output: Option<PathBuf>,
@@ -214,6 +221,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         start: args.start.map(|(x, y)| Point::new(x as f32, y as f32)),
         min_obstacle_area_px: args.min_obstacle_area,
         angle_deg: args.angle.map(|a| a as f32),
+        turn_cost_px_per_rad: args.objective.turn_cost_px_per_rad(&Drive::khepera3(), resolution),
         ..PlanParams::default()
     };
     let planned = plan_map(&map, &params).map_err(|error| Error::Plan {
