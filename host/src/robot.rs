@@ -19,7 +19,11 @@
 //!
 //! Readings are checked against the move in progress: while driving from counts `P` to `T`
 //! every reading lies, per wheel, between `P` and `T` (plus [`MissionConfig::slack`]) and does
-//! not move away from `T`. Two identical readings that break that rule mean the counters jumped
+//! not move away from `T`; it is a *good* reading (one a re-base may start from) if, besides,
+//! both wheels have come about equally far: the motion compiler's moves are rotations in place
+//! and straights, both wheels run the same profile over nearly the same distance, so a reading
+//! with a corrupted digit in one count (the protocol has no checksum) shows as lopsided
+//! progress. Two identical readings that break the first rule mean the counters jumped
 //! while the wheels stand still: the robot was reset (power glitch, brown-out, `M` from
 //! elsewhere). The runner then re-bases the counters with `I` to the last good reading (the
 //! robot stopped where it was then), sends `J` again (a reset restores the power-on profile) and
@@ -656,6 +660,15 @@ fn dist(a: i32, b: i32) -> i64 {
     (i64::from(a) - i64::from(b)).abs()
 }
 
+/// Have both wheels come equally far from `from` towards `to` (within the difference of their
+/// distances plus `slack`)? True of every reading of a rotation in place or a straight; a
+/// corrupted digit in one count breaks it unless the error is within `slack`.
+fn even_progress(read: (i32, i32), from: (i32, i32), to: (i32, i32), slack: i32) -> bool {
+    let (d0, d1) = (dist(to.0, from.0), dist(to.1, from.1));
+    let (p0, p1) = (dist(read.0, from.0), dist(read.1, from.1));
+    (p0 - p1).abs() <= (d0 - d1).abs() + i64::from(slack)
+}
+
 /// Is `read` a plausible reading while driving from `from` to `to`, after `last`?
 fn plausible(
     read: (i32, i32),
@@ -723,7 +736,11 @@ impl<P: Read + Write, C: Clock> Runner<'_, P, C> {
             let now = self.link.clock().now();
             let ok = plausible(read, from, target, last_good, self.cfg.slack);
             if ok {
-                last_good = read;
+                // a re-base starts from the last reading that is also even (a lopsided one
+                // may carry a corrupted digit, and a reset right after it would make it stick)
+                if even_progress(read, from, target, self.cfg.slack) {
+                    last_good = read;
+                }
                 suspect = None;
             }
             if dist(read.0, target.0) <= tol && dist(read.1, target.1) <= tol {
@@ -938,6 +955,12 @@ mod tests {
         silent: bool,
         /// Answer every line with noise.
         noise: bool,
+        /// Add this to the left count of the position reply answered just before the reset.
+        corrupt_before_reset: i32,
+        /// The corrupted reading, once sent.
+        corrupted: Option<(i32, i32)>,
+        /// Every position reply, as sent.
+        readings: Vec<(i32, i32)>,
     }
 
     fn step(c: i32, t: i32) -> i32 {
@@ -985,6 +1008,18 @@ mod tests {
                 Err(_) => Reply::Unknown,
             };
             self.answered += 1;
+            let reply = match reply {
+                Reply::Position { left, right } => {
+                    let mut left = left;
+                    if self.reset_after == Some(self.answered) && self.corrupt_before_reset != 0 {
+                        left += self.corrupt_before_reset;
+                        self.corrupted = Some((left, right));
+                    }
+                    self.readings.push((left, right));
+                    Reply::Position { left, right }
+                }
+                r => r,
+            };
             let mut buf = [0u8; MAX_REPLY_LEN];
             let n = encode_reply(&reply, &mut buf).unwrap();
             if self.reset_after == Some(self.answered) {
@@ -1138,6 +1173,38 @@ mod tests {
         assert_ne!(*counts, (0, 0));
         assert!(toy.borrow().log.iter().any(|c| c == &format!("I,l{},l{}", counts.0, counts.1)));
         assert_eq!(toy.borrow().counts, (9000, 9200));
+    }
+
+    #[test]
+    fn a_corrupted_reading_before_a_reset_is_not_the_rebase_point() {
+        // The reading answered just before the reset has 300 pulses too many on the left wheel
+        // (still between the move's start and target, not moving away from it: plausible). The
+        // re-base must start from the reading before it, where both wheels had come equally far.
+        let mut hit = false;
+        for reset_after in 10..40 {
+            let toy =
+                Toy { reset_after: Some(reset_after), corrupt_before_reset: 300, ..Toy::default() };
+            let (mut l, toy) = link(toy);
+            let mut rec = Rec::default();
+            let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+            let t = toy.borrow();
+            assert_eq!(t.counts, (9000, 9200), "the mission ends at the last target");
+            assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4]);
+            let Some(Event::Rebased { counts, .. }) =
+                rec.events.iter().find(|e| matches!(e, Event::Rebased { .. }))
+            else {
+                continue;
+            };
+            let Some(bad) = t.corrupted else { continue };
+            assert_ne!(
+                *counts, bad,
+                "reset after {reset_after}: re-based to the corrupted reading"
+            );
+            assert_eq!(rep.rebases, 1);
+            assert!(t.readings.contains(counts), "re-based to a reading the robot sent");
+            hit = true;
+        }
+        assert!(hit, "some reset landed right after a corrupted reading mid-move");
     }
 
     #[test]

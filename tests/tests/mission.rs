@@ -53,7 +53,9 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
     // drawn per reply, in order, so whether reply 100 (the one answered just before the reset)
     // arrives is fixed by the seed: pick a seed where it and the twenty before it do, as they
     // would with a real robot whose last readings before a power glitch got through (a reading
-    // with a corrupted digit parses, and a re-base from it starts from the wrong counters).
+    // with a corrupted digit parses; the runner does not re-base from one whose wheels have come
+    // unequally far, but an error within its 50-pulse slack passes, and a re-base from it would
+    // start a few millimetres off).
     let base = FaultConfig {
         seed: 0,
         drop_rate: 0.05,
@@ -66,8 +68,7 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
             let mut inj = FaultInjector::new(FaultConfig { seed, ..base });
             let fates: Vec<ReplyFate> =
                 (0..100).map(|_| inj.on_reply(&mut b"r,1234,5678\r\n".to_vec())).collect();
-            // the last replies before the reset arrive intact: a corrupted digit in the last
-            // reading is undetectable, and the re-base would start from it
+            // the last replies before the reset arrive intact
             fates[80..].iter().all(|f| *f == ReplyFate::Deliver) && fates.contains(&ReplyFate::Drop)
         })
         .unwrap();
