@@ -174,15 +174,18 @@ impl Beam {
         let (dx, dy) = (libm::roundf(beam.dir.x) as i32, libm::roundf(beam.dir.y) as i32);
         for y in 0..region.height() as i32 {
             for (wi, &word) in region.row(y as usize).iter().enumerate() {
-                let mut bits = word;
+                if word == 0 {
+                    continue;
+                }
+                // 64 pixels at a time: outside across the beam on one side, inside along it
+                let across =
+                    !(region.shifted_word(y + ny, wi, nx) & region.shifted_word(y - ny, wi, -nx));
+                let along =
+                    region.shifted_word(y + dy, wi, dx) & region.shifted_word(y - dy, wi, -dx);
+                let mut bits = word & across & along;
                 while bits != 0 {
                     let x = (wi * 64 + bits.trailing_zeros() as usize) as i32;
                     bits &= bits - 1;
-                    let across = !region.get(x + nx, y + ny) || !region.get(x - nx, y - ny);
-                    let along = region.get(x + dx, y + dy) && region.get(x - dx, y - dy);
-                    if !(across && along) {
-                        continue;
-                    }
                     let v = beam.normal.dot(Point::pixel_centre(x as usize, y as usize)) - lo;
                     let bin = (libm::floorf(v + 0.5).max(0.0) as usize).min(bins - 1);
                     hist[bin] += 1;

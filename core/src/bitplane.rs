@@ -69,6 +69,31 @@ impl<'a> BitPlane<'a> {
         &self.words[y * self.stride..(y + 1) * self.stride]
     }
 
+    /// Word `wi` of row `y` seen from `dx` (-1, 0 or 1) pixels over: bit `b` of the result is
+    /// [`Self::get`]`(64 wi + b + dx, y)` (0 outside the plane, padding bits ignored), so
+    /// neighbour tests run 64 pixels at a time.
+    pub fn shifted_word(&self, y: i32, wi: usize, dx: i32) -> u64 {
+        if y < 0 || y as usize >= self.height || wi >= self.stride {
+            return 0;
+        }
+        let row = self.row(y as usize);
+        let tail = self.width % 64;
+        let word = |i: usize| {
+            let w = row[i];
+            if i + 1 == self.stride && tail != 0 {
+                w & ((1u64 << tail) - 1)
+            } else {
+                w
+            }
+        };
+        match dx {
+            0 => word(wi),
+            1 => (word(wi) >> 1) | if wi + 1 < self.stride { word(wi + 1) << 63 } else { 0 },
+            -1 => (word(wi) << 1) | if wi > 0 { word(wi - 1) >> 63 } else { 0 },
+            _ => 0,
+        }
+    }
+
     /// All words.
     pub fn words(&self) -> &'a [u64] {
         self.words
@@ -153,6 +178,47 @@ impl<'a> BitPlaneMut<'a> {
         for y in 0..self.height {
             let i = y * self.stride + self.stride - 1;
             self.words[i] &= mask;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::vec;
+
+    #[test]
+    fn shifted_word_matches_get() {
+        let mut seed = 0x1234_5678_9abc_def0u64;
+        for width in [1usize, 5, 63, 64, 65, 127, 128, 130] {
+            let height = 4;
+            // every bit random, padding included (shifted_word must ignore it, as get does)
+            let mut words = vec![0u64; plane_words(width, height)];
+            for w in words.iter_mut() {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                *w = seed;
+            }
+            let p = BitPlane::new(width, height, &words).unwrap();
+            for y in -1..=height as i32 {
+                for wi in 0..p.stride() {
+                    for dx in -1..=1 {
+                        let w = p.shifted_word(y, wi, dx);
+                        for b in 0..64 {
+                            let x = (wi * 64 + b) as i32 + dx;
+                            let expect = p.get(x, y) && (wi * 64 + b) < width;
+                            let got = (w >> b) & 1 == 1;
+                            assert_eq!(
+                                got && (wi * 64 + b) < width,
+                                expect,
+                                "w {width} y {y} wi {wi} dx {dx} b {b}"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 }

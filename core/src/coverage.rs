@@ -11,8 +11,29 @@ use crate::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 use crate::geometry::Point;
 use crate::morph::{dilated_row, last_word_mask, set_run, Disc, RowBuf, MAX_ROW_WORDS};
 
-/// Interval `[x_lo, x_hi]` of the line `y = yc` inside the capsule of radius `r` around `a`-`b`.
-fn capsule_row(a: Point, b: Point, r: f32, yc: f32) -> Option<(f32, f32)> {
+/// The capsule of radius `r` around `a`-`b`, with its axis (direction, length) computed once
+/// for all the rows it is cut along.
+#[derive(Clone, Copy)]
+struct Capsule {
+    a: Point,
+    b: Point,
+    r: f32,
+    len: f32,
+    d: Point,
+}
+
+impl Capsule {
+    fn new(a: Point, b: Point, r: f32) -> Self {
+        let ab = b.sub(a);
+        let len = ab.norm();
+        let d = if len > 1e-6 { ab.scale(1.0 / len) } else { Point::new(0.0, 0.0) };
+        Capsule { a, b, r, len, d }
+    }
+}
+
+/// Interval `[x_lo, x_hi]` of the line `y = yc` inside the capsule.
+fn capsule_row(cap: &Capsule, yc: f32) -> Option<(f32, f32)> {
+    let Capsule { a, b, r, len, d } = *cap;
     let mut lo = f32::MAX;
     let mut hi = f32::MIN;
     for c in [a, b] {
@@ -25,10 +46,7 @@ fn capsule_row(a: Point, b: Point, r: f32, yc: f32) -> Option<(f32, f32)> {
         }
     }
     // the band |cross(d, p - a)| <= r, 0 <= dot(d, p - a) <= len, with p = (x, yc)
-    let ab = b.sub(a);
-    let len = ab.norm();
     if len > 1e-6 {
-        let d = ab.scale(1.0 / len);
         let (mut t0, mut t1) = (f32::MIN, f32::MAX);
         let ry = yc - a.y;
         // cross = d.x * ry - d.y * (x - a.x); dot = d.x * (x - a.x) + d.y * ry
@@ -60,13 +78,14 @@ pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
     let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
     let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
     let (lo_end, hi_end) = if a.y <= b.y { (a, b) } else { (b, a) };
+    let cap = Capsule::new(a, b, r);
     for y in y0..=y1 {
         let yc = y as f32 + 0.5;
         // rows strictly between the two end discs' reach of a near-vertical leg: the band alone
         let interval = if libm::fabsf(b.x - a.x) < 1e-6 && yc >= lo_end.y && yc <= hi_end.y {
             Some((a.x - r, a.x + r))
         } else {
-            capsule_row(a, b, r, yc)
+            capsule_row(&cap, yc)
         };
         if let Some((lo, hi)) = interval {
             // centres c + 0.5 in [lo, hi]
@@ -89,9 +108,10 @@ pub fn count_uncovered_capsule(
     let (w, h) = (free.width(), free.height());
     let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
     let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
+    let cap = Capsule::new(a, b, r);
     let mut n = 0;
     for y in y0..=y1 {
-        let Some((lo, hi)) = capsule_row(a, b, r, y as f32 + 0.5) else { continue };
+        let Some((lo, hi)) = capsule_row(&cap, y as f32 + 0.5) else { continue };
         let x0 = (libm::ceilf(lo - 0.5) as i32).max(0);
         let x1 = (libm::floorf(hi - 0.5) as i32).min(w as i32 - 1);
         if x0 > x1 {

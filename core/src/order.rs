@@ -630,8 +630,9 @@ impl BeamOrder {
 const CELL_PASSES: usize = 8;
 /// Perturbation rounds of the cell tour: this divided by the squared number of cells...
 const CELL_WORK: usize = 5_000;
-/// ... and at most this many.
+/// ... and at most this many, and this many per cell (a few cells have few rearrangements).
 const CELL_MAX_ROUNDS: usize = 300;
+const CELL_ROUNDS_PER_CELL: usize = 8;
 
 /// The cell-snake construction (a boustrophedon over cells, as in BCDC, but on any beam).
 /// Segments on neighbouring lines are chained when each overlaps (along the beam direction)
@@ -889,7 +890,7 @@ impl<'s> CellOrder<'s> {
         if nc < 3 {
             return;
         }
-        let rounds = (CELL_WORK / (nc * nc)).min(CELL_MAX_ROUNDS);
+        let rounds = (CELL_WORK / (nc * nc)).min(CELL_MAX_ROUNDS).min(CELL_ROUNDS_PER_CELL * nc);
         let backup = &mut backup[..nc];
         let mut best = self.refresh(ctx, seq, linkc);
         let mut rng = 0x2545_F491_4F6C_DD1Du64 ^ nc as u64;
