@@ -116,7 +116,8 @@ impl Drive {
 }
 
 /// What `auto` (and BCDC's choice of sweep) minimises over the complete paths it builds.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Objective {
     /// The path length (the paper's measure).
     #[default]
@@ -475,6 +476,8 @@ pub struct BenchSettings {
     pub build: &'static str,
     /// Collision tolerance, px.
     pub check_tolerance_px: f64,
+    /// What `auto` and BCDC's sweep choice minimised.
+    pub objective: Objective,
 }
 
 /// A finished benchmark.
@@ -640,12 +643,16 @@ fn settings_line(rep: &Report) -> String {
     let s = &rep.settings;
     let d = &s.drive;
     format!(
-        "robot width {}, resolution {}, {} run(s) per plan ({} build), drive {:.1} mm/s straight, {:.1} °/s turning, {:.0} mm/s² (Khepera III motion compiler), collision tolerance {} px",
+        "robot width {}, resolution {}, {} run(s) per plan ({} build), objective {}, drive {:.1} mm/s straight, {:.1} °/s turning, {:.0} mm/s² (Khepera III motion compiler), collision tolerance {} px",
         s.robot_width,
         s.resolution_mm_per_px
             .map_or_else(|| "from the map, else 7.65 mm/px".into(), |r| format!("{r} mm/px")),
         s.repeat,
         s.build,
+        match s.objective {
+            Objective::Length => "path length",
+            Objective::Time => "driving time",
+        },
         d.speed_mm_s,
         d.turn_deg_s,
         d.accel_mm_s2,
@@ -946,6 +953,7 @@ mod tests {
             drive: Drive::khepera3(),
             build: "debug",
             check_tolerance_px: 1.0,
+            objective: Objective::Length,
         }
     }
 

@@ -543,3 +543,21 @@ fn speck_filter_is_checked_on_the_filtered_map() {
         &["--min-obstacle-area"],
     );
 }
+
+#[test]
+fn objective_time_turns_less() {
+    // 02_002: the shortest plan reaches its last wedges by spurs; the time objective prices
+    // every radian of turning and picks a plan that turns far less, still collision-free and
+    // covering the floor
+    let map = maps_dir().join("02_002__288x288.png");
+    let (by_length, _, _) = plan_and_check(&map, &[]);
+    let (by_time, _, rep) = plan_and_check(&map, &["--objective", "time"]);
+    let (l, t) = (&by_length.stats, &by_time.stats);
+    assert!(t.turning_deg < 0.5 * l.turning_deg, "turning {} vs {}", t.turning_deg, l.turning_deg);
+    assert!(t.length_px >= l.length_px);
+    assert!(rep.collision_free());
+    assert!(rep.coverage_pct >= FLOOR_COVERAGE_PCT, "{}", rep.coverage_pct);
+    let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--objective", "fastest"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("length") && stderr(&o).contains("time"), "{}", stderr(&o));
+}

@@ -277,6 +277,7 @@ pub fn execute(args: &BenchArgs) -> Result<Report, Error> {
         drive,
         build: if cfg!(debug_assertions) { "debug" } else { "release" },
         check_tolerance_px: bench::CHECK_TOLERANCE_PX,
+        objective: args.objective,
     };
     Ok(Report::new(settings, runs, &aps))
 }
