@@ -84,6 +84,10 @@ pub struct PlanFile {
     pub version: u32,
     /// The approach requested (`auto`, `exhaustive`, `quadrant`, `inertia` or `bcdc`).
     pub approach: String,
+    /// What `auto` (and BCDC's sweep choice) minimised: `length` or `time` (absent in older
+    /// files: `length`).
+    #[serde(default = "default_objective")]
+    pub objective: String,
     /// Orientation of the beam of main lines, degrees.
     pub angle_deg: f64,
     /// Robot (disc) diameter in pixels.
@@ -104,6 +108,10 @@ pub struct PlanFile {
     pub legs: Vec<Leg>,
     /// Figures.
     pub stats: PlanStats,
+}
+
+fn default_objective() -> String {
+    "length".into()
 }
 
 /// Why a plan file could not be read or written.
@@ -238,6 +246,7 @@ mod tests {
         PlanFile {
             version: PLAN_FILE_VERSION,
             approach: "quadrant".into(),
+            objective: "length".into(),
             angle_deg: 90.0,
             robot_width_px: 17.0,
             resolution_mm_per_px: 7.65,

@@ -70,6 +70,7 @@ fn assert_all_fields(raw: &serde_json::Value) {
     for key in [
         "version",
         "approach",
+        "objective",
         "angle_deg",
         "robot_width_px",
         "resolution_mm_per_px",
@@ -551,7 +552,9 @@ fn objective_time_turns_less() {
     // covering the floor
     let map = maps_dir().join("02_002__288x288.png");
     let (by_length, _, _) = plan_and_check(&map, &[]);
-    let (by_time, _, rep) = plan_and_check(&map, &["--objective", "time"]);
+    let (by_time, raw, rep) = plan_and_check(&map, &["--objective", "time"]);
+    assert_eq!(raw["objective"], "time");
+    assert_eq!(by_length.objective, "length");
     let (l, t) = (&by_length.stats, &by_time.stats);
     assert!(t.turning_deg < 0.5 * l.turning_deg, "turning {} vs {}", t.turning_deg, l.turning_deg);
     assert!(t.length_px >= l.length_px);

@@ -241,7 +241,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
             _ => String::new(),
         },
     })?;
-    let plan = plan_file(&args.map, &map, robot_px, resolution, args.start_heading, &planned);
+    let plan = plan_file(&args.map, &map, robot_px, resolution, args, &planned);
     if plan.stats.skipped > 0 {
         eprint_line(&format!(
             "warning: the planner could not reach {} segments or targets; they are left out",
@@ -291,9 +291,10 @@ fn plan_file(
     map: &Map,
     robot_px: f64,
     resolution: f64,
-    start_heading: Option<f64>,
+    args: &PlanArgs,
     planned: &Planned,
 ) -> PlanFile {
+    let start_heading = args.start_heading;
     let s = &planned.summary;
     let st = &s.stats;
     let px: Vec<[f64; 2]> = planned
@@ -322,6 +323,11 @@ fn plan_file(
     PlanFile {
         version: PLAN_FILE_VERSION,
         approach: s.approach.name().to_string(),
+        objective: match args.objective {
+            Objective::Length => "length",
+            Objective::Time => "time",
+        }
+        .to_string(),
         angle_deg: round_to(f64::from(s.angle_rad).to_degrees(), 3),
         robot_width_px: round_to(robot_px, 4),
         resolution_mm_per_px: resolution,
