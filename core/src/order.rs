@@ -37,7 +37,9 @@
 //! (at most [`MAX_PASSES`] passes and 64 applied moves per segment; gains are summed in `f64`, so
 //! every accepted move lowers the total) and deterministic.
 //!
-//! [`improve_order`] runs the same local search on an order built elsewhere.
+//! [`improve_order`] runs the same local search on an order built elsewhere;
+//! [`order_segments_quick`] leaves out the iterated local searches (of the visits and of the
+//! cell tour), for estimates.
 //!
 //! # Measured (release, thread CPU time, Euclidean cost)
 //! - 500 segments of a beam with obstacle gaps: 3-4 ms, 1 830 `link_cost` calls (3.6 per
@@ -165,7 +167,19 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
 ) -> Result<f32, OrderError> {
-    order_impl(segs, start, link_cost, scratch, out, false)
+    order_impl(segs, start, link_cost, scratch, out, false, true)
+}
+
+/// [`order_segments`] without the iterated local search phases (the constructions and the
+/// descent only): a cheaper order, for comparing orientations.
+pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    out: &mut [Visit],
+) -> Result<f32, OrderError> {
+    order_impl(segs, start, link_cost, scratch, out, false, false)
 }
 
 /// Improves the order given in `visits[..segs.len()]` (every segment exactly once) by the same
@@ -179,7 +193,7 @@ pub fn improve_order<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     visits: &mut [Visit],
 ) -> Result<f32, OrderError> {
-    order_impl(segs, start, link_cost, scratch, visits, true)
+    order_impl(segs, start, link_cost, scratch, visits, true, true)
 }
 
 fn order_impl<F: FnMut(Point, Point) -> f32>(
@@ -189,6 +203,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
     initial: bool,
+    thorough: bool,
 ) -> Result<f32, OrderError> {
     let n = segs.len();
     if n > MAX_ORDER_SEGMENTS {
@@ -239,7 +254,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
         let pos = &mut tp[e..];
         let beam = BeamOrder::new(&ends, pos);
         let (cells, seq) = CellOrder::new(&ends, pos, beam.dir, neigh);
-        constructed = cells.order(&mut ctx, seq, visited, saved);
+        constructed = cells.order(&mut ctx, seq, visited, saved, thorough);
         let mut beam_cost = 0.0f64;
         beam.walk(&ends, pos, |prev, entry, _| beam_cost += ctx.c(prev, entry));
         if beam_cost < constructed {
@@ -283,7 +298,9 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
             break;
         }
     }
-    perturb(&mut ctx, &mut ls, &neigh, &mut act, saved);
+    if thorough {
+        perturb(&mut ctx, &mut ls, &neigh, &mut act, saved);
+    }
 
     for (k, v) in out[..n].iter_mut().enumerate() {
         let entry = ls.t[2 * k + 1];
@@ -776,6 +793,7 @@ impl<'s> CellOrder<'s> {
         seq: &mut [u32],
         visited: &mut [u32],
         tour: &mut [u32],
+        thorough: bool,
     ) -> f64 {
         let ends = ctx.ends;
         let nc = self.cells.len();
@@ -804,7 +822,9 @@ impl<'s> CellOrder<'s> {
             let (backup, linkc) = tour.split_at_mut(nc);
             let linkc = &mut linkc[..nc];
             self.descend(ctx, seq, linkc);
-            self.perturb(ctx, seq, backup, linkc);
+            if thorough {
+                self.perturb(ctx, seq, backup, linkc);
+            }
         }
         tour[0] = ends.start_id();
         let mut k = 0usize;
@@ -1964,6 +1984,35 @@ mod tests {
         }
         assert!(seen.iter().all(|&x| x));
         assert!(total.is_finite() && total > 0.0);
+    }
+
+    #[test]
+    fn quick_order_is_valid_and_near_the_thorough_one() {
+        let mut rng = Rng(23);
+        let walls = [(150.0, 0.0, 200.0), (330.0, 120.0, 400.0)];
+        let mut cost = |p: Point, q: Point| wall_cost(&walls, p, q);
+        let (mut quick_sum, mut full_sum) = (0.0, 0.0);
+        for trial in 0..6 {
+            let segs = if trial % 2 == 0 {
+                beam(&mut rng, 30, 10.0, 500.0)
+            } else {
+                random_segments(&mut rng, 80)
+            };
+            let n = segs.len();
+            let start = Point::new(0.0, 0.0);
+            let mut scratch = vec![0u32; order_scratch_words(n)];
+            let mut visits = vec![Visit { segment: 0, reversed: false }; n];
+            let quick =
+                order_segments_quick(&segs, start, &mut cost, &mut scratch, &mut visits).unwrap();
+            check(&segs, start, &visits, quick, &mut cost);
+            let full = order_segments(&segs, start, &mut cost, &mut scratch, &mut visits).unwrap();
+            check(&segs, start, &visits, full, &mut cost);
+            quick_sum += quick;
+            full_sum += full;
+        }
+        // the search phases pay for themselves, and the quick order is still a good one
+        assert!(full_sum <= quick_sum, "{full_sum} vs {quick_sum}");
+        assert!(quick_sum <= 1.1 * full_sum, "{full_sum} vs {quick_sum}");
     }
 
     #[test]

@@ -327,6 +327,8 @@ struct Ctx<'a, 'w> {
     first_points: bool,
     /// [`PlanParams::turn_cost_px_per_rad`].
     turn_cost: f32,
+    /// Order the lanes without the iterated local search (orientation estimates).
+    quick: bool,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -456,6 +458,7 @@ pub fn plan(
         anchored: false,
         first_points: true,
         turn_cost,
+        quick: false,
     };
 
     // Step B: orientation.
@@ -760,10 +763,13 @@ fn lanes(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<(Built, usiz
 }
 
 /// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
-/// tour plus the length of the wall pieces and the detours to the point targets that the first
+/// tour (ordered without the iterated local searches) plus the length of the wall pieces and the detours to the point targets that the first
 /// completion round selects (no re-order).
 fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, out)?;
+    ctx.quick = true;
+    let r = lanes(ctx, angle, out);
+    ctx.quick = false;
+    let (built, n_main) = r?;
     let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
     let path = &out[..built.waypoints];
     let mut extra = 0.0;
@@ -1097,7 +1103,17 @@ fn order_and_emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built
         let region = &ctx.region;
         let w = ctx.b;
         let mut cost = |p: Point, q: Point| link_cost(router, region, w, p, q);
-        order_segments(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+        if ctx.quick {
+            crate::order::order_segments_quick(
+                segs,
+                ctx.start,
+                &mut cost,
+                ctx.order_scratch,
+                visits,
+            )?;
+        } else {
+            order_segments(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+        }
     }
     emit(ctx, n, out)
 }
