@@ -276,8 +276,6 @@ impl From<RouteError> for PlanError {
     }
 }
 
-/// debug
-pub static DEBUG_ROUNDS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
 /// Cost of a link the router cannot make: large, so the order avoids it, finite.
 const UNREACHABLE_COST: f32 = 1.0e7;
 /// Heading changes below this (radians) are not turns.

@@ -50,26 +50,16 @@ fn run(approach: Approach) {
     entries.sort();
     assert!(entries.len() >= 10);
     for path in entries {
-        let (w, h, words) = load(&path);
-        let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
-        let layout = WorkspaceLayout::for_map(w, h, 17.0);
-        let mut ww = vec![0u64; layout.words];
-        let mut segs = vec![MainSegment::default(); layout.segments];
-        let mut visits = vec![Visit::default(); layout.segments];
-        let mut ints = vec![0u32; layout.ints];
-        let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
-        let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let params = PlanParams {
             approach,
             angle_deg: std::env::var("ANGLE").ok().map(|v| v.parse().unwrap()),
             coverage_goal_pct: std::env::var("GOAL").map(|v| v.parse().unwrap()).unwrap_or(99.7),
             ..PlanParams::default()
         };
-        let t = Instant::now();
-        let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
-        let ms = t.elapsed().as_secs_f64() * 1e3;
-        let d = isoc_core::plan::DEBUG_ROUNDS.load(std::sync::atomic::Ordering::Relaxed);
-        println!("rounds {} {}", d >> 16, d & 0xffff);
+        let planned = plan_path(&path, &params);
+        let (w, h, words, ms) = (planned.width, planned.height, &planned.words, planned.ms);
+        let s = planned.result.expect("plan");
+        let out = &planned.out;
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let path = &out[..s.waypoints];
         if let Ok(dir) = std::env::var("DUMP") {
@@ -91,7 +81,7 @@ fn run(approach: Approach) {
             let n = (a.dist(b) * 4.0) as usize + 1;
             for i in 0..=n {
                 let p = a.lerp(b, i as f32 / n as f32);
-                worst = worst.min(clearance(&words, w, h, p.x, p.y, 10));
+                worst = worst.min(clearance(words, w, h, p.x, p.y, 10));
             }
         }
         let ideal = (s.stats.coverable_px as f32 - std::f32::consts::PI * 8.5 * 8.5) / 17.0;
@@ -133,12 +123,22 @@ fn paper_approaches_cover_every_map() {
     }
 }
 
-/// Plans `name` from `maps/` with `params`.
-fn plan_map(
-    name: &str,
-    params: &PlanParams,
-) -> Result<isoc_core::plan::PlanSummary, isoc_core::plan::PlanError> {
-    let (w, h, words) = load(&maps_dir().join(name));
+/// A map planned by [`plan_path`].
+struct Planned {
+    width: usize,
+    height: usize,
+    /// The map's free bits.
+    words: Vec<u64>,
+    result: Result<isoc_core::plan::PlanSummary, isoc_core::plan::PlanError>,
+    /// The waypoints (`result`'s count of them).
+    out: Vec<Waypoint>,
+    /// Planning time.
+    ms: f64,
+}
+
+/// Plans the map at `path` with `params` in a workspace sized for it.
+fn plan_path(path: &std::path::Path, params: &PlanParams) -> Planned {
+    let (w, h, words) = load(path);
     let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, params.robot_width_px);
     let mut ww = vec![0u64; layout.words];
@@ -147,7 +147,18 @@ fn plan_map(
     let mut ints = vec![0u32; layout.ints];
     let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
-    plan(&map, params, &mut ws, &mut out)
+    let t = Instant::now();
+    let result = plan(&map, params, &mut ws, &mut out);
+    let ms = t.elapsed().as_secs_f64() * 1e3;
+    Planned { width: w, height: h, words, result, out, ms }
+}
+
+/// Plans `name` from `maps/` with `params`.
+fn plan_map(
+    name: &str,
+    params: &PlanParams,
+) -> Result<isoc_core::plan::PlanSummary, isoc_core::plan::PlanError> {
+    plan_path(&maps_dir().join(name), params).result
 }
 
 #[test]
