@@ -597,19 +597,44 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
         c.0 = estimate_path(ctx, c.1, out)?;
     }
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-    // full builds, each with both completion variants (wall pieces, or point targets only):
-    // which is shorter depends on the map
-    let mut best: Option<(f32, f32, (bool, bool, bool))> = None;
-    let mut last: Option<(f32, (bool, bool, bool), Built)> = None;
     // large maps: one orientation built in full keeps them within seconds
     let full = if ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
         1
     } else {
         AUTO_FULL_BUILDS
     };
+    let cands = &cands[..cands.len().min(full)];
+    // the best path so far is kept in the second half of `out` (no rebuild of the winner);
+    // a path that needs more than half builds again with all of it
+    let half = out.len() / 2;
+    let (work, keep) = out.split_at_mut(half);
+    match full_builds(ctx, cands, work, Some(keep)) {
+        Ok((angle, Some(built))) => {
+            out.copy_within(half..half + built.waypoints, 0);
+            Ok((angle, Some(built)))
+        }
+        Err(PlanError::OutputFull { .. }) | Ok((_, None)) => full_builds(ctx, cands, out, None),
+        Err(e) => Err(e),
+    }
+}
+
+/// `auto`'s complete builds: for each orientation of `cands`, the uniform and (where it differs)
+/// the wall-anchored beam, each beam's lanes ordered once and completed three ways. Leaves
+/// `ctx` set to the best build's variant and returns its angle and, if its path is at hand, its
+/// figures: with `keep`, the best path is copied there as it is found; without, only when the
+/// best build was the last one (its path is still in `out`).
+fn full_builds(
+    ctx: &mut Ctx,
+    cands: &[(f32, f32)],
+    out: &mut [Waypoint],
+    mut keep: Option<&mut [Waypoint]>,
+) -> Result<(f32, Option<Built>), PlanError> {
+    let mut best: Option<(f32, f32, (bool, bool, bool))> = None;
+    let mut best_built: Option<Built> = None;
+    let mut last: Option<(f32, (bool, bool, bool), Built)> = None;
     // completion variants: (wall pieces, point targets in the first round)
     let variants = [(true, true), (false, true), (true, false)];
-    for &(_, a) in cands.iter().take(full) {
+    for &(_, a) in cands {
         for anchored in [false, true] {
             if anchored && !anchors_differ(ctx, a) {
                 continue; // the anchored beam is the uniform one
@@ -618,8 +643,8 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
             // the lanes and their order are the same for every completion variant: computed
             // once, the order kept in the free tail of the visits buffer
             let (lanes_built, n_main) = lanes(ctx, a, out)?;
-            let keep = n_main <= ctx.visits.len() - ctx.segs.len();
-            if keep {
+            let saved = n_main <= ctx.visits.len() - ctx.segs.len();
+            if saved {
                 let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
                 tail[..n_main].copy_from_slice(&head[..n_main]);
             }
@@ -628,7 +653,7 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
                 ctx.first_points = first_points;
                 let built = if k == 0 {
                     finish(ctx, n_main, lanes_built, out)?
-                } else if keep {
+                } else if saved {
                     let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
                     head[..n_main].copy_from_slice(&tail[..n_main]);
                     let lanes_built = emit(ctx, n_main, out)?;
@@ -642,6 +667,14 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
                 let v = (walls, anchored, first_points);
                 if best.is_none_or(|(s, _, _)| score < s) {
                     best = Some((score, a, v));
+                    if let Some(keep) = keep.as_deref_mut() {
+                        let n = built.waypoints;
+                        if n > keep.len() {
+                            return Err(PlanError::OutputFull { capacity: keep.len() });
+                        }
+                        keep[..n].copy_from_slice(&out[..n]);
+                        best_built = Some(built);
+                    }
                 }
                 last = Some((a, v, built));
             }
@@ -649,7 +682,11 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     }
     let (angle, v) = best.map_or((0.0, (true, false, true)), |b| (b.1, b.2));
     (ctx.walls, ctx.anchored, ctx.first_points) = v;
-    let built = last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b));
+    let built = if keep.is_some() {
+        best_built
+    } else {
+        last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b))
+    };
     Ok((angle, built))
 }
 

@@ -193,3 +193,26 @@ fn turn_cost_trades_length_for_turning() {
         assert_eq!(r.unwrap_err(), isoc_core::plan::PlanError::InvalidTurnCost);
     }
 }
+
+#[test]
+fn auto_with_a_tight_output_buffer_plans_the_same_path() {
+    // `auto` keeps its best path in the second half of the output; when half is too small it
+    // builds again with all of it: same plan, no error
+    let name = "02_003__300x300.png";
+    let params = PlanParams::default();
+    let roomy = plan_path(&maps_dir().join(name), &params);
+    let s = roomy.result.unwrap();
+    let (w, h, words) = load(&maps_dir().join(name));
+    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let layout = WorkspaceLayout::for_map(w, h, 17.0);
+    let mut ww = vec![0u64; layout.words];
+    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut visits = vec![Visit::default(); layout.segments];
+    let mut ints = vec![0u32; layout.ints];
+    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut out = vec![Waypoint::default(); s.waypoints * 3 / 2];
+    let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
+    assert_eq!(tight.waypoints, s.waypoints);
+    assert_eq!(tight.stats.length_px, s.stats.length_px);
+    assert_eq!(&out[..tight.waypoints], &roomy.out[..s.waypoints]);
+}
