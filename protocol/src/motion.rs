@@ -33,8 +33,12 @@
 //!
 //! The error left at a corner is bounded by about `mm_per_pulse + d·mm_per_pulse/(2B)` for a
 //! straight of length `d` (heading quantisation times lever arm): below one pulse for straights
-//! shorter than `B`, ~0.3 mm for a 1 m straight with the default constants. The compiler
-//! measures it ([`MissionStats::max_rounding_error_mm`]).
+//! shorter than `B`, ~0.3 mm for a 1 m straight with the default constants. The next move
+//! corrects it; the last straight has no next move, so a long one whose end would be missed by
+//! more than half a pulse sideways is driven in two: to one wheel base short of the end, then,
+//! re-aimed, to the end ([`FINAL_APPROACH_BASES`]): the mission ends within about a pulse of
+//! the plan's last point. The compiler measures the errors
+//! ([`MissionStats::max_rounding_error_mm`]).
 //!
 //! ```
 //! use khepera_protocol::motion::{compile, DriveConfig, Move};
@@ -421,6 +425,10 @@ pub struct MissionStats {
     pub start_heading_rad: f64,
 }
 
+/// A final straight longer than this many wheel bases gets a last re-aim one wheel base before
+/// its end (the end error of a straight grows with its length; see the module notes).
+pub const FINAL_APPROACH_BASES: f64 = 2.0;
+
 /// An incremental, allocation-free compiler: an iterator of moves over a borrowed plan.
 /// [`compile`] and [`mission_stats`] are thin wrappers.
 #[derive(Clone, Debug)]
@@ -440,6 +448,9 @@ pub struct Compiler<'a> {
     pose: Pose,
     /// A straight queued after a rotation was emitted: (corner, plan heading).
     pending_straight: Option<((f64, f64), f64)>,
+    /// The plan's last point, held back while the robot drives to a point
+    /// [`FINAL_APPROACH_BASES`] wheel bases before it (see [`Compiler`]'s `next`).
+    final_corner: Option<(f64, f64)>,
     stats: MissionStats,
     error: Option<CompileError>,
     done: bool,
@@ -467,6 +478,7 @@ impl<'a> Compiler<'a> {
             counts: (0, 0),
             pose: Pose::default(),
             pending_straight: None,
+            final_corner: None,
             stats: MissionStats { waypoints_in: waypoints_mm.len(), ..MissionStats::default() },
             error: None,
             done: waypoints_mm.is_empty(),
@@ -609,6 +621,20 @@ impl<'a> Compiler<'a> {
         r.clamp(-4.6e18, 4.6e18) as i64
     }
 
+    /// The sideways miss at `corner` of the rotation (or none) and straight the compiler would
+    /// send from the current pose: what the heading's quantisation leaves, mm.
+    fn end_miss_mm(&self, corner: (f64, f64)) -> f64 {
+        let (dx, dy) = (corner.0 - self.pose.x_mm, corner.1 - self.pose.y_mm);
+        let dist = libm::hypot(dx, dy);
+        let turn = wrap_angle(libm::atan2(dy, dx) - self.pose.heading_rad);
+        let step = self.cfg.mm_per_pulse / self.cfg.wheel_base_mm;
+        let k = Self::round(turn / step);
+        let miss = dist * libm::sin(turn.abs().min(PI / 2.0));
+        let rotates = k != 0 && (turn.abs() > PI / 2.0 || miss > self.cfg.mm_per_pulse / 2.0);
+        let left = if rotates { turn - k as f64 * step } else { turn };
+        dist * libm::sin(left.abs().min(PI / 2.0))
+    }
+
     /// The straight to `corner` from the current dead-reckoned pose (projected on the heading),
     /// or `None` if it rounds to zero counts.
     fn straight_to(&mut self, corner: (f64, f64), plan_heading: f64) -> Option<Move> {
@@ -642,9 +668,15 @@ impl Iterator for Compiler<'_> {
                 return None;
             }
             let from = self.anchor;
-            let Some(corner) = self.next_corner() else {
-                self.done = true;
-                continue;
+            let corner = match self.final_corner.take() {
+                Some(c) => c,
+                None => {
+                    let Some(corner) = self.next_corner() else {
+                        self.done = true;
+                        continue;
+                    };
+                    corner
+                }
             };
             let plan_heading = libm::atan2(corner.1 - from.1, corner.0 - from.0);
             if self.heading0.is_none() {
@@ -653,6 +685,26 @@ impl Iterator for Compiler<'_> {
                 self.pose.heading_rad = plan_heading;
                 self.stats.start_heading_rad = plan_heading;
             }
+            // The last straight: the heading's quantisation leaves a lateral error of up to
+            // d * pulse / (2 B) at its end, more than a pulse once d > 2 B, and no later move
+            // corrects it. When it would exceed half a pulse, the robot is driven to a point
+            // one wheel base short of the end first, from where a last re-aim leaves less.
+            let last = self.next >= self.wp.len() && self.candidate.is_none();
+            let b = self.cfg.wheel_base_mm;
+            let (lx, ly) = (corner.0 - from.0, corner.1 - from.1);
+            let len = libm::hypot(lx, ly);
+            let corner = if last
+                && self.final_corner.is_none()
+                && len > FINAL_APPROACH_BASES * b
+                && self.end_miss_mm(corner) > self.cfg.mm_per_pulse / 2.0
+            {
+                let short = (corner.0 - lx / len * b, corner.1 - ly / len * b);
+                self.final_corner = Some(corner);
+                self.anchor = short;
+                short
+            } else {
+                corner
+            };
             // Aim from where the integer counts actually put the robot.
             let (dx, dy) = (corner.0 - self.pose.x_mm, corner.1 - self.pose.y_mm);
             if libm::hypot(dx, dy) < self.cfg.mm_per_pulse {

@@ -250,3 +250,28 @@ fn firmware3_constants() {
     let s = mission_stats(&[(0.0, 0.0), (100.0, 0.0)], None, &c).unwrap();
     assert_eq!(s.final_counts, (3259, 3259)); // 100 / 0.03068 = 3259.4
 }
+
+/// A long last straight whose heading the encoders cannot represent exactly gets a last re-aim
+/// one wheel base before its end: the robot ends within a pulse of the plan's last point.
+#[test]
+fn long_last_straight_ends_within_a_pulse() {
+    let cfg = DriveConfig::default();
+    let mut worst_without = 0.0f64;
+    for i in 0..20 {
+        let angle = 0.05 + 0.071 * i as f64;
+        let end = (1500.0 * angle.cos(), 1500.0 * angle.sin());
+        let plan = [(0.0, 0.0), (300.0, 0.0), (300.0 + end.0, end.1)];
+        let (moves, s) = run(&plan, Some(0.0), &cfg);
+        let last = moves.last().unwrap();
+        assert!(
+            last.rounding_error_mm() < cfg.mm_per_pulse,
+            "angle {angle}: ends {:.3} mm off ({} moves)",
+            last.rounding_error_mm(),
+            s.moves
+        );
+        // without the re-aim: the error the straight to the end alone would leave
+        let step = cfg.mm_per_pulse / cfg.wheel_base_mm;
+        worst_without = worst_without.max(1500.0 * (angle - (angle / step).round() * step).abs());
+    }
+    assert!(worst_without > 3.0 * cfg.mm_per_pulse, "the test needs headings off the grid");
+}
