@@ -167,7 +167,7 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
 ) -> Result<f32, OrderError> {
-    order_impl(segs, start, link_cost, scratch, out, false, true)
+    order_impl(segs, start, link_cost, scratch, out, Mode::Build)
 }
 
 /// [`order_segments`] without the iterated local search phases (the constructions and the
@@ -179,7 +179,7 @@ pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
 ) -> Result<f32, OrderError> {
-    order_impl(segs, start, link_cost, scratch, out, false, false)
+    order_impl(segs, start, link_cost, scratch, out, Mode::BuildQuick)
 }
 
 /// Improves the order given in `visits[..segs.len()]` (every segment exactly once) by the same
@@ -193,7 +193,16 @@ pub fn improve_order<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     visits: &mut [Visit],
 ) -> Result<f32, OrderError> {
-    order_impl(segs, start, link_cost, scratch, visits, true, true)
+    order_impl(segs, start, link_cost, scratch, visits, Mode::Improve)
+}
+
+/// What [`order_impl`] does: build an order (with or without the iterated local searches), or
+/// improve the one given.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Build,
+    BuildQuick,
+    Improve,
 }
 
 fn order_impl<F: FnMut(Point, Point) -> f32>(
@@ -202,9 +211,9 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     link_cost: &mut F,
     scratch: &mut [u32],
     out: &mut [Visit],
-    initial: bool,
-    thorough: bool,
+    mode: Mode,
 ) -> Result<f32, OrderError> {
+    let thorough = mode != Mode::BuildQuick;
     let n = segs.len();
     if n > MAX_ORDER_SEGMENTS {
         return Err(OrderError::TooManySegments);
@@ -235,7 +244,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     let moves = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
     let mut ctx = Costs { ends, link: link_cost, cache, calls: 0, moves_left: moves };
 
-    let initial = initial && {
+    let initial = mode == Mode::Improve && {
         // A valid permutation? (visited bits as the check marks)
         visited.fill(0);
         out[..n].iter().all(|v| {
@@ -655,9 +664,9 @@ const CELL_ROUNDS_PER_CELL: usize = 8;
 /// Segments on neighbouring lines are chained when each overlaps (along the beam direction)
 /// exactly one segment of the other line; a chain is a cell, driven as a snake from one of its
 /// four corners (first or last segment, either end), which fixes its exit. The cells are
-/// ordered as a small TSP: greedy by the nearest corner, then moves of single cells to a better
-/// place and corner, and an exact corner choice for the whole sequence (dynamic programming over
-/// the four corners). The beam order snakes whole lines, and so crosses every obstacle that
+/// ordered as a small TSP: greedy by the nearest corner, then 2-opt with cell reversal, moves of
+/// single cells to a better place and corner, an exact corner choice for the whole sequence
+/// (dynamic programming over the four corners) and a bounded iterated local search. The beam order snakes whole lines, and so crosses every obstacle that
 /// splits them; local moves of a few visits cannot turn that into a cell-by-cell order.
 ///
 /// Scratch (`8 n` words, used before the neighbour lists exist): the links (`2 n`: next
@@ -913,13 +922,8 @@ impl<'s> CellOrder<'s> {
         let rounds = (CELL_WORK / (nc * nc)).min(CELL_MAX_ROUNDS).min(CELL_ROUNDS_PER_CELL * nc);
         let backup = &mut backup[..nc];
         let mut best = self.refresh(ctx, seq, linkc);
-        let mut rng = 0x2545_F491_4F6C_DD1Du64 ^ nc as u64;
-        let mut next = move |m: usize| {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng % m as u64) as usize
-        };
+        let mut rng = XorShift(0x2545_F491_4F6C_DD1Du64 ^ nc as u64);
+        let mut next = |m: usize| rng.below(m);
         for _ in 0..rounds {
             backup.copy_from_slice(seq);
             // runs [i, j) and [j, k) swapped
@@ -962,8 +966,7 @@ impl<'s> CellOrder<'s> {
                 let nx = self.entry_at(seq, j + 1);
                 // after the reversal: p -> exit of j (now its entry), entry of i (now its
                 // exit) -> next
-                let old = f64::from(f32::from_bits(linkc[i]))
-                    + nx.map_or(0.0, |_| f64::from(f32::from_bits(linkc[j + 1])));
+                let old = link_at(linkc, i) + nx.map_or(0.0, |_| link_at(linkc, j + 1));
                 let lb = f64::from(ctx.lb(p, xj)) + nx.map_or(0.0, |q| f64::from(ctx.lb(ei, q)));
                 if lb >= old - EPS64 {
                     continue;
@@ -1001,8 +1004,7 @@ impl<'s> CellOrder<'s> {
             let p = self.exit_before(ctx, seq, j);
             let nx = self.entry_at(seq, j + 1);
             // saving of taking cell j out
-            let gain = f64::from(f32::from_bits(linkc[j]))
-                + nx.map_or(0.0, |q| f64::from(f32::from_bits(linkc[j + 1])) - ctx.c(p, q));
+            let gain = link_at(linkc, j) + nx.map_or(0.0, |q| link_at(linkc, j + 1) - ctx.c(p, q));
             let mut best: Option<(f64, usize, u32)> = None;
             #[allow(clippy::needless_range_loop)] // g == nc is the append position
             for g in 0..=nc {
@@ -1011,7 +1013,7 @@ impl<'s> CellOrder<'s> {
                 }
                 let gp = self.exit_before(ctx, seq, g);
                 let gn = self.entry_at(seq, g);
-                let base = gn.map_or(0.0, |_| f64::from(f32::from_bits(linkc[g])));
+                let base = gn.map_or(0.0, |_| link_at(linkc, g));
                 for o2 in 0..4 {
                     let (e2, x2) = (self.entry(c, o2), self.exit(c, o2));
                     let bar = best.map_or(gain, |b| b.0);
@@ -1080,6 +1082,24 @@ impl<'s> CellOrder<'s> {
             o = (back >> (2 * o)) & 3;
         }
     }
+}
+
+/// The perturbations' random numbers: xorshift64, deterministic from its seed.
+struct XorShift(u64);
+
+impl XorShift {
+    /// The next number below `m` (> 0).
+    fn below(&mut self, m: usize) -> usize {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 % m as u64) as usize
+    }
+}
+
+/// The link cost [`CellOrder::refresh`] stored at position `j`.
+fn link_at(linkc: &[u32], j: usize) -> f64 {
+    f64::from(f32::from_bits(linkc[j]))
 }
 
 /// Cell index of a cell-sequence word.
@@ -1453,13 +1473,8 @@ fn perturb<F: FnMut(Point, Point) -> f32>(
     let rounds = (n / 4).clamp(PERTURB_MIN_ROUNDS, PERTURB_MAX_ROUNDS);
     let call_budget = ctx.calls.saturating_add(n as u32);
     let mut best = f64::from(tour_cost(ctx, tour.t));
-    let mut rng = 0x9E37_79B9_7F4A_7C15u64 ^ n as u64;
-    let mut next = move |m: usize| {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng % m as u64) as usize
-    };
+    let mut rng = XorShift(0x9E37_79B9_7F4A_7C15u64 ^ n as u64);
+    let mut next = |m: usize| rng.below(m);
     for _ in 0..rounds {
         if ctx.calls >= call_budget || ctx.moves_left == 0 {
             break;

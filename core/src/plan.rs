@@ -325,8 +325,6 @@ struct Ctx<'a, 'w> {
     first_points: bool,
     /// [`PlanParams::turn_cost_px_per_rad`].
     turn_cost: f32,
-    /// Order the lanes without the iterated local search (orientation estimates).
-    quick: bool,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -456,7 +454,6 @@ pub fn plan(
         anchored: false,
         first_points: true,
         turn_cost,
-        quick: false,
     };
 
     // Step B: orientation.
@@ -642,7 +639,7 @@ fn full_builds(
             ctx.anchored = anchored;
             // the lanes and their order are the same for every completion variant: computed
             // once, the order kept in the free tail of the visits buffer
-            let (lanes_built, n_main) = lanes(ctx, a, out)?;
+            let (lanes_built, n_main) = lanes(ctx, a, Effort::Full, out)?;
             let saved = n_main <= ctx.visits.len() - ctx.segs.len();
             if saved {
                 let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
@@ -723,7 +720,7 @@ fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, out)?;
+    let (built, n_main) = lanes(ctx, angle, Effort::Full, out)?;
     finish(ctx, n_main, built, out)
 }
 
@@ -784,7 +781,12 @@ fn spur_round(
 /// Main segments of the beam at `angle` (uniform or anchored as `ctx.anchored` says), their
 /// order (into `ctx.visits`) and path (into `out`). Returns the path's figures and the number of
 /// main segments.
-fn lanes(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<(Built, usize), PlanError> {
+fn lanes(
+    ctx: &mut Ctx,
+    angle: f32,
+    effort: Effort,
+    out: &mut [Waypoint],
+) -> Result<(Built, usize), PlanError> {
     let beam = if ctx.anchored {
         Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
     } else {
@@ -793,18 +795,15 @@ fn lanes(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<(Built, usiz
     let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs).map_err(|_| {
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
     })?;
-    let built = order_and_emit(ctx, n_main, out)?;
+    let built = order_and_emit(ctx, n_main, effort, out)?;
     Ok((built, n_main))
 }
 
 /// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
-/// tour (ordered without the iterated local searches) plus the length of the wall pieces and the detours to the point targets that the first
-/// completion round selects (no re-order).
+/// tour (ordered without the iterated local searches) plus the length of the wall pieces and the
+/// detours to the point targets that the first completion round selects (no re-order).
 fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32, PlanError> {
-    ctx.quick = true;
-    let r = lanes(ctx, angle, out);
-    ctx.quick = false;
-    let (built, n_main) = r?;
+    let (built, n_main) = lanes(ctx, angle, Effort::Quick, out)?;
     let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
     let path = &out[..built.waypoints];
     let mut extra = 0.0;
@@ -1130,7 +1129,12 @@ fn nearest_on_path_from(path: &[Waypoint], p: Point, hint: usize) -> (f32, usize
 }
 
 /// Orders `ctx.segs[..n]` (the TSP-like order of Step C) and writes the path.
-fn order_and_emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built, PlanError> {
+fn order_and_emit(
+    ctx: &mut Ctx,
+    n: usize,
+    effort: Effort,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
     {
         let segs = &ctx.segs[..n];
         let visits = &mut ctx.visits[..n];
@@ -1138,19 +1142,21 @@ fn order_and_emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built
         let region = &ctx.region;
         let w = ctx.b;
         let mut cost = |p: Point, q: Point| link_cost(router, region, w, p, q);
-        if ctx.quick {
-            crate::order::order_segments_quick(
-                segs,
-                ctx.start,
-                &mut cost,
-                ctx.order_scratch,
-                visits,
-            )?;
-        } else {
-            order_segments(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
-        }
+        let order = match effort {
+            Effort::Full => order_segments,
+            Effort::Quick => crate::order::order_segments_quick,
+        };
+        order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
     }
     emit(ctx, n, out)
+}
+
+/// How hard the lanes' order is searched: in full, or without the iterated local searches (for
+/// the orientation estimates).
+#[derive(Clone, Copy)]
+enum Effort {
+    Full,
+    Quick,
 }
 
 /// Links longer than this many robot widths that are not in line of sight are estimated, not

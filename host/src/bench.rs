@@ -128,6 +128,14 @@ pub enum Objective {
 }
 
 impl Objective {
+    /// Its command-line (and plan file) name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Length => "length",
+            Objective::Time => "time",
+        }
+    }
+
     /// [`PlanParams::turn_cost_px_per_rad`] for this objective, `drive` and a map resolution.
     pub fn turn_cost_px_per_rad(self, drive: &Drive, resolution_mm_per_px: f64) -> f32 {
         match self {

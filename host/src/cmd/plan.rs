@@ -323,11 +323,7 @@ fn plan_file(
     PlanFile {
         version: PLAN_FILE_VERSION,
         approach: s.approach.name().to_string(),
-        objective: match args.objective {
-            Objective::Length => "length",
-            Objective::Time => "time",
-        }
-        .to_string(),
+        objective: args.objective.name().to_string(),
         angle_deg: round_to(f64::from(s.angle_rad).to_degrees(), 3),
         robot_width_px: round_to(robot_px, 4),
         resolution_mm_per_px: resolution,
