@@ -14,6 +14,7 @@ pub mod cspace;
 pub mod flood;
 pub mod geometry;
 pub mod morph;
+pub mod nearest;
 pub mod order;
 pub mod plan;
 pub mod regions;

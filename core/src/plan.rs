@@ -24,6 +24,7 @@ use crate::coverage::{
 use crate::cspace::build_cspace;
 use crate::cspace::Clearance;
 use crate::geometry::Point;
+use crate::nearest::{nearest_scan, PathIndex};
 use crate::order::{improve_order, order_segments, OrderError, Visit};
 use crate::regions::{extract_region, find_regions, remove_specks};
 use crate::route::{RouteError, RoutePath, Router};
@@ -299,6 +300,10 @@ const AUTO_WALL_DIRECTIONS: usize = 3;
 /// `auto`: weight of a segment in the proxy, in line spacings (one link per segment).
 const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
 
+/// `auto` keeps a beam's lane path for its other completion variants when it takes at most
+/// this share of the output (1 / this).
+const LANES_COPY_SHARE: usize = 4;
+
 /// Everything one path construction needs.
 struct Ctx<'a, 'w> {
     /// The coverable set: free pixels within w/2 of the region (the rest cannot be covered).
@@ -323,8 +328,22 @@ struct Ctx<'a, 'w> {
     /// With wall pieces: also point targets in the first completion round (else every point
     /// target is left to the spurs of the last round).
     first_points: bool,
+    /// What the last completion round with wall pieces came to: the variants that differ only
+    /// after it are the same build when it stopped early.
+    first_round: FirstRound,
     /// [`PlanParams::turn_cost_px_per_rad`].
     turn_cost: f32,
+}
+
+/// How far a first completion round went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FirstRound {
+    /// The lanes alone met the coverage goal: nothing was added.
+    Nothing,
+    /// Wall pieces met the goal: no point target was needed.
+    Walls,
+    /// Point targets were selected (or would have been, were they allowed).
+    Points,
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -453,6 +472,7 @@ pub fn plan(
         walls: true,
         anchored: false,
         first_points: true,
+        first_round: FirstRound::Points,
         turn_cost,
     };
 
@@ -645,7 +665,26 @@ fn full_builds(
                 let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
                 tail[..n_main].copy_from_slice(&head[..n_main]);
             }
+            // ... and so is their path: with room to spare, kept at the end of `out` (else
+            // emitted again from the saved order)
+            let lanes_len = lanes_built.waypoints;
+            let kept_lanes = saved && lanes_len <= out.len() / LANES_COPY_SHARE;
+            let (out, lanes_copy) = if kept_lanes {
+                let at = out.len() - lanes_len;
+                out.copy_within(..lanes_len, at);
+                out.split_at_mut(at)
+            } else {
+                (&mut *out, &mut [][..])
+            };
             for (k, &(walls, first_points)) in variants.iter().enumerate() {
+                // the first variant's first round decides whether the others differ at all:
+                // without point targets (walls sufficed) the third is the first; with nothing
+                // to add, all three are
+                if k > 0 && ctx.first_round == FirstRound::Nothing
+                    || k == 2 && ctx.first_round == FirstRound::Walls
+                {
+                    continue;
+                }
                 ctx.walls = walls;
                 ctx.first_points = first_points;
                 let built = if k == 0 {
@@ -653,7 +692,12 @@ fn full_builds(
                 } else if saved {
                     let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
                     head[..n_main].copy_from_slice(&tail[..n_main]);
-                    let lanes_built = emit(ctx, n_main, out)?;
+                    let lanes_built = if kept_lanes {
+                        out[..lanes_len].copy_from_slice(lanes_copy);
+                        lanes_built
+                    } else {
+                        emit(ctx, n_main, out)?
+                    };
                     finish(ctx, n_main, lanes_built, out)?
                 } else {
                     build_path(ctx, a, out)?
@@ -806,9 +850,15 @@ fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32,
     let (built, n_main) = lanes(ctx, angle, Effort::Quick, out)?;
     let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
     let path = &out[..built.waypoints];
+    let (w, h) = (ctx.free.width(), ctx.free.height());
+    let index = PathIndex::build(path.len(), |i| path[i].p, w, h, ctx.order_scratch);
     let mut extra = 0.0;
     for s in &ctx.segs[n_main..n] {
-        extra += if s.line == WALL_LINE { s.length() } else { 2.0 * nearest_on_path(path, s.a).0 };
+        extra += if s.line == WALL_LINE {
+            s.length()
+        } else {
+            2.0 * nearest_indexed(&index, path, s.a, 1).0
+        };
     }
     Ok(built.length + extra + UNREACHABLE_COST * built.skipped as f32)
 }
@@ -936,20 +986,29 @@ fn add_completion_targets(
     let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
     let missing = ctx.coverable.saturating_sub(covered);
     if missing <= allowed {
+        if walls {
+            ctx.first_round = FirstRound::Nothing;
+        }
         return Ok(n);
     }
     let mut need = missing - allowed;
     let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
+    if walls {
+        ctx.first_round = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
+    }
     if need == 0 || (walls && !ctx.first_points) {
         return Ok(n);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
-    let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 2);
+    let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 4);
     let mut hint = 1usize;
     let mut m = 0usize;
     {
         let segs = &mut ctx.segs[n..n + cap];
-        let (gains, costs) = ctx.order_scratch.split_at_mut(cap);
+        let (gains, rest) = ctx.order_scratch.split_at_mut(cap);
+        let (costs, index_words) = rest.split_at_mut(cap);
+        let (w, h) = (ctx.free.width(), ctx.free.height());
+        let index = PathIndex::build(path.len(), |i| path[i].p, w, h, index_words);
         completion_targets(&ctx.free, &ctx.region, &mut ctx.cover, ctx.r, |p, g| {
             if m >= cap {
                 return false;
@@ -957,7 +1016,7 @@ fn add_completion_targets(
             segs[m] = MainSegment { a: p, b: p, line: TARGET_LINE };
             gains[m] = g;
             // detour estimate: out and back from the nearest point of the path
-            let near = nearest_on_path_from(path, p, hint);
+            let near = nearest_indexed(&index, path, p, hint);
             hint = near.1;
             let d = near.0;
             costs[m] = (2.0 * d + 1.0).to_bits();
@@ -1040,17 +1099,22 @@ fn add_wall_pieces(
     }
     // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
     // length plus the way to and from the path (zero for the lane-end pieces)
-    let scratch_cap = ctx.order_scratch.len() / 2;
-    let count = (m - n).min(scratch_cap);
-    for c in 0..count {
-        let s = ctx.segs[n + c];
-        ctx.order_scratch[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
-        let approach = if n + c < lane_pieces {
-            0.0
-        } else {
-            nearest_on_path(path, s.a).0 + nearest_on_path(path, s.b).0
-        };
-        ctx.order_scratch[scratch_cap + c] = (s.length() + approach + 1.0).to_bits();
+    let count = (m - n).min(ctx.order_scratch.len() / 4);
+    let scratch_cap = count;
+    {
+        let (w, h) = (ctx.free.width(), ctx.free.height());
+        let (head, index_words) = ctx.order_scratch.split_at_mut(2 * count);
+        let index = PathIndex::build(path.len(), |i| path[i].p, w, h, index_words);
+        for c in 0..count {
+            let s = ctx.segs[n + c];
+            head[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+            let approach = if n + c < lane_pieces {
+                0.0
+            } else {
+                nearest_indexed(&index, path, s.a, 1).0 + nearest_indexed(&index, path, s.b, 1).0
+            };
+            head[scratch_cap + c] = (s.length() + approach + 1.0).to_bits();
+        }
     }
     let mut kept = 0usize;
     while *need > 0 && kept < count {
@@ -1092,40 +1156,20 @@ fn add_wall_pieces(
 /// Distance from `p` to the nearest point of the polyline, and that point's leg index (the
 /// leg ending at waypoint `i`) and position.
 fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point) {
-    nearest_on_path_from(path, p, 1)
+    nearest_scan(path.len(), |i| path[i].p, p, 1)
 }
 
-/// [`nearest_on_path`], trying leg `hint` first: a near leg (the previous query's answer, for
-/// queries in scan order) makes the bounding-box test reject almost every other leg.
-fn nearest_on_path_from(path: &[Waypoint], p: Point, hint: usize) -> (f32, usize, Point) {
-    if path.len() == 1 {
-        return (path[0].p.dist(p), 1, path[0].p);
+/// [`nearest_on_path`] from an index of `path` if there is one, trying leg `hint` first.
+fn nearest_indexed(
+    index: &Option<PathIndex>,
+    path: &[Waypoint],
+    p: Point,
+    hint: usize,
+) -> (f32, usize, Point) {
+    match index {
+        Some(ix) => ix.nearest(|i| path[i].p, p, hint),
+        None => nearest_scan(path.len(), |i| path[i].p, p, hint),
     }
-    let mut best = (f32::MAX, 0usize, path.first().map_or(p, |w| w.p));
-    let visit = |i: usize, best: &mut (f32, usize, Point)| {
-        let (a, b) = (path[i - 1].p, path[i].p);
-        // the leg's bounding box is a cheap lower bound
-        let dx = (a.x.min(b.x) - p.x).max(p.x - a.x.max(b.x)).max(0.0);
-        let dy = (a.y.min(b.y) - p.y).max(p.y - a.y.max(b.y)).max(0.0);
-        if dx * dx + dy * dy >= best.0 {
-            return;
-        }
-        let ab = b.sub(a);
-        let l2 = ab.dot(ab);
-        let t = if l2 > 0.0 { (p.sub(a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        let q = a.add(ab.scale(t));
-        let d = q.dist2(p);
-        if d < best.0 {
-            *best = (d, i, q);
-        }
-    };
-    if (1..path.len()).contains(&hint) {
-        visit(hint, &mut best);
-    }
-    for i in 1..path.len() {
-        visit(i, &mut best);
-    }
-    (libm::sqrtf(best.0), best.1, best.2)
 }
 
 /// Orders `ctx.segs[..n]` (the TSP-like order of Step C) and writes the path.
