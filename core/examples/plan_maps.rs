@@ -14,6 +14,7 @@ fn main() {
     let mut approach = Approach::Auto;
     let mut repeat = 5;
     let mut angle = None;
+
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {

@@ -564,35 +564,48 @@ pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
     let mut hist = [0f32; WALL_BINS];
     let (w, h) = (region.width() as i32, region.height() as i32);
     let v = |x: i32, y: i32| if region.get(x, y) { 1.0f32 } else { 0.0 };
+    let words = crate::bitplane::words_per_row(w as usize);
     for y in 0..h {
-        for x in 0..w {
-            if !region.get(x, y) {
-                continue;
+        // border pixels (in the region, a 4-neighbour outside), 64 at a time, in scan order
+        for wi in 0..words {
+            let inner = region.shifted_word(y, wi, -1)
+                & region.shifted_word(y, wi, 1)
+                & region.shifted_word(y - 1, wi, 0)
+                & region.shifted_word(y + 1, wi, 0);
+            let mut border = region.shifted_word(y, wi, 0) & !inner;
+            while border != 0 {
+                let x = (wi * 64) as i32 + border.trailing_zeros() as i32;
+                border &= border - 1;
+                border_gradient(&mut hist, v, x, y);
             }
-            let inner = region.get(x - 1, y)
-                && region.get(x + 1, y)
-                && region.get(x, y - 1)
-                && region.get(x, y + 1);
-            if inner {
-                continue;
-            }
-            let gx = v(x + 1, y - 1) + 2.0 * v(x + 1, y) + v(x + 1, y + 1)
-                - v(x - 1, y - 1)
-                - 2.0 * v(x - 1, y)
-                - v(x - 1, y + 1);
-            let gy = v(x - 1, y + 1) + 2.0 * v(x, y + 1) + v(x + 1, y + 1)
-                - v(x - 1, y - 1)
-                - 2.0 * v(x, y - 1)
-                - v(x + 1, y - 1);
-            let mag = libm::sqrtf(gx * gx + gy * gy);
-            if mag < 1e-3 {
-                continue;
-            }
-            let wall = normalize_angle(libm::atan2f(gy, gx) + PI / 2.0);
-            let bin = (libm::roundf(wall / PI * WALL_BINS as f32) as usize) % WALL_BINS;
-            hist[bin] += mag;
         }
     }
+    smoothed_peaks(&hist, out)
+}
+
+/// Adds the Sobel gradient of the region's indicator `v` at border pixel `(x, y)` to the wall
+/// direction histogram.
+fn border_gradient(hist: &mut [f32; WALL_BINS], v: impl Fn(i32, i32) -> f32, x: i32, y: i32) {
+    let gx = v(x + 1, y - 1) + 2.0 * v(x + 1, y) + v(x + 1, y + 1)
+        - v(x - 1, y - 1)
+        - 2.0 * v(x - 1, y)
+        - v(x - 1, y + 1);
+    let gy = v(x - 1, y + 1) + 2.0 * v(x, y + 1) + v(x + 1, y + 1)
+        - v(x - 1, y - 1)
+        - 2.0 * v(x, y - 1)
+        - v(x + 1, y - 1);
+    let mag = libm::sqrtf(gx * gx + gy * gy);
+    if mag < 1e-3 {
+        return;
+    }
+    let wall = normalize_angle(libm::atan2f(gy, gx) + PI / 2.0);
+    let bin = (libm::roundf(wall / PI * WALL_BINS as f32) as usize) % WALL_BINS;
+    hist[bin] += mag;
+}
+
+/// The peaks of the circularly smoothed histogram, strongest first, at least 10 bins apart,
+/// each refined to the centroid of the raw histogram around it.
+fn smoothed_peaks(hist: &[f32; WALL_BINS], out: &mut [f32]) -> usize {
     // circular smoothing, +-3 bins
     let mut smooth = [0f32; WALL_BINS];
     for (i, s) in smooth.iter_mut().enumerate() {

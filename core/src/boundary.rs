@@ -85,49 +85,73 @@ pub fn boundary_pieces(
     let (w, h) = (region.width() as i32, region.height() as i32);
     let max_steps = 4 * (w as usize) * (h as usize) + 8;
     let mut pb = PieceBuilder { pts: heapless::Vec::new(), out, n: 0, max_len };
+    let words = crate::bitplane::words_per_row(w as usize);
     for y in 0..h {
-        for x in 0..w {
-            // a contour start: a region pixel whose west neighbour is outside
-            if !region.get(x, y) || region.get(x - 1, y) || visited.get(x, y) {
-                continue;
-            }
-            let start = (x, y);
-            let mut cur = start;
-            let mut back = 0usize; // direction from cur to the last outside pixel seen
-            let mut steps = 0usize;
+        for wi in 0..words {
+            // contour starts: region pixels whose west neighbour is outside, not yet traced
+            // (re-read after each trace, which marks pixels further along the row)
+            let starts = region.shifted_word(y, wi, 0) & !region.shifted_word(y, wi, -1);
+            let mut from = 0u32;
             loop {
-                visited.set(cur.0, cur.1, true);
-                pb.push(region, Point::pixel_centre(cur.0 as usize, cur.1 as usize));
-                let mut next = None;
-                for k in 1..=8 {
-                    let d = (back + k) % 8;
-                    let q = (cur.0 + DIRS[d].0, cur.1 + DIRS[d].1);
-                    if region.get(q.0, q.1) {
-                        let pd = (back + k - 1) % 8; // the outside neighbour examined before q
-                        let b = (cur.0 + DIRS[pd].0, cur.1 + DIRS[pd].1);
-                        back = dir_index(b.0 - q.0, b.1 - q.1);
-                        next = Some(q);
-                        break;
-                    }
+                let open = starts & !visited.view().row(y as usize)[wi] & (u64::MAX << from);
+                if open == 0 {
+                    break;
                 }
-                steps += 1;
-                match next {
-                    Some(q) if q != start && steps < max_steps => cur = q,
-                    Some(q) => {
-                        // closed: end the piece on the start
-                        pb.push(region, Point::pixel_centre(q.0 as usize, q.1 as usize));
-                        break;
-                    }
-                    None => break,
+                let bit = open.trailing_zeros();
+                from = bit + 1;
+                let x = (wi * 64) as i32 + bit as i32;
+                trace_contour(region, visited, &mut pb, (x, y), max_steps);
+                if pb.n >= pb.out.len() {
+                    return pb.n;
                 }
-            }
-            pb.finish(region);
-            if pb.n >= pb.out.len() {
-                return pb.n;
+                if from == 64 {
+                    break;
+                }
             }
         }
     }
     pb.n
+}
+
+/// Traces the contour that starts at `start` (Moore-neighbour tracing), marking it in `visited`
+/// and handing its pixels to `pb`.
+fn trace_contour(
+    region: &BitPlane,
+    visited: &mut BitPlaneMut,
+    pb: &mut PieceBuilder,
+    start: (i32, i32),
+    max_steps: usize,
+) {
+    let mut cur = start;
+    let mut back = 0usize; // direction from cur to the last outside pixel seen
+    let mut steps = 0usize;
+    loop {
+        visited.set(cur.0, cur.1, true);
+        pb.push(region, Point::pixel_centre(cur.0 as usize, cur.1 as usize));
+        let mut next = None;
+        for k in 1..=8 {
+            let d = (back + k) % 8;
+            let q = (cur.0 + DIRS[d].0, cur.1 + DIRS[d].1);
+            if region.get(q.0, q.1) {
+                let pd = (back + k - 1) % 8; // the outside neighbour examined before q
+                let b = (cur.0 + DIRS[pd].0, cur.1 + DIRS[pd].1);
+                back = dir_index(b.0 - q.0, b.1 - q.1);
+                next = Some(q);
+                break;
+            }
+        }
+        steps += 1;
+        match next {
+            Some(q) if q != start && steps < max_steps => cur = q,
+            Some(q) => {
+                // closed: end the piece on the start
+                pb.push(region, Point::pixel_centre(q.0 as usize, q.1 as usize));
+                break;
+            }
+            None => break,
+        }
+    }
+    pb.finish(region);
 }
 
 #[cfg(test)]

@@ -34,8 +34,14 @@ use crate::workspace::Workspace;
 /// How the beam is oriented.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Approach {
-    /// Best of the candidate orientations by the length of the complete path (default).
+    /// Best of the candidate orientations by the length of the complete path (default):
+    /// several orientations (main wall directions, inertia axis, the best minima of a proxy)
+    /// built in full, each with both beams and three completion variants.
     Auto,
+    /// `auto` in a hurry: the main wall directions and the inertia axis estimated, the best one
+    /// built with the uniform beam and one completion variant. Several times faster, paths
+    /// about 1.5 % longer (for replanning on board).
+    AutoQuick,
     /// The paper's first approach: slope search over `[0, pi)`.
     Exhaustive,
     /// The paper's second approach: four-quadrant map composition over `[0, pi/4]`.
@@ -50,8 +56,9 @@ pub enum Approach {
 
 impl Approach {
     /// Every approach.
-    pub const ALL: [Approach; 6] = [
+    pub const ALL: [Approach; 7] = [
         Approach::Auto,
+        Approach::AutoQuick,
         Approach::Exhaustive,
         Approach::Quadrant,
         Approach::Inertia,
@@ -66,6 +73,7 @@ impl Approach {
     pub fn name(self) -> &'static str {
         match self {
             Approach::Auto => "auto",
+            Approach::AutoQuick => "auto-quick",
             Approach::Exhaustive => "exhaustive",
             Approach::Quadrant => "quadrant",
             Approach::Inertia => "inertia",
@@ -333,6 +341,8 @@ struct Ctx<'a, 'w> {
     first_round: FirstRound,
     /// [`PlanParams::turn_cost_px_per_rad`].
     turn_cost: f32,
+    /// `auto`'s search: [`Approach::AutoQuick`] builds one orientation, one way.
+    quick: bool,
 }
 
 /// How far a first completion round went.
@@ -474,6 +484,7 @@ pub fn plan(
         first_points: true,
         first_round: FirstRound::Points,
         turn_cost,
+        quick: params.approach == Approach::AutoQuick,
     };
 
     // Step B: orientation.
@@ -483,7 +494,7 @@ pub fn plan(
         (None, Approach::Exhaustive) => exhaustive_search(&ctx.region, &ctx.ext, ctx.b).0,
         (None, Approach::Quadrant) => quadrant_search(&ctx.region, ctx.b).0,
         (None, Approach::Inertia) => inertia_axis(&ctx.region),
-        (None, Approach::Auto) => {
+        (None, Approach::Auto | Approach::AutoQuick) => {
             let (a, built) = auto_angle(&mut ctx, out)?;
             prebuilt = built;
             a
@@ -582,6 +593,42 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
         push(&mut cands, d);
     }
     push(&mut cands, inertia_axis(&ctx.region));
+    let quick = ctx.quick;
+    if !quick {
+        proxy_minima(ctx, &mut cands, push);
+    }
+    for c in cands.iter_mut() {
+        c.0 = estimate_path(ctx, c.1, out)?;
+    }
+    cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    // large maps: one orientation built in full keeps them within seconds
+    let full = if quick || ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
+        1
+    } else {
+        AUTO_FULL_BUILDS
+    };
+    let cands = &cands[..cands.len().min(full)];
+    // the best path so far is kept in the second half of `out` (no rebuild of the winner);
+    // a path that needs more than half builds again with all of it
+    let half = out.len() / 2;
+    let (work, keep) = out.split_at_mut(half);
+    match full_builds(ctx, cands, work, Some(keep)) {
+        Ok((angle, Some(built))) => {
+            out.copy_within(half..half + built.waypoints, 0);
+            Ok((angle, Some(built)))
+        }
+        Err(PlanError::OutputFull { .. }) | Ok((_, None)) => full_builds(ctx, cands, out, None),
+        Err(e) => Err(e),
+    }
+}
+
+/// `auto`'s candidates from the proxy: the best local minima of `Gamma` plus a link per
+/// segment over [`AUTO_SCAN_STEPS`] orientations.
+fn proxy_minima(
+    ctx: &Ctx,
+    cands: &mut heapless::Vec<(f32, f32), 16>,
+    push: impl Fn(&mut heapless::Vec<(f32, f32), 16>, f32),
+) {
     let mut proxy = [0f32; AUTO_SCAN_STEPS as usize];
     for (i, p) in proxy.iter_mut().enumerate() {
         let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
@@ -608,30 +655,7 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     }
     minima.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     for &(_, a) in minima.iter().take(AUTO_CANDIDATES) {
-        push(&mut cands, a);
-    }
-    for c in cands.iter_mut() {
-        c.0 = estimate_path(ctx, c.1, out)?;
-    }
-    cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-    // large maps: one orientation built in full keeps them within seconds
-    let full = if ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
-        1
-    } else {
-        AUTO_FULL_BUILDS
-    };
-    let cands = &cands[..cands.len().min(full)];
-    // the best path so far is kept in the second half of `out` (no rebuild of the winner);
-    // a path that needs more than half builds again with all of it
-    let half = out.len() / 2;
-    let (work, keep) = out.split_at_mut(half);
-    match full_builds(ctx, cands, work, Some(keep)) {
-        Ok((angle, Some(built))) => {
-            out.copy_within(half..half + built.waypoints, 0);
-            Ok((angle, Some(built)))
-        }
-        Err(PlanError::OutputFull { .. }) | Ok((_, None)) => full_builds(ctx, cands, out, None),
-        Err(e) => Err(e),
+        push(cands, a);
     }
 }
 
@@ -650,16 +674,19 @@ fn full_builds(
     let mut best_built: Option<Built> = None;
     let mut last: Option<(f32, (bool, bool, bool), Built)> = None;
     // completion variants: (wall pieces, point targets in the first round)
-    let variants = [(true, true), (false, true), (true, false)];
+    let all = [(true, true), (false, true), (true, false)];
+    // quick: the point targets only (the variant that wins most often), uniform beam only
+    let quick = ctx.quick;
+    let variants = if quick { &all[1..2] } else { &all[..] };
     for &(_, a) in cands {
         for anchored in [false, true] {
-            if anchored && !anchors_differ(ctx, a) {
+            if anchored && (quick || !anchors_differ(ctx, a)) {
                 continue; // the anchored beam is the uniform one
             }
             ctx.anchored = anchored;
             // the lanes and their order are the same for every completion variant: computed
             // once, the order kept in the free tail of the visits buffer
-            let (lanes_built, n_main) = lanes(ctx, a, Effort::Full, out)?;
+            let (lanes_built, n_main) = lanes(ctx, a, OrderEffort::Full, out)?;
             let saved = n_main <= ctx.visits.len() - ctx.segs.len();
             if saved {
                 let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
@@ -764,7 +791,7 @@ fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, Effort::Full, out)?;
+    let (built, n_main) = lanes(ctx, angle, OrderEffort::Full, out)?;
     finish(ctx, n_main, built, out)
 }
 
@@ -828,7 +855,7 @@ fn spur_round(
 fn lanes(
     ctx: &mut Ctx,
     angle: f32,
-    effort: Effort,
+    effort: OrderEffort,
     out: &mut [Waypoint],
 ) -> Result<(Built, usize), PlanError> {
     let beam = if ctx.anchored {
@@ -847,7 +874,7 @@ fn lanes(
 /// tour (ordered without the iterated local searches) plus the length of the wall pieces and the
 /// detours to the point targets that the first completion round selects (no re-order).
 fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, Effort::Quick, out)?;
+    let (built, n_main) = lanes(ctx, angle, OrderEffort::Quick, out)?;
     let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
     let path = &out[..built.waypoints];
     let (w, h) = (ctx.free.width(), ctx.free.height());
@@ -1176,7 +1203,7 @@ fn nearest_indexed(
 fn order_and_emit(
     ctx: &mut Ctx,
     n: usize,
-    effort: Effort,
+    effort: OrderEffort,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
     {
@@ -1187,8 +1214,8 @@ fn order_and_emit(
         let w = ctx.b;
         let mut cost = |p: Point, q: Point| link_cost(router, region, w, p, q);
         let order = match effort {
-            Effort::Full => order_segments,
-            Effort::Quick => crate::order::order_segments_quick,
+            OrderEffort::Full => order_segments,
+            OrderEffort::Quick => crate::order::order_segments_quick,
         };
         order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
     }
@@ -1198,7 +1225,7 @@ fn order_and_emit(
 /// How hard the lanes' order is searched: in full, or without the iterated local searches (for
 /// the orientation estimates).
 #[derive(Clone, Copy)]
-enum Effort {
+enum OrderEffort {
     Full,
     Quick,
 }

@@ -112,6 +112,34 @@ fn auto_covers_every_map() {
 }
 
 #[test]
+fn auto_quick_covers_every_map() {
+    run(Approach::AutoQuick);
+}
+
+#[test]
+fn auto_quick_is_close_to_auto_and_beats_the_paper() {
+    // the quick search builds one orientation, one way: in sum within a few per cent of
+    // `auto`, and still shorter than the best of the paper's three approaches per map
+    let mut entries: Vec<_> =
+        std::fs::read_dir(maps_dir()).unwrap().map(|e| e.unwrap().path()).collect();
+    entries.retain(|p| p.extension().is_some_and(|e| e == "png"));
+    entries.sort();
+    let len = |path: &std::path::Path, approach: Approach| {
+        let params = PlanParams { approach, ..PlanParams::default() };
+        plan_path(path, &params).result.expect("plan").stats.length_px
+    };
+    let (mut quick, mut full, mut paper_best) = (0.0, 0.0, 0.0);
+    for path in &entries {
+        quick += len(path, Approach::AutoQuick);
+        full += len(path, Approach::Auto);
+        paper_best += Approach::PAPER.iter().map(|&a| len(path, a)).fold(f32::MAX, f32::min);
+    }
+    println!("sum of lengths: auto {full}, auto-quick {quick}, best paper approach {paper_best}");
+    assert!(quick <= full * 1.03, "auto-quick {quick} px, auto {full} px");
+    assert!(quick < paper_best, "auto-quick {quick} px, best paper approaches {paper_best} px");
+}
+
+#[test]
 fn bcdc_covers_every_map() {
     run(Approach::Bcdc);
 }

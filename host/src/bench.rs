@@ -35,8 +35,14 @@ use crate::planning::plan_map;
 pub const CHECK_TOLERANCE_PX: f64 = crate::cmd::plan::CHECK_TOLERANCE_PX;
 
 /// The approaches benchmarked by default.
-pub const DEFAULT_APPROACHES: [Approach; 5] =
-    [Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia, Approach::Bcdc];
+pub const DEFAULT_APPROACHES: [Approach; 6] = [
+    Approach::Auto,
+    Approach::AutoQuick,
+    Approach::Exhaustive,
+    Approach::Quadrant,
+    Approach::Inertia,
+    Approach::Bcdc,
+];
 
 /// The baseline of the length ratios.
 pub const BASELINE: Approach = Approach::Bcdc;

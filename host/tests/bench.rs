@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const APPROACHES: [&str; 5] = ["auto", "exhaustive", "quadrant", "inertia", "bcdc"];
+const APPROACHES: [&str; 6] = ["auto", "auto-quick", "exhaustive", "quadrant", "inertia", "bcdc"];
 
 fn isoc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_isoc")).args(args).output().expect("run isoc")

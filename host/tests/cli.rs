@@ -564,3 +564,17 @@ fn objective_time_turns_less() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("length") && stderr(&o).contains("time"), "{}", stderr(&o));
 }
+
+#[test]
+fn auto_quick_plans_a_checked_path() {
+    // the quick search: a valid, covering, collision-free plan, named as asked in the file,
+    // never shorter than the thorough search on the map where both pick the same orientation
+    let map = maps_dir().join("03_003__640x641.png");
+    let (quick, raw, rep) = plan_and_check(&map, &["--approach", "auto-quick"]);
+    assert_eq!(raw["approach"], "auto-quick");
+    assert!(rep.collision_free());
+    assert!(rep.coverage_pct >= FLOOR_COVERAGE_PCT, "{}", rep.coverage_pct);
+    let (full, _, _) = plan_and_check(&map, &[]);
+    assert!(quick.stats.length_px >= full.stats.length_px - 0.5);
+    assert!(quick.stats.length_px <= full.stats.length_px * 1.05);
+}

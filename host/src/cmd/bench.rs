@@ -83,9 +83,10 @@ pub struct BenchArgs {
     #[arg(long, value_name = "MM_PER_PX", value_parser = positive, allow_hyphen_values = true)]
     pub resolution: Option<f64>,
 
-    /// Approaches, comma-separated: auto, exhaustive, quadrant, inertia, bcdc, bcdc-best.
+    /// Approaches, comma-separated: auto, auto-quick, exhaustive, quadrant, inertia, bcdc,
+    /// bcdc-best.
     #[arg(long, short = 'a', value_name = "LIST", value_delimiter = ',',
-          value_parser = approach, default_value = "auto,exhaustive,quadrant,inertia,bcdc")]
+          value_parser = approach, default_value = "auto,auto-quick,exhaustive,quadrant,inertia,bcdc")]
     pub approach: Vec<Approach>,
 
     /// Planning runs per map and approach (the time is their median).

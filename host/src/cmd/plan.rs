@@ -31,6 +31,9 @@ pub const CHECK_TOLERANCE_PX: f64 = 1.0;
 pub enum ApproachArg {
     /// Best of candidate orientations by the length of the complete path.
     Auto,
+    /// auto in a hurry: one orientation built in full, one way (several times faster, paths
+    /// about 1.5 % longer).
+    AutoQuick,
     /// The paper's first approach: slope search over [0, pi).
     Exhaustive,
     /// The paper's second approach: four-quadrant composition over [0, pi/4].
@@ -47,6 +50,7 @@ impl From<ApproachArg> for Approach {
     fn from(a: ApproachArg) -> Self {
         match a {
             ApproachArg::Auto => Approach::Auto,
+            ApproachArg::AutoQuick => Approach::AutoQuick,
             ApproachArg::Exhaustive => Approach::Exhaustive,
             ApproachArg::Quadrant => Approach::Quadrant,
             ApproachArg::Inertia => Approach::Inertia,
