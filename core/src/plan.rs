@@ -687,6 +687,13 @@ fn full_builds(
             // the lanes and their order are the same for every completion variant: computed
             // once, the order kept in the free tail of the visits buffer
             let (lanes_built, n_main) = lanes(ctx, a, OrderEffort::Full, out)?;
+            // lanes already as long as the best complete path: completion only adds to them
+            // (the re-order with the completion items starts from the lanes' searched order
+            // and has never been seen to recover more than the items cost)
+            let lanes_score = path_score(ctx, &lanes_built, out);
+            if best.is_some_and(|(s, _, _)| lanes_score >= s) {
+                continue;
+            }
             let saved = n_main <= ctx.visits.len() - ctx.segs.len();
             if saved {
                 let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
