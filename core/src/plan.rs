@@ -336,8 +336,8 @@ struct Ctx<'a, 'w> {
     /// With wall pieces: also point targets in the first completion round (else every point
     /// target is left to the spurs of the last round).
     first_points: bool,
-    /// What the last completion round with wall pieces came to: the variants that differ only
-    /// after it are the same build when it stopped early.
+    /// What the first completion round of the last build came to: the variants that differ
+    /// only after it are the same build when it stopped early.
     first_round: FirstRound,
     /// [`PlanParams::turn_cost_px_per_rad`].
     turn_cost: f32,
@@ -659,110 +659,189 @@ fn proxy_minima(
     }
 }
 
-/// `auto`'s complete builds: for each orientation of `cands`, the uniform and (where it differs)
-/// the wall-anchored beam, each beam's lanes ordered once and completed three ways. Leaves
-/// `ctx` set to the best build's variant and returns its angle and, if its path is at hand, its
-/// figures: with `keep`, the best path is copied there as it is found; without, only when the
-/// best build was the last one (its path is still in `out`).
+/// `auto`'s complete builds, in two stages. First, for each orientation of `cands`, the uniform
+/// and (where it differs) the wall-anchored beam, its lanes ordered and completed with point
+/// targets (the variant that wins most often). Then the two beams that came out best are
+/// completed the two other ways (wall pieces and point targets; wall pieces first and every
+/// point target as a spur), their lanes' order kept from the first stage. Leaves `ctx` set to
+/// the best build's variant and returns its angle and, if its path is at hand, its figures:
+/// with `keep`, the best path is copied there as it is found; without, only when the best build
+/// was the last one (its path is still in `out`).
 fn full_builds(
     ctx: &mut Ctx,
     cands: &[(f32, f32)],
     out: &mut [Waypoint],
     mut keep: Option<&mut [Waypoint]>,
 ) -> Result<(f32, Option<Built>), PlanError> {
-    let mut best: Option<(f32, f32, (bool, bool, bool))> = None;
-    let mut best_built: Option<Built> = None;
-    let mut last: Option<(f32, (bool, bool, bool), Built)> = None;
-    // completion variants: (wall pieces, point targets in the first round)
-    let all = [(true, true), (false, true), (true, false)];
-    // quick: the point targets only (the variant that wins most often), uniform beam only
-    let quick = ctx.quick;
-    let variants = if quick { &all[1..2] } else { &all[..] };
+    let mut pick = Pick { best: None, best_built: None, last: None };
+    // the beams of the second stage, best first: (score, angle, anchored, lanes' order kept,
+    // what their first completion round came to)
+    let mut finalists: heapless::Vec<Finalist, AUTO_FINALISTS> = heapless::Vec::new();
+    // the finalists' lanes' orders live in the free tail of the visits buffer, a slot each
+    // (and one for the beam being built)
+    let slot_len = (ctx.visits.len() - ctx.segs.len()) / (AUTO_FINALISTS + 1);
     for &(_, a) in cands {
         for anchored in [false, true] {
-            if anchored && (quick || !anchors_differ(ctx, a)) {
+            if anchored && (ctx.quick || !anchors_differ(ctx, a)) {
                 continue; // the anchored beam is the uniform one
             }
             ctx.anchored = anchored;
-            // the lanes and their order are the same for every completion variant: computed
-            // once, the order kept in the free tail of the visits buffer
             let (lanes_built, n_main) = lanes(ctx, a, OrderEffort::Full, out)?;
             // lanes already as long as the best complete path: completion only adds to them
             // (the re-order with the completion items starts from the lanes' searched order
             // and has never been seen to recover more than the items cost)
             let lanes_score = path_score(ctx, &lanes_built, out);
-            if best.is_some_and(|(s, _, _)| lanes_score >= s) {
+            if pick.best.is_some_and(|(s, _, _)| lanes_score >= s) {
                 continue;
             }
-            let saved = n_main <= ctx.visits.len() - ctx.segs.len();
-            if saved {
-                let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
+            // the lanes' order, for the second stage: into a free slot of the visits tail
+            let slot = if ctx.quick { None } else { free_slot(&finalists) };
+            let slot_at = slot.map(|k| ctx.segs.len() + k * slot_len);
+            if let Some(at) = slot_at.filter(|_| n_main <= slot_len) {
+                let (head, tail) = ctx.visits.split_at_mut(at);
                 tail[..n_main].copy_from_slice(&head[..n_main]);
             }
-            // ... and so is their path: with room to spare, kept at the end of `out` (else
-            // emitted again from the saved order)
-            let lanes_len = lanes_built.waypoints;
-            let kept_lanes = saved && lanes_len <= out.len() / LANES_COPY_SHARE;
-            let (out, lanes_copy) = if kept_lanes {
-                let at = out.len() - lanes_len;
-                out.copy_within(..lanes_len, at);
-                out.split_at_mut(at)
-            } else {
-                (&mut *out, &mut [][..])
-            };
-            for (k, &(walls, first_points)) in variants.iter().enumerate() {
-                // the first variant's first round decides whether the others differ at all:
-                // without point targets (walls sufficed) the third is the first; with nothing
-                // to add, all three are
-                if k > 0 && ctx.first_round == FirstRound::Nothing
-                    || k == 2 && ctx.first_round == FirstRound::Walls
-                {
-                    continue;
+            (ctx.walls, ctx.first_points) = (false, true);
+            let built = finish(ctx, n_main, lanes_built, out)?;
+            let round = ctx.first_round;
+            let score = pick.consider(ctx, built, out, &mut keep, a, (false, anchored, true))?;
+            if ctx.quick {
+                continue;
+            }
+            // a finalist? (its lanes are cut again in the second stage, the same as every step
+            // is deterministic, and ordered as kept, or again if they did not fit a slot)
+            let kept = slot.filter(|_| n_main <= slot_len);
+            let rank = finalists.iter().position(|f| score < f.score).unwrap_or(finalists.len());
+            if rank < AUTO_FINALISTS {
+                if finalists.is_full() {
+                    finalists.pop();
                 }
-                ctx.walls = walls;
-                ctx.first_points = first_points;
-                let built = if k == 0 {
-                    finish(ctx, n_main, lanes_built, out)?
-                } else if saved {
-                    let (head, tail) = ctx.visits.split_at_mut(ctx.segs.len());
-                    head[..n_main].copy_from_slice(&tail[..n_main]);
-                    let lanes_built = if kept_lanes {
-                        out[..lanes_len].copy_from_slice(lanes_copy);
-                        lanes_built
-                    } else {
-                        emit(ctx, n_main, out)?
-                    };
-                    finish(ctx, n_main, lanes_built, out)?
-                } else {
-                    build_path(ctx, a, out)?
-                };
-                let short =
-                    if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
-                let score = path_score(ctx, &built, out) + short;
-                let v = (walls, anchored, first_points);
-                if best.is_none_or(|(s, _, _)| score < s) {
-                    best = Some((score, a, v));
-                    if let Some(keep) = keep.as_deref_mut() {
-                        let n = built.waypoints;
-                        if n > keep.len() {
-                            return Err(PlanError::OutputFull { capacity: keep.len() });
-                        }
-                        keep[..n].copy_from_slice(&out[..n]);
-                        best_built = Some(built);
-                    }
-                }
-                last = Some((a, v, built));
+                let f = Finalist { score, angle: a, anchored, round, n_main, slot: kept };
+                let _ = finalists.insert(rank, f);
             }
         }
     }
-    let (angle, v) = best.map_or((0.0, (true, false, true)), |b| (b.1, b.2));
+    for f in finalists.clone() {
+        if f.round == FirstRound::Nothing {
+            continue; // nothing to complete: the other variants are the same build
+        }
+        ctx.anchored = f.anchored;
+        let (lanes_built, n_main) = match f.slot {
+            Some(k) => {
+                let n_main = cut_lanes(ctx, f.angle)?;
+                let at = ctx.segs.len() + k * slot_len;
+                ctx.visits.copy_within(at..at + n_main, 0);
+                (emit(ctx, n_main, out)?, n_main)
+            }
+            None => lanes(ctx, f.angle, OrderEffort::Full, out)?,
+        };
+        debug_assert_eq!(n_main, f.n_main);
+        // the lanes' order is the same for both variants: kept in the slot no finalist holds,
+        // and their path at the end of `out`
+        let spare = ctx.segs.len() + free_slot(&finalists).unwrap_or(AUTO_FINALISTS) * slot_len;
+        let saved = n_main <= slot_len;
+        if saved {
+            let (head, tail) = ctx.visits.split_at_mut(spare);
+            tail[..n_main].copy_from_slice(&head[..n_main]);
+        }
+        let lanes_len = lanes_built.waypoints;
+        let kept_lanes = saved && lanes_len <= out.len() / LANES_COPY_SHARE;
+        let (out, lanes_copy) = if kept_lanes {
+            let at = out.len() - lanes_len;
+            out.copy_within(..lanes_len, at);
+            out.split_at_mut(at)
+        } else {
+            (&mut *out, &mut [][..])
+        };
+        (ctx.walls, ctx.first_points) = (true, true);
+        let built = finish(ctx, n_main, lanes_built, out)?;
+        pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, true))?;
+        if ctx.first_round == FirstRound::Walls {
+            continue; // walls alone met the goal: the spur variant is the same build
+        }
+        (ctx.walls, ctx.first_points) = (true, false);
+        let built = if saved {
+            let (head, tail) = ctx.visits.split_at_mut(spare);
+            head[..n_main].copy_from_slice(&tail[..n_main]);
+            let lanes_built = if kept_lanes {
+                out[..lanes_len].copy_from_slice(lanes_copy);
+                lanes_built
+            } else {
+                emit(ctx, n_main, out)?
+            };
+            finish(ctx, n_main, lanes_built, out)?
+        } else {
+            build_path(ctx, f.angle, out)?
+        };
+        pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, false))?;
+    }
+    let (angle, v) = pick.best.map_or((0.0, (true, false, true)), |b| (b.1, b.2));
     (ctx.walls, ctx.anchored, ctx.first_points) = v;
     let built = if keep.is_some() {
-        best_built
+        pick.best_built
     } else {
-        last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b))
+        pick.last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b))
     };
     Ok((angle, built))
+}
+
+/// Beams that `auto` completes in all three ways.
+const AUTO_FINALISTS: usize = 2;
+
+/// A beam of `auto`'s first stage that made the second.
+#[derive(Clone, Copy, Debug)]
+struct Finalist {
+    score: f32,
+    angle: f32,
+    anchored: bool,
+    round: FirstRound,
+    n_main: usize,
+    /// Slot of the visits tail holding its lanes' order (`None`: did not fit).
+    slot: Option<usize>,
+}
+
+/// A slot of the visits tail no finalist holds (there are [`AUTO_FINALISTS`] + 1).
+fn free_slot(finalists: &[Finalist]) -> Option<usize> {
+    (0..=AUTO_FINALISTS).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
+}
+
+/// A build's variant: (wall pieces, anchored beam, point targets in the first round).
+type Variant = (bool, bool, bool);
+
+/// The best of `auto`'s complete builds so far.
+struct Pick {
+    best: Option<(f32, f32, Variant)>,
+    best_built: Option<Built>,
+    last: Option<(f32, Variant, Built)>,
+}
+
+impl Pick {
+    /// Scores the build just made (its path in `out`), keeps it if best; returns its score.
+    fn consider(
+        &mut self,
+        ctx: &mut Ctx,
+        built: Built,
+        out: &[Waypoint],
+        keep: &mut Option<&mut [Waypoint]>,
+        a: f32,
+        v: Variant,
+    ) -> Result<f32, PlanError> {
+        let short = if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
+        let score = path_score(ctx, &built, out) + short;
+        if self.best.is_none_or(|(s, _, _)| score < s) {
+            self.best = Some((score, a, v));
+            if let Some(keep) = keep.as_deref_mut() {
+                let n = built.waypoints;
+                if n > keep.len() {
+                    return Err(PlanError::OutputFull { capacity: keep.len() });
+                }
+                keep[..n].copy_from_slice(&out[..n]);
+                self.best_built = Some(built);
+            }
+        }
+        self.last = Some((a, v, built));
+        Ok(score)
+    }
 }
 
 /// What complete paths are compared by: the length, plus the turning at
@@ -827,7 +906,9 @@ fn finish(
     } else {
         lanes
     };
+    let round = ctx.first_round;
     let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    ctx.first_round = round;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
@@ -865,16 +946,22 @@ fn lanes(
     effort: OrderEffort,
     out: &mut [Waypoint],
 ) -> Result<(Built, usize), PlanError> {
+    let n_main = cut_lanes(ctx, angle)?;
+    let built = order_and_emit(ctx, n_main, effort, out)?;
+    Ok((built, n_main))
+}
+
+/// The main segments of the beam at `angle` (uniform or anchored as `ctx.anchored` says) into
+/// `ctx.segs`; returns their number.
+fn cut_lanes(ctx: &mut Ctx, angle: f32) -> Result<usize, PlanError> {
     let beam = if ctx.anchored {
         Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
     } else {
         Beam::new(&ctx.ext, angle, lane_spacing(ctx.b))
     };
-    let n_main = cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs).map_err(|_| {
+    cut_main_segments(&ctx.region, &ctx.ext, &beam, ctx.segs).map_err(|_| {
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
-    })?;
-    let built = order_and_emit(ctx, n_main, effort, out)?;
-    Ok((built, n_main))
+    })
 }
 
 /// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
@@ -973,7 +1060,9 @@ fn build_bcdc_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Bu
     } else {
         built
     };
+    let round = ctx.first_round;
     let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    ctx.first_round = round;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
@@ -1020,16 +1109,12 @@ fn add_completion_targets(
     let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
     let missing = ctx.coverable.saturating_sub(covered);
     if missing <= allowed {
-        if walls {
-            ctx.first_round = FirstRound::Nothing;
-        }
+        ctx.first_round = FirstRound::Nothing;
         return Ok(n);
     }
     let mut need = missing - allowed;
     let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
-    if walls {
-        ctx.first_round = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
-    }
+    ctx.first_round = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
     if need == 0 || (walls && !ctx.first_points) {
         return Ok(n);
     }
