@@ -336,6 +336,12 @@ struct Ctx<'a, 'w> {
     /// With wall pieces: also point targets in the first completion round (else every point
     /// target is left to the spurs of the last round).
     first_points: bool,
+    /// End of the wall pieces the last round with walls selected (`ctx.segs[n..walls_end]`).
+    walls_end: usize,
+    /// The last completion round met the goal: nothing was missing, or what it selected gains
+    /// at least the shortfall (counted against the path's coverage, each item's gain only what
+    /// the items before it left).
+    round_met: bool,
     /// What the first completion round of the last build came to: the variants that differ
     /// only after it are the same build when it stopped early.
     first_round: FirstRound,
@@ -364,6 +370,9 @@ struct Built {
     main_segments: u32,
     targets: u32,
     skipped: u32,
+    /// The coverage goal is met for certain (the last completion round needed nothing, or its
+    /// targets' gains make up the shortfall and every spur was added): no need to measure.
+    goal_sure: bool,
 }
 
 /// Plans a coverage path over `map` (bit = 1: free pixel), writing the waypoints into `out`.
@@ -483,6 +492,8 @@ pub fn plan(
         anchored: false,
         first_points: true,
         first_round: FirstRound::Points,
+        round_met: false,
+        walls_end: 0,
         turn_cost,
         quick: params.approach == Approach::AutoQuick,
     };
@@ -755,6 +766,7 @@ fn full_builds(
         };
         (ctx.walls, ctx.first_points) = (true, true);
         let built = finish(ctx, n_main, lanes_built, out)?;
+        let walls_end = ctx.walls_end;
         pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, true))?;
         if ctx.first_round == FirstRound::Walls {
             continue; // walls alone met the goal: the spur variant is the same build
@@ -769,7 +781,9 @@ fn full_builds(
             } else {
                 emit(ctx, n_main, out)?
             };
-            finish(ctx, n_main, lanes_built, out)?
+            // its first round is the previous variant's up to the wall pieces, which are still
+            // in `ctx.segs[n_main..walls_end]` (the point targets went after them)
+            finish_from(ctx, n_main, walls_end, lanes_built, out)?
         } else {
             build_path(ctx, f.angle, out)?
         };
@@ -826,7 +840,8 @@ impl Pick {
         a: f32,
         v: Variant,
     ) -> Result<f32, PlanError> {
-        let short = if goal_met(ctx, &out[..built.waypoints]) { 0.0 } else { UNREACHABLE_COST };
+        let met = built.goal_sure || goal_met(ctx, &out[..built.waypoints]);
+        let short = if met { 0.0 } else { UNREACHABLE_COST };
         let score = path_score(ctx, &built, out) + short;
         if self.best.is_none_or(|(s, _, _)| score < s) {
             self.best = Some((score, a, v));
@@ -891,6 +906,17 @@ fn finish(
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
     let n = add_completion_targets(ctx, n_main, n_main, &out[..lanes.waypoints], ctx.walls)?;
+    finish_from(ctx, n_main, n, lanes, out)
+}
+
+/// [`finish`] after its first completion round, whose items are `ctx.segs[n_main..n]`.
+fn finish_from(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    lanes: Built,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
     let mut built = if n > n_main {
         insert_targets(ctx, n_main, n);
         {
@@ -924,6 +950,9 @@ fn spur_round(
     out: &mut [Waypoint],
 ) -> Result<usize, PlanError> {
     let n2 = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
+    // each spur ends on its target, so it covers at least the target's disc: with every spur
+    // added, the path covers what the round counted on
+    built.goal_sure = ctx.round_met;
     for t in n..n2 {
         let target = ctx.segs[t].a;
         match add_spur(ctx, out, built.waypoints, target)? {
@@ -931,7 +960,10 @@ fn spur_round(
                 built.waypoints = len;
                 built.length += extra;
             }
-            None => built.skipped += 1,
+            None => {
+                built.skipped += 1;
+                built.goal_sure = false;
+            }
         }
     }
     Ok(n2)
@@ -1110,11 +1142,14 @@ fn add_completion_targets(
     let missing = ctx.coverable.saturating_sub(covered);
     if missing <= allowed {
         ctx.first_round = FirstRound::Nothing;
+        ctx.round_met = true;
         return Ok(n);
     }
     let mut need = missing - allowed;
     let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
+    ctx.walls_end = n;
     ctx.first_round = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
+    ctx.round_met = need == 0;
     if need == 0 || (walls && !ctx.first_points) {
         return Ok(n);
     }
@@ -1162,6 +1197,7 @@ fn add_completion_targets(
         ctx.segs.swap(n + kept, n + i);
         kept += 1;
     }
+    ctx.round_met = got >= need;
     Ok(n + kept)
 }
 
@@ -1423,5 +1459,5 @@ fn emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built, PlanErro
         length += entry.dist(exit);
         cur = exit;
     }
-    Ok(Built { waypoints: len, length, main_segments: 0, targets: 0, skipped })
+    Ok(Built { waypoints: len, length, main_segments: 0, targets: 0, skipped, goal_sure: false })
 }
