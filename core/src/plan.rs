@@ -38,9 +38,9 @@ pub enum Approach {
     /// several orientations (main wall directions, inertia axis, the best minima of a proxy)
     /// built in full, each with both beams and three completion variants.
     Auto,
-    /// `auto` in a hurry: the main wall directions and the inertia axis estimated, the best one
-    /// built with the uniform beam and one completion variant. Several times faster, paths
-    /// about 1.5 % longer (for replanning on board).
+    /// `auto` in a hurry: the two main wall directions and the inertia axis estimated, the best
+    /// one built with the uniform beam and point-target completion. About four times faster,
+    /// paths about 2 % longer (for replanning on board).
     AutoQuick,
     /// The paper's first approach: slope search over `[0, pi)`.
     Exhaustive,
@@ -305,6 +305,8 @@ const AUTO_LARGE_MAP_PX: usize = 4_000_000;
 const AUTO_SAME_ANGLE: f32 = 0.75 * PI / 180.0;
 /// `auto`: dominant wall directions tried.
 const AUTO_WALL_DIRECTIONS: usize = 3;
+/// `auto-quick`: dominant wall directions tried.
+const AUTO_QUICK_WALL_DIRECTIONS: usize = 2;
 /// `auto`: weight of a segment in the proxy, in line spacings (one link per segment).
 const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
 
@@ -600,6 +602,8 @@ fn auto_angle(ctx: &mut Ctx, out: &mut [Waypoint]) -> Result<(f32, Option<Built>
     // lanes parallel to the main walls meet the fewest walls obliquely
     let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
     let nd = wall_directions(&ctx.region, &mut dirs);
+    // quick: the two main wall directions (the third has rarely won)
+    let nd = if ctx.quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
     for &d in &dirs[..nd] {
         push(&mut cands, d);
     }

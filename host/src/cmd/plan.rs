@@ -31,8 +31,8 @@ pub const CHECK_TOLERANCE_PX: f64 = 1.0;
 pub enum ApproachArg {
     /// Best of candidate orientations by the length of the complete path.
     Auto,
-    /// auto in a hurry: one orientation built in full, one way (several times faster, paths
-    /// about 1.5 % longer).
+    /// auto in a hurry: one orientation built in full, one way (about four times faster, paths
+    /// about 2 % longer).
     AutoQuick,
     /// The paper's first approach: slope search over [0, pi).
     Exhaustive,
