@@ -961,13 +961,20 @@ impl<'s> CellOrder<'s> {
         for i in 0..nc {
             let p = self.exit_before(ctx, seq, i);
             let ei = self.entry(cell_of(seq[i]), corner_of(seq[i]));
+            let (pp, pei) = (ctx.ends.pt(p), ctx.ends.pt(ei));
             for j in i + 1..nc {
                 let xj = self.exit(cell_of(seq[j]), corner_of(seq[j]));
                 let nx = self.entry_at(seq, j + 1);
                 // after the reversal: p -> exit of j (now its entry), entry of i (now its
                 // exit) -> next
                 let old = link_at(linkc, i) + nx.map_or(0.0, |_| link_at(linkc, j + 1));
-                let lb = f64::from(ctx.lb(p, xj)) + nx.map_or(0.0, |q| f64::from(ctx.lb(ei, q)));
+                // the Euclidean bounds of `ctx.lb`, the second only if the first leaves room
+                let lb1 = f64::from(libm::sqrtf(pp.dist2(ctx.ends.pt(xj))));
+                if lb1 >= old - EPS64 {
+                    continue;
+                }
+                let lb = lb1
+                    + nx.map_or(0.0, |q| f64::from(libm::sqrtf(pei.dist2(ctx.ends.pt(q)))));
                 if lb >= old - EPS64 {
                     continue;
                 }
@@ -1006,6 +1013,11 @@ impl<'s> CellOrder<'s> {
             // saving of taking cell j out
             let gain = link_at(linkc, j) + nx.map_or(0.0, |q| link_at(linkc, j + 1) - ctx.c(p, q));
             let mut best: Option<(f64, usize, u32)> = None;
+            // the cell's four corners, their ends and points looked up once
+            let corners: [(u32, u32, Point, Point); 4] = core::array::from_fn(|o| {
+                let (e2, x2) = (self.entry(c, o as u32), self.exit(c, o as u32));
+                (e2, x2, ctx.ends.pt(e2), ctx.ends.pt(x2))
+            });
             #[allow(clippy::needless_range_loop)] // g == nc is the append position
             for g in 0..=nc {
                 if g == j || g == j + 1 {
@@ -1013,12 +1025,18 @@ impl<'s> CellOrder<'s> {
                 }
                 let gp = self.exit_before(ctx, seq, g);
                 let gn = self.entry_at(seq, g);
+                let (pgp, pgn) = (ctx.ends.pt(gp), gn.map(|q| ctx.ends.pt(q)));
                 let base = gn.map_or(0.0, |_| link_at(linkc, g));
-                for o2 in 0..4 {
-                    let (e2, x2) = (self.entry(c, o2), self.exit(c, o2));
+                for (o2, &(e2, x2, pe2, px2)) in corners.iter().enumerate() {
+                    let o2 = o2 as u32;
                     let bar = best.map_or(gain, |b| b.0);
-                    let lb =
-                        f64::from(ctx.lb(gp, e2)) + gn.map_or(0.0, |q| f64::from(ctx.lb(x2, q)));
+                    // the Euclidean bounds of `ctx.lb`, the second only if the first leaves
+                    // room (both are non-negative)
+                    let lb1 = f64::from(libm::sqrtf(pgp.dist2(pe2)));
+                    if lb1 - base >= bar - EPS64 {
+                        continue;
+                    }
+                    let lb = lb1 + pgn.map_or(0.0, |q| f64::from(libm::sqrtf(px2.dist2(q))));
                     if lb - base >= bar - EPS64 {
                         continue;
                     }
