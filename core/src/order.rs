@@ -973,8 +973,8 @@ impl<'s> CellOrder<'s> {
                 if lb1 >= old - EPS64 {
                     continue;
                 }
-                let lb = lb1
-                    + nx.map_or(0.0, |q| f64::from(libm::sqrtf(pei.dist2(ctx.ends.pt(q)))));
+                let lb =
+                    lb1 + nx.map_or(0.0, |q| f64::from(libm::sqrtf(pei.dist2(ctx.ends.pt(q)))));
                 if lb >= old - EPS64 {
                     continue;
                 }
