@@ -180,6 +180,9 @@ pub struct PlanStats {
     pub skipped: u32,
     /// Obstacle specks removed by the filter.
     pub specks_removed: u32,
+    /// The coverage goal was missed with completion out of room for more items: a workspace
+    /// with more room ([`crate::workspace::WorkspaceLayout::for_map_with_targets`]) covers more.
+    pub completion_capped: bool,
 }
 
 /// Result of [`plan`]: the path is `out[..waypoints]`.
@@ -338,6 +341,8 @@ struct Ctx<'a, 'w> {
     /// With wall pieces: also point targets in the first completion round (else every point
     /// target is left to the spurs of the last round).
     first_points: bool,
+    /// Some completion round ran out of room for items (sticky).
+    capped: bool,
     /// End of the wall pieces the last round with walls selected (`ctx.segs[n..walls_end]`).
     walls_end: usize,
     /// The last completion round met the goal: nothing was missing, or what it selected gains
@@ -496,6 +501,7 @@ pub fn plan(
         first_round: FirstRound::Points,
         round_met: false,
         walls_end: 0,
+        capped: false,
         turn_cost,
         quick: params.approach == Approach::AutoQuick,
     };
@@ -540,6 +546,9 @@ pub fn plan(
     stats.extra_targets = built.targets;
     stats.skipped = built.skipped;
     stats.specks_removed = specks;
+    let goal = f64::from(ctx.goal_pct) / 100.0;
+    stats.completion_capped =
+        ctx.capped && (cov.covered as f64) < cov.coverable as f64 * goal - 0.5;
     Ok(PlanSummary {
         approach: params.approach,
         angle_rad: angle,
@@ -1167,8 +1176,10 @@ fn add_completion_targets(
         let (costs, index_words) = rest.split_at_mut(cap);
         let (w, h) = (ctx.free.width(), ctx.free.height());
         let index = PathIndex::build(path.len(), |i| path[i].p, w, h, index_words);
+        let capped = &mut ctx.capped;
         completion_targets(&ctx.free, &ctx.region, &mut ctx.cover, ctx.r, |p, g| {
             if m >= cap {
+                *capped = true;
                 return false;
             }
             segs[m] = MainSegment { a: p, b: p, line: TARGET_LINE };
@@ -1255,6 +1266,9 @@ fn add_wall_pieces(
         }
         ctx.segs[m] = piece;
         m += 1;
+    }
+    if m >= cap {
+        ctx.capped = true;
     }
     // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
     // length plus the way to and from the path (zero for the lane-end pieces)

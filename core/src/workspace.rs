@@ -48,9 +48,27 @@ pub struct WorkspaceLayout {
     pub max_waypoints: usize,
 }
 
+/// Completion items budgeted per main segment by [`WorkspaceLayout::for_map`]: enough for the
+/// ten test maps (at most 0.7 per main segment in the plans kept); a room cluttered with
+/// small obstacles needs more (see [`WorkspaceLayout::for_map_with_targets`]).
+pub const DEFAULT_TARGETS_PER_MAIN: usize = 1;
+
 impl WorkspaceLayout {
     /// The layout for maps up to `width` x `height` and a robot at least `robot_width_px` wide.
     pub const fn for_map(width: usize, height: usize, robot_width_px: f32) -> WorkspaceLayout {
+        Self::for_map_with_targets(width, height, robot_width_px, DEFAULT_TARGETS_PER_MAIN)
+    }
+
+    /// [`Self::for_map`] with room for `targets_per_main` completion items (wall pieces, point
+    /// targets) per main segment budgeted. A plan whose completion ran out of room says so
+    /// ([`crate::plan::PlanStats::completion_capped`]); planning again with more room reaches the
+    /// coverage goal on maps with many small obstacles (a grid of posts needs about three).
+    pub const fn for_map_with_targets(
+        width: usize,
+        height: usize,
+        robot_width_px: f32,
+        targets_per_main: usize,
+    ) -> WorkspaceLayout {
         let pw = plane_words(width, height);
         let rw = route_scratch_words(width, height);
         let b = if robot_width_px >= 1.0 { robot_width_px } else { 1.0 };
@@ -58,7 +76,7 @@ impl WorkspaceLayout {
         let diag = width + height; // >= the diagonal, exact enough for a budget
         let lines = (diag as f32 / b) as usize + 2;
         let main = lines * SEGMENTS_PER_LINE + SEGMENTS_EXTRA;
-        let segments = 2 * main; // as many completion targets as main segments
+        let segments = (1 + targets_per_main) * main;
         WorkspaceLayout {
             width,
             height,

@@ -74,16 +74,7 @@ fn run(approach: Approach) {
             }
             std::fs::write(format!("{dir}/{}-{}.txt", name, approach.name()), txt).unwrap();
         }
-        // collisions: sample every 0.25 px
-        let mut worst = f32::MAX;
-        for pair in path.windows(2) {
-            let (a, b) = (pair[0].p, pair[1].p);
-            let n = (a.dist(b) * 4.0) as usize + 1;
-            for i in 0..=n {
-                let p = a.lerp(b, i as f32 / n as f32);
-                worst = worst.min(clearance(words, w, h, p.x, p.y, 10));
-            }
-        }
+        let worst = worst_clearance(words, w, h, path);
         let ideal = (s.stats.coverable_px as f32 - std::f32::consts::PI * 8.5 * 8.5) / 17.0;
         println!(
             "{:<22} {:<10} angle {:6.1} len {:8.0} eff {:.3} cov {:6.2}% segs {:4} tgts {:4} skip {} turns {:4} clear {:.2} unreach {} {:.1} ms",
@@ -103,6 +94,54 @@ fn run(approach: Approach) {
         );
         assert!(worst >= 8.5 - 1.0, "collision: clearance {worst}");
         assert!(s.stats.coverage_pct >= 99.5, "coverage {}", s.stats.coverage_pct);
+    }
+}
+
+/// The smallest clearance of the path, sampled every 0.25 px.
+fn worst_clearance(words: &[u64], w: usize, h: usize, path: &[Waypoint]) -> f32 {
+    let mut worst = f32::MAX;
+    for pair in path.windows(2) {
+        let (a, b) = (pair[0].p, pair[1].p);
+        let n = (a.dist(b) * 4.0) as usize + 1;
+        for i in 0..=n {
+            let p = a.lerp(b, i as f32 / n as f32);
+            worst = worst.min(clearance(words, w, h, p.x, p.y, 10));
+        }
+    }
+    worst
+}
+
+#[test]
+fn cluttered_map_needs_and_gets_more_completion_room() {
+    // a 360 x 360 room with a grid of 6 x 6 px posts: every main line is cut about a dozen
+    // times, and the corners around the posts need about three completion items per main
+    // segment. The default workspace runs out of room short of the goal and says so; one with
+    // room for three covers the goal. (So many main segments also exceed what `auto` keeps
+    // orders of in the visits buffer: its second stage orders those lanes again.)
+    let (w, h) = (360usize, 360usize);
+    let mut words = vec![0u64; plane_words(w, h)];
+    let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            let post = (x % 30) >= 12 && (x % 30) < 18 && (y % 30) >= 12 && (y % 30) < 18;
+            p.set(x, y, !post);
+        }
+    }
+    for approach in [Approach::Auto, Approach::AutoQuick] {
+        let params = PlanParams { approach, ..PlanParams::default() };
+        let name = approach.name();
+        let small = WorkspaceLayout::for_map(w, h, 17.0);
+        let s = plan_words(w, h, words.clone(), &params, &small).result.expect("plan");
+        assert!(s.stats.coverage_pct < 99.5, "{name}: {}", s.stats.coverage_pct);
+        assert!(s.stats.completion_capped, "{name}: the shortfall is not reported");
+        let roomy = WorkspaceLayout::for_map_with_targets(w, h, 17.0, 3);
+        let planned = plan_words(w, h, words.clone(), &params, &roomy);
+        let s = planned.result.expect("plan");
+        assert!(s.stats.main_segments > 150, "{name}: {} main segments", s.stats.main_segments);
+        assert!(s.stats.coverage_pct >= 99.5, "{name}: coverage {}", s.stats.coverage_pct);
+        assert!(!s.stats.completion_capped, "{name}");
+        let worst = worst_clearance(&words, w, h, &planned.out[..s.waypoints]);
+        assert!(worst >= 8.5 - 1.0, "{name}: clearance {worst}");
     }
 }
 
@@ -167,8 +206,20 @@ struct Planned {
 /// Plans the map at `path` with `params` in a workspace sized for it.
 fn plan_path(path: &std::path::Path, params: &PlanParams) -> Planned {
     let (w, h, words) = load(path);
-    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, params.robot_width_px);
+    plan_words(w, h, words, params, &layout)
+}
+
+/// Plans the map of free bits `words` (`w` x `h`) with `params` in a workspace of `layout`.
+fn plan_words(
+    w: usize,
+    h: usize,
+    words: Vec<u64>,
+    params: &PlanParams,
+    layout: &WorkspaceLayout,
+) -> Planned {
+    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let layout = *layout;
     let mut ww = vec![0u64; layout.words];
     let mut segs = vec![MainSegment::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];

@@ -578,3 +578,28 @@ fn auto_quick_plans_a_checked_path() {
     assert!(quick.stats.length_px >= full.stats.length_px - 0.5);
     assert!(quick.stats.length_px <= full.stats.length_px * 1.05);
 }
+
+#[test]
+fn a_cluttered_map_is_planned_again_with_more_room() {
+    // a room with a grid of small posts needs more completion items than the default
+    // workspace holds: `isoc plan` says so, plans again with room for more, and reaches the
+    // coverage goal instead of handing back a short plan
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("posts.png");
+    let img = GrayImage::from_fn(360, 360, |x, y| {
+        let post = (12..18).contains(&(x % 30)) && (12..18).contains(&(y % 30));
+        Luma([if post { 0 } else { 255 }])
+    });
+    img.save(&map).unwrap();
+    let dir2 = tempfile::tempdir().unwrap();
+    let out = dir2.path().join("plan.json");
+    let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("planned again with 3 completion items per main segment"), "{err}");
+    assert!(!err.contains("warning"), "{err}");
+    let (plan, _, rep) = plan_and_check(&map, &[]);
+    assert!(plan.stats.coverage_pct >= 99.5, "{}", plan.stats.coverage_pct);
+    assert!(rep.collision_free());
+    assert!(rep.coverage_pct >= 99.5, "{}", rep.coverage_pct);
+}

@@ -18,6 +18,7 @@ use crate::raster;
 use crate::scene::Scene;
 use crate::svg;
 use crate::units::{parse_point, Length};
+use isoc_core::workspace::DEFAULT_TARGETS_PER_MAIN;
 
 /// Millimetres per pixel when neither the map nor `--resolution` says (a 130 mm Khepera III is
 /// 17 px).
@@ -246,6 +247,24 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         },
     })?;
     let plan = plan_file(&args.map, &map, robot_px, resolution, args, &planned);
+    let st = &planned.summary.stats;
+    if planned.targets_per_main > DEFAULT_TARGETS_PER_MAIN {
+        eprint_line(&format!(
+            "note: completion needed more room than the default workspace: planned again with \
+             {} completion items per main segment ({} KiB of workspace)",
+            planned.targets_per_main,
+            planned.workspace_bytes.div_ceil(1024)
+        ));
+    }
+    if st.completion_capped {
+        eprint_line(&format!(
+            "warning: coverage {:.2} % is below the goal of {} %: completion ran out of room for \
+             items even with {} per main segment",
+            st.coverage_pct,
+            isoc_core::plan::DEFAULT_COVERAGE_GOAL_PCT,
+            planned.targets_per_main
+        ));
+    }
     if plan.stats.skipped > 0 {
         eprint_line(&format!(
             "warning: the planner could not reach {} segments or targets; they are left out",
