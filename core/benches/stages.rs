@@ -269,6 +269,11 @@ fn plan_auto(bencher: Bencher, map: &str) {
 }
 
 #[divan::bench(args = MAPS, sample_count = 5)]
+fn plan_auto_quick(bencher: Bencher, map: &str) {
+    bench_plan(bencher, map, Approach::AutoQuick);
+}
+
+#[divan::bench(args = MAPS, sample_count = 5)]
 fn plan_exhaustive(bencher: Bencher, map: &str) {
     bench_plan(bencher, map, Approach::Exhaustive);
 }
