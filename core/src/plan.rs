@@ -698,8 +698,7 @@ fn full_builds(
     mut keep: Option<&mut [Waypoint]>,
 ) -> Result<(f32, Option<Built>), PlanError> {
     let mut pick = Pick { best: None, best_built: None, last: None };
-    // the beams of the second stage, best first: (score, angle, anchored, lanes' order kept,
-    // what their first completion round came to)
+    // the beams of the second stage, best first by their first-stage score
     let mut finalists: heapless::Vec<Finalist, AUTO_FINALISTS> = heapless::Vec::new();
     // the finalists' lanes' orders live in the free tail of the visits buffer, a slot each
     // (and one for the beam being built)
@@ -818,9 +817,11 @@ const AUTO_FINALISTS: usize = 2;
 /// A beam of `auto`'s first stage that made the second.
 #[derive(Clone, Copy, Debug)]
 struct Finalist {
+    /// Its score with point-target completion.
     score: f32,
     angle: f32,
     anchored: bool,
+    /// What that completion's first round came to.
     round: FirstRound,
     n_main: usize,
     /// Slot of the visits tail holding its lanes' order (`None`: did not fit).
