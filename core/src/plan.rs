@@ -699,10 +699,13 @@ fn full_builds(
 ) -> Result<(f32, Option<Built>), PlanError> {
     let mut pick = Pick { best: None, best_built: None, last: None };
     // the beams of the second stage, best first by their first-stage score
-    let mut finalists: heapless::Vec<Finalist, AUTO_FINALISTS> = heapless::Vec::new();
+    let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
+    // pricing turns, the winners are less often among the best with point targets: then every
+    // beam is completed all three ways
+    let wanted = if ctx.turn_cost > 0.0 { AUTO_MAX_BEAMS } else { AUTO_FINALISTS };
     // the finalists' lanes' orders live in the free tail of the visits buffer, a slot each
     // (and one for the beam being built)
-    let slot_len = (ctx.visits.len() - ctx.segs.len()) / (AUTO_FINALISTS + 1);
+    let slot_len = (ctx.visits.len() - ctx.segs.len()) / (wanted + 1);
     for &(_, a) in cands {
         for anchored in [false, true] {
             if anchored && (ctx.quick || !anchors_differ(ctx, a)) {
@@ -735,8 +738,8 @@ fn full_builds(
             // is deterministic, and ordered as kept, or again if they did not fit a slot)
             let kept = slot.filter(|_| n_main <= slot_len);
             let rank = finalists.iter().position(|f| score < f.score).unwrap_or(finalists.len());
-            if rank < AUTO_FINALISTS {
-                if finalists.is_full() {
+            if rank < wanted {
+                if finalists.len() == wanted {
                     finalists.pop();
                 }
                 let f = Finalist { score, angle: a, anchored, round, n_main, slot: kept };
@@ -761,7 +764,7 @@ fn full_builds(
         debug_assert_eq!(n_main, f.n_main);
         // the lanes' order is the same for both variants: kept in the slot no finalist holds,
         // and their path at the end of `out`
-        let spare = ctx.segs.len() + free_slot(&finalists).unwrap_or(AUTO_FINALISTS) * slot_len;
+        let spare = ctx.segs.len() + free_slot(&finalists).unwrap_or(wanted) * slot_len;
         let saved = n_main <= slot_len;
         if saved {
             let (head, tail) = ctx.visits.split_at_mut(spare);
@@ -813,6 +816,8 @@ fn full_builds(
 
 /// Beams that `auto` completes in all three ways.
 const AUTO_FINALISTS: usize = 2;
+/// Most beams `auto` builds: both beams of each orientation built in full.
+const AUTO_MAX_BEAMS: usize = 2 * AUTO_FULL_BUILDS;
 
 /// A beam of `auto`'s first stage that made the second.
 #[derive(Clone, Copy, Debug)]
@@ -828,9 +833,9 @@ struct Finalist {
     slot: Option<usize>,
 }
 
-/// A slot of the visits tail no finalist holds (there are [`AUTO_FINALISTS`] + 1).
+/// A slot of the visits tail no finalist holds (there is one more than finalists).
 fn free_slot(finalists: &[Finalist]) -> Option<usize> {
-    (0..=AUTO_FINALISTS).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
+    (0..=finalists.len()).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
 }
 
 /// A build's variant: (wall pieces, anchored beam, point targets in the first round).
