@@ -343,22 +343,27 @@ struct Ctx<'a, 'w> {
     first_points: bool,
     /// Some completion round ran out of room for items (sticky).
     capped: bool,
-    /// End of the wall pieces the last round with walls selected (`ctx.segs[n..walls_end]`).
-    walls_end: usize,
-    /// The last completion round met the goal: nothing was missing, or what it selected gains
-    /// at least the shortfall (counted against the path's coverage, each item's gain only what
-    /// the items before it left).
-    round_met: bool,
-    /// What the first completion round of the last build came to: the variants that differ
-    /// only after it are the same build when it stopped early.
-    first_round: FirstRound,
     /// [`PlanParams::turn_cost_px_per_rad`].
     turn_cost: f32,
     /// `auto`'s search: [`Approach::AutoQuick`] builds one orientation, one way.
     quick: bool,
 }
 
-/// How far a first completion round went.
+/// What a completion round selected: the items are `ctx.segs[n..end]` (wall pieces first, up
+/// to `walls_end`, then point targets).
+#[derive(Clone, Copy, Debug)]
+struct Round {
+    end: usize,
+    walls_end: usize,
+    /// How far it went.
+    reached: FirstRound,
+    /// It met the goal: nothing was missing, or what it selected gains at least the shortfall
+    /// (counted against the path's coverage, each item's gain only what the items before it
+    /// left).
+    met: bool,
+}
+
+/// How far a completion round went.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum FirstRound {
     /// The lanes alone met the coverage goal: nothing was added.
@@ -498,9 +503,6 @@ pub fn plan(
         walls: true,
         anchored: false,
         first_points: true,
-        first_round: FirstRound::Points,
-        round_met: false,
-        walls_end: 0,
         capped: false,
         turn_cost,
         quick: params.approach == Approach::AutoQuick,
@@ -728,8 +730,8 @@ fn full_builds(
                 tail[..n_main].copy_from_slice(&head[..n_main]);
             }
             (ctx.walls, ctx.first_points) = (false, true);
-            let built = finish(ctx, n_main, lanes_built, out)?;
-            let round = ctx.first_round;
+            let (built, first) = finish(ctx, n_main, lanes_built, out)?;
+            let round = first.reached;
             let score = pick.consider(ctx, built, out, &mut keep, a, (false, anchored, true))?;
             if ctx.quick {
                 continue;
@@ -780,10 +782,9 @@ fn full_builds(
             (&mut *out, &mut [][..])
         };
         (ctx.walls, ctx.first_points) = (true, true);
-        let built = finish(ctx, n_main, lanes_built, out)?;
-        let walls_end = ctx.walls_end;
+        let (built, first) = finish(ctx, n_main, lanes_built, out)?;
         pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, true))?;
-        if ctx.first_round == FirstRound::Walls {
+        if first.reached == FirstRound::Walls {
             continue; // walls alone met the goal: the spur variant is the same build
         }
         (ctx.walls, ctx.first_points) = (true, false);
@@ -797,8 +798,8 @@ fn full_builds(
                 emit(ctx, n_main, out)?
             };
             // its first round is the previous variant's up to the wall pieces, which are still
-            // in `ctx.segs[n_main..walls_end]` (the point targets went after them)
-            finish_from(ctx, n_main, walls_end, lanes_built, out)?
+            // in `ctx.segs[n_main..first.walls_end]` (the point targets went after them)
+            finish_from(ctx, n_main, first.walls_end, lanes_built, out)?
         } else {
             build_path(ctx, f.angle, out)?
         };
@@ -912,7 +913,7 @@ fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 fn build_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Built, PlanError> {
     let (built, n_main) = lanes(ctx, angle, OrderEffort::Full, out)?;
-    finish(ctx, n_main, built, out)
+    Ok(finish(ctx, n_main, built, out)?.0)
 }
 
 /// Everything after the lanes (`ctx.segs[..n_main]` in the order `ctx.visits[..n_main]`, their
@@ -923,9 +924,9 @@ fn finish(
     n_main: usize,
     lanes: Built,
     out: &mut [Waypoint],
-) -> Result<Built, PlanError> {
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..lanes.waypoints], ctx.walls)?;
-    finish_from(ctx, n_main, n, lanes, out)
+) -> Result<(Built, Round), PlanError> {
+    let first = add_completion_targets(ctx, n_main, n_main, &out[..lanes.waypoints], ctx.walls)?;
+    Ok((finish_from(ctx, n_main, first.end, lanes, out)?, first))
 }
 
 /// [`finish`] after its first completion round, whose items are `ctx.segs[n_main..n]`.
@@ -951,9 +952,7 @@ fn finish_from(
     } else {
         lanes
     };
-    let round = ctx.first_round;
     let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
-    ctx.first_round = round;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
@@ -968,10 +967,11 @@ fn spur_round(
     built: &mut Built,
     out: &mut [Waypoint],
 ) -> Result<usize, PlanError> {
-    let n2 = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
+    let round = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
+    let n2 = round.end;
     // each spur ends on its target, so it covers at least the target's disc: with every spur
     // added, the path covers what the round counted on
-    built.goal_sure = ctx.round_met;
+    built.goal_sure = round.met;
     for t in n..n2 {
         let target = ctx.segs[t].a;
         match add_spur(ctx, out, built.waypoints, target)? {
@@ -1020,10 +1020,9 @@ fn cut_lanes(ctx: &mut Ctx, angle: f32) -> Result<usize, PlanError> {
 /// detours to the point targets that the first completion round selects (no re-order).
 fn estimate_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<f32, PlanError> {
     let (built, n_main) = lanes(ctx, angle, OrderEffort::Quick, out)?;
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?.end;
     let path = &out[..built.waypoints];
-    let (w, h) = (ctx.free.width(), ctx.free.height());
-    let index = PathIndex::build(path.len(), |i| path[i].p, w, h, ctx.order_scratch);
+    let index = index_path(&ctx.free, path, ctx.order_scratch);
     let mut extra = 0.0;
     for s in &ctx.segs[n_main..n] {
         extra += if s.line == WALL_LINE {
@@ -1104,16 +1103,14 @@ fn build_bcdc_path(ctx: &mut Ctx, angle: f32, out: &mut [Waypoint]) -> Result<Bu
         .segments
     };
     let built = emit(ctx, n_main, out)?;
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], false)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], false)?.end;
     let mut built = if n > n_main {
         insert_targets(ctx, n_main, n);
         emit(ctx, n, out)?
     } else {
         built
     };
-    let round = ctx.first_round;
     let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
-    ctx.first_round = round;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
@@ -1146,31 +1143,28 @@ fn bcdc_angle(
 /// Completion: rasterises `path`, then adds what covers the rest until the coverage goal is
 /// met, best gain per length first: wall pieces (if `walls`: the border between the ends of
 /// main segments on neighbouring lines, `ctx.segs[..n_main]`) and point targets. Appends them
-/// to `ctx.segs` after the first `n`; returns the new count.
+/// to `ctx.segs` after the first `n`.
 fn add_completion_targets(
     ctx: &mut Ctx,
     n_main: usize,
     n: usize,
     path: &[Waypoint],
     walls: bool,
-) -> Result<usize, PlanError> {
+) -> Result<Round, PlanError> {
     // covered coverable pixels (a path point off a pixel centre can also reach a few free
     // pixels no centre reaches: those do not count)
     let covered = cover_path(ctx, path);
     let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
     let missing = ctx.coverable.saturating_sub(covered);
     if missing <= allowed {
-        ctx.first_round = FirstRound::Nothing;
-        ctx.round_met = true;
-        return Ok(n);
+        return Ok(Round { end: n, walls_end: n, reached: FirstRound::Nothing, met: true });
     }
     let mut need = missing - allowed;
     let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
-    ctx.walls_end = n;
-    ctx.first_round = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
-    ctx.round_met = need == 0;
+    let reached = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
+    let walls_round = Round { end: n, walls_end: n, reached, met: need == 0 };
     if need == 0 || (walls && !ctx.first_points) {
-        return Ok(n);
+        return Ok(walls_round);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
     let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 4);
@@ -1180,8 +1174,7 @@ fn add_completion_targets(
         let segs = &mut ctx.segs[n..n + cap];
         let (gains, rest) = ctx.order_scratch.split_at_mut(cap);
         let (costs, index_words) = rest.split_at_mut(cap);
-        let (w, h) = (ctx.free.width(), ctx.free.height());
-        let index = PathIndex::build(path.len(), |i| path[i].p, w, h, index_words);
+        let index = index_path(&ctx.free, path, index_words);
         let capped = &mut ctx.capped;
         completion_targets(&ctx.free, &ctx.region, &mut ctx.cover, ctx.r, |p, g| {
             if m >= cap {
@@ -1218,8 +1211,7 @@ fn add_completion_targets(
         ctx.segs.swap(n + kept, n + i);
         kept += 1;
     }
-    ctx.round_met = got >= need;
-    Ok(n + kept)
+    Ok(Round { end: n + kept, met: got >= need, ..walls_round })
 }
 
 /// Wall pieces with a gain below this many pixels are not worth a pass.
@@ -1278,12 +1270,11 @@ fn add_wall_pieces(
     }
     // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
     // length plus the way to and from the path (zero for the lane-end pieces)
+    // gains in the order scratch's first `count` words, costs in the next `count`
     let count = (m - n).min(ctx.order_scratch.len() / 4);
-    let scratch_cap = count;
     {
-        let (w, h) = (ctx.free.width(), ctx.free.height());
         let (head, index_words) = ctx.order_scratch.split_at_mut(2 * count);
-        let index = PathIndex::build(path.len(), |i| path[i].p, w, h, index_words);
+        let index = index_path(&ctx.free, path, index_words);
         for c in 0..count {
             let s = ctx.segs[n + c];
             head[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
@@ -1292,13 +1283,13 @@ fn add_wall_pieces(
             } else {
                 nearest_indexed(&index, path, s.a, 1).0 + nearest_indexed(&index, path, s.b, 1).0
             };
-            head[scratch_cap + c] = (s.length() + approach + 1.0).to_bits();
+            head[count + c] = (s.length() + approach + 1.0).to_bits();
         }
     }
     let mut kept = 0usize;
     while *need > 0 && kept < count {
         let ratio = |ctx: &Ctx, c: usize| {
-            ctx.order_scratch[c] as f32 / f32::from_bits(ctx.order_scratch[scratch_cap + c])
+            ctx.order_scratch[c] as f32 / f32::from_bits(ctx.order_scratch[count + c])
         };
         let mut best = kept;
         for c in kept + 1..count {
@@ -1326,7 +1317,7 @@ fn add_wall_pieces(
         *need = need.saturating_sub(u64::from(g));
         ctx.segs.swap(n + kept, n + best);
         ctx.order_scratch.swap(kept, best);
-        ctx.order_scratch.swap(scratch_cap + kept, scratch_cap + best);
+        ctx.order_scratch.swap(count + kept, count + best);
         kept += 1;
     }
     n + kept
@@ -1336,6 +1327,16 @@ fn add_wall_pieces(
 /// leg ending at waypoint `i`) and position.
 fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point) {
     nearest_scan(path.len(), |i| path[i].p, p, 1)
+}
+
+/// The nearest-point index of `path` over the map of `plane`, in `scratch` (`None`: too short
+/// a path, or too little scratch).
+fn index_path<'s>(
+    plane: &BitPlane,
+    path: &[Waypoint],
+    scratch: &'s mut [u32],
+) -> Option<PathIndex<'s>> {
+    PathIndex::build(path.len(), |i| path[i].p, plane.width(), plane.height(), scratch)
 }
 
 /// [`nearest_on_path`] from an index of `path` if there is one, trying leg `hint` first.

@@ -260,9 +260,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         eprint_line(&format!(
             "warning: coverage {:.2} % is below the goal of {} %: completion ran out of room for \
              items even with {} per main segment",
-            st.coverage_pct,
-            isoc_core::plan::DEFAULT_COVERAGE_GOAL_PCT,
-            planned.targets_per_main
+            st.coverage_pct, params.coverage_goal_pct, planned.targets_per_main
         ));
     }
     if plan.stats.skipped > 0 {
