@@ -66,6 +66,11 @@ pub struct FaultConfig {
     /// Reset the robot (counters zero, motors stopped, profile and timestamp as at power-on)
     /// once, right after this many commands have been answered.
     pub reset_after: Option<u32>,
+    /// With [`Self::reset_after`]: the reset waits for the first position reading (`R`)
+    /// answered from then on, so the robot's last reply before the glitch holds where it stopped.
+    /// (A glitch between two readings loses the travel since the last one, which no sender can
+    /// know: the counters read zero afterwards.)
+    pub reset_at_reading: bool,
 }
 
 impl FaultConfig {
@@ -76,6 +81,7 @@ impl FaultConfig {
         corrupt_rate: 0.0,
         latency_us: 0,
         reset_after: None,
+        reset_at_reading: false,
     };
 }
 
@@ -179,11 +185,13 @@ impl FaultInjector {
         ReplyFate::Deliver
     }
 
-    /// Count one answered command; `true` if the robot must reset now.
-    pub fn on_command_answered(&mut self) -> bool {
+    /// Count one answered command (`reading`: it was a position reading); `true` if the robot
+    /// must reset now.
+    pub fn on_command_answered(&mut self, reading: bool) -> bool {
         self.answered = self.answered.saturating_add(1);
+        let now = reading || !self.config.reset_at_reading;
         match self.config.reset_after {
-            Some(n) if !self.reset_done && self.answered >= n => {
+            Some(n) if !self.reset_done && self.answered >= n && now => {
                 self.reset_done = true;
                 self.stats.resets += 1;
                 true
@@ -267,8 +275,18 @@ mod tests {
     #[test]
     fn reset_fires_once_after_n() {
         let mut inj = FaultInjector::new(FaultConfig { reset_after: Some(3), ..FaultConfig::NONE });
-        let fired: [bool; 6] = core::array::from_fn(|_| inj.on_command_answered());
+        let fired: [bool; 6] = core::array::from_fn(|_| inj.on_command_answered(false));
         assert_eq!(fired, [false, false, true, false, false, false]);
+        assert_eq!(inj.stats().resets, 1);
+    }
+
+    #[test]
+    fn reset_at_reading_waits_for_a_position_reading() {
+        let cfg = FaultConfig { reset_after: Some(3), reset_at_reading: true, ..FaultConfig::NONE };
+        let mut inj = FaultInjector::new(cfg);
+        let readings = [true, false, false, false, true, true];
+        let fired: Vec<bool> = readings.iter().map(|&r| inj.on_command_answered(r)).collect();
+        assert_eq!(fired, [false, false, false, false, true, false]);
         assert_eq!(inj.stats().resets, 1);
     }
 }

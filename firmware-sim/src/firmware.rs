@@ -399,7 +399,8 @@ impl<'w> Firmware<'w> {
         // the line end.
         let request = len.unwrap_or(self.reader.capacity().min(32)) + 1;
         self.queue_reply(n, request);
-        if self.faults.on_command_answered() {
+        let reading = matches!(answer, Answer::Text(Reply::Position { .. }));
+        if self.faults.on_command_answered(reading) {
             self.power_glitch();
             self.stop_mission(probe);
             probe.reset(self.now_us);

@@ -180,6 +180,7 @@ fn run(cli: Cli) -> Result<(), String> {
         corrupt_rate: cli.corrupt_rate,
         latency_us: (cli.latency_ms * 1000.0).round() as u64,
         reset_after: cli.reset_after,
+        reset_at_reading: false,
     };
     let cfg = SimConfig {
         firmware: FirmwareConfig {

@@ -23,11 +23,13 @@
 //! both wheels have come about equally far: the motion compiler's moves are rotations in place
 //! and straights, both wheels run the same profile over nearly the same distance, so a reading
 //! with a corrupted digit in one count (the protocol has no checksum) shows as lopsided
-//! progress. Two identical readings that break the first rule mean the counters jumped
-//! while the wheels stand still: the robot was reset (power glitch, brown-out, `M` from
-//! elsewhere). The runner then re-bases the counters with `I` to the last good reading (the
-//! robot stopped where it was then), sends `J` again (a reset restores the power-on profile) and
-//! re-sends the current move. A robot that stops making progress for
+//! progress. Two readings in a row that break the first rule mean the robot was reset (power
+//! glitch, brown-out, `M` from elsewhere): identical, its wheels stand still; different, it is
+//! driving the move it got after the reset in its zeroed frame, and is stopped (`D,l0,l0`)
+//! first (if it then reads as on the way after all, the two were corrupted readings). Its
+//! counters have counted from zero since the reset, where it stood at the last good reading:
+//! the runner re-bases them with `I` to that reading plus what they read, sends `J` again (a
+//! reset restores the power-on profile) and re-sends the current move. A robot that stops making progress for
 //! [`MissionConfig::stall_timeout`] gets its move re-sent, and after
 //! [`MissionConfig::stall_resends`] of those the mission ends with [`RobotError::Stuck`].
 //!
@@ -711,6 +713,27 @@ impl<P: Read + Write, C: Clock> Runner<'_, P, C> {
         Ok(())
     }
 
+    /// Stops the wheels and polls until two readings agree (at most for the stall timeout);
+    /// returns the counters it came to rest at.
+    fn stop_and_settle(&mut self) -> Result<(i32, i32), RobotError> {
+        self.link.stop_wheels()?;
+        let since = self.link.clock().now();
+        let mut last = self.link.read_counters()?;
+        loop {
+            if !self.cfg.poll_interval.is_zero() {
+                self.link.clock().sleep(self.cfg.poll_interval);
+            }
+            let read = self.link.read_counters()?;
+            self.report.polls += 1;
+            if read == last
+                || self.link.clock().now().saturating_sub(since) >= self.cfg.stall_timeout
+            {
+                return Ok(read);
+            }
+            last = read;
+        }
+    }
+
     fn set_counters(&mut self, c: (i32, i32)) -> Result<(), RobotError> {
         self.link.request(&Command::SetPosition { left: c.0, right: c.1 }).map(|_| ())
     }
@@ -768,15 +791,30 @@ impl<P: Read + Write, C: Clock> Runner<'_, P, C> {
             }
             if ok {
                 // A plausible reading on the way.
-            } else if suspect == Some(read) {
-                // Two identical implausible readings: the counters jumped and the wheels stand
-                // still. Re-base to where the robot was last seen.
-                self.set_counters(last_good)?;
+            } else if let Some(prev) = suspect {
+                // Two implausible readings in a row: the robot was reset. Identical, the wheels
+                // stand still; different, it is driving the move in its zeroed frame: stopped
+                // first (and if it then reads as on the way after all, the two were corrupted
+                // readings, and the move is sent again).
+                let rest = if prev == read { read } else { self.stop_and_settle()? };
+                if prev != read && plausible(rest, from, target, last_good, self.cfg.slack) {
+                    self.link.request(&cmd)?;
+                    suspect = None;
+                    last_read = None;
+                    last_change = self.link.clock().now();
+                    continue;
+                }
+                // Since the reset its counters count from where it stood then, last seen at
+                // `last_good`: re-base to that plus what it drove since.
+                let counts =
+                    (last_good.0.saturating_add(rest.0), last_good.1.saturating_add(rest.1));
+                self.set_counters(counts)?;
                 self.profile()?;
                 self.link.request(&cmd)?;
                 self.report.rebases += 1;
-                self.observer_event(Event::Rebased { index, read, counts: last_good });
-                from = last_good;
+                self.observer_event(Event::Rebased { index, read, counts });
+                from = counts;
+                last_good = counts;
                 suspect = None;
                 last_read = None;
                 last_change = self.link.clock().now();

@@ -49,25 +49,27 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
     eprintln!("clean: {} moves, report {:?}", out.moves, out.report);
     check_track(&clean, &plan, "clean", 1.0);
 
-    // 5 % dropped replies, 1 % corrupted, a reset after 100 commands. The injector's fates are
-    // drawn per reply, in order, so whether reply 100 (the one answered just before the reset)
-    // arrives is fixed by the seed: pick a seed where it and the twenty before it do, as they
-    // would with a real robot whose last readings before a power glitch got through (a reading
-    // with a corrupted digit parses; the runner does not re-base from one whose wheels have come
-    // unequally far, but an error within its 50-pulse slack passes, and a re-base from it would
-    // start a few millimetres off).
+    // 5 % dropped replies, 1 % corrupted, a reset after 100 commands, at the first position
+    // reading from then on (a glitch between two readings loses the travel since the last one,
+    // which no sender can know). The injector's fates are drawn per reply, in order, so whether
+    // the replies around the reset arrive is fixed by the seed: pick a seed where replies 80 to
+    // 120 do, as they would with a real robot whose last readings before a power glitch got
+    // through (a reading with a corrupted digit parses; the runner does not re-base from one
+    // whose wheels have come unequally far, but an error within its 50-pulse slack passes, and
+    // a re-base from it would start a few millimetres off).
     let base = FaultConfig {
         seed: 0,
         drop_rate: 0.05,
         corrupt_rate: 0.01,
         latency_us: 0,
         reset_after: Some(100),
+        reset_at_reading: true,
     };
     let seed = (1..1000)
         .find(|&seed| {
             let mut inj = FaultInjector::new(FaultConfig { seed, ..base });
             let fates: Vec<ReplyFate> =
-                (0..100).map(|_| inj.on_reply(&mut b"r,1234,5678\r\n".to_vec())).collect();
+                (0..120).map(|_| inj.on_reply(&mut b"r,1234,5678\r\n".to_vec())).collect();
             // the last replies before the reset arrive intact
             fates[80..].iter().all(|f| *f == ReplyFate::Deliver) && fates.contains(&ReplyFate::Drop)
         })
@@ -81,8 +83,11 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
     assert_eq!(faulty.sim.faults.resets, 1, "the reset happened");
     assert_eq!(out.report.rebases, 1, "the reset was detected and re-based once");
     assert!(faulty.sim.faults.dropped > 10 && faulty.sim.faults.corrupted > 0);
-    // Up to 1.6 mm more when the reset caught the robot mid-move (see `sim_config`).
-    check_track(&faulty, &plan, "faulty", 3.0);
+    // Up to 1.6 mm more when the reset caught the robot mid-move (see `sim_config`); up to
+    // about 3 mm when it came between two moves: the robot starts the next move in its zeroed
+    // frame and drives until two readings show it (about 110 pulses at a poll every 200 ms of
+    // simulated time), is stopped, re-based to where it stood plus what it drove, and sent on.
+    check_track(&faulty, &plan, "faulty", 5.0);
     // Same final track: the robot ends where the clean run ended.
     let (a, b) = (clean.sim.final_pose, faulty.sim.final_pose);
     let d = ((a.x_mm - b.x_mm).powi(2) + (a.y_mm - b.y_mm).powi(2)).sqrt();
