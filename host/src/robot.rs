@@ -999,6 +999,9 @@ mod tests {
         corrupted: Option<(i32, i32)>,
         /// Every position reply, as sent.
         readings: Vec<(i32, i32)>,
+        /// How far each wheel has turned, in pulses, whatever the counters say (a reset or `I`
+        /// does not move the robot).
+        travel: (i32, i32),
     }
 
     fn step(c: i32, t: i32) -> i32 {
@@ -1017,10 +1020,13 @@ mod tests {
             let reply = match parse_command(line) {
                 Ok(Command::ReadPosition) => {
                     if !self.stuck {
-                        self.counts = (
+                        let next = (
                             step(self.counts.0, self.target.0),
                             step(self.counts.1, self.target.1),
                         );
+                        self.travel.0 += next.0 - self.counts.0;
+                        self.travel.1 += next.1 - self.counts.1;
+                        self.counts = next;
                     }
                     Reply::Position { left: self.counts.0, right: self.counts.1 }
                 }
@@ -1211,6 +1217,36 @@ mod tests {
         assert_ne!(*counts, (0, 0));
         assert!(toy.borrow().log.iter().any(|c| c == &format!("I,l{},l{}", counts.0, counts.1)));
         assert_eq!(toy.borrow().counts, (9000, 9200));
+    }
+
+    #[test]
+    fn every_reset_ends_the_mission_where_it_should() {
+        // Wherever the reset lands (mid-move, or right after a move's last reading, so that the
+        // next `F` is driven in the zeroed frame before any reading shows it), the robot ends at
+        // the last target: its wheels, not only its counters.
+        let lines = {
+            let (mut l, toy) = link(Toy::default());
+            run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap();
+            let n = toy.borrow().answered;
+            n
+        };
+        let mut between = false;
+        // (a reset after the last reading leaves only the counters zero, the mission done)
+        for reset_after in 10..lines - 1 {
+            let (mut l, toy) = link(Toy { reset_after: Some(reset_after), ..Toy::default() });
+            let mut rec = Rec::default();
+            let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+            let t = toy.borrow();
+            assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4], "reset after {reset_after}");
+            assert_eq!(t.travel, (9000, 9200), "reset after {reset_after}: the wheels");
+            assert_eq!(t.counts, (9000, 9200), "reset after {reset_after}: the counters");
+            assert!(rep.rebases <= 1, "reset after {reset_after}");
+            between |= rec
+                .events
+                .iter()
+                .any(|e| matches!(e, Event::Rebased { read, .. } if *read != (0, 0)));
+        }
+        assert!(between, "some reset made the robot drive in its zeroed frame");
     }
 
     #[test]
