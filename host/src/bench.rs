@@ -221,6 +221,8 @@ pub struct BenchMap {
     pub robot_width_px: f64,
     /// Safety margin on it, pixels.
     pub margin_px: f64,
+    /// Coverage goal, percent of the coverable pixels ([`PlanParams::coverage_goal_pct`]).
+    pub coverage_goal_pct: f32,
 }
 
 /// The figures of one successful run.
@@ -330,6 +332,7 @@ pub fn measure(
         approach,
         turn_cost_px_per_rad: objective.turn_cost_px_per_rad(drive, m.resolution_mm_per_px),
         margin_px: m.margin_px as f32,
+        coverage_goal_pct: m.coverage_goal_pct,
         ..PlanParams::default()
     };
     let mut row = Row {
@@ -497,6 +500,8 @@ pub struct BenchSettings {
     pub margin: String,
     /// What `auto` and BCDC's sweep choice minimised.
     pub objective: Objective,
+    /// Coverage goal, percent of the coverable pixels.
+    pub coverage_goal_pct: f32,
 }
 
 /// A finished benchmark.
@@ -662,7 +667,7 @@ fn settings_line(rep: &Report) -> String {
     let s = &rep.settings;
     let d = &s.drive;
     format!(
-        "robot width {}, resolution {}, {} run(s) per plan ({} build), objective {}, drive {:.1} mm/s straight, {:.1} °/s turning, {:.0} mm/s² (Khepera III motion compiler), margin {}, exact clearance (no tolerance but {} px of float rounding)",
+        "robot width {}, resolution {}, {} run(s) per plan ({} build), objective {}, coverage goal {} %, drive {:.1} mm/s straight, {:.1} °/s turning, {:.0} mm/s² (Khepera III motion compiler), margin {}, exact clearance (no tolerance but {} px of float rounding)",
         s.robot_width,
         s.resolution_mm_per_px
             .map_or_else(|| "from the map, else 7.65 mm/px".into(), |r| format!("{r} mm/px")),
@@ -672,6 +677,7 @@ fn settings_line(rep: &Report) -> String {
             Objective::Length => "path length",
             Objective::Time => "driving time",
         },
+        s.coverage_goal_pct,
         d.speed_mm_s,
         d.turn_deg_s,
         d.accel_mm_s2,
@@ -976,6 +982,7 @@ mod tests {
             build: "debug",
             margin: "0 px".into(),
             objective: Objective::Length,
+            coverage_goal_pct: 99.6,
         }
     }
 

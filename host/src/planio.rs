@@ -96,6 +96,10 @@ pub struct PlanFile {
     /// every obstacle square (absent in older files: 0).
     #[serde(default)]
     pub margin_px: f64,
+    /// The coverage goal planned with: completion adds visits until this share of the
+    /// coverable pixels is covered, percent (absent in older files: the default, 99.6).
+    #[serde(default = "default_coverage_goal")]
+    pub coverage_goal_pct: f64,
     /// Millimetres per pixel.
     pub resolution_mm_per_px: f64,
     /// The map.
@@ -116,6 +120,10 @@ pub struct PlanFile {
 
 fn default_objective() -> String {
     "length".into()
+}
+
+fn default_coverage_goal() -> f64 {
+    f64::from(isoc_core::plan::DEFAULT_COVERAGE_GOAL_PCT)
 }
 
 /// Why a plan file could not be read or written.
@@ -254,6 +262,7 @@ mod tests {
             angle_deg: 90.0,
             robot_width_px: 17.0,
             margin_px: 0.0,
+            coverage_goal_pct: 99.6,
             resolution_mm_per_px: 7.65,
             map: MapInfo { path: "maps/x.png".into(), width: 100, height: 50 },
             start_px: [10.0, 10.0],

@@ -107,6 +107,18 @@ pub fn parse_margin(s: &str) -> Result<Length, String> {
     t.parse::<Length>().map_err(|e| format!("margin: {e}"))
 }
 
+/// Parses a coverage goal: a percentage of the coverable pixels in `0..=100` (`99.6`, `99.6%`).
+pub fn parse_coverage_goal(s: &str) -> Result<f32, String> {
+    let t = s.trim();
+    let num = t.strip_suffix('%').unwrap_or(t).trim();
+    match num.parse::<f32>() {
+        Ok(v) if v.is_finite() && (0.0..=100.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "coverage goal '{t}' is not a percentage from 0 to 100 (e.g. 99.6 or 99.6%)"
+        )),
+    }
+}
+
 /// Parses a point `X,Y` (pixels, image frame), e.g. `20,35.5`.
 pub fn parse_point(s: &str) -> Result<(f64, f64), String> {
     let (a, b) = s
@@ -123,6 +135,18 @@ pub fn parse_point(s: &str) -> Result<(f64, f64), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn coverage_goals() {
+        assert_eq!(parse_coverage_goal("99.6"), Ok(99.6));
+        assert_eq!(parse_coverage_goal(" 99.5% "), Ok(99.5));
+        assert_eq!(parse_coverage_goal("0"), Ok(0.0));
+        assert_eq!(parse_coverage_goal("100"), Ok(100.0));
+        for bad in ["100.01", "-0.5", "inf", "NaN", "", "%", "99,5"] {
+            let e = parse_coverage_goal(bad).unwrap_err();
+            assert!(e.contains("coverage goal") && e.contains("0 to 100"), "{e}");
+        }
+    }
 
     #[test]
     fn parses_units() {

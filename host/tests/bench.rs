@@ -202,6 +202,47 @@ fn table_format_and_mm_robot_width() {
 }
 
 #[test]
+fn coverage_goal_is_a_setting_of_every_plan() {
+    let [a, _] = small_maps();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["bench", &a, "-w", "17px", "--repeat", "1", "--approach", "auto-quick"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--format", "json"]);
+        let o = isoc(&args);
+        assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).expect("valid JSON")
+    };
+    let default = run(&[]);
+    assert_eq!(default["settings"]["coverage_goal_pct"].as_f64(), Some(99.6));
+    let v = run(&["--coverage-goal", "99"]);
+    assert_eq!(v["settings"]["coverage_goal_pct"], 99.0);
+    let r = &v["runs"][0];
+    assert!(r["coverage_pct"].as_f64().unwrap() >= 99.0, "{r}");
+    assert!(r["planner_coverage_pct"].as_f64().unwrap() >= 99.0, "{r}");
+    let md = {
+        let o = isoc(&[
+            "bench",
+            &a,
+            "-w",
+            "17",
+            "--repeat",
+            "1",
+            "-a",
+            "auto-quick",
+            "--coverage-goal",
+            "99.5",
+            "--format",
+            "md",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
+        stdout(&o)
+    };
+    assert!(md.contains("coverage goal 99.5 %"), "{md}");
+    let o = isoc(&["bench", &a, "-w", "17", "--coverage-goal", "100.5"]);
+    assert_fails(&o, 2, &["coverage goal", "0 to 100"]);
+}
+
+#[test]
 fn bad_inputs_fail_clearly() {
     let [a, _] = small_maps();
     let o = isoc(&["bench", "/nonexistent/map.png", "-w", "17"]);

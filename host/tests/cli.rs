@@ -74,6 +74,7 @@ fn assert_all_fields(raw: &serde_json::Value) {
         "angle_deg",
         "robot_width_px",
         "margin_px",
+        "coverage_goal_pct",
         "resolution_mm_per_px",
         "map",
         "start_px",
@@ -565,6 +566,32 @@ fn objective_time_turns_less() {
     let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--objective", "fastest"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("length") && stderr(&o).contains("time"), "{}", stderr(&o));
+}
+
+#[test]
+fn coverage_goal_is_planned_and_recorded() {
+    // the goal the user asks for is what the plan covers (by the planner's count and by the
+    // independent checker's, which computes the same definition), and the file says which
+    // goal it was planned with; goal 0 adds no completion item at all
+    let map = maps_dir().join("02_003__300x300.png");
+    let (default, raw, _) = plan_and_check(&map, &[]);
+    assert_eq!(raw["coverage_goal_pct"].as_f64(), Some(99.6));
+    for goal in [99.0, 99.8] {
+        let g = goal.to_string();
+        let (p, raw, rep) = plan_and_check(&map, &["--coverage-goal", &g]);
+        assert_eq!(raw["coverage_goal_pct"].as_f64(), Some(goal));
+        assert!(p.stats.coverage_pct >= goal, "planner: {} < {goal}", p.stats.coverage_pct);
+        assert!(rep.coverage_pct >= goal, "checker: {} < {goal}", rep.coverage_pct);
+        assert!(rep.collision_free());
+    }
+    let (lanes, _, rep) = plan_and_check(&map, &["--coverage-goal", "0%"]);
+    assert_eq!(lanes.stats.extra_targets, 0);
+    assert!(rep.collision_free());
+    assert!(lanes.stats.coverage_pct < default.stats.coverage_pct);
+    for bad in ["101", "-1", "abc", "nan", ""] {
+        let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--coverage-goal", bad]);
+        assert_fails(&o, 2, &["coverage goal", "0 to 100"]);
+    }
 }
 
 #[test]

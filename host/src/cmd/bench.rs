@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use isoc_core::plan::{Approach, PlanError};
+use isoc_core::plan::{Approach, PlanError, DEFAULT_COVERAGE_GOAL_PCT};
 
 use crate::bench::{self, BenchMap, BenchSettings, Drive, Objective, Report, DEFAULT_APPROACHES};
 use crate::cmd::plan::DEFAULT_RESOLUTION_MM_PER_PX;
@@ -15,7 +15,7 @@ use crate::error::{eprint_line, Error};
 use crate::mapio;
 use crate::planio::round_to;
 use crate::planning::check_map_size;
-use crate::units::{parse_margin, Length};
+use crate::units::{parse_coverage_goal, parse_margin, Length};
 
 /// The progress bar appears once the benchmark has run this long.
 const PROGRESS_AFTER: Duration = Duration::from_millis(700);
@@ -119,6 +119,11 @@ pub struct BenchArgs {
     /// or the estimated driving time (turns cost what the drive model says).
     #[arg(long, value_enum, default_value_t = Objective::Length)]
     pub objective: Objective,
+
+    /// Coverage goal, percent of the coverable pixels, for every plan [default: 99.6].
+    #[arg(long, value_name = "PCT", value_parser = parse_coverage_goal,
+          default_value_t = DEFAULT_COVERAGE_GOAL_PCT, allow_hyphen_values = true)]
+    pub coverage_goal: f32,
 }
 
 fn is_map_file(p: &Path) -> bool {
@@ -192,6 +197,7 @@ fn load_maps(args: &BenchArgs) -> Result<Vec<BenchMap>, Error> {
             resolution_mm_per_px: resolution,
             robot_width_px: robot_px,
             margin_px,
+            coverage_goal_pct: args.coverage_goal,
         });
     }
     Ok(maps)
@@ -287,6 +293,7 @@ pub fn execute(args: &BenchArgs) -> Result<Report, Error> {
         build: if cfg!(debug_assertions) { "debug" } else { "release" },
         margin: args.margin.to_string(),
         objective: args.objective,
+        coverage_goal_pct: args.coverage_goal,
     };
     Ok(Report::new(settings, runs, &aps))
 }

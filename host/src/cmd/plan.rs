@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use isoc_core::plan::{Approach, LegKind, PlanParams};
+use isoc_core::plan::{Approach, LegKind, PlanParams, DEFAULT_COVERAGE_GOAL_PCT};
 use isoc_core::regions::MAX_SPECK_AREA;
 use isoc_core::Point;
 
@@ -17,7 +17,7 @@ use crate::planning::{check_map_size, plan_map, Planned};
 use crate::raster;
 use crate::scene::Scene;
 use crate::svg;
-use crate::units::{parse_margin, parse_point, Length};
+use crate::units::{parse_coverage_goal, parse_margin, parse_point, Length};
 use isoc_core::workspace::DEFAULT_TARGETS_PER_MAIN;
 
 /// Millimetres per pixel when neither the map nor `--resolution` says (a 130 mm Khepera III is
@@ -129,6 +129,13 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value_t = Objective::Length)]
     pub objective: Objective,
 
+    /// Coverage goal, percent of the coverable pixels: completion adds visits (best gain per
+    /// driven length first) until this much is covered [default: 99.6]. 0 drives the lanes and
+    /// their links only.
+    #[arg(long, value_name = "PCT", value_parser = parse_coverage_goal,
+          default_value_t = DEFAULT_COVERAGE_GOAL_PCT, allow_hyphen_values = true)]
+    pub coverage_goal: f32,
+
     /// Write the plan as JSON to this file (without it, a summary is printed).
     #[arg(long, short = 'o', value_name = "plan.json")]
     pub output: Option<PathBuf>,
@@ -225,6 +232,8 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
             )));
         }
     }
+    // Every field is set today; the update keeps fields the core adds at their defaults.
+    #[allow(clippy::needless_update)]
     let params = PlanParams {
         robot_width_px: robot_px as f32,
         approach: args.approach.into(),
@@ -233,6 +242,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         angle_deg: args.angle.map(|a| a as f32),
         turn_cost_px_per_rad: args.objective.turn_cost_px_per_rad(&Drive::khepera3(), resolution),
         margin_px: margin_px as f32,
+        coverage_goal_pct: args.coverage_goal,
         ..PlanParams::default()
     };
     let planned = plan_map(&map, &params).map_err(|error| Error::Plan {
@@ -356,6 +366,7 @@ fn plan_file(
         angle_deg: round_to(f64::from(s.angle_rad).to_degrees(), 3),
         robot_width_px: round_to(robot_px, 4),
         margin_px: round_to(margin_px, 4),
+        coverage_goal_pct: shortest(args.coverage_goal),
         resolution_mm_per_px: resolution,
         map: MapInfo {
             path: shown(map_path),
