@@ -4,10 +4,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod anatomy;
 pub mod bench;
 pub mod check;
 pub mod cmd;
 pub mod error;
+pub mod furnish;
 pub mod journal;
 pub mod mapio;
 pub mod planio;
