@@ -6,6 +6,7 @@
 
 pub mod anatomy;
 pub mod bench;
+pub mod bound;
 pub mod check;
 pub mod cmd;
 pub mod error;
