@@ -629,7 +629,7 @@ mod tests {
         assert_eq!(rep.free_px, 2400);
         assert!(rep.start_in_cspace);
         // Only the corners of the room are not coverable by a disc, the same in all four.
-        assert!(rep.unreachable_px > 0 && rep.unreachable_px % 4 == 0, "{rep:?}");
+        assert!(rep.unreachable_px > 0 && rep.unreachable_px.is_multiple_of(4), "{rep:?}");
         for y in 0..40 {
             for x in 0..60 {
                 let corner = !(5..55).contains(&x) && !(5..35).contains(&y);
