@@ -1,11 +1,16 @@
 //! Plans the maps given on the command line (PNG, white free) and prints figures and timings:
 //! `cargo run --release -p isoc-core --example plan_maps -- [--approach NAME] [--repeat N] MAP...`
+//!
+//! `--fingerprint` instead plans every map with every approach and both objectives (turn cost 0
+//! and 5.8 px per radian, the default coverage goal) once and prints, per plan, the angle and
+//! length bits, the waypoint count and an FNV-1a hash of every waypoint's `f32` bits and leg
+//! kind: two trees plan identically when their fingerprints are equal line by line.
 
 use std::time::Instant;
 
 use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::order::Visit;
-use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
+use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
@@ -14,6 +19,7 @@ fn main() {
     let mut approach = Approach::Auto;
     let mut repeat = 5;
     let mut angle = None;
+    let mut fingerprint = false;
 
     let mut i = 0;
     while i < args.len() {
@@ -30,8 +36,18 @@ fn main() {
                 angle = Some(args[i + 1].parse().expect("angle"));
                 args.drain(i..i + 2);
             }
+            "--fingerprint" => {
+                fingerprint = true;
+                args.remove(i);
+            }
             _ => i += 1,
         }
+    }
+    if fingerprint {
+        for path in &args {
+            fingerprints(path);
+        }
+        return;
     }
     if std::env::var("LAYOUT").is_ok() {
         layout_report(640, 640);
@@ -81,6 +97,57 @@ fn main() {
     medians.sort_by(f64::total_cmp);
     if !medians.is_empty() {
         println!("median of medians: {:.2} ms", medians[medians.len() / 2]);
+    }
+}
+
+/// FNV-1a over 32-bit words.
+fn fnv(h: u64, v: u32) -> u64 {
+    v.to_le_bytes().iter().fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// One fingerprint line per approach and objective of the map at `path` (see the module docs).
+fn fingerprints(path: &str) {
+    let img = image::open(path).expect("map").to_luma8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let mut words = vec![0u64; plane_words(w, h)];
+    let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+    for (x, y, px) in img.enumerate_pixels() {
+        p.set(x as i32, y as i32, px.0[0] >= 128);
+    }
+    let map = BitPlane::new(w, h, &words).unwrap();
+    let layout = WorkspaceLayout::for_map(w, h, 17.0);
+    let mut ww = vec![0u64; layout.words];
+    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut visits = vec![Visit::default(); layout.segments];
+    let mut ints = vec![0u32; layout.ints];
+    let mut out = vec![Waypoint::default(); layout.max_waypoints];
+    let name = std::path::Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
+    for turn_cost in [0.0f32, 5.8] {
+        for approach in Approach::ALL {
+            let params =
+                PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
+            let mut ws =
+                Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+            let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
+            let mut hash = 0xcbf2_9ce4_8422_2325u64;
+            for wp in &out[..s.waypoints] {
+                hash = fnv(hash, wp.p.x.to_bits());
+                hash = fnv(hash, wp.p.y.to_bits());
+                hash = fnv(hash, u32::from(wp.leg == LegKind::Main));
+            }
+            println!(
+                "{name} {:<10} turn {turn_cost:3.1} angle {:08x} len {:08x} ({:8.1} px) cov {:08x} wps {:5} items {:4}+{:<4} skip {} hash {hash:016x}",
+                approach.name(),
+                s.angle_rad.to_bits(),
+                s.stats.length_px.to_bits(),
+                s.stats.length_px,
+                s.stats.coverage_pct.to_bits(),
+                s.waypoints,
+                s.stats.main_segments,
+                s.stats.extra_targets,
+                s.stats.skipped,
+            );
+        }
     }
 }
 
