@@ -6,7 +6,7 @@
 
 use core::panic::PanicInfo;
 
-use isoc_core::bitplane::{plane_words, BitPlane};
+use isoc_core::grid::bitplane::{plane_words, BitPlane};
 use isoc_core::geometry::Point;
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanParams, Waypoint};

@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;

@@ -39,9 +39,9 @@ use core::fmt;
 use heapless::Vec;
 
 use crate::beam::{for_each_run, region_box, Beam, RowExtents};
-use crate::bitplane::BitPlane;
-use crate::cspace::Space;
 use crate::geometry::Point;
+use crate::grid::bitplane::BitPlane;
+use crate::grid::cspace::Space;
 use crate::order::Visit;
 use crate::segments::{lane_pieces, MainSegment, CUT_STEP};
 
@@ -941,8 +941,8 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::{plane_words, BitPlaneMut};
-    use crate::cspace::testing::{region_space, Storage};
+    use crate::grid::bitplane::{plane_words, BitPlaneMut};
+    use crate::grid::cspace::testing::{region_space, Storage};
     use core::f32::consts::PI;
     use std::vec;
     use std::vec::Vec as StdVec;
@@ -1305,13 +1305,13 @@ mod tests {
                     use crate::coverage::{coverable_in_place, rasterize_path, staircase_ripple};
                     let mut cw = vec![0u64; plane_words(w, h)];
                     let mut cs = BitPlaneMut::new(w, h, &mut cw).unwrap();
-                    crate::cspace::build_cspace(&map, 8.5, &mut cs);
+                    crate::grid::cspace::build_cspace(&map, 8.5, &mut cs);
                     let mut rw = vec![0u64; plane_words(w, h)];
                     let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
                     let (sx, sy) = s.start.pixel();
-                    crate::regions::extract_region(&cs.view(), (sx, sy), &mut reg);
+                    crate::grid::regions::extract_region(&cs.view(), (sx, sy), &mut reg);
                     let ripple = staircase_ripple(8.5);
-                    crate::cspace::build_cspace(&map, 8.5 + ripple, &mut cs);
+                    crate::grid::cspace::build_cspace(&map, 8.5 + ripple, &mut cs);
                     for (c, r) in cw.iter_mut().zip(&rw) {
                         *c &= *r;
                     }
@@ -1394,12 +1394,12 @@ mod tests {
             let map = BitPlane::new(w, h, &words).unwrap();
             let mut cw = vec![0u64; plane_words(w, h)];
             let mut cs = BitPlaneMut::new(w, h, &mut cw).unwrap();
-            crate::cspace::build_cspace(&map, 8.5, &mut cs);
+            crate::grid::cspace::build_cspace(&map, 8.5, &mut cs);
             let mut rw = vec![0u64; plane_words(w, h)];
             let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
-            let regions = crate::regions::find_regions(&cs.view(), &mut reg);
+            let regions = crate::grid::regions::find_regions(&cs.view(), &mut reg);
             let seed = regions.largest[0].seed;
-            crate::regions::extract_region(&cs.view(), seed, &mut reg);
+            crate::grid::regions::extract_region(&cs.view(), seed, &mut reg);
             let region = reg.view();
             let mut buf = vec![0u32; h];
             let ext = RowExtents::compute(&region, &mut buf);

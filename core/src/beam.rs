@@ -18,8 +18,8 @@
 
 use core::f32::consts::PI;
 
-use crate::bitplane::BitPlane;
 use crate::geometry::{floor_i32, Point};
+use crate::grid::bitplane::BitPlane;
 
 /// Per-row horizontal extent of a region: `(x_min, x_max)` of its pixels, `None` if the row is
 /// empty. Stored packed in caller memory (one `u32` a row: `x_min << 16 | x_max`,
@@ -473,7 +473,7 @@ pub fn inertia_axis(region: &BitPlane) -> f32 {
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::{plane_words, BitPlaneMut};
+    use crate::grid::bitplane::{plane_words, BitPlaneMut};
     use std::vec;
 
     fn rect(w: usize, h: usize, f: impl Fn(i32, i32) -> bool) -> std::vec::Vec<u64> {
@@ -564,7 +564,7 @@ pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
     let mut hist = [0f32; WALL_BINS];
     let (w, h) = (region.width() as i32, region.height() as i32);
     let v = |x: i32, y: i32| if region.get(x, y) { 1.0f32 } else { 0.0 };
-    let words = crate::bitplane::words_per_row(w as usize);
+    let words = crate::grid::bitplane::words_per_row(w as usize);
     for y in 0..h {
         // border pixels (in the region, a 4-neighbour outside), 64 at a time, in scan order
         for wi in 0..words {
@@ -641,7 +641,7 @@ fn smoothed_peaks(hist: &[f32; WALL_BINS], out: &mut [f32]) -> usize {
 mod wall_tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::{plane_words, BitPlaneMut};
+    use crate::grid::bitplane::{plane_words, BitPlaneMut};
     use std::vec;
 
     #[test]

@@ -6,9 +6,9 @@
 //! The border is chained pixel by pixel and cut into short straight *boundary pieces*; the
 //! completion step picks the pieces worth driving (most uncovered area per length).
 
-use crate::bitplane::{BitPlane, BitPlaneMut};
-use crate::cspace::{shift_clear, Clearance};
 use crate::geometry::{dist2_point_segment, Point};
+use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::cspace::{shift_clear, Clearance};
 use crate::segments::{MainSegment, WALL_LINE};
 
 /// Most border points held while growing one piece.
@@ -92,7 +92,7 @@ pub fn boundary_pieces<C: Clearance>(
     let (w, h) = (region.width() as i32, region.height() as i32);
     let max_steps = 4 * (w as usize) * (h as usize) + 8;
     let mut pb = PieceBuilder { pts: heapless::Vec::new(), piece: None, out, n: 0, max_len };
-    let words = crate::bitplane::words_per_row(w as usize);
+    let words = crate::grid::bitplane::words_per_row(w as usize);
     for y in 0..h {
         for wi in 0..words {
             // contour starts: region pixels whose west neighbour is outside, not yet traced
@@ -166,7 +166,7 @@ fn trace_contour<C: Clearance>(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::plane_words;
+    use crate::grid::bitplane::plane_words;
     use std::vec;
 
     #[test]

@@ -9,9 +9,9 @@
 //! The covered set of a straight leg is a capsule, convex, so each pixel row meets it in one
 //! interval: rasterising costs a few word writes per row, never a per-pixel distance.
 
-use crate::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 use crate::geometry::Point;
-use crate::morph::{dilated_row, last_word_mask, set_run, Disc, RowBuf, MAX_ROW_WORDS};
+use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
+use crate::grid::morph::{dilated_row, last_word_mask, set_run, Disc, RowBuf, MAX_ROW_WORDS};
 
 /// The ripple of the clearance boundary along a 45 degree staircase of pixel squares, at
 /// clearance radius `r`: `r - sqrt(r^2 - 1/2)` (0.029 px for a 17 px robot, 0.2 mm at
@@ -409,8 +409,8 @@ pub fn covered_free(free: &BitPlane, cover: &BitPlane) -> u64 {
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::plane_words;
     use crate::geometry::dist_point_segment;
+    use crate::grid::bitplane::plane_words;
     use std::vec;
 
     #[test]

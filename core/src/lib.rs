@@ -8,18 +8,13 @@
 
 pub mod bcdc;
 pub mod beam;
-pub mod bitplane;
 pub mod boundary;
 pub mod coverage;
-pub mod cspace;
-pub mod flood;
 pub mod geometry;
-pub mod morph;
+pub mod grid;
 pub mod nearest;
-pub mod obstacles;
 pub mod order;
 pub mod plan;
-pub mod regions;
 pub mod route;
 pub mod segments;
 pub mod workspace;

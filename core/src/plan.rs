@@ -15,18 +15,18 @@ use core::fmt;
 use crate::beam::{
     beam_cost, exhaustive_search, inertia_axis, quadrant_search, wall_directions, Beam, RowExtents,
 };
-use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use crate::boundary::boundary_pieces;
 use crate::coverage::{
     completion_targets, count_uncovered_capsule, coverable_in_place, covered_free, rasterize_path,
     staircase_ripple, CoverageCount,
 };
-use crate::cspace::{build_cspace, shift_clear, Clearance, Space};
 use crate::geometry::Point;
+use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use crate::grid::cspace::{build_cspace, shift_clear, Clearance, Space};
+use crate::grid::obstacles::Obstacles;
+use crate::grid::regions::{extract_region, find_regions, remove_specks};
 use crate::nearest::{nearest_scan, PathIndex};
-use crate::obstacles::Obstacles;
 use crate::order::{improve_order, order_segments, OrderError, Visit};
-use crate::regions::{extract_region, find_regions, remove_specks};
 use crate::route::{RouteError, RoutePath, Router};
 use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE, WALL_LINE};
 use crate::workspace::Workspace;
@@ -98,7 +98,7 @@ pub struct PlanParams {
     /// Start point; `None`: the top-left corner of the largest region.
     pub start: Option<Point>,
     /// Speck filter: 8-connected obstacle components smaller than this many pixels are treated
-    /// as free space (0 = off). At most [`crate::regions::MAX_SPECK_AREA`].
+    /// as free space (0 = off). At most [`crate::grid::regions::MAX_SPECK_AREA`].
     pub min_obstacle_area_px: u32,
     /// Force the beam orientation, degrees (skips the search).
     pub angle_deg: Option<f32>,

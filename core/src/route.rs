@@ -46,8 +46,8 @@
 
 use core::fmt;
 
-use crate::cspace::Clearance;
 use crate::geometry::Point;
+use crate::grid::cspace::Clearance;
 
 /// Maximum number of points of one route, both ends included.
 pub const MAX_ROUTE_POINTS: usize = 256;
@@ -1067,7 +1067,7 @@ impl Search<'_> {
 pub(crate) mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::{plane_words, BitPlane, BitPlaneMut};
+    use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
     use std::collections::BinaryHeap;
     use std::vec;
     use std::vec::Vec;

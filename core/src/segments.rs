@@ -4,8 +4,8 @@
 //! along each line in the direction of the beam, so segment `i.j` is the `j`-th piece of line `i`.
 
 use crate::beam::{for_each_run, region_box, Beam, RowExtents};
-use crate::cspace::{Clearance, Space};
 use crate::geometry::Point;
+use crate::grid::cspace::{Clearance, Space};
 
 /// Sampling step along a main line when cutting the final segments, px.
 pub const CUT_STEP: f32 = 0.5;

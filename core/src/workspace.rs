@@ -11,8 +11,8 @@
 //! | visiting order | one [`Visit`] per segment |
 //! | row extents, obstacle runs (index + runs), order scratch | `h + (h + 1) + runs + order_scratch_words(segments)` `u32`s |
 
-use crate::bitplane::plane_words;
-use crate::morph::MAX_MAP_SIDE;
+use crate::grid::bitplane::plane_words;
+use crate::grid::morph::MAX_MAP_SIDE;
 use crate::order::{order_scratch_words, Visit};
 use crate::plan::{PlanError, Waypoint};
 use crate::route::route_scratch_words;
@@ -42,7 +42,7 @@ pub struct WorkspaceLayout {
     pub words: usize,
     /// Capacity for main segments plus completion targets (and visits).
     pub segments: usize,
-    /// Obstacle runs the workspace holds ([`crate::obstacles::count_obstacle_runs`] of the map
+    /// Obstacle runs the workspace holds ([`crate::grid::obstacles::count_obstacle_runs`] of the map
     /// must not exceed it).
     pub obstacle_runs: usize,
     /// `u32` words: row extents, the obstacle runs (index and runs) and the order scratch.
@@ -99,7 +99,7 @@ impl WorkspaceLayout {
     }
 
     /// This layout with room for exactly `runs` obstacle runs (a host counts them with
-    /// [`crate::obstacles::count_obstacle_runs`]; a controller budgets its maps).
+    /// [`crate::grid::obstacles::count_obstacle_runs`]; a controller budgets its maps).
     pub const fn with_obstacle_runs(self, runs: usize) -> WorkspaceLayout {
         WorkspaceLayout {
             obstacle_runs: runs,

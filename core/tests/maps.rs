@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use isoc_core::bitplane::{plane_words, BitPlaneMut};
+use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
@@ -27,7 +27,7 @@ fn load(path: &std::path::Path) -> (usize, usize, Vec<u64>) {
 
 /// Minimum distance from a point to any obstacle pixel square or the border (brute force over a window).
 fn clearance(words: &[u64], w: usize, h: usize, x: f32, y: f32, reach: i32) -> f32 {
-    let plane = isoc_core::bitplane::BitPlane::new(w, h, words).unwrap();
+    let plane = isoc_core::grid::bitplane::BitPlane::new(w, h, words).unwrap();
     let mut best = x.min(y).min(w as f32 - x).min(h as f32 - y);
     let (cx, cy) = (x.floor() as i32, y.floor() as i32);
     for oy in cy - reach..=cy + reach {
@@ -218,7 +218,7 @@ fn plan_words(
     params: &PlanParams,
     layout: &WorkspaceLayout,
 ) -> Planned {
-    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = *layout;
     let mut ww = vec![0u64; layout.words];
     let mut segs = vec![MainSegment::default(); layout.segments];
@@ -286,7 +286,7 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     let roomy = plan_path(&maps_dir().join(name), &params);
     let s = roomy.result.unwrap();
     let (w, h, words) = load(&maps_dir().join(name));
-    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
     let mut ww = vec![0u64; layout.words];
     let mut segs = vec![MainSegment::default(); layout.segments];

@@ -8,7 +8,7 @@
 //! [`MapImage`] (with the `std` feature) loads a PNG or PGM file, thresholds it (grey >= 128 is
 //! free, darker is obstacle) and owns the storage a [`World`] borrows.
 
-use isoc_core::bitplane::BitPlane;
+use isoc_core::grid::bitplane::BitPlane;
 
 /// A map view for the simulation, all in the image frame (x right, y down, origin top-left).
 #[derive(Clone, Copy, Debug)]
@@ -259,7 +259,7 @@ pub use owned::{MapError, MapImage};
 mod owned {
     extern crate std;
     use super::*;
-    use isoc_core::bitplane::{plane_words, BitPlaneMut};
+    use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
     use std::path::Path;
     use std::vec;
     use std::vec::Vec;

@@ -7,7 +7,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;

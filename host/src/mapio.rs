@@ -435,7 +435,7 @@ mod tests {
     fn plane_words_match_core_layout() {
         let m = Map::from_fn(70, 2, |x, y| (x + y) % 3 == 0);
         let words = m.to_plane_words();
-        let plane = isoc_core::bitplane::BitPlane::new(70, 2, &words).unwrap();
+        let plane = isoc_core::grid::bitplane::BitPlane::new(70, 2, &words).unwrap();
         for y in 0..2 {
             for x in 0..70 {
                 assert_eq!(plane.get(x, y), m.is_free(i64::from(x), i64::from(y)));

@@ -2,9 +2,9 @@
 
 use std::time::Instant;
 
-use isoc_core::bitplane::BitPlane;
-use isoc_core::morph::MAX_MAP_SIDE;
-use isoc_core::obstacles::count_obstacle_runs;
+use isoc_core::grid::bitplane::BitPlane;
+use isoc_core::grid::morph::MAX_MAP_SIDE;
+use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanError, PlanParams, PlanSummary, Waypoint};
 use isoc_core::segments::MainSegment;

@@ -3,8 +3,8 @@
 //! path the robot's centre is at least `w/2 + margin` from every obstacle square and from the
 //! map border (exact geometry, no tolerance but the float rounding of `f32` coordinates).
 
-use isoc_core::bitplane::BitPlane;
-use isoc_core::obstacles::count_obstacle_runs;
+use isoc_core::grid::bitplane::BitPlane;
+use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;

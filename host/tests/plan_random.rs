@@ -13,8 +13,8 @@
 //! Deterministic: proptest runs from a fixed seed; a failure shrinks to a small map, printed as
 //! ASCII art with the request.
 
-use isoc_core::bitplane::BitPlane;
 use isoc_core::geometry::Point;
+use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, PlanError, PlanParams, PlanSummary, Waypoint};
 use isoc_core::segments::MainSegment;

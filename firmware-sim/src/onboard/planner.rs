@@ -2,8 +2,8 @@
 //! wheel targets with `khepera_protocol::motion`, all in caller memory sized at compile time
 //! ([`LAYOUT`]), without allocation.
 
-use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::geometry::Point;
+use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanError, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;

@@ -4,8 +4,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use isoc_core::grid::regions::MAX_SPECK_AREA;
 use isoc_core::plan::{Approach, LegKind, PlanParams};
-use isoc_core::regions::MAX_SPECK_AREA;
 use isoc_core::Point;
 
 use crate::bench::{Drive, Objective};

@@ -5,7 +5,7 @@
 //! centre to an obstacle pixel *square*) and coverage (distance between pixel *centres*).
 //! Working a row at a time needs only two row buffers, never a per-pixel distance map.
 
-use crate::bitplane::{words_per_row, BitPlane};
+use crate::grid::bitplane::{words_per_row, BitPlane};
 
 /// Widest map the row buffers support, in pixels.
 pub const MAX_MAP_SIDE: usize = 8192;

@@ -4,8 +4,8 @@
 //! pixels: it finishes what the stack holds, then sweeps the plane for fillable pixels next to
 //! marked ones (they can only belong to the component being filled) and resumes from them.
 
-use crate::bitplane::{words_per_row, BitPlane, BitPlaneMut};
-use crate::morph::{last_word_mask, set_run};
+use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
+use crate::grid::morph::{last_word_mask, set_run};
 
 /// Capacity of the seed stack of one fill.
 pub const FLOOD_STACK: usize = 1024;
@@ -225,7 +225,7 @@ fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::plane_words;
+    use crate::grid::bitplane::plane_words;
     use std::vec;
 
     #[test]

@@ -6,9 +6,9 @@
 //! between such centres and beyond them, so every piece of it is checked exactly against the
 //! obstacle squares ([`Space`]).
 
-use crate::bitplane::{BitPlane, BitPlaneMut};
 use crate::geometry::Point;
-use crate::obstacles::Obstacles;
+use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::obstacles::Obstacles;
 
 /// Where the robot's centre may go, as the planner's searches and its geometry ask it.
 ///
@@ -194,8 +194,8 @@ impl Clearance for Space<'_> {
     }
 }
 
-use crate::bitplane::words_per_row;
-use crate::morph::{dilate_row_or, last_word_mask, Disc, RowBuf, MAX_ROW_WORDS};
+use crate::grid::bitplane::words_per_row;
+use crate::grid::morph::{dilate_row_or, last_word_mask, Disc, RowBuf, MAX_ROW_WORDS};
 
 /// Builds the configuration space of a disc robot of clearance radius `clearance` over `free`
 /// (bit = 1: free pixel) into `out`: a pixel is set when its centre is no closer than
@@ -250,7 +250,7 @@ pub fn build_cspace(free: &BitPlane, clearance: f32, out: &mut BitPlaneMut) -> u
 mod build_tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::plane_words;
+    use crate::grid::bitplane::plane_words;
     use std::vec;
 
     /// Brute force: distance from pixel centre to every obstacle square and to the border.
@@ -321,7 +321,7 @@ pub(crate) mod testing {
     impl Storage {
         /// Storage sized for the obstacles of `free`.
         pub fn new(free: &BitPlane) -> Storage {
-            let n = crate::obstacles::count_obstacle_runs(free);
+            let n = crate::grid::obstacles::count_obstacle_runs(free);
             Storage { idx: vec![0; free.height() + 1], runs: vec![0; n] }
         }
 

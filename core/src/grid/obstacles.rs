@@ -30,9 +30,9 @@
 //! A segment test costs one binary search per row the segment's capsule spans (`|dy| + 2r + 2`
 //! rows) plus an exact distance per nearby run, a few hundred nanoseconds for a lane-long segment.
 
-use crate::bitplane::{words_per_row, BitPlane};
 use crate::geometry::Point;
-use crate::morph::{for_each_run, last_word_mask, RowBuf, MAX_ROW_WORDS};
+use crate::grid::bitplane::{words_per_row, BitPlane};
+use crate::grid::morph::{for_each_run, last_word_mask, RowBuf, MAX_ROW_WORDS};
 
 /// Most blocked intervals gathered for one piece of a line in [`Obstacles::free_intervals`];
 /// a piece with more is halved (down to [`MIN_PIECE_PX`]).
@@ -489,7 +489,7 @@ fn line_rounded_rect(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::{plane_words, BitPlaneMut};
+    use crate::grid::bitplane::{plane_words, BitPlaneMut};
     use std::vec;
     use std::vec::Vec;
 

@@ -6,8 +6,8 @@
 //! multiply the main segments, so [`remove_specks`] can turn obstacle components below a given
 //! area into free space first.
 
-use crate::bitplane::{BitPlane, BitPlaneMut};
-use crate::flood::flood_plane;
+use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::flood::flood_plane;
 
 /// Most regions tracked individually (the largest ones are kept).
 pub const MAX_REGIONS: usize = 64;
@@ -115,7 +115,7 @@ pub fn remove_specks(free: &mut BitPlaneMut, min_area: u32, visited: &mut BitPla
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::plane_words;
+    use crate::grid::bitplane::plane_words;
     use std::vec;
 
     #[test]
