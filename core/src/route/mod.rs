@@ -1,0 +1,323 @@
+//! Auxiliary segments routed around obstacles (paper, section 2.2).
+//!
+//! [`Router::route`] finds a short collision-free polyline between two points of the
+//! configuration space: every leg of the result is clear (all pixels it touches are free, or
+//! [`Clearance::segment_clear`] accepts it), so the route never crosses an obstacle.
+//!
+//! # Method
+//! 1. Fast path: if the straight segment is clear, that is the route.
+//! 2. Otherwise an A* search on a coarse grid of `s x s` pixel cells (4 px, coarser on very large
+//!    maps: [`route_cell_size`]). A cell is usable when it holds a c-space pixel; its
+//!    *representative* is the c-space pixel nearest to the cell centre (the cells of the two
+//!    endpoints use the endpoints themselves). A move between 8-neighbouring cells is allowed when
+//!    the straight segment between their representatives is clear at full resolution (free
+//!    without a check when the cells, and for a diagonal move the 2 x 2 block, are all free), or,
+//!    failing that, when a pixel path joins them inside the two cells (a breadth-first search in
+//!    a window of at most [`LOCAL_SIDE`] x [`LOCAL_SIDE`] pixels); so corridors one pixel wide
+//!    still route. Costs are the Euclidean lengths of those legs; the heuristic is the Euclidean
+//!    distance to the goal (the octile distance would overestimate these Euclidean edge costs)
+//!    weighted by [`HEURISTIC_WEIGHT`] = 1.1: at most 10 % above the optimum of that graph, in
+//!    practice the same length after step 4, for half the expansions on long routes.
+//! 3. If the coarse search fails, it is retried with halved cells (down to 1 px) as far as the
+//!    caller's scratch allows ([`route_scratch_words_for_cell`]); otherwise the error stands.
+//! 4. The cell path is shortened by line of sight (from each kept point, the farthest visible
+//!    later point by exponential and binary search), then each bend is slid along its legs as far
+//!    as the other leg stays clear, so the route hugs the corners.
+//!
+//! On the shipped maps (robot 17 px) routes come out about 5 % shorter than 8-connected
+//! full-resolution Dijkstra paths (any-angle), never longer, and the lengths with 4 px cells
+//! match those with 1 px cells to within 0.1 %.
+//!
+//! Clearance checks use an exact walk over the pixels a segment touches (fast; if they are all
+//! free the segment stays in the c-space, so `segment_clear` holds too) and fall back to
+//! `segment_clear` when the walk meets a blocked pixel.
+//!
+//! # Memory
+//! The scratch (caller `u64` words, see [`route_scratch_words`]) holds one nibble per coarse cell
+//! (closed flag and parent direction, or open/full/blocked marks), a 256-slot lossy table of the
+//! best priority pushed per open cell (skips useless duplicate pushes), and a binary heap of
+//! packed `u64` entries (`f32` priority bits | cell index | direction) with lazy deletion; when
+//! the heap fills it is compacted (stale and duplicate entries dropped) and, if still nearly full,
+//! the search stops with [`RouteError::SearchBudgetExceeded`]. After the search the heap words
+//! hold the raw route. Scratch: 640 x 640: 23.9 KiB (4 px cells); 800 x 400: 19.8 KiB;
+//! 4000 x 4000: 215.6 KiB (8 px cells); at least 10.8 KiB (the minimum heap of 1024 entries).
+//! Stack: about 1.5 KiB (grid tables and the local search window) plus a [`RoutePath`] (2 KiB) in
+//! [`Router::distance`].
+
+use core::fmt;
+
+mod grid;
+mod path;
+mod search;
+#[cfg(test)]
+pub(crate) mod tests;
+
+use crate::geometry::Point;
+use crate::grid::cspace::Clearance;
+
+/// Maximum number of points of one route, both ends included.
+pub const MAX_ROUTE_POINTS: usize = 256;
+
+/// A routed polyline, both ends included.
+pub type RoutePath = heapless::Vec<Point, MAX_ROUTE_POINTS>;
+
+/// Largest side, in pixels, of the window of the local pixel search between two cells.
+pub const LOCAL_SIDE: usize = 16;
+const LOCAL_PIXELS: usize = LOCAL_SIDE * LOCAL_SIDE;
+
+/// Preferred cell size (px): measured fastest on the shipped maps (3-4 px), with route lengths
+/// the same as with 1 px cells to within 0.1 %.
+const PREFERRED_CELL: usize = 4;
+/// Larger maps use the finest cell size keeping the grid at most this many cells.
+const MAX_GRID_CELLS: usize = 1 << 18;
+/// Largest cell size considered.
+const MAX_CELL: usize = 256;
+/// Weight of the Euclidean heuristic (weighted A*): routes at most 10 % longer than the grid
+/// optimum, measured identical to within 0.05 % after line-of-sight shortening on the shipped
+/// maps, with half the expansions on long routes.
+pub const HEURISTIC_WEIGHT: f32 = 1.1;
+/// Slots of the lossy table of the best priority pushed per open cell (skips useless pushes).
+const BEST_SLOTS: usize = 256;
+/// Minimum heap capacity (entries).
+const HEAP_MIN: usize = 1024;
+/// Cell indices must fit in 28 bits of a heap entry.
+const MAX_CELLS: usize = 1 << 28;
+
+/// Why no route was produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RouteError {
+    /// The scratch given to [`Router::new`] is shorter than [`route_scratch_words`].
+    ScratchTooSmall,
+    /// An endpoint is outside the configuration space (or not finite).
+    EndpointBlocked,
+    /// No collision-free path was found between the endpoints.
+    Unreachable,
+    /// The route needs more than [`MAX_ROUTE_POINTS`] points.
+    TooManyPoints,
+    /// The open list outgrew the scratch.
+    SearchBudgetExceeded,
+}
+
+impl fmt::Display for RouteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RouteError::ScratchTooSmall => "route scratch too small for the map",
+            RouteError::EndpointBlocked => "route endpoint outside the configuration space",
+            RouteError::Unreachable => "no collision-free route between the endpoints",
+            RouteError::TooManyPoints => "route needs more points than MAX_ROUTE_POINTS",
+            RouteError::SearchBudgetExceeded => "route search outgrew its scratch",
+        })
+    }
+}
+
+const fn grid_cells(width: usize, height: usize, cell: usize) -> usize {
+    width.div_ceil(cell) * height.div_ceil(cell)
+}
+
+const fn heap_capacity(cells: usize) -> usize {
+    let c = cells * 3 / 64;
+    if c < HEAP_MIN {
+        HEAP_MIN
+    } else {
+        c
+    }
+}
+
+const fn level_words(width: usize, height: usize, cell: usize) -> usize {
+    let cells = grid_cells(width, height, cell);
+    cells.div_ceil(16) + BEST_SLOTS + heap_capacity(cells)
+}
+
+/// Coarse cell size (px) the router uses for a map of `width` x `height` pixels: 4 px, or the
+/// finest size keeping the grid at most 2^18 cells on larger maps (4000 x 4000: 8 px).
+pub const fn route_cell_size(width: usize, height: usize) -> usize {
+    let mut s = PREFERRED_CELL;
+    while s < MAX_CELL && grid_cells(width, height, s) > MAX_GRID_CELLS {
+        s += 1;
+    }
+    s
+}
+
+/// Number of `u64` words of scratch a [`Router`] needs for a map of `width` x `height` pixels.
+pub const fn route_scratch_words(width: usize, height: usize) -> usize {
+    level_words(width, height, route_cell_size(width, height))
+}
+
+/// Number of `u64` words of scratch a [`Router`] with `cell` px cells needs
+/// (see [`Router::with_cell_size`]).
+pub const fn route_scratch_words_for_cell(width: usize, height: usize, cell: usize) -> usize {
+    level_words(width, height, if cell == 0 { 1 } else { cell })
+}
+
+/// Neighbour offsets, indexed by direction; `opposite(d) = (d + 4) % 8`.
+const DIRS: [(i32, i32); 8] =
+    [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+
+/// Heap entry direction codes past the 8 neighbour directions.
+const DIR_SOURCE: u32 = 8;
+const DIR_GOAL: u32 = 9;
+
+/// Nibble states: 0 open/unseen, 1..=8 closed with parent direction `v - 1`, then these.
+const NIB_SOURCE: u8 = 9;
+const NIB_BLOCKED: u8 = 10;
+/// After reconstruction: 1..=8 successor direction `v - 1`, or the goal follows.
+const NIB_TO_GOAL: u8 = 11;
+/// Open cells whose pixels are known to be all free / not all free (with a c-space pixel).
+const NIB_OPEN_FULL: u8 = 12;
+const NIB_OPEN_PARTIAL: u8 = 13;
+
+/// `true` for the nibble states of cells not yet closed nor blocked.
+#[inline]
+fn is_open(v: u8) -> bool {
+    v == 0 || v >= NIB_OPEN_FULL
+}
+
+/// Euclidean distance (sqrt of the squared distance: cheaper than `hypotf`).
+#[inline]
+fn edist(a: Point, b: Point) -> f32 {
+    libm::sqrtf(a.dist2(b))
+}
+
+/// Router over caller scratch: shortest collision-free paths in a configuration space.
+#[derive(Debug)]
+pub struct Router<'a> {
+    width: usize,
+    height: usize,
+    cell: usize,
+    scratch: &'a mut [u64],
+    stats: RouteStats,
+    /// Cap on the heap entries (tests force the budget path with it).
+    heap_limit: usize,
+}
+
+/// Counters of the last [`Router::route`] call (for tuning and tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RouteStats {
+    /// Grid searches run (0: straight line; more than 1: finer retries).
+    pub searches: u32,
+    /// Cells expanded over all searches.
+    pub expanded: u32,
+    /// Largest open-list length reached.
+    pub peak_open: u32,
+}
+
+impl<'a> Router<'a> {
+    /// A router for maps of `width` x `height` pixels over `scratch`, which must hold at least
+    /// [`route_scratch_words`]`(width, height)` words. Extra scratch is used to retry failed
+    /// searches with finer cells.
+    pub fn new(width: usize, height: usize, scratch: &'a mut [u64]) -> Result<Self, RouteError> {
+        Self::with_cell_size(width, height, route_cell_size(width, height), scratch)
+    }
+
+    /// A router whose first search uses `cell` px cells (clamped to at least 1); `scratch` must
+    /// hold [`route_scratch_words_for_cell`]`(width, height, cell)` words.
+    pub fn with_cell_size(
+        width: usize,
+        height: usize,
+        cell: usize,
+        scratch: &'a mut [u64],
+    ) -> Result<Self, RouteError> {
+        let cell = cell.max(1);
+        if grid_cells(width, height, cell) >= MAX_CELLS
+            || scratch.len() < level_words(width, height, cell)
+        {
+            return Err(RouteError::ScratchTooSmall);
+        }
+        Ok(Self {
+            width,
+            height,
+            cell,
+            scratch,
+            stats: RouteStats::default(),
+            heap_limit: usize::MAX,
+        })
+    }
+
+    /// Counters of the last route.
+    pub fn stats(&self) -> RouteStats {
+        self.stats
+    }
+
+    /// Coarse cell size (px) of the first search.
+    pub fn cell_size(&self) -> usize {
+        self.cell
+    }
+
+    /// Full route `a..b` (both included) in `cs` (which must be `width` x `height`), shortened by
+    /// line of sight; every leg passes `cs.segment_clear`. Returns its length in px.
+    pub fn route<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        out.clear();
+        self.stats = RouteStats::default();
+        if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
+            return Err(RouteError::EndpointBlocked);
+        }
+        if clear(cs, a, b) {
+            // Both fit: capacity is far above 2.
+            let _ = out.push(a);
+            let _ = out.push(b);
+            return Ok(a.dist(b));
+        }
+        let mut s = self.cell;
+        let mut err = RouteError::Unreachable;
+        loop {
+            if grid_cells(self.width, self.height, s) < MAX_CELLS
+                && self.scratch.len() >= level_words(self.width, self.height, s)
+            {
+                match self.search(cs, s, a, b, out) {
+                    Ok(len) => return Ok(len),
+                    Err(e @ (RouteError::Unreachable | RouteError::SearchBudgetExceeded)) => {
+                        err = e
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+            if s == 1 {
+                out.clear();
+                return Err(err);
+            }
+            s /= 2;
+        }
+    }
+
+    /// Length only (same value as [`Router::route`] returns).
+    pub fn distance<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+    ) -> Result<f32, RouteError> {
+        if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
+            return Err(RouteError::EndpointBlocked);
+        }
+        if clear(cs, a, b) {
+            return Ok(a.dist(b));
+        }
+        let mut path = RoutePath::new();
+        self.route(cs, a, b, &mut path)
+    }
+
+    fn endpoint_ok<C: Clearance>(&self, cs: &C, p: Point) -> bool {
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return false;
+        }
+        let (x, y) = p.pixel();
+        x >= 0
+            && y >= 0
+            && (x as usize) < self.width
+            && (y as usize) < self.height
+            && cs.is_free(x, y)
+            && cs.point_clear(p)
+    }
+}
+
+/// `true` if the segment `a`-`b` is clear (every leg the router emits passed this).
+#[inline]
+fn clear<C: Clearance>(cs: &C, a: Point, b: Point) -> bool {
+    cs.segment_clear(a, b)
+}
