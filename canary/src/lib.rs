@@ -8,7 +8,7 @@ use core::panic::PanicInfo;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane};
 use isoc_core::geometry::Point;
-use isoc_core::order::Visit;
+use isoc_core::tour::Visit;
 use isoc_core::plan::{plan, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};

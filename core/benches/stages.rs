@@ -21,10 +21,10 @@ use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::{build_cspace, Space};
 use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles};
 use isoc_core::grid::regions::{extract_region, find_regions};
-use isoc_core::order::{order_scratch_words, order_segments, Visit, UNREACHABLE_COST};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::route::{route_scratch_words, RoutePath, Router};
 use isoc_core::segments::{cut_main_segments, MainSegment};
+use isoc_core::tour::{order_scratch_words, order_segments, Visit, UNREACHABLE_COST};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_core::Point;
 

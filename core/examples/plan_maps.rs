@@ -9,9 +9,9 @@
 use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
+use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
 fn main() {

@@ -42,8 +42,8 @@ use crate::beam::{for_each_run, region_box, Beam, RowExtents};
 use crate::geometry::Point;
 use crate::grid::bitplane::BitPlane;
 use crate::grid::cspace::Space;
-use crate::order::Visit;
 use crate::segments::{lane_pieces, MainSegment, CUT_STEP};
+use crate::tour::Visit;
 
 /// Most cells of a decomposition.
 pub const MAX_CELLS: usize = 512;

@@ -13,10 +13,11 @@ pub mod coverage;
 pub mod geometry;
 pub mod grid;
 pub mod nearest;
-pub mod order;
+
 pub mod plan;
 pub mod route;
 pub mod segments;
+pub mod tour;
 pub mod workspace;
 
 pub use geometry::Point;

@@ -26,9 +26,9 @@ use crate::grid::cspace::{build_cspace, shift_clear, Clearance, Space};
 use crate::grid::obstacles::Obstacles;
 use crate::grid::regions::{extract_region, find_regions, remove_specks};
 use crate::nearest::{nearest_scan, PathIndex};
-use crate::order::{improve_order, order_segments, OrderError, Visit};
 use crate::route::{RouteError, RoutePath, Router};
 use crate::segments::{cut_main_segments, MainSegment, TARGET_LINE, WALL_LINE};
+use crate::tour::{improve_order, order_segments, OrderError, Visit};
 use crate::workspace::Workspace;
 
 /// How the beam is oriented.
@@ -1404,7 +1404,7 @@ fn order_and_emit(
         let mut cost = |p: Point, q: Point| link_cost(router, space, w, p, q);
         let order = match effort {
             OrderEffort::Full => order_segments,
-            OrderEffort::Quick => crate::order::order_segments_quick,
+            OrderEffort::Quick => crate::tour::order_segments_quick,
         };
         order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
     }

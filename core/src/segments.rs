@@ -21,7 +21,7 @@ pub const WALL_LINE: u32 = u32::MAX - 1;
 /// end to the other (fields `a`, `b`: its ends, `a` first along the beam direction; `line`: the
 /// intercept index `k` of its main line). A segment with `a == b` and `line == TARGET_LINE` is
 /// a completion target. The same type is what the visiting order works on.
-pub type MainSegment = crate::order::SegmentEnds;
+pub type MainSegment = crate::tour::SegmentEnds;
 
 #[allow(clippy::derivable_impls)] // the type is defined in `order`, without a derive
 impl Default for MainSegment {
@@ -31,9 +31,9 @@ impl Default for MainSegment {
 }
 
 #[allow(clippy::derivable_impls)]
-impl Default for crate::order::Visit {
+impl Default for crate::tour::Visit {
     fn default() -> Self {
-        crate::order::Visit { segment: 0, reversed: false }
+        crate::tour::Visit { segment: 0, reversed: false }
     }
 }
 

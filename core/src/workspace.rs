@@ -13,10 +13,10 @@
 
 use crate::grid::bitplane::plane_words;
 use crate::grid::morph::MAX_MAP_SIDE;
-use crate::order::{order_scratch_words, Visit};
 use crate::plan::{PlanError, Waypoint};
 use crate::route::route_scratch_words;
 use crate::segments::MainSegment;
+use crate::tour::{order_scratch_words, Visit};
 
 /// Bit planes kept per map.
 pub const PLANES: usize = 3;

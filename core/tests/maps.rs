@@ -4,9 +4,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
-use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
+use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
 fn maps_dir() -> PathBuf {

@@ -8,9 +8,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
+use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol::frame::{
     encode_q_line, packed_len, set_cell, Envelope, MapFrames, MapHeader, MAX_Q_LINE,

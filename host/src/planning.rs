@@ -5,9 +5,9 @@ use std::time::Instant;
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::grid::morph::MAX_MAP_SIDE;
 use isoc_core::grid::obstacles::count_obstacle_runs;
-use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanError, PlanParams, PlanSummary, Waypoint};
 use isoc_core::segments::MainSegment;
+use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout, DEFAULT_TARGETS_PER_MAIN};
 
 use crate::mapio::Map;

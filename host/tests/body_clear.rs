@@ -5,9 +5,9 @@
 
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::grid::obstacles::count_obstacle_runs;
-use isoc_core::order::Visit;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
+use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_host::check::check;
 use isoc_host::mapio::Map;

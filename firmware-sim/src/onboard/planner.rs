@@ -4,9 +4,9 @@
 
 use isoc_core::geometry::Point;
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::order::Visit;
 use isoc_core::plan::{plan, PlanError, PlanParams, Waypoint};
 use isoc_core::segments::MainSegment;
+use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol::frame::{cell, MapHeader, WireMove};
 use khepera_protocol::motion::{Compiler, DriveConfig};

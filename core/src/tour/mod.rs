@@ -1,0 +1,337 @@
+//! Visiting order of the main segments (paper, section 2.2, graph (14)-(16)).
+//!
+//! Each main segment has two ends `a` and `b`; the path enters a segment at one end and leaves at
+//! the other ("after a node is reached it is mandatory to visit the second node of the
+//! segment"). The path is open: it starts at a given point and does not return. The order
+//! minimises the total length of the auxiliary segments (start -> first entry, then each exit ->
+//! next entry), measured by a caller cost `link_cost(p, q)` (in the planner: the routed length,
+//! expensive).
+//!
+//! # Method
+//! 1. Three constructions, the best (by exact cost) is kept:
+//!    - *beam order*: lines in beam order (both sweeps tried, by the Euclidean bound), each line's
+//!      segments left to right or right to left, whichever starts nearer the current position
+//!      (the boustrophedon snake);
+//!    - *cell snake*: segments of neighbouring lines that overlap only each other are chained
+//!      into cells (as BCDC's cells, but on the paper's beam), each driven as a snake from one of
+//!      its four corners; the cells are ordered by a small TSP of their own (greedy, 2-opt with
+//!      cell reversal, single-cell moves, an exact corner choice by dynamic programming, and a
+//!      bounded iterated local search). Obstacles that split the lines make the beam order cross
+//!      them on every line; moves of a few visits cannot turn that into a cell-by-cell order;
+//!    - *greedy*: from the current position, the nearest (Euclid) end of an unvisited segment.
+//! 2. Local search until no improving move (at most [`MAX_PASSES`] passes): 2-opt on the visit
+//!    sequence (reversing a run of visits flips each segment), Or-opt (a chain of 1 to 3 visits
+//!    moved elsewhere, either direction) and single segment flips. Candidate moves come from
+//!    neighbour lists (the [`NEIGHBOURS`] nearest ends by Euclid); the Euclidean distance is a
+//!    lower bound of every link cost, so a move is only priced exactly when its bound says it
+//!    might improve.
+//! 3. Iterated local search: a bounded number of perturbations (two short adjacent runs of
+//!    visits swapped, one maybe reversed), each repaired by the same moves from the ends it
+//!    touched and kept only if the total fell (at most `n` extra `link_cost` calls).
+//! 4. Exact costs are cached in an open-addressing table in the scratch keyed by the unordered
+//!    pair of end ids (`2 * segment + {0: a, 1: b}`, the start is `2 * n`), so each pair is
+//!    requested at most once while the table has room.
+//!
+//! The cost is assumed symmetric: `link_cost` is always called with the lower end id first.
+//! Non-finite costs (an unreachable pair) count as [`UNREACHABLE_COST`]. The work is bounded
+//! (at most [`MAX_PASSES`] passes and 64 applied moves per segment; gains are summed in `f64`, so
+//! every accepted move lowers the total) and deterministic.
+//!
+//! [`improve_order`] runs the same local search on an order built elsewhere;
+//! [`order_segments_quick`] leaves out the iterated local searches (of the visits and of the
+//! cell tour), for estimates.
+//!
+//! # Measured (release, thread CPU time, Euclidean cost)
+//! - 500 segments of a beam with obstacle gaps: 3-4 ms, 1 830 `link_cost` calls (3.6 per
+//!   segment), auxiliary length 29.5 % below greedy nearest neighbour; 4000 segments: about
+//!   60 ms, 15 500 calls.
+//! - Random segment sets and beams, with and without walls: 22 % below greedy on average, never
+//!   above it; on 5-7 segments the exhaustive optimum in 39 of 40 cases (mean gap 0.24 %).
+
+use core::fmt;
+
+mod beam_order;
+mod cells;
+mod costs;
+mod greedy;
+mod local;
+mod neighbours;
+mod perturb;
+#[cfg(test)]
+mod tests;
+
+use beam_order::BeamOrder;
+use cells::CellOrder;
+use costs::{tour_cost, Costs, Ends};
+use greedy::greedy;
+use local::{flip_pass, or_opt_pass, two_opt_pass, Active, Tour};
+use neighbours::{build_neighbours, Neighbours};
+use perturb::perturb;
+
+use crate::geometry::Point;
+
+/// The two ends of a main segment and the index of its main line in the beam.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentEnds {
+    /// First end.
+    pub a: Point,
+    /// Second end.
+    pub b: Point,
+    /// Index of its main line in the beam.
+    pub line: u32,
+}
+
+/// One step of the visiting order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Visit {
+    /// Index of the segment in the input slice.
+    pub segment: u32,
+    /// `true`: driven `b -> a`.
+    pub reversed: bool,
+}
+
+/// Why no order was produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OrderError {
+    /// The scratch is shorter than [`order_scratch_words`].
+    ScratchTooSmall,
+    /// `out` holds fewer visits than there are segments.
+    OutputTooSmall,
+    /// More than [`MAX_ORDER_SEGMENTS`] segments.
+    TooManySegments,
+}
+
+impl fmt::Display for OrderError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            OrderError::ScratchTooSmall => "order scratch too small",
+            OrderError::OutputTooSmall => "order output shorter than the segment list",
+            OrderError::TooManySegments => "too many segments to order",
+        })
+    }
+}
+
+/// Most segments [`order_segments`] accepts (end-pair keys must fit in a `u32`).
+pub const MAX_ORDER_SEGMENTS: usize = 32_000;
+/// Length of each end's neighbour list.
+pub const NEIGHBOURS: usize = 8;
+/// Most local-search passes.
+pub const MAX_PASSES: usize = 50;
+/// Cost given to a pair whose `link_cost` is not finite.
+pub const UNREACHABLE_COST: f32 = 1.0e6;
+/// Local search: at most this many applied moves per segment (plus 1000).
+const MOVES_PER_SEGMENT: u64 = 64;
+/// Cache probe length before an entry is evicted.
+const MAX_PROBE: usize = 16;
+/// Smallest gain (px) a move must bring.
+const EPS: f32 = 1.0e-3;
+const EPS64: f64 = EPS as f64;
+const NONE: u32 = u32::MAX;
+
+const fn n_ends(n_segments: usize) -> usize {
+    2 * n_segments + 1
+}
+
+/// `u32` words of the neighbour lists of one end (two `u16` ids a word).
+const NEIGH_WORDS: usize = NEIGHBOURS / 2;
+/// Most cache slots taken, in multiples of the recommended count, when the scratch has room.
+pub const CACHE_GROWTH: usize = 8;
+/// Fewest cache slots accepted.
+const MIN_CACHE_SLOTS: usize = 64;
+
+/// Cache slots of the recommended scratch: the power of two at or above `2 (2 n + 1)` (the
+/// local search prices about two pairs per end).
+const fn cache_slots(n_segments: usize) -> usize {
+    let want = 2 * n_ends(n_segments);
+    let mut s = MIN_CACHE_SLOTS;
+    while s < want {
+        s *= 2;
+    }
+    s
+}
+
+/// Words of everything but the cache: tour and positions, neighbour lists, visited bits, the
+/// saved tour and the active-end bits of the perturbation phase.
+const fn fixed_words(n_segments: usize) -> usize {
+    let e = n_ends(n_segments);
+    3 * e + NEIGH_WORDS * e + n_segments.div_ceil(32) + e.div_ceil(32)
+}
+
+/// Number of `u32` words of scratch [`order_segments`] should get for `n_segments` segments:
+/// about `7 (2 n + 1)` words plus a cost cache of 2 words per slot, the power of two at or above
+/// `2 (2 n + 1)` slots (500 segments: 43.6 KiB; 1668: 155.9 KiB; 4000: 348.2 KiB).
+pub const fn order_scratch_words(n_segments: usize) -> usize {
+    fixed_words(n_segments) + 2 * cache_slots(n_segments)
+}
+
+/// Fewest `u32` words [`order_segments`] accepts: a 64-slot cache. Between this and
+/// [`order_scratch_words`] the cache takes what is left (the largest power of two of slots that
+/// fits): a smaller cache only means more repeated `link_cost` calls. More scratch than
+/// [`order_scratch_words`] grows the cache up to [`CACHE_GROWTH`] times its recommended size
+/// (the cell tour prices many corner pairs).
+pub const fn order_min_scratch_words(n_segments: usize) -> usize {
+    fixed_words(n_segments) + 2 * MIN_CACHE_SLOTS
+}
+
+/// Computes the visiting order of `segs` from `start` into `out[..segs.len()]`.
+///
+/// `link_cost(p, q)` is the exact length of the auxiliary segment from `p` to `q` (expensive: a
+/// routed path; at least the Euclidean distance). Returns the total auxiliary length (start ->
+/// first entry, plus every exit -> next entry).
+pub fn order_segments<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    out: &mut [Visit],
+) -> Result<f32, OrderError> {
+    order_impl(segs, start, link_cost, scratch, out, Mode::Build)
+}
+
+/// [`order_segments`] without the iterated local search phases (the constructions and the
+/// descent only): a cheaper order, for comparing orientations.
+pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    out: &mut [Visit],
+) -> Result<f32, OrderError> {
+    order_impl(segs, start, link_cost, scratch, out, Mode::BuildQuick)
+}
+
+/// Improves the order given in `visits[..segs.len()]` (every segment exactly once) by the same
+/// local search as [`order_segments`], in place; for an order built elsewhere (e.g. items
+/// inserted into an existing tour). Returns the total auxiliary length. If `visits` is not a
+/// permutation of the segments, it is ignored and the order is built as by [`order_segments`].
+pub fn improve_order<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    visits: &mut [Visit],
+) -> Result<f32, OrderError> {
+    order_impl(segs, start, link_cost, scratch, visits, Mode::Improve)
+}
+
+/// What [`order_impl`] does: build an order (with or without the iterated local searches), or
+/// improve the one given.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Build,
+    BuildQuick,
+    Improve,
+}
+
+fn order_impl<F: FnMut(Point, Point) -> f32>(
+    segs: &[SegmentEnds],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    out: &mut [Visit],
+    mode: Mode,
+) -> Result<f32, OrderError> {
+    let thorough = mode != Mode::BuildQuick;
+    let n = segs.len();
+    if n > MAX_ORDER_SEGMENTS {
+        return Err(OrderError::TooManySegments);
+    }
+    if out.len() < n {
+        return Err(OrderError::OutputTooSmall);
+    }
+    if scratch.len() < order_min_scratch_words(n) {
+        return Err(OrderError::ScratchTooSmall);
+    }
+    if n == 0 {
+        return Ok(0.0);
+    }
+    let e = n_ends(n);
+    let (tp, rest) = scratch.split_at_mut(2 * e);
+    let (neigh, rest) = rest.split_at_mut(NEIGH_WORDS * e);
+    let (visited, rest) = rest.split_at_mut(n.div_ceil(32));
+    let (saved, rest) = rest.split_at_mut(e);
+    let (active, rest) = rest.split_at_mut(e.div_ceil(32));
+    let mut slots = MIN_CACHE_SLOTS;
+    while slots * 4 <= rest.len() && slots < CACHE_GROWTH * cache_slots(n) {
+        slots *= 2;
+    }
+    let cache = &mut rest[..2 * slots];
+
+    let ends = Ends { segs, start, e };
+    cache.fill(0);
+    let moves = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
+    let mut ctx = Costs { ends, link: link_cost, cache, calls: 0, moves_left: moves };
+
+    let initial = mode == Mode::Improve && {
+        // A valid permutation? (visited bits as the check marks)
+        visited.fill(0);
+        out[..n].iter().all(|v| {
+            let s = v.segment as usize;
+            let fresh = s < n && (visited[s / 32] >> (s % 32)) & 1 == 0;
+            if fresh {
+                visited[s / 32] |= 1 << (s % 32);
+            }
+            fresh
+        })
+    };
+    // Beam order (its sort buffer in `pos`) and cell snake (its scratch where the neighbour
+    // lists go next): the cheaper one into `saved`.
+    let mut constructed = f64::MAX;
+    if !initial {
+        let pos = &mut tp[e..];
+        let beam = BeamOrder::new(&ends, pos);
+        let (cells, seq) = CellOrder::new(&ends, pos, beam.dir, neigh);
+        constructed = cells.order(&mut ctx, seq, visited, saved, thorough);
+        let mut beam_cost = 0.0f64;
+        beam.walk(&ends, pos, |prev, entry, _| beam_cost += ctx.c(prev, entry));
+        if beam_cost < constructed {
+            constructed = beam_cost;
+            saved[0] = ends.start_id();
+            beam.walk(&ends, pos, |_, entry, k| {
+                saved[2 * k + 1] = entry;
+                saved[2 * k + 2] = entry ^ 1;
+            });
+        }
+    }
+    // The grid of the neighbour search lives in the tour and position words until then.
+    build_neighbours(&ends, tp, neigh);
+    let neigh = Neighbours { w: neigh };
+    let (tour, pos) = tp.split_at_mut(e);
+    if initial {
+        tour[0] = ends.start_id();
+        for (k, v) in out[..n].iter().enumerate() {
+            let entry = 2 * v.segment + u32::from(v.reversed);
+            tour[2 * k + 1] = entry;
+            tour[2 * k + 2] = entry ^ 1;
+        }
+    } else {
+        // greedy (into `tour`) against the better construction
+        let greedy_cost = greedy(&mut ctx, &neigh, visited, tour);
+        if constructed < f64::from(greedy_cost) {
+            tour.copy_from_slice(saved);
+        }
+    }
+    for (i, &id) in tour.iter().enumerate() {
+        pos[id as usize] = i as u32;
+    }
+
+    let mut ls = Tour { t: tour, pos };
+    let mut act = Active { bits: active, cursor: 0 };
+    for _ in 0..MAX_PASSES {
+        let mut improved = two_opt_pass(&mut ctx, &mut ls, &neigh, &mut act);
+        improved |= or_opt_pass(&mut ctx, &mut ls, &neigh, &mut act);
+        improved |= flip_pass(&mut ctx, &mut ls, &mut act);
+        if !improved {
+            break;
+        }
+    }
+    if thorough {
+        perturb(&mut ctx, &mut ls, &neigh, &mut act, saved);
+    }
+
+    for (k, v) in out[..n].iter_mut().enumerate() {
+        let entry = ls.t[2 * k + 1];
+        *v = Visit { segment: entry / 2, reversed: (entry & 1) == 1 };
+    }
+    Ok(tour_cost(&mut ctx, ls.t))
+}
