@@ -6,14 +6,16 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod auto;
 pub mod bcdc;
 pub mod beam;
-pub mod boundary;
-pub mod coverage;
+mod build;
+pub mod completion;
+mod error;
 pub mod geometry;
 pub mod grid;
-pub mod nearest;
-
+mod params;
+mod path;
 pub mod plan;
 pub mod route;
 pub mod segments;

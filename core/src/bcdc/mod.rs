@@ -36,6 +36,8 @@
 
 use core::fmt;
 
+pub(crate) mod build;
+
 use heapless::Vec;
 
 use crate::beam::{for_each_run, region_box, Beam, RowExtents};
@@ -1302,7 +1304,9 @@ mod tests {
                 lens.push(s.stats.length_px);
                 if let Ok(dir) = std::env::var("BCDC_DUMP") {
                     // picture: obstacles black, covered grey, uncovered coverable red, path blue
-                    use crate::coverage::{coverable_in_place, rasterize_path, staircase_ripple};
+                    use crate::completion::coverage::{
+                        coverable_in_place, rasterize_path, staircase_ripple,
+                    };
                     let mut cw = vec![0u64; plane_words(w, h)];
                     let mut cs = BitPlaneMut::new(w, h, &mut cw).unwrap();
                     crate::grid::cspace::build_cspace(&map, 8.5, &mut cs);

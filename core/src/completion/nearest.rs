@@ -10,6 +10,8 @@
 //! of equally near legs the hint, else the lowest-numbered one.
 
 use crate::geometry::Point;
+use crate::grid::bitplane::BitPlane;
+use crate::path::Waypoint;
 
 /// Grid cell side, px: a few robot widths, so that a query meets a handful of legs.
 pub const CELL_PX: f32 = 32.0;
@@ -227,6 +229,35 @@ fn for_cells(a: Point, b: Point, cols: usize, rows: usize, mut f: impl FnMut(usi
         for cx in x_lo..=x_hi {
             f(cy * cols + cx);
         }
+    }
+}
+
+/// Distance from `p` to the nearest point of the polyline, and that point's leg index (the
+/// leg ending at waypoint `i`) and position.
+pub(crate) fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point) {
+    nearest_scan(path.len(), |i| path[i].p, p, 1)
+}
+
+/// The nearest-point index of `path` over the map of `plane`, in `scratch` (`None`: too short
+/// a path, or too little scratch).
+pub(crate) fn index_path<'s>(
+    plane: &BitPlane,
+    path: &[Waypoint],
+    scratch: &'s mut [u32],
+) -> Option<PathIndex<'s>> {
+    PathIndex::build(path.len(), |i| path[i].p, plane.width(), plane.height(), scratch)
+}
+
+/// [`nearest_on_path`] from an index of `path` if there is one, trying leg `hint` first.
+pub(crate) fn nearest_indexed(
+    index: &Option<PathIndex>,
+    path: &[Waypoint],
+    p: Point,
+    hint: usize,
+) -> (f32, usize, Point) {
+    match index {
+        Some(ix) => ix.nearest(|i| path[i].p, p, hint),
+        None => nearest_scan(path.len(), |i| path[i].p, p, hint),
     }
 }
 

@@ -1,0 +1,357 @@
+//! `auto` (new): the beam oriented by the length of the complete path rather than by `Gamma`.
+//!
+//! It collects candidate orientations (the dominant wall directions of the region, the inertia
+//! axis, the best local minima of a cheap proxy: `Gamma` plus a link per segment), ranks them
+//! by an estimate of the complete path, builds the best few in full (each with the uniform and
+//! the wall-anchored beam and three ways of completion) and keeps the best by
+//! [`crate::build::path_score`].
+
+use core::f32::consts::PI;
+
+use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
+use crate::build::{
+    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, Built, Ctx,
+    OrderEffort, UNREACHABLE_COST,
+};
+use crate::completion::nearest::{index_path, nearest_indexed};
+use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
+use crate::error::PlanError;
+use crate::path::Waypoint;
+use crate::segments::WALL_LINE;
+
+/// `auto`: orientations scanned by the proxy.
+const AUTO_SCAN_STEPS: u32 = 90;
+/// `auto`: candidate orientations planned in full.
+const AUTO_CANDIDATES: usize = 2;
+/// `auto`: candidates built in full (the best by estimate).
+const AUTO_FULL_BUILDS: usize = 3;
+/// `auto`: maps larger than this many pixels build only the best estimate in full.
+const AUTO_LARGE_MAP_PX: usize = 4_000_000;
+/// `auto`: candidates closer than this (radians) count as one.
+const AUTO_SAME_ANGLE: f32 = 0.75 * PI / 180.0;
+/// `auto`: dominant wall directions tried.
+const AUTO_WALL_DIRECTIONS: usize = 3;
+/// `auto-quick`: dominant wall directions tried.
+const AUTO_QUICK_WALL_DIRECTIONS: usize = 2;
+/// `auto`: weight of a segment in the proxy, in line spacings (one link per segment).
+const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
+
+/// `auto` keeps a beam's lane path for its other completion variants when it takes at most
+/// this share of the output (1 / this).
+const LANES_COPY_SHARE: usize = 4;
+
+/// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best
+/// local minima of a cheap proxy: `Gamma` plus a link per segment), rank them by an estimate of
+/// the complete path, build the best few in full and keep the shortest. Returns the angle and,
+/// when the last full build is the winner, its figures (its path is still in `out`).
+pub(crate) fn auto_angle(
+    ctx: &mut Ctx,
+    out: &mut [Waypoint],
+) -> Result<(f32, Option<Built>), PlanError> {
+    let mut cands: heapless::Vec<(f32, f32), 16> = heapless::Vec::new();
+    let push = |cands: &mut heapless::Vec<(f32, f32), 16>, a: f32| {
+        let a = crate::beam::normalize_angle(a);
+        let close = |b: f32| {
+            let d = libm::fabsf(a - b);
+            d.min(PI - d) < AUTO_SAME_ANGLE
+        };
+        if !cands.iter().any(|&(_, b)| close(b)) {
+            let _ = cands.push((0.0, a));
+        }
+    };
+    // lanes parallel to the main walls meet the fewest walls obliquely
+    let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
+    let nd = wall_directions(&ctx.region, &mut dirs);
+    // quick: the two main wall directions (the third has rarely won)
+    let nd = if ctx.quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
+    for &d in &dirs[..nd] {
+        push(&mut cands, d);
+    }
+    push(&mut cands, inertia_axis(&ctx.region));
+    let quick = ctx.quick;
+    if !quick {
+        proxy_minima(ctx, &mut cands, push);
+    }
+    for c in cands.iter_mut() {
+        c.0 = estimate_path(ctx, c.1, out)?;
+    }
+    cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    // large maps: one orientation built in full keeps them within seconds
+    let full = if quick || ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
+        1
+    } else {
+        AUTO_FULL_BUILDS
+    };
+    let cands = &cands[..cands.len().min(full)];
+    // the best path so far is kept in the second half of `out` (no rebuild of the winner);
+    // a path that needs more than half builds again with all of it
+    let half = out.len() / 2;
+    let (work, keep) = out.split_at_mut(half);
+    match full_builds(ctx, cands, work, Some(keep)) {
+        Ok((angle, Some(built))) => {
+            out.copy_within(half..half + built.waypoints, 0);
+            Ok((angle, Some(built)))
+        }
+        Err(PlanError::OutputFull { .. }) | Ok((_, None)) => full_builds(ctx, cands, out, None),
+        Err(e) => Err(e),
+    }
+}
+
+/// `auto`'s candidates from the proxy: the best local minima of `Gamma` plus a link per
+/// segment over [`AUTO_SCAN_STEPS`] orientations.
+pub(crate) fn proxy_minima(
+    ctx: &Ctx,
+    cands: &mut heapless::Vec<(f32, f32), 16>,
+    push: impl Fn(&mut heapless::Vec<(f32, f32), 16>, f32),
+) {
+    let mut proxy = [0f32; AUTO_SCAN_STEPS as usize];
+    for (i, p) in proxy.iter_mut().enumerate() {
+        let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
+        let beam = Beam::new(&ctx.ext, a, lane_spacing(ctx.b));
+        let c = beam_cost(&ctx.region, &ctx.ext, &beam, 2.0);
+        *p = c.gamma + AUTO_SEGMENT_WEIGHT * c.segments as f32 * beam.spacing;
+    }
+    // local minima of the circular proxy, best first
+    let n = proxy.len();
+    let mut minima: heapless::Vec<(f32, f32), 8> = heapless::Vec::new();
+    for i in 0..n {
+        let (l, r) = (proxy[(i + n - 1) % n], proxy[(i + 1) % n]);
+        if proxy[i] <= l && proxy[i] < r {
+            let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
+            if minima.is_full() {
+                minima.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+                if minima[minima.len() - 1].0 <= proxy[i] {
+                    continue;
+                }
+                minima.pop();
+            }
+            let _ = minima.push((proxy[i], a));
+        }
+    }
+    minima.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    for &(_, a) in minima.iter().take(AUTO_CANDIDATES) {
+        push(cands, a);
+    }
+}
+
+/// `auto`'s complete builds, in two stages. First, for each orientation of `cands`, the uniform
+/// and (where it differs) the wall-anchored beam, its lanes ordered and completed with point
+/// targets (the variant that wins most often). Then the two beams that came out best are
+/// completed the two other ways (wall pieces and point targets; wall pieces first and every
+/// point target as a spur), their lanes' order kept from the first stage. Leaves `ctx` set to
+/// the best build's variant and returns its angle and, if its path is at hand, its figures:
+/// with `keep`, the best path is copied there as it is found; without, only when the best build
+/// was the last one (its path is still in `out`).
+pub(crate) fn full_builds(
+    ctx: &mut Ctx,
+    cands: &[(f32, f32)],
+    out: &mut [Waypoint],
+    mut keep: Option<&mut [Waypoint]>,
+) -> Result<(f32, Option<Built>), PlanError> {
+    let mut pick = Pick { best: None, best_built: None, last: None };
+    // the beams of the second stage, best first by their first-stage score
+    let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
+    // pricing turns, the winners are less often among the best with point targets: then every
+    // beam is completed all three ways
+    let wanted = if ctx.turn_cost > 0.0 { AUTO_MAX_BEAMS } else { AUTO_FINALISTS };
+    // the finalists' lanes' orders live in the free tail of the visits buffer, a slot each
+    // (and one for the beam being built)
+    let slot_len = (ctx.visits.len() - ctx.segs.len()) / (wanted + 1);
+    for &(_, a) in cands {
+        for anchored in [false, true] {
+            if anchored && (ctx.quick || !anchors_differ(ctx, a)) {
+                continue; // the anchored beam is the uniform one
+            }
+            ctx.anchored = anchored;
+            let (lanes_built, n_main) = lanes(ctx, a, OrderEffort::Full, out)?;
+            // lanes already as long as the best complete path: completion only adds to them
+            // (the re-order with the completion items starts from the lanes' searched order
+            // and has never been seen to recover more than the items cost)
+            let lanes_score = path_score(ctx, &lanes_built, out);
+            if pick.best.is_some_and(|(s, _, _)| lanes_score >= s) {
+                continue;
+            }
+            // the lanes' order, for the second stage: into a free slot of the visits tail
+            let slot = if ctx.quick { None } else { free_slot(&finalists) };
+            let slot_at = slot.map(|k| ctx.segs.len() + k * slot_len);
+            if let Some(at) = slot_at.filter(|_| n_main <= slot_len) {
+                let (head, tail) = ctx.visits.split_at_mut(at);
+                tail[..n_main].copy_from_slice(&head[..n_main]);
+            }
+            (ctx.walls, ctx.first_points) = (false, true);
+            let (built, first) = finish(ctx, n_main, lanes_built, out)?;
+            let round = first.reached;
+            let score = pick.consider(ctx, built, out, &mut keep, a, (false, anchored, true))?;
+            if ctx.quick {
+                continue;
+            }
+            // a finalist? (its lanes are cut again in the second stage, the same as every step
+            // is deterministic, and ordered as kept, or again if they did not fit a slot)
+            let kept = slot.filter(|_| n_main <= slot_len);
+            let rank = finalists.iter().position(|f| score < f.score).unwrap_or(finalists.len());
+            if rank < wanted {
+                if finalists.len() == wanted {
+                    finalists.pop();
+                }
+                let f = Finalist { score, angle: a, anchored, round, n_main, slot: kept };
+                let _ = finalists.insert(rank, f);
+            }
+        }
+    }
+    for f in finalists.clone() {
+        if f.round == FirstRound::Nothing {
+            continue; // nothing to complete: the other variants are the same build
+        }
+        ctx.anchored = f.anchored;
+        let (lanes_built, n_main) = match f.slot {
+            Some(k) => {
+                let n_main = cut_lanes(ctx, f.angle)?;
+                let at = ctx.segs.len() + k * slot_len;
+                ctx.visits.copy_within(at..at + n_main, 0);
+                (emit(ctx, n_main, out)?, n_main)
+            }
+            None => lanes(ctx, f.angle, OrderEffort::Full, out)?,
+        };
+        debug_assert_eq!(n_main, f.n_main);
+        // the lanes' order is the same for both variants: kept in the slot no finalist holds,
+        // and their path at the end of `out`
+        let spare = ctx.segs.len() + free_slot(&finalists).unwrap_or(wanted) * slot_len;
+        let saved = n_main <= slot_len;
+        if saved {
+            let (head, tail) = ctx.visits.split_at_mut(spare);
+            tail[..n_main].copy_from_slice(&head[..n_main]);
+        }
+        let lanes_len = lanes_built.waypoints;
+        let kept_lanes = saved && lanes_len <= out.len() / LANES_COPY_SHARE;
+        let (out, lanes_copy) = if kept_lanes {
+            let at = out.len() - lanes_len;
+            out.copy_within(..lanes_len, at);
+            out.split_at_mut(at)
+        } else {
+            (&mut *out, &mut [][..])
+        };
+        (ctx.walls, ctx.first_points) = (true, true);
+        let (built, first) = finish(ctx, n_main, lanes_built, out)?;
+        pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, true))?;
+        if first.reached == FirstRound::Walls {
+            continue; // walls alone met the goal: the spur variant is the same build
+        }
+        (ctx.walls, ctx.first_points) = (true, false);
+        let built = if saved {
+            let (head, tail) = ctx.visits.split_at_mut(spare);
+            head[..n_main].copy_from_slice(&tail[..n_main]);
+            let lanes_built = if kept_lanes {
+                out[..lanes_len].copy_from_slice(lanes_copy);
+                lanes_built
+            } else {
+                emit(ctx, n_main, out)?
+            };
+            // its first round is the previous variant's up to the wall pieces, which are still
+            // in `ctx.segs[n_main..first.walls_end]` (the point targets went after them)
+            finish_from(ctx, n_main, first.walls_end, lanes_built, out)?
+        } else {
+            build_path(ctx, f.angle, out)?
+        };
+        pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, false))?;
+    }
+    let (angle, v) = pick.best.map_or((0.0, (true, false, true)), |b| (b.1, b.2));
+    (ctx.walls, ctx.anchored, ctx.first_points) = v;
+    let built = if keep.is_some() {
+        pick.best_built
+    } else {
+        pick.last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b))
+    };
+    Ok((angle, built))
+}
+
+/// Beams that `auto` completes in all three ways.
+pub(crate) const AUTO_FINALISTS: usize = 2;
+/// Most beams `auto` builds: both beams of each orientation built in full.
+pub(crate) const AUTO_MAX_BEAMS: usize = 2 * AUTO_FULL_BUILDS;
+
+/// A beam of `auto`'s first stage that made the second.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Finalist {
+    /// Its score with point-target completion.
+    pub(crate) score: f32,
+    pub(crate) angle: f32,
+    pub(crate) anchored: bool,
+    /// What that completion's first round came to.
+    pub(crate) round: FirstRound,
+    pub(crate) n_main: usize,
+    /// Slot of the visits tail holding its lanes' order (`None`: did not fit).
+    pub(crate) slot: Option<usize>,
+}
+
+/// A slot of the visits tail no finalist holds (there is one more than finalists).
+pub(crate) fn free_slot(finalists: &[Finalist]) -> Option<usize> {
+    (0..=finalists.len()).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
+}
+
+/// A build's variant: (wall pieces, anchored beam, point targets in the first round).
+pub(crate) type Variant = (bool, bool, bool);
+
+/// The best of `auto`'s complete builds so far.
+pub(crate) struct Pick {
+    pub(crate) best: Option<(f32, f32, Variant)>,
+    pub(crate) best_built: Option<Built>,
+    pub(crate) last: Option<(f32, Variant, Built)>,
+}
+
+impl Pick {
+    /// Scores the build just made (its path in `out`), keeps it if best; returns its score.
+    pub(crate) fn consider(
+        &mut self,
+        ctx: &mut Ctx,
+        built: Built,
+        out: &[Waypoint],
+        keep: &mut Option<&mut [Waypoint]>,
+        a: f32,
+        v: Variant,
+    ) -> Result<f32, PlanError> {
+        let met = built.goal_sure || goal_met(ctx, &out[..built.waypoints]);
+        let short = if met { 0.0 } else { UNREACHABLE_COST };
+        let score = path_score(ctx, &built, out) + short;
+        if self.best.is_none_or(|(s, _, _)| score < s) {
+            self.best = Some((score, a, v));
+            if let Some(keep) = keep.as_deref_mut() {
+                let n = built.waypoints;
+                if n > keep.len() {
+                    return Err(PlanError::OutputFull { capacity: keep.len() });
+                }
+                keep[..n].copy_from_slice(&out[..n]);
+                self.best_built = Some(built);
+            }
+        }
+        self.last = Some((a, v, built));
+        Ok(score)
+    }
+}
+
+/// `true` if the wall-anchored beam at `angle` differs from the uniform one.
+pub(crate) fn anchors_differ(ctx: &mut Ctx, angle: f32) -> bool {
+    Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch).pieces > 0
+}
+
+/// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
+/// tour (ordered without the iterated local searches) plus the length of the wall pieces and the
+/// detours to the point targets that the first completion round selects (no re-order).
+pub(crate) fn estimate_path(
+    ctx: &mut Ctx,
+    angle: f32,
+    out: &mut [Waypoint],
+) -> Result<f32, PlanError> {
+    let (built, n_main) = lanes(ctx, angle, OrderEffort::Quick, out)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?.end;
+    let path = &out[..built.waypoints];
+    let index = index_path(&ctx.free, path, ctx.order_scratch);
+    let mut extra = 0.0;
+    for s in &ctx.segs[n_main..n] {
+        extra += if s.line == WALL_LINE {
+            s.length()
+        } else {
+            2.0 * nearest_indexed(&index, path, s.a, 1).0
+        };
+    }
+    Ok(built.length + extra + UNREACHABLE_COST * built.skipped as f32)
+}

@@ -1,0 +1,76 @@
+//! The BCDC baseline's complete path: cells, cell order and lanes from [`crate::bcdc`],
+//! routed and completed like ISOC (completion items inserted into the fixed cell order).
+
+use core::f32::consts::PI;
+
+use crate::build::insert_targets;
+use crate::build::{emit, path_score, Built, Ctx, UNREACHABLE_COST};
+use crate::completion::add_completion_targets;
+use crate::completion::spurs::spur_round;
+use crate::error::PlanError;
+use crate::geometry::Point;
+use crate::path::Waypoint;
+
+/// The BCDC baseline for one sweep direction: cells, cell order and lanes from
+/// [`crate::bcdc`], routed and completed like ISOC (targets inserted into the fixed order).
+pub(crate) fn build_bcdc_path(
+    ctx: &mut Ctx,
+    angle: f32,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let n_main = {
+        let router = &mut ctx.router;
+        let space = &ctx.space;
+        let mut cost =
+            |p: Point, q: Point| router.distance(space, p, q).unwrap_or(UNREACHABLE_COST);
+        crate::bcdc::bcdc_order(
+            &ctx.space,
+            &ctx.ext,
+            ctx.b,
+            angle,
+            ctx.start,
+            ctx.segs,
+            ctx.visits,
+            ctx.order_scratch,
+            &mut cost,
+        )
+        .map_err(PlanError::Bcdc)?
+        .segments
+    };
+    let built = emit(ctx, n_main, out)?;
+    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], false)?.end;
+    let mut built = if n > n_main {
+        insert_targets(ctx, n_main, n);
+        emit(ctx, n, out)?
+    } else {
+        built
+    };
+    let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    built.main_segments = n_main as u32;
+    built.targets = (n2 - n_main) as u32;
+    Ok(built)
+}
+
+/// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis),
+/// or of four directions for [`Approach::BcdcBest`]. Returns the angle and, when the last build
+/// is the winner, its figures (its path is still in `out`).
+pub(crate) fn bcdc_angle(
+    ctx: &mut Ctx,
+    out: &mut [Waypoint],
+    four: bool,
+) -> Result<(f32, Option<Built>), PlanError> {
+    let angles = [PI / 2.0, 0.0, PI / 4.0, 3.0 * PI / 4.0];
+    let tried = if four { &angles[..] } else { &angles[..2] };
+    let mut best: Option<(f32, f32)> = None;
+    let mut last: Option<(f32, Built)> = None;
+    for &a in tried {
+        let built = build_bcdc_path(ctx, a, out)?;
+        let score = path_score(ctx, &built, out);
+        if best.is_none_or(|(s, _)| score < s) {
+            best = Some((score, a));
+        }
+        last = Some((a, built));
+    }
+    let angle = best.map_or(PI / 2.0, |b| b.1);
+    Ok((angle, last.and_then(|(a, b)| (a == angle).then_some(b))))
+}

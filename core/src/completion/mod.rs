@@ -1,0 +1,166 @@
+//! Completion (new): lanes one robot width apart cannot reach the strip along a wall that is
+//! not parallel to them, nor the wedges between two lane ends. After the lanes are ordered and
+//! linked, the planner measures what is still uncovered and adds, best gain per driven length
+//! first, until the coverage goal is met: *wall pieces* ([`walls`]: the border between the ends
+//! of two neighbouring lanes, and [`boundary`] pieces of the region's traced contour) and
+//! *point targets* (robot positions that cover a leftover wedge, [`coverage`]). They join the
+//! tour by cheapest insertion and the order's local search; a last round adds what the new links
+//! no longer cover as out-and-back spurs ([`spurs`]), which never remove coverage.
+
+pub mod boundary;
+pub mod coverage;
+pub mod nearest;
+pub(crate) mod spurs;
+pub(crate) mod walls;
+
+use crate::build::{cover_path, emit, insert_targets, link_cost, Built, Ctx};
+use crate::completion::coverage::completion_targets;
+use crate::completion::nearest::{index_path, nearest_indexed};
+use crate::error::PlanError;
+use crate::geometry::Point;
+use crate::path::Waypoint;
+use crate::segments::{MainSegment, TARGET_LINE};
+use crate::tour::improve_order;
+use spurs::spur_round;
+use walls::add_wall_pieces;
+
+/// What a completion round selected: the items are `ctx.segs[n..end]` (wall pieces first, up
+/// to `walls_end`, then point targets).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Round {
+    pub(crate) end: usize,
+    pub(crate) walls_end: usize,
+    /// How far it went.
+    pub(crate) reached: FirstRound,
+    /// It met the goal: nothing was missing, or what it selected gains at least the shortfall
+    /// (counted against the path's coverage, each item's gain only what the items before it
+    /// left).
+    pub(crate) met: bool,
+}
+
+/// How far a completion round went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum FirstRound {
+    /// The lanes alone met the coverage goal: nothing was added.
+    Nothing,
+    /// Wall pieces met the goal: no point target was needed.
+    Walls,
+    /// Point targets were selected (or would have been, were they allowed).
+    Points,
+}
+
+/// Everything after the lanes (`ctx.segs[..n_main]` in the order `ctx.visits[..n_main]`, their
+/// path `lanes` in `out`): the first completion round, the re-order with its items, the path,
+/// the spurs.
+pub(crate) fn finish(
+    ctx: &mut Ctx,
+    n_main: usize,
+    lanes: Built,
+    out: &mut [Waypoint],
+) -> Result<(Built, Round), PlanError> {
+    let first = add_completion_targets(ctx, n_main, n_main, &out[..lanes.waypoints], ctx.walls)?;
+    Ok((finish_from(ctx, n_main, first.end, lanes, out)?, first))
+}
+
+/// [`finish`] after its first completion round, whose items are `ctx.segs[n_main..n]`.
+pub(crate) fn finish_from(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    lanes: Built,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let mut built = if n > n_main {
+        insert_targets(ctx, n_main, n);
+        {
+            let segs = &ctx.segs[..n];
+            let visits = &mut ctx.visits[..n];
+            let router = &mut ctx.router;
+            let space = &ctx.space;
+            let w = ctx.b;
+            let mut cost = |p: Point, q: Point| link_cost(router, space, w, p, q);
+            improve_order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+        }
+        emit(ctx, n, out)?
+    } else {
+        lanes
+    };
+    let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    built.main_segments = n_main as u32;
+    built.targets = (n2 - n_main) as u32;
+    Ok(built)
+}
+
+/// Completion: rasterises `path`, then adds what covers the rest until the coverage goal is
+/// met, best gain per length first: wall pieces (if `walls`: the border between the ends of
+/// main segments on neighbouring lines, `ctx.segs[..n_main]`) and point targets. Appends them
+/// to `ctx.segs` after the first `n`.
+pub(crate) fn add_completion_targets(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    path: &[Waypoint],
+    walls: bool,
+) -> Result<Round, PlanError> {
+    // covered coverable pixels (a path point off a pixel centre can also reach a few free
+    // pixels no centre reaches: those do not count)
+    let covered = cover_path(ctx, path);
+    let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
+    let missing = ctx.coverable.saturating_sub(covered);
+    if missing <= allowed {
+        return Ok(Round { end: n, walls_end: n, reached: FirstRound::Nothing, met: true });
+    }
+    let mut need = missing - allowed;
+    let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
+    let reached = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
+    let walls_round = Round { end: n, walls_end: n, reached, met: need == 0 };
+    if need == 0 || (walls && !ctx.first_points) {
+        return Ok(walls_round);
+    }
+    // candidates into segs[n..], their gains into the order scratch (free at this point)
+    let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 4);
+    let mut hint = 1usize;
+    let mut m = 0usize;
+    {
+        let segs = &mut ctx.segs[n..n + cap];
+        let (gains, rest) = ctx.order_scratch.split_at_mut(cap);
+        let (costs, index_words) = rest.split_at_mut(cap);
+        let index = index_path(&ctx.free, path, index_words);
+        let capped = &mut ctx.capped;
+        completion_targets(&ctx.free, &ctx.region, &mut ctx.cover, ctx.r, |p, g| {
+            if m >= cap {
+                *capped = true;
+                return false;
+            }
+            segs[m] = MainSegment { a: p, b: p, line: TARGET_LINE };
+            gains[m] = g;
+            // detour estimate: out and back from the nearest point of the path
+            let near = nearest_indexed(&index, path, p, hint);
+            hint = near.1;
+            let d = near.0;
+            costs[m] = (2.0 * d + 1.0).to_bits();
+            m += 1;
+            true
+        });
+    }
+    // best gain per length first, until the goal is met
+    let mut got = 0u64;
+    let mut kept = 0usize;
+    while got < need && kept < m {
+        let (gains, costs) = ctx.order_scratch.split_at_mut(cap);
+        let mut best = (f32::MIN, kept);
+        for i in kept..m {
+            let ratio = gains[i] as f32 / f32::from_bits(costs[i]);
+            if ratio > best.0 {
+                best = (ratio, i);
+            }
+        }
+        let i = best.1;
+        got += u64::from(gains[i]);
+        gains.swap(kept, i);
+        costs.swap(kept, i);
+        ctx.segs.swap(n + kept, n + i);
+        kept += 1;
+    }
+    Ok(Round { end: n + kept, met: got >= need, ..walls_round })
+}

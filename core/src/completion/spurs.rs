@@ -1,0 +1,80 @@
+//! The last completion round: what is still missing after the re-order, added as out-and-back
+//! spurs, which keep every leg already there.
+
+use crate::build::{Built, Ctx};
+use crate::completion::add_completion_targets;
+use crate::completion::nearest::nearest_on_path;
+use crate::error::PlanError;
+use crate::geometry::Point;
+use crate::path::{LegKind, Waypoint};
+use crate::route::RoutePath;
+
+/// The last completion round: the re-order changed the links, and with them what they covered,
+/// so what is still missing is added as out-and-back spurs, which keep every leg already there.
+pub(crate) fn spur_round(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    built: &mut Built,
+    out: &mut [Waypoint],
+) -> Result<usize, PlanError> {
+    let round = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
+    let n2 = round.end;
+    // each spur ends on its target, so it covers at least the target's disc: with every spur
+    // added, the path covers what the round counted on
+    built.goal_sure = round.met;
+    for t in n..n2 {
+        let target = ctx.segs[t].a;
+        match add_spur(ctx, out, built.waypoints, target)? {
+            Some((len, extra)) => {
+                built.waypoints = len;
+                built.length += extra;
+            }
+            None => {
+                built.skipped += 1;
+                built.goal_sure = false;
+            }
+        }
+    }
+    Ok(n2)
+}
+
+/// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`.
+/// Returns the new length and the added distance, or `None` if the router cannot reach it.
+pub(crate) fn add_spur(
+    ctx: &mut Ctx,
+    out: &mut [Waypoint],
+    len: usize,
+    target: Point,
+) -> Result<Option<(usize, f32)>, PlanError> {
+    if len == 0 {
+        return Ok(None);
+    }
+    let best = nearest_on_path(&out[..len], target);
+    let (_, i, p) = best;
+    let mut route = RoutePath::new();
+    let dist = match ctx.router.route(&ctx.space, p, target, &mut route) {
+        Ok(d) => d,
+        Err(_) => return Ok(None),
+    };
+    // new points: p, route[1..], reversed route[..len-1] (back to p)
+    let k = route.len();
+    let leg = if i < len { out[i].leg } else { LegKind::Auxiliary };
+    let add = 1 + (k - 1) + (k - 1);
+    if len + add > out.len() {
+        return Err(PlanError::OutputFull { capacity: out.len() });
+    }
+    out.copy_within(i..len, i + add);
+    let mut j = i;
+    out[j] = Waypoint { p, leg };
+    j += 1;
+    for &q in route.iter().skip(1) {
+        out[j] = Waypoint { p: q, leg: LegKind::Auxiliary };
+        j += 1;
+    }
+    for &q in route.iter().rev().skip(1) {
+        out[j] = Waypoint { p: q, leg: LegKind::Auxiliary };
+        j += 1;
+    }
+    Ok(Some((len + add, 2.0 * dist)))
+}

@@ -1,0 +1,120 @@
+//! Wall pieces: passes joining the same-side ends of lanes on neighbouring lines, and the
+//! region's boundary pieces, chosen greedily by uncovered pixels gained per pixel driven.
+
+use crate::build::{lane_spacing, Ctx};
+use crate::completion::coverage::{count_uncovered_capsule, rasterize_path};
+use crate::completion::nearest::{index_path, nearest_indexed};
+use crate::grid::cspace::shift_clear;
+use crate::path::Waypoint;
+use crate::segments::{MainSegment, WALL_LINE};
+
+/// Wall pieces with a gain below this many pixels are not worth a pass.
+pub(crate) const MIN_WALL_GAIN: u32 = 4;
+/// Longest wall piece, in line spacings.
+pub(crate) const MAX_WALL_PIECE: f32 = 3.0;
+
+/// Greedy (lazy) selection of wall pieces by uncovered pixels gained per pixel driven, until
+/// `need` pixels are gained or no piece gains enough. Candidates join the same-side ends of main
+/// segments on neighbouring lines when the straight piece between them is collision-free.
+pub(crate) fn add_wall_pieces(
+    ctx: &mut Ctx,
+    n_main: usize,
+    n: usize,
+    path: &[Waypoint],
+    need: &mut u64,
+) -> usize {
+    let cap = ctx.segs.len();
+    let limit = MAX_WALL_PIECE * lane_spacing(ctx.b);
+    let mut m = n;
+    let mut i = 0;
+    while i < n_main {
+        let line = ctx.segs[i].line;
+        let mut j = i;
+        while j < n_main && ctx.segs[j].line == line {
+            j += 1;
+        }
+        let mut k = j;
+        while k < n_main && ctx.segs[k].line == line + 1 {
+            k += 1;
+        }
+        for s in i..j {
+            for t in j..k {
+                let (p, q) = (ctx.segs[s], ctx.segs[t]);
+                for (e1, e2) in [(p.a, q.a), (p.b, q.b)] {
+                    let d = e1.dist(e2);
+                    if d > 0.5 && d <= limit && m < cap {
+                        if let Some((a, b)) = shift_clear(&ctx.space, e1, e2) {
+                            ctx.segs[m] = MainSegment { a, b, line: WALL_LINE };
+                            m += 1;
+                        }
+                    }
+                }
+            }
+        }
+        i = j;
+    }
+    let lane_pieces = m;
+    for &piece in ctx.border {
+        if m >= cap {
+            break;
+        }
+        ctx.segs[m] = piece;
+        m += 1;
+    }
+    if m >= cap {
+        ctx.capped = true;
+    }
+    // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
+    // length plus the way to and from the path (zero for the lane-end pieces)
+    // gains in the order scratch's first `count` words, costs in the next `count`
+    let count = (m - n).min(ctx.order_scratch.len() / 4);
+    {
+        let (head, index_words) = ctx.order_scratch.split_at_mut(2 * count);
+        let index = index_path(&ctx.free, path, index_words);
+        for c in 0..count {
+            let s = ctx.segs[n + c];
+            head[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+            let approach = if n + c < lane_pieces {
+                0.0
+            } else {
+                nearest_indexed(&index, path, s.a, 1).0 + nearest_indexed(&index, path, s.b, 1).0
+            };
+            head[count + c] = (s.length() + approach + 1.0).to_bits();
+        }
+    }
+    let mut kept = 0usize;
+    while *need > 0 && kept < count {
+        let ratio = |ctx: &Ctx, c: usize| {
+            ctx.order_scratch[c] as f32 / f32::from_bits(ctx.order_scratch[count + c])
+        };
+        let mut best = kept;
+        for c in kept + 1..count {
+            if ratio(ctx, c) > ratio(ctx, best) {
+                best = c;
+            }
+        }
+        let s = ctx.segs[n + best];
+        let g = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+        ctx.order_scratch[best] = g;
+        if g < MIN_WALL_GAIN {
+            // re-evaluated below the bar; is it still the best? if so nothing is worth it
+            let still_best = (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best));
+            if still_best {
+                break;
+            }
+            continue;
+        }
+        let still_best =
+            (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best) + 1e-6);
+        if !still_best {
+            continue;
+        }
+        rasterize_path(&mut ctx.cover, [s.a, s.b].into_iter(), ctx.r);
+        *need = need.saturating_sub(u64::from(g));
+        ctx.segs.swap(n + kept, n + best);
+        ctx.order_scratch.swap(kept, best);
+        ctx.order_scratch.swap(count + kept, count + best);
+        kept += 1;
+    }
+    n + kept
+}
