@@ -10,8 +10,8 @@ use core::f32::consts::PI;
 
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
-    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, Built, Ctx,
-    OrderEffort, UNREACHABLE_COST,
+    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Built,
+    Completion, Ctx, OrderEffort, Variant, UNREACHABLE_COST,
 };
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
@@ -40,14 +40,25 @@ const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
 /// this share of the output (1 / this).
 const LANES_COPY_SHARE: usize = 4;
 
+/// What `auto` chose: the orientation and the variant of the best complete build, and its
+/// figures if its path is in `out` (else the caller builds it again, the same as every step is
+/// deterministic).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Winner {
+    pub(crate) angle: f32,
+    pub(crate) variant: Variant,
+    pub(crate) built: Option<Built>,
+}
+
 /// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best
 /// local minima of a cheap proxy: `Gamma` plus a link per segment), rank them by an estimate of
-/// the complete path, build the best few in full and keep the shortest. Returns the angle and,
-/// when the last full build is the winner, its figures (its path is still in `out`).
+/// the complete path, build the best few in full and keep the shortest. `quick`
+/// ([`crate::plan::Approach::AutoQuick`]): fewer candidates, one built, one way.
 pub(crate) fn auto_angle(
     ctx: &mut Ctx,
+    quick: bool,
     out: &mut [Waypoint],
-) -> Result<(f32, Option<Built>), PlanError> {
+) -> Result<Winner, PlanError> {
     let mut cands: heapless::Vec<(f32, f32), 16> = heapless::Vec::new();
     let push = |cands: &mut heapless::Vec<(f32, f32), 16>, a: f32| {
         let a = crate::beam::normalize_angle(a);
@@ -63,12 +74,11 @@ pub(crate) fn auto_angle(
     let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
     let nd = wall_directions(&ctx.region, &mut dirs);
     // quick: the two main wall directions (the third has rarely won)
-    let nd = if ctx.quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
+    let nd = if quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
     for &d in &dirs[..nd] {
         push(&mut cands, d);
     }
     push(&mut cands, inertia_axis(&ctx.region));
-    let quick = ctx.quick;
     if !quick {
         proxy_minima(ctx, &mut cands, push);
     }
@@ -87,12 +97,14 @@ pub(crate) fn auto_angle(
     // a path that needs more than half builds again with all of it
     let half = out.len() / 2;
     let (work, keep) = out.split_at_mut(half);
-    match full_builds(ctx, cands, work, Some(keep)) {
-        Ok((angle, Some(built))) => {
+    match full_builds(ctx, cands, quick, work, Some(keep)) {
+        Ok(w @ Winner { built: Some(built), .. }) => {
             out.copy_within(half..half + built.waypoints, 0);
-            Ok((angle, Some(built)))
+            Ok(w)
         }
-        Err(PlanError::OutputFull { .. }) | Ok((_, None)) => full_builds(ctx, cands, out, None),
+        Err(PlanError::OutputFull { .. }) | Ok(Winner { built: None, .. }) => {
+            full_builds(ctx, cands, quick, out, None)
+        }
         Err(e) => Err(e),
     }
 }
@@ -138,16 +150,17 @@ pub(crate) fn proxy_minima(
 /// and (where it differs) the wall-anchored beam, its lanes ordered and completed with point
 /// targets (the variant that wins most often). Then the two beams that came out best are
 /// completed the two other ways (wall pieces and point targets; wall pieces first and every
-/// point target as a spur), their lanes' order kept from the first stage. Leaves `ctx` set to
-/// the best build's variant and returns its angle and, if its path is at hand, its figures:
-/// with `keep`, the best path is copied there as it is found; without, only when the best build
-/// was the last one (its path is still in `out`).
+/// point target as a spur), their lanes' order kept from the first stage. Returns the best
+/// build and, if its path is at hand, its figures: with `keep`, the best path is copied there
+/// as it is found; without, only when the best build was the last one (its path is still in
+/// `out`). `quick`: the uniform beams with point targets only.
 pub(crate) fn full_builds(
     ctx: &mut Ctx,
     cands: &[(f32, f32)],
+    quick: bool,
     out: &mut [Waypoint],
     mut keep: Option<&mut [Waypoint]>,
-) -> Result<(f32, Option<Built>), PlanError> {
+) -> Result<Winner, PlanError> {
     let mut pick = Pick { best: None, best_built: None, last: None };
     // the beams of the second stage, best first by their first-stage score
     let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
@@ -158,12 +171,11 @@ pub(crate) fn full_builds(
     // (and one for the beam being built)
     let slot_len = (ctx.visits.len() - ctx.segs.len()) / (wanted + 1);
     for &(_, a) in cands {
-        for anchored in [false, true] {
-            if anchored && (ctx.quick || !anchors_differ(ctx, a)) {
+        for beam in [BeamKind::Uniform, BeamKind::Anchored] {
+            if beam == BeamKind::Anchored && (quick || !anchors_differ(ctx, a)) {
                 continue; // the anchored beam is the uniform one
             }
-            ctx.anchored = anchored;
-            let (lanes_built, n_main) = lanes(ctx, a, OrderEffort::Full, out)?;
+            let (lanes_built, n_main) = lanes(ctx, a, beam, OrderEffort::Full, out)?;
             // lanes already as long as the best complete path: completion only adds to them
             // (the re-order with the completion items starts from the lanes' searched order
             // and has never been seen to recover more than the items cost)
@@ -172,17 +184,17 @@ pub(crate) fn full_builds(
                 continue;
             }
             // the lanes' order, for the second stage: into a free slot of the visits tail
-            let slot = if ctx.quick { None } else { free_slot(&finalists) };
+            let slot = if quick { None } else { free_slot(&finalists) };
             let slot_at = slot.map(|k| ctx.segs.len() + k * slot_len);
             if let Some(at) = slot_at.filter(|_| n_main <= slot_len) {
                 let (head, tail) = ctx.visits.split_at_mut(at);
                 tail[..n_main].copy_from_slice(&head[..n_main]);
             }
-            (ctx.walls, ctx.first_points) = (false, true);
-            let (built, first) = finish(ctx, n_main, lanes_built, out)?;
+            let variant = Variant { beam, completion: Completion::Points };
+            let (built, first) = finish(ctx, n_main, lanes_built, variant.completion, out)?;
             let round = first.reached;
-            let score = pick.consider(ctx, built, out, &mut keep, a, (false, anchored, true))?;
-            if ctx.quick {
+            let score = pick.consider(ctx, built, out, &mut keep, a, variant)?;
+            if quick {
                 continue;
             }
             // a finalist? (its lanes are cut again in the second stage, the same as every step
@@ -193,7 +205,7 @@ pub(crate) fn full_builds(
                 if finalists.len() == wanted {
                     finalists.pop();
                 }
-                let f = Finalist { score, angle: a, anchored, round, n_main, slot: kept };
+                let f = Finalist { score, angle: a, beam, round, n_main, slot: kept };
                 let _ = finalists.insert(rank, f);
             }
         }
@@ -202,15 +214,14 @@ pub(crate) fn full_builds(
         if f.round == FirstRound::Nothing {
             continue; // nothing to complete: the other variants are the same build
         }
-        ctx.anchored = f.anchored;
         let (lanes_built, n_main) = match f.slot {
             Some(k) => {
-                let n_main = cut_lanes(ctx, f.angle)?;
+                let n_main = cut_lanes(ctx, f.angle, f.beam)?;
                 let at = ctx.segs.len() + k * slot_len;
                 ctx.visits.copy_within(at..at + n_main, 0);
                 (emit(ctx, n_main, out)?, n_main)
             }
-            None => lanes(ctx, f.angle, OrderEffort::Full, out)?,
+            None => lanes(ctx, f.angle, f.beam, OrderEffort::Full, out)?,
         };
         debug_assert_eq!(n_main, f.n_main);
         // the lanes' order is the same for both variants: kept in the slot no finalist holds,
@@ -230,13 +241,13 @@ pub(crate) fn full_builds(
         } else {
             (&mut *out, &mut [][..])
         };
-        (ctx.walls, ctx.first_points) = (true, true);
-        let (built, first) = finish(ctx, n_main, lanes_built, out)?;
-        pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, true))?;
+        let variant = Variant { beam: f.beam, completion: Completion::WallsAndPoints };
+        let (built, first) = finish(ctx, n_main, lanes_built, variant.completion, out)?;
+        pick.consider(ctx, built, out, &mut keep, f.angle, variant)?;
         if first.reached == FirstRound::Walls {
             continue; // walls alone met the goal: the spur variant is the same build
         }
-        (ctx.walls, ctx.first_points) = (true, false);
+        let variant = Variant { beam: f.beam, completion: Completion::WallsThenSpurs };
         let built = if saved {
             let (head, tail) = ctx.visits.split_at_mut(spare);
             head[..n_main].copy_from_slice(&tail[..n_main]);
@@ -250,18 +261,17 @@ pub(crate) fn full_builds(
             // in `ctx.segs[n_main..first.walls_end]` (the point targets went after them)
             finish_from(ctx, n_main, first.walls_end, lanes_built, out)?
         } else {
-            build_path(ctx, f.angle, out)?
+            build_path(ctx, f.angle, variant, out)?
         };
-        pick.consider(ctx, built, out, &mut keep, f.angle, (true, f.anchored, false))?;
+        pick.consider(ctx, built, out, &mut keep, f.angle, variant)?;
     }
-    let (angle, v) = pick.best.map_or((0.0, (true, false, true)), |b| (b.1, b.2));
-    (ctx.walls, ctx.anchored, ctx.first_points) = v;
+    let (angle, variant) = pick.best.map_or((0.0, Variant::DEFAULT), |b| (b.1, b.2));
     let built = if keep.is_some() {
         pick.best_built
     } else {
-        pick.last.and_then(|(a, lv, b)| (a == angle && lv == v).then_some(b))
+        pick.last.and_then(|(a, lv, b)| (a == angle && lv == variant).then_some(b))
     };
-    Ok((angle, built))
+    Ok(Winner { angle, variant, built })
 }
 
 /// Beams that `auto` completes in all three ways.
@@ -275,7 +285,7 @@ pub(crate) struct Finalist {
     /// Its score with point-target completion.
     pub(crate) score: f32,
     pub(crate) angle: f32,
-    pub(crate) anchored: bool,
+    pub(crate) beam: BeamKind,
     /// What that completion's first round came to.
     pub(crate) round: FirstRound,
     pub(crate) n_main: usize,
@@ -287,9 +297,6 @@ pub(crate) struct Finalist {
 pub(crate) fn free_slot(finalists: &[Finalist]) -> Option<usize> {
     (0..=finalists.len()).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
 }
-
-/// A build's variant: (wall pieces, anchored beam, point targets in the first round).
-pub(crate) type Variant = (bool, bool, bool);
 
 /// The best of `auto`'s complete builds so far.
 pub(crate) struct Pick {
@@ -341,8 +348,10 @@ pub(crate) fn estimate_path(
     angle: f32,
     out: &mut [Waypoint],
 ) -> Result<f32, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, OrderEffort::Quick, out)?;
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], ctx.walls)?.end;
+    let variant = Variant::DEFAULT;
+    let (built, n_main) = lanes(ctx, angle, variant.beam, OrderEffort::Quick, out)?;
+    let path = &out[..built.waypoints];
+    let n = add_completion_targets(ctx, n_main, n_main, path, variant.completion)?.end;
     let path = &out[..built.waypoints];
     let index = index_path(&ctx.free, path, ctx.order_scratch);
     let mut extra = 0.0;

@@ -37,19 +37,57 @@ pub(crate) struct Ctx<'a, 'w> {
     pub(crate) start: Point,
     pub(crate) goal_pct: f32,
     pub(crate) coverable: u64,
-    /// Completion may add wall pieces (else only point targets).
-    pub(crate) walls: bool,
-    /// Lines also on the long walls parallel to the beam ([`Beam::anchored`]).
-    pub(crate) anchored: bool,
-    /// With wall pieces: also point targets in the first completion round (else every point
-    /// target is left to the spurs of the last round).
-    pub(crate) first_points: bool,
     /// Some completion round ran out of room for items (sticky).
     pub(crate) capped: bool,
     /// [`PlanParams::turn_cost_px_per_rad`].
     pub(crate) turn_cost: f32,
-    /// `auto`'s search: [`Approach::AutoQuick`] builds one orientation, one way.
-    pub(crate) quick: bool,
+}
+
+/// Which beam a build cuts its lanes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum BeamKind {
+    /// [`Beam::new`]: lines evenly spaced across the region.
+    Uniform,
+    /// [`Beam::anchored`]: lines also on the long walls parallel to the beam.
+    Anchored,
+}
+
+/// How a build's first completion round completes its lanes (the last round always adds what
+/// is still missing as spurs to point targets).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Completion {
+    /// Point targets only.
+    Points,
+    /// Wall pieces, then point targets.
+    WallsAndPoints,
+    /// Wall pieces only: every point target is left to the spurs of the last round.
+    WallsThenSpurs,
+}
+
+impl Completion {
+    /// The round may add wall pieces.
+    pub(crate) fn walls(self) -> bool {
+        self != Completion::Points
+    }
+
+    /// The round may add point targets.
+    pub(crate) fn points(self) -> bool {
+        self != Completion::WallsThenSpurs
+    }
+}
+
+/// One way to build the path of an orientation: a beam and a completion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Variant {
+    pub(crate) beam: BeamKind,
+    pub(crate) completion: Completion,
+}
+
+impl Variant {
+    /// The variant the paper's approaches (and a forced angle) build: the uniform beam, wall
+    /// pieces and point targets.
+    pub(crate) const DEFAULT: Variant =
+        Variant { beam: BeamKind::Uniform, completion: Completion::WallsAndPoints };
 }
 
 /// A built path's figures (the waypoints are in `out`).
@@ -95,33 +133,34 @@ pub(crate) fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
 pub(crate) fn build_path(
     ctx: &mut Ctx,
     angle: f32,
+    variant: Variant,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, OrderEffort::Full, out)?;
-    Ok(finish(ctx, n_main, built, out)?.0)
+    let (built, n_main) = lanes(ctx, angle, variant.beam, OrderEffort::Full, out)?;
+    Ok(finish(ctx, n_main, built, variant.completion, out)?.0)
 }
 
-/// Main segments of the beam at `angle` (uniform or anchored as `ctx.anchored` says), their
-/// order (into `ctx.visits`) and path (into `out`). Returns the path's figures and the number of
+/// Main segments of the `beam` at `angle`, their order (into `ctx.visits`) and path (into `out`). Returns the path's figures and the number of
 /// main segments.
 pub(crate) fn lanes(
     ctx: &mut Ctx,
     angle: f32,
+    beam: BeamKind,
     effort: OrderEffort,
     out: &mut [Waypoint],
 ) -> Result<(Built, usize), PlanError> {
-    let n_main = cut_lanes(ctx, angle)?;
+    let n_main = cut_lanes(ctx, angle, beam)?;
     let built = order_and_emit(ctx, n_main, effort, out)?;
     Ok((built, n_main))
 }
 
-/// The main segments of the beam at `angle` (uniform or anchored as `ctx.anchored` says) into
-/// `ctx.segs`; returns their number.
-pub(crate) fn cut_lanes(ctx: &mut Ctx, angle: f32) -> Result<usize, PlanError> {
-    let beam = if ctx.anchored {
-        Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
-    } else {
-        Beam::new(&ctx.ext, angle, lane_spacing(ctx.b))
+/// The main segments of the `beam` at `angle` into `ctx.segs`; returns their number.
+pub(crate) fn cut_lanes(ctx: &mut Ctx, angle: f32, beam: BeamKind) -> Result<usize, PlanError> {
+    let beam = match beam {
+        BeamKind::Anchored => {
+            Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
+        }
+        BeamKind::Uniform => Beam::new(&ctx.ext, angle, lane_spacing(ctx.b)),
     };
     cut_main_segments(&ctx.space, &ctx.ext, &beam, ctx.segs).map_err(|_| {
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")

@@ -19,7 +19,7 @@ use core::f32::consts::PI;
 use crate::auto::auto_angle;
 use crate::bcdc::build::{bcdc_angle, build_bcdc_path};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
-use crate::build::{build_path, cover_path, Built, Ctx};
+use crate::build::{build_path, cover_path, Built, Ctx, Variant};
 use crate::completion::boundary::boundary_pieces;
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
 use crate::geometry::Point;
@@ -174,25 +174,23 @@ pub fn plan(
         start,
         goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
         coverable,
-        walls: true,
-        anchored: false,
-        first_points: true,
         capped: false,
         turn_cost,
-        quick: params.approach == Approach::AutoQuick,
     };
 
-    // Step B: orientation.
+    // Step B: orientation (`auto` and BCDC build complete paths to choose it: the winner's is
+    // in `out` if `prebuilt` says so).
     let mut prebuilt: Option<Built> = None;
+    let mut variant = Variant::DEFAULT;
     let angle = match (params.angle_deg, params.approach) {
         (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
         (None, Approach::Exhaustive) => exhaustive_search(&ctx.region, &ctx.ext, ctx.b).0,
         (None, Approach::Quadrant) => quadrant_search(&ctx.region, ctx.b).0,
         (None, Approach::Inertia) => inertia_axis(&ctx.region),
         (None, Approach::Auto | Approach::AutoQuick) => {
-            let (a, built) = auto_angle(&mut ctx, out)?;
-            prebuilt = built;
-            a
+            let winner = auto_angle(&mut ctx, params.approach == Approach::AutoQuick, out)?;
+            (prebuilt, variant) = (winner.built, winner.variant);
+            winner.angle
         }
         (None, Approach::Bcdc | Approach::BcdcBest) => {
             let (a, built) = bcdc_angle(&mut ctx, out, params.approach == Approach::BcdcBest)?;
@@ -207,7 +205,7 @@ pub fn plan(
         None if matches!(params.approach, Approach::Bcdc | Approach::BcdcBest) => {
             build_bcdc_path(&mut ctx, angle, out)?
         }
-        None => build_path(&mut ctx, angle, out)?,
+        None => build_path(&mut ctx, angle, variant, out)?,
     };
     let path = &out[..built.waypoints];
     let cov = CoverageCount { covered: cover_path(&mut ctx, path), coverable: ctx.coverable };

@@ -4,7 +4,7 @@
 use core::f32::consts::PI;
 
 use crate::build::insert_targets;
-use crate::build::{emit, path_score, Built, Ctx, UNREACHABLE_COST};
+use crate::build::{emit, path_score, Built, Completion, Ctx, UNREACHABLE_COST};
 use crate::completion::add_completion_targets;
 use crate::completion::spurs::spur_round;
 use crate::error::PlanError;
@@ -38,7 +38,9 @@ pub(crate) fn build_bcdc_path(
         .segments
     };
     let built = emit(ctx, n_main, out)?;
-    let n = add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], false)?.end;
+    let n =
+        add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], Completion::Points)?
+            .end;
     let mut built = if n > n_main {
         insert_targets(ctx, n_main, n);
         emit(ctx, n, out)?

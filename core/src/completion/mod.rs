@@ -13,7 +13,7 @@ pub mod nearest;
 pub(crate) mod spurs;
 pub(crate) mod walls;
 
-use crate::build::{cover_path, emit, insert_targets, link_cost, Built, Ctx};
+use crate::build::{cover_path, emit, insert_targets, link_cost, Built, Completion, Ctx};
 use crate::completion::coverage::completion_targets;
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::error::PlanError;
@@ -51,14 +51,16 @@ pub(crate) enum FirstRound {
 
 /// Everything after the lanes (`ctx.segs[..n_main]` in the order `ctx.visits[..n_main]`, their
 /// path `lanes` in `out`): the first completion round, the re-order with its items, the path,
-/// the spurs.
+/// the spurs; the first round completes as `completion` says.
 pub(crate) fn finish(
     ctx: &mut Ctx,
     n_main: usize,
     lanes: Built,
+    completion: Completion,
     out: &mut [Waypoint],
 ) -> Result<(Built, Round), PlanError> {
-    let first = add_completion_targets(ctx, n_main, n_main, &out[..lanes.waypoints], ctx.walls)?;
+    let path = &out[..lanes.waypoints];
+    let first = add_completion_targets(ctx, n_main, n_main, path, completion)?;
     Ok((finish_from(ctx, n_main, first.end, lanes, out)?, first))
 }
 
@@ -92,15 +94,16 @@ pub(crate) fn finish_from(
 }
 
 /// Completion: rasterises `path`, then adds what covers the rest until the coverage goal is
-/// met, best gain per length first: wall pieces (if `walls`: the border between the ends of
-/// main segments on neighbouring lines, `ctx.segs[..n_main]`) and point targets. Appends them
-/// to `ctx.segs` after the first `n`.
+/// met, best gain per length first: wall pieces (if `completion` allows them: the border
+/// between the ends of main segments on neighbouring lines, `ctx.segs[..n_main]`, and the
+/// boundary pieces) and point targets (if it allows them). Appends them to `ctx.segs` after
+/// the first `n`.
 pub(crate) fn add_completion_targets(
     ctx: &mut Ctx,
     n_main: usize,
     n: usize,
     path: &[Waypoint],
-    walls: bool,
+    completion: Completion,
 ) -> Result<Round, PlanError> {
     // covered coverable pixels (a path point off a pixel centre can also reach a few free
     // pixels no centre reaches: those do not count)
@@ -111,10 +114,10 @@ pub(crate) fn add_completion_targets(
         return Ok(Round { end: n, walls_end: n, reached: FirstRound::Nothing, met: true });
     }
     let mut need = missing - allowed;
-    let n = if walls { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
+    let n = if completion.walls() { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
     let reached = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
     let walls_round = Round { end: n, walls_end: n, reached, met: need == 0 };
-    if need == 0 || (walls && !ctx.first_points) {
+    if need == 0 || !completion.points() {
         return Ok(walls_round);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)

@@ -1,7 +1,7 @@
 //! The last completion round: what is still missing after the re-order, added as out-and-back
 //! spurs, which keep every leg already there.
 
-use crate::build::{Built, Ctx};
+use crate::build::{Built, Completion, Ctx};
 use crate::completion::add_completion_targets;
 use crate::completion::nearest::nearest_on_path;
 use crate::error::PlanError;
@@ -18,7 +18,8 @@ pub(crate) fn spur_round(
     built: &mut Built,
     out: &mut [Waypoint],
 ) -> Result<usize, PlanError> {
-    let round = add_completion_targets(ctx, n_main, n, &out[..built.waypoints], false)?;
+    let round =
+        add_completion_targets(ctx, n_main, n, &out[..built.waypoints], Completion::Points)?;
     let n2 = round.end;
     // each spur ends on its target, so it covers at least the target's disc: with every spur
     // added, the path covers what the round counted on
