@@ -10,8 +10,8 @@ use core::f32::consts::PI;
 
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
-    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Built,
-    Completion, Ctx, OrderEffort, Variant, UNREACHABLE_COST,
+    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Buffers,
+    Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
@@ -55,7 +55,8 @@ pub(crate) struct Winner {
 /// the complete path, build the best few in full and keep the shortest. `quick`
 /// ([`crate::plan::Approach::AutoQuick`]): fewer candidates, one built, one way.
 pub(crate) fn auto_angle(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     quick: bool,
     out: &mut [Waypoint],
 ) -> Result<Winner, PlanError> {
@@ -72,22 +73,22 @@ pub(crate) fn auto_angle(
     };
     // lanes parallel to the main walls meet the fewest walls obliquely
     let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
-    let nd = wall_directions(&ctx.region, &mut dirs);
+    let nd = wall_directions(&scene.region, &mut dirs);
     // quick: the two main wall directions (the third has rarely won)
     let nd = if quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
     for &d in &dirs[..nd] {
         push(&mut cands, d);
     }
-    push(&mut cands, inertia_axis(&ctx.region));
+    push(&mut cands, inertia_axis(&scene.region));
     if !quick {
-        proxy_minima(ctx, &mut cands, push);
+        proxy_minima(scene, &mut cands, push);
     }
     for c in cands.iter_mut() {
-        c.0 = estimate_path(ctx, c.1, out)?;
+        c.0 = estimate_path(scene, bufs, c.1, out)?;
     }
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     // large maps: one orientation built in full keeps them within seconds
-    let full = if quick || ctx.region.width() * ctx.region.height() > AUTO_LARGE_MAP_PX {
+    let full = if quick || scene.region.width() * scene.region.height() > AUTO_LARGE_MAP_PX {
         1
     } else {
         AUTO_FULL_BUILDS
@@ -97,13 +98,13 @@ pub(crate) fn auto_angle(
     // a path that needs more than half builds again with all of it
     let half = out.len() / 2;
     let (work, keep) = out.split_at_mut(half);
-    match full_builds(ctx, cands, quick, work, Some(keep)) {
+    match full_builds(scene, bufs, cands, quick, work, Some(keep)) {
         Ok(w @ Winner { built: Some(built), .. }) => {
             out.copy_within(half..half + built.waypoints, 0);
             Ok(w)
         }
         Err(PlanError::OutputFull { .. }) | Ok(Winner { built: None, .. }) => {
-            full_builds(ctx, cands, quick, out, None)
+            full_builds(scene, bufs, cands, quick, out, None)
         }
         Err(e) => Err(e),
     }
@@ -112,15 +113,15 @@ pub(crate) fn auto_angle(
 /// `auto`'s candidates from the proxy: the best local minima of `Gamma` plus a link per
 /// segment over [`AUTO_SCAN_STEPS`] orientations.
 pub(crate) fn proxy_minima(
-    ctx: &Ctx,
+    scene: &Scene,
     cands: &mut heapless::Vec<(f32, f32), 16>,
     push: impl Fn(&mut heapless::Vec<(f32, f32), 16>, f32),
 ) {
     let mut proxy = [0f32; AUTO_SCAN_STEPS as usize];
     for (i, p) in proxy.iter_mut().enumerate() {
         let a = PI * i as f32 / AUTO_SCAN_STEPS as f32;
-        let beam = Beam::new(&ctx.ext, a, lane_spacing(ctx.b));
-        let c = beam_cost(&ctx.region, &ctx.ext, &beam, 2.0);
+        let beam = Beam::new(&scene.ext, a, lane_spacing(scene.b));
+        let c = beam_cost(&scene.region, &scene.ext, &beam, 2.0);
         *p = c.gamma + AUTO_SEGMENT_WEIGHT * c.segments as f32 * beam.spacing;
     }
     // local minima of the circular proxy, best first
@@ -155,45 +156,46 @@ pub(crate) fn proxy_minima(
 /// as it is found; without, only when the best build was the last one (its path is still in
 /// `out`). `quick`: the uniform beams with point targets only.
 pub(crate) fn full_builds(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     cands: &[(f32, f32)],
     quick: bool,
     out: &mut [Waypoint],
-    mut keep: Option<&mut [Waypoint]>,
+    keep: Option<&mut [Waypoint]>,
 ) -> Result<Winner, PlanError> {
-    let mut pick = Pick { best: None, best_built: None, last: None };
+    let mut pick = Pick { best: None, best_built: None, last: None, keep };
     // the beams of the second stage, best first by their first-stage score
     let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
     // pricing turns, the winners are less often among the best with point targets: then every
     // beam is completed all three ways
-    let wanted = if ctx.turn_cost > 0.0 { AUTO_MAX_BEAMS } else { AUTO_FINALISTS };
+    let wanted = if scene.turn_cost > 0.0 { AUTO_MAX_BEAMS } else { AUTO_FINALISTS };
     // the finalists' lanes' orders live in the free tail of the visits buffer, a slot each
     // (and one for the beam being built)
-    let slot_len = (ctx.visits.len() - ctx.segs.len()) / (wanted + 1);
+    let slot_len = (bufs.visits.len() - bufs.segs.len()) / (wanted + 1);
     for &(_, a) in cands {
         for beam in [BeamKind::Uniform, BeamKind::Anchored] {
-            if beam == BeamKind::Anchored && (quick || !anchors_differ(ctx, a)) {
+            if beam == BeamKind::Anchored && (quick || !anchors_differ(scene, bufs, a)) {
                 continue; // the anchored beam is the uniform one
             }
-            let (lanes_built, n_main) = lanes(ctx, a, beam, OrderEffort::Full, out)?;
+            let (lanes_built, n_main) = lanes(scene, bufs, a, beam, OrderEffort::Full, out)?;
             // lanes already as long as the best complete path: completion only adds to them
             // (the re-order with the completion items starts from the lanes' searched order
             // and has never been seen to recover more than the items cost)
-            let lanes_score = path_score(ctx, &lanes_built, out);
-            if pick.best.is_some_and(|(s, _, _)| lanes_score >= s) {
+            let lanes_score = path_score(scene, &lanes_built, out);
+            if pick.best.is_some_and(|(s, _)| lanes_score >= s) {
                 continue;
             }
             // the lanes' order, for the second stage: into a free slot of the visits tail
             let slot = if quick { None } else { free_slot(&finalists) };
-            let slot_at = slot.map(|k| ctx.segs.len() + k * slot_len);
+            let slot_at = slot.map(|k| bufs.segs.len() + k * slot_len);
             if let Some(at) = slot_at.filter(|_| n_main <= slot_len) {
-                let (head, tail) = ctx.visits.split_at_mut(at);
+                let (head, tail) = bufs.visits.split_at_mut(at);
                 tail[..n_main].copy_from_slice(&head[..n_main]);
             }
             let variant = Variant { beam, completion: Completion::Points };
-            let (built, first) = finish(ctx, n_main, lanes_built, variant.completion, out)?;
+            let (built, first) = finish(scene, bufs, n_main, lanes_built, variant.completion, out)?;
             let round = first.reached;
-            let score = pick.consider(ctx, built, out, &mut keep, a, variant)?;
+            let score = pick.consider(scene, bufs, built, out, Choice { angle: a, variant })?;
             if quick {
                 continue;
             }
@@ -216,20 +218,20 @@ pub(crate) fn full_builds(
         }
         let (lanes_built, n_main) = match f.slot {
             Some(k) => {
-                let n_main = cut_lanes(ctx, f.angle, f.beam)?;
-                let at = ctx.segs.len() + k * slot_len;
-                ctx.visits.copy_within(at..at + n_main, 0);
-                (emit(ctx, n_main, out)?, n_main)
+                let n_main = cut_lanes(scene, bufs, f.angle, f.beam)?;
+                let at = bufs.segs.len() + k * slot_len;
+                bufs.visits.copy_within(at..at + n_main, 0);
+                (emit(scene, bufs, n_main, out)?, n_main)
             }
-            None => lanes(ctx, f.angle, f.beam, OrderEffort::Full, out)?,
+            None => lanes(scene, bufs, f.angle, f.beam, OrderEffort::Full, out)?,
         };
         debug_assert_eq!(n_main, f.n_main);
         // the lanes' order is the same for both variants: kept in the slot no finalist holds,
         // and their path at the end of `out`
-        let spare = ctx.segs.len() + free_slot(&finalists).unwrap_or(wanted) * slot_len;
+        let spare = bufs.segs.len() + free_slot(&finalists).unwrap_or(wanted) * slot_len;
         let saved = n_main <= slot_len;
         if saved {
-            let (head, tail) = ctx.visits.split_at_mut(spare);
+            let (head, tail) = bufs.visits.split_at_mut(spare);
             tail[..n_main].copy_from_slice(&head[..n_main]);
         }
         let lanes_len = lanes_built.waypoints;
@@ -242,36 +244,36 @@ pub(crate) fn full_builds(
             (&mut *out, &mut [][..])
         };
         let variant = Variant { beam: f.beam, completion: Completion::WallsAndPoints };
-        let (built, first) = finish(ctx, n_main, lanes_built, variant.completion, out)?;
-        pick.consider(ctx, built, out, &mut keep, f.angle, variant)?;
+        let (built, first) = finish(scene, bufs, n_main, lanes_built, variant.completion, out)?;
+        pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
         if first.reached == FirstRound::Walls {
             continue; // walls alone met the goal: the spur variant is the same build
         }
         let variant = Variant { beam: f.beam, completion: Completion::WallsThenSpurs };
         let built = if saved {
-            let (head, tail) = ctx.visits.split_at_mut(spare);
+            let (head, tail) = bufs.visits.split_at_mut(spare);
             head[..n_main].copy_from_slice(&tail[..n_main]);
             let lanes_built = if kept_lanes {
                 out[..lanes_len].copy_from_slice(lanes_copy);
                 lanes_built
             } else {
-                emit(ctx, n_main, out)?
+                emit(scene, bufs, n_main, out)?
             };
             // its first round is the previous variant's up to the wall pieces, which are still
-            // in `ctx.segs[n_main..first.walls_end]` (the point targets went after them)
-            finish_from(ctx, n_main, first.walls_end, lanes_built, out)?
+            // in `bufs.segs[n_main..first.walls_end]` (the point targets went after them)
+            finish_from(scene, bufs, n_main, first.walls_end, lanes_built, out)?
         } else {
-            build_path(ctx, f.angle, variant, out)?
+            build_path(scene, bufs, f.angle, variant, out)?
         };
-        pick.consider(ctx, built, out, &mut keep, f.angle, variant)?;
+        pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
     }
-    let (angle, variant) = pick.best.map_or((0.0, Variant::DEFAULT), |b| (b.1, b.2));
-    let built = if keep.is_some() {
+    let best = pick.best.map_or(Choice { angle: 0.0, variant: Variant::DEFAULT }, |b| b.1);
+    let built = if pick.keep.is_some() {
         pick.best_built
     } else {
-        pick.last.and_then(|(a, lv, b)| (a == angle && lv == variant).then_some(b))
+        pick.last.and_then(|(last, b)| (last == best).then_some(b))
     };
-    Ok(Winner { angle, variant, built })
+    Ok(Winner { angle: best.angle, variant: best.variant, built })
 }
 
 /// Beams that `auto` completes in all three ways.
@@ -298,30 +300,41 @@ pub(crate) fn free_slot(finalists: &[Finalist]) -> Option<usize> {
     (0..=finalists.len()).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
 }
 
-/// The best of `auto`'s complete builds so far.
-pub(crate) struct Pick {
-    pub(crate) best: Option<(f32, f32, Variant)>,
-    pub(crate) best_built: Option<Built>,
-    pub(crate) last: Option<(f32, Variant, Built)>,
+/// One of `auto`'s complete builds: an orientation and a variant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Choice {
+    pub(crate) angle: f32,
+    pub(crate) variant: Variant,
 }
 
-impl Pick {
+/// The best of `auto`'s complete builds so far.
+pub(crate) struct Pick<'o> {
+    /// The best build's score and choice.
+    pub(crate) best: Option<(f32, Choice)>,
+    /// Its figures, when its path is in `keep`.
+    pub(crate) best_built: Option<Built>,
+    /// The last build (its path is still in the output).
+    pub(crate) last: Option<(Choice, Built)>,
+    /// Where the best path is copied as it is found (`None`: it is not kept).
+    pub(crate) keep: Option<&'o mut [Waypoint]>,
+}
+
+impl Pick<'_> {
     /// Scores the build just made (its path in `out`), keeps it if best; returns its score.
     pub(crate) fn consider(
         &mut self,
-        ctx: &mut Ctx,
+        scene: &Scene,
+        bufs: &mut Buffers,
         built: Built,
         out: &[Waypoint],
-        keep: &mut Option<&mut [Waypoint]>,
-        a: f32,
-        v: Variant,
+        choice: Choice,
     ) -> Result<f32, PlanError> {
-        let met = built.goal_sure || goal_met(ctx, &out[..built.waypoints]);
+        let met = built.goal_sure || goal_met(scene, bufs, &out[..built.waypoints]);
         let short = if met { 0.0 } else { UNREACHABLE_COST };
-        let score = path_score(ctx, &built, out) + short;
-        if self.best.is_none_or(|(s, _, _)| score < s) {
-            self.best = Some((score, a, v));
-            if let Some(keep) = keep.as_deref_mut() {
+        let score = path_score(scene, &built, out) + short;
+        if self.best.is_none_or(|(s, _)| score < s) {
+            self.best = Some((score, choice));
+            if let Some(keep) = self.keep.as_deref_mut() {
                 let n = built.waypoints;
                 if n > keep.len() {
                     return Err(PlanError::OutputFull { capacity: keep.len() });
@@ -330,32 +343,35 @@ impl Pick {
                 self.best_built = Some(built);
             }
         }
-        self.last = Some((a, v, built));
+        self.last = Some((choice, built));
         Ok(score)
     }
 }
 
 /// `true` if the wall-anchored beam at `angle` differs from the uniform one.
-pub(crate) fn anchors_differ(ctx: &mut Ctx, angle: f32) -> bool {
-    Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch).pieces > 0
+pub(crate) fn anchors_differ(scene: &Scene, bufs: &mut Buffers, angle: f32) -> bool {
+    Beam::anchored(&scene.region, &scene.ext, angle, lane_spacing(scene.b), bufs.order_scratch)
+        .pieces
+        > 0
 }
 
 /// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
 /// tour (ordered without the iterated local searches) plus the length of the wall pieces and the
 /// detours to the point targets that the first completion round selects (no re-order).
 pub(crate) fn estimate_path(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     angle: f32,
     out: &mut [Waypoint],
 ) -> Result<f32, PlanError> {
     let variant = Variant::DEFAULT;
-    let (built, n_main) = lanes(ctx, angle, variant.beam, OrderEffort::Quick, out)?;
+    let (built, n_main) = lanes(scene, bufs, angle, variant.beam, OrderEffort::Quick, out)?;
     let path = &out[..built.waypoints];
-    let n = add_completion_targets(ctx, n_main, n_main, path, variant.completion)?.end;
+    let n = add_completion_targets(scene, bufs, n_main, n_main, path, variant.completion)?.end;
     let path = &out[..built.waypoints];
-    let index = index_path(&ctx.free, path, ctx.order_scratch);
+    let index = index_path(&scene.coverable, path, bufs.order_scratch);
     let mut extra = 0.0;
-    for s in &ctx.segs[n_main..n] {
+    for s in &bufs.segs[n_main..n] {
         extra += if s.line == WALL_LINE {
             s.length()
         } else {

@@ -17,30 +17,48 @@ use crate::tour::{order_segments, Visit};
 /// Cost of a link the router cannot make: large, so the order avoids it, finite.
 pub(crate) const UNREACHABLE_COST: f32 = 1.0e7;
 
-/// Everything one path construction needs.
-pub(crate) struct Ctx<'a, 'w> {
+/// What every construction of one plan reads and none changes: the covered region and its
+/// exact geometry, the coverable pixels, the robot and the goal.
+pub(crate) struct Scene<'a> {
     /// The coverable set: free pixels within w/2 of the region (the rest cannot be covered).
-    pub(crate) free: BitPlane<'a>,
+    pub(crate) coverable: BitPlane<'a>,
+    /// Pixels of [`Self::coverable`].
+    pub(crate) coverable_px: u64,
+    /// The region being covered: c-space pixels 8-connected to the start.
     pub(crate) region: BitPlane<'a>,
     /// The region with the exact clearance of points and segments: every leg emitted passed
     /// `space.segment_clear`.
     pub(crate) space: Space<'a>,
-    pub(crate) cover: BitPlaneMut<'a>,
-    pub(crate) router: Router<'a>,
+    /// Row extents of the region.
     pub(crate) ext: RowExtents<'a>,
-    pub(crate) segs: &'w mut [MainSegment],
-    pub(crate) border: &'w [MainSegment],
-    pub(crate) visits: &'w mut [Visit],
-    pub(crate) order_scratch: &'w mut [u32],
+    /// The region's boundary pieces (cut once: they do not depend on the orientation).
+    pub(crate) border: &'a [MainSegment],
+    /// Coverage radius, `w / 2`, px.
     pub(crate) r: f32,
+    /// Robot width `w` (the paper's line spacing `b`), px.
     pub(crate) b: f32,
+    /// Where the path starts.
     pub(crate) start: Point,
+    /// [`crate::plan::PlanParams::coverage_goal_pct`], clamped to `0..=100`.
     pub(crate) goal_pct: f32,
-    pub(crate) coverable: u64,
-    /// Some completion round ran out of room for items (sticky).
-    pub(crate) capped: bool,
-    /// [`PlanParams::turn_cost_px_per_rad`].
+    /// [`crate::plan::PlanParams::turn_cost_px_per_rad`].
     pub(crate) turn_cost: f32,
+}
+
+/// The memory every construction works in, in turn (each overwrites what the last left).
+pub(crate) struct Buffers<'a> {
+    /// Covered-area plane (rasterised paths, completion's marks).
+    pub(crate) cover: BitPlaneMut<'a>,
+    /// The router and its scratch.
+    pub(crate) router: Router<'a>,
+    /// Main segments, then completion items (the head of the segments buffer).
+    pub(crate) segs: &'a mut [MainSegment],
+    /// The visiting order of `segs`; the tail beyond `segs.len()` holds `auto`'s saved orders.
+    pub(crate) visits: &'a mut [Visit],
+    /// The order's scratch, also completion's gains and path index and the anchor histogram.
+    pub(crate) order_scratch: &'a mut [u32],
+    /// Some completion round ran out of room for items (sticky over the plan's builds).
+    pub(crate) capped: bool,
 }
 
 /// Which beam a build cuts its lanes from.
@@ -105,64 +123,75 @@ pub(crate) struct Built {
 
 /// What complete paths are compared by: the length, plus the turning at
 /// [`PlanParams::turn_cost_px_per_rad`], plus [`UNREACHABLE_COST`] per skipped segment.
-pub(crate) fn path_score(ctx: &Ctx, built: &Built, out: &[Waypoint]) -> f32 {
-    let turning = if ctx.turn_cost > 0.0 {
-        ctx.turn_cost * path_stats(&out[..built.waypoints]).turning_rad
+pub(crate) fn path_score(scene: &Scene, built: &Built, out: &[Waypoint]) -> f32 {
+    let turning = if scene.turn_cost > 0.0 {
+        scene.turn_cost * path_stats(&out[..built.waypoints]).turning_rad
     } else {
         0.0
     };
     built.length + turning + UNREACHABLE_COST * built.skipped as f32
 }
 
-/// Draws what `path` covers into `ctx.cover` (cleared first) and counts the covered coverable
+/// Draws what `path` covers into `bufs.cover` (cleared first) and counts the covered coverable
 /// pixels.
-pub(crate) fn cover_path(ctx: &mut Ctx, path: &[Waypoint]) -> u64 {
-    ctx.cover.clear();
-    rasterize_path(&mut ctx.cover, path.iter().map(|w| w.p), ctx.r);
-    covered_free(&ctx.free, &ctx.cover.view())
+pub(crate) fn cover_path(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -> u64 {
+    bufs.cover.clear();
+    rasterize_path(&mut bufs.cover, path.iter().map(|w| w.p), scene.r);
+    covered_free(&scene.coverable, &bufs.cover.view())
 }
 
-/// `true` if `path` covers the coverage goal (rasterises into `ctx.cover`).
-pub(crate) fn goal_met(ctx: &mut Ctx, path: &[Waypoint]) -> bool {
-    let covered = cover_path(ctx, path);
-    covered as f64 >= ctx.coverable as f64 * f64::from(ctx.goal_pct) / 100.0 - 0.5
+/// `true` if `path` covers the coverage goal (rasterises into `bufs.cover`).
+pub(crate) fn goal_met(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -> bool {
+    let covered = cover_path(scene, bufs, path);
+    covered as f64 >= scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 0.5
 }
 
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
 /// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
 pub(crate) fn build_path(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     angle: f32,
     variant: Variant,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
-    let (built, n_main) = lanes(ctx, angle, variant.beam, OrderEffort::Full, out)?;
-    Ok(finish(ctx, n_main, built, variant.completion, out)?.0)
+    let (built, n_main) = lanes(scene, bufs, angle, variant.beam, OrderEffort::Full, out)?;
+    Ok(finish(scene, bufs, n_main, built, variant.completion, out)?.0)
 }
 
-/// Main segments of the `beam` at `angle`, their order (into `ctx.visits`) and path (into `out`). Returns the path's figures and the number of
+/// Main segments of the `beam` at `angle`, their order (into `bufs.visits`) and path (into `out`). Returns the path's figures and the number of
 /// main segments.
 pub(crate) fn lanes(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     angle: f32,
     beam: BeamKind,
     effort: OrderEffort,
     out: &mut [Waypoint],
 ) -> Result<(Built, usize), PlanError> {
-    let n_main = cut_lanes(ctx, angle, beam)?;
-    let built = order_and_emit(ctx, n_main, effort, out)?;
+    let n_main = cut_lanes(scene, bufs, angle, beam)?;
+    let built = order_and_emit(scene, bufs, n_main, effort, out)?;
     Ok((built, n_main))
 }
 
-/// The main segments of the `beam` at `angle` into `ctx.segs`; returns their number.
-pub(crate) fn cut_lanes(ctx: &mut Ctx, angle: f32, beam: BeamKind) -> Result<usize, PlanError> {
+/// The main segments of the `beam` at `angle` into `bufs.segs`; returns their number.
+pub(crate) fn cut_lanes(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    beam: BeamKind,
+) -> Result<usize, PlanError> {
     let beam = match beam {
-        BeamKind::Anchored => {
-            Beam::anchored(&ctx.region, &ctx.ext, angle, lane_spacing(ctx.b), ctx.order_scratch)
-        }
-        BeamKind::Uniform => Beam::new(&ctx.ext, angle, lane_spacing(ctx.b)),
+        BeamKind::Anchored => Beam::anchored(
+            &scene.region,
+            &scene.ext,
+            angle,
+            lane_spacing(scene.b),
+            bufs.order_scratch,
+        ),
+        BeamKind::Uniform => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
-    cut_main_segments(&ctx.space, &ctx.ext, &beam, ctx.segs).map_err(|_| {
+    cut_main_segments(&scene.space, &scene.ext, &beam, bufs.segs).map_err(|_| {
         PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
     })
 }
@@ -173,27 +202,28 @@ pub(crate) fn lane_spacing(w: f32) -> f32 {
     (w - 0.25).max(w * 0.5)
 }
 
-/// Orders `ctx.segs[..n]` (the TSP-like order of Step C) and writes the path.
+/// Orders `bufs.segs[..n]` (the TSP-like order of Step C) and writes the path.
 pub(crate) fn order_and_emit(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     n: usize,
     effort: OrderEffort,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
     {
-        let segs = &ctx.segs[..n];
-        let visits = &mut ctx.visits[..n];
-        let router = &mut ctx.router;
-        let space = &ctx.space;
-        let w = ctx.b;
+        let segs = &bufs.segs[..n];
+        let visits = &mut bufs.visits[..n];
+        let router = &mut bufs.router;
+        let space = &scene.space;
+        let w = scene.b;
         let mut cost = |p: Point, q: Point| link_cost(router, space, w, p, q);
         let order = match effort {
             OrderEffort::Full => order_segments,
             OrderEffort::Quick => crate::tour::order_segments_quick,
         };
-        order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+        order(segs, scene.start, &mut cost, bufs.order_scratch, visits)?;
     }
-    emit(ctx, n, out)
+    emit(scene, bufs, n, out)
 }
 
 /// How hard the lanes' order is searched: in full, or without the iterated local searches (for
@@ -224,12 +254,12 @@ pub(crate) fn link_cost(router: &mut Router, space: &Space, w: f32, p: Point, q:
     router.distance(space, p, q).unwrap_or(UNREACHABLE_COST)
 }
 
-/// Inserts the segments `ctx.segs[n_old..n]` (completion items) into the order
-/// `ctx.visits[..n_old]`, each at its cheapest position and orientation (Euclidean estimate of
+/// Inserts the segments `bufs.segs[n_old..n]` (completion items) into the order
+/// `bufs.visits[..n_old]`, each at its cheapest position and orientation (Euclidean estimate of
 /// the links it replaces and adds).
-pub(crate) fn insert_targets(ctx: &mut Ctx, n_old: usize, n: usize) {
-    let segs = &ctx.segs[..n];
-    let visits = &mut ctx.visits[..n];
+pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n: usize) {
+    let segs = &bufs.segs[..n];
+    let visits = &mut bufs.visits[..n];
     let ends = |v: Visit| {
         let s = segs[v.segment as usize];
         if v.reversed {
@@ -242,7 +272,7 @@ pub(crate) fn insert_targets(ctx: &mut Ctx, n_old: usize, n: usize) {
         // position i: insert before visits[i] (i == len: append)
         let len = t;
         let mut best = (f32::MAX, len, false);
-        let mut prev_exit = ctx.start;
+        let mut prev_exit = scene.start;
         #[allow(clippy::needless_range_loop)] // i == len is the append position
         for i in 0..=len {
             let next_entry = if i < len { Some(ends(visits[i]).0) } else { None };
@@ -263,11 +293,16 @@ pub(crate) fn insert_targets(ctx: &mut Ctx, n_old: usize, n: usize) {
     }
 }
 
-/// Writes the path of the order `ctx.visits[..n]`: start, then for each visit the auxiliary
+/// Writes the path of the order `bufs.visits[..n]`: start, then for each visit the auxiliary
 /// route to its entry and the main segment to its exit.
-pub(crate) fn emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Built, PlanError> {
-    let segs = &ctx.segs[..n];
-    let visits = &ctx.visits[..n];
+pub(crate) fn emit(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    n: usize,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let segs = &bufs.segs[..n];
+    let visits = &bufs.visits[..n];
     let mut len = 0usize;
     let cap = out.len();
     let mut push = |out: &mut [Waypoint], p: Point, leg: LegKind| -> Result<(), PlanError> {
@@ -281,8 +316,8 @@ pub(crate) fn emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Buil
         len += 1;
         Ok(())
     };
-    push(out, ctx.start, LegKind::Auxiliary)?;
-    let mut cur = ctx.start;
+    push(out, scene.start, LegKind::Auxiliary)?;
+    let mut cur = scene.start;
     let mut length = 0.0f32;
     let mut skipped = 0u32;
     let mut route = RoutePath::new();
@@ -290,7 +325,7 @@ pub(crate) fn emit(ctx: &mut Ctx, n: usize, out: &mut [Waypoint]) -> Result<Buil
         let s = segs[v.segment as usize];
         let (entry, exit) = if v.reversed { (s.b, s.a) } else { (s.a, s.b) };
         route.clear();
-        match ctx.router.route(&ctx.space, cur, entry, &mut route) {
+        match bufs.router.route(&scene.space, cur, entry, &mut route) {
             Ok(l) => length += l,
             Err(_) => {
                 skipped += 1;

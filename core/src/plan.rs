@@ -19,7 +19,7 @@ use core::f32::consts::PI;
 use crate::auto::auto_angle;
 use crate::bcdc::build::{bcdc_angle, build_bcdc_path};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
-use crate::build::{build_path, cover_path, Built, Ctx, Variant};
+use crate::build::{build_path, cover_path, Buffers, Built, Scene, Variant};
 use crate::completion::boundary::boundary_pieces;
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
 use crate::geometry::Point;
@@ -158,24 +158,26 @@ pub fn plan(
         ws.segments[..lay.segments].split_at_mut(lay.segments - lay.segments / BORDER_SHARE);
     let n_border =
         boundary_pieces(&space.region, &space, &mut scratch_m, BORDER_PIECE_WIDTHS * rw, border);
-    let mut ctx = Ctx {
-        free: coverable_plane,
+    let scene = Scene {
+        coverable: coverable_plane,
+        coverable_px: coverable,
         region,
         space,
-        cover: scratch_m,
-        router,
         ext,
-        segs,
         border: &border[..n_border],
-        visits: &mut ws.visits[..lay.segments],
-        order_scratch,
         r: rw * 0.5,
         b: rw,
         start,
         goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
-        coverable,
-        capped: false,
         turn_cost,
+    };
+    let mut bufs = Buffers {
+        cover: scratch_m,
+        router,
+        segs,
+        visits: &mut ws.visits[..lay.segments],
+        order_scratch,
+        capped: false,
     };
 
     // Step B: orientation (`auto` and BCDC build complete paths to choose it: the winner's is
@@ -184,16 +186,18 @@ pub fn plan(
     let mut variant = Variant::DEFAULT;
     let angle = match (params.angle_deg, params.approach) {
         (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
-        (None, Approach::Exhaustive) => exhaustive_search(&ctx.region, &ctx.ext, ctx.b).0,
-        (None, Approach::Quadrant) => quadrant_search(&ctx.region, ctx.b).0,
-        (None, Approach::Inertia) => inertia_axis(&ctx.region),
+        (None, Approach::Exhaustive) => exhaustive_search(&scene.region, &scene.ext, scene.b).0,
+        (None, Approach::Quadrant) => quadrant_search(&scene.region, scene.b).0,
+        (None, Approach::Inertia) => inertia_axis(&scene.region),
         (None, Approach::Auto | Approach::AutoQuick) => {
-            let winner = auto_angle(&mut ctx, params.approach == Approach::AutoQuick, out)?;
+            let winner =
+                auto_angle(&scene, &mut bufs, params.approach == Approach::AutoQuick, out)?;
             (prebuilt, variant) = (winner.built, winner.variant);
             winner.angle
         }
         (None, Approach::Bcdc | Approach::BcdcBest) => {
-            let (a, built) = bcdc_angle(&mut ctx, out, params.approach == Approach::BcdcBest)?;
+            let (a, built) =
+                bcdc_angle(&scene, &mut bufs, out, params.approach == Approach::BcdcBest)?;
             prebuilt = built;
             a
         }
@@ -203,12 +207,15 @@ pub fn plan(
     let built = match prebuilt {
         Some(b) => b,
         None if matches!(params.approach, Approach::Bcdc | Approach::BcdcBest) => {
-            build_bcdc_path(&mut ctx, angle, out)?
+            build_bcdc_path(&scene, &mut bufs, angle, out)?
         }
-        None => build_path(&mut ctx, angle, variant, out)?,
+        None => build_path(&scene, &mut bufs, angle, variant, out)?,
     };
     let path = &out[..built.waypoints];
-    let cov = CoverageCount { covered: cover_path(&mut ctx, path), coverable: ctx.coverable };
+    let cov = CoverageCount {
+        covered: cover_path(&scene, &mut bufs, path),
+        coverable: scene.coverable_px,
+    };
     let mut stats = path_stats(path);
     stats.coverage_pct = cov.percent();
     stats.covered_px = cov.covered as u32;
@@ -220,9 +227,9 @@ pub fn plan(
     stats.extra_targets = built.targets;
     stats.skipped = built.skipped;
     stats.specks_removed = specks;
-    let goal = f64::from(ctx.goal_pct) / 100.0;
+    let goal = f64::from(scene.goal_pct) / 100.0;
     stats.completion_capped =
-        ctx.capped && (cov.covered as f64) < cov.coverable as f64 * goal - 0.5;
+        bufs.capped && (cov.covered as f64) < cov.coverable as f64 * goal - 0.5;
     Ok(PlanSummary {
         approach: params.approach,
         angle_rad: angle,

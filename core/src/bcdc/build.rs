@@ -4,7 +4,7 @@
 use core::f32::consts::PI;
 
 use crate::build::insert_targets;
-use crate::build::{emit, path_score, Built, Completion, Ctx, UNREACHABLE_COST};
+use crate::build::{emit, path_score, Buffers, Built, Completion, Scene, UNREACHABLE_COST};
 use crate::completion::add_completion_targets;
 use crate::completion::spurs::spur_round;
 use crate::error::PlanError;
@@ -14,40 +14,47 @@ use crate::path::Waypoint;
 /// The BCDC baseline for one sweep direction: cells, cell order and lanes from
 /// [`crate::bcdc`], routed and completed like ISOC (targets inserted into the fixed order).
 pub(crate) fn build_bcdc_path(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     angle: f32,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
     let n_main = {
-        let router = &mut ctx.router;
-        let space = &ctx.space;
+        let router = &mut bufs.router;
+        let space = &scene.space;
         let mut cost =
             |p: Point, q: Point| router.distance(space, p, q).unwrap_or(UNREACHABLE_COST);
         crate::bcdc::bcdc_order(
-            &ctx.space,
-            &ctx.ext,
-            ctx.b,
+            &scene.space,
+            &scene.ext,
+            scene.b,
             angle,
-            ctx.start,
-            ctx.segs,
-            ctx.visits,
-            ctx.order_scratch,
+            scene.start,
+            bufs.segs,
+            bufs.visits,
+            bufs.order_scratch,
             &mut cost,
         )
         .map_err(PlanError::Bcdc)?
         .segments
     };
-    let built = emit(ctx, n_main, out)?;
-    let n =
-        add_completion_targets(ctx, n_main, n_main, &out[..built.waypoints], Completion::Points)?
-            .end;
+    let built = emit(scene, bufs, n_main, out)?;
+    let n = add_completion_targets(
+        scene,
+        bufs,
+        n_main,
+        n_main,
+        &out[..built.waypoints],
+        Completion::Points,
+    )?
+    .end;
     let mut built = if n > n_main {
-        insert_targets(ctx, n_main, n);
-        emit(ctx, n, out)?
+        insert_targets(scene, bufs, n_main, n);
+        emit(scene, bufs, n, out)?
     } else {
         built
     };
-    let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    let n2 = spur_round(scene, bufs, n_main, n, &mut built, out)?;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
@@ -57,7 +64,8 @@ pub(crate) fn build_bcdc_path(
 /// or of four directions for [`Approach::BcdcBest`]. Returns the angle and, when the last build
 /// is the winner, its figures (its path is still in `out`).
 pub(crate) fn bcdc_angle(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     out: &mut [Waypoint],
     four: bool,
 ) -> Result<(f32, Option<Built>), PlanError> {
@@ -66,8 +74,8 @@ pub(crate) fn bcdc_angle(
     let mut best: Option<(f32, f32)> = None;
     let mut last: Option<(f32, Built)> = None;
     for &a in tried {
-        let built = build_bcdc_path(ctx, a, out)?;
-        let score = path_score(ctx, &built, out);
+        let built = build_bcdc_path(scene, bufs, a, out)?;
+        let score = path_score(scene, &built, out);
         if best.is_none_or(|(s, _)| score < s) {
             best = Some((score, a));
         }

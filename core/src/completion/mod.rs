@@ -13,7 +13,9 @@ pub mod nearest;
 pub(crate) mod spurs;
 pub(crate) mod walls;
 
-use crate::build::{cover_path, emit, insert_targets, link_cost, Built, Completion, Ctx};
+use crate::build::{
+    cover_path, emit, insert_targets, link_cost, Buffers, Built, Completion, Scene,
+};
 use crate::completion::coverage::completion_targets;
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::error::PlanError;
@@ -24,7 +26,7 @@ use crate::tour::improve_order;
 use spurs::spur_round;
 use walls::add_wall_pieces;
 
-/// What a completion round selected: the items are `ctx.segs[n..end]` (wall pieces first, up
+/// What a completion round selected: the items are `bufs.segs[n..end]` (wall pieces first, up
 /// to `walls_end`, then point targets).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Round {
@@ -49,45 +51,47 @@ pub(crate) enum FirstRound {
     Points,
 }
 
-/// Everything after the lanes (`ctx.segs[..n_main]` in the order `ctx.visits[..n_main]`, their
+/// Everything after the lanes (`bufs.segs[..n_main]` in the order `bufs.visits[..n_main]`, their
 /// path `lanes` in `out`): the first completion round, the re-order with its items, the path,
 /// the spurs; the first round completes as `completion` says.
 pub(crate) fn finish(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     n_main: usize,
     lanes: Built,
     completion: Completion,
     out: &mut [Waypoint],
 ) -> Result<(Built, Round), PlanError> {
     let path = &out[..lanes.waypoints];
-    let first = add_completion_targets(ctx, n_main, n_main, path, completion)?;
-    Ok((finish_from(ctx, n_main, first.end, lanes, out)?, first))
+    let first = add_completion_targets(scene, bufs, n_main, n_main, path, completion)?;
+    Ok((finish_from(scene, bufs, n_main, first.end, lanes, out)?, first))
 }
 
-/// [`finish`] after its first completion round, whose items are `ctx.segs[n_main..n]`.
+/// [`finish`] after its first completion round, whose items are `bufs.segs[n_main..n]`.
 pub(crate) fn finish_from(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     n_main: usize,
     n: usize,
     lanes: Built,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
     let mut built = if n > n_main {
-        insert_targets(ctx, n_main, n);
+        insert_targets(scene, bufs, n_main, n);
         {
-            let segs = &ctx.segs[..n];
-            let visits = &mut ctx.visits[..n];
-            let router = &mut ctx.router;
-            let space = &ctx.space;
-            let w = ctx.b;
+            let segs = &bufs.segs[..n];
+            let visits = &mut bufs.visits[..n];
+            let router = &mut bufs.router;
+            let space = &scene.space;
+            let w = scene.b;
             let mut cost = |p: Point, q: Point| link_cost(router, space, w, p, q);
-            improve_order(segs, ctx.start, &mut cost, ctx.order_scratch, visits)?;
+            improve_order(segs, scene.start, &mut cost, bufs.order_scratch, visits)?;
         }
-        emit(ctx, n, out)?
+        emit(scene, bufs, n, out)?
     } else {
         lanes
     };
-    let n2 = spur_round(ctx, n_main, n, &mut built, out)?;
+    let n2 = spur_round(scene, bufs, n_main, n, &mut built, out)?;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
@@ -95,11 +99,12 @@ pub(crate) fn finish_from(
 
 /// Completion: rasterises `path`, then adds what covers the rest until the coverage goal is
 /// met, best gain per length first: wall pieces (if `completion` allows them: the border
-/// between the ends of main segments on neighbouring lines, `ctx.segs[..n_main]`, and the
-/// boundary pieces) and point targets (if it allows them). Appends them to `ctx.segs` after
+/// between the ends of main segments on neighbouring lines, `bufs.segs[..n_main]`, and the
+/// boundary pieces) and point targets (if it allows them). Appends them to `bufs.segs` after
 /// the first `n`.
 pub(crate) fn add_completion_targets(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     n_main: usize,
     n: usize,
     path: &[Waypoint],
@@ -107,30 +112,34 @@ pub(crate) fn add_completion_targets(
 ) -> Result<Round, PlanError> {
     // covered coverable pixels (a path point off a pixel centre can also reach a few free
     // pixels no centre reaches: those do not count)
-    let covered = cover_path(ctx, path);
-    let allowed = (ctx.coverable as f64 * (1.0 - f64::from(ctx.goal_pct) / 100.0)) as u64;
-    let missing = ctx.coverable.saturating_sub(covered);
+    let covered = cover_path(scene, bufs, path);
+    let allowed = (scene.coverable_px as f64 * (1.0 - f64::from(scene.goal_pct) / 100.0)) as u64;
+    let missing = scene.coverable_px.saturating_sub(covered);
     if missing <= allowed {
         return Ok(Round { end: n, walls_end: n, reached: FirstRound::Nothing, met: true });
     }
     let mut need = missing - allowed;
-    let n = if completion.walls() { add_wall_pieces(ctx, n_main, n, path, &mut need) } else { n };
+    let n = if completion.walls() {
+        add_wall_pieces(scene, bufs, n_main, n, path, &mut need)
+    } else {
+        n
+    };
     let reached = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
     let walls_round = Round { end: n, walls_end: n, reached, met: need == 0 };
     if need == 0 || !completion.points() {
         return Ok(walls_round);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
-    let cap = (ctx.segs.len() - n).min(ctx.order_scratch.len() / 4);
+    let cap = (bufs.segs.len() - n).min(bufs.order_scratch.len() / 4);
     let mut hint = 1usize;
     let mut m = 0usize;
     {
-        let segs = &mut ctx.segs[n..n + cap];
-        let (gains, rest) = ctx.order_scratch.split_at_mut(cap);
+        let segs = &mut bufs.segs[n..n + cap];
+        let (gains, rest) = bufs.order_scratch.split_at_mut(cap);
         let (costs, index_words) = rest.split_at_mut(cap);
-        let index = index_path(&ctx.free, path, index_words);
-        let capped = &mut ctx.capped;
-        completion_targets(&ctx.free, &ctx.region, &mut ctx.cover, ctx.r, |p, g| {
+        let index = index_path(&scene.coverable, path, index_words);
+        let capped = &mut bufs.capped;
+        completion_targets(&scene.coverable, &scene.region, &mut bufs.cover, scene.r, |p, g| {
             if m >= cap {
                 *capped = true;
                 return false;
@@ -150,7 +159,7 @@ pub(crate) fn add_completion_targets(
     let mut got = 0u64;
     let mut kept = 0usize;
     while got < need && kept < m {
-        let (gains, costs) = ctx.order_scratch.split_at_mut(cap);
+        let (gains, costs) = bufs.order_scratch.split_at_mut(cap);
         let mut best = (f32::MIN, kept);
         for i in kept..m {
             let ratio = gains[i] as f32 / f32::from_bits(costs[i]);
@@ -162,7 +171,7 @@ pub(crate) fn add_completion_targets(
         got += u64::from(gains[i]);
         gains.swap(kept, i);
         costs.swap(kept, i);
-        ctx.segs.swap(n + kept, n + i);
+        bufs.segs.swap(n + kept, n + i);
         kept += 1;
     }
     Ok(Round { end: n + kept, met: got >= need, ..walls_round })

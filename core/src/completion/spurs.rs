@@ -1,7 +1,7 @@
 //! The last completion round: what is still missing after the re-order, added as out-and-back
 //! spurs, which keep every leg already there.
 
-use crate::build::{Built, Completion, Ctx};
+use crate::build::{Buffers, Built, Completion, Scene};
 use crate::completion::add_completion_targets;
 use crate::completion::nearest::nearest_on_path;
 use crate::error::PlanError;
@@ -12,21 +12,28 @@ use crate::route::RoutePath;
 /// The last completion round: the re-order changed the links, and with them what they covered,
 /// so what is still missing is added as out-and-back spurs, which keep every leg already there.
 pub(crate) fn spur_round(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     n_main: usize,
     n: usize,
     built: &mut Built,
     out: &mut [Waypoint],
 ) -> Result<usize, PlanError> {
-    let round =
-        add_completion_targets(ctx, n_main, n, &out[..built.waypoints], Completion::Points)?;
+    let round = add_completion_targets(
+        scene,
+        bufs,
+        n_main,
+        n,
+        &out[..built.waypoints],
+        Completion::Points,
+    )?;
     let n2 = round.end;
     // each spur ends on its target, so it covers at least the target's disc: with every spur
     // added, the path covers what the round counted on
     built.goal_sure = round.met;
     for t in n..n2 {
-        let target = ctx.segs[t].a;
-        match add_spur(ctx, out, built.waypoints, target)? {
+        let target = bufs.segs[t].a;
+        match add_spur(scene, bufs, out, built.waypoints, target)? {
             Some((len, extra)) => {
                 built.waypoints = len;
                 built.length += extra;
@@ -43,7 +50,8 @@ pub(crate) fn spur_round(
 /// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`.
 /// Returns the new length and the added distance, or `None` if the router cannot reach it.
 pub(crate) fn add_spur(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     out: &mut [Waypoint],
     len: usize,
     target: Point,
@@ -54,7 +62,7 @@ pub(crate) fn add_spur(
     let best = nearest_on_path(&out[..len], target);
     let (_, i, p) = best;
     let mut route = RoutePath::new();
-    let dist = match ctx.router.route(&ctx.space, p, target, &mut route) {
+    let dist = match bufs.router.route(&scene.space, p, target, &mut route) {
         Ok(d) => d,
         Err(_) => return Ok(None),
     };

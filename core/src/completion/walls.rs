@@ -1,7 +1,7 @@
 //! Wall pieces: passes joining the same-side ends of lanes on neighbouring lines, and the
 //! region's boundary pieces, chosen greedily by uncovered pixels gained per pixel driven.
 
-use crate::build::{lane_spacing, Ctx};
+use crate::build::{lane_spacing, Buffers, Scene};
 use crate::completion::coverage::{count_uncovered_capsule, rasterize_path};
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::grid::cspace::shift_clear;
@@ -17,34 +17,35 @@ pub(crate) const MAX_WALL_PIECE: f32 = 3.0;
 /// `need` pixels are gained or no piece gains enough. Candidates join the same-side ends of main
 /// segments on neighbouring lines when the straight piece between them is collision-free.
 pub(crate) fn add_wall_pieces(
-    ctx: &mut Ctx,
+    scene: &Scene,
+    bufs: &mut Buffers,
     n_main: usize,
     n: usize,
     path: &[Waypoint],
     need: &mut u64,
 ) -> usize {
-    let cap = ctx.segs.len();
-    let limit = MAX_WALL_PIECE * lane_spacing(ctx.b);
+    let cap = bufs.segs.len();
+    let limit = MAX_WALL_PIECE * lane_spacing(scene.b);
     let mut m = n;
     let mut i = 0;
     while i < n_main {
-        let line = ctx.segs[i].line;
+        let line = bufs.segs[i].line;
         let mut j = i;
-        while j < n_main && ctx.segs[j].line == line {
+        while j < n_main && bufs.segs[j].line == line {
             j += 1;
         }
         let mut k = j;
-        while k < n_main && ctx.segs[k].line == line + 1 {
+        while k < n_main && bufs.segs[k].line == line + 1 {
             k += 1;
         }
         for s in i..j {
             for t in j..k {
-                let (p, q) = (ctx.segs[s], ctx.segs[t]);
+                let (p, q) = (bufs.segs[s], bufs.segs[t]);
                 for (e1, e2) in [(p.a, q.a), (p.b, q.b)] {
                     let d = e1.dist(e2);
                     if d > 0.5 && d <= limit && m < cap {
-                        if let Some((a, b)) = shift_clear(&ctx.space, e1, e2) {
-                            ctx.segs[m] = MainSegment { a, b, line: WALL_LINE };
+                        if let Some((a, b)) = shift_clear(&scene.space, e1, e2) {
+                            bufs.segs[m] = MainSegment { a, b, line: WALL_LINE };
                             m += 1;
                         }
                     }
@@ -54,26 +55,26 @@ pub(crate) fn add_wall_pieces(
         i = j;
     }
     let lane_pieces = m;
-    for &piece in ctx.border {
+    for &piece in scene.border {
         if m >= cap {
             break;
         }
-        ctx.segs[m] = piece;
+        bufs.segs[m] = piece;
         m += 1;
     }
     if m >= cap {
-        ctx.capped = true;
+        bufs.capped = true;
     }
     // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
     // length plus the way to and from the path (zero for the lane-end pieces)
     // gains in the order scratch's first `count` words, costs in the next `count`
-    let count = (m - n).min(ctx.order_scratch.len() / 4);
+    let count = (m - n).min(bufs.order_scratch.len() / 4);
     {
-        let (head, index_words) = ctx.order_scratch.split_at_mut(2 * count);
-        let index = index_path(&ctx.free, path, index_words);
+        let (head, index_words) = bufs.order_scratch.split_at_mut(2 * count);
+        let index = index_path(&scene.coverable, path, index_words);
         for c in 0..count {
-            let s = ctx.segs[n + c];
-            head[c] = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
+            let s = bufs.segs[n + c];
+            head[c] = count_uncovered_capsule(&scene.coverable, &bufs.cover, s.a, s.b, scene.r);
             let approach = if n + c < lane_pieces {
                 0.0
             } else {
@@ -84,36 +85,38 @@ pub(crate) fn add_wall_pieces(
     }
     let mut kept = 0usize;
     while *need > 0 && kept < count {
-        let ratio = |ctx: &Ctx, c: usize| {
-            ctx.order_scratch[c] as f32 / f32::from_bits(ctx.order_scratch[count + c])
-        };
+        // gain per cost of candidate `c` (gains, then costs, in the scratch)
+        let ratio = |w: &[u32], c: usize| w[c] as f32 / f32::from_bits(w[count + c]);
         let mut best = kept;
         for c in kept + 1..count {
-            if ratio(ctx, c) > ratio(ctx, best) {
+            if ratio(bufs.order_scratch, c) > ratio(bufs.order_scratch, best) {
                 best = c;
             }
         }
-        let s = ctx.segs[n + best];
-        let g = count_uncovered_capsule(&ctx.free, &ctx.cover, s.a, s.b, ctx.r);
-        ctx.order_scratch[best] = g;
+        let s = bufs.segs[n + best];
+        let g = count_uncovered_capsule(&scene.coverable, &bufs.cover, s.a, s.b, scene.r);
+        bufs.order_scratch[best] = g;
         if g < MIN_WALL_GAIN {
             // re-evaluated below the bar; is it still the best? if so nothing is worth it
-            let still_best = (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best));
+            let still_best = (kept..count).all(|c| {
+                c == best || ratio(bufs.order_scratch, c) <= ratio(bufs.order_scratch, best)
+            });
             if still_best {
                 break;
             }
             continue;
         }
-        let still_best =
-            (kept..count).all(|c| c == best || ratio(ctx, c) <= ratio(ctx, best) + 1e-6);
+        let still_best = (kept..count).all(|c| {
+            c == best || ratio(bufs.order_scratch, c) <= ratio(bufs.order_scratch, best) + 1e-6
+        });
         if !still_best {
             continue;
         }
-        rasterize_path(&mut ctx.cover, [s.a, s.b].into_iter(), ctx.r);
+        rasterize_path(&mut bufs.cover, [s.a, s.b].into_iter(), scene.r);
         *need = need.saturating_sub(u64::from(g));
-        ctx.segs.swap(n + kept, n + best);
-        ctx.order_scratch.swap(kept, best);
-        ctx.order_scratch.swap(count + kept, count + best);
+        bufs.segs.swap(n + kept, n + best);
+        bufs.order_scratch.swap(kept, best);
+        bufs.order_scratch.swap(count + kept, count + best);
         kept += 1;
     }
     n + kept
