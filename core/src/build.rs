@@ -213,10 +213,8 @@ pub(crate) fn order_and_emit(
     {
         let segs = &bufs.segs[..n];
         let visits = &mut bufs.visits[..n];
-        let router = &mut bufs.router;
         let space = &scene.space;
-        let w = scene.b;
-        let mut cost = |p: Point, q: Point| link_cost(router, space, w, p, q);
+        let mut cost = |p: Point, q: Point| estimated_link_cost(space, p, q);
         let order = match effort {
             OrderEffort::Full => order_segments,
             OrderEffort::Quick => crate::tour::order_segments_quick,
@@ -234,24 +232,20 @@ pub(crate) enum OrderEffort {
     Quick,
 }
 
-/// Links longer than this many robot widths that are not in line of sight are estimated, not
-/// routed, while ordering (the order asks for many; a grid search each would dominate the
-/// planning time).
-pub(crate) const ROUTE_EXACT_WIDTHS: f32 = 0.0;
-/// Estimate of a long blocked link: its straight length times this.
+/// The estimate of a blocked link: its straight length times this (a routed length would be
+/// exact, but the order asks for thousands of links and a grid search each would dominate the
+/// planning time; the path itself is routed, [`emit`]).
 pub(crate) const DETOUR_FACTOR: f32 = 1.4;
 
-/// Length of the auxiliary segment `p`-`q` as the order sees it: exact when in line of sight or
-/// short, estimated when long and blocked.
-pub(crate) fn link_cost(router: &mut Router, space: &Space, w: f32, p: Point, q: Point) -> f32 {
+/// The length of the auxiliary segment `p`-`q` as the order sees it: exact when the straight
+/// segment is clear, else estimated as [`DETOUR_FACTOR`] times it.
+pub(crate) fn estimated_link_cost(space: &Space, p: Point, q: Point) -> f32 {
     let d = p.dist(q);
     if space.segment_clear(p, q) {
-        return d;
+        d
+    } else {
+        d * DETOUR_FACTOR
     }
-    if d > ROUTE_EXACT_WIDTHS * w {
-        return d * DETOUR_FACTOR;
-    }
-    router.distance(space, p, q).unwrap_or(UNREACHABLE_COST)
 }
 
 /// Inserts the segments `bufs.segs[n_old..n]` (completion items) into the order

@@ -14,7 +14,7 @@ pub(crate) mod spurs;
 pub(crate) mod walls;
 
 use crate::build::{
-    cover_path, emit, insert_targets, link_cost, Buffers, Built, Completion, Scene,
+    cover_path, emit, estimated_link_cost, insert_targets, Buffers, Built, Completion, Scene,
 };
 use crate::completion::coverage::completion_targets;
 use crate::completion::nearest::{index_path, nearest_indexed};
@@ -81,10 +81,8 @@ pub(crate) fn finish_from(
         {
             let segs = &bufs.segs[..n];
             let visits = &mut bufs.visits[..n];
-            let router = &mut bufs.router;
             let space = &scene.space;
-            let w = scene.b;
-            let mut cost = |p: Point, q: Point| link_cost(router, space, w, p, q);
+            let mut cost = |p: Point, q: Point| estimated_link_cost(space, p, q);
             improve_order(segs, scene.start, &mut cost, bufs.order_scratch, visits)?;
         }
         emit(scene, bufs, n, out)?

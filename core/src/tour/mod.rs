@@ -4,8 +4,9 @@
 //! the other ("after a node is reached it is mandatory to visit the second node of the
 //! segment"). The path is open: it starts at a given point and does not return. The order
 //! minimises the total length of the auxiliary segments (start -> first entry, then each exit ->
-//! next entry), measured by a caller cost `link_cost(p, q)` (in the planner: the routed length,
-//! expensive).
+//! next entry), measured by a caller cost `link_cost(p, q)`, at least the Euclidean distance
+//! (in the planner: the straight length, times 1.4 where the straight segment is blocked, see
+//! `build::estimated_link_cost`; the auxiliary segments of the path are routed afterwards).
 //!
 //! # Method
 //! 1. Three constructions, the best (by exact cost) is kept:
@@ -175,9 +176,9 @@ pub const fn order_min_scratch_words(n_segments: usize) -> usize {
 
 /// Computes the visiting order of `segs` from `start` into `out[..segs.len()]`.
 ///
-/// `link_cost(p, q)` is the exact length of the auxiliary segment from `p` to `q` (expensive: a
-/// routed path; at least the Euclidean distance). Returns the total auxiliary length (start ->
-/// first entry, plus every exit -> next entry).
+/// `link_cost(p, q)` is the length of the auxiliary segment from `p` to `q` (maybe expensive, a
+/// routed path; at least the Euclidean distance, which bounds every move). Returns the total
+/// auxiliary length (start -> first entry, plus every exit -> next entry).
 pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     segs: &[SegmentEnds],
     start: Point,
