@@ -6,6 +6,7 @@ use super::*;
 use crate::beam::{for_each_run, region_box, Beam};
 use crate::grid::bitplane::BitPlane;
 use crate::segments::lane_pieces;
+use crate::tour::cell_tour::{CellSet, Way};
 
 /// One cell: slices `first..=last` of the fine sweep, one interval on each.
 #[derive(Clone, Copy, Debug, Default)]
@@ -21,8 +22,9 @@ pub(super) struct Cell {
     pub(super) lanes: u32,
     pub(super) nsegs: u32,
     pub(super) offset: u32,
-    /// Corners: first lane's a, first lane's b, last lane's a, last lane's b.
-    pub(super) corners: [Point; 4],
+    /// Corners, as end ids of the lanes' segments (`2 * segment + {0: a, 1: b}`): first lane's
+    /// a, first lane's b, last lane's a, last lane's b.
+    pub(super) corners: [u32; 4],
     /// `line` of the cell's first lane (the others follow).
     pub(super) line0: u32,
     /// Summed turn lengths between the lanes, per orientation.
@@ -323,7 +325,8 @@ pub(super) fn decompose(
         let last_line = block[block.len() - 1].line;
         let first_end = block.iter().rposition(|s| s.line == first_line).unwrap_or(0);
         let last_start = block.iter().position(|s| s.line == last_line).unwrap_or(0);
-        c.corners = [block[0].a, block[first_end].b, block[last_start].a, block[block.len() - 1].b];
+        let end = |k: usize, b: u32| 2 * (c.offset + k as u32) + b;
+        c.corners = [end(0, 0), end(first_end, 1), end(last_start, 0), end(block.len() - 1, 1)];
         for o in 0..4u8 {
             let mut t = 0.0;
             let mut prev: Option<Point> = None;
@@ -344,4 +347,32 @@ pub(super) fn decompose(
     }
 
     Ok(needed)
+}
+
+/// The cells of a decomposition as the cell-tour engine sees them: way `w` is the orientation
+/// ([`lane_at`]), its corners the lanes' segment ends.
+pub(super) struct CellWays<'c>(pub(super) &'c Cells);
+
+impl CellSet for CellWays<'_> {
+    #[inline]
+    fn entry(&self, c: usize, w: Way) -> u32 {
+        let cell = &self.0[c];
+        cell.corners[entry_code(cell.lanes, w.0) as usize]
+    }
+
+    #[inline]
+    fn exit(&self, c: usize, w: Way) -> u32 {
+        let cell = &self.0[c];
+        cell.corners[exit_code(cell.lanes, w.0) as usize]
+    }
+
+    #[inline]
+    fn inner(&self, c: usize, w: Way) -> f32 {
+        self.0[c].internal[w.0 as usize]
+    }
+
+    #[inline]
+    fn backwards(&self, c: usize, w: Way) -> Option<Way> {
+        Some(Way(self.0[c].rev[w.0 as usize]))
+    }
 }

@@ -19,7 +19,9 @@
 //!    the nearest and the adjacent cells, then 2-opt with cell reversal, or-opt (moving chains of
 //!    up to [`OR_OPT_CHAIN`] cells, either way round) and an exact orientation pass (dynamic
 //!    programming over the four corner choices), all with the caller's routed `link_cost`
-//!    (cached in the caller's scratch, straight-line lower bounds to skip hopeless moves).
+//!    (cached in the caller's scratch, straight-line lower bounds to skip hopeless moves). The
+//!    cell tour is the ISOC cell snake's engine ([`crate::tour::cell_tour`]) with BCDC's own
+//!    search ([`BCDC_SEARCH`]) and the same cost cache ([`crate::tour::costs`]).
 //!
 //! All lanes of a cell are consecutive in the visiting order.
 //!
@@ -30,9 +32,9 @@
 //! so `line + 1` is the next lane of the same cell (as neighbouring main lines are for ISOC).
 //!
 //! # Memory
-//! Cells, adjacency and the tour are fixed-capacity ([`MAX_CELLS`], [`MAX_ADJACENCIES`],
-//! [`MAX_SLICE_INTERVALS`]); the link-cost cache uses the caller's `scratch` (two `u32` per
-//! entry, any length; none at all only makes it slower).
+//! Cells and adjacency are fixed-capacity ([`MAX_CELLS`], [`MAX_ADJACENCIES`],
+//! [`MAX_SLICE_INTERVALS`]); the cell tour (four words a cell) and the link-cost cache (two
+//! words an entry, at least 64 entries) use the caller's `scratch`.
 
 use core::fmt;
 
@@ -40,7 +42,6 @@ pub(crate) mod build;
 mod cells;
 #[cfg(test)]
 mod tests;
-mod tour;
 
 use heapless::Vec;
 
@@ -48,9 +49,12 @@ use crate::beam::RowExtents;
 use crate::geometry::Point;
 use crate::grid::cspace::Space;
 use crate::segments::{MainSegment, CUT_STEP};
+use crate::tour::cell_tour::{
+    descend, greedy_priced, ApplyWays, CellTour, Relocation, Rescan, Search,
+};
+use crate::tour::costs::{Costs, Ends};
 use crate::tour::Visit;
-use cells::{decompose, drive, Adjacency, Cells};
-use tour::{best_orientations, greedy, or_opt, two_opt, CostCache, Tour};
+use cells::{decompose, drive, Adjacency, CellWays, Cells};
 
 /// Most cells of a decomposition.
 pub const MAX_CELLS: usize = 512;
@@ -71,16 +75,18 @@ pub const SAMPLE_STEP: f32 = CUT_STEP;
 /// An interval counts as covered by its neighbour's extreme lane when it sticks out of it by at
 /// most this much at either end, px.
 const CONTAIN_TOL: f32 = 2.0;
-/// Greedy construction: candidate cells by straight-line distance (adjacent cells are added).
-const NEAREST_CANDIDATES: usize = 8;
 /// Longest chain of cells or-opt moves.
 pub const OR_OPT_CHAIN: usize = 3;
-/// Rounds of local search.
-const MAX_ROUNDS: usize = 40;
-/// Improvements smaller than this (px) are ignored.
-const EPS: f32 = 1e-3;
-/// Corner id of the start point in the cost cache.
-const START_ID: u32 = (MAX_CELLS * 4) as u32;
+
+/// BCDC's cell order on the cell-tour engine: at most 40 rounds of 2-opt (each start tried
+/// against every later end), or-opt chains of up to [`OR_OPT_CHAIN`] cells and the way DP,
+/// costs summed in `f32`: the baseline's search as measured.
+const BCDC_SEARCH: Search = Search {
+    rounds: 40,
+    rescan: Rescan::SameStart,
+    relocation: Relocation::Chains(OR_OPT_CHAIN),
+    apply_ways: ApplyWays::IfBetter,
+};
 
 /// Why BCDC failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -92,6 +98,8 @@ pub enum BcdcError {
     /// A slice meets the region in more than [`MAX_SLICE_INTERVALS`] intervals or
     /// [`MAX_SLICE_RUNS`] runs.
     TooManyIntervals,
+    /// The scratch cannot hold the cell tour and a cost cache of 64 slots.
+    ScratchTooSmall,
     /// `segs` or `visits` cannot hold the lanes.
     SegmentsFull {
         /// Lanes needed.
@@ -111,6 +119,7 @@ impl fmt::Display for BcdcError {
             BcdcError::TooManyIntervals => {
                 write!(f, "a slice has more than {MAX_SLICE_INTERVALS} intervals")
             }
+            BcdcError::ScratchTooSmall => write!(f, "scratch too small for the cell order"),
             BcdcError::SegmentsFull { needed, capacity } => {
                 write!(f, "{needed} lanes do not fit the {capacity} segment slots")
             }
@@ -172,28 +181,28 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     // 3. cell order
     let with_lanes: Vec<u16, MAX_CELLS> =
         cells.iter().enumerate().filter(|(_, c)| c.lanes > 0).map(|(i, _)| i as u16).collect();
-    let mut cache = CostCache::new(scratch, link_cost);
-    let mut tour =
-        Tour { cells: &cells, start, order: Vec::new(), ori: Vec::new(), link: Vec::new() };
-    greedy(&mut tour, &adj, &with_lanes, &mut cache);
-    let mut cost = tour.total(&mut cache);
-    for _ in 0..MAX_ROUNDS {
-        let mut improved = two_opt(&mut tour, &mut cache);
-        improved |= or_opt(&mut tour, &mut cache);
-        improved |= best_orientations(&mut tour, &mut cache);
-        let now = tour.total(&mut cache);
-        if !improved || now >= cost - EPS {
-            cost = cost.min(now);
-            break;
-        }
-        cost = now;
-    }
+    let nc = with_lanes.len();
+    let (visited, rest) = split(scratch, MAX_CELLS.div_ceil(32))?;
+    let (steps, rest) = split(rest, nc)?;
+    let (links, rest) = split(rest, nc)?;
+    let (back, rest) = split(rest, nc)?;
+    let ends = Ends { segs: &segs[..needed], start, e: 2 * needed + 1 };
+    let mut costs = Costs::new(ends, link_cost, rest).ok_or(BcdcError::ScratchTooSmall)?;
+    let mut tour = CellTour {
+        steps: bytemuck::cast_slice_mut(steps),
+        links: bytemuck::cast_slice_mut(links),
+        back: bytemuck::cast_slice_mut(back),
+        backup: &mut [],
+    };
+    let ways = CellWays(&cells);
+    greedy_priced(&ways, &mut costs, &with_lanes, &adj, visited, &mut tour);
+    let cost = descend::<f32, _, _>(&ways, &mut costs, &mut tour, &BCDC_SEARCH);
     let lanes_len: f32 = segs[..needed].iter().map(|s| s.length()).sum();
 
     // visits: all lanes of a cell consecutive, alternating
     let mut n = 0usize;
-    for (pos, &c) in tour.order.iter().enumerate() {
-        drive(&cells[c as usize], segs, tour.ori[pos], |segment, reversed| {
+    for step in tour.steps.iter() {
+        drive(&cells[step.cell as usize], segs, step.way.0, |segment, reversed| {
             visits[n] = Visit { segment, reversed };
             n += 1;
         });
@@ -205,6 +214,14 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     result.cells_with_lanes = with_lanes.len() as u32;
     result.adjacencies = adj.len() as u32;
     result.cost = cost + lanes_len;
-    result.link_evaluations = cache.calls;
+    result.link_evaluations = costs.calls;
     Ok(result)
+}
+
+/// The first `n` words of `scratch` and the rest.
+fn split(scratch: &mut [u32], n: usize) -> Result<(&mut [u32], &mut [u32]), BcdcError> {
+    if scratch.len() < n {
+        return Err(BcdcError::ScratchTooSmall);
+    }
+    Ok(scratch.split_at_mut(n))
 }

@@ -4,16 +4,16 @@ use super::*;
 
 /// End points by id and their Euclidean distances.
 #[derive(Clone, Copy)]
-pub(super) struct Ends<'s> {
-    pub(super) segs: &'s [SegmentEnds],
-    pub(super) start: Point,
+pub(crate) struct Ends<'s> {
+    pub(crate) segs: &'s [SegmentEnds],
+    pub(crate) start: Point,
     /// Number of ends, the start included (`2 n + 1`).
-    pub(super) e: usize,
+    pub(crate) e: usize,
 }
 
 impl Ends<'_> {
     #[inline]
-    pub(super) fn pt(&self, id: u32) -> Point {
+    pub(crate) fn pt(&self, id: u32) -> Point {
         let id = id as usize;
         if id + 1 == self.e {
             self.start
@@ -26,42 +26,59 @@ impl Ends<'_> {
 
     /// Euclidean lower bound of the link cost.
     #[inline]
-    pub(super) fn lb(&self, i: u32, j: u32) -> f32 {
+    pub(crate) fn lb(&self, i: u32, j: u32) -> f32 {
         libm::sqrtf(self.pt(i).dist2(self.pt(j)))
     }
 
-    pub(super) fn start_id(&self) -> u32 {
+    pub(crate) fn start_id(&self) -> u32 {
         (self.e - 1) as u32
     }
 }
 
 /// Exact-cost cache over the caller's cost function.
-pub(super) struct Costs<'s, F> {
-    pub(super) ends: Ends<'s>,
-    pub(super) link: &'s mut F,
+pub(crate) struct Costs<'s, F> {
+    pub(crate) ends: Ends<'s>,
+    pub(crate) link: &'s mut F,
     /// `2 * slots` words: key (`lo * e + hi + 1`, 0 = empty), value (`f32` bits).
-    pub(super) cache: &'s mut [u32],
+    pub(crate) cache: &'s mut [u32],
     /// Calls of `link`.
-    pub(super) calls: u32,
+    pub(crate) calls: u32,
     /// Local-search moves still allowed (a hard bound on the work, whatever the costs).
-    pub(super) moves_left: u32,
+    pub(crate) moves_left: u32,
 }
 
-impl<F: FnMut(Point, Point) -> f32> Costs<'_, F> {
+impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
+    /// The cache over `scratch` for the ends of `n` segments: the largest power of two of slots
+    /// that fits, at most [`CACHE_GROWTH`] times the recommended count; `None` if `scratch`
+    /// holds fewer than [`MIN_CACHE_SLOTS`] slots. No move budget ([`Self::moves_left`]: set it).
+    pub(crate) fn new(ends: Ends<'s>, link: &'s mut F, scratch: &'s mut [u32]) -> Option<Self> {
+        if scratch.len() < 2 * MIN_CACHE_SLOTS {
+            return None;
+        }
+        let n = ends.segs.len();
+        let mut slots = MIN_CACHE_SLOTS;
+        while slots * 4 <= scratch.len() && slots < CACHE_GROWTH * cache_slots(n) {
+            slots *= 2;
+        }
+        let cache = &mut scratch[..2 * slots];
+        cache.fill(0);
+        Some(Costs { ends, link, cache, calls: 0, moves_left: 0 })
+    }
+
     #[inline]
-    pub(super) fn lb(&self, i: u32, j: u32) -> f32 {
+    pub(crate) fn lb(&self, i: u32, j: u32) -> f32 {
         self.ends.lb(i, j)
     }
 
     /// Exact cost in `f64`, so gains of a few costs are computed without rounding and an
     /// accepted move always lowers the total.
     #[inline]
-    pub(super) fn c(&mut self, i: u32, j: u32) -> f64 {
+    pub(crate) fn c(&mut self, i: u32, j: u32) -> f64 {
         f64::from(self.cost(i, j))
     }
 
     /// Takes one move from the budget; `false` when it is spent.
-    pub(super) fn spend(&mut self) -> bool {
+    pub(crate) fn spend(&mut self) -> bool {
         if self.moves_left == 0 {
             return false;
         }
@@ -70,7 +87,7 @@ impl<F: FnMut(Point, Point) -> f32> Costs<'_, F> {
     }
 
     /// Exact (cached) cost of the link between ends `i` and `j`.
-    pub(super) fn cost(&mut self, i: u32, j: u32) -> f32 {
+    pub(crate) fn cost(&mut self, i: u32, j: u32) -> f32 {
         if i == j {
             return 0.0;
         }
@@ -105,7 +122,7 @@ impl<F: FnMut(Point, Point) -> f32> Costs<'_, F> {
 }
 
 /// Total exact cost of a tour (`t[0]` is the start, then entry/exit pairs).
-pub(super) fn tour_cost<F: FnMut(Point, Point) -> f32>(ctx: &mut Costs<F>, t: &[u32]) -> f32 {
+pub(crate) fn tour_cost<F: FnMut(Point, Point) -> f32>(ctx: &mut Costs<F>, t: &[u32]) -> f32 {
     let mut total = 0.0f64;
     for k in 0..(t.len() - 1) / 2 {
         total += f64::from(ctx.cost(t[2 * k], t[2 * k + 1]));

@@ -52,8 +52,9 @@
 use core::fmt;
 
 mod beam_order;
+pub(crate) mod cell_tour;
 mod cells;
-mod costs;
+pub(crate) mod costs;
 mod greedy;
 mod local;
 mod neighbours;
@@ -252,16 +253,9 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     let (visited, rest) = rest.split_at_mut(n.div_ceil(32));
     let (saved, rest) = rest.split_at_mut(e);
     let (active, rest) = rest.split_at_mut(e.div_ceil(32));
-    let mut slots = MIN_CACHE_SLOTS;
-    while slots * 4 <= rest.len() && slots < CACHE_GROWTH * cache_slots(n) {
-        slots *= 2;
-    }
-    let cache = &mut rest[..2 * slots];
-
     let ends = Ends { segs, start, e };
-    cache.fill(0);
-    let moves = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
-    let mut ctx = Costs { ends, link: link_cost, cache, calls: 0, moves_left: moves };
+    let mut ctx = Costs::new(ends, link_cost, rest).ok_or(OrderError::ScratchTooSmall)?;
+    ctx.moves_left = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
 
     let initial = mode == Mode::Improve && {
         // A valid permutation? (visited bits as the check marks)
@@ -279,10 +273,11 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     // lists go next): the cheaper one into `saved`.
     let mut constructed = f64::MAX;
     if !initial {
-        let pos = &mut tp[e..];
+        // the tour words are free until the neighbour search: the cell tour's DP back-pointers
+        let (back, pos) = tp.split_at_mut(e);
         let beam = BeamOrder::new(&ends, pos);
         let (cells, seq) = CellOrder::new(&ends, pos, beam.dir, neigh);
-        constructed = cells.order(&mut ctx, seq, visited, saved, thorough);
+        constructed = cells.order(&mut ctx, seq, visited, saved, back, thorough);
         let mut beam_cost = 0.0f64;
         beam.walk(&ends, pos, |prev, entry, _| beam_cost += ctx.c(prev, entry));
         if beam_cost < constructed {
