@@ -14,8 +14,7 @@ use crate::route::{RoutePath, Router};
 use crate::segments::{cut_main_segments, MainSegment};
 use crate::tour::{order_segments, Visit};
 
-/// Cost of a link the router cannot make: large, so the order avoids it, finite.
-pub(crate) const UNREACHABLE_COST: f32 = 1.0e7;
+pub(crate) use crate::tour::UNREACHABLE_COST;
 
 /// What every construction of one plan reads and none changes: the covered region and its
 /// exact geometry, the coverable pixels, the robot and the goal.

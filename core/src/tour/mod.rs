@@ -119,13 +119,15 @@ pub const MAX_ORDER_SEGMENTS: usize = 32_000;
 pub const NEIGHBOURS: usize = 8;
 /// Most local-search passes.
 pub const MAX_PASSES: usize = 50;
-/// Cost given to a pair whose `link_cost` is not finite.
-pub const UNREACHABLE_COST: f32 = 1.0e6;
+/// The cost of what cannot be had, the one value the whole planner uses: a link whose
+/// `link_cost` is not finite (or the router cannot make), a segment a path leaves out, a coverage
+/// goal a path misses. Large, so every search avoids it; finite, so sums still compare.
+pub const UNREACHABLE_COST: f32 = 1.0e7;
 /// Local search: at most this many applied moves per segment (plus 1000).
 const MOVES_PER_SEGMENT: u64 = 64;
 /// Cache probe length before an entry is evicted.
 const MAX_PROBE: usize = 16;
-/// Smallest gain (px) a move must bring.
+/// Smallest gain (px) a move must bring, in every local search of the order and the cell tour.
 const EPS: f32 = 1.0e-3;
 const EPS64: f64 = EPS as f64;
 const NONE: u32 = u32::MAX;
