@@ -8,15 +8,14 @@ use core::panic::PanicInfo;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane};
 use isoc_core::geometry::Point;
-use isoc_core::tour::Visit;
 use isoc_core::plan::{plan, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::{End, Item, ItemKind, Visit};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol as _;
 
 const SIDE: usize = 64;
 const LAYOUT: WorkspaceLayout = WorkspaceLayout::for_map(SIDE, SIDE, 8.0);
-const NO_SEGMENT: MainSegment = MainSegment { a: Point::new(0.0, 0.0), b: Point::new(0.0, 0.0), line: 0 };
+const NO_SEGMENT: Item = Item { a: Point::new(0.0, 0.0), b: Point::new(0.0, 0.0), line: 0, kind: ItemKind::Lane };
 const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: isoc_core::plan::LegKind::Main };
 
 /// Plans an empty 64 x 64 room for an 8 px robot from caller memory; returns the path length
@@ -28,8 +27,8 @@ const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: isoc_core
 pub unsafe extern "C" fn isoc_canary_plan() -> f32 {
     static mut MAP: [u64; plane_words(SIDE, SIDE)] = [u64::MAX; plane_words(SIDE, SIDE)];
     static mut WORDS: [u64; LAYOUT.words] = [0; LAYOUT.words];
-    static mut SEGS: [MainSegment; LAYOUT.segments] = [NO_SEGMENT; LAYOUT.segments];
-    static mut VISITS: [Visit; LAYOUT.segments] = [Visit { segment: 0, reversed: false }; LAYOUT.segments];
+    static mut SEGS: [Item; LAYOUT.segments] = [NO_SEGMENT; LAYOUT.segments];
+    static mut VISITS: [Visit; LAYOUT.segments] = [Visit { segment: 0, entry: End::A }; LAYOUT.segments];
     static mut INTS: [u32; LAYOUT.ints] = [0; LAYOUT.ints];
     static mut OUT: [Waypoint; LAYOUT.max_waypoints] = [NO_WAYPOINT; LAYOUT.max_waypoints];
     // SAFETY: single-threaded canary, the statics are only borrowed here.

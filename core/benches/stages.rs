@@ -23,8 +23,8 @@ use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::route::{route_scratch_words, RoutePath, Router};
-use isoc_core::segments::{cut_main_segments, MainSegment};
-use isoc_core::tour::{order_scratch_words, order_segments, Visit, UNREACHABLE_COST};
+use isoc_core::segments::cut_main_segments;
+use isoc_core::tour::{order_scratch_words, order_segments, Item, Visit, UNREACHABLE_COST};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_core::Point;
 
@@ -47,7 +47,7 @@ struct Fixture {
     ext: Vec<u32>,
     start: Point,
     angle: f32,
-    segs: Vec<MainSegment>,
+    segs: Vec<Item>,
     pairs: Vec<(Point, Point)>,
     obstacles: Obstacles<'static>,
 }
@@ -106,10 +106,9 @@ fn build(name: &str) -> Fixture {
     let mut ext_buf = vec![0u32; h];
     let ext = RowExtents::compute(&rp, &mut ext_buf);
     let angle = exhaustive_search(&rp, &ext, W).0;
-    let mut segs = vec![MainSegment::default(); 8192];
+    let mut segs = Vec::new();
     let space = Space { region: rp, obstacles, clearance: W / 2.0 };
-    let n = cut_main_segments(&space, &ext, &Beam::new(&ext, angle, W), &mut segs).unwrap();
-    segs.truncate(n);
+    cut_main_segments(&space, &ext, &Beam::new(&ext, angle, W), |s| segs.push(Item::lane(s)));
     // fixed pseudo-random pairs of region pixels (LCG)
     let mut cells = Vec::new();
     for y in 0..h as i32 {
@@ -195,8 +194,14 @@ fn cut_segments(bencher: Bencher, map: &str) {
     let f = fixture(map);
     let (space, ext) = (f.space(), f.ext());
     let beam = Beam::new(&ext, f.angle, W);
-    let mut segs = vec![MainSegment::default(); 8192];
-    bencher.bench_local(|| cut_main_segments(&space, &ext, &beam, &mut segs).unwrap());
+    let mut segs = vec![Item::default(); 8192];
+    bencher.bench_local(|| {
+        let mut k = 0;
+        cut_main_segments(&space, &ext, &beam, |s| {
+            segs[k % 8192] = Item::lane(s);
+            k += 1;
+        })
+    });
 }
 
 #[divan::bench(args = MAPS, sample_count = 10)]
@@ -236,7 +241,7 @@ fn bcdc_order(bencher: Bencher, map: &str) {
     let (region, ext) = (f.space(), f.ext());
     let mut route_words = vec![0u64; route_scratch_words(f.w, f.h)];
     let layout = WorkspaceLayout::for_map(f.w, f.h, W);
-    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut segs = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut scratch = vec![0u32; order_scratch_words(layout.segments)];
     bencher.bench_local(|| {
@@ -263,7 +268,7 @@ fn bench_plan(bencher: Bencher, map: &str, approach: Approach) {
     let free = f.free();
     let layout = WorkspaceLayout::for_map(f.w, f.h, W);
     let mut words = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut segs = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];

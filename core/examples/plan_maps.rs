@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
@@ -65,7 +65,7 @@ fn main() {
         let map = BitPlane::new(w, h, &words).unwrap();
         let layout = WorkspaceLayout::for_map(w, h, 17.0);
         let mut ww = vec![0u64; layout.words];
-        let mut segs = vec![MainSegment::default(); layout.segments];
+        let mut segs = vec![Item::default(); layout.segments];
         let mut visits = vec![Visit::default(); layout.segments];
         let mut ints = vec![0u32; layout.ints];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
@@ -117,7 +117,7 @@ fn fingerprints(path: &str) {
     let map = BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
     let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut segs = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
@@ -159,7 +159,7 @@ fn layout_report(w: usize, h: usize) {
         3 * l.plane_words * 8,
         l.route_words * 8,
         l.segments,
-        std::mem::size_of::<MainSegment>(),
+        std::mem::size_of::<Item>(),
         l.segments * std::mem::size_of::<Visit>(),
         l.ints * 4,
         (l.ints - h) * 4,

@@ -17,7 +17,7 @@ use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
 use crate::error::PlanError;
 use crate::path::Waypoint;
-use crate::segments::WALL_LINE;
+use crate::tour::ItemKind;
 
 /// `auto`: orientations scanned by the proxy.
 const AUTO_SCAN_STEPS: u32 = 90;
@@ -372,7 +372,7 @@ pub(crate) fn estimate_path(
     let index = index_path(&scene.coverable, path, bufs.order_scratch);
     let mut extra = 0.0;
     for s in &bufs.segs[n_main..n] {
-        extra += if s.line == WALL_LINE {
+        extra += if s.kind == ItemKind::Wall {
             s.length()
         } else {
             2.0 * nearest_indexed(&index, path, s.a, 1).0

@@ -11,8 +11,8 @@ use crate::grid::bitplane::{BitPlane, BitPlaneMut};
 use crate::grid::cspace::{Clearance, Space};
 use crate::path::{path_stats, LegKind, Waypoint};
 use crate::route::{RoutePath, Router};
-use crate::segments::{cut_main_segments, MainSegment};
-use crate::tour::{order_segments, Visit};
+use crate::segments::cut_main_segments;
+use crate::tour::{order_segments, Item, Visit};
 
 pub(crate) use crate::tour::UNREACHABLE_COST;
 
@@ -31,7 +31,7 @@ pub(crate) struct Scene<'a> {
     /// Row extents of the region.
     pub(crate) ext: RowExtents<'a>,
     /// The region's boundary pieces (cut once: they do not depend on the orientation).
-    pub(crate) border: &'a [MainSegment],
+    pub(crate) border: &'a [Item],
     /// Coverage radius, `w / 2`, px.
     pub(crate) r: f32,
     /// Robot width `w` (the paper's line spacing `b`), px.
@@ -51,7 +51,7 @@ pub(crate) struct Buffers<'a> {
     /// The router and its scratch.
     pub(crate) router: Router<'a>,
     /// Main segments, then completion items (the head of the segments buffer).
-    pub(crate) segs: &'a mut [MainSegment],
+    pub(crate) segs: &'a mut [Item],
     /// The visiting order of `segs`; the tail beyond `segs.len()` holds `auto`'s saved orders.
     pub(crate) visits: &'a mut [Visit],
     /// The order's scratch, also completion's gains and path index and the anchor histogram.
@@ -190,9 +190,20 @@ pub(crate) fn cut_lanes(
         ),
         BeamKind::Uniform => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
-    cut_main_segments(&scene.space, &scene.ext, &beam, bufs.segs).map_err(|_| {
-        PlanError::CapacityExceeded("main segments (map too fragmented for the workspace)")
-    })
+    let segs = &mut *bufs.segs;
+    let mut k = 0usize;
+    let n = cut_main_segments(&scene.space, &scene.ext, &beam, |s| {
+        if let Some(slot) = segs.get_mut(k) {
+            *slot = Item::lane(s);
+        }
+        k += 1;
+    });
+    if n > segs.len() {
+        return Err(PlanError::CapacityExceeded(
+            "main segments (map too fragmented for the workspace)",
+        ));
+    }
+    Ok(n)
 }
 
 /// Lane spacing for robot width `w`: a quarter pixel under `w`, so the pixel centres midway
@@ -255,7 +266,7 @@ pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n:
     let visits = &mut bufs.visits[..n];
     let ends = |v: Visit| {
         let s = segs[v.segment as usize];
-        if v.reversed {
+        if v.reversed() {
             (s.b, s.a)
         } else {
             (s.a, s.b)
@@ -282,7 +293,7 @@ pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n:
         }
         let (_, pos, rev) = best;
         visits.copy_within(pos..len, pos + 1);
-        visits[pos] = Visit { segment: t as u32, reversed: rev };
+        visits[pos] = Visit::new(t as u32, rev);
     }
 }
 
@@ -316,7 +327,7 @@ pub(crate) fn emit(
     let mut route = RoutePath::new();
     for v in visits.iter() {
         let s = segs[v.segment as usize];
-        let (entry, exit) = if v.reversed { (s.b, s.a) } else { (s.a, s.b) };
+        let (entry, exit) = if v.reversed() { (s.b, s.a) } else { (s.a, s.b) };
         route.clear();
         match bufs.router.route(&scene.space, cur, entry, &mut route) {
             Ok(l) => length += l,

@@ -5,7 +5,8 @@
 //! so its centre is `(c + 0.5, r + 0.5)`.
 
 /// A point (or vector) in continuous pixel coordinates of the image frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
 pub struct Point {
     /// Column coordinate, to the right.
     pub x: f32,

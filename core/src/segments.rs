@@ -10,31 +10,16 @@ use crate::grid::cspace::{Clearance, Space};
 /// Sampling step along a main line when cutting the final segments, px.
 pub const CUT_STEP: f32 = 0.5;
 
-/// `line` value of a completion target (a point to visit, not a piece of a main line).
-pub const TARGET_LINE: u32 = u32::MAX;
-
-/// `line` value of a wall piece: a completion segment joining the ends of two main segments of
-/// neighbouring lines along the region's border.
-pub const WALL_LINE: u32 = u32::MAX - 1;
-
 /// A main segment: a maximal piece of one main line inside the c-space region, driven from one
-/// end to the other (fields `a`, `b`: its ends, `a` first along the beam direction; `line`: the
-/// intercept index `k` of its main line). A segment with `a == b` and `line == TARGET_LINE` is
-/// a completion target. The same type is what the visiting order works on.
-pub type MainSegment = crate::tour::SegmentEnds;
-
-#[allow(clippy::derivable_impls)] // the type is defined in `order`, without a derive
-impl Default for MainSegment {
-    fn default() -> Self {
-        MainSegment { a: Point::default(), b: Point::default(), line: 0 }
-    }
-}
-
-#[allow(clippy::derivable_impls)]
-impl Default for crate::tour::Visit {
-    fn default() -> Self {
-        crate::tour::Visit { segment: 0, reversed: false }
-    }
+/// end to the other (`a` first along the beam direction).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MainSegment {
+    /// First end.
+    pub a: Point,
+    /// Second end.
+    pub b: Point,
+    /// The intercept index `k` of its main line.
+    pub line: u32,
 }
 
 impl MainSegment {
@@ -42,16 +27,10 @@ impl MainSegment {
     pub fn length(&self) -> f32 {
         self.a.dist(self.b)
     }
-
-    /// `true` for a completion target.
-    pub fn is_target(&self) -> bool {
-        self.line == TARGET_LINE
-    }
 }
 
-/// Cuts every line of `beam` into main segments over the region of `space`, writing them into
-/// `out` in the paper's order. Returns how many were written, or `Err(needed_at_least)` if `out`
-/// is full.
+/// Cuts every line of `beam` into main segments over the region of `space` and hands them to
+/// `emit` in the paper's order. Returns how many there are.
 ///
 /// Each piece is body-clear in exact geometry ([`lane_pieces`]): the line's runs over the
 /// region's pixels (sampled every [`CUT_STEP`]) say where the lanes are, the obstacle squares say
@@ -60,25 +39,19 @@ pub fn cut_main_segments(
     space: &Space,
     ext: &RowExtents,
     beam: &Beam,
-    out: &mut [MainSegment],
-) -> Result<usize, usize> {
+    mut emit: impl FnMut(MainSegment),
+) -> usize {
     let bx = region_box(ext);
     let mut n = 0usize;
     for k in 0..beam.lines {
         for_each_run(&space.region, bx, beam, k, CUT_STEP, |a, b| {
             lane_pieces(space, beam, k, a, b, |a, b| {
-                if n < out.len() {
-                    out[n] = MainSegment { a, b, line: k };
-                }
+                emit(MainSegment { a, b, line: k });
                 n += 1;
             });
         });
     }
-    if n > out.len() {
-        Err(n)
-    } else {
-        Ok(n)
-    }
+    n
 }
 
 /// How far inside the exact clearance boundary a lane is cut, px: the `f32` ends of a lane

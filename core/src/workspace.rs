@@ -15,7 +15,7 @@ use crate::grid::bitplane::plane_words;
 use crate::grid::morph::MAX_MAP_SIDE;
 use crate::plan::{PlanError, Waypoint};
 use crate::route::route_scratch_words;
-use crate::segments::MainSegment;
+use crate::tour::Item;
 use crate::tour::{order_scratch_words, Visit};
 
 /// Bit planes kept per map.
@@ -115,7 +115,7 @@ impl WorkspaceLayout {
     /// Bytes of the workspace (all buffers but the output waypoints).
     pub const fn bytes(&self) -> usize {
         self.words * 8
-            + self.segments * (core::mem::size_of::<MainSegment>() + core::mem::size_of::<Visit>())
+            + self.segments * (core::mem::size_of::<Item>() + core::mem::size_of::<Visit>())
             + self.ints * 4
     }
 
@@ -130,7 +130,7 @@ impl WorkspaceLayout {
 pub struct Workspace<'a> {
     pub(crate) layout: WorkspaceLayout,
     pub(crate) words: &'a mut [u64],
-    pub(crate) segments: &'a mut [MainSegment],
+    pub(crate) segments: &'a mut [Item],
     pub(crate) visits: &'a mut [Visit],
     pub(crate) ints: &'a mut [u32],
 }
@@ -140,7 +140,7 @@ impl<'a> Workspace<'a> {
     pub fn new(
         layout: &WorkspaceLayout,
         words: &'a mut [u64],
-        segments: &'a mut [MainSegment],
+        segments: &'a mut [Item],
         visits: &'a mut [Visit],
         ints: &'a mut [u32],
     ) -> Result<Self, PlanError> {

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
@@ -221,7 +221,7 @@ fn plan_words(
     let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = *layout;
     let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut segs = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
@@ -289,7 +289,7 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
     let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut segs = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();

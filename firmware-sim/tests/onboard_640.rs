@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol::frame::{
@@ -63,7 +63,7 @@ fn host_plan(
     let map = BitPlane::new(w, h, words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, ROBOT_PX);
     let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
+    let mut segs = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();

@@ -6,7 +6,7 @@ use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::grid::morph::MAX_MAP_SIDE;
 use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, PlanError, PlanParams, PlanSummary, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout, DEFAULT_TARGETS_PER_MAIN};
 
@@ -67,7 +67,7 @@ pub fn plan_map(map: &Map, params: &PlanParams) -> Result<Planned, PlanError> {
         let layout = WorkspaceLayout::for_map_with_targets(w, h, params.robot_width_px, targets)
             .with_obstacle_runs(runs);
         let mut ws_words = vec![0u64; layout.words];
-        let mut segments = vec![MainSegment::default(); layout.segments];
+        let mut segments = vec![Item::default(); layout.segments];
         let mut visits = vec![Visit::default(); layout.segments];
         let mut ints = vec![0u32; layout.ints];
         let mut ws = Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints)?;

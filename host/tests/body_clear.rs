@@ -6,7 +6,7 @@
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_host::check::check;
@@ -53,7 +53,7 @@ fn plan_path(map: &Map, params: &PlanParams) -> Option<Vec<(f64, f64)>> {
     let layout = WorkspaceLayout::for_map_with_targets(w, h, params.robot_width_px, 3)
         .with_obstacle_runs(count_obstacle_runs(&plane));
     let mut ws_words = vec![0u64; layout.words];
-    let mut segments = vec![MainSegment::default(); layout.segments];
+    let mut segments = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut ws =

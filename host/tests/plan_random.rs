@@ -16,7 +16,7 @@
 use isoc_core::geometry::Point;
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::plan::{plan, Approach, PlanError, PlanParams, PlanSummary, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_host::check::check;
@@ -113,7 +113,7 @@ fn plan_case(case: &Case) -> Result<(PlanSummary, Vec<Waypoint>), PlanError> {
     let plane = BitPlane::new(w, h, &words).expect("the map's own words");
     let layout = WorkspaceLayout::for_map(w, h, case.params.robot_width_px);
     let mut ws_words = vec![0u64; layout.words];
-    let mut segments = vec![MainSegment::default(); layout.segments];
+    let mut segments = vec![Item::default(); layout.segments];
     let mut visits = vec![Visit::default(); layout.segments];
     let mut ints = vec![0u32; layout.ints];
     let mut ws = Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints)?;

@@ -223,7 +223,7 @@ pub(super) fn exit_code(n: u32, o: u8) -> u8 {
 
 /// Calls `f(segment, reversed)` for the segments of `cell` in the order orientation `o` drives
 /// them: lane by lane (the lanes of a cell are told apart by their `line`), alternating.
-pub(super) fn drive(cell: &Cell, segs: &[MainSegment], o: u8, mut f: impl FnMut(u32, bool)) {
+pub(super) fn drive(cell: &Cell, segs: &[Item], o: u8, mut f: impl FnMut(u32, bool)) {
     let (start, end) = (cell.offset as usize, (cell.offset + cell.nsegs) as usize);
     let backwards = o & 1 == 1;
     let mut i = if backwards { end } else { start };
@@ -261,7 +261,7 @@ pub(super) fn decompose(
     ext: &RowExtents,
     b: f32,
     sweep_angle: f32,
-    segs: &mut [MainSegment],
+    segs: &mut [Item],
     visits_cap: usize,
     cells: &mut Cells,
     adj: &mut Adjacency,
@@ -310,7 +310,7 @@ pub(super) fn decompose(
             for &(a, b) in runs {
                 lane_pieces(space, &fine, j, a, b, |a, b| {
                     segs[(cell.offset + fill[c]) as usize] =
-                        MainSegment { a, b, line: cell.line0 + i };
+                        Item::lane(MainSegment { a, b, line: cell.line0 + i });
                     fill[c] += 1;
                 });
             }

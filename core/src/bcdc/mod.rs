@@ -27,7 +27,7 @@
 //!
 //! # Output
 //! Lanes are written cell by cell, each lane in order along the slice (a lane crossing a gap of
-//! the region narrower than [`TOPOLOGY_GAP`] is several segments). `MainSegment::line` numbers
+//! the region narrower than [`TOPOLOGY_GAP`] is several segments). `Item::line` numbers
 //! the lanes: a cell's lanes get consecutive numbers, and consecutive cells are one number apart,
 //! so `line + 1` is the next lane of the same cell (as neighbouring main lines are for ISOC).
 //!
@@ -53,6 +53,7 @@ use crate::tour::cell_tour::{
     descend, greedy_priced, ApplyWays, CellTour, Relocation, Rescan, Search,
 };
 use crate::tour::costs::{Costs, Ends};
+use crate::tour::Item;
 use crate::tour::Visit;
 use cells::{decompose, drive, Adjacency, CellWays, Cells};
 
@@ -157,7 +158,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     b: f32,
     sweep_angle: f32,
     start: Point,
-    segs: &mut [MainSegment],
+    segs: &mut [Item],
     visits: &mut [Visit],
     scratch: &mut [u32],
     link_cost: &mut F,
@@ -203,7 +204,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     let mut n = 0usize;
     for step in tour.steps.iter() {
         drive(&cells[step.cell as usize], segs, step.way.0, |segment, reversed| {
-            visits[n] = Visit { segment, reversed };
+            visits[n] = Visit::new(segment, reversed);
             n += 1;
         });
     }

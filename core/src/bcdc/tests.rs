@@ -23,7 +23,7 @@ fn plane(w: usize, h: usize, f: impl Fn(i32, i32) -> bool) -> StdVec<u64> {
 
 struct Out {
     res: BcdcResult,
-    segs: StdVec<MainSegment>,
+    segs: StdVec<Item>,
     visits: StdVec<Visit>,
 }
 
@@ -31,7 +31,7 @@ fn run(words: &[u64], w: usize, h: usize, b: f32, angle: f32, start: Point) -> O
     let region = BitPlane::new(w, h, words).unwrap();
     let mut buf = vec![0u32; h];
     let ext = RowExtents::compute(&region, &mut buf);
-    let mut segs = vec![MainSegment::default(); 4096];
+    let mut segs = vec![Item::default(); 4096];
     let mut visits = vec![Visit::default(); 4096];
     let mut scratch = vec![0u32; 1 << 14];
     let mut cost = |p: Point, q: Point| p.dist(q);
@@ -109,16 +109,11 @@ fn lanes_cover_the_region() {
         let region = BitPlane::new(w, h, &words).unwrap();
         let mut buf = vec![0u32; h];
         let ext = RowExtents::compute(&region, &mut buf);
-        let mut isoc = vec![MainSegment::default(); 4096];
+        let mut isoc = StdVec::new();
         let mut st = Storage::new(&region);
         let space = region_space(&mut st, region);
-        let k = crate::segments::cut_main_segments(
-            &space,
-            &ext,
-            &Beam::new(&ext, angle, 17.0),
-            &mut isoc,
-        )
-        .unwrap();
+        let beam = Beam::new(&ext, angle, 17.0);
+        let k = crate::segments::cut_main_segments(&space, &ext, &beam, |s| isoc.push(s));
         let mut near_isoc = 0;
         for y in 0..h as i32 {
             for x in 0..w as i32 {
@@ -179,7 +174,7 @@ fn order_visits_every_cell_once_with_alternating_lanes() {
         let region = BitPlane::new(w, h, &words).unwrap();
         let mut buf = vec![0u32; h];
         let ext = RowExtents::compute(&region, &mut buf);
-        let mut segs = vec![MainSegment::default(); 4096];
+        let mut segs = vec![Item::default(); 4096];
         let (mut cells, mut adj) = (Cells::new(), Adjacency::new());
         let mut st = Storage::new(&region);
         let space = region_space(&mut st, region);
@@ -205,14 +200,15 @@ fn order_visits_every_cell_once_with_alternating_lanes() {
                 assert_eq!(cell_of(pair[1].segment), c, "lanes of cell {c} not consecutive");
                 if line(&pair[0]) == line(&pair[1]) {
                     // pieces of one lane: same direction, in order
-                    assert_eq!(pair[0].reversed, pair[1].reversed);
+                    assert_eq!(pair[0].reversed(), pair[1].reversed());
                     let step = pair[1].segment as i64 - pair[0].segment as i64;
-                    assert_eq!(step, if pair[0].reversed { -1 } else { 1 });
+                    assert_eq!(step, if pair[0].reversed() { -1 } else { 1 });
                 } else {
                     lanes += 1;
                     assert_eq!((line(&pair[1]) as i64 - line(&pair[0]) as i64).abs(), 1);
                     assert_ne!(
-                        pair[0].reversed, pair[1].reversed,
+                        pair[0].reversed(),
+                        pair[1].reversed(),
                         "lanes of cell {c} do not alternate"
                     );
                 }
@@ -308,7 +304,7 @@ fn maps_end_to_end() {
         let map = BitPlane::new(w, h, &words).unwrap();
         let layout = WorkspaceLayout::for_map(w, h, 17.0);
         let mut ww = vec![0u64; layout.words];
-        let mut segs = vec![MainSegment::default(); layout.segments];
+        let mut segs = vec![Item::default(); layout.segments];
         let mut visits = vec![Visit::default(); layout.segments];
         let mut ints = vec![0u32; layout.ints];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
@@ -454,7 +450,7 @@ fn maps_decomposition_stats() {
         let mut buf = vec![0u32; h];
         let ext = RowExtents::compute(&region, &mut buf);
         let layout = crate::workspace::WorkspaceLayout::for_map(w, h, 17.0);
-        let mut segs = vec![MainSegment::default(); layout.segments];
+        let mut segs = vec![Item::default(); layout.segments];
         let mut visits = vec![Visit::default(); layout.segments];
         let mut scratch = vec![0u32; layout.ints - h];
         let mut route_words = vec![0u64; route_scratch_words(w, h)];

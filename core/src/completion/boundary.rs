@@ -9,7 +9,7 @@
 use crate::geometry::{dist2_point_segment, Point};
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
 use crate::grid::cspace::{shift_clear, Clearance};
-use crate::segments::{MainSegment, WALL_LINE};
+use crate::tour::Item;
 
 /// Most border points held while growing one piece.
 const PIECE_POINTS: usize = 256;
@@ -30,7 +30,7 @@ struct PieceBuilder<'o> {
     /// The clear chord (maybe moved sideways, [`shift_clear`]) from the first to the last of
     /// `pts`, when there is one.
     piece: Option<(Point, Point)>,
-    out: &'o mut [MainSegment],
+    out: &'o mut [Item],
     n: usize,
     max_len: f32,
 }
@@ -38,7 +38,7 @@ struct PieceBuilder<'o> {
 impl PieceBuilder<'_> {
     fn emit(&mut self, a: Point, b: Point) {
         if self.n < self.out.len() && a != b {
-            self.out[self.n] = MainSegment { a, b, line: WALL_LINE };
+            self.out[self.n] = Item::wall(a, b);
             self.n += 1;
         }
     }
@@ -79,14 +79,14 @@ impl PieceBuilder<'_> {
 
 /// Traces every contour of `region` (Moore-neighbour tracing, outer borders and the borders of
 /// holes alike) and cuts it into straight pieces at most `max_len` long (each collision-free),
-/// written to `out` as segments with `line == WALL_LINE` (each passed `cs.segment_clear`). `visited` is scratch (cleared
+/// written to `out` as wall pieces (each passed `cs.segment_clear`). `visited` is scratch (cleared
 /// first). Returns the number written; stops when `out` is full.
 pub fn boundary_pieces<C: Clearance>(
     region: &BitPlane,
     cs: &C,
     visited: &mut BitPlaneMut,
     max_len: f32,
-    out: &mut [MainSegment],
+    out: &mut [Item],
 ) -> usize {
     visited.clear();
     let (w, h) = (region.width() as i32, region.height() as i32);
@@ -181,7 +181,7 @@ mod tests {
         }
         let mut vw = vec![0u64; plane_words(w, h)];
         let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
-        let mut out = vec![MainSegment::default(); 64];
+        let mut out = vec![Item::default(); 64];
         let n = boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out);
         let total: f32 = out[..n].iter().map(|s| s.length()).sum();
         // perimeter of the pixel-centre rectangle: 2 * (99 + 59) = 316, minus the joints

@@ -21,8 +21,8 @@ use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::path::Waypoint;
-use crate::segments::{MainSegment, TARGET_LINE};
 use crate::tour::improve_order;
+use crate::tour::Item;
 use spurs::spur_round;
 use walls::add_wall_pieces;
 
@@ -142,7 +142,7 @@ pub(crate) fn add_completion_targets(
                 *capped = true;
                 return false;
             }
-            segs[m] = MainSegment { a: p, b: p, line: TARGET_LINE };
+            segs[m] = Item::target(p);
             gains[m] = g;
             // detour estimate: out and back from the nearest point of the path
             let near = nearest_indexed(&index, path, p, hint);

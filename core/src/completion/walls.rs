@@ -6,7 +6,7 @@ use crate::completion::coverage::{count_uncovered_capsule, rasterize_path};
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::grid::cspace::shift_clear;
 use crate::path::Waypoint;
-use crate::segments::{MainSegment, WALL_LINE};
+use crate::tour::Item;
 
 /// Wall pieces with a gain below this many pixels are not worth a pass.
 pub(crate) const MIN_WALL_GAIN: u32 = 4;
@@ -45,7 +45,7 @@ pub(crate) fn add_wall_pieces(
                     let d = e1.dist(e2);
                     if d > 0.5 && d <= limit && m < cap {
                         if let Some((a, b)) = shift_clear(&scene.space, e1, e2) {
-                            bufs.segs[m] = MainSegment { a, b, line: WALL_LINE };
+                            bufs.segs[m] = Item::wall(a, b);
                             m += 1;
                         }
                     }

@@ -5,7 +5,7 @@ use super::*;
 /// End points by id and their Euclidean distances.
 #[derive(Clone, Copy)]
 pub(crate) struct Ends<'s> {
-    pub(crate) segs: &'s [SegmentEnds],
+    pub(crate) segs: &'s [Item],
     pub(crate) start: Point,
     /// Number of ends, the start included (`2 n + 1`).
     pub(crate) e: usize,

@@ -71,25 +71,99 @@ use neighbours::{build_neighbours, Neighbours};
 use perturb::perturb;
 
 use crate::geometry::Point;
+use crate::segments::MainSegment;
 
-/// The two ends of a main segment and the index of its main line in the beam.
-#[derive(Clone, Copy, Debug)]
-pub struct SegmentEnds {
+/// What the visiting order visits: a piece of path entered at one end and left at the other
+/// (the graph's segments, eq. 14-16), a main segment or a completion item.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, bytemuck::NoUninit, bytemuck::CheckedBitPattern,
+)]
+#[repr(C)]
+pub struct Item {
     /// First end.
     pub a: Point,
-    /// Second end.
+    /// Second end (`a` for a point target).
     pub b: Point,
-    /// Index of its main line in the beam.
+    /// A lane's main line: its index in the beam (BCDC: the lane's number); 0 for the others.
+    /// The constructions of the order group lanes by it.
     pub line: u32,
+    /// What it is.
+    pub kind: ItemKind,
 }
 
-/// One step of the visiting order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// What an [`Item`] is.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::NoUninit, bytemuck::CheckedBitPattern,
+)]
+#[repr(u32)]
+pub enum ItemKind {
+    /// A main segment (a lane): a piece of a main line inside the region ([`MainSegment`]).
+    #[default]
+    Lane = 0,
+    /// A wall piece: a pass along the region's border, joining two lane ends or cut from the
+    /// traced contour (completion).
+    Wall = 1,
+    /// A point target: a robot position covering a leftover wedge, `a == b` (completion).
+    Target = 2,
+}
+
+impl Item {
+    /// A main segment.
+    pub fn lane(s: MainSegment) -> Item {
+        Item { a: s.a, b: s.b, line: s.line, kind: ItemKind::Lane }
+    }
+
+    /// A wall piece from `a` to `b`.
+    pub fn wall(a: Point, b: Point) -> Item {
+        Item { a, b, line: 0, kind: ItemKind::Wall }
+    }
+
+    /// A point target at `p`.
+    pub fn target(p: Point) -> Item {
+        Item { a: p, b: p, line: 0, kind: ItemKind::Target }
+    }
+
+    /// Length in px (driven from one end to the other).
+    pub fn length(&self) -> f32 {
+        self.a.dist(self.b)
+    }
+}
+
+/// One step of the visiting order: an item and the end it is entered at.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::NoUninit, bytemuck::CheckedBitPattern,
+)]
+#[repr(C)]
 pub struct Visit {
-    /// Index of the segment in the input slice.
+    /// Index of the item in the input slice.
     pub segment: u32,
+    /// The end it is entered at (the other is where it is left).
+    pub entry: End,
+}
+
+/// An end of an [`Item`].
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::NoUninit, bytemuck::CheckedBitPattern,
+)]
+#[repr(u32)]
+pub enum End {
+    /// [`Item::a`].
+    #[default]
+    A = 0,
+    /// [`Item::b`].
+    B = 1,
+}
+
+impl Visit {
+    /// Item `segment`, driven `b -> a` if `reversed`.
+    pub fn new(segment: u32, reversed: bool) -> Visit {
+        Visit { segment, entry: if reversed { End::B } else { End::A } }
+    }
+
     /// `true`: driven `b -> a`.
-    pub reversed: bool,
+    pub fn reversed(self) -> bool {
+        self.entry == End::B
+    }
 }
 
 /// Why no order was produced.
@@ -183,7 +257,7 @@ pub const fn order_min_scratch_words(n_segments: usize) -> usize {
 /// routed path; at least the Euclidean distance, which bounds every move). Returns the total
 /// auxiliary length (start -> first entry, plus every exit -> next entry).
 pub fn order_segments<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     link_cost: &mut F,
     scratch: &mut [u32],
@@ -195,7 +269,7 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
 /// [`order_segments`] without the iterated local search phases (the constructions and the
 /// descent only): a cheaper order, for comparing orientations.
 pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     link_cost: &mut F,
     scratch: &mut [u32],
@@ -209,7 +283,7 @@ pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
 /// inserted into an existing tour). Returns the total auxiliary length. If `visits` is not a
 /// permutation of the segments, it is ignored and the order is built as by [`order_segments`].
 pub fn improve_order<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     link_cost: &mut F,
     scratch: &mut [u32],
@@ -228,7 +302,7 @@ enum Mode {
 }
 
 fn order_impl<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     link_cost: &mut F,
     scratch: &mut [u32],
@@ -298,7 +372,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     if initial {
         tour[0] = ends.start_id();
         for (k, v) in out[..n].iter().enumerate() {
-            let entry = 2 * v.segment + u32::from(v.reversed);
+            let entry = 2 * v.segment + u32::from(v.reversed());
             tour[2 * k + 1] = entry;
             tour[2 * k + 2] = entry ^ 1;
         }
@@ -329,7 +403,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
 
     for (k, v) in out[..n].iter_mut().enumerate() {
         let entry = ls.t[2 * k + 1];
-        *v = Visit { segment: entry / 2, reversed: (entry & 1) == 1 };
+        *v = Visit::new(entry / 2, (entry & 1) == 1);
     }
     Ok(tour_cost(&mut ctx, ls.t))
 }

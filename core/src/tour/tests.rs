@@ -41,19 +41,19 @@ fn wall_cost(walls: &[(f32, f32, f32)], p: Point, q: Point) -> f32 {
 }
 
 fn run<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     cost: &mut F,
 ) -> (f32, Vec<Visit>) {
     let mut scratch = vec![0u32; order_scratch_words(segs.len())];
-    let mut out = vec![Visit { segment: 0, reversed: false }; segs.len()];
+    let mut out = vec![Visit::new(0, false); segs.len()];
     let total = order_segments(segs, start, cost, &mut scratch, &mut out).unwrap();
     (total, out)
 }
 
 /// Asserts every segment is visited once and the returned total matches the order.
 fn check<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     visits: &[Visit],
     total: f32,
@@ -69,8 +69,8 @@ fn check<F: FnMut(Point, Point) -> f32>(
     assert!((recomputed - total).abs() <= 1e-3 * recomputed.max(1.0), "{recomputed} vs {total}");
 }
 
-fn ends_of(s: &SegmentEnds, v: &Visit) -> (Point, Point) {
-    if v.reversed {
+fn ends_of(s: &Item, v: &Visit) -> (Point, Point) {
+    if v.reversed() {
         (s.b, s.a)
     } else {
         (s.a, s.b)
@@ -78,7 +78,7 @@ fn ends_of(s: &SegmentEnds, v: &Visit) -> (Point, Point) {
 }
 
 fn aux_length<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     visits: &[Visit],
     cost: &mut F,
@@ -95,7 +95,7 @@ fn aux_length<F: FnMut(Point, Point) -> f32>(
 
 /// Reference greedy nearest neighbour with exact costs over all unvisited ends.
 fn greedy_reference<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
+    segs: &[Item],
     start: Point,
     cost: &mut F,
 ) -> f32 {
@@ -122,7 +122,7 @@ fn greedy_reference<F: FnMut(Point, Point) -> f32>(
 
 /// A beam-like set: `lines` horizontal lines `gap` apart over [0, width], each split into
 /// 1 to 4 segments by random gaps (obstacles); input order shuffled.
-fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<SegmentEnds> {
+fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<Item> {
     let mut segs = Vec::new();
     for k in 0..lines {
         let y = 10.0 + k as f32 * gap;
@@ -138,9 +138,9 @@ fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<SegmentEnds> {
             if pair[1] - pair[0] > 2.0 {
                 let (a, b) = (Point::new(pair[0], y), Point::new(pair[1], y));
                 segs.push(if rng.next() & 1 == 0 {
-                    SegmentEnds { a, b, line: k as u32 }
+                    Item::lane(MainSegment { a, b, line: k as u32 })
                 } else {
-                    SegmentEnds { a: b, b: a, line: k as u32 }
+                    Item::lane(MainSegment { a: b, b: a, line: k as u32 })
                 });
             }
         }
@@ -152,12 +152,12 @@ fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<SegmentEnds> {
     segs
 }
 
-fn random_segments(rng: &mut Rng, n: usize) -> Vec<SegmentEnds> {
+fn random_segments(rng: &mut Rng, n: usize) -> Vec<Item> {
     (0..n)
         .map(|i| {
             let a = Point::new(rng.f(0.0, 600.0), rng.f(0.0, 600.0));
             let b = a.add(Point::new(rng.f(-40.0, 40.0), rng.f(-40.0, 40.0)));
-            SegmentEnds { a, b, line: i as u32 }
+            Item::lane(MainSegment { a, b, line: i as u32 })
         })
         .collect()
 }
@@ -166,13 +166,13 @@ fn random_segments(rng: &mut Rng, n: usize) -> Vec<SegmentEnds> {
 fn parallel_beam_is_the_snake() {
     // 30 parallel segments 10 px apart, given out of order and in mixed directions.
     let mut rng = Rng(7);
-    let mut segs: Vec<SegmentEnds> = (0..30)
+    let mut segs: Vec<Item> = (0..30)
         .map(|k| {
             let (a, b) = (Point::new(0.0, 10.0 * k as f32), Point::new(200.0, 10.0 * k as f32));
             if k % 3 == 0 {
-                SegmentEnds { a: b, b: a, line: k }
+                Item::lane(MainSegment { a: b, b: a, line: k })
             } else {
-                SegmentEnds { a, b, line: k }
+                Item::lane(MainSegment { a, b, line: k })
             }
         })
         .collect();
@@ -231,13 +231,9 @@ fn beats_greedy() {
 }
 
 /// Exhaustive optimum of a small instance (every permutation and orientation).
-fn brute_force<F: FnMut(Point, Point) -> f32>(
-    segs: &[SegmentEnds],
-    start: Point,
-    cost: &mut F,
-) -> f32 {
+fn brute_force<F: FnMut(Point, Point) -> f32>(segs: &[Item], start: Point, cost: &mut F) -> f32 {
     fn rec<F: FnMut(Point, Point) -> f32>(
-        segs: &[SegmentEnds],
+        segs: &[Item],
         cur: Point,
         used: &mut Vec<bool>,
         acc: f32,
@@ -325,7 +321,7 @@ fn costs_are_cached() {
     // scratch with room for the grown cache: the cell tour prices many corner pairs, and
     // with the recommended scratch the table fills (which only costs repeated calls)
     let mut scratch = vec![0u32; order_scratch_words(CACHE_GROWTH * n)];
-    let mut visits = vec![Visit { segment: 0, reversed: false }; n];
+    let mut visits = vec![Visit::new(0, false); n];
     let total = order_segments(&segs, start, &mut cost, &mut scratch, &mut visits).unwrap();
     assert_eq!(dup, 0, "a pair was priced twice");
     // Far fewer calls than pairs of ends ((2n+1)^2 / 2).
@@ -344,7 +340,7 @@ fn scratch_sizes() {
     let mut rng = Rng(3);
     let segs = beam(&mut rng, 30, 10.0, 300.0);
     let start = Point::new(0.0, 0.0);
-    let mut out = vec![Visit { segment: 0, reversed: false }; segs.len()];
+    let mut out = vec![Visit::new(0, false); segs.len()];
     let mut full = vec![0u32; order_scratch_words(segs.len())];
     let t_full = order_segments(&segs, start, &mut euclid, &mut full, &mut out).unwrap();
     let mut small = vec![0u32; order_min_scratch_words(segs.len())];
@@ -356,11 +352,11 @@ fn scratch_sizes() {
 #[test]
 fn errors_and_edge_cases() {
     let segs = [
-        SegmentEnds { a: Point::new(0.0, 0.0), b: Point::new(10.0, 0.0), line: 0 },
-        SegmentEnds { a: Point::new(10.0, 5.0), b: Point::new(0.0, 5.0), line: 1 },
+        Item::lane(MainSegment { a: Point::new(0.0, 0.0), b: Point::new(10.0, 0.0), line: 0 }),
+        Item::lane(MainSegment { a: Point::new(10.0, 5.0), b: Point::new(0.0, 5.0), line: 1 }),
     ];
     let start = Point::new(12.0, 0.0);
-    let mut out = [Visit { segment: 9, reversed: false }; 2];
+    let mut out = [Visit::new(9, false); 2];
     let mut small = vec![0u32; order_min_scratch_words(2) - 1];
     assert_eq!(
         order_segments(&segs, start, &mut euclid, &mut small, &mut out),
@@ -376,11 +372,12 @@ fn errors_and_edge_cases() {
     // start (12,0) -> b of 0 (2 px), drive to (0,0), up to (0,5) = a... of segment 1 is
     // (10,5): enter at b (0,5): 5 px.
     assert!((total - 7.0).abs() < 1e-4, "{total}");
-    assert_eq!(out[0], Visit { segment: 0, reversed: true });
-    assert_eq!(out[1], Visit { segment: 1, reversed: true });
+    assert_eq!(out[0], Visit::new(0, true));
+    assert_eq!(out[1], Visit::new(1, true));
     // One segment, and degenerate (point) segments.
-    let one = [SegmentEnds { a: Point::new(3.0, 4.0), b: Point::new(3.0, 4.0), line: 0 }];
-    let mut o1 = [Visit { segment: 9, reversed: false }];
+    let one =
+        [Item::lane(MainSegment { a: Point::new(3.0, 4.0), b: Point::new(3.0, 4.0), line: 0 })];
+    let mut o1 = [Visit::new(9, false)];
     let t = order_segments(&one, Point::new(0.0, 0.0), &mut euclid, &mut scratch, &mut o1);
     assert_eq!(t, Ok(5.0));
     assert_eq!(o1[0].segment, 0);
@@ -476,7 +473,7 @@ fn quick_order_is_valid_and_near_the_thorough_one() {
         let n = segs.len();
         let start = Point::new(0.0, 0.0);
         let mut scratch = vec![0u32; order_scratch_words(n)];
-        let mut visits = vec![Visit { segment: 0, reversed: false }; n];
+        let mut visits = vec![Visit::new(0, false); n];
         let quick =
             order_segments_quick(&segs, start, &mut cost, &mut scratch, &mut visits).unwrap();
         check(&segs, start, &visits, quick, &mut cost);
@@ -504,8 +501,7 @@ fn improve_order_improves_a_given_order() {
         let n = segs.len();
         let start = Point::new(0.0, 0.0);
         // Input order: as given, every other segment reversed (a poor tour).
-        let mut visits: Vec<Visit> =
-            (0..n as u32).map(|i| Visit { segment: i, reversed: i % 2 == 1 }).collect();
+        let mut visits: Vec<Visit> = (0..n as u32).map(|i| Visit::new(i, i % 2 == 1)).collect();
         let before = aux_length(&segs, start, &visits, &mut cost);
         let mut scratch = vec![0u32; order_scratch_words(n)];
         let after = improve_order(&segs, start, &mut cost, &mut scratch, &mut visits).unwrap();
@@ -514,7 +510,7 @@ fn improve_order_improves_a_given_order() {
     }
     // Not a permutation: built from scratch instead (still valid, no panic).
     let segs = beam(&mut rng, 10, 10.0, 200.0);
-    let mut visits = vec![Visit { segment: 0, reversed: false }; segs.len()];
+    let mut visits = vec![Visit::new(0, false); segs.len()];
     let mut scratch = vec![0u32; order_scratch_words(segs.len())];
     let t = improve_order(&segs, Point::new(0.0, 0.0), &mut euclid, &mut scratch, &mut visits);
     check(&segs, Point::new(0.0, 0.0), &visits, t.unwrap(), &mut euclid);

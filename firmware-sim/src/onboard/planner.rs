@@ -5,7 +5,7 @@
 use isoc_core::geometry::Point;
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, PlanError, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
+use isoc_core::tour::Item;
 use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol::frame::{cell, MapHeader, WireMove};
@@ -33,7 +33,7 @@ pub struct PlannerMemory<'a> {
     /// Workspace words, `LAYOUT.words`.
     pub words: &'a mut [u64],
     /// Workspace segments, `LAYOUT.segments`.
-    pub segments: &'a mut [MainSegment],
+    pub segments: &'a mut [Item],
     /// Workspace visits, `LAYOUT.segments`.
     pub visits: &'a mut [Visit],
     /// Workspace integers, `LAYOUT.ints`.
@@ -134,7 +134,7 @@ mod owned {
     pub struct PlannerBuffers {
         map_words: Vec<u64>,
         words: Vec<u64>,
-        segments: Vec<MainSegment>,
+        segments: Vec<Item>,
         visits: Vec<Visit>,
         ints: Vec<u32>,
         waypoints: Vec<Waypoint>,
@@ -153,8 +153,8 @@ mod owned {
             Self {
                 map_words: vec![0; MAP_WORDS],
                 words: vec![0; LAYOUT.words],
-                segments: vec![MainSegment::default(); LAYOUT.segments],
-                visits: vec![Visit { segment: 0, reversed: false }; LAYOUT.segments],
+                segments: vec![Item::default(); LAYOUT.segments],
+                visits: vec![Visit::default(); LAYOUT.segments],
                 ints: vec![0; LAYOUT.ints],
                 waypoints: vec![Waypoint::default(); LAYOUT.max_waypoints],
                 waypoints_mm: vec![(0.0, 0.0); LAYOUT.max_waypoints],
