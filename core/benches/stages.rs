@@ -14,6 +14,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use divan::Bencher;
+use isoc_core::bcdc::{BcdcBuffers, Sweep};
 use isoc_core::beam::{
     beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents,
 };
@@ -241,25 +242,16 @@ fn bcdc_order(bencher: Bencher, map: &str) {
     let (region, ext) = (f.space(), f.ext());
     let mut route_words = vec![0u64; route_scratch_words(f.w, f.h)];
     let layout = WorkspaceLayout::for_map(f.w, f.h, W);
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut scratch = vec![0u32; order_scratch_words(layout.segments)];
+    let mut segs = vec![Item::default(); layout.items];
+    let mut visits = vec![Visit::default(); layout.items];
+    let mut scratch = vec![0u32; layout.scratch_words];
     bencher.bench_local(|| {
         let mut router = Router::new(f.w, f.h, &mut route_words).unwrap();
         let mut cost =
             |p: Point, q: Point| router.distance(&region, p, q).unwrap_or(UNREACHABLE_COST);
-        isoc_core::bcdc::bcdc_order(
-            &region,
-            &ext,
-            W,
-            0.0,
-            f.start,
-            &mut segs,
-            &mut visits,
-            &mut scratch,
-            &mut cost,
-        )
-        .unwrap()
+        let sweep = Sweep { space: &region, ext: &ext, b: W, angle: 0.0, start: f.start };
+        let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+        isoc_core::bcdc::bcdc_order(&sweep, bufs, &mut cost).unwrap()
     });
 }
 
@@ -267,15 +259,11 @@ fn bench_plan(bencher: Bencher, map: &str, approach: Approach) {
     let f = fixture(map);
     let free = f.free();
     let layout = WorkspaceLayout::for_map(f.w, f.h, W);
-    let mut words = vec![0u64; layout.words];
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
+    let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let params = PlanParams { approach, ..PlanParams::default() };
     bencher.bench_local(|| {
-        let mut ws =
-            Workspace::new(&layout, &mut words, &mut segs, &mut visits, &mut ints).unwrap();
+        let mut ws = Workspace::new(&layout, &mut arena).unwrap();
         plan(&free, &params, &mut ws, &mut out).unwrap().stats.length_px
     });
 }

@@ -9,9 +9,7 @@
 use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
+use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Shortfall, Waypoint};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
 fn main() {
@@ -64,10 +62,7 @@ fn main() {
         }
         let map = BitPlane::new(w, h, &words).unwrap();
         let layout = WorkspaceLayout::for_map(w, h, 17.0);
-        let mut ww = vec![0u64; layout.words];
-        let mut segs = vec![Item::default(); layout.segments];
-        let mut visits = vec![Visit::default(); layout.segments];
-        let mut ints = vec![0u32; layout.ints];
+        let mut arena = vec![0u64; layout.arena_words()];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let mut params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
         if let Ok(g) = std::env::var("GOAL") {
@@ -76,8 +71,7 @@ fn main() {
         let mut times = Vec::new();
         let mut last = None;
         for _ in 0..repeat {
-            let mut ws =
-                Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
             let t = Instant::now();
             let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
             times.push(t.elapsed().as_secs_f64() * 1e3);
@@ -116,18 +110,14 @@ fn fingerprints(path: &str) {
     }
     let map = BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
+    let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let name = std::path::Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
     for turn_cost in [0.0f32, 5.8] {
         for approach in Approach::ALL {
             let params =
                 PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
-            let mut ws =
-                Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
             let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
             let mut hash = 0xcbf2_9ce4_8422_2325u64;
             for wp in &out[..s.waypoints] {
@@ -135,8 +125,17 @@ fn fingerprints(path: &str) {
                 hash = fnv(hash, wp.p.y.to_bits());
                 hash = fnv(hash, u32::from(wp.leg == LegKind::Main));
             }
+            // left out: unreachable, plus (named apart when there are any) over the router's budget
+            let budget = s.stats.route_budget_exceeded;
+            let mut skip = format!("{}", s.stats.skipped + budget);
+            if budget > 0 {
+                skip += &format!(" (budget {budget})");
+            }
+            if s.stats.shortfall != Shortfall::default() {
+                skip += &format!(" shortfall {:?}", s.stats.shortfall);
+            }
             println!(
-                "{name} {:<10} turn {turn_cost:3.1} angle {:08x} len {:08x} ({:8.1} px) cov {:08x} wps {:5} items {:4}+{:<4} skip {} hash {hash:016x}",
+                "{name} {:<10} turn {turn_cost:3.1} angle {:08x} len {:08x} ({:8.1} px) cov {:08x} wps {:5} items {:4}+{:<4} skip {skip} hash {hash:016x}",
                 approach.name(),
                 s.angle_rad.to_bits(),
                 s.stats.length_px.to_bits(),
@@ -145,26 +144,16 @@ fn fingerprints(path: &str) {
                 s.waypoints,
                 s.stats.main_segments,
                 s.stats.extra_targets,
-                s.stats.skipped,
             );
         }
     }
 }
 
-#[allow(dead_code)]
+/// The workspace regions of a `w` x `h` map for a 17 px robot (`LAYOUT=1`).
 fn layout_report(w: usize, h: usize) {
     let l = WorkspaceLayout::for_map(w, h, 17.0);
-    println!(
-        "{w}x{h}: planes {} B, router {} B, segments {} x {} B, visits {} B, ints {} B (order {} B), total {} B, waypoints {} x {} B",
-        3 * l.plane_words * 8,
-        l.route_words * 8,
-        l.segments,
-        std::mem::size_of::<Item>(),
-        l.segments * std::mem::size_of::<Visit>(),
-        l.ints * 4,
-        (l.ints - h) * 4,
-        l.bytes(),
-        l.max_waypoints,
-        std::mem::size_of::<Waypoint>()
-    );
+    println!("{w}x{h}: workspace {} B, waypoints {} B", l.bytes(), l.waypoint_bytes());
+    for r in WorkspaceLayout::REGIONS {
+        println!("  {:<36} {:>9} B", r.name(), l.region_bytes(r));
+    }
 }

@@ -15,7 +15,7 @@ use crate::build::{
 };
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
-use crate::error::PlanError;
+use crate::error::{Buffer, CapacityError, PlanError};
 use crate::path::Waypoint;
 use crate::tour::ItemKind;
 
@@ -103,9 +103,8 @@ pub(crate) fn auto_angle(
             out.copy_within(half..half + built.waypoints, 0);
             Ok(w)
         }
-        Err(PlanError::OutputFull { .. }) | Ok(Winner { built: None, .. }) => {
-            full_builds(scene, bufs, cands, quick, out, None)
-        }
+        Err(PlanError::Capacity(CapacityError { buffer: Buffer::Waypoints, .. }))
+        | Ok(Winner { built: None, .. }) => full_builds(scene, bufs, cands, quick, out, None),
         Err(e) => Err(e),
     }
 }
@@ -169,12 +168,12 @@ pub(crate) fn full_builds(
     // pricing turns, the winners are less often among the best with point targets: then every
     // beam is completed all three ways
     let wanted = if scene.turn_cost > 0.0 { AUTO_MAX_BEAMS } else { AUTO_FINALISTS };
-    // the finalists' lanes' orders live in the free tail of the visits buffer, a slot each
-    // (and one for the beam being built)
-    let slot_len = (bufs.visits.len() - bufs.segs.len()) / (wanted + 1);
+    // the finalists' lanes' orders live in the saved visits, a slot each (and one for the beam
+    // being built)
+    let slot_len = bufs.saved.len() / (wanted + 1);
     for &(_, a) in cands {
         for beam in [BeamKind::Uniform, BeamKind::Anchored] {
-            if beam == BeamKind::Anchored && (quick || !anchors_differ(scene, bufs, a)) {
+            if beam == BeamKind::Anchored && (quick || !anchors_differ(scene, bufs, a)?) {
                 continue; // the anchored beam is the uniform one
             }
             let (lanes_built, n_main) = lanes(scene, bufs, a, beam, OrderEffort::Full, out)?;
@@ -185,12 +184,10 @@ pub(crate) fn full_builds(
             if pick.best.is_some_and(|(s, _)| lanes_score >= s) {
                 continue;
             }
-            // the lanes' order, for the second stage: into a free slot of the visits tail
+            // the lanes' order, for the second stage: into a free slot of the saved visits
             let slot = if quick { None } else { free_slot(&finalists) };
-            let slot_at = slot.map(|k| bufs.segs.len() + k * slot_len);
-            if let Some(at) = slot_at.filter(|_| n_main <= slot_len) {
-                let (head, tail) = bufs.visits.split_at_mut(at);
-                tail[..n_main].copy_from_slice(&head[..n_main]);
+            if let Some(at) = slot.map(|k| k * slot_len).filter(|_| n_main <= slot_len) {
+                bufs.saved[at..at + n_main].copy_from_slice(&bufs.visits[..n_main]);
             }
             let variant = Variant { beam, completion: Completion::Points };
             let (built, first) = finish(scene, bufs, n_main, lanes_built, variant.completion, out)?;
@@ -219,8 +216,8 @@ pub(crate) fn full_builds(
         let (lanes_built, n_main) = match f.slot {
             Some(k) => {
                 let n_main = cut_lanes(scene, bufs, f.angle, f.beam)?;
-                let at = bufs.segs.len() + k * slot_len;
-                bufs.visits.copy_within(at..at + n_main, 0);
+                let at = k * slot_len;
+                bufs.visits[..n_main].copy_from_slice(&bufs.saved[at..at + n_main]);
                 (emit(scene, bufs, n_main, out)?, n_main)
             }
             None => lanes(scene, bufs, f.angle, f.beam, OrderEffort::Full, out)?,
@@ -228,11 +225,10 @@ pub(crate) fn full_builds(
         debug_assert_eq!(n_main, f.n_main);
         // the lanes' order is the same for both variants: kept in the slot no finalist holds,
         // and their path at the end of `out`
-        let spare = bufs.segs.len() + free_slot(&finalists).unwrap_or(wanted) * slot_len;
+        let spare = free_slot(&finalists).unwrap_or(wanted) * slot_len;
         let saved = n_main <= slot_len;
         if saved {
-            let (head, tail) = bufs.visits.split_at_mut(spare);
-            tail[..n_main].copy_from_slice(&head[..n_main]);
+            bufs.saved[spare..spare + n_main].copy_from_slice(&bufs.visits[..n_main]);
         }
         let lanes_len = lanes_built.waypoints;
         let kept_lanes = saved && lanes_len <= out.len() / LANES_COPY_SHARE;
@@ -251,8 +247,7 @@ pub(crate) fn full_builds(
         }
         let variant = Variant { beam: f.beam, completion: Completion::WallsThenSpurs };
         let built = if saved {
-            let (head, tail) = bufs.visits.split_at_mut(spare);
-            head[..n_main].copy_from_slice(&tail[..n_main]);
+            bufs.visits[..n_main].copy_from_slice(&bufs.saved[spare..spare + n_main]);
             let lanes_built = if kept_lanes {
                 out[..lanes_len].copy_from_slice(lanes_copy);
                 lanes_built
@@ -336,9 +331,7 @@ impl Pick<'_> {
             self.best = Some((score, choice));
             if let Some(keep) = self.keep.as_deref_mut() {
                 let n = built.waypoints;
-                if n > keep.len() {
-                    return Err(PlanError::OutputFull { capacity: keep.len() });
-                }
+                CapacityError::check(Buffer::Waypoints, n, keep.len())?;
                 keep[..n].copy_from_slice(&out[..n]);
                 self.best_built = Some(built);
             }
@@ -348,11 +341,22 @@ impl Pick<'_> {
     }
 }
 
-/// `true` if the wall-anchored beam at `angle` differs from the uniform one.
-pub(crate) fn anchors_differ(scene: &Scene, bufs: &mut Buffers, angle: f32) -> bool {
-    Beam::anchored(&scene.region, &scene.ext, angle, lane_spacing(scene.b), bufs.order_scratch)
-        .pieces
-        > 0
+/// `true` if the wall-anchored beam at `angle` differs from the uniform one. Where more walls
+/// qualify than a beam holds anchors, there is no anchored beam (the shortfall is noted).
+pub(crate) fn anchors_differ(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+) -> Result<bool, PlanError> {
+    let b = lane_spacing(scene.b);
+    match Beam::anchored(&scene.region, &scene.ext, angle, b, bufs.order_scratch) {
+        Ok(beam) => Ok(beam.pieces > 0),
+        Err(e) if e.buffer == Buffer::Anchors => {
+            bufs.shortfall.note(e);
+            Ok(false)
+        }
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// Cheap estimate of the path length at one orientation, for comparing orientations: the lanes'
@@ -378,5 +382,5 @@ pub(crate) fn estimate_path(
             2.0 * nearest_indexed(&index, path, s.a, 1).0
         };
     }
-    Ok(built.length + extra + UNREACHABLE_COST * built.skipped as f32)
+    Ok(built.length + extra + UNREACHABLE_COST * built.left_out() as f32)
 }

@@ -5,12 +5,12 @@
 use crate::beam::{Beam, RowExtents};
 use crate::completion::coverage::{covered_free, rasterize_path};
 use crate::completion::finish;
-use crate::error::PlanError;
+use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
 use crate::grid::cspace::{Clearance, Space};
-use crate::path::{path_stats, LegKind, Waypoint};
-use crate::route::{RoutePath, Router};
+use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
+use crate::route::{RouteError, RoutePath, Router};
 use crate::segments::cut_main_segments;
 use crate::tour::{order_segments, Item, Visit};
 
@@ -50,14 +50,16 @@ pub(crate) struct Buffers<'a> {
     pub(crate) cover: BitPlaneMut<'a>,
     /// The router and its scratch.
     pub(crate) router: Router<'a>,
-    /// Main segments, then completion items (the head of the segments buffer).
+    /// Main segments, then completion items.
     pub(crate) segs: &'a mut [Item],
-    /// The visiting order of `segs`; the tail beyond `segs.len()` holds `auto`'s saved orders.
+    /// The visiting order of `segs`.
     pub(crate) visits: &'a mut [Visit],
+    /// `auto`'s kept lane orders.
+    pub(crate) saved: &'a mut [Visit],
     /// The order's scratch, also completion's gains and path index and the anchor histogram.
     pub(crate) order_scratch: &'a mut [u32],
-    /// Some completion round ran out of room for items (sticky over the plan's builds).
-    pub(crate) capped: bool,
+    /// What ran out over the plan's builds (without failing it).
+    pub(crate) shortfall: Shortfall,
 }
 
 /// Which beam a build cuts its lanes from.
@@ -114,21 +116,32 @@ pub(crate) struct Built {
     pub(crate) length: f32,
     pub(crate) main_segments: u32,
     pub(crate) targets: u32,
+    /// Visits the router could not reach (left out).
     pub(crate) skipped: u32,
+    /// Visits left out because the router ran out of room ([`RouteError::Capacity`]).
+    pub(crate) over_budget: u32,
     /// The coverage goal is met for certain (the last completion round needed nothing, or its
     /// targets' gains make up the shortfall and every spur was added): no need to measure.
     pub(crate) goal_sure: bool,
 }
 
+impl Built {
+    /// Visits left out of the path, for whatever reason.
+    pub(crate) fn left_out(&self) -> u32 {
+        self.skipped + self.over_budget
+    }
+}
+
 /// What complete paths are compared by: the length, plus the turning at
-/// [`PlanParams::turn_cost_px_per_rad`], plus [`UNREACHABLE_COST`] per skipped segment.
+/// [`crate::plan::PlanParams::turn_cost_px_per_rad`], plus [`UNREACHABLE_COST`] per visit left
+/// out.
 pub(crate) fn path_score(scene: &Scene, built: &Built, out: &[Waypoint]) -> f32 {
     let turning = if scene.turn_cost > 0.0 {
         scene.turn_cost * path_stats(&out[..built.waypoints]).turning_rad
     } else {
         0.0
     };
-    built.length + turning + UNREACHABLE_COST * built.skipped as f32
+    built.length + turning + UNREACHABLE_COST * built.left_out() as f32
 }
 
 /// Draws what `path` covers into `bufs.cover` (cleared first) and counts the covered coverable
@@ -187,7 +200,7 @@ pub(crate) fn cut_lanes(
             angle,
             lane_spacing(scene.b),
             bufs.order_scratch,
-        ),
+        )?,
         BeamKind::Uniform => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
     let segs = &mut *bufs.segs;
@@ -198,11 +211,7 @@ pub(crate) fn cut_lanes(
         }
         k += 1;
     });
-    if n > segs.len() {
-        return Err(PlanError::CapacityExceeded(
-            "main segments (map too fragmented for the workspace)",
-        ));
-    }
+    CapacityError::check(Buffer::Items, n, segs.len())?;
     Ok(n)
 }
 
@@ -313,9 +322,7 @@ pub(crate) fn emit(
         if len > 0 && out[len - 1].p == p {
             return Ok(());
         }
-        if len >= cap {
-            return Err(PlanError::OutputFull { capacity: cap });
-        }
+        CapacityError::check(Buffer::Waypoints, len + 1, cap)?;
         out[len] = Waypoint { p, leg };
         len += 1;
         Ok(())
@@ -323,7 +330,7 @@ pub(crate) fn emit(
     push(out, scene.start, LegKind::Auxiliary)?;
     let mut cur = scene.start;
     let mut length = 0.0f32;
-    let mut skipped = 0u32;
+    let (mut skipped, mut over_budget) = (0u32, 0u32);
     let mut route = RoutePath::new();
     for v in visits.iter() {
         let s = segs[v.segment as usize];
@@ -331,6 +338,10 @@ pub(crate) fn emit(
         route.clear();
         match bufs.router.route(&scene.space, cur, entry, &mut route) {
             Ok(l) => length += l,
+            Err(RouteError::Capacity(_)) => {
+                over_budget += 1;
+                continue;
+            }
             Err(_) => {
                 skipped += 1;
                 continue;
@@ -344,5 +355,13 @@ pub(crate) fn emit(
         length += entry.dist(exit);
         cur = exit;
     }
-    Ok(Built { waypoints: len, length, main_segments: 0, targets: 0, skipped, goal_sure: false })
+    Ok(Built {
+        waypoints: len,
+        length,
+        main_segments: 0,
+        targets: 0,
+        skipped,
+        over_budget,
+        goal_sure: false,
+    })
 }

@@ -11,7 +11,7 @@ pub mod bcdc;
 pub mod beam;
 mod build;
 pub mod completion;
-mod error;
+pub mod error;
 pub mod geometry;
 pub mod grid;
 mod params;

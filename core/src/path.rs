@@ -2,6 +2,7 @@
 
 use core::f32::consts::PI;
 
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::params::Approach;
 
@@ -55,11 +56,49 @@ pub struct PlanStats {
     pub extra_targets: u32,
     /// Segments or targets the router could not reach (left out of the path).
     pub skipped: u32,
+    /// Segments or targets left out because the router ran out of room on the way (its search
+    /// outgrew the scratch, or the route needed more than [`crate::route::MAX_ROUTE_POINTS`]
+    /// points): apart from [`Self::skipped`], as more router scratch may reach them.
+    pub route_budget_exceeded: u32,
     /// Obstacle specks removed by the filter.
     pub specks_removed: u32,
-    /// The coverage goal was missed with completion out of room for more items: a workspace
-    /// with more room ([`crate::workspace::WorkspaceLayout::for_map_with_targets`]) covers more.
+    /// The coverage goal was missed and completion had run out of room for items or boundary
+    /// pieces ([`Self::shortfall`] says how much it needed: a workspace sized with
+    /// [`crate::workspace::Needs::covering`] covers more).
     pub completion_capped: bool,
+    /// The buffers that ran out without failing the plan.
+    pub shortfall: Shortfall,
+}
+
+/// Buffers that ran out while planning without failing the plan: the plan is valid
+/// (body-clear), but with more room it could cover more or be shorter. Each holds the most it
+/// needed over the plan's builds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Shortfall {
+    /// Main segments and completion items ([`crate::workspace::WorkspaceLayout::items`]):
+    /// completion stopped adding candidates.
+    pub items: Option<CapacityError>,
+    /// The region's boundary pieces ([`crate::workspace::WorkspaceLayout::boundary_pieces`]):
+    /// the border was cut short.
+    pub boundary_pieces: Option<CapacityError>,
+    /// The wall anchors of `auto`'s anchored beam ([`crate::beam::MAX_ANCHORS`]): where more walls
+    /// qualified, the anchored beam was left out.
+    pub anchors: Option<CapacityError>,
+}
+
+impl Shortfall {
+    /// Records `e` (keeping the larger need of its buffer).
+    pub fn note(&mut self, e: CapacityError) {
+        let slot = match e.buffer {
+            Buffer::BoundaryPieces => &mut self.boundary_pieces,
+            Buffer::Anchors => &mut self.anchors,
+            _ => &mut self.items,
+        };
+        match slot {
+            Some(old) if old.needed >= e.needed => {}
+            _ => *slot = Some(e),
+        }
+    }
 }
 
 /// Result of [`plan`]: the path is `out[..waypoints]`.

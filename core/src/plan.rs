@@ -22,6 +22,7 @@ use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
 use crate::build::{build_path, cover_path, Buffers, Built, Scene, Variant};
 use crate::completion::boundary::boundary_pieces;
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
@@ -33,10 +34,8 @@ use crate::workspace::Workspace;
 pub use crate::error::PlanError;
 pub use crate::params::{Approach, PlanParams, DEFAULT_COVERAGE_GOAL_PCT};
 use crate::path::path_stats;
-pub use crate::path::{LegKind, PlanStats, PlanSummary, Waypoint};
+pub use crate::path::{LegKind, PlanStats, PlanSummary, Shortfall, Waypoint};
 
-/// One segment slot in this many holds boundary pieces.
-const BORDER_SHARE: usize = 3;
 /// Longest boundary piece, in robot widths.
 const BORDER_PIECE_WIDTHS: f32 = 2.0;
 
@@ -78,33 +77,31 @@ pub fn plan(
         return Err(PlanError::RobotWiderThanMap);
     }
     let pw = plane_words(w, h);
-    let (free_w, rest) = ws.words.split_at_mut(lay.plane_words);
-    let (region_w, rest) = rest.split_at_mut(lay.plane_words);
-    let (cover_w, route_w) = rest.split_at_mut(lay.plane_words);
-    let (free_w, region_w, cover_w) = (&mut free_w[..pw], &mut region_w[..pw], &mut cover_w[..pw]);
+    let plane_of = |buffer, words: &mut [u64]| -> Result<(), CapacityError> {
+        CapacityError::check(buffer, pw, words.len())
+    };
+    plane_of(Buffer::FreePlane, ws.free)?;
+    plane_of(Buffer::RegionPlane, ws.region)?;
+    plane_of(Buffer::CoverPlane, ws.cover)?;
+    let (free_w, region_w, cover_w) =
+        (&mut ws.free[..pw], &mut ws.region[..pw], &mut ws.cover[..pw]);
 
     // Step A: the map (with the speck filter) and the configuration space.
     free_w.copy_from_slice(&map.words()[..pw]);
-    let mut region_m = BitPlaneMut::new(w, h, region_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let mut region_m = plane_mut(w, h, region_w)?;
     let specks = {
-        let mut free_m =
-            BitPlaneMut::new(w, h, &mut *free_w).ok_or(PlanError::WorkspaceTooSmall)?;
+        let mut free_m = plane_mut(w, h, &mut *free_w)?;
         free_m.mask_padding();
         remove_specks(&mut free_m, params.min_obstacle_area_px, &mut region_m)
     };
-    let free = BitPlane::new(w, h, &*free_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let free = plane(w, h, &*free_w)?;
     let free_px = free.count_ones();
     if free_px == 0 {
         return Err(PlanError::EmptyMap);
     }
     // the obstacles as runs: the exact geometry every piece of path is checked against
-    let (ext_buf, rest) = ws.ints.split_at_mut(lay.height);
-    let (obstacle_index, rest) = rest.split_at_mut(lay.height + 1);
-    let (obstacle_runs, order_scratch) = rest.split_at_mut(lay.obstacle_runs);
-    let obstacles = Obstacles::build(&free, obstacle_index, obstacle_runs).map_err(|_| {
-        PlanError::CapacityExceeded("obstacle runs (map too cluttered for the workspace)")
-    })?;
-    let mut cs_m = BitPlaneMut::new(w, h, &mut *cover_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let obstacles = Obstacles::build(&free, ws.obstacle_index, ws.obstacle_runs)?;
+    let mut cs_m = plane_mut(w, h, &mut *cover_w)?;
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
@@ -132,7 +129,7 @@ pub fn plan(
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
     extract_region(&cs_m.view(), seed, &mut region_m);
-    let region = BitPlane::new(w, h, &*region_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
     // clear the obstacles by the staircase ripple more than needed), then the free plane turns
     // into the coverable set (free pixels within w/2 of the region, but for what only the
@@ -145,26 +142,38 @@ pub fn plan(
             *c &= *r;
         }
     }
-    let mut coverable_m = BitPlaneMut::new(w, h, free_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let mut coverable_m = plane_mut(w, h, free_w)?;
     let coverable = coverable_in_place(&mut coverable_m, &region, &cs_m.view(), rw * 0.5, ripple);
-    let coverable_plane = BitPlane::new(w, h, &*free_w).ok_or(PlanError::WorkspaceTooSmall)?;
-    let mut scratch_m = BitPlaneMut::new(w, h, cover_w).ok_or(PlanError::WorkspaceTooSmall)?;
+    let coverable_plane = plane(w, h, &*free_w)?;
+    let mut scratch_m = plane_mut(w, h, cover_w)?;
 
-    let ext = RowExtents::compute(&region, ext_buf);
+    let ext = RowExtents::compute(&region, ws.rows);
     let space = Space { region, obstacles, clearance };
-    let router = Router::new(w, h, route_w)?;
-    // boundary pieces do not depend on the orientation: cut them once, into the segments' tail
-    let (segs, border) =
-        ws.segments[..lay.segments].split_at_mut(lay.segments - lay.segments / BORDER_SHARE);
-    let n_border =
-        boundary_pieces(&space.region, &space, &mut scratch_m, BORDER_PIECE_WIDTHS * rw, border);
+    let router = Router::new(w, h, ws.route)?;
+    // boundary pieces do not depend on the orientation: cut them once
+    let (n_border, border_needed) = boundary_pieces(
+        &space.region,
+        &space,
+        &mut scratch_m,
+        BORDER_PIECE_WIDTHS * rw,
+        ws.boundary,
+    );
+    let mut shortfall = Shortfall::default();
+    if border_needed > n_border {
+        let e = CapacityError {
+            buffer: Buffer::BoundaryPieces,
+            needed: border_needed,
+            capacity: ws.boundary.len(),
+        };
+        shortfall.note(e);
+    }
     let scene = Scene {
         coverable: coverable_plane,
         coverable_px: coverable,
         region,
         space,
         ext,
-        border: &border[..n_border],
+        border: &ws.boundary[..n_border],
         r: rw * 0.5,
         b: rw,
         start,
@@ -174,10 +183,11 @@ pub fn plan(
     let mut bufs = Buffers {
         cover: scratch_m,
         router,
-        segs,
-        visits: &mut ws.visits[..lay.segments],
-        order_scratch,
-        capped: false,
+        segs: ws.items,
+        visits: ws.visits,
+        saved: ws.saved,
+        order_scratch: ws.scratch,
+        shortfall,
     };
 
     // Step B: orientation (`auto` and BCDC build complete paths to choose it: the winner's is
@@ -226,10 +236,14 @@ pub fn plan(
     stats.main_segments = built.main_segments;
     stats.extra_targets = built.targets;
     stats.skipped = built.skipped;
+    stats.route_budget_exceeded = built.over_budget;
     stats.specks_removed = specks;
     let goal = f64::from(scene.goal_pct) / 100.0;
+    let completion_short =
+        bufs.shortfall.items.is_some() || bufs.shortfall.boundary_pieces.is_some();
     stats.completion_capped =
-        bufs.capped && (cov.covered as f64) < cov.coverable as f64 * goal - 0.5;
+        completion_short && (cov.covered as f64) < cov.coverable as f64 * goal - 0.5;
+    stats.shortfall = bufs.shortfall;
     Ok(PlanSummary {
         approach: params.approach,
         angle_rad: angle,
@@ -237,4 +251,23 @@ pub fn plan(
         waypoints: built.waypoints,
         stats,
     })
+}
+
+/// The `w` x `h` plane over `words` (which hold `plane_words(w, h)`: checked above).
+fn plane_mut(w: usize, h: usize, words: &mut [u64]) -> Result<BitPlaneMut<'_>, PlanError> {
+    let len = words.len();
+    BitPlaneMut::new(w, h, words).ok_or(PlanError::Capacity(CapacityError {
+        buffer: Buffer::FreePlane,
+        needed: plane_words(w, h),
+        capacity: len,
+    }))
+}
+
+/// [`plane_mut`], read-only.
+fn plane(w: usize, h: usize, words: &[u64]) -> Result<BitPlane<'_>, PlanError> {
+    BitPlane::new(w, h, words).ok_or(PlanError::Capacity(CapacityError {
+        buffer: Buffer::FreePlane,
+        needed: plane_words(w, h),
+        capacity: words.len(),
+    }))
 }

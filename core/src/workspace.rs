@@ -1,33 +1,122 @@
-//! The planner's memory: everything it needs, carved from slices the caller provides once.
+//! The planner's memory: one arena the caller provides once, split into named regions.
 //!
-//! A host allocates the slices (e.g. `vec![0; layout.words]`); a controller declares them as
-//! `static`s sized by [`WorkspaceLayout::for_map`] (a `const fn`). The planner never allocates.
+//! A host allocates the arena (`vec![0u64; layout.arena_words()]`); a controller declares it as
+//! a `static` sized by [`WorkspaceLayout::for_map`] or [`WorkspaceLayout::for_needs`] (both
+//! `const fn`). The planner never allocates. [`Workspace::new`] splits the arena once into the
+//! typed regions of [`WorkspaceLayout::REGIONS`], in this order, each starting on an 8-byte
+//! boundary; a region is reused phase by phase as the table says:
 //!
-//! | part | size |
-//! |---|---|
-//! | three bit planes: free space, c-space region, covered area | `3 * ceil(w/64) * h` words |
-//! | router scratch (coarse grid + heap) | [`route_scratch_words`] |
-//! | main segments and completion targets | [`WorkspaceLayout::segments`] |
-//! | visiting order | one [`Visit`] per segment |
-//! | row extents, obstacle runs (index + runs), order scratch | `h + (h + 1) + runs + order_scratch_words(segments)` `u32`s |
+//! | region ([`Buffer`]) | size | holds |
+//! |---|---|---|
+//! | `FreePlane` | [`WorkspaceLayout::plane_words`] | the map (speck-filtered), then the coverable set |
+//! | `RegionPlane` | the same | the speck filter's marks, then the region being covered |
+//! | `CoverPlane` | the same | the c-space, the region's robust pixels, the boundary trace's marks, then the covered area |
+//! | `Router` | [`WorkspaceLayout::route_words`] | the router's coarse grid, best table and heap |
+//! | `Items` | [`WorkspaceLayout::items`] [`Item`]s | main segments, then completion items |
+//! | `BoundaryPieces` | [`WorkspaceLayout::boundary_pieces`] [`Item`]s | the region's boundary pieces |
+//! | `Visits` | one [`Visit`] per item | the visiting order |
+//! | `SavedVisits` | [`WorkspaceLayout::saved_visits`] [`Visit`]s | `auto`'s kept lane orders |
+//! | `RowExtents` | one `u32` per row | the region's row extents |
+//! | `ObstacleIndex` | one `u32` per row, plus one | where each row's obstacle runs start |
+//! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] `u32`s | the obstacle runs |
+//! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
+//!
+//! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
+//! outlive the workspace's next plan.
 
+use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::morph::MAX_MAP_SIDE;
-use crate::plan::{PlanError, Waypoint};
+use crate::plan::Waypoint;
 use crate::route::route_scratch_words;
-use crate::tour::Item;
-use crate::tour::{order_scratch_words, Visit};
+use crate::tour::{order_scratch_words, Item, Visit};
 
-/// Bit planes kept per map.
-pub const PLANES: usize = 3;
 /// Main segments budgeted per main line (each obstacle a line crosses adds one).
 pub const SEGMENTS_PER_LINE: usize = 10;
 /// Segments budgeted on top (short lines, noise).
 pub const SEGMENTS_EXTRA: usize = 64;
-/// Waypoints budgeted per segment (its two ends plus the route to it).
+/// Waypoints budgeted per item (its two ends plus the route to it).
 pub const WAYPOINTS_PER_SEGMENT: usize = 6;
+/// Completion items budgeted per main segment by [`Needs::for_map`]: enough for the ten test
+/// maps (at most 0.7 per main segment in the plans kept); a room cluttered with small obstacles
+/// needs more, which a plan reports ([`crate::plan::Shortfall`]).
+pub const DEFAULT_TARGETS_PER_MAIN: usize = 1;
+/// Obstacle runs budgeted per map row by [`Needs::for_map`]: the ten test maps have 2.1 to 4.8
+/// on average; [`Needs::with_obstacle_runs`] sizes for a given map.
+pub const DEFAULT_OBSTACLE_RUNS_PER_ROW: usize = 8;
+/// Of the item budget of [`Needs::for_map`], one slot in this many holds boundary pieces (and as
+/// many visits hold `auto`'s kept lane orders).
+pub const BORDER_SHARE: usize = 3;
 
-/// Sizes of every buffer of a [`Workspace`] for maps up to `width` x `height`.
+/// What a workspace must hold for maps up to `width` x `height`: the default budgets of
+/// [`Needs::for_map`], or the counts a host knows (the obstacle runs of its map, what a plan
+/// reported it needed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Needs {
+    /// Largest map width, px.
+    pub width: usize,
+    /// Largest map height, px.
+    pub height: usize,
+    /// Obstacle runs of the map ([`crate::grid::obstacles::count_obstacle_runs`]).
+    pub obstacle_runs: usize,
+    /// Main segments plus completion items.
+    pub items: usize,
+    /// Boundary pieces of the region.
+    pub boundary_pieces: usize,
+}
+
+impl Needs {
+    /// The default budgets for maps up to `width` x `height` and a robot at least
+    /// `robot_width_px` wide: [`SEGMENTS_PER_LINE`] main segments per main line and
+    /// [`DEFAULT_TARGETS_PER_MAIN`] completion items per main segment, of which a
+    /// [`BORDER_SHARE`]th hold boundary pieces, and [`DEFAULT_OBSTACLE_RUNS_PER_ROW`] obstacle
+    /// runs per row.
+    pub const fn for_map(width: usize, height: usize, robot_width_px: f32) -> Needs {
+        Self::for_map_with_targets(width, height, robot_width_px, DEFAULT_TARGETS_PER_MAIN)
+    }
+
+    /// [`Self::for_map`] with `targets_per_main` completion items per main segment.
+    pub const fn for_map_with_targets(
+        width: usize,
+        height: usize,
+        robot_width_px: f32,
+        targets_per_main: usize,
+    ) -> Needs {
+        let b = if robot_width_px >= 1.0 { robot_width_px } else { 1.0 };
+        // lines of the beam: at most the diagonal over the spacing, plus the two extremes
+        let diag = width + height; // >= the diagonal, exact enough for a budget
+        let lines = (diag as f32 / b) as usize + 2;
+        let main = lines * SEGMENTS_PER_LINE + SEGMENTS_EXTRA;
+        let total = (1 + targets_per_main) * main;
+        Needs {
+            width,
+            height,
+            obstacle_runs: DEFAULT_OBSTACLE_RUNS_PER_ROW * height + 64,
+            items: total - total / BORDER_SHARE,
+            boundary_pieces: total / BORDER_SHARE,
+        }
+    }
+
+    /// These needs with exactly `runs` obstacle runs (a host counts them with
+    /// [`crate::grid::obstacles::count_obstacle_runs`]).
+    pub const fn with_obstacle_runs(self, runs: usize) -> Needs {
+        Needs { obstacle_runs: runs, ..self }
+    }
+
+    /// These needs grown to what a plan reported it lacked (`None`: nothing to grow).
+    pub fn covering(self, shortfall: &crate::plan::Shortfall) -> Option<Needs> {
+        let mut n = self;
+        if let Some(e) = shortfall.items {
+            n.items = n.items.max(e.needed);
+        }
+        if let Some(e) = shortfall.boundary_pieces {
+            n.boundary_pieces = n.boundary_pieces.max(e.needed);
+        }
+        (n != self).then_some(n)
+    }
+}
+
+/// Sizes of every region of a [`Workspace`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WorkspaceLayout {
     /// Largest map width, px.
@@ -36,87 +125,105 @@ pub struct WorkspaceLayout {
     pub height: usize,
     /// `u64` words of one bit plane.
     pub plane_words: usize,
-    /// `u64` words of the router scratch.
+    /// `u64` words of the router's scratch.
     pub route_words: usize,
-    /// Total `u64` words (`PLANES` planes + router).
-    pub words: usize,
-    /// Capacity for main segments plus completion targets (and visits).
-    pub segments: usize,
-    /// Obstacle runs the workspace holds ([`crate::grid::obstacles::count_obstacle_runs`] of the map
-    /// must not exceed it).
+    /// Main segments plus completion items.
+    pub items: usize,
+    /// Boundary pieces.
+    pub boundary_pieces: usize,
+    /// Visits `auto` keeps aside (the lane orders of its finalists).
+    pub saved_visits: usize,
+    /// Obstacle runs ([`crate::grid::obstacles::count_obstacle_runs`] of the map must not exceed
+    /// it).
     pub obstacle_runs: usize,
-    /// `u32` words: row extents, the obstacle runs (index and runs) and the order scratch.
-    pub ints: usize,
+    /// `u32` words of the scratch.
+    pub scratch_words: usize,
     /// Waypoints the output slice should hold.
     pub max_waypoints: usize,
 }
 
-/// Completion items budgeted per main segment by [`WorkspaceLayout::for_map`]: enough for the
-/// ten test maps (at most 0.7 per main segment in the plans kept); a room cluttered with
-/// small obstacles needs more (see [`WorkspaceLayout::for_map_with_targets`]).
-pub const DEFAULT_TARGETS_PER_MAIN: usize = 1;
-
-/// Obstacle runs budgeted per map row by [`WorkspaceLayout::for_map`]: the ten test maps have
-/// 2.1 to 4.8 on average; [`WorkspaceLayout::with_obstacle_runs`] sizes for a given map.
-pub const DEFAULT_OBSTACLE_RUNS_PER_ROW: usize = 8;
-
 impl WorkspaceLayout {
-    /// The layout for maps up to `width` x `height` and a robot at least `robot_width_px` wide.
+    /// The regions of the arena, in order.
+    pub const REGIONS: [Buffer; 12] = [
+        Buffer::FreePlane,
+        Buffer::RegionPlane,
+        Buffer::CoverPlane,
+        Buffer::Router,
+        Buffer::Items,
+        Buffer::BoundaryPieces,
+        Buffer::Visits,
+        Buffer::SavedVisits,
+        Buffer::RowExtents,
+        Buffer::ObstacleIndex,
+        Buffer::ObstacleRuns,
+        Buffer::Scratch,
+    ];
+
+    /// The layout of [`Needs::for_map`]: maps up to `width` x `height`, a robot at least
+    /// `robot_width_px` wide, the default budgets.
     pub const fn for_map(width: usize, height: usize, robot_width_px: f32) -> WorkspaceLayout {
-        Self::for_map_with_targets(width, height, robot_width_px, DEFAULT_TARGETS_PER_MAIN)
+        Self::for_needs(Needs::for_map(width, height, robot_width_px))
     }
 
-    /// [`Self::for_map`] with room for `targets_per_main` completion items (wall pieces, point
-    /// targets) per main segment budgeted. A plan whose completion ran out of room says so
-    /// ([`crate::plan::PlanStats::completion_capped`]); planning again with more room reaches the
-    /// coverage goal on maps with many small obstacles (a grid of posts needs about three).
-    pub const fn for_map_with_targets(
-        width: usize,
-        height: usize,
-        robot_width_px: f32,
-        targets_per_main: usize,
-    ) -> WorkspaceLayout {
-        let pw = plane_words(width, height);
-        let rw = route_scratch_words(width, height);
-        let b = if robot_width_px >= 1.0 { robot_width_px } else { 1.0 };
-        // lines of the beam: at most the diagonal over the spacing, plus the two extremes
-        let diag = width + height; // >= the diagonal, exact enough for a budget
-        let lines = (diag as f32 / b) as usize + 2;
-        let main = lines * SEGMENTS_PER_LINE + SEGMENTS_EXTRA;
-        let segments = (1 + targets_per_main) * main;
-        let obstacle_runs = DEFAULT_OBSTACLE_RUNS_PER_ROW * height + 64;
+    /// The layout that holds `needs`: the planes and the router for the map size, the item,
+    /// boundary and obstacle buffers as counted, the scratch and the output for all the items.
+    pub const fn for_needs(needs: Needs) -> WorkspaceLayout {
+        let (w, h) = (needs.width, needs.height);
+        let segments = needs.items + needs.boundary_pieces;
+        let order = order_scratch_words(segments);
+        // the anchored beam's histogram: a bin per pixel of extent (at most w + h), plus two
+        let histogram = w + h + 3;
         WorkspaceLayout {
-            width,
-            height,
-            plane_words: pw,
-            route_words: rw,
-            words: PLANES * pw + rw,
-            segments,
-            obstacle_runs,
-            ints: Self::ints_for(height, obstacle_runs, segments),
+            width: w,
+            height: h,
+            plane_words: plane_words(w, h),
+            route_words: route_scratch_words(w, h),
+            items: needs.items,
+            boundary_pieces: needs.boundary_pieces,
+            saved_visits: segments / BORDER_SHARE,
+            obstacle_runs: needs.obstacle_runs,
+            scratch_words: if order > histogram { order } else { histogram },
             max_waypoints: segments * WAYPOINTS_PER_SEGMENT,
         }
     }
 
-    /// This layout with room for exactly `runs` obstacle runs (a host counts them with
-    /// [`crate::grid::obstacles::count_obstacle_runs`]; a controller budgets its maps).
+    /// This layout with room for exactly `runs` obstacle runs.
     pub const fn with_obstacle_runs(self, runs: usize) -> WorkspaceLayout {
-        WorkspaceLayout {
-            obstacle_runs: runs,
-            ints: Self::ints_for(self.height, runs, self.segments),
-            ..self
+        WorkspaceLayout { obstacle_runs: runs, ..self }
+    }
+
+    /// Bytes of region `buffer` (0 for a buffer that is not a region of the arena).
+    pub const fn region_bytes(&self, buffer: Buffer) -> usize {
+        let (item, visit) = (core::mem::size_of::<Item>(), core::mem::size_of::<Visit>());
+        match buffer {
+            Buffer::FreePlane | Buffer::RegionPlane | Buffer::CoverPlane => self.plane_words * 8,
+            Buffer::Router => self.route_words * 8,
+            Buffer::Items => self.items * item,
+            Buffer::BoundaryPieces => self.boundary_pieces * item,
+            Buffer::Visits => self.items * visit,
+            Buffer::SavedVisits => self.saved_visits * visit,
+            Buffer::RowExtents => self.height * 4,
+            Buffer::ObstacleIndex => (self.height + 1) * 4,
+            Buffer::ObstacleRuns => self.obstacle_runs * 4,
+            Buffer::Scratch => self.scratch_words * 4,
+            _ => 0,
         }
     }
 
-    const fn ints_for(height: usize, runs: usize, segments: usize) -> usize {
-        height + (height + 1) + runs + order_scratch_words(segments)
+    /// `u64` words of the arena: every region, each rounded up to whole words.
+    pub const fn arena_words(&self) -> usize {
+        let mut words = 0;
+        let mut i = 0;
+        while i < Self::REGIONS.len() {
+            words += self.region_bytes(Self::REGIONS[i]).div_ceil(8);
+            i += 1;
+        }
+        words
     }
 
-    /// Bytes of the workspace (all buffers but the output waypoints).
+    /// Bytes of the workspace (the arena; the output waypoints are apart).
     pub const fn bytes(&self) -> usize {
-        self.words * 8
-            + self.segments * (core::mem::size_of::<Item>() + core::mem::size_of::<Visit>())
-            + self.ints * 4
+        self.arena_words() * 8
     }
 
     /// Bytes of an output slice of [`Self::max_waypoints`] waypoints.
@@ -125,25 +232,28 @@ impl WorkspaceLayout {
     }
 }
 
-/// The planner's working memory, borrowed from the caller.
+/// The planner's working memory: the caller's arena, split into its regions.
 #[derive(Debug)]
 pub struct Workspace<'a> {
     pub(crate) layout: WorkspaceLayout,
-    pub(crate) words: &'a mut [u64],
-    pub(crate) segments: &'a mut [Item],
+    pub(crate) free: &'a mut [u64],
+    pub(crate) region: &'a mut [u64],
+    pub(crate) cover: &'a mut [u64],
+    pub(crate) route: &'a mut [u64],
+    pub(crate) items: &'a mut [Item],
+    pub(crate) boundary: &'a mut [Item],
     pub(crate) visits: &'a mut [Visit],
-    pub(crate) ints: &'a mut [u32],
+    pub(crate) saved: &'a mut [Visit],
+    pub(crate) rows: &'a mut [u32],
+    pub(crate) obstacle_index: &'a mut [u32],
+    pub(crate) obstacle_runs: &'a mut [u32],
+    pub(crate) scratch: &'a mut [u32],
 }
 
 impl<'a> Workspace<'a> {
-    /// A workspace over caller slices at least as long as `layout` says.
-    pub fn new(
-        layout: &WorkspaceLayout,
-        words: &'a mut [u64],
-        segments: &'a mut [Item],
-        visits: &'a mut [Visit],
-        ints: &'a mut [u32],
-    ) -> Result<Self, PlanError> {
+    /// The workspace of `layout` over `arena` (at least [`WorkspaceLayout::arena_words`] words;
+    /// its contents do not matter).
+    pub fn new(layout: &WorkspaceLayout, arena: &'a mut [u64]) -> Result<Self, PlanError> {
         if layout.width > MAX_MAP_SIDE || layout.height > MAX_MAP_SIDE {
             return Err(PlanError::MapTooLarge {
                 width: layout.width,
@@ -152,18 +262,57 @@ impl<'a> Workspace<'a> {
                 max_height: MAX_MAP_SIDE,
             });
         }
-        if words.len() < layout.words
-            || segments.len() < layout.segments
-            || visits.len() < layout.segments
-            || ints.len() < layout.ints
-        {
-            return Err(PlanError::WorkspaceTooSmall);
-        }
-        Ok(Workspace { layout: *layout, words, segments, visits, ints })
+        let needed = layout.arena_words();
+        CapacityError::check(Buffer::Arena, needed, arena.len())?;
+        let mut rest: &'a mut [u8] = bytemuck::cast_slice_mut(&mut arena[..needed]);
+        let mut take = |buffer: Buffer| -> &'a mut [u8] {
+            let bytes = layout.region_bytes(buffer);
+            let (region, tail) = core::mem::take(&mut rest).split_at_mut(bytes.div_ceil(8) * 8);
+            rest = tail;
+            &mut region[..bytes]
+        };
+        let words = |b: &'a mut [u8]| -> Result<&'a mut [u64], PlanError> { cast(b) };
+        let ints = |b: &'a mut [u8]| -> Result<&'a mut [u32], PlanError> { cast(b) };
+        Ok(Workspace {
+            layout: *layout,
+            free: words(take(Buffer::FreePlane))?,
+            region: words(take(Buffer::RegionPlane))?,
+            cover: words(take(Buffer::CoverPlane))?,
+            route: words(take(Buffer::Router))?,
+            items: checked(take(Buffer::Items))?,
+            boundary: checked(take(Buffer::BoundaryPieces))?,
+            visits: checked(take(Buffer::Visits))?,
+            saved: checked(take(Buffer::SavedVisits))?,
+            rows: ints(take(Buffer::RowExtents))?,
+            obstacle_index: ints(take(Buffer::ObstacleIndex))?,
+            obstacle_runs: ints(take(Buffer::ObstacleRuns))?,
+            scratch: ints(take(Buffer::Scratch))?,
+        })
     }
 
     /// The layout this workspace was built for.
     pub fn layout(&self) -> &WorkspaceLayout {
         &self.layout
     }
+}
+
+/// A region of plain numbers (every bit pattern valid).
+fn cast<T: bytemuck::Pod>(bytes: &mut [u8]) -> Result<&mut [T], PlanError> {
+    let len = bytes.len();
+    bytemuck::try_cast_slice_mut(bytes).map_err(|_| misfit(len))
+}
+
+/// A region of items or visits: zeroed first, which is a valid value of each.
+fn checked<T: bytemuck::CheckedBitPattern + bytemuck::NoUninit>(
+    bytes: &mut [u8],
+) -> Result<&mut [T], PlanError> {
+    bytes.fill(0);
+    let len = bytes.len();
+    bytemuck::checked::try_cast_slice_mut(bytes).map_err(|_| misfit(len))
+}
+
+/// A region that does not cast (cannot happen: every region starts on an 8-byte boundary of the
+/// `u64` arena and holds whole elements).
+fn misfit(bytes: usize) -> PlanError {
+    PlanError::Capacity(CapacityError { buffer: Buffer::Arena, needed: bytes, capacity: 0 })
 }

@@ -5,9 +5,7 @@ use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
-use isoc_core::workspace::{Workspace, WorkspaceLayout};
+use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 
 fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps")
@@ -130,17 +128,30 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
     for approach in [Approach::Auto, Approach::AutoQuick] {
         let params = PlanParams { approach, ..PlanParams::default() };
         let name = approach.name();
-        let small = WorkspaceLayout::for_map(w, h, 17.0);
+        let mut needs = Needs::for_map(w, h, 17.0);
+        let small = WorkspaceLayout::for_needs(needs);
         let s = plan_words(w, h, words.clone(), &params, &small).result.expect("plan");
         assert!(s.stats.coverage_pct < 99.5, "{name}: {}", s.stats.coverage_pct);
         assert!(s.stats.completion_capped, "{name}: the shortfall is not reported");
-        let roomy = WorkspaceLayout::for_map_with_targets(w, h, 17.0, 3);
-        let planned = plan_words(w, h, words.clone(), &params, &roomy);
-        let s = planned.result.expect("plan");
+        let e = s.stats.shortfall.items.expect("the items' shortfall");
+        assert_eq!(e.capacity, small.items, "{name}");
+        assert!(e.needed > e.capacity, "{name}: {e:?}");
+        // planned again with the room each plan says it lacked: the goal is met, and soon
+        let (mut s, mut replans) = (s, 0);
+        let out = loop {
+            needs = needs.covering(&s.stats.shortfall).expect("a need to grow");
+            let layout = WorkspaceLayout::for_needs(needs);
+            let planned = plan_words(w, h, words.clone(), &params, &layout);
+            s = planned.result.expect("plan");
+            replans += 1;
+            if !s.stats.completion_capped || replans == 3 {
+                break planned.out;
+            }
+        };
         assert!(s.stats.main_segments > 150, "{name}: {} main segments", s.stats.main_segments);
         assert!(s.stats.coverage_pct >= 99.5, "{name}: coverage {}", s.stats.coverage_pct);
-        assert!(!s.stats.completion_capped, "{name}");
-        let worst = worst_clearance(&words, w, h, &planned.out[..s.waypoints]);
+        assert!(!s.stats.completion_capped, "{name} after {replans} replans");
+        let worst = worst_clearance(&words, w, h, &out[..s.waypoints]);
         assert!(worst >= 8.5 - 1.0, "{name}: clearance {worst}");
     }
 }
@@ -220,11 +231,8 @@ fn plan_words(
 ) -> Planned {
     let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = *layout;
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let t = Instant::now();
     let result = plan(&map, params, &mut ws, &mut out);
@@ -288,11 +296,8 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     let (w, h, words) = load(&maps_dir().join(name));
     let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); s.waypoints * 3 / 2];
     let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
     assert_eq!(tight.waypoints, s.waypoints);

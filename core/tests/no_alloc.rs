@@ -7,8 +7,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
 struct Counting;
@@ -62,14 +60,11 @@ fn main() {
         }
     }
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
+    let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     for approach in [Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia] {
         let map = BitPlane::new(w, h, &words).unwrap();
-        let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+        let mut ws = Workspace::new(&layout, &mut arena).unwrap();
         let params = PlanParams { approach, ..PlanParams::default() };
         let (res, n) = counted(|| plan(&map, &params, &mut ws, &mut out));
         let s = res.expect("plan");

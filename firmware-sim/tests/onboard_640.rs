@@ -9,8 +9,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, PlanParams, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol::frame::{
     encode_q_line, packed_len, set_cell, Envelope, MapFrames, MapHeader, MAX_Q_LINE,
@@ -62,11 +60,8 @@ fn host_plan(
 ) -> (isoc_core::plan::PlanSummary, Vec<Waypoint>) {
     let map = BitPlane::new(w, h, words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, ROBOT_PX);
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let params = PlanParams { robot_width_px: ROBOT_PX, start, ..PlanParams::default() };
     let s = plan(&map, &params, &mut ws, &mut out).expect("host plan");

@@ -2,13 +2,12 @@
 
 use std::time::Instant;
 
-use isoc_core::grid::bitplane::BitPlane;
+use isoc_core::error::{Buffer, CapacityError};
+use isoc_core::grid::bitplane::{plane_words, BitPlane};
 use isoc_core::grid::morph::MAX_MAP_SIDE;
 use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, PlanError, PlanParams, PlanSummary, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
-use isoc_core::workspace::{Workspace, WorkspaceLayout, DEFAULT_TARGETS_PER_MAIN};
+use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 
 use crate::mapio::Map;
 
@@ -25,9 +24,11 @@ pub struct Planned {
     pub workspace_bytes: usize,
     /// Bytes of the output waypoint buffer ([`WorkspaceLayout::waypoint_bytes`]).
     pub output_bytes: usize,
-    /// Completion items budgeted per main segment in the workspace of the plan kept (more than
-    /// [`DEFAULT_TARGETS_PER_MAIN`]: planned again for room).
-    pub targets_per_main: usize,
+    /// Times the map was planned again with room for what completion lacked (0: the default
+    /// workspace did).
+    pub replans: usize,
+    /// Main segments and completion items the workspace of the plan kept held.
+    pub items: usize,
 }
 
 /// Refuses maps larger than the planner supports, as [`Workspace::new`] would.
@@ -43,40 +44,49 @@ pub fn check_map_size(width: usize, height: usize) -> Result<(), PlanError> {
     Ok(())
 }
 
-/// Most completion items per main segment the host budgets when it plans again (see
-/// [`plan_map`]): a grid of posts needs about three.
-pub const MAX_TARGETS_PER_MAIN: usize = 7;
+/// Most times [`plan_map`] plans again for room.
+pub const MAX_REPLANS: usize = 3;
 
-/// Plans on `map` with `params`, sizing the workspace for this map. When completion runs out of
-/// room before the coverage goal ([`PlanStats::completion_capped`]), plans again with room for
-/// more completion items (`2 k + 1` per main segment: 1, 3, 7), so a cluttered map is not
-/// handed back short of its goal while memory is there; the times of all attempts count.
+/// Plans on `map` with `params` in a workspace sized for this map: its obstacle runs counted,
+/// the default budgets for the rest ([`Needs::for_map`]). When completion runs out of room
+/// before the coverage goal ([`PlanStats::completion_capped`]), the plan says how much it needed
+/// ([`PlanStats::shortfall`]) and the map is planned again with exactly that room. How many
+/// items completion needs depends on the lanes and what they leave uncovered, known only once
+/// planned, and `auto` compares several builds, each with its own need: a plan sized for the
+/// needs it saw can meet a build it never made, so this repeats while the need grows (at most
+/// [`MAX_REPLANS`] times; one on every map seen). The times of all attempts count.
 ///
 /// [`PlanStats::completion_capped`]: isoc_core::plan::PlanStats::completion_capped
+/// [`PlanStats::shortfall`]: isoc_core::plan::PlanStats::shortfall
 pub fn plan_map(map: &Map, params: &PlanParams) -> Result<Planned, PlanError> {
     let (w, h) = (map.width(), map.height());
     // Refuse before allocating for it.
     check_map_size(w, h)?;
     let words = map.to_plane_words();
-    let plane = BitPlane::new(w, h, &words).ok_or(PlanError::WorkspaceTooSmall)?;
-    let mut targets = DEFAULT_TARGETS_PER_MAIN;
-    let mut plan_ms = 0.0;
+    let plane = BitPlane::new(w, h, &words).ok_or(PlanError::Capacity(CapacityError {
+        buffer: Buffer::FreePlane,
+        needed: plane_words(w, h),
+        capacity: words.len(),
+    }))?;
     // the obstacle runs of this map (the speck filter only removes some)
-    let runs = count_obstacle_runs(&plane);
+    let mut needs =
+        Needs::for_map(w, h, params.robot_width_px).with_obstacle_runs(count_obstacle_runs(&plane));
+    let mut plan_ms = 0.0;
+    let mut replans = 0;
     loop {
-        let layout = WorkspaceLayout::for_map_with_targets(w, h, params.robot_width_px, targets)
-            .with_obstacle_runs(runs);
-        let mut ws_words = vec![0u64; layout.words];
-        let mut segments = vec![Item::default(); layout.segments];
-        let mut visits = vec![Visit::default(); layout.segments];
-        let mut ints = vec![0u32; layout.ints];
-        let mut ws = Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints)?;
+        let layout = WorkspaceLayout::for_needs(needs);
+        let mut arena = vec![0u64; layout.arena_words()];
+        let mut ws = Workspace::new(&layout, &mut arena)?;
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let t0 = Instant::now();
         let summary = plan(&plane, params, &mut ws, &mut out)?;
         plan_ms += t0.elapsed().as_secs_f64() * 1000.0;
-        if summary.stats.completion_capped && targets < MAX_TARGETS_PER_MAIN {
-            targets = 2 * targets + 1;
+        let more = needs.covering(&summary.stats.shortfall);
+        if let Some(more) =
+            more.filter(|_| summary.stats.completion_capped && replans < MAX_REPLANS)
+        {
+            needs = more;
+            replans += 1;
             continue;
         }
         out.truncate(summary.waypoints);
@@ -86,7 +96,8 @@ pub fn plan_map(map: &Map, params: &PlanParams) -> Result<Planned, PlanError> {
             plan_ms,
             workspace_bytes: layout.bytes(),
             output_bytes: layout.waypoint_bytes(),
-            targets_per_main: targets,
+            replans,
+            items: layout.items,
         });
     }
 }

@@ -6,9 +6,7 @@
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
-use isoc_core::workspace::{Workspace, WorkspaceLayout};
+use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 use isoc_host::check::check;
 use isoc_host::mapio::Map;
 
@@ -50,14 +48,11 @@ fn plan_path(map: &Map, params: &PlanParams) -> Option<Vec<(f64, f64)>> {
     let (w, h) = (map.width(), map.height());
     let words = map.to_plane_words();
     let plane = BitPlane::new(w, h, &words).unwrap();
-    let layout = WorkspaceLayout::for_map_with_targets(w, h, params.robot_width_px, 3)
+    let needs = Needs::for_map_with_targets(w, h, params.robot_width_px, 3)
         .with_obstacle_runs(count_obstacle_runs(&plane));
-    let mut ws_words = vec![0u64; layout.words];
-    let mut segments = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws =
-        Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints).unwrap();
+    let layout = WorkspaceLayout::for_needs(needs);
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let s = plan(&plane, params, &mut ws, &mut out).ok()?;
     Some(out[..s.waypoints].iter().map(|p| (f64::from(p.p.x), f64::from(p.p.y))).collect())

@@ -598,7 +598,7 @@ fn a_cluttered_map_is_planned_again_with_more_room() {
     let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("planned again with 3 completion items per main segment"), "{err}");
+    assert!(err.contains("planned again with room for"), "{err}");
     assert!(!err.contains("warning"), "{err}");
     let (plan, _, rep) = plan_and_check(&map, &[]);
     assert!(plan.stats.coverage_pct >= 99.5, "{}", plan.stats.coverage_pct);

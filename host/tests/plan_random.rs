@@ -16,8 +16,6 @@
 use isoc_core::geometry::Point;
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::plan::{plan, Approach, PlanError, PlanParams, PlanSummary, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_host::check::check;
 use isoc_host::mapio::Map;
@@ -112,11 +110,8 @@ fn plan_case(case: &Case) -> Result<(PlanSummary, Vec<Waypoint>), PlanError> {
     let words = case.map.to_plane_words();
     let plane = BitPlane::new(w, h, &words).expect("the map's own words");
     let layout = WorkspaceLayout::for_map(w, h, case.params.robot_width_px);
-    let mut ws_words = vec![0u64; layout.words];
-    let mut segments = vec![Item::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints)?;
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena)?;
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let summary = plan(&plane, &case.params, &mut ws, &mut out)?;
     out.truncate(summary.waypoints);

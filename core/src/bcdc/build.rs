@@ -3,6 +3,7 @@
 
 use core::f32::consts::PI;
 
+use crate::bcdc::{bcdc_order, BcdcBuffers, Sweep};
 use crate::build::insert_targets;
 use crate::build::{emit, path_score, Buffers, Built, Completion, Scene, UNREACHABLE_COST};
 use crate::completion::add_completion_targets;
@@ -24,19 +25,10 @@ pub(crate) fn build_bcdc_path(
         let space = &scene.space;
         let mut cost =
             |p: Point, q: Point| router.distance(space, p, q).unwrap_or(UNREACHABLE_COST);
-        crate::bcdc::bcdc_order(
-            &scene.space,
-            &scene.ext,
-            scene.b,
-            angle,
-            scene.start,
-            bufs.segs,
-            bufs.visits,
-            bufs.order_scratch,
-            &mut cost,
-        )
-        .map_err(PlanError::Bcdc)?
-        .segments
+        let sweep =
+            Sweep { space: &scene.space, ext: &scene.ext, b: scene.b, angle, start: scene.start };
+        let out = BcdcBuffers { segs: bufs.segs, visits: bufs.visits, scratch: bufs.order_scratch };
+        bcdc_order(&sweep, out, &mut cost)?.segments
     };
     let built = emit(scene, bufs, n_main, out)?;
     let n = add_completion_targets(

@@ -115,27 +115,35 @@ pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
     beam: &Beam,
     mut build: Option<(&mut Cells, &mut Adjacency)>,
     mut on_interval: F,
-) -> Result<(), BcdcError> {
+) -> Result<(), CapacityError> {
     let mut prev: Vec<Interval, MAX_SLICE_INTERVALS> = Vec::new();
     let mut next_cell = 0usize;
     for j in 0..beam.lines {
         let mut cur: Vec<Interval, MAX_SLICE_INTERVALS> = Vec::new();
         let mut runs: Runs = Vec::new();
-        let mut full = false;
+        // the first of the slice's buffers to run out (needed: at least one more)
+        let mut full: Option<CapacityError> = None;
+        let over = |buffer, capacity| CapacityError { buffer, needed: capacity + 1, capacity };
         for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
             let (t0, t1) = (a.dot(beam.dir), b.dot(beam.dir));
             let r = runs.len() as u16;
-            full |= runs.push((a, b)).is_err();
+            if runs.push((a, b)).is_err() {
+                full.get_or_insert(over(Buffer::BcdcSliceRuns, MAX_SLICE_RUNS));
+            }
             match cur.last_mut() {
                 Some(iv) if t0 - iv.t1 <= TOPOLOGY_GAP => {
                     iv.t1 = t1;
                     iv.r1 = r + 1;
                 }
-                _ => full |= cur.push(Interval { r0: r, r1: r + 1, t0, t1, cell: 0 }).is_err(),
+                _ => {
+                    if cur.push(Interval { r0: r, r1: r + 1, t0, t1, cell: 0 }).is_err() {
+                        full.get_or_insert(over(Buffer::BcdcSliceIntervals, MAX_SLICE_INTERVALS));
+                    }
+                }
             }
         });
-        if full {
-            return Err(BcdcError::TooManyIntervals);
+        if let Some(e) = full {
+            return Err(e);
         }
         // overlap degrees and (for degree 1) the partner
         let mut cur_deg = [0u16; MAX_SLICE_INTERVALS];
@@ -160,12 +168,17 @@ pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
             let id = next_cell;
             next_cell += 1;
             if id >= MAX_CELLS {
-                return Err(BcdcError::TooManyCells);
+                let (needed, capacity) = (id + 1, MAX_CELLS);
+                return Err(CapacityError { buffer: Buffer::BcdcCells, needed, capacity });
             }
             cur[ci].cell = id as u16;
             if let Some((cells, adj)) = build.as_mut() {
                 for p in prev.iter().filter(|p| overlaps(&cur[ci], p)) {
-                    adj.push((p.cell, id as u16)).map_err(|_| BcdcError::TooManyAdjacencies)?;
+                    adj.push((p.cell, id as u16)).map_err(|_| CapacityError {
+                        buffer: Buffer::BcdcAdjacencies,
+                        needed: MAX_ADJACENCIES + 1,
+                        capacity: MAX_ADJACENCIES,
+                    })?;
                 }
                 // open side: the previous slice's overlapping intervals cover this one
                 let open = cur_deg[ci] > 0
@@ -265,7 +278,7 @@ pub(super) fn decompose(
     visits_cap: usize,
     cells: &mut Cells,
     adj: &mut Adjacency,
-) -> Result<usize, BcdcError> {
+) -> Result<usize, CapacityError> {
     let region = &space.region;
     let bx = region_box(ext);
     let fine = Beam::new(ext, sweep_angle, SLICE_STEP);
@@ -301,7 +314,8 @@ pub(super) fn decompose(
     }
     let needed = total as usize;
     if needed > segs.len() || needed > visits_cap {
-        return Err(BcdcError::SegmentsFull { needed, capacity: segs.len().min(visits_cap) });
+        let capacity = segs.len().min(visits_cap);
+        return Err(CapacityError { buffer: Buffer::Items, needed, capacity });
     }
     let mut fill = [0u32; MAX_CELLS];
     sweep(region, bx, &fine, None, |j, c, runs| {

@@ -36,8 +36,6 @@
 //! [`MAX_SLICE_INTERVALS`]); the cell tour (four words a cell) and the link-cost cache (two
 //! words an entry, at least 64 entries) use the caller's `scratch`.
 
-use core::fmt;
-
 pub(crate) mod build;
 mod cells;
 #[cfg(test)]
@@ -46,6 +44,7 @@ mod tests;
 use heapless::Vec;
 
 use crate::beam::RowExtents;
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::cspace::Space;
 use crate::segments::{MainSegment, CUT_STEP};
@@ -89,45 +88,6 @@ const BCDC_SEARCH: Search = Search {
     apply_ways: ApplyWays::IfBetter,
 };
 
-/// Why BCDC failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BcdcError {
-    /// The decomposition has more than [`MAX_CELLS`] cells.
-    TooManyCells,
-    /// The cell graph has more than [`MAX_ADJACENCIES`] edges.
-    TooManyAdjacencies,
-    /// A slice meets the region in more than [`MAX_SLICE_INTERVALS`] intervals or
-    /// [`MAX_SLICE_RUNS`] runs.
-    TooManyIntervals,
-    /// The scratch cannot hold the cell tour and a cost cache of 64 slots.
-    ScratchTooSmall,
-    /// `segs` or `visits` cannot hold the lanes.
-    SegmentsFull {
-        /// Lanes needed.
-        needed: usize,
-        /// Capacity given.
-        capacity: usize,
-    },
-}
-
-impl fmt::Display for BcdcError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            BcdcError::TooManyCells => write!(f, "more than {MAX_CELLS} cells"),
-            BcdcError::TooManyAdjacencies => {
-                write!(f, "more than {MAX_ADJACENCIES} cell adjacencies")
-            }
-            BcdcError::TooManyIntervals => {
-                write!(f, "a slice has more than {MAX_SLICE_INTERVALS} intervals")
-            }
-            BcdcError::ScratchTooSmall => write!(f, "scratch too small for the cell order"),
-            BcdcError::SegmentsFull { needed, capacity } => {
-                write!(f, "{needed} lanes do not fit the {capacity} segment slots")
-            }
-        }
-    }
-}
-
 /// What [`bcdc_order`] produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BcdcResult {
@@ -149,20 +109,44 @@ pub struct BcdcResult {
     pub link_evaluations: u32,
 }
 
-/// Decomposes `region` into cells for a sweep whose lanes run at `sweep_angle`, orders the cells,
-/// writes every cell's lanes to `segs` and the visiting order to `visits`.
-#[allow(clippy::too_many_arguments)]
+/// What a BCDC plan sweeps: the region (with its exact geometry and row extents), the lane
+/// spacing `b` (the robot width), the angle the lanes run at and where the path starts.
+#[derive(Clone, Copy, Debug)]
+pub struct Sweep<'s> {
+    /// The region and its clearance.
+    pub space: &'s Space<'s>,
+    /// Its row extents.
+    pub ext: &'s RowExtents<'s>,
+    /// Largest distance between two lanes, px.
+    pub b: f32,
+    /// Direction of the lanes, radians.
+    pub angle: f32,
+    /// Start of the path.
+    pub start: Point,
+}
+
+/// Where a BCDC plan is written: the lanes, their visiting order, and the scratch of the cell
+/// tour and its cost cache.
+#[derive(Debug)]
+pub struct BcdcBuffers<'b> {
+    /// Lanes, cell by cell.
+    pub segs: &'b mut [Item],
+    /// Their visiting order.
+    pub visits: &'b mut [Visit],
+    /// Scratch (four words a cell, then the cost cache: two words an entry, at least 64).
+    pub scratch: &'b mut [u32],
+}
+
+/// Decomposes the region into cells for `sweep`, orders the cells, writes every cell's lanes to
+/// `bufs.segs` and the visiting order to `bufs.visits`; `link_cost` prices the links between
+/// cells (the routed length).
 pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
-    space: &Space,
-    ext: &RowExtents,
-    b: f32,
-    sweep_angle: f32,
-    start: Point,
-    segs: &mut [Item],
-    visits: &mut [Visit],
-    scratch: &mut [u32],
+    sweep: &Sweep,
+    bufs: BcdcBuffers,
     link_cost: &mut F,
-) -> Result<BcdcResult, BcdcError> {
+) -> Result<BcdcResult, CapacityError> {
+    let Sweep { space, ext, b, angle: sweep_angle, start } = *sweep;
+    let BcdcBuffers { segs, visits, scratch } = bufs;
     let mut result = BcdcResult {
         segments: 0,
         lanes: 0,
@@ -183,12 +167,18 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     let with_lanes: Vec<u16, MAX_CELLS> =
         cells.iter().enumerate().filter(|(_, c)| c.lanes > 0).map(|(i, _)| i as u16).collect();
     let nc = with_lanes.len();
+    let scratch_len = scratch.len();
     let (visited, rest) = split(scratch, MAX_CELLS.div_ceil(32))?;
     let (steps, rest) = split(rest, nc)?;
     let (links, rest) = split(rest, nc)?;
     let (back, rest) = split(rest, nc)?;
     let ends = Ends { segs: &segs[..needed], start, e: 2 * needed + 1 };
-    let mut costs = Costs::new(ends, link_cost, rest).ok_or(BcdcError::ScratchTooSmall)?;
+    let short = CapacityError {
+        buffer: Buffer::Scratch,
+        needed: scratch_len - rest.len() + MIN_CACHE_WORDS,
+        capacity: scratch_len,
+    };
+    let mut costs = Costs::new(ends, link_cost, rest).ok_or(short)?;
     let mut tour = CellTour {
         steps: bytemuck::cast_slice_mut(steps),
         links: bytemuck::cast_slice_mut(links),
@@ -220,9 +210,10 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
 }
 
 /// The first `n` words of `scratch` and the rest.
-fn split(scratch: &mut [u32], n: usize) -> Result<(&mut [u32], &mut [u32]), BcdcError> {
-    if scratch.len() < n {
-        return Err(BcdcError::ScratchTooSmall);
-    }
+fn split(scratch: &mut [u32], n: usize) -> Result<(&mut [u32], &mut [u32]), CapacityError> {
+    CapacityError::check(Buffer::Scratch, n + MIN_CACHE_WORDS, scratch.len())?;
     Ok(scratch.split_at_mut(n))
 }
+
+/// Words of the smallest cost cache ([`crate::tour::costs::Costs::new`]).
+const MIN_CACHE_WORDS: usize = 2 * crate::tour::MIN_CACHE_SLOTS;

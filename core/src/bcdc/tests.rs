@@ -37,9 +37,9 @@ fn run(words: &[u64], w: usize, h: usize, b: f32, angle: f32, start: Point) -> O
     let mut cost = |p: Point, q: Point| p.dist(q);
     let mut st = Storage::new(&region);
     let space = region_space(&mut st, region);
-    let res =
-        bcdc_order(&space, &ext, b, angle, start, &mut segs, &mut visits, &mut scratch, &mut cost)
-            .unwrap();
+    let sweep = Sweep { space: &space, ext: &ext, b, angle, start };
+    let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+    let res = bcdc_order(&sweep, bufs, &mut cost).unwrap();
     segs.truncate(res.segments);
     visits.truncate(res.segments);
     Out { res, segs, visits }
@@ -303,10 +303,7 @@ fn maps_end_to_end() {
         }
         let map = BitPlane::new(w, h, &words).unwrap();
         let layout = WorkspaceLayout::for_map(w, h, 17.0);
-        let mut ww = vec![0u64; layout.words];
-        let mut segs = vec![Item::default(); layout.segments];
-        let mut visits = vec![Visit::default(); layout.segments];
-        let mut ints = vec![0u32; layout.ints];
+        let mut arena = vec![0u64; layout.arena_words()];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let mut lens = StdVec::new();
         let mut runs: StdVec<(Approach, Option<f32>)> =
@@ -317,8 +314,7 @@ fn maps_end_to_end() {
             runs.push((Approach::Auto, forced));
         }
         for (approach, angle_deg) in runs {
-            let mut ws =
-                Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
             let params = PlanParams { approach, angle_deg, ..PlanParams::default() };
             let t = std::time::Instant::now();
             let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
@@ -450,9 +446,9 @@ fn maps_decomposition_stats() {
         let mut buf = vec![0u32; h];
         let ext = RowExtents::compute(&region, &mut buf);
         let layout = crate::workspace::WorkspaceLayout::for_map(w, h, 17.0);
-        let mut segs = vec![Item::default(); layout.segments];
-        let mut visits = vec![Visit::default(); layout.segments];
-        let mut scratch = vec![0u32; layout.ints - h];
+        let mut segs = vec![Item::default(); layout.items];
+        let mut visits = vec![Visit::default(); layout.items];
+        let mut scratch = vec![0u32; layout.scratch_words];
         let mut route_words = vec![0u64; route_scratch_words(w, h)];
         let mut st = Storage::new(&map);
         let space = st.space(&map, region, 8.5);
@@ -475,18 +471,9 @@ fn maps_decomposition_stats() {
             let mut cost = |p: Point, q: Point| router.distance(&space, p, q).unwrap_or(1.0e7);
             let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
             let t = std::time::Instant::now();
-            let r = bcdc_order(
-                &space,
-                &ext,
-                17.0,
-                deg.to_radians(),
-                start,
-                &mut segs,
-                &mut visits,
-                &mut scratch,
-                &mut cost,
-            )
-            .unwrap();
+            let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle: deg.to_radians(), start };
+            let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+            let r = bcdc_order(&sweep, bufs, &mut cost).unwrap();
             let t_all = t.elapsed().as_secs_f64() * 1e3;
             std::println!(
                 "{name:<18} {deg:4.0} deg: cells {:4} with lanes {:4} adjacencies {:4} lanes {:4} links {:6} est {:7.0} px, decompose {t_dec:6.1} ms, all {t_all:7.1} ms (cache {} entries)",

@@ -2,6 +2,7 @@
 //! beam, so that lanes run right along them as a boustrophedon cell's lanes do.
 
 use crate::beam::{Beam, RowExtents, MAX_ANCHORS};
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::BitPlane;
 
@@ -13,21 +14,24 @@ impl Beam {
     /// The beam at `angle` with lines also on the long walls parallel to it, so that lanes run
     /// right along those walls (as a boustrophedon cell's lanes do) instead of leaving a strip
     /// beside them. Between two anchors (walls, or the region's extremes) the lines are spaced
-    /// evenly, at most `b` apart. `hist` is scratch, one `u32` per pixel of extent (with too
-    /// little the beam stays uniform).
+    /// evenly, at most `b` apart. `hist` is scratch, one `u32` per pixel of extent plus two.
+    ///
+    /// Errors: `hist` too short ([`Buffer::Scratch`]), or more walls qualify than a beam holds
+    /// anchors ([`Buffer::Anchors`]: [`MAX_ANCHORS`] with the two extremes).
     pub fn anchored(
         region: &BitPlane,
         ext: &RowExtents,
         angle: f32,
         b: f32,
         hist: &mut [u32],
-    ) -> Beam {
+    ) -> Result<Beam, CapacityError> {
         let mut beam = Beam::new(ext, angle, b);
         let (lo, hi) = ext.project(beam.normal);
         let bins = libm::ceilf(hi - lo) as usize + 2;
-        if beam.lines < 2 || bins > hist.len() {
-            return beam;
+        if beam.lines < 2 {
+            return Ok(beam);
         }
+        CapacityError::check(Buffer::Scratch, bins, hist.len())?;
         let hist = &mut hist[..bins];
         hist.fill(0);
         // border pixels with the outside across the beam: walls parallel to the lines
@@ -56,6 +60,7 @@ impl Beam {
         let min_count = (ANCHOR_MIN_WIDTHS * b) as u32;
         let mut anchors: heapless::Vec<f32, MAX_ANCHORS> = heapless::Vec::new();
         let _ = anchors.push(lo + 0.01);
+        let mut lost = 0usize;
         for i in 1..bins - 1 {
             let c = hist[i];
             if c < min_count || c < hist[i - 1] || c < hist[i + 1] {
@@ -63,20 +68,24 @@ impl Beam {
             }
             let v = lo + i as f32;
             let last = anchors[anchors.len() - 1];
-            if v > lo + 0.5 * b
-                && v < hi - 0.5 * b
-                && v - last > 0.5 * b
-                && anchors.len() + 2 < MAX_ANCHORS
-            {
-                let _ = anchors.push(v);
+            if v > lo + 0.5 * b && v < hi - 0.5 * b && v - last > 0.5 * b {
+                if anchors.len() + 2 < MAX_ANCHORS {
+                    let _ = anchors.push(v);
+                } else {
+                    lost += 1;
+                }
             }
+        }
+        if lost > 0 {
+            let needed = anchors.len() + lost + 2;
+            return Err(CapacityError { buffer: Buffer::Anchors, needed, capacity: MAX_ANCHORS });
         }
         if anchors.len() > 1 && anchors[anchors.len() - 1] > hi - 0.5 * b {
             anchors.pop();
         }
         let _ = anchors.push(hi - 0.01);
         if anchors.len() <= 2 {
-            return beam;
+            return Ok(beam);
         }
         let mut line = 0u32;
         for pair in anchors.windows(2) {
@@ -88,6 +97,6 @@ impl Beam {
         }
         beam.lines = line + 1;
         beam.v0 = anchors[0];
-        beam
+        Ok(beam)
     }
 }

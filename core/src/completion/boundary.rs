@@ -36,9 +36,12 @@ struct PieceBuilder<'o> {
 }
 
 impl PieceBuilder<'_> {
+    /// Stores the piece `a`-`b` while `out` has room; counts it either way.
     fn emit(&mut self, a: Point, b: Point) {
-        if self.n < self.out.len() && a != b {
-            self.out[self.n] = Item::wall(a, b);
+        if a != b {
+            if let Some(slot) = self.out.get_mut(self.n) {
+                *slot = Item::wall(a, b);
+            }
             self.n += 1;
         }
     }
@@ -80,14 +83,15 @@ impl PieceBuilder<'_> {
 /// Traces every contour of `region` (Moore-neighbour tracing, outer borders and the borders of
 /// holes alike) and cuts it into straight pieces at most `max_len` long (each collision-free),
 /// written to `out` as wall pieces (each passed `cs.segment_clear`). `visited` is scratch (cleared
-/// first). Returns the number written; stops when `out` is full.
+/// first). Returns the number written and the number there are (more when `out` is full: the
+/// first pieces traced are kept, the rest only counted).
 pub fn boundary_pieces<C: Clearance>(
     region: &BitPlane,
     cs: &C,
     visited: &mut BitPlaneMut,
     max_len: f32,
     out: &mut [Item],
-) -> usize {
+) -> (usize, usize) {
     visited.clear();
     let (w, h) = (region.width() as i32, region.height() as i32);
     let max_steps = 4 * (w as usize) * (h as usize) + 8;
@@ -108,16 +112,13 @@ pub fn boundary_pieces<C: Clearance>(
                 from = bit + 1;
                 let x = (wi * 64) as i32 + bit as i32;
                 trace_contour(region, cs, visited, &mut pb, (x, y), max_steps);
-                if pb.n >= pb.out.len() {
-                    return pb.n;
-                }
                 if from == 64 {
                     break;
                 }
             }
         }
     }
-    pb.n
+    (pb.n.min(pb.out.len()), pb.n)
 }
 
 /// Traces the contour that starts at `start` (Moore-neighbour tracing), marking it in `visited`
@@ -182,7 +183,7 @@ mod tests {
         let mut vw = vec![0u64; plane_words(w, h)];
         let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
         let mut out = vec![Item::default(); 64];
-        let n = boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out);
+        let (n, _) = boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out);
         let total: f32 = out[..n].iter().map(|s| s.length()).sum();
         // perimeter of the pixel-centre rectangle: 2 * (99 + 59) = 316, minus the joints
         assert!(n >= 8 && total > 280.0 && total < 320.0, "{n} pieces, {total} px");

@@ -18,7 +18,7 @@ use crate::build::{
 };
 use crate::completion::coverage::completion_targets;
 use crate::completion::nearest::{index_path, nearest_indexed};
-use crate::error::PlanError;
+use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::path::Waypoint;
 use crate::tour::improve_order;
@@ -128,19 +128,19 @@ pub(crate) fn add_completion_targets(
         return Ok(walls_round);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
-    let cap = (bufs.segs.len() - n).min(bufs.order_scratch.len() / 4);
+    let (room, scratch_room) = (bufs.segs.len() - n, bufs.order_scratch.len() / 4);
+    let cap = room.min(scratch_room);
     let mut hint = 1usize;
-    let mut m = 0usize;
+    let (mut m, mut lost) = (0usize, 0usize);
     {
         let segs = &mut bufs.segs[n..n + cap];
         let (gains, rest) = bufs.order_scratch.split_at_mut(cap);
         let (costs, index_words) = rest.split_at_mut(cap);
         let index = index_path(&scene.coverable, path, index_words);
-        let capped = &mut bufs.capped;
         completion_targets(&scene.coverable, &scene.region, &mut bufs.cover, scene.r, |p, g| {
             if m >= cap {
-                *capped = true;
-                return false;
+                lost += 1; // counted, for the shortfall
+                return true;
             }
             segs[m] = Item::target(p);
             gains[m] = g;
@@ -151,6 +151,14 @@ pub(crate) fn add_completion_targets(
             costs[m] = (2.0 * d + 1.0).to_bits();
             m += 1;
             true
+        });
+    }
+    if lost > 0 {
+        bufs.shortfall.note(if room <= scratch_room {
+            CapacityError { buffer: Buffer::Items, needed: n + m + lost, capacity: n + room }
+        } else {
+            let needed = 4 * (m + lost);
+            CapacityError { buffer: Buffer::Scratch, needed, capacity: bufs.order_scratch.len() }
         });
     }
     // best gain per length first, until the goal is met

@@ -5,9 +5,10 @@ use crate::build::{Buffers, Built, Completion, Scene};
 use crate::completion::add_completion_targets;
 use crate::completion::nearest::nearest_on_path;
 use crate::error::PlanError;
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::path::{LegKind, Waypoint};
-use crate::route::RoutePath;
+use crate::route::{RouteError, RoutePath};
 
 /// The last completion round: the re-order changed the links, and with them what they covered,
 /// so what is still missing is added as out-and-back spurs, which keep every leg already there.
@@ -34,12 +35,15 @@ pub(crate) fn spur_round(
     for t in n..n2 {
         let target = bufs.segs[t].a;
         match add_spur(scene, bufs, out, built.waypoints, target)? {
-            Some((len, extra)) => {
+            Ok((len, extra)) => {
                 built.waypoints = len;
                 built.length += extra;
             }
-            None => {
-                built.skipped += 1;
+            Err(e) => {
+                match e {
+                    RouteError::Capacity(_) => built.over_budget += 1,
+                    _ => built.skipped += 1,
+                }
                 built.goal_sure = false;
             }
         }
@@ -48,31 +52,29 @@ pub(crate) fn spur_round(
 }
 
 /// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`.
-/// Returns the new length and the added distance, or `None` if the router cannot reach it.
+/// Returns the new length and the added distance, or why the router did not reach it.
 pub(crate) fn add_spur(
     scene: &Scene,
     bufs: &mut Buffers,
     out: &mut [Waypoint],
     len: usize,
     target: Point,
-) -> Result<Option<(usize, f32)>, PlanError> {
+) -> Result<Result<(usize, f32), RouteError>, PlanError> {
     if len == 0 {
-        return Ok(None);
+        return Ok(Err(RouteError::Unreachable));
     }
     let best = nearest_on_path(&out[..len], target);
     let (_, i, p) = best;
     let mut route = RoutePath::new();
     let dist = match bufs.router.route(&scene.space, p, target, &mut route) {
         Ok(d) => d,
-        Err(_) => return Ok(None),
+        Err(e) => return Ok(Err(e)),
     };
     // new points: p, route[1..], reversed route[..len-1] (back to p)
     let k = route.len();
     let leg = if i < len { out[i].leg } else { LegKind::Auxiliary };
     let add = 1 + (k - 1) + (k - 1);
-    if len + add > out.len() {
-        return Err(PlanError::OutputFull { capacity: out.len() });
-    }
+    CapacityError::check(Buffer::Waypoints, len + add, out.len())?;
     out.copy_within(i..len, i + add);
     let mut j = i;
     out[j] = Waypoint { p, leg };
@@ -85,5 +87,5 @@ pub(crate) fn add_spur(
         out[j] = Waypoint { p: q, leg: LegKind::Auxiliary };
         j += 1;
     }
-    Ok(Some((len + add, 2.0 * dist)))
+    Ok(Ok((len + add, 2.0 * dist)))
 }

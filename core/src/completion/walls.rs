@@ -4,6 +4,7 @@
 use crate::build::{lane_spacing, Buffers, Scene};
 use crate::completion::coverage::{count_uncovered_capsule, rasterize_path};
 use crate::completion::nearest::{index_path, nearest_indexed};
+use crate::error::{Buffer, CapacityError};
 use crate::grid::cspace::shift_clear;
 use crate::path::Waypoint;
 use crate::tour::Item;
@@ -26,7 +27,7 @@ pub(crate) fn add_wall_pieces(
 ) -> usize {
     let cap = bufs.segs.len();
     let limit = MAX_WALL_PIECE * lane_spacing(scene.b);
-    let mut m = n;
+    let (mut m, mut lost) = (n, 0usize);
     let mut i = 0;
     while i < n_main {
         let line = bufs.segs[i].line;
@@ -43,10 +44,14 @@ pub(crate) fn add_wall_pieces(
                 let (p, q) = (bufs.segs[s], bufs.segs[t]);
                 for (e1, e2) in [(p.a, q.a), (p.b, q.b)] {
                     let d = e1.dist(e2);
-                    if d > 0.5 && d <= limit && m < cap {
+                    if d > 0.5 && d <= limit {
                         if let Some((a, b)) = shift_clear(&scene.space, e1, e2) {
-                            bufs.segs[m] = Item::wall(a, b);
-                            m += 1;
+                            if m < cap {
+                                bufs.segs[m] = Item::wall(a, b);
+                                m += 1;
+                            } else {
+                                lost += 1; // counted, for the shortfall
+                            }
                         }
                     }
                 }
@@ -55,15 +60,20 @@ pub(crate) fn add_wall_pieces(
         i = j;
     }
     let lane_pieces = m;
-    for &piece in scene.border {
+    for (k, &piece) in scene.border.iter().enumerate() {
         if m >= cap {
+            lost += scene.border.len() - k;
             break;
         }
         bufs.segs[m] = piece;
         m += 1;
     }
-    if m >= cap {
-        bufs.capped = true;
+    if lost > 0 {
+        bufs.shortfall.note(CapacityError {
+            buffer: Buffer::Items,
+            needed: m + lost,
+            capacity: cap,
+        });
     }
     // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
     // length plus the way to and from the path (zero for the lane-end pieces)

@@ -30,6 +30,7 @@
 //! A segment test costs one binary search per row the segment's capsule spans (`|dy| + 2r + 2`
 //! rows) plus an exact distance per nearby run, a few hundred nanoseconds for a lane-long segment.
 
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{words_per_row, BitPlane};
 use crate::grid::morph::{for_each_run, last_word_mask, RowBuf, MAX_ROW_WORDS};
@@ -77,38 +78,6 @@ pub struct Obstacles<'a> {
     runs: &'a [u32],
 }
 
-/// Why [`Obstacles::build`] failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ObstaclesError {
-    /// The row index needs `height + 1` words.
-    IndexTooSmall {
-        /// Words needed.
-        needed: usize,
-        /// Words given.
-        capacity: usize,
-    },
-    /// The map has more runs than the buffer holds.
-    TooManyRuns {
-        /// Runs of the map.
-        needed: usize,
-        /// Runs the buffer holds.
-        capacity: usize,
-    },
-}
-
-impl core::fmt::Display for ObstaclesError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ObstaclesError::IndexTooSmall { needed, capacity } => {
-                write!(f, "obstacle row index: {needed} words needed, {capacity} given")
-            }
-            ObstaclesError::TooManyRuns { needed, capacity } => {
-                write!(f, "obstacle runs: the map has {needed}, the buffer holds {capacity}")
-            }
-        }
-    }
-}
-
 impl<'a> Obstacles<'a> {
     /// The obstacles of `free` (bit = free pixel; the outside of the map counts as obstacle
     /// without being stored). `index` needs `height + 1` words, `runs` one word per run
@@ -117,11 +86,9 @@ impl<'a> Obstacles<'a> {
         free: &BitPlane,
         index: &'a mut [u32],
         runs: &'a mut [u32],
-    ) -> Result<Obstacles<'a>, ObstaclesError> {
+    ) -> Result<Obstacles<'a>, CapacityError> {
         let (w, h) = (free.width(), free.height());
-        if index.len() < h + 1 {
-            return Err(ObstaclesError::IndexTooSmall { needed: h + 1, capacity: index.len() });
-        }
+        CapacityError::check(Buffer::ObstacleIndex, h + 1, index.len())?;
         let mut n = 0usize;
         let mut inv: RowBuf = [0; MAX_ROW_WORDS];
         for (y, start) in index.iter_mut().enumerate().take(h) {
@@ -135,9 +102,7 @@ impl<'a> Obstacles<'a> {
             });
         }
         index[h] = n as u32;
-        if n > runs.len() {
-            return Err(ObstaclesError::TooManyRuns { needed: n, capacity: runs.len() });
-        }
+        CapacityError::check(Buffer::ObstacleRuns, n, runs.len())?;
         Ok(Obstacles { width: w, height: h, row_start: &index[..h + 1], runs: &runs[..n] })
     }
 
@@ -561,7 +526,7 @@ mod tests {
         let mut runs = vec![0u32; 6];
         assert_eq!(
             Obstacles::build(&p, &mut idx, &mut runs).unwrap_err(),
-            ObstaclesError::TooManyRuns { needed: 7, capacity: 6 }
+            CapacityError { buffer: Buffer::ObstacleRuns, needed: 7, capacity: 6 }
         );
         let mut runs = vec![0u32; 7];
         let o = Obstacles::build(&p, &mut idx, &mut runs).unwrap();

@@ -38,7 +38,7 @@
 //! best priority pushed per open cell (skips useless duplicate pushes), and a binary heap of
 //! packed `u64` entries (`f32` priority bits | cell index | direction) with lazy deletion; when
 //! the heap fills it is compacted (stale and duplicate entries dropped) and, if still nearly full,
-//! the search stops with [`RouteError::SearchBudgetExceeded`]. After the search the heap words
+//! the search stops with a [`RouteError::Capacity`] ([`Buffer::RouteSearch`]). After the search the heap words
 //! hold the raw route. Scratch: 640 x 640: 23.9 KiB (4 px cells); 800 x 400: 19.8 KiB;
 //! 4000 x 4000: 215.6 KiB (8 px cells); at least 10.8 KiB (the minimum heap of 1024 entries).
 //! Stack: about 1.5 KiB (grid tables and the local search window) plus a [`RoutePath`] (2 KiB) in
@@ -52,6 +52,7 @@ mod search;
 #[cfg(test)]
 pub(crate) mod tests;
 
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::cspace::Clearance;
 
@@ -86,27 +87,25 @@ const MAX_CELLS: usize = 1 << 28;
 /// Why no route was produced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RouteError {
-    /// The scratch given to [`Router::new`] is shorter than [`route_scratch_words`].
-    ScratchTooSmall,
     /// An endpoint is outside the configuration space (or not finite).
     EndpointBlocked,
     /// No collision-free path was found between the endpoints.
     Unreachable,
-    /// The route needs more than [`MAX_ROUTE_POINTS`] points.
-    TooManyPoints,
-    /// The open list outgrew the scratch.
-    SearchBudgetExceeded,
+    /// The search ran out of room: its open list outgrew the scratch ([`Buffer::RouteSearch`])
+    /// or the route needs more than [`MAX_ROUTE_POINTS`] points ([`Buffer::RoutePoints`]).
+    /// More scratch (or fewer bends) may route it.
+    Capacity(CapacityError),
 }
 
 impl fmt::Display for RouteError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            RouteError::ScratchTooSmall => "route scratch too small for the map",
-            RouteError::EndpointBlocked => "route endpoint outside the configuration space",
-            RouteError::Unreachable => "no collision-free route between the endpoints",
-            RouteError::TooManyPoints => "route needs more points than MAX_ROUTE_POINTS",
-            RouteError::SearchBudgetExceeded => "route search outgrew its scratch",
-        })
+        match self {
+            RouteError::EndpointBlocked => {
+                f.write_str("route endpoint outside the configuration space")
+            }
+            RouteError::Unreachable => f.write_str("no collision-free route between the endpoints"),
+            RouteError::Capacity(e) => write!(f, "route: {e}"),
+        }
     }
 }
 
@@ -205,7 +204,7 @@ impl<'a> Router<'a> {
     /// A router for maps of `width` x `height` pixels over `scratch`, which must hold at least
     /// [`route_scratch_words`]`(width, height)` words. Extra scratch is used to retry failed
     /// searches with finer cells.
-    pub fn new(width: usize, height: usize, scratch: &'a mut [u64]) -> Result<Self, RouteError> {
+    pub fn new(width: usize, height: usize, scratch: &'a mut [u64]) -> Result<Self, CapacityError> {
         Self::with_cell_size(width, height, route_cell_size(width, height), scratch)
     }
 
@@ -216,13 +215,14 @@ impl<'a> Router<'a> {
         height: usize,
         cell: usize,
         scratch: &'a mut [u64],
-    ) -> Result<Self, RouteError> {
+    ) -> Result<Self, CapacityError> {
         let cell = cell.max(1);
-        if grid_cells(width, height, cell) >= MAX_CELLS
-            || scratch.len() < level_words(width, height, cell)
-        {
-            return Err(RouteError::ScratchTooSmall);
-        }
+        let needed = if grid_cells(width, height, cell) >= MAX_CELLS {
+            usize::MAX // the grid's cell indices would not fit a heap entry
+        } else {
+            level_words(width, height, cell)
+        };
+        CapacityError::check(Buffer::Router, needed, scratch.len())?;
         Ok(Self {
             width,
             height,
@@ -271,9 +271,13 @@ impl<'a> Router<'a> {
             {
                 match self.search(cs, s, a, b, out) {
                     Ok(len) => return Ok(len),
-                    Err(e @ (RouteError::Unreachable | RouteError::SearchBudgetExceeded)) => {
-                        err = e
-                    }
+                    Err(
+                        e @ (RouteError::Unreachable
+                        | RouteError::Capacity(CapacityError {
+                            buffer: Buffer::RouteSearch,
+                            ..
+                        })),
+                    ) => err = e,
                     Err(e) => return Err(e),
                 }
             }

@@ -27,9 +27,8 @@ impl RawPoints<'_> {
         }
         if self.len == self.buf.len() {
             self.compress(cs);
-            if self.len + 8 > self.buf.len() {
-                return Err(RouteError::TooManyPoints);
-            }
+            CapacityError::check(Buffer::RoutePoints, self.len + 8, self.buf.len())
+                .map_err(RouteError::Capacity)?;
         }
         self.set(self.len, p);
         self.len += 1;
@@ -163,8 +162,10 @@ pub(super) fn reconstruct<C: Clearance>(
     }
     raw.compress(cs);
     out.clear();
+    CapacityError::check(Buffer::RoutePoints, raw.len, out.capacity())
+        .map_err(RouteError::Capacity)?;
     for i in 0..raw.len {
-        out.push(raw.get(i)).map_err(|_| RouteError::TooManyPoints)?;
+        let _ = out.push(raw.get(i)); // room checked
     }
     Ok(refine(cs, out))
 }

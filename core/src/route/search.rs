@@ -45,7 +45,9 @@ impl Router<'_> {
                 st.compact(&grid);
                 if st.len + 10 > st.heap.len() {
                     self.stats.peak_open = self.stats.peak_open.max(st.peak as u32);
-                    return Err(RouteError::SearchBudgetExceeded);
+                    let (needed, capacity) = (st.len + 10, st.heap.len());
+                    let e = CapacityError { buffer: Buffer::RouteSearch, needed, capacity };
+                    return Err(RouteError::Capacity(e));
                 }
             }
             let (cx, cy) = grid.xy(c);

@@ -236,7 +236,11 @@ fn serpentine_many_bends_and_too_many_points() {
     let m = serpentine(150);
     let cs = m.plane();
     let mut r = Router::new(640, 120, &mut s).unwrap();
-    assert_eq!(r.route(&cs, a, Point::new(630.5, 60.5), &mut path), Err(RouteError::TooManyPoints));
+    let res = r.route(&cs, a, Point::new(630.5, 60.5), &mut path);
+    assert!(
+        matches!(res, Err(RouteError::Capacity(e)) if e.buffer == Buffer::RoutePoints),
+        "{res:?}"
+    );
     assert!(path.is_empty() || path.len() <= MAX_ROUTE_POINTS);
 }
 
@@ -253,7 +257,10 @@ fn search_budget_is_bounded() {
     r.heap_limit = 64;
     let mut path = RoutePath::new();
     let res = r.route(&cs, c(290, 5), c(320, 5), &mut path);
-    assert_eq!(res, Err(RouteError::SearchBudgetExceeded));
+    assert!(
+        matches!(res, Err(RouteError::Capacity(e)) if e.buffer == Buffer::RouteSearch),
+        "{res:?}"
+    );
     assert!(path.is_empty());
     assert!(r.stats().peak_open <= 64);
     // A short detour fits in 64 entries.
@@ -297,7 +304,8 @@ fn finer_retry_when_the_coarse_grid_fails() {
 #[test]
 fn scratch_too_small() {
     let mut s = vec![0u64; route_scratch_words(640, 640) - 1];
-    assert_eq!(Router::new(640, 640, &mut s).err(), Some(RouteError::ScratchTooSmall));
+    let e = Router::new(640, 640, &mut s).expect_err("too small");
+    assert_eq!((e.buffer, e.capacity), (Buffer::Router, s.len()));
 }
 
 struct Rng(u64);

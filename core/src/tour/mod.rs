@@ -49,8 +49,6 @@
 //! - Random segment sets and beams, with and without walls: 22 % below greedy on average, never
 //!   above it; on 5-7 segments the exhaustive optimum in 39 of 40 cases (mean gap 0.24 %).
 
-use core::fmt;
-
 mod beam_order;
 pub(crate) mod cell_tour;
 mod cells;
@@ -70,6 +68,7 @@ use local::{flip_pass, or_opt_pass, two_opt_pass, Active, Tour};
 use neighbours::{build_neighbours, Neighbours};
 use perturb::perturb;
 
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::segments::MainSegment;
 
@@ -166,27 +165,6 @@ impl Visit {
     }
 }
 
-/// Why no order was produced.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OrderError {
-    /// The scratch is shorter than [`order_scratch_words`].
-    ScratchTooSmall,
-    /// `out` holds fewer visits than there are segments.
-    OutputTooSmall,
-    /// More than [`MAX_ORDER_SEGMENTS`] segments.
-    TooManySegments,
-}
-
-impl fmt::Display for OrderError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            OrderError::ScratchTooSmall => "order scratch too small",
-            OrderError::OutputTooSmall => "order output shorter than the segment list",
-            OrderError::TooManySegments => "too many segments to order",
-        })
-    }
-}
-
 /// Most segments [`order_segments`] accepts (end-pair keys must fit in a `u32`).
 pub const MAX_ORDER_SEGMENTS: usize = 32_000;
 /// Length of each end's neighbour list.
@@ -215,7 +193,7 @@ const NEIGH_WORDS: usize = NEIGHBOURS / 2;
 /// Most cache slots taken, in multiples of the recommended count, when the scratch has room.
 pub const CACHE_GROWTH: usize = 8;
 /// Fewest cache slots accepted.
-const MIN_CACHE_SLOTS: usize = 64;
+pub(crate) const MIN_CACHE_SLOTS: usize = 64;
 
 /// Cache slots of the recommended scratch: the power of two at or above `2 (2 n + 1)` (the
 /// local search prices about two pairs per end).
@@ -262,7 +240,7 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     link_cost: &mut F,
     scratch: &mut [u32],
     out: &mut [Visit],
-) -> Result<f32, OrderError> {
+) -> Result<f32, CapacityError> {
     order_impl(segs, start, link_cost, scratch, out, Mode::Build)
 }
 
@@ -274,7 +252,7 @@ pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
     link_cost: &mut F,
     scratch: &mut [u32],
     out: &mut [Visit],
-) -> Result<f32, OrderError> {
+) -> Result<f32, CapacityError> {
     order_impl(segs, start, link_cost, scratch, out, Mode::BuildQuick)
 }
 
@@ -288,7 +266,7 @@ pub fn improve_order<F: FnMut(Point, Point) -> f32>(
     link_cost: &mut F,
     scratch: &mut [u32],
     visits: &mut [Visit],
-) -> Result<f32, OrderError> {
+) -> Result<f32, CapacityError> {
     order_impl(segs, start, link_cost, scratch, visits, Mode::Improve)
 }
 
@@ -308,18 +286,13 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
     mode: Mode,
-) -> Result<f32, OrderError> {
+) -> Result<f32, CapacityError> {
     let thorough = mode != Mode::BuildQuick;
     let n = segs.len();
-    if n > MAX_ORDER_SEGMENTS {
-        return Err(OrderError::TooManySegments);
-    }
-    if out.len() < n {
-        return Err(OrderError::OutputTooSmall);
-    }
-    if scratch.len() < order_min_scratch_words(n) {
-        return Err(OrderError::ScratchTooSmall);
-    }
+    CapacityError::check(Buffer::OrderSegments, n, MAX_ORDER_SEGMENTS)?;
+    CapacityError::check(Buffer::Visits, n, out.len())?;
+    let scratch_len = scratch.len();
+    CapacityError::check(Buffer::Scratch, order_min_scratch_words(n), scratch_len)?;
     if n == 0 {
         return Ok(0.0);
     }
@@ -330,7 +303,13 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     let (saved, rest) = rest.split_at_mut(e);
     let (active, rest) = rest.split_at_mut(e.div_ceil(32));
     let ends = Ends { segs, start, e };
-    let mut ctx = Costs::new(ends, link_cost, rest).ok_or(OrderError::ScratchTooSmall)?;
+    // (the cache has its 64 slots: the scratch holds `order_min_scratch_words`)
+    let short = CapacityError {
+        buffer: Buffer::Scratch,
+        needed: order_min_scratch_words(n),
+        capacity: scratch_len,
+    };
+    let mut ctx = Costs::new(ends, link_cost, rest).ok_or(short)?;
     ctx.moves_left = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
 
     let initial = mode == Mode::Improve && {

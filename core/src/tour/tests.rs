@@ -360,12 +360,16 @@ fn errors_and_edge_cases() {
     let mut small = vec![0u32; order_min_scratch_words(2) - 1];
     assert_eq!(
         order_segments(&segs, start, &mut euclid, &mut small, &mut out),
-        Err(OrderError::ScratchTooSmall)
+        Err(CapacityError {
+            buffer: Buffer::Scratch,
+            needed: order_min_scratch_words(2),
+            capacity: order_min_scratch_words(2) - 1
+        })
     );
     let mut scratch = vec![0u32; order_scratch_words(2)];
     assert_eq!(
         order_segments(&segs, start, &mut euclid, &mut scratch, &mut out[..1]),
-        Err(OrderError::OutputTooSmall)
+        Err(CapacityError { buffer: Buffer::Visits, needed: 2, capacity: 1 })
     );
     assert_eq!(order_segments(&[], start, &mut euclid, &mut scratch, &mut []), Ok(0.0));
     let total = order_segments(&segs, start, &mut euclid, &mut scratch, &mut out).unwrap();

@@ -5,8 +5,6 @@
 use isoc_core::geometry::Point;
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, PlanError, PlanParams, Waypoint};
-use isoc_core::tour::Item;
-use isoc_core::tour::Visit;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use khepera_protocol::frame::{cell, MapHeader, WireMove};
 use khepera_protocol::motion::{Compiler, DriveConfig};
@@ -30,14 +28,8 @@ pub const MAP_WORDS: usize = plane_words(MAX_MAP_SIDE, MAX_MAP_SIDE);
 pub struct PlannerMemory<'a> {
     /// The received map as a free-space plane, [`MAP_WORDS`] words.
     pub map_words: &'a mut [u64],
-    /// Workspace words, `LAYOUT.words`.
-    pub words: &'a mut [u64],
-    /// Workspace segments, `LAYOUT.segments`.
-    pub segments: &'a mut [Item],
-    /// Workspace visits, `LAYOUT.segments`.
-    pub visits: &'a mut [Visit],
-    /// Workspace integers, `LAYOUT.ints`.
-    pub ints: &'a mut [u32],
+    /// The workspace arena, `LAYOUT.arena_words()` words.
+    pub arena: &'a mut [u64],
     /// The plan, `LAYOUT.max_waypoints`.
     pub waypoints: &'a mut [Waypoint],
     /// The plan in mm, `LAYOUT.max_waypoints`.
@@ -46,7 +38,7 @@ pub struct PlannerMemory<'a> {
 
 fn failure(e: PlanError) -> PlanFailure {
     match e {
-        PlanError::MapTooLarge { .. } | PlanError::WorkspaceTooSmall => PlanFailure::TooLarge,
+        PlanError::MapTooLarge { .. } | PlanError::Capacity(_) => PlanFailure::TooLarge,
         _ => PlanFailure::Rejected,
     }
 }
@@ -87,14 +79,7 @@ pub(crate) fn plan_and_compile(
     }
     let map = BitPlane::new(w, h, &mem.map_words[..pw]).ok_or(PlanFailure::TooLarge)?;
     let layout = WorkspaceLayout::for_map(w, h, robot_px);
-    let mut ws = Workspace::new(
-        &layout,
-        &mut *mem.words,
-        &mut *mem.segments,
-        &mut *mem.visits,
-        &mut *mem.ints,
-    )
-    .map_err(failure)?;
+    let mut ws = Workspace::new(&layout, &mut *mem.arena).map_err(failure)?;
     let params = PlanParams {
         robot_width_px: robot_px,
         start: Some(Point::pixel_centre(usize::from(header.start_x), usize::from(header.start_y))),
@@ -133,10 +118,7 @@ mod owned {
     #[derive(Debug)]
     pub struct PlannerBuffers {
         map_words: Vec<u64>,
-        words: Vec<u64>,
-        segments: Vec<Item>,
-        visits: Vec<Visit>,
-        ints: Vec<u32>,
+        arena: Vec<u64>,
         waypoints: Vec<Waypoint>,
         waypoints_mm: Vec<(f64, f64)>,
     }
@@ -152,10 +134,7 @@ mod owned {
         pub fn new() -> Self {
             Self {
                 map_words: vec![0; MAP_WORDS],
-                words: vec![0; LAYOUT.words],
-                segments: vec![Item::default(); LAYOUT.segments],
-                visits: vec![Visit::default(); LAYOUT.segments],
-                ints: vec![0; LAYOUT.ints],
+                arena: vec![0; LAYOUT.arena_words()],
                 waypoints: vec![Waypoint::default(); LAYOUT.max_waypoints],
                 waypoints_mm: vec![(0.0, 0.0); LAYOUT.max_waypoints],
             }
@@ -170,10 +149,7 @@ mod owned {
         pub fn memory(&mut self) -> PlannerMemory<'_> {
             PlannerMemory {
                 map_words: &mut self.map_words,
-                words: &mut self.words,
-                segments: &mut self.segments,
-                visits: &mut self.visits,
-                ints: &mut self.ints,
+                arena: &mut self.arena,
                 waypoints: &mut self.waypoints,
                 waypoints_mm: &mut self.waypoints_mm,
             }

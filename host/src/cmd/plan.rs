@@ -18,7 +18,6 @@ use crate::raster;
 use crate::scene::Scene;
 use crate::svg;
 use crate::units::{parse_margin, parse_point, Length};
-use isoc_core::workspace::DEFAULT_TARGETS_PER_MAIN;
 
 /// Millimetres per pixel when neither the map nor `--resolution` says (a 130 mm Khepera III is
 /// 17 px).
@@ -258,19 +257,26 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
     })?;
     let plan = plan_file(&args.map, &map, robot_px, margin_px, resolution, args, &planned);
     let st = &planned.summary.stats;
-    if planned.targets_per_main > DEFAULT_TARGETS_PER_MAIN {
+    if planned.replans > 0 {
         eprint_line(&format!(
-            "note: completion needed more room than the default workspace: planned again with \
-             {} completion items per main segment ({} KiB of workspace)",
-            planned.targets_per_main,
+            "note: completion needed more room than the default workspace: planned again ({}x) \
+             with room for {} main segments and completion items ({} KiB of workspace)",
+            planned.replans,
+            planned.items,
             planned.workspace_bytes.div_ceil(1024)
         ));
     }
     if st.completion_capped {
         eprint_line(&format!(
             "warning: coverage {:.2} % is below the goal of {} %: completion ran out of room for \
-             items even with {} per main segment",
-            st.coverage_pct, params.coverage_goal_pct, planned.targets_per_main
+             items even with {}",
+            st.coverage_pct, params.coverage_goal_pct, planned.items
+        ));
+    }
+    if st.route_budget_exceeded > 0 {
+        eprint_line(&format!(
+            "warning: the router ran out of room for {} segments or targets; they are left out",
+            st.route_budget_exceeded
         ));
     }
     if plan.stats.skipped > 0 {
