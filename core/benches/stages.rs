@@ -16,11 +16,11 @@ use std::sync::OnceLock;
 use divan::Bencher;
 use isoc_core::bcdc::{BcdcBuffers, Sweep};
 use isoc_core::beam::{
-    beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents,
+    beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents, RowSpan,
 };
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::{build_cspace, Space};
-use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles};
+use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles, Run};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::route::{route_scratch_words, RoutePath, Router};
@@ -45,7 +45,7 @@ struct Fixture {
     h: usize,
     free: Vec<u64>,
     region: Vec<u64>,
-    ext: Vec<u32>,
+    ext: Vec<RowSpan>,
     start: Point,
     angle: f32,
     segs: Vec<Item>,
@@ -68,7 +68,7 @@ impl Fixture {
 
     fn ext(&self) -> RowExtents<'static> {
         // the extents are recomputed into a leaked copy: cheap, and keeps the fixture immutable
-        let buf: &'static mut [u32] = Box::leak(self.ext.clone().into_boxed_slice());
+        let buf: &'static mut [RowSpan] = Box::leak(self.ext.clone().into_boxed_slice());
         RowExtents::compute(&self.region(), buf)
     }
 }
@@ -95,8 +95,8 @@ fn build(name: &str) -> Fixture {
     build_cspace(&fp, W / 2.0, &mut csm);
     // the obstacle runs live as long as the benchmark process
     let idx: &'static mut [u32] = Box::leak(vec![0u32; h + 1].into_boxed_slice());
-    let runs: &'static mut [u32] =
-        Box::leak(vec![0u32; count_obstacle_runs(&fp)].into_boxed_slice());
+    let runs: &'static mut [Run] =
+        Box::leak(vec![Run::default(); count_obstacle_runs(&fp)].into_boxed_slice());
     let obstacles = Obstacles::build(&fp, idx, runs).unwrap();
     let mut rm = BitPlaneMut::new(w, h, &mut region).unwrap();
     let regions = find_regions(&csm.view(), &mut rm);
@@ -104,7 +104,7 @@ fn build(name: &str) -> Fixture {
     extract_region(&csm.view(), seed, &mut rm);
     let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
     let rp = BitPlane::new(w, h, &region).unwrap();
-    let mut ext_buf = vec![0u32; h];
+    let mut ext_buf = vec![RowSpan::default(); h];
     let ext = RowExtents::compute(&rp, &mut ext_buf);
     let angle = exhaustive_search(&rp, &ext, W).0;
     let mut segs = Vec::new();

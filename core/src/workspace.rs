@@ -16,17 +16,19 @@
 //! | `BoundaryPieces` | [`WorkspaceLayout::boundary_pieces`] [`Item`]s | the region's boundary pieces |
 //! | `Visits` | one [`Visit`] per item | the visiting order |
 //! | `SavedVisits` | [`WorkspaceLayout::saved_visits`] [`Visit`]s | `auto`'s kept lane orders |
-//! | `RowExtents` | one `u32` per row | the region's row extents |
+//! | `RowExtents` | one [`RowSpan`] per row | the region's row extents |
 //! | `ObstacleIndex` | one `u32` per row, plus one | where each row's obstacle runs start |
-//! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] `u32`s | the obstacle runs |
+//! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] [`Run`]s | the obstacle runs |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
 
+use crate::beam::RowSpan;
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::morph::MAX_MAP_SIDE;
+use crate::grid::obstacles::Run;
 use crate::plan::Waypoint;
 use crate::route::route_scratch_words;
 use crate::tour::{order_scratch_words, Item, Visit};
@@ -202,9 +204,9 @@ impl WorkspaceLayout {
             Buffer::BoundaryPieces => self.boundary_pieces * item,
             Buffer::Visits => self.items * visit,
             Buffer::SavedVisits => self.saved_visits * visit,
-            Buffer::RowExtents => self.height * 4,
+            Buffer::RowExtents => self.height * core::mem::size_of::<RowSpan>(),
             Buffer::ObstacleIndex => (self.height + 1) * 4,
-            Buffer::ObstacleRuns => self.obstacle_runs * 4,
+            Buffer::ObstacleRuns => self.obstacle_runs * core::mem::size_of::<Run>(),
             Buffer::Scratch => self.scratch_words * 4,
             _ => 0,
         }
@@ -244,9 +246,9 @@ pub struct Workspace<'a> {
     pub(crate) boundary: &'a mut [Item],
     pub(crate) visits: &'a mut [Visit],
     pub(crate) saved: &'a mut [Visit],
-    pub(crate) rows: &'a mut [u32],
+    pub(crate) rows: &'a mut [RowSpan],
     pub(crate) obstacle_index: &'a mut [u32],
-    pub(crate) obstacle_runs: &'a mut [u32],
+    pub(crate) obstacle_runs: &'a mut [Run],
     pub(crate) scratch: &'a mut [u32],
 }
 
@@ -283,9 +285,9 @@ impl<'a> Workspace<'a> {
             boundary: checked(take(Buffer::BoundaryPieces))?,
             visits: checked(take(Buffer::Visits))?,
             saved: checked(take(Buffer::SavedVisits))?,
-            rows: ints(take(Buffer::RowExtents))?,
+            rows: cast(take(Buffer::RowExtents))?,
             obstacle_index: ints(take(Buffer::ObstacleIndex))?,
-            obstacle_runs: ints(take(Buffer::ObstacleRuns))?,
+            obstacle_runs: cast(take(Buffer::ObstacleRuns))?,
             scratch: ints(take(Buffer::Scratch))?,
         })
     }

@@ -3,7 +3,7 @@
 extern crate std;
 use super::cells::{Cell, LanePlan};
 use super::*;
-use crate::beam::Beam;
+use crate::beam::{Beam, RowSpan};
 use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use crate::grid::cspace::testing::{region_space, Storage};
 use core::f32::consts::PI;
@@ -29,7 +29,7 @@ struct Out {
 
 fn run(words: &[u64], w: usize, h: usize, b: f32, angle: f32, start: Point) -> Out {
     let region = BitPlane::new(w, h, words).unwrap();
-    let mut buf = vec![0u32; h];
+    let mut buf = vec![RowSpan::default(); h];
     let ext = RowExtents::compute(&region, &mut buf);
     let mut segs = vec![Item::default(); 4096];
     let mut visits = vec![Visit::default(); 4096];
@@ -107,7 +107,7 @@ fn lanes_cover_the_region() {
         }
         // the ISOC beam at the same angle, for reference: the same slivers at slanted walls
         let region = BitPlane::new(w, h, &words).unwrap();
-        let mut buf = vec![0u32; h];
+        let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);
         let mut isoc = StdVec::new();
         let mut st = Storage::new(&region);
@@ -172,7 +172,7 @@ fn order_visits_every_cell_once_with_alternating_lanes() {
         assert!(seen.iter().all(|&s| s));
         // the cells' lane blocks, from the decomposition itself
         let region = BitPlane::new(w, h, &words).unwrap();
-        let mut buf = vec![0u32; h];
+        let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);
         let mut segs = vec![Item::default(); 4096];
         let (mut cells, mut adj) = (Cells::new(), Adjacency::new());
@@ -443,7 +443,7 @@ fn maps_decomposition_stats() {
         let seed = regions.largest[0].seed;
         crate::grid::regions::extract_region(&cs.view(), seed, &mut reg);
         let region = reg.view();
-        let mut buf = vec![0u32; h];
+        let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);
         let layout = crate::workspace::WorkspaceLayout::for_map(w, h, 17.0);
         let mut segs = vec![Item::default(); layout.items];

@@ -39,31 +39,49 @@ use core::f32::consts::PI;
 use crate::geometry::{floor_i32, Point};
 use crate::grid::bitplane::BitPlane;
 
-/// Per-row horizontal extent of a region: `(x_min, x_max)` of its pixels, `None` if the row is
-/// empty. Stored packed in caller memory (one `u32` a row: `x_min << 16 | x_max`,
-/// `u32::MAX` for an empty row).
+/// The columns of a region's pixels in one row: `x0..=x1` ([`RowSpan::EMPTY`]: none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct RowSpan {
+    /// Leftmost column.
+    pub x0: u16,
+    /// Rightmost column.
+    pub x1: u16,
+}
+
+impl RowSpan {
+    /// The span of an empty row.
+    pub const EMPTY: RowSpan = RowSpan { x0: u16::MAX, x1: 0 };
+}
+
+impl Default for RowSpan {
+    fn default() -> Self {
+        RowSpan::EMPTY
+    }
+}
+
+/// Per-row horizontal extent of a region (a [`RowSpan`] a row, in caller memory) and its
+/// bounding box.
 #[derive(Debug)]
 pub struct RowExtents<'a> {
-    rows: &'a [u32],
+    rows: &'a [RowSpan],
     /// Bounding box of the region's pixels: (x_min, y_min, x_max, y_max), inclusive.
     pub bbox: (i32, i32, i32, i32),
 }
 
-const EMPTY_ROW: u32 = u32::MAX;
-
 impl<'a> RowExtents<'a> {
     /// Computes the extents of `region` into `buf` (at least `region.height()` long).
-    pub fn compute(region: &BitPlane, buf: &'a mut [u32]) -> RowExtents<'a> {
+    pub fn compute(region: &BitPlane, buf: &'a mut [RowSpan]) -> RowExtents<'a> {
         let mut bbox = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
         for (y, slot) in buf.iter_mut().enumerate().take(region.height()) {
             let row = region.row(y);
             let first = row.iter().position(|&w| w != 0);
-            *slot = EMPTY_ROW;
+            *slot = RowSpan::EMPTY;
             if let Some(fi) = first {
                 let li = row.iter().rposition(|&w| w != 0).unwrap_or(fi);
                 let x0 = fi * 64 + row[fi].trailing_zeros() as usize;
                 let x1 = li * 64 + 63 - row[li].leading_zeros() as usize;
-                *slot = ((x0 as u32) << 16) | x1 as u32;
+                *slot = RowSpan { x0: x0 as u16, x1: x1 as u16 };
                 bbox.0 = bbox.0.min(x0 as i32);
                 bbox.2 = bbox.2.max(x1 as i32);
                 bbox.1 = bbox.1.min(y as i32);
@@ -82,11 +100,11 @@ impl<'a> RowExtents<'a> {
     pub fn project(&self, dir: Point) -> (f32, f32) {
         let (mut lo, mut hi) = (f32::MAX, f32::MIN);
         for (y, &e) in self.rows.iter().enumerate() {
-            if e == EMPTY_ROW {
+            if e == RowSpan::EMPTY {
                 continue;
             }
             let cy = y as f32 + 0.5;
-            for x in [(e >> 16) as f32 + 0.5, (e & 0xffff) as f32 + 0.5] {
+            for x in [f32::from(e.x0) + 0.5, f32::from(e.x1) + 0.5] {
                 let v = dir.x * x + dir.y * cy;
                 lo = lo.min(v);
                 hi = hi.max(v);

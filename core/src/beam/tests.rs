@@ -23,7 +23,7 @@ fn beam_spans_region_extremes() {
     let (w, h) = (100, 60);
     let words = rect(w, h, |x, y| (10..90).contains(&x) && (10..50).contains(&y));
     let region = BitPlane::new(w, h, &words).unwrap();
-    let mut buf = vec![0u32; h];
+    let mut buf = vec![RowSpan::default(); h];
     let ext = RowExtents::compute(&region, &mut buf);
     let beam = Beam::new(&ext, 0.0, 17.0);
     // extent 39 px (centres 10.5 .. 49.5): 3 gaps of 13 px
@@ -65,7 +65,7 @@ fn searches_return_the_minimum_gamma() {
             && !((60..90).contains(&x) && (40..70).contains(&y))
     });
     let region = BitPlane::new(w, h, &words).unwrap();
-    let mut buf = vec![0u32; h];
+    let mut buf = vec![RowSpan::default(); h];
     let ext = RowExtents::compute(&region, &mut buf);
     let (a, c) = exhaustive_search(&region, &ext, 17.0);
     assert!(c.segments >= 1);

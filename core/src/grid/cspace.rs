@@ -315,14 +315,14 @@ pub(crate) mod testing {
     /// Storage for the obstacle runs of a test map.
     pub struct Storage {
         idx: Vec<u32>,
-        runs: Vec<u32>,
+        runs: Vec<crate::grid::obstacles::Run>,
     }
 
     impl Storage {
         /// Storage sized for the obstacles of `free`.
         pub fn new(free: &BitPlane) -> Storage {
             let n = crate::grid::obstacles::count_obstacle_runs(free);
-            Storage { idx: vec![0; free.height() + 1], runs: vec![0; n] }
+            Storage { idx: vec![0; free.height() + 1], runs: vec![Default::default(); n] }
         }
 
         /// The space of `region` with the obstacles of `free` at radius `clearance`.

@@ -22,7 +22,7 @@
 //!
 //! # Memory
 //! One `u32` per row (the index of its first run, plus one at the end) and one `u32` per run
-//! (`start | end << 16`, `end` exclusive), in caller memory: the ten test maps have 2.1 to 4.8
+//! (a [`Run`]: `start`, `end` exclusive, two `u16`), in caller memory: the ten test maps have 2.1 to 4.8
 //! runs a row (640 x 640 map 03_001: 3089 runs, 14.7 KiB with the index), a few times less than a
 //! bit plane. [`count_obstacle_runs`] sizes the buffer for a given map.
 //!
@@ -67,6 +67,17 @@ fn invert_row(free: &BitPlane, y: usize, inv: &mut RowBuf) -> usize {
     n
 }
 
+/// A run of obstacle pixels in a row: columns `start..end` (a map is at most
+/// [`MAX_MAP_SIDE`](crate::grid::morph::MAX_MAP_SIDE) = 8192 px wide).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct Run {
+    /// First column.
+    pub start: u16,
+    /// One past the last column.
+    pub end: u16,
+}
+
 /// The obstacles of a map as runs, with exact clearance tests (see the module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct Obstacles<'a> {
@@ -74,8 +85,8 @@ pub struct Obstacles<'a> {
     height: usize,
     /// `row_start[y]..row_start[y + 1]` index the runs of row `y`.
     row_start: &'a [u32],
-    /// Packed runs, `start | end << 16`, `end` exclusive, sorted along each row.
-    runs: &'a [u32],
+    /// The runs, sorted along each row.
+    runs: &'a [Run],
 }
 
 impl<'a> Obstacles<'a> {
@@ -85,7 +96,7 @@ impl<'a> Obstacles<'a> {
     pub fn build(
         free: &BitPlane,
         index: &'a mut [u32],
-        runs: &'a mut [u32],
+        runs: &'a mut [Run],
     ) -> Result<Obstacles<'a>, CapacityError> {
         let (w, h) = (free.width(), free.height());
         CapacityError::check(Buffer::ObstacleIndex, h + 1, index.len())?;
@@ -96,7 +107,7 @@ impl<'a> Obstacles<'a> {
             let k = invert_row(free, y, &mut inv);
             for_each_run(&inv[..k], |s, e| {
                 if n < runs.len() {
-                    runs[n] = s as u32 | ((e as u32 + 1) << 16);
+                    runs[n] = Run { start: s as u16, end: e as u16 + 1 };
                 }
                 n += 1;
             });
@@ -125,10 +136,10 @@ impl<'a> Obstacles<'a> {
     fn row_runs(&self, y: usize, x0: f64, x1: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
         let row = &self.runs[self.row_start[y] as usize..self.row_start[y + 1] as usize];
         // first run whose end reaches x0
-        let first = row.partition_point(|&v| f64::from(v >> 16) < x0);
+        let first = row.partition_point(|v| f64::from(v.end) < x0);
         row[first..]
             .iter()
-            .map(|&v| (f64::from(v & 0xffff), f64::from(v >> 16)))
+            .map(|v| (f64::from(v.start), f64::from(v.end)))
             .take_while(move |&(s, _)| s <= x1)
     }
 
@@ -511,9 +522,9 @@ mod tests {
         map(w, h, |x, y| !blocks.iter().any(|b| x >= b.0 && x < b.2 && y >= b.1 && y < b.3))
     }
 
-    fn build<'a>(plane: &BitPlane, idx: &'a mut Vec<u32>, runs: &'a mut Vec<u32>) -> Obstacles<'a> {
+    fn build<'a>(plane: &BitPlane, idx: &'a mut Vec<u32>, runs: &'a mut Vec<Run>) -> Obstacles<'a> {
         idx.resize(plane.height() + 1, 0);
-        runs.resize(count_obstacle_runs(plane), 0);
+        runs.resize(count_obstacle_runs(plane), Run::default());
         Obstacles::build(plane, idx, runs).unwrap()
     }
 
@@ -523,12 +534,12 @@ mod tests {
         let p = BitPlane::new(70, 3, &words).unwrap();
         assert_eq!(count_obstacle_runs(&p), 3 * 2 + 1);
         let mut idx = vec![0u32; 4];
-        let mut runs = vec![0u32; 6];
+        let mut runs = vec![Run::default(); 6];
         assert_eq!(
             Obstacles::build(&p, &mut idx, &mut runs).unwrap_err(),
             CapacityError { buffer: Buffer::ObstacleRuns, needed: 7, capacity: 6 }
         );
-        let mut runs = vec![0u32; 7];
+        let mut runs = vec![Run::default(); 7];
         let o = Obstacles::build(&p, &mut idx, &mut runs).unwrap();
         let row1: Vec<(f64, f64)> = o.row_runs(1, 0.0, 100.0).collect();
         assert_eq!(row1, vec![(0.0, 1.0), (10.0, 20.0), (64.0, 70.0)]);
