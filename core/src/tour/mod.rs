@@ -188,7 +188,7 @@ const fn n_ends(n_segments: usize) -> usize {
     2 * n_segments + 1
 }
 
-/// `u32` words of the neighbour lists of one end (two `u16` ids a word).
+/// `u32` words of the neighbour lists of one end ([`NEIGHBOURS`] `u16` ids).
 const NEIGH_WORDS: usize = NEIGHBOURS / 2;
 /// Most cache slots taken, in multiples of the recommended count, when the scratch has room.
 pub const CACHE_GROWTH: usize = 8;
@@ -345,8 +345,9 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
         }
     }
     // The grid of the neighbour search lives in the tour and position words until then.
+    let neigh: &mut [u16] = bytemuck::cast_slice_mut(neigh);
     build_neighbours(&ends, tp, neigh);
-    let neigh = Neighbours { w: neigh };
+    let neigh = Neighbours { ids: neigh };
     let (tour, pos) = tp.split_at_mut(e);
     if initial {
         tour[0] = ends.start_id();

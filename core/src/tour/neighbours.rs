@@ -3,9 +3,10 @@
 use super::*;
 
 /// Neighbour lists: the [`NEIGHBOURS`] nearest ends of every end (itself and its segment mate
-/// excluded), nearest first, packed as [`Neighbours`]; found through a uniform grid of about
-/// `e / 2` cells built in `buf` (at least `2 e` words).
-pub(super) fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) {
+/// excluded), nearest first, [`NEIGHBOURS`] `u16` end ids an end in `neigh` (unused places
+/// [`NO_NEIGHBOUR`]); found through a uniform grid of about `e / 2` cells built in `buf` (at
+/// least `2 e` words).
+pub(super) fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u16]) {
     let e = ends.e;
     let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
     for id in 0..e as u32 {
@@ -105,23 +106,26 @@ pub(super) fn build_neighbours(ends: &Ends, buf: &mut [u32], neigh: &mut [u32]) 
             }
             r += 1;
         }
-        let row = &mut neigh[q as usize * NEIGH_WORDS..(q as usize + 1) * NEIGH_WORDS];
-        for (k, slot) in row.iter_mut().enumerate() {
-            *slot = (best[2 * k].1 & 0xFFFF) | ((best[2 * k + 1].1 & 0xFFFF) << 16);
+        let row = &mut neigh[q as usize * NEIGHBOURS..(q as usize + 1) * NEIGHBOURS];
+        for (slot, &(_, id)) in row.iter_mut().zip(&best) {
+            *slot = if id == NONE { NO_NEIGHBOUR } else { id as u16 };
         }
     }
 }
 
-/// Neighbour lists packed two `u16` end ids a word (`0xFFFF`: none).
+/// An unused place of a neighbour list.
+pub(super) const NO_NEIGHBOUR: u16 = u16::MAX;
+
+/// Neighbour lists: [`NEIGHBOURS`] `u16` end ids an end, nearest first.
 pub(super) struct Neighbours<'s> {
-    pub(super) w: &'s [u32],
+    pub(super) ids: &'s [u16],
 }
 
 impl Neighbours<'_> {
     /// The neighbours of end `q`, nearest first.
     #[inline]
     pub(super) fn of(&self, q: u32) -> impl Iterator<Item = u32> + '_ {
-        let row = &self.w[q as usize * NEIGH_WORDS..(q as usize + 1) * NEIGH_WORDS];
-        row.iter().flat_map(|&w| [w & 0xFFFF, w >> 16]).take_while(|&id| id != 0xFFFF)
+        let row = &self.ids[q as usize * NEIGHBOURS..(q as usize + 1) * NEIGHBOURS];
+        row.iter().take_while(|&&id| id != NO_NEIGHBOUR).map(|&id| u32::from(id))
     }
 }

@@ -413,9 +413,9 @@ fn neighbour_lists_are_exact() {
         let start = Point::new(300.0, 300.0);
         let ends = Ends { segs: &segs, start, e: 2 * segs.len() + 1 };
         let mut buf = vec![0u32; 2 * ends.e];
-        let mut words = vec![0u32; NEIGH_WORDS * ends.e];
-        build_neighbours(&ends, &mut buf, &mut words);
-        let neigh = Neighbours { w: &words };
+        let mut ids = vec![0u16; NEIGHBOURS * ends.e];
+        build_neighbours(&ends, &mut buf, &mut ids);
+        let neigh = Neighbours { ids: &ids };
         for q in 0..ends.e as u32 {
             let mate = if q == ends.start_id() { NONE } else { q ^ 1 };
             let mut all: Vec<f32> = (0..ends.e as u32)
