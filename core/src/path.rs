@@ -101,7 +101,7 @@ impl Shortfall {
     }
 }
 
-/// Result of [`plan`]: the path is `out[..waypoints]`.
+/// Result of [`crate::plan::plan`]: the path is `out[..waypoints]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanSummary {
     /// Approach used.

@@ -6,13 +6,13 @@
 //!   covered (the rest is reported as unreachable);
 //! - *completion*: lanes one robot width apart leave slivers uncovered along walls that are not
 //!   parallel to the beam and in corners; the planner finds robot positions that cover them
-//!   ([`completion_targets`]) and visits them as zero-length segments in the same tour;
+//!   ([`crate::completion`]) and visits them as zero-length segments in the same tour;
 //! - `auto` orients the beam by the length of the complete path rather than by `Gamma`.
 //!
 //! Files: Step A is here; Step B is [`crate::beam`] (orientation) and [`crate::segments`] (main
 //! segments); Step C is [`crate::tour`] (visiting order) and [`crate::route`] (auxiliary
-//! segments), put together per orientation by [`crate::build`]; beyond the paper are
-//! [`crate::completion`], [`crate::auto`] and the baseline [`crate::bcdc`].
+//! segments), put together per orientation by `build.rs`; beyond the paper are
+//! [`crate::completion`], `auto.rs` and the baseline [`crate::bcdc`].
 
 use core::f32::consts::PI;
 

@@ -53,7 +53,7 @@ pub(crate) fn build_bcdc_path(
 }
 
 /// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis),
-/// or of four directions for [`Approach::BcdcBest`]. Returns the angle and, when the last build
+/// or of four directions for [`crate::plan::Approach::BcdcBest`]. Returns the angle and, when the last build
 /// is the winner, its figures (its path is still in `out`).
 pub(crate) fn bcdc_angle(
     scene: &Scene,

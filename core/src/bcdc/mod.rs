@@ -20,8 +20,8 @@
 //!    up to [`OR_OPT_CHAIN`] cells, either way round) and an exact orientation pass (dynamic
 //!    programming over the four corner choices), all with the caller's routed `link_cost`
 //!    (cached in the caller's scratch, straight-line lower bounds to skip hopeless moves). The
-//!    cell tour is the ISOC cell snake's engine ([`crate::tour::cell_tour`]) with BCDC's own
-//!    search ([`BCDC_SEARCH`]) and the same cost cache ([`crate::tour::costs`]).
+//!    cell tour is the ISOC cell snake's engine (`tour/cell_tour.rs`) with BCDC's own search
+//!    (`BCDC_SEARCH`) and the same cost cache (`tour/costs.rs`).
 //!
 //! All lanes of a cell are consecutive in the visiting order.
 //!

@@ -1,11 +1,11 @@
 //! Completion (new): lanes one robot width apart cannot reach the strip along a wall that is
 //! not parallel to them, nor the wedges between two lane ends. After the lanes are ordered and
 //! linked, the planner measures what is still uncovered and adds, best gain per driven length
-//! first, until the coverage goal is met: *wall pieces* ([`walls`]: the border between the ends
+//! first, until the coverage goal is met: *wall pieces* (`walls.rs`: the border between the ends
 //! of two neighbouring lanes, and [`boundary`] pieces of the region's traced contour) and
 //! *point targets* (robot positions that cover a leftover wedge, [`coverage`]). They join the
 //! tour by cheapest insertion and the order's local search; a last round adds what the new links
-//! no longer cover as out-and-back spurs ([`spurs`]), which never remove coverage.
+//! no longer cover as out-and-back spurs (`spurs.rs`), which never remove coverage.
 
 pub mod boundary;
 pub mod coverage;

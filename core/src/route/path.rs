@@ -81,7 +81,7 @@ impl RawPoints<'_> {
     }
 }
 
-/// Appends the points after `p` of the leg(s) `p -> q` chosen by [`link_cost`] (ending with `q`).
+/// Appends the points after `p` of the leg(s) `p -> q` chosen by [`super::grid::link_cost`] (ending with `q`).
 pub(super) fn emit_link<C: Clearance>(
     cs: &C,
     p: Point,

@@ -12,7 +12,7 @@
 //!   cell to its best place and way), [`move_chains`] (Or-opt: a chain of up to three cells
 //!   elsewhere, as it is or backwards) and [`best_ways`] (the exact way of every cell for the
 //!   sequence, by dynamic programming over the four ways);
-//! - [`descend`]: rounds of the moves until a round gains nothing, and [`perturb`]: an iterated
+//! - [`descend`]: rounds of the moves until a round gains nothing, and [`perturb()`]: an iterated
 //!   local search (double bridges) around it.
 //!
 //! Costs are summed in the search's [`Sum`] type. Where the two searches differ (the sum type,
@@ -141,7 +141,7 @@ pub(crate) struct CellTour<'s> {
     pub(crate) links: &'s mut [f32],
     /// [`best_ways`]: per position, the best way of the previous position for each way here.
     pub(crate) back: &'s mut [[Way; 4]],
-    /// [`perturb`]: the sequence before the perturbation.
+    /// [`perturb()`]: the sequence before the perturbation.
     pub(crate) backup: &'s mut [Step],
 }
 
@@ -620,7 +620,7 @@ pub(crate) fn descend<S: Sum, C: CellSet, F: FnMut(Point, Point) -> f32>(
     total
 }
 
-/// Perturbation rounds of [`perturb`]: this divided by the squared number of cells...
+/// Perturbation rounds of [`perturb()`]: this divided by the squared number of cells...
 pub(crate) const PERTURB_WORK: usize = 5_000;
 /// ... and at most this many, and this many per cell (a few cells have few rearrangements).
 pub(crate) const PERTURB_MAX_ROUNDS: usize = 300;
