@@ -23,6 +23,25 @@
 //!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
+//!
+//! # Stack
+//! What is not in the arena is on the stack: fixed-capacity arrays of the steps that need them.
+//! The largest frames (x86_64 release, one codegen unit; `cargo +nightly rustc -p isoc-core
+//! --release --lib -- -Z emit-stack-sizes --emit=obj -C codegen-units=1`, then
+//! `llvm-readobj --stack-sizes`; each frame alone, not the depth of a call chain):
+//!
+//! | function | frame | what |
+//! |---|---:|---|
+//! | `grid::regions::remove_specks` | 56.5 KiB | the flood's seed stack, a row buffer |
+//! | `bcdc::build::build_bcdc_path` (with `bcdc_order`) | 42.3 KiB | BCDC's cells and cell graph ([`crate::bcdc::MAX_CELLS`], [`crate::bcdc::MAX_ADJACENCIES`]) |
+//! | `bcdc::cells::decompose` | 19.6 KiB | a slice's intervals and runs, twice |
+//! | `grid::regions::find_regions`, `extract_region` | 9.5, 8.3 KiB | flood seed stacks |
+//! | `completion::coverage::coverable_in_place` | 7.2 KiB | row buffers |
+//! | `grid::cspace::build_cspace` | 5.4 KiB | row buffers |
+//! | `completion::add_completion_targets` | 4.8 KiB | row buffers |
+//! | `plan::plan` | 2.4 KiB | |
+//!
+//! (Before the cell tour moved to the scratch, BCDC's frame was 56.1 KiB.)
 
 use crate::beam::RowSpan;
 use crate::error::{Buffer, CapacityError, PlanError};
