@@ -168,7 +168,7 @@ fn a_directory_is_every_map_in_it_sorted() {
         "bench",
         dir.path().to_str().unwrap(),
         "-w",
-        "17",
+        "17px",
         "--repeat",
         "1",
         "--approach",
@@ -204,27 +204,64 @@ fn table_format_and_mm_robot_width() {
 #[test]
 fn bad_inputs_fail_clearly() {
     let [a, _] = small_maps();
-    let o = isoc(&["bench", "/nonexistent/map.png", "-w", "17"]);
+    let o = isoc(&["bench", "/nonexistent/map.png", "-w", "17px"]);
     assert_fails(&o, 2, &["error: ", "/nonexistent/map.png"]);
 
     let dir = tempfile::tempdir().unwrap();
-    let o = isoc(&["bench", dir.path().to_str().unwrap(), "-w", "17"]);
+    let o = isoc(&["bench", dir.path().to_str().unwrap(), "-w", "17px"]);
     assert_fails(&o, 2, &["error: ", "no map"]);
 
     let garbage = dir.path().join("garbage.png");
     std::fs::write(&garbage, "not a png").unwrap();
-    let o = isoc(&["bench", garbage.to_str().unwrap(), "-w", "17"]);
+    let o = isoc(&["bench", garbage.to_str().unwrap(), "-w", "17px"]);
     assert_fails(&o, 2, &["error: ", "garbage.png"]);
 
-    let o = isoc(&["bench", &a, "-w", "17", "--approach", "auto,zigzag"]);
+    let o = isoc(&["bench", &a, "-w", "17px", "--approach", "auto,zigzag"]);
     assert_fails(&o, 2, &["zigzag", "auto, exhaustive, quadrant, inertia, bcdc"]);
 
-    let o = isoc(&["bench", &a, "-w", "500"]);
+    let o = isoc(&["bench", &a, "-w", "500px"]);
     assert_fails(&o, 2, &["error: ", "wider than the map"]);
 
-    let o = isoc(&["bench", &a, "-w", "17", "--repeat", "0"]);
+    let o = isoc(&["bench", &a, "-w", "17px", "--repeat", "0"]);
     assert_fails(&o, 2, &["--repeat"]);
 
-    let o = isoc(&["bench", "-w", "17"]);
+    let o = isoc(&["bench", "-w", "17px"]);
     assert_fails(&o, 2, &["MAP|DIR"]);
+}
+
+#[test]
+fn a_bad_map_in_a_folder_is_a_row_and_the_bench_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(map("02_001__120x222.png"), dir.path().join("02_001__120x222.png")).unwrap();
+    std::fs::write(dir.path().join("broken.png"), "not a png").unwrap();
+    let o = isoc(&[
+        "bench",
+        dir.path().to_str().unwrap(),
+        "-w",
+        "17px",
+        "--repeat",
+        "1",
+        "--approach",
+        "inertia,bcdc",
+        "--format",
+        "csv",
+    ]);
+    assert_fails(&o, 2, &["1 of 2 maps could not be benchmarked", "broken.png"]);
+    let csv = stdout(&o);
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    let header = r.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|c| c == name).unwrap();
+    let rows: Vec<csv::StringRecord> =
+        r.records().map(Result::unwrap).filter(|r| &r[0] == "run").collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    for row in &rows {
+        match &row[col("map")] {
+            "broken" => assert!(row[col("error")].contains("cannot read map"), "{row:?}"),
+            "02_001__120x222" => {
+                assert_eq!(&row[col("error")], "");
+                assert!(row[col("length_px")].parse::<f64>().unwrap() > 0.0);
+            }
+            other => panic!("unexpected map {other}"),
+        }
+    }
 }

@@ -15,6 +15,8 @@ use clap::Parser;
 use isoc_host::cmd::plan::{execute, PlanArgs};
 use isoc_host::cmd::send::SendArgs;
 use isoc_host::planio::PlanFile;
+use isoc_host::robot::{Flow, Observer};
+use khepera_protocol::motion::Move;
 use khepera_sim::map::MapImage;
 use khepera_sim::{FaultConfig, FirmwareConfig, SimConfig, SimError, SimReport, TracePoint};
 use serialport::{SerialPort, TTYPort};
@@ -87,16 +89,21 @@ pub struct Sim {
 /// overlap of the exact 130 mm body disc with an obstacle pixel is a collision).
 pub fn sim_config(plan: &PlanFile, map: &Path, faults: FaultConfig, speedup: f64) -> SimConfig {
     let res = plan.resolution_mm_per_px;
-    let image = MapImage::load(map, res).expect("map loads in the simulator");
     SimConfig {
         firmware: FirmwareConfig { faults, contact_tolerance_mm: 0.0, ..FirmwareConfig::default() },
-        map: Some(Arc::new(image)),
+        map: Some(Arc::new(sim_world(map, res))),
         start: SimConfig::start_px(plan.start_px[0], plan.start_px[1], plan.start_heading_deg, res),
         speedup,
         trace_csv: None,
         log: !quiet(),
         onboard: true,
     }
+}
+
+/// The simulator's world for `map`, read as `isoc` reads it (as the `khepera-sim` binary does).
+pub fn sim_world(map: &Path, mm_per_px: f64) -> MapImage {
+    let m = isoc_host::mapio::load(map).expect("map loads");
+    MapImage::from_free(m.width(), m.height(), m.free(), mm_per_px).expect("map fits the simulator")
 }
 
 /// Set close-on-exec on a pty fd.
@@ -253,29 +260,43 @@ pub struct Run {
     pub wall_s: f64,
 }
 
-/// Drive `mission` (compiled from `args`) on a simulator for `plan`, with `hooks`.
+/// Leaves the mission right after `moves` moves are confirmed in total, without stopping the
+/// robot, as a killed sender would; with `send_next`, after sending the next move's command (the
+/// robot drives it on its own).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AbandonAfter {
+    /// Moves confirmed in total when the sender "dies" (`None`: never).
+    pub moves: Option<usize>,
+    /// Send the next move's command first.
+    pub send_next: bool,
+}
+
+impl Observer for AbandonAfter {
+    fn confirmed(&mut self, index: usize, _mv: &Move) -> Result<Flow, String> {
+        Ok(if self.moves == Some(index + 1) {
+            Flow::Abandon { send_next: self.send_next }
+        } else {
+            Flow::Continue
+        })
+    }
+}
+
+/// Drive `mission` (compiled from `args`) on a simulator for `plan`, with `tap` observing.
 pub fn drive_on_sim(
     plan: &PlanFile,
     map: &Path,
     args: &SendArgs,
     faults: FaultConfig,
     speedup: f64,
-    hooks: isoc_host::robot::TestHooks,
+    tap: &mut dyn Observer,
 ) -> Run {
     let mission = isoc_host::cmd::send::load_mission(args).expect("mission compiles");
     let mut sim = Sim::start(sim_config(plan, map, faults, speedup));
     let stop = AtomicBool::new(false);
     let path = sim.path.clone();
     let t0 = std::time::Instant::now();
-    let result = isoc_host::cmd::send::send_over(
-        args,
-        &mission,
-        &mut sim.slave,
-        &path,
-        &stop,
-        hooks,
-        quiet(),
-    );
+    let result =
+        isoc_host::cmd::send::send_over(args, &mission, &mut sim.slave, &path, &stop, tap, quiet());
     let wall_s = t0.elapsed().as_secs_f64();
     let sim = sim.finish();
     Run { result, sim, wall_s }
