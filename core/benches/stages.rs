@@ -14,17 +14,18 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use divan::Bencher;
+use isoc_core::bcdc::{BcdcBuffers, Sweep};
 use isoc_core::beam::{
-    beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents,
+    beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents, RowSpan,
 };
-use isoc_core::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::cspace::{build_cspace, Space};
-use isoc_core::obstacles::{count_obstacle_runs, Obstacles};
-use isoc_core::order::{order_scratch_words, order_segments, Visit, UNREACHABLE_COST};
+use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use isoc_core::grid::cspace::{build_cspace, Space};
+use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles, Run};
+use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::regions::{extract_region, find_regions};
 use isoc_core::route::{route_scratch_words, RoutePath, Router};
-use isoc_core::segments::{cut_main_segments, MainSegment};
+use isoc_core::segments::cut_main_segments;
+use isoc_core::tour::{order_scratch_words, order_segments, Item, Visit, UNREACHABLE_COST};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_core::Point;
 
@@ -44,10 +45,10 @@ struct Fixture {
     h: usize,
     free: Vec<u64>,
     region: Vec<u64>,
-    ext: Vec<u32>,
+    ext: Vec<RowSpan>,
     start: Point,
     angle: f32,
-    segs: Vec<MainSegment>,
+    segs: Vec<Item>,
     pairs: Vec<(Point, Point)>,
     obstacles: Obstacles<'static>,
 }
@@ -67,7 +68,7 @@ impl Fixture {
 
     fn ext(&self) -> RowExtents<'static> {
         // the extents are recomputed into a leaked copy: cheap, and keeps the fixture immutable
-        let buf: &'static mut [u32] = Box::leak(self.ext.clone().into_boxed_slice());
+        let buf: &'static mut [RowSpan] = Box::leak(self.ext.clone().into_boxed_slice());
         RowExtents::compute(&self.region(), buf)
     }
 }
@@ -94,8 +95,8 @@ fn build(name: &str) -> Fixture {
     build_cspace(&fp, W / 2.0, &mut csm);
     // the obstacle runs live as long as the benchmark process
     let idx: &'static mut [u32] = Box::leak(vec![0u32; h + 1].into_boxed_slice());
-    let runs: &'static mut [u32] =
-        Box::leak(vec![0u32; count_obstacle_runs(&fp)].into_boxed_slice());
+    let runs: &'static mut [Run] =
+        Box::leak(vec![Run::default(); count_obstacle_runs(&fp)].into_boxed_slice());
     let obstacles = Obstacles::build(&fp, idx, runs).unwrap();
     let mut rm = BitPlaneMut::new(w, h, &mut region).unwrap();
     let regions = find_regions(&csm.view(), &mut rm);
@@ -103,13 +104,12 @@ fn build(name: &str) -> Fixture {
     extract_region(&csm.view(), seed, &mut rm);
     let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
     let rp = BitPlane::new(w, h, &region).unwrap();
-    let mut ext_buf = vec![0u32; h];
+    let mut ext_buf = vec![RowSpan::default(); h];
     let ext = RowExtents::compute(&rp, &mut ext_buf);
     let angle = exhaustive_search(&rp, &ext, W).0;
-    let mut segs = vec![MainSegment::default(); 8192];
+    let mut segs = Vec::new();
     let space = Space { region: rp, obstacles, clearance: W / 2.0 };
-    let n = cut_main_segments(&space, &ext, &Beam::new(&ext, angle, W), &mut segs).unwrap();
-    segs.truncate(n);
+    cut_main_segments(&space, &ext, &Beam::new(&ext, angle, W), |s| segs.push(Item::lane(s)));
     // fixed pseudo-random pairs of region pixels (LCG)
     let mut cells = Vec::new();
     for y in 0..h as i32 {
@@ -195,8 +195,14 @@ fn cut_segments(bencher: Bencher, map: &str) {
     let f = fixture(map);
     let (space, ext) = (f.space(), f.ext());
     let beam = Beam::new(&ext, f.angle, W);
-    let mut segs = vec![MainSegment::default(); 8192];
-    bencher.bench_local(|| cut_main_segments(&space, &ext, &beam, &mut segs).unwrap());
+    let mut segs = vec![Item::default(); 8192];
+    bencher.bench_local(|| {
+        let mut k = 0;
+        cut_main_segments(&space, &ext, &beam, |s| {
+            segs[k % 8192] = Item::lane(s);
+            k += 1;
+        })
+    });
 }
 
 #[divan::bench(args = MAPS, sample_count = 10)]
@@ -236,25 +242,16 @@ fn bcdc_order(bencher: Bencher, map: &str) {
     let (region, ext) = (f.space(), f.ext());
     let mut route_words = vec![0u64; route_scratch_words(f.w, f.h)];
     let layout = WorkspaceLayout::for_map(f.w, f.h, W);
-    let mut segs = vec![MainSegment::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut scratch = vec![0u32; order_scratch_words(layout.segments)];
+    let mut segs = vec![Item::default(); layout.items];
+    let mut visits = vec![Visit::default(); layout.items];
+    let mut scratch = vec![0u32; layout.scratch_words];
     bencher.bench_local(|| {
         let mut router = Router::new(f.w, f.h, &mut route_words).unwrap();
         let mut cost =
             |p: Point, q: Point| router.distance(&region, p, q).unwrap_or(UNREACHABLE_COST);
-        isoc_core::bcdc::bcdc_order(
-            &region,
-            &ext,
-            W,
-            0.0,
-            f.start,
-            &mut segs,
-            &mut visits,
-            &mut scratch,
-            &mut cost,
-        )
-        .unwrap()
+        let sweep = Sweep { space: &region, ext: &ext, b: W, angle: 0.0, start: f.start };
+        let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+        isoc_core::bcdc::bcdc_order(&sweep, bufs, &mut cost).unwrap()
     });
 }
 
@@ -262,15 +259,11 @@ fn bench_plan(bencher: Bencher, map: &str, approach: Approach) {
     let f = fixture(map);
     let free = f.free();
     let layout = WorkspaceLayout::for_map(f.w, f.h, W);
-    let mut words = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
+    let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let params = PlanParams { approach, ..PlanParams::default() };
     bencher.bench_local(|| {
-        let mut ws =
-            Workspace::new(&layout, &mut words, &mut segs, &mut visits, &mut ints).unwrap();
+        let mut ws = Workspace::new(&layout, &mut arena).unwrap();
         plan(&free, &params, &mut ws, &mut out).unwrap().stats.length_px
     });
 }

@@ -9,18 +9,18 @@
 //!
 //! *Coverable* space of a region: free pixels whose centre is within w/2 of the centre of one
 //! of its c-space pixels (but what only the cusps of the clearance boundary along oblique walls
-//! reach: [`isoc_core::coverage::coverable_in_place`], the planner's own definition); of the
+//! reach: [`isoc_core::completion::coverage::coverable_in_place`], the planner's own definition); of the
 //! map: the same for the whole c-space (the union). Two regions' coverable sets may overlap
 //! along the wall between them.
 //!
 //! *Memory*: four bit planes of the map (free, c-space, robust c-space, marks) and a copy of the
 //! free plane per count.
 
-use isoc_core::bitplane::{BitPlane, BitPlaneMut};
-use isoc_core::coverage::{coverable_in_place, staircase_ripple};
-use isoc_core::cspace::build_cspace;
-use isoc_core::flood::flood_plane;
-use isoc_core::regions::{find_regions, MAX_REGIONS};
+use isoc_core::completion::coverage::{coverable_in_place, staircase_ripple};
+use isoc_core::grid::bitplane::{BitPlane, BitPlaneMut};
+use isoc_core::grid::cspace::build_cspace;
+use isoc_core::grid::flood::flood_plane;
+use isoc_core::grid::regions::{find_regions, MAX_REGIONS};
 
 use crate::mapio::Map;
 

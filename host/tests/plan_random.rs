@@ -13,11 +13,9 @@
 //! Deterministic: proptest runs from a fixed seed; a failure shrinks to a small map, printed as
 //! ASCII art with the request.
 
-use isoc_core::bitplane::BitPlane;
 use isoc_core::geometry::Point;
-use isoc_core::order::Visit;
+use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::plan::{plan, Approach, PlanError, PlanParams, PlanSummary, Waypoint};
-use isoc_core::segments::MainSegment;
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 use isoc_host::check::check;
 use isoc_host::mapio::Map;
@@ -112,11 +110,8 @@ fn plan_case(case: &Case) -> Result<(PlanSummary, Vec<Waypoint>), PlanError> {
     let words = case.map.to_plane_words();
     let plane = BitPlane::new(w, h, &words).expect("the map's own words");
     let layout = WorkspaceLayout::for_map(w, h, case.params.robot_width_px);
-    let mut ws_words = vec![0u64; layout.words];
-    let mut segments = vec![MainSegment::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints)?;
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena)?;
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let summary = plan(&plane, &case.params, &mut ws, &mut out)?;
     out.truncate(summary.waypoints);

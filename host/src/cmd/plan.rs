@@ -8,10 +8,9 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use isoc_core::order::MAX_ORDER_SEGMENTS;
+use isoc_core::grid::regions::MAX_SPECK_AREA;
 use isoc_core::plan::{Approach, LegKind, PlanError, PlanParams, DEFAULT_COVERAGE_GOAL_PCT};
-use isoc_core::regions::MAX_SPECK_AREA;
-use isoc_core::workspace::DEFAULT_TARGETS_PER_MAIN;
+use isoc_core::tour::MAX_ORDER_SEGMENTS;
 use isoc_core::Point;
 
 use crate::bench::{Drive, Objective};
@@ -517,19 +516,26 @@ fn written(args: &PlanArgs) -> Vec<(&'static str, String)> {
 
 fn note_workspace(planned: &Planned, params: &PlanParams, warnings: &mut Vec<String>) {
     let st = &planned.summary.stats;
-    if planned.targets_per_main > DEFAULT_TARGETS_PER_MAIN {
+    if planned.replans > 0 {
         warnings.push(format!(
-            "note: completion needed more room than the default workspace: planned again with \
-             {} completion items per main segment ({} KiB of workspace)",
-            planned.targets_per_main,
+            "note: completion needed more room than the default workspace: planned again ({}x) \
+             with room for {} main segments and completion items ({} KiB of workspace)",
+            planned.replans,
+            planned.items,
             planned.workspace_bytes.div_ceil(1024)
         ));
     }
     if st.completion_capped {
         warnings.push(format!(
             "warning: coverage {:.2} % is below the goal of {} %: completion ran out of room for \
-             items even with {} per main segment",
-            st.coverage_pct, params.coverage_goal_pct, planned.targets_per_main
+             items even with {}",
+            st.coverage_pct, params.coverage_goal_pct, planned.items
+        ));
+    }
+    if st.route_budget_exceeded > 0 {
+        warnings.push(format!(
+            "warning: the router ran out of room for {} segments or targets; they are left out",
+            st.route_budget_exceeded
         ));
     }
 }

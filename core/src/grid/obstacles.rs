@@ -22,7 +22,7 @@
 //!
 //! # Memory
 //! One `u32` per row (the index of its first run, plus one at the end) and one `u32` per run
-//! (`start | end << 16`, `end` exclusive), in caller memory: the ten test maps have 2.1 to 4.8
+//! (a [`Run`]: `start`, `end` exclusive, two `u16`), in caller memory: the ten test maps have 2.1 to 4.8
 //! runs a row (640 x 640 map 03_001: 3089 runs, 14.7 KiB with the index), a few times less than a
 //! bit plane. [`count_obstacle_runs`] sizes the buffer for a given map.
 //!
@@ -30,9 +30,10 @@
 //! A segment test costs one binary search per row the segment's capsule spans (`|dy| + 2r + 2`
 //! rows) plus an exact distance per nearby run, a few hundred nanoseconds for a lane-long segment.
 
-use crate::bitplane::{words_per_row, BitPlane};
+use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
-use crate::morph::{for_each_run, last_word_mask, RowBuf, MAX_ROW_WORDS};
+use crate::grid::bitplane::{words_per_row, BitPlane};
+use crate::grid::morph::{for_each_run, last_word_mask, RowBuf, MAX_ROW_WORDS};
 
 /// Most blocked intervals gathered for one piece of a line in [`Obstacles::free_intervals`];
 /// a piece with more is halved (down to [`MIN_PIECE_PX`]).
@@ -66,6 +67,17 @@ fn invert_row(free: &BitPlane, y: usize, inv: &mut RowBuf) -> usize {
     n
 }
 
+/// A run of obstacle pixels in a row: columns `start..end` (a map is at most
+/// [`MAX_MAP_SIDE`](crate::grid::morph::MAX_MAP_SIDE) = 8192 px wide).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct Run {
+    /// First column.
+    pub start: u16,
+    /// One past the last column.
+    pub end: u16,
+}
+
 /// The obstacles of a map as runs, with exact clearance tests (see the module docs).
 #[derive(Clone, Copy, Debug)]
 pub struct Obstacles<'a> {
@@ -73,40 +85,8 @@ pub struct Obstacles<'a> {
     height: usize,
     /// `row_start[y]..row_start[y + 1]` index the runs of row `y`.
     row_start: &'a [u32],
-    /// Packed runs, `start | end << 16`, `end` exclusive, sorted along each row.
-    runs: &'a [u32],
-}
-
-/// Why [`Obstacles::build`] failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ObstaclesError {
-    /// The row index needs `height + 1` words.
-    IndexTooSmall {
-        /// Words needed.
-        needed: usize,
-        /// Words given.
-        capacity: usize,
-    },
-    /// The map has more runs than the buffer holds.
-    TooManyRuns {
-        /// Runs of the map.
-        needed: usize,
-        /// Runs the buffer holds.
-        capacity: usize,
-    },
-}
-
-impl core::fmt::Display for ObstaclesError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ObstaclesError::IndexTooSmall { needed, capacity } => {
-                write!(f, "obstacle row index: {needed} words needed, {capacity} given")
-            }
-            ObstaclesError::TooManyRuns { needed, capacity } => {
-                write!(f, "obstacle runs: the map has {needed}, the buffer holds {capacity}")
-            }
-        }
-    }
+    /// The runs, sorted along each row.
+    runs: &'a [Run],
 }
 
 impl<'a> Obstacles<'a> {
@@ -116,12 +96,10 @@ impl<'a> Obstacles<'a> {
     pub fn build(
         free: &BitPlane,
         index: &'a mut [u32],
-        runs: &'a mut [u32],
-    ) -> Result<Obstacles<'a>, ObstaclesError> {
+        runs: &'a mut [Run],
+    ) -> Result<Obstacles<'a>, CapacityError> {
         let (w, h) = (free.width(), free.height());
-        if index.len() < h + 1 {
-            return Err(ObstaclesError::IndexTooSmall { needed: h + 1, capacity: index.len() });
-        }
+        CapacityError::check(Buffer::ObstacleIndex, h + 1, index.len())?;
         let mut n = 0usize;
         let mut inv: RowBuf = [0; MAX_ROW_WORDS];
         for (y, start) in index.iter_mut().enumerate().take(h) {
@@ -129,15 +107,13 @@ impl<'a> Obstacles<'a> {
             let k = invert_row(free, y, &mut inv);
             for_each_run(&inv[..k], |s, e| {
                 if n < runs.len() {
-                    runs[n] = s as u32 | ((e as u32 + 1) << 16);
+                    runs[n] = Run { start: s as u16, end: e as u16 + 1 };
                 }
                 n += 1;
             });
         }
         index[h] = n as u32;
-        if n > runs.len() {
-            return Err(ObstaclesError::TooManyRuns { needed: n, capacity: runs.len() });
-        }
+        CapacityError::check(Buffer::ObstacleRuns, n, runs.len())?;
         Ok(Obstacles { width: w, height: h, row_start: &index[..h + 1], runs: &runs[..n] })
     }
 
@@ -160,10 +136,10 @@ impl<'a> Obstacles<'a> {
     fn row_runs(&self, y: usize, x0: f64, x1: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
         let row = &self.runs[self.row_start[y] as usize..self.row_start[y + 1] as usize];
         // first run whose end reaches x0
-        let first = row.partition_point(|&v| f64::from(v >> 16) < x0);
+        let first = row.partition_point(|v| f64::from(v.end) < x0);
         row[first..]
             .iter()
-            .map(|&v| (f64::from(v & 0xffff), f64::from(v >> 16)))
+            .map(|v| (f64::from(v.start), f64::from(v.end)))
             .take_while(move |&(s, _)| s <= x1)
     }
 
@@ -489,7 +465,7 @@ fn line_rounded_rect(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::{plane_words, BitPlaneMut};
+    use crate::grid::bitplane::{plane_words, BitPlaneMut};
     use std::vec;
     use std::vec::Vec;
 
@@ -546,9 +522,9 @@ mod tests {
         map(w, h, |x, y| !blocks.iter().any(|b| x >= b.0 && x < b.2 && y >= b.1 && y < b.3))
     }
 
-    fn build<'a>(plane: &BitPlane, idx: &'a mut Vec<u32>, runs: &'a mut Vec<u32>) -> Obstacles<'a> {
+    fn build<'a>(plane: &BitPlane, idx: &'a mut Vec<u32>, runs: &'a mut Vec<Run>) -> Obstacles<'a> {
         idx.resize(plane.height() + 1, 0);
-        runs.resize(count_obstacle_runs(plane), 0);
+        runs.resize(count_obstacle_runs(plane), Run::default());
         Obstacles::build(plane, idx, runs).unwrap()
     }
 
@@ -558,12 +534,12 @@ mod tests {
         let p = BitPlane::new(70, 3, &words).unwrap();
         assert_eq!(count_obstacle_runs(&p), 3 * 2 + 1);
         let mut idx = vec![0u32; 4];
-        let mut runs = vec![0u32; 6];
+        let mut runs = vec![Run::default(); 6];
         assert_eq!(
             Obstacles::build(&p, &mut idx, &mut runs).unwrap_err(),
-            ObstaclesError::TooManyRuns { needed: 7, capacity: 6 }
+            CapacityError { buffer: Buffer::ObstacleRuns, needed: 7, capacity: 6 }
         );
-        let mut runs = vec![0u32; 7];
+        let mut runs = vec![Run::default(); 7];
         let o = Obstacles::build(&p, &mut idx, &mut runs).unwrap();
         let row1: Vec<(f64, f64)> = o.row_runs(1, 0.0, 100.0).collect();
         assert_eq!(row1, vec![(0.0, 1.0), (10.0, 20.0), (64.0, 70.0)]);
