@@ -510,11 +510,15 @@ fn note_workspace(planned: &Planned, params: &PlanParams, warnings: &mut Vec<Str
     let st = &planned.summary.stats;
     if planned.replans > 0 {
         warnings.push(format!(
-            "note: completion needed more room than the default workspace: planned again ({}x) \
-             with room for {} main segments and completion items ({} KiB of workspace)",
-            planned.replans,
+            "note: completion needed more room than the default workspace: planned again with \
+             room for {} main segments and completion items ({} KiB of workspace{})",
             planned.items,
-            planned.workspace_bytes.div_ceil(1024)
+            planned.workspace_bytes.div_ceil(1024),
+            if planned.replans > 1 {
+                format!(", {} times", planned.replans)
+            } else {
+                String::new()
+            }
         ));
     }
     if st.completion_capped {
