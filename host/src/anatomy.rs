@@ -134,7 +134,13 @@ mod tests {
             margin_px: 0.0,
             coverage_goal_pct: 99.6,
             resolution_mm_per_px: 7.65,
-            map: MapInfo { path: "x.png".into(), width: 200, height: 100 },
+            map: MapInfo {
+                path: "x.png".into(),
+                width: 200,
+                height: 100,
+                content_sha256: None,
+                min_obstacle_area: 0,
+            },
             start_px: pts[0],
             start_heading_deg: 0.0,
             waypoints_px: pts.to_vec(),
@@ -160,6 +166,13 @@ mod tests {
                 skipped: 0,
                 specks_removed: 0,
             },
+            frame: None,
+            origin: None,
+            unknown_cells: None,
+            start_m: None,
+            start_yaw_deg: None,
+            waypoints_m: None,
+            missions: None,
         }
     }
 

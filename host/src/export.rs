@@ -241,6 +241,7 @@ mod tests {
             angle_deg: 0.0,
             robot_width_px: 4.0,
             margin_px: 0.0,
+            coverage_goal_pct: 99.6,
             resolution_mm_per_px: 50.0,
             map: MapInfo {
                 path: "m.yaml".into(),

@@ -339,6 +339,7 @@ mod tests {
             angle_deg: 0.0,
             robot_width_px: 6.0,
             margin_px: 0.0,
+            coverage_goal_pct: 99.6,
             resolution_mm_per_px: res,
             map: MapInfo {
                 path: "room.png".into(),

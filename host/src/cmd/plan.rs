@@ -416,7 +416,6 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         turn_cost_px_per_rad: args.objective.turn_cost_px_per_rad(&Drive::khepera3(), res),
         margin_px: margin_px as f32,
         coverage_goal_pct: args.coverage_goal,
-        ..PlanParams::default()
     };
     let planned =
         plan_map(&map, &params).map_err(|e| plan_error(args, e, start, robot_px, margin_px))?;
