@@ -224,7 +224,7 @@ fn coverage_goal_is_a_setting_of_every_plan() {
             "bench",
             &a,
             "-w",
-            "17",
+            "17px",
             "--repeat",
             "1",
             "-a",
@@ -238,7 +238,7 @@ fn coverage_goal_is_a_setting_of_every_plan() {
         stdout(&o)
     };
     assert!(md.contains("coverage goal 99.5 %"), "{md}");
-    let o = isoc(&["bench", &a, "-w", "17", "--coverage-goal", "100.5"]);
+    let o = isoc(&["bench", &a, "-w", "17px", "--coverage-goal", "100.5"]);
     assert_fails(&o, 2, &["coverage goal", "0 to 100"]);
 }
 
