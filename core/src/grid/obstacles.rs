@@ -200,8 +200,17 @@ impl<'a> Obstacles<'a> {
             return false;
         }
         let r2 = r * r;
+        if a == b {
+            // a point: its distance to a square is the point-to-rectangle distance alone (what
+            // the segment distance reduces to, bit for bit)
+            return self.for_each_run_near(a, b, r, |x0, y0, x1, y1| {
+                point_rect_dist2(a, (x0, y0, x1, y1)) >= r2
+            });
+        }
+        let far = FarTest::new(a, b, r);
         self.for_each_run_near(a, b, r, |x0, y0, x1, y1| {
-            segment_rect_dist2(a, b, (x0, y0, x1, y1)) >= r2
+            let rect = (x0, y0, x1, y1);
+            far.clear(rect) || segment_rect_dist2(a, b, rect) >= r2
         })
     }
 
@@ -397,6 +406,63 @@ fn segment_meets_rect(a: (f64, f64), b: (f64, f64), r: (f64, f64, f64, f64)) -> 
     true
 }
 
+/// Slack of [`FarTest`], px: far above the rounding of its sums (coordinates below 2^16 px, so
+/// about 1e-11 px), far below anything a plan could notice.
+const FAR_SLACK_PX: f64 = 1e-9;
+
+/// A quick, conservative acceptance for [`Obstacles::segment_clear`]: a rectangle lies at least
+/// `r` from the segment `a`-`b` when it lies wholly on one side of the segment's line at least
+/// `r` from it, or wholly beyond one of its ends (along the segment's direction) by at least `r`.
+/// Either bounds the true distance from below, so an acceptance is exact; with
+/// [`FAR_SLACK_PX`] added to `r` it never accepts a rectangle that the exact distance
+/// ([`segment_rect_dist2`]) would put at less than `r` by its own rounding either, so the answers
+/// are those of the exact test alone, only cheaper: most runs near a lane are the walls it runs
+/// along.
+struct FarTest {
+    /// Unit normal of the segment, and its offset `n . a`.
+    n: (f64, f64),
+    c: f64,
+    /// Unit direction, and the ends' coordinates along it (`ua < ub`).
+    u: (f64, f64),
+    ua: f64,
+    ub: f64,
+    /// `r` plus the slack.
+    rs: f64,
+}
+
+impl FarTest {
+    /// For a segment of positive length.
+    fn new(a: (f64, f64), b: (f64, f64), r: f64) -> Self {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = libm::sqrt(dx * dx + dy * dy);
+        let u = (dx / len, dy / len);
+        let n = (-u.1, u.0);
+        FarTest {
+            n,
+            c: n.0 * a.0 + n.1 * a.1,
+            u,
+            ua: u.0 * a.0 + u.1 * a.1,
+            ub: u.0 * b.0 + u.1 * b.1,
+            rs: r + FAR_SLACK_PX,
+        }
+    }
+
+    /// `true` if the rectangle is certainly at least `r` from the segment.
+    fn clear(&self, (x0, y0, x1, y1): (f64, f64, f64, f64)) -> bool {
+        // least and greatest of v . corner over the rectangle's corners
+        let lo = |v: (f64, f64)| {
+            v.0 * if v.0 >= 0.0 { x0 } else { x1 } + v.1 * if v.1 >= 0.0 { y0 } else { y1 }
+        };
+        let hi = |v: (f64, f64)| {
+            v.0 * if v.0 >= 0.0 { x1 } else { x0 } + v.1 * if v.1 >= 0.0 { y1 } else { y0 }
+        };
+        lo(self.n) - self.c >= self.rs
+            || self.c - hi(self.n) >= self.rs
+            || lo(self.u) - self.ub >= self.rs
+            || self.ua - hi(self.u) >= self.rs
+    }
+}
+
 /// Squared distance between the closed segment `a`-`b` and the closed rectangle.
 fn segment_rect_dist2(a: (f64, f64), b: (f64, f64), r: (f64, f64, f64, f64)) -> f64 {
     if segment_meets_rect(a, b, r) {
@@ -578,6 +644,53 @@ mod tests {
                 assert!(f64::from(exact) >= sampled - step * 0.5 - 1e-5, "{a:?} {b:?}");
                 let clear = o.segment_clear(a, b, r);
                 assert_eq!(clear, f64::from(exact) >= f64::from(r), "{a:?} {b:?} r {r}: {exact}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_far_test_never_changes_an_answer() {
+        // segment_clear (with FarTest) against the exact distance alone, on random segments
+        // and on segments that touch: lanes and diagonals at exactly r from the squares
+        let (w, h) = (60usize, 45usize);
+        for seed in 1..6u64 {
+            let words = clutter(w, h, seed * 104_729);
+            let plane = BitPlane::new(w, h, &words).unwrap();
+            let (mut idx, mut runs) = (Vec::new(), Vec::new());
+            let o = build(&plane, &mut idx, &mut runs);
+            let exact = |a: Point, b: Point, r: f32| {
+                let (fa, fb, r) = (f64p(a), f64p(b), f64::from(r));
+                o.inside_border(fa, r)
+                    && o.inside_border(fb, r)
+                    && o.for_each_run_near(fa, fb, r, |x0, y0, x1, y1| {
+                        segment_rect_dist2(fa, fb, (x0, y0, x1, y1)) >= r * r
+                    })
+            };
+            let mut rng = Rng(seed);
+            for i in 0..2000 {
+                let r = (1 + rng.next() % 6) as f32 + if i % 2 == 0 { 0.5 } else { 0.0 };
+                let (a, b) = match i % 3 {
+                    // grid-aligned ends: lanes and links that touch squares exactly
+                    0 => {
+                        let g =
+                            |rng: &mut Rng, n: usize| (rng.next() % (2 * n as u64)) as f32 * 0.5;
+                        (
+                            Point::new(g(&mut rng, w), g(&mut rng, h)),
+                            Point::new(g(&mut rng, w), g(&mut rng, h)),
+                        )
+                    }
+                    // horizontal lanes
+                    1 => {
+                        let y = (rng.next() % (2 * h as u64)) as f32 * 0.5;
+                        let x0 = (rng.next() % w as u64) as f32;
+                        (Point::new(x0, y), Point::new(x0 + (rng.next() % 30) as f32 + 0.25, y))
+                    }
+                    _ => (
+                        Point::new((rng.unit() * w as f64) as f32, (rng.unit() * h as f64) as f32),
+                        Point::new((rng.unit() * w as f64) as f32, (rng.unit() * h as f64) as f32),
+                    ),
+                };
+                assert_eq!(o.segment_clear(a, b, r), exact(a, b, r), "{a:?} {b:?} r {r}");
             }
         }
     }
