@@ -41,6 +41,15 @@ impl XorShift64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// A standard normal draw (Box–Muller; two uniforms per draw, the second value dropped so
+    /// that every call consumes the same number of draws).
+    pub fn gaussian(&mut self) -> f64 {
+        // 1 - u is in (0, 1]: the logarithm is finite.
+        let u = 1.0 - self.next_f64();
+        let v = self.next_f64();
+        libm::sqrt(-2.0 * libm::log(u)) * libm::cos(2.0 * core::f64::consts::PI * v)
+    }
+
     /// A uniform integer in `0..n` (`n > 0`; returns 0 for `n == 0`).
     pub fn below(&mut self, n: u64) -> u64 {
         if n == 0 {
@@ -231,6 +240,18 @@ mod tests {
             }
         }
         assert!((4_700..5_300).contains(&below_half), "{below_half}");
+    }
+
+    #[test]
+    fn gaussian_has_unit_variance() {
+        let mut r = XorShift64::new(5);
+        let n = 20_000;
+        let xs: std::vec::Vec<f64> = (0..n).map(|_| r.gaussian()).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n as f64;
+        // Standard errors of the mean and the variance for n draws: 1/sqrt(n), sqrt(2/n).
+        assert!(mean.abs() < 4.0 / (n as f64).sqrt(), "{mean}");
+        assert!((var - 1.0).abs() < 4.0 * (2.0 / n as f64).sqrt(), "{var}");
     }
 
     #[test]

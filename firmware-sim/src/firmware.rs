@@ -16,7 +16,7 @@ use khepera_protocol::text::{
     US_ECHOES,
 };
 
-use crate::faults::{FaultConfig, FaultInjector, FaultStats, ReplyFate};
+use crate::faults::{FaultConfig, FaultInjector, FaultStats, ReplyFate, XorShift64};
 use khepera_protocol::frame::{encode_q_reply, QReply};
 
 use crate::map::World;
@@ -75,7 +75,14 @@ pub struct FirmwareConfig {
     /// and the reply would have crossed the wire (`(request + reply bytes) × 10 / baud` after the
     /// request was taken, plus the latency). 0: an ideal link (a pty has no baud rate).
     pub link_baud: u32,
+    /// Seed of the robot's own randomness: wheel slip ([`DriveParams::slip`]) and sensor noise.
+    pub noise_seed: u64,
+    /// Add noise to the IR and ultrasound readings ([`crate::sensors`]); `false`: exact values.
+    pub sensor_noise: bool,
 }
+
+/// Mixed into [`FirmwareConfig::noise_seed`] for the sensor noise stream.
+const SENSOR_STREAM: u64 = 0x5e_45_0b_0a_11_ce_77_01;
 
 impl Default for FirmwareConfig {
     fn default() -> Self {
@@ -88,6 +95,8 @@ impl Default for FirmwareConfig {
             trace_period_us: 20_000,
             contact_tolerance_mm: 0.0,
             link_baud: 0,
+            noise_seed: 0,
+            sensor_noise: true,
         }
     }
 }
@@ -143,6 +152,10 @@ pub struct Firmware<'w> {
     braitenberg: Braitenberg,
     next_braitenberg_us: Micros,
     onboard: Option<OnBoard<'w>>,
+    /// Ultrasound transducers enabled by `C,0` (bit n-1 = transducer n).
+    us_mask: u16,
+    /// Sensor noise generator.
+    sensor_rng: XorShift64,
     /// The body can move this far before it may touch an obstacle, mm.
     slack_mm: f64,
     /// Distance moved since the last collision check, mm.
@@ -184,7 +197,7 @@ impl<'w> Firmware<'w> {
         }
         Ok(Self {
             config,
-            robot: Robot::new(config.drive, start),
+            robot: Robot::with_seed(config.drive, start, config.noise_seed),
             world,
             reader: LineReader::new(),
             faults: FaultInjector::new(config.faults),
@@ -201,6 +214,8 @@ impl<'w> Firmware<'w> {
             braitenberg: Braitenberg::Off,
             next_braitenberg_us: 0,
             onboard: None,
+            us_mask: sensors::US_DEFAULT_MASK,
+            sensor_rng: XorShift64::new(config.noise_seed ^ SENSOR_STREAM),
             slack_mm: 0.0,
             moved_mm: 0.0,
             stats: FirmwareStats::default(),
@@ -398,7 +413,12 @@ impl<'w> Firmware<'w> {
         // The request's bytes on the wire: its line (a rejected one: what was read of it) and
         // the line end.
         let request = len.unwrap_or(self.reader.capacity().min(32)) + 1;
-        self.queue_reply(n, request);
+        // An ultrasound measurement takes its listening window before the answer can leave.
+        let busy = match &answer {
+            Answer::Text(Reply::Ultrasound { .. }) => sensors::US_MEASURE_US,
+            _ => 0,
+        };
+        self.queue_reply(n, request, busy);
         let reading = matches!(answer, Answer::Text(Reply::Position { .. }));
         if self.faults.on_command_answered(reading) {
             self.power_glitch();
@@ -408,7 +428,7 @@ impl<'w> Firmware<'w> {
     }
 
     /// Send the `n` reply bytes in `self.out` (through the fault injector).
-    fn queue_reply(&mut self, n: usize, request_len: usize) {
+    fn queue_reply(&mut self, n: usize, request_len: usize, busy_us: Micros) {
         match self.faults.on_reply(&mut self.out[..n]) {
             ReplyFate::Drop => {
                 self.out_len = 0;
@@ -417,8 +437,10 @@ impl<'w> Firmware<'w> {
             ReplyFate::Deliver | ReplyFate::Corrupt { .. } => {
                 self.out_len = n;
                 self.out_sent = 0;
-                self.out_due_us =
-                    self.now_us + self.faults.latency_us() + self.wire_us(request_len + n);
+                self.out_due_us = self.now_us
+                    + busy_us
+                    + self.faults.latency_us()
+                    + self.wire_us(request_len + n);
             }
         }
     }
@@ -438,6 +460,7 @@ impl<'w> Firmware<'w> {
         self.braitenberg = Braitenberg::Off;
         self.timestamp_base_us = self.now_us;
         self.leds = 0;
+        self.us_mask = sensors::US_DEFAULT_MASK;
         self.reader.reset();
     }
 
@@ -557,6 +580,8 @@ impl<'w> Firmware<'w> {
                     revision: self.config.revision,
                 }
             }
+            // Configuration value 0: the enabled ultrasound transducers (manual, Appendix A).
+            Command::Configure { index: 0, value } => self.us_mask = value as u16 & 0b11111,
             Command::Configure { .. } | Command::Pid { .. } => {}
             Command::SetSpeed { left, right } => {
                 self.braitenberg = Braitenberg::Off;
@@ -601,8 +626,9 @@ impl<'w> Firmware<'w> {
                 self.robot.power_on_reset();
             }
             Command::Proximity => {
-                let values =
-                    sensors::proximity(self.world.as_ref(), &self.robot.pose, self.body_radius());
+                let r = self.body_radius();
+                let noise = self.config.sensor_noise.then_some(&mut self.sensor_rng);
+                let values = sensors::proximity(self.world.as_ref(), &self.robot.pose, r, noise);
                 return Reply::Proximity { values, timestamp: self.timestamp_ms() };
             }
             Command::Ambient => {
@@ -631,27 +657,29 @@ impl<'w> Firmware<'w> {
         ack.unwrap_or(Reply::Unknown)
     }
 
-    /// `g` reply of transceiver `n` (1 left 90, 2 left 45, 3 front, 4 right 45, 5 right 90):
-    /// one echo at the first obstacle within 2.5 m, distance in cm.
-    fn ultrasound(&self, n: u8) -> Reply {
-        const DIRS_DEG: [f64; 5] = [90.0, 45.0, 0.0, -45.0, -90.0];
+    /// `g` reply of transducer `n` (1 left 90, 2 left 45, 3 front, 4 right 45, 5 right 90): one
+    /// echo, the nearest obstacle in the beam (see [`crate::sensors`]), distance in cm; none if
+    /// the transducer is disabled (`C,0`) or nothing lies between 20 cm and 4 m.
+    fn ultrasound(&mut self, n: u8) -> Reply {
         let mut echo = [Echo::default(); US_ECHOES];
         let mut echoes = 0;
-        if let Some(w) = &self.world {
-            let p = &self.robot.pose;
-            let angle = p.heading - DIRS_DEG[(n - 1) as usize].to_radians();
-            if let Some(d) = w.ray_distance_mm(p.x_mm, p.y_mm, angle, 2_500.0) {
-                let cm = ((d - self.body_radius()).max(0.0) / 10.0) as u16;
-                echo[0] = Echo { distance: cm, amplitude: 1_000, timestamp: self.timestamp_ms() };
+        if self.us_mask & (1 << (n - 1)) != 0 {
+            let r = self.body_radius();
+            let noise = self.config.sensor_noise.then_some(&mut self.sensor_rng);
+            let cm = sensors::ultrasound_cm(self.world.as_ref(), &self.robot.pose, r, n, noise);
+            if let Some(cm) = cm {
+                // Amplitude falls with the distance (a plausible figure: the host ignores it).
+                let amplitude = (400_000 / u32::from(cm.max(1))).min(u32::from(u16::MAX)) as u16;
+                echo[0] = Echo { distance: cm, amplitude, timestamp: self.timestamp_ms() };
                 echoes = 1;
             }
         }
-        Reply::Ultrasound { echoes, echo, noise: 0 }
+        Reply::Ultrasound { echoes, echo, noise: 1_800 }
     }
 
     /// Obstacle avoidance from the IR readings (`A,0`; `A,1` uses the same sensors).
     fn braitenberg_update(&mut self) {
-        let s = sensors::proximity(self.world.as_ref(), &self.robot.pose, self.body_radius());
+        let s = sensors::proximity(self.world.as_ref(), &self.robot.pose, self.body_radius(), None);
         let f = |i: usize| (s[i].saturating_sub(sensors::BASE)) as i32;
         // Obstacles on the left speed up the left wheel (turn right), and vice versa.
         let left_obst = f(1) / 2 + f(2) + 2 * f(3);

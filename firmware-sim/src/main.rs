@@ -4,6 +4,8 @@
 //! khepera-sim [--pty | --device <PATH>] [--map <MAP> --resolution <MM_PER_PX> --start <X_PX>,<Y_PX>,<HEADING_DEG>]
 //!             [--trace trace.csv] [--speedup <N>] [--seed <S>]
 //!             [--drop-rate <P>] [--corrupt-rate <P>] [--latency-ms <MS>] [--reset-after <N>]
+//!             [--odometry-error calibrated|typical|poor] [--wheel-base <MM>] [--wheel-ratio <R>]
+//!             [--slip <FRACTION>] [--no-sensor-noise]
 //! ```
 
 use std::io::{self, Read, Write};
@@ -15,6 +17,7 @@ use std::time::Duration;
 
 use clap::Parser;
 use khepera_sim::map::MapImage;
+use khepera_sim::model::OdometryError;
 use khepera_sim::serve::{serve, EndReason, SimConfig};
 use khepera_sim::{DriveParams, FaultConfig, FirmwareConfig, Pose};
 use serialport::{SerialPort, TTYPort};
@@ -52,7 +55,7 @@ struct Cli {
     /// Simulated seconds per real second.
     #[arg(long, default_value_t = 1.0)]
     speedup: f64,
-    /// Seed of the fault injector.
+    /// Seed of the fault injector, the wheel slip and the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Probability of dropping a reply.
@@ -76,9 +79,26 @@ struct Cli {
     /// Body overlap with an obstacle tolerated before it counts as a collision, mm.
     #[arg(long, value_name = "MM", default_value_t = 0.0)]
     contact_tolerance: f64,
-    /// Distance between the wheels, mm.
-    #[arg(long, default_value_t = DriveParams::KHEPERA3.wheel_base_mm)]
-    wheel_base: f64,
+    /// The robot's true distance between the wheels, mm [default: 88, or the
+    /// --odometry-error preset's].
+    #[arg(long, value_name = "MM")]
+    wheel_base: Option<f64>,
+    /// The robot's true right/left wheel diameter ratio (UMBmark's E_d) [default: 1, or the
+    /// --odometry-error preset's].
+    #[arg(long, value_name = "R")]
+    wheel_ratio: Option<f64>,
+    /// Random slip: standard deviation of each wheel's relative travel error per move while it
+    /// accelerates or brakes [default: 0, or the --odometry-error preset's].
+    #[arg(long, value_name = "FRACTION")]
+    slip: Option<f64>,
+    /// Odometry errors of a real robot: calibrated (0.1 % wheel base and ratio, 1 % slip),
+    /// typical (1 %, 1 %, 1 %) or poor (2 %, 2 %, 3 %); --wheel-base, --wheel-ratio and --slip
+    /// override its values.
+    #[arg(long, value_name = "PRESET", value_parser = parse_odometry_error)]
+    odometry_error: Option<OdometryError>,
+    /// Exact IR and ultrasound readings (no sensor noise).
+    #[arg(long)]
+    no_sensor_noise: bool,
     /// Behave as a stock robot: answer `$` to the `Q` extension (compact frames, on-board
     /// missions and planning).
     #[arg(long)]
@@ -100,6 +120,15 @@ fn parse_start(s: &str) -> Result<(f64, f64, f64), String> {
             .ok_or_else(|| format!("not a number: {t:?}"))
     };
     Ok((num(parts[0])?, num(parts[1])?, num(parts[2])?))
+}
+
+fn parse_odometry_error(s: &str) -> Result<OdometryError, String> {
+    match s {
+        "calibrated" => Ok(OdometryError::Calibrated),
+        "typical" => Ok(OdometryError::Typical),
+        "poor" => Ok(OdometryError::Poor),
+        _ => Err(format!("unknown preset {s:?} (calibrated, typical or poor)")),
+    }
 }
 
 fn parse_probability(s: &str) -> Result<f64, String> {
@@ -149,8 +178,16 @@ fn run(cli: Cli) -> Result<(), String> {
     if !(cli.contact_tolerance.is_finite() && cli.contact_tolerance >= 0.0) {
         return Err("--contact-tolerance must be a non-negative number".into());
     }
-    if !(cli.mm_per_pulse > 0.0 && cli.wheel_base > 0.0) {
-        return Err("--mm-per-pulse and --wheel-base must be positive".into());
+    let positive = |v: Option<f64>| v.is_none_or(|v| v.is_finite() && v > 0.0);
+    if !(cli.mm_per_pulse.is_finite()
+        && cli.mm_per_pulse > 0.0
+        && positive(cli.wheel_base)
+        && positive(cli.wheel_ratio))
+    {
+        return Err("--mm-per-pulse, --wheel-base and --wheel-ratio must be positive".into());
+    }
+    if !cli.slip.is_none_or(|s| s.is_finite() && (0.0..0.5).contains(&s)) {
+        return Err("--slip must be a fraction in [0, 0.5)".into());
     }
     let map = match (&cli.map, cli.resolution) {
         (Some(path), Some(res)) => Some(Arc::new(
@@ -169,11 +206,17 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         (None, None) => Pose::default(),
     };
-    let drive = DriveParams {
-        mm_per_pulse: cli.mm_per_pulse,
-        wheel_base_mm: cli.wheel_base,
-        ..DriveParams::KHEPERA3
-    };
+    let nominal = DriveParams { mm_per_pulse: cli.mm_per_pulse, ..DriveParams::KHEPERA3 };
+    let mut drive = cli.odometry_error.map_or(nominal, |p| p.apply(nominal));
+    if let Some(b) = cli.wheel_base {
+        drive.wheel_base_mm = b;
+    }
+    if let Some(r) = cli.wheel_ratio {
+        drive.wheel_ratio = r;
+    }
+    if let Some(s) = cli.slip {
+        drive.slip = s;
+    }
     let faults = FaultConfig {
         seed: cli.seed,
         drop_rate: cli.drop_rate,
@@ -188,6 +231,8 @@ fn run(cli: Cli) -> Result<(), String> {
             faults,
             contact_tolerance_mm: cli.contact_tolerance,
             link_baud: cli.link_baud,
+            noise_seed: cli.seed,
+            sensor_noise: !cli.no_sensor_noise,
             ..FirmwareConfig::default()
         },
         map,

@@ -168,14 +168,30 @@ impl<'a> World<'a> {
         let (ox, oy) = (x_mm / s, y_mm / s);
         let (dy, dx) = (libm::sin(angle), libm::cos(angle));
         let max_px = max_mm / s;
-        let mut t = 0.0;
-        while t <= max_px {
+        let blocked = |t: f64| {
             let (x, y) = (ox + dx * t, oy + dy * t);
-            if self.is_obstacle(libm::floor(x) as i64, libm::floor(y) as i64) {
-                return Some(t * s);
+            self.is_obstacle(libm::floor(x) as i64, libm::floor(y) as i64)
+        };
+        let mut t = 0.0;
+        let mut last_free = 0.0;
+        while t <= max_px {
+            if blocked(t) {
+                // The edge lies between the last free sample and this one (at most a fine step
+                // apart): bisect it to 1/1000 px.
+                let (mut lo, mut hi) = (last_free, t);
+                while hi - lo > 1e-3 {
+                    let mid = 0.5 * (lo + hi);
+                    if blocked(mid) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return Some(hi * s);
             }
+            last_free = t;
             // Sphere tracing on the clearance bound; fine steps near obstacles.
-            t += self.free_distance_px(x, y).max(0.2);
+            t += self.free_distance_px(ox + dx * t, oy + dy * t).max(0.2);
         }
         None
     }

@@ -13,12 +13,40 @@
 //! ([`Wheel::counter`]). The pose is integrated from the wheel displacements of each step
 //! (exact for the constant wheel speeds of one step: arc motion).
 //!
+//! **Odometry errors.** The encoders count what the *wheels* turned; how far the robot goes is
+//! decided by its true geometry, which the host does not know exactly. The model has the two
+//! systematic errors of Borenstein & Feng's UMBmark ("Measurement and correction of systematic
+//! odometry errors in mobile robots", IEEE Trans. Robotics and Automation 12(6), 1996) and a
+//! random one:
+//! - the **wheel base** [`DriveParams::wheel_base_mm`] is the robot's true value (a host that
+//!   assumes 88 mm while the contact points are 88.9 mm apart turns every corner 1 % short;
+//!   UMBmark's error type A);
+//! - the **diameter ratio** [`DriveParams::wheel_ratio`] `E_d = D_R / D_L` (UMBmark's type B):
+//!   with the mean diameter nominal, the left wheel travels `2 / (E_d + 1)` and the right wheel
+//!   `2 E_d / (E_d + 1)` times the nominal travel of its pulses, so equal counts drive an arc;
+//! - **slip** [`DriveParams::slip`]: on every new motion command (a move) each wheel draws a
+//!   random travel error `e ~ N(0, slip²)` (cut at 3 σ), applied to what it travels while its
+//!   speed changes (accelerating and braking, where a wheel's traction is exceeded: Borenstein &
+//!   Feng list over-acceleration and slippery floors among the non-systematic errors). At
+//!   constant speed a wheel rolls without slip: K-Team's Khepera III Toolbox notes that over
+//!   short distances (< 1 m on a flat floor) the odometry "can provide extremely precise
+//!   results" once calibrated. The heading noise a move picks up is then
+//!   `σ_θ = √2 · slip · s_ramp / B`, with `s_ramp` a wheel's travel on the ramps (about 54 mm
+//!   for a straight with the host's `J,l15000,l10`, all of a short rotation's travel): 0.5° per
+//!   straight and 0.6° per 90° turn at 1 % slip, a random walk that adds up over a mission.
+//!
 //! **Frames.** Poses are in the image frame of the map, in millimetres: x to the right, y
 //! downwards, heading in radians from +x towards +y. Seen from above with y pointing down, the
 //! robot's left is at `heading - 90°`; so when the right wheel runs faster than the left (a left
 //! turn), the heading *decreases*: `d(heading) = (d_left - d_right) / wheel_base`.
 
 use core::f64::consts::PI;
+
+use crate::faults::XorShift64;
+
+/// Mixed into the seed of the slip generator, so that its stream differs from the fault
+/// injector's and the sensors' with the same seed.
+const SLIP_STREAM: u64 = 0x51_1b_0d_0e_7e_12_a1_01;
 
 /// Drive train and speed-unit constants (Khepera III, firmware 2.x defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,6 +67,12 @@ pub struct DriveParams {
     /// the unit; 20 mm/s² makes the host's default `J,l15000,l10` accelerate at 200 mm/s², the
     /// figure `khepera_protocol::motion::DriveConfig::est_acc_mm_s2` assumes.
     pub acc_mm_s2_per_unit: f64,
+    /// True ratio of the right wheel's diameter to the left's (UMBmark's `E_d`; 1: equal wheels).
+    /// The mean diameter stays the one `mm_per_pulse` assumes.
+    pub wheel_ratio: f64,
+    /// Random slip: the standard deviation of each wheel's relative travel error per move, on
+    /// the travel while its speed changes (see the module notes). 0: no slip.
+    pub slip: f64,
 }
 
 /// Encoder pulses per wheel revolution in x4 mode.
@@ -54,7 +88,16 @@ impl DriveParams {
         max_open_loop: 48_000,
         body_diameter_mm: 130.0,
         acc_mm_s2_per_unit: 20.0,
+        wheel_ratio: 1.0,
+        slip: 0.0,
     };
+
+    /// What one pulse of each wheel really moves it, as a multiple of [`Self::mm_per_pulse`]:
+    /// `(2 / (E_d + 1), 2 E_d / (E_d + 1))` (the mean diameter is the nominal one).
+    pub fn wheel_factors(&self) -> (f64, f64) {
+        let e = self.wheel_ratio;
+        (2.0 / (e + 1.0), 2.0 * e / (e + 1.0))
+    }
 
     /// Drive constants from the shared [`khepera_protocol::motion::DriveConfig`] (mm per pulse,
     /// wheel base, speed units); the rest from [`DriveParams::KHEPERA3`].
@@ -229,6 +272,44 @@ fn approach(v: f64, target: f64, max_change: f64) -> f64 {
     }
 }
 
+/// How far a robot's odometry is off: presets of [`DriveParams`]'s true wheel base, diameter
+/// ratio and slip against the nominal Khepera III the host assumes.
+///
+/// UMBmark (Borenstein & Feng 1996) finds systematic errors of this size on uncalibrated
+/// differential-drive robots and reduces them by about an order of magnitude with its
+/// correction; slip is a property of the floor and the wheels, which no calibration removes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OdometryError {
+    /// After a UMBmark calibration: wheel base and diameter ratio 0.1 % off, 1 % slip.
+    Calibrated,
+    /// An uncalibrated robot: wheel base 1 % longer, right wheel 1 % larger, 1 % slip.
+    Typical,
+    /// A worn robot on a slippery floor: 2 %, 2 %, 3 % slip.
+    Poor,
+}
+
+impl OdometryError {
+    /// `(relative wheel base error, diameter ratio, slip)` of the preset.
+    pub fn errors(self) -> (f64, f64, f64) {
+        match self {
+            OdometryError::Calibrated => (0.001, 1.001, 0.01),
+            OdometryError::Typical => (0.01, 1.01, 0.01),
+            OdometryError::Poor => (0.02, 1.02, 0.03),
+        }
+    }
+
+    /// `params` (the nominal robot) with this preset's true wheel base, ratio and slip.
+    pub fn apply(self, params: DriveParams) -> DriveParams {
+        let (base, ratio, slip) = self.errors();
+        DriveParams {
+            wheel_base_mm: params.wheel_base_mm * (1.0 + base),
+            wheel_ratio: ratio,
+            slip,
+            ..params
+        }
+    }
+}
+
 /// A pose in the image frame: millimetres, heading in radians from +x towards +y.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pose {
@@ -263,6 +344,9 @@ pub fn wrap_angle(a: f64) -> f64 {
     a
 }
 
+/// Largest slip draw, in standard deviations (a physical error is bounded).
+pub const SLIP_CUT_SIGMA: f64 = 3.0;
+
 /// The simulated robot base: two wheels, the profile, and the pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Robot {
@@ -276,12 +360,39 @@ pub struct Robot {
     pub right: Wheel,
     /// Pose in the image frame.
     pub pose: Pose,
+    /// The slip of the current move, per wheel (relative travel error while ramping).
+    pub slip_now: (f64, f64),
+    noise: XorShift64,
 }
 
 impl Robot {
-    /// A robot at rest at `pose`, counters zero, power-on profile.
+    /// A robot at rest at `pose`, counters zero, power-on profile; slip drawn with seed 0.
     pub fn new(params: DriveParams, pose: Pose) -> Self {
-        Self { params, profile: Profile::POWER_ON, left: Wheel::REST, right: Wheel::REST, pose }
+        Self::with_seed(params, pose, 0)
+    }
+
+    /// [`Robot::new`] with the slip generator seeded by `seed`.
+    pub fn with_seed(params: DriveParams, pose: Pose, seed: u64) -> Self {
+        Self {
+            params,
+            profile: Profile::POWER_ON,
+            left: Wheel::REST,
+            right: Wheel::REST,
+            pose,
+            slip_now: (0.0, 0.0),
+            noise: XorShift64::new(seed ^ SLIP_STREAM),
+        }
+    }
+
+    /// A new motion command: each wheel draws its slip for the move.
+    fn new_move(&mut self) {
+        let s = self.params.slip;
+        if s > 0.0 {
+            let cut = SLIP_CUT_SIGMA;
+            let l = self.noise.gaussian().clamp(-cut, cut) * s;
+            let r = self.noise.gaussian().clamp(-cut, cut) * s;
+            self.slip_now = (l, r);
+        }
     }
 
     /// `true` when neither wheel moves nor will move without a new command.
@@ -305,6 +416,7 @@ impl Robot {
         let r = self.params.units_to_pulses_s(right.clamp(-lim, lim) as f64);
         self.left.control = Control::Speed(l);
         self.right.control = Control::Speed(r);
+        self.new_move();
     }
 
     /// `L`: open-loop values, taken as speed units (clamped to the open-loop maximum).
@@ -314,12 +426,14 @@ impl Robot {
             Control::OpenLoop(self.params.units_to_pulses_s(left.clamp(-lim, lim) as f64));
         self.right.control =
             Control::OpenLoop(self.params.units_to_pulses_s(right.clamp(-lim, lim) as f64));
+        self.new_move();
     }
 
     /// `F` (`profiled`) or `P`: absolute position targets, counter pulses.
     pub fn move_to(&mut self, left: i32, right: i32, profiled: bool) {
         self.left.control = Control::Position { target: left as f64, profiled };
         self.right.control = Control::Position { target: right as f64, profiled };
+        self.new_move();
     }
 
     /// `I`: set the position counters. Speed and open-loop modes keep running; a position move
@@ -374,8 +488,17 @@ impl Robot {
         let acc = p.acc_to_pulses_s2(self.profile.acc);
         let vmax = p.units_to_pulses_s(self.profile.max_speed as f64);
         let vlimit = self.speed_limit();
-        let dl = self.left.step(dt, acc, vmax, vlimit) * p.mm_per_pulse;
-        let dr = self.right.step(dt, acc, vmax, vlimit) * p.mm_per_pulse;
+        let (fl, fr) = p.wheel_factors();
+        let (vl, vr) = (self.left.vel, self.right.vel);
+        let mut dl = self.left.step(dt, acc, vmax, vlimit) * p.mm_per_pulse * fl;
+        let mut dr = self.right.step(dt, acc, vmax, vlimit) * p.mm_per_pulse * fr;
+        // Slip while a wheel's speed changes.
+        if self.left.vel != vl {
+            dl *= 1.0 + self.slip_now.0;
+        }
+        if self.right.vel != vr {
+            dr *= 1.0 + self.slip_now.1;
+        }
         let ds = 0.5 * (dl + dr);
         let dth = (dl - dr) / p.wheel_base_mm;
         let mid = self.pose.heading + 0.5 * dth;
@@ -483,6 +606,84 @@ mod tests {
         assert_eq!(r.speeds(), (15_000, 15_000));
         run_until_idle(&mut r, 5.0);
         assert_eq!(r.counters(), (1000, 1000));
+    }
+
+    #[test]
+    fn unequal_wheels_drive_an_arc_on_equal_counts() {
+        // Right wheel 1 % larger: equal counts turn the robot left (heading decreases) by
+        // L (f_l - f_r) / B, while the counters report exactly the pulses the wheels turned.
+        let p = DriveParams { wheel_ratio: 1.01, ..DriveParams::KHEPERA3 };
+        let mut r = Robot::new(p, Pose::default());
+        r.move_to(20_000, 20_000, true);
+        run_until_idle(&mut r, 60.0);
+        assert_eq!(r.counters(), (20_000, 20_000));
+        let (fl, fr) = p.wheel_factors();
+        assert!((fl + fr - 2.0).abs() < 1e-12, "the mean diameter is nominal");
+        let l = 20_000.0 * p.mm_per_pulse;
+        let want = l * (fl - fr) / p.wheel_base_mm;
+        assert!(want < 0.0);
+        assert!((r.pose.heading - want).abs() < 1e-9, "{} vs {want}", r.pose.heading);
+        // The arc's chord: the robot ends short of L and off to the left (-y).
+        let chord = 2.0 * l / want.abs() * (want.abs() / 2.0).sin();
+        assert!((r.pose.x_mm.hypot(r.pose.y_mm) - chord).abs() < 1e-6);
+        assert!(r.pose.y_mm < 0.0);
+    }
+
+    #[test]
+    fn the_true_wheel_base_decides_the_turn() {
+        let p = DriveParams { wheel_base_mm: 88.88, ..DriveParams::KHEPERA3 };
+        let mut r = Robot::new(p, Pose::default());
+        r.move_to(1000, -1000, true);
+        run_until_idle(&mut r, 10.0);
+        let want = 2.0 * 1000.0 * p.mm_per_pulse / 88.88;
+        assert!((r.pose.heading - want).abs() < 1e-9);
+        assert_eq!(r.counters(), (1000, -1000));
+    }
+
+    /// Drive a 200 mm straight from rest and return the heading change.
+    fn straight_heading_change(r: &mut Robot) -> f64 {
+        let h0 = r.pose.heading;
+        let (l, rr) = r.counters();
+        r.move_to(l + 4292, rr + 4292, true);
+        run_until_idle(r, 10.0);
+        wrap_angle(r.pose.heading - h0)
+    }
+
+    #[test]
+    fn slip_is_seeded_and_gives_the_stated_heading_noise() {
+        let p = DriveParams { slip: 0.01, ..DriveParams::KHEPERA3 };
+        let run = |seed| {
+            let mut r = Robot::with_seed(p, Pose::default(), seed);
+            (0..3).map(|_| straight_heading_change(&mut r)).collect::<std::vec::Vec<_>>()
+        };
+        assert_eq!(run(7), run(7), "same seed, same slip");
+        assert_ne!(run(7), run(8));
+        // Heading noise of one straight: sqrt(2) slip s_ramp / B, s_ramp the travel on the two
+        // ramps: v^2 / a (104 mm/s, 200 mm/s²: 54 mm).
+        let v = p.units_to_pulses_s(15_000.0) * p.mm_per_pulse;
+        let a = 10.0 * p.acc_mm_s2_per_unit;
+        let s_ramp = v * v / a;
+        let want = std::f64::consts::SQRT_2 * 0.01 * s_ramp / p.wheel_base_mm;
+        let mut r = Robot::with_seed(p, Pose::default(), 1);
+        let n = 400;
+        let dh: std::vec::Vec<f64> = (0..n).map(|_| straight_heading_change(&mut r)).collect();
+        let sd = (dh.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
+        // The cut at 3 sigma removes 1 % of the variance; the estimate's standard error is
+        // sd / sqrt(2n) (3.5 %): allow four of them.
+        assert!((sd - want).abs() < 4.0 * want / (2.0 * n as f64).sqrt(), "{sd} vs {want}");
+        // Without slip, straights stay straight.
+        let mut r = Robot::with_seed(DriveParams::KHEPERA3, Pose::default(), 1);
+        assert_eq!(straight_heading_change(&mut r), 0.0);
+    }
+
+    #[test]
+    fn presets_apply_their_errors() {
+        let t = OdometryError::Typical.apply(DriveParams::KHEPERA3);
+        assert!((t.wheel_base_mm - 88.88).abs() < 1e-9);
+        assert_eq!((t.wheel_ratio, t.slip), (1.01, 0.01));
+        let c = OdometryError::Calibrated.apply(DriveParams::KHEPERA3);
+        assert!(c.wheel_base_mm < t.wheel_base_mm && c.wheel_ratio < t.wheel_ratio);
+        assert_eq!(t.mm_per_pulse, DriveParams::KHEPERA3.mm_per_pulse);
     }
 
     #[test]

@@ -22,6 +22,11 @@ fn arena() -> MapImage {
     MapImage::from_grey(w, h, &g, 5.0).unwrap()
 }
 
+/// Exact sensor readings: these tests check the geometry (noise: `tests/sensors.rs`).
+fn exact() -> FirmwareConfig {
+    FirmwareConfig { sensor_noise: false, ..FirmwareConfig::default() }
+}
+
 fn values(reply: &str) -> Vec<u16> {
     let f: Vec<&str> = reply.split(',').collect();
     assert_eq!(f[0], "n");
@@ -43,8 +48,7 @@ fn start_pose_in_pixels_and_collision_at_start_refused() {
 fn driving_into_a_wall_stops_at_contact_and_the_front_sensors_see_it() {
     let map = arena();
     let start = Pose::from_degrees(500.0, 300.0, 0.0);
-    let mut c =
-        Client::new(Firmware::new(FirmwareConfig::default(), Some(map.world()), start).unwrap());
+    let mut c = Client::new(Firmware::new(exact(), Some(map.world()), start).unwrap());
     let n0 = values(&c.cmd("N"));
     // 385 mm to the wall ahead (rim to face): out of range; the side walls 185 mm away: faint.
     let base = khepera_sim::sensors::BASE;
@@ -84,8 +88,7 @@ fn side_sensors_follow_the_heading() {
     let map = arena();
     // 80 mm from the top wall (y = 50), heading +x: the wall is on the robot's left (-y).
     let start = Pose::from_degrees(500.0, 50.0 + 65.0 + 15.0, 0.0);
-    let mut c =
-        Client::new(Firmware::new(FirmwareConfig::default(), Some(map.world()), start).unwrap());
+    let mut c = Client::new(Firmware::new(exact(), Some(map.world()), start).unwrap());
     let n = values(&c.cmd("N"));
     assert!(n[1] > 800, "left 90 sees the wall 15 mm away: {n:?}");
     assert!(n[6] == khepera_sim::sensors::BASE, "right 90 sees nothing: {n:?}");
