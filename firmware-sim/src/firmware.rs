@@ -235,6 +235,22 @@ impl<'w> Firmware<'w> {
         Ok(fw)
     }
 
+    /// Pick the robot up and set it down at `pose`, as a person carrying it would: the wheels
+    /// stop and do not turn on the way, so the counters keep their values. Refused (the robot
+    /// stays) where the body would overlap an obstacle.
+    pub fn place(&mut self, pose: Pose) -> Result<(), StartError> {
+        if let Some(w) = &self.world {
+            if w.disc_collides(pose.x_mm, pose.y_mm, self.contact_radius()) {
+                return Err(StartError::Collides);
+            }
+        }
+        self.robot.halt();
+        self.robot.pose = pose;
+        self.slack_mm = 0.0;
+        self.moved_mm = 0.0;
+        Ok(())
+    }
+
     /// The on-board mission in progress: `(move being driven, number of moves)`.
     pub fn mission_progress(&self) -> Option<(usize, usize)> {
         self.onboard.as_ref()?.exec.map(|e| (e.current, e.total))

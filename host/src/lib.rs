@@ -15,6 +15,7 @@ pub mod raster;
 pub mod robot;
 pub mod scene;
 pub mod svg;
+pub mod umbmark;
 pub mod units;
 
 mod font;

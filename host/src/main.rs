@@ -19,6 +19,8 @@ enum Command {
     Plan(cmd::plan::PlanArgs),
     /// Drive a Khepera III through a plan over its serial port.
     Send(cmd::send::SendArgs),
+    /// Measure the wheel base and diameter ratio of a robot (UMBmark) for `isoc send`.
+    Calibrate(cmd::calibrate::CalibrateArgs),
     /// Benchmark the approaches on maps: length, coverage, time, collisions, ratios to BCDC.
     Bench(cmd::bench::BenchArgs),
 }
@@ -28,7 +30,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Plan(args) => cmd::plan::run(&args),
         Command::Bench(args) => cmd::bench::run(&args),
         // Dispatched in `main` (its own exit codes).
-        Command::Send(_) => Ok(()),
+        Command::Send(_) | Command::Calibrate(_) => Ok(()),
     }
 }
 
@@ -36,6 +38,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Command::Send(args) = &cli.command {
         return cmd::send::main(args);
+    }
+    if let Command::Calibrate(args) = &cli.command {
+        return cmd::calibrate::main(args);
     }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

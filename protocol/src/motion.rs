@@ -10,6 +10,11 @@
 //! - **Kinematics** (the one convention everyone uses, see [`odometry_step`]): with wheel travels
 //!   `sl`, `sr` (mm) and wheel base `B`,
 //!   `ds = (sl + sr) / 2`, `dθ = (sl − sr) / B`, `x' = cos θ`, `y' = sin θ`.
+//! - **Unequal wheels**: with [`DriveConfig::wheel_ratio`] `E_d = D_R / D_L` (UMBmark's
+//!   diameter ratio, found by `isoc calibrate`) and the mean diameter nominal, a pulse moves the
+//!   left wheel `2 / (E_d + 1)` and the right wheel `2 E_d / (E_d + 1)` times
+//!   [`DriveConfig::mm_per_pulse`] ([`wheel_factors`]); a straight then needs unequal counts.
+//!   With `E_d = 1` (the default) the compiler's output is the same as without it.
 //!   Turning by `+Δθ` in place (clockwise on screen): left wheel `+Δθ·B/2`, right wheel
 //!   `−Δθ·B/2` ([`wheel_travel_for_turn`]).
 //!
@@ -107,6 +112,8 @@ pub struct DriveConfig {
     pub mm_per_pulse: f64,
     /// Distance between the wheels, mm (88).
     pub wheel_base_mm: f64,
+    /// Ratio of the right wheel's diameter to the left's (UMBmark's `E_d`; 1: equal wheels).
+    pub wheel_ratio: f64,
     /// Speed units per mm/s (firmware 2.x: 144.01; 3.x: 218.72).
     pub speed_units_per_mm_s: f64,
     /// Maximum speed of the `J` profile, speed units (≤ 43 000 under regulation).
@@ -129,6 +136,7 @@ impl DriveConfig {
     pub const KHEPERA3_FW2: DriveConfig = DriveConfig {
         mm_per_pulse: 128.8 / 2764.0,
         wheel_base_mm: 88.0,
+        wheel_ratio: 1.0,
         speed_units_per_mm_s: 144.01,
         max_speed: 15_000,
         acc: 10,
@@ -150,6 +158,7 @@ impl DriveConfig {
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if pos(self.mm_per_pulse)
             && pos(self.wheel_base_mm)
+            && pos(self.wheel_ratio)
             && pos(self.speed_units_per_mm_s)
             && pos(self.est_acc_mm_s2)
             && self.max_speed > 0
@@ -223,9 +232,23 @@ pub fn mm_to_counts(mm: f64, cfg: &DriveConfig) -> f64 {
     mm / cfg.mm_per_pulse
 }
 
-/// Encoder counts → wheel travel in mm.
+/// Encoder counts → wheel travel in mm, for a wheel of the nominal diameter.
 pub fn counts_to_mm(counts: i64, cfg: &DriveConfig) -> f64 {
     counts as f64 * cfg.mm_per_pulse
+}
+
+/// What a pulse moves each wheel, as multiples of [`DriveConfig::mm_per_pulse`]:
+/// `(2 / (E_d + 1), 2 E_d / (E_d + 1))` with `E_d` = [`DriveConfig::wheel_ratio`]; `(1, 1)`
+/// for equal wheels.
+pub fn wheel_factors(cfg: &DriveConfig) -> (f64, f64) {
+    let e = cfg.wheel_ratio;
+    (2.0 / (e + 1.0), 2.0 * e / (e + 1.0))
+}
+
+/// Counter changes of the two wheels → their travels in mm (with [`wheel_factors`]).
+pub fn wheel_travel_mm(d_left: i64, d_right: i64, cfg: &DriveConfig) -> (f64, f64) {
+    let (fl, fr) = wheel_factors(cfg);
+    (counts_to_mm(d_left, cfg) * fl, counts_to_mm(d_right, cfg) * fr)
 }
 
 /// Exact wheel travels `(left, right)` in mm for an in-place turn by `dtheta_rad`
@@ -243,15 +266,16 @@ pub fn turn_for_wheel_travel(left_mm: f64, right_mm: f64, cfg: &DriveConfig) -> 
 /// Heading implied by absolute counters, given the heading `heading0_rad` the robot had when
 /// its counters were `(0, 0)` (wrapped to (−π, π]).
 pub fn heading_from_counts(heading0_rad: f64, left: i64, right: i64, cfg: &DriveConfig) -> f64 {
-    wrap_angle(heading0_rad + (left - right) as f64 * cfg.mm_per_pulse / cfg.wheel_base_mm)
+    let (fl, fr) = wheel_factors(cfg);
+    let d = if fl == fr { (left - right) as f64 } else { left as f64 * fl - right as f64 * fr };
+    wrap_angle(heading0_rad + d * cfg.mm_per_pulse / cfg.wheel_base_mm)
 }
 
 /// Dead reckoning for one step of `d_left`, `d_right` encoder counts, assuming both wheels run
 /// at constant speed ratio during the step (an exact circular arc; exact for the compiler's
 /// rotations and straights). Use small steps for general motion.
 pub fn odometry_step(pose: Pose, d_left: i64, d_right: i64, cfg: &DriveConfig) -> Pose {
-    let sl = counts_to_mm(d_left, cfg);
-    let sr = counts_to_mm(d_right, cfg);
+    let (sl, sr) = wheel_travel_mm(d_left, d_right, cfg);
     odometry_step_mm(pose, sl, sr, cfg)
 }
 
@@ -588,7 +612,8 @@ impl<'a> Compiler<'a> {
         s.wire_bytes += m.command(cfg).wire_len();
         s.reply_bytes += ACK_LEN;
         s.link_time_s = (s.wire_bytes + s.reply_bytes) as f64 * 10.0 / f64::from(LINK_BAUD);
-        let wheel = counts_to_mm(dl.abs().max(dr.abs()), cfg);
+        let (ml, mr) = wheel_travel_mm(dl, dr, cfg);
+        let wheel = ml.abs().max(mr.abs());
         let v = cfg.max_speed_mm_s();
         s.est_duration_s += cfg.per_move_overhead_s
             + match cfg.target {
@@ -598,12 +623,17 @@ impl<'a> Compiler<'a> {
         match kind {
             MoveKind::Rotate => {
                 s.rotations += 1;
-                s.total_rotation_rad +=
-                    turn_for_wheel_travel(counts_to_mm(dl, cfg), counts_to_mm(dr, cfg), cfg).abs();
+                s.total_rotation_rad += turn_for_wheel_travel(ml, mr, cfg).abs();
             }
             MoveKind::Straight => {
                 s.straights += 1;
-                s.path_length_mm += counts_to_mm(dl + dr, cfg).abs() / 2.0;
+                // (Equal wheels: summed in counts, as the figures were before the ratio.)
+                let both = if ml == counts_to_mm(dl, cfg) && mr == counts_to_mm(dr, cfg) {
+                    counts_to_mm(dl + dr, cfg)
+                } else {
+                    ml + mr
+                };
+                s.path_length_mm += both.abs() / 2.0;
             }
         }
         s.max_rounding_error_mm = s.max_rounding_error_mm.max(m.rounding_error_mm());
@@ -635,17 +665,47 @@ impl<'a> Compiler<'a> {
         dist * libm::sin(left.abs().min(PI / 2.0))
     }
 
+    /// Counter changes `(left, right)` of an in-place rotation by `turn` (rad); `k` is `turn` in
+    /// steps of `mm_per_pulse / B`, rounded. Equal wheels: the two counts differ by `k` (one
+    /// pulse more on the left wheel when `k` is odd), the finest heading step the encoders allow.
+    /// Unequal wheels: each wheel's exact travel `±turn · B / 2`, in its own pulses, rounded up or
+    /// down, whichever pair comes nearest to `turn` (on a tie, the larger left count).
+    fn rotation_counts(&self, turn: f64, k: i64) -> (i64, i64) {
+        let (fl, fr) = wheel_factors(&self.cfg);
+        if fl == fr {
+            let dl = (k + 1).div_euclid(2);
+            return (dl, dl - k);
+        }
+        let a = turn * self.cfg.wheel_base_mm / (2.0 * self.cfg.mm_per_pulse);
+        let (l, r) = (a / fl, a / fr);
+        let mut best = (0, 0);
+        let mut best_err = f64::INFINITY;
+        for dl in [libm::ceil(l), libm::floor(l)] {
+            for dr in [libm::floor(r), libm::ceil(r)] {
+                // Heading in pulses of B: left travel minus right travel (right is -dr).
+                let err = (dl * fl + dr * fr - 2.0 * a).abs();
+                if err < best_err {
+                    best_err = err;
+                    best = (Self::round(dl), -Self::round(dr));
+                }
+            }
+        }
+        best
+    }
+
     /// The straight to `corner` from the current dead-reckoned pose (projected on the heading),
     /// or `None` if it rounds to zero counts.
     fn straight_to(&mut self, corner: (f64, f64), plan_heading: f64) -> Option<Move> {
         let th = self.pose.heading_rad;
         let along = (corner.0 - self.pose.x_mm) * libm::cos(th)
             + (corner.1 - self.pose.y_mm) * libm::sin(th);
-        let d = Self::round(mm_to_counts(along, &self.cfg));
-        if d == 0 {
+        let (fl, fr) = wheel_factors(&self.cfg);
+        let counts = mm_to_counts(along, &self.cfg);
+        let (dl, dr) = (Self::round(counts / fl), Self::round(counts / fr));
+        if dl == 0 && dr == 0 {
             return None;
         }
-        let t = (self.counts.0.saturating_add(d), self.counts.1.saturating_add(d));
+        let t = (self.counts.0.saturating_add(dl), self.counts.1.saturating_add(dr));
         self.emit(t, MoveKind::Straight, Pose::new(corner.0, corner.1, plan_heading))
     }
 }
@@ -722,8 +782,7 @@ impl Iterator for Compiler<'_> {
             let miss = libm::hypot(dx, dy) * libm::sin(turn.abs().min(PI / 2.0));
             let worth_it = turn.abs() > PI / 2.0 || miss > self.cfg.mm_per_pulse / 2.0;
             if k != 0 && worth_it {
-                let dl = (k + 1).div_euclid(2);
-                let dr = dl - k;
+                let (dl, dr) = self.rotation_counts(turn, k);
                 let t = (self.counts.0.saturating_add(dl), self.counts.1.saturating_add(dr));
                 let plan = Pose::new(from.0, from.1, plan_heading);
                 return self.emit(t, MoveKind::Rotate, plan);

@@ -275,3 +275,57 @@ fn long_last_straight_ends_within_a_pulse() {
     }
     assert!(worst_without > 3.0 * cfg.mm_per_pulse, "the test needs headings off the grid");
 }
+
+/// A plan with long straights and turns both ways.
+fn zigzag() -> Vec<(f64, f64)> {
+    vec![(0.0, 0.0), (1500.0, 0.0), (1500.0, 300.0), (0.0, 300.0), (0.0, 600.0), (1200.0, 900.0)]
+}
+
+#[test]
+fn unequal_wheels_get_unequal_counts_and_the_robot_they_describe_follows_the_plan() {
+    // Right wheel 2 % larger: it needs fewer pulses for the same travel.
+    let cfg = DriveConfig { wheel_ratio: 1.02, ..DriveConfig::default() };
+    let (m, _) = run(&[(0.0, 0.0), (1000.0, 0.0)], Some(0.0), &cfg);
+    assert_eq!(m.len(), 1);
+    let (fl, fr) = khepera_protocol::motion::wheel_factors(&cfg);
+    assert!((f64::from(m[0].left) * cfg.mm_per_pulse * fl - 1000.0).abs() <= cfg.mm_per_pulse);
+    assert!((f64::from(m[0].right) * cfg.mm_per_pulse * fr - 1000.0).abs() <= cfg.mm_per_pulse);
+    assert!(m[0].left > m[0].right);
+    // A robot with those wheels (replayed with the same configuration) ends every move within
+    // the equal-wheel bound of the plan, with one pulse more for the two wheels' separate
+    // rounding.
+    let plan = zigzag();
+    let (moves, stats) = run(&plan, Some(0.0), &cfg);
+    let (d, _) = rounding_error(&moves, Pose::new(0.0, 0.0, 0.0), &cfg);
+    let b = bound(&cfg, 1500.0) + cfg.mm_per_pulse * 1500.0 / cfg.wheel_base_mm;
+    assert!(d <= b, "{d} > {b}");
+    assert!((stats.max_rounding_error_mm - d).abs() < 1e-9);
+}
+
+#[test]
+fn a_ratio_the_compiler_does_not_know_bends_every_straight() {
+    // Compiled for equal wheels, driven by a robot whose right wheel is 1 % larger.
+    let plan = zigzag();
+    let (moves, _) = run(&plan, Some(0.0), &DriveConfig::default());
+    let truth = DriveConfig { wheel_ratio: 1.01, ..DriveConfig::default() };
+    let (d, _) = rounding_error(&moves, Pose::new(0.0, 0.0, 0.0), &truth);
+    // The first 1.5 m straight alone curves by L² (f_r - f_l) / (2 B) = 127 mm.
+    assert!(d > 100.0, "{d}");
+    // Compiled for the right ratio it is back within the bound.
+    let (moves, _) = run(&plan, Some(0.0), &truth);
+    let (d, _) = rounding_error(&moves, Pose::new(0.0, 0.0, 0.0), &truth);
+    assert!(d < 1.0, "{d}");
+}
+
+#[test]
+fn equal_wheels_compile_as_without_the_ratio() {
+    // E_d = 1 keeps the old rule (the counts of a rotation differ by k, the extra pulse on the
+    // left): a rotation of an odd number of heading steps.
+    let cfg = DriveConfig::default();
+    let (m, _) = run(&[(0.0, 0.0), (0.0, 100.0)], Some(0.0), &cfg);
+    let k = (FRAC_PI_2 * cfg.wheel_base_mm / cfg.mm_per_pulse).round() as i32;
+    assert_eq!(m[0].left - m[0].right, k);
+    assert_eq!(m[0].left, (k + 1).div_euclid(2));
+    let bad = DriveConfig { wheel_ratio: 0.0, ..cfg };
+    assert_eq!(bad.validate(), Err(CompileError::InvalidConfig));
+}

@@ -2,6 +2,8 @@
 //! pair, drive the mission with `isoc send`'s code over the other side, and measure the
 //! executed track against the plan.
 
+pub mod virtual_robot;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

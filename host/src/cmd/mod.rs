@@ -1,5 +1,6 @@
 //! The `isoc` subcommands, one module each.
 
 pub mod bench;
+pub mod calibrate;
 pub mod plan;
 pub mod send;

@@ -83,9 +83,13 @@ pub struct SendArgs {
     #[arg(long, value_name = "MM", value_parser = positive)]
     pub mm_per_pulse: Option<f64>,
 
-    /// Distance between the wheels, mm.
+    /// Distance between the wheels, mm (`isoc calibrate` measures it).
     #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
     pub wheel_base_mm: f64,
+
+    /// Ratio of the right wheel's diameter to the left's (`isoc calibrate` measures it).
+    #[arg(long, value_name = "R", value_parser = positive, default_value_t = 1.0)]
+    pub wheel_ratio: f64,
 
     /// Cruise speed of the moves, mm/s [default: 104, i.e. J,l15000].
     #[arg(long, value_name = "MM_S", value_parser = positive)]
@@ -188,6 +192,7 @@ pub fn drive_config(args: &SendArgs) -> Result<DriveConfig, SendError> {
         d.mm_per_pulse = m;
     }
     d.wheel_base_mm = args.wheel_base_mm;
+    d.wheel_ratio = args.wheel_ratio;
     d.speed_units_per_mm_s = args.speed_units;
     if let Some(v) = args.speed {
         d.max_speed = speed_mm_s_to_units(v, &d);
