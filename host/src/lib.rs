@@ -8,6 +8,8 @@ pub mod check;
 pub mod cmd;
 pub mod error;
 pub mod journal;
+pub mod localize;
+pub mod localized_mission;
 pub mod mapio;
 pub mod planio;
 pub mod planning;

@@ -15,6 +15,14 @@
 //!   left wheel `2 / (E_d + 1)` and the right wheel `2 E_d / (E_d + 1)` times
 //!   [`DriveConfig::mm_per_pulse`] ([`wheel_factors`]); a straight then needs unequal counts.
 //!   With `E_d = 1` (the default) the compiler's output is the same as without it.
+//!   A Khepera III runs both wheels of an `F` (or `P`) move with the same profile *in pulses*,
+//!   each to its own target: with unequal wheels the larger one travels faster until the other
+//!   stops, whatever the counts, so no pair of targets drives a straight line. The compiler
+//!   therefore drives each straight as an arc of *equal* counts (curvature
+//!   `κ = (f_l - f_r) / B`), aimed at its chord (half the arc's turn to the other side) so that it
+//!   ends on the corner, and splits a leg whose arc would bow more than
+//!   [`DriveConfig::max_sagitta_mm`] sideways (`s² κ / 8` for an arc of length `s`) into pieces,
+//!   each re-aimed. Turns in place use each wheel's exact travel.
 //!   Turning by `+Δθ` in place (clockwise on screen): left wheel `+Δθ·B/2`, right wheel
 //!   `−Δθ·B/2` ([`wheel_travel_for_turn`]).
 //!
@@ -114,6 +122,9 @@ pub struct DriveConfig {
     pub wheel_base_mm: f64,
     /// Ratio of the right wheel's diameter to the left's (UMBmark's `E_d`; 1: equal wheels).
     pub wheel_ratio: f64,
+    /// Unequal wheels only: the largest sideways bow of a straight, mm (see the module notes);
+    /// longer straights are driven in pieces.
+    pub max_sagitta_mm: f64,
     /// Speed units per mm/s (firmware 2.x: 144.01; 3.x: 218.72).
     pub speed_units_per_mm_s: f64,
     /// Maximum speed of the `J` profile, speed units (≤ 43 000 under regulation).
@@ -137,6 +148,7 @@ impl DriveConfig {
         mm_per_pulse: 128.8 / 2764.0,
         wheel_base_mm: 88.0,
         wheel_ratio: 1.0,
+        max_sagitta_mm: 1.0,
         speed_units_per_mm_s: 144.01,
         max_speed: 15_000,
         acc: 10,
@@ -159,6 +171,7 @@ impl DriveConfig {
         if pos(self.mm_per_pulse)
             && pos(self.wheel_base_mm)
             && pos(self.wheel_ratio)
+            && pos(self.max_sagitta_mm)
             && pos(self.speed_units_per_mm_s)
             && pos(self.est_acc_mm_s2)
             && self.max_speed > 0
@@ -475,6 +488,11 @@ pub struct Compiler<'a> {
     /// The plan's last point, held back while the robot drives to a point
     /// [`FINAL_APPROACH_BASES`] wheel bases before it (see [`Compiler`]'s `next`).
     final_corner: Option<(f64, f64)>,
+    /// Unequal wheels: the end of a leg (and its plan heading) held back while the robot drives
+    /// an arc to a point on the way (see [`DriveConfig::max_sagitta_mm`]).
+    arc_corner: Option<((f64, f64), f64)>,
+    /// Drive a long last straight in two (see [`Compiler::final_approach`]).
+    final_approach: bool,
     stats: MissionStats,
     error: Option<CompileError>,
     done: bool,
@@ -503,6 +521,8 @@ impl<'a> Compiler<'a> {
             pose: Pose::default(),
             pending_straight: None,
             final_corner: None,
+            arc_corner: None,
+            final_approach: true,
             stats: MissionStats { waypoints_in: waypoints_mm.len(), ..MissionStats::default() },
             error: None,
             done: waypoints_mm.is_empty(),
@@ -524,6 +544,14 @@ impl<'a> Compiler<'a> {
         c.pose = Pose::new(c.anchor.0, c.anchor.1, c.heading0.unwrap_or(0.0));
         c.stats.start_heading_rad = c.pose.heading_rad;
         c
+    }
+
+    /// Whether a long last straight is driven in two, re-aimed one wheel base before its end
+    /// (the default: the mission then ends within about a pulse). A caller that compiles one
+    /// move at a time from a measured pose, and measures again after it, turns it off.
+    pub fn final_approach(mut self, on: bool) -> Self {
+        self.final_approach = on;
+        self
     }
 
     fn fail(&mut self, e: CompileError) {
@@ -665,6 +693,16 @@ impl<'a> Compiler<'a> {
         dist * libm::sin(left.abs().min(PI / 2.0))
     }
 
+    /// Heading change per mm of a move of equal counts, rad/mm: 0 for equal wheels.
+    fn curvature(&self) -> f64 {
+        let (fl, fr) = wheel_factors(&self.cfg);
+        if fl == fr {
+            0.0
+        } else {
+            (fl - fr) / self.cfg.wheel_base_mm
+        }
+    }
+
     /// Counter changes `(left, right)` of an in-place rotation by `turn` (rad); `k` is `turn` in
     /// steps of `mm_per_pulse / B`, rounded. Equal wheels: the two counts differ by `k` (one
     /// pulse more on the left wheel when `k` is odd), the finest heading step the encoders allow.
@@ -699,9 +737,23 @@ impl<'a> Compiler<'a> {
         let th = self.pose.heading_rad;
         let along = (corner.0 - self.pose.x_mm) * libm::cos(th)
             + (corner.1 - self.pose.y_mm) * libm::sin(th);
-        let (fl, fr) = wheel_factors(&self.cfg);
-        let counts = mm_to_counts(along, &self.cfg);
-        let (dl, dr) = (Self::round(counts / fl), Self::round(counts / fr));
+        let kappa = self.curvature();
+        let (dl, dr) = if kappa == 0.0 {
+            let d = Self::round(mm_to_counts(along, &self.cfg));
+            (d, d)
+        } else {
+            // The arc of equal counts that ends nearest the corner: Newton on its length.
+            let (x0, y0) = (self.pose.x_mm, self.pose.y_mm);
+            let mut s = along;
+            for _ in 0..8 {
+                let (ex, ey) = arc_end(x0, y0, th, kappa, s);
+                let h = th + kappa * s;
+                s += (corner.0 - ex) * libm::cos(h) + (corner.1 - ey) * libm::sin(h);
+            }
+            // A pulse moves the two wheels' mean by one nominal pulse (f_l + f_r = 2).
+            let d = Self::round(mm_to_counts(s, &self.cfg));
+            (d, d)
+        };
         if dl == 0 && dr == 0 {
             return None;
         }
@@ -728,9 +780,14 @@ impl Iterator for Compiler<'_> {
                 return None;
             }
             let from = self.anchor;
-            let corner = match self.final_corner.take() {
-                Some(c) => c,
-                None => {
+            let held = self.arc_corner.take();
+            let corner = match (held, self.final_corner.take()) {
+                (Some((c, _)), f) => {
+                    self.final_corner = f;
+                    c
+                }
+                (None, Some(c)) => c,
+                (None, None) => {
                     let Some(corner) = self.next_corner() else {
                         self.done = true;
                         continue;
@@ -738,7 +795,10 @@ impl Iterator for Compiler<'_> {
                     corner
                 }
             };
-            let plan_heading = libm::atan2(corner.1 - from.1, corner.0 - from.0);
+            let plan_heading = match held {
+                Some((_, h)) => h,
+                None => libm::atan2(corner.1 - from.1, corner.0 - from.0),
+            };
             if self.heading0.is_none() {
                 // Facing the first leg: the robot starts with this heading.
                 self.heading0 = Some(plan_heading);
@@ -749,11 +809,12 @@ impl Iterator for Compiler<'_> {
             // d * pulse / (2 B) at its end, more than a pulse once d > 2 B, and no later move
             // corrects it. When it would exceed half a pulse, the robot is driven to a point
             // one wheel base short of the end first, from where a last re-aim leaves less.
-            let last = self.next >= self.wp.len() && self.candidate.is_none();
+            let last = held.is_none() && self.next >= self.wp.len() && self.candidate.is_none();
             let b = self.cfg.wheel_base_mm;
             let (lx, ly) = (corner.0 - from.0, corner.1 - from.1);
             let len = libm::hypot(lx, ly);
             let corner = if last
+                && self.final_approach
                 && self.final_corner.is_none()
                 && len > FINAL_APPROACH_BASES * b
                 && self.end_miss_mm(corner) > self.cfg.mm_per_pulse / 2.0
@@ -765,6 +826,23 @@ impl Iterator for Compiler<'_> {
             } else {
                 corner
             };
+            // Unequal wheels: a straight is an arc; one that would bow more than allowed is
+            // driven in pieces, the rest of the leg held back.
+            let kappa = self.curvature();
+            let corner = if kappa == 0.0 {
+                corner
+            } else {
+                let (cx, cy) = (corner.0 - self.pose.x_mm, corner.1 - self.pose.y_mm);
+                let c = libm::hypot(cx, cy);
+                let s_max = max_arc_mm(&self.cfg);
+                if c > s_max {
+                    let n = libm::ceil(c / s_max);
+                    self.arc_corner = Some((corner, plan_heading));
+                    (self.pose.x_mm + cx / n, self.pose.y_mm + cy / n)
+                } else {
+                    corner
+                }
+            };
             // Aim from where the integer counts actually put the robot.
             let (dx, dy) = (corner.0 - self.pose.x_mm, corner.1 - self.pose.y_mm);
             if libm::hypot(dx, dy) < self.cfg.mm_per_pulse {
@@ -772,7 +850,7 @@ impl Iterator for Compiler<'_> {
                 // towards it wasted. Skip the corner.
                 continue;
             }
-            let aim = libm::atan2(dy, dx);
+            let aim = aim_heading((self.pose.x_mm, self.pose.y_mm), corner, &self.cfg);
             let turn = wrap_angle(aim - self.pose.heading_rad);
             // Finest heading step: the wheels may differ by one pulse (k odd).
             let k = Self::round(turn * self.cfg.wheel_base_mm / self.cfg.mm_per_pulse);
@@ -783,11 +861,57 @@ impl Iterator for Compiler<'_> {
             let worth_it = turn.abs() > PI / 2.0 || miss > self.cfg.mm_per_pulse / 2.0;
             if k != 0 && worth_it {
                 let (dl, dr) = self.rotation_counts(turn, k);
-                let t = (self.counts.0.saturating_add(dl), self.counts.1.saturating_add(dr));
-                let plan = Pose::new(from.0, from.1, plan_heading);
-                return self.emit(t, MoveKind::Rotate, plan);
+                // (Unequal wheels: a turn of less than a pulse per wheel rounds to nothing.)
+                if (dl, dr) != (0, 0) {
+                    let t = (self.counts.0.saturating_add(dl), self.counts.1.saturating_add(dr));
+                    let plan = Pose::new(from.0, from.1, plan_heading);
+                    return self.emit(t, MoveKind::Rotate, plan);
+                }
             }
         }
+    }
+}
+
+/// The longest straight the compiler drives in one move: unlimited for equal wheels; with
+/// unequal wheels the arc that bows [`DriveConfig::max_sagitta_mm`] sideways,
+/// `sqrt(8 sagitta / κ)`.
+pub fn max_arc_mm(cfg: &DriveConfig) -> f64 {
+    let (fl, fr) = wheel_factors(cfg);
+    if fl == fr {
+        return f64::INFINITY;
+    }
+    let kappa = ((fl - fr) / cfg.wheel_base_mm).abs();
+    libm::sqrt(8.0 * cfg.max_sagitta_mm / kappa)
+}
+
+/// The heading a robot at `from` must start with to reach `to` on one straight: the direction
+/// to it for equal wheels; with unequal wheels, whose straight is an arc of equal counts, that
+/// direction less half the arc's turn (an arc ends on its chord when it starts half its turn to
+/// the other side).
+pub fn aim_heading(from: (f64, f64), to: (f64, f64), cfg: &DriveConfig) -> f64 {
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let (fl, fr) = wheel_factors(cfg);
+    if fl == fr {
+        return libm::atan2(dy, dx);
+    }
+    let kappa = (fl - fr) / cfg.wheel_base_mm;
+    let c = libm::hypot(dx, dy);
+    let s = 2.0 * libm::asin((kappa * c / 2.0).clamp(-1.0, 1.0)) / kappa;
+    libm::atan2(dy, dx) - kappa * s / 2.0
+}
+
+/// Where an arc of length `s` and curvature `kappa` (rad/mm, image frame) from `(x, y)` with
+/// heading `h` ends.
+fn arc_end(x: f64, y: f64, h: f64, kappa: f64, s: f64) -> (f64, f64) {
+    let b = kappa * s;
+    if b.abs() < 1e-9 {
+        let m = h + b / 2.0;
+        (x + s * libm::cos(m), y + s * libm::sin(m))
+    } else {
+        (
+            x + (libm::sin(h + b) - libm::sin(h)) / kappa,
+            y + (libm::cos(h) - libm::cos(h + b)) / kappa,
+        )
     }
 }
 

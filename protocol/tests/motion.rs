@@ -14,7 +14,7 @@ fn run(
     h: Option<f64>,
     cfg: &DriveConfig,
 ) -> (Vec<Move>, khepera_protocol::motion::MissionStats) {
-    let mut out = vec![Move::ZERO; plan.len() * 2 + 2];
+    let mut out = vec![Move::ZERO; plan.len() * 2 + 512];
     let stats = compile(plan, h, cfg, &mut out).unwrap();
     out.truncate(stats.moves);
     (out, stats)
@@ -281,25 +281,62 @@ fn zigzag() -> Vec<(f64, f64)> {
     vec![(0.0, 0.0), (1500.0, 0.0), (1500.0, 300.0), (0.0, 300.0), (0.0, 600.0), (1200.0, 900.0)]
 }
 
+/// The largest distance from the plan's polyline of the arcs `moves` drive (sampled every
+/// millimetre of each straight), replayed with `cfg`.
+fn arc_deviation(moves: &[Move], plan: &[(f64, f64)], cfg: &DriveConfig) -> f64 {
+    use khepera_protocol::motion::odometry_step;
+    let seg = |p: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+        (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+    };
+    let near =
+        |p: (f64, f64)| plan.windows(2).map(|w| seg(p, w[0], w[1])).fold(f64::INFINITY, f64::min);
+    let mut pose = Pose::new(plan[0].0, plan[0].1, 0.0);
+    let mut counts = (0i64, 0i64);
+    let mut worst: f64 = 0.0;
+    for m in moves {
+        let (dl, dr) = (i64::from(m.left) - counts.0, i64::from(m.right) - counts.1);
+        if m.kind == MoveKind::Straight {
+            let n = dl.abs().max(1);
+            for k in 1..=n {
+                let q = odometry_step(pose, dl * k / n, dr * k / n, cfg);
+                worst = worst.max(near((q.x_mm, q.y_mm)));
+            }
+        }
+        pose = odometry_step(pose, dl, dr, cfg);
+        counts = (m.left.into(), m.right.into());
+    }
+    worst
+}
+
 #[test]
-fn unequal_wheels_get_unequal_counts_and_the_robot_they_describe_follows_the_plan() {
-    // Right wheel 2 % larger: it needs fewer pulses for the same travel.
+fn unequal_wheels_drive_arcs_of_equal_counts_aimed_at_their_chords() {
+    // Right wheel 2 % larger: the robot runs both wheels at one pulse rate, so a straight is
+    // an arc; the compiler drives equal counts, aims each arc at its chord and cuts the leg
+    // into arcs that bow at most max_sagitta_mm.
     let cfg = DriveConfig { wheel_ratio: 1.02, ..DriveConfig::default() };
-    let (m, _) = run(&[(0.0, 0.0), (1000.0, 0.0)], Some(0.0), &cfg);
-    assert_eq!(m.len(), 1);
-    let (fl, fr) = khepera_protocol::motion::wheel_factors(&cfg);
-    assert!((f64::from(m[0].left) * cfg.mm_per_pulse * fl - 1000.0).abs() <= cfg.mm_per_pulse);
-    assert!((f64::from(m[0].right) * cfg.mm_per_pulse * fr - 1000.0).abs() <= cfg.mm_per_pulse);
-    assert!(m[0].left > m[0].right);
-    // A robot with those wheels (replayed with the same configuration) ends every move within
-    // the equal-wheel bound of the plan, with one pulse more for the two wheels' separate
-    // rounding.
+    let plan = [(0.0, 0.0), (1000.0, 0.0)];
+    let (m, _) = run(&plan, Some(0.0), &cfg);
+    assert!(m.len() > 2, "cut into pieces: {}", m.len());
+    for w in m.windows(2) {
+        if w[1].kind == MoveKind::Straight {
+            assert_eq!(w[1].left - w[0].left, w[1].right - w[0].right, "equal counts");
+        }
+    }
+    let start = Pose::new(0.0, 0.0, 0.0);
+    let end = replay(&m, start, &cfg).last().unwrap();
+    assert!(end.distance_mm(&Pose::new(1000.0, 0.0, 0.0)) < 2.0 * cfg.mm_per_pulse, "{end:?}");
+    // Between the corners the arcs stay within the sagitta (and the pulse rounding).
+    let dev = arc_deviation(&m, &plan, &cfg);
+    assert!(dev <= cfg.max_sagitta_mm + cfg.mm_per_pulse, "{dev}");
+    // A whole plan: every move within the equal-wheel bound plus the sagitta.
     let plan = zigzag();
     let (moves, stats) = run(&plan, Some(0.0), &cfg);
     let (d, _) = rounding_error(&moves, Pose::new(0.0, 0.0, 0.0), &cfg);
-    let b = bound(&cfg, 1500.0) + cfg.mm_per_pulse * 1500.0 / cfg.wheel_base_mm;
-    assert!(d <= b, "{d} > {b}");
     assert!((stats.max_rounding_error_mm - d).abs() < 1e-9);
+    let dev = arc_deviation(&moves, &plan, &cfg);
+    assert!(dev <= cfg.max_sagitta_mm + bound(&cfg, 1500.0), "{dev}");
 }
 
 #[test]
@@ -311,10 +348,10 @@ fn a_ratio_the_compiler_does_not_know_bends_every_straight() {
     let (d, _) = rounding_error(&moves, Pose::new(0.0, 0.0, 0.0), &truth);
     // The first 1.5 m straight alone curves by L² (f_r - f_l) / (2 B) = 127 mm.
     assert!(d > 100.0, "{d}");
-    // Compiled for the right ratio it is back within the bound.
+    // Compiled for the right ratio it follows the plan within the sagitta.
     let (moves, _) = run(&plan, Some(0.0), &truth);
-    let (d, _) = rounding_error(&moves, Pose::new(0.0, 0.0, 0.0), &truth);
-    assert!(d < 1.0, "{d}");
+    let dev = arc_deviation(&moves, &plan, &truth);
+    assert!(dev <= truth.max_sagitta_mm + bound(&truth, 1500.0), "{dev}");
 }
 
 #[test]

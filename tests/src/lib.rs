@@ -2,6 +2,7 @@
 //! pair, drive the mission with `isoc send`'s code over the other side, and measure the
 //! executed track against the plan.
 
+pub mod odometry;
 pub mod virtual_robot;
 
 use std::path::{Path, PathBuf};
@@ -324,4 +325,113 @@ pub fn plan_max_overlap_mm(plan: &PlanFile, map: &Path) -> f64 {
 /// Progress and events of the sender are shown when `ISOC_E2E_VERBOSE` is set.
 pub fn quiet() -> bool {
     std::env::var_os("ISOC_E2E_VERBOSE").is_none()
+}
+
+/// Write `map` with every pixel whose square lies within `margin_mm` of an obstacle square (or
+/// of the map's border) turned into an obstacle, as a PNG at `out`.
+///
+/// Planning a `w`-wide robot on this map keeps its centre at least `w/2 + margin_mm` from every
+/// real obstacle square (a point `D` from an obstacle square has, `margin_mm` towards it, a
+/// point in a pixel within `margin_mm` of that square, which is an obstacle here), and keeps the
+/// lanes `w` apart: the emulation of `isoc plan --margin` until that option exists (a plan for a
+/// robot `w + 2 margin` wide has the clearance too, but its lanes `w + 2 margin` apart leave
+/// stripes the `w`-wide body never covers).
+pub fn write_dilated_map(map: &Path, margin_mm: f64, mm_per_px: f64, out: &Path) {
+    let m = isoc_host::mapio::load(map).expect("map loads");
+    let (w, h) = (m.width() as i64, m.height() as i64);
+    let r = margin_mm / mm_per_px;
+    let reach = r.ceil() as i64 + 1;
+    // Offsets (dx, dy) between pixel squares no more than r apart: hypot(max(0,|dx|-1), ..) <= r.
+    let offsets: Vec<(i64, i64)> = (-reach..=reach)
+        .flat_map(|dy| (-reach..=reach).map(move |dx| (dx, dy)))
+        .filter(|&(dx, dy)| {
+            let a = (dx.abs() - 1).max(0) as f64;
+            let b = (dy.abs() - 1).max(0) as f64;
+            a.hypot(b) <= r
+        })
+        .collect();
+    let mut img = image::GrayImage::new(w as u32, h as u32);
+    for y in 0..h {
+        for x in 0..w {
+            let blocked = offsets.iter().any(|&(dx, dy)| !m.is_free(x + dx, y + dy));
+            img.put_pixel(x as u32, y as u32, image::Luma([if blocked { 0 } else { 255 }]));
+        }
+    }
+    img.save(out).expect("write the dilated map");
+}
+
+/// Executed coverage: the share of the *coverable* pixels of `map` that the body (diameter
+/// `body_mm`) covers along `trace`. Coverable: free pixels whose centre lies within `body/2` of
+/// the centre of a pixel where the robot may stand with `margin_mm` to spare (centre clearance
+/// at least `body/2 + margin` to every obstacle square), in the start's 8-connected region.
+/// Returns `(percent, covered coverable pixels, coverable pixels)`.
+///
+/// `room` is where the robot may stand: the real map with `margin_mm` (exact), or, for a plan
+/// made on the map of [`write_dilated_map`], that map with margin 0 (the area such a plan can
+/// reach and cover).
+pub fn executed_coverage(
+    map: &isoc_host::mapio::Map,
+    room: &isoc_host::mapio::Map,
+    mm_per_px: f64,
+    trace_mm: &[(f64, f64)],
+    start_mm: (f64, f64),
+    body_mm: f64,
+    margin_mm: f64,
+) -> (f64, usize, usize) {
+    let (w, h) = (map.width(), map.height());
+    let r = body_mm / 2.0 / mm_per_px;
+    let need = r + margin_mm / mm_per_px;
+    let clearance = isoc_host::check::centre_clearance(room, need + 2.0);
+    let cspace: Vec<bool> = (0..w * h).map(|i| room.free()[i] && clearance[i] >= need).collect();
+    // The start's region (or the c-space pixel nearest the start).
+    let (sx, sy) = ((start_mm.0 / mm_per_px) as i64, (start_mm.1 / mm_per_px) as i64);
+    let seed = (0..w * h)
+        .filter(|&i| cspace[i])
+        .min_by_key(|&i| {
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            (x - sx).pow(2) + (y - sy).pow(2)
+        })
+        .expect("some c-space");
+    let mut region = vec![false; w * h];
+    let mut stack = vec![seed];
+    region[seed] = true;
+    while let Some(i) = stack.pop() {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if cspace[j] && !region[j] {
+                    region[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    let centres: Vec<(f64, f64)> = (0..w * h)
+        .filter(|&i| region[i])
+        .map(|i| (((i % w) as f64 + 0.5) * mm_per_px, ((i / w) as f64 + 0.5) * mm_per_px))
+        .collect();
+    // A disc of radius r around each region pixel centre (as points: one-point polylines).
+    let mut coverable = vec![false; w * h];
+    let reach = r.ceil() as i64 + 1;
+    for &(cx, cy) in &centres {
+        let (px, py) = (cx / mm_per_px, cy / mm_per_px);
+        for y in (py as i64 - reach).max(0)..=(py as i64 + reach).min(h as i64 - 1) {
+            for x in (px as i64 - reach).max(0)..=(px as i64 + reach).min(w as i64 - 1) {
+                let d = ((x as f64 + 0.5 - px).powi(2) + (y as f64 + 0.5 - py).powi(2)).sqrt();
+                if d <= r {
+                    coverable[y as usize * w + x as usize] = true;
+                }
+            }
+        }
+    }
+    let covered = rasterise(trace_mm, w, h, mm_per_px, body_mm / 2.0);
+    let free = map.free();
+    let coverable_n = (0..w * h).filter(|&i| coverable[i] && free[i]).count();
+    let both = (0..w * h).filter(|&i| coverable[i] && free[i] && covered[i]).count();
+    (100.0 * both as f64 / coverable_n.max(1) as f64, both, coverable_n)
 }

@@ -1,0 +1,950 @@
+//! Where the robot really is: a filter in the map frame that fuses the wheel counters with the
+//! robot's IR and ultrasound readings against the plan's map, and learns the robot's true wheel
+//! base and diameter ratio on the way.
+//!
+//! Pure: no port, no clock. The caller reports each move's counter changes ([`Localizer::predict`])
+//! and the readings taken when the robot stands ([`Localizer::update`]), and reads the pose back
+//! ([`Localizer::estimate`]); `crate::localized_mission` drives a robot with it.
+//!
+//! # Method
+//! A Gaussian on the state `(x, y, θ, k_B, E_d)`: the pose in the image frame (mm, heading from
+//! +x towards +y) and the robot's true wheel base (`k_B` times the assumed one) and diameter
+//! ratio. Estimating the two systematic errors with the pose (as Martinelli et al.,
+//! "Simultaneous localization and odometry self calibration for mobile robot", Autonomous
+//! Robots 22, 2007, do with a Kalman filter) calibrates an uncalibrated robot as it drives;
+//! [`Estimate::wheel_base_mm`] and [`Estimate::wheel_ratio`] give them to the motion compiler.
+//! - **Motion** (an extended Kalman prediction): a move of `(Δl, Δr)` pulses moves the state
+//!   along the arc its geometry gives; the covariance grows with each wheel's slip on the
+//!   ramps (relative error [`LocalizeConfig::slip`] of the travel while accelerating and
+//!   braking, the simulator's model) and [`LocalizeConfig::travel_noise`] of the whole travel
+//!   (what no model says). Jacobians by finite differences.
+//! - **Measurement** (a Gaussian particle filter, Kotecha & Djurić, IEEE Trans. Signal
+//!   Processing 51(10), 2003): [`LocalizeConfig::samples`] poses drawn from the prediction are
+//!   weighted by the readings' likelihood ([`SensorModel::log_likelihood`]: an IR sensor's
+//!   reading from the distance along its axis to the first obstacle, an ultrasound
+//!   transducer's echo from the nearest obstacle in its ±15° beam, rays every
+//!   [`US_RAY_STEP_DEG`]; each a Gaussian mixed with a uniform outlier share, "no echo" the
+//!   probability that the predicted range leaves the 20 cm - 4 m window), and the posterior is
+//!   the Gaussian of their weighted moments; a second stage draws from the first's posterior,
+//!   widened, so that readings much sharper than the prediction still get draws near the
+//!   robot. Only the pose enters the readings; the geometry follows through its covariance with
+//!   the pose (the Gaussian conditional). Nothing is linearised: the walls of a pixel map are
+//!   staircases and camera maps are speckled, and a ray that grazes an edge or a speck is
+//!   weighed as it is.
+//! - **Confidence**: the estimate is *lost* when its uncertainty exceeds
+//!   [`LocalizeConfig::max_spread_mm`] / [`LocalizeConfig::max_spread_deg`], or when the
+//!   estimate explains fewer than [`LocalizeConfig::min_fit`] of the informative readings (an
+//!   obstacle measured or predicted in range) for [`LOST_UPDATES`] stops in a row (the map is
+//!   wrong, the robot was moved, or something unmapped stands around it).
+//!   [`Localizer::update`] then returns [`LocalizeError`] and the caller stops the robot.
+//!
+//! Tried first, and dropped: a particle filter over the five dimensions (300-600 particles,
+//! two orders of magnitude slower; on 03_001 its cloud collapsed onto poses 10-30 mm off the
+//! robot while claiming 1-2 mm), and an extended Kalman update (on the speckled walls of 03_001
+//! a ray that grazes a pixel's edge has a huge local slope, and the linearised update took it
+//! for a reading that pins the heading to a hundredth of a degree).
+//!
+//! # Memory
+//! A 5-vector and a 5 × 5 covariance; per update, two stages of [`LocalizeConfig::samples`]
+//! poses; the map's free flags and a capped clearance table (one `f64` per pixel) for the ray
+//! casts.
+//!
+//! # Measured
+//! An update casts about `2 × samples × (9 + 5 × 13)` rays (30 000 with the default 200
+//! samples); the missions: the README section "On a real robot".
+
+use khepera_protocol::motion::{odometry_step_mm, wrap_angle, DriveConfig, Pose};
+
+use rand::{RngExt as _, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+
+use crate::check::centre_clearance;
+use crate::mapio::Map;
+
+/// Directions of the nine horizontal IR sensors (the `N` reply's order), degrees from the
+/// heading, positive to the robot's left (Khepera III manual, Fig. 3.9).
+pub const IR_DIRECTIONS_DEG: [f64; 9] =
+    [135.0, 90.0, 45.0, 10.0, -10.0, -45.0, -90.0, -135.0, 180.0];
+/// Directions of the five ultrasound transducers (`G,1` to `G,5`), degrees, positive left.
+pub const US_DIRECTIONS_DEG: [f64; 5] = [90.0, 45.0, 0.0, -45.0, -90.0];
+/// Angular step of the rays that sample an ultrasound beam, degrees.
+pub const US_RAY_STEP_DEG: f64 = 2.5;
+/// Consecutive poor fits that make the estimate lost.
+pub const LOST_UPDATES: u32 = 3;
+/// Fewer informative readings than this say nothing about the fit.
+pub const MIN_INFORMATIVE: usize = 3;
+/// Farthest a ray is followed, mm (the ultrasound's 4 m).
+const MAX_RAY_MM: f64 = 4000.0;
+/// Cap of the clearance table, pixels: sphere tracing steps at most this far.
+const CLEARANCE_CAP_PX: f64 = 64.0;
+
+/// The map as the sensors see it: obstacles and the border, ray casts in millimetres.
+#[derive(Clone, Debug)]
+pub struct RangeMap {
+    map: Map,
+    mm_per_px: f64,
+    /// Distance from each pixel centre to the nearest obstacle square, px (capped).
+    clearance: Vec<f64>,
+}
+
+impl RangeMap {
+    /// The map at `mm_per_px`.
+    pub fn new(map: Map, mm_per_px: f64) -> Self {
+        let clearance = centre_clearance(&map, CLEARANCE_CAP_PX);
+        Self { map, mm_per_px, clearance }
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// Millimetres per pixel.
+    pub fn mm_per_px(&self) -> f64 {
+        self.mm_per_px
+    }
+
+    /// The clearance at `(x, y)` (px): `None` in an obstacle or outside the map, else a lower
+    /// bound of the distance to the nearest obstacle square (the table is exact from pixel
+    /// centres to squares, and 1-Lipschitz: less the offset from the centre).
+    #[inline]
+    fn probe(&self, x: f64, y: f64) -> Option<f64> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (c, r) = (x as usize, y as usize);
+        let w = self.map.width();
+        if c >= w || r >= self.map.height() {
+            return None;
+        }
+        let i = r * w + c;
+        if !self.map.free()[i] {
+            return None;
+        }
+        let (ox, oy) = (x - (c as f64 + 0.5), y - (r as f64 + 0.5));
+        Some((self.clearance[i] - (ox * ox + oy * oy).sqrt()).max(0.0))
+    }
+
+    /// Distance from `(x_mm, y_mm)` along `angle` (image frame) to the first obstacle pixel or
+    /// the border, up to `max_mm`; `None` if nothing is nearer. Sphere tracing on the clearance
+    /// table while the ray is more than a pixel from every obstacle; nearer, it goes from pixel
+    /// to pixel (where it leaves each, exactly), so that a ray along a wall costs one step a
+    /// pixel and finds the first obstacle pixel it enters.
+    pub fn ray_mm(&self, x_mm: f64, y_mm: f64, angle: f64, max_mm: f64) -> Option<f64> {
+        let s = self.mm_per_px;
+        let (ox, oy) = (x_mm / s, y_mm / s);
+        let (dx, dy) = (angle.cos(), angle.sin());
+        let max_px = max_mm / s;
+        let mut t = 0.0;
+        self.probe(ox, oy)?;
+        while t <= max_px {
+            let (x, y) = (ox + dx * t, oy + dy * t);
+            match self.probe(x, y) {
+                Some(free) if free >= 1.0 => t += free,
+                Some(_) => {
+                    // Leave this pixel: the nearer of its two boundaries ahead.
+                    let (c, r) = (x.floor(), y.floor());
+                    let tx = if dx > 0.0 {
+                        (c + 1.0 - ox) / dx
+                    } else if dx < 0.0 {
+                        (c - ox) / dx
+                    } else {
+                        f64::INFINITY
+                    };
+                    let ty = if dy > 0.0 {
+                        (r + 1.0 - oy) / dy
+                    } else if dy < 0.0 {
+                        (r - oy) / dy
+                    } else {
+                        f64::INFINITY
+                    };
+                    let exit = tx.min(ty).max(t);
+                    // Just past the boundary: the next pixel.
+                    let next = exit + 1e-9;
+                    if self.probe(ox + dx * next, oy + dy * next).is_none() {
+                        return (exit <= max_px).then_some(exit * s);
+                    }
+                    t = next;
+                }
+                None => return Some(t * s),
+            }
+        }
+        None
+    }
+
+    /// Distance from `(x_mm, y_mm)` to the nearest obstacle square, mm, up to the table's cap
+    /// of 64 px (a lower bound, within a pixel of the truth below the cap).
+    pub fn clearance_mm(&self, x_mm: f64, y_mm: f64) -> f64 {
+        let s = self.mm_per_px;
+        self.probe(x_mm / s, y_mm / s).unwrap_or(0.0) * s
+    }
+}
+
+/// What the sensors read at one stop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Readings {
+    /// The nine horizontal IR values of `N`, in reply order (`None`: not read).
+    pub ir: Option<[u16; 9]>,
+    /// The ultrasound echoes of `G,1` to `G,5`, mm from the transducer: `Some(None)` no echo,
+    /// `None` not read.
+    pub us: [Option<Option<f64>>; 5],
+}
+
+/// The sensors' physics as the host models it: the Khepera III's geometry and ranges, and noise
+/// a little wider than the simulator's (a model is never exact).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorModel {
+    /// Body radius, mm: the sensors sit on the rim.
+    pub body_radius_mm: f64,
+    /// IR reading with nothing in range.
+    pub ir_base: f64,
+    /// IR reading at saturation.
+    pub ir_max: f64,
+    /// Nearer than this (mm from the rim) the IR saturates.
+    pub ir_min_mm: f64,
+    /// Distance beyond `ir_min_mm` at which the IR reading is half way, mm.
+    pub ir_half_mm: f64,
+    /// Farthest the IR sees, mm from the rim.
+    pub ir_range_mm: f64,
+    /// IR noise: counts, plus `ir_sigma_rel` of the signal above the base.
+    pub ir_sigma: f64,
+    /// See [`Self::ir_sigma`].
+    pub ir_sigma_rel: f64,
+    /// Ultrasound window, mm from the transducer.
+    pub us_min_mm: f64,
+    /// See [`Self::us_min_mm`].
+    pub us_max_mm: f64,
+    /// Half width of the ultrasound beam, degrees.
+    pub us_half_beam_deg: f64,
+    /// Ultrasound noise, mm, plus `us_sigma_rel` of the range (and the cm rounding).
+    pub us_sigma_mm: f64,
+    /// See [`Self::us_sigma_mm`].
+    pub us_sigma_rel: f64,
+    /// Share of readings that are outliers (a uniform over the sensor's range).
+    pub outlier: f64,
+    /// Echoes averaged into one ultrasound reading (their noise, independent, shrinks by the
+    /// root of it).
+    pub us_averaged: f64,
+}
+
+impl SensorModel {
+    /// A Khepera III: IR about 2 to 20 cm, the five ultrasound transducers 20 cm to 4 m. The IR
+    /// curve is the simulator's guess; on a real robot measure it (it depends on the walls'
+    /// colour and material).
+    pub const KHEPERA3: SensorModel = SensorModel {
+        body_radius_mm: 65.0,
+        ir_base: 12.0,
+        ir_max: 1023.0,
+        ir_min_mm: 20.0,
+        ir_half_mm: 30.0,
+        ir_range_mm: 200.0,
+        ir_sigma: 4.0,
+        ir_sigma_rel: 0.04,
+        us_min_mm: 200.0,
+        us_max_mm: 4000.0,
+        us_half_beam_deg: 15.0,
+        us_sigma_mm: 10.0,
+        us_sigma_rel: 0.01,
+        outlier: 0.05,
+        us_averaged: 1.0,
+    };
+
+    /// The IR reading for an obstacle `d_mm` from the rim (`None`: nothing in range).
+    pub fn ir_value(&self, d_mm: Option<f64>) -> f64 {
+        match d_mm {
+            Some(d) if d < self.ir_range_mm => {
+                let u = (d - self.ir_min_mm).max(0.0) / self.ir_half_mm;
+                (self.ir_base + (self.ir_max - self.ir_base) / (1.0 + u * u)).min(self.ir_max)
+            }
+            _ => self.ir_base,
+        }
+    }
+
+    /// The IR values the nine sensors would read at `p`.
+    pub fn expected_ir(&self, map: &RangeMap, p: &Pose) -> [f64; 9] {
+        let r = self.body_radius_mm;
+        IR_DIRECTIONS_DEG.map(|dir| {
+            let a = p.heading_rad - dir.to_radians();
+            let d = map.ray_mm(p.x_mm, p.y_mm, a, r + self.ir_range_mm).map(|d| d - r);
+            self.ir_value(d)
+        })
+    }
+
+    /// The nearest obstacle in transducer `i`'s beam (0-based), mm from the transducer, before
+    /// the window is applied.
+    pub fn us_range(&self, map: &RangeMap, p: &Pose, i: usize) -> Option<f64> {
+        let axis = p.heading_rad - US_DIRECTIONS_DEG[i].to_radians();
+        let r = self.body_radius_mm;
+        let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
+        let k = (self.us_half_beam_deg / US_RAY_STEP_DEG).round() as i32;
+        (-k..=k)
+            .filter_map(|j| {
+                let a = axis + (f64::from(j) * US_RAY_STEP_DEG).to_radians();
+                map.ray_mm(sx, sy, a, MAX_RAY_MM)
+            })
+            .reduce(f64::min)
+    }
+
+    /// Log-likelihood of the readings at `p` (the map known to `map_sd` mm), and how many of
+    /// the *informative* readings (an obstacle measured or predicted in range) the pose explains
+    /// within three standard deviations, of how many. Each reading: a Gaussian around its
+    /// prediction mixed with a uniform outlier share; for the ultrasound, "no echo" has the
+    /// probability that the predicted range falls outside the window.
+    pub fn log_likelihood(
+        &self,
+        map: &RangeMap,
+        p: &Pose,
+        r: &Readings,
+        map_sd: f64,
+    ) -> (f64, usize, usize) {
+        let mut ll = 0.0;
+        let (mut good, mut n) = (0, 0);
+        let norm = (2.0 * std::f64::consts::PI).sqrt();
+        if let Some(ir) = &r.ir {
+            let floor = self.ir_base + 3.0 * self.ir_sigma;
+            for (i, &v) in ir.iter().enumerate() {
+                let v = f64::from(v);
+                let rim = self.body_radius_mm;
+                let a = p.heading_rad - IR_DIRECTIONS_DEG[i].to_radians();
+                let d = map.ray_mm(p.x_mm, p.y_mm, a, rim + self.ir_range_mm).map(|d| d - rim);
+                let w = self.ir_value(d);
+                // The reading's noise, and the map's, through the curve's slope.
+                let slope = d.map_or(0.0, |d| {
+                    let u = (d - self.ir_min_mm).max(0.0) / self.ir_half_mm;
+                    (self.ir_max - self.ir_base) * 2.0 * u / self.ir_half_mm / (1.0 + u * u).powi(2)
+                });
+                let sd =
+                    (self.ir_sigma + self.ir_sigma_rel * (w - self.ir_base)).hypot(slope * map_sd);
+                let z = (v - w) / sd;
+                let g = (-0.5 * z * z).exp() / (sd * norm);
+                ll += ((1.0 - self.outlier) * g + self.outlier / self.ir_max).ln();
+                if v > floor || w > floor {
+                    n += 1;
+                    good += usize::from(z.abs() <= 3.0);
+                }
+            }
+        }
+        let window = self.us_max_mm - self.us_min_mm;
+        for (i, reading) in r.us.iter().enumerate() {
+            let Some(echo) = reading else { continue };
+            let range = self.us_range(map, p, i);
+            let p_in = range.map_or(0.0, |d| {
+                let sd = self.us_sigma(d);
+                phi((d - self.us_min_mm) / sd) * phi((self.us_max_mm - d) / sd)
+            });
+            let lik = match (echo, range) {
+                (Some(z), Some(d)) => {
+                    let sd = self.us_sigma(d).hypot(map_sd);
+                    let e = (z - d) / sd;
+                    n += 1;
+                    good += usize::from(e.abs() <= 3.0 && p_in > 0.01);
+                    let g = (-0.5 * e * e).exp() / (sd * norm);
+                    (1.0 - self.outlier) * p_in * g + self.outlier / window
+                }
+                (Some(_), None) => {
+                    n += 1;
+                    self.outlier / window
+                }
+                (None, _) => {
+                    if p_in > 0.5 {
+                        n += 1;
+                    }
+                    (1.0 - self.outlier) * (1.0 - p_in) + self.outlier
+                }
+            };
+            ll += lik.ln();
+        }
+        (ll, good, n)
+    }
+
+    fn us_sigma(&self, range: f64) -> f64 {
+        let s = self.us_sigma_mm + self.us_sigma_rel * range;
+        // Rounding to whole centimetres: 10 mm / sqrt(12).
+        ((s * s + 100.0 / 12.0) / self.us_averaged.max(1.0)).sqrt()
+    }
+}
+
+/// Settings of the filter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalizeConfig {
+    /// The sensors.
+    pub sensors: SensorModel,
+    /// Slip: relative travel error of each wheel on the ramps of a move (standard deviation).
+    pub slip: f64,
+    /// Relative travel error of each wheel over the whole move (standard deviation).
+    pub travel_noise: f64,
+    /// Uncertainty of the wheel base and the diameter ratio at the start (relative standard
+    /// deviation; 1.5 % for an uncalibrated robot, 0.3 % after `isoc calibrate`).
+    pub geometry_sigma: f64,
+    /// The start pose's uncertainty, mm and degrees (where the robot was put down).
+    pub start_sigma_mm: f64,
+    /// See [`Self::start_sigma_mm`].
+    pub start_sigma_deg: f64,
+    /// Largest position uncertainty (standard deviation, radial) of a confident estimate, mm.
+    pub max_spread_mm: f64,
+    /// Largest heading uncertainty of a confident estimate, degrees.
+    pub max_spread_deg: f64,
+    /// Smallest share of the informative readings the estimate must explain (within three
+    /// standard deviations).
+    pub min_fit: f64,
+    /// Poses drawn per stage of the update.
+    pub samples: usize,
+    /// Seed of the update's draws.
+    pub seed: u64,
+}
+
+impl Default for LocalizeConfig {
+    fn default() -> Self {
+        Self {
+            sensors: SensorModel::KHEPERA3,
+            slip: 0.012,
+            travel_noise: 0.001,
+            geometry_sigma: 0.015,
+            start_sigma_mm: 2.0,
+            start_sigma_deg: 0.5,
+            max_spread_mm: 25.0,
+            max_spread_deg: 5.0,
+            min_fit: 0.5,
+            samples: 200,
+            seed: 1,
+        }
+    }
+}
+
+/// The state: pose (x mm, y mm, θ rad), true wheel base over the assumed one, diameter ratio.
+const N: usize = 5;
+type Vector = [f64; N];
+type Matrix = [[f64; N]; N];
+
+/// Stages of the update at most (see [`Localizer::update`]).
+pub const MAX_STAGES: usize = 4;
+
+/// Finite-difference steps of the state for the motion's Jacobian (mm, mm, rad, and the two
+/// geometry factors).
+const STEPS: Vector = [0.5, 0.5, 0.002, 1e-4, 1e-4];
+
+/// The standard normal distribution function.
+fn phi(x: f64) -> f64 {
+    0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+/// The filter's answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    /// The mean pose.
+    pub pose: Pose,
+    /// Position uncertainty (standard deviation, radial: the root of the trace of the position
+    /// covariance), mm.
+    pub spread_mm: f64,
+    /// Heading uncertainty (standard deviation), rad.
+    pub spread_rad: f64,
+    /// The robot's wheel base as estimated, mm.
+    pub wheel_base_mm: f64,
+    /// Its diameter ratio as estimated.
+    pub wheel_ratio: f64,
+    /// Uncertainty (standard deviation) of that ratio.
+    pub ratio_spread: f64,
+}
+
+/// What an update found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UpdateInfo {
+    /// Informative readings the new estimate explains within three standard deviations.
+    pub used: usize,
+    /// Informative readings (an obstacle measured or predicted in range).
+    pub informative: usize,
+}
+
+/// The estimate cannot be trusted: the robot must stop.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LocalizeError {
+    /// The estimate is too uncertain.
+    #[error(
+        "the pose estimate is too uncertain: ±{spread_mm:.0} mm, ±{spread_deg:.1}° around ({x_mm:.0}, {y_mm:.0}) mm (at most ±{max_mm:.0} mm, ±{max_deg:.1}°)"
+    )]
+    Uncertain {
+        /// Position uncertainty, mm.
+        spread_mm: f64,
+        /// Heading uncertainty, degrees.
+        spread_deg: f64,
+        /// The estimate, mm.
+        x_mm: f64,
+        /// The estimate, mm.
+        y_mm: f64,
+        /// The limit, mm.
+        max_mm: f64,
+        /// The limit, degrees.
+        max_deg: f64,
+    },
+    /// The readings disagree with the map around the estimate.
+    #[error(
+        "the readings match no pose near ({x_mm:.0}, {y_mm:.0}) mm: only {used} of {informative} agree with the map there, for {updates} stops in a row (an unmapped obstacle, a wrong map or start pose, or the robot was moved)"
+    )]
+    NoMatch {
+        /// The estimate, mm.
+        x_mm: f64,
+        /// The estimate, mm.
+        y_mm: f64,
+        /// Readings that agreed.
+        used: usize,
+        /// Informative readings.
+        informative: usize,
+        /// Stops in a row.
+        updates: u32,
+    },
+}
+
+/// The pose estimator: an extended Kalman filter on the pose and the two systematic errors.
+#[derive(Clone, Debug)]
+pub struct Localizer {
+    map: RangeMap,
+    drive: DriveConfig,
+    cfg: LocalizeConfig,
+    x: Vector,
+    p: Matrix,
+    poor: u32,
+    rng: Pcg64Mcg,
+}
+
+fn pose_of(x: &Vector) -> Pose {
+    Pose::new(x[0], x[1], x[2])
+}
+
+/// The lower Cholesky factor of a 3 x 3 covariance (a tiny jitter keeps it positive).
+fn chol3(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut l = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                l[i][i] = (a[i][i] + 1e-12 - s).max(1e-12).sqrt();
+            } else {
+                l[i][j] = (a[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    l
+}
+
+/// A draw from N(mu, L Lᵀ).
+fn draw3(mu: &[f64; 3], l: &[[f64; 3]; 3], rng: &mut Pcg64Mcg) -> [f64; 3] {
+    let g: [f64; 3] = core::array::from_fn(|_| rng.sample::<f64, _>(StandardNormal));
+    core::array::from_fn(|i| mu[i] + (0..=i).map(|k| l[i][k] * g[k]).sum::<f64>())
+}
+
+/// Log density of N(mu, L Lᵀ) at `x`, up to the `2π` factor both densities compared share.
+fn log_gauss3(x: &[f64; 3], mu: &[f64; 3], l: &[[f64; 3]; 3]) -> f64 {
+    // Solve L y = x - mu.
+    let d = [x[0] - mu[0], x[1] - mu[1], wrap_angle(x[2] - mu[2])];
+    let mut y = [0.0; 3];
+    for i in 0..3 {
+        let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
+        y[i] = (d[i] - s) / l[i][i];
+    }
+    let logdet: f64 = (0..3).map(|i| l[i][i].ln()).sum();
+    -0.5 * y.iter().map(|v| v * v).sum::<f64>() - logdet
+}
+
+/// The inverse of a symmetric 3 x 3 matrix.
+fn inv3(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let c = |i: usize, j: usize| {
+        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+    };
+    let det: f64 = (0..3).map(|j| a[0][j] * c(0, j)).sum();
+    let det = if det.abs() < 1e-300 { 1e-300 } else { det };
+    core::array::from_fn(|i| core::array::from_fn(|j| c(j, i) / det))
+}
+
+/// The effective sample size of log-weights `lw`: `(Σ w)² / Σ w²`.
+fn effective_size(lw: &[f64]) -> f64 {
+    let max = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (s, s2) = lw.iter().fold((0.0, 0.0), |(s, s2), l| {
+        let w = (l - max).exp();
+        (s + w, s2 + w * w)
+    });
+    if s2 > 0.0 {
+        s * s / s2
+    } else {
+        0.0
+    }
+}
+
+/// Weighted mean and covariance of `draws` with log-weights `lw` (headings around `centre`).
+fn moments(draws: &[[f64; 3]], lw: &[f64], centre: &[f64; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
+    let max = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let w: Vec<f64> = lw.iter().map(|l| (l - max).exp()).collect();
+    let sum: f64 = w.iter().sum();
+    let rel = |x: &[f64; 3]| [x[0], x[1], centre[2] + wrap_angle(x[2] - centre[2])];
+    let mut mu = [0.0; 3];
+    for (x, wi) in draws.iter().zip(&w) {
+        let x = rel(x);
+        for i in 0..3 {
+            mu[i] += wi * x[i] / sum;
+        }
+    }
+    let mut p = [[0.0; 3]; 3];
+    for (x, wi) in draws.iter().zip(&w) {
+        let x = rel(x);
+        for i in 0..3 {
+            for j in 0..3 {
+                p[i][j] += wi * (x[i] - mu[i]) * (x[j] - mu[j]) / sum;
+            }
+        }
+    }
+    (mu, p)
+}
+
+fn mul(a: &Matrix, b: &Matrix) -> Matrix {
+    let mut c = [[0.0; N]; N];
+    for i in 0..N {
+        for j in 0..N {
+            c[i][j] = (0..N).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    c
+}
+
+fn transpose(a: &Matrix) -> Matrix {
+    let mut t = [[0.0; N]; N];
+    for i in 0..N {
+        for j in 0..N {
+            t[i][j] = a[j][i];
+        }
+    }
+    t
+}
+
+impl Localizer {
+    /// A filter on `map` for a robot put down at `start`, driven with the settings `drive` (the
+    /// wheel base and ratio it assumes, uncertain by [`LocalizeConfig::geometry_sigma`]).
+    pub fn new(map: RangeMap, start: Pose, drive: DriveConfig, cfg: LocalizeConfig) -> Self {
+        let mut p = [[0.0; N]; N];
+        let g = cfg.geometry_sigma;
+        p[0][0] = cfg.start_sigma_mm.powi(2);
+        p[1][1] = cfg.start_sigma_mm.powi(2);
+        p[2][2] = cfg.start_sigma_deg.to_radians().powi(2);
+        p[3][3] = g * g;
+        p[4][4] = (g * drive.wheel_ratio).powi(2);
+        let x = [start.x_mm, start.y_mm, wrap_angle(start.heading_rad), 1.0, drive.wheel_ratio];
+        Self { map, drive, cfg, x, p, poor: 0, rng: Pcg64Mcg::seed_from_u64(cfg.seed) }
+    }
+
+    /// The map.
+    pub fn map(&self) -> &RangeMap {
+        &self.map
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &LocalizeConfig {
+        &self.cfg
+    }
+
+    /// The travel a wheel covers accelerating and braking in a move of `travel_mm` (the `J`
+    /// profile's two ramps: `v² / a`, or all of a short move).
+    fn ramp_mm(&self, travel_mm: f64) -> f64 {
+        let v = self.drive.max_speed_mm_s();
+        (v * v / self.drive.est_acc_mm_s2).min(travel_mm.abs())
+    }
+
+    /// The motion of state `x` for counter changes of `(nl, nr)` mm of nominal travel, with
+    /// the four noises (standard normal): slip left, slip right, travel left, travel right.
+    fn motion(&self, x: &Vector, nl: f64, nr: f64, n: &[f64; 4]) -> Vector {
+        let e = x[4];
+        let (fl, fr) = (2.0 / (e + 1.0), 2.0 * e / (e + 1.0));
+        let (slip, travel) = (self.cfg.slip, self.cfg.travel_noise);
+        let tl = nl * fl * (1.0 + travel * n[2]) + self.ramp_mm(nl) * slip * n[0] * nl.signum();
+        let tr = nr * fr * (1.0 + travel * n[3]) + self.ramp_mm(nr) * slip * n[1] * nr.signum();
+        let cfg = DriveConfig { wheel_base_mm: self.drive.wheel_base_mm * x[3], ..self.drive };
+        let q = odometry_step_mm(pose_of(x), tl, tr, &cfg);
+        [q.x_mm, q.y_mm, q.heading_rad, x[3], x[4]]
+    }
+
+    /// A move: the counters changed by `(d_left, d_right)` pulses.
+    pub fn predict(&mut self, d_left: i64, d_right: i64) {
+        let p = self.drive.mm_per_pulse;
+        let (nl, nr) = (d_left as f64 * p, d_right as f64 * p);
+        let zero = [0.0; 4];
+        let x1 = self.motion(&self.x, nl, nr, &zero);
+        let diff = |a: &Vector, b: &Vector, h: f64| -> Vector {
+            let mut d: Vector = core::array::from_fn(|i| (a[i] - b[i]) / h);
+            d[2] = wrap_angle(a[2] - b[2]) / h;
+            d
+        };
+        // F: d motion / d state (columns), G: d motion / d noise.
+        let mut f = [[0.0; N]; N];
+        for j in 0..N {
+            let mut xj = self.x;
+            xj[j] += STEPS[j];
+            let col = diff(&self.motion(&xj, nl, nr, &zero), &x1, STEPS[j]);
+            for i in 0..N {
+                f[i][j] = col[i];
+            }
+        }
+        let mut gq = [[0.0; N]; N];
+        for k in 0..4 {
+            let mut nk = zero;
+            nk[k] = 1e-3;
+            let col = diff(&self.motion(&self.x, nl, nr, &nk), &x1, 1e-3);
+            for i in 0..N {
+                for j in 0..N {
+                    gq[i][j] += col[i] * col[j];
+                }
+            }
+        }
+        let fp = mul(&mul(&f, &self.p), &transpose(&f));
+        for i in 0..N {
+            for j in 0..N {
+                self.p[i][j] = fp[i][j] + gq[i][j];
+            }
+        }
+        self.x = x1;
+    }
+
+    /// The readings taken at a stop: poses drawn from the prediction are weighted by the
+    /// readings' likelihood, and the posterior is the Gaussian of their weighted moments (the
+    /// module notes). Each further stage, up to [`MAX_STAGES`], draws from the last posterior
+    /// widened by half (the covariance times 2.25, plus a floor) and corrects the weights for
+    /// it, until no few draws dominate (an effective sample size of a third); the geometry
+    /// follows the pose through the Gaussian conditional.
+    #[allow(clippy::needless_range_loop)] // index arithmetic on small matrices
+    pub fn update(&mut self, r: &Readings) -> Result<UpdateInfo, LocalizeError> {
+        let m = self.cfg.sensors;
+        let map_sd = self.map.mm_per_px() / 12f64.sqrt();
+        let mu: [f64; 3] = [self.x[0], self.x[1], self.x[2]];
+        let pp: [[f64; 3]; 3] = core::array::from_fn(|i| core::array::from_fn(|j| self.p[i][j]));
+        let n = self.cfg.samples.max(10);
+        let ll =
+            |x: &[f64; 3]| m.log_likelihood(&self.map, &Pose::new(x[0], x[1], x[2]), r, map_sd).0;
+        // Stage 1: from the prior.
+        let l1 = chol3(&pp);
+        let draws1: Vec<[f64; 3]> = (0..n).map(|_| draw3(&mu, &l1, &mut self.rng)).collect();
+        let w1: Vec<f64> = draws1.iter().map(&ll).collect();
+        let (mu1, p1) = moments(&draws1, &w1, &mu);
+        // Further stages: from the last posterior, widened; weights prior · likelihood /
+        // proposal. Until the draws are not dominated by a few (the effective sample size).
+        let (mut mu2, mut p2) = (mu1, p1);
+        for _ in 1..MAX_STAGES {
+            let mut q = p2;
+            for (i, row) in q.iter_mut().enumerate() {
+                for v in row.iter_mut() {
+                    *v *= 2.25;
+                }
+                row[i] += [0.25, 0.25, 1e-6][i];
+            }
+            let lq = chol3(&q);
+            let draws: Vec<[f64; 3]> = (0..n).map(|_| draw3(&mu2, &lq, &mut self.rng)).collect();
+            let w: Vec<f64> = draws
+                .iter()
+                .map(|x| ll(x) + log_gauss3(x, &mu, &l1) - log_gauss3(x, &mu2, &lq))
+                .collect();
+            let ess = effective_size(&w);
+            (mu2, p2) = moments(&draws, &w, &mu2);
+            if ess >= n as f64 / 3.0 {
+                break;
+            }
+        }
+        // The geometry: E[g | p] = mu_g + A (p - mu_p), A = P_gp P_pp^-1.
+        let inv = inv3(&pp);
+        let mut a = [[0.0; 3]; 2];
+        for gi in 0..2 {
+            for j in 0..3 {
+                a[gi][j] = (0..3).map(|k| self.p[3 + gi][k] * inv[k][j]).sum();
+            }
+        }
+        let d: [f64; 3] = [mu2[0] - mu[0], mu2[1] - mu[1], wrap_angle(mu2[2] - mu[2])];
+        let mut x = self.x;
+        let mut p = self.p;
+        for i in 0..3 {
+            x[i] = mu2[i];
+            for j in 0..3 {
+                p[i][j] = p2[i][j];
+            }
+        }
+        x[2] = wrap_angle(x[2]);
+        for gi in 0..2 {
+            x[3 + gi] += (0..3).map(|j| a[gi][j] * d[j]).sum::<f64>();
+            // P_gp' = A P_pp'
+            for j in 0..3 {
+                let v: f64 = (0..3).map(|k| a[gi][k] * p2[k][j]).sum();
+                p[3 + gi][j] = v;
+                p[j][3 + gi] = v;
+            }
+            // P_gg' = P_gg - A P_pg + A P_pp' A^T
+            for gj in 0..2 {
+                let apg: f64 = (0..3).map(|k| a[gi][k] * self.p[k][3 + gj]).sum();
+                let apa: f64 = (0..3)
+                    .map(|k| a[gi][k] * (0..3).map(|l| p2[k][l] * a[gj][l]).sum::<f64>())
+                    .sum();
+                p[3 + gi][3 + gj] = self.p[3 + gi][3 + gj] - apg + apa;
+            }
+        }
+        self.x = x;
+        self.p = p;
+        let (_, used, informative) = m.log_likelihood(&self.map, &pose_of(&self.x), r, map_sd);
+        self.finish(used, informative)
+    }
+
+    /// The confidence checks after an update.
+    fn finish(&mut self, used: usize, informative: usize) -> Result<UpdateInfo, LocalizeError> {
+        let fit_ok =
+            informative < MIN_INFORMATIVE || used as f64 >= self.cfg.min_fit * informative as f64;
+        self.poor = if fit_ok { 0 } else { self.poor + 1 };
+        let e = self.estimate();
+        if self.poor >= LOST_UPDATES {
+            return Err(LocalizeError::NoMatch {
+                x_mm: e.pose.x_mm,
+                y_mm: e.pose.y_mm,
+                used,
+                informative,
+                updates: self.poor,
+            });
+        }
+        if e.spread_mm > self.cfg.max_spread_mm
+            || e.spread_rad.to_degrees() > self.cfg.max_spread_deg
+        {
+            return Err(LocalizeError::Uncertain {
+                spread_mm: e.spread_mm,
+                spread_deg: e.spread_rad.to_degrees(),
+                x_mm: e.pose.x_mm,
+                y_mm: e.pose.y_mm,
+                max_mm: self.cfg.max_spread_mm,
+                max_deg: self.cfg.max_spread_deg,
+            });
+        }
+        Ok(UpdateInfo { used, informative })
+    }
+
+    /// The state and its uncertainty.
+    pub fn estimate(&self) -> Estimate {
+        let p = &self.p;
+        Estimate {
+            pose: pose_of(&self.x),
+            spread_mm: (p[0][0] + p[1][1]).max(0.0).sqrt(),
+            spread_rad: p[2][2].max(0.0).sqrt(),
+            wheel_base_mm: self.drive.wheel_base_mm * self.x[3],
+            wheel_ratio: self.x[4],
+            ratio_spread: p[4][4].max(0.0).sqrt(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use khepera_protocol::motion::odometry_step;
+    use std::f64::consts::PI;
+
+    /// A 2 m x 1.5 m room at 5 mm/px with a 0.3 m pillar, walls one pixel thick.
+    fn room() -> RangeMap {
+        let map = Map::from_fn(400, 300, |x, y| {
+            let wall = x == 0 || y == 0 || x == 399 || y == 299;
+            let pillar = (250..310).contains(&x) && (100..160).contains(&y);
+            !(wall || pillar)
+        });
+        RangeMap::new(map, 5.0)
+    }
+
+    #[test]
+    fn rays_hit_the_walls_where_they_are() {
+        let m = room();
+        // From (500, 750) mm towards -x: the wall's inner face at x = 5 mm.
+        let d = m.ray_mm(500.0, 750.0, PI, 4000.0).unwrap();
+        assert!((d - 495.0).abs() < 0.01, "{d}");
+        // Towards +x: the pillar's face at 1250 mm.
+        let d = m.ray_mm(500.0, 650.0, 0.0, 4000.0).unwrap();
+        assert!((d - 750.0).abs() < 0.01, "{d}");
+        assert_eq!(m.ray_mm(500.0, 650.0, 0.0, 700.0), None);
+        assert!((m.clearance_mm(50.0, 750.0) - 45.0).abs() < 5.0);
+        assert!(m.clearance_mm(500.0, 750.0) >= 300.0, "capped at 64 px");
+    }
+
+    /// Exact readings at `p` (the model's own prediction, rounded as the robot reports them).
+    fn readings_at(m: &RangeMap, p: &Pose) -> Readings {
+        let s = SensorModel::KHEPERA3;
+        let ir = s.expected_ir(m, p).map(|v| v.round() as u16);
+        let mut us = [None; 5];
+        for (i, u) in us.iter_mut().enumerate() {
+            let d = s.us_range(m, p, i).filter(|d| (s.us_min_mm..=s.us_max_mm).contains(d));
+            *u = Some(d.map(|d| (d / 10.0).round() * 10.0));
+        }
+        Readings { ir: Some(ir), us }
+    }
+
+    #[test]
+    fn one_stop_pulls_a_misplaced_estimate_to_the_robot() {
+        // The robot stands in a corner, its back and left 40-50 mm from the walls, 12 mm and 2°
+        // from where the filter was told (within 3 of the start uncertainties given): the IR
+        // sensors see both walls.
+        let m = room();
+        let truth = Pose::new(120.0, 110.0, 0.0);
+        let told = Pose::new(130.0, 117.0, 2f64.to_radians());
+        let cfg =
+            LocalizeConfig { start_sigma_mm: 8.0, start_sigma_deg: 1.0, ..Default::default() };
+        let mut f = Localizer::new(m.clone(), told, DriveConfig::default(), cfg);
+        let info = f.update(&readings_at(&m, &truth)).unwrap();
+        assert!(info.used >= 5, "{info:?}");
+        let e = f.estimate();
+        let before = told.distance_mm(&truth);
+        let after = e.pose.distance_mm(&truth);
+        assert!(after < before / 3.0, "{before:.1} -> {after:.1} mm");
+        assert!(after < 3.0 * e.spread_mm, "{after:.1} mm against ±{:.1}", e.spread_mm);
+        assert!(e.spread_mm < cfg.start_sigma_mm, "the readings shrink the uncertainty");
+    }
+
+    #[test]
+    fn the_filter_follows_a_robot_whose_odometry_lies() {
+        // The robot's true wheel base is 1 % longer and its right wheel 1 % larger than the
+        // filter is told: it drives a loop of straights and turns, reporting its counters, and
+        // the readings of where it really is.
+        let m = room();
+        let assumed = DriveConfig::default();
+        let truth = DriveConfig { wheel_base_mm: 88.88, wheel_ratio: 1.01, ..assumed };
+        let start = Pose::new(300.0, 300.0, 0.0);
+        let mut f = Localizer::new(m.clone(), start, assumed, LocalizeConfig::default());
+        let mut real = start;
+        let mut dead = start;
+        // A loop: three straights of 186 mm, a 90° turn, 40 moves.
+        let steps: Vec<(i64, i64)> =
+            (0..40).map(|i| if i % 4 == 3 { (1510, -1510) } else { (4000, 4000) }).collect();
+        let mut worst: f64 = 0.0;
+        for (k, &(dl, dr)) in steps.iter().enumerate() {
+            real = odometry_step(real, dl, dr, &truth);
+            dead = odometry_step(dead, dl, dr, &assumed);
+            f.predict(dl, dr);
+            f.update(&readings_at(&m, &real)).expect("confident");
+            let e = f.estimate();
+            let err = e.pose.distance_mm(&real);
+            worst = worst.max(err);
+            // Three standard deviations, and the echoes' cm rounding.
+            assert!(
+                err < 3.0 * e.spread_mm + 5.0,
+                "step {k}: off {err:.1} mm, spread {:.1}",
+                e.spread_mm
+            );
+        }
+        let e = f.estimate();
+        let dead_err = dead.distance_mm(&real);
+        assert!(dead_err > 50.0, "dead reckoning alone drifts: {dead_err:.0} mm");
+        assert!(worst < 10.0, "{worst:.1} mm");
+        // It has learnt the geometry on the way: within a third of the errors.
+        assert!((e.wheel_base_mm - 88.88).abs() < 0.88 / 3.0, "{}", e.wheel_base_mm);
+        assert!((e.wheel_ratio - 1.01).abs() < 0.01 / 3.0, "{}", e.wheel_ratio);
+    }
+
+    #[test]
+    fn readings_from_elsewhere_stop_the_filter_with_a_clear_error() {
+        let m = room();
+        let start = Pose::new(300.0, 300.0, 0.0);
+        let mut f =
+            Localizer::new(m.clone(), start, DriveConfig::default(), LocalizeConfig::default());
+        // The robot was carried to the other end of the room.
+        let r = readings_at(&m, &Pose::new(1700.0, 1200.0, 2.0));
+        let err = (0..LOST_UPDATES).map(|_| f.update(&r)).find_map(Result::err);
+        let Some(err) = err else { panic!("never lost") };
+        let text = err.to_string();
+        assert!(text.contains("match no pose") || text.contains("uncertain"), "{text}");
+    }
+}

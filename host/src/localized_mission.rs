@@ -1,0 +1,490 @@
+//! A mission that knows where the robot is: each move is compiled from the *estimated* pose
+//! ([`crate::localize`]) to the plan's next corner, driven through the [`Link`], and followed by
+//! a stop where the robot reads its IR and ultrasound sensors, so that odometry errors are
+//! corrected move by move instead of adding up over the mission.
+//!
+//! # Method
+//! The plan's waypoints are merged into corners (collinear runs joined). Then, until the last
+//! corner is reached:
+//! 1. the filter's estimate `(x, y, θ)` and the corner `c`: within [`LocalizedConfig::arrive_mm`]
+//!    the corner is reached, and the next one is the target;
+//! 2. the leg is driven in *pieces*: the room the robot has along it (the map's clearance of the
+//!    leg, less the body) is the budget, and a piece is as long as the heading uncertainty
+//!    (the estimate's spread and a move's slip) allows without three standard deviations of
+//!    sideways drift using up the budget, within [`LocalizedConfig::min_piece_mm`] and
+//!    [`LocalizedConfig::max_piece_mm`];
+//! 3. the motion compiler ([`khepera_protocol::motion::Compiler`]) compiles the piece from the
+//!    estimated pose, with the wheel base and diameter ratio the filter has learnt; when facing
+//!    the piece's end misses it sideways by less than a tenth of the budget the robot drives
+//!    straight on, else it first turns (and stops to sense, so the straight starts from a
+//!    measured heading);
+//! 4. the first compiled move is driven through the mission runner ([`run_mission`], one move,
+//!    from the counters it stands at), the counters read, the filter told of the move, the
+//!    sensors read (`N`, `G,1` .. `G,5`) and the filter updated. An estimate that loses
+//!    confidence stops the robot ([`LocalizedError::Lost`]).
+//!
+//! The runner is reused one move at a time, which costs three extra requests per move (`B`, an
+//! `R` to check the counters, `J`): a single-move entry point of the runner would save them.
+//!
+//! # Measured
+//! Sensing cost per stop and the missions: the README section "On a real robot".
+
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use khepera_protocol::motion::{
+    aim_heading, max_arc_mm, wrap_angle, Compiler, DriveConfig, Move, MoveKind, Pose,
+};
+use khepera_protocol::text::{Command, Reply};
+
+use crate::localize::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
+use crate::robot::{
+    run_mission, Clock, Link, LinkStats, MissionConfig, ResumePoint, RobotError, TestHooks,
+};
+
+/// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
+pub const US_ALL: i16 = 0b11111;
+/// Corners one leg may take at most this many moves to reach before the mission gives up.
+pub const MAX_MOVES_PER_CORNER: usize = 200;
+/// Lateral tolerance of merging collinear waypoints into one leg, mm (the compiler's).
+pub const MERGE_MM: f64 = 0.01;
+
+/// Settings of a localized mission.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalizedConfig {
+    /// The runner's settings (and the drive settings it assumes at the start).
+    pub mission: MissionConfig,
+    /// The filter's settings.
+    pub localize: LocalizeConfig,
+    /// A corner is reached when the estimate is this close, mm.
+    pub arrive_mm: f64,
+    /// Shortest piece of a leg, mm.
+    pub min_piece_mm: f64,
+    /// Longest piece of a leg, mm.
+    pub max_piece_mm: f64,
+    /// Compile with the wheel base and ratio the filter learns (else with the assumed ones).
+    pub learn_geometry: bool,
+    /// Sideways drift a piece may pick up, mm (one standard deviation): what keeps the lanes
+    /// one body apart, and so the coverage (two lanes drifting apart by `d` leave a stripe `d`
+    /// wide uncovered).
+    pub lateral_sigma_mm: f64,
+    /// Ultrasound measurements averaged per transducer and stop.
+    pub us_repeats: u32,
+}
+
+impl Default for LocalizedConfig {
+    fn default() -> Self {
+        Self {
+            mission: MissionConfig::default(),
+            localize: LocalizeConfig::default(),
+            arrive_mm: 2.0,
+            min_piece_mm: 100.0,
+            max_piece_mm: 1000.0,
+            learn_geometry: true,
+            lateral_sigma_mm: 1.5,
+            us_repeats: 1,
+        }
+    }
+}
+
+/// One stop of the robot, for an observer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop {
+    /// The corner being driven to.
+    pub corner: usize,
+    /// The move just driven.
+    pub kind: MoveKind,
+    /// The counters the robot stands at.
+    pub counts: (i32, i32),
+    /// The estimate after the readings.
+    pub estimate: Estimate,
+    /// Time spent reading the sensors at this stop, s.
+    pub sensing_s: f64,
+    /// The readings.
+    pub readings: Readings,
+}
+
+/// Hears of every stop (tests compare the estimate with the simulator's truth).
+pub trait StopObserver {
+    /// The robot stopped and was localized.
+    fn stop(&mut self, _s: &Stop) {}
+}
+
+impl StopObserver for () {}
+
+/// What a localized mission did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LocalizedReport {
+    /// Corners of the merged plan.
+    pub corners: usize,
+    /// Moves driven.
+    pub moves: usize,
+    /// Of which rotations.
+    pub rotations: usize,
+    /// Stops with sensor readings.
+    pub stops: usize,
+    /// Time spent reading sensors, s.
+    pub sensing_s: f64,
+    /// Request lines of the sensor readings.
+    pub sensing_lines: u64,
+    /// Bytes of the sensor readings (requests and replies).
+    pub sensing_bytes: u64,
+    /// Whole mission time, s.
+    pub elapsed_s: f64,
+    /// The last estimate.
+    pub last: Option<Estimate>,
+    /// Largest position spread of the estimate over the mission, mm.
+    pub max_spread_mm: f64,
+}
+
+/// Why a localized mission stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum LocalizedError {
+    /// The robot or the link failed.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// The estimate lost confidence; the robot was stopped.
+    #[error(
+        "localization lost on the way to waypoint {corner} of {corners}, after {moves} moves: {error}; the robot was stopped"
+    )]
+    Lost {
+        /// Corner index.
+        corner: usize,
+        /// Corners in all.
+        corners: usize,
+        /// Moves driven.
+        moves: usize,
+        /// Why.
+        error: LocalizeError,
+    },
+    /// A corner was not reached within [`MAX_MOVES_PER_CORNER`] moves.
+    #[error(
+        "waypoint {corner} of {corners} not reached after {moves} moves; the robot was stopped"
+    )]
+    NotReached {
+        /// Corner index.
+        corner: usize,
+        /// Corners in all.
+        corners: usize,
+        /// Moves tried for it.
+        moves: usize,
+    },
+    /// The plan cannot be driven.
+    #[error("{0}")]
+    Plan(String),
+}
+
+/// The plan's waypoints with repeats dropped and collinear runs merged (the corners where the
+/// robot turns).
+pub fn corners(waypoints_mm: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for &p in waypoints_mm {
+        if out.last() == Some(&p) {
+            continue;
+        }
+        if out.len() >= 2 {
+            let (a, b) = (out[out.len() - 2], out[out.len() - 1]);
+            let (ux, uy) = (b.0 - a.0, b.1 - a.1);
+            let len = ux.hypot(uy);
+            let lateral = (ux * (p.1 - a.1) - uy * (p.0 - a.0)).abs() / len;
+            let forward = ux * (p.0 - b.0) + uy * (p.1 - b.1) > 0.0;
+            if forward && lateral <= MERGE_MM {
+                *out.last_mut().expect("two points") = p;
+                continue;
+            }
+        }
+        out.push(p);
+    }
+    out
+}
+
+/// Read the sensors the filter uses: the nine horizontal IR values and the five echoes, each
+/// the mean of `us_repeats` measurements (no echo if any of them had none).
+pub fn read_sensors<P: Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    us_repeats: u32,
+) -> Result<Readings, RobotError> {
+    let mut r = Readings::default();
+    if let Reply::Proximity { values, .. } = link.request(&Command::Proximity)? {
+        let mut ir = [0u16; 9];
+        ir.copy_from_slice(&values[..9]);
+        r.ir = Some(ir);
+    }
+    let n = us_repeats.max(1);
+    for (i, slot) in r.us.iter_mut().enumerate() {
+        let mut sum = Some(0.0);
+        for _ in 0..n {
+            if let Reply::Ultrasound { echoes, echo, .. } =
+                link.request(&Command::Ultrasound(i as u8 + 1))?
+            {
+                sum =
+                    sum.and_then(|s| (echoes > 0).then(|| s + f64::from(echo[0].distance) * 10.0));
+            }
+        }
+        *slot = Some(sum.map(|s| s / f64::from(n)));
+    }
+    Ok(r)
+}
+
+fn sub(a: LinkStats, b: LinkStats) -> (u64, u64) {
+    (
+        a.lines_sent - b.lines_sent,
+        (a.bytes_sent + a.bytes_received) - (b.bytes_sent + b.bytes_received),
+    )
+}
+
+/// The runner and the filter, one mission.
+struct Run<'a, P, C> {
+    link: &'a mut Link<P, C>,
+    cfg: LocalizedConfig,
+    loc: Localizer,
+    counts: (i32, i32),
+    stop: &'a AtomicBool,
+    obs: &'a mut dyn StopObserver,
+    report: LocalizedReport,
+}
+
+impl<P: Read + Write, C: Clock> Run<'_, P, C> {
+    /// Read the sensors and update the filter.
+    fn sense(&mut self, corner: usize, kind: MoveKind) -> Result<(), LocalizedError> {
+        let t0 = self.link.clock().now();
+        let s0 = self.link.stats();
+        let readings = read_sensors(self.link, self.cfg.us_repeats)?;
+        let dt = self.link.clock().now().saturating_sub(t0).as_secs_f64();
+        let (lines, bytes) = sub(self.link.stats(), s0);
+        self.report.stops += 1;
+        self.report.sensing_s += dt;
+        self.report.sensing_lines += lines;
+        self.report.sensing_bytes += bytes;
+        if let Err(error) = self.loc.update(&readings) {
+            let _ = self.link.stop_wheels();
+            return Err(LocalizedError::Lost {
+                corner,
+                corners: self.report.corners,
+                moves: self.report.moves,
+                error,
+            });
+        }
+        let estimate = self.loc.estimate();
+        self.report.max_spread_mm = self.report.max_spread_mm.max(estimate.spread_mm);
+        self.report.last = Some(estimate);
+        self.obs.stop(&Stop {
+            corner,
+            kind,
+            counts: self.counts,
+            estimate,
+            sensing_s: dt,
+            readings,
+        });
+        Ok(())
+    }
+
+    /// Drive one compiled move (its counts relative to the counters at the compile) and tell the
+    /// filter what the counters did.
+    fn drive(&mut self, mv: &Move, drive: &DriveConfig) -> Result<(), LocalizedError> {
+        let target = Move {
+            left: self.counts.0.saturating_add(mv.left),
+            right: self.counts.1.saturating_add(mv.right),
+            ..*mv
+        };
+        let mcfg = MissionConfig { drive: *drive, ..self.cfg.mission };
+        let resume = ResumePoint { next: 0, counts: self.counts };
+        run_mission(
+            self.link,
+            &[target],
+            &mcfg,
+            Some(resume),
+            self.stop,
+            &mut (),
+            TestHooks::default(),
+        )?;
+        let now = self.link.read_counters()?;
+        self.loc.predict(
+            i64::from(now.0) - i64::from(self.counts.0),
+            i64::from(now.1) - i64::from(self.counts.1),
+        );
+        self.counts = now;
+        self.report.moves += 1;
+        if mv.kind == MoveKind::Rotate {
+            self.report.rotations += 1;
+        }
+        Ok(())
+    }
+
+    /// The room along the leg from `from` to `to`: the smallest clearance of the robot's centre,
+    /// less the body, mm.
+    fn budget(&self, from: (f64, f64), to: (f64, f64)) -> f64 {
+        let map = self.loc.map();
+        let len = (to.0 - from.0).hypot(to.1 - from.1);
+        let n = (len / 10.0).ceil().max(1.0) as usize;
+        let r = self.cfg.localize.sensors.body_radius_mm;
+        (0..=n)
+            .map(|k| {
+                let t = k as f64 / n as f64;
+                map.clearance_mm(from.0 + t * (to.0 - from.0), from.1 + t * (to.1 - from.1))
+            })
+            .fold(f64::INFINITY, f64::min)
+            - r
+    }
+
+    /// The length of the next piece of a leg: the longest whose sideways drift stays within
+    /// [`LocalizedConfig::lateral_sigma_mm`] (one standard deviation) and, three of them plus
+    /// the estimate's spread, within the room `budget_mm`. The drift of a piece of length `L`
+    /// comes from the heading uncertainty `σ_h` (the estimate's spread and the slip of the
+    /// move's start) and from the diameter ratio's uncertainty `σ_E`, which bends it:
+    /// `σ(L) = hypot(L σ_h, L² σ_E / (2 B))`.
+    fn piece_mm(&self, e: &Estimate, drive: &DriveConfig, budget_mm: f64) -> f64 {
+        let sigma_h = e.spread_rad.hypot(self.slip_heading(drive));
+        let sigma_e = e.ratio_spread;
+        let b = drive.wheel_base_mm;
+        let drift = |l: f64| (l * sigma_h).hypot(l * l * sigma_e / (2.0 * b));
+        let room = ((budget_mm - 3.0 * e.spread_mm) / 3.0).min(self.cfg.lateral_sigma_mm);
+        let (mut lo, mut hi) = (self.cfg.min_piece_mm, self.cfg.max_piece_mm);
+        if drift(hi) <= room {
+            return hi;
+        }
+        if drift(lo) >= room {
+            return lo;
+        }
+        for _ in 0..30 {
+            let mid = 0.5 * (lo + hi);
+            if drift(mid) <= room {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
+    /// A move's heading noise from slip (its start ramp), rad: what a piece starts with
+    /// besides the estimate's own uncertainty.
+    fn slip_heading(&self, drive: &DriveConfig) -> f64 {
+        let v = drive.max_speed_mm_s();
+        let ramp = v * v / drive.est_acc_mm_s2 / 2.0;
+        std::f64::consts::SQRT_2 * self.cfg.localize.slip * ramp / drive.wheel_base_mm
+    }
+}
+
+/// Drive the plan `waypoints_mm` (image frame, mm) on the robot behind `link`, standing at
+/// `start` with its counters about to be zeroed, localizing it on `map` at every stop.
+pub fn run_localized<P: Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    waypoints_mm: &[(f64, f64)],
+    start: Pose,
+    map: RangeMap,
+    cfg: &LocalizedConfig,
+    stop: &AtomicBool,
+    obs: &mut dyn StopObserver,
+) -> Result<LocalizedReport, LocalizedError> {
+    let corners = corners(waypoints_mm);
+    if corners.is_empty() {
+        return Err(LocalizedError::Plan("the plan has no waypoints".into()));
+    }
+    let t0 = link.clock().now();
+    let drive0 = cfg.mission.drive;
+    link.version()?;
+    link.request(&Command::SetPosition { left: 0, right: 0 })?;
+    link.request(&Command::SpeedProfile { max_speed: drive0.max_speed, acc: drive0.acc })?;
+    link.request(&Command::Configure { index: 0, value: US_ALL })?;
+    let mut lcfg = cfg.localize;
+    lcfg.sensors.us_averaged = f64::from(cfg.us_repeats.max(1));
+    let loc = Localizer::new(map, start, drive0, lcfg);
+    let mut run = Run {
+        link,
+        cfg: *cfg,
+        loc,
+        counts: (0, 0),
+        stop,
+        obs,
+        report: LocalizedReport { corners: corners.len(), ..LocalizedReport::default() },
+    };
+    let result = drive_corners(&mut run, &corners);
+    run.report.elapsed_s = run.link.clock().now().saturating_sub(t0).as_secs_f64();
+    match result {
+        Ok(()) => Ok(run.report),
+        Err(e) => {
+            if !matches!(e, LocalizedError::Robot(RobotError::PortClosed { .. })) {
+                let _ = run.link.stop_wheels();
+            }
+            Err(e)
+        }
+    }
+}
+
+fn drive_corners<P: Read + Write, C: Clock>(
+    run: &mut Run<'_, P, C>,
+    corners: &[(f64, f64)],
+) -> Result<(), LocalizedError> {
+    run.sense(0, MoveKind::Rotate)?;
+    let mut i = 1;
+    let mut tries = 0;
+    while i < corners.len() {
+        if run.stop.load(Ordering::Relaxed) {
+            run.link.stop_wheels()?;
+            return Err(RobotError::Interrupted { confirmed: run.report.moves }.into());
+        }
+        let e = run.loc.estimate();
+        let target = corners[i];
+        let here = (e.pose.x_mm, e.pose.y_mm);
+        let (dx, dy) = (target.0 - here.0, target.1 - here.1);
+        let dist = dx.hypot(dy);
+        if dist <= run.cfg.arrive_mm {
+            i += 1;
+            tries = 0;
+            continue;
+        }
+        tries += 1;
+        if tries > MAX_MOVES_PER_CORNER {
+            return Err(LocalizedError::NotReached {
+                corner: i,
+                corners: corners.len(),
+                moves: tries - 1,
+            });
+        }
+        let mut drive = run.cfg.mission.drive;
+        if run.cfg.learn_geometry {
+            drive.wheel_base_mm = e.wheel_base_mm;
+            drive.wheel_ratio = e.wheel_ratio;
+        }
+        // How far to drive before sensing again.
+        let budget = run.budget(here, target).max(0.0);
+        // (Never longer than the compiler drives in one arc: it would cut the piece and aim
+        // at a nearer point than this loop.)
+        let piece = run.piece_mm(&e, &drive, budget).min(0.99 * max_arc_mm(&drive));
+        let goal = if dist > piece {
+            (here.0 + dx * piece / dist, here.1 + dy * piece / dist)
+        } else {
+            target
+        };
+        // The heading the piece's straight must start with (with unequal wheels an arc, aimed
+        // off its chord by half its turn).
+        let aim = aim_heading(here, goal, &drive);
+        let turn = wrap_angle(aim - e.pose.heading_rad);
+        let miss = (goal.0 - here.0).hypot(goal.1 - here.1)
+            * turn.abs().min(std::f64::consts::FRAC_PI_2).sin();
+        let tolerance = (0.1 * budget).clamp(0.5, 5.0);
+        // Facing the goal closely enough: drive straight on (the compiler starts facing it).
+        let heading = if turn.abs() < std::f64::consts::FRAC_PI_2 && miss <= tolerance {
+            aim
+        } else {
+            e.pose.heading_rad
+        };
+        let plan = [here, goal];
+        let mut c = Compiler::new(&plan, Some(heading), &drive).final_approach(false);
+        let Some(mv) = c.next() else {
+            if let Some(err) = c.error() {
+                return Err(LocalizedError::Plan(format!(
+                    "cannot compile the move to waypoint {i}: {err}"
+                )));
+            }
+            // Within a pulse: reached.
+            i += 1;
+            tries = 0;
+            continue;
+        };
+        run.drive(&mv, &drive)?;
+        run.sense(i, mv.kind)?;
+    }
+    Ok(())
+}

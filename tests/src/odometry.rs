@@ -1,0 +1,266 @@
+//! Missions on a robot whose odometry lies: the plan driven open loop, open loop with the
+//! wheel base and ratio `isoc calibrate` measured, and with `isoc send --localize`'s closed
+//! loop, on the in-process simulator ([`crate::virtual_robot`]) with an odometry-error preset.
+//! Shared by `tests/tests/localize.rs` and the `odometry_report` example.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use isoc_host::cmd::calibrate::{drive_runs, CalibrateError, Operator};
+use isoc_host::localize::RangeMap;
+use isoc_host::localized_mission::{run_localized, LocalizedConfig, LocalizedReport, StopObserver};
+use isoc_host::mapio::Map;
+use isoc_host::planio::PlanFile;
+use isoc_host::robot::{run_mission, Link, LinkConfig, MissionConfig, TestHooks};
+use isoc_host::umbmark::{calibrate, Direction, Offset};
+use khepera_protocol::motion::{Compiler, DriveConfig, Pose as MPose};
+use khepera_sim::map::MapImage;
+use khepera_sim::model::OdometryError;
+use khepera_sim::{DriveParams, Firmware, FirmwareConfig, Pose};
+
+use crate::executed_coverage;
+use crate::virtual_robot::{connect, VirtualRobot};
+
+/// The robot's body, mm.
+pub const BODY_MM: f64 = 130.0;
+/// The margin the plans keep (emulated, see [`crate::write_dilated_map`]), mm.
+pub const MARGIN_MM: f64 = 20.0;
+/// The link modelled at the robot's 115 200 baud.
+pub const LINK_BAUD: u32 = 115_200;
+
+/// How the mission is driven.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// The compiled plan, dead reckoning with the nominal geometry.
+    OpenLoop,
+    /// The compiled plan with a measured wheel base and ratio.
+    Calibrated {
+        /// mm.
+        wheel_base_mm: f64,
+        /// Right / left.
+        wheel_ratio: f64,
+    },
+    /// `isoc send --localize` (nominal geometry at the start; the filter learns it).
+    Localize,
+}
+
+impl Mode {
+    /// A short name.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Mode::OpenLoop => "open loop",
+            Mode::Calibrated { .. } => "calibrated",
+            Mode::Localize => "--localize",
+        }
+    }
+}
+
+/// What a mission did on the simulator.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// `None` when the mission completed, else why it stopped.
+    pub failure: Option<String>,
+    /// Collisions the simulator registered (at contact tolerance 0).
+    pub collisions: usize,
+    /// Executed coverage of the true body, percent of the coverable area (with the margin).
+    pub coverage_pct: f64,
+    /// Distance of the robot's true final position from the plan's last waypoint, mm.
+    pub end_error_mm: f64,
+    /// Simulated mission time, s.
+    pub time_s: f64,
+    /// Moves driven (localized: including the pieces and the re-aims).
+    pub moves: usize,
+    /// The localized run's report.
+    pub localized: Option<LocalizedReport>,
+    /// Largest distance between the filter's estimate and the truth at a stop, mm.
+    pub max_estimate_error_mm: f64,
+    /// Largest distance of the executed track from the planned path, mm.
+    pub max_deviation_mm: f64,
+}
+
+/// The simulated robot: nominal Khepera III with the preset's errors, slip and sensor noise
+/// seeded by `seed`, the link at 115 200 baud, contact tolerance 0.
+pub fn robot_config(errors: OdometryError, seed: u64) -> FirmwareConfig {
+    FirmwareConfig {
+        drive: errors.apply(DriveParams::KHEPERA3),
+        noise_seed: seed,
+        contact_tolerance_mm: 0.0,
+        link_baud: LINK_BAUD,
+        ..FirmwareConfig::default()
+    }
+}
+
+/// Compares the filter's estimate with the simulator's truth at every stop.
+struct Truth<'r, 'w> {
+    robot: &'r std::rc::Rc<std::cell::RefCell<VirtualRobot<'w>>>,
+    worst: f64,
+}
+
+impl StopObserver for Truth<'_, '_> {
+    fn stop(&mut self, s: &isoc_host::localized_mission::Stop) {
+        let p = self.robot.borrow().fw.pose();
+        let e = s.estimate.pose;
+        let err = (p.x_mm - e.x_mm).hypot(p.y_mm - e.y_mm);
+        self.worst = self.worst.max(err);
+    }
+}
+
+/// Drive `plan` (planned on the margin-dilated map) on the real map `map_path` in `mode`.
+pub fn drive(
+    plan: &PlanFile,
+    map_path: &Path,
+    mode: Mode,
+    errors: OdometryError,
+    seed: u64,
+) -> Outcome {
+    drive_with(plan, map_path, mode, errors, seed, &LocalizedConfig::default())
+}
+
+/// [`drive`] with the localized mission's settings (their drive settings are replaced by the
+/// nominal ones).
+pub fn drive_with(
+    plan: &PlanFile,
+    map_path: &Path,
+    mode: Mode,
+    errors: OdometryError,
+    seed: u64,
+    settings: &LocalizedConfig,
+) -> Outcome {
+    let res = plan.resolution_mm_per_px;
+    let image = MapImage::load(map_path, res).expect("map loads in the simulator");
+    let start =
+        Pose::from_degrees(plan.start_px[0] * res, plan.start_px[1] * res, plan.start_heading_deg);
+    let fw = Firmware::new(robot_config(errors, seed), Some(image.world()), start)
+        .expect("start is free");
+    let robot = VirtualRobot::shared(fw);
+    let (port, clock) = connect(&robot);
+    let mut link = Link::new(port, "sim", clock, LinkConfig::default());
+    let wp: Vec<(f64, f64)> = plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect();
+    let stop = AtomicBool::new(false);
+    let nominal = DriveConfig::default();
+    let mut localized = None;
+    let mut worst = 0.0;
+    let (failure, moves) = match mode {
+        Mode::OpenLoop | Mode::Calibrated { .. } => {
+            let mut drive = nominal;
+            if let Mode::Calibrated { wheel_base_mm, wheel_ratio } = mode {
+                drive.wheel_base_mm = wheel_base_mm;
+                drive.wheel_ratio = wheel_ratio;
+            }
+            let moves: Vec<_> =
+                Compiler::new(&wp, Some(plan.start_heading_deg.to_radians()), &drive).collect();
+            let cfg = MissionConfig { drive, ..MissionConfig::default() };
+            let r =
+                run_mission(&mut link, &moves, &cfg, None, &stop, &mut (), TestHooks::default());
+            (r.err().map(|e| e.to_string()), moves.len())
+        }
+        Mode::Localize => {
+            let real = isoc_host::mapio::load(map_path).expect("map loads");
+            let cfg = LocalizedConfig {
+                mission: MissionConfig { drive: nominal, ..settings.mission },
+                ..*settings
+            };
+            let start = MPose::new(start.x_mm, start.y_mm, start.heading);
+            let mut truth = Truth { robot: &robot, worst: 0.0 };
+            let r = run_localized(
+                &mut link,
+                &wp,
+                start,
+                RangeMap::new(real, res),
+                &cfg,
+                &stop,
+                &mut truth,
+            );
+            worst = truth.worst;
+            match r {
+                Ok(rep) => {
+                    localized = Some(rep);
+                    (None, rep.moves)
+                }
+                Err(e) => (Some(e.to_string()), 0),
+            }
+        }
+    };
+    let r = robot.borrow();
+    let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
+    let real = isoc_host::mapio::load(map_path).expect("map loads");
+    let room = isoc_host::mapio::load(Path::new(&plan.map.path)).expect("the plan's map loads");
+    let (coverage_pct, _, _) =
+        executed_coverage(&real, &room, res, &trace, (start.x_mm, start.y_mm), BODY_MM, 0.0);
+    let last = wp.last().copied().unwrap_or_default();
+    let fin = r.fw.pose();
+    Outcome {
+        failure,
+        collisions: r.probe.collisions.len(),
+        coverage_pct,
+        end_error_mm: (fin.x_mm - last.0).hypot(fin.y_mm - last.1),
+        time_s: r.fw.now_us() as f64 * 1e-6,
+        moves,
+        localized,
+        max_estimate_error_mm: worst,
+        max_deviation_mm: crate::max_deviation_mm(&r.probe.trace, &wp),
+    }
+}
+
+/// A 3 m x 3 m room at 5 mm/px for the UMBmark squares.
+fn calibration_room() -> MapImage {
+    let n = 600;
+    let mut g = vec![255u8; n * n];
+    for y in 0..n {
+        for x in 0..n {
+            if x < 10 || y < 10 || x >= n - 10 || y >= n - 10 {
+                g[y * n + x] = 0;
+            }
+        }
+    }
+    MapImage::from_grey(n, n, &g, 5.0).expect("room")
+}
+
+/// Puts the robot back on the start mark; the offsets come from its ultrasound.
+struct Mark<'r, 'w> {
+    robot: &'r std::rc::Rc<std::cell::RefCell<VirtualRobot<'w>>>,
+    start: Pose,
+}
+
+impl Operator for Mark<'_, '_> {
+    fn measures_offsets(&self) -> bool {
+        false
+    }
+    fn before_run(&mut self, _: Direction, _: u32) -> Result<(), CalibrateError> {
+        self.robot.borrow_mut().fw.place(self.start).expect("the mark is free");
+        Ok(())
+    }
+    fn after_run(&mut self, _: Direction, _: u32) -> Result<Option<Offset>, CalibrateError> {
+        Ok(None)
+    }
+}
+
+/// `isoc calibrate --measure sensors` (500 mm squares, `runs` each way) on the robot of
+/// `errors` and `seed` in a 3 m room: the measured (wheel base, ratio).
+pub fn calibrate_robot(errors: OdometryError, seed: u64, runs: u32) -> (f64, f64) {
+    let room = calibration_room();
+    let start = Pose { x_mm: 1500.0, y_mm: 1500.0, heading: 0.0 };
+    let fw = Firmware::new(robot_config(errors, seed), Some(room.world()), start).expect("free");
+    let robot = VirtualRobot::shared(fw);
+    let (port, clock) = connect(&robot);
+    let mut link = Link::new(port, "sim", clock, LinkConfig::default());
+    let nominal = DriveConfig::default();
+    let mut mark = Mark { robot: &robot, start };
+    let runs = drive_runs(&mut link, &nominal, 500.0, runs, &mut mark).expect("squares driven");
+    let c = calibrate(&runs, &nominal).expect("offsets evaluated");
+    (c.wheel_base_mm, c.wheel_ratio)
+}
+
+/// Plan `map_name` of `maps/` for the 130 mm robot with the 20 mm margin (on the dilated map)
+/// into `dir`.
+pub fn plan_with_margin(map_name: &str, dir: &Path) -> PlanFile {
+    let map = crate::map_path(map_name);
+    let dilated = dir.join(format!("dilated-{map_name}"));
+    crate::write_dilated_map(&map, MARGIN_MM, 7.65, &dilated);
+    crate::plan(&dilated, "130mm", 7.65, &dir.join(format!("plan-{map_name}.json")))
+}
+
+/// The real map of `maps/`, for the checker.
+pub fn real_map(map_name: &str) -> Map {
+    isoc_host::mapio::load(&crate::map_path(map_name)).expect("map loads")
+}

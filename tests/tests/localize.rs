@@ -1,0 +1,48 @@
+//! `isoc send --localize` on a robot with the `typical` odometry errors (1 % wheel base, 1 %
+//! diameter ratio, 1 % slip): the missions 02_003 and 03_001, planned for the 130 mm robot with
+//! a 20 mm margin, driven on the simulator at contact tolerance 0, three seeds each. Done when
+//! no run collides and every executed track covers at least 98 % of the coverable area; open
+//! loop is shown beside it (it collides).
+
+use isoc_e2e::odometry::{drive, plan_with_margin, Mode, Outcome};
+use khepera_sim::model::OdometryError;
+
+fn show(map: &str, mode: Mode, seed: u64, o: &Outcome) {
+    eprintln!(
+        "{map} {} seed {seed}: {}, {} collisions, coverage {:.2} %, end error {:.1} mm, {:.0} s simulated, {} moves, estimate off by at most {:.1} mm, track off the plan by at most {:.1} mm",
+        mode.label(),
+        o.failure.as_deref().unwrap_or("completed"),
+        o.collisions,
+        o.coverage_pct,
+        o.end_error_mm,
+        o.time_s,
+        o.moves,
+        o.max_estimate_error_mm,
+        o.max_deviation_mm,
+    );
+}
+
+fn localized_missions_complete(map: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = plan_with_margin(map, dir.path());
+    let real = isoc_e2e::map_path(map);
+    let open = drive(&plan, &real, Mode::OpenLoop, OdometryError::Typical, 1);
+    show(map, Mode::OpenLoop, 1, &open);
+    for seed in [1, 2, 3] {
+        let o = drive(&plan, &real, Mode::Localize, OdometryError::Typical, seed);
+        show(map, Mode::Localize, seed, &o);
+        assert_eq!(o.failure, None, "{map} seed {seed}");
+        assert_eq!(o.collisions, 0, "{map} seed {seed}");
+        assert!(o.coverage_pct >= 98.0, "{map} seed {seed}: {:.2} %", o.coverage_pct);
+    }
+}
+
+#[test]
+fn localized_02_003_completes_with_typical_odometry_errors() {
+    localized_missions_complete("02_003__300x300.png");
+}
+
+#[test]
+fn localized_03_001_completes_with_typical_odometry_errors() {
+    localized_missions_complete("03_001__640x640.png");
+}
