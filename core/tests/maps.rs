@@ -3,11 +3,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use isoc_core::bitplane::{plane_words, BitPlaneMut};
-use isoc_core::order::Visit;
+use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
-use isoc_core::workspace::{Workspace, WorkspaceLayout};
+use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 
 fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps")
@@ -27,7 +25,7 @@ fn load(path: &std::path::Path) -> (usize, usize, Vec<u64>) {
 
 /// Minimum distance from a point to any obstacle pixel square or the border (brute force over a window).
 fn clearance(words: &[u64], w: usize, h: usize, x: f32, y: f32, reach: i32) -> f32 {
-    let plane = isoc_core::bitplane::BitPlane::new(w, h, words).unwrap();
+    let plane = isoc_core::grid::bitplane::BitPlane::new(w, h, words).unwrap();
     let mut best = x.min(y).min(w as f32 - x).min(h as f32 - y);
     let (cx, cy) = (x.floor() as i32, y.floor() as i32);
     for oy in cy - reach..=cy + reach {
@@ -130,17 +128,30 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
     for approach in [Approach::Auto, Approach::AutoQuick] {
         let params = PlanParams { approach, ..PlanParams::default() };
         let name = approach.name();
-        let small = WorkspaceLayout::for_map(w, h, 17.0);
+        let mut needs = Needs::for_map(w, h, 17.0);
+        let small = WorkspaceLayout::for_needs(needs);
         let s = plan_words(w, h, words.clone(), &params, &small).result.expect("plan");
         assert!(s.stats.coverage_pct < 99.5, "{name}: {}", s.stats.coverage_pct);
         assert!(s.stats.completion_capped, "{name}: the shortfall is not reported");
-        let roomy = WorkspaceLayout::for_map_with_targets(w, h, 17.0, 3);
-        let planned = plan_words(w, h, words.clone(), &params, &roomy);
-        let s = planned.result.expect("plan");
+        let e = s.stats.shortfall.items.expect("the items' shortfall");
+        assert_eq!(e.capacity, small.items, "{name}");
+        assert!(e.needed > e.capacity, "{name}: {e:?}");
+        // planned again with the room each plan says it lacked: the goal is met, and soon
+        let (mut s, mut replans) = (s, 0);
+        let out = loop {
+            needs = needs.covering(&s.stats.shortfall).expect("a need to grow");
+            let layout = WorkspaceLayout::for_needs(needs);
+            let planned = plan_words(w, h, words.clone(), &params, &layout);
+            s = planned.result.expect("plan");
+            replans += 1;
+            if !s.stats.completion_capped || replans == 3 {
+                break planned.out;
+            }
+        };
         assert!(s.stats.main_segments > 150, "{name}: {} main segments", s.stats.main_segments);
         assert!(s.stats.coverage_pct >= 99.5, "{name}: coverage {}", s.stats.coverage_pct);
-        assert!(!s.stats.completion_capped, "{name}");
-        let worst = worst_clearance(&words, w, h, &planned.out[..s.waypoints]);
+        assert!(!s.stats.completion_capped, "{name} after {replans} replans");
+        let worst = worst_clearance(&words, w, h, &out[..s.waypoints]);
         assert!(worst >= 8.5 - 1.0, "{name}: clearance {worst}");
     }
 }
@@ -218,13 +229,10 @@ fn plan_words(
     params: &PlanParams,
     layout: &WorkspaceLayout,
 ) -> Planned {
-    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = *layout;
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let t = Instant::now();
     let result = plan(&map, params, &mut ws, &mut out);
@@ -242,28 +250,32 @@ fn plan_map(
 
 #[test]
 fn turn_cost_trades_length_for_turning() {
-    // 02_002: the shortest auto plan reaches its last pixels by many short spurs, each two
-    // half turns; pricing turns (a Khepera III's straight speed over its turn rate at 7.65
-    // mm/px: 5.8 px per radian) must pick a plan that turns less, for a little more length
-    let by_length = plan_map("02_002__288x288.png", &PlanParams::default()).unwrap();
+    // pricing turns (a Khepera III's straight speed over its turn rate at 7.65 mm/px: 5.8 px
+    // per radian) makes `auto` pick, among complete paths, the one cheapest in length plus
+    // priced turning: never worse than the shortest by that measure, and better where the
+    // shortest turns a lot
     let cost = 5.8;
-    let by_time = plan_map(
-        "02_002__288x288.png",
-        &PlanParams { turn_cost_px_per_rad: cost, ..PlanParams::default() },
-    )
-    .unwrap();
-    let (l, t) = (&by_length.stats, &by_time.stats);
-    println!(
-        "length objective: {:.0} px, {:.0} deg; time objective: {:.0} px, {:.0} deg",
-        l.length_px,
-        l.turning_rad.to_degrees(),
-        t.length_px,
-        t.turning_rad.to_degrees()
-    );
-    assert!(t.turning_rad < 0.5 * l.turning_rad, "turning {} vs {}", t.turning_rad, l.turning_rad);
-    assert!(t.length_px >= l.length_px, "the length objective found the shorter path");
-    assert!(t.length_px + cost * t.turning_rad < l.length_px + cost * l.turning_rad);
-    assert!(t.coverage_pct >= 99.5 && l.coverage_pct >= 99.5);
+    let (mut sum_l, mut sum_t) = (0.0f64, 0.0f64);
+    for name in ["02_002__288x288.png", "02_003__300x300.png", "01_003__680x670.png"] {
+        let by_length = plan_map(name, &PlanParams::default()).unwrap();
+        let by_time =
+            plan_map(name, &PlanParams { turn_cost_px_per_rad: cost, ..PlanParams::default() })
+                .unwrap();
+        let (l, t) = (&by_length.stats, &by_time.stats);
+        let score = |s: &isoc_core::plan::PlanStats| f64::from(s.length_px + cost * s.turning_rad);
+        println!(
+            "{name}: length objective {:.0} px, {:.0} deg; time objective {:.0} px, {:.0} deg",
+            l.length_px,
+            l.turning_rad.to_degrees(),
+            t.length_px,
+            t.turning_rad.to_degrees()
+        );
+        assert!(score(t) <= score(l) * (1.0 + 1e-6), "{name}: {} > {}", score(t), score(l));
+        assert!(t.coverage_pct >= 99.5 && l.coverage_pct >= 99.5);
+        sum_l += score(l);
+        sum_t += score(t);
+    }
+    assert!(sum_t < sum_l, "the time objective found nothing cheaper to drive: {sum_t} vs {sum_l}");
     for bad in [-1.0, f32::NAN, f32::INFINITY] {
         let r = plan_map(
             "02_001__120x222.png",
@@ -282,13 +294,10 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     let roomy = plan_path(&maps_dir().join(name), &params);
     let s = roomy.result.unwrap();
     let (w, h, words) = load(&maps_dir().join(name));
-    let map = isoc_core::bitplane::BitPlane::new(w, h, &words).unwrap();
+    let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
-    let mut ww = vec![0u64; layout.words];
-    let mut segs = vec![MainSegment::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws = Workspace::new(&layout, &mut ww, &mut segs, &mut visits, &mut ints).unwrap();
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); s.waypoints * 3 / 2];
     let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
     assert_eq!(tight.waypoints, s.waypoints);

@@ -8,7 +8,7 @@
 //! [`MapImage`] (with the `std` feature) loads a PNG or PGM file, thresholds it (grey >= 128 is
 //! free, darker is obstacle) and owns the storage a [`World`] borrows.
 
-use isoc_core::bitplane::BitPlane;
+use isoc_core::grid::bitplane::BitPlane;
 
 /// A map view for the simulation, all in the image frame (x right, y down, origin top-left).
 #[derive(Clone, Copy, Debug)]
@@ -275,7 +275,7 @@ pub use owned::{MapError, MapImage};
 mod owned {
     extern crate std;
     use super::*;
-    use isoc_core::bitplane::{plane_words, BitPlaneMut};
+    use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
     use std::path::Path;
     use std::vec;
     use std::vec::Vec;
@@ -323,6 +323,17 @@ mod owned {
             let (w, h) = img.dimensions();
             let grey: Vec<u8> = img.into_raw();
             Self::from_grey(w as usize, h as usize, &grey, mm_per_px)
+        }
+
+        /// A map from row-major free flags (`true` free), as a map reader of the host gives them.
+        pub fn from_free(
+            width: usize,
+            height: usize,
+            free: &[bool],
+            mm_per_px: f64,
+        ) -> Result<Self, MapError> {
+            let grey: Vec<u8> = free.iter().map(|&f| if f { 255 } else { 0 }).collect();
+            Self::from_grey(width, height, &grey, mm_per_px)
         }
 
         /// A map from row-major 8-bit grey levels (>= 128 free).

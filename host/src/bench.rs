@@ -4,7 +4,8 @@
 //! Figures of one run (map × approach):
 //! - lengths, turns and turning angle: the planner's [`PlanStats`](isoc_core::plan::PlanStats);
 //! - coverage, coverable pixels, minimum clearance and collision samples: the independent
-//!   checker ([`crate::check`], tolerance [`CHECK_TOLERANCE_PX`]), not the planner;
+//!   checker ([`crate::check`]: exact clearance against the obstacle squares, a collision is any
+//!   point closer than `w/2 + margin` less the float rounding), not the planner;
 //! - efficiency = `(coverable_px − π·(w/2)²) / w / length_px`: the length a perfect sweep of the
 //!   checker's coverable area would need, over the plan's length (as in `maps/README.md`);
 //! - planning time: the median of `repeat` calls of the core's `plan` (the workspace allocation
@@ -30,9 +31,6 @@ use crate::check;
 use crate::mapio::Map;
 use crate::planio::round_to;
 use crate::planning::plan_map;
-
-/// Collision tolerance of the independent check, pixels (as `isoc plan --check`).
-pub const CHECK_TOLERANCE_PX: f64 = crate::cmd::plan::CHECK_TOLERANCE_PX;
 
 /// The approaches benchmarked by default.
 pub const DEFAULT_APPROACHES: [Approach; 6] = [
@@ -221,6 +219,8 @@ pub struct BenchMap {
     pub resolution_mm_per_px: f64,
     /// Robot width on it, pixels.
     pub robot_width_px: f64,
+    /// Safety margin on it, pixels.
+    pub margin_px: f64,
 }
 
 /// The figures of one successful run.
@@ -258,9 +258,12 @@ pub struct Metrics {
     pub workspace_bytes: u64,
     /// Efficiency (see the module docs).
     pub efficiency: f64,
-    /// Smallest clearance of the path to an obstacle, px (robot radius is `w/2`).
+    /// Smallest exact clearance of the path to an obstacle square, px (it must be at least
+    /// `w/2 + margin`).
     pub min_clearance_px: f64,
-    /// Path samples closer than `w/2 − tolerance` to an obstacle.
+    /// Largest overlap of the body (with its margin) with an obstacle, px.
+    pub max_overlap_px: f64,
+    /// Pieces of the path closer than `w/2 + margin` (less the float rounding) to an obstacle.
     pub violations: u64,
     /// Segments or targets the planner could not reach.
     pub skipped: u64,
@@ -301,6 +304,26 @@ pub struct Row {
 }
 
 impl Row {
+    /// A row for a map that could not be planned at all (unreadable, too large, robot too
+    /// wide): its error, no figures.
+    pub fn failed(map: &str, approach: Approach, error: String) -> Row {
+        Row {
+            map: map.to_string(),
+            approach: approach.name().to_string(),
+            width_px: 0,
+            height_px: 0,
+            robot_width_px: 0.0,
+            resolution_mm_per_px: 0.0,
+            metrics: None,
+            error: Some(error),
+            ratio_to_bcdc: None,
+            paper_ratio: None,
+            paper_figure: None,
+            approach_id: Some(approach),
+            plan_error: None,
+        }
+    }
+
     /// The planner's error, when planning failed.
     pub fn plan_error(&self) -> Option<isoc_core::plan::PlanError> {
         self.plan_error
@@ -326,6 +349,7 @@ pub fn measure(
         robot_width_px: m.robot_width_px as f32,
         approach,
         turn_cost_px_per_rad: objective.turn_cost_px_per_rad(drive, m.resolution_mm_per_px),
+        margin_px: m.margin_px as f32,
         ..PlanParams::default()
     };
     let mut row = Row {
@@ -369,7 +393,7 @@ pub fn measure(
     let st = &p.summary.stats;
     let pts: Vec<(f64, f64)> =
         p.waypoints.iter().map(|w| (f64::from(w.p.x), f64::from(w.p.y))).collect();
-    let rep = check::check(&m.map, m.robot_width_px, &pts, CHECK_TOLERANCE_PX);
+    let rep = check::check(&m.map, m.robot_width_px, m.margin_px, &pts);
     let res = m.resolution_mm_per_px;
     let mm: Vec<(f64, f64)> = pts.iter().map(|&(x, y)| (x * res, y * res)).collect();
     let length_px = f64::from(st.length_px);
@@ -391,6 +415,7 @@ pub fn measure(
         workspace_bytes: p.workspace_bytes as u64,
         efficiency: efficiency(rep.coverable_px as f64, m.robot_width_px, length_px),
         min_clearance_px: rep.min_clearance_px,
+        max_overlap_px: rep.max_overlap_px,
         violations: rep.violation_count as u64,
         skipped: u64::from(st.skipped),
         deterministic,
@@ -488,8 +513,8 @@ pub struct BenchSettings {
     pub drive: Drive,
     /// `release` or `debug`.
     pub build: &'static str,
-    /// Collision tolerance, px.
-    pub check_tolerance_px: f64,
+    /// Safety margin as given.
+    pub margin: String,
     /// What `auto` and BCDC's sweep choice minimised.
     pub objective: Objective,
 }
@@ -657,7 +682,7 @@ fn settings_line(rep: &Report) -> String {
     let s = &rep.settings;
     let d = &s.drive;
     format!(
-        "robot width {}, resolution {}, {} run(s) per plan ({} build), objective {}, drive {:.1} mm/s straight, {:.1} °/s turning, {:.0} mm/s² (Khepera III motion compiler), collision tolerance {} px",
+        "robot width {}, resolution {}, {} run(s) per plan ({} build), objective {}, drive {:.1} mm/s straight, {:.1} °/s turning, {:.0} mm/s² (Khepera III motion compiler), margin {}, exact clearance (no tolerance but {} px of float rounding)",
         s.robot_width,
         s.resolution_mm_per_px
             .map_or_else(|| "from the map, else 7.65 mm/px".into(), |r| format!("{r} mm/px")),
@@ -670,7 +695,8 @@ fn settings_line(rep: &Report) -> String {
         d.speed_mm_s,
         d.turn_deg_s,
         d.accel_mm_s2,
-        s.check_tolerance_px
+        s.margin,
+        check::FLOAT_ROUNDING_PX
     )
 }
 
@@ -694,10 +720,11 @@ pub fn render_md(rep: &Report) -> String {
     md_table(&mut o, &header, &rows, 2);
     let _ = writeln!(
         o,
-        "\nCoverage, clearance and collisions are the independent checker's (collisions: path \
-         samples closer than w/2 − {} px to an obstacle); efficiency = (coverable − π·(w/2)²) / w \
-         / length; plan ms: median of {} run(s); drive: estimated Khepera III time.",
-        rep.settings.check_tolerance_px, rep.settings.repeat
+        "\nCoverage, clearance and collisions are the independent checker's (collisions: pieces \
+         of the path closer than w/2 + margin to an obstacle square, exact geometry); efficiency \
+         = (coverable − π·(w/2)²) / w / length; plan ms: median of {} run(s); drive: estimated \
+         Khepera III time.",
+        rep.settings.repeat
     );
     if rep.has_baseline() {
         let (h, r) = ratio_table(rep);
@@ -811,23 +838,16 @@ pub const CSV_HEADER: [&str; 36] = [
 /// Extra summary column, after [`CSV_HEADER`].
 const CSV_TAIL: [&str; 2] = ["median_plan_ms", "total_drive_time_s"];
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
 fn num(v: Option<f64>, decimals: i32) -> String {
     v.map_or_else(String::new, |x| round_to(x, decimals).to_string())
 }
 
-/// CSV: a header, one `run` record per map × approach, one `summary` record per approach.
+/// CSV (RFC 4180, written by the `csv` crate): a header, one `run` record per map × approach,
+/// one `summary` record per approach.
 pub fn render_csv(rep: &Report) -> String {
-    let mut o = String::new();
+    let mut o = csv::Writer::from_writer(Vec::new());
     let all: Vec<&str> = CSV_HEADER.iter().chain(CSV_TAIL.iter()).copied().collect();
-    let _ = writeln!(o, "{}", all.join(","));
+    let _ = o.write_record(&all);
     let n = all.len();
     for r in &rep.runs {
         let m = r.metrics.as_ref();
@@ -862,7 +882,7 @@ pub fn render_csv(rep: &Report) -> String {
             num(r.paper_ratio, 3),
         ];
         c.resize(n, String::new());
-        let _ = writeln!(o, "{}", c.iter().map(|s| csv_field(s)).collect::<Vec<_>>().join(","));
+        let _ = o.write_record(&c);
     }
     for s in &rep.summary {
         let mut c = vec!["summary".to_string(), String::new(), s.approach.clone()];
@@ -880,9 +900,10 @@ pub fn render_csv(rep: &Report) -> String {
             num(s.median_plan_ms, 3),
             num(s.total_drive_time_s, 1),
         ]);
-        let _ = writeln!(o, "{}", c.iter().map(|s| csv_field(s)).collect::<Vec<_>>().join(","));
+        let _ = o.write_record(&c);
     }
-    o
+    // Writing records into a Vec cannot fail; the fields are UTF-8.
+    String::from_utf8(o.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
 /// JSON: `{settings, runs: [...], summary: [...], paper_ratios: [...]}`.
@@ -935,6 +956,7 @@ mod tests {
             workspace_bytes: 2048,
             efficiency: 0.9,
             min_clearance_px: 8.5,
+            max_overlap_px: 0.0,
             violations: 0,
             skipped: 0,
             deterministic: true,
@@ -966,7 +988,7 @@ mod tests {
             repeat: 1,
             drive: Drive::khepera3(),
             build: "debug",
-            check_tolerance_px: 1.0,
+            margin: "0 px".into(),
             objective: Objective::Length,
         }
     }
@@ -1107,8 +1129,13 @@ mod tests {
         assert_eq!(sum[col("approach")], "auto");
         assert_eq!(sum[col("mean_ratio_to_bcdc")], "1.05");
         assert_eq!(sum[col("median_plan_ms")], "20");
-        assert_eq!(csv_field("a,b"), "\"a,b\"");
-        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+        let mut rep = report();
+        rep.runs[0].error = Some("say \"x\", twice".into());
+        let csv = render_csv(&rep);
+        assert!(csv.contains(",\"say \"\"x\"\", twice\","), "{csv}");
+        let mut r = csv::Reader::from_reader(csv.as_bytes());
+        let first = r.records().next().unwrap().unwrap();
+        assert!(first.iter().any(|f| f == "say \"x\", twice"));
     }
 
     #[test]

@@ -18,13 +18,11 @@
 //!    the piece's end misses it sideways by less than a tenth of the budget the robot drives
 //!    straight on, else it first turns (and stops to sense, so the straight starts from a
 //!    measured heading);
-//! 4. the first compiled move is driven through the mission runner ([`run_mission`], one move,
-//!    from the counters it stands at), the counters read, the filter told of the move, the
+//! 4. the first compiled move is driven by the mission runner's [`Driver`] (as an absolute
+//!    target from the counters it stands at: no `I`, stall and reset detection as in a plain
+//!    mission), the counters read, the filter told of the move, the
 //!    sensors read (`N`, `G,1` .. `G,5`) and the filter updated. An estimate that loses
 //!    confidence stops the robot ([`LocalizedError::Lost`]).
-//!
-//! The runner is reused one move at a time, which costs three extra requests per move (`B`, an
-//! `R` to check the counters, `J`): a single-move entry point of the runner would save them.
 //!
 //! # Measured
 //! Sensing cost per stop and the missions: the README section "On a real robot".
@@ -38,9 +36,7 @@ use khepera_protocol::motion::{
 use khepera_protocol::text::{Command, Reply};
 
 use crate::localize::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
-use crate::robot::{
-    run_mission, Clock, Link, LinkStats, MissionConfig, ResumePoint, RobotError, TestHooks,
-};
+use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
 
 /// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
 pub const US_ALL: i16 = 0b11111;
@@ -143,6 +139,9 @@ pub enum LocalizedError {
     /// The robot or the link failed.
     #[error(transparent)]
     Robot(#[from] RobotError),
+    /// The link failed between moves.
+    #[error(transparent)]
+    Link(#[from] LinkError),
     /// The estimate lost confidence; the robot was stopped.
     #[error(
         "localization lost on the way to waypoint {corner} of {corners}, after {moves} moves: {error}; the robot was stopped"
@@ -235,7 +234,7 @@ fn sub(a: LinkStats, b: LinkStats) -> (u64, u64) {
 
 /// The runner and the filter, one mission.
 struct Run<'a, P, C> {
-    link: &'a mut Link<P, C>,
+    drv: Driver<'a, P, C>,
     cfg: LocalizedConfig,
     loc: Localizer,
     counts: (i32, i32),
@@ -247,17 +246,18 @@ struct Run<'a, P, C> {
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     /// Read the sensors and update the filter.
     fn sense(&mut self, corner: usize, kind: MoveKind) -> Result<(), LocalizedError> {
-        let t0 = self.link.clock().now();
-        let s0 = self.link.stats();
-        let readings = read_sensors(self.link, self.cfg.us_repeats)?;
-        let dt = self.link.clock().now().saturating_sub(t0).as_secs_f64();
-        let (lines, bytes) = sub(self.link.stats(), s0);
+        let link = self.drv.link();
+        let t0 = link.clock().now();
+        let s0 = link.stats();
+        let readings = read_sensors(link, self.cfg.us_repeats)?;
+        let dt = link.clock().now().saturating_sub(t0).as_secs_f64();
+        let (lines, bytes) = sub(link.stats(), s0);
         self.report.stops += 1;
         self.report.sensing_s += dt;
         self.report.sensing_lines += lines;
         self.report.sensing_bytes += bytes;
         if let Err(error) = self.loc.update(&readings) {
-            let _ = self.link.stop_wheels();
+            let _ = self.drv.link().stop_wheels();
             return Err(LocalizedError::Lost {
                 corner,
                 corners: self.report.corners,
@@ -281,24 +281,16 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
 
     /// Drive one compiled move (its counts relative to the counters at the compile) and tell the
     /// filter what the counters did.
-    fn drive(&mut self, mv: &Move, drive: &DriveConfig) -> Result<(), LocalizedError> {
+    fn drive(&mut self, mv: &Move) -> Result<(), LocalizedError> {
         let target = Move {
             left: self.counts.0.saturating_add(mv.left),
             right: self.counts.1.saturating_add(mv.right),
             ..*mv
         };
-        let mcfg = MissionConfig { drive: *drive, ..self.cfg.mission };
-        let resume = ResumePoint { next: 0, counts: self.counts };
-        run_mission(
-            self.link,
-            &[target],
-            &mcfg,
-            Some(resume),
-            self.stop,
-            &mut (),
-            TestHooks::default(),
-        )?;
-        let now = self.link.read_counters()?;
+        let index = self.report.moves;
+        self.drv.drive_move(index, &target, self.counts)?;
+        self.drv.confirm(index, &target, None)?;
+        let now = self.drv.link().read_counters()?;
         self.loc.predict(
             i64::from(now.0) - i64::from(self.counts.0),
             i64::from(now.1) - i64::from(self.counts.1),
@@ -383,15 +375,17 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     }
     let t0 = link.clock().now();
     let drive0 = cfg.mission.drive;
-    link.version()?;
-    link.request(&Command::SetPosition { left: 0, right: 0 })?;
-    link.request(&Command::SpeedProfile { max_speed: drive0.max_speed, acc: drive0.acc })?;
-    link.request(&Command::Configure { index: 0, value: US_ALL })?;
+    let mut none = ();
+    let mut drv = Driver::new(link, cfg.mission, stop, &mut none);
+    drv.connect()?;
+    drv.zero_counters()?;
+    drv.set_profile()?;
+    drv.link().request(&Command::Configure { index: 0, value: US_ALL })?;
     let mut lcfg = cfg.localize;
     lcfg.sensors.us_averaged = f64::from(cfg.us_repeats.max(1));
     let loc = Localizer::new(map, start, drive0, lcfg);
     let mut run = Run {
-        link,
+        drv,
         cfg: *cfg,
         loc,
         counts: (0, 0),
@@ -400,12 +394,17 @@ pub fn run_localized<P: Read + Write, C: Clock>(
         report: LocalizedReport { corners: corners.len(), ..LocalizedReport::default() },
     };
     let result = drive_corners(&mut run, &corners);
-    run.report.elapsed_s = run.link.clock().now().saturating_sub(t0).as_secs_f64();
+    run.report.elapsed_s = run.drv.link().clock().now().saturating_sub(t0).as_secs_f64();
     match result {
         Ok(()) => Ok(run.report),
         Err(e) => {
-            if !matches!(e, LocalizedError::Robot(RobotError::PortClosed { .. })) {
-                let _ = run.link.stop_wheels();
+            let gone = matches!(
+                e,
+                LocalizedError::Robot(RobotError::Link(LinkError::PortClosed { .. }))
+                    | LocalizedError::Link(LinkError::PortClosed { .. })
+            );
+            if !gone {
+                let _ = run.drv.link().stop_wheels();
             }
             Err(e)
         }
@@ -421,7 +420,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
     let mut tries = 0;
     while i < corners.len() {
         if run.stop.load(Ordering::Relaxed) {
-            run.link.stop_wheels()?;
+            run.drv.link().stop_wheels()?;
             return Err(RobotError::Interrupted { confirmed: run.report.moves }.into());
         }
         let e = run.loc.estimate();
@@ -483,7 +482,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
             tries = 0;
             continue;
         };
-        run.drive(&mv, &drive)?;
+        run.drive(&mv)?;
         run.sense(i, mv.kind)?;
     }
     Ok(())

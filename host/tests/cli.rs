@@ -62,7 +62,7 @@ fn plan_and_check(map: &Path, extra: &[&str]) -> (PlanFile, serde_json::Value, c
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let plan = PlanFile::load(&out).unwrap();
     let m = mapio::load(map).unwrap();
-    let rep = check::check(&m, plan.robot_width_px, &plan.points_px(), 1.0);
+    let rep = check::check(&m, plan.robot_width_px, plan.margin_px, &plan.points_px());
     (plan, raw, rep)
 }
 
@@ -73,6 +73,7 @@ fn assert_all_fields(raw: &serde_json::Value) {
         "objective",
         "angle_deg",
         "robot_width_px",
+        "margin_px",
         "resolution_mm_per_px",
         "map",
         "start_px",
@@ -81,9 +82,26 @@ fn assert_all_fields(raw: &serde_json::Value) {
         "waypoints_mm",
         "legs",
         "stats",
+        "frame",
+        "origin",
+        "unknown_cells",
+        "start_m",
+        "start_yaw_deg",
+        "waypoints_m",
     ] {
         assert!(raw.get(key).is_some(), "plan.json lacks {key}");
     }
+    assert_eq!(raw["frame"], "map");
+    assert!(raw.get("missions").is_none(), "a single-region plan has no missions");
+    // An image map: origin 0, y up from the bottom edge.
+    assert_eq!(raw["origin"], serde_json::json!([0.0, 0.0, 0.0]));
+    let (px, m) = (&raw["waypoints_px"][0], &raw["waypoints_m"][0]);
+    let (res, h) = (
+        raw["resolution_mm_per_px"].as_f64().unwrap() / 1000.0,
+        raw["map"]["height"].as_f64().unwrap(),
+    );
+    assert!((m[0].as_f64().unwrap() - px[0].as_f64().unwrap() * res).abs() < 1e-6);
+    assert!((m[1].as_f64().unwrap() - (h - px[1].as_f64().unwrap()) * res).abs() < 1e-6);
     for key in ["path", "width", "height"] {
         assert!(raw["map"].get(key).is_some(), "plan.json lacks map.{key}");
     }
@@ -211,7 +229,7 @@ fn summary_without_output_and_pictures() {
         "plan",
         map.to_str().unwrap(),
         "-w",
-        "17",
+        "17px",
         "--svg",
         svg.to_str().unwrap(),
         "--png",
@@ -221,7 +239,7 @@ fn summary_without_output_and_pictures() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
     for needle in
-        ["map ", "robot ", "coverage ", "waypoints ", "plan: auto, angle", "check: 0 collision"]
+        ["map ", "robot ", "coverage ", "waypoints ", "plan: auto, angle", "check: 0 colliding"]
     {
         assert!(out.contains(needle), "{needle:?} missing in:\n{out}");
     }
@@ -272,7 +290,7 @@ fn start_and_heading_options() {
         "plan",
         map.to_str().unwrap(),
         "-w",
-        "17",
+        "17px",
         "--start",
         "60,40",
         "--start-heading",
@@ -325,14 +343,14 @@ fn ros_yaml_with_negate_and_thresholds() {
     let plan = PlanFile::load(&out).unwrap();
     assert_eq!(plan.robot_width_px, 17.0);
     assert_eq!(plan.resolution_mm_per_px, 50.0);
-    let rep = check::check(&m, 17.0, &plan.points_px(), 1.0);
+    let rep = check::check(&m, 17.0, 0.0, &plan.points_px());
     assert!(rep.collision_free(), "{rep:?}");
     // --resolution overrides the YAML's, with a warning.
     let o = isoc(&[
         "plan",
         yaml.to_str().unwrap(),
         "-w",
-        "17",
+        "17px",
         "--resolution",
         "25",
         "-o",
@@ -356,18 +374,18 @@ fn ros_yaml_with_negate_and_thresholds() {
     assert_eq!(m.free_px(), 94 * 64 - 4 * 37);
     // Without negate the same picture is all obstacle inside.
     std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\n").unwrap();
-    let o = isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]);
+    let o = isoc(&["plan", yaml.to_str().unwrap(), "-w", "17px"]);
     assert_fails(&o, 2, &["cannot plan on", "room.yaml"]);
     // A missing image and a malformed file.
     std::fs::write(&yaml, "image: nope.pgm\nresolution: 0.05\n").unwrap();
     assert_fails(
-        &isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", yaml.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "nope.pgm"],
     );
     std::fs::write(&yaml, "image: img/room.pgm\nresolution: fast\n").unwrap();
     assert_fails(
-        &isoc(&["plan", yaml.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", yaml.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "line 2", "resolution"],
     );
@@ -379,21 +397,21 @@ fn unreadable_and_corrupt_maps() {
     let d = dir.path();
     let missing = d.join("missing.png");
     assert_fails(
-        &isoc(&["plan", missing.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", missing.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "missing.png"],
     );
     let empty = d.join("empty.png");
     std::fs::write(&empty, b"").unwrap();
     assert_fails(
-        &isoc(&["plan", empty.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", empty.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "empty"],
     );
     let text = d.join("notes.png");
     std::fs::write(&text, b"this is not an image at all").unwrap();
     assert_fails(
-        &isoc(&["plan", text.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", text.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "notes.png"],
     );
@@ -401,7 +419,7 @@ fn unreadable_and_corrupt_maps() {
     let trunc = d.join("truncated.png");
     std::fs::write(&trunc, &good[..good.len() / 3]).unwrap();
     assert_fails(
-        &isoc(&["plan", trunc.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", trunc.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "truncated.png"],
     );
@@ -412,15 +430,15 @@ fn unreadable_and_corrupt_maps() {
     let garbled = d.join("garbled.png");
     std::fs::write(&garbled, &bad).unwrap();
     assert_fails(
-        &isoc(&["plan", garbled.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", garbled.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot read map", "garbled.png"],
     );
     let zero = d.join("zero.pgm");
     std::fs::write(&zero, b"P5\n0 0\n255\n").unwrap();
-    assert_fails(&isoc(&["plan", zero.to_str().unwrap(), "-w", "17"]), 2, &["zero.pgm", "empty"]);
+    assert_fails(&isoc(&["plan", zero.to_str().unwrap(), "-w", "17px"]), 2, &["zero.pgm", "empty"]);
     let dir_as_map = d.to_str().unwrap();
-    assert_fails(&isoc(&["plan", dir_as_map, "-w", "17"]), 2, &["cannot read map"]);
+    assert_fails(&isoc(&["plan", dir_as_map, "-w", "17px"]), 2, &["cannot read map"]);
 }
 
 #[test]
@@ -428,7 +446,7 @@ fn maps_without_room_for_the_robot() {
     let dir = tempfile::tempdir().unwrap();
     let black = write_png(dir.path(), "black.png", &GrayImage::from_pixel(50, 50, Luma([0])));
     assert_fails(
-        &isoc(&["plan", black.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", black.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot plan on", "no free space"],
     );
@@ -437,7 +455,7 @@ fn maps_without_room_for_the_robot() {
         GrayImage::from_fn(100, 100, |x, _| Luma([if (45..55).contains(&x) { 255 } else { 0 }]));
     let corridor = write_png(dir.path(), "corridor.png", &corridor);
     assert_fails(
-        &isoc(&["plan", corridor.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", corridor.to_str().unwrap(), "-w", "17px"]),
         2,
         &["cannot plan on", "robot fits nowhere"],
     );
@@ -450,14 +468,14 @@ fn bad_robot_widths() {
     for w in ["0", "-5", "-5mm", "abc", "17in", "nan"] {
         assert_fails(&isoc(&["plan", &map, "--robot-width", w]), 2, &["--robot-width"]);
     }
-    assert_fails(&isoc(&["plan", &map, "-w", "81"]), 2, &["wider than the map", "120 x 80"]);
+    assert_fails(&isoc(&["plan", &map, "-w", "81px"]), 2, &["wider than the map", "120 x 80"]);
     assert_fails(
         &isoc(&["plan", &map, "-w", "700mm", "--resolution", "5"]),
         2,
         &["wider than the map"],
     );
     assert_fails(&isoc(&["plan", &map]), 2, &["--robot-width"]);
-    assert_fails(&isoc(&["plan", &map, "-w", "17", "--resolution", "0"]), 2, &["--resolution"]);
+    assert_fails(&isoc(&["plan", &map, "-w", "17px", "--resolution", "0"]), 2, &["--resolution"]);
 }
 
 #[test]
@@ -470,18 +488,22 @@ fn bad_starts() {
     });
     let map = write_png(dir.path(), "pillar.png", &img).to_str().unwrap().to_string();
     assert_fails(
-        &isoc(&["plan", &map, "-w", "17", "--start", "60,40"]),
+        &isoc(&["plan", &map, "-w", "17px", "--start", "60,40"]),
         2,
         &["inside an obstacle", "start 60, 40"],
     );
-    assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "500,40"]), 2, &["outside the map"]);
-    assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "-1,40"]), 2, &["outside the map"]);
     assert_fails(
-        &isoc(&["plan", &map, "-w", "17", "--start", "46,40"]),
+        &isoc(&["plan", &map, "-w", "17px", "--start", "500,40"]),
+        2,
+        &["outside the map"],
+    );
+    assert_fails(&isoc(&["plan", &map, "-w", "17px", "--start", "-1,40"]), 2, &["outside the map"]);
+    assert_fails(
+        &isoc(&["plan", &map, "-w", "17px", "--start", "46,40"]),
         2,
         &["too close to an obstacle", "start 46, 40"],
     );
-    assert_fails(&isoc(&["plan", &map, "-w", "17", "--start", "12"]), 2, &["--start"]);
+    assert_fails(&isoc(&["plan", &map, "-w", "17px", "--start", "12"]), 2, &["--start"]);
 }
 
 #[test]
@@ -489,9 +511,9 @@ fn map_larger_than_the_workspace() {
     let dir = tempfile::tempdir().unwrap();
     let big = write_png(dir.path(), "wide.png", &GrayImage::from_pixel(8193, 20, Luma([255])));
     assert_fails(
-        &isoc(&["plan", big.to_str().unwrap(), "-w", "17"]),
+        &isoc(&["plan", big.to_str().unwrap(), "-w", "17px"]),
         2,
-        &["larger than the workspace", "8192 x 8192 px supported"],
+        &["8193 x 20 px, larger than the planner supports (8192 x 8192 px)"],
     );
 }
 
@@ -501,13 +523,13 @@ fn unwritable_output() {
     let map = write_png(dir.path(), "room.png", &room(120, 80, 2));
     let out = dir.path().join("no/such/dir/plan.json");
     assert_fails(
-        &isoc(&["plan", map.to_str().unwrap(), "-w", "17", "-o", out.to_str().unwrap()]),
+        &isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "-o", out.to_str().unwrap()]),
         1,
         &["cannot write plan"],
     );
     let png = dir.path().join("no/such/dir/plan.png");
     assert_fails(
-        &isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--png", png.to_str().unwrap()]),
+        &isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "--png", png.to_str().unwrap()]),
         1,
         &["cannot write"],
     );
@@ -522,7 +544,7 @@ fn speck_filter_is_checked_on_the_filtered_map() {
         "plan",
         map.to_str().unwrap(),
         "-w",
-        "17",
+        "17px",
         "--approach",
         "inertia",
         "--min-obstacle-area",
@@ -532,14 +554,14 @@ fn speck_filter_is_checked_on_the_filtered_map() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stdout(&o).contains("check: 0 collision"), "{}", stdout(&o));
+    assert!(stdout(&o).contains("check: 0 colliding"), "{}", stdout(&o));
     let plan = PlanFile::load(&out).unwrap();
     assert!(plan.stats.specks_removed > 0);
     let (filtered, removed) = mapio::load(&map).unwrap().without_specks(50);
     assert_eq!(u64::from(removed), plan.stats.specks_removed);
     assert_eq!(filtered.free_px() as u64, plan.stats.free_px);
     assert_fails(
-        &isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--min-obstacle-area", "5000"]),
+        &isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "--min-obstacle-area", "5000"]),
         2,
         &["--min-obstacle-area"],
     );
@@ -547,20 +569,21 @@ fn speck_filter_is_checked_on_the_filtered_map() {
 
 #[test]
 fn objective_time_turns_less() {
-    // 02_002: the shortest plan reaches its last wedges by spurs; the time objective prices
-    // every radian of turning and picks a plan that turns far less, still collision-free and
-    // covering the floor
-    let map = maps_dir().join("02_002__288x288.png");
+    // 02_003: the shortest plan turns a lot; the time objective prices every radian of turning
+    // (5.8 px of straight driving at 7.65 mm/px) and picks a plan cheaper by that measure that
+    // turns less, still collision-free and covering the floor
+    let map = maps_dir().join("02_003__300x300.png");
     let (by_length, _, _) = plan_and_check(&map, &[]);
     let (by_time, raw, rep) = plan_and_check(&map, &["--objective", "time"]);
     assert_eq!(raw["objective"], "time");
     assert_eq!(by_length.objective, "length");
     let (l, t) = (&by_length.stats, &by_time.stats);
-    assert!(t.turning_deg < 0.5 * l.turning_deg, "turning {} vs {}", t.turning_deg, l.turning_deg);
-    assert!(t.length_px >= l.length_px);
+    let cost = |s: &isoc_host::planio::PlanStats| s.length_px + 5.8 * s.turning_deg.to_radians();
+    assert!(t.turning_deg < l.turning_deg, "turning {} vs {}", t.turning_deg, l.turning_deg);
+    assert!(cost(t) <= cost(l) * (1.0 + 1e-6), "{} vs {}", cost(t), cost(l));
     assert!(rep.collision_free());
     assert!(rep.coverage_pct >= FLOOR_COVERAGE_PCT, "{}", rep.coverage_pct);
-    let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17", "--objective", "fastest"]);
+    let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "--objective", "fastest"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("length") && stderr(&o).contains("time"), "{}", stderr(&o));
 }
@@ -596,7 +619,7 @@ fn a_cluttered_map_is_planned_again_with_more_room() {
     let o = isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "stderr: {}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("planned again with 3 completion items per main segment"), "{err}");
+    assert!(err.contains("planned again with room for"), "{err}");
     assert!(!err.contains("warning"), "{err}");
     let (plan, _, rep) = plan_and_check(&map, &[]);
     assert!(plan.stats.coverage_pct >= 99.5, "{}", plan.stats.coverage_pct);

@@ -2,6 +2,9 @@
 //! pair, drive the mission with `isoc send`'s code over the other side, and measure the
 //! executed track against the plan.
 
+// One `unsafe` block, allowed where it is: `cloexec`'s fcntl (serialport has no close-on-exec).
+#![deny(unsafe_code)]
+
 pub mod odometry;
 pub mod virtual_robot;
 
@@ -15,6 +18,8 @@ use clap::Parser;
 use isoc_host::cmd::plan::{execute, PlanArgs};
 use isoc_host::cmd::send::SendArgs;
 use isoc_host::planio::PlanFile;
+use isoc_host::robot::{Flow, Observer};
+use khepera_protocol::motion::Move;
 use khepera_sim::map::MapImage;
 use khepera_sim::{FaultConfig, FirmwareConfig, SimConfig, SimError, SimReport, TracePoint};
 use serialport::{SerialPort, TTYPort};
@@ -41,14 +46,36 @@ struct SendCli {
     args: SendArgs,
 }
 
-/// `isoc plan <map> -w <width> --resolution <res> -o <out>`, through the library.
+/// The safety margin of every mission planned here: the low end of the 10-20 mm a user sets
+/// for a real robot. It is what the track may stray from the plan before the body touches a
+/// wall: the motion compiler's pulse rounding (up to about 1.5 mm mid-mission) and the travel a
+/// reset loses (up to half a pulse per wheel, a turn of the rest of the track by up to one pulse
+/// over the wheel base, about 1.6 mm at 3 m) fit in it.
+pub const MISSION_MARGIN_MM: f64 = 10.0;
+
+/// `isoc plan <map> -w <width> --margin 10mm --resolution <res> -o <out>`, through the library.
 pub fn plan(map: &Path, width: &str, resolution: f64, out: &Path) -> PlanFile {
+    plan_with_margin(map, width, MISSION_MARGIN_MM, resolution, out)
+}
+
+/// `isoc plan <map> -w <width> --margin <margin_mm>mm --resolution <res> -o <out>`, through the
+/// library.
+pub fn plan_with_margin(
+    map: &Path,
+    width: &str,
+    margin_mm: f64,
+    resolution: f64,
+    out: &Path,
+) -> PlanFile {
     let res = resolution.to_string();
+    let margin = format!("{margin_mm}mm");
     let argv = [
         "plan",
         map.to_str().unwrap(),
         "-w",
         width,
+        "--margin",
+        &margin,
         "--resolution",
         &res,
         "-o",
@@ -58,7 +85,6 @@ pub fn plan(map: &Path, width: &str, resolution: f64, out: &Path) -> PlanFile {
     execute(&cli.args).expect("planning failed").plan
 }
 
-/// `isoc send` arguments as on the command line (without the program name).
 pub fn send_args(args: &[&str]) -> SendArgs {
     SendCli::parse_from(std::iter::once("send").chain(args.iter().copied())).args
 }
@@ -73,33 +99,13 @@ pub struct Sim {
     pub path: String,
 }
 
-/// Simulator settings for a plan.
-///
-/// The contact tolerance is what the plan itself needs ([`plan_max_overlap_mm`], plus 0.5 mm):
-/// the planner clears walls at pixel resolution, so its path may cut into a wall pixel's corner
-/// by up to about half a pixel with the exact body disc. These tests judge the sender, so a
-/// collision means the robot left the planned path.
-///
-/// `extra_mm` is added to it: a robot reset in the middle of a move loses up to half a pulse per
-/// wheel (the counters are whole pulses, the wheels are not), which turns the rest of the track
-/// by up to `1 pulse / wheel base` (0.03 deg), i.e. about 1.6 mm at 3 m.
-pub fn sim_config(
-    plan: &PlanFile,
-    map: &Path,
-    faults: FaultConfig,
-    speedup: f64,
-    extra_mm: f64,
-) -> SimConfig {
+/// Simulator settings for a plan: the simulator is the referee, with contact tolerance 0 (any
+/// overlap of the exact 130 mm body disc with an obstacle pixel is a collision).
+pub fn sim_config(plan: &PlanFile, map: &Path, faults: FaultConfig, speedup: f64) -> SimConfig {
     let res = plan.resolution_mm_per_px;
-    let tolerance = plan_max_overlap_mm(plan, map) + 0.5 + extra_mm;
-    let image = MapImage::load(map, res).expect("map loads in the simulator");
     SimConfig {
-        firmware: FirmwareConfig {
-            faults,
-            contact_tolerance_mm: tolerance,
-            ..FirmwareConfig::default()
-        },
-        map: Some(Arc::new(image)),
+        firmware: FirmwareConfig { faults, contact_tolerance_mm: 0.0, ..FirmwareConfig::default() },
+        map: Some(Arc::new(sim_world(map, res))),
         start: SimConfig::start_px(plan.start_px[0], plan.start_px[1], plan.start_heading_deg, res),
         speedup,
         trace_csv: None,
@@ -108,7 +114,14 @@ pub fn sim_config(
     }
 }
 
+/// The simulator's world for `map`, read as `isoc` reads it (as the `khepera-sim` binary does).
+pub fn sim_world(map: &Path, mm_per_px: f64) -> MapImage {
+    let m = isoc_host::mapio::load(map).expect("map loads");
+    MapImage::from_free(m.width(), m.height(), m.free(), mm_per_px).expect("map fits the simulator")
+}
+
 /// Set close-on-exec on a pty fd.
+#[allow(unsafe_code)] // libc::fcntl, the only way to set FD_CLOEXEC without another crate
 pub fn cloexec(port: &TTYPort) {
     use std::os::fd::AsRawFd;
     // SAFETY: fcntl on a file descriptor we own; F_SETFD takes an int flag.
@@ -261,103 +274,51 @@ pub struct Run {
     pub wall_s: f64,
 }
 
-/// Drive `mission` (compiled from `args`) on a simulator for `plan`, with `hooks`.
+/// Leaves the mission right after `moves` moves are confirmed in total, without stopping the
+/// robot, as a killed sender would; with `send_next`, after sending the next move's command (the
+/// robot drives it on its own).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AbandonAfter {
+    /// Moves confirmed in total when the sender "dies" (`None`: never).
+    pub moves: Option<usize>,
+    /// Send the next move's command first.
+    pub send_next: bool,
+}
+
+impl Observer for AbandonAfter {
+    fn confirmed(&mut self, index: usize, _mv: &Move) -> Result<Flow, String> {
+        Ok(if self.moves == Some(index + 1) {
+            Flow::Abandon { send_next: self.send_next }
+        } else {
+            Flow::Continue
+        })
+    }
+}
+
+/// Drive `mission` (compiled from `args`) on a simulator for `plan`, with `tap` observing.
 pub fn drive_on_sim(
     plan: &PlanFile,
     map: &Path,
     args: &SendArgs,
     faults: FaultConfig,
     speedup: f64,
-    hooks: isoc_host::robot::TestHooks,
+    tap: &mut dyn Observer,
 ) -> Run {
     let mission = isoc_host::cmd::send::load_mission(args).expect("mission compiles");
-    let extra = if faults.reset_after.is_some() { 2.0 } else { 0.0 };
-    let mut sim = Sim::start(sim_config(plan, map, faults, speedup, extra));
+    let mut sim = Sim::start(sim_config(plan, map, faults, speedup));
     let stop = AtomicBool::new(false);
     let path = sim.path.clone();
     let t0 = std::time::Instant::now();
-    let result = isoc_host::cmd::send::send_over(
-        args,
-        &mission,
-        &mut sim.slave,
-        &path,
-        &stop,
-        hooks,
-        quiet(),
-    );
+    let result =
+        isoc_host::cmd::send::send_over(args, &mission, &mut sim.slave, &path, &stop, tap, quiet());
     let wall_s = t0.elapsed().as_secs_f64();
     let sim = sim.finish();
     Run { result, sim, wall_s }
 }
 
-/// How deep the exact 130 mm body disc cuts into obstacle pixels anywhere along the planned
-/// polyline (sampled every 2 mm), mm; 0 when the plan keeps clear. The simulator counts a
-/// collision when this exceeds its contact tolerance.
-pub fn plan_max_overlap_mm(plan: &PlanFile, map: &Path) -> f64 {
-    let image = MapImage::load(map, plan.resolution_mm_per_px).expect("map loads");
-    let world = image.world();
-    let pts = plan_mm(plan);
-    let mut worst: f64 = 0.0;
-    for w in pts.windows(2) {
-        let len = ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt();
-        let n = (len / 2.0).ceil().max(1.0) as usize;
-        for k in 0..=n {
-            let t = k as f64 / n as f64;
-            let (x, y) = (w[0].0 + t * (w[1].0 - w[0].0), w[0].1 + t * (w[1].1 - w[0].1));
-            if !world.disc_collides(x, y, 65.0) {
-                continue;
-            }
-            let (mut lo, mut hi) = (0.0, 65.0);
-            for _ in 0..30 {
-                let mid = 0.5 * (lo + hi);
-                if world.disc_collides(x, y, mid) {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            worst = worst.max(65.0 - lo);
-        }
-    }
-    worst
-}
-
 /// Progress and events of the sender are shown when `ISOC_E2E_VERBOSE` is set.
 pub fn quiet() -> bool {
     std::env::var_os("ISOC_E2E_VERBOSE").is_none()
-}
-
-/// Write `map` with every pixel whose square lies within `margin_mm` of an obstacle square (or
-/// of the map's border) turned into an obstacle, as a PNG at `out`.
-///
-/// Planning a `w`-wide robot on this map keeps its centre at least `w/2 + margin_mm` from every
-/// real obstacle square (a point `D` from an obstacle square has, `margin_mm` towards it, a
-/// point in a pixel within `margin_mm` of that square, which is an obstacle here), and keeps the
-/// lanes `w` apart: the emulation of `isoc plan --margin` until that option exists (a plan for a
-/// robot `w + 2 margin` wide has the clearance too, but its lanes `w + 2 margin` apart leave
-/// stripes the `w`-wide body never covers).
-pub fn write_dilated_map(map: &Path, margin_mm: f64, mm_per_px: f64, out: &Path) {
-    let m = isoc_host::mapio::load(map).expect("map loads");
-    let (w, h) = (m.width() as i64, m.height() as i64);
-    let r = margin_mm / mm_per_px;
-    let reach = r.ceil() as i64 + 1;
-    // Offsets (dx, dy) between pixel squares no more than r apart: hypot(max(0,|dx|-1), ..) <= r.
-    let offsets: Vec<(i64, i64)> = (-reach..=reach)
-        .flat_map(|dy| (-reach..=reach).map(move |dx| (dx, dy)))
-        .filter(|&(dx, dy)| {
-            let a = (dx.abs() - 1).max(0) as f64;
-            let b = (dy.abs() - 1).max(0) as f64;
-            a.hypot(b) <= r
-        })
-        .collect();
-    let mut img = image::GrayImage::new(w as u32, h as u32);
-    for y in 0..h {
-        for x in 0..w {
-            let blocked = offsets.iter().any(|&(dx, dy)| !m.is_free(x + dx, y + dy));
-            img.put_pixel(x as u32, y as u32, image::Luma([if blocked { 0 } else { 255 }]));
-        }
-    }
-    img.save(out).expect("write the dilated map");
 }
 
 /// Executed coverage: the share of the *coverable* pixels of `map` that the body (diameter
@@ -366,9 +327,8 @@ pub fn write_dilated_map(map: &Path, margin_mm: f64, mm_per_px: f64, out: &Path)
 /// at least `body/2 + margin` to every obstacle square), in the start's 8-connected region.
 /// Returns `(percent, covered coverable pixels, coverable pixels)`.
 ///
-/// `room` is where the robot may stand: the real map with `margin_mm` (exact), or, for a plan
-/// made on the map of [`write_dilated_map`], that map with margin 0 (the area such a plan can
-/// reach and cover).
+/// `room` is where the robot may stand: the real map with `margin_mm` (exact), or a map with
+/// the margin drawn in and margin 0.
 pub fn executed_coverage(
     map: &isoc_host::mapio::Map,
     room: &isoc_host::mapio::Map,

@@ -11,7 +11,7 @@ use isoc_host::localize::RangeMap;
 use isoc_host::localized_mission::{run_localized, LocalizedConfig, LocalizedReport, StopObserver};
 use isoc_host::mapio::Map;
 use isoc_host::planio::PlanFile;
-use isoc_host::robot::{run_mission, Link, LinkConfig, MissionConfig, TestHooks};
+use isoc_host::robot::{run_mission, Link, LinkConfig, MissionConfig};
 use isoc_host::umbmark::{calibrate, Direction, Offset};
 use khepera_protocol::motion::{Compiler, DriveConfig, Pose as MPose};
 use khepera_sim::map::MapImage;
@@ -23,7 +23,7 @@ use crate::virtual_robot::{connect, VirtualRobot};
 
 /// The robot's body, mm.
 pub const BODY_MM: f64 = 130.0;
-/// The margin the plans keep (emulated, see [`crate::write_dilated_map`]), mm.
+/// The margin the plans keep (`isoc plan --margin 20mm`), mm.
 pub const MARGIN_MM: f64 = 20.0;
 /// The link modelled at the robot's 115 200 baud.
 pub const LINK_BAUD: u32 = 115_200;
@@ -150,8 +150,7 @@ pub fn drive_with(
             let moves: Vec<_> =
                 Compiler::new(&wp, Some(plan.start_heading_deg.to_radians()), &drive).collect();
             let cfg = MissionConfig { drive, ..MissionConfig::default() };
-            let r =
-                run_mission(&mut link, &moves, &cfg, None, &stop, &mut (), TestHooks::default());
+            let r = run_mission(&mut link, &moves, &cfg, None, &stop, &mut ());
             (r.err().map(|e| e.to_string()), moves.len())
         }
         Mode::Localize => {
@@ -184,9 +183,8 @@ pub fn drive_with(
     let r = robot.borrow();
     let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
     let real = isoc_host::mapio::load(map_path).expect("map loads");
-    let room = isoc_host::mapio::load(Path::new(&plan.map.path)).expect("the plan's map loads");
     let (coverage_pct, _, _) =
-        executed_coverage(&real, &room, res, &trace, (start.x_mm, start.y_mm), BODY_MM, 0.0);
+        executed_coverage(&real, &real, res, &trace, (start.x_mm, start.y_mm), BODY_MM, MARGIN_MM);
     let last = wp.last().copied().unwrap_or_default();
     let fin = r.fw.pose();
     Outcome {
@@ -251,13 +249,11 @@ pub fn calibrate_robot(errors: OdometryError, seed: u64, runs: u32) -> (f64, f64
     (c.wheel_base_mm, c.wheel_ratio)
 }
 
-/// Plan `map_name` of `maps/` for the 130 mm robot with the 20 mm margin (on the dilated map)
-/// into `dir`.
+/// `isoc plan maps/<map_name> --robot-width 130mm --margin 20mm --resolution 7.65` into `dir`.
 pub fn plan_with_margin(map_name: &str, dir: &Path) -> PlanFile {
     let map = crate::map_path(map_name);
-    let dilated = dir.join(format!("dilated-{map_name}"));
-    crate::write_dilated_map(&map, MARGIN_MM, 7.65, &dilated);
-    crate::plan(&dilated, "130mm", 7.65, &dir.join(format!("plan-{map_name}.json")))
+    let out = dir.join(format!("plan-{map_name}.json"));
+    crate::plan_with_margin(&map, "130mm", MARGIN_MM, 7.65, &out)
 }
 
 /// The real map of `maps/`, for the checker.

@@ -12,7 +12,7 @@ use isoc_e2e::*;
 use isoc_host::cmd::send::{load_mission, send_over, SendError};
 use isoc_host::journal;
 use isoc_host::planio::PlanFile;
-use isoc_host::robot::{Link, LinkConfig, RobotError, SystemClock, TestHooks};
+use isoc_host::robot::{Link, LinkConfig, RobotError, SystemClock};
 use khepera_protocol::text::Command;
 use khepera_sim::FaultConfig;
 
@@ -21,7 +21,7 @@ const SEND: &str = env!("CARGO_BIN_EXE_isoc-e2e-send");
 
 fn setup(dir: &Path) -> (PathBuf, PlanFile, PathBuf) {
     let plan_path = dir.join("plan.json");
-    let plan = plan(&map_path(MAP), "17", 7.65, &plan_path);
+    let plan = plan(&map_path(MAP), "17px", 7.65, &plan_path);
     (plan_path, plan, dir.join("journal.log"))
 }
 
@@ -51,12 +51,12 @@ fn killed_mid_move_then_resumed() {
     let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j]);
     let mission = load_mission(&args).unwrap();
     let n = mission.moves.len();
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0, 0.0));
+    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
     let path = sim.path.clone();
     let stop = AtomicBool::new(false);
     // Run 1 dies right after sending move 25 (confirmed: 0..=24).
-    let hooks = TestHooks { abort_after: Some(25), kill_mid_move: true };
-    let r1 = send_over(&args, &mission, &mut sim.slave, &path, &stop, hooks, quiet());
+    let mut hooks = AbandonAfter { moves: Some(25), send_next: true };
+    let r1 = send_over(&args, &mission, &mut sim.slave, &path, &stop, &mut hooks, quiet());
     assert!(
         matches!(
             r1,
@@ -67,9 +67,8 @@ fn killed_mid_move_then_resumed() {
     // The robot drives move 25 on its own meanwhile.
     std::thread::sleep(Duration::from_millis(30));
     let args2 = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j, "--resume"]);
-    let out =
-        send_over(&args2, &mission, &mut sim.slave, &path, &stop, TestHooks::default(), quiet())
-            .expect("resumed mission completes");
+    let out = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), quiet())
+        .expect("resumed mission completes");
     assert_eq!(out.first_move, 25);
     assert_eq!(out.report.moves_driven, n - 25);
     assert_eq!(out.report.rebases, 0);
@@ -77,11 +76,9 @@ fn killed_mid_move_then_resumed() {
     check_journal(&journal, n);
     check_track(&report, &plan, 1.0);
     // Resuming a complete journal does nothing.
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0, 0.0));
+    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
     let path = sim.path.clone();
-    let again =
-        send_over(&args2, &mission, &mut sim.slave, &path, &stop, TestHooks::default(), true)
-            .unwrap();
+    let again = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), true).unwrap();
     assert_eq!(again.report.moves_driven, 0);
 }
 
@@ -94,11 +91,11 @@ fn robot_power_cycled_between_runs_is_rebased_from_the_journal() {
     let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j]);
     let mission = load_mission(&args).unwrap();
     let n = mission.moves.len();
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0, 0.0));
+    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
     let path = sim.path.clone();
     let stop = AtomicBool::new(false);
-    let hooks = TestHooks { abort_after: Some(40), kill_mid_move: false };
-    let r1 = send_over(&args, &mission, &mut sim.slave, &path, &stop, hooks, quiet());
+    let mut hooks = AbandonAfter { moves: Some(40), send_next: false };
+    let r1 = send_over(&args, &mission, &mut sim.slave, &path, &stop, &mut hooks, quiet());
     assert!(r1.is_err());
     // Power cycle: `M` zeroes the counters and restores the power-on profile, as a reset does.
     {
@@ -107,9 +104,8 @@ fn robot_power_cycled_between_runs_is_rebased_from_the_journal() {
         assert_eq!(link.read_counters().unwrap(), (0, 0));
     }
     let args2 = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j, "--resume"]);
-    let out =
-        send_over(&args2, &mission, &mut sim.slave, &path, &stop, TestHooks::default(), quiet())
-            .expect("resumed mission completes");
+    let out = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), quiet())
+        .expect("resumed mission completes");
     assert_eq!(out.first_move, 40);
     assert_eq!(out.report.moves_driven, n - 40);
     let report = sim.finish();
@@ -150,7 +146,7 @@ fn sender_process_interrupted_and_killed_then_resumed() {
     let (plan_path, plan, journal) = setup(dir.path());
     let args = send_args(&[plan_path.to_str().unwrap(), "--port", "x"]);
     let n = load_mission(&args).unwrap().moves.len();
-    let sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0, 0.0));
+    let sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
 
     // Ctrl-C after ~20 moves: the robot is stopped, exit 130, journal resumable.
     let mut child = spawn(&plan_path, &sim.path, &journal, false);

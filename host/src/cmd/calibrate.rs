@@ -16,7 +16,6 @@ use khepera_protocol::text::{Command, Reply};
 use crate::error::eprint_line;
 use crate::robot::{
     run_mission, Clock, Link, LinkConfig, MissionConfig, ResumePoint, RobotError, SystemClock,
-    TestHooks,
 };
 use crate::umbmark::{calibrate, square, Calibration, Direction, Offset, Runs, UmbmarkError};
 
@@ -275,7 +274,7 @@ pub fn measure_walls<P: std::io::Read + Write, C: Clock>(
                 ..Default::default()
             };
             let resume = ResumePoint { next: 0, counts: *counts };
-            run_mission(link, &[mv], &cfg, Some(resume), &stop, &mut (), TestHooks::default())?;
+            run_mission(link, &[mv], &cfg, Some(resume), &stop, &mut ())?;
             *counts = target;
         }
         Ok::<(), RobotError>(())
@@ -421,7 +420,7 @@ pub fn drive_runs<P: std::io::Read + Write, C: Clock>(
             operator.before_run(dir, index)?;
             let before =
                 if operator.measures_offsets() { None } else { Some(measure_walls(link, drive)?) };
-            run_mission(link, &moves, &cfg, None, &stop, &mut (), TestHooks::default())?;
+            run_mission(link, &moves, &cfg, None, &stop, &mut ())?;
             let o = match (operator.after_run(dir, index)?, before) {
                 (Some(o), _) => o,
                 (None, Some(before)) => offset_from_walls(&before, &measure_walls(link, drive)?)?,

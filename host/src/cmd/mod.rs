@@ -2,5 +2,7 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod export;
 pub mod plan;
 pub mod send;
+pub mod summary;

@@ -1,0 +1,367 @@
+//! One path construction for one orientation: the main segments of a beam, their visiting
+//! order, the auxiliary segments routed between them, and the helpers the variants share
+//! (coverage of a path, its score).
+
+use crate::beam::{Beam, RowExtents};
+use crate::completion::coverage::{covered_free, rasterize_path};
+use crate::completion::finish;
+use crate::error::{Buffer, CapacityError, PlanError};
+use crate::geometry::Point;
+use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::cspace::{Clearance, Space};
+use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
+use crate::route::{RouteError, RoutePath, Router};
+use crate::segments::cut_main_segments;
+use crate::tour::{order_segments, Item, Visit};
+
+pub(crate) use crate::tour::UNREACHABLE_COST;
+
+/// What every construction of one plan reads and none changes: the covered region and its
+/// exact geometry, the coverable pixels, the robot and the goal.
+pub(crate) struct Scene<'a> {
+    /// The coverable set: free pixels within w/2 of the region (the rest cannot be covered).
+    pub(crate) coverable: BitPlane<'a>,
+    /// Pixels of [`Self::coverable`].
+    pub(crate) coverable_px: u64,
+    /// The region being covered: c-space pixels 8-connected to the start.
+    pub(crate) region: BitPlane<'a>,
+    /// The region with the exact clearance of points and segments: every leg emitted passed
+    /// `space.segment_clear`.
+    pub(crate) space: Space<'a>,
+    /// Row extents of the region.
+    pub(crate) ext: RowExtents<'a>,
+    /// The region's boundary pieces (cut once: they do not depend on the orientation).
+    pub(crate) border: &'a [Item],
+    /// Coverage radius, `w / 2`, px.
+    pub(crate) r: f32,
+    /// Robot width `w` (the paper's line spacing `b`), px.
+    pub(crate) b: f32,
+    /// Where the path starts.
+    pub(crate) start: Point,
+    /// [`crate::plan::PlanParams::coverage_goal_pct`], clamped to `0..=100`.
+    pub(crate) goal_pct: f32,
+    /// [`crate::plan::PlanParams::turn_cost_px_per_rad`].
+    pub(crate) turn_cost: f32,
+}
+
+/// The memory every construction works in, in turn (each overwrites what the last left).
+pub(crate) struct Buffers<'a> {
+    /// Covered-area plane (rasterised paths, completion's marks).
+    pub(crate) cover: BitPlaneMut<'a>,
+    /// The router and its scratch.
+    pub(crate) router: Router<'a>,
+    /// Main segments, then completion items.
+    pub(crate) segs: &'a mut [Item],
+    /// The visiting order of `segs`.
+    pub(crate) visits: &'a mut [Visit],
+    /// `auto`'s kept lane orders.
+    pub(crate) saved: &'a mut [Visit],
+    /// The order's scratch, also completion's gains and path index and the anchor histogram.
+    pub(crate) order_scratch: &'a mut [u32],
+    /// What ran out over the plan's builds (without failing it).
+    pub(crate) shortfall: Shortfall,
+}
+
+/// Which beam a build cuts its lanes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum BeamKind {
+    /// [`Beam::new`]: lines evenly spaced across the region.
+    Uniform,
+    /// [`Beam::anchored`]: lines also on the long walls parallel to the beam.
+    Anchored,
+}
+
+/// How a build's first completion round completes its lanes (the last round always adds what
+/// is still missing as spurs to point targets).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Completion {
+    /// Point targets only.
+    Points,
+    /// Wall pieces, then point targets.
+    WallsAndPoints,
+    /// Wall pieces only: every point target is left to the spurs of the last round.
+    WallsThenSpurs,
+}
+
+impl Completion {
+    /// The round may add wall pieces.
+    pub(crate) fn walls(self) -> bool {
+        self != Completion::Points
+    }
+
+    /// The round may add point targets.
+    pub(crate) fn points(self) -> bool {
+        self != Completion::WallsThenSpurs
+    }
+}
+
+/// One way to build the path of an orientation: a beam and a completion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Variant {
+    pub(crate) beam: BeamKind,
+    pub(crate) completion: Completion,
+}
+
+impl Variant {
+    /// The variant the paper's approaches (and a forced angle) build: the uniform beam, wall
+    /// pieces and point targets.
+    pub(crate) const DEFAULT: Variant =
+        Variant { beam: BeamKind::Uniform, completion: Completion::WallsAndPoints };
+}
+
+/// A built path's figures (the waypoints are in `out`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Built {
+    pub(crate) waypoints: usize,
+    pub(crate) length: f32,
+    pub(crate) main_segments: u32,
+    pub(crate) targets: u32,
+    /// Visits the router could not reach (left out).
+    pub(crate) skipped: u32,
+    /// Visits left out because the router ran out of room ([`RouteError::Capacity`]).
+    pub(crate) over_budget: u32,
+    /// The coverage goal is met for certain (the last completion round needed nothing, or its
+    /// targets' gains make up the shortfall and every spur was added): no need to measure.
+    pub(crate) goal_sure: bool,
+}
+
+impl Built {
+    /// Visits left out of the path, for whatever reason.
+    pub(crate) fn left_out(&self) -> u32 {
+        self.skipped + self.over_budget
+    }
+}
+
+/// What complete paths are compared by: the length, plus the turning at
+/// [`crate::plan::PlanParams::turn_cost_px_per_rad`], plus [`UNREACHABLE_COST`] per visit left
+/// out.
+pub(crate) fn path_score(scene: &Scene, built: &Built, out: &[Waypoint]) -> f32 {
+    let turning = if scene.turn_cost > 0.0 {
+        scene.turn_cost * path_stats(&out[..built.waypoints]).turning_rad
+    } else {
+        0.0
+    };
+    built.length + turning + UNREACHABLE_COST * built.left_out() as f32
+}
+
+/// Draws what `path` covers into `bufs.cover` (cleared first) and counts the covered coverable
+/// pixels.
+pub(crate) fn cover_path(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -> u64 {
+    bufs.cover.clear();
+    rasterize_path(&mut bufs.cover, path.iter().map(|w| w.p), scene.r);
+    covered_free(&scene.coverable, &bufs.cover.view())
+}
+
+/// `true` if `path` covers the coverage goal (rasterises into `bufs.cover`).
+pub(crate) fn goal_met(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -> bool {
+    let covered = cover_path(scene, bufs, path);
+    covered as f64 >= scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 0.5
+}
+
+/// Builds the path for one orientation: main segments, order, routes, completion, re-order,
+/// and a last completion round as spurs so that nothing the earlier rounds counted is lost.
+pub(crate) fn build_path(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    variant: Variant,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let (built, n_main) = lanes(scene, bufs, angle, variant.beam, OrderEffort::Full, out)?;
+    Ok(finish(scene, bufs, n_main, built, variant.completion, out)?.0)
+}
+
+/// Main segments of the `beam` at `angle`, their order (into `bufs.visits`) and path (into `out`). Returns the path's figures and the number of
+/// main segments.
+pub(crate) fn lanes(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    beam: BeamKind,
+    effort: OrderEffort,
+    out: &mut [Waypoint],
+) -> Result<(Built, usize), PlanError> {
+    let n_main = cut_lanes(scene, bufs, angle, beam)?;
+    let built = order_and_emit(scene, bufs, n_main, effort, out)?;
+    Ok((built, n_main))
+}
+
+/// The main segments of the `beam` at `angle` into `bufs.segs`; returns their number.
+pub(crate) fn cut_lanes(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    beam: BeamKind,
+) -> Result<usize, PlanError> {
+    let beam = match beam {
+        BeamKind::Anchored => Beam::anchored(
+            &scene.region,
+            &scene.ext,
+            angle,
+            lane_spacing(scene.b),
+            bufs.order_scratch,
+        )?,
+        BeamKind::Uniform => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
+    };
+    let segs = &mut *bufs.segs;
+    let mut k = 0usize;
+    let n = cut_main_segments(&scene.space, &scene.ext, &beam, |s| {
+        if let Some(slot) = segs.get_mut(k) {
+            *slot = Item::lane(s);
+        }
+        k += 1;
+    });
+    CapacityError::check(Buffer::Items, n, segs.len())?;
+    Ok(n)
+}
+
+/// Lane spacing for robot width `w`: a quarter pixel under `w`, so the pixel centres midway
+/// between two lanes are within `w / 2` of one of them despite rounding.
+pub(crate) fn lane_spacing(w: f32) -> f32 {
+    (w - 0.25).max(w * 0.5)
+}
+
+/// Orders `bufs.segs[..n]` (the TSP-like order of Step C) and writes the path.
+pub(crate) fn order_and_emit(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    n: usize,
+    effort: OrderEffort,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    {
+        let segs = &bufs.segs[..n];
+        let visits = &mut bufs.visits[..n];
+        let space = &scene.space;
+        let mut cost = |p: Point, q: Point| estimated_link_cost(space, p, q);
+        let order = match effort {
+            OrderEffort::Full => order_segments,
+            OrderEffort::Quick => crate::tour::order_segments_quick,
+        };
+        order(segs, scene.start, &mut cost, bufs.order_scratch, visits)?;
+    }
+    emit(scene, bufs, n, out)
+}
+
+/// How hard the lanes' order is searched: in full, or without the iterated local searches (for
+/// the orientation estimates).
+#[derive(Clone, Copy)]
+pub(crate) enum OrderEffort {
+    Full,
+    Quick,
+}
+
+/// The estimate of a blocked link: its straight length times this (a routed length would be
+/// exact, but the order asks for thousands of links and a grid search each would dominate the
+/// planning time; the path itself is routed, [`emit`]).
+pub(crate) const DETOUR_FACTOR: f32 = 1.4;
+
+/// The length of the auxiliary segment `p`-`q` as the order sees it: exact when the straight
+/// segment is clear, else estimated as [`DETOUR_FACTOR`] times it.
+pub(crate) fn estimated_link_cost(space: &Space, p: Point, q: Point) -> f32 {
+    let d = p.dist(q);
+    if space.segment_clear(p, q) {
+        d
+    } else {
+        d * DETOUR_FACTOR
+    }
+}
+
+/// Inserts the segments `bufs.segs[n_old..n]` (completion items) into the order
+/// `bufs.visits[..n_old]`, each at its cheapest position and orientation (Euclidean estimate of
+/// the links it replaces and adds).
+pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n: usize) {
+    let segs = &bufs.segs[..n];
+    let visits = &mut bufs.visits[..n];
+    let ends = |v: Visit| {
+        let s = segs[v.segment as usize];
+        if v.reversed() {
+            (s.b, s.a)
+        } else {
+            (s.a, s.b)
+        }
+    };
+    for (t, &s) in segs.iter().enumerate().skip(n_old) {
+        // position i: insert before visits[i] (i == len: append)
+        let len = t;
+        let mut best = (f32::MAX, len, false);
+        let mut prev_exit = scene.start;
+        #[allow(clippy::needless_range_loop)] // i == len is the append position
+        for i in 0..=len {
+            let next_entry = if i < len { Some(ends(visits[i]).0) } else { None };
+            for (rev, (e, x)) in [(false, (s.a, s.b)), (true, (s.b, s.a))] {
+                let add =
+                    prev_exit.dist(e) + next_entry.map_or(0.0, |q| x.dist(q) - prev_exit.dist(q));
+                if add < best.0 {
+                    best = (add, i, rev);
+                }
+            }
+            if i < len {
+                prev_exit = ends(visits[i]).1;
+            }
+        }
+        let (_, pos, rev) = best;
+        visits.copy_within(pos..len, pos + 1);
+        visits[pos] = Visit::new(t as u32, rev);
+    }
+}
+
+/// Writes the path of the order `bufs.visits[..n]`: start, then for each visit the auxiliary
+/// route to its entry and the main segment to its exit.
+pub(crate) fn emit(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    n: usize,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let segs = &bufs.segs[..n];
+    let visits = &bufs.visits[..n];
+    let mut len = 0usize;
+    let cap = out.len();
+    let mut push = |out: &mut [Waypoint], p: Point, leg: LegKind| -> Result<(), PlanError> {
+        if len > 0 && out[len - 1].p == p {
+            return Ok(());
+        }
+        CapacityError::check(Buffer::Waypoints, len + 1, cap)?;
+        out[len] = Waypoint { p, leg };
+        len += 1;
+        Ok(())
+    };
+    push(out, scene.start, LegKind::Auxiliary)?;
+    let mut cur = scene.start;
+    let mut length = 0.0f32;
+    let (mut skipped, mut over_budget) = (0u32, 0u32);
+    let mut route = RoutePath::new();
+    for v in visits.iter() {
+        let s = segs[v.segment as usize];
+        let (entry, exit) = if v.reversed() { (s.b, s.a) } else { (s.a, s.b) };
+        route.clear();
+        match bufs.router.route(&scene.space, cur, entry, &mut route) {
+            Ok(l) => length += l,
+            Err(RouteError::Capacity(_)) => {
+                over_budget += 1;
+                continue;
+            }
+            Err(_) => {
+                skipped += 1;
+                continue;
+            }
+        }
+        for &p in route.iter().skip(1) {
+            push(out, p, LegKind::Auxiliary)?;
+        }
+        push(out, entry, LegKind::Auxiliary)?;
+        push(out, exit, LegKind::Main)?;
+        length += entry.dist(exit);
+        cur = exit;
+    }
+    Ok(Built {
+        waypoints: len,
+        length,
+        main_segments: 0,
+        targets: 0,
+        skipped,
+        over_budget,
+        goal_sure: false,
+    })
+}

@@ -1,0 +1,779 @@
+//! The mission runner: streams a compiled mission (`khepera_protocol::motion`) to the robot one
+//! position move at a time over a [`Link`].
+//!
+//! [`run_mission`] checks the robot (`B`), zeroes its counters (`I,l0,l0`) or takes over from a
+//! resume point, sets the profile (`J`), then for each move sends `F` (or `P`) and polls `R` until
+//! both wheels are within [`MissionConfig::tolerance`] of their targets, twice in a row, with the
+//! wheels standing still (see [`track`](super::track) for what a reading means). A move is
+//! *confirmed* then, and only then, and the [`Observer`] hears of it (the journal writes it
+//! durably before the next move starts).
+//!
+//! Two implausible readings in a row mean the robot was reset (power glitch, brown-out, `M` from
+//! elsewhere): identical, its wheels stand still; different, it is driving the move it got after
+//! the reset in its zeroed frame, and is stopped (`D,l0,l0`) first (if it then reads as on the
+//! way after all, the two were corrupted readings). Its counters have counted from zero since the
+//! reset, where it stood at the last good reading: the runner re-bases them with `I` to that
+//! reading plus what they read, sends `J` again (a reset restores the power-on profile) and
+//! re-sends the current move.
+//!
+//! A move that makes no progress for [`MissionConfig::stall_timeout`] while its motors are
+//! commanded (an obstacle the map does not show, a blocked wheel) is stopped at once
+//! (`D,l0,l0`) and never sent again: a re-send would drive the motors into the obstacle once
+//! more. The runner reads the proximity sensors (`N`) and ends with [`RobotError::Stalled`]: the
+//! move, the counters, and whether something stands in the way of the move
+//! ([`MissionConfig::obstacle_threshold`]). Link faults (no reply, a corrupted reply) are a
+//! different matter and keep the link's re-sends.
+//!
+//! [`Driver`] is the same loop one move at a time, for callers that decide the next move
+//! themselves (a localiser correcting the pose between moves); [`run_mission`] is a loop over
+//! it. Time comes from the link's [`Clock`], so tests run it on a simulated clock.
+
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use khepera_protocol::motion::{DriveConfig, Move};
+use khepera_protocol::text::{Command, IR_SENSORS};
+
+use super::clock::Clock;
+use super::link::{Link, LinkError, LinkStats};
+use super::observer::{Event, Flow, Observer};
+use super::obstacle::{obstacle_text, Travel, OBSTACLE_THRESHOLD};
+use super::track::{locate, looks_reset, Found, MoveTrack, TrackRules, Verdict, RESUME_LOOKAHEAD};
+
+/// Why a mission stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// The link failed (no reply, not a Khepera, port gone, ...).
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// A move made no progress while its motors were commanded: the robot was stopped and the
+    /// move is not sent again.
+    #[error(
+        "move {index} stalled on {port}: the counters stopped at ({}, {}), short of the target ({}, {}), while the motors drove; the robot was stopped (no re-send into an obstacle); {}",
+        counts.0, counts.1, target.0, target.1, obstacle_text(*proximity, *travel, *threshold)
+    )]
+    Stalled {
+        /// The port.
+        port: String,
+        /// Move index.
+        index: usize,
+        /// The counters where it stalled.
+        counts: (i32, i32),
+        /// The move's targets.
+        target: (i32, i32),
+        /// Which way the robot was going.
+        travel: Travel,
+        /// The proximity sensors after the stop (`N`, in `IR_SENSOR_NAMES` order); `None` if
+        /// they could not be read.
+        proximity: Option<[u16; IR_SENSORS]>,
+        /// The reading above which a sensor sees an obstacle.
+        threshold: u16,
+    },
+    /// The counters left the move's way without looking like a reset (they are not near zero):
+    /// the robot was moved or driven by something else. It was stopped rather than re-based.
+    #[error(
+        "the robot on {port} left move {index}: its counters read ({}, {}), off the way from ({}, {}) to ({}, {}) and not near zero (no reset): moved by hand or driven by another program? It was stopped",
+        counts.0, counts.1, from.0, from.1, target.0, target.1
+    )]
+    Lost {
+        /// The port.
+        port: String,
+        /// Move index.
+        index: usize,
+        /// The counters, at rest.
+        counts: (i32, i32),
+        /// Where the move started.
+        from: (i32, i32),
+        /// The move's targets.
+        target: (i32, i32),
+    },
+    /// A resumed mission finds the robot's counters on the way of none of the next moves and not
+    /// near zero either (so not reset): it is not where the journal left it.
+    #[error(
+        "the robot on {port} is not where the journal left it: its counters read ({}, {}), on the way of none of moves {next} to {} from ({}, {}), and not near zero (no reset): moved by hand or driven by another program?",
+        counts.0, counts.1, next + RESUME_LOOKAHEAD - 1, journal.0, journal.1
+    )]
+    NotWhereLeft {
+        /// The port.
+        port: String,
+        /// The first move the journal does not confirm.
+        next: usize,
+        /// The counters read.
+        counts: (i32, i32),
+        /// The counters of the journal's last confirmed move.
+        journal: (i32, i32),
+    },
+    /// Stopped on request (Ctrl-C); the robot was told to stop.
+    #[error("interrupted after {confirmed} confirmed moves; the robot was stopped")]
+    Interrupted {
+        /// Moves confirmed in total (the next one to drive is this index).
+        confirmed: usize,
+    },
+    /// The observer (the journal) failed: the mission stops rather than drive unrecorded moves.
+    #[error("{0}")]
+    Observer(String),
+}
+
+/// How the mission runner drives and checks the moves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MissionConfig {
+    /// Drive train and profile (`J`), and `F` or `P`.
+    pub drive: DriveConfig,
+    /// A move is reached when both counters are within this many pulses of their targets.
+    pub tolerance: i32,
+    /// Pause between two `R` polls while a move runs (zero: poll back to back).
+    pub poll_interval: Duration,
+    /// No progress towards the target for this long (while not at it): the move stalled.
+    pub stall_timeout: Duration,
+    /// A proximity reading (`N`, 10 bits) above this means an obstacle close to that sensor.
+    pub obstacle_threshold: u16,
+    /// Pulses a reading may lie outside the move's range (or fall back) before it is suspect.
+    pub slack: i32,
+    /// A robot whose counters are within the tolerance but whose `E` never reads `(0, 0)`
+    /// (speed noise at rest) is taken as stopped after this long.
+    pub settle_timeout: Duration,
+}
+
+impl Default for MissionConfig {
+    fn default() -> Self {
+        Self {
+            drive: DriveConfig::default(),
+            tolerance: 3,
+            poll_interval: Duration::from_millis(10),
+            stall_timeout: Duration::from_secs(1),
+            obstacle_threshold: OBSTACLE_THRESHOLD,
+            slack: 50,
+            settle_timeout: Duration::from_millis(300),
+        }
+    }
+}
+
+impl MissionConfig {
+    /// The rules a move's readings are judged by.
+    pub fn rules(&self) -> TrackRules {
+        TrackRules {
+            tolerance: self.tolerance,
+            slack: self.slack,
+            stall_timeout: self.stall_timeout,
+            settle_timeout: self.settle_timeout,
+        }
+    }
+}
+
+/// Where a resumed mission takes over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ResumePoint {
+    /// The first move still to drive (the number of moves confirmed before).
+    pub next: usize,
+    /// The counters after the last confirmed move (`(0, 0)` when none was).
+    pub counts: (i32, i32),
+}
+
+/// What a finished mission did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MissionReport {
+    /// Moves confirmed in this run.
+    pub moves_driven: usize,
+    /// Resets detected and re-based.
+    pub rebases: u32,
+    /// `R` polls.
+    pub polls: u64,
+    /// The link's counts.
+    pub link: LinkStats,
+    /// Wall time, s.
+    pub elapsed_s: f64,
+}
+
+/// Drives moves one at a time on the robot behind a [`Link`], telling an [`Observer`].
+pub struct Driver<'a, P, C> {
+    link: &'a mut Link<P, C>,
+    cfg: MissionConfig,
+    stop: &'a AtomicBool,
+    obs: &'a mut dyn Observer,
+    report: MissionReport,
+    /// The observer asked to leave without stopping the robot.
+    abandoned: bool,
+}
+
+impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
+    /// A driver over `link`; `stop` (Ctrl-C) is checked between polls.
+    pub fn new(
+        link: &'a mut Link<P, C>,
+        cfg: MissionConfig,
+        stop: &'a AtomicBool,
+        obs: &'a mut dyn Observer,
+    ) -> Self {
+        Self { link, cfg, stop, obs, report: MissionReport::default(), abandoned: false }
+    }
+
+    /// The link.
+    pub fn link(&mut self) -> &mut Link<P, C> {
+        self.link
+    }
+
+    /// What was done so far (the link counts are the link's totals).
+    pub fn report(&self) -> MissionReport {
+        self.report
+    }
+
+    /// `Err(Interrupted)` once the stop flag is set.
+    pub fn check_stop(&self, confirmed: usize) -> Result<(), RobotError> {
+        if self.stop.load(Ordering::Relaxed) {
+            Err(RobotError::Interrupted { confirmed })
+        } else {
+            Ok(())
+        }
+    }
+
+    fn event(&mut self, e: Event) {
+        self.obs.event(&e);
+    }
+
+    /// `B`: checks a Khepera III answers.
+    pub fn connect(&mut self) -> Result<(u16, u16), RobotError> {
+        let (version, revision) = self.link.version()?;
+        self.event(Event::Connected { version, revision });
+        Ok((version, revision))
+    }
+
+    /// `I,l0,l0`: the robot stands at the mission's start.
+    pub fn zero_counters(&mut self) -> Result<(), RobotError> {
+        Ok(self.link.set_counters((0, 0))?)
+    }
+
+    /// `J`: the speed profile of the moves (a reset restores the power-on one).
+    pub fn set_profile(&mut self) -> Result<(), RobotError> {
+        let (prelude, n) = self.cfg.drive.prelude();
+        for cmd in &prelude[..n] {
+            if matches!(cmd, Command::SpeedProfile { .. }) {
+                self.link.request(cmd)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes over after the moves a previous run confirmed (`point`): finds the robot from its
+    /// counters along the next moves ([`locate`]). Moves it has passed are confirmed to the
+    /// observer (their journal entries were lost, or the robot finished the last move on its own);
+    /// a robot found nowhere along them whose counters are near zero was reset, and its counters
+    /// are re-based with `I` to `point.counts`; one whose counters are not is not where the
+    /// journal left it ([`RobotError::NotWhereLeft`]). Returns the first move to drive and the
+    /// counters it starts from.
+    pub fn take_over(
+        &mut self,
+        moves: &[Move],
+        point: ResumePoint,
+    ) -> Result<(usize, (i32, i32)), RobotError> {
+        let read = self.link.read_counters()?;
+        let targets: Vec<(i32, i32)> = moves.iter().map(|m| (m.left, m.right)).collect();
+        let found = locate(&targets, point.next, point.counts, read, &self.cfg.rules());
+        let counts_before = |j: usize| if j == 0 { (0, 0) } else { targets[j - 1] };
+        let first = match found {
+            Found::AtEnd(j) => j.map_or(0, |j| j + 1).max(point.next),
+            Found::InMove(j) => j,
+            Found::Reset if !looks_reset(read, point.counts) => {
+                return Err(RobotError::NotWhereLeft {
+                    port: self.link.name().to_string(),
+                    next: point.next,
+                    counts: read,
+                    journal: point.counts,
+                });
+            }
+            Found::Reset => {
+                self.link.set_counters(point.counts)?;
+                point.next
+            }
+        };
+        self.event(Event::Resumed { next: point.next, read, found });
+        for (i, mv) in moves.iter().enumerate().take(first).skip(point.next) {
+            self.confirm(i, mv, None)?;
+        }
+        let from = if first == point.next { point.counts } else { counts_before(first) };
+        Ok((first, from))
+    }
+
+    /// Stops the wheels and polls until two readings agree (at most for the stall timeout);
+    /// returns the counters it came to rest at.
+    fn stop_and_settle(&mut self) -> Result<(i32, i32), RobotError> {
+        self.link.stop_wheels()?;
+        let since = self.link.clock().now();
+        let mut last = self.link.read_counters()?;
+        loop {
+            self.pause();
+            let read = self.link.read_counters()?;
+            self.report.polls += 1;
+            if read == last
+                || self.link.clock().now().saturating_sub(since) >= self.cfg.stall_timeout
+            {
+                return Ok(read);
+            }
+            last = read;
+        }
+    }
+
+    fn pause(&self) {
+        if !self.cfg.poll_interval.is_zero() {
+            self.link.clock().sleep(self.cfg.poll_interval);
+        }
+    }
+
+    /// Drives move `index` from counters `from` and returns once it is confirmed (the observer
+    /// not yet told: [`Driver::confirm`]).
+    pub fn drive_move(
+        &mut self,
+        index: usize,
+        mv: &Move,
+        from: (i32, i32),
+    ) -> Result<(), RobotError> {
+        let target = (mv.left, mv.right);
+        let cmd = mv.command(&self.cfg.drive);
+        self.obs.sending(index, mv);
+        self.link.request(&cmd)?;
+        let mut track = MoveTrack::new(self.cfg.rules(), from, target, self.link.clock().now());
+        loop {
+            self.check_stop(index)?;
+            let read = self.link.read_counters()?;
+            self.report.polls += 1;
+            let now = self.link.clock().now();
+            let verdict = track.on_reading(read, now);
+            if track.is_plausible(read) {
+                self.obs.reading(index, read);
+            }
+            match verdict {
+                Verdict::Confirmed => return Ok(()),
+                // One more reading at the target, at once.
+                Verdict::Still => {}
+                Verdict::CheckSpeeds => {
+                    let speeds = self.link.read_speeds()?;
+                    if !track.on_speeds(speeds, self.link.clock().now()) {
+                        self.pause();
+                    }
+                }
+                Verdict::OnTheWay => self.pause(),
+                Verdict::Reset { prev, read } => {
+                    // Identical, the wheels stand still; different, it is driving the move in
+                    // its zeroed frame: stopped first (and if it then reads as on the way after
+                    // all, the two were corrupted readings, and the move is sent again).
+                    let rest = if prev == read { read } else { self.stop_and_settle()? };
+                    if prev != read && track.is_plausible(rest) {
+                        self.link.request(&cmd)?;
+                        track.false_alarm(self.link.clock().now());
+                        continue;
+                    }
+                    // Counters far from zero are no reset: the robot is off the way for another
+                    // reason (moved by hand, driven by another program). Re-basing would shift
+                    // the rest of the mission by its old counters: stop instead.
+                    if !looks_reset(rest, track.last_good()) {
+                        return Err(RobotError::Lost {
+                            port: self.link.name().to_string(),
+                            index,
+                            counts: rest,
+                            from: track.from(),
+                            target,
+                        });
+                    }
+                    // Since the reset its counters count from where it stood then, last seen
+                    // at the last good reading: re-base to that plus what it drove since.
+                    let good = track.last_good();
+                    let counts = (good.0.saturating_add(rest.0), good.1.saturating_add(rest.1));
+                    self.link.set_counters(counts)?;
+                    self.set_profile()?;
+                    self.link.request(&cmd)?;
+                    self.report.rebases += 1;
+                    self.event(Event::Rebased { index, read, counts });
+                    track.rebased(counts, self.link.clock().now());
+                }
+                Verdict::Stalled { read } => {
+                    // Stop first, then look: a re-send would push into whatever blocks it.
+                    self.link.stop_wheels()?;
+                    let proximity = self.link.read_proximity().ok();
+                    return Err(RobotError::Stalled {
+                        port: self.link.name().to_string(),
+                        index,
+                        counts: read,
+                        target,
+                        travel: Travel::of(mv, track.from()),
+                        proximity,
+                        threshold: self.cfg.obstacle_threshold,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Tells the observer that move `index` is confirmed and does what it answers: `Ok(())` to go
+    /// on (`next` is the move after it, sent first when the observer abandons mid-move).
+    pub fn confirm(
+        &mut self,
+        index: usize,
+        mv: &Move,
+        next: Option<&Move>,
+    ) -> Result<(), RobotError> {
+        self.report.moves_driven += 1;
+        match self.obs.confirmed(index, mv).map_err(RobotError::Observer)? {
+            Flow::Continue => Ok(()),
+            Flow::Abandon { send_next } => {
+                if let (true, Some(next)) = (send_next, next) {
+                    self.obs.sending(index + 1, next);
+                    self.link.send(&next.command(&self.cfg.drive))?;
+                }
+                self.abandoned = true;
+                Err(RobotError::Interrupted { confirmed: index + 1 })
+            }
+        }
+    }
+
+    /// After an error: stop the robot (best effort), unless the port is gone or the observer
+    /// abandoned the mission; after Ctrl-C an error telling the robot to stop is reported.
+    fn stop_after(&mut self, e: &RobotError) -> Result<(), RobotError> {
+        match e {
+            RobotError::Link(LinkError::PortClosed { .. }) => Ok(()),
+            _ if self.abandoned => Ok(()),
+            RobotError::Interrupted { .. } => Ok(self.link.stop_wheels()?),
+            _ => {
+                let _ = self.link.stop_wheels();
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Drive `moves` on the robot behind `link`.
+///
+/// - `resume`: `None` starts afresh (`I,l0,l0`); `Some(point)` takes over after the moves a
+///   previous run confirmed ([`Driver::take_over`]: the robot is found along the next moves from
+///   its counters; a reset is re-based).
+/// - `stop`: checked between polls; when set, the robot is stopped (`D,l0,l0`) and the result
+///   is [`RobotError::Interrupted`].
+///
+/// The robot is stopped (best effort) on every error but a lost port.
+pub fn run_mission<P: Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    moves: &[Move],
+    cfg: &MissionConfig,
+    resume: Option<ResumePoint>,
+    stop: &AtomicBool,
+    obs: &mut dyn Observer,
+) -> Result<MissionReport, RobotError> {
+    let t0 = link.clock().now();
+    let stats0 = link.stats();
+    let mut driver = Driver::new(link, *cfg, stop, obs);
+    let result = drive_all(&mut driver, moves, resume);
+    let mut report = driver.report;
+    report.elapsed_s = driver.link.clock().now().saturating_sub(t0).as_secs_f64();
+    report.link = driver.link.stats().since(&stats0);
+    match result {
+        Ok(()) => Ok(report),
+        Err(e) => {
+            driver.stop_after(&e)?;
+            Err(e)
+        }
+    }
+}
+
+fn drive_all<P: Read + Write, C: Clock>(
+    d: &mut Driver<'_, P, C>,
+    moves: &[Move],
+    resume: Option<ResumePoint>,
+) -> Result<(), RobotError> {
+    d.check_stop(resume.map_or(0, |p| p.next))?;
+    d.connect()?;
+    let (first, mut counts) = match resume {
+        None => {
+            d.zero_counters()?;
+            (0, (0, 0))
+        }
+        Some(p) => d.take_over(moves, p)?,
+    };
+    d.set_profile()?;
+    for (index, mv) in moves.iter().enumerate().skip(first) {
+        d.check_stop(index)?;
+        d.drive_move(index, mv, counts)?;
+        counts = (mv.left, mv.right);
+        d.confirm(index, mv, moves.get(index + 1))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::obstacle::obstacle_in_front;
+    use crate::robot::toy::{link, FakeClock, Toy, ToyPort};
+    use khepera_protocol::motion::MoveKind;
+    use std::rc::Rc;
+    use std::time::Instant;
+
+    /// Straights and rotations in place, as the motion compiler makes them.
+    fn moves() -> Vec<Move> {
+        let mut prev = (0, 0);
+        [(2000, 2000), (2900, 1100), (6000, 4200), (5000, 5200), (9000, 9200)]
+            .iter()
+            .map(|&(l, r)| {
+                let kind =
+                    if l - prev.0 == r - prev.1 { MoveKind::Straight } else { MoveKind::Rotate };
+                prev = (l, r);
+                Move { left: l, right: r, kind, ..Move::ZERO }
+            })
+            .collect()
+    }
+
+    #[derive(Default)]
+    struct Rec {
+        confirmed: Vec<usize>,
+        events: Vec<Event>,
+        stop_after: Option<(usize, Rc<AtomicBool>)>,
+    }
+
+    impl Observer for Rec {
+        fn confirmed(&mut self, index: usize, _mv: &Move) -> Result<Flow, String> {
+            self.confirmed.push(index);
+            if let Some((k, flag)) = &self.stop_after {
+                if index + 1 == *k {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            }
+            Ok(Flow::Continue)
+        }
+        fn event(&mut self, e: &Event) {
+            self.events.push(e.clone());
+        }
+    }
+
+    fn run(
+        l: &mut Link<ToyPort, FakeClock>,
+        resume: Option<ResumePoint>,
+        rec: &mut Rec,
+        stop: &AtomicBool,
+    ) -> Result<MissionReport, RobotError> {
+        let cfg = MissionConfig { poll_interval: Duration::ZERO, ..MissionConfig::default() };
+        run_mission(l, &moves(), &cfg, resume, stop, rec)
+    }
+
+    #[test]
+    fn mission_with_lost_replies_completes_in_order() {
+        let (mut l, toy) = link(Toy { drop_every: Some(4), ..Toy::default() });
+        let mut rec = Rec::default();
+        let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+        assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4]);
+        assert_eq!(rep.moves_driven, 5);
+        assert!(rep.link.timeouts > 5, "{rep:?}");
+        assert_eq!(toy.borrow().counts, (9000, 9200));
+        let log = &toy.borrow().log;
+        assert_eq!(&log[..4], ["", "B", "I,l0,l0", "J,l15000,l10"]);
+    }
+
+    #[test]
+    fn silent_and_noisy_ports_fail_fast_in_simulated_time() {
+        let t0 = Instant::now();
+        let (mut l, _) = link(Toy { silent: true, ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(
+            e.to_string().starts_with("no reply from robot on toy after 6 attempts of 500 ms"),
+            "{e}"
+        );
+        assert!(l.clock().now() >= Duration::from_secs(3));
+        let (mut l, _) = link(Toy { noise: true, ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(
+            e.to_string().starts_with("the device on toy does not speak the Khepera III protocol"),
+            "{e}"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(2), "no real waiting");
+    }
+
+    #[test]
+    fn reset_mid_move_is_rebased_to_the_last_reading() {
+        // Lines: "", B, I, J, then F0 + R polls ...; the reset lands during move 1 or 2.
+        let (mut l, toy) = link(Toy { reset_after: Some(16), ..Toy::default() });
+        let mut rec = Rec::default();
+        let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+        assert_eq!(rep.rebases, 1);
+        assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4]);
+        let rebased: Vec<_> =
+            rec.events.iter().filter(|e| matches!(e, Event::Rebased { .. })).collect();
+        assert_eq!(rebased.len(), 1, "{:?}", rec.events);
+        let Event::Rebased { counts, read, .. } = rebased[0] else { unreachable!() };
+        assert_eq!(*read, (0, 0));
+        assert_ne!(*counts, (0, 0));
+        assert!(toy.borrow().log.iter().any(|c| c == &format!("I,l{},l{}", counts.0, counts.1)));
+        assert_eq!(toy.borrow().counts, (9000, 9200));
+    }
+
+    #[test]
+    fn every_reset_ends_the_mission_where_it_should() {
+        // Wherever the reset lands (mid-move, or right after a move's last reading, so that the
+        // next `F` is driven in the zeroed frame before any reading shows it), the robot ends at
+        // the last target: its wheels, not only its counters.
+        let lines = {
+            let (mut l, toy) = link(Toy::default());
+            run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap();
+            let n = toy.borrow().answered;
+            n
+        };
+        let mut between = false;
+        // (a reset after the last reading leaves only the counters zero, the mission done)
+        for reset_after in 10..lines - 1 {
+            let (mut l, toy) = link(Toy { reset_after: Some(reset_after), ..Toy::default() });
+            let mut rec = Rec::default();
+            let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+            let t = toy.borrow();
+            assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4], "reset after {reset_after}");
+            assert_eq!(t.travel, (9000, 9200), "reset after {reset_after}: the wheels");
+            assert_eq!(t.counts, (9000, 9200), "reset after {reset_after}: the counters");
+            assert!(rep.rebases <= 1, "reset after {reset_after}");
+            between |= rec
+                .events
+                .iter()
+                .any(|e| matches!(e, Event::Rebased { read, .. } if *read != (0, 0)));
+        }
+        assert!(between, "some reset made the robot drive in its zeroed frame");
+    }
+
+    #[test]
+    fn a_corrupted_reading_before_a_reset_is_not_the_rebase_point() {
+        // The reading answered just before the reset has 300 pulses too many on the left wheel
+        // (still between the move's start and target, not moving away from it: plausible). The
+        // re-base must start from the reading before it, where both wheels had come equally far.
+        let mut hit = false;
+        for reset_after in 10..40 {
+            let toy =
+                Toy { reset_after: Some(reset_after), corrupt_before_reset: 300, ..Toy::default() };
+            let (mut l, toy) = link(toy);
+            let mut rec = Rec::default();
+            let rep = run(&mut l, None, &mut rec, &AtomicBool::new(false)).unwrap();
+            let t = toy.borrow();
+            assert_eq!(t.counts, (9000, 9200), "the mission ends at the last target");
+            assert_eq!(rec.confirmed, vec![0, 1, 2, 3, 4]);
+            let Some(Event::Rebased { counts, .. }) =
+                rec.events.iter().find(|e| matches!(e, Event::Rebased { .. }))
+            else {
+                continue;
+            };
+            let Some(bad) = t.corrupted else { continue };
+            assert_ne!(
+                *counts, bad,
+                "reset after {reset_after}: re-based to the corrupted reading"
+            );
+            assert_eq!(rep.rebases, 1);
+            assert!(t.readings.contains(counts), "re-based to a reading the robot sent");
+            hit = true;
+        }
+        assert!(hit, "some reset landed right after a corrupted reading mid-move");
+    }
+
+    #[test]
+    fn stop_flag_stops_the_robot_and_resume_continues() {
+        let stop = Rc::new(AtomicBool::new(false));
+        let (mut l, toy) = link(Toy::default());
+        let mut rec = Rec { stop_after: Some((2, stop.clone())), ..Rec::default() };
+        let e = run(&mut l, None, &mut rec, &stop).unwrap_err();
+        assert!(matches!(e, RobotError::Interrupted { confirmed: 2 }), "{e}");
+        assert_eq!(toy.borrow().log.last().unwrap(), "D,l0,l0");
+        // Resume from the record: counters match, no I; moves 2.. are driven.
+        stop.store(false, Ordering::Relaxed);
+        let mut rec2 = Rec::default();
+        let point = ResumePoint { next: 2, counts: (2900, 1100) };
+        let before = toy.borrow().log.len();
+        run(&mut l, Some(point), &mut rec2, &stop).unwrap();
+        assert_eq!(rec2.confirmed, vec![2, 3, 4]);
+        assert!(!toy.borrow().log[before..].iter().any(|c| c.starts_with('I')));
+        // A robot whose counters were lost is re-based on resume.
+        toy.borrow_mut().counts = (0, 0);
+        toy.borrow_mut().target = (0, 0);
+        let point = ResumePoint { next: 4, counts: (5000, 5200) };
+        let mut rec3 = Rec::default();
+        run(&mut l, Some(point), &mut rec3, &stop).unwrap();
+        assert!(toy.borrow().log.iter().any(|c| c == "I,l5000,l5200"));
+        assert_eq!(rec3.confirmed, vec![4]);
+    }
+
+    #[test]
+    fn a_resume_does_not_rebase_a_robot_that_was_moved() {
+        // Counters off the next moves' way and far from zero: moved, not reset. No I, no F.
+        let (mut l, toy) = link(Toy { counts: (20_000, 20_000), ..Toy::default() });
+        toy.borrow_mut().target = (20_000, 20_000);
+        let point = ResumePoint { next: 2, counts: (2900, 1100) };
+        let e = run(&mut l, Some(point), &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(matches!(e, RobotError::NotWhereLeft { next: 2, .. }), "{e}");
+        let log = &toy.borrow().log;
+        assert!(!log.iter().any(|c| c.starts_with('I') || c.starts_with('F')), "{log:?}");
+        // Near zero it was reset: re-based to the journal's counters.
+        let (mut l, toy) = link(Toy { counts: (0, 0), ..Toy::default() });
+        run(&mut l, Some(point), &mut Rec::default(), &AtomicBool::new(false)).unwrap();
+        assert!(toy.borrow().log.iter().any(|c| c == "I,l2900,l1100"));
+        assert_eq!(toy.borrow().travel, (9000 - 2900, 9200 - 1100));
+    }
+
+    #[test]
+    fn counters_off_the_way_but_not_near_zero_stop_the_mission() {
+        // Pushed 3000 pulses on mid-move: two implausible readings, but nothing like a reset.
+        let (mut l, toy) = link(Toy { shove: Some((16, 3000)), ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        assert!(matches!(e, RobotError::Lost { .. }), "{e}");
+        assert!(
+            !toy.borrow().log.iter().any(|c| c.starts_with('I') && c != "I,l0,l0"),
+            "no re-base"
+        );
+        assert_eq!(toy.borrow().log.last().unwrap(), "D,l0,l0");
+    }
+
+    /// Abandons the mission after `n` confirmed moves, sending the next one first.
+    struct Die(usize);
+
+    impl Observer for Die {
+        fn confirmed(&mut self, index: usize, _mv: &Move) -> Result<Flow, String> {
+            Ok(if index + 1 == self.0 { Flow::Abandon { send_next: true } } else { Flow::Continue })
+        }
+    }
+
+    #[test]
+    fn a_resume_with_lost_entries_finds_the_robot_further_on() {
+        let cfg = MissionConfig { poll_interval: Duration::ZERO, ..MissionConfig::default() };
+        let stop = AtomicBool::new(false);
+        let (mut l, toy) = link(Toy::default());
+        // Run 1 confirms moves 0..=2 and dies having sent move 3.
+        let e = run_mission(&mut l, &moves(), &cfg, None, &stop, &mut Die(3)).unwrap_err();
+        assert!(matches!(e, RobotError::Interrupted { confirmed: 3 }), "{e}");
+        // Its journal lost the entries of moves 1 and 2: resume after move 0.
+        let mut rec = Rec::default();
+        let point = ResumePoint { next: 1, counts: (2000, 2000) };
+        let rep = run(&mut l, Some(point), &mut rec, &stop).unwrap();
+        assert_eq!(rec.confirmed, vec![1, 2, 3, 4]);
+        assert_eq!(rep.rebases, 0);
+        let found = rec.events.iter().find_map(|e| match e {
+            Event::Resumed { found, .. } => Some(*found),
+            _ => None,
+        });
+        assert_eq!(found, Some(Found::InMove(3)));
+        let t = toy.borrow();
+        assert!(!t.log.iter().any(|c| c.starts_with('I') && c != "I,l0,l0"), "no re-base");
+        assert_eq!(t.travel, (9000, 9200), "the wheels end at the last target");
+    }
+
+    #[test]
+    fn a_robot_that_does_not_move_is_stopped_not_rammed() {
+        let (mut l, toy) = link(Toy { stuck: true, ..Toy::default() });
+        let e = run(&mut l, None, &mut Rec::default(), &AtomicBool::new(false)).unwrap_err();
+        let RobotError::Stalled {
+            index: 0, counts: (0, 0), target: (2000, 2000), proximity, ..
+        } = &e
+        else {
+            panic!("{e}");
+        };
+        assert_eq!(obstacle_in_front(*proximity, Travel::Forward, OBSTACLE_THRESHOLD), Some(true));
+        assert!(
+            e.to_string().contains("obstacle in front (front-left 1023, front-right 990"),
+            "{e}"
+        );
+        // The move was sent once, then the robot stopped and its sensors read: no re-send.
+        let log = &toy.borrow().log;
+        let moves: Vec<_> = log.iter().filter(|c| c.starts_with('F')).collect();
+        assert_eq!(moves, ["F,l2000,l2000"], "{log:?}");
+        let tail: Vec<_> = log.iter().filter(|c| !c.starts_with('R')).skip(5).collect();
+        assert_eq!(tail, ["D,l0,l0", "N", "D,l0,l0"], "{log:?}");
+        // At least a second of simulated time without progress before the stop.
+        assert!(l.clock().now() >= Duration::from_secs(1));
+    }
+}
