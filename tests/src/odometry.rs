@@ -3,17 +3,18 @@
 //! loop, on the in-process simulator ([`crate::virtual_robot`]) with an odometry-error preset.
 //! Shared by `tests/tests/localize.rs` and the `odometry_report` example.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use isoc_host::cmd::calibrate::{drive_runs, CalibrateError, Operator};
-use isoc_host::localize::RangeMap;
-use isoc_host::localized_mission::{run_localized, LocalizedConfig, LocalizedReport, StopObserver};
+use isoc_host::cmd::localized::LocalizedSetup;
+use isoc_host::cmd::send::load_mission;
+use isoc_host::localized_mission::{LocalizedReport, StopObserver};
 use isoc_host::mapio::Map;
 use isoc_host::planio::PlanFile;
-use isoc_host::robot::{run_mission, Link, LinkConfig, MissionConfig};
+use isoc_host::robot::{run_mission, Clock, Link, LinkConfig, MissionConfig};
 use isoc_host::umbmark::{calibrate, Direction, Offset};
-use khepera_protocol::motion::{Compiler, DriveConfig, Pose as MPose};
+use khepera_protocol::motion::{Compiler, DriveConfig};
 use khepera_sim::map::MapImage;
 use khepera_sim::model::OdometryError;
 use khepera_sim::{DriveParams, Firmware, FirmwareConfig, Pose};
@@ -105,27 +106,18 @@ impl StopObserver for Truth<'_, '_> {
     }
 }
 
-/// Drive `plan` (planned on the margin-dilated map) on the real map `map_path` in `mode`.
+/// Drive the plan at `plan_path` on the map `map_path` in `mode`: open loop and calibrated as
+/// `isoc send` compiles and drives them, `--localize` through `isoc send --localize`'s own code
+/// (its arguments parsed, the plan loaded, checked against the map and driven), on the
+/// in-process robot.
 pub fn drive(
-    plan: &PlanFile,
+    plan_path: &Path,
     map_path: &Path,
     mode: Mode,
     errors: OdometryError,
     seed: u64,
 ) -> Outcome {
-    drive_with(plan, map_path, mode, errors, seed, &LocalizedConfig::default())
-}
-
-/// [`drive`] with the localized mission's settings (their drive settings are replaced by the
-/// nominal ones).
-pub fn drive_with(
-    plan: &PlanFile,
-    map_path: &Path,
-    mode: Mode,
-    errors: OdometryError,
-    seed: u64,
-    settings: &LocalizedConfig,
-) -> Outcome {
+    let plan = PlanFile::load(plan_path).expect("plan loads");
     let res = plan.resolution_mm_per_px;
     let image = MapImage::load(map_path, res).expect("map loads in the simulator");
     let start =
@@ -154,22 +146,14 @@ pub fn drive_with(
             (r.err().map(|e| e.to_string()), moves.len())
         }
         Mode::Localize => {
-            let real = isoc_host::mapio::load(map_path).expect("map loads");
-            let cfg = LocalizedConfig {
-                mission: MissionConfig { drive: nominal, ..settings.mission },
-                ..*settings
-            };
-            let start = MPose::new(start.x_mm, start.y_mm, start.heading);
+            let plan_arg = plan_path.to_str().expect("a UTF-8 path");
+            let map_arg = map_path.to_str().expect("a UTF-8 path");
+            let args =
+                crate::send_args(&[plan_arg, "--localize", "--map", map_arg, "--port", "sim"]);
+            let mission = load_mission(&args).expect("the plan passes the checks");
+            let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
             let mut truth = Truth { robot: &robot, worst: 0.0 };
-            let r = run_localized(
-                &mut link,
-                &wp,
-                start,
-                RangeMap::new(real, res),
-                &cfg,
-                &stop,
-                &mut truth,
-            );
+            let r = setup.send(&mut link, &stop, &mut truth, crate::quiet());
             worst = truth.worst;
             match r {
                 Ok(rep) => {
@@ -249,14 +233,79 @@ pub fn calibrate_robot(errors: OdometryError, seed: u64, runs: u32) -> (f64, f64
     (c.wheel_base_mm, c.wheel_ratio)
 }
 
-/// `isoc plan maps/<map_name> --robot-width 130mm --margin 20mm --resolution 7.65` into `dir`.
-pub fn plan_with_margin(map_name: &str, dir: &Path) -> PlanFile {
+/// `isoc plan maps/<map_name> --robot-width 130mm --margin 20mm --resolution 7.65 -o
+/// <dir>/plan-<map_name>.json`: the plan's path.
+pub fn plan_with_margin(map_name: &str, dir: &Path) -> PathBuf {
     let map = crate::map_path(map_name);
     let out = dir.join(format!("plan-{map_name}.json"));
-    crate::plan_with_margin(&map, "130mm", MARGIN_MM, 7.65, &out)
+    crate::plan_with_margin(&map, "130mm", MARGIN_MM, 7.65, &out);
+    out
 }
 
 /// The real map of `maps/`, for the checker.
 pub fn real_map(map_name: &str) -> Map {
     isoc_host::mapio::load(&crate::map_path(map_name)).expect("map loads")
+}
+
+/// What `isoc send --localize` did on a robot put down away from the plan's start.
+#[derive(Debug)]
+pub struct Misplaced {
+    /// The command's error, if it stopped.
+    pub error: Option<isoc_host::cmd::send::SendError>,
+    /// The robot still drives after the command returned.
+    pub moving: bool,
+    /// Collisions the simulator registered.
+    pub collisions: usize,
+    /// Moves driven before the stop.
+    pub moves_before_stop: usize,
+}
+
+/// `isoc send --localize` with the plan at `plan_path` on `map_path`, the robot (typical
+/// odometry errors, `seed`) standing `shift` away from the plan's start (mm, mm, degrees).
+pub fn localize_misplaced(
+    plan_path: &Path,
+    map_path: &Path,
+    shift: (f64, f64, f64),
+    seed: u64,
+) -> Misplaced {
+    let plan = PlanFile::load(plan_path).expect("plan loads");
+    let res = plan.resolution_mm_per_px;
+    let image = MapImage::load(map_path, res).expect("map loads in the simulator");
+    let start = Pose::from_degrees(
+        plan.start_px[0] * res + shift.0,
+        plan.start_px[1] * res + shift.1,
+        plan.start_heading_deg + shift.2,
+    );
+    let fw = Firmware::new(robot_config(OdometryError::Typical, seed), Some(image.world()), start)
+        .expect("the shifted start is free");
+    let robot = VirtualRobot::shared(fw);
+    let (port, clock) = connect(&robot);
+    let mut link = Link::new(port, "sim", clock, LinkConfig::default());
+    let plan_arg = plan_path.to_str().expect("a UTF-8 path");
+    let map_arg = map_path.to_str().expect("a UTF-8 path");
+    let args = crate::send_args(&[plan_arg, "--localize", "--map", map_arg, "--port", "sim"]);
+    let mission = load_mission(&args).expect("the plan passes the checks");
+    let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
+    let stop = AtomicBool::new(false);
+    let mut count = CountStops(0);
+    let r = setup.send(&mut link, &stop, &mut count, crate::quiet());
+    // Let the simulated time run on: a robot that was not stopped would drive on.
+    link.clock().sleep(std::time::Duration::from_secs(2));
+    let _ = link.read_counters();
+    let r2 = robot.borrow();
+    Misplaced {
+        error: r.err(),
+        moving: r2.fw.robot().is_moving(),
+        collisions: r2.probe.collisions.len(),
+        moves_before_stop: count.0,
+    }
+}
+
+/// Counts the stops.
+struct CountStops(usize);
+
+impl StopObserver for CountStops {
+    fn stop(&mut self, _: &isoc_host::localized_mission::Stop) {
+        self.0 += 1;
+    }
 }

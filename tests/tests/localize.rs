@@ -4,7 +4,7 @@
 //! no run collides and every executed track covers at least 98 % of the coverable area; open
 //! loop is shown beside it (it collides).
 
-use isoc_e2e::odometry::{drive, plan_with_margin, Mode, Outcome};
+use isoc_e2e::odometry::{drive, localize_misplaced, plan_with_margin, Mode, Outcome};
 use khepera_sim::model::OdometryError;
 
 fn show(map: &str, mode: Mode, seed: u64, o: &Outcome) {
@@ -45,4 +45,23 @@ fn localized_02_003_completes_with_typical_odometry_errors() {
 #[test]
 fn localized_03_001_completes_with_typical_odometry_errors() {
     localized_missions_complete("03_001__640x640.png");
+}
+
+#[test]
+fn a_robot_put_down_turned_away_from_the_start_is_stopped_with_a_clear_error() {
+    // The plan of 02_003, the robot standing on the start but turned by 90°: the readings match
+    // the map nowhere near the pose the filter was told. The mission must stop the robot with
+    // the localization error (exit code 1), not drive on by guesswork.
+    let dir = tempfile::tempdir().unwrap();
+    let map = "02_003__300x300.png";
+    let plan = plan_with_margin(map, dir.path());
+    let m = localize_misplaced(&plan, &isoc_e2e::map_path(map), (0.0, 0.0, 90.0), 1);
+    eprintln!("{m:?}");
+    let Some(err) = &m.error else { panic!("the mission completed on a misplaced robot") };
+    let text = err.to_string();
+    assert!(text.contains("localization lost"), "{text}");
+    assert!(text.contains("the robot was stopped"), "{text}");
+    assert_eq!(err.exit_code(), 1);
+    assert!(err.hint().is_some_and(|h| h.contains("start pose")), "{:?}", err.hint());
+    assert!(!m.moving, "the robot still drives");
 }

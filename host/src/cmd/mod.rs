@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod calibrate;
 pub mod export;
+pub mod localized;
 pub mod plan;
 pub mod send;
 pub mod summary;

@@ -62,8 +62,20 @@ crash, a cable or power loss, a stall or Ctrl-C (which stops the robot), run the
 --resume to continue where it stopped: the robot is found from its counters, also when the
 journal lost its last entries. --resume --dry-run prints what a resumed run would send.
 
-Exit codes: 0 mission complete; 1 robot or link failure; 2 bad arguments or input (a refused
-plan); 130 interrupted (journal resumable).")]
+With --localize the robot is not driven on its counters alone: after every move it stops and
+reads its nine IR sensors and five ultrasound transducers (N, G,1 .. G,5), a filter matches them
+against the plan's map to estimate where the robot really is (and its true wheel base and wheel
+diameter ratio), and the next move is compiled from that estimate to the plan's next waypoint, so
+odometry errors (a wheel base or wheel diameters a little off, slip) do not add up. Long legs are
+driven in pieces, each followed by a reading. It costs a stop and about 0.2 s of sensing per move.
+The map must be the room as the sensors see it (walls and furniture at their places). An
+estimate that loses confidence (its uncertainty grows too large, or the readings match the map
+nowhere near it: an unmapped obstacle, a wrong map or start pose, the robot was carried) stops
+the robot with a message and exit code 1 rather than guessing. A localized mission is not
+journalled (its moves depend on the readings): after a stop, start again from the start pose.
+
+Exit codes: 0 mission complete; 1 robot or link failure, or the localization was lost; 2 bad
+arguments or input (a refused plan); 130 interrupted (journal resumable).")]
 pub struct SendArgs {
     /// The plan (plan.json written by `isoc plan -o`).
     #[arg(value_name = "PLAN")]
@@ -155,6 +167,11 @@ pub struct SendArgs {
     #[arg(long, value_name = "MS", default_value_t = 1000,
           value_parser = clap::value_parser!(u64).range(1..))]
     pub stall_ms: u64,
+
+    /// Closed loop: localize the robot on the plan's map with its IR and ultrasound sensors after
+    /// every move and compile each next move from the estimated pose (see below).
+    #[arg(long, conflicts_with_all = ["journal", "resume", "no_map_check", "dry_run"])]
+    pub localize: bool,
 }
 
 /// Why `isoc send` failed.
@@ -166,6 +183,9 @@ pub enum SendError {
     /// The journal cannot be used.
     #[error(transparent)]
     Journal(#[from] JournalError),
+    /// A `--localize` mission stopped (the robot was stopped).
+    #[error("{0}")]
+    Localized(crate::localized_mission::LocalizedError),
     /// The robot or link failed.
     #[error("{error}")]
     Robot {
@@ -196,6 +216,9 @@ impl SendError {
     /// What to do next, when there is something useful to say: a resume only where the journal
     /// can continue the mission and a resume can fix the error.
     pub fn hint(&self) -> Option<String> {
+        if let SendError::Localized(e) = self {
+            return super::localized::hint(e);
+        }
         let SendError::Robot { error, confirmed, moved, journal } = self else {
             // Bad input or a journal of another mission: the message says what is wrong.
             return None;
@@ -245,6 +268,7 @@ impl SendError {
             SendError::Journal(_) => EXIT_ROBOT,
             SendError::Robot { error: RobotError::Interrupted { .. }, .. } => EXIT_INTERRUPTED,
             SendError::Robot { .. } => EXIT_ROBOT,
+            SendError::Localized(e) => super::localized::exit_code(e),
         }
     }
 }
@@ -791,9 +815,16 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
     }
     let _ = writeln!(out, "{}", start_text(&mission));
     let _ = out.flush();
-    eprint_line(&summary_text(&mission));
+    if !args.localize {
+        eprint_line(&summary_text(&mission));
+    }
     let Some(path) = args.port.as_deref() else {
         return Err(SendError::Input("--port is required (or use --dry-run)".into()));
+    };
+    // Before the port: a map that cannot be read is bad input.
+    let localized = match args.localize {
+        true => Some(super::localized::LocalizedSetup::new(args, &mission)?),
+        false => None,
     };
     let port = open_port(args, path)?;
     let stop = Arc::new(AtomicBool::new(false));
@@ -808,6 +839,17 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         if let Err(e) = set {
             eprint_line(&format!("warning: cannot catch Ctrl-C ({e}); it will not stop the robot"));
         }
+    }
+    if let Some(setup) = localized {
+        let mut link =
+            Link::new(DevicePort::new(port), path, SystemClock::new(), link_config(args));
+        let r = setup.send(&mut link, &stop, &mut (), false);
+        if let Err(e) = &r {
+            if let Some(h) = e.hint() {
+                eprint_line(&format!("isoc send: {h}"));
+            }
+        }
+        return r.map(|_| ());
     }
     let res = send_over(args, &mission, port, path, &stop, &mut (), false);
     match res {
