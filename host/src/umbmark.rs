@@ -34,7 +34,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use khepera_protocol::motion::{
-    compile, heading_from_counts, replay, wheel_factors, wrap_angle, DriveConfig, Move, MoveKind,
+    heading_from_counts, replay, wheel_factors, wrap_angle, Compiler, DriveConfig, Move, MoveKind,
     Pose,
 };
 
@@ -154,10 +154,12 @@ pub fn square(
     drive: &DriveConfig,
 ) -> Result<Vec<Move>, UmbmarkError> {
     let wp = square_waypoints(side_mm, dir);
-    let mut out = vec![Move::ZERO; 16];
-    let stats = compile(&wp, Some(0.0), drive, &mut out)
-        .map_err(|e| UmbmarkError::Compile(e.to_string()))?;
-    out.truncate(stats.moves);
+    // (Unequal wheels: each side is driven as several arcs, see the motion compiler.)
+    let mut c = Compiler::new(&wp, Some(0.0), drive);
+    let mut out: Vec<Move> = c.by_ref().collect();
+    if let Some(e) = c.error() {
+        return Err(UmbmarkError::Compile(e.to_string()));
+    }
     let last = *out.last().ok_or_else(|| UmbmarkError::Compile("an empty square".into()))?;
     // The turn from the last leg's heading back to 0, each wheel its exact travel in its pulses.
     let turn = wrap_angle(-last.pose_counts.heading_rad);

@@ -46,8 +46,8 @@ fn main() {
         .unwrap_or_else(|| vec!["open".into(), "calibrated".into(), "localize".into()]);
     let errors = OdometryError::Typical;
     let dir = tempfile::tempdir().expect("temp dir");
-    println!("| map | mode | seed | result | collisions | coverage % | end error mm | mission time | moves | stops | sensing s |");
-    println!("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| map | mode | seed | result | collisions | coverage % | end error mm | mission time | moves | stops | sensing s | s / stop | bytes / stop |");
+    println!("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut rows: Vec<(String, String, Outcome)> = Vec::new();
     for map in &maps {
         let plan = plan_with_margin(map, dir.path());
@@ -72,12 +72,16 @@ fn main() {
                 };
                 let result = match &o.failure {
                     None => "completed".to_string(),
-                    Some(f) if f.contains("does not reach") => "stuck (collision)".to_string(),
+                    Some(f) if f.contains("stalled") => {
+                        let at = f.split_whitespace().nth(1).unwrap_or("?");
+                        format!("stalled at move {at}")
+                    }
                     Some(f) => f.chars().take(60).collect(),
                 };
                 let l = o.localized.unwrap_or_default();
+                let per = |v: f64| if l.stops == 0 { 0.0 } else { v / l.stops as f64 };
                 println!(
-                    "| {} | {label} | {seed} | {result} | {} | {:.2} | {:.1} | {} | {} | {} | {:.0} |",
+                    "| {} | {label} | {seed} | {result} | {} | {:.2} | {:.1} | {} | {} | {} | {:.0} | {:.3} | {:.0} |",
                     &map[..6],
                     o.collisions,
                     o.coverage_pct,
@@ -85,7 +89,9 @@ fn main() {
                     hms(o.time_s),
                     o.moves,
                     l.stops,
-                    l.sensing_s
+                    l.sensing_s,
+                    per(l.sensing_s),
+                    per(l.sensing_bytes as f64)
                 );
                 rows.push((map.clone(), m.label().to_string(), o));
             }
