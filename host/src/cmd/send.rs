@@ -67,7 +67,8 @@ reads its nine IR sensors and five ultrasound transducers (N, G,1 .. G,5), a fil
 against the plan's map to estimate where the robot really is (and its true wheel base and wheel
 diameter ratio), and the next move is compiled from that estimate to the plan's next waypoint, so
 odometry errors (a wheel base or wheel diameters a little off, slip) do not add up. Long legs are
-driven in pieces, each followed by a reading. It costs a stop and about 0.2 s of sensing per move.
+driven in pieces, each followed by a reading. It costs about 0.15 s of sensing a stop at 115 200
+baud; missions take 20-50 % longer than open loop.
 The map must be the room as the sensors see it (walls and furniture at their places). An
 estimate that loses confidence (its uncertainty grows too large, or the readings match the map
 nowhere near it: an unmapped obstacle, a wrong map or start pose, the robot was carried) stops
