@@ -495,7 +495,8 @@ pub enum LocalizeError {
     },
 }
 
-/// The pose estimator: an extended Kalman filter on the pose and the two systematic errors.
+/// The pose estimator on the pose and the two systematic errors: an extended Kalman prediction
+/// for each move, a Gaussian particle update for each stop's readings (the module notes).
 #[derive(Clone, Debug)]
 pub struct Localizer {
     map: RangeMap,

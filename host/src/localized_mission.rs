@@ -40,7 +40,7 @@ use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, Rob
 
 /// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
 pub const US_ALL: i16 = 0b11111;
-/// Corners one leg may take at most this many moves to reach before the mission gives up.
+/// Moves the mission may spend on reaching one waypoint before it stops the robot and gives up.
 pub const MAX_MOVES_PER_CORNER: usize = 200;
 /// Lateral tolerance of merging collinear waypoints into one leg, mm (the compiler's).
 pub const MERGE_MM: f64 = 0.01;

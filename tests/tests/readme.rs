@@ -3,7 +3,8 @@
 //! --dry-run`, `--resume` to the end, and the simulator ended with Ctrl-C. The commands are
 //! taken from README.md (the test fails if the README's block changes without it), with the
 //! programs built from their own sources by this package (`isoc-e2e-isoc`, `isoc-e2e-sim`) and
-//! the pty the simulator prints in place of `/dev/pts/N`.
+//! the pty the simulator prints in place of `/dev/pts/N`. Likewise the localized session of the
+//! section "On a real robot": `isoc send --localize` on `khepera-sim --odometry-error typical`.
 
 use std::io::Read;
 use std::path::Path;
@@ -191,4 +192,60 @@ fn the_readme_session_plans_drives_is_interrupted_and_resumes() {
     let mission = compile_plan(plan.clone(), DriveConfig::default()).unwrap();
     let bound = mission.stats.max_rounding_error_mm + 0.05 * std::f64::consts::SQRT_2;
     assert!(off <= bound, "ends {off:.3} mm from the plan's end (bound {bound:.3}): {summary}");
+}
+
+/// The commands of the README's localized session ("On a real robot"), in order.
+const LOCALIZED: [&str; 3] = [
+    "target/release/isoc plan maps/02_003__300x300.png --robot-width 130mm --margin 20mm --resolution 7.65 -o plan.json",
+    "target/release/khepera-sim --pty --map maps/02_003__300x300.png --start-from plan.json --odometry-error typical --speedup 50 > sim.txt &",
+    "target/release/isoc send plan.json --port /dev/pts/N --localize",
+];
+
+#[test]
+fn the_readme_localized_session_completes_on_a_robot_with_typical_odometry_errors() {
+    let text = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let start = text.find("The same mission through the real binaries").expect("the session");
+    let block = &text[start..];
+    let open = block.find("```sh\n").expect("its code block") + "```sh\n".len();
+    let close = block[open..].find("```").unwrap();
+    let lines: Vec<&str> = block[open..open + close].lines().collect();
+    assert_eq!(lines, LOCALIZED, "the README's localized session changed");
+    let dir = tempfile::tempdir().unwrap();
+    std::os::unix::fs::symlink(root().join("maps"), dir.path().join("maps")).unwrap();
+    let (code, _, err) = wait(&mut command(LOCALIZED[0], "", dir.path()).spawn().unwrap(), "plan");
+    assert_eq!(code, Some(0), "{err}");
+    let mut sim = command(LOCALIZED[1], "", dir.path()).spawn().unwrap();
+    let sim_err = drain(&mut sim);
+    let t0 = Instant::now();
+    let pty = loop {
+        let text = std::fs::read_to_string(dir.path().join("sim.txt")).unwrap_or_default();
+        if let Some(p) = text.lines().next().and_then(|l| l.strip_prefix("pty: ")) {
+            break p.to_string();
+        }
+        assert!(t0.elapsed() < TIMEOUT, "no pty line");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let (code, _, err) =
+        wait(&mut command(LOCALIZED[2], &pty, dir.path()).spawn().unwrap(), "send --localize");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("mission complete (localized)"), "{err}");
+    // The simulator ends when its client closes the link (no --persist): no collision.
+    let t0 = Instant::now();
+    let mut asked = false;
+    let status = loop {
+        if let Some(s) = sim.try_wait().unwrap() {
+            break s;
+        }
+        if !asked && t0.elapsed() > Duration::from_secs(5) {
+            interrupt(&sim);
+            asked = true;
+        }
+        assert!(t0.elapsed() < TIMEOUT, "the simulator does not end");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let err = sim_err.join().unwrap();
+    eprintln!("khepera-sim:\n{err}");
+    assert!(status.success(), "{status:?}");
+    let summary = err.lines().last().unwrap();
+    assert!(summary.contains(" 0 collisions"), "{summary}");
 }
