@@ -256,8 +256,8 @@ pub struct Misplaced {
     pub moving: bool,
     /// Collisions the simulator registered.
     pub collisions: usize,
-    /// Moves driven before the stop.
-    pub moves_before_stop: usize,
+    /// Stops with sensor readings before the mission ended (the first before any move).
+    pub stops: usize,
 }
 
 /// `isoc send --localize` with the plan at `plan_path` on `map_path`, the robot (typical
@@ -267,6 +267,17 @@ pub fn localize_misplaced(
     map_path: &Path,
     shift: (f64, f64, f64),
     seed: u64,
+) -> Misplaced {
+    localize_run(plan_path, map_path, shift, seed, None)
+}
+
+/// [`localize_misplaced`], with Ctrl-C (the stop flag) pressed at stop `interrupt_at`.
+pub fn localize_run(
+    plan_path: &Path,
+    map_path: &Path,
+    shift: (f64, f64, f64),
+    seed: u64,
+    interrupt_at: Option<usize>,
 ) -> Misplaced {
     let plan = PlanFile::load(plan_path).expect("plan loads");
     let res = plan.resolution_mm_per_px;
@@ -287,7 +298,7 @@ pub fn localize_misplaced(
     let mission = load_mission(&args).expect("the plan passes the checks");
     let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
     let stop = AtomicBool::new(false);
-    let mut count = CountStops(0);
+    let mut count = CountStops { stops: 0, interrupt_at, stop: &stop };
     let r = setup.send(&mut link, &stop, &mut count, crate::quiet());
     // Let the simulated time run on: a robot that was not stopped would drive on.
     link.clock().sleep(std::time::Duration::from_secs(2));
@@ -297,15 +308,22 @@ pub fn localize_misplaced(
         error: r.err(),
         moving: r2.fw.robot().is_moving(),
         collisions: r2.probe.collisions.len(),
-        moves_before_stop: count.0,
+        stops: count.stops,
     }
 }
 
-/// Counts the stops.
-struct CountStops(usize);
+/// Counts the stops; sets `stop` (as Ctrl-C does) at stop `interrupt_at`.
+struct CountStops<'s> {
+    stops: usize,
+    interrupt_at: Option<usize>,
+    stop: &'s AtomicBool,
+}
 
-impl StopObserver for CountStops {
+impl StopObserver for CountStops<'_> {
     fn stop(&mut self, _: &isoc_host::localized_mission::Stop) {
-        self.0 += 1;
+        self.stops += 1;
+        if self.interrupt_at == Some(self.stops) {
+            self.stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
     }
 }

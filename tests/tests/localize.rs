@@ -4,7 +4,9 @@
 //! no run collides and every executed track covers at least 98 % of the coverable area; open
 //! loop is shown beside it (it collides).
 
-use isoc_e2e::odometry::{drive, localize_misplaced, plan_with_margin, Mode, Outcome};
+use isoc_e2e::odometry::{
+    drive, localize_misplaced, localize_run, plan_with_margin, Mode, Outcome,
+};
 use khepera_sim::model::OdometryError;
 
 fn show(map: &str, mode: Mode, seed: u64, o: &Outcome) {
@@ -64,4 +66,18 @@ fn a_robot_put_down_turned_away_from_the_start_is_stopped_with_a_clear_error() {
     assert_eq!(err.exit_code(), 1);
     assert!(err.hint().is_some_and(|h| h.contains("start pose")), "{:?}", err.hint());
     assert!(!m.moving, "the robot still drives");
+}
+
+#[test]
+fn ctrl_c_stops_a_localized_mission_with_exit_code_130() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = "02_003__300x300.png";
+    let plan = plan_with_margin(map, dir.path());
+    let m = localize_run(&plan, &isoc_e2e::map_path(map), (0.0, 0.0, 0.0), 1, Some(20));
+    let Some(err) = &m.error else { panic!("the mission was not interrupted") };
+    assert_eq!(err.exit_code(), 130, "{err}");
+    assert!(err.to_string().contains("interrupted"), "{err}");
+    assert_eq!(m.stops, 20, "no reading after the interrupt");
+    assert!(!m.moving, "the robot still drives");
+    assert_eq!(m.collisions, 0);
 }
