@@ -394,11 +394,16 @@ pub struct LocalizeConfig {
     pub seed: u64,
 }
 
+impl LocalizeConfig {
+    /// The default [`LocalizeConfig::slip`]: a robot with 1 % slip, and a fifth more.
+    pub const DEFAULT_SLIP: f64 = 0.012;
+}
+
 impl Default for LocalizeConfig {
     fn default() -> Self {
         Self {
             sensors: SensorModel::KHEPERA3,
-            slip: 0.012,
+            slip: Self::DEFAULT_SLIP,
             travel_noise: 0.001,
             geometry_sigma: 0.015,
             start_sigma_mm: 2.0,

@@ -5,11 +5,11 @@
 //! contact tolerance 0, the link at 115 200 baud.
 //!
 //! ```text
-//! cargo run --release -p isoc-e2e --example odometry_report -- [--maps 02_003,03_001] [--seeds 1,2,3] [--modes open,calibrated,localize]
+//! cargo run -p isoc-e2e --example odometry_report -- [--maps 02_003,03_001] [--seeds 1,2,3] [--modes open,calibrated,localize] [--errors typical|calibrated|poor] [--slip FRACTION]
 //! ```
 //! Prints one Markdown row per run, then the table per map and mode (means over the seeds).
 
-use isoc_e2e::odometry::{calibrate_robot, drive, plan_with_margin, Mode, Outcome};
+use isoc_e2e::odometry::{calibrate_robot, drive_with, plan_with_margin, Mode, Outcome};
 use khepera_sim::model::OdometryError;
 
 /// UMBmark runs each way for the calibrated column.
@@ -44,7 +44,15 @@ fn main() {
         .unwrap_or_else(|| vec![1, 2, 3]);
     let modes = list(&args, "--modes")
         .unwrap_or_else(|| vec!["open".into(), "calibrated".into(), "localize".into()]);
-    let errors = OdometryError::Typical;
+    let errors = match list(&args, "--errors").as_deref() {
+        None => OdometryError::Typical,
+        Some([e]) if e == "typical" => OdometryError::Typical,
+        Some([e]) if e == "calibrated" => OdometryError::Calibrated,
+        Some([e]) if e == "poor" => OdometryError::Poor,
+        Some(other) => panic!("--errors calibrated|typical|poor, not {other:?}"),
+    };
+    // isoc send --localize --slip, when given.
+    let slip: Option<String> = list(&args, "--slip").and_then(|v| v.first().cloned());
     let dir = tempfile::tempdir().expect("temp dir");
     println!("| map | mode | seed | result | collisions | coverage % | end error mm | mission time | moves | stops | sensing s | s / stop | bytes / stop |");
     println!("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
@@ -63,7 +71,8 @@ fn main() {
                     "localize" => Mode::Localize,
                     other => panic!("unknown mode {other}"),
                 };
-                let o = drive(&plan, &real, m, errors, *seed);
+                let extra: Vec<&str> = slip.iter().flat_map(|s| ["--slip", s.as_str()]).collect();
+                let o = drive_with(&plan, &real, m, errors, *seed, &extra);
                 let label = match m {
                     Mode::Calibrated { wheel_base_mm, wheel_ratio } => {
                         format!("calibrated ({wheel_base_mm:.2} mm, {wheel_ratio:.4})")
@@ -76,7 +85,10 @@ fn main() {
                         let at = f.split_whitespace().nth(1).unwrap_or("?");
                         format!("stalled at move {at}")
                     }
-                    Some(f) => f.chars().take(60).collect(),
+                    Some(f) => {
+                        eprintln!("{} {label} seed {seed}: {f}", &map[..6]);
+                        f.chars().take(60).collect()
+                    }
                 };
                 let l = o.localized.unwrap_or_default();
                 let per = |v: f64| if l.stops == 0 { 0.0 } else { v / l.stops as f64 };

@@ -117,6 +117,18 @@ pub fn drive(
     errors: OdometryError,
     seed: u64,
 ) -> Outcome {
+    drive_with(plan_path, map_path, mode, errors, seed, &[])
+}
+
+/// [`drive`], with more `isoc send --localize` arguments (`--slip`).
+pub fn drive_with(
+    plan_path: &Path,
+    map_path: &Path,
+    mode: Mode,
+    errors: OdometryError,
+    seed: u64,
+    localize_args: &[&str],
+) -> Outcome {
     let plan = PlanFile::load(plan_path).expect("plan loads");
     let res = plan.resolution_mm_per_px;
     let image = MapImage::load(map_path, res).expect("map loads in the simulator");
@@ -148,8 +160,9 @@ pub fn drive(
         Mode::Localize => {
             let plan_arg = plan_path.to_str().expect("a UTF-8 path");
             let map_arg = map_path.to_str().expect("a UTF-8 path");
-            let args =
-                crate::send_args(&[plan_arg, "--localize", "--map", map_arg, "--port", "sim"]);
+            let mut argv = vec![plan_arg, "--localize", "--map", map_arg, "--port", "sim"];
+            argv.extend_from_slice(localize_args);
+            let args = crate::send_args(&argv);
             let mission = load_mission(&args).expect("the plan passes the checks");
             let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
             let mut truth = Truth { robot: &robot, worst: 0.0 };

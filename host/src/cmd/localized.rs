@@ -46,10 +46,11 @@ impl LocalizedSetup {
             plan.start_px[1] * res,
             plan.start_heading_deg.to_radians(),
         );
-        let cfg = LocalizedConfig {
+        let mut cfg = LocalizedConfig {
             mission: mission_config(args, mission.drive),
             ..LocalizedConfig::default()
         };
+        cfg.localize.slip = args.slip;
         Ok(Self {
             waypoints_mm: plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect(),
             start,

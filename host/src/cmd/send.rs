@@ -72,7 +72,8 @@ baud; missions take 20-50 % longer than open loop.
 The map must be the room as the sensors see it (walls and furniture at their places). An
 estimate that loses confidence (its uncertainty grows too large, or the readings match the map
 nowhere near it: an unmapped obstacle, a wrong map or start pose, the robot was carried) stops
-the robot with a message and exit code 1 rather than guessing. A localized mission is not
+the robot with a message and exit code 1 rather than guessing; on a slippery floor (more than
+1 % slip) tell it the slip with --slip. A localized mission is not
 journalled (its moves depend on the readings): after a stop, start again from the start pose.
 
 Exit codes: 0 mission complete; 1 robot or link failure, or the localization was lost; 2 bad
@@ -173,6 +174,14 @@ pub struct SendArgs {
     /// every move and compile each next move from the estimated pose (see below).
     #[arg(long, conflicts_with_all = ["journal", "resume", "no_map_check", "dry_run"])]
     pub localize: bool,
+
+    /// --localize: the robot's random slip as the filter assumes it, the standard deviation of
+    /// each wheel's relative travel error while it accelerates or brakes (khepera-sim's --slip).
+    /// The default suits a slip of 1 %; a smaller value than the robot's makes the filter
+    /// overconfident, and it loses the robot.
+    #[arg(long, value_name = "FRACTION", requires = "localize", value_parser = positive,
+          default_value_t = crate::localize::LocalizeConfig::DEFAULT_SLIP)]
+    pub slip: f64,
 }
 
 /// Why `isoc send` failed.
