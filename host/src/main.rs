@@ -19,6 +19,8 @@ enum Command {
     Plan(cmd::plan::PlanArgs),
     /// Drive a Khepera III through a plan over its serial port.
     Send(cmd::send::SendArgs),
+    /// Measure the wheel base and diameter ratio of a robot (UMBmark) for `isoc send`.
+    Calibrate(cmd::calibrate::CalibrateArgs),
     /// Benchmark the approaches on maps: length, coverage, time, collisions, ratios to BCDC.
     Bench(cmd::bench::BenchArgs),
     /// Write a plan's path for other tools: CSV, a ROS nav_msgs/Path YAML, GeoJSON.
@@ -31,7 +33,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Bench(args) => cmd::bench::run(&args),
         Command::Export(args) => cmd::export::run(&args),
         // Dispatched in `main` (its own exit codes).
-        Command::Send(_) => Ok(()),
+        Command::Send(_) | Command::Calibrate(_) => Ok(()),
     }
 }
 
@@ -39,6 +41,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Command::Send(args) = &cli.command {
         return cmd::send::main(args);
+    }
+    if let Command::Calibrate(args) = &cli.command {
+        return cmd::calibrate::main(args);
     }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,

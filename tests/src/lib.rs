@@ -5,6 +5,9 @@
 // One `unsafe` block, allowed where it is: `cloexec`'s fcntl (serialport has no close-on-exec).
 #![deny(unsafe_code)]
 
+pub mod odometry;
+pub mod virtual_robot;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -52,8 +55,20 @@ pub const MISSION_MARGIN_MM: f64 = 10.0;
 
 /// `isoc plan <map> -w <width> --margin 10mm --resolution <res> -o <out>`, through the library.
 pub fn plan(map: &Path, width: &str, resolution: f64, out: &Path) -> PlanFile {
+    plan_with_margin(map, width, MISSION_MARGIN_MM, resolution, out)
+}
+
+/// `isoc plan <map> -w <width> --margin <margin_mm>mm --resolution <res> -o <out>`, through the
+/// library.
+pub fn plan_with_margin(
+    map: &Path,
+    width: &str,
+    margin_mm: f64,
+    resolution: f64,
+    out: &Path,
+) -> PlanFile {
     let res = resolution.to_string();
-    let margin = format!("{MISSION_MARGIN_MM}mm");
+    let margin = format!("{margin_mm}mm");
     let argv = [
         "plan",
         map.to_str().unwrap(),
@@ -70,7 +85,6 @@ pub fn plan(map: &Path, width: &str, resolution: f64, out: &Path) -> PlanFile {
     execute(&cli.args).expect("planning failed").plan
 }
 
-/// `isoc send` arguments as on the command line (without the program name).
 pub fn send_args(args: &[&str]) -> SendArgs {
     SendCli::parse_from(std::iter::once("send").chain(args.iter().copied())).args
 }
@@ -305,4 +319,79 @@ pub fn drive_on_sim(
 /// Progress and events of the sender are shown when `ISOC_E2E_VERBOSE` is set.
 pub fn quiet() -> bool {
     std::env::var_os("ISOC_E2E_VERBOSE").is_none()
+}
+
+/// Executed coverage: the share of the *coverable* pixels of `map` that the body (diameter
+/// `body_mm`) covers along `trace`. Coverable: free pixels whose centre lies within `body/2` of
+/// the centre of a pixel where the robot may stand with `margin_mm` to spare (centre clearance
+/// at least `body/2 + margin` to every obstacle square), in the start's 8-connected region.
+/// Returns `(percent, covered coverable pixels, coverable pixels)`.
+///
+/// `room` is where the robot may stand: the real map with `margin_mm` (exact), or a map with
+/// the margin drawn in and margin 0.
+pub fn executed_coverage(
+    map: &isoc_host::mapio::Map,
+    room: &isoc_host::mapio::Map,
+    mm_per_px: f64,
+    trace_mm: &[(f64, f64)],
+    start_mm: (f64, f64),
+    body_mm: f64,
+    margin_mm: f64,
+) -> (f64, usize, usize) {
+    let (w, h) = (map.width(), map.height());
+    let r = body_mm / 2.0 / mm_per_px;
+    let need = r + margin_mm / mm_per_px;
+    let clearance = isoc_host::check::centre_clearance(room, need + 2.0);
+    let cspace: Vec<bool> = (0..w * h).map(|i| room.free()[i] && clearance[i] >= need).collect();
+    // The start's region (or the c-space pixel nearest the start).
+    let (sx, sy) = ((start_mm.0 / mm_per_px) as i64, (start_mm.1 / mm_per_px) as i64);
+    let seed = (0..w * h)
+        .filter(|&i| cspace[i])
+        .min_by_key(|&i| {
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            (x - sx).pow(2) + (y - sy).pow(2)
+        })
+        .expect("some c-space");
+    let mut region = vec![false; w * h];
+    let mut stack = vec![seed];
+    region[seed] = true;
+    while let Some(i) = stack.pop() {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                    continue;
+                }
+                let j = ny as usize * w + nx as usize;
+                if cspace[j] && !region[j] {
+                    region[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    let centres: Vec<(f64, f64)> = (0..w * h)
+        .filter(|&i| region[i])
+        .map(|i| (((i % w) as f64 + 0.5) * mm_per_px, ((i / w) as f64 + 0.5) * mm_per_px))
+        .collect();
+    // A disc of radius r around each region pixel centre (as points: one-point polylines).
+    let mut coverable = vec![false; w * h];
+    let reach = r.ceil() as i64 + 1;
+    for &(cx, cy) in &centres {
+        let (px, py) = (cx / mm_per_px, cy / mm_per_px);
+        for y in (py as i64 - reach).max(0)..=(py as i64 + reach).min(h as i64 - 1) {
+            for x in (px as i64 - reach).max(0)..=(px as i64 + reach).min(w as i64 - 1) {
+                let d = ((x as f64 + 0.5 - px).powi(2) + (y as f64 + 0.5 - py).powi(2)).sqrt();
+                if d <= r {
+                    coverable[y as usize * w + x as usize] = true;
+                }
+            }
+        }
+    }
+    let covered = rasterise(trace_mm, w, h, mm_per_px, body_mm / 2.0);
+    let free = map.free();
+    let coverable_n = (0..w * h).filter(|&i| coverable[i] && free[i]).count();
+    let both = (0..w * h).filter(|&i| coverable[i] && free[i] && covered[i]).count();
+    (100.0 * both as f64 / coverable_n.max(1) as f64, both, coverable_n)
 }

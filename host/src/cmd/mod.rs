@@ -1,7 +1,9 @@
 //! The `isoc` subcommands, one module each.
 
 pub mod bench;
+pub mod calibrate;
 pub mod export;
+pub mod localized;
 pub mod plan;
 pub mod send;
 pub mod summary;
