@@ -1,12 +1,12 @@
 //! Build script of the MCU images: the map and the memory map are chosen at build time.
 //!
-//! - `ISOC_MCU_MAP`: the map image (a path, or a file stem of `../maps/`, e.g. `02_001__120x222`).
-//!   It is decoded here into the planner's free-space bit plane (rows of `u64` words, bit = 1
-//!   free, little-endian bytes in `$OUT_DIR/map.bin`) by the rule `isoc plan` reads a grey image
+//! - The maps: one image per `src/bin/plan_<stem>.rs`, planning `../maps/<stem>.png`. Each map
+//!   is decoded here into the planner's free-space bit plane (rows of `u64` words, bit = 1 free,
+//!   little-endian bytes in `$OUT_DIR/<stem>.bin`) by the rule `isoc plan` reads a grey image
 //!   with: free when the luma is at least 128. Only 8-bit grey PNGs without transparency are
 //!   accepted (the paper's maps are); anything else is refused rather than read another way.
-//!   `$OUT_DIR/map.rs` carries its size, name and obstacle-run count (the core's own count, which
-//!   sizes the workspace as the host sizes it).
+//!   `$OUT_DIR/maps.rs` has a module per map with its size, name, obstacle-run count (the core's
+//!   own count, which sizes the workspace as the host sizes it) and bytes.
 //! - `ISOC_MCU_MEMORY`: `mps2` (default: the MPS2 AN385/AN386 boards QEMU models, code in ZBT
 //!   SSRAM1, data in SSRAM2/3, 4 MiB each) or `stm32f405` (1 MiB flash, 128 KiB SRAM, 64 KiB CCM
 //!   holding the stack: the link fails when the statics do not fit).
@@ -24,7 +24,6 @@ use isoc_core::obstacles::count_obstacle_runs;
 const FREE_THRESHOLD: u8 = 128;
 
 fn main() {
-    println!("cargo:rerun-if-env-changed=ISOC_MCU_MAP");
     println!("cargo:rerun-if-env-changed=ISOC_MCU_MEMORY");
     println!("cargo:rerun-if-changed=build.rs");
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
@@ -39,34 +38,45 @@ fn main() {
     fs::write(out.join("memory.x"), text).expect("write memory.x");
     println!("cargo:rustc-link-search={}", out.display());
 
-    let Ok(map) = env::var("ISOC_MCU_MAP") else {
-        fail("set ISOC_MCU_MAP to the map to embed (a PNG path or a stem of ../maps/)")
-    };
-    let path = if map.ends_with(".png") {
-        PathBuf::from(&map)
-    } else {
-        manifest.join("..").join("maps").join(format!("{map}.png"))
-    };
-    println!("cargo:rerun-if-changed={}", path.display());
-    let (width, height, words) = read_map(&path).unwrap_or_else(|e| fail(&e));
-    let plane = BitPlane::new(width, height, &words).expect("plane");
-    let runs = count_obstacle_runs(&plane);
-    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-    fs::write(out.join("map.bin"), bytes).expect("write map.bin");
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map");
-    let rs = format!(
-        "/// File stem of the embedded map.\n\
-         pub const MAP_NAME: &str = {stem:?};\n\
-         /// Width of the embedded map, px.\n\
-         pub const MAP_WIDTH: usize = {width};\n\
-         /// Height of the embedded map, px.\n\
-         pub const MAP_HEIGHT: usize = {height};\n\
-         /// Obstacle runs of the map (`isoc_core::obstacles::count_obstacle_runs`).\n\
-         pub const MAP_RUNS: usize = {runs};\n\
-         /// Name of the memory map linked against.\n\
+    // The maps: one image per `src/bin/plan_<stem>.rs`, `<stem>` a file of ../maps/.
+    let bins = manifest.join("src").join("bin");
+    println!("cargo:rerun-if-changed={}", bins.display());
+    let mut stems: Vec<String> = fs::read_dir(&bins)
+        .expect("src/bin")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter_map(|n| Some(n.strip_prefix("plan_")?.strip_suffix(".rs")?.to_string()))
+        .collect();
+    stems.sort();
+    let mut rs = format!(
+        "/// Name of the memory map linked against (`ISOC_MCU_MEMORY`).\n\
          pub const MEMORY: &str = {memory:?};\n"
     );
-    fs::write(out.join("map.rs"), rs).expect("write map.rs");
+    for stem in &stems {
+        let path = manifest.join("..").join("maps").join(format!("{stem}.png"));
+        println!("cargo:rerun-if-changed={}", path.display());
+        let (width, height, words) = read_map(&path).unwrap_or_else(|e| fail(&e));
+        let plane = BitPlane::new(width, height, &words).expect("plane");
+        let runs = count_obstacle_runs(&plane);
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let bin = out.join(format!("{stem}.bin"));
+        fs::write(&bin, bytes).expect("write the map's plane");
+        rs += &format!(
+            "/// The map `{stem}` ({width} x {height} px, {runs} obstacle runs).\n\
+             pub mod m{stem} {{\n\
+             \x20   /// File stem of the map.\n\
+             \x20   pub const NAME: &str = {stem:?};\n\
+             \x20   /// Width, px.\n\
+             \x20   pub const WIDTH: usize = {width};\n\
+             \x20   /// Height, px.\n\
+             \x20   pub const HEIGHT: usize = {height};\n\
+             \x20   /// Obstacle runs (`isoc_core::obstacles::count_obstacle_runs`).\n\
+             \x20   pub const RUNS: usize = {runs};\n\
+             \x20   /// The free-space plane's little-endian bytes.\n\
+             \x20   pub const BYTES: &[u8] = include_bytes!({bin:?});\n\
+             }}\n"
+        );
+    }
+    fs::write(out.join("maps.rs"), rs).expect("write maps.rs");
 }
 
 fn fail(msg: &str) -> ! {

@@ -1,25 +1,19 @@
-//! The map chosen at build time (`ISOC_MCU_MAP`, see `build.rs`), as the planner's bit plane in
-//! flash: the bytes `build.rs` wrote, turned into `u64` words at compile time.
+//! The maps embedded at build time (see `build.rs`): one module per `src/bin/plan_<stem>.rs`
+//! with the map's size and its free-space plane's bytes, turned into `u64` words in flash at
+//! compile time by [`words`].
 
-use isoc_core::bitplane::plane_words;
+include!(concat!(env!("OUT_DIR"), "/maps.rs"));
 
-include!(concat!(env!("OUT_DIR"), "/map.rs"));
-
-/// `u64` words of the map's plane.
-pub const MAP_WORDS: usize = plane_words(MAP_WIDTH, MAP_HEIGHT);
-
-const BYTES: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/map.bin"));
-
-const _: () = assert!(BYTES.len() == MAP_WORDS * 8, "map.bin does not match the map's size");
-
-const fn words() -> [u64; MAP_WORDS] {
-    let mut out = [0u64; MAP_WORDS];
+/// The `N` little-endian `u64` words of `bytes` (compile time: `bytes` must hold `8 N`).
+pub const fn words<const N: usize>(bytes: &[u8]) -> [u64; N] {
+    assert!(bytes.len() == 8 * N, "the plane's bytes do not match the map's size");
+    let mut out = [0u64; N];
     let mut i = 0;
-    while i < MAP_WORDS {
+    while i < N {
         let mut b = [0u8; 8];
         let mut k = 0;
         while k < 8 {
-            b[k] = BYTES[8 * i + k];
+            b[k] = bytes[8 * i + k];
             k += 1;
         }
         out[i] = u64::from_le_bytes(b);
@@ -27,6 +21,3 @@ const fn words() -> [u64; MAP_WORDS] {
     }
     out
 }
-
-/// The free-space plane (bit = 1 free), in flash.
-pub static MAP: [u64; MAP_WORDS] = words();

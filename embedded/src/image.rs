@@ -1,0 +1,129 @@
+//! The plan image, one per map: [`plan_image!`] expands to the statics and the entry point.
+
+/// The robot's width, px (130 mm at the paper's 7.65 mm/px).
+pub const ROBOT_WIDTH_PX: f32 = 17.0;
+
+/// `v` rounded to 2 decimals, as `isoc plan` writes `stats.length_px` (`planio::round_to`).
+pub fn round2(v: f64) -> f64 {
+    libm::round(v * 100.0) / 100.0
+}
+
+/// An image that plans the map module `$map` of [`crate::map`] (robot 17 px wide, default
+/// parameters, `isoc plan`'s workspace for the map) from static memory and reports over
+/// semihosting what the host compares: the length, the waypoint count and hash, the
+/// instructions it took and the stack's high-water mark. The lines are `key=value` words after
+/// a tag; `scripts/mcu.sh` reads them.
+#[macro_export]
+macro_rules! plan_image {
+    ($map:ident) => {
+        use core::ptr::addr_of_mut;
+
+        use cortex_m_rt::{entry, exception};
+        use cortex_m_semihosting::{debug, hprintln};
+        use isoc_core::bitplane::{plane_words, BitPlane};
+        use isoc_core::geometry::Point;
+        use isoc_core::order::Visit;
+        use isoc_core::plan::{plan, LegKind, PlanParams, Waypoint};
+        use isoc_core::segments::MainSegment;
+        use isoc_core::workspace::{Workspace, WorkspaceLayout};
+        use isoc_mcu::image::{round2, ROBOT_WIDTH_PX};
+        use isoc_mcu::map::$map as m;
+        use isoc_mcu::{clock, hash, stack};
+
+        /// `isoc plan`'s workspace for this map: sized for it, its obstacle runs counted.
+        const LAYOUT: WorkspaceLayout =
+            WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX).with_obstacle_runs(m::RUNS);
+        const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);
+
+        const NO_SEGMENT: MainSegment =
+            MainSegment { a: Point::new(0.0, 0.0), b: Point::new(0.0, 0.0), line: 0 };
+        const NO_VISIT: Visit = Visit { segment: 0, reversed: false };
+        const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };
+
+        /// The map's plane, in flash.
+        static MAP: [u64; MAP_WORDS] = isoc_mcu::map::words(m::BYTES);
+        static mut WORDS: [u64; LAYOUT.words] = [0; LAYOUT.words];
+        static mut SEGMENTS: [MainSegment; LAYOUT.segments] = [NO_SEGMENT; LAYOUT.segments];
+        static mut VISITS: [Visit; LAYOUT.segments] = [NO_VISIT; LAYOUT.segments];
+        static mut INTS: [u32; LAYOUT.ints] = [0; LAYOUT.ints];
+        static mut OUT: [Waypoint; LAYOUT.max_waypoints] = [NO_WAYPOINT; LAYOUT.max_waypoints];
+
+        #[entry]
+        fn main() -> ! {
+            stack::paint();
+            let mut cp = cortex_m::Peripherals::take().expect("core peripherals");
+            hprintln!(
+                "isoc-mcu: map={} width={} height={} memory={} workspace={} waypoint_buffer={}",
+                m::NAME,
+                m::WIDTH,
+                m::HEIGHT,
+                isoc_mcu::map::MEMORY,
+                LAYOUT.bytes(),
+                LAYOUT.waypoint_bytes()
+            );
+            // SAFETY: the only references to the statics, taken once, single-threaded.
+            let (words, segments, visits, ints, out) = unsafe {
+                (
+                    &mut *addr_of_mut!(WORDS),
+                    &mut *addr_of_mut!(SEGMENTS),
+                    &mut *addr_of_mut!(VISITS),
+                    &mut *addr_of_mut!(INTS),
+                    &mut *addr_of_mut!(OUT),
+                )
+            };
+            let map = BitPlane::new(m::WIDTH, m::HEIGHT, &MAP).expect("map plane");
+            let params = PlanParams { robot_width_px: ROBOT_WIDTH_PX, ..PlanParams::default() };
+            clock::start(&mut cp.SYST);
+            let t0 = clock::instructions();
+            let result = Workspace::new(&LAYOUT, words, segments, visits, ints)
+                .and_then(|mut ws| plan(&map, &params, &mut ws, out));
+            let instructions = clock::instructions() - t0;
+            let high_water = stack::high_water();
+            match result {
+                Ok(s) => {
+                    let len = s.stats.length_px;
+                    hprintln!(
+                        "plan: ok length_px={} length_bits={:#010x} waypoints={} hash={:016x} coverage_pct={} capped={}",
+                        round2(f64::from(len)),
+                        len.to_bits(),
+                        s.waypoints,
+                        hash::waypoint_hash(&out[..s.waypoints]),
+                        f64::from(s.stats.coverage_pct),
+                        u8::from(s.stats.completion_capped)
+                    );
+                }
+                Err(e) => hprintln!("plan: error {}", e),
+            }
+            hprintln!(
+                "measure: instructions={} stack={} stack_region={} stack_exhausted={}",
+                instructions,
+                high_water,
+                stack::size(),
+                u8::from(stack::exhausted())
+            );
+            debug::exit(if result.is_ok() { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+            loop {
+                cortex_m::asm::wfi();
+            }
+        }
+
+        #[exception]
+        fn SysTick() {
+            clock::on_systick();
+        }
+
+        #[exception]
+        unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
+            hprintln!("hardfault: pc={:#010x} lr={:#010x}", ef.pc(), ef.lr());
+            debug::exit(debug::EXIT_FAILURE);
+            loop {}
+        }
+
+        #[panic_handler]
+        fn panic(info: &core::panic::PanicInfo) -> ! {
+            hprintln!("panic: {}", info);
+            debug::exit(debug::EXIT_FAILURE);
+            loop {}
+        }
+    };
+}

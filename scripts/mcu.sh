@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# The planner core on Cortex-M under QEMU (see embedded/README.md).
+#
+#   bash scripts/mcu.sh [--maps "STEM ..."] [--targets "TRIPLE ..."] [--no-budget]
+#
+# Installs what it needs when it is missing (Debian packages, as root), builds one bare-metal
+# image per target and map (embedded/, RUSTC_BOOTSTRAP=1 cargo build -Zbuild-std=core with
+# Debian's rustc in /usr/bin), runs each under qemu-system-arm with -icount shift=0 and prints
+# one line per target and map on stdout:
+#
+#   mcu: <target> <map-file-stem> length_px=<f> waypoints=<n> hash=<hex> flash=<bytes> ram=<bytes> stack=<bytes> instructions=<n>
+#
+# length_px as `isoc plan` writes stats.length_px (2 decimals; the exact f32 bits are in the
+# image's own output), hash the FNV-1a waypoint hash (embedded/src/hash.rs), flash and ram from
+# the ELF (text + data, data + bss: every static), stack the painted high-water mark.
+# Then, unless --no-budget, the STM32F405 budget: each map linked against 128 KiB SRAM + 64 KiB
+# CCM (stack in the CCM), one line per map:
+#
+#   mcu-budget: stm32f405 <stem> fits=<yes|no> ram=<bytes>/131072 stack=<bytes>/65536 [reason=...]
+#
+# Everything else (build logs, the images' raw output) goes to stderr and to
+# embedded/target/mcu/<target>/<stem>.{elf,txt}. Exit status 1 when a build, run or plan fails
+# (a map that does not fit the STM32F405 is reported, not a failure).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+
+MAPS="02_001__120x222 02_002__288x288 02_003__300x300 03_001__640x640"
+TARGETS="thumbv7em-none-eabihf thumbv7m-none-eabi"
+BUDGET=1
+BUDGET_MAPS="02_001__120x222 02_002__288x288 02_003__300x300 03_001__640x640"
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --maps) MAPS="$2"; BUDGET_MAPS="$2"; shift 2 ;;
+        --targets) TARGETS="$2"; shift 2 ;;
+        --no-budget) BUDGET=0; shift ;;
+        -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+        *) echo "mcu.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
+    esac
+done
+# Seconds one QEMU run may take (03_001 on the M3 is the longest).
+RUN_TIMEOUT=${ISOC_MCU_TIMEOUT:-900}
+
+log() { printf 'mcu.sh: %s\n' "$*" >&2; }
+
+# --- set-up: Debian's rustc with the library sources, QEMU, the linker, binutils ------------
+bash scripts/mcu-setup.sh >&2
+
+export PATH=/usr/bin:$PATH
+export RUSTC_BOOTSTRAP=1
+OUT=embedded/target/mcu
+
+machine_of() {
+    case "$1" in
+        thumbv7em-none-eabihf) echo "mps2-an386 cortex-m4" ;;
+        thumbv7m-none-eabi) echo "mps2-an385 cortex-m3" ;;
+        *) echo "mcu.sh: no QEMU machine for target $1" >&2; exit 2 ;;
+    esac
+}
+
+# build TARGET MEMORY STEM...: the plan images of the STEMs linked against MEMORY, one cargo
+# build (the images build in parallel), copied to $OUT/<target>/<stem>.<memory>.elf; an image
+# whose link failed has no ELF there (cargo's words in $OUT/<target>/build.<memory>.log).
+build() {
+    local target=$1 memory=$2 stem bins=()
+    shift 2
+    local dir="$OUT/$target" rel="embedded/target/$target/release"
+    mkdir -p "$dir"
+    for stem in "$@"; do
+        bins+=(--bin "plan_$stem")
+        rm -f "$dir/$stem.$memory.elf" "$rel/plan_$stem"
+    done
+    # From embedded/: cargo reads embedded/.cargo/config.toml (linker, flags) by the directory
+    # it runs in, not by the manifest's. --keep-going: one image that does not fit does not
+    # stop the others.
+    (cd embedded && ISOC_MCU_MEMORY="$memory" cargo build --quiet --release --keep-going \
+        -Zbuild-std=core --target "$target" "${bins[@]}") >"$dir/build.$memory.log" 2>&1 || true
+    for stem in "$@"; do
+        if [ -f "$rel/plan_$stem" ]; then cp "$rel/plan_$stem" "$dir/$stem.$memory.elf"; fi
+    done
+}
+
+# field KEY FILE: the value of the first KEY=value word in FILE.
+field() { grep -o "\b$1=[^ ]*" "$2" | head -n1 | cut -d= -f2; }
+
+# size_of ELF: "flash ram" (Berkeley text + data, data + bss).
+size_of() { arm-none-eabi-size "$1" | awk 'NR == 2 { print $1 + $2, $2 + $3 }'; }
+
+status=0
+declare -A STACK
+for target in $TARGETS; do
+    read -r machine cpu <<<"$(machine_of "$target")"
+    log "build $target: $MAPS"
+    # shellcheck disable=SC2086
+    build "$target" mps2 $MAPS
+    for stem in $MAPS; do
+        elf="$OUT/$target/$stem.mps2.elf"
+        if [ ! -f "$elf" ]; then
+            cat "$OUT/$target/build.mps2.log" >&2
+            log "FAILED: build $target $stem"
+            status=1
+            continue
+        fi
+        txt="$OUT/$target/$stem.txt"
+        log "run $target $stem on $machine ($cpu)"
+        rc=0
+        timeout "$RUN_TIMEOUT" qemu-system-arm -machine "$machine" -cpu "$cpu" -icount shift=0 \
+            -semihosting-config enable=on,target=native -nographic -monitor none -serial null \
+            -kernel "$elf" </dev/null >"$txt" 2>&1 || rc=$?
+        cat "$txt" >&2
+        if [ "$rc" -ne 0 ] || ! grep -q '^plan: ok' "$txt"; then
+            log "FAILED: $target $stem (exit $rc$( [ "$rc" -eq 124 ] && echo ", timed out after ${RUN_TIMEOUT}s"))"
+            status=1
+            continue
+        fi
+        read -r flash ram <<<"$(size_of "$elf")"
+        STACK["$target $stem"]=$(field stack "$txt")
+        echo "mcu: $target $stem length_px=$(field length_px "$txt") waypoints=$(field waypoints "$txt") hash=$(field hash "$txt") flash=$flash ram=$ram stack=$(field stack "$txt") instructions=$(field instructions "$txt")"
+    done
+done
+
+if [ "$BUDGET" -eq 1 ]; then
+    target=thumbv7em-none-eabihf
+    ram_max=$((128 * 1024))
+    ccm=$((64 * 1024))
+    log "link against the STM32F405: $BUDGET_MAPS"
+    # shellcheck disable=SC2086
+    build "$target" stm32f405 $BUDGET_MAPS
+    blog="$OUT/$target/build.stm32f405.log"
+    for stem in $BUDGET_MAPS; do
+        elf="$OUT/$target/$stem.stm32f405.elf"
+        stack=${STACK["$target $stem"]:-unmeasured}
+        if [ ! -f "$elf" ]; then
+            # lld names the section and the overflow; the image is the one whose link failed
+            reason=$(grep -A3 "plan_$stem" "$blog" | grep -o "section '[^']*' will not fit in region '[^']*': overflowed by [0-9]* bytes" \
+                | head -n1 | tr ' ' '_')
+            if [ -z "$reason" ]; then
+                cat "$blog" >&2
+                log "FAILED: link $stem against the STM32F405 (not an overflow)"
+                status=1
+                continue
+            fi
+            echo "mcu-budget: stm32f405 $stem fits=no ram=-/$ram_max stack=$stack/$ccm reason=$reason"
+            continue
+        fi
+        read -r _ ram <<<"$(size_of "$elf")"
+        fits=yes
+        if [ "$stack" = unmeasured ] || [ "$stack" -gt "$ccm" ]; then fits=no; fi
+        echo "mcu-budget: stm32f405 $stem fits=$fits ram=$ram/$ram_max stack=$stack/$ccm"
+    done
+fi
+exit $status
