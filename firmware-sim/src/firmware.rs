@@ -17,11 +17,13 @@ use khepera_protocol::text::{
 };
 
 use crate::faults::{FaultConfig, FaultInjector, FaultStats, ReplyFate};
-use khepera_protocol::frame::{encode_q_reply, QReply};
+use khepera_protocol::frame::{
+    encode_q_frame_reply, encode_q_reply, Envelope, QReply, MAX_Q_FRAME_REPLY,
+};
 
 use crate::map::World;
 use crate::model::{DriveParams, Pose, Robot};
-use crate::onboard::{OnBoard, OnBoardEvent, OnBoardMemory, Start};
+use crate::onboard::{self, OnBoard, OnBoardEvent, OnBoardMemory, Start};
 use crate::sensors;
 
 /// Simulated time, microseconds since power-on.
@@ -34,8 +36,9 @@ pub const SLACK_MARGIN_MM: f64 = 5.0;
 /// Period of the Braitenberg controller (`A,0` / `A,1`), µs.
 pub const BRAITENBERG_PERIOD_US: Micros = 10_000;
 
-/// Capacity of the pending-reply buffer.
-pub const REPLY_CAP: usize = MAX_REPLY_LEN;
+/// Capacity of the pending-reply buffer: the longest text reply or `Q` frame reply.
+pub const REPLY_CAP: usize =
+    if MAX_REPLY_LEN > MAX_Q_FRAME_REPLY { MAX_REPLY_LEN } else { MAX_Q_FRAME_REPLY };
 
 /// Observer of what happens inside the simulation (trace samples, collisions, resets).
 /// All methods default to doing nothing; `()` is the no-op observer.
@@ -154,6 +157,8 @@ pub struct Firmware<'w> {
 enum Answer {
     Text(Reply),
     Frame(QReply),
+    /// A frame of the on-board plan's read-back.
+    Readback(Envelope),
 }
 
 /// Why a start pose is refused.
@@ -222,7 +227,7 @@ impl<'w> Firmware<'w> {
 
     /// The on-board mission in progress: `(move being driven, number of moves)`.
     pub fn mission_progress(&self) -> Option<(usize, usize)> {
-        self.onboard.as_ref()?.exec.map(|e| (e.current, e.total))
+        self.onboard.as_ref()?.progress()
     }
 
     /// The configuration.
@@ -274,7 +279,7 @@ impl<'w> Firmware<'w> {
     pub fn is_busy(&self) -> bool {
         !self.robot.is_idle()
             || self.braitenberg != Braitenberg::Off
-            || self.onboard.as_ref().is_some_and(|o| o.exec.is_some())
+            || self.onboard.as_ref().is_some_and(OnBoard::is_running)
     }
 
     /// One round of the main loop at time `now`: advance the model, send due reply bytes into
@@ -390,6 +395,7 @@ impl<'w> Firmware<'w> {
                 encode_reply(reply, &mut self.out).ok()
             }
             Answer::Frame(q) => encode_q_reply(q, &mut self.out).ok(),
+            Answer::Readback(env) => encode_q_frame_reply(env, &mut self.out).ok(),
         };
         // Encoding cannot fail (the buffer fits the longest reply); answer `$` rather than nothing.
         let n =
@@ -483,49 +489,36 @@ impl<'w> Firmware<'w> {
         let Some(onboard) = &mut self.onboard else {
             return Answer::Text(Reply::Unknown);
         };
-        let (reply, start, event) = onboard.handle_line(line, &drive);
+        let (answer, start, event) = onboard.handle_line(line, &drive);
         if let Some(e) = event {
             probe.onboard(self.now_us, e);
         }
         if let Some(start) = start {
             self.start_mission(start, probe);
         }
-        Answer::Frame(reply)
+        match answer {
+            onboard::Answer::Status(reply) => Answer::Frame(reply),
+            onboard::Answer::Frame(env) => Answer::Readback(env),
+        }
     }
 
-    /// Begin driving a committed mission: `I,l0,l0`, the `J` profile, the first target.
+    /// Begin driving a committed mission (the executor sets the counters and the profile and
+    /// commands the first target).
     fn start_mission(&mut self, start: Start, probe: &mut impl Probe) {
         self.braitenberg = Braitenberg::Off;
-        self.robot.halt();
-        self.robot.set_counters(0, 0);
-        if let Some((max_speed, acc)) = start.profile {
-            self.robot.set_profile(max_speed, acc);
-        }
-        probe.onboard(self.now_us, start.event);
-        self.next_target(probe);
-    }
-
-    /// Command the current move's target, or finish the mission.
-    fn next_target(&mut self, probe: &mut impl Probe) {
         let Some(onboard) = &mut self.onboard else { return };
-        let Some(exec) = onboard.exec else { return };
-        match onboard.target(&exec, exec.current) {
-            Some(m) => self.robot.move_to(m.left, m.right, exec.profiled),
-            None => {
-                onboard.exec = None;
-                probe.onboard(self.now_us, OnBoardEvent::Finished { moves: exec.total });
-            }
+        let (started, finished) = onboard.start(start, &mut self.robot);
+        probe.onboard(self.now_us, started);
+        if let Some(e) = finished {
+            probe.onboard(self.now_us, e);
         }
     }
 
     /// Between steps: when the current target is reached, go on to the next.
     fn drive_mission(&mut self, probe: &mut impl Probe) {
-        let reached = self.robot.is_idle();
         let Some(onboard) = &mut self.onboard else { return };
-        let Some(exec) = &mut onboard.exec else { return };
-        if reached {
-            exec.current += 1;
-            self.next_target(probe);
+        if let Some(e) = onboard.step(&mut self.robot) {
+            probe.onboard(self.now_us, e);
         }
     }
 

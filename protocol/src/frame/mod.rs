@@ -72,7 +72,12 @@ pub const MAX_Q_LINE: usize = 2 + 2 * MAX_FRAME_COBS;
 /// Longest `q` reply, terminator included (`q,malformed,65535\r\n`).
 pub const MAX_Q_REPLY: usize = 24;
 
+/// Longest frame reply, terminator included: `q,frame,` + two hex digits per COBS byte +
+/// `\r\n` ([`encode_q_frame_reply`]).
+pub const MAX_Q_FRAME_REPLY: usize = 8 + 2 * MAX_FRAME_COBS + 2;
+
 const _: () = assert!(MAX_Q_LINE <= MAX_LINE, "a Q line must fit text::MAX_LINE");
+const _: () = assert!(MAX_Q_FRAME_REPLY <= MAX_LINE, "a frame reply must fit text::MAX_LINE");
 const _: () = assert!(MAX_FRAME_WIRE <= 256, "frames must fit 256-byte robot buffers");
 const _: () = assert!(MAX_FRAME_RAW < 254, "a frame must fit one COBS run (n + 1 bytes)");
 const _: () = assert!(MAX_FRAME_COBS == MAX_FRAME_RAW + 1);
@@ -98,7 +103,7 @@ impl Envelope {
     }
 }
 
-/// The messages. The postcard variant index (0..=6, in this order) is the wire tag.
+/// The messages. The postcard variant index (0..=7, in this order) is the wire tag.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, MaxSize)]
 pub enum Body {
     /// 0: starts a mission transfer (discards any previous one).
@@ -115,6 +120,19 @@ pub enum Body {
     MapEnd(TransferEnd),
     /// 6: abandons any transfer in progress.
     Abort,
+    /// 7: asks a robot that planned a map on board for frame `index` of that plan, sent back
+    /// as a mission transfer (header, chunks, end: [`PlanRead`]); answered by a frame reply
+    /// ([`encode_q_frame_reply`]), or a status when there is no such frame.
+    PlanRead(PlanRead),
+}
+
+/// Read-back of the robot's on-board plan: frame `index` of the mission transfer that would
+/// carry it (0 the [`MissionHeader`], 1..=n the chunks, n + 1 the [`TransferEnd`] with the
+/// CRC-32 of every move), so the host holds the very moves the robot drives, CRC-checked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, MaxSize)]
+pub struct PlanRead {
+    /// Frame of the read-back transfer.
+    pub index: u16,
 }
 
 /// Start of a mission: how many moves follow and how to drive them.
@@ -540,6 +558,11 @@ pub fn parse_q_line(line: &[u8]) -> Result<QRequest, FrameError> {
         [b'Q', b',', hex @ ..] => hex,
         _ => return Err(FrameError::NotQLine),
     };
+    decode_hex_frame(hex).map(QRequest::Frame)
+}
+
+/// A frame from its COBS bytes in hex (either case).
+fn decode_hex_frame(hex: &[u8]) -> Result<Envelope, FrameError> {
     if hex.len() % 2 != 0 {
         return Err(FrameError::Hex);
     }
@@ -552,7 +575,32 @@ pub fn parse_q_line(line: &[u8]) -> Result<QRequest, FrameError> {
         let lo = unhex(pair[1]).ok_or(FrameError::Hex)?;
         *dst = hi << 4 | lo;
     }
-    decode_frame(&c[..hex.len() / 2]).map(QRequest::Frame)
+    decode_frame(&c[..hex.len() / 2])
+}
+
+/// Write the robot's frame reply `q,frame,<COBS bytes in lower-case hex>\r\n` (the answer to
+/// a [`Body::PlanRead`]); returns the length (≤ [`MAX_Q_FRAME_REPLY`]).
+pub fn encode_q_frame_reply(env: &Envelope, buf: &mut [u8]) -> Result<usize, FrameError> {
+    let mut c = [0u8; MAX_FRAME_COBS];
+    let n = encode_frame_cobs(env, &mut c)?;
+    let total = 8 + 2 * n + 2;
+    let out = buf.get_mut(..total).ok_or(FrameError::BufferTooSmall)?;
+    out[..8].copy_from_slice(b"q,frame,");
+    for (i, &b) in c[..n].iter().enumerate() {
+        out[8 + 2 * i] = HEX[usize::from(b >> 4)];
+        out[9 + 2 * i] = HEX[usize::from(b & 15)];
+    }
+    out[total - 2..].copy_from_slice(b"\r\n");
+    Ok(total)
+}
+
+/// Parse a frame reply line (terminator excluded): the frame it carries, CRC and version
+/// checked. [`FrameError::NotQLine`] when the line is not a frame reply (e.g. a status).
+pub fn parse_q_frame_reply(line: &[u8]) -> Result<Envelope, FrameError> {
+    match line.strip_prefix(b"q,frame,") {
+        Some(hex) => decode_hex_frame(hex),
+        None => Err(FrameError::NotQLine),
+    }
 }
 
 /// A robot's answer to a `Q` line.
