@@ -37,6 +37,11 @@ fn main() {
     });
     fs::write(out.join("memory.x"), text).expect("write memory.x");
     println!("cargo:rustc-link-search={}", out.display());
+    // The STM32F405 puts the waypoint buffer into its CCM (`.ccmbss`, see memory/stm32f405.x).
+    println!("cargo::rustc-check-cfg=cfg(isoc_ccm)");
+    if memory == "stm32f405" {
+        println!("cargo:rustc-cfg=isoc_ccm");
+    }
 
     // The maps: one image per `src/bin/plan_<stem>.rs`, `<stem>` a file of ../maps/.
     let bins = manifest.join("src").join("bin");
@@ -62,6 +67,7 @@ fn main() {
         fs::write(&bin, bytes).expect("write the map's plane");
         rs += &format!(
             "/// The map `{stem}` ({width} x {height} px, {runs} obstacle runs).\n\
+             #[allow(non_snake_case)]\n\
              pub mod m{stem} {{\n\
              \x20   /// File stem of the map.\n\
              \x20   pub const NAME: &str = {stem:?};\n\

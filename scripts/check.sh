@@ -5,13 +5,17 @@ cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
+step "set-up: Debian packages the Cortex-M images need (installed when missing)"
+bash scripts/mcu-setup.sh
+
 step "format"
 cargo fmt --all -- --check
+cargo fmt --manifest-path embedded/Cargo.toml -- --check
 
 step "clippy (all targets, benches included; warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
 
-step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair)"
+step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair, Cortex-M under QEMU)"
 cargo test --workspace --no-fail-fast
 
 step "no_std canaries: isoc-core + khepera-protocol without std or an allocator"

@@ -16,10 +16,14 @@
 # Then, unless --no-budget, the STM32F405 budget: each map linked against 128 KiB SRAM + 64 KiB
 # CCM (stack in the CCM), one line per map:
 #
-#   mcu-budget: stm32f405 <stem> fits=<yes|no> ram=<bytes>/131072 stack=<bytes>/65536 [reason=...]
+#   mcu-budget: stm32f405 <stem> fits=<yes|no> sram=<bytes>/131072 ccm=<waypoints>+<stack>/65536 [reason=...]
+#
+# (the workspace in the SRAM; the waypoint buffer and the stack, as measured on the MPS2 run of
+# the same image, in the CCM; for a map whose link fails the sizes are the MPS2 image's).
 #
 # Everything else (build logs, the images' raw output) goes to stderr and to
-# embedded/target/mcu/<target>/<stem>.{elf,txt}. Exit status 1 when a build, run or plan fails
+# embedded/target/mcu/<target>/<stem>.{mps2.elf,txt}; the M4F's serve image (the firmware with
+# the Q extension on UART0, see embedded/README.md) is built as serve.mps2.elf, not run. Exit status 1 when a build, run or plan fails
 # (a map that does not fit the STM32F405 is reported, not a failure).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -58,25 +62,30 @@ machine_of() {
     esac
 }
 
-# build TARGET MEMORY STEM...: the plan images of the STEMs linked against MEMORY, one cargo
-# build (the images build in parallel), copied to $OUT/<target>/<stem>.<memory>.elf; an image
-# whose link failed has no ELF there (cargo's words in $OUT/<target>/build.<memory>.log).
+# build TARGET MEMORY IMAGE...: the images (a map stem for its plan image, or `serve`) linked
+# against MEMORY in one cargo build (they build in parallel), copied to
+# $OUT/<target>/<image>.<memory>.elf; an image whose link failed has no ELF there (cargo's words
+# in $OUT/<target>/build.<memory>.log).
 build() {
-    local target=$1 memory=$2 stem bins=()
+    local target=$1 memory=$2 image bin bins=()
     shift 2
     local dir="$OUT/$target" rel="embedded/target/$target/release"
     mkdir -p "$dir"
-    for stem in "$@"; do
-        bins+=(--bin "plan_$stem")
-        rm -f "$dir/$stem.$memory.elf" "$rel/plan_$stem"
+    for image in "$@"; do
+        bin=$image
+        [ "$image" = serve ] || bin="plan_$image"
+        bins+=(--bin "$bin")
+        rm -f "$dir/$image.$memory.elf" "$rel/$bin"
     done
     # From embedded/: cargo reads embedded/.cargo/config.toml (linker, flags) by the directory
     # it runs in, not by the manifest's. --keep-going: one image that does not fit does not
     # stop the others.
     (cd embedded && ISOC_MCU_MEMORY="$memory" cargo build --quiet --release --keep-going \
         -Zbuild-std=core --target "$target" "${bins[@]}") >"$dir/build.$memory.log" 2>&1 || true
-    for stem in "$@"; do
-        if [ -f "$rel/plan_$stem" ]; then cp "$rel/plan_$stem" "$dir/$stem.$memory.elf"; fi
+    for image in "$@"; do
+        bin=$image
+        [ "$image" = serve ] || bin="plan_$image"
+        if [ -f "$rel/$bin" ]; then cp "$rel/$bin" "$dir/$image.$memory.elf"; fi
     done
 }
 
@@ -87,12 +96,22 @@ field() { grep -o "\b$1=[^ ]*" "$2" | head -n1 | cut -d= -f2; }
 size_of() { arm-none-eabi-size "$1" | awk 'NR == 2 { print $1 + $2, $2 + $3 }'; }
 
 status=0
-declare -A STACK
+declare -A STACK RAM WAYPOINTS
 for target in $TARGETS; do
     read -r machine cpu <<<"$(machine_of "$target")"
     log "build $target: $MAPS"
+    t0=$SECONDS
+    # the M4F also gets the firmware image that serves the Q extension on its UART
+    serve=""
+    [ "$target" = thumbv7em-none-eabihf ] && serve=serve
     # shellcheck disable=SC2086
-    build "$target" mps2 $MAPS
+    build "$target" mps2 $MAPS $serve
+    log "built $target in $((SECONDS - t0)) s"
+    if [ -n "$serve" ] && [ ! -f "$OUT/$target/serve.mps2.elf" ]; then
+        cat "$OUT/$target/build.mps2.log" >&2
+        log "FAILED: build $target serve"
+        status=1
+    fi
     for stem in $MAPS; do
         elf="$OUT/$target/$stem.mps2.elf"
         if [ ! -f "$elf" ]; then
@@ -104,10 +123,12 @@ for target in $TARGETS; do
         txt="$OUT/$target/$stem.txt"
         log "run $target $stem on $machine ($cpu)"
         rc=0
+        t0=$SECONDS
         timeout "$RUN_TIMEOUT" qemu-system-arm -machine "$machine" -cpu "$cpu" -icount shift=0 \
             -semihosting-config enable=on,target=native -nographic -monitor none -serial null \
             -kernel "$elf" </dev/null >"$txt" 2>&1 || rc=$?
         cat "$txt" >&2
+        log "ran $target $stem in $((SECONDS - t0)) s"
         if [ "$rc" -ne 0 ] || ! grep -q '^plan: ok' "$txt"; then
             log "FAILED: $target $stem (exit $rc$( [ "$rc" -eq 124 ] && echo ", timed out after ${RUN_TIMEOUT}s"))"
             status=1
@@ -115,6 +136,8 @@ for target in $TARGETS; do
         fi
         read -r flash ram <<<"$(size_of "$elf")"
         STACK["$target $stem"]=$(field stack "$txt")
+        RAM["$target $stem"]=$ram
+        WAYPOINTS["$target $stem"]=$(field waypoint_buffer "$txt")
         echo "mcu: $target $stem length_px=$(field length_px "$txt") waypoints=$(field waypoints "$txt") hash=$(field hash "$txt") flash=$flash ram=$ram stack=$(field stack "$txt") instructions=$(field instructions "$txt")"
     done
 done
@@ -131,22 +154,30 @@ if [ "$BUDGET" -eq 1 ]; then
         elf="$OUT/$target/$stem.stm32f405.elf"
         stack=${STACK["$target $stem"]:-unmeasured}
         if [ ! -f "$elf" ]; then
-            # lld names the section and the overflow; the image is the one whose link failed
-            reason=$(grep -A3 "plan_$stem" "$blog" | grep -o "section '[^']*' will not fit in region '[^']*': overflowed by [0-9]* bytes" \
-                | head -n1 | tr ' ' '_')
-            if [ -z "$reason" ]; then
+            if ! grep -q "will not fit in region" "$blog"; then
                 cat "$blog" >&2
                 log "FAILED: link $stem against the STM32F405 (not an overflow)"
                 status=1
                 continue
             fi
-            echo "mcu-budget: stm32f405 $stem fits=no ram=-/$ram_max stack=$stack/$ccm reason=$reason"
+            # The same statics as the MPS2 image's: all but the waypoints for the SRAM.
+            need=${RAM["$target $stem"]:-0}
+            wp=${WAYPOINTS["$target $stem"]:-0}
+            echo "mcu-budget: stm32f405 $stem fits=no sram=$((need - wp))/$ram_max ccm=$wp+$stack/$ccm reason=the_statics_do_not_fit_(lld)"
             continue
         fi
-        read -r _ ram <<<"$(size_of "$elf")"
+        # the SRAM holds .data + .bss, the CCM .ccmbss (the waypoints) and the stack
+        sram=$(arm-none-eabi-size -A "$elf" | awk '$1 == ".data" || $1 == ".bss" || $1 == ".uninit" { s += $2 } END { print s + 0 }')
+        ccmbss=$(arm-none-eabi-size -A "$elf" | awk '$1 == ".ccmbss" { s += $2 } END { print s + 0 }')
+        room=$((ccm - ccmbss))
         fits=yes
-        if [ "$stack" = unmeasured ] || [ "$stack" -gt "$ccm" ]; then fits=no; fi
-        echo "mcu-budget: stm32f405 $stem fits=$fits ram=$ram/$ram_max stack=$stack/$ccm"
+        reason=""
+        if [ "$stack" = unmeasured ] || [ "$stack" -gt "$room" ]; then
+            fits=no
+            reason=" reason=stack_${stack}_exceeds_the_${room}_bytes_the_CCM_has_beside_${ccmbss}_bytes_of_waypoints"
+        fi
+        echo "mcu-budget: stm32f405 $stem fits=$fits sram=$sram/$ram_max ccm=$ccmbss+$stack/$ccm$reason"
     done
 fi
+log "done in $SECONDS s"
 exit $status

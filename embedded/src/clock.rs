@@ -46,6 +46,11 @@ pub fn instructions() -> u64 {
     ticks() * NS_PER_TICK
 }
 
+/// Microseconds since [`start`] (of virtual time: real time without `-icount`).
+pub fn micros() -> u64 {
+    ticks() / (SYSCLK_HZ / 1_000_000)
+}
+
 /// Counts a wrap (call from the SysTick exception).
 pub fn on_systick() {
     WRAPS.fetch_add(1, Ordering::SeqCst);

@@ -46,10 +46,17 @@ macro_rules! plan_image {
         static mut SEGMENTS: [MainSegment; LAYOUT.segments] = [NO_SEGMENT; LAYOUT.segments];
         static mut VISITS: [Visit; LAYOUT.segments] = [NO_VISIT; LAYOUT.segments];
         static mut INTS: [u32; LAYOUT.ints] = [0; LAYOUT.ints];
+        #[cfg_attr(isoc_ccm, link_section = ".ccmbss")]
         static mut OUT: [Waypoint; LAYOUT.max_waypoints] = [NO_WAYPOINT; LAYOUT.max_waypoints];
 
         #[entry]
         fn main() -> ! {
+            // In the CCM (not zeroed at reset), the buffer gets its all-zero initial value here.
+            #[cfg(isoc_ccm)]
+            // SAFETY: before any reference to it exists; all-zero is its declared value.
+            unsafe {
+                core::ptr::write_bytes(addr_of_mut!(OUT), 0, 1)
+            };
             stack::paint();
             let mut cp = cortex_m::Peripherals::take().expect("core peripherals");
             hprintln!(

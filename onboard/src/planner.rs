@@ -53,7 +53,7 @@ fn failure(e: PlanError) -> PlanFailure {
 
 /// Plan the map `bits` (bit set = occupied, `frame` packing) described by `header`, compile it
 /// for `drive`, and write the wheel targets into `out`. Returns `(waypoints, moves)`.
-pub(crate) fn plan_and_compile(
+pub fn plan_and_compile(
     header: &MapHeader,
     bits: &[u8],
     mem: &mut PlannerMemory<'_>,

@@ -1,0 +1,490 @@
+//! The core on Cortex-M: `scripts/mcu.sh` builds the bare-metal images (embedded/) for the
+//! Cortex-M4F and the Cortex-M3, runs them under QEMU, and this test compares every plan with
+//! the host's plan of the same map (the same core on x86_64, `isoc plan`'s reader, workspace
+//! and parameters: robot 17 px, defaults): the same waypoints to the bit (count and FNV-1a
+//! hash), the same length (`stats.length_px` as `isoc plan` writes it, and the `f32` bits), or
+//! it fails. It also reads every core function's stack frame from the images (`.stack_sizes`,
+//! `-Z emit-stack-sizes`) against [`FRAME_BUDGET`], and the STM32F405 link budget.
+//!
+//! The set-up is `scripts/mcu-setup.sh` (Debian's rustc-web, cargo-web, rust-web-src, lld,
+//! binutils-arm-none-eabi, qemu-system-arm), which `scripts/check.sh` and `mcu.sh` run; without
+//! those packages this test fails and says so.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use isoc_core::plan::{LegKind, PlanParams, Waypoint};
+use isoc_e2e::root;
+use isoc_host::mapio;
+use isoc_host::planio::round_to;
+use isoc_host::planning::plan_map;
+use object::{Object, ObjectSection, ObjectSymbol};
+
+/// The targets and maps `mcu.sh` runs by default: every map the images plan.
+const TARGETS: [&str; 2] = ["thumbv7em-none-eabihf", "thumbv7m-none-eabi"];
+const MAPS: [&str; 4] =
+    ["02_001__120x222", "02_002__288x288", "02_003__300x300", "03_001__640x640"];
+/// The maps the STM32F405 (128 KiB SRAM + 64 KiB CCM) must hold today, stack included.
+const F405_MAPS: [&str; 3] = ["02_001__120x222", "02_002__288x288", "02_003__300x300"];
+
+/// Largest stack frame a core function may reserve, bytes: the planner runs in a few KiB of
+/// stack beside its workspace, so every buffer larger than a few hundred bytes comes from the
+/// workspace, and one frame may hold at most 1 KiB of locals (registers, points, small
+/// fixed arrays). The budget is documented beside `WorkspaceLayout` (embedded/README.md until
+/// the core restructure lands).
+const FRAME_BUDGET: u64 = 1024;
+
+/// Core functions known to exceed [`FRAME_BUDGET`] today (on at least one target), with what
+/// fills their frames: each waits for the core fix of phase 2 of issue 15 (every buffer larger
+/// than a few hundred bytes from the workspace, or sized by the map instead of by
+/// `MAX_MAP_SIDE`). The test reports them, fails on any other function over budget, and fails
+/// on an entry here that is no longer over budget anywhere (delete it then).
+const KNOWN_OVER_BUDGET: [(&str, &str); 22] = [
+    ("regions::remove_specks", "heapless::Vec of 4096 (i32, i32, i32) spans: 48 KiB, reserved even when the speck filter is off"),
+    ("plan::build_bcdc_path", "BCDC's cells, adjacency and tour (heapless Vecs of MAX_CELLS = 512), inlined; only --approach bcdc"),
+    ("bcdc::bcdc_order", "the same BCDC cells, adjacency and tour where not inlined into build_bcdc_path"),
+    ("bcdc::decompose", "[u32; MAX_CELLS] lane and fill arrays, slice intervals and runs"),
+    ("bcdc::move_chain", "a copy of a tour chain (MAX_CELLS entries)"),
+    ("regions::find_regions", "flood_plane's stack, heapless::Vec of FLOOD_STACK = 1024 points (8 KiB), inlined"),
+    ("regions::extract_region", "flood_plane's 8 KiB stack, inlined"),
+    ("coverage::coverable_in_place", "RowBuf rows of MAX_ROW_WORDS = 128 words (1 KiB each, sized for 8192 px) and a Disc (2 KiB)"),
+    ("cspace::build_cspace", "two 1 KiB RowBufs and a Disc's 1025 half-widths (2 KiB)"),
+    ("morph::Disc>::clearance", "a Disc's 1025 half-widths (2 KiB), returned by value"),
+    ("morph::Disc>::centres", "a Disc's 1025 half-widths (2 KiB), returned by value"),
+    ("obstacles::Obstacles>::build", "a 1 KiB RowBuf"),
+    ("plan::add_completion_targets", "route paths (RoutePath: 256 points, 2 KiB) and candidate lists, inlined"),
+    ("plan::spur_round", "a 2 KiB RoutePath"),
+    ("plan::emit", "a 2 KiB RoutePath"),
+    ("plan::plan", "locals of the inlined steps (summary, contexts, a RoutePath)"),
+    ("plan::full_builds", "the finalists' heapless::Vec and a built path's summary"),
+    ("plan::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs) and the wall directions"),
+    ("route::Router>::distance", "a 2 KiB RoutePath and the 16 x 16 local search grids"),
+    ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes) and a RoutePath"),
+    ("boundary::boundary_pieces", "the piece builder's 256 points (2 KiB)"),
+    ("segments::cut_main_segments", "blocked intervals (64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
+];
+
+/// Maps the STM32F405 layout cannot hold today, with why; the fix is phase 2 of issue 15 (the
+/// speck filter's frame out of the stack; a workspace that fits the part). The test fails on
+/// any 02 map that does not fit and is not listed, and on a listed one that fits now.
+const KNOWN_F405_MISFITS: [(&str, &str); 3] = [
+    (
+        "02_001__120x222",
+        "the stack (the speck filter's 57.7 KB frame) does not fit the CCM beside the waypoints",
+    ),
+    ("02_002__288x288", "the workspace alone exceeds the 128 KiB SRAM"),
+    ("02_003__300x300", "the workspace alone exceeds the 128 KiB SRAM"),
+];
+
+/// One `mcu:` line.
+#[derive(Clone, Debug)]
+struct McuLine {
+    target: String,
+    map: String,
+    fields: BTreeMap<String, String>,
+}
+
+impl McuLine {
+    fn get(&self, key: &str) -> &str {
+        self.fields.get(key).unwrap_or_else(|| panic!("{self:?}: no {key}"))
+    }
+}
+
+/// `mcu.sh`'s output (run once for all tests of this file).
+struct Run {
+    lines: Vec<McuLine>,
+    budget: Vec<McuLine>,
+}
+
+fn run() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = Command::new("bash")
+            .arg(root().join("scripts/mcu.sh"))
+            .current_dir(root())
+            .output()
+            .expect("run scripts/mcu.sh");
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        eprintln!("{stdout}");
+        assert!(
+            out.status.success(),
+            "scripts/mcu.sh failed ({}); its log:\n{stderr}\n{stdout}",
+            out.status
+        );
+        let parse = |tag: &str| -> Vec<McuLine> {
+            stdout
+                .lines()
+                .filter_map(|l| l.strip_prefix(tag))
+                .map(|rest| {
+                    let mut words = rest.split_whitespace();
+                    let target = words.next().expect("target").to_string();
+                    let map = words.next().expect("map").to_string();
+                    let fields = words
+                        .map(|w| {
+                            let (k, v) = w.split_once('=').expect("key=value");
+                            (k.to_string(), v.to_string())
+                        })
+                        .collect();
+                    McuLine { target, map, fields }
+                })
+                .collect()
+        };
+        Run { lines: parse("mcu: "), budget: parse("mcu-budget: ") }
+    })
+}
+
+/// The waypoint hash of `embedded/src/hash.rs`: FNV-1a (64 bit) over each waypoint's
+/// `x.to_bits()` and `y.to_bits()` (little-endian) and its leg kind (0 main, 1 auxiliary).
+fn waypoint_hash(path: &[Waypoint]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |b: u8| {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    };
+    for w in path {
+        w.p.x.to_bits().to_le_bytes().into_iter().for_each(&mut eat);
+        w.p.y.to_bits().to_le_bytes().into_iter().for_each(&mut eat);
+        eat(match w.leg {
+            LegKind::Main => 0,
+            LegKind::Auxiliary => 1,
+        });
+    }
+    h
+}
+
+/// The image's own output for `target` and `map` (written by `mcu.sh`).
+fn image_output(target: &str, map: &str) -> String {
+    let p = root().join("embedded/target/mcu").join(target).join(format!("{map}.txt"));
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The value of `key=` in `text`.
+fn word<'a>(text: &'a str, key: &str) -> &'a str {
+    let k = format!("{key}=");
+    text.split_whitespace()
+        .find_map(|w| w.strip_prefix(k.as_str()))
+        .unwrap_or_else(|| panic!("no {key} in {text}"))
+}
+
+#[test]
+fn cortex_m_plans_are_the_host_plans() {
+    let run = run();
+    for target in TARGETS {
+        for map in MAPS {
+            let line = run
+                .lines
+                .iter()
+                .find(|l| l.target == target && l.map == map)
+                .unwrap_or_else(|| panic!("no mcu line for {target} {map}"));
+            let m = mapio::load(&root().join("maps").join(format!("{map}.png"))).unwrap();
+            let params = PlanParams { robot_width_px: 17.0, ..PlanParams::default() };
+            let host = plan_map(&m, &params).unwrap();
+            assert_eq!(host.targets_per_main, 1, "{map}: the host planned again for room");
+            let len = host.summary.stats.length_px;
+            let want_len = round_to(f64::from(len), 2).to_string();
+            let want_hash = format!("{:016x}", waypoint_hash(&host.waypoints));
+            assert_eq!(line.get("length_px"), want_len, "{target} {map}: length_px");
+            assert_eq!(
+                line.get("waypoints"),
+                host.waypoints.len().to_string(),
+                "{target} {map}: waypoints"
+            );
+            assert_eq!(line.get("hash"), want_hash, "{target} {map}: waypoint hash");
+            let out = image_output(target, map);
+            assert_eq!(
+                word(&out, "length_bits"),
+                format!("{:#010x}", len.to_bits()),
+                "{target} {map}: length bits"
+            );
+            for key in ["flash", "ram", "stack", "instructions"] {
+                let v: u64 = line.get(key).parse().unwrap();
+                assert!(v > 0, "{target} {map}: {key}={v}");
+            }
+            eprintln!(
+                "{target} {map}: identical to the host ({} waypoints, {} px, hash {want_hash})",
+                host.waypoints.len(),
+                want_len
+            );
+        }
+    }
+}
+
+#[test]
+fn stm32f405_holds_the_02_maps() {
+    let run = run();
+    for map in F405_MAPS {
+        let line = run
+            .budget
+            .iter()
+            .find(|l| l.map == map)
+            .unwrap_or_else(|| panic!("no mcu-budget line for {map}"));
+        let fits = line.get("fits") == "yes";
+        match KNOWN_F405_MISFITS.iter().find(|(m, _)| *m == map) {
+            Some((_, why)) => {
+                assert!(!fits, "{map} fits the STM32F405 now: delete it from KNOWN_F405_MISFITS");
+                eprintln!(
+                    "KNOWN, needs the core fix: {map} does not fit the STM32F405: {why} ({line:?})"
+                );
+            }
+            None => assert!(fits, "{map} does not fit the STM32F405: {line:?}"),
+        }
+    }
+}
+
+/// `(function, frame bytes)` of every function in the `.stack_sizes` section of `elf`.
+fn stack_sizes(elf: &Path) -> Vec<(String, u64)> {
+    let data = std::fs::read(elf).unwrap_or_else(|e| panic!("{}: {e}", elf.display()));
+    let file = object::File::parse(&*data).expect("ELF");
+    let section = file.section_by_name(".stack_sizes").expect(".stack_sizes section");
+    let bytes = section.data().unwrap();
+    let mut names = BTreeMap::new();
+    for s in file.symbols() {
+        if s.kind() == object::SymbolKind::Text {
+            if let Ok(n) = s.name() {
+                // Thumb function addresses carry bit 0.
+                // `{:#}`: without the hash (legacy) or the crate disambiguators (v0 mangling)
+                names.insert(s.address() & !1, format!("{:#}", rustc_demangle::demangle(n)));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i + 4 <= bytes.len() {
+        let addr = u64::from(u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()));
+        i += 4;
+        let (mut size, mut shift) = (0u64, 0);
+        loop {
+            let b = bytes[i];
+            i += 1;
+            size |= u64::from(b & 0x7f) << shift;
+            shift += 7;
+            if b & 0x80 == 0 {
+                break;
+            }
+        }
+        let name = names.get(&(addr & !1)).cloned().unwrap_or_else(|| format!("{addr:#x}"));
+        out.push((name, size));
+    }
+    out
+}
+
+#[test]
+fn core_stack_frames_within_budget() {
+    run();
+    let mut over: BTreeMap<String, u64> = BTreeMap::new();
+    let mut core_functions = 0;
+    for target in TARGETS {
+        let dir: PathBuf = root().join("embedded/target/mcu").join(target);
+        for map in MAPS {
+            let elf = dir.join(format!("{map}.mps2.elf"));
+            for (name, size) in stack_sizes(&elf) {
+                if !name.contains("isoc_core::") {
+                    continue;
+                }
+                core_functions += 1;
+                if size > FRAME_BUDGET {
+                    let e = over.entry(format!("{target} {name}")).or_default();
+                    *e = (*e).max(size);
+                }
+            }
+        }
+    }
+    assert!(core_functions > 20, "only {core_functions} core functions in .stack_sizes");
+    let mut unexpected = Vec::new();
+    for (key, size) in &over {
+        let name = key.split_once(' ').unwrap().1;
+        match KNOWN_OVER_BUDGET.iter().find(|(k, _)| name.contains(k)) {
+            Some((_, fix)) => eprintln!(
+                "KNOWN, needs the core fix: {key}: frame {size} bytes > budget {FRAME_BUDGET} ({fix})"
+            ),
+            None => unexpected.push(format!("{key}: frame {size} bytes > budget {FRAME_BUDGET}")),
+        }
+    }
+    for (known, _) in KNOWN_OVER_BUDGET {
+        assert!(
+            over.keys().any(|k| k.contains(known)),
+            "{known} is within the {FRAME_BUDGET}-byte budget now: delete it from KNOWN_OVER_BUDGET"
+        );
+    }
+    assert!(unexpected.is_empty(), "core stack frames over budget:\n{}", unexpected.join("\n"));
+}
+
+/// QEMU serving the `serve` image's UART0 on a pseudo-terminal; killed when dropped.
+struct ServeImage {
+    child: std::process::Child,
+    pty: String,
+}
+
+impl ServeImage {
+    fn start() -> ServeImage {
+        use std::io::{BufRead, BufReader};
+        let elf = root().join("embedded/target/mcu/thumbv7em-none-eabihf/serve.mps2.elf");
+        assert!(elf.is_file(), "{} missing (scripts/mcu.sh builds it)", elf.display());
+        let mut child = Command::new("qemu-system-arm")
+            .args(["-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-monitor", "none"])
+            .args(["-semihosting-config", "enable=on,target=native", "-serial", "pty", "-kernel"])
+            .arg(&elf)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("qemu-system-arm");
+        // QEMU names the pty on stderr: "char device redirected to /dev/pts/N (label serial0)"
+        let stderr = child.stderr.take().unwrap();
+        let mut lines = BufReader::new(stderr).lines();
+        let pty = loop {
+            let line = lines.next().expect("QEMU ended before naming its pty").unwrap();
+            if let Some(rest) = line.split("redirected to ").nth(1) {
+                break rest.split_whitespace().next().unwrap().to_string();
+            }
+        };
+        std::thread::spawn(move || {
+            lines.for_each(|l| eprintln!("qemu: {}", l.unwrap_or_default()))
+        });
+        ServeImage { child, pty }
+    }
+}
+
+impl Drop for ServeImage {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A line-by-line client of a serial port.
+struct Client {
+    port: Box<dyn serialport::SerialPort>,
+    buf: Vec<u8>,
+}
+
+impl Client {
+    fn open(path: &str) -> Client {
+        let port = serialport::new(path, 115_200)
+            .timeout(std::time::Duration::from_millis(100))
+            .open()
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
+        Client { port, buf: Vec::new() }
+    }
+
+    /// Sends `line` (with `\n`) and returns the reply line (without its end), waiting at most
+    /// `limit`.
+    fn cmd(&mut self, line: &[u8], limit: std::time::Duration) -> String {
+        use std::io::{Read, Write};
+        self.port.write_all(line).unwrap();
+        self.port.write_all(b"\n").unwrap();
+        let t0 = std::time::Instant::now();
+        loop {
+            if let Some(i) = self.buf.iter().position(|&b| b == b'\n') {
+                let line: Vec<u8> = self.buf.drain(..=i).collect();
+                let text = String::from_utf8_lossy(&line).trim_end().to_string();
+                return text;
+            }
+            assert!(
+                t0.elapsed() < limit,
+                "no reply within {limit:?} to {}",
+                String::from_utf8_lossy(line)
+            );
+            let mut b = [0u8; 512];
+            match self.port.read(&mut b) {
+                Ok(n) => self.buf.extend_from_slice(&b[..n]),
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
+                Err(e) => panic!("serial read: {e}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn the_mcu_plans_a_map_sent_over_its_uart_as_the_host_does() {
+    use khepera_protocol::frame::{
+        encode_q_line, packed_len, parse_q_frame_reply, set_cell, Body, Envelope, FrameStatus,
+        MapFrames, MapHeader, MissionAssembler, PlanRead, WireMove, MAX_Q_LINE,
+    };
+    use khepera_sim::onboard::planner::{plan_and_compile, PlannerBuffers};
+    use khepera_sim::onboard::MAX_MOVES;
+    use std::time::Duration;
+
+    run();
+    const MAP: &str = "02_001__120x222";
+    const MM_PER_PX: f32 = 7.65;
+    let m = mapio::load(&root().join("maps").join(format!("{MAP}.png"))).unwrap();
+    let (w, h) = (m.width() as u16, m.height() as u16);
+    let mut bits = vec![0u8; packed_len(w, h)];
+    for y in 0..h {
+        for x in 0..w {
+            set_cell(&mut bits, w, x, y, !m.is_free(i64::from(x), i64::from(y)));
+        }
+    }
+    // `isoc plan`'s start, given explicitly as the map header carries it
+    let default = plan_map(&m, &PlanParams::default()).unwrap();
+    let (sx, sy) = default.summary.start.pixel();
+    let header = MapHeader {
+        map_id: 15,
+        width: w,
+        height: h,
+        resolution_mm: MM_PER_PX,
+        robot_width_mm: 17.0 * MM_PER_PX,
+        start_x: sx as u16,
+        start_y: sy as u16,
+        start_heading_rad: 0.0,
+    };
+    // the host: the same firmware function on x86_64, with the drive the robot's firmware uses
+    let drive = khepera_sim::FirmwareConfig::default().drive.to_drive_config();
+    let mut buffers = PlannerBuffers::new();
+    let mut want = vec![WireMove::default(); MAX_MOVES];
+    let (_, n) =
+        plan_and_compile(&header, &bits, &mut buffers.memory(), &drive, &mut want).unwrap();
+    want.truncate(n);
+
+    let qemu = ServeImage::start();
+    let mut c = Client::open(&qemu.pty);
+    let short = Duration::from_secs(30);
+    assert_eq!(c.cmd(b"Q", short), "q,version,1");
+    let q = |seq: u16, body: Body| {
+        let mut buf = vec![0u8; MAX_Q_LINE + 1];
+        let k = encode_q_line(&Envelope::new(seq, body), &mut buf).unwrap();
+        buf.truncate(k - 1);
+        buf
+    };
+    let frames = MapFrames::new(header, &bits).unwrap();
+    let last = frames.frame_count() - 1;
+    for (i, body) in frames.enumerate() {
+        // the last frame commits the map: the robot plans it before it answers
+        let limit = if i == last { Duration::from_secs(600) } else { short };
+        let reply = c.cmd(&q(i as u16, body), limit);
+        let status = if i == last { "done" } else { "ok" };
+        assert_eq!(reply, format!("q,{status},{i}"));
+    }
+    // the plan read back, frame by frame, into the protocol's own assembler (CRC-32 checked)
+    let mut moves = vec![WireMove::default(); MAX_MOVES];
+    let mut asm = MissionAssembler::new(&mut moves);
+    let mut index = 0u16;
+    loop {
+        let reply = c.cmd(&q(1000 + index, Body::PlanRead(PlanRead { index })), short);
+        let env = parse_q_frame_reply(reply.as_bytes())
+            .unwrap_or_else(|e| panic!("read-back frame {index}: {e:?}: {reply}"));
+        assert_eq!(env.seq, 1000 + index);
+        match asm.accept(&env.body) {
+            Some(FrameStatus::Ok) => index += 1,
+            Some(FrameStatus::Done) => break,
+            other => panic!("read-back frame {index}: {other:?}"),
+        }
+    }
+    let (got_header, got) = asm.mission().expect("committed");
+    assert_eq!(got_header.mission_id, 15);
+    assert_eq!(got_header.start_x_mm, (sx as f32 + 0.5) * MM_PER_PX);
+    assert_eq!(got_header.start_y_mm, (sy as f32 + 0.5) * MM_PER_PX);
+    assert_eq!(got.len(), want.len(), "moves");
+    assert!(got == want.as_slice(), "the MCU's plan differs from the host's");
+    // past the end: a status, not a frame
+    let past = c.cmd(&q(7, Body::PlanRead(PlanRead { index: index + 1 })), short);
+    assert_eq!(past, "q,mismatch,7");
+    eprintln!(
+        "{MAP} planned on the Cortex-M4F over its UART: {} moves, read back identical to the host's",
+        got.len()
+    );
+}
