@@ -137,6 +137,8 @@ pub trait Base {
 }
 
 /// The answer to a `Q` line.
+// No allocator to box into: the ~230-byte frame is returned by value on purpose.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Answer {
     /// `q,version,..` or `q,<status>[,<seq>]` ([`khepera_protocol::frame::encode_q_reply`]).

@@ -41,7 +41,7 @@ const FRAME_BUDGET: u64 = 1024;
 /// than a few hundred bytes from the workspace, or sized by the map instead of by
 /// `MAX_MAP_SIDE`). The test reports them, fails on any other function over budget, and fails
 /// on an entry here that is no longer over budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 22] = [
+const KNOWN_OVER_BUDGET: [(&str, &str); 23] = [
     ("regions::remove_specks", "heapless::Vec of 4096 (i32, i32, i32) spans: 48 KiB, reserved even when the speck filter is off"),
     ("plan::build_bcdc_path", "BCDC's cells, adjacency and tour (heapless Vecs of MAX_CELLS = 512), inlined; only --approach bcdc"),
     ("bcdc::bcdc_order", "the same BCDC cells, adjacency and tour where not inlined into build_bcdc_path"),
@@ -62,6 +62,7 @@ const KNOWN_OVER_BUDGET: [(&str, &str); 22] = [
     ("plan::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs) and the wall directions"),
     ("route::Router>::distance", "a 2 KiB RoutePath and the 16 x 16 local search grids"),
     ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes) and a RoutePath"),
+    ("beam::wall_directions", "two [f32; WALL_BINS = 180] direction histograms (1.4 KiB)"),
     ("boundary::boundary_pieces", "the piece builder's 256 points (2 KiB)"),
     ("segments::cut_main_segments", "blocked intervals (64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
 ];
@@ -312,10 +313,13 @@ fn core_stack_frames_within_budget() {
     assert!(unexpected.is_empty(), "core stack frames over budget:\n{}", unexpected.join("\n"));
 }
 
-/// QEMU serving the `serve` image's UART0 on a pseudo-terminal; killed when dropped.
+/// QEMU serving the `serve` image's UART0 on the slave side of a pty pair (`-chardev serial`);
+/// the test talks on the master side. Killed when dropped.
 struct ServeImage {
     child: std::process::Child,
-    pty: String,
+    master: serialport::TTYPort,
+    /// Kept open for the whole run (a pty whose last slave handle closes reads as hung up).
+    _slave: serialport::TTYPort,
 }
 
 impl ServeImage {
@@ -323,28 +327,34 @@ impl ServeImage {
         use std::io::{BufRead, BufReader};
         let elf = root().join("embedded/target/mcu/thumbv7em-none-eabihf/serve.mps2.elf");
         assert!(elf.is_file(), "{} missing (scripts/mcu.sh builds it)", elf.display());
+        use serialport::SerialPort as _;
+        let (master, slave) = serialport::TTYPort::pair().expect("pty pair");
+        let name = slave.name().expect("the slave's name");
         let mut child = Command::new("qemu-system-arm")
             .args(["-machine", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-monitor", "none"])
-            .args(["-semihosting-config", "enable=on,target=native", "-serial", "pty", "-kernel"])
+            .args(["-semihosting-config", "enable=on,target=native"])
+            .args(["-chardev", &format!("serial,id=uart0,path={name}"), "-serial", "chardev:uart0"])
+            .arg("-kernel")
             .arg(&elf)
             .stdin(std::process::Stdio::null())
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
             .spawn()
             .expect("qemu-system-arm");
-        // QEMU names the pty on stderr: "char device redirected to /dev/pts/N (label serial0)"
+        // the image's semihosting output (and a panic message, if any) and QEMU's own words
+        let stdout = child.stdout.take().unwrap();
         let stderr = child.stderr.take().unwrap();
-        let mut lines = BufReader::new(stderr).lines();
-        let pty = loop {
-            let line = lines.next().expect("QEMU ended before naming its pty").unwrap();
-            if let Some(rest) = line.split("redirected to ").nth(1) {
-                break rest.split_whitespace().next().unwrap().to_string();
-            }
-        };
         std::thread::spawn(move || {
-            lines.for_each(|l| eprintln!("qemu: {}", l.unwrap_or_default()))
+            BufReader::new(stdout)
+                .lines()
+                .for_each(|l| eprintln!("qemu: {}", l.unwrap_or_default()))
         });
-        ServeImage { child, pty }
+        std::thread::spawn(move || {
+            BufReader::new(stderr)
+                .lines()
+                .for_each(|l| eprintln!("qemu: {}", l.unwrap_or_default()))
+        });
+        ServeImage { child, master, _slave: slave }
     }
 }
 
@@ -356,20 +366,12 @@ impl Drop for ServeImage {
 }
 
 /// A line-by-line client of a serial port.
-struct Client {
-    port: Box<dyn serialport::SerialPort>,
+struct Client<'a> {
+    port: &'a mut serialport::TTYPort,
     buf: Vec<u8>,
 }
 
-impl Client {
-    fn open(path: &str) -> Client {
-        let port = serialport::new(path, 115_200)
-            .timeout(std::time::Duration::from_millis(100))
-            .open()
-            .unwrap_or_else(|e| panic!("{path}: {e}"));
-        Client { port, buf: Vec::new() }
-    }
-
+impl Client<'_> {
     /// Sends `line` (with `\n`) and returns the reply line (without its end), waiting at most
     /// `limit`.
     fn cmd(&mut self, line: &[u8], limit: std::time::Duration) -> String {
@@ -380,8 +382,7 @@ impl Client {
         loop {
             if let Some(i) = self.buf.iter().position(|&b| b == b'\n') {
                 let line: Vec<u8> = self.buf.drain(..=i).collect();
-                let text = String::from_utf8_lossy(&line).trim_end().to_string();
-                return text;
+                return String::from_utf8_lossy(&line).trim_end().to_string();
             }
             assert!(
                 t0.elapsed() < limit,
@@ -440,8 +441,8 @@ fn the_mcu_plans_a_map_sent_over_its_uart_as_the_host_does() {
         plan_and_compile(&header, &bits, &mut buffers.memory(), &drive, &mut want).unwrap();
     want.truncate(n);
 
-    let qemu = ServeImage::start();
-    let mut c = Client::open(&qemu.pty);
+    let mut qemu = ServeImage::start();
+    let mut c = Client { port: &mut qemu.master, buf: Vec::new() };
     let short = Duration::from_secs(30);
     assert_eq!(c.cmd(b"Q", short), "q,version,1");
     let q = |seq: u16, body: Body| {

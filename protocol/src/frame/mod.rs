@@ -563,7 +563,7 @@ pub fn parse_q_line(line: &[u8]) -> Result<QRequest, FrameError> {
 
 /// A frame from its COBS bytes in hex (either case).
 fn decode_hex_frame(hex: &[u8]) -> Result<Envelope, FrameError> {
-    if hex.len() % 2 != 0 {
+    if !hex.len().is_multiple_of(2) {
         return Err(FrameError::Hex);
     }
     if hex.len() > 2 * MAX_FRAME_COBS {
