@@ -3,12 +3,10 @@
 //! path the robot's centre is at least `w/2 + margin` from every obstacle square and from the
 //! map border (exact geometry, no tolerance but the float rounding of `f32` coordinates).
 
-use isoc_core::bitplane::BitPlane;
-use isoc_core::obstacles::count_obstacle_runs;
-use isoc_core::order::Visit;
+use isoc_core::grid::bitplane::BitPlane;
+use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::segments::MainSegment;
-use isoc_core::workspace::{Workspace, WorkspaceLayout};
+use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 use isoc_host::check::check;
 use isoc_host::mapio::Map;
 
@@ -50,14 +48,11 @@ fn plan_path(map: &Map, params: &PlanParams) -> Option<Vec<(f64, f64)>> {
     let (w, h) = (map.width(), map.height());
     let words = map.to_plane_words();
     let plane = BitPlane::new(w, h, &words).unwrap();
-    let layout = WorkspaceLayout::for_map_with_targets(w, h, params.robot_width_px, 3)
+    let needs = Needs::for_map_with_targets(w, h, params.robot_width_px, 3)
         .with_obstacle_runs(count_obstacle_runs(&plane));
-    let mut ws_words = vec![0u64; layout.words];
-    let mut segments = vec![MainSegment::default(); layout.segments];
-    let mut visits = vec![Visit::default(); layout.segments];
-    let mut ints = vec![0u32; layout.ints];
-    let mut ws =
-        Workspace::new(&layout, &mut ws_words, &mut segments, &mut visits, &mut ints).unwrap();
+    let layout = WorkspaceLayout::for_needs(needs);
+    let mut arena = vec![0u64; layout.arena_words()];
+    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let s = plan(&plane, params, &mut ws, &mut out).ok()?;
     Some(out[..s.waypoints].iter().map(|p| (f64::from(p.p.x), f64::from(p.p.y))).collect())

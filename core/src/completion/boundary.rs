@@ -6,10 +6,10 @@
 //! The border is chained pixel by pixel and cut into short straight *boundary pieces*; the
 //! completion step picks the pieces worth driving (most uncovered area per length).
 
-use crate::bitplane::{BitPlane, BitPlaneMut};
-use crate::cspace::{shift_clear, Clearance};
 use crate::geometry::{dist2_point_segment, Point};
-use crate::segments::{MainSegment, WALL_LINE};
+use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::cspace::{shift_clear, Clearance};
+use crate::tour::Item;
 
 /// Most border points held while growing one piece.
 const PIECE_POINTS: usize = 256;
@@ -30,15 +30,18 @@ struct PieceBuilder<'o> {
     /// The clear chord (maybe moved sideways, [`shift_clear`]) from the first to the last of
     /// `pts`, when there is one.
     piece: Option<(Point, Point)>,
-    out: &'o mut [MainSegment],
+    out: &'o mut [Item],
     n: usize,
     max_len: f32,
 }
 
 impl PieceBuilder<'_> {
+    /// Stores the piece `a`-`b` while `out` has room; counts it either way.
     fn emit(&mut self, a: Point, b: Point) {
-        if self.n < self.out.len() && a != b {
-            self.out[self.n] = MainSegment { a, b, line: WALL_LINE };
+        if a != b {
+            if let Some(slot) = self.out.get_mut(self.n) {
+                *slot = Item::wall(a, b);
+            }
             self.n += 1;
         }
     }
@@ -79,20 +82,21 @@ impl PieceBuilder<'_> {
 
 /// Traces every contour of `region` (Moore-neighbour tracing, outer borders and the borders of
 /// holes alike) and cuts it into straight pieces at most `max_len` long (each collision-free),
-/// written to `out` as segments with `line == WALL_LINE` (each passed `cs.segment_clear`). `visited` is scratch (cleared
-/// first). Returns the number written; stops when `out` is full.
+/// written to `out` as wall pieces (each passed `cs.segment_clear`). `visited` is scratch (cleared
+/// first). Returns the number written and the number there are (more when `out` is full: the
+/// first pieces traced are kept, the rest only counted).
 pub fn boundary_pieces<C: Clearance>(
     region: &BitPlane,
     cs: &C,
     visited: &mut BitPlaneMut,
     max_len: f32,
-    out: &mut [MainSegment],
-) -> usize {
+    out: &mut [Item],
+) -> (usize, usize) {
     visited.clear();
     let (w, h) = (region.width() as i32, region.height() as i32);
     let max_steps = 4 * (w as usize) * (h as usize) + 8;
     let mut pb = PieceBuilder { pts: heapless::Vec::new(), piece: None, out, n: 0, max_len };
-    let words = crate::bitplane::words_per_row(w as usize);
+    let words = crate::grid::bitplane::words_per_row(w as usize);
     for y in 0..h {
         for wi in 0..words {
             // contour starts: region pixels whose west neighbour is outside, not yet traced
@@ -108,16 +112,13 @@ pub fn boundary_pieces<C: Clearance>(
                 from = bit + 1;
                 let x = (wi * 64) as i32 + bit as i32;
                 trace_contour(region, cs, visited, &mut pb, (x, y), max_steps);
-                if pb.n >= pb.out.len() {
-                    return pb.n;
-                }
                 if from == 64 {
                     break;
                 }
             }
         }
     }
-    pb.n
+    (pb.n.min(pb.out.len()), pb.n)
 }
 
 /// Traces the contour that starts at `start` (Moore-neighbour tracing), marking it in `visited`
@@ -166,7 +167,7 @@ fn trace_contour<C: Clearance>(
 mod tests {
     extern crate std;
     use super::*;
-    use crate::bitplane::plane_words;
+    use crate::grid::bitplane::plane_words;
     use std::vec;
 
     #[test]
@@ -181,8 +182,8 @@ mod tests {
         }
         let mut vw = vec![0u64; plane_words(w, h)];
         let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
-        let mut out = vec![MainSegment::default(); 64];
-        let n = boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out);
+        let mut out = vec![Item::default(); 64];
+        let (n, _) = boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out);
         let total: f32 = out[..n].iter().map(|s| s.length()).sum();
         // perimeter of the pixel-centre rectangle: 2 * (99 + 59) = 316, minus the joints
         assert!(n >= 8 && total > 280.0 && total < 320.0, "{n} pieces, {total} px");

@@ -1,0 +1,219 @@
+//! Boustrophedon cellular decomposition (Choset & Pignon), the paper's baseline.
+//!
+//! # Method
+//! 1. **Decomposition.** A slice (a line at the sweep angle) is swept across the c-space region
+//!    along its normal, [`SLICE_STEP`] px at a time. At each position the slice meets the region
+//!    in intervals. An interval that overlaps exactly one interval of the previous slice, which in
+//!    turn overlaps only it, continues that interval's cell; anything else (an interval appearing
+//!    or vanishing, a split, a merge: the critical points where the slice's connectivity changes)
+//!    closes the cells involved and opens new ones. Each cell is therefore a run of consecutive
+//!    slices with exactly one interval on each: a region without holes, covered by back-and-forth
+//!    motions. A cell opened at a critical point is adjacent to the cells closed there (the
+//!    *adjacency graph*, Reeb graph of the sweep).
+//! 2. **Lanes.** Each cell is covered by lanes, pieces of slices inside the cell, at most `b` apart.
+//!    A cell side that is a wall (no neighbour across it) gets a lane on its extreme slice; a side
+//!    entirely covered by the neighbour's extreme lane (the new cells after a split, the old cells
+//!    before a merge) does not repeat it. Consecutive lanes of a cell alternate direction.
+//! 3. **Cell order.** Each cell can be entered at one of its four corners (first or last lane,
+//!    either end), which fixes its exit. The order is a TSP over cells: greedy from `start` over
+//!    the nearest and the adjacent cells, then 2-opt with cell reversal, or-opt (moving chains of
+//!    up to [`OR_OPT_CHAIN`] cells, either way round) and an exact orientation pass (dynamic
+//!    programming over the four corner choices), all with the caller's routed `link_cost`
+//!    (cached in the caller's scratch, straight-line lower bounds to skip hopeless moves). The
+//!    cell tour is the ISOC cell snake's engine (`tour/cell_tour.rs`) with BCDC's own search
+//!    (`BCDC_SEARCH`) and the same cost cache (`tour/costs.rs`).
+//!
+//! All lanes of a cell are consecutive in the visiting order.
+//!
+//! # Output
+//! Lanes are written cell by cell, each lane in order along the slice (a lane crossing a gap of
+//! the region narrower than [`TOPOLOGY_GAP`] is several segments). `Item::line` numbers
+//! the lanes: a cell's lanes get consecutive numbers, and consecutive cells are one number apart,
+//! so `line + 1` is the next lane of the same cell (as neighbouring main lines are for ISOC).
+//!
+//! # Memory
+//! Cells and adjacency are fixed-capacity ([`MAX_CELLS`], [`MAX_ADJACENCIES`],
+//! [`MAX_SLICE_INTERVALS`]); the cell tour (four words a cell) and the link-cost cache (two
+//! words an entry, at least 64 entries) use the caller's `scratch`.
+
+pub(crate) mod build;
+mod cells;
+#[cfg(test)]
+mod tests;
+
+use heapless::Vec;
+
+use crate::beam::RowExtents;
+use crate::error::{Buffer, CapacityError};
+use crate::geometry::Point;
+use crate::grid::cspace::Space;
+use crate::segments::{MainSegment, CUT_STEP};
+use crate::tour::cell_tour::{
+    descend, greedy_priced, ApplyWays, CellTour, Relocation, Rescan, Search,
+};
+use crate::tour::costs::{Costs, Ends};
+use crate::tour::Item;
+use crate::tour::Visit;
+use cells::{decompose, drive, Adjacency, CellWays, Cells};
+
+/// Most cells of a decomposition.
+pub const MAX_CELLS: usize = 512;
+/// Most adjacencies (edges of the cell graph).
+pub const MAX_ADJACENCIES: usize = 4 * MAX_CELLS;
+/// Most intervals of one slice.
+pub const MAX_SLICE_INTERVALS: usize = 128;
+/// Most runs (maximal pieces inside the region) of one slice.
+pub const MAX_SLICE_RUNS: usize = 512;
+/// Runs of a slice closer than this (px) form one interval for the decomposition: a slice
+/// almost parallel to a pixelated wall grazes its staircase, and the noise must not split cells.
+/// (Lanes still follow the runs: a lane across such a gap is several segments.)
+pub const TOPOLOGY_GAP: f32 = 3.0;
+/// Distance between two slice positions of the sweep, px (critical points are found to this).
+pub const SLICE_STEP: f32 = 1.0;
+/// Sampling step along a slice, px.
+pub const SAMPLE_STEP: f32 = CUT_STEP;
+/// An interval counts as covered by its neighbour's extreme lane when it sticks out of it by at
+/// most this much at either end, px.
+const CONTAIN_TOL: f32 = 2.0;
+/// Longest chain of cells or-opt moves.
+pub const OR_OPT_CHAIN: usize = 3;
+
+/// BCDC's cell order on the cell-tour engine: at most 40 rounds of 2-opt (each start tried
+/// against every later end), or-opt chains of up to [`OR_OPT_CHAIN`] cells and the way DP,
+/// costs summed in `f32`: the baseline's search as measured.
+const BCDC_SEARCH: Search = Search {
+    rounds: 40,
+    rescan: Rescan::SameStart,
+    relocation: Relocation::Chains(OR_OPT_CHAIN),
+    apply_ways: ApplyWays::IfBetter,
+};
+
+/// What [`bcdc_order`] produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BcdcResult {
+    /// Lane segments written to `segs` (and visits to `visits`); a lane crossing a gap of the
+    /// region narrower than [`TOPOLOGY_GAP`] is several segments.
+    pub segments: usize,
+    /// Lanes.
+    pub lanes: u32,
+    /// Cells of the decomposition.
+    pub cells: u32,
+    /// Cells that got at least one lane (the others are covered by their neighbours' lanes).
+    pub cells_with_lanes: u32,
+    /// Edges of the cell adjacency graph.
+    pub adjacencies: u32,
+    /// Estimated tour length: links between cells by `link_cost`, lanes and the turns between
+    /// them by straight-line length, px.
+    pub cost: f32,
+    /// Calls of `link_cost` (the cache answers the others).
+    pub link_evaluations: u32,
+}
+
+/// What a BCDC plan sweeps: the region (with its exact geometry and row extents), the lane
+/// spacing `b` (the robot width), the angle the lanes run at and where the path starts.
+#[derive(Clone, Copy, Debug)]
+pub struct Sweep<'s> {
+    /// The region and its clearance.
+    pub space: &'s Space<'s>,
+    /// Its row extents.
+    pub ext: &'s RowExtents<'s>,
+    /// Largest distance between two lanes, px.
+    pub b: f32,
+    /// Direction of the lanes, radians.
+    pub angle: f32,
+    /// Start of the path.
+    pub start: Point,
+}
+
+/// Where a BCDC plan is written: the lanes, their visiting order, and the scratch of the cell
+/// tour and its cost cache.
+#[derive(Debug)]
+pub struct BcdcBuffers<'b> {
+    /// Lanes, cell by cell.
+    pub segs: &'b mut [Item],
+    /// Their visiting order.
+    pub visits: &'b mut [Visit],
+    /// Scratch (four words a cell, then the cost cache: two words an entry, at least 64).
+    pub scratch: &'b mut [u32],
+}
+
+/// Decomposes the region into cells for `sweep`, orders the cells, writes every cell's lanes to
+/// `bufs.segs` and the visiting order to `bufs.visits`; `link_cost` prices the links between
+/// cells (the routed length).
+pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
+    sweep: &Sweep,
+    bufs: BcdcBuffers,
+    link_cost: &mut F,
+) -> Result<BcdcResult, CapacityError> {
+    let Sweep { space, ext, b, angle: sweep_angle, start } = *sweep;
+    let BcdcBuffers { segs, visits, scratch } = bufs;
+    let mut result = BcdcResult {
+        segments: 0,
+        lanes: 0,
+        cells: 0,
+        cells_with_lanes: 0,
+        adjacencies: 0,
+        cost: 0.0,
+        link_evaluations: 0,
+    };
+    if ext.is_empty() {
+        return Ok(result);
+    }
+    let mut cells: Cells = Vec::new();
+    let mut adj: Adjacency = Vec::new();
+    let needed = decompose(space, ext, b, sweep_angle, segs, visits.len(), &mut cells, &mut adj)?;
+
+    // 3. cell order
+    let with_lanes: Vec<u16, MAX_CELLS> =
+        cells.iter().enumerate().filter(|(_, c)| c.lanes > 0).map(|(i, _)| i as u16).collect();
+    let nc = with_lanes.len();
+    let scratch_len = scratch.len();
+    let (visited, rest) = split(scratch, MAX_CELLS.div_ceil(32))?;
+    let (steps, rest) = split(rest, nc)?;
+    let (links, rest) = split(rest, nc)?;
+    let (back, rest) = split(rest, nc)?;
+    let ends = Ends { segs: &segs[..needed], start, e: 2 * needed + 1 };
+    let short = CapacityError {
+        buffer: Buffer::Scratch,
+        needed: scratch_len - rest.len() + MIN_CACHE_WORDS,
+        capacity: scratch_len,
+    };
+    let mut costs = Costs::new(ends, link_cost, rest).ok_or(short)?;
+    let mut tour = CellTour {
+        steps: bytemuck::cast_slice_mut(steps),
+        links: bytemuck::cast_slice_mut(links),
+        back: bytemuck::cast_slice_mut(back),
+        backup: &mut [],
+    };
+    let ways = CellWays(&cells);
+    greedy_priced(&ways, &mut costs, &with_lanes, &adj, visited, &mut tour);
+    let cost = descend::<f32, _, _>(&ways, &mut costs, &mut tour, &BCDC_SEARCH);
+    let lanes_len: f32 = segs[..needed].iter().map(|s| s.length()).sum();
+
+    // visits: all lanes of a cell consecutive, alternating
+    let mut n = 0usize;
+    for step in tour.steps.iter() {
+        drive(&cells[step.cell as usize], segs, step.way.0, |segment, reversed| {
+            visits[n] = Visit::new(segment, reversed);
+            n += 1;
+        });
+    }
+    debug_assert_eq!(n, needed);
+    result.segments = needed;
+    result.lanes = cells.iter().map(|c| c.lanes).sum();
+    result.cells = cells.len() as u32;
+    result.cells_with_lanes = with_lanes.len() as u32;
+    result.adjacencies = adj.len() as u32;
+    result.cost = cost + lanes_len;
+    result.link_evaluations = costs.calls;
+    Ok(result)
+}
+
+/// The first `n` words of `scratch` and the rest.
+fn split(scratch: &mut [u32], n: usize) -> Result<(&mut [u32], &mut [u32]), CapacityError> {
+    CapacityError::check(Buffer::Scratch, n + MIN_CACHE_WORDS, scratch.len())?;
+    Ok(scratch.split_at_mut(n))
+}
+
+/// Words of the smallest cost cache ([`crate::tour::costs::Costs::new`]).
+const MIN_CACHE_WORDS: usize = 2 * crate::tour::MIN_CACHE_SLOTS;
