@@ -17,8 +17,8 @@ use std::env;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use isoc_core::bitplane::{plane_words, BitPlane};
-use isoc_core::obstacles::count_obstacle_runs;
+use isoc_core::grid::bitplane::{plane_words, BitPlane};
+use isoc_core::grid::obstacles::count_obstacle_runs;
 
 /// Luma at or above which a pixel is free (`isoc_host::mapio::FREE_THRESHOLD`).
 const FREE_THRESHOLD: u8 = 128;
@@ -75,7 +75,7 @@ fn main() {
              \x20   pub const WIDTH: usize = {width};\n\
              \x20   /// Height, px.\n\
              \x20   pub const HEIGHT: usize = {height};\n\
-             \x20   /// Obstacle runs (`isoc_core::obstacles::count_obstacle_runs`).\n\
+             \x20   /// Obstacle runs (`isoc_core::grid::obstacles::count_obstacle_runs`).\n\
              \x20   pub const RUNS: usize = {runs};\n\
              \x20   /// The free-space plane's little-endian bytes.\n\
              \x20   pub const BYTES: &[u8] = include_bytes!({bin:?});\n\

@@ -20,11 +20,9 @@ macro_rules! plan_image {
 
         use cortex_m_rt::{entry, exception};
         use cortex_m_semihosting::{debug, hprintln};
-        use isoc_core::bitplane::{plane_words, BitPlane};
         use isoc_core::geometry::Point;
-        use isoc_core::order::Visit;
+        use isoc_core::grid::bitplane::{plane_words, BitPlane};
         use isoc_core::plan::{plan, LegKind, PlanParams, Waypoint};
-        use isoc_core::segments::MainSegment;
         use isoc_core::workspace::{Workspace, WorkspaceLayout};
         use isoc_mcu::image::{round2, ROBOT_WIDTH_PX};
         use isoc_mcu::map::$map as m;
@@ -35,17 +33,12 @@ macro_rules! plan_image {
             WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX).with_obstacle_runs(m::RUNS);
         const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);
 
-        const NO_SEGMENT: MainSegment =
-            MainSegment { a: Point::new(0.0, 0.0), b: Point::new(0.0, 0.0), line: 0 };
-        const NO_VISIT: Visit = Visit { segment: 0, reversed: false };
         const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };
 
         /// The map's plane, in flash.
         static MAP: [u64; MAP_WORDS] = isoc_mcu::map::words(m::BYTES);
-        static mut WORDS: [u64; LAYOUT.words] = [0; LAYOUT.words];
-        static mut SEGMENTS: [MainSegment; LAYOUT.segments] = [NO_SEGMENT; LAYOUT.segments];
-        static mut VISITS: [Visit; LAYOUT.segments] = [NO_VISIT; LAYOUT.segments];
-        static mut INTS: [u32; LAYOUT.ints] = [0; LAYOUT.ints];
+        /// The workspace's arena (every region of `LAYOUT`).
+        static mut ARENA: [u64; LAYOUT.arena_words()] = [0; LAYOUT.arena_words()];
         #[cfg_attr(isoc_ccm, link_section = ".ccmbss")]
         static mut OUT: [Waypoint; LAYOUT.max_waypoints] = [NO_WAYPOINT; LAYOUT.max_waypoints];
 
@@ -69,20 +62,12 @@ macro_rules! plan_image {
                 LAYOUT.waypoint_bytes()
             );
             // SAFETY: the only references to the statics, taken once, single-threaded.
-            let (words, segments, visits, ints, out) = unsafe {
-                (
-                    &mut *addr_of_mut!(WORDS),
-                    &mut *addr_of_mut!(SEGMENTS),
-                    &mut *addr_of_mut!(VISITS),
-                    &mut *addr_of_mut!(INTS),
-                    &mut *addr_of_mut!(OUT),
-                )
-            };
+            let (arena, out) = unsafe { (&mut *addr_of_mut!(ARENA), &mut *addr_of_mut!(OUT)) };
             let map = BitPlane::new(m::WIDTH, m::HEIGHT, &MAP).expect("map plane");
             let params = PlanParams { robot_width_px: ROBOT_WIDTH_PX, ..PlanParams::default() };
             clock::start(&mut cp.SYST);
             let t0 = clock::instructions();
-            let result = Workspace::new(&LAYOUT, words, segments, visits, ints)
+            let result = Workspace::new(&LAYOUT, arena)
                 .and_then(|mut ws| plan(&map, &params, &mut ws, out));
             let instructions = clock::instructions() - t0;
             let high_water = stack::high_water();

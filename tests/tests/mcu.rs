@@ -183,7 +183,7 @@ fn cortex_m_plans_are_the_host_plans() {
             let m = mapio::load(&root().join("maps").join(format!("{map}.png"))).unwrap();
             let params = PlanParams { robot_width_px: 17.0, ..PlanParams::default() };
             let host = plan_map(&m, &params).unwrap();
-            assert_eq!(host.targets_per_main, 1, "{map}: the host planned again for room");
+            assert_eq!(host.replans, 0, "{map}: the host planned again for room");
             let len = host.summary.stats.length_px;
             let want_len = round_to(f64::from(len), 2).to_string();
             let want_hash = format!("{:016x}", waypoint_hash(&host.waypoints));

@@ -13,9 +13,7 @@ use core::ptr::addr_of_mut;
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::{debug, hprintln};
 use isoc_core::geometry::Point;
-use isoc_core::order::Visit;
 use isoc_core::plan::{LegKind, Waypoint};
-use isoc_core::segments::MainSegment;
 use isoc_mcu::clock;
 use isoc_mcu::uart::Uart;
 use khepera_protocol::frame::{WireMove, MAX_Q_FRAME_REPLY};
@@ -24,19 +22,13 @@ use khepera_sim::onboard::{OnBoardMemory, MAX_MAP_BYTES, MAX_MOVES};
 use khepera_sim::{Firmware, FirmwareConfig, Pose};
 
 const NO_MOVE: WireMove = WireMove { left: 0, right: 0 };
-const NO_SEGMENT: MainSegment =
-    MainSegment { a: Point::new(0.0, 0.0), b: Point::new(0.0, 0.0), line: 0 };
-const NO_VISIT: Visit = Visit { segment: 0, reversed: false };
 const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };
 
 static mut MAP_BITS: [u8; MAX_MAP_BYTES] = [0; MAX_MAP_BYTES];
 static mut MISSION_MOVES: [WireMove; MAX_MOVES] = [NO_MOVE; MAX_MOVES];
 static mut PLAN_MOVES: [WireMove; MAX_MOVES] = [NO_MOVE; MAX_MOVES];
 static mut PLANE: [u64; MAP_WORDS] = [0; MAP_WORDS];
-static mut WORDS: [u64; LAYOUT.words] = [0; LAYOUT.words];
-static mut SEGMENTS: [MainSegment; LAYOUT.segments] = [NO_SEGMENT; LAYOUT.segments];
-static mut VISITS: [Visit; LAYOUT.segments] = [NO_VISIT; LAYOUT.segments];
-static mut INTS: [u32; LAYOUT.ints] = [0; LAYOUT.ints];
+static mut ARENA: [u64; LAYOUT.arena_words()] = [0; LAYOUT.arena_words()];
 static mut WAYPOINTS: [Waypoint; LAYOUT.max_waypoints] = [NO_WAYPOINT; LAYOUT.max_waypoints];
 static mut WAYPOINTS_MM: [(f64, f64); LAYOUT.max_waypoints] = [(0.0, 0.0); LAYOUT.max_waypoints];
 
@@ -56,10 +48,7 @@ fn main() -> ! {
             plan_moves: &mut *addr_of_mut!(PLAN_MOVES),
             planner: Some(PlannerMemory {
                 map_words: &mut *addr_of_mut!(PLANE),
-                words: &mut *addr_of_mut!(WORDS),
-                segments: &mut *addr_of_mut!(SEGMENTS),
-                visits: &mut *addr_of_mut!(VISITS),
-                ints: &mut *addr_of_mut!(INTS),
+                arena: &mut *addr_of_mut!(ARENA),
                 waypoints: &mut *addr_of_mut!(WAYPOINTS),
                 waypoints_mm: &mut *addr_of_mut!(WAYPOINTS_MM),
             }),
