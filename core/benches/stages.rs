@@ -20,6 +20,7 @@ use isoc_core::beam::{
 };
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::{build_cspace, Space};
+use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
 use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles, Run};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
@@ -99,9 +100,11 @@ fn build(name: &str) -> Fixture {
         Box::leak(vec![Run::default(); count_obstacle_runs(&fp)].into_boxed_slice());
     let obstacles = Obstacles::build(&fp, idx, runs).unwrap();
     let mut rm = BitPlaneMut::new(w, h, &mut region).unwrap();
-    let regions = find_regions(&csm.view(), &mut rm);
+    let mut seeds = vec![0u64; FLOOD_STACK];
+    let mut st = SeedStack::new(&mut seeds);
+    let regions = find_regions(&csm.view(), &mut rm, &mut st);
     let seed = regions.largest[0].seed;
-    extract_region(&csm.view(), seed, &mut rm);
+    extract_region(&csm.view(), seed, &mut rm, &mut st);
     let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
     let rp = BitPlane::new(w, h, &region).unwrap();
     let mut ext_buf = vec![RowSpan::default(); h];
@@ -140,12 +143,14 @@ fn cspace(bencher: Bencher, map: &str) {
     let free = f.free();
     let mut cs = vec![0u64; plane_words(f.w, f.h)];
     let mut reg = vec![0u64; plane_words(f.w, f.h)];
+    let mut seeds = vec![0u64; FLOOD_STACK];
     bencher.bench_local(|| {
+        let mut st = SeedStack::new(&mut seeds);
         let mut csm = BitPlaneMut::new(f.w, f.h, &mut cs).unwrap();
         build_cspace(&free, W / 2.0, &mut csm);
         let mut rm = BitPlaneMut::new(f.w, f.h, &mut reg).unwrap();
-        let regions = find_regions(&csm.view(), &mut rm);
-        extract_region(&csm.view(), regions.largest[0].seed, &mut rm)
+        let regions = find_regions(&csm.view(), &mut rm, &mut st);
+        extract_region(&csm.view(), regions.largest[0].seed, &mut rm, &mut st)
     });
 }
 

@@ -26,6 +26,7 @@ use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
+use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::obstacles::Obstacles;
 use crate::grid::regions::{extract_region, find_regions, remove_specks};
 use crate::route::Router;
@@ -89,10 +90,16 @@ pub fn plan(
     // Step A: the map (with the speck filter) and the configuration space.
     free_w.copy_from_slice(&map.words()[..pw]);
     let mut region_m = plane_mut(w, h, region_w)?;
+    // The fills' seeds, in the router's region until the router is made (after the regions).
+    CapacityError::check(Buffer::Router, FLOOD_STACK, ws.route.len())?;
+    let mut seeds = SeedStack::new(&mut ws.route[..FLOOD_STACK]);
     let specks = {
         let mut free_m = plane_mut(w, h, &mut *free_w)?;
         free_m.mask_padding();
-        remove_specks(&mut free_m, params.min_obstacle_area_px, &mut region_m)
+        // the cover plane is idle until the c-space: it takes the specks
+        let mut specks_m = plane_mut(w, h, &mut *cover_w)?;
+        let min_area = params.min_obstacle_area_px;
+        remove_specks(&mut free_m, min_area, &mut region_m, &mut specks_m, &mut seeds)
     };
     let free = plane(w, h, &*free_w)?;
     let free_px = free.count_ones();
@@ -105,7 +112,7 @@ pub fn plan(
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
-    let regions = find_regions(&cs_m.view(), &mut region_m);
+    let regions = find_regions(&cs_m.view(), &mut region_m, &mut seeds);
     let seed = match params.start {
         Some(p) => {
             if !(p.x.is_finite() && p.y.is_finite())
@@ -128,7 +135,7 @@ pub fn plan(
         None => regions.largest.first().map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
-    extract_region(&cs_m.view(), seed, &mut region_m);
+    extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
     let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
     // clear the obstacles by the staircase ripple more than needed), then the free plane turns

@@ -46,6 +46,7 @@
 use crate::beam::RowSpan;
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
+use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
 use crate::grid::obstacles::Run;
 use crate::plan::Waypoint;
@@ -194,11 +195,13 @@ impl WorkspaceLayout {
         let order = order_scratch_words(segments);
         // the anchored beam's histogram: a bin per pixel of extent (at most w + h), plus two
         let histogram = w + h + 3;
+        // the router's region also holds the fills' seeds before the router is made
+        let route = route_scratch_words(w, h);
         WorkspaceLayout {
             width: w,
             height: h,
             plane_words: plane_words(w, h),
-            route_words: route_scratch_words(w, h),
+            route_words: if route > FLOOD_STACK { route } else { FLOOD_STACK },
             items: needs.items,
             boundary_pieces: needs.boundary_pieces,
             saved_visits: segments / BORDER_SHARE,

@@ -19,7 +19,7 @@
 use isoc_core::completion::coverage::{coverable_in_place, staircase_ripple};
 use isoc_core::grid::bitplane::{BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::build_cspace;
-use isoc_core::grid::flood::flood_plane;
+use isoc_core::grid::flood::{flood_plane, SeedStack, FLOOD_STACK};
 use isoc_core::grid::regions::{find_regions, MAX_REGIONS};
 
 use crate::mapio::Map;
@@ -72,7 +72,9 @@ impl Survey {
         }
         let mut mark_w = vec![0u64; planes.words];
         let mut mark = BitPlaneMut::new(map.width(), map.height(), &mut mark_w)?;
-        flood_plane(&planes.cspace(), false, &mut mark, (x, y), true, |_, _, _| {});
+        let mut seeds = vec![0u64; FLOOD_STACK];
+        let mut stack = SeedStack::new(&mut seeds);
+        flood_plane(&planes.cspace(), false, &mut mark, &mut stack, (x, y), true, |_, _, _| {});
         self.regions.iter().position(|r| mark.get(r.seed_px.0, r.seed_px.1))
     }
 
@@ -154,11 +156,13 @@ pub fn survey(map: &Map, robot_width_px: f64, margin_px: f64) -> Survey {
     let Some(mut mark) = BitPlaneMut::new(w, h, &mut mark_w) else {
         return Survey { regions: Vec::new(), count: 0, coverable_px };
     };
-    let found = find_regions(&cspace, &mut mark);
+    let mut seeds = vec![0u64; FLOOD_STACK];
+    let mut stack = SeedStack::new(&mut seeds);
+    let found = find_regions(&cspace, &mut mark, &mut stack);
     let mut regions = Vec::with_capacity(found.largest.len());
     for r in found.largest.iter().take(MAX_REGIONS) {
         mark.clear();
-        let area = flood_plane(&cspace, false, &mut mark, r.seed, true, |_, _, _| {});
+        let area = flood_plane(&cspace, false, &mut mark, &mut stack, r.seed, true, |_, _, _| {});
         let coverable = planes.count_coverable(&mark.view());
         regions.push(Region {
             seed_px: r.seed,

@@ -352,7 +352,9 @@ fn maps_end_to_end() {
                 let mut rw = vec![0u64; plane_words(w, h)];
                 let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
                 let (sx, sy) = s.start.pixel();
-                crate::grid::regions::extract_region(&cs.view(), (sx, sy), &mut reg);
+                let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
+                let mut st = crate::grid::flood::SeedStack::new(&mut seeds);
+                crate::grid::regions::extract_region(&cs.view(), (sx, sy), &mut reg, &mut st);
                 let ripple = staircase_ripple(8.5);
                 crate::grid::cspace::build_cspace(&map, 8.5 + ripple, &mut cs);
                 for (c, r) in cw.iter_mut().zip(&rw) {
@@ -439,9 +441,11 @@ fn maps_decomposition_stats() {
         crate::grid::cspace::build_cspace(&map, 8.5, &mut cs);
         let mut rw = vec![0u64; plane_words(w, h)];
         let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
-        let regions = crate::grid::regions::find_regions(&cs.view(), &mut reg);
+        let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
+        let mut st = crate::grid::flood::SeedStack::new(&mut seeds);
+        let regions = crate::grid::regions::find_regions(&cs.view(), &mut reg, &mut st);
         let seed = regions.largest[0].seed;
-        crate::grid::regions::extract_region(&cs.view(), seed, &mut reg);
+        crate::grid::regions::extract_region(&cs.view(), seed, &mut reg, &mut st);
         let region = reg.view();
         let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);

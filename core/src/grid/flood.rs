@@ -1,21 +1,66 @@
 //! Bounded scanline flood fill over bit planes.
 //!
-//! The seed stack is fixed-capacity ([`FLOOD_STACK`]). When it overflows the fill does not lose
-//! pixels: it finishes what the stack holds, then sweeps the plane for fillable pixels next to
-//! marked ones (they can only belong to the component being filled) and resumes from them.
+//! The seed stack is the caller's ([`SeedStack`] over a slice of words: the planner lends it the
+//! router's region, idle while the regions are found, so no fill reserves it on the stack).
+//! When it overflows the fill does not lose pixels: it finishes what the stack holds, then
+//! sweeps the plane for fillable pixels next to marked ones (they can only belong to the
+//! component being filled) and resumes from them. The filled set is therefore the same for
+//! every capacity; only the work differs.
 
 use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::morph::{last_word_mask, set_run};
 
-/// Capacity of the seed stack of one fill.
+/// Seeds the planner's fills hold (`u64` words of the workspace lent to [`SeedStack`]).
 pub const FLOOD_STACK: usize = 1024;
+
+/// A fill's seed stack over caller memory: one `u64` word per seed (x in the high half, y in the
+/// low half).
+#[derive(Debug)]
+pub struct SeedStack<'a> {
+    words: &'a mut [u64],
+    len: usize,
+}
+
+impl<'a> SeedStack<'a> {
+    /// An empty stack holding at most `words.len()` seeds (contents do not matter).
+    pub fn new(words: &'a mut [u64]) -> Self {
+        SeedStack { words, len: 0 }
+    }
+
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    fn push(&mut self, (x, y): (i32, i32)) -> Result<(), ()> {
+        let slot = self.words.get_mut(self.len).ok_or(())?;
+        *slot = (u64::from(x as u32) << 32) | u64::from(y as u32);
+        self.len += 1;
+        Ok(())
+    }
+
+    fn pop(&mut self) -> Option<(i32, i32)> {
+        self.len = self.len.checked_sub(1)?;
+        let v = self.words[self.len];
+        Some(((v >> 32) as u32 as i32, v as u32 as i32))
+    }
+
+    fn is_full(&self) -> bool {
+        self.len >= self.words.len()
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
 
 /// Fills the component of `seed` (4- or 8-connected) made of pixels where `inside` holds and the
 /// mark is unset, setting their marks. `on_span(y, x0, x1)` sees every filled run. Returns the
-/// number of pixels filled (0 if the seed is not fillable).
+/// number of pixels filled (0 if the seed is not fillable). `stack` holds the seeds (cleared
+/// first; a stack without room fills nothing).
 pub fn flood<I, S>(
     inside: I,
     mark: &mut BitPlaneMut,
+    stack: &mut SeedStack,
     seed: (i32, i32),
     eight: bool,
     mut on_span: S,
@@ -31,8 +76,10 @@ where
     if !fillable(mark, seed.0, seed.1) {
         return 0;
     }
-    let mut stack: heapless::Vec<(i32, i32), FLOOD_STACK> = heapless::Vec::new();
-    let _ = stack.push(seed);
+    stack.clear();
+    if stack.push(seed).is_err() {
+        return 0;
+    }
     let mut area = 0u64;
     loop {
         let mut overflowed = false;
@@ -74,7 +121,7 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        push_repair_seeds(&fillable, mark, eight, &mut stack);
+        push_repair_seeds(&fillable, mark, eight, stack);
         if stack.is_empty() {
             return area;
         }
@@ -87,6 +134,7 @@ pub fn flood_plane<S>(
     inside: &BitPlane,
     invert: bool,
     mark: &mut BitPlaneMut,
+    stack: &mut SeedStack,
     seed: (i32, i32),
     eight: bool,
     mut on_span: S,
@@ -116,8 +164,10 @@ where
     if !fillable(mark, seed.0, seed.1) {
         return 0;
     }
-    let mut stack: heapless::Vec<(i32, i32), FLOOD_STACK> = heapless::Vec::new();
-    let _ = stack.push(seed);
+    stack.clear();
+    if stack.push(seed).is_err() {
+        return 0;
+    }
     let mut area = 0u64;
     loop {
         let mut overflowed = false;
@@ -181,7 +231,7 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        push_repair_seeds(&fillable, mark, eight, &mut stack);
+        push_repair_seeds(&fillable, mark, eight, stack);
         if stack.is_empty() {
             return area;
         }
@@ -194,7 +244,7 @@ fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
     fillable: &F,
     mark: &BitPlaneMut,
     eight: bool,
-    stack: &mut heapless::Vec<(i32, i32), FLOOD_STACK>,
+    stack: &mut SeedStack,
 ) {
     let (w, h) = (mark.width() as i32, mark.height() as i32);
     for y in 0..h {
@@ -235,7 +285,9 @@ mod tests {
         let inside = |x: i32, y: i32| y == 0 || (x % 2 == 0);
         let mut words = vec![0u64; plane_words(w, h)];
         let mut mark = BitPlaneMut::new(w, h, &mut words).unwrap();
-        let area = flood(inside, &mut mark, (0, 0), false, |_, _, _| {});
+        let mut seeds = vec![0u64; FLOOD_STACK];
+        let area =
+            flood(inside, &mut mark, &mut SeedStack::new(&mut seeds), (0, 0), false, |_, _, _| {});
         let want = (w as u64) + (w as u64 / 2) * (h as u64 - 1);
         assert_eq!(area, want);
         assert_eq!(mark.view().count_ones(), want);
@@ -261,8 +313,17 @@ mod tests {
                 let view = inside.view();
                 let seed =
                     (0..w as i32).find(|&x| view.get(x, 5) != invert).map(|x| (x, 5)).unwrap();
-                let na = flood(|x, y| view.get(x, y) != invert, &mut ma, seed, eight, |_, _, _| {});
-                let nb = flood_plane(&view, invert, &mut mb, seed, eight, |_, _, _| {});
+                let mut seeds = vec![0u64; FLOOD_STACK];
+                let mut st = SeedStack::new(&mut seeds);
+                let na = flood(
+                    |x, y| view.get(x, y) != invert,
+                    &mut ma,
+                    &mut st,
+                    seed,
+                    eight,
+                    |_, _, _| {},
+                );
+                let nb = flood_plane(&view, invert, &mut mb, &mut st, seed, eight, |_, _, _| {});
                 assert_eq!(na, nb);
                 assert_eq!(a, b);
             }
@@ -275,8 +336,10 @@ mod tests {
         let inside = |x: i32, y: i32| x == y;
         let mut words = vec![0u64; plane_words(w, h)];
         let mut mark = BitPlaneMut::new(w, h, &mut words).unwrap();
-        assert_eq!(flood(inside, &mut mark, (0, 0), false, |_, _, _| {}), 1);
+        let mut seeds = vec![0u64; FLOOD_STACK];
+        let mut st = SeedStack::new(&mut seeds);
+        assert_eq!(flood(inside, &mut mark, &mut st, (0, 0), false, |_, _, _| {}), 1);
         mark.clear();
-        assert_eq!(flood(inside, &mut mark, (0, 0), true, |_, _, _| {}), 10);
+        assert_eq!(flood(inside, &mut mark, &mut st, (0, 0), true, |_, _, _| {}), 10);
     }
 }

@@ -7,7 +7,7 @@
 //! area into free space first.
 
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
-use crate::grid::flood::flood_plane;
+use crate::grid::flood::{flood_plane, SeedStack};
 
 /// Most regions tracked individually (the largest ones are kept).
 pub const MAX_REGIONS: usize = 64;
@@ -32,8 +32,13 @@ pub struct Regions {
     pub count: u32,
 }
 
-/// Enumerates the 8-connected regions of `cspace`, using `visited` as scratch (cleared first).
-pub fn find_regions(cspace: &BitPlane, visited: &mut BitPlaneMut) -> Regions {
+/// Enumerates the 8-connected regions of `cspace`, using `visited` as scratch (cleared first)
+/// and `stack` for the fills' seeds.
+pub fn find_regions(
+    cspace: &BitPlane,
+    visited: &mut BitPlaneMut,
+    stack: &mut SeedStack,
+) -> Regions {
     visited.clear();
     let mut out = Regions::default();
     for y in 0..cspace.height() {
@@ -46,7 +51,8 @@ pub fn find_regions(cspace: &BitPlane, visited: &mut BitPlaneMut) -> Regions {
                 if visited.get(x, y as i32) {
                     continue;
                 }
-                let area = flood_plane(cspace, false, visited, (x, y as i32), true, |_, _, _| {});
+                let area =
+                    flood_plane(cspace, false, visited, stack, (x, y as i32), true, |_, _, _| {});
                 out.count += 1;
                 insert_largest(&mut out.largest, Region { seed: (x, y as i32), area });
             }
@@ -67,44 +73,58 @@ fn insert_largest(list: &mut heapless::Vec<Region, MAX_REGIONS>, r: Region) {
 }
 
 /// Copies into `out` the region of `cspace` that holds `seed` (cleared first); returns its area.
-pub fn extract_region(cspace: &BitPlane, seed: (i32, i32), out: &mut BitPlaneMut) -> u64 {
+/// `stack` holds the fill's seeds.
+pub fn extract_region(
+    cspace: &BitPlane,
+    seed: (i32, i32),
+    out: &mut BitPlaneMut,
+    stack: &mut SeedStack,
+) -> u64 {
     out.clear();
-    flood_plane(cspace, false, out, seed, true, |_, _, _| {})
+    flood_plane(cspace, false, out, stack, seed, true, |_, _, _| {})
 }
 
 /// Turns every 8-connected obstacle component of fewer than `min_area` pixels into free space.
-/// `visited` is scratch. Returns the number of components removed.
-pub fn remove_specks(free: &mut BitPlaneMut, min_area: u32, visited: &mut BitPlaneMut) -> u32 {
+/// `visited` and `specks` are scratch planes of the map's size, `stack` holds the fills' seeds.
+/// Returns the number of components removed.
+///
+/// Each component is filled once into `visited` to learn its area; a small one is filled again
+/// into `specks`, and all of them are freed at the end. Freeing them then rather than at once
+/// finds the same components: two 8-connected obstacle components never touch, so freeing one
+/// changes no other. No span list is kept: a speck can be as large as [`MAX_SPECK_AREA`]
+/// pixels, and its spans would need 48 KiB.
+pub fn remove_specks(
+    free: &mut BitPlaneMut,
+    min_area: u32,
+    visited: &mut BitPlaneMut,
+    specks: &mut BitPlaneMut,
+    stack: &mut SeedStack,
+) -> u32 {
     if min_area == 0 {
         return 0;
     }
     let min_area = min_area.min(MAX_SPECK_AREA);
     visited.clear();
+    specks.clear();
     let (w, h) = (free.width() as i32, free.height() as i32);
+    let view = free.view();
     let mut removed = 0;
-    // Spans of the current component, kept while it is small enough to be a speck.
-    let mut spans: heapless::Vec<(i32, i32, i32), { MAX_SPECK_AREA as usize }> =
-        heapless::Vec::new();
     for y in 0..h {
         for x in 0..w {
-            if free.get(x, y) || visited.get(x, y) {
+            if view.get(x, y) || visited.get(x, y) {
                 continue;
             }
-            spans.clear();
-            let mut too_many = false;
-            let view = free.view();
-            let area = flood_plane(&view, true, visited, (x, y), true, |sy, x0, x1| {
-                if spans.push((sy, x0, x1)).is_err() {
-                    too_many = true;
-                }
-            });
-            if area < u64::from(min_area) && !too_many {
-                for &(sy, x0, x1) in &spans {
-                    for sx in x0..=x1 {
-                        free.set(sx, sy, true);
-                    }
-                }
+            let area = flood_plane(&view, true, visited, stack, (x, y), true, |_, _, _| {});
+            if area < u64::from(min_area) {
+                flood_plane(&view, true, specks, stack, (x, y), true, |_, _, _| {});
                 removed += 1;
+            }
+        }
+    }
+    if removed > 0 {
+        for y in 0..free.height() {
+            for (f, s) in free.row_mut(y).iter_mut().zip(specks.view().row(y)) {
+                *f |= *s;
             }
         }
     }
@@ -123,8 +143,12 @@ mod tests {
         let (w, h) = (40usize, 30usize);
         let mut fw = vec![0u64; plane_words(w, h)];
         let mut vw = vec![0u64; plane_words(w, h)];
+        let mut sw = vec![0u64; plane_words(w, h)];
+        let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
+        let mut stack = SeedStack::new(&mut seeds);
         let mut free = BitPlaneMut::new(w, h, &mut fw).unwrap();
         let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
+        let mut specks = BitPlaneMut::new(w, h, &mut sw).unwrap();
         for y in 0..h as i32 {
             for x in 0..w as i32 {
                 let wall = x == 20;
@@ -132,11 +156,78 @@ mod tests {
                 free.set(x, y, !(wall || speck));
             }
         }
-        assert_eq!(remove_specks(&mut free, 10, &mut visited), 1);
+        assert_eq!(remove_specks(&mut free, 10, &mut visited, &mut specks, &mut stack), 1);
         assert!(free.get(5, 5) && free.get(6, 5));
         assert!(!free.get(20, 10));
-        let regions = find_regions(&free.view(), &mut visited);
+        let regions = find_regions(&free.view(), &mut visited, &mut stack);
         assert_eq!(regions.count, 2);
         assert_eq!(regions.largest[0].area, 20 * 30);
+    }
+
+    /// The filter against a plain reference (8-connected labelling with a queue, every small
+    /// component freed) on seeded noise with components of every size, the largest past
+    /// [`MAX_SPECK_AREA`] and past the fill's seed stack.
+    #[test]
+    fn specks_match_a_reference_labelling() {
+        let (w, h) = (301usize, 157usize);
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (density, min_area) in [(20u64, 3u32), (45, 12), (55, 200), (60, 5000)] {
+            let obstacle: std::vec::Vec<bool> =
+                (0..w * h).map(|_| rand() % 100 < density).collect();
+            // reference
+            let mut want = obstacle.clone();
+            let mut seen = vec![false; w * h];
+            for start in 0..w * h {
+                if !obstacle[start] || seen[start] {
+                    continue;
+                }
+                let mut comp = std::vec![start];
+                seen[start] = true;
+                let mut k = 0;
+                while k < comp.len() {
+                    let (x, y) = ((comp[k] % w) as i32, (comp[k] / w) as i32);
+                    k += 1;
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let (nx, ny) = (x + dx, y + dy);
+                            if nx < 0 || ny < 0 || nx >= w as i32 || ny >= h as i32 {
+                                continue;
+                            }
+                            let j = ny as usize * w + nx as usize;
+                            if obstacle[j] && !seen[j] {
+                                seen[j] = true;
+                                comp.push(j);
+                            }
+                        }
+                    }
+                }
+                if comp.len() < min_area.min(MAX_SPECK_AREA) as usize {
+                    comp.iter().for_each(|&j| want[j] = false);
+                }
+            }
+            let mut fw = vec![0u64; plane_words(w, h)];
+            let mut vw = vec![0u64; plane_words(w, h)];
+            let mut sw = vec![0u64; plane_words(w, h)];
+            let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
+            let mut stack = SeedStack::new(&mut seeds);
+            let mut free = BitPlaneMut::new(w, h, &mut fw).unwrap();
+            let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
+            let mut specks = BitPlaneMut::new(w, h, &mut sw).unwrap();
+            for (j, &o) in obstacle.iter().enumerate() {
+                free.set((j % w) as i32, (j / w) as i32, !o);
+            }
+            let removed = remove_specks(&mut free, min_area, &mut visited, &mut specks, &mut stack);
+            let got: std::vec::Vec<bool> =
+                (0..w * h).map(|j| !free.get((j % w) as i32, (j / w) as i32)).collect();
+            assert!(got == want, "density {density}, min_area {min_area}");
+            let freed = obstacle.iter().zip(&want).filter(|(a, b)| **a && !**b).count();
+            assert!(removed > 0 || freed == 0, "density {density}: nothing removed");
+        }
     }
 }
