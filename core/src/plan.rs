@@ -24,7 +24,7 @@ use crate::completion::boundary::boundary_pieces;
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
-use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::obstacles::Obstacles;
@@ -150,7 +150,10 @@ pub fn plan(
         }
     }
     let mut coverable_m = plane_mut(w, h, free_w)?;
-    let coverable = coverable_in_place(&mut coverable_m, &region, &cs_m.view(), rw * 0.5, ripple);
+    // a row of scratch, in the router's region too (the router is made next)
+    let row = &mut ws.route[..words_per_row(w)];
+    let coverable =
+        coverable_in_place(&mut coverable_m, &region, &cs_m.view(), rw * 0.5, ripple, row);
     let coverable_plane = plane(w, h, &*free_w)?;
     let mut scratch_m = plane_mut(w, h, cover_w)?;
 

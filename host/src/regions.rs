@@ -17,7 +17,7 @@
 //! free plane per count.
 
 use isoc_core::completion::coverage::{coverable_in_place, staircase_ripple};
-use isoc_core::grid::bitplane::{BitPlane, BitPlaneMut};
+use isoc_core::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::build_cspace;
 use isoc_core::grid::flood::{flood_plane, SeedStack, FLOOD_STACK};
 use isoc_core::grid::regions::{find_regions, MAX_REGIONS};
@@ -140,7 +140,8 @@ impl Planes {
         ) else {
             return 0;
         };
-        coverable_in_place(&mut cover, region, &robust, self.body, self.ripple)
+        let mut row = vec![0u64; words_per_row(self.width)];
+        coverable_in_place(&mut cover, region, &robust, self.body, self.ripple, &mut row)
     }
 }
 

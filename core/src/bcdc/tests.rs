@@ -364,7 +364,8 @@ fn maps_end_to_end() {
                 let mut coverable = BitPlaneMut::new(w, h, &mut fw).unwrap();
                 let robust = BitPlane::new(w, h, &cw).unwrap();
                 let region = BitPlane::new(w, h, &rw).unwrap();
-                coverable_in_place(&mut coverable, &region, &robust, 8.5, ripple);
+                let mut row = vec![0u64; crate::grid::bitplane::words_per_row(w)];
+                coverable_in_place(&mut coverable, &region, &robust, 8.5, ripple, &mut row);
                 let mut kw = vec![0u64; plane_words(w, h)];
                 let mut cover = BitPlaneMut::new(w, h, &mut kw).unwrap();
                 rasterize_path(&mut cover, out[..s.waypoints].iter().map(|w| w.p), 8.5);

@@ -11,7 +11,7 @@
 
 use crate::geometry::Point;
 use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
-use crate::grid::morph::{dilated_row, last_word_mask, set_run, Disc, RowBuf, MAX_ROW_WORDS};
+use crate::grid::morph::{dilated_row, dilated_row_or, last_word_mask, set_run, Disc};
 
 /// The ripple of the clearance boundary along a 45 degree staircase of pixel squares, at
 /// clearance radius `r`: `r - sqrt(r^2 - 1/2)` (0.029 px for a 17 px robot, 0.2 mm at
@@ -38,25 +38,27 @@ pub fn staircase_ripple(r: f32) -> f32 {
 /// radius), or within `body - ripple` of any centre of `region`. So a pixel reached only from a
 /// cusp of the clearance boundary ([`staircase_ripple`]) is not coverable, while everything
 /// else within `body` of the region is (an axis-aligned wall has no ripple: its strip stays
-/// coverable to the last column).
+/// coverable to the last column). `row` is scratch of at least a row's words
+/// ([`words_per_row`]`(free.width())`; the planner lends the router's region, idle until then).
 pub fn coverable_in_place(
     free: &mut BitPlaneMut,
     region: &BitPlane,
     robust: &BitPlane,
     body: f32,
     ripple: f32,
+    row: &mut [u64],
 ) -> u64 {
     let inner = Disc::centres((body - ripple).max(0.0));
     let outer = Disc::centres(body);
     let n = words_per_row(free.width());
-    let mut a: RowBuf = [0; MAX_ROW_WORDS];
-    let mut b: RowBuf = [0; MAX_ROW_WORDS];
+    let reach = &mut row[..n];
     let mut total = 0u64;
     for y in 0..free.height() {
-        dilated_row(region, &inner, y, &mut a[..n]);
-        dilated_row(robust, &outer, y, &mut b[..n]);
-        for ((f, x), z) in free.row_mut(y).iter_mut().zip(&a[..n]).zip(&b[..n]) {
-            *f &= x | z;
+        // what the region's centres reach, or the robust centres' (both rows masked)
+        dilated_row(region, &inner, y, reach);
+        dilated_row_or(robust, &outer, y, reach);
+        for (f, r) in free.row_mut(y).iter_mut().zip(reach.iter()) {
+            *f &= r;
             total += u64::from(f.count_ones());
         }
     }
@@ -252,12 +254,13 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
         g
     };
     for y in 0..h {
-        // pixels of this row found not coverable (skipped from then on)
-        let mut skip: RowBuf = [0; MAX_ROW_WORDS];
         #[allow(clippy::needless_range_loop)] // the cover row is re-read each step
         for wi in 0..n {
+            // pixels of this word found not coverable (skipped from then on; only the word
+            // being scanned ever gains one)
+            let mut skip = 0u64;
             loop {
-                let mut pending = free.row(y)[wi] & !cover.row_mut(y)[wi] & !skip[wi];
+                let mut pending = free.row(y)[wi] & !cover.row_mut(y)[wi] & !skip;
                 if wi == n - 1 {
                     pending &= last_word_mask(w);
                 }
@@ -298,7 +301,7 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
                 }
                 let Some((np, _)) = nearest else {
                     // not coverable: no disc position reaches it
-                    skip[wi] |= 1u64 << bit;
+                    skip |= 1u64 << bit;
                     continue;
                 };
                 let (p, g) = match best {

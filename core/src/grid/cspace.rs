@@ -195,7 +195,7 @@ impl Clearance for Space<'_> {
 }
 
 use crate::grid::bitplane::words_per_row;
-use crate::grid::morph::{dilate_row_or, last_word_mask, Disc, RowBuf, MAX_ROW_WORDS};
+use crate::grid::morph::{dilate_row_or_by, last_word_mask, Disc};
 
 /// Builds the configuration space of a disc robot of clearance radius `clearance` over `free`
 /// (bit = 1: free pixel) into `out`: a pixel is set when its centre is no closer than
@@ -204,14 +204,11 @@ use crate::grid::morph::{dilate_row_or, last_word_mask, Disc, RowBuf, MAX_ROW_WO
 pub fn build_cspace(free: &BitPlane, clearance: f32, out: &mut BitPlaneMut) -> u64 {
     let (w, h) = (free.width(), free.height());
     let n = words_per_row(w);
-    debug_assert!(n <= MAX_ROW_WORDS);
     let disc = Disc::clearance(clearance);
     // The border: columns/rows within `reach` of the outside are blocked (row dy = 0 reaches
     // farthest horizontally, and the disc is symmetric).
     let border = disc.reach();
     let mask = last_word_mask(w);
-    let mut acc: RowBuf = [0; MAX_ROW_WORDS];
-    let mut inv: RowBuf = [0; MAX_ROW_WORDS];
     let mut total = 0u64;
     for y in 0..h {
         let blocked_row = (y as i32) < border || (y as i32) >= h as i32 - border;
@@ -220,20 +217,17 @@ pub fn build_cspace(free: &BitPlane, clearance: f32, out: &mut BitPlaneMut) -> u
             row_out.fill(0);
             continue;
         }
-        acc[..n].fill(0);
+        // the obstacles (the free row inverted) dilated into the output row, inverted at last
+        row_out.fill(0);
         for dy in -disc.reach()..=disc.reach() {
             let Some(hw) = disc.half_width(dy) else { continue };
             let yy = (y as i32 + dy) as usize; // in range: border rows were skipped
-            for (i, (d, s)) in inv[..n].iter_mut().zip(free.row(yy)).enumerate() {
-                *d = !*s;
-                if i == n - 1 {
-                    *d &= mask;
-                }
-            }
-            dilate_row_or(&inv[..n], hw as usize, &mut acc[..n], w);
+            let src = free.row(yy);
+            let obstacle = |i: usize| if i == n - 1 { !src[i] & mask } else { !src[i] };
+            dilate_row_or_by(n, obstacle, hw as usize, row_out, w);
         }
-        for (d, a) in row_out.iter_mut().zip(&acc[..n]) {
-            *d = !*a;
+        for d in row_out.iter_mut() {
+            *d = !*d;
         }
         row_out[n - 1] &= mask;
         // clear the border bands

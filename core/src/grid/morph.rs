@@ -13,16 +13,28 @@ pub const MAX_MAP_SIDE: usize = 8192;
 pub const MAX_ROW_WORDS: usize = MAX_MAP_SIDE / 64;
 /// Largest disc radius, in pixels.
 pub const MAX_DISC_RADIUS: usize = 512;
+/// Rows of a disc whose half-widths a [`Disc`] holds in a table (`|dy| < DISC_TABLE`: discs up
+/// to this radius, robots up to twice it wide); farther rows compute theirs by the same rule
+/// when asked. A table of every row (`2 MAX_DISC_RADIUS + 1` of them) would be 2 KiB in every
+/// frame that holds a disc.
+pub const DISC_TABLE: usize = 128;
 
 /// A row buffer.
 pub type RowBuf = [u64; MAX_ROW_WORDS];
 
 /// A digital disc: for each row offset `dy` in `-reach..=reach`, the half-width `hw` such that
 /// the pixels `x - hw ..= x + hw` of row `y + dy` lie within the disc around pixel `(x, y)`.
+///
+/// The disc is symmetric: the half-width depends on `|dy|` only.
 #[derive(Clone, Debug)]
 pub struct Disc {
     reach: i32,
-    half_widths: heapless::Vec<i16, { 2 * MAX_DISC_RADIUS + 1 }>,
+    /// The squared radius (clamped to `MAX_DISC_RADIUS - 1`).
+    r2: f32,
+    /// `true`: [`Disc::clearance`] (pixel squares, strictly closer); `false`: [`Disc::centres`].
+    strict: bool,
+    /// Half-widths of rows `|dy| < DISC_TABLE` (`-1`: the row is outside).
+    table: [i16; DISC_TABLE],
 }
 
 impl Disc {
@@ -30,41 +42,65 @@ impl Disc {
     /// the obstacles that forbid the robot's centre on `(x, y)`. Touching (distance exactly
     /// `radius`) is allowed.
     pub fn clearance(radius: f32) -> Self {
-        // gap along an axis between a pixel centre and a square `d` pixels away: max(0, |d| - 0.5)
-        Self::build(radius, |d| if d == 0 { 0.0 } else { d as f32 - 0.5 }, true)
+        Self::build(radius, true)
     }
 
     /// Pixels whose *centre* lies within `radius` (inclusive) of the centre of pixel `(x, y)`.
     pub fn centres(radius: f32) -> Self {
-        Self::build(radius, |d| d as f32, false)
+        Self::build(radius, false)
     }
 
-    fn build(radius: f32, gap: impl Fn(i32) -> f32, strict: bool) -> Self {
+    /// The gap along an axis between a pixel centre and the pixel `d >= 0` pixels away: to its
+    /// square, `max(0, d - 0.5)` (strict), or to its centre, `d`.
+    fn gap(&self, d: i32) -> f32 {
+        if !self.strict {
+            d as f32
+        } else if d == 0 {
+            0.0
+        } else {
+            d as f32 - 0.5
+        }
+    }
+
+    /// Whether the pixel `(gx, gy)` gaps away lies inside.
+    fn inside(&self, gx: f32, gy: f32) -> bool {
+        if self.strict {
+            gx * gx + gy * gy < self.r2
+        } else {
+            gx * gx + gy * gy <= self.r2 + 1e-4
+        }
+    }
+
+    fn build(radius: f32, strict: bool) -> Self {
         let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
-        let r2 = r * r;
-        let inside = |g: f32| if strict { g * g < r2 } else { g * g <= r2 + 1e-4 };
+        let mut disc = Self { reach: 0, r2: r * r, strict, table: [-1; DISC_TABLE] };
         let mut reach = 0;
-        while reach + 1 < MAX_DISC_RADIUS as i32 && inside(gap(reach + 1)) {
+        while reach + 1 < MAX_DISC_RADIUS as i32 && disc.inside(disc.gap(reach + 1), 0.0) {
             reach += 1;
         }
-        let mut half_widths = heapless::Vec::new();
-        for dy in -reach..=reach {
-            let gy = gap(dy.abs());
-            let mut hw: i32 = -1;
-            while hw < reach && {
-                let gx = gap(hw + 1);
-                if strict {
-                    gx * gx + gy * gy < r2
-                } else {
-                    gx * gx + gy * gy <= r2 + 1e-4
-                }
-            } {
-                hw += 1;
-            }
-            // capacity is 2 * MAX_DISC_RADIUS + 1 and reach < MAX_DISC_RADIUS
-            let _ = half_widths.push(hw as i16);
+        disc.reach = reach;
+        for ady in 0..=reach.min(DISC_TABLE as i32 - 1) {
+            disc.table[ady as usize] = disc.row_half_width(ady) as i16;
         }
-        Self { reach, half_widths }
+        disc
+    }
+
+    /// The half-width of row `|dy| = ady <= reach` by the rule: the largest `hw <= reach` with
+    /// every pixel `0..=hw` of the row inside, `-1` for none. Inside-ness falls with `hw` (the
+    /// gap grows, rounding keeps the order), so a bisection finds the last pixel inside.
+    fn row_half_width(&self, ady: i32) -> i32 {
+        let gy = self.gap(ady);
+        // invariant: pixel `lo` inside (or lo = -1), pixel `hi` outside (or hi = reach + 1)
+        let (mut lo, mut hi) = (-1, self.reach + 1);
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if self.inside(self.gap(mid), gy) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     /// Largest `|dy|` (and `|dx|`) the disc reaches.
@@ -77,8 +113,12 @@ impl Disc {
         if dy.abs() > self.reach {
             return None;
         }
-        let hw = self.half_widths[(dy + self.reach) as usize];
-        (hw >= 0).then_some(hw as i32)
+        let ady = dy.abs();
+        let hw = match self.table.get(ady as usize) {
+            Some(&hw) => i32::from(hw),
+            None => self.row_half_width(ady),
+        };
+        (hw >= 0).then_some(hw)
     }
 }
 
@@ -86,16 +126,34 @@ impl Disc {
 /// maps are mostly long runs, so this touches few words). `width` bounds the output. Bits
 /// outside the row count as unset.
 pub fn dilate_row_or(src: &[u64], hw: usize, out: &mut [u64], width: usize) {
-    for_each_run(src, |s, e| set_run(out, width, s as i32 - hw as i32, e as i32 + hw as i32));
+    dilate_row_or_by(src.len(), |i| src[i], hw, out, width);
+}
+
+/// [`dilate_row_or`] of the row whose `n` words `word(i)` gives (an inverted row, say, without a
+/// buffer to hold it).
+pub fn dilate_row_or_by<W: Fn(usize) -> u64>(
+    n: usize,
+    word: W,
+    hw: usize,
+    out: &mut [u64],
+    width: usize,
+) {
+    for_each_run_by(n, word, |s, e| {
+        set_run(out, width, s as i32 - hw as i32, e as i32 + hw as i32)
+    });
 }
 
 /// Calls `f(start, end)` (inclusive) for every run of set bits of a row of words.
-pub fn for_each_run<F: FnMut(usize, usize)>(row: &[u64], mut f: F) {
-    let n = row.len();
+pub fn for_each_run<F: FnMut(usize, usize)>(row: &[u64], f: F) {
+    for_each_run_by(row.len(), |i| row[i], f);
+}
+
+/// [`for_each_run`] of the row whose `n` words `word(i)` gives.
+pub fn for_each_run_by<W: Fn(usize) -> u64, F: FnMut(usize, usize)>(n: usize, at: W, mut f: F) {
     let mut wi = 0;
-    let mut bit = 0u32; // bits below `bit` of row[wi] are done
+    let mut bit = 0u32; // bits below `bit` of at(wi) are done
     while wi < n {
-        let word = if bit >= 64 { 0 } else { row[wi] & (u64::MAX << bit) };
+        let word = if bit >= 64 { 0 } else { at(wi) & (u64::MAX << bit) };
         if word == 0 {
             wi += 1;
             bit = 0;
@@ -105,10 +163,10 @@ pub fn for_each_run<F: FnMut(usize, usize)>(row: &[u64], mut f: F) {
         let start = wi * 64 + start_bit as usize;
         // extend over ones
         let mut ew = wi;
-        let mut ones = (row[ew] >> start_bit).trailing_ones() + start_bit;
+        let mut ones = (at(ew) >> start_bit).trailing_ones() + start_bit;
         while ones == 64 && ew + 1 < n {
             ew += 1;
-            ones = row[ew].trailing_ones();
+            ones = at(ew).trailing_ones();
         }
         let end = ew * 64 + ones as usize - 1;
         f(start, end);
@@ -154,6 +212,12 @@ pub fn set_run(row: &mut [u64], width: usize, x0: i32, x1: i32) {
 pub fn dilated_row(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64]) {
     let n = words_per_row(src.width());
     out[..n].fill(0);
+    dilated_row_or(src, disc, y, out);
+}
+
+/// ORs into `out` row `y` of the dilation of `src` by `disc` (as [`dilated_row`] computes it).
+pub fn dilated_row_or(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64]) {
+    let n = words_per_row(src.width());
     for dy in -disc.reach()..=disc.reach() {
         let yy = y as i32 + dy;
         if yy < 0 || yy as usize >= src.height() {
@@ -212,6 +276,51 @@ mod tests {
         for x in 0..192 {
             let got = row[x / 64] >> (x % 64) & 1 == 1;
             assert_eq!(got, (60..=130).contains(&x));
+        }
+    }
+
+    /// The half-widths (tabled or bisected) against the rule as a plain scan, for radii within
+    /// the table and past it.
+    #[test]
+    fn disc_rows_follow_the_rule() {
+        for strict in [true, false] {
+            for radius in
+                [0.0f32, 0.4, 1.0, 3.5, 8.5, 17.3, 126.9, 127.5, 128.0, 200.25, 511.0, 600.0]
+            {
+                let d = Disc::build(radius, strict);
+                let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
+                let gap = |k: i32| {
+                    if !strict {
+                        k as f32
+                    } else if k == 0 {
+                        0.0
+                    } else {
+                        k as f32 - 0.5
+                    }
+                };
+                let inside = |gx: f32, gy: f32| {
+                    if strict {
+                        gx * gx + gy * gy < r * r
+                    } else {
+                        gx * gx + gy * gy <= r * r + 1e-4
+                    }
+                };
+                let mut reach = 0;
+                while reach + 1 < MAX_DISC_RADIUS as i32 && inside(gap(reach + 1), 0.0) {
+                    reach += 1;
+                }
+                assert_eq!(d.reach(), reach, "{radius} {strict}");
+                for dy in -reach - 2..=reach + 2 {
+                    let mut hw: i32 = -1;
+                    if dy.abs() <= reach {
+                        while hw < reach && inside(gap(hw + 1), gap(dy.abs())) {
+                            hw += 1;
+                        }
+                    }
+                    let want = (dy.abs() <= reach && hw >= 0).then_some(hw);
+                    assert_eq!(d.half_width(dy), want, "radius {radius} strict {strict} dy {dy}");
+                }
+            }
         }
     }
 }

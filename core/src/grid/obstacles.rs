@@ -33,7 +33,7 @@
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{words_per_row, BitPlane};
-use crate::grid::morph::{for_each_run, last_word_mask, RowBuf, MAX_ROW_WORDS};
+use crate::grid::morph::{for_each_run_by, last_word_mask};
 
 /// Most blocked intervals gathered for one piece of a line in [`Obstacles::free_intervals`];
 /// a piece with more is halved (down to [`MIN_PIECE_PX`]).
@@ -47,24 +47,18 @@ pub const MIN_PIECE_PX: f64 = 1.0 / 64.0;
 /// Number of obstacle runs of `free` (bit = free pixel): the capacity [`Obstacles::build`] needs.
 pub fn count_obstacle_runs(free: &BitPlane) -> usize {
     let mut n = 0;
-    let mut inv: RowBuf = [0; MAX_ROW_WORDS];
     for y in 0..free.height() {
-        let k = invert_row(free, y, &mut inv);
-        for_each_run(&inv[..k], |_, _| n += 1);
+        for_each_obstacle_run(free, y, |_, _| n += 1);
     }
     n
 }
 
-/// The obstacle bits of row `y` of `free` (set = obstacle) into `inv`; returns its word count.
-fn invert_row(free: &BitPlane, y: usize, inv: &mut RowBuf) -> usize {
+/// Calls `f(start, end)` (inclusive) for every run of obstacle pixels of row `y` of `free`.
+fn for_each_obstacle_run<F: FnMut(usize, usize)>(free: &BitPlane, y: usize, f: F) {
     let n = words_per_row(free.width());
-    for (d, s) in inv[..n].iter_mut().zip(free.row(y)) {
-        *d = !*s;
-    }
-    if n > 0 {
-        inv[n - 1] &= last_word_mask(free.width());
-    }
-    n
+    let (row, mask) = (free.row(y), last_word_mask(free.width()));
+    let obstacle = |i: usize| if i == n - 1 { !row[i] & mask } else { !row[i] };
+    for_each_run_by(n, obstacle, f);
 }
 
 /// A run of obstacle pixels in a row: columns `start..end` (a map is at most
@@ -101,11 +95,9 @@ impl<'a> Obstacles<'a> {
         let (w, h) = (free.width(), free.height());
         CapacityError::check(Buffer::ObstacleIndex, h + 1, index.len())?;
         let mut n = 0usize;
-        let mut inv: RowBuf = [0; MAX_ROW_WORDS];
         for (y, start) in index.iter_mut().enumerate().take(h) {
             *start = n as u32;
-            let k = invert_row(free, y, &mut inv);
-            for_each_run(&inv[..k], |s, e| {
+            for_each_obstacle_run(free, y, |s, e| {
                 if n < runs.len() {
                     runs[n] = Run { start: s as u16, end: e as u16 + 1 };
                 }
