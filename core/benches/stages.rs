@@ -24,7 +24,7 @@ use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
 use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles, Run};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::route::{route_scratch_words, RoutePath, Router};
+use isoc_core::route::{route_scratch_words, RoutePath, Router, MAX_ROUTE_POINTS};
 use isoc_core::segments::cut_main_segments;
 use isoc_core::tour::{order_scratch_words, order_segments, Item, Visit, UNREACHABLE_COST};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
@@ -230,7 +230,8 @@ fn route(bencher: Bencher, map: &str) {
     let f = fixture(map);
     let region = f.space();
     let mut route_words = vec![0u64; route_scratch_words(f.w, f.h)];
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     bencher.bench_local(|| {
         let mut router = Router::new(f.w, f.h, &mut route_words).unwrap();
         let mut total = 0.0;

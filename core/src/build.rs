@@ -10,7 +10,7 @@ use crate::geometry::Point;
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
 use crate::grid::cspace::{Clearance, Space};
 use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
-use crate::route::{RouteError, RoutePath, Router};
+use crate::route::{RouteError, Router};
 use crate::segments::cut_main_segments;
 use crate::tour::{order_segments, Item, Visit};
 
@@ -331,13 +331,14 @@ pub(crate) fn emit(
     let mut cur = scene.start;
     let mut length = 0.0f32;
     let (mut skipped, mut over_budget) = (0u32, 0u32);
-    let mut route = RoutePath::new();
     for v in visits.iter() {
         let s = segs[v.segment as usize];
         let (entry, exit) = if v.reversed() { (s.b, s.a) } else { (s.a, s.b) };
-        route.clear();
-        match bufs.router.route(&scene.space, cur, entry, &mut route) {
-            Ok(l) => length += l,
+        let route = match bufs.router.route_here(&scene.space, cur, entry) {
+            Ok((l, route)) => {
+                length += l;
+                route
+            }
             Err(RouteError::Capacity(_)) => {
                 over_budget += 1;
                 continue;
@@ -346,7 +347,7 @@ pub(crate) fn emit(
                 skipped += 1;
                 continue;
             }
-        }
+        };
         for &p in route.iter().skip(1) {
             push(out, p, LegKind::Auxiliary)?;
         }

@@ -37,46 +37,32 @@ const F405_MAPS: [&str; 3] = ["02_001__120x222", "02_002__288x288", "02_003__300
 const FRAME_BUDGET: u64 = 1024;
 
 /// Core functions known to exceed [`FRAME_BUDGET`] today (on at least one target), with what
-/// fills their frames: each waits for the core fix of phase 2 of issue 15 (every buffer larger
-/// than a few hundred bytes from the workspace, or sized by the map instead of by
-/// `MAX_MAP_SIDE`). The test reports them, fails on any other function over budget, and fails
-/// on an entry here that is no longer over budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 23] = [
-    ("regions::remove_specks", "heapless::Vec of 4096 (i32, i32, i32) spans: 48 KiB, reserved even when the speck filter is off"),
-    ("plan::build_bcdc_path", "BCDC's cells, adjacency and tour (heapless Vecs of MAX_CELLS = 512), inlined; only --approach bcdc"),
-    ("bcdc::bcdc_order", "the same BCDC cells, adjacency and tour where not inlined into build_bcdc_path"),
-    ("bcdc::decompose", "[u32; MAX_CELLS] lane and fill arrays, slice intervals and runs"),
-    ("bcdc::move_chain", "a copy of a tour chain (MAX_CELLS entries)"),
-    ("regions::find_regions", "flood_plane's stack, heapless::Vec of FLOOD_STACK = 1024 points (8 KiB), inlined"),
-    ("regions::extract_region", "flood_plane's 8 KiB stack, inlined"),
-    ("coverage::coverable_in_place", "RowBuf rows of MAX_ROW_WORDS = 128 words (1 KiB each, sized for 8192 px) and a Disc (2 KiB)"),
-    ("cspace::build_cspace", "two 1 KiB RowBufs and a Disc's 1025 half-widths (2 KiB)"),
-    ("morph::Disc>::clearance", "a Disc's 1025 half-widths (2 KiB), returned by value"),
-    ("morph::Disc>::centres", "a Disc's 1025 half-widths (2 KiB), returned by value"),
-    ("obstacles::Obstacles>::build", "a 1 KiB RowBuf"),
-    ("plan::add_completion_targets", "route paths (RoutePath: 256 points, 2 KiB) and candidate lists, inlined"),
-    ("plan::spur_round", "a 2 KiB RoutePath"),
-    ("plan::emit", "a 2 KiB RoutePath"),
-    ("plan::plan", "locals of the inlined steps (summary, contexts, a RoutePath)"),
-    ("plan::full_builds", "the finalists' heapless::Vec and a built path's summary"),
-    ("plan::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs) and the wall directions"),
-    ("route::Router>::distance", "a 2 KiB RoutePath and the 16 x 16 local search grids"),
-    ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes) and a RoutePath"),
-    ("beam::wall_directions", "two [f32; WALL_BINS = 180] direction histograms (1.4 KiB)"),
+/// fills their frames: each waits for more of phase 2 of issue 15 (every buffer larger than a
+/// few hundred bytes from the workspace). The speck filter's span list, the fills' seed stacks,
+/// the row buffers, the disc tables and the route paths are out of the stack already. The test reports these,
+/// fails on any other function over budget, and fails on an entry here that is no longer over
+/// budget anywhere (delete it then).
+const KNOWN_OVER_BUDGET: [(&str, &str); 12] = [
+    ("bcdc::build::build_bcdc_path", "BCDC's cells and adjacency (heapless Vecs of MAX_CELLS = 512, MAX_ADJACENCIES = 2048) and the lane-cell list, inlined; only --approach bcdc"),
+    ("bcdc::bcdc_order", "the same BCDC cells and adjacency where not inlined into build_bcdc_path"),
+    ("bcdc::cells::decompose", "[u32; MAX_CELLS] lane and fill arrays, a slice's intervals and runs"),
     ("boundary::boundary_pieces", "the piece builder's 256 points (2 KiB)"),
-    ("segments::cut_main_segments", "blocked intervals (64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
+    ("plan::plan", "locals of the inlined steps (the scene, the regions list, summaries)"),
+    ("segments::cut_main_segments", "blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
+    ("beam::walls::wall_directions", "two [f32; WALL_BINS = 180] direction histograms (1.4 KiB)"),
+    ("regions::find_regions", "the regions list it returns (heapless::Vec of MAX_REGIONS = 64 regions, 1 KiB)"),
+    ("auto::full_builds", "the finalists' heapless::Vec and a built path's summary"),
+    ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),
+    ("auto::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs)"),
+    ("build::cut_lanes", "the lane cutter's intervals, inlined (cut_main_segments' 1 KiB)"),
 ];
 
-/// Maps the STM32F405 layout cannot hold today, with why; the fix is phase 2 of issue 15 (the
-/// speck filter's frame out of the stack; a workspace that fits the part). The test fails on
+/// Maps the STM32F405 layout cannot hold today, with why; the fix is item 3 of issue 15 (a
+/// workspace that fits the part: smaller planes and order scratch). The test fails on
 /// any 02 map that does not fit and is not listed, and on a listed one that fits now.
-const KNOWN_F405_MISFITS: [(&str, &str); 3] = [
-    (
-        "02_001__120x222",
-        "the stack (the speck filter's 57.7 KB frame) does not fit the CCM beside the waypoints",
-    ),
-    ("02_002__288x288", "the workspace alone exceeds the 128 KiB SRAM"),
-    ("02_003__300x300", "the workspace alone exceeds the 128 KiB SRAM"),
+const KNOWN_F405_MISFITS: [(&str, &str); 2] = [
+    ("02_002__288x288", "the workspace alone (154 KiB) exceeds the 128 KiB SRAM"),
+    ("02_003__300x300", "the workspace alone (160 KiB) exceeds the 128 KiB SRAM"),
 ];
 
 /// One `mcu:` line.

@@ -8,7 +8,7 @@ use crate::error::PlanError;
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::path::{LegKind, Waypoint};
-use crate::route::{RouteError, RoutePath};
+use crate::route::RouteError;
 
 /// The last completion round: the re-order changed the links, and with them what they covered,
 /// so what is still missing is added as out-and-back spurs, which keep every leg already there.
@@ -65,9 +65,8 @@ pub(crate) fn add_spur(
     }
     let best = nearest_on_path(&out[..len], target);
     let (_, i, p) = best;
-    let mut route = RoutePath::new();
-    let dist = match bufs.router.route(&scene.space, p, target, &mut route) {
-        Ok(d) => d,
+    let (dist, route) = match bufs.router.route_here(&scene.space, p, target) {
+        Ok(r) => r,
         Err(e) => return Ok(Err(e)),
     };
     // new points: p, route[1..], reversed route[..len-1] (back to p)

@@ -39,10 +39,11 @@
 //! packed `u64` entries (`f32` priority bits | cell index | direction) with lazy deletion; when
 //! the heap fills it is compacted (stale and duplicate entries dropped) and, if still nearly full,
 //! the search stops with a [`RouteError::Capacity`] ([`Buffer::RouteSearch`]). After the search the heap words
-//! hold the raw route. Scratch: 640 x 640: 23.9 KiB (4 px cells); 800 x 400: 19.8 KiB;
-//! 4000 x 4000: 215.6 KiB (8 px cells); at least 10.8 KiB (the minimum heap of 1024 entries).
-//! Stack: about 1.5 KiB (grid tables and the local search window) plus a [`RoutePath`] (2 KiB) in
-//! [`Router::distance`].
+//! hold the raw route. The scratch's last [`ROUTE_PATH_WORDS`] words are the router's own
+//! [`RoutePath`] ([`Router::distance`], [`Router::route_here`]: 2 KiB no caller's stack frame
+//! holds). Scratch: 640 x 640: 25.9 KiB (4 px cells); 800 x 400: 21.8 KiB; 4000 x 4000:
+//! 217.6 KiB (8 px cells); at least 12.8 KiB (the minimum heap of 1024 entries). Stack: about
+//! 1.1 KiB (grid tables and the local search window).
 
 use core::fmt;
 
@@ -59,8 +60,73 @@ use crate::grid::cspace::Clearance;
 /// Maximum number of points of one route, both ends included.
 pub const MAX_ROUTE_POINTS: usize = 256;
 
-/// A routed polyline, both ends included.
-pub type RoutePath = heapless::Vec<Point, MAX_ROUTE_POINTS>;
+/// `u64` words of the scratch that hold a [`Router`]'s own [`RoutePath`] (the points of
+/// [`Router::distance`] and [`Router::route_here`]), at the scratch's end.
+pub const ROUTE_PATH_WORDS: usize = MAX_ROUTE_POINTS;
+
+/// A routed polyline, both ends included, in caller memory (`MAX_ROUTE_POINTS` points: 2 KiB,
+/// too much for a stack frame): a vector of at most `buf.len()` points over `buf`.
+#[derive(Debug)]
+pub struct RoutePath<'p> {
+    buf: &'p mut [Point],
+    len: usize,
+}
+
+impl<'p> RoutePath<'p> {
+    /// An empty path over `buf` (its contents do not matter).
+    pub fn new(buf: &'p mut [Point]) -> Self {
+        RoutePath { buf, len: 0 }
+    }
+
+    /// Points it can hold.
+    pub fn capacity(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Empties it.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// Appends `p`, or gives it back when full.
+    pub fn push(&mut self, p: Point) -> Result<(), Point> {
+        let slot = self.buf.get_mut(self.len).ok_or(p)?;
+        *slot = p;
+        self.len += 1;
+        Ok(())
+    }
+
+    /// Removes point `i`, shifting the later ones down.
+    pub fn remove(&mut self, i: usize) -> Point {
+        let p = self[i];
+        self.buf.copy_within(i + 1..self.len, i);
+        self.len -= 1;
+        p
+    }
+
+    /// Keeps the first `n` points.
+    pub fn truncate(&mut self, n: usize) {
+        self.len = self.len.min(n);
+    }
+
+    /// Its memory back.
+    fn into_buf(self) -> &'p mut [Point] {
+        self.buf
+    }
+}
+
+impl core::ops::Deref for RoutePath<'_> {
+    type Target = [Point];
+    fn deref(&self) -> &[Point] {
+        &self.buf[..self.len]
+    }
+}
+
+impl core::ops::DerefMut for RoutePath<'_> {
+    fn deref_mut(&mut self) -> &mut [Point] {
+        &mut self.buf[..self.len]
+    }
+}
 
 /// Largest side, in pixels, of the window of the local pixel search between two cells.
 pub const LOCAL_SIDE: usize = 16;
@@ -123,6 +189,11 @@ const fn heap_capacity(cells: usize) -> usize {
 }
 
 const fn level_words(width: usize, height: usize, cell: usize) -> usize {
+    search_words(width, height, cell) + ROUTE_PATH_WORDS
+}
+
+/// Words of one search with `cell` px cells (the nibbles, the best table, the heap).
+const fn search_words(width: usize, height: usize, cell: usize) -> usize {
     let cells = grid_cells(width, height, cell);
     cells.div_ceil(16) + BEST_SLOTS + heap_capacity(cells)
 }
@@ -184,6 +255,8 @@ pub struct Router<'a> {
     height: usize,
     cell: usize,
     scratch: &'a mut [u64],
+    /// The points of the routes the router holds itself ([`ROUTE_PATH_WORDS`] of the scratch).
+    path: &'a mut [Point],
     stats: RouteStats,
     /// Cap on the heap entries (tests force the budget path with it).
     heap_limit: usize,
@@ -223,11 +296,14 @@ impl<'a> Router<'a> {
             level_words(width, height, cell)
         };
         CapacityError::check(Buffer::Router, needed, scratch.len())?;
+        // the router's own path at the end; the searches get the rest
+        let (scratch, path) = scratch.split_at_mut(scratch.len() - ROUTE_PATH_WORDS);
         Ok(Self {
             width,
             height,
             cell,
             scratch,
+            path: bytemuck::cast_slice_mut(path),
             stats: RouteStats::default(),
             heap_limit: usize::MAX,
         })
@@ -267,7 +343,7 @@ impl<'a> Router<'a> {
         let mut err = RouteError::Unreachable;
         loop {
             if grid_cells(self.width, self.height, s) < MAX_CELLS
-                && self.scratch.len() >= level_words(self.width, self.height, s)
+                && self.scratch.len() >= search_words(self.width, self.height, s)
             {
                 match self.search(cs, s, a, b, out) {
                     Ok(len) => return Ok(len),
@@ -302,8 +378,22 @@ impl<'a> Router<'a> {
         if clear(cs, a, b) {
             return Ok(a.dist(b));
         }
-        let mut path = RoutePath::new();
-        self.route(cs, a, b, &mut path)
+        self.route_here(cs, a, b).map(|(len, _)| len)
+    }
+
+    /// [`Router::route`] into the router's own path: the length and the points (until the next
+    /// route).
+    pub fn route_here<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+    ) -> Result<(f32, &[Point]), RouteError> {
+        let mut path = RoutePath::new(core::mem::take(&mut self.path));
+        let result = self.route(cs, a, b, &mut path);
+        let n = path.len();
+        self.path = path.into_buf();
+        result.map(|len| (len, &self.path[..n]))
     }
 
     fn endpoint_ok<C: Clearance>(&self, cs: &C, p: Point) -> bool {

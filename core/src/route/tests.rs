@@ -95,12 +95,13 @@ fn c(x: i32, y: i32) -> Point {
 #[test]
 fn sizes() {
     assert_eq!(route_cell_size(640, 640), 4);
-    assert_eq!(route_scratch_words(640, 640), 3056);
-    assert!(route_scratch_words(640, 640) * 8 <= 24 * 1024);
+    // the search's words, then the router's own path (ROUTE_PATH_WORDS = 256)
+    assert_eq!(route_scratch_words(640, 640), 3056 + ROUTE_PATH_WORDS);
+    assert!(route_scratch_words(640, 640) * 8 <= 24 * 1024 + ROUTE_PATH_WORDS * 8);
     assert_eq!(route_cell_size(4000, 4000), 8);
-    assert_eq!(route_scratch_words(4000, 4000), 27_599);
-    assert_eq!(route_scratch_words(800, 400), 2_530);
-    assert_eq!(route_scratch_words(120, 222), 1_385);
+    assert_eq!(route_scratch_words(4000, 4000), 27_599 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(800, 400), 2_530 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(120, 222), 1_385 + ROUTE_PATH_WORDS);
     assert!(route_scratch_words(4000, 4000) * 8 <= 256 * 1024);
     assert_eq!(route_cell_size(100, 100), 4);
     assert_eq!(route_cell_size(300, 300), 4);
@@ -114,7 +115,8 @@ fn straight_line_when_clear() {
     let cs = m.plane();
     let mut s = scratch(640, 640);
     let mut r = Router::new(640, 640, &mut s).unwrap();
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     let (a, b) = (Point::new(10.2, 20.7), Point::new(600.1, 500.9));
     let len = r.route(&cs, a, b, &mut path).unwrap();
     assert_eq!(path.len(), 2);
@@ -129,7 +131,8 @@ fn around_a_box() {
     let cs = m.plane();
     let mut s = scratch(640, 640);
     let mut r = Router::new(640, 640, &mut s).unwrap();
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     let (a, b) = (c(100, 320), c(540, 320));
     let len = r.route(&cs, a, b, &mut path).unwrap();
     let len = check_path(&cs, &path, a, b, len);
@@ -169,7 +172,8 @@ fn narrow_corridors() {
         let cs = m.plane();
         let mut s = scratch(640, 640);
         let mut r = Router::new(640, 640, &mut s).unwrap();
-        let mut path = RoutePath::new();
+        let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+        let mut path = RoutePath::new(&mut buf);
         let (a, b) = (c(50, 60), c(600, 560));
         let len = r.route(&cs, a, b, &mut path).unwrap_or_else(|e| panic!("width {width}: {e}"));
         let len = check_path(&cs, &path, a, b, len);
@@ -186,7 +190,8 @@ fn unreachable_and_blocked() {
     let cs = m.plane();
     let mut s = scratch(640, 640);
     let mut r = Router::new(640, 640, &mut s).unwrap();
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     assert_eq!(r.route(&cs, c(10, 10), c(600, 600), &mut path), Err(RouteError::Unreachable));
     assert!(path.is_empty());
     assert_eq!(r.distance(&cs, c(10, 10), c(600, 600)), Err(RouteError::Unreachable));
@@ -222,7 +227,8 @@ fn serpentine(walls: i32) -> Map {
 #[test]
 fn serpentine_many_bends_and_too_many_points() {
     let mut s = scratch(640, 120);
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     let m = serpentine(60);
     let cs = m.plane();
     let mut r = Router::new(640, 120, &mut s).unwrap();
@@ -255,7 +261,8 @@ fn search_budget_is_bounded() {
     let mut s = scratch(w, h);
     let mut r = Router::new(w, h, &mut s).unwrap();
     r.heap_limit = 64;
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     let res = r.route(&cs, c(290, 5), c(320, 5), &mut path);
     assert!(
         matches!(res, Err(RouteError::Capacity(e)) if e.buffer == Buffer::RouteSearch),
@@ -289,7 +296,8 @@ fn finer_retry_when_the_coarse_grid_fails() {
     }
     let cs = m.plane();
     let (a, b) = (c(10, 40), c(300, 290));
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     let mut s = scratch(w, h);
     let mut r = Router::new(w, h, &mut s).unwrap();
     assert_eq!(r.route(&cs, a, b, &mut path), Err(RouteError::Unreachable));
@@ -382,7 +390,8 @@ fn random_maps_against_reference() {
         let cs = m.plane();
         let mut s = scratch(w, h);
         let mut r = Router::new(w, h, &mut s).unwrap();
-        let mut path = RoutePath::new();
+        let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+        let mut path = RoutePath::new(&mut buf);
         for _ in 0..15 {
             let (pa, pb) = (random_free(&mut rng, &cs), random_free(&mut rng, &cs));
             let (a, b) = (c(pa.0, pa.1), c(pb.0, pb.1));
@@ -425,7 +434,8 @@ fn timing_640() {
             let cs = m.plane();
             let mut s = scratch(w, h);
             let mut r = Router::new(w, h, &mut s).unwrap();
-            let mut path = RoutePath::new();
+            let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+            let mut path = RoutePath::new(&mut buf);
             let mut k = 0;
             while k < 200 {
                 let (pa, pb) = (random_free(&mut rng, &cs), random_free(&mut rng, &cs));
@@ -496,7 +506,8 @@ fn diag_640() {
     let cs = Counting { p: m.plane(), free: 0.into(), clear: 0.into(), samples: 0.into() };
     let mut s = scratch(w, h);
     let mut r = Router::new(w, h, &mut s).unwrap();
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     let mut k = 0;
     while k < 20 {
         let (pa, pb) = (random_free(&mut rng, &cs.p), random_free(&mut rng, &cs.p));
