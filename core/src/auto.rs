@@ -8,6 +8,7 @@
 
 use core::f32::consts::PI;
 
+use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
     build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Buffers,
@@ -73,7 +74,8 @@ pub(crate) fn auto_angle(
     };
     // lanes parallel to the main walls meet the fewest walls obliquely
     let mut dirs = [0f32; AUTO_WALL_DIRECTIONS];
-    let nd = wall_directions(&scene.region, &mut dirs);
+    CapacityError::check(Buffer::Scratch, WALL_SCRATCH_WORDS, bufs.order_scratch.len())?;
+    let nd = wall_directions(&scene.region, bufs.order_scratch, &mut dirs);
     // quick: the two main wall directions (the third has rarely won)
     let nd = if quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
     for &d in &dirs[..nd] {

@@ -20,7 +20,7 @@ use crate::auto::auto_angle;
 use crate::bcdc::build::{bcdc_angle, build_bcdc_path};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
 use crate::build::{build_path, cover_path, Buffers, Built, Scene, Variant};
-use crate::completion::boundary::boundary_pieces;
+use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
@@ -159,15 +159,18 @@ pub fn plan(
 
     let ext = RowExtents::compute(&region, ws.rows);
     let space = Space { region, obstacles, clearance };
-    let router = Router::new(w, h, ws.route)?;
-    // boundary pieces do not depend on the orientation: cut them once
+    // boundary pieces do not depend on the orientation: cut them once (the piece builder's
+    // points in the router's region, before the router is made)
+    let points = bytemuck::cast_slice_mut(&mut ws.route[..PIECE_POINTS]);
     let (n_border, border_needed) = boundary_pieces(
         &space.region,
         &space,
         &mut scratch_m,
         BORDER_PIECE_WIDTHS * rw,
         ws.boundary,
+        points,
     );
+    let router = Router::new(w, h, ws.route)?;
     let mut shortfall = Shortfall::default();
     if border_needed > n_border {
         let e = CapacityError {

@@ -43,6 +43,7 @@
 //!
 //! (Before the cell tour moved to the scratch, BCDC's frame was 56.1 KiB.)
 
+use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::RowSpan;
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
@@ -195,6 +196,8 @@ impl WorkspaceLayout {
         let order = order_scratch_words(segments);
         // the anchored beam's histogram: a bin per pixel of extent (at most w + h), plus two
         let histogram = w + h + 3;
+        // ... and before them the wall directions' histograms
+        let histogram = if histogram > WALL_SCRATCH_WORDS { histogram } else { WALL_SCRATCH_WORDS };
         // the router's region also holds the fills' seeds before the router is made
         let route = route_scratch_words(w, h);
         WorkspaceLayout {

@@ -39,17 +39,16 @@ const FRAME_BUDGET: u64 = 1024;
 /// Core functions known to exceed [`FRAME_BUDGET`] today (on at least one target), with what
 /// fills their frames: each waits for more of phase 2 of issue 15 (every buffer larger than a
 /// few hundred bytes from the workspace). The speck filter's span list, the fills' seed stacks,
-/// the row buffers, the disc tables and the route paths are out of the stack already. The test reports these,
+/// the row buffers, the disc tables, the route paths, the boundary piece builder's points and
+/// the wall histograms are out of the stack already. The test reports these,
 /// fails on any other function over budget, and fails on an entry here that is no longer over
 /// budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 12] = [
+const KNOWN_OVER_BUDGET: [(&str, &str); 10] = [
     ("bcdc::build::build_bcdc_path", "BCDC's cells and adjacency (heapless Vecs of MAX_CELLS = 512, MAX_ADJACENCIES = 2048) and the lane-cell list, inlined; only --approach bcdc"),
     ("bcdc::bcdc_order", "the same BCDC cells and adjacency where not inlined into build_bcdc_path"),
     ("bcdc::cells::decompose", "[u32; MAX_CELLS] lane and fill arrays, a slice's intervals and runs"),
-    ("boundary::boundary_pieces", "the piece builder's 256 points (2 KiB)"),
     ("plan::plan", "locals of the inlined steps (the scene, the regions list, summaries)"),
     ("segments::cut_main_segments", "blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
-    ("beam::walls::wall_directions", "two [f32; WALL_BINS = 180] direction histograms (1.4 KiB)"),
     ("regions::find_regions", "the regions list it returns (heapless::Vec of MAX_REGIONS = 64 regions, 1 KiB)"),
     ("auto::full_builds", "the finalists' heapless::Vec and a built path's summary"),
     ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),

@@ -7,14 +7,22 @@ use crate::beam::normalize_angle;
 use crate::grid::bitplane::BitPlane;
 
 /// Bins of the wall-direction histogram over `[0, pi)`.
-const WALL_BINS: usize = 180;
+pub const WALL_BINS: usize = 180;
+/// `u32` words of scratch [`wall_directions`] needs: the histogram and its smoothed copy.
+pub const WALL_SCRATCH_WORDS: usize = 2 * WALL_BINS;
 
 /// The dominant directions of the region's border, radians in `[0, pi)`, strongest first: the
 /// orientations at which lanes run parallel to the most wall, so the fewest lane ends meet walls
 /// obliquely. A histogram of the border's Sobel gradient directions (weighted by magnitude),
 /// smoothed, with peaks at least 10 degrees apart. Writes up to `out.len()`; returns the count.
-pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
-    let mut hist = [0f32; WALL_BINS];
+/// `scratch` holds the histograms (at least [`WALL_SCRATCH_WORDS`] words, else nothing is found;
+/// the planner lends the order scratch, idle until the candidates are estimated).
+pub fn wall_directions(region: &BitPlane, scratch: &mut [u32], out: &mut [f32]) -> usize {
+    let Some(scratch) = scratch.get_mut(..WALL_SCRATCH_WORDS) else { return 0 };
+    let (hist, smooth) = scratch.split_at_mut(WALL_BINS);
+    let (hist, smooth): (&mut [f32], &mut [f32]) =
+        (bytemuck::cast_slice_mut(hist), bytemuck::cast_slice_mut(smooth));
+    hist.fill(0.0);
     let (w, h) = (region.width() as i32, region.height() as i32);
     let v = |x: i32, y: i32| if region.get(x, y) { 1.0f32 } else { 0.0 };
     let words = crate::grid::bitplane::words_per_row(w as usize);
@@ -29,16 +37,16 @@ pub fn wall_directions(region: &BitPlane, out: &mut [f32]) -> usize {
             while border != 0 {
                 let x = (wi * 64) as i32 + border.trailing_zeros() as i32;
                 border &= border - 1;
-                border_gradient(&mut hist, v, x, y);
+                border_gradient(hist, v, x, y);
             }
         }
     }
-    smoothed_peaks(&hist, out)
+    smoothed_peaks(hist, smooth, out)
 }
 
 /// Adds the Sobel gradient of the region's indicator `v` at border pixel `(x, y)` to the wall
 /// direction histogram.
-fn border_gradient(hist: &mut [f32; WALL_BINS], v: impl Fn(i32, i32) -> f32, x: i32, y: i32) {
+fn border_gradient(hist: &mut [f32], v: impl Fn(i32, i32) -> f32, x: i32, y: i32) {
     let gx = v(x + 1, y - 1) + 2.0 * v(x + 1, y) + v(x + 1, y + 1)
         - v(x - 1, y - 1)
         - 2.0 * v(x - 1, y)
@@ -58,9 +66,9 @@ fn border_gradient(hist: &mut [f32; WALL_BINS], v: impl Fn(i32, i32) -> f32, x: 
 
 /// The peaks of the circularly smoothed histogram, strongest first, at least 10 bins apart,
 /// each refined to the centroid of the raw histogram around it.
-fn smoothed_peaks(hist: &[f32; WALL_BINS], out: &mut [f32]) -> usize {
+fn smoothed_peaks(hist: &[f32], smooth: &mut [f32], out: &mut [f32]) -> usize {
     // circular smoothing, +-3 bins
-    let mut smooth = [0f32; WALL_BINS];
+    smooth.fill(0.0);
     for (i, s) in smooth.iter_mut().enumerate() {
         for d in 0..7 {
             *s += hist[(i + WALL_BINS + d - 3) % WALL_BINS];
@@ -108,7 +116,8 @@ mod wall_tests {
             }
         }
         let mut dirs = [0f32; 2];
-        assert_eq!(wall_directions(&p.view(), &mut dirs), 2);
+        let mut scratch = [0u32; WALL_SCRATCH_WORDS];
+        assert_eq!(wall_directions(&p.view(), &mut scratch, &mut dirs), 2);
         let deg: std::vec::Vec<f32> = dirs.iter().map(|a| a.to_degrees()).collect();
         assert!(deg.iter().any(|d| (d - 45.0).abs() < 2.0), "{deg:?}");
         assert!(deg.iter().any(|d| (d - 135.0).abs() < 2.0), "{deg:?}");

@@ -12,7 +12,7 @@ use crate::grid::cspace::{shift_clear, Clearance};
 use crate::tour::Item;
 
 /// Most border points held while growing one piece.
-const PIECE_POINTS: usize = 256;
+pub const PIECE_POINTS: usize = 256;
 /// Largest distance of a border pixel centre from its piece's chord, px.
 const PIECE_TOLERANCE: f32 = 1.0;
 
@@ -24,9 +24,46 @@ fn dir_index(dx: i32, dy: i32) -> usize {
     DIRS.iter().position(|&d| d == (dx, dy)).unwrap_or(0)
 }
 
+/// The points of the piece being grown, over caller memory.
+struct PointBuf<'p> {
+    buf: &'p mut [Point],
+    len: usize,
+}
+
+impl PointBuf<'_> {
+    fn first(&self) -> Option<&Point> {
+        self.iter().next()
+    }
+    fn iter(&self) -> core::slice::Iter<'_, Point> {
+        self.buf[..self.len].iter()
+    }
+    fn is_full(&self) -> bool {
+        self.len >= self.buf.len()
+    }
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+    fn push(&mut self, p: Point) -> Result<(), Point> {
+        let slot = self.buf.get_mut(self.len).ok_or(p)?;
+        *slot = p;
+        self.len += 1;
+        Ok(())
+    }
+}
+
+impl core::ops::Index<usize> for PointBuf<'_> {
+    type Output = Point;
+    fn index(&self, i: usize) -> &Point {
+        &self.buf[..self.len][i]
+    }
+}
+
 /// Grows straight pieces from a stream of border points.
 struct PieceBuilder<'o> {
-    pts: heapless::Vec<Point, PIECE_POINTS>,
+    pts: PointBuf<'o>,
     /// The clear chord (maybe moved sideways, [`shift_clear`]) from the first to the last of
     /// `pts`, when there is one.
     piece: Option<(Point, Point)>,
@@ -83,19 +120,24 @@ impl PieceBuilder<'_> {
 /// Traces every contour of `region` (Moore-neighbour tracing, outer borders and the borders of
 /// holes alike) and cuts it into straight pieces at most `max_len` long (each collision-free),
 /// written to `out` as wall pieces (each passed `cs.segment_clear`). `visited` is scratch (cleared
-/// first). Returns the number written and the number there are (more when `out` is full: the
-/// first pieces traced are kept, the rest only counted).
+/// first). `points` holds the piece being grown (a piece ends at `points.len()` points, at most
+/// [`PIECE_POINTS`]; the planner lends the router's region). Returns the number written and the
+/// number there are (more when `out` is full: the first pieces traced are kept, the rest only
+/// counted).
 pub fn boundary_pieces<C: Clearance>(
     region: &BitPlane,
     cs: &C,
     visited: &mut BitPlaneMut,
     max_len: f32,
     out: &mut [Item],
+    points: &mut [Point],
 ) -> (usize, usize) {
     visited.clear();
+    let points = if points.len() > PIECE_POINTS { &mut points[..PIECE_POINTS] } else { points };
     let (w, h) = (region.width() as i32, region.height() as i32);
     let max_steps = 4 * (w as usize) * (h as usize) + 8;
-    let mut pb = PieceBuilder { pts: heapless::Vec::new(), piece: None, out, n: 0, max_len };
+    let pts = PointBuf { buf: points, len: 0 };
+    let mut pb = PieceBuilder { pts, piece: None, out, n: 0, max_len };
     let words = crate::grid::bitplane::words_per_row(w as usize);
     for y in 0..h {
         for wi in 0..words {
@@ -183,7 +225,9 @@ mod tests {
         let mut vw = vec![0u64; plane_words(w, h)];
         let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
         let mut out = vec![Item::default(); 64];
-        let (n, _) = boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out);
+        let mut points = [Point::default(); PIECE_POINTS];
+        let (n, _) =
+            boundary_pieces(&p.view(), &p.view(), &mut visited, 40.0, &mut out, &mut points);
         let total: f32 = out[..n].iter().map(|s| s.length()).sum();
         // perimeter of the pixel-centre rectangle: 2 * (99 + 59) = 316, minus the joints
         assert!(n >= 8 && total > 280.0 && total < 320.0, "{n} pieces, {total} px");
