@@ -25,23 +25,39 @@
 //! outlive the workspace's next plan.
 //!
 //! # Stack
-//! What is not in the arena is on the stack: fixed-capacity arrays of the steps that need them.
-//! The largest frames (x86_64 release, one codegen unit; `cargo +nightly rustc -p isoc-core
-//! --release --lib -- -Z emit-stack-sizes --emit=obj -C codegen-units=1`, then
-//! `llvm-readobj --stack-sizes`; each frame alone, not the depth of a call chain):
+//! Beside the arena the planner needs only a small stack. **Budget: no core function reserves a
+//! frame larger than 1 KiB** (`FRAME_BUDGET` in `tests/tests/mcu.rs`, which reads every core
+//! function's frame from the `.stack_sizes` of the Cortex-M images `scripts/mcu.sh` builds and
+//! fails on a new one over it), so every buffer of more than a few hundred bytes is a region of
+//! the arena, or is lent from a region that is idle at that step:
+//!
+//! | buffer | size | lent from |
+//! |---|---:|---|
+//! | the fills' seed stacks ([`crate::grid::flood::SeedStack`]) | [`crate::grid::flood::FLOOD_STACK`] words, 8 KiB | `Router`, before the router is made |
+//! | the speck filter's marks | a plane | `CoverPlane`, before the c-space |
+//! | `coverable_in_place`'s row | a row | `Router`, before the router is made |
+//! | the boundary piece builder's points | [`crate::completion::boundary::PIECE_POINTS`], 2 KiB | `Router`, before the router is made |
+//! | the router's own route path ([`crate::route::RoutePath`]) | [`crate::route::ROUTE_PATH_WORDS`], 2 KiB | `Router`: its last words, always |
+//! | the wall-direction histograms | [`crate::beam::walls::WALL_SCRATCH_WORDS`], 1.4 KiB | `Scratch`, before `auto`'s estimates |
+//!
+//! (Row buffers and disc tables sized for `MAX_MAP_SIDE` are gone: rows are dilated and inverted
+//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) Frames still over the budget,
+//! Cortex-M4F (`thumbv7em-none-eabihf`, release, `-Z emit-stack-sizes`; each frame alone, not a
+//! call chain's depth), each listed with its cause in `tests/tests/mcu.rs`:
 //!
 //! | function | frame | what |
 //! |---|---:|---|
-//! | `grid::regions::remove_specks` | 56.5 KiB | the flood's seed stack, a row buffer |
-//! | `bcdc::build::build_bcdc_path` (with `bcdc_order`) | 42.3 KiB | BCDC's cells and cell graph ([`crate::bcdc::MAX_CELLS`], [`crate::bcdc::MAX_ADJACENCIES`]) |
-//! | `bcdc::cells::decompose` | 19.6 KiB | a slice's intervals and runs, twice |
-//! | `grid::regions::find_regions`, `extract_region` | 9.5, 8.3 KiB | flood seed stacks |
-//! | `completion::coverage::coverable_in_place` | 7.2 KiB | row buffers |
-//! | `grid::cspace::build_cspace` | 5.4 KiB | row buffers |
-//! | `completion::add_completion_targets` | 4.8 KiB | row buffers |
-//! | `plan::plan` | 2.4 KiB | |
+//! | `bcdc::build::build_bcdc_path` (with `bcdc_order`) | 42.7 KiB | BCDC's cells and cell graph ([`crate::bcdc::MAX_CELLS`], [`crate::bcdc::MAX_ADJACENCIES`]): only `--approach bcdc` |
+//! | `bcdc::cells::decompose` | 19.3 KiB | a slice's intervals and runs, twice |
+//! | `plan::plan` | 1.9 KiB | the inlined steps' locals |
+//! | `segments::cut_main_segments` (closure) | 1.9 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs) |
+//! | `grid::regions::find_regions` | 1.4 KiB | the regions list ([`crate::grid::regions::MAX_REGIONS`]) |
+//! | `auto::full_builds`, `auto::auto_angle`, `build::cut_lanes`, `Router::route_here` | 1.0-1.2 KiB | candidate lists, intervals, the local search windows |
 //!
-//! (Before the cell tour moved to the scratch, BCDC's frame was 56.1 KiB.)
+//! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
+//! 8.3 KiB (02_001, 02_002, 02_003) and 8.7 KiB (03_001) on the Cortex-M4F, 8.0 and 8.4 KiB on
+//! the Cortex-M3 (it was 60 KB while the speck filter's span list sat on the stack);
+//! `scripts/mcu.sh` prints it per map.
 
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::RowSpan;

@@ -32,8 +32,8 @@ const F405_MAPS: [&str; 3] = ["02_001__120x222", "02_002__288x288", "02_003__300
 /// Largest stack frame a core function may reserve, bytes: the planner runs in a few KiB of
 /// stack beside its workspace, so every buffer larger than a few hundred bytes comes from the
 /// workspace, and one frame may hold at most 1 KiB of locals (registers, points, small
-/// fixed arrays). The budget is documented beside `WorkspaceLayout` (embedded/README.md until
-/// the core restructure lands).
+/// fixed arrays). The budget is documented beside `WorkspaceLayout` (core/src/workspace.rs,
+/// "Stack").
 const FRAME_BUDGET: u64 = 1024;
 
 /// Core functions known to exceed [`FRAME_BUDGET`] today (on at least one target), with what
