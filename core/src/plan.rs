@@ -28,7 +28,7 @@ use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::obstacles::Obstacles;
-use crate::grid::regions::{extract_region, find_regions, remove_specks};
+use crate::grid::regions::{extract_region, largest_region, remove_specks};
 use crate::route::Router;
 use crate::workspace::Workspace;
 
@@ -112,7 +112,7 @@ pub fn plan(
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
-    let regions = find_regions(&cs_m.view(), &mut region_m, &mut seeds);
+    let (largest, region_count) = largest_region(&cs_m.view(), &mut region_m, &mut seeds);
     let seed = match params.start {
         Some(p) => {
             if !(p.x.is_finite() && p.y.is_finite())
@@ -132,7 +132,7 @@ pub fn plan(
             }
             (x, y)
         }
-        None => regions.largest.first().map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
+        None => largest.map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
     extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
@@ -245,7 +245,7 @@ pub fn plan(
     stats.coverable_px = cov.coverable as u32;
     stats.free_px = free_px as u32;
     stats.unreachable_px = (free_px - cov.coverable.min(free_px)) as u32;
-    stats.regions = regions.count;
+    stats.regions = region_count;
     stats.main_segments = built.main_segments;
     stats.extra_targets = built.targets;
     stats.skipped = built.skipped;

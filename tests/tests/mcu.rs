@@ -40,16 +40,14 @@ const FRAME_BUDGET: u64 = 1024;
 /// fills their frames: each waits for more of phase 2 of issue 15 (every buffer larger than a
 /// few hundred bytes from the workspace). The speck filter's span list, the fills' seed stacks,
 /// the row buffers, the disc tables, the route paths, the boundary piece builder's points and
-/// the wall histograms are out of the stack already. The test reports these,
+/// the wall histograms and the regions list are out of the stack already. The test reports these,
 /// fails on any other function over budget, and fails on an entry here that is no longer over
 /// budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 10] = [
+const KNOWN_OVER_BUDGET: [(&str, &str); 8] = [
     ("bcdc::build::build_bcdc_path", "BCDC's cells and adjacency (heapless Vecs of MAX_CELLS = 512, MAX_ADJACENCIES = 2048) and the lane-cell list, inlined; only --approach bcdc"),
     ("bcdc::bcdc_order", "the same BCDC cells and adjacency where not inlined into build_bcdc_path"),
     ("bcdc::cells::decompose", "[u32; MAX_CELLS] lane and fill arrays, a slice's intervals and runs"),
-    ("plan::plan", "locals of the inlined steps (the scene, the regions list, summaries)"),
     ("segments::cut_main_segments", "blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
-    ("regions::find_regions", "the regions list it returns (heapless::Vec of MAX_REGIONS = 64 regions, 1 KiB)"),
     ("auto::full_builds", "the finalists' heapless::Vec and a built path's summary"),
     ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),
     ("auto::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs)"),

@@ -39,8 +39,38 @@ pub fn find_regions(
     visited: &mut BitPlaneMut,
     stack: &mut SeedStack,
 ) -> Regions {
-    visited.clear();
     let mut out = Regions::default();
+    out.count = for_each_region(cspace, visited, stack, |r| insert_largest(&mut out.largest, r));
+    out
+}
+
+/// The largest region of `cspace` (the first found of the largest area, as
+/// [`Regions::largest`]'s first) and the number of regions, without a list (the planner's:
+/// [`Regions`] is 1 KiB).
+pub fn largest_region(
+    cspace: &BitPlane,
+    visited: &mut BitPlaneMut,
+    stack: &mut SeedStack,
+) -> (Option<Region>, u32) {
+    let mut best: Option<Region> = None;
+    let count = for_each_region(cspace, visited, stack, |r| {
+        if best.is_none_or(|b| r.area > b.area) {
+            best = Some(r);
+        }
+    });
+    (best, count)
+}
+
+/// Calls `f` with every 8-connected region of `cspace` in scan order of their seeds; returns
+/// how many there are. `visited` is scratch (cleared first), `stack` holds the fills' seeds.
+pub fn for_each_region<F: FnMut(Region)>(
+    cspace: &BitPlane,
+    visited: &mut BitPlaneMut,
+    stack: &mut SeedStack,
+    mut f: F,
+) -> u32 {
+    visited.clear();
+    let mut count = 0;
     for y in 0..cspace.height() {
         let row = cspace.row(y);
         for (wi, &word) in row.iter().enumerate() {
@@ -53,12 +83,12 @@ pub fn find_regions(
                 }
                 let area =
                     flood_plane(cspace, false, visited, stack, (x, y as i32), true, |_, _, _| {});
-                out.count += 1;
-                insert_largest(&mut out.largest, Region { seed: (x, y as i32), area });
+                count += 1;
+                f(Region { seed: (x, y as i32), area });
             }
         }
     }
-    out
+    count
 }
 
 fn insert_largest(list: &mut heapless::Vec<Region, MAX_REGIONS>, r: Region) {
@@ -162,6 +192,8 @@ mod tests {
         let regions = find_regions(&free.view(), &mut visited, &mut stack);
         assert_eq!(regions.count, 2);
         assert_eq!(regions.largest[0].area, 20 * 30);
+        let (largest, count) = largest_region(&free.view(), &mut visited, &mut stack);
+        assert_eq!((largest, count), (Some(regions.largest[0]), regions.count));
     }
 
     /// The filter against a plain reference (8-connected labelling with a queue, every small
