@@ -40,6 +40,9 @@
 //! | the router's own route path ([`crate::route::RoutePath`]) | [`crate::route::ROUTE_PATH_WORDS`], 2 KiB | `Router`: its last words, always |
 //! | the wall-direction histograms | [`crate::beam::walls::WALL_SCRATCH_WORDS`], 1.4 KiB | `Scratch`, before `auto`'s estimates |
 //!
+//! and the planner keeps only the largest region ([`crate::grid::regions::largest_region`]),
+//! not the 1 KiB list of [`crate::grid::regions::find_regions`].
+//!
 //! (Row buffers and disc tables sized for `MAX_MAP_SIDE` are gone: rows are dilated and inverted
 //! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) Frames still over the budget,
 //! Cortex-M4F (`thumbv7em-none-eabihf`, release, `-Z emit-stack-sizes`; each frame alone, not a
@@ -49,13 +52,11 @@
 //! |---|---:|---|
 //! | `bcdc::build::build_bcdc_path` (with `bcdc_order`) | 42.7 KiB | BCDC's cells and cell graph ([`crate::bcdc::MAX_CELLS`], [`crate::bcdc::MAX_ADJACENCIES`]): only `--approach bcdc` |
 //! | `bcdc::cells::decompose` | 19.3 KiB | a slice's intervals and runs, twice |
-//! | `plan::plan` | 1.9 KiB | the inlined steps' locals |
 //! | `segments::cut_main_segments` (closure) | 1.9 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs) |
-//! | `grid::regions::find_regions` | 1.4 KiB | the regions list ([`crate::grid::regions::MAX_REGIONS`]) |
 //! | `auto::full_builds`, `auto::auto_angle`, `build::cut_lanes`, `Router::route_here` | 1.0-1.2 KiB | candidate lists, intervals, the local search windows |
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 8.3 KiB (02_001, 02_002, 02_003) and 8.7 KiB (03_001) on the Cortex-M4F, 8.0 and 8.4 KiB on
+//! 7.3 KiB (02_001, 02_002, 02_003) and 7.7 KiB (03_001) on the Cortex-M4F, 7.0 and 7.4 KiB on
 //! the Cortex-M3 (it was 60 KB while the speck filter's span list sat on the stack);
 //! `scripts/mcu.sh` prints it per map.
 
