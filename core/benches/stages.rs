@@ -20,10 +20,11 @@ use isoc_core::beam::{
 };
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::{build_cspace, Space};
+use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
 use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles, Run};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::route::{route_scratch_words, RoutePath, Router};
+use isoc_core::route::{route_scratch_words, RoutePath, Router, MAX_ROUTE_POINTS};
 use isoc_core::segments::cut_main_segments;
 use isoc_core::tour::{order_scratch_words, order_segments, Item, Visit, UNREACHABLE_COST};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
@@ -99,9 +100,11 @@ fn build(name: &str) -> Fixture {
         Box::leak(vec![Run::default(); count_obstacle_runs(&fp)].into_boxed_slice());
     let obstacles = Obstacles::build(&fp, idx, runs).unwrap();
     let mut rm = BitPlaneMut::new(w, h, &mut region).unwrap();
-    let regions = find_regions(&csm.view(), &mut rm);
+    let mut seeds = vec![0u64; FLOOD_STACK];
+    let mut st = SeedStack::new(&mut seeds);
+    let regions = find_regions(&csm.view(), &mut rm, &mut st);
     let seed = regions.largest[0].seed;
-    extract_region(&csm.view(), seed, &mut rm);
+    extract_region(&csm.view(), seed, &mut rm, &mut st);
     let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
     let rp = BitPlane::new(w, h, &region).unwrap();
     let mut ext_buf = vec![RowSpan::default(); h];
@@ -140,12 +143,14 @@ fn cspace(bencher: Bencher, map: &str) {
     let free = f.free();
     let mut cs = vec![0u64; plane_words(f.w, f.h)];
     let mut reg = vec![0u64; plane_words(f.w, f.h)];
+    let mut seeds = vec![0u64; FLOOD_STACK];
     bencher.bench_local(|| {
+        let mut st = SeedStack::new(&mut seeds);
         let mut csm = BitPlaneMut::new(f.w, f.h, &mut cs).unwrap();
         build_cspace(&free, W / 2.0, &mut csm);
         let mut rm = BitPlaneMut::new(f.w, f.h, &mut reg).unwrap();
-        let regions = find_regions(&csm.view(), &mut rm);
-        extract_region(&csm.view(), regions.largest[0].seed, &mut rm)
+        let regions = find_regions(&csm.view(), &mut rm, &mut st);
+        extract_region(&csm.view(), regions.largest[0].seed, &mut rm, &mut st)
     });
 }
 
@@ -225,7 +230,8 @@ fn route(bencher: Bencher, map: &str) {
     let f = fixture(map);
     let region = f.space();
     let mut route_words = vec![0u64; route_scratch_words(f.w, f.h)];
-    let mut path = RoutePath::new();
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
     bencher.bench_local(|| {
         let mut router = Router::new(f.w, f.h, &mut route_words).unwrap();
         let mut total = 0.0;

@@ -20,14 +20,15 @@ use crate::auto::auto_angle;
 use crate::bcdc::build::{bcdc_angle, build_bcdc_path};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
 use crate::build::{build_path, cover_path, Buffers, Built, Scene, Variant};
-use crate::completion::boundary::boundary_pieces;
+use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
-use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
+use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::obstacles::Obstacles;
-use crate::grid::regions::{extract_region, find_regions, remove_specks};
+use crate::grid::regions::{extract_region, largest_region, remove_specks};
 use crate::route::Router;
 use crate::workspace::Workspace;
 
@@ -89,10 +90,16 @@ pub fn plan(
     // Step A: the map (with the speck filter) and the configuration space.
     free_w.copy_from_slice(&map.words()[..pw]);
     let mut region_m = plane_mut(w, h, region_w)?;
+    // The fills' seeds, in the router's region until the router is made (after the regions).
+    CapacityError::check(Buffer::Router, FLOOD_STACK, ws.route.len())?;
+    let mut seeds = SeedStack::new(&mut ws.route[..FLOOD_STACK]);
     let specks = {
         let mut free_m = plane_mut(w, h, &mut *free_w)?;
         free_m.mask_padding();
-        remove_specks(&mut free_m, params.min_obstacle_area_px, &mut region_m)
+        // the cover plane is idle until the c-space: it takes the specks
+        let mut specks_m = plane_mut(w, h, &mut *cover_w)?;
+        let min_area = params.min_obstacle_area_px;
+        remove_specks(&mut free_m, min_area, &mut region_m, &mut specks_m, &mut seeds)
     };
     let free = plane(w, h, &*free_w)?;
     let free_px = free.count_ones();
@@ -105,7 +112,7 @@ pub fn plan(
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
-    let regions = find_regions(&cs_m.view(), &mut region_m);
+    let (largest, region_count) = largest_region(&cs_m.view(), &mut region_m, &mut seeds);
     let seed = match params.start {
         Some(p) => {
             if !(p.x.is_finite() && p.y.is_finite())
@@ -125,10 +132,10 @@ pub fn plan(
             }
             (x, y)
         }
-        None => regions.largest.first().map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
+        None => largest.map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
-    extract_region(&cs_m.view(), seed, &mut region_m);
+    extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
     let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
     // clear the obstacles by the staircase ripple more than needed), then the free plane turns
@@ -143,21 +150,27 @@ pub fn plan(
         }
     }
     let mut coverable_m = plane_mut(w, h, free_w)?;
-    let coverable = coverable_in_place(&mut coverable_m, &region, &cs_m.view(), rw * 0.5, ripple);
+    // a row of scratch, in the router's region too (the router is made next)
+    let row = &mut ws.route[..words_per_row(w)];
+    let coverable =
+        coverable_in_place(&mut coverable_m, &region, &cs_m.view(), rw * 0.5, ripple, row);
     let coverable_plane = plane(w, h, &*free_w)?;
     let mut scratch_m = plane_mut(w, h, cover_w)?;
 
     let ext = RowExtents::compute(&region, ws.rows);
     let space = Space { region, obstacles, clearance };
-    let router = Router::new(w, h, ws.route)?;
-    // boundary pieces do not depend on the orientation: cut them once
+    // boundary pieces do not depend on the orientation: cut them once (the piece builder's
+    // points in the router's region, before the router is made)
+    let points = bytemuck::cast_slice_mut(&mut ws.route[..PIECE_POINTS]);
     let (n_border, border_needed) = boundary_pieces(
         &space.region,
         &space,
         &mut scratch_m,
         BORDER_PIECE_WIDTHS * rw,
         ws.boundary,
+        points,
     );
+    let router = Router::new(w, h, ws.route)?;
     let mut shortfall = Shortfall::default();
     if border_needed > n_border {
         let e = CapacityError {
@@ -232,7 +245,7 @@ pub fn plan(
     stats.coverable_px = cov.coverable as u32;
     stats.free_px = free_px as u32;
     stats.unreachable_px = (free_px - cov.coverable.min(free_px)) as u32;
-    stats.regions = regions.count;
+    stats.regions = region_count;
     stats.main_segments = built.main_segments;
     stats.extra_targets = built.targets;
     stats.skipped = built.skipped;

@@ -352,7 +352,9 @@ fn maps_end_to_end() {
                 let mut rw = vec![0u64; plane_words(w, h)];
                 let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
                 let (sx, sy) = s.start.pixel();
-                crate::grid::regions::extract_region(&cs.view(), (sx, sy), &mut reg);
+                let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
+                let mut st = crate::grid::flood::SeedStack::new(&mut seeds);
+                crate::grid::regions::extract_region(&cs.view(), (sx, sy), &mut reg, &mut st);
                 let ripple = staircase_ripple(8.5);
                 crate::grid::cspace::build_cspace(&map, 8.5 + ripple, &mut cs);
                 for (c, r) in cw.iter_mut().zip(&rw) {
@@ -362,7 +364,8 @@ fn maps_end_to_end() {
                 let mut coverable = BitPlaneMut::new(w, h, &mut fw).unwrap();
                 let robust = BitPlane::new(w, h, &cw).unwrap();
                 let region = BitPlane::new(w, h, &rw).unwrap();
-                coverable_in_place(&mut coverable, &region, &robust, 8.5, ripple);
+                let mut row = vec![0u64; crate::grid::bitplane::words_per_row(w)];
+                coverable_in_place(&mut coverable, &region, &robust, 8.5, ripple, &mut row);
                 let mut kw = vec![0u64; plane_words(w, h)];
                 let mut cover = BitPlaneMut::new(w, h, &mut kw).unwrap();
                 rasterize_path(&mut cover, out[..s.waypoints].iter().map(|w| w.p), 8.5);
@@ -439,9 +442,11 @@ fn maps_decomposition_stats() {
         crate::grid::cspace::build_cspace(&map, 8.5, &mut cs);
         let mut rw = vec![0u64; plane_words(w, h)];
         let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
-        let regions = crate::grid::regions::find_regions(&cs.view(), &mut reg);
+        let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
+        let mut st = crate::grid::flood::SeedStack::new(&mut seeds);
+        let regions = crate::grid::regions::find_regions(&cs.view(), &mut reg, &mut st);
         let seed = regions.largest[0].seed;
-        crate::grid::regions::extract_region(&cs.view(), seed, &mut reg);
+        crate::grid::regions::extract_region(&cs.view(), seed, &mut reg, &mut st);
         let region = reg.view();
         let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);

@@ -1,0 +1,126 @@
+//! Build script of the MCU images: the map and the memory map are chosen at build time.
+//!
+//! - The maps: one image per `src/bin/plan_<stem>.rs`, planning `../maps/<stem>.png`. Each map
+//!   is decoded here into the planner's free-space bit plane (rows of `u64` words, bit = 1 free,
+//!   little-endian bytes in `$OUT_DIR/<stem>.bin`) by the rule `isoc plan` reads a grey image
+//!   with: free when the luma is at least 128. Only 8-bit grey PNGs without transparency are
+//!   accepted (the paper's maps are); anything else is refused rather than read another way.
+//!   `$OUT_DIR/maps.rs` has a module per map with its size, name, obstacle-run count (the core's
+//!   own count, which sizes the workspace as the host sizes it) and bytes.
+//! - `ISOC_MCU_MEMORY`: `mps2` (default: the MPS2 AN385/AN386 boards QEMU models, code in ZBT
+//!   SSRAM1, data in SSRAM2/3, 4 MiB each) or `stm32f405` (1 MiB flash, 128 KiB SRAM, 64 KiB CCM
+//!   holding the stack: the link fails when the statics do not fit).
+//!
+//! The `.x` files in `memory/` become `$OUT_DIR/memory.x`, which cortex-m-rt's `link.x` includes.
+
+use std::env;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use isoc_core::grid::bitplane::{plane_words, BitPlane};
+use isoc_core::grid::obstacles::count_obstacle_runs;
+
+/// Luma at or above which a pixel is free (`isoc_host::mapio::FREE_THRESHOLD`).
+const FREE_THRESHOLD: u8 = 128;
+
+fn main() {
+    println!("cargo:rerun-if-env-changed=ISOC_MCU_MEMORY");
+    println!("cargo:rerun-if-changed=build.rs");
+    let out = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
+    let manifest = PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
+
+    let memory = env::var("ISOC_MCU_MEMORY").unwrap_or_else(|_| "mps2".into());
+    let memory_x = manifest.join("memory").join(format!("{memory}.x"));
+    println!("cargo:rerun-if-changed={}", memory_x.display());
+    let text = fs::read_to_string(&memory_x).unwrap_or_else(|e| {
+        fail(&format!("ISOC_MCU_MEMORY={memory}: cannot read {}: {e}", memory_x.display()))
+    });
+    fs::write(out.join("memory.x"), text).expect("write memory.x");
+    println!("cargo:rustc-link-search={}", out.display());
+    // The STM32F405 puts the waypoint buffer into its CCM (`.ccmbss`, see memory/stm32f405.x).
+    println!("cargo::rustc-check-cfg=cfg(isoc_ccm)");
+    if memory == "stm32f405" {
+        println!("cargo:rustc-cfg=isoc_ccm");
+    }
+
+    // The maps: one image per `src/bin/plan_<stem>.rs`, `<stem>` a file of ../maps/.
+    let bins = manifest.join("src").join("bin");
+    println!("cargo:rerun-if-changed={}", bins.display());
+    let mut stems: Vec<String> = fs::read_dir(&bins)
+        .expect("src/bin")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter_map(|n| Some(n.strip_prefix("plan_")?.strip_suffix(".rs")?.to_string()))
+        .collect();
+    stems.sort();
+    let mut rs = format!(
+        "/// Name of the memory map linked against (`ISOC_MCU_MEMORY`).\n\
+         pub const MEMORY: &str = {memory:?};\n"
+    );
+    for stem in &stems {
+        let path = manifest.join("..").join("maps").join(format!("{stem}.png"));
+        println!("cargo:rerun-if-changed={}", path.display());
+        let (width, height, words) = read_map(&path).unwrap_or_else(|e| fail(&e));
+        let plane = BitPlane::new(width, height, &words).expect("plane");
+        let runs = count_obstacle_runs(&plane);
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let bin = out.join(format!("{stem}.bin"));
+        fs::write(&bin, bytes).expect("write the map's plane");
+        rs += &format!(
+            "/// The map `{stem}` ({width} x {height} px, {runs} obstacle runs).\n\
+             #[allow(non_snake_case)]\n\
+             pub mod m{stem} {{\n\
+             \x20   /// File stem of the map.\n\
+             \x20   pub const NAME: &str = {stem:?};\n\
+             \x20   /// Width, px.\n\
+             \x20   pub const WIDTH: usize = {width};\n\
+             \x20   /// Height, px.\n\
+             \x20   pub const HEIGHT: usize = {height};\n\
+             \x20   /// Obstacle runs (`isoc_core::grid::obstacles::count_obstacle_runs`).\n\
+             \x20   pub const RUNS: usize = {runs};\n\
+             \x20   /// The free-space plane's little-endian bytes.\n\
+             \x20   pub const BYTES: &[u8] = include_bytes!({bin:?});\n\
+             }}\n"
+        );
+    }
+    fs::write(out.join("maps.rs"), rs).expect("write maps.rs");
+}
+
+fn fail(msg: &str) -> ! {
+    eprintln!("isoc-mcu build: {msg}");
+    std::process::exit(1);
+}
+
+/// The free-space plane of an 8-bit grey PNG: `(width, height, words)`.
+fn read_map(path: &Path) -> Result<(usize, usize, Vec<u64>), String> {
+    let file = fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decoder.set_transformations(png::Transformations::IDENTITY);
+    let mut reader = decoder.read_info().map_err(|e| format!("{}: {e}", path.display()))?;
+    let info = reader.info();
+    if info.color_type != png::ColorType::Grayscale
+        || info.bit_depth != png::BitDepth::Eight
+        || info.trns.is_some()
+    {
+        return Err(format!(
+            "{}: {:?} {:?}{}: only 8-bit grey PNGs without transparency are embedded",
+            path.display(),
+            info.color_type,
+            info.bit_depth,
+            if info.trns.is_some() { " with tRNS" } else { "" }
+        ));
+    }
+    let (width, height) = (info.width as usize, info.height as usize);
+    let mut buf = vec![0u8; reader.output_buffer_size().ok_or("image too large")?];
+    let frame = reader.next_frame(&mut buf).map_err(|e| format!("{}: {e}", path.display()))?;
+    let stride = frame.line_size;
+    let wpr = width.div_ceil(64);
+    let mut words = vec![0u64; plane_words(width, height)];
+    for y in 0..height {
+        for x in 0..width {
+            if buf[y * stride + x] >= FREE_THRESHOLD {
+                words[y * wpr + x / 64] |= 1u64 << (x % 64);
+            }
+        }
+    }
+    Ok((width, height, words))
+}

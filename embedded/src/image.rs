@@ -1,0 +1,121 @@
+//! The plan image, one per map: [`plan_image!`] expands to the statics and the entry point.
+
+/// The robot's width, px (130 mm at the paper's 7.65 mm/px).
+pub const ROBOT_WIDTH_PX: f32 = 17.0;
+
+/// `v` rounded to 2 decimals, as `isoc plan` writes `stats.length_px` (`planio::round_to`).
+pub fn round2(v: f64) -> f64 {
+    libm::round(v * 100.0) / 100.0
+}
+
+/// An image that plans the map module `$map` of [`crate::map`] (robot 17 px wide, default
+/// parameters, `isoc plan`'s workspace for the map) from static memory and reports over
+/// semihosting what the host compares: the length, the waypoint count and hash, the
+/// instructions it took and the stack's high-water mark. The lines are `key=value` words after
+/// a tag; `scripts/mcu.sh` reads them.
+#[macro_export]
+macro_rules! plan_image {
+    ($map:ident) => {
+        use core::ptr::addr_of_mut;
+
+        use cortex_m_rt::{entry, exception};
+        use cortex_m_semihosting::{debug, hprintln};
+        use isoc_core::geometry::Point;
+        use isoc_core::grid::bitplane::{plane_words, BitPlane};
+        use isoc_core::plan::{plan, LegKind, PlanParams, Waypoint};
+        use isoc_core::workspace::{Workspace, WorkspaceLayout};
+        use isoc_mcu::image::{round2, ROBOT_WIDTH_PX};
+        use isoc_mcu::map::$map as m;
+        use isoc_mcu::{clock, hash, stack};
+
+        /// `isoc plan`'s workspace for this map: sized for it, its obstacle runs counted.
+        const LAYOUT: WorkspaceLayout =
+            WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX).with_obstacle_runs(m::RUNS);
+        const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);
+
+        const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };
+
+        /// The map's plane, in flash.
+        static MAP: [u64; MAP_WORDS] = isoc_mcu::map::words(m::BYTES);
+        /// The workspace's arena (every region of `LAYOUT`).
+        static mut ARENA: [u64; LAYOUT.arena_words()] = [0; LAYOUT.arena_words()];
+        #[cfg_attr(isoc_ccm, link_section = ".ccmbss")]
+        static mut OUT: [Waypoint; LAYOUT.max_waypoints] = [NO_WAYPOINT; LAYOUT.max_waypoints];
+
+        #[entry]
+        fn main() -> ! {
+            // In the CCM (not zeroed at reset), the buffer gets its all-zero initial value here.
+            #[cfg(isoc_ccm)]
+            // SAFETY: before any reference to it exists; all-zero is its declared value.
+            unsafe {
+                core::ptr::write_bytes(addr_of_mut!(OUT), 0, 1)
+            };
+            stack::paint();
+            let mut cp = cortex_m::Peripherals::take().expect("core peripherals");
+            hprintln!(
+                "isoc-mcu: map={} width={} height={} memory={} workspace={} waypoint_buffer={}",
+                m::NAME,
+                m::WIDTH,
+                m::HEIGHT,
+                isoc_mcu::map::MEMORY,
+                LAYOUT.bytes(),
+                LAYOUT.waypoint_bytes()
+            );
+            // SAFETY: the only references to the statics, taken once, single-threaded.
+            let (arena, out) = unsafe { (&mut *addr_of_mut!(ARENA), &mut *addr_of_mut!(OUT)) };
+            let map = BitPlane::new(m::WIDTH, m::HEIGHT, &MAP).expect("map plane");
+            let params = PlanParams { robot_width_px: ROBOT_WIDTH_PX, ..PlanParams::default() };
+            clock::start(&mut cp.SYST);
+            let t0 = clock::instructions();
+            let result = Workspace::new(&LAYOUT, arena)
+                .and_then(|mut ws| plan(&map, &params, &mut ws, out));
+            let instructions = clock::instructions() - t0;
+            let high_water = stack::high_water();
+            match result {
+                Ok(s) => {
+                    let len = s.stats.length_px;
+                    hprintln!(
+                        "plan: ok length_px={} length_bits={:#010x} waypoints={} hash={:016x} coverage_pct={} capped={}",
+                        round2(f64::from(len)),
+                        len.to_bits(),
+                        s.waypoints,
+                        hash::waypoint_hash(&out[..s.waypoints]),
+                        f64::from(s.stats.coverage_pct),
+                        u8::from(s.stats.completion_capped)
+                    );
+                }
+                Err(e) => hprintln!("plan: error {}", e),
+            }
+            hprintln!(
+                "measure: instructions={} stack={} stack_region={} stack_exhausted={}",
+                instructions,
+                high_water,
+                stack::size(),
+                u8::from(stack::exhausted())
+            );
+            debug::exit(if result.is_ok() { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+            loop {
+                cortex_m::asm::wfi();
+            }
+        }
+
+        #[exception]
+        fn SysTick() {
+            clock::on_systick();
+        }
+
+        #[exception]
+        unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
+            hprintln!("hardfault: pc={:#010x} lr={:#010x}", ef.pc(), ef.lr());
+            debug::exit(debug::EXIT_FAILURE);
+            loop {}
+        }
+
+        #[panic_handler]
+        fn panic(info: &core::panic::PanicInfo) -> ! {
+            hprintln!("panic: {}", info);
+            debug::exit(debug::EXIT_FAILURE);
+            loop {}
+        }
+    };
+}
