@@ -12,6 +12,10 @@ step "format"
 cargo fmt --all -- --check
 cargo fmt --manifest-path embedded/Cargo.toml -- --check
 
+step "layout: no source file of the core longer than 700 lines (one concept a file)"
+long=$(find core/src -name '*.rs' -exec wc -l {} + | awk '$2 != "total" && $1 > 700 {print}')
+if [ -n "$long" ]; then echo "too long (split by concept):"; echo "$long"; exit 1; fi
+
 step "clippy (all targets, benches included; warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
 
