@@ -499,8 +499,8 @@ fn nearest_cspace(
     best.map(|(_, i)| i)
 }
 
-/// Marks the 8-connected component of `set` holding `seed`.
-fn flood8(set: &[bool], w: usize, h: usize, seed: usize, out: &mut [bool]) {
+/// Marks the 8-connected component of `set` holding `seed` (row-major `w` x `h` flags).
+pub fn flood8(set: &[bool], w: usize, h: usize, seed: usize, out: &mut [bool]) {
     let mut stack = vec![seed];
     out[seed] = true;
     while let Some(i) = stack.pop() {
@@ -521,8 +521,8 @@ fn flood8(set: &[bool], w: usize, h: usize, seed: usize, out: &mut [bool]) {
     }
 }
 
-/// Pixels whose centre is within `r` of the centre of a pixel of `set`.
-fn within_of_centres(set: &[bool], w: usize, h: usize, r: f64) -> Vec<bool> {
+/// Pixels whose centre is within `r` of the centre of a pixel of `set` (row-major `w` x `h`).
+pub fn within_of_centres(set: &[bool], w: usize, h: usize, r: f64) -> Vec<bool> {
     let big = (w + h + 2) as i64;
     let mut hd = vec![big; w * h];
     for y in 0..h {

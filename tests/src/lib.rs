@@ -353,42 +353,9 @@ pub fn executed_coverage(
         })
         .expect("some c-space");
     let mut region = vec![false; w * h];
-    let mut stack = vec![seed];
-    region[seed] = true;
-    while let Some(i) = stack.pop() {
-        let (x, y) = ((i % w) as i64, (i / w) as i64);
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
-                    continue;
-                }
-                let j = ny as usize * w + nx as usize;
-                if cspace[j] && !region[j] {
-                    region[j] = true;
-                    stack.push(j);
-                }
-            }
-        }
-    }
-    let centres: Vec<(f64, f64)> = (0..w * h)
-        .filter(|&i| region[i])
-        .map(|i| (((i % w) as f64 + 0.5) * mm_per_px, ((i / w) as f64 + 0.5) * mm_per_px))
-        .collect();
-    // A disc of radius r around each region pixel centre (as points: one-point polylines).
-    let mut coverable = vec![false; w * h];
-    let reach = r.ceil() as i64 + 1;
-    for &(cx, cy) in &centres {
-        let (px, py) = (cx / mm_per_px, cy / mm_per_px);
-        for y in (py as i64 - reach).max(0)..=(py as i64 + reach).min(h as i64 - 1) {
-            for x in (px as i64 - reach).max(0)..=(px as i64 + reach).min(w as i64 - 1) {
-                let d = ((x as f64 + 0.5 - px).powi(2) + (y as f64 + 0.5 - py).powi(2)).sqrt();
-                if d <= r {
-                    coverable[y as usize * w + x as usize] = true;
-                }
-            }
-        }
-    }
+    isoc_host::check::flood8(&cspace, w, h, seed, &mut region);
+    // Pixels within r of a region pixel's centre.
+    let coverable = isoc_host::check::within_of_centres(&region, w, h, r);
     let covered = rasterise(trace_mm, w, h, mm_per_px, body_mm / 2.0);
     let free = map.free();
     let coverable_n = (0..w * h).filter(|&i| coverable[i] && free[i]).count();
