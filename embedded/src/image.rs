@@ -13,12 +13,38 @@ pub fn round2(v: f64) -> f64 {
 /// semihosting what the host compares: the length, the waypoint count and hash, the
 /// instructions it took and the stack's high-water mark. The lines are `key=value` words after
 /// a tag; `scripts/mcu.sh` reads them.
+/// The handlers every image needs: SysTick feeds the instruction counter, a hard fault and a
+/// panic are reported over semihosting and end QEMU with a failure.
+#[macro_export]
+macro_rules! runtime_handlers {
+    () => {
+        #[cortex_m_rt::exception]
+        fn SysTick() {
+            $crate::clock::on_systick();
+        }
+
+        #[cortex_m_rt::exception]
+        unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
+            cortex_m_semihosting::hprintln!("hardfault: pc={:#010x} lr={:#010x}", ef.pc(), ef.lr());
+            cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+            loop {}
+        }
+
+        #[panic_handler]
+        fn panic(info: &core::panic::PanicInfo) -> ! {
+            cortex_m_semihosting::hprintln!("panic: {}", info);
+            cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+            loop {}
+        }
+    };
+}
+
 #[macro_export]
 macro_rules! plan_image {
     ($map:ident) => {
         use core::ptr::addr_of_mut;
 
-        use cortex_m_rt::{entry, exception};
+        use cortex_m_rt::entry;
         use cortex_m_semihosting::{debug, hprintln};
         use isoc_core::geometry::Point;
         use isoc_core::grid::bitplane::{plane_words, BitPlane};
@@ -99,23 +125,6 @@ macro_rules! plan_image {
             }
         }
 
-        #[exception]
-        fn SysTick() {
-            clock::on_systick();
-        }
-
-        #[exception]
-        unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
-            hprintln!("hardfault: pc={:#010x} lr={:#010x}", ef.pc(), ef.lr());
-            debug::exit(debug::EXIT_FAILURE);
-            loop {}
-        }
-
-        #[panic_handler]
-        fn panic(info: &core::panic::PanicInfo) -> ! {
-            hprintln!("panic: {}", info);
-            debug::exit(debug::EXIT_FAILURE);
-            loop {}
-        }
+        $crate::runtime_handlers!();
     };
 }

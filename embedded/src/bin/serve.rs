@@ -10,7 +10,7 @@
 
 use core::ptr::addr_of_mut;
 
-use cortex_m_rt::{entry, exception};
+use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use isoc_core::geometry::Point;
 use isoc_core::plan::{LegKind, Waypoint};
@@ -84,21 +84,4 @@ fn main() -> ! {
     }
 }
 
-#[exception]
-fn SysTick() {
-    clock::on_systick();
-}
-
-#[exception]
-unsafe fn HardFault(ef: &cortex_m_rt::ExceptionFrame) -> ! {
-    hprintln!("hardfault: pc={:#010x} lr={:#010x}", ef.pc(), ef.lr());
-    debug::exit(debug::EXIT_FAILURE);
-    loop {}
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    hprintln!("panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    loop {}
-}
+isoc_mcu::runtime_handlers!();
