@@ -2,9 +2,10 @@
 //!
 //! ```text
 //! khepera-sim [--pty | --device <PATH>] [--map <MAP> [--resolution <MM_PER_PX>]]
-//!             [--start <X_PX>,<Y_PX>,<HEADING_DEG> | --start-from plan.json]
+//!             [--start <X_PX>,<Y_PX>,<HEADING_DEG> | --start-from plan.json [--mission N]]
 //!             [--trace trace.csv] [--speedup <N>] [--seed <S>]
 //!             [--drop-rate <P>] [--corrupt-rate <P>] [--latency-ms <MS>] [--reset-after <N>]
+//!             [--firmware 2|3] [--mm-per-pulse <MM>]
 //!             [--odometry-error calibrated|typical|poor] [--wheel-base <MM>] [--wheel-ratio <R>]
 //!             [--slip <FRACTION>] [--no-sensor-noise]
 //! ```
@@ -61,6 +62,10 @@ struct Cli {
     /// `isoc plan -o`: the robot stands where `isoc send` expects it.
     #[arg(long, value_name = "PLAN", conflicts_with = "start")]
     start_from: Option<PathBuf>,
+    /// With --start-from a plan of every region (`isoc plan --all-regions`): stand at the start
+    /// of mission N (from 1), the one `isoc send --mission N` drives.
+    #[arg(long, value_name = "N", requires = "start_from", default_value_t = 1)]
+    mission: usize,
     /// Write the executed pose track as CSV (t_s,x_mm,y_mm,heading_deg).
     #[arg(long, value_name = "CSV")]
     trace: Option<PathBuf>,
@@ -82,9 +87,15 @@ struct Cli {
     /// Reset the robot (counters zero, motors stopped) once, after this many commands.
     #[arg(long, value_name = "N")]
     reset_after: Option<u32>,
-    /// Wheel travel per encoder pulse, mm (firmware 3.x documents 0.03068).
-    #[arg(long, default_value_t = DriveParams::KHEPERA3.mm_per_pulse)]
-    mm_per_pulse: f64,
+    /// The firmware major version the robot runs (2 or 3): the version `B` reports and its
+    /// documented drive constants (2.x: 0.0466 mm per pulse, 144.01 speed units per mm/s; 3.x:
+    /// 0.03068 mm, 218.72 units).
+    #[arg(long, value_name = "MAJOR", default_value_t = 2,
+          value_parser = clap::value_parser!(u16).range(2..=3))]
+    firmware: u16,
+    /// Wheel travel per encoder pulse, mm [default: the --firmware's documented value].
+    #[arg(long, value_name = "MM")]
+    mm_per_pulse: Option<f64>,
     /// Model the serial link's speed (baud, 10 bits a byte) in simulated time; 0: ideal link.
     #[arg(long, value_name = "BAUD", default_value_t = 0)]
     link_baud: u32,
@@ -197,18 +208,17 @@ fn run(cli: Cli) -> Result<(), String> {
         return Err("--contact-tolerance must be a non-negative number".into());
     }
     let positive = |v: Option<f64>| v.is_none_or(|v| v.is_finite() && v > 0.0);
-    if !(cli.mm_per_pulse.is_finite()
-        && cli.mm_per_pulse > 0.0
-        && positive(cli.wheel_base)
-        && positive(cli.wheel_ratio))
-    {
+    if !(positive(cli.mm_per_pulse) && positive(cli.wheel_base) && positive(cli.wheel_ratio)) {
         return Err("--mm-per-pulse, --wheel-base and --wheel-ratio must be positive".into());
     }
     if !cli.slip.is_none_or(|s| s.is_finite() && (0.0..0.5).contains(&s)) {
         return Err("--slip must be a fraction in [0, 0.5)".into());
     }
     let plan = match &cli.start_from {
-        Some(path) => Some(PlanFile::load(path).map_err(|e| e.to_string())?),
+        Some(path) => {
+            let plan = PlanFile::load(path).map_err(|e| e.to_string())?;
+            Some(plan.mission(cli.mission).map_err(|e| format!("{}: {e}", path.display()))?)
+        }
         None => None,
     };
     let map = match &cli.map {
@@ -252,7 +262,10 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         (None, None, None) => Pose::default(),
     };
-    let nominal = DriveParams { mm_per_pulse: cli.mm_per_pulse, ..DriveParams::KHEPERA3 };
+    let mut nominal = DriveParams::for_firmware(cli.firmware);
+    if let Some(m) = cli.mm_per_pulse {
+        nominal.mm_per_pulse = m;
+    }
     let mut drive = cli.odometry_error.map_or(nominal, |p| p.apply(nominal));
     if let Some(b) = cli.wheel_base {
         drive.wheel_base_mm = b;
@@ -278,6 +291,7 @@ fn run(cli: Cli) -> Result<(), String> {
             contact_tolerance_mm: cli.contact_tolerance,
             link_baud: cli.link_baud,
             noise_seed: cli.seed,
+            version: cli.firmware,
             sensor_noise: !cli.no_sensor_noise,
             ..FirmwareConfig::default()
         },

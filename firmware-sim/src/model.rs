@@ -92,6 +92,19 @@ impl DriveParams {
         slip: 0.0,
     };
 
+    /// The Khepera III with firmware `major`'s documented constants: 3.x counts 0.03068 mm a
+    /// pulse and 218.72 speed units per mm/s; anything else is 2.x ([`Self::KHEPERA3`]).
+    pub fn for_firmware(major: u16) -> DriveParams {
+        match major {
+            3 => DriveParams {
+                mm_per_pulse: 0.03068,
+                units_per_mm_s: 218.72,
+                ..DriveParams::KHEPERA3
+            },
+            _ => DriveParams::KHEPERA3,
+        }
+    }
+
     /// What one pulse of each wheel really moves it, as a multiple of [`Self::mm_per_pulse`]:
     /// `(2 / (E_d + 1), 2 E_d / (E_d + 1))` (the mean diameter is the nominal one).
     pub fn wheel_factors(&self) -> (f64, f64) {

@@ -9,6 +9,7 @@ pub mod bench;
 pub mod bound;
 pub mod check;
 pub mod cmd;
+pub mod drive_constants;
 pub mod error;
 pub mod export;
 pub mod fonts;

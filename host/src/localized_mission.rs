@@ -377,7 +377,10 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     let drive0 = cfg.mission.drive;
     let mut none = ();
     let mut drv = Driver::new(link, cfg.mission, stop, &mut none);
-    drv.connect()?;
+    // (`isoc send` asked already, to pick the drive constants)
+    if cfg.mission.firmware.is_none() {
+        drv.connect()?;
+    }
     drv.zero_counters()?;
     drv.set_profile()?;
     drv.link().request(&Command::Configure { index: 0, value: US_ALL })?;

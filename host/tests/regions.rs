@@ -160,3 +160,45 @@ fn all_regions_plans_each_as_a_mission_and_send_drives_one() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("1 to 3"), "{}", stderr(&o));
 }
+
+/// The picture of a plan of every region: its title names no single angle (each mission has its
+/// own), and its header gives each mission's own angle and figures, not mission 1's for all.
+#[test]
+fn the_every_region_picture_shows_each_missions_own_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = split_map(dir.path());
+    let (json, svg) = (dir.path().join("all.json"), dir.path().join("all.svg"));
+    let o = isoc(&[
+        "plan",
+        yaml.to_str().unwrap(),
+        "-w",
+        "0.35m",
+        "--all-regions",
+        "-o",
+        json.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plan = PlanFile::load(&json).unwrap();
+    let doc = std::fs::read_to_string(&svg).unwrap();
+    let title = doc.split("<text").nth(1).expect("a title");
+    assert!(title.contains("3 missions (every region)"), "{title}");
+    assert!(!title.contains("main lines at"), "{title}");
+    let mut lines = Vec::new();
+    for n in 1..=3 {
+        let m = plan.mission(n).unwrap();
+        let line = format!(
+            "mission {n}: main lines at {:.1}° · length {:.0} px = {:.2} m · coverage {:.2} % · {} turns",
+            m.angle_deg,
+            m.stats.length_px,
+            m.stats.length_mm / 1000.0,
+            m.stats.coverage_pct,
+            m.stats.turns
+        );
+        assert!(doc.contains(&line), "no header line {line:?} in the picture");
+        lines.push(line.split_once(": ").unwrap().1.to_string());
+    }
+    // The regions differ, so their figures do: the header is not mission 1's thrice.
+    assert!(lines[0] != lines[1] && lines[0] != lines[2], "{lines:?}");
+}

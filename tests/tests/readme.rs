@@ -151,7 +151,7 @@ fn the_readme_session_plans_drives_is_interrupted_and_resumes() {
     let sent: Vec<&str> = out.lines().collect();
     assert_eq!(&sent[..4], ["", "B", "R", "J,l15000,l10"], "{out}");
     assert!(err.contains(&format!("confirms {confirmed} of")), "{err}");
-    assert!(err.contains(&format!("(from move {confirmed})")), "{err}");
+    assert!(err.contains(&format!("(from move {})", confirmed + 1)), "{err}");
 
     // --resume to the end
     let (code, _, err) =

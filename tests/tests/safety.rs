@@ -146,7 +146,7 @@ fn a_journal_cut_anywhere_in_its_last_two_lines_resumes_onto_the_plan() {
             }
             if !moving {
                 assert!(
-                    text.contains(&format!("robot found at the end of move {m} ")),
+                    text.contains(&format!("robot found at the end of move {} ", m + 1)),
                     "{label}: {text}"
                 );
             }
@@ -476,10 +476,10 @@ fn each_error_says_what_to_do() {
     let mut want = vec![String::new(), "B".into(), "R".into(), "J,l15000,l10".into()];
     want.extend(mission.moves[30..].iter().map(|m| format!("F,l{},l{}", m.left, m.right)));
     assert_eq!(lines, want);
-    assert!(err.contains("confirms 30 of") && err.contains("From the end of move 29"), "{err}");
+    assert!(err.contains("confirms 30 of") && err.contains("From the end of move 30"), "{err}");
     assert!(
         err.contains(&format!(
-            "remaining: {} of {} moves (from move 30)",
+            "remaining: {} of {} moves (from move 31)",
             mission.moves.len() - 30,
             mission.moves.len()
         )),

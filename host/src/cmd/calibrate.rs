@@ -115,9 +115,15 @@ pub struct CalibrateArgs {
     #[arg(long, value_enum, default_value_t = Measure::Typed)]
     pub measure: Measure,
 
-    /// Wheel travel per encoder pulse, mm [default: 0.0466, firmware 2.x].
+    /// Wheel travel per encoder pulse, mm [default: the documented value of the firmware the
+    /// robot reports (2.x 0.0466, 3.x 0.03068); without --port: 2.x]. A value nearer to another
+    /// firmware's is refused unless --force-drive-constants.
     #[arg(long, value_name = "MM", value_parser = positive)]
     pub mm_per_pulse: Option<f64>,
+
+    /// Drive with --mm-per-pulse even where it contradicts the firmware the robot reports.
+    #[arg(long)]
+    pub force_drive_constants: bool,
 
     /// The wheel base the squares are (or were) driven with, mm.
     #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
@@ -164,12 +170,21 @@ impl CalibrateError {
     }
 }
 
-/// The drive settings of the arguments.
-pub fn drive_config(args: &CalibrateArgs) -> Result<DriveConfig, CalibrateError> {
-    let mut d = DriveConfig::default();
-    if let Some(m) = args.mm_per_pulse {
-        d.mm_per_pulse = m;
-    }
+/// The drive settings of the arguments, on a robot that reported firmware `reported`
+/// (`(major, revision)`; `None`: no robot, 2.x): its documented pulse size and speed units
+/// ([`crate::drive_constants`]).
+pub fn drive_config(
+    args: &CalibrateArgs,
+    reported: Option<(u16, u16)>,
+) -> Result<DriveConfig, CalibrateError> {
+    let flags = crate::drive_constants::DriveFlags {
+        mm_per_pulse: args.mm_per_pulse,
+        force: args.force_drive_constants,
+        ..Default::default()
+    };
+    let constants = crate::drive_constants::resolve(&flags, reported)
+        .map_err(|e| CalibrateError::Input(e.to_string()))?;
+    let mut d = constants.apply(DriveConfig::default());
     d.wheel_base_mm = args.wheel_base_mm;
     d.wheel_ratio = args.wheel_ratio;
     if let Some(v) = args.speed {
@@ -439,7 +454,7 @@ pub fn drive_runs<P: std::io::Read + Write, C: Clock>(
 
 /// `isoc calibrate` without the exit code.
 pub fn run(args: &CalibrateArgs) -> Result<String, CalibrateError> {
-    let drive = drive_config(args)?;
+    let mut drive = drive_config(args, None)?;
     let runs = match &args.port {
         None => {
             if args.cw.is_empty() || args.ccw.is_empty() {
@@ -458,6 +473,9 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CalibrateError> {
             })?;
             let cfg = LinkConfig { timeout: Duration::from_millis(args.timeout_ms), retries: 5 };
             let mut link = Link::new(port, path.clone(), SystemClock::new(), cfg);
+            // The pulse size and speed units of the robot's firmware.
+            let firmware = link.version().map_err(RobotError::from)?;
+            drive = drive_config(args, Some(firmware))?;
             let stdin = std::io::stdin();
             let mut person = Person {
                 input: stdin.lock(),

@@ -6,9 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use khepera_protocol::motion::Pose;
 
-use super::send::{
-    mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_ROBOT,
-};
+use super::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
 use crate::error::eprint_line;
 use crate::localize::RangeMap;
 use crate::localized_mission::{
@@ -47,7 +45,10 @@ impl LocalizedSetup {
             plan.start_heading_deg.to_radians(),
         );
         let mut cfg = LocalizedConfig {
-            mission: mission_config(args, mission.drive),
+            mission: crate::robot::MissionConfig {
+                reset_allowance_mm: super::send::reset_allowance_mm(plan),
+                ..mission_config(args, mission.drive)
+            },
             ..LocalizedConfig::default()
         };
         cfg.localize.slip = args.slip;
@@ -164,7 +165,7 @@ pub fn done_text(r: &LocalizedReport) -> String {
 /// The exit code of a localized mission's error.
 pub fn exit_code(e: &LocalizedError) -> u8 {
     match e {
-        LocalizedError::Robot(RobotError::Interrupted { .. }) => EXIT_INTERRUPTED,
+        LocalizedError::Robot(RobotError::Interrupted { .. }) => super::stop_signals::exit_code(),
         LocalizedError::Plan(_) => EXIT_INPUT,
         _ => EXIT_ROBOT,
     }

@@ -6,4 +6,5 @@ pub mod export;
 pub mod localized;
 pub mod plan;
 pub mod send;
+pub mod stop_signals;
 pub mod summary;

@@ -3,8 +3,7 @@
 use std::io::{IsTerminal as _, Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use clap::Args;
@@ -15,6 +14,7 @@ use khepera_protocol::motion::{
 };
 use khepera_protocol::text::Command;
 
+use crate::drive_constants::{self, DriveFlags};
 use crate::error::eprint_line;
 use crate::journal::{self, Journal, JournalContents, JournalError};
 use crate::plancheck::{self, Validated};
@@ -28,7 +28,8 @@ use crate::robot::{
 pub const EXIT_ROBOT: u8 = 1;
 /// Exit code: bad arguments or input files.
 pub const EXIT_INPUT: u8 = 2;
-/// Exit code: interrupted (Ctrl-C); the journal is resumable.
+/// Exit code: interrupted by Ctrl-C; the journal is resumable. SIGTERM and SIGHUP stop the robot
+/// the same way and exit with 143 and 129 ([`super::stop_signals::exit_code`]).
 pub const EXIT_INTERRUPTED: u8 = 130;
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -58,9 +59,9 @@ on. A move that makes no progress for --stall-ms (an obstacle, a blocked wheel) 
 once and not re-sent; the proximity sensors tell whether something stands in front.
 
 With --journal every confirmed move is written and fsync'd, each line with its checksum; after a
-crash, a cable or power loss, a stall or Ctrl-C (which stops the robot), run the same command with
---resume to continue where it stopped: the robot is found from its counters, also when the
-journal lost its last entries. --resume --dry-run prints what a resumed run would send.
+crash, a cable or power loss, a stall, or Ctrl-C, SIGTERM or SIGHUP (which brake the robot and
+note the stop in the journal), run the same command with --resume to continue where it stopped:
+the robot is found from its counters, also when the journal lost its last entries. --resume --dry-run prints what a resumed run would send.
 
 With --localize the robot is not driven on its counters alone: after every move it stops and
 reads its nine IR sensors and five ultrasound transducers (N, G,1 .. G,5), a filter matches them
@@ -77,7 +78,8 @@ the robot with a message and exit code 1 rather than guessing; on a slippery flo
 journalled (its moves depend on the readings): after a stop, start again from the start pose.
 
 Exit codes: 0 mission complete; 1 robot or link failure, or the localization was lost; 2 bad
-arguments or input (a refused plan); 130 interrupted (journal resumable).")]
+arguments or input (a refused plan); 130, 143, 129 interrupted by Ctrl-C, SIGTERM, SIGHUP (the
+robot was stopped; the journal is resumable).")]
 pub struct SendArgs {
     /// The plan (plan.json written by `isoc plan -o`).
     #[arg(value_name = "PLAN")]
@@ -117,9 +119,22 @@ pub struct SendArgs {
     #[arg(long)]
     pub dry_run: bool,
 
-    /// Wheel travel per encoder pulse, mm [default: 0.0466, firmware 2.x; 3.x: 0.03068].
+    /// Wheel travel per encoder pulse, mm [default: the documented value of the firmware the
+    /// robot reports: 2.x 0.0466, 3.x 0.03068]. A value nearer to another firmware's is refused
+    /// unless --force-drive-constants.
     #[arg(long, value_name = "MM", value_parser = positive)]
     pub mm_per_pulse: Option<f64>,
+
+    /// Take the drive constants of this firmware major version (2 or 3) [default: the version
+    /// the robot reports with B; --dry-run: 2]. One that contradicts the robot is refused unless
+    /// --force-drive-constants.
+    #[arg(long, value_name = "MAJOR", value_parser = clap::value_parser!(u16).range(2..=3))]
+    pub firmware: Option<u16>,
+
+    /// Drive with --firmware, --mm-per-pulse and --speed-units even where they contradict the
+    /// firmware the robot reports.
+    #[arg(long)]
+    pub force_drive_constants: bool,
 
     /// Distance between the wheels, mm (`isoc calibrate` measures it).
     #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
@@ -138,9 +153,10 @@ pub struct SendArgs {
           value_parser = clap::value_parser!(i32).range(1..))]
     pub acc: i32,
 
-    /// Speed units per mm/s (firmware 2.x: 144.01; 3.x: 218.72).
-    #[arg(long, value_name = "UNITS", value_parser = positive, default_value_t = 144.01)]
-    pub speed_units: f64,
+    /// Speed units per mm/s [default: the documented value of the firmware the robot reports:
+    /// 2.x 144.01, 3.x 218.72]; refused like --mm-per-pulse when it contradicts the robot.
+    #[arg(long, value_name = "UNITS", value_parser = positive)]
+    pub speed_units: Option<f64>,
 
     /// Send P (position without profile) instead of F.
     #[arg(long)]
@@ -243,6 +259,7 @@ impl SendError {
             RobotError::Stalled { .. } => "clear what blocks the robot (or free its wheel), then ",
             RobotError::Lost { .. } => "make sure nothing else drives the robot, then ",
             RobotError::NotWhereLeft { .. } => "put the robot back where the journal left it and power-cycle it (its counters then read zero and are re-based to the journal's), then ",
+            RobotError::ResetUnbounded { .. } => "put the robot at the pose given above (where its last confirmed move ended) and power-cycle it (its counters then read zero and are re-based there), then ",
             RobotError::Interrupted { .. } => "",
             RobotError::Observer(_) => "make the journal writable again (disk space?), then ",
             RobotError::Link(LinkError::Rejected { .. }) => {
@@ -276,7 +293,9 @@ impl SendError {
         match self {
             SendError::Input(_) | SendError::Journal(JournalError::Invalid { .. }) => EXIT_INPUT,
             SendError::Journal(_) => EXIT_ROBOT,
-            SendError::Robot { error: RobotError::Interrupted { .. }, .. } => EXIT_INTERRUPTED,
+            SendError::Robot { error: RobotError::Interrupted { .. }, .. } => {
+                super::stop_signals::exit_code()
+            }
             SendError::Robot { .. } => EXIT_ROBOT,
             SendError::Localized(e) => super::localized::exit_code(e),
         }
@@ -309,15 +328,27 @@ impl Mission {
     }
 }
 
-/// The drive settings the arguments ask for.
-pub fn drive_config(args: &SendArgs) -> Result<DriveConfig, SendError> {
-    let mut d = DriveConfig::default();
-    if let Some(m) = args.mm_per_pulse {
-        d.mm_per_pulse = m;
+/// The drive-constant flags of the arguments.
+pub fn drive_flags(args: &SendArgs) -> DriveFlags {
+    DriveFlags {
+        firmware: args.firmware,
+        mm_per_pulse: args.mm_per_pulse,
+        speed_units: args.speed_units,
+        force: args.force_drive_constants,
     }
+}
+
+/// The drive settings the arguments ask for, on a robot that reported firmware `reported`
+/// (`(major, revision)`; `None` before the robot is asked: `--firmware` or 2.x).
+pub fn drive_config(
+    args: &SendArgs,
+    reported: Option<(u16, u16)>,
+) -> Result<DriveConfig, SendError> {
+    let constants = drive_constants::resolve(&drive_flags(args), reported)
+        .map_err(|e| SendError::Input(e.to_string()))?;
+    let mut d = constants.apply(DriveConfig::default());
     d.wheel_base_mm = args.wheel_base_mm;
     d.wheel_ratio = args.wheel_ratio;
-    d.speed_units_per_mm_s = args.speed_units;
     if let Some(v) = args.speed {
         d.max_speed = speed_mm_s_to_units(v, &d);
         if !(1..=43_000).contains(&d.max_speed) {
@@ -331,6 +362,22 @@ pub fn drive_config(args: &SendArgs) -> Result<DriveConfig, SendError> {
     d.target = if args.direct { TargetCommand::Direct } else { TargetCommand::Profiled };
     d.validate().map_err(|e| SendError::Input(format!("drive settings: {e}")))?;
     Ok(d)
+}
+
+/// `mission` for the robot that reported firmware `reported`: `None` if its drive settings are
+/// already the ones for it, else the plan compiled again with them.
+pub fn for_firmware(
+    args: &SendArgs,
+    mission: &Mission,
+    reported: (u16, u16),
+) -> Result<Option<Mission>, SendError> {
+    let drive = drive_config(args, Some(reported))?;
+    if drive == mission.drive {
+        return Ok(None);
+    }
+    let mut m = compile_plan(mission.plan.clone(), drive)?;
+    m.validated = mission.validated.clone();
+    Ok(Some(m))
 }
 
 /// Compile `plan` into moves.
@@ -382,7 +429,7 @@ pub fn load_mission(args: &SendArgs) -> Result<Mission, SendError> {
         .map_err(|e| {
             SendError::Input(format!("refusing the plan '{}': {e}", args.plan.display()))
         })?;
-    let mut mission = compile_plan(plan, drive_config(args)?)?;
+    let mut mission = compile_plan(plan, drive_config(args, None)?)?;
     mission.validated = validated;
     Ok(mission)
 }
@@ -435,19 +482,51 @@ pub fn pose_at(m: &Mission, index: usize, counts: (i32, i32)) -> Pose {
     pose_from_counts(pose, from, counts, &m.drive)
 }
 
-/// [`pose_at`] in both frames, for messages.
+/// [`pose_at`] in both frames, for messages: what the counters say, which is only as right as
+/// the start pose the robot was put at (a robot that did not stand at the mission's start is
+/// elsewhere, and its counters do not know).
 pub fn where_text(m: &Mission, index: usize, counts: (i32, i32)) -> String {
     let p = pose_at(m, index, counts);
     let r = m.plan.resolution_mm_per_px;
     format!(
-        "the robot stands at about ({:.1}, {:.1}) mm = ({:.2}, {:.2}) px, heading {:.1} deg, in move {index} of {}",
+        "by its counters the robot stands at about ({:.1}, {:.1}) mm = ({:.2}, {:.2}) px, heading {:.1} deg, in move {} of {} (dead reckoning from the mission's start pose: elsewhere if it did not start there)",
         p.x_mm,
         p.y_mm,
         p.x_mm / r,
         p.y_mm / r,
         p.heading_rad.to_degrees().rem_euclid(360.0),
+        index + 1,
         m.moves.len()
     )
+}
+
+/// Where the robot stood when move `index` started (the end of the move before it, or the
+/// start), for a robot to be put back there.
+pub fn last_confirmed_text(m: &Mission, index: usize) -> String {
+    let from = match index.checked_sub(1).and_then(|i| m.moves.get(i)) {
+        Some(prev) => (prev.left, prev.right),
+        None => (0, 0),
+    };
+    let p = pose_at(m, index, from);
+    let r = m.plan.resolution_mm_per_px;
+    let which = match index {
+        0 => "the mission's start".to_string(),
+        i => format!("the end of move {i}, the last one confirmed"),
+    };
+    format!(
+        "{which} is at ({:.1}, {:.1}) mm = ({:.2}, {:.2}) px, heading {:.1} deg",
+        p.x_mm,
+        p.y_mm,
+        p.x_mm / r,
+        p.y_mm / r,
+        p.heading_rad.to_degrees().rem_euclid(360.0)
+    )
+}
+
+/// How far a re-base after a reset mid-move may leave the mission off its path: the plan's
+/// margin, mm (the room it keeps beyond the robot's half width; see `robot::reset_bound`).
+pub fn reset_allowance_mm(plan: &PlanFile) -> f64 {
+    plan.margin_px * plan.resolution_mm_per_px
 }
 
 /// The size and duration summary.
@@ -531,13 +610,15 @@ fn journal_to_resume(args: &SendArgs) -> Result<&std::path::Path, SendError> {
     Ok(path)
 }
 
-/// What is left after move `next`: moves, distance and estimated driving time.
+/// What is left from move index `next` on (move `next + 1` for people): moves, distance and
+/// estimated driving time.
 pub fn remaining_text(m: &Mission, next: usize) -> String {
     let before = |v: &[f64]| next.checked_sub(1).and_then(|i| v.get(i)).copied().unwrap_or(0.0);
     let n = m.moves.len();
     format!(
-        "remaining: {} of {n} moves (from move {next}), {:.1} of {:.1} m, estimated {} of {} driving",
+        "remaining: {} of {n} moves (from move {}), {:.1} of {:.1} m, estimated {} of {} driving",
         n - next.min(n),
+        next + 1,
         (m.total_mm() - before(&m.distance_mm)) / 1000.0,
         m.total_mm() / 1000.0,
         hms(m.stats.est_duration_s - before(&m.duration_s)),
@@ -645,15 +726,24 @@ impl Observer for Progress<'_> {
 pub struct SendOutcome {
     /// The runner's report.
     pub report: MissionReport,
-    /// The move the run started with (0, or the resume point).
+    /// The index of the move the run started with (0, or the resume point): the number of moves
+    /// the journal confirmed before.
     pub first_move: usize,
     /// Moves of the mission.
     pub moves: usize,
+    /// The drive settings it was driven with (the constants of the robot's firmware).
+    pub drive: DriveConfig,
 }
 
 /// Run the mission of `args` over an already open `port` (the CLI opens the serial device;
-/// tests pass one side of a pty pair). `stop` interrupts it (Ctrl-C); `tap` hears every reading,
-/// confirmed move and event after the journal and the progress display (`&mut ()` for none).
+/// tests pass one side of a pty pair). `stop` interrupts it (Ctrl-C, SIGTERM, SIGHUP); `tap`
+/// hears every reading, confirmed move and event after the journal and the progress display
+/// (`&mut ()` for none).
+///
+/// The robot is asked its firmware (`B`) first, and the mission is driven with that firmware's
+/// drive constants ([`drive_constants`]): `mission` is compiled again when they differ from the
+/// ones it was compiled with (the assumed 2.x, or the flags'); [`SendOutcome::mission`] is then
+/// the mission driven.
 pub fn send_over<P: Read + Write>(
     args: &SendArgs,
     mission: &Mission,
@@ -663,32 +753,95 @@ pub fn send_over<P: Read + Write>(
     tap: &mut dyn Observer,
     quiet: bool,
 ) -> Result<SendOutcome, SendError> {
-    let mut created = false;
-    let (journal, resume) = match (&args.journal, args.resume) {
-        (Some(_), true) => {
-            let path = journal_to_resume(args)?;
+    let mut link =
+        Link::new(DevicePort::new(port), port_name, SystemClock::new(), link_config(args));
+    let log = |line: &str| {
+        if !quiet {
+            eprint_line(&format!("isoc send: {line}"));
+        }
+    };
+    let resume_path = match (&args.journal, args.resume) {
+        (Some(_), true) => Some(journal_to_resume(args)?),
+        _ => None,
+    };
+    // A fresh journal is created before the robot is asked (a journal that cannot be written
+    // stops the run before the robot is addressed); re-created if the firmware's constants make
+    // other moves.
+    let mut created = match (&args.journal, resume_path) {
+        (Some(path), None) => Some(Journal::create(path, &mission.moves)?),
+        _ => None,
+    };
+    let before = match resume_path {
+        Some(path) => journal::read(path)?.resume_point().next,
+        None => 0,
+    };
+    let firmware = match link.version() {
+        Ok(v) => v,
+        Err(e) => {
+            let journal = match (created.take(), resume_path) {
+                (Some(j), _) => remove_unused(j),
+                (None, Some(path)) => JournalFate::Kept(path.to_path_buf()),
+                (None, None) => JournalFate::None,
+            };
+            return Err(SendError::Robot {
+                error: RobotError::Link(e),
+                confirmed: before,
+                moved: false,
+                journal,
+            });
+        }
+    };
+    let recompiled = match for_firmware(args, mission, firmware) {
+        Ok(m) => m,
+        Err(e) => {
+            if let Some(j) = created.take() {
+                remove_unused(j);
+            }
+            return Err(e);
+        }
+    };
+    let mission = recompiled.as_ref().unwrap_or(mission);
+    log(&drive_constants::describe(
+        &drive_constants::Resolved {
+            mm_per_pulse: mission.drive.mm_per_pulse,
+            speed_units_per_mm_s: mission.drive.speed_units_per_mm_s,
+            base: drive_constants::documented(firmware.0).map(|f| f.major).or(args.firmware),
+        },
+        Some(firmware),
+    ));
+    if recompiled.is_some() {
+        if let (Some(j), Some(path)) = (created.take(), &args.journal) {
+            remove_unused(j);
+            created = Some(Journal::create(path, &mission.moves)?);
+        }
+        log(&format!(
+            "compiled for firmware {}.{}: {}",
+            firmware.0,
+            firmware.1,
+            summary_text(mission)
+        ));
+    }
+    let (journal, resume) = match (created, resume_path) {
+        (Some(j), _) => (Some(j), None),
+        (None, Some(path)) => {
             let (j, c) = Journal::resume(path, &mission.moves)?;
             if c.done || c.confirmed.len() == mission.moves.len() {
-                if !quiet {
-                    eprint_line(&format!(
-                        "isoc send: the journal '{}' records a complete mission: nothing to do",
-                        path.display()
-                    ));
-                }
+                log(&format!(
+                    "the journal '{}' records a complete mission: nothing to do",
+                    path.display()
+                ));
                 return Ok(SendOutcome {
                     report: MissionReport::default(),
                     first_move: mission.moves.len(),
                     moves: mission.moves.len(),
+                    drive: mission.drive,
                 });
             }
             (Some(j), Some((c.resume_point(), c.torn.is_some())))
         }
-        (Some(path), false) => {
-            created = true;
-            (Some(Journal::create(path, &mission.moves)?), None)
-        }
-        (None, _) => (None, None),
+        (None, None) => (None, None),
     };
+    let created = resume_path.is_none() && journal.is_some();
     let (resume, torn) = (resume.map(|r| r.0), resume.is_some_and(|r| r.1));
     let first = resume.map_or(0, |p: ResumePoint| p.next);
     let n = mission.moves.len();
@@ -719,9 +872,12 @@ pub fn send_over<P: Read + Write>(
         torn,
         moved: false,
     };
-    let mut link =
-        Link::new(DevicePort::new(port), port_name, SystemClock::new(), link_config(args));
-    let cfg = mission_config(args, mission.drive);
+    obs.event(&Event::Connected { version: firmware.0, revision: firmware.1 });
+    let cfg = MissionConfig {
+        firmware: Some(firmware),
+        reset_allowance_mm: reset_allowance_mm(&mission.plan),
+        ..mission_config(args, mission.drive)
+    };
     let result = run_mission(&mut link, &mission.moves, &cfg, resume, stop, &mut obs);
     if let Some(b) = &obs.bar {
         b.abandon();
@@ -731,29 +887,79 @@ pub fn send_over<P: Read + Write>(
             if let Some(j) = &mut obs.journal {
                 j.finish()?;
             }
-            Ok(SendOutcome { report, first_move: first, moves: n })
+            Ok(SendOutcome { report, first_move: first, moves: n, drive: mission.drive })
         }
         Err(error) => {
             let (confirmed, moved) = (obs.confirmed, obs.moved);
             let journal = match obs.journal.take() {
                 None => JournalFate::None,
-                Some(j) if created && confirmed == 0 && !moved => {
-                    // Only its header: the robot never moved, nothing is lost.
-                    let path = j.path().to_path_buf();
-                    drop(j);
-                    match std::fs::remove_file(&path) {
-                        Ok(()) => JournalFate::Removed(path),
-                        Err(_) => JournalFate::Kept(path),
-                    }
-                }
+                Some(j) if created && confirmed == 0 && !moved => remove_unused(j),
                 Some(mut j) => {
-                    let _ = j.note(&format!("stopped: {error}"));
+                    let by = match (&error, super::stop_signals::received()) {
+                        (RobotError::Interrupted { .. }, Some((_, name))) => format!(" by {name}"),
+                        _ => String::new(),
+                    };
+                    let _ = j.note(&format!("stopped{by}: {error}"));
                     JournalFate::Kept(j.path().to_path_buf())
                 }
             };
+            let at = match &error {
+                RobotError::Stalled { index, counts, .. } => {
+                    Some(where_text(mission, *index, *counts))
+                }
+                RobotError::ResetUnbounded { index, .. } => {
+                    Some(last_confirmed_text(mission, *index))
+                }
+                _ => None,
+            };
+            // Where the robot is, or where to put it back (printed before the hint).
+            if let Some(at) = at {
+                log(&at);
+            }
             Err(SendError::Robot { error, confirmed, moved, journal })
         }
     }
+}
+
+/// A journal this run created that holds only its header (the robot never moved, nothing is
+/// lost): removed, so that the same command can simply be run again.
+fn remove_unused(j: Journal) -> JournalFate {
+    let path = j.path().to_path_buf();
+    drop(j);
+    match std::fs::remove_file(&path) {
+        Ok(()) => JournalFate::Removed(path),
+        Err(_) => JournalFate::Kept(path),
+    }
+}
+
+/// The line a completed mission ends with. Its counts add up to the mission's moves: those the
+/// journal confirmed before, those a resume found done from the counters, those driven now.
+pub fn complete_text(o: &SendOutcome) -> String {
+    let r = &o.report;
+    let before = o.first_move;
+    let how = match (before, r.moves_found) {
+        (0, 0) => format!("{} moves driven", r.moves_driven),
+        (b, 0) => format!(
+            "{} moves driven (moves {} to {}), {b} confirmed before",
+            r.moves_driven,
+            b + 1,
+            o.moves
+        ),
+        (b, f) => format!(
+            "{} moves driven, {f} found done from the robot's counters, {b} confirmed before",
+            r.moves_driven
+        ),
+    };
+    format!(
+        "mission complete: {} moves: {how}; {} resets re-based, {} timeouts, {} garbled replies, {} re-sent commands, {} polls in {}",
+        o.moves,
+        r.rebases,
+        r.link.timeouts,
+        r.link.garbage,
+        r.link.resends,
+        r.polls,
+        hms(r.elapsed_s)
+    )
 }
 
 /// Open the serial port of `args` (115 200 8N1 by default, no flow control, short read timeout:
@@ -799,7 +1005,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         }
         let at = match v.next {
             0 => "the start".to_string(),
-            n => format!("the end of move {}", n - 1),
+            n => format!("the end of move {n}"),
         };
         eprint_line(&format!(
             "resume: the journal '{j}' confirms {} of {} moves; a resumed run finds the robot from its counters: at {at}, or on the way of the {RESUME_LOOKAHEAD} moves after it (those it has passed are recorded as done); anywhere else it was reset, and its counters are re-based with I. From {at} it sends:",
@@ -837,23 +1043,29 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         false => None,
     };
     let port = open_port(args, path)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let set = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                // A second Ctrl-C: leave now (the robot was already being stopped).
-                std::process::exit(i32::from(EXIT_INTERRUPTED));
-            }
-        });
-        if let Err(e) = set {
-            eprint_line(&format!("warning: cannot catch Ctrl-C ({e}); it will not stop the robot"));
+    // Ctrl-C, SIGTERM and SIGHUP stop the robot (see `stop_signals`).
+    let signals = match super::stop_signals::StopSignals::install() {
+        Ok(s) => Some(s),
+        Err(e) => {
+            eprint_line(&format!(
+                "warning: cannot catch Ctrl-C, SIGTERM and SIGHUP ({e}); they will not stop the robot"
+            ));
+            None
         }
-    }
+    };
+    let unset = AtomicBool::new(false);
+    let stop = signals.as_ref().map_or(&unset, |s| s.flag());
     if let Some(setup) = localized {
         let mut link =
             Link::new(DevicePort::new(port), path, SystemClock::new(), link_config(args));
-        let r = setup.send(&mut link, &stop, &mut (), false);
+        // The drive constants of the robot's firmware, as in `send_over`.
+        let mut setup = setup;
+        let firmware = link.version().map_err(|e| SendError::Localized(e.into()))?;
+        if let Some(m) = for_firmware(args, &mission, firmware)? {
+            setup.config_mut().mission.drive = m.drive;
+        }
+        setup.config_mut().mission.firmware = Some(firmware);
+        let r = setup.send(&mut link, stop, &mut (), false);
         if let Err(e) = &r {
             if let Some(h) = e.hint() {
                 eprint_line(&format!("isoc send: {h}"));
@@ -861,27 +1073,13 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         }
         return r.map(|_| ());
     }
-    let res = send_over(args, &mission, port, path, &stop, &mut (), false);
+    let res = send_over(args, &mission, port, path, stop, &mut (), false);
     match res {
         Ok(o) => {
-            let r = &o.report;
-            eprint_line(&format!(
-                "isoc send: mission complete: {} moves driven (from move {}), {} resets re-based, {} timeouts, {} garbled replies, {} re-sent commands, {} in {}",
-                r.moves_driven,
-                o.first_move,
-                r.rebases,
-                r.link.timeouts,
-                r.link.garbage,
-                r.link.resends,
-                format_args!("{} polls", r.polls),
-                hms(r.elapsed_s)
-            ));
+            eprint_line(&format!("isoc send: {}", complete_text(&o)));
             Ok(())
         }
         Err(e) => {
-            if let SendError::Robot { error: RobotError::Stalled { index, counts, .. }, .. } = &e {
-                eprint_line(&format!("isoc send: {}", where_text(&mission, *index, *counts)));
-            }
             if let Some(h) = e.hint() {
                 eprint_line(&format!("isoc send: {h}"));
             }

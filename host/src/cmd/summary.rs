@@ -446,6 +446,7 @@ pub fn text(s: &Summary, plan: &PlanFile, full: bool) -> String {
 
 /// The header lines of pictures.
 pub fn picture_header(p: &PlanFile, info: &Info) -> Vec<String> {
+    // (a plan of every region: each mission's own figures, see `every_region_header`)
     let s = &p.stats;
     let name = Path::new(&p.map.path)
         .file_name()
@@ -473,9 +474,46 @@ pub fn picture_header(p: &PlanFile, info: &Info) -> Vec<String> {
         (n, UnknownArg::Free) => format!(" · {n} unknown px planned as free"),
         (n, UnknownArg::Obstacle) => format!(" · {n} unknown px as obstacles"),
     };
+    if p.mission_count() > 1 {
+        return every_region_header(p, info, &name, &robot, &unknown);
+    }
     vec![
         format!("isoc · {} · {} · main lines at {:.1}°{missions}", name, p.approach, p.angle_deg),
         format!("{length} · coverage {:.2} % · {} turns · {robot}", s.coverage_pct, s.turns),
         format!("unreachable {} px{unknown}", s.unreachable_px),
     ]
+}
+
+/// The header of a picture of every region: one line per mission with its own angle and
+/// figures (the plan's top-level fields are mission 1's alone).
+fn every_region_header(
+    p: &PlanFile,
+    info: &Info,
+    name: &str,
+    robot: &str,
+    unknown: &str,
+) -> Vec<String> {
+    let missions: Vec<PlanFile> =
+        (1..=p.mission_count()).filter_map(|n| p.mission(n).ok()).collect();
+    let mut lines = vec![
+        format!("isoc · {name} · {} · {} missions (every region)", p.approach, missions.len()),
+        // (no "unreachable": mission 1's count holds the other regions)
+        format!("{robot}{unknown}"),
+    ];
+    for (i, m) in missions.iter().enumerate() {
+        let s = &m.stats;
+        let length = if info.scale.known {
+            format!("{:.0} px = {:.2} m", s.length_px, s.length_mm / 1000.0)
+        } else {
+            format!("{:.0} px", s.length_px)
+        };
+        lines.push(format!(
+            "mission {}: main lines at {:.1}° · length {length} · coverage {:.2} % · {} turns",
+            i + 1,
+            m.angle_deg,
+            s.coverage_pct,
+            s.turns
+        ));
+    }
+    lines
 }

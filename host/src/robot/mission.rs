@@ -39,6 +39,7 @@ use super::clock::Clock;
 use super::link::{Link, LinkError, LinkStats};
 use super::observer::{Event, Flow, Observer};
 use super::obstacle::{obstacle_text, Travel, OBSTACLE_THRESHOLD};
+use super::reset_bound::{self, ResetBound};
 use super::track::{locate, looks_reset, Found, MoveTrack, TrackRules, Verdict, RESUME_LOOKAHEAD};
 
 /// Why a mission stopped.
@@ -50,13 +51,13 @@ pub enum RobotError {
     /// A move made no progress while its motors were commanded: the robot was stopped and the
     /// move is not sent again.
     #[error(
-        "move {index} stalled on {port}: the counters stopped at ({}, {}), short of the target ({}, {}), while the motors drove; the robot was stopped (no re-send into an obstacle); {}",
-        counts.0, counts.1, target.0, target.1, obstacle_text(*proximity, *travel, *threshold)
+        "move {} stalled on {port}: the counters stopped at ({}, {}), short of the target ({}, {}), while the motors drove; the robot was stopped (no re-send into an obstacle); {}",
+        index + 1, counts.0, counts.1, target.0, target.1, obstacle_text(*proximity, *travel, *threshold)
     )]
     Stalled {
         /// The port.
         port: String,
-        /// Move index.
+        /// Move index (from 0; messages count moves from 1).
         index: usize,
         /// The counters where it stalled.
         counts: (i32, i32),
@@ -73,13 +74,13 @@ pub enum RobotError {
     /// The counters left the move's way without looking like a reset (they are not near zero):
     /// the robot was moved or driven by something else. It was stopped rather than re-based.
     #[error(
-        "the robot on {port} left move {index}: its counters read ({}, {}), off the way from ({}, {}) to ({}, {}) and not near zero (no reset): moved by hand or driven by another program? It was stopped",
-        counts.0, counts.1, from.0, from.1, target.0, target.1
+        "the robot on {port} left move {}: its counters read ({}, {}), off the way from ({}, {}) to ({}, {}) and not near zero (no reset): moved by hand or driven by another program? It was stopped",
+        index + 1, counts.0, counts.1, from.0, from.1, target.0, target.1
     )]
     Lost {
         /// The port.
         port: String,
-        /// Move index.
+        /// Move index (from 0; messages count moves from 1).
         index: usize,
         /// The counters, at rest.
         counts: (i32, i32),
@@ -91,8 +92,8 @@ pub enum RobotError {
     /// A resumed mission finds the robot's counters on the way of none of the next moves and not
     /// near zero either (so not reset): it is not where the journal left it.
     #[error(
-        "the robot on {port} is not where the journal left it: its counters read ({}, {}), on the way of none of moves {next} to {} from ({}, {}), and not near zero (no reset): moved by hand or driven by another program?",
-        counts.0, counts.1, next + RESUME_LOOKAHEAD - 1, journal.0, journal.1
+        "the robot on {port} is not where the journal left it: its counters read ({}, {}), on the way of none of moves {} to {} from ({}, {}), and not near zero (no reset): moved by hand or driven by another program?",
+        counts.0, counts.1, next + 1, next + RESUME_LOOKAHEAD, journal.0, journal.1
     )]
     NotWhereLeft {
         /// The port.
@@ -103,6 +104,24 @@ pub enum RobotError {
         counts: (i32, i32),
         /// The counters of the journal's last confirmed move.
         journal: (i32, i32),
+    },
+    /// The robot was reset mid-move, and what it may have driven unseen before the reset
+    /// ([`ResetBound`]) could put the rest of the mission further off its path than
+    /// [`MissionConfig::reset_allowance_mm`] allows: it was stopped rather than driven on a guess.
+    #[error(
+        "the robot on {port} was reset during move {}: in the {:.0} ms it was out of sight it may have driven up to {:.1} mm and turned up to {:.1} deg that its zeroed counters do not show; over the {:.0} mm the rest of the mission reaches that could put it up to {:.1} mm off the path, more than the {:.1} mm the plan's margin allows. The robot was stopped: not driven on a guess",
+        index + 1, bound.unseen.as_secs_f64() * 1000.0, bound.travel_mm, bound.turn_rad.to_degrees(),
+        bound.reach_mm, bound.deviation_mm, allowance_mm
+    )]
+    ResetUnbounded {
+        /// The port.
+        port: String,
+        /// Move index (from 0; messages count moves from 1).
+        index: usize,
+        /// What the reset may have hidden (boxed: errors stay small).
+        bound: Box<ResetBound>,
+        /// What the margin allows, mm.
+        allowance_mm: f64,
     },
     /// Stopped on request (Ctrl-C); the robot was told to stop.
     #[error("interrupted after {confirmed} confirmed moves; the robot was stopped")]
@@ -133,6 +152,13 @@ pub struct MissionConfig {
     /// A robot whose counters are within the tolerance but whose `E` never reads `(0, 0)`
     /// (speed noise at rest) is taken as stopped after this long.
     pub settle_timeout: Duration,
+    /// The firmware version and revision the caller already read with `B` (to pick the drive
+    /// constants): the runner does not ask again. `None`: it asks.
+    pub firmware: Option<(u16, u16)>,
+    /// How far off its path a re-base after a reset mid-move may leave the rest of the mission,
+    /// mm ([`reset_bound`]): the plan's margin. A reset that may have hidden more stops the
+    /// mission ([`RobotError::ResetUnbounded`]). 0: only a reset that hid nothing is re-based.
+    pub reset_allowance_mm: f64,
 }
 
 impl Default for MissionConfig {
@@ -145,6 +171,8 @@ impl Default for MissionConfig {
             obstacle_threshold: OBSTACLE_THRESHOLD,
             slack: 50,
             settle_timeout: Duration::from_millis(300),
+            firmware: None,
+            reset_allowance_mm: 0.0,
         }
     }
 }
@@ -173,8 +201,11 @@ pub struct ResumePoint {
 /// What a finished mission did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MissionReport {
-    /// Moves confirmed in this run.
+    /// Moves driven and confirmed in this run.
     pub moves_driven: usize,
+    /// Moves a resumed run found done from the robot's counters (the journal had lost them, or
+    /// the robot finished the move it was sent before the sender died): confirmed, not driven.
+    pub moves_found: usize,
     /// Resets detected and re-based.
     pub rebases: u32,
     /// `R` polls.
@@ -194,6 +225,9 @@ pub struct Driver<'a, P, C> {
     report: MissionReport,
     /// The observer asked to leave without stopping the robot.
     abandoned: bool,
+    /// The whole mission, when the driver drives one ([`run_mission`]): how far the rest of it
+    /// reaches bounds what a reset may put it off ([`reset_bound`]).
+    mission: &'a [Move],
 }
 
 impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
@@ -204,7 +238,22 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
         stop: &'a AtomicBool,
         obs: &'a mut dyn Observer,
     ) -> Self {
-        Self { link, cfg, stop, obs, report: MissionReport::default(), abandoned: false }
+        Self {
+            link,
+            cfg,
+            stop,
+            obs,
+            report: MissionReport::default(),
+            abandoned: false,
+            mission: &[],
+        }
+    }
+
+    /// The whole mission the moves come from (see [`reset_bound`]); without it a reset's reach
+    /// is the move's own.
+    pub fn with_mission(mut self, moves: &'a [Move]) -> Self {
+        self.mission = moves;
+        self
     }
 
     /// The link.
@@ -288,6 +337,8 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
         self.event(Event::Resumed { next: point.next, read, found });
         for (i, mv) in moves.iter().enumerate().take(first).skip(point.next) {
             self.confirm(i, mv, None)?;
+            self.report.moves_driven -= 1;
+            self.report.moves_found += 1;
         }
         let from = if first == point.next { point.counts } else { counts_before(first) };
         Ok((first, from))
@@ -333,10 +384,11 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
         let mut track = MoveTrack::new(self.cfg.rules(), from, target, self.link.clock().now());
         loop {
             self.check_stop(index)?;
+            let asked = self.link.clock().now();
             let read = self.link.read_counters()?;
             self.report.polls += 1;
             let now = self.link.clock().now();
-            let verdict = track.on_reading(read, now);
+            let verdict = track.on_reading_asked(read, asked, now);
             if track.is_plausible(read) {
                 self.obs.reading(index, read);
             }
@@ -373,6 +425,28 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
                             target,
                         });
                     }
+                    // What it drove unseen before the reset: within the margin, or stop.
+                    let ahead = match self.mission.get(index..) {
+                        Some(r) if r.first() == Some(mv) => r,
+                        _ => std::slice::from_ref(mv),
+                    };
+                    let bound = reset_bound::bound(
+                        &self.cfg.drive,
+                        track.last_good(),
+                        target,
+                        track.unseen(),
+                        ahead,
+                    );
+                    // (a NaN bound is no bound: it stops too)
+                    let within = bound.deviation_mm <= self.cfg.reset_allowance_mm;
+                    if !within {
+                        return Err(RobotError::ResetUnbounded {
+                            port: self.link.name().to_string(),
+                            index,
+                            bound: Box::new(bound),
+                            allowance_mm: self.cfg.reset_allowance_mm,
+                        });
+                    }
                     // Since the reset its counters count from where it stood then, last seen
                     // at the last good reading: re-base to that plus what it drove since.
                     let good = track.last_good();
@@ -381,7 +455,7 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
                     self.set_profile()?;
                     self.link.request(&cmd)?;
                     self.report.rebases += 1;
-                    self.event(Event::Rebased { index, read, counts });
+                    self.event(Event::Rebased { index, read, counts, bound });
                     track.rebased(counts, self.link.clock().now());
                 }
                 Verdict::Stalled { read } => {
@@ -458,7 +532,7 @@ pub fn run_mission<P: Read + Write, C: Clock>(
 ) -> Result<MissionReport, RobotError> {
     let t0 = link.clock().now();
     let stats0 = link.stats();
-    let mut driver = Driver::new(link, *cfg, stop, obs);
+    let mut driver = Driver::new(link, *cfg, stop, obs).with_mission(moves);
     let result = drive_all(&mut driver, moves, resume);
     let mut report = driver.report;
     report.elapsed_s = driver.link.clock().now().saturating_sub(t0).as_secs_f64();
@@ -478,7 +552,9 @@ fn drive_all<P: Read + Write, C: Clock>(
     resume: Option<ResumePoint>,
 ) -> Result<(), RobotError> {
     d.check_stop(resume.map_or(0, |p| p.next))?;
-    d.connect()?;
+    if d.cfg.firmware.is_none() {
+        d.connect()?;
+    }
     let (first, mut counts) = match resume {
         None => {
             d.zero_counters()?;
@@ -547,7 +623,12 @@ mod tests {
         rec: &mut Rec,
         stop: &AtomicBool,
     ) -> Result<MissionReport, RobotError> {
-        let cfg = MissionConfig { poll_interval: Duration::ZERO, ..MissionConfig::default() };
+        // (re-bases allowed whatever the reset hid: these tests are about the re-base itself)
+        let cfg = MissionConfig {
+            poll_interval: Duration::ZERO,
+            reset_allowance_mm: f64::INFINITY,
+            ..MissionConfig::default()
+        };
         run_mission(l, &moves(), &cfg, resume, stop, rec)
     }
 
@@ -598,6 +679,52 @@ mod tests {
         assert_eq!(*read, (0, 0));
         assert_ne!(*counts, (0, 0));
         assert!(toy.borrow().log.iter().any(|c| c == &format!("I,l{},l{}", counts.0, counts.1)));
+        assert_eq!(toy.borrow().counts, (9000, 9200));
+    }
+
+    #[test]
+    fn a_reset_that_may_have_hidden_more_than_the_margin_stops_the_robot() {
+        // A reset in the middle of move 2 (a turn), two readings into it. What the robot turned
+        // between its last good reading and the reset is unknown, and a heading error swings the
+        // rest of the mission (the moves' planned poses) by up to its reach: with no margin
+        // (the default allowance) it is not re-based but stopped.
+        let cfg = MissionConfig { poll_interval: Duration::ZERO, ..MissionConfig::default() };
+        let mut mission = moves();
+        let (mut pose, mut prev) = (khepera_protocol::motion::Pose::new(0.0, 0.0, 0.0), (0, 0));
+        for m in &mut mission {
+            pose = khepera_protocol::motion::pose_from_counts(
+                pose,
+                prev,
+                (m.left, m.right),
+                &cfg.drive,
+            );
+            m.pose_counts = pose;
+            prev = (m.left, m.right);
+        }
+        let stop = AtomicBool::new(false);
+        let (mut l, toy) = link(Toy { reset_after: Some(13), ..Toy::default() });
+        let mut rec = Rec::default();
+        let e = run_mission(&mut l, &mission, &cfg, None, &stop, &mut rec).unwrap_err();
+        let RobotError::ResetUnbounded { index, bound, allowance_mm, .. } = &e else {
+            panic!("{e}")
+        };
+        assert_eq!((*index, mission[1].kind), (1, MoveKind::Rotate));
+        assert_eq!(*allowance_mm, 0.0);
+        assert!(bound.unseen > Duration::ZERO && bound.turn_rad > 0.0, "{bound:?}");
+        assert!(bound.deviation_mm >= bound.turn_rad * bound.reach_mm, "{bound:?}");
+        assert!(bound.reach_mm > 100.0, "the rest of the mission reaches on: {bound:?}");
+        assert!(e.to_string().contains("reset during move 2"), "{e}");
+        assert!(e.to_string().contains("not driven on a guess"), "{e}");
+        let log = &toy.borrow().log;
+        assert!(!log.iter().any(|c| c.starts_with('I') && c != "I,l0,l0"), "no re-base: {log:?}");
+        assert_eq!(log.last().unwrap(), "D,l0,l0", "the robot is told to stop");
+        assert!(!rec.events.iter().any(|e| matches!(e, Event::Rebased { .. })));
+        // With room for exactly that bound the re-base goes ahead, and the mission ends.
+        let cfg = MissionConfig { reset_allowance_mm: bound.deviation_mm, ..cfg };
+        let (mut l, toy) = link(Toy { reset_after: Some(13), ..Toy::default() });
+        let mut rec = Rec::default();
+        let rep = run_mission(&mut l, &mission, &cfg, None, &stop, &mut rec).unwrap();
+        assert_eq!(rep.rebases, 1);
         assert_eq!(toy.borrow().counts, (9000, 9200));
     }
 

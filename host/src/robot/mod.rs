@@ -7,7 +7,8 @@
 //! - [`mission`]: the runner that streams a compiled mission one position move at a time
 //!   ([`run_mission`], or move by move with a [`Driver`]), telling an [`Observer`]
 //!   ([`observer`]); a stalled move says what its sensors see ([`obstacle`]); [`replan`]
-//!   compiles the rest of a plan from a corrected pose (for a localiser).
+//!   compiles the rest of a plan from a corrected pose (for a localiser); [`reset_bound`] says
+//!   what a reset mid-move may have hidden.
 //!
 //! Time comes from a [`Clock`] ([`clock`]), so tests run all of it on a simulated clock.
 
@@ -18,6 +19,7 @@ pub mod observer;
 pub mod obstacle;
 pub mod port;
 pub mod replan;
+pub mod reset_bound;
 #[cfg(test)]
 mod toy;
 pub mod track;
@@ -29,4 +31,5 @@ pub use observer::{Event, Flow, Observer};
 pub use obstacle::{obstacle_in_front, Travel, OBSTACLE_THRESHOLD};
 pub use port::DevicePort;
 pub use replan::compile_from;
+pub use reset_bound::ResetBound;
 pub use track::{Found, RESUME_LOOKAHEAD};

@@ -34,6 +34,8 @@ pub enum Event {
         read: (i32, i32),
         /// Counters set.
         counts: (i32, i32),
+        /// What the robot may have driven unseen before the reset (within the allowance).
+        bound: super::ResetBound,
     },
 }
 
@@ -43,41 +45,56 @@ impl fmt::Display for Event {
             Event::Connected { version, revision } => {
                 write!(f, "Khepera III firmware {version}.{revision}")
             }
+            // Move numbers for people count from 1 (move `i` of the runner is move `i + 1`).
             Event::Resumed { next, read, found } => {
                 let (l, r) = read;
                 let done = |upto: usize| {
                     if upto >= *next {
-                        format!("; moves {next} to {upto} recorded as done by its counters")
+                        format!(
+                            "; moves {} to {} recorded as done by its counters",
+                            next + 1,
+                            upto + 1
+                        )
                     } else {
                         String::new()
                     }
                 };
                 match *found {
                     Found::AtEnd(None) => {
-                        write!(f, "robot found at the start (counters ({l}, {r})): resuming at move 0")
+                        write!(f, "robot found at the start (counters ({l}, {r})): resuming at move 1")
                     }
                     Found::AtEnd(Some(j)) => write!(
                         f,
-                        "robot found at the end of move {j} (counters ({l}, {r})){}: resuming at move {}",
+                        "robot found at the end of move {} (counters ({l}, {r})){}: resuming at move {}",
+                        j + 1,
                         done(j),
-                        j + 1
+                        j + 2
                     ),
                     Found::InMove(j) => write!(
                         f,
-                        "robot found in move {j} (counters ({l}, {r})), interrupted: driving it on from where it is{}",
+                        "robot found in move {} (counters ({l}, {r})), interrupted: driving it on from where it is{}",
+                        j + 1,
                         j.checked_sub(1).map(done).unwrap_or_default()
                     ),
                     Found::Reset => write!(
                         f,
-                        "robot counters ({l}, {r}) lie on the way of none of moves {next} to {}: a reset; re-based to the journal's last confirmed move, resuming at move {next}",
-                        next + RESUME_LOOKAHEAD - 1
+                        "robot counters ({l}, {r}) lie on the way of none of moves {} to {}: a reset; re-based to the journal's last confirmed move, resuming at move {}",
+                        next + 1,
+                        next + RESUME_LOOKAHEAD,
+                        next + 1
                     ),
                 }
             }
-            Event::Rebased { index, read, counts } => write!(
+            Event::Rebased { index, read, counts, bound } => write!(
                 f,
-                "robot reset detected during move {index} (counters read ({}, {})): counters re-based to ({}, {}), move re-sent",
-                read.0, read.1, counts.0, counts.1
+                "robot reset detected during move {} (counters read ({}, {})): counters re-based to ({}, {}), move re-sent; out of sight {:.0} ms, it may be up to {:.1} mm off the path from here on",
+                index + 1,
+                read.0,
+                read.1,
+                counts.0,
+                counts.1,
+                bound.unseen.as_secs_f64() * 1000.0,
+                bound.deviation_mm
             ),
         }
     }

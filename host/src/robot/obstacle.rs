@@ -70,19 +70,62 @@ pub(crate) fn obstacle_text(
     };
     // The nine horizontal sensors (the last two look at the floor).
     let (near, value) = (0..9).map(|i| (i, p[i])).max_by_key(|&(_, v)| v).unwrap_or((0, 0));
+    // Never more certain than the readings: a stall with no sensor above the threshold may be a
+    // wall the sensors do not see (beside the body, below them) as well as a blocked wheel.
+    let beside = || {
+        if value > threshold {
+            format!("; {} reads {value}: an obstacle at that side", IR_SENSOR_NAMES[near])
+        } else {
+            format!(
+                "; no sensor sees anything close (the strongest is {} {value}): cannot tell what stops it (an obstacle out of the sensors' sight, or a blocked wheel)",
+                IR_SENSOR_NAMES[near]
+            )
+        }
+    };
     match obstacle_in_front(proximity, travel, threshold) {
         Some(true) => format!("obstacle in front ({} of 1023)", list(travel.sensors())),
-        Some(false) => format!(
-            "no obstacle in front ({}; the strongest reading is {} {}): a blocked wheel?",
-            list(travel.sensors()),
-            IR_SENSOR_NAMES[near],
-            value
-        ),
-        None => format!(
-            "stalled turning in place; the strongest proximity reading is {} {}{}",
-            IR_SENSOR_NAMES[near],
-            value,
-            if value > threshold { " (an obstacle at that side)" } else { " (nothing close)" }
-        ),
+        Some(false) => format!("nothing seen in front ({}){}", list(travel.sensors()), beside()),
+        None => format!("stalled turning in place{}", beside()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Readings with sensor `i` at `v` and every other one at 40 (the floor of a clear room).
+    fn reads(at: &[(usize, u16)]) -> Option<[u16; IR_SENSORS]> {
+        let mut p = [40; IR_SENSORS];
+        for &(i, v) in at {
+            p[i] = v;
+        }
+        Some(p)
+    }
+
+    #[test]
+    fn a_stall_nothing_sees_is_not_blamed_on_a_wheel() {
+        // Nothing above the threshold: the readings cannot tell a wall out of the sensors'
+        // sight from a blocked wheel, and the message says so rather than guess.
+        for travel in [Travel::Forward, Travel::Backward, Travel::Turning] {
+            let t = obstacle_text(reads(&[(1, 300)]), travel, OBSTACLE_THRESHOLD);
+            assert!(t.contains("cannot tell what stops it"), "{t}");
+            assert!(!t.contains("a blocked wheel?"), "{t}");
+            assert!(t.contains("left 90 300"), "{t}");
+        }
+    }
+
+    #[test]
+    fn what_the_sensors_see_is_said_where_they_see_it() {
+        let t = obstacle_text(reads(&[(3, 900)]), Travel::Forward, OBSTACLE_THRESHOLD);
+        assert!(t.starts_with("obstacle in front"), "{t}");
+        // Clear in front, close at a side: that side, and no "cannot tell".
+        let t = obstacle_text(reads(&[(1, 800)]), Travel::Forward, OBSTACLE_THRESHOLD);
+        assert!(t.starts_with("nothing seen in front"), "{t}");
+        assert!(t.contains("left 90 reads 800: an obstacle at that side"), "{t}");
+        assert!(!t.contains("cannot tell"), "{t}");
+        let t = obstacle_text(reads(&[(1, 800)]), Travel::Turning, OBSTACLE_THRESHOLD);
+        assert!(t.contains("stalled turning in place; left 90 reads 800"), "{t}");
+        let t = obstacle_text(None, Travel::Forward, OBSTACLE_THRESHOLD);
+        assert_eq!(t, "the proximity sensors could not be read");
     }
 }

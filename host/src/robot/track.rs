@@ -206,6 +206,11 @@ pub struct MoveTrack {
     from: (i32, i32),
     /// The last plausible reading with even progress: where a re-base starts from.
     last_good: (i32, i32),
+    /// When the poll that read `last_good` was sent: the robot stood there then or later.
+    last_good_asked: Duration,
+    /// When the first of the implausible readings that make a reset arrived: the reset came
+    /// before it.
+    suspect_at: Duration,
     phase: Phase,
     /// The smallest distance still to go so far (from the move's start; `None` after a re-base
     /// or a false alarm, until the next reading), and when it was last reduced.
@@ -226,6 +231,8 @@ impl MoveTrack {
             target,
             from,
             last_good: from,
+            last_good_asked: now,
+            suspect_at: now,
             phase: Phase::OnTheWay { suspect: None },
             best_to_go: Some(to_go(from, target)),
             last_progress: now,
@@ -252,14 +259,38 @@ impl MoveTrack {
         plausible(read, self.from, self.target, self.last_good, self.rules.slack)
     }
 
-    /// A position reading taken at `now`.
+    /// The last good reading's poll was sent at this time or later (see
+    /// [`MoveTrack::on_reading_asked`]).
+    pub fn last_good_asked(&self) -> Duration {
+        self.last_good_asked
+    }
+
+    /// How long the robot was out of sight before the reset a [`Verdict::Reset`] reports: from
+    /// the poll of the last good reading to the arrival of the first implausible one. Whatever
+    /// it drove in that time before the reset, its zeroed counters do not show.
+    pub fn unseen(&self) -> Duration {
+        self.suspect_at.saturating_sub(self.last_good_asked)
+    }
+
+    /// A position reading that arrived at `now`.
     pub fn on_reading(&mut self, read: (i32, i32), now: Duration) -> Verdict {
+        self.on_reading_asked(read, now, now)
+    }
+
+    /// A position reading asked for at `asked` that arrived at `now`.
+    pub fn on_reading_asked(
+        &mut self,
+        read: (i32, i32),
+        asked: Duration,
+        now: Duration,
+    ) -> Verdict {
         let ok = self.is_plausible(read);
         if ok {
             // a re-base starts from the last reading that is also even (a lopsided one may
             // carry a corrupted digit, and a reset right after it would make it stick)
             if even_progress(read, self.from, self.target, self.rules.slack) {
                 self.last_good = read;
+                self.last_good_asked = asked;
             }
         }
         if at(read, self.target, self.rules.tolerance) {
@@ -290,6 +321,7 @@ impl MoveTrack {
                 return Verdict::Reset { prev, read };
             }
             self.phase = Phase::OnTheWay { suspect: Some(read) };
+            self.suspect_at = now;
         }
         if now.saturating_sub(self.last_progress) >= self.rules.stall_timeout {
             return Verdict::Stalled { read };
@@ -325,6 +357,7 @@ impl MoveTrack {
     pub fn rebased(&mut self, counts: (i32, i32), now: Duration) {
         self.from = counts;
         self.last_good = counts;
+        self.last_good_asked = now;
         self.false_alarm(now);
     }
 }
