@@ -199,8 +199,15 @@ pub fn describe(r: &Resolved, reported: Option<(u16, u16)>) -> String {
     };
     format!(
         "drive constants: {} mm per pulse, {} speed units per mm/s, from {from} unless a flag set them",
-        r.mm_per_pulse, r.speed_units_per_mm_s
+        short(r.mm_per_pulse),
+        short(r.speed_units_per_mm_s)
     )
+}
+
+/// `v` with six decimals at most, without trailing zeros (128.8 / 2764 reads 0.046599).
+fn short(v: f64) -> String {
+    let s = format!("{v:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 #[cfg(test)]
@@ -243,6 +250,17 @@ mod tests {
         assert_eq!((r.mm_per_pulse, r.speed_units_per_mm_s), (0.0466, 218.72));
         let r = resolve(&flags(None, None, Some(2), true), Some((3, 0))).unwrap();
         assert_eq!(r.speed_units_per_mm_s, 144.01);
+    }
+
+    #[test]
+    fn the_log_line_names_the_constants_and_their_source() {
+        let r = resolve(&DriveFlags::default(), Some((2, 0))).unwrap();
+        assert_eq!(
+            describe(&r, Some((2, 0))),
+            "drive constants: 0.046599 mm per pulse, 144.01 speed units per mm/s, from firmware 2.0's documented values unless a flag set them"
+        );
+        let r = resolve(&flags(None, None, Some(2), true), Some((3, 1))).unwrap();
+        assert!(describe(&r, Some((3, 1))).contains("(forced; the robot reports 3.1)"));
     }
 
     #[test]

@@ -209,7 +209,8 @@ fn resets_mid_move_never_leave_the_robot_driving_on_a_guess() {
     let args = send_args(&[s(&plan_path), "--port", "sim"]);
     let mission = load_mission(&args).unwrap();
     let allowance = reset_allowance_mm(&plan);
-    assert_eq!(allowance, MISSION_MARGIN_MM);
+    // The plan's margin, less what its 4-decimal pixel figure may add.
+    assert!(allowance <= MISSION_MARGIN_MM && allowance > MISSION_MARGIN_MM - 0.001, "{allowance}");
     let cfg = isoc_host::robot::MissionConfig {
         reset_allowance_mm: allowance,
         ..mission_config(&args, mission.drive)
@@ -350,11 +351,12 @@ fn resume_messages_count_from_one_and_add_up() {
     let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
     let path = sim.path.clone();
     let stop = AtomicBool::new(false);
-    // Dies with 25 moves confirmed (moves 1 to 25), having sent move 26.
+    // Dies with 25 moves confirmed (moves 1 to 25), having sent move 26, which the robot
+    // drives to its end on its own (2 s at 100 times real time: 200 s, far more than a move).
     let mut die = AbandonAfter { moves: Some(25), send_next: true };
     let r = send_over(&args, &mission, &mut sim.slave, &path, &stop, &mut die, true);
     assert!(matches!(r, Err(SendError::Robot { confirmed: 25, .. })), "{r:?}");
-    std::thread::sleep(Duration::from_millis(30));
+    std::thread::sleep(Duration::from_secs(2));
     let mut resumed = args.clone();
     resumed.resume = true;
     #[derive(Default)]
@@ -370,18 +372,84 @@ fn resume_messages_count_from_one_and_add_up() {
     let mut said = Said::default();
     let out = send_over(&resumed, &mission, &mut sim.slave, &path, &stop, &mut said, true).unwrap();
     let resumed_line = said.0.iter().find(|l| l.starts_with("robot found")).expect("found");
-    assert!(resumed_line.contains("robot found in move 26 "), "{resumed_line}");
+    assert!(resumed_line.starts_with("robot found at the end of move 26 "), "{resumed_line}");
+    assert!(
+        resumed_line.ends_with("; move 26 recorded as done by its counters: resuming at move 27"),
+        "{resumed_line}"
+    );
     let r = &out.report;
-    assert_eq!(out.first_move + r.moves_found + r.moves_driven, n, "{r:?}");
+    assert_eq!((out.first_move, r.moves_found, r.moves_driven), (25, 1, n - 26), "{r:?}");
     let text = complete_text(&out);
     assert!(
         text.starts_with(&format!(
-            "mission complete: {n} moves: {} moves driven (moves 26 to {n}), 25 confirmed before",
-            n - 25
+            "mission complete: {n} moves: {} moves driven (moves 27 to {n}), 1 found done from the robot's counters (move 26), 25 confirmed before;",
+            n - 26
         )),
         "{text}"
     );
     let text = std::fs::read_to_string(&journal).unwrap();
-    assert!(text.contains("robot found in move 26 "), "{text}");
+    assert!(text.contains("robot found at the end of move 26 "), "{text}");
     drop(sim);
+}
+
+/// Item 7, the other way: the robot left at mission 1's start (`--start-from` without
+/// `--mission`) and sent mission 2. It runs into what it cannot know; what `isoc send` then says
+/// is no more certain than its readings: the pose is "by its counters", from a start pose it
+/// may not have stood at, and a stall is blamed on a wheel only if the sensors say so, never
+/// guessed ("a blocked wheel?").
+#[test]
+fn mission_2_from_mission_1s_start_is_diagnosed_no_surer_than_the_readings() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan_path = dir.path().join("all.json");
+    let map = map_path(MAP);
+    let isoc = env!("CARGO_BIN_EXE_isoc-e2e-isoc");
+    let out = Process::new(isoc)
+        .args(["plan", s(&map), "-w", "130mm", "--margin", "10mm", "--resolution", "4.2"])
+        .args(["--all-regions", "-o", s(&plan_path)])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut sim = Process::new(SIM)
+        .args(["--pty", "--speedup", "50", "--map", s(&map)])
+        .arg("--start-from")
+        .arg(&plan_path)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pty = pty_of(&mut sim);
+    let out = Process::new(SEND)
+        .arg(&plan_path)
+        .args(["--mission", "2", "--port", &pty, "--poll-ms", "2"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{err}");
+    let log = end_sim(sim);
+    eprintln!("{log}");
+    assert!(!err.contains("a blocked wheel?"), "{err}");
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("stalled"), "{err}");
+    assert!(err.contains("by its counters the robot stands at about"), "{err}");
+    assert!(err.contains("elsewhere if it did not start there"), "{err}");
+    // The diagnosis is what the front sensors read: above the threshold for "obstacle in
+    // front", below it for "nothing seen in front".
+    let reads = |after: &str| -> Vec<u16> {
+        let at = err.find(after).unwrap() + after.len();
+        let list = &err[at..at + err[at..].find(')').unwrap()];
+        list.split(", ")
+            .map(|w| w.trim_end_matches(" of 1023").rsplit(' ').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    let threshold = isoc_host::robot::OBSTACLE_THRESHOLD;
+    if err.contains("obstacle in front (") {
+        assert!(reads("obstacle in front (").iter().any(|&v| v > threshold), "{err}");
+    } else {
+        assert!(reads("nothing seen in front (").iter().all(|&v| v <= threshold), "{err}");
+    }
+    let collisions = log.lines().last().unwrap_or_default();
+    // (it did run into what it could not know: the scenario is the one of the issue)
+    assert!(!collisions.contains(" 0 collisions"), "{collisions}");
 }

@@ -525,9 +525,15 @@ pub fn last_confirmed_text(m: &Mission, index: usize) -> String {
 
 /// How far a re-base after a reset mid-move may leave the mission off its path: the plan's
 /// margin, mm (the room it keeps beyond the robot's half width; see `robot::reset_bound`).
+/// plan.json writes `margin_px` to [`MARGIN_PX_DECIMALS`] decimals, so the recorded margin may
+/// be half a unit of the last one larger than the one planned with: that half is taken off.
 pub fn reset_allowance_mm(plan: &PlanFile) -> f64 {
-    plan.margin_px * plan.resolution_mm_per_px
+    let rounding = 0.5 * 10f64.powi(-MARGIN_PX_DECIMALS);
+    (plan.margin_px - rounding).max(0.0) * plan.resolution_mm_per_px
 }
+
+/// The decimals plan.json keeps of `margin_px` (`isoc plan` rounds it so).
+pub const MARGIN_PX_DECIMALS: i32 = 4;
 
 /// The size and duration summary.
 pub fn summary_text(m: &Mission) -> String {
@@ -946,8 +952,14 @@ pub fn complete_text(o: &SendOutcome) -> String {
             o.moves
         ),
         (b, f) => format!(
-            "{} moves driven, {f} found done from the robot's counters, {b} confirmed before",
-            r.moves_driven
+            "{} moves driven (moves {} to {}), {f} found done from the robot's counters ({}), {b} confirmed before",
+            r.moves_driven,
+            b + f + 1,
+            o.moves,
+            match f {
+                1 => format!("move {}", b + 1),
+                _ => format!("moves {} to {}", b + 1, b + f),
+            }
         ),
     };
     format!(

@@ -48,16 +48,16 @@ impl fmt::Display for Event {
             // Move numbers for people count from 1 (move `i` of the runner is move `i + 1`).
             Event::Resumed { next, read, found } => {
                 let (l, r) = read;
-                let done = |upto: usize| {
-                    if upto >= *next {
-                        format!(
-                            "; moves {} to {} recorded as done by its counters",
-                            next + 1,
-                            upto + 1
-                        )
-                    } else {
-                        String::new()
+                let done = |upto: usize| match upto.cmp(next) {
+                    std::cmp::Ordering::Less => String::new(),
+                    std::cmp::Ordering::Equal => {
+                        format!("; move {} recorded as done by its counters", next + 1)
                     }
+                    std::cmp::Ordering::Greater => format!(
+                        "; moves {} to {} recorded as done by its counters",
+                        next + 1,
+                        upto + 1
+                    ),
                 };
                 match *found {
                     Found::AtEnd(None) => {

@@ -312,7 +312,8 @@ impl MoveTrack {
         };
         self.phase = Phase::OnTheWay { suspect: None };
         let left = to_go(read, self.target);
-        if self.best_to_go.is_none_or(|best| left < best) {
+        // (progress only from plausible readings: a corrupted one near the target is none)
+        if ok && self.best_to_go.is_none_or(|best| left < best) {
             self.best_to_go = Some(left);
             self.last_progress = now;
         }
@@ -322,6 +323,10 @@ impl MoveTrack {
             }
             self.phase = Phase::OnTheWay { suspect: Some(read) };
             self.suspect_at = now;
+            // A suspect reading decides nothing on its own: the next one tells a reset from a
+            // corrupted reply. Judged a stall, a reset after lost replies (each a reply timeout
+            // without news) would be reported as an obstacle and never re-based.
+            return Verdict::OnTheWay;
         }
         if now.saturating_sub(self.last_progress) >= self.rules.stall_timeout {
             return Verdict::Stalled { read };
@@ -444,6 +449,23 @@ mod tests {
         // Counted from the command: a robot that never starts stalls too.
         let mut t = MoveTrack::new(RULES, (0, 0), (2000, 2000), ms(0));
         assert_eq!(t.on_reading((0, 0), ms(3000)), Verdict::Stalled { read: (0, 0) });
+    }
+
+    #[test]
+    fn a_suspect_reading_after_lost_replies_is_no_stall() {
+        // Two replies lost after (700, 700) (a reply timeout each), then the robot reads zero: a
+        // reset, told by the next reading, not a stall on the first.
+        let mut t = MoveTrack::new(RULES, (0, 0), (2000, 2000), ms(0));
+        assert_eq!(t.on_reading((700, 700), ms(100)), Verdict::OnTheWay);
+        assert_eq!(t.on_reading((0, 0), ms(3200)), Verdict::OnTheWay);
+        assert_eq!(t.on_reading((0, 0), ms(3210)), Verdict::Reset { prev: (0, 0), read: (0, 0) });
+        // The robot was out of sight from the poll of (700, 700) to the first zero reading.
+        assert_eq!(t.unseen(), ms(3200) - ms(100));
+        // A corrupted reply instead: the next plausible reading decides, here a stall.
+        let mut t = MoveTrack::new(RULES, (0, 0), (2000, 2000), ms(0));
+        assert_eq!(t.on_reading((700, 700), ms(100)), Verdict::OnTheWay);
+        assert_eq!(t.on_reading((2700, 700), ms(3200)), Verdict::OnTheWay);
+        assert_eq!(t.on_reading((700, 700), ms(3210)), Verdict::Stalled { read: (700, 700) });
     }
 
     #[test]
