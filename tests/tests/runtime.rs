@@ -224,13 +224,17 @@ fn resets_mid_move_never_leave_the_robot_driving_on_a_guess() {
     let seeds: u64 =
         std::env::var("ISOC_RESET_SEEDS").ok().and_then(|v| v.parse().ok()).unwrap_or(12);
     for seed in 1..=seeds {
-        for reset_after in [150, 400, 900] {
+        // At a position reading (what `tests/tests/mission.rs` drives), or after any line, as
+        // `khepera-sim --reset-after` does: then also between two readings of a move.
+        for (reset_after, at_reading) in
+            [(150, true), (400, true), (900, true), (150, false), (400, false), (900, false)]
+        {
             let faults = FaultConfig {
                 seed,
                 drop_rate: 0.05,
                 corrupt_rate: 0.01,
                 reset_after: Some(reset_after + seed as u32 * 7),
-                reset_at_reading: true,
+                reset_at_reading: at_reading,
                 ..FaultConfig::NONE
             };
             let fw_cfg = FirmwareConfig {
@@ -248,7 +252,8 @@ fn resets_mid_move_never_leave_the_robot_driving_on_a_guess() {
             let stop = AtomicBool::new(false);
             let r = run_mission(&mut link, &mission.moves, &cfg, None, &stop, &mut tap);
             let rb = robot.borrow();
-            let label = format!("seed {seed}, reset after {reset_after}");
+            let label =
+                format!("seed {seed}, reset after {reset_after} (at a reading: {at_reading})");
             assert!(rb.probe.collisions.is_empty(), "{label}: {:?} {r:?}", rb.probe.collisions);
             let index = match &r {
                 Err(RobotError::ResetUnbounded { index, .. }) => {
@@ -276,6 +281,92 @@ fn resets_mid_move_never_leave_the_robot_driving_on_a_guess() {
         "resets during turns {turns}, during straights {straights}: {stopped} stopped, {driven_on} re-based and completed"
     );
     assert!(turns > 0 && straights > 0, "the matrix has resets during turns and straights");
+}
+
+/// Item 9, the issue's own case on the real programs: 02_003 at 130 mm with a 10 mm margin,
+/// `khepera-sim --seed S --drop-rate 0.05 --corrupt-rate 0.01 --reset-after 100` (contact
+/// tolerance 0; seed 23 put the reset in a turn, and the robot into a wall). The reset is
+/// either re-based within the margin or the robot is stopped, saying it was not driven on a
+/// guess; driven on, it is stopped with Ctrl-C 30 moves later. No contact either way.
+///
+/// The sender's timing is kept faithful to the robot's: at `--speedup 5` a 1 ms poll is 5 ms of
+/// the robot's time and a 20 ms reply timeout 100 ms, what a real link gives (at `--speedup 50`
+/// with the 10 ms default poll the simulated robot drives half a second between two polls, and
+/// a reset between two moves lets it drive the next one in its zeroed frame that long).
+/// (`scripts/reset-matrix.sh` runs 40 seeds and four reset points to the mission's end.)
+#[test]
+fn the_issues_reset_is_rebased_within_the_margin_or_stops_the_robot() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan_path = dir.path().join("plan.json");
+    let map = map_path("02_003__300x300.png");
+    let isoc = env!("CARGO_BIN_EXE_isoc-e2e-isoc");
+    let out = Process::new(isoc)
+        .args(["plan", s(&map), "-w", "130mm", "--margin", "10mm", "-o", s(&plan_path)])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for seed in ["23", "7"] {
+        let journal = dir.path().join(format!("{seed}.log"));
+        let mut sim = Process::new(SIM)
+            .args(["--pty", "--speedup", "5", "--map", s(&map), "--seed", seed])
+            .args(["--drop-rate", "0.05", "--corrupt-rate", "0.01", "--reset-after", "100"])
+            .arg("--start-from")
+            .arg(&plan_path)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pty = pty_of(&mut sim);
+        let mut send = Process::new(SEND)
+            .arg(&plan_path)
+            .args(["--port", &pty, "--poll-ms", "1", "--timeout-ms", "20", "--journal"])
+            .arg(&journal)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Until it stops by itself, or 30 moves after the reset was re-based.
+        let t0 = Instant::now();
+        let mut interrupted = false;
+        while send.try_wait().unwrap().is_none() {
+            assert!(t0.elapsed() < TIMEOUT, "seed {seed}: no end");
+            let text = std::fs::read_to_string(&journal).unwrap_or_default();
+            let rebased_at = text.find("robot reset detected during move");
+            let after = rebased_at.map_or(0, |at| text[at..].lines().count());
+            if after > 30 {
+                let pid = send.id().to_string();
+                assert!(Process::new("kill").args(["-INT", &pid]).status().unwrap().success());
+                interrupted = true;
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let out = send.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        let log = end_sim(sim);
+        let last = log.lines().last().unwrap_or_default();
+        eprintln!("seed {seed}: exit {:?}; {last}", out.status.code());
+        eprintln!(
+            "{}",
+            err.lines().filter(|l| !l.contains(": move ")).collect::<Vec<_>>().join("\n")
+        );
+        assert!(last.contains(" 0 collisions") && last.contains(" 1 resets"), "{seed}: {log}");
+        match out.status.code() {
+            Some(0) => assert!(err.contains("mission complete"), "{err}"),
+            Some(130) if interrupted => {
+                assert!(err.contains("robot reset detected during move"), "{err}")
+            }
+            Some(1) => {
+                assert!(err.contains("The robot was stopped: not driven on a guess"), "{err}");
+                // Where to put it back, and how to go on.
+                assert!(err.contains("the last confirmed move, move "), "{err}");
+                assert!(err.contains("continue with --journal"), "{err}");
+            }
+            c => panic!("seed {seed}: exit {c:?}: {err}"),
+        }
+    }
 }
 
 /// Item 7: mission 2 of a plan of every region, driven the natural way: `khepera-sim

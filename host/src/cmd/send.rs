@@ -271,6 +271,10 @@ impl SendError {
                 "once the robot answers on the port again (cable, power, --port, --baud), "
             }
         };
+        if let (RobotError::ResetUnbounded { .. }, JournalFate::None) = (error, journal) {
+            // (nothing to put it back for: without a journal the mission starts over)
+            return Some("put the robot back at the plan's start pose and run the same command again: without --journal the mission cannot be continued".into());
+        }
         match journal {
             JournalFate::Kept(j) if *confirmed > 0 || *moved => Some(resume(j, cause)),
             JournalFate::Kept(j) => Some(format!(
@@ -510,11 +514,11 @@ pub fn last_confirmed_text(m: &Mission, index: usize) -> String {
     let p = pose_at(m, index, from);
     let r = m.plan.resolution_mm_per_px;
     let which = match index {
-        0 => "the mission's start".to_string(),
-        i => format!("the end of move {i}, the last one confirmed"),
+        0 => "the mission's start is".to_string(),
+        i => format!("the last confirmed move, move {i}, ended"),
     };
     format!(
-        "{which} is at ({:.1}, {:.1}) mm = ({:.2}, {:.2}) px, heading {:.1} deg",
+        "{which} at ({:.1}, {:.1}) mm = ({:.2}, {:.2}) px, heading {:.1} deg",
         p.x_mm,
         p.y_mm,
         p.x_mm / r,

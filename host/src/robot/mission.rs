@@ -382,6 +382,8 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
         self.obs.sending(index, mv);
         self.link.request(&cmd)?;
         let mut track = MoveTrack::new(self.cfg.rules(), from, target, self.link.clock().now());
+        // The wheels were stopped on a suspect reading that looked like a reset.
+        let mut stopped_on_suspect = false;
         loop {
             self.check_stop(index)?;
             let asked = self.link.clock().now();
@@ -402,8 +404,28 @@ impl<'a, P: Read + Write, C: Clock> Driver<'a, P, C> {
                         self.pause();
                     }
                 }
-                Verdict::OnTheWay => self.pause(),
+                Verdict::OnTheWay => {
+                    if stopped_on_suspect && track.suspect().is_none() {
+                        // A corrupted reply after all: on with the move (targets are absolute).
+                        stopped_on_suspect = false;
+                        self.link.request(&cmd)?;
+                        track.false_alarm(self.link.clock().now());
+                        continue;
+                    }
+                    if let Some(s) = track.suspect() {
+                        if !stopped_on_suspect && looks_reset(s, track.last_good()) {
+                            // Counters near zero: a reset, most likely, after which the robot
+                            // drives this move's absolute targets in its zeroed frame, off the
+                            // path. Stopped at once rather than after the next reading (on a lost
+                            // reply that is a reply timeout later).
+                            self.link.stop_wheels()?;
+                            stopped_on_suspect = true;
+                        }
+                    }
+                    self.pause()
+                }
                 Verdict::Reset { prev, read } => {
+                    stopped_on_suspect = false;
                     // Identical, the wheels stand still; different, it is driving the move in
                     // its zeroed frame: stopped first (and if it then reads as on the way after
                     // all, the two were corrupted readings, and the move is sent again).

@@ -259,6 +259,15 @@ impl MoveTrack {
         plausible(read, self.from, self.target, self.last_good, self.rules.slack)
     }
 
+    /// The last reading, if it was implausible: the next one tells a reset from a corrupted
+    /// reply.
+    pub fn suspect(&self) -> Option<(i32, i32)> {
+        match self.phase {
+            Phase::OnTheWay { suspect } => suspect,
+            _ => None,
+        }
+    }
+
     /// The last good reading's poll was sent at this time or later (see
     /// [`MoveTrack::on_reading_asked`]).
     pub fn last_good_asked(&self) -> Duration {
