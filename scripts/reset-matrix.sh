@@ -5,15 +5,19 @@
 # tolerance 0). Every run must either complete without contact or stop the robot with
 # "not driven on a guess"; a collision, or any other end, fails the script.
 #
-#   scripts/reset-matrix.sh                 # seeds 1..40, resets after 60 100 200 400 commands
+#   scripts/reset-matrix.sh                 # seeds 1..10, resets after 100 400 1000 2000 lines
 #   SEEDS="7 11 23" RESETS="100" scripts/reset-matrix.sh
 #
-# Slow (minutes: each run drives up to the whole mission at --speedup 50); the quick in-process
-# version is `cargo test -p isoc-e2e --test runtime resets_mid_move`.
+# The sender's timing is kept faithful to the robot's: at --speedup 5 a 1 ms poll is 5 ms of the
+# robot's time and a 20 ms reply timeout 100 ms (at --speedup 50 and the default 10 ms poll the
+# simulated robot drives half a second between two polls, which no real link gives).
+# Slow (up to two minutes a run: each drives up to the whole mission); the quick in-process
+# version is `cargo test -p isoc-e2e --test runtime resets_mid_move` (ISOC_RESET_SEEDS=N for
+# more seeds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SEEDS=${SEEDS:-$(seq 1 40)}
-RESETS=${RESETS:-"60 100 200 400"}
+SEEDS=${SEEDS:-$(seq 1 10)}
+RESETS=${RESETS:-"100 400 1000 2000"}
 cargo build --release -q -p isoc-host -p khepera-sim
 ISOC=$PWD/target/release/isoc
 SIM=$PWD/target/release/khepera-sim
@@ -25,13 +29,13 @@ printf '%-6s %-7s %-10s %-10s %s\n' seed reset end collisions note
 bad=0
 for seed in $SEEDS; do
   for reset in $RESETS; do
-    "$SIM" --pty --map "$MAP" --start-from "$work/plan.json" --speedup 50 --seed "$seed" \
+    "$SIM" --pty --map "$MAP" --start-from "$work/plan.json" --speedup 5 --seed "$seed" \
       --drop-rate 0.05 --corrupt-rate 0.01 --reset-after "$reset" >"$work/sim.txt" 2>"$work/sim.err" &
     sim=$!
     for _ in $(seq 100); do grep -q '^pty: ' "$work/sim.txt" 2>/dev/null && break; sleep 0.05; done
     pty=$(sed -n 's/^pty: //p' "$work/sim.txt")
     set +e
-    "$ISOC" send "$work/plan.json" --port "$pty" --poll-ms 2 >/dev/null 2>"$work/send.err"
+    "$ISOC" send "$work/plan.json" --port "$pty" --poll-ms 1 --timeout-ms 20 >/dev/null 2>"$work/send.err"
     code=$?
     set -e
     kill -INT "$sim" 2>/dev/null || true

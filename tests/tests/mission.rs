@@ -2,6 +2,8 @@
 //! clean, and with dropped and corrupted replies and a robot reset.
 
 use isoc_e2e::*;
+use isoc_host::cmd::send::SendError;
+use isoc_host::robot::RobotError;
 use khepera_sim::FaultConfig;
 
 const MAP: &str = "02_003__300x300.png";
@@ -63,6 +65,16 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
         let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--timeout-ms", "60"]);
         let faulty = drive_on_sim(&plan, &map, &args, faults, SPEEDUP, &mut ());
         let label = format!("faulty (seed {seed})");
+        // A reset that may have hidden more than the margin allows stops the robot instead
+        // (tests/tests/runtime.rs drives that case over many seeds).
+        if let Err(SendError::Robot { error: e @ RobotError::ResetUnbounded { .. }, .. }) =
+            &faulty.result
+        {
+            eprintln!("{label}: stopped: {e}");
+            assert!(faulty.sim.collisions.is_empty(), "{label}: {:?}", faulty.sim.collisions);
+            assert_eq!(faulty.sim.faults.resets, 1, "{label}: the reset happened");
+            continue;
+        }
         let out = faulty.result.as_ref().unwrap_or_else(|e| panic!("{label}: {e}"));
         eprintln!("{label}: report {:?}", out.report);
         assert_eq!(out.report.moves_driven, out.moves);

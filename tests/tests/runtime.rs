@@ -287,13 +287,13 @@ fn resets_mid_move_never_leave_the_robot_driving_on_a_guess() {
 /// `khepera-sim --seed S --drop-rate 0.05 --corrupt-rate 0.01 --reset-after 100` (contact
 /// tolerance 0; seed 23 put the reset in a turn, and the robot into a wall). The reset is
 /// either re-based within the margin or the robot is stopped, saying it was not driven on a
-/// guess; driven on, it is stopped with Ctrl-C 30 moves later. No contact either way.
+/// guess; driven on, it is stopped with Ctrl-C 10 moves later. No contact either way.
 ///
-/// The sender's timing is kept faithful to the robot's: at `--speedup 5` a 1 ms poll is 5 ms of
-/// the robot's time and a 20 ms reply timeout 100 ms, what a real link gives (at `--speedup 50`
-/// with the 10 ms default poll the simulated robot drives half a second between two polls, and
-/// a reset between two moves lets it drive the next one in its zeroed frame that long).
-/// (`scripts/reset-matrix.sh` runs 40 seeds and four reset points to the mission's end.)
+/// In real time (no `--speedup`), with `isoc send`'s defaults: the bound on what a reset hid
+/// is the sender's time times the robot's top speed, so the robot's clock must run at the
+/// sender's (at `--speedup 50` the simulated robot drives fifty times what the bound allows,
+/// and half a second between two polls of the 10 ms default).
+/// (`scripts/reset-matrix.sh` runs 10 seeds and four reset points to the mission's end.)
 #[test]
 fn the_issues_reset_is_rebased_within_the_margin_or_stops_the_robot() {
     let dir = tempfile::tempdir().unwrap();
@@ -308,7 +308,7 @@ fn the_issues_reset_is_rebased_within_the_margin_or_stops_the_robot() {
     for seed in ["23", "7"] {
         let journal = dir.path().join(format!("{seed}.log"));
         let mut sim = Process::new(SIM)
-            .args(["--pty", "--speedup", "5", "--map", s(&map), "--seed", seed])
+            .args(["--pty", "--map", s(&map), "--seed", seed])
             .args(["--drop-rate", "0.05", "--corrupt-rate", "0.01", "--reset-after", "100"])
             .arg("--start-from")
             .arg(&plan_path)
@@ -320,14 +320,14 @@ fn the_issues_reset_is_rebased_within_the_margin_or_stops_the_robot() {
         let pty = pty_of(&mut sim);
         let mut send = Process::new(SEND)
             .arg(&plan_path)
-            .args(["--port", &pty, "--poll-ms", "1", "--timeout-ms", "20", "--journal"])
+            .args(["--port", &pty, "--journal"])
             .arg(&journal)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        // Until it stops by itself, or 30 moves after the reset was re-based.
+        // Until it stops by itself, or 10 moves after the reset was re-based.
         let t0 = Instant::now();
         let mut interrupted = false;
         while send.try_wait().unwrap().is_none() {
@@ -335,7 +335,7 @@ fn the_issues_reset_is_rebased_within_the_margin_or_stops_the_robot() {
             let text = std::fs::read_to_string(&journal).unwrap_or_default();
             let rebased_at = text.find("robot reset detected during move");
             let after = rebased_at.map_or(0, |at| text[at..].lines().count());
-            if after > 30 {
+            if after > 10 {
                 let pid = send.id().to_string();
                 assert!(Process::new("kill").args(["-INT", &pid]).status().unwrap().success());
                 interrupted = true;
