@@ -152,12 +152,33 @@ fn the_readme_session_plans_drives_is_interrupted_and_resumes() {
     assert_eq!(&sent[..4], ["", "B", "R", "J,l15000,l10"], "{out}");
     assert!(err.contains(&format!("confirms {confirmed} of")), "{err}");
     assert!(err.contains(&format!("(from move {})", confirmed + 1)), "{err}");
+    let n = journal::read(&journal).unwrap().moves;
+    // What the README says these commands print, with this run's counts.
+    let says = |c: usize| {
+        [
+            format!("confirms {c} of {n} moves"),
+            format!("remaining: {} of {n} moves (from move {})", n - c, c + 1),
+            format!(
+                "mission complete: {n} moves: {} moves driven (moves {} to {n}), {c} confirmed before;",
+                n - c,
+                c + 1
+            ),
+        ]
+    };
+    let [confirms, remaining, complete] = says(confirmed);
+    assert!(err.contains(&confirms) && err.contains(&remaining), "{err}");
 
     // --resume to the end
     let (code, _, err) =
         wait(&mut command(SESSION[4], &pty, dir.path()).spawn().unwrap(), "resume");
     assert_eq!(code, Some(0), "{err}");
-    assert!(err.contains("mission complete"), "{err}");
+    assert!(err.contains(&complete), "{err}");
+    // The README's own example adds up the same way (its counts: a stop in move 97).
+    let block = readme_session().join("\n");
+    for line in says(96) {
+        assert!(block.contains(&line), "the README's session lacks {line:?}");
+    }
+    assert!(block.contains("robot found in move 97 ("), "{block}");
     assert_eq!(sent.len() - 4, {
         let j = journal::read(&journal).unwrap();
         assert!(j.done);
