@@ -70,7 +70,11 @@ fn killed_mid_move_then_resumed() {
     let out = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), quiet())
         .expect("resumed mission completes");
     assert_eq!(out.first_move, 25);
-    assert_eq!(out.report.moves_driven, n - 25);
+    // Move 26 driven on by the resumed run, or found done if the robot finished it meanwhile:
+    // the counts add up either way.
+    let r = &out.report;
+    assert!(r.moves_found <= 1, "{r:?}");
+    assert_eq!(out.first_move + r.moves_found + r.moves_driven, n, "{r:?}");
     assert_eq!(out.report.rebases, 0);
     let report = sim.finish();
     check_journal(&journal, n);
