@@ -528,6 +528,21 @@ impl Robot {
 mod tests {
     use super::*;
 
+    #[test]
+    fn each_firmware_has_its_documented_constants() {
+        // The host's tables (khepera_protocol::motion) and the simulator's agree.
+        for (major, host) in [
+            (2, khepera_protocol::motion::DriveConfig::KHEPERA3_FW2),
+            (3, khepera_protocol::motion::DriveConfig::KHEPERA3_FW3),
+        ] {
+            let d = DriveParams::for_firmware(major);
+            assert_eq!(d.mm_per_pulse, host.mm_per_pulse, "firmware {major}");
+            assert_eq!(d.units_per_mm_s, host.speed_units_per_mm_s, "firmware {major}");
+        }
+        assert_eq!(DriveParams::for_firmware(3).mm_per_pulse, 0.03068);
+        assert_eq!(DriveParams::for_firmware(3).units_per_mm_s, 218.72);
+    }
+
     fn run_until_idle(r: &mut Robot, max_s: f64) -> f64 {
         let dt = 0.001;
         let mut t = 0.0;
