@@ -82,7 +82,13 @@ fn sigint_sigterm_and_sighup_brake_the_robot_and_note_the_stop() {
         std::thread::sleep(into);
         let t_signal = t0.elapsed().as_secs_f64();
         let pid = child.id().to_string();
-        assert!(Process::new("kill").args([&format!("-{sig}"), &pid]).status().unwrap().success());
+        // A closed terminal may send SIGHUP twice (the kernel, then the shell): the second
+        // must not cut the stop short.
+        let times = if sig == "HUP" { 2 } else { 1 };
+        for _ in 0..times {
+            let kill = Process::new("kill").args([&format!("-{sig}"), &pid]).status().unwrap();
+            assert!(kill.success());
+        }
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(code), "{name}: {err}");

@@ -4,7 +4,10 @@
 //! Each signal sets the mission's stop flag, which the runner checks between two polls: it
 //! stops the wheels (`D,l0,l0`), the journal gets its stop note, and the program exits with
 //! `128 + the signal's number` (130, 143, 129), as a shell reports a program killed by it. A
-//! second signal while the robot is being stopped leaves at once, with the same code.
+//! second Ctrl-C while the robot is being stopped leaves at once (the user insists); a repeated
+//! SIGTERM or SIGHUP does not: a closed terminal may deliver SIGHUP twice (the kernel and the
+//! shell), and leaving then would leave the robot driving. (A service manager that will not
+//! wait sends SIGKILL.)
 
 use std::io;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -31,10 +34,12 @@ impl StopSignals {
     pub fn install() -> io::Result<Self> {
         let flag = Arc::new(AtomicBool::new(false));
         for (sig, _) in STOP_SIGNALS {
-            // In this order, for each signal: a second one exits at once (the flag is set
-            // already), the first one records which signal it was and sets the flag.
-            let code = 128 + sig;
-            signal_hook::flag::register_conditional_shutdown(sig, code, flag.clone())?;
+            // In this order, for each signal: a second Ctrl-C exits at once (the flag is set
+            // already), the first signal records which it was and sets the flag.
+            if sig == SIGINT {
+                signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, flag.clone())?;
+            }
+            // (of several different signals the last names the stop and gives the exit code)
             signal_hook::flag::register_usize(sig, &RECEIVED, sig as usize)?;
             signal_hook::flag::register(sig, flag.clone())?;
         }
@@ -62,6 +67,13 @@ pub fn exit_code() -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nothing_received_is_ctrl_c() {
+        // (no handler installed in this test process: nothing was received)
+        assert_eq!(received(), None);
+        assert_eq!(exit_code(), 130);
+    }
 
     #[test]
     fn the_codes_are_the_shells() {
