@@ -167,11 +167,19 @@ fn a_firmware_3_robot_is_driven_with_its_own_constants() {
     let (code, err) = send(&["--firmware", "2"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--force-drive-constants"), "{err}");
-    let (code, err) = send(&[]);
+    let journal = dir.path().join("fw3.log");
+    let (code, err) = send(&["--journal", s(&journal)]);
     eprintln!("{err}");
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains("drive constants: 0.03068 mm per pulse, 218.72 speed units"), "{err}");
     assert!(err.contains("mission complete"), "{err}");
+    // A dry run asks no robot: it assumes 2.x, and says how to read this 3.x journal.
+    let (code, err) = send(&["--journal", s(&journal), "--resume", "--dry-run"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("as compiled for a firmware 3.x robot: add --firmware 3"), "{err}");
+    let (code, err) = send(&["--journal", s(&journal), "--resume", "--dry-run", "--firmware", "3"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("records a complete mission"), "{err}");
     let log = end_sim(sim);
     eprintln!("{log}");
     let last = log.lines().last().unwrap_or_default();

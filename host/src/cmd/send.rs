@@ -586,9 +586,15 @@ pub struct ResumeView {
 pub fn resume_view(args: &SendArgs, mission: &Mission) -> Result<ResumeView, SendError> {
     let path = journal_to_resume(args)?;
     let contents = journal::read(path)?;
-    contents
-        .check_mission(&mission.moves)
-        .map_err(|message| JournalError::Invalid { path: path.into(), message })?;
+    if let Err(message) = contents.check_mission(&mission.moves) {
+        let message = match other_firmware_of(args, mission, &contents) {
+            Some(major) => format!(
+                "{message}; it is this plan's mission as compiled for a firmware {major}.x robot: add --firmware {major} (a dry run asks no robot, and assumes 2.x)"
+            ),
+            None => message,
+        };
+        return Err(JournalError::Invalid { path: path.into(), message }.into());
+    }
     let next = if contents.done { mission.moves.len() } else { contents.resume_point().next };
     let mut lines = Vec::new();
     if next < mission.moves.len() {
@@ -604,6 +610,28 @@ pub fn resume_view(args: &SendArgs, mission: &Mission) -> Result<ResumeView, Sen
             .extend(mission.moves[next..].iter().map(|m| command_text(&m.command(&mission.drive))));
     }
     Ok(ResumeView { contents, next, lines })
+}
+
+/// The documented firmware, other than the one `mission` was compiled for, whose drive
+/// constants make the moves of `contents` (a journal written on a robot of that firmware, read
+/// by a dry run that asked no robot); `None` with `--firmware` given or if none does.
+fn other_firmware_of(
+    args: &SendArgs,
+    mission: &Mission,
+    contents: &JournalContents,
+) -> Option<u16> {
+    if args.firmware.is_some() {
+        return None;
+    }
+    drive_constants::DOCUMENTED.iter().map(|f| f.major).find(|&major| {
+        let mut on = args.clone();
+        on.firmware = Some(major);
+        drive_config(&on, None).ok().is_some_and(|drive| {
+            drive != mission.drive
+                && compile_plan(mission.plan.clone(), drive)
+                    .is_ok_and(|m| contents.check_mission(&m.moves).is_ok())
+        })
+    })
 }
 
 /// The `--journal` of a `--resume`, which must exist.
