@@ -55,13 +55,18 @@ within --tolerance of their targets and stand still (E reads 0, 0): a move start
 last one still turns a wheel would inherit its speed difference. Lost or garbled replies are
 re-sent (moves are absolute, so a re-send is harmless); a robot reset mid-mission is detected
 from its counters, which are then re-based (I) to where it was last seen, and the mission goes
-on. A move that makes no progress for --stall-ms (an obstacle, a blocked wheel) is stopped at
-once and not re-sent; the proximity sensors tell whether something stands in front.
+on, but only if what the robot may have driven unseen (the time since that reading at top
+speed) keeps the rest of the mission within the plan's margin: else the robot is stopped, not
+driven on a guess. A move that makes no progress for --stall-ms (an obstacle, a blocked wheel)
+is stopped at once and not re-sent; the proximity sensors tell whether something stands in
+front (or that they cannot tell). The pulse size and speed units are those of the firmware the
+robot reports with B (2.x or 3.x).
 
 With --journal every confirmed move is written and fsync'd, each line with its checksum; after a
 crash, a cable or power loss, a stall, or Ctrl-C, SIGTERM or SIGHUP (which brake the robot and
 note the stop in the journal), run the same command with --resume to continue where it stopped:
-the robot is found from its counters, also when the journal lost its last entries. --resume --dry-run prints what a resumed run would send.
+the robot is found from its counters, also when the journal lost its last entries.
+--resume --dry-run prints what a resumed run would send.
 
 With --localize the robot is not driven on its counters alone: after every move it stops and
 reads its nine IR sensors and five ultrasound transducers (N, G,1 .. G,5), a filter matches them
@@ -144,7 +149,7 @@ pub struct SendArgs {
     #[arg(long, value_name = "R", value_parser = positive, default_value_t = 1.0)]
     pub wheel_ratio: f64,
 
-    /// Cruise speed of the moves, mm/s [default: 104, i.e. J,l15000].
+    /// Cruise speed of the moves, mm/s [default: J,l15000, 104 mm/s on firmware 2.x, 69 on 3.x].
     #[arg(long, value_name = "MM_S", value_parser = positive)]
     pub speed: Option<f64>,
 
