@@ -3,7 +3,7 @@
 //!
 //! *The area bound.* A disc of width `w` driven along a path of length `L` sweeps at most
 //! `w L + pi (w/2)^2`, so covering `C` needs `L >= (C - pi (w/2)^2) / w` (the efficiency measure
-//! of `../shared/maps/README.md`).
+//! of `maps/README.md`).
 //!
 //! *Method.* Let `Q` be the c-space region (robot centres), `B` a part of it (a *branch*) and
 //! `I` the interface between `B` and the rest, of diameter `D`. `O_B` are the coverable pixels

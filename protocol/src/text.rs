@@ -1,7 +1,7 @@
 //! The Khepera III serial text command set: typed requests ([`Command`]) and replies ([`Reply`]),
 //! encoded into caller buffers and parsed from single lines.
 //!
-//! Framing (see `/work/shared/khepera3-protocol.md`):
+//! Framing (see `docs/khepera3-protocol.md`):
 //! - a request is one upper-case letter, then comma-separated arguments, then `\n`;
 //!   arguments wider than 8 bits carry a type prefix (`d` 16-bit, `l` 32-bit) and
 //!   [`encode_command`] always writes the prefix where the robot's table shows one;
