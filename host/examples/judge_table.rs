@@ -7,14 +7,15 @@
 //! ```sh
 //! cargo run --release -p isoc-host --example judge_table -- maps/*.png \
 //!     --judge ../shared/judge --out-dir /tmp/judge [--approach auto,auto-quick,bcdc] \
-//!     [--peer "peer=/work/peer-venv/bin/python /work/peer/run_peer.py"] \
+//!     [--peer "peer=target/peer-venv/bin/python scripts/peer/run_peer.py"] \
 //!     [--repeat 3] [--coverage-goal 99.6] [--json results.json]
 //! ```
 //!
 //! The peer driver is any command that takes `MAP --width W -o PLAN.json` and writes a plan
-//! file with `waypoints_px` (image frame) and `stats.plan_ms`; no peer code lives in this
-//! repository. Our planning time is the median of `--repeat` runs of the planner; the peer's is
-//! what its driver reports.
+//! file with `waypoints_px` (image frame) and `stats.plan_ms`; the one for
+//! coverage-path-planner 1.4 is `scripts/peer/run_peer.py` (its venv: `scripts/peer/setup.sh`;
+//! the whole "Against the peer" table: `scripts/peer/against_the_peer.sh`). Our planning time is
+//! the median of `--repeat` runs of the planner; the peer's is what its driver reports.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
