@@ -6,7 +6,7 @@
 //!
 //! ```sh
 //! cargo run --release -p isoc-host --example judge_table -- maps/*.png \
-//!     --judge ../shared/judge --out-dir /tmp/judge [--approach auto,auto-quick,bcdc] \
+//!     --judge JUDGE_DIR --out-dir target/judge [--approach auto,auto-quick,bcdc] \
 //!     [--peer "peer=target/peer-venv/bin/python scripts/peer/run_peer.py"] \
 //!     [--repeat 3] [--coverage-goal 99.6] [--json results.json]
 //! ```
@@ -33,8 +33,9 @@ struct Cli {
     /// Maps (PNG).
     #[arg(required = true)]
     maps: Vec<PathBuf>,
-    /// The judge's folder (evaluate.py, clearance.py).
-    #[arg(long, default_value = "../shared/judge")]
+    /// The outside judge's folder (evaluate.py, clearance.py); it is not part of this
+    /// repository.
+    #[arg(long)]
     judge: PathBuf,
     /// Where plan files and judge outputs go.
     #[arg(long, default_value = "judge-out")]

@@ -58,7 +58,7 @@ pub struct FurnishParams {
 }
 
 /// The maps shipped in `maps/generated/` (file name, parameters).
-pub const SHIPPED: [(&str, FurnishParams); 6] = [
+pub const SHIPPED: [(&str, FurnishParams); 13] = [
     ("furn_01__800x1000.png", FurnishParams { seed: 1, width: 1000, height: 800, rotate_deg: 0.0 }),
     ("furn_02__800x1000.png", FurnishParams { seed: 2, width: 1000, height: 800, rotate_deg: 0.0 }),
     (
@@ -71,6 +71,31 @@ pub const SHIPPED: [(&str, FurnishParams); 6] = [
     ),
     ("furn_05__450x600.png", FurnishParams { seed: 5, width: 600, height: 450, rotate_deg: 0.0 }),
     ("furn_09__300x400.png", FurnishParams { seed: 9, width: 400, height: 300, rotate_deg: 0.0 }),
+    (
+        "furn_06_r45__800x1000.png",
+        FurnishParams { seed: 6, width: 1000, height: 800, rotate_deg: 45.0 },
+    ),
+    (
+        "furn_07_r10__800x1000.png",
+        FurnishParams { seed: 7, width: 1000, height: 800, rotate_deg: 10.0 },
+    ),
+    ("furn_15__600x800.png", FurnishParams { seed: 15, width: 800, height: 600, rotate_deg: 0.0 }),
+    (
+        "furn_17_r60__600x800.png",
+        FurnishParams { seed: 17, width: 800, height: 600, rotate_deg: 60.0 },
+    ),
+    (
+        "furn_19_r25__450x600.png",
+        FurnishParams { seed: 19, width: 600, height: 450, rotate_deg: 25.0 },
+    ),
+    (
+        "furn_21_r40__400x500.png",
+        FurnishParams { seed: 21, width: 500, height: 400, rotate_deg: 40.0 },
+    ),
+    (
+        "furn_24_r12__300x400.png",
+        FurnishParams { seed: 24, width: 400, height: 300, rotate_deg: 12.0 },
+    ),
 ];
 
 /// Why a plan cannot be generated.
@@ -531,13 +556,26 @@ mod tests {
 
     #[test]
     fn the_design_robot_stands_in_every_door_and_reaches_them_all() {
-        // doors are kept clear for the robot the sizes are made for: its centre fits in each
-        // opening (exact clearance w/2 to every obstacle square), and one body-clear region
-        // (4-connected pixel centres) joins them all, rotated or not
-        let r = DESIGN_ROBOT_PX / 2.0;
         for (seed, rot) in [(11, 0.0), (12, 33.0), (13, 0.0), (14, -10.0)] {
-            let p =
-                furnish(&FurnishParams { seed, width: 800, height: 600, rotate_deg: rot }).unwrap();
+            doors_reachable(&FurnishParams { seed, width: 800, height: 600, rotate_deg: rot });
+        }
+    }
+
+    #[test]
+    fn every_shipped_map_keeps_its_doors_reachable() {
+        for (_, params) in SHIPPED {
+            doors_reachable(&params);
+        }
+    }
+
+    /// Doors are kept clear for the robot the sizes are made for: its centre fits in each
+    /// opening (exact clearance w/2 to every obstacle square), and one body-clear region
+    /// (4-connected pixel centres) joins them all, rotated or not.
+    fn doors_reachable(params: &FurnishParams) {
+        let r = DESIGN_ROBOT_PX / 2.0;
+        let seed = params.seed;
+        {
+            let p = furnish(params).unwrap();
             assert!(!p.doors.is_empty(), "seed {seed}: no door");
             let map = Map::from_fn(p.image.width() as usize, p.image.height() as usize, |x, y| {
                 p.image.get_pixel(x as u32, y as u32)[0] >= 128
