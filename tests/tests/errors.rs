@@ -19,17 +19,31 @@ fn small_plan(dir: &std::path::Path) -> (std::path::PathBuf, isoc_host::planio::
     (path, plan)
 }
 
-/// Run the sender on `port` and return (exit code, stderr, wall time).
-fn send(plan: &std::path::Path, port: &str, extra: &[&str]) -> (Option<i32>, String, Duration) {
-    let t0 = Instant::now();
-    let out = Command::new(SEND)
+/// A sender that has not ended after this long hangs (its timeouts here end it in about a
+/// second: 4 attempts of 200 ms); the watchdog kills it and fails the test. A hang detector,
+/// not a timing: how long the timeouts take is the sender's unit tests' business.
+const WATCHDOG: Duration = Duration::from_secs(60);
+
+/// Run the sender on `port` and return (exit code, stderr); a sender that hangs fails the test.
+fn send(plan: &std::path::Path, port: &str, extra: &[&str]) -> (Option<i32>, String) {
+    let mut child = Command::new(SEND)
         .arg(plan)
         .args(["--port", port, "--timeout-ms", "200", "--retries", "3"])
         .args(extra)
         .stdin(Stdio::null())
-        .output()
+        .stderr(Stdio::piped())
+        .spawn()
         .expect("run the sender");
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned(), t0.elapsed())
+    let t0 = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if t0.elapsed() > WATCHDOG {
+            let _ = child.kill();
+            panic!("isoc send on {port} hung");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("output");
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 #[test]
@@ -41,14 +55,13 @@ fn silent_port_is_a_clear_error() {
     cloexec(&master);
     cloexec(&slave);
     let path = slave.name().unwrap();
-    let (code, err, took) = send(&plan, &path, &[]);
+    let (code, err) = send(&plan, &path, &[]);
     eprintln!("{err}");
     assert_eq!(code, Some(1));
     assert!(
         err.contains(&format!("no reply from robot on {path} after 4 attempts of 200 ms each")),
         "{err}"
     );
-    assert!(took < Duration::from_secs(10), "took {took:?}");
 }
 
 #[test]
@@ -81,7 +94,7 @@ fn garbage_port_is_a_clear_error() {
             }
         }
     });
-    let (code, err, took) = send(&plan, &path, &[]);
+    let (code, err) = send(&plan, &path, &[]);
     stop.store(true, Ordering::Relaxed);
     spew.join().unwrap();
     eprintln!("{err}");
@@ -90,7 +103,6 @@ fn garbage_port_is_a_clear_error() {
         err.contains(&format!("the device on {path} does not speak the Khepera III protocol")),
         "{err}"
     );
-    assert!(took < Duration::from_secs(10), "took {took:?}");
 }
 
 #[test]
