@@ -1,18 +1,24 @@
 #!/usr/bin/env bash
 # The planner core on Cortex-M under QEMU (see embedded/README.md).
 #
-#   bash scripts/mcu.sh [--maps "STEM ..."] [--targets "TRIPLE ..."] [--no-budget]
+#   bash scripts/mcu.sh [--maps "STEM ..."] [--targets "TRIPLE ..."] [--skip-run "TRIPLE:STEM ..."]
+#                       [--jobs N] [--no-budget]
 #
 # Installs what it needs when it is missing (Debian packages, as root), builds one bare-metal
 # image per target and map (embedded/, RUSTC_BOOTSTRAP=1 cargo build -Zbuild-std=core with
-# Debian's rustc in /usr/bin), runs each under qemu-system-arm with -icount shift=0 and prints
-# one line per target and map on stdout:
+# Debian's rustc in /usr/bin; every target in one cargo call, so the two targets' crates build
+# side by side), runs each under qemu-system-arm with -icount shift=0 (--jobs at a time, default
+# the number of cores; -icount makes an image's instruction count the same however many run
+# beside it) and prints one line per target and map on stdout, in the order of the arguments:
 #
 #   mcu: <target> <map-file-stem> length_px=<f> waypoints=<n> hash=<hex> flash=<bytes> ram=<bytes> stack=<bytes> instructions=<n>
 #
 # length_px as `isoc plan` writes stats.length_px (2 decimals; the exact f32 bits are in the
 # image's own output), hash the FNV-1a waypoint hash (embedded/src/hash.rs), flash and ram from
 # the ELF (text + data, data + bss: every static), stack the painted high-water mark.
+# --skip-run: images built (their stack frames are read) but not run, e.g. the CI's
+# `thumbv7m-none-eabi:03_001__640x640` (the longest run, about 100 s; the full set without
+# --skip-run is the slow job, see embedded/README.md).
 # Then, unless --no-budget, the STM32F405 budget: each map linked against 128 KiB SRAM + 64 KiB
 # CCM (stack in the CCM), one line per map:
 #
@@ -33,15 +39,20 @@ MAPS="02_001__120x222 02_002__288x288 02_003__300x300 03_001__640x640"
 TARGETS="thumbv7em-none-eabihf thumbv7m-none-eabi"
 BUDGET=1
 BUDGET_MAPS="02_001__120x222 02_002__288x288 02_003__300x300 03_001__640x640"
+SKIP_RUN=""
+JOBS=$(nproc 2>/dev/null || echo 2)
 while [ $# -gt 0 ]; do
     case "$1" in
         --maps) MAPS="$2"; BUDGET_MAPS="$2"; shift 2 ;;
         --targets) TARGETS="$2"; shift 2 ;;
+        --skip-run) SKIP_RUN="$2"; shift 2 ;;
+        --jobs) JOBS="$2"; shift 2 ;;
         --no-budget) BUDGET=0; shift ;;
-        -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
         *) echo "mcu.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+case "$JOBS" in ''|*[!0-9]*|0) echo "mcu.sh: --jobs wants a whole number from 1, not '$JOBS'" >&2; exit 2 ;; esac
 # Seconds one QEMU run may take (03_001 on the M3 is the longest).
 RUN_TIMEOUT=${ISOC_MCU_TIMEOUT:-900}
 
@@ -62,31 +73,53 @@ machine_of() {
     esac
 }
 
-# build TARGET MEMORY IMAGE...: the images (a map stem for its plan image, or `serve`) linked
-# against MEMORY in one cargo build (they build in parallel), copied to
-# $OUT/<target>/<image>.<memory>.elf; an image whose link failed has no ELF there (cargo's words
-# in $OUT/<target>/build.<memory>.log).
+# build "TARGET ..." MEMORY IMAGE...: the images (a map stem for its plan image, or `serve`) for
+# every target, linked against MEMORY in one cargo build (the crates of both targets build in
+# parallel), copied to $OUT/<target>/<image>.<memory>.elf; an image whose link failed has no ELF
+# there (cargo's words in $OUT/<target>/build.<memory>.log).
 build() {
-    local target=$1 memory=$2 image bin bins=()
+    local targets=$1 memory=$2 image bin target bins=() tflags=()
     shift 2
-    local dir="$OUT/$target" rel="embedded/target/$target/release"
-    mkdir -p "$dir"
+    for target in $targets; do
+        tflags+=(--target "$target")
+        mkdir -p "$OUT/$target"
+        for image in "$@"; do
+            bin=$image
+            [ "$image" = serve ] || bin="plan_$image"
+            rm -f "$OUT/$target/$image.$memory.elf" "embedded/target/$target/release/$bin"
+        done
+    done
     for image in "$@"; do
         bin=$image
         [ "$image" = serve ] || bin="plan_$image"
         bins+=(--bin "$bin")
-        rm -f "$dir/$image.$memory.elf" "$rel/$bin"
     done
     # From embedded/: cargo reads embedded/.cargo/config.toml (linker, flags) by the directory
     # it runs in, not by the manifest's. --keep-going: one image that does not fit does not
     # stop the others.
+    local log="$OUT/build.$memory.log"
     (cd embedded && ISOC_MCU_MEMORY="$memory" cargo build --quiet --release --keep-going \
-        -Zbuild-std=core --target "$target" "${bins[@]}") >"$dir/build.$memory.log" 2>&1 || true
-    for image in "$@"; do
-        bin=$image
-        [ "$image" = serve ] || bin="plan_$image"
-        if [ -f "$rel/$bin" ]; then cp "$rel/$bin" "$dir/$image.$memory.elf"; fi
+        -Zbuild-std=core "${tflags[@]}" "${bins[@]}") >"$log" 2>&1 || true
+    for target in $targets; do
+        cp "$log" "$OUT/$target/build.$memory.log"
+        for image in "$@"; do
+            bin=$image
+            [ "$image" = serve ] || bin="plan_$image"
+            local rel="embedded/target/$target/release/$bin"
+            if [ -f "$rel" ]; then cp "$rel" "$OUT/$target/$image.$memory.elf"; fi
+        done
     done
+}
+
+# run_image TARGET STEM: runs the image under QEMU into $OUT/<target>/<stem>.txt and writes
+# QEMU's exit status (124 on a timeout) and the seconds it took to <stem>.rc.
+run_image() {
+    local target=$1 stem=$2 machine cpu rc=0 t0=$SECONDS
+    read -r machine cpu <<<"$(machine_of "$target")"
+    timeout "$RUN_TIMEOUT" qemu-system-arm -machine "$machine" -cpu "$cpu" -icount shift=0 \
+        -semihosting-config enable=on,target=native -nographic -monitor none -serial null \
+        -kernel "$OUT/$target/$stem.mps2.elf" </dev/null >"$OUT/$target/$stem.txt" 2>&1 || rc=$?
+    echo "$rc $((SECONDS - t0))" >"$OUT/$target/$stem.rc"
 }
 
 # field KEY FILE: the value of the first KEY=value word in FILE.
@@ -97,49 +130,78 @@ size_of() { arm-none-eabi-size "$1" | awk 'NR == 2 { print $1 + $2, $2 + $3 }'; 
 
 status=0
 declare -A STACK RAM WAYPOINTS
+for target in $TARGETS; do machine_of "$target" >/dev/null; done
+log "build $TARGETS: $MAPS"
+t0=$SECONDS
+# shellcheck disable=SC2086
+build "$TARGETS" mps2 $MAPS
+# the M4F also gets the firmware image that serves the Q extension on its UART (the same
+# target directory: only the serve binary is new)
+case " $TARGETS " in
+    *" thumbv7em-none-eabihf "*)
+        build thumbv7em-none-eabihf mps2 serve
+        if [ ! -f "$OUT/thumbv7em-none-eabihf/serve.mps2.elf" ]; then
+            cat "$OUT/thumbv7em-none-eabihf/build.mps2.log" >&2
+            log "FAILED: build thumbv7em-none-eabihf serve"
+            status=1
+        fi ;;
+esac
+log "built in $((SECONDS - t0)) s"
+
+# the runs, $JOBS at a time
+runs=()
 for target in $TARGETS; do
-    read -r machine cpu <<<"$(machine_of "$target")"
-    log "build $target: $MAPS"
-    t0=$SECONDS
-    # the M4F also gets the firmware image that serves the Q extension on its UART
-    serve=""
-    [ "$target" = thumbv7em-none-eabihf ] && serve=serve
-    # shellcheck disable=SC2086
-    build "$target" mps2 $MAPS $serve
-    log "built $target in $((SECONDS - t0)) s"
-    if [ -n "$serve" ] && [ ! -f "$OUT/$target/serve.mps2.elf" ]; then
-        cat "$OUT/$target/build.mps2.log" >&2
-        log "FAILED: build $target serve"
-        status=1
-    fi
     for stem in $MAPS; do
-        elf="$OUT/$target/$stem.mps2.elf"
-        if [ ! -f "$elf" ]; then
+        case " $SKIP_RUN " in *" $target:$stem "*) log "skip the run of $target $stem (--skip-run)"; continue ;; esac
+        rm -f "$OUT/$target/$stem.rc" "$OUT/$target/$stem.txt"
+        if [ ! -f "$OUT/$target/$stem.mps2.elf" ]; then
             cat "$OUT/$target/build.mps2.log" >&2
             log "FAILED: build $target $stem"
             status=1
             continue
         fi
-        txt="$OUT/$target/$stem.txt"
-        log "run $target $stem on $machine ($cpu)"
-        rc=0
-        t0=$SECONDS
-        timeout "$RUN_TIMEOUT" qemu-system-arm -machine "$machine" -cpu "$cpu" -icount shift=0 \
-            -semihosting-config enable=on,target=native -nographic -monitor none -serial null \
-            -kernel "$elf" </dev/null >"$txt" 2>&1 || rc=$?
-        cat "$txt" >&2
-        log "ran $target $stem in $((SECONDS - t0)) s"
-        if [ "$rc" -ne 0 ] || ! grep -q '^plan: ok' "$txt"; then
-            log "FAILED: $target $stem (exit $rc$( [ "$rc" -eq 124 ] && echo ", timed out after ${RUN_TIMEOUT}s"))"
-            status=1
-            continue
-        fi
-        read -r flash ram <<<"$(size_of "$elf")"
-        STACK["$target $stem"]=$(field stack "$txt")
-        RAM["$target $stem"]=$ram
-        WAYPOINTS["$target $stem"]=$(field waypoint_buffer "$txt")
-        echo "mcu: $target $stem length_px=$(field length_px "$txt") waypoints=$(field waypoints "$txt") hash=$(field hash "$txt") flash=$flash ram=$ram stack=$(field stack "$txt") instructions=$(field instructions "$txt")"
+        runs+=("$target $stem")
     done
+done
+# the largest maps first (MAPS lists them smallest first), so that the short runs fill the
+# other core beside the long ones
+schedule=()
+read -r -a stems <<<"$MAPS"
+for ((i = ${#stems[@]} - 1; i >= 0; i--)); do
+    for r in "${runs[@]}"; do
+        [ "${r#* }" = "${stems[i]}" ] && schedule+=("$r")
+    done
+done
+t0=$SECONDS
+running=0
+for r in "${schedule[@]}"; do
+    if [ "$running" -ge "$JOBS" ]; then wait -n || true; running=$((running - 1)); fi
+    read -r target stem <<<"$r"
+    log "run $target $stem on $(machine_of "$target")"
+    run_image "$target" "$stem" &
+    running=$((running + 1))
+done
+wait || true
+log "ran ${#runs[@]} images in $((SECONDS - t0)) s, $JOBS at a time"
+
+for r in "${runs[@]}"; do
+    read -r target stem <<<"$r"
+    elf="$OUT/$target/$stem.mps2.elf"
+    txt="$OUT/$target/$stem.txt"
+    rc=1 secs=?
+    [ -f "$OUT/$target/$stem.rc" ] && read -r rc secs <"$OUT/$target/$stem.rc"
+    cat "$txt" >&2 2>/dev/null || true
+    log "ran $target $stem in $secs s"
+    if [ "$rc" -ne 0 ] || ! grep -q '^plan: ok' "$txt"; then
+        log "FAILED: $target $stem (exit $rc$( [ "$rc" -eq 124 ] && echo ", timed out after ${RUN_TIMEOUT}s"))"
+        status=1
+        continue
+    fi
+    read -r flash ram <<<"$(size_of "$elf")"
+    STACK["$target $stem"]=$(field stack "$txt")
+    RAM["$target $stem"]=$ram
+    WAYPOINTS["$target $stem"]=$(field waypoint_buffer "$txt")
+    echo "mcu: $target $stem length_px=$(field length_px "$txt") waypoints=$(field waypoints "$txt") hash=$(field hash "$txt") flash=$flash ram=$ram stack=$(field stack "$txt") instructions=$(field instructions "$txt")"
 done
 
 if [ "$BUDGET" -eq 1 ]; then

@@ -26,6 +26,22 @@ use object::{Object, ObjectSection, ObjectSymbol};
 const TARGETS: [&str; 2] = ["thumbv7em-none-eabihf", "thumbv7m-none-eabi"];
 const MAPS: [&str; 4] =
     ["02_001__120x222", "02_002__288x288", "02_003__300x300", "03_001__640x640"];
+/// The runs this test leaves out unless `ISOC_MCU_FULL=1` (`mcu.sh --skip-run`): the Cortex-M3's
+/// plan of 03_001, the longest run (about 100 s), whose plan the M4F's run of the same map and the
+/// M3's runs of the other maps already pin to the host's. The images are still built (their stack
+/// frames are checked). The full set is the slow job of embedded/README.md.
+const SLOW_RUNS: [(&str, &str); 1] = [("thumbv7m-none-eabi", "03_001__640x640")];
+
+/// `true` when every run is asked for (`ISOC_MCU_FULL=1`).
+fn full() -> bool {
+    std::env::var_os("ISOC_MCU_FULL").is_some_and(|v| v == "1")
+}
+
+/// `true` for a run this test leaves out (see [`SLOW_RUNS`]).
+fn skipped(target: &str, map: &str) -> bool {
+    !full() && SLOW_RUNS.iter().any(|&(t, m)| t == target && m == map)
+}
+
 /// The maps the STM32F405 (128 KiB SRAM + 64 KiB CCM) must hold today, stack included.
 const F405_MAPS: [&str; 3] = ["02_001__120x222", "02_002__288x288", "02_003__300x300"];
 
@@ -85,11 +101,13 @@ struct Run {
 fn run() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     RUN.get_or_init(|| {
-        let out = Command::new("bash")
-            .arg(root().join("scripts/mcu.sh"))
-            .current_dir(root())
-            .output()
-            .expect("run scripts/mcu.sh");
+        let mut cmd = Command::new("bash");
+        cmd.arg(root().join("scripts/mcu.sh"));
+        if !full() {
+            let skip: Vec<String> = SLOW_RUNS.iter().map(|(t, m)| format!("{t}:{m}")).collect();
+            cmd.arg("--skip-run").arg(skip.join(" "));
+        }
+        let out = cmd.current_dir(root()).output().expect("run scripts/mcu.sh");
         let stdout = String::from_utf8_lossy(&out.stdout).to_string();
         let stderr = String::from_utf8_lossy(&out.stderr);
         eprintln!("{stdout}");
@@ -158,6 +176,12 @@ fn cortex_m_plans_are_the_host_plans() {
     let run = run();
     for target in TARGETS {
         for map in MAPS {
+            if skipped(target, map) {
+                let ran = run.lines.iter().any(|l| l.target == target && l.map == map);
+                assert!(!ran, "{target} {map}: run although --skip-run left it out");
+                eprintln!("{target} {map}: not run (SLOW_RUNS; ISOC_MCU_FULL=1 runs it)");
+                continue;
+            }
             let line = run
                 .lines
                 .iter()
