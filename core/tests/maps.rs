@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use isoc_core::grid::bitplane::{plane_words, BitPlaneMut};
+use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 
@@ -23,19 +23,81 @@ fn load(path: &std::path::Path) -> (usize, usize, Vec<u64>) {
     (w, h, words)
 }
 
-/// Minimum distance from a point to any obstacle pixel square or the border (brute force over a window).
-fn clearance(words: &[u64], w: usize, h: usize, x: f32, y: f32, reach: i32) -> f32 {
-    let plane = isoc_core::grid::bitplane::BitPlane::new(w, h, words).unwrap();
-    let mut best = x.min(y).min(w as f32 - x).min(h as f32 - y);
-    let (cx, cy) = (x.floor() as i32, y.floor() as i32);
-    for oy in cy - reach..=cy + reach {
-        for ox in cx - reach..=cx + reach {
-            if ox < 0 || oy < 0 || ox >= w as i32 || oy >= h as i32 || plane.get(ox, oy) {
-                continue;
+/// Clearance shortfall allowed for the rounding of the `f32` waypoints, px: the host's
+/// independent checker's allowance (`isoc_host::check::FLOAT_ROUNDING_PX`); an `f32` of a
+/// coordinate below 4096 px is within 2.5e-4 px of the value the planner computed.
+const FLOAT_ROUNDING_PX: f64 = 1e-3;
+
+/// Longest piece of a leg measured at once, px (only the squares near a piece are visited).
+const PIECE_PX: f64 = 4.0;
+
+/// Exact distance from the point `(x, y)` to the square `[c, c+1] x [r, r+1]`.
+fn point_square(x: f64, y: f64, c: f64, r: f64) -> f64 {
+    let dx = (c - x).max(0.0).max(x - (c + 1.0));
+    let dy = (r - y).max(0.0).max(y - (r + 1.0));
+    dx.hypot(dy)
+}
+
+/// Exact distance from the point `p` to the segment `a b`.
+fn point_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (vx, vy) = (b.0 - a.0, b.1 - a.1);
+    let l2 = vx * vx + vy * vy;
+    let t =
+        if l2 > 0.0 { (((p.0 - a.0) * vx + (p.1 - a.1) * vy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (p.0 - (a.0 + t * vx)).hypot(p.1 - (a.1 + t * vy))
+}
+
+/// `true` when the segment `a b` meets the square `[c, c+1] x [r, r+1]` (Liang-Barsky clip).
+fn segment_meets_square(a: (f64, f64), b: (f64, f64), c: f64, r: f64) -> bool {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-dx, a.0 - c), (dx, c + 1.0 - a.0), (-dy, a.1 - r), (dy, r + 1.0 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
             }
-            let gx = ((x - (ox as f32 + 0.5)).abs() - 0.5).max(0.0);
-            let gy = ((y - (oy as f32 + 0.5)).abs() - 0.5).max(0.0);
-            best = best.min((gx * gx + gy * gy).sqrt());
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+        }
+    }
+    t0 <= t1
+}
+
+/// Exact distance from the segment `a b` to the square `[c, c+1] x [r, r+1]`: 0 when they
+/// meet, else the least of the ends' distances to the square and the corners' to the segment
+/// (two disjoint convex polygons are nearest at a vertex of one of them).
+fn segment_square(a: (f64, f64), b: (f64, f64), c: f64, r: f64) -> f64 {
+    if segment_meets_square(a, b, c, r) {
+        return 0.0;
+    }
+    let ends = point_square(a.0, a.1, c, r).min(point_square(b.0, b.1, c, r));
+    [(c, r), (c + 1.0, r), (c, r + 1.0), (c + 1.0, r + 1.0)]
+        .into_iter()
+        .map(|q| point_segment(q, a, b))
+        .fold(ends, f64::min)
+}
+
+/// The least exact clearance of the segment `a b` to the obstacle squares and the outside of
+/// the map, looking `reach` px around it (a clearance beyond `reach` reads as `reach`).
+fn segment_clearance(plane: &BitPlane, a: (f64, f64), b: (f64, f64), reach: f64) -> f64 {
+    let (w, h) = (plane.width() as f64, plane.height() as f64);
+    // the outside of the map: the distance to a half-plane is linear along the segment
+    let mut best =
+        [a, b].iter().map(|p| p.0.min(p.1).min(w - p.0).min(h - p.1)).fold(reach, f64::min);
+    let x0 = (a.0.min(b.0) - reach).floor().max(0.0) as i32;
+    let x1 = (a.0.max(b.0) + reach).ceil().min(w - 1.0) as i32;
+    let y0 = (a.1.min(b.1) - reach).floor().max(0.0) as i32;
+    let y1 = (a.1.max(b.1) + reach).ceil().min(h - 1.0) as i32;
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            if !plane.get(x, y) {
+                best = best.min(segment_square(a, b, f64::from(x), f64::from(y)));
+            }
         }
     }
     best
@@ -90,23 +152,37 @@ fn run(approach: Approach) {
             s.stats.unreachable_px,
             ms
         );
-        assert!(worst >= 8.5 - 1.0, "collision: clearance {worst}");
-        assert!(s.stats.coverage_pct >= 99.5, "coverage {}", s.stats.coverage_pct);
+        assert_clear(worst, &name);
+        assert!(s.stats.coverage_pct >= 99.5, "{name}: coverage {}", s.stats.coverage_pct);
     }
 }
 
-/// The smallest clearance of the path, sampled every 0.25 px.
-fn worst_clearance(words: &[u64], w: usize, h: usize, path: &[Waypoint]) -> f32 {
-    let mut worst = f32::MAX;
+/// The least exact clearance of the path (segment to obstacle square), px: each leg is cut into
+/// pieces of at most [`PIECE_PX`], each measured exactly against the squares near it.
+fn worst_clearance(words: &[u64], w: usize, h: usize, path: &[Waypoint]) -> f64 {
+    let plane = BitPlane::new(w, h, words).unwrap();
+    let mut worst = f64::MAX;
     for pair in path.windows(2) {
         let (a, b) = (pair[0].p, pair[1].p);
-        let n = (a.dist(b) * 4.0) as usize + 1;
-        for i in 0..=n {
-            let p = a.lerp(b, i as f32 / n as f32);
-            worst = worst.min(clearance(words, w, h, p.x, p.y, 10));
+        let (a, b) = ((f64::from(a.x), f64::from(a.y)), (f64::from(b.x), f64::from(b.y)));
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        let n = (len / PIECE_PX).ceil().max(1.0) as usize;
+        for i in 0..n {
+            let (t0, t1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+            let p = (a.0 + t0 * (b.0 - a.0), a.1 + t0 * (b.1 - a.1));
+            let q = (a.0 + t1 * (b.0 - a.0), a.1 + t1 * (b.1 - a.1));
+            worst = worst.min(segment_clearance(&plane, p, q, ROBOT_R + 2.0));
         }
     }
     worst
+}
+
+/// The clearance the body needs: half the 17 px robot of `PlanParams::default()`, no margin.
+const ROBOT_R: f64 = 8.5;
+
+/// Asserts `worst` clears the body exactly (see [`FLOAT_ROUNDING_PX`]).
+fn assert_clear(worst: f64, what: &str) {
+    assert!(worst >= ROBOT_R - FLOAT_ROUNDING_PX, "{what}: collision, exact clearance {worst} px");
 }
 
 #[test]
@@ -152,7 +228,7 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
         assert!(s.stats.coverage_pct >= 99.5, "{name}: coverage {}", s.stats.coverage_pct);
         assert!(!s.stats.completion_capped, "{name} after {replans} replans");
         let worst = worst_clearance(&words, w, h, &out[..s.waypoints]);
-        assert!(worst >= 8.5 - 1.0, "{name}: clearance {worst}");
+        assert_clear(worst, name);
     }
 }
 
