@@ -51,7 +51,7 @@
 //!
 //! # Measured
 //! An update casts about `2 × samples × (9 + 5 × 13)` rays (30 000 with the default 200
-//! samples); the missions: the README section "On a real robot".
+//! samples); the missions: `docs/robot.md`, "Odometry errors, calibration and `--localize`".
 
 use khepera_protocol::motion::{odometry_step_mm, wrap_angle, DriveConfig, Pose};
 

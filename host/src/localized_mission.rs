@@ -25,7 +25,8 @@
 //!    confidence stops the robot ([`LocalizedError::Lost`]).
 //!
 //! # Measured
-//! Sensing cost per stop and the missions: the README section "On a real robot".
+//! Sensing cost per stop and the missions: `docs/robot.md`, "Odometry errors, calibration and
+//! `--localize`".
 
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};

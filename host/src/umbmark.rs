@@ -28,8 +28,9 @@
 //! `n` runs of each direction reduces by `√n`.
 //!
 //! # Measured
-//! On `khepera-sim` with the `typical` errors (`tests/tests/calibrate.rs`, 1 m square, 5 runs a
-//! direction): see the README section "On a real robot".
+//! On `khepera-sim` with the `typical` errors: `tests/tests/calibrate.rs` (1 m square, 5 runs a
+//! direction); the calibrations behind the missions (500 mm squares, 20 runs a direction):
+//! `docs/robot.md`, "Odometry errors, calibration and `--localize`".
 
 use std::f64::consts::FRAC_PI_2;
 

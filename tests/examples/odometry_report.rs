@@ -1,8 +1,8 @@
-//! The report of the README section "On a real robot": the ten maps (130 mm robot, 20 mm
-//! margin), `--odometry-error typical`, three seeds each, driven open loop, open loop with the
-//! wheel base and ratio `isoc calibrate` measured (UMBmark with the robot's ultrasound, 20 runs a
-//! direction, in a 3 m room), and with `isoc send --localize`; on the in-process simulator at
-//! contact tolerance 0, the link at 115 200 baud.
+//! The report of `docs/robot.md` ("Odometry errors, calibration and `--localize`"): the ten
+//! maps (130 mm robot, 20 mm margin), `--odometry-error typical`, three seeds each, driven open
+//! loop, open loop with the wheel base and ratio `isoc calibrate` measured (UMBmark with the
+//! robot's ultrasound, 20 runs a direction, in a 3 m room), and with `isoc send --localize`; on
+//! the in-process simulator at contact tolerance 0, the link at 115 200 baud.
 //!
 //! ```text
 //! cargo run -p isoc-e2e --example odometry_report -- [--maps 02_003,03_001] [--seeds 1,2,3] [--modes open,calibrated,localize] [--errors typical|calibrated|poor] [--slip FRACTION]

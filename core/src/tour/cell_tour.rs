@@ -18,7 +18,7 @@
 //! Costs are summed in the search's [`Sum`] type. Where the two searches differ (the sum type,
 //! the relocation move, what a reversal does after it improves, whether the way DP applies an
 //! equal result), [`Search`] names it: the plans of both planners are the project's reference
-//! (the README's tables), and each search is kept exactly as it was measured.
+//! (the tables of `docs/bench.md`), and each search is kept exactly as it was measured.
 
 use super::perturb::XorShift;
 use super::*;
