@@ -1,6 +1,7 @@
 //! A 130 mm mission of every map in `maps/`, planned with the e2e margin (10 mm) and driven on
-//! `khepera-sim` at contact tolerance 0 over a pty: the report behind the table of missions in
-//! `docs/robot.md`. It takes a few minutes, so it is not part of the default suite:
+//! `khepera-sim` at contact tolerance 0 over a pty, reported as a table (printed only; the
+//! compiled missions of the maps are in `docs/robot.md`). It takes a few minutes, so it is not
+//! part of the default suite:
 //! `cargo test --release -p isoc-e2e --test all_maps -- --ignored --nocapture`.
 
 use isoc_e2e::*;
