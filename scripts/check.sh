@@ -6,7 +6,16 @@ cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 step "set-up: Debian packages the Cortex-M images need (installed when missing)"
-bash scripts/mcu-setup.sh
+# As root (CI) a failed set-up stops the checks. Another user cannot install the packages: if
+# they are missing, the Cortex-M part (tests/tests/mcu.rs) is skipped, and said so, and every
+# other check runs.
+mcu=1
+if [ "$(id -u)" -eq 0 ]; then
+    bash scripts/mcu-setup.sh
+elif ! bash scripts/mcu-setup.sh; then
+    mcu=0
+    echo "check: SKIPPING the Cortex-M images (tests/tests/mcu.rs): not root and the packages above are missing; install them (as root) to run that part too"
+fi
 
 step "format"
 cargo fmt --all -- --check
@@ -20,7 +29,20 @@ step "clippy (all targets, benches included; warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair, Cortex-M under QEMU)"
-cargo test --workspace --no-fail-fast
+if [ "$mcu" -eq 1 ]; then
+    cargo test --workspace --no-fail-fast
+else
+    # Every test target but tests/tests/mcu.rs.
+    e2e_tests=()
+    for t in tests/tests/*.rs; do
+        name=$(basename "$t" .rs)
+        [ "$name" = mcu ] || e2e_tests+=(--test "$name")
+    done
+    cargo test --workspace --exclude isoc-e2e --no-fail-fast
+    cargo test -p isoc-e2e --lib --bins --examples "${e2e_tests[@]}" --no-fail-fast
+    cargo test -p isoc-e2e --doc --no-fail-fast
+    echo "check: SKIPPED tests/tests/mcu.rs (the Cortex-M images; see the set-up step)"
+fi
 
 step "no_std canaries: isoc-core + khepera-protocol without std or an allocator"
 cargo build --manifest-path canary/Cargo.toml

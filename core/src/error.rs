@@ -180,6 +180,27 @@ pub enum PlanError {
     StartInObstacle,
     /// The start is free, but the robot does not fit there.
     StartTooCloseToObstacle,
+    /// The robot's clearance disc is larger than the planner's discs reach
+    /// ([`crate::grid::morph::MAX_RADIUS_PX`]): planned with a disc cut to the limit, the plan
+    /// would be wrong (a c-space too large, coverage counted with the wrong body).
+    RobotTooLarge {
+        /// The radius needed, px: half the robot's width plus the margin, plus the staircase
+        /// ripple of the pixel grid the planner adds for the robust part of the region.
+        radius_px: f32,
+        /// The largest radius the planner's discs take, px.
+        max_radius_px: f32,
+    },
+    /// The default start (the largest region's seed pixel, no `start` given) fails the exact
+    /// clearance check ([`crate::grid::obstacles::Obstacles::point_clear`]): the pixel test
+    /// of the c-space and the exact one disagree there by float rounding.
+    DefaultStartNotClear {
+        /// The start, px (a pixel centre).
+        x: f32,
+        /// The start, px.
+        y: f32,
+        /// The clearance it fails, px (half the robot's width plus the margin).
+        clearance_px: f32,
+    },
     /// A buffer the plan cannot do without is too small.
     Capacity(CapacityError),
 }
@@ -206,6 +227,15 @@ impl fmt::Display for PlanError {
             PlanError::StartTooCloseToObstacle => {
                 write!(f, "the start is too close to an obstacle: the robot does not fit there")
             }
+            PlanError::RobotTooLarge { radius_px, max_radius_px } => write!(
+                f,
+                "the robot is too large for the planner: its clearance disc needs a radius of {radius_px:.2} px (half its width plus the margin, and the pixel grid's ripple), more than the {max_radius_px} px the planner's discs reach (about {:.0} px of width plus twice the margin at most); plan on a coarser map",
+                2.0 * max_radius_px
+            ),
+            PlanError::DefaultStartNotClear { x, y, clearance_px } => write!(
+                f,
+                "the default start ({x}, {y}) px is closer than the clearance {clearance_px} px to an obstacle by the exact check (its pixel passed the grid test by float rounding); give a start"
+            ),
             PlanError::Capacity(e) => write!(f, "{e}"),
         }
     }

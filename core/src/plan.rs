@@ -27,6 +27,7 @@ use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
+use crate::grid::morph::check_radius;
 use crate::grid::obstacles::Obstacles;
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
 use crate::route::Router;
@@ -77,6 +78,8 @@ pub fn plan(
     if 2.0 * clearance > w as f32 || 2.0 * clearance > h as f32 {
         return Err(PlanError::RobotWiderThanMap);
     }
+    // the largest disc the planner builds: the robust part of the region's (below)
+    check_radius(clearance + staircase_ripple(clearance))?;
     let pw = plane_words(w, h);
     let plane_of = |buffer, words: &mut [u64]| -> Result<(), CapacityError> {
         CapacityError::check(buffer, pw, words.len())
@@ -135,6 +138,13 @@ pub fn plan(
         None => largest.map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
     };
     let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
+    if params.start.is_none() && !obstacles.point_clear(start, clearance) {
+        return Err(PlanError::DefaultStartNotClear {
+            x: start.x,
+            y: start.y,
+            clearance_px: clearance,
+        });
+    }
     extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
     let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that

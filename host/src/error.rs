@@ -6,6 +6,7 @@ use isoc_core::plan::PlanError;
 
 use crate::mapio::MapError;
 use crate::planio::PlanIoError;
+use crate::safe_write::WriteError;
 
 /// Exit code for usage and input errors (bad arguments, unreadable or unsuitable maps).
 pub const EXIT_INPUT: i32 = 2;
@@ -54,6 +55,9 @@ pub enum Error {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// Outputs could not be written (all or none: the message says which were).
+    #[error(transparent)]
+    Output(#[from] WriteError),
 }
 
 /// `true` for planner errors caused by the input (the map, the robot, the start) rather than by
@@ -69,6 +73,8 @@ pub fn is_input_error(e: &PlanError) -> bool {
             | PlanError::StartOutsideMap
             | PlanError::StartInObstacle
             | PlanError::StartTooCloseToObstacle
+            | PlanError::RobotTooLarge { .. }
+            | PlanError::DefaultStartNotClear { .. }
     )
 }
 
@@ -78,7 +84,10 @@ impl Error {
         match self {
             Error::Map(_) | Error::Usage(_) => EXIT_INPUT,
             Error::Plan { error, .. } if is_input_error(error) => EXIT_INPUT,
-            Error::Plan { .. } | Error::CheckFailed { .. } | Error::Write { .. } => EXIT_FAILURE,
+            Error::Plan { .. }
+            | Error::CheckFailed { .. }
+            | Error::Write { .. }
+            | Error::Output(_) => EXIT_FAILURE,
             Error::PlanFile(PlanIoError::Io { action: "write", .. }) => EXIT_FAILURE,
             Error::PlanFile(_) => EXIT_INPUT,
         }

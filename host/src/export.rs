@@ -282,6 +282,7 @@ mod tests {
             start_yaw_deg: None,
             waypoints_m: None,
             missions: None,
+            scale: None,
         }
     }
 

@@ -7,11 +7,20 @@
 //!   plan` writes them with (the millimetres to 2 decimals, [`MM_ROUNDING`]; older files wrote
 //!   the pixels to 3, [`PX_ROUNDING`]); the moves are compiled from the millimetres, the map
 //!   check sees the pixels, so a plan edited in one and not the other is refused;
+//! - `waypoints_m` (and `start_m`) are the pixels in the map frame the plan records (its
+//!   `origin`, its resolution, the map's height), within the nanometre `isoc plan` rounds them to
+//!   ([`M_ROUNDING`]): a scale edited in `resolution_mm_per_px` and `waypoints_mm` but not in the
+//!   metres, or a point edited in one of the three, is refused (`isoc export` checks the same);
 //! - the start is waypoint 0, every waypoint is finite and keeps the robot's body and margin
 //!   (radius `robot_width_px / 2 + margin_px`) inside the map (its border is a wall).
 //!
 //! With the map ([`check_on_map`]; the file named in `plan.json`, or `--map`):
 //! - its content hash ([`crate::maphash`]) is the one `isoc plan` recorded: the same map;
+//! - the scale is the map's: a ROS map's YAML gives its resolution and origin, and the plan's
+//!   must be the same (the moves are compiled from the plan's millimetres, so a plan whose scale
+//!   was edited, or overridden with `isoc plan --resolution`, would drive a larger or smaller
+//!   mission than the room). An image map has no scale of its own: there the metres above are
+//!   the only record the plan's scale is checked against;
 //! - the path is body-clear on it: the independent checker ([`crate::check`]: the exact clearance
 //!   `robot_width_px / 2 + margin_px` from every obstacle square, no tolerance beyond float
 //!   rounding), after the same speck filter the plan was made with.
@@ -28,8 +37,12 @@ use crate::planio::PlanFile;
 pub const PX_ROUNDING: f64 = 0.0005;
 /// Half a unit of the second decimal: `isoc plan` writes millimetres to 2 decimals.
 pub const MM_ROUNDING: f64 = 0.005;
+/// Half a unit of the ninth decimal: `isoc plan` writes metres to 9 decimals, m.
+pub const M_ROUNDING: f64 = 0.5e-9;
 /// Float rounding of the comparisons, mm or px.
 const FLOAT_EPS: f64 = 1e-9;
+/// Relative float rounding of a scale read from a YAML file and written to plan.json.
+const SCALE_EPS: f64 = 1e-9;
 
 /// Why a plan is refused.
 #[derive(Debug, thiserror::Error)]
@@ -54,6 +67,40 @@ pub enum PlanProblem {
         tolerance: f64,
         /// The plan's resolution.
         resolution: f64,
+    },
+    /// `waypoints_m` (or `start_m`) is not the pixels in the plan's map frame.
+    #[error(
+        "{what} {index}: ({:.3}, {:.3}) px is ({:.9}, {:.9}) m in the plan's map frame (origin, {resolution} mm/px), but the plan says ({:.9}, {:.9}) m ({:.6} mm off): the plan was edited",
+        px[0], px[1], expected[0], expected[1], m[0], m[1], off_m * 1000.0
+    )]
+    PxM {
+        /// "waypoint" or "start".
+        what: &'static str,
+        /// The waypoint (0 for the start).
+        index: usize,
+        /// Its pixels.
+        px: [f64; 2],
+        /// Its metres as the plan gives them.
+        m: [f64; 2],
+        /// What the pixels make in metres.
+        expected: [f64; 2],
+        /// Distance between the two, m.
+        off_m: f64,
+        /// The plan's resolution.
+        resolution: f64,
+    },
+    /// The plan's scale or origin is not its map's.
+    #[error(
+        "the map '{}' gives {map}, the plan {plan}: the moves are compiled from the plan's millimetres, so it would drive a mission of another size than the room; plan again on the map (without --resolution)",
+        path.display()
+    )]
+    Scale {
+        /// The map file.
+        path: PathBuf,
+        /// What the map gives ("7.65 mm/px (its YAML's resolution)").
+        map: String,
+        /// What the plan records.
+        plan: String,
     },
     /// The start pose is not the path's first waypoint.
     #[error(
@@ -151,6 +198,7 @@ impl PlanProblem {
     pub fn waypoint(&self) -> Option<usize> {
         match self {
             PlanProblem::PxMm { index, .. }
+            | PlanProblem::PxM { index, .. }
             | PlanProblem::OutsideMap { index, .. }
             | PlanProblem::Collision { index, .. } => Some(*index),
             PlanProblem::Start { .. } => Some(0),
@@ -213,6 +261,64 @@ pub fn check_geometry(plan: &PlanFile) -> Result<(), PlanProblem> {
             return Err(PlanProblem::Start { start: plan.start_px, first: *first });
         }
     }
+    check_map_frame(plan)
+}
+
+/// `waypoints_m` and `start_m` against the pixels (see the module docs); files without them
+/// (older versions) pass.
+pub fn check_map_frame(plan: &PlanFile) -> Result<(), PlanProblem> {
+    let frame = plan.map_frame();
+    let check = |what: &'static str, index: usize, px: &[f64; 2], m: &[f64; 2]| {
+        let (x, y) = frame.to_map((px[0], px[1]));
+        let (dx, dy) = (m[0] - x, m[1] - y);
+        // The rounding to 9 decimals, and the float rounding of metres as large as these.
+        let tolerance = M_ROUNDING + 1e-12 * (1.0 + x.abs().max(y.abs()));
+        if !(dx.abs() <= tolerance && dy.abs() <= tolerance) {
+            return Err(PlanProblem::PxM {
+                what,
+                index,
+                px: *px,
+                m: *m,
+                expected: [x, y],
+                off_m: dx.hypot(dy),
+                resolution: plan.resolution_mm_per_px,
+            });
+        }
+        Ok(())
+    };
+    if let Some(start_m) = &plan.start_m {
+        check("start", 0, &plan.start_px, start_m)?;
+    }
+    for (index, (px, m)) in
+        plan.waypoints_px.iter().zip(plan.waypoints_m.iter().flatten()).enumerate()
+    {
+        check("waypoint", index, px, m)?;
+    }
+    Ok(())
+}
+
+/// A ROS map's scale and origin against the plan's (see the module docs).
+fn check_scale(plan: &PlanFile, map: &Map, path: &Path) -> Result<(), PlanProblem> {
+    let res = plan.resolution_mm_per_px;
+    if let Some(y) = map.resolution_mm_per_px() {
+        if (res - y).abs() > SCALE_EPS * y {
+            return Err(PlanProblem::Scale {
+                path: path.into(),
+                map: format!("{y} mm/px (its YAML's resolution)"),
+                plan: format!("{res} mm/px"),
+            });
+        }
+    }
+    if let (Some(o), Some(p)) = (map.origin(), plan.origin) {
+        let o = o.to_array();
+        if o.iter().zip(&p).any(|(a, b)| (a - b).abs() > FLOAT_EPS) {
+            return Err(PlanProblem::Scale {
+                path: path.into(),
+                map: format!("the origin {o:?} (its YAML's)"),
+                plan: format!("the origin {p:?}"),
+            });
+        }
+    }
     Ok(())
 }
 
@@ -248,6 +354,7 @@ pub fn check_on_map(plan: &PlanFile, map: &Map, path: &Path) -> Result<(), PlanP
     if !actual.eq_ignore_ascii_case(recorded) {
         return Err(PlanProblem::Hash { path: path.into(), recorded: recorded.clone(), actual });
     }
+    check_scale(plan, map, path)?;
     // The map as the planner saw it: unknown cells freed when the plan was made with
     // `--unknown free`, then the speck filter.
     let freed;
@@ -380,6 +487,7 @@ mod tests {
             start_yaw_deg: None,
             waypoints_m: None,
             missions: None,
+            scale: None,
         }
     }
 

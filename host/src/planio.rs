@@ -152,6 +152,11 @@ pub struct PlanFile {
     /// With `--all-regions`: one mission per region of the map, the one above first.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub missions: Option<Vec<Mission>>,
+    /// Where `resolution_mm_per_px` comes from: `"map"` (a ROS map's YAML), `"given"`
+    /// (`--resolution`) or `"assumed"` (an image map without `--resolution`: the default 7.65;
+    /// the pictures and `isoc send` say so). Absent in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<String>,
 }
 
 /// The plan of one region of the map, in a plan of every region.
@@ -220,8 +225,23 @@ pub enum PlanIoError {
     },
 }
 
-/// Largest plan file read, bytes.
-pub const MAX_PLAN_FILE_BYTES: u64 = 1 << 30;
+/// Most waypoints a plan file may hold, all missions together (a documented limit, not a
+/// capacity of the planner): [`isoc_core::tour::MAX_ORDER_SEGMENTS`] segments, the most the
+/// planner orders in one plan, times [`isoc_core::workspace::WAYPOINTS_PER_SEGMENT`], the
+/// waypoints it writes at most for each: 192 000. The plans of the ten maps of `maps/` hold at
+/// most a few thousand; 192 000 waypoints would keep a Khepera III driving for weeks.
+pub const MAX_PLAN_WAYPOINTS: u64 =
+    (isoc_core::tour::MAX_ORDER_SEGMENTS * isoc_core::workspace::WAYPOINTS_PER_SEGMENT) as u64;
+
+/// Most bytes one waypoint takes in `plan.json` as `isoc plan` writes it: its pixels, its
+/// millimetres and its metres, each a pretty-printed pair of at most 24-character numbers with
+/// their indentation (3 x 70 bytes), and its leg (20 bytes), with room to spare.
+pub const MAX_WAYPOINT_BYTES: u64 = 256;
+
+/// Largest plan file read, bytes: [`MAX_PLAN_WAYPOINTS`] of [`MAX_WAYPOINT_BYTES`] each, twice
+/// (a plan of every region repeats its first mission at the top), and 1 MiB for the rest. A
+/// larger file is refused from its size, before a byte of it is read.
+pub const MAX_PLAN_FILE_BYTES: u64 = 2 * MAX_PLAN_WAYPOINTS * MAX_WAYPOINT_BYTES + (1 << 20);
 
 impl PlanFile {
     /// Checks the invariants a reader relies on.
@@ -240,6 +260,16 @@ impl PlanFile {
                 "{} waypoints in mm but {} in px",
                 self.waypoints_mm.len(),
                 self.waypoints_px.len()
+            ));
+        }
+        // A plan of every region repeats mission 1 at the top: count the missions alone.
+        let total = match &self.missions {
+            Some(ms) => ms.iter().map(|m| m.waypoints_px.len()).sum::<usize>(),
+            None => self.waypoints_px.len(),
+        };
+        if total as u64 > MAX_PLAN_WAYPOINTS {
+            return Err(format!(
+                "{total} waypoints, more than the {MAX_PLAN_WAYPOINTS} a plan may hold"
             ));
         }
         if self.legs.len() + 1 != self.waypoints_px.len() {
@@ -364,31 +394,54 @@ impl PlanFile {
         Ok(plan)
     }
 
-    /// Reads and validates a plan file (a regular file of at most [`MAX_PLAN_FILE_BYTES`]).
+    /// Reads and validates a plan file (a regular file of at most [`MAX_PLAN_FILE_BYTES`]): its
+    /// size is checked before a byte is read, and the reader stops at the limit (a file that
+    /// grows meanwhile, or a file system that reports no size, is refused the same way).
     pub fn load(path: &Path) -> Result<Self, PlanIoError> {
+        use std::io::Read as _;
         let io = |source| PlanIoError::Io { action: "read", path: path.into(), source };
+        let too_large = |len: u64| {
+            PlanIoError::Invalid {
+            path: path.into(),
+            message: format!(
+                "the file has {} bytes, more than the {MAX_PLAN_FILE_BYTES} bytes of the largest plan isoc writes ({MAX_PLAN_WAYPOINTS} waypoints)",
+                if len > MAX_PLAN_FILE_BYTES { len.to_string() } else { "more".into() }
+            ),
+        }
+        };
         let meta = std::fs::metadata(path).map_err(io)?;
-        if !meta.is_file() || meta.len() > MAX_PLAN_FILE_BYTES {
-            let message = if meta.is_file() {
-                format!("the file has {} bytes, more than {MAX_PLAN_FILE_BYTES}", meta.len())
-            } else {
-                format!("it is {}, not a regular file", crate::mapio::file_kind(&meta))
-            };
+        if !meta.is_file() {
+            let message = format!("it is {}, not a regular file", crate::mapio::file_kind(&meta));
             return Err(PlanIoError::Invalid { path: path.into(), message });
         }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        if meta.len() > MAX_PLAN_FILE_BYTES {
+            return Err(too_large(meta.len()));
+        }
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::with_capacity(meta.len() as usize);
+        file.take(MAX_PLAN_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+        if bytes.len() as u64 > MAX_PLAN_FILE_BYTES {
+            return Err(too_large(0));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            io(std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error()))
+        })?;
         Self::from_json(&text, path)
     }
 
-    /// Writes the plan as pretty JSON.
+    /// Writes the plan as pretty JSON, safely ([`crate::safe_write`]: a temporary beside it,
+    /// synced, renamed over it; an older file survives any failure).
     pub fn save(&self, path: &Path) -> Result<(), PlanIoError> {
+        crate::safe_write::write("-o", path, self.file_text().as_bytes()).map_err(|e| {
+            PlanIoError::Io { action: "write", path: path.into(), source: std::io::Error::other(e) }
+        })
+    }
+
+    /// The file's text as [`Self::save`] writes it: pretty JSON and a newline.
+    pub fn file_text(&self) -> String {
         let mut text = self.to_json();
         text.push('\n');
-        std::fs::write(path, text).map_err(|source| PlanIoError::Io {
-            action: "write",
-            path: path.into(),
-            source,
-        })
+        text
     }
 
     /// The waypoints in pixels as `(x, y)` pairs.
@@ -466,6 +519,7 @@ mod tests {
             start_yaw_deg: Some(0.0),
             waypoints_m: Some(vec![[0.0765, 0.306], [0.6885, 0.306], [0.6885, 0.17595]]),
             missions: None,
+            scale: Some("given".into()),
         }
     }
 

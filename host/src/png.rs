@@ -36,9 +36,10 @@ pub fn render(svg: &str) -> Result<Vec<u8>, RenderError> {
     pixmap.encode_png().map_err(|e| RenderError::Io(std::io::Error::other(e.to_string())))
 }
 
-/// Renders `svg` and writes it to `path`.
+/// Renders `svg` and writes it to `path` ([`crate::safe_write`]: an older file survives a
+/// failure).
 pub fn save(svg: &str, path: &Path) -> Result<(), RenderError> {
     let bytes = render(svg)?;
-    std::fs::write(path, bytes)?;
+    crate::safe_write::write("--png", path, &bytes).map_err(std::io::Error::other)?;
     Ok(())
 }

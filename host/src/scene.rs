@@ -123,7 +123,9 @@ pub struct OrderedLeg {
     pub kind: Leg,
     /// Position in the order: 0 for the first leg, 1 for the last.
     pub t: f64,
-    /// For a main leg, its lane number in the order of travel (from 1).
+    /// For the first leg of a main segment (a run of main legs, which the planner writes as
+    /// one per main segment), the main segment's number in the order of travel (from 1): the
+    /// pictures number what the summary counts as "main segments".
     pub lane: Option<usize>,
 }
 
@@ -146,7 +148,7 @@ impl Scene<'_> {
     }
 
     /// Every leg of every track, in the order of travel, with its place in the order (by
-    /// distance driven, so the colour changes evenly along the path) and lane numbers.
+    /// distance driven, so the colour changes evenly along the path) and main segment numbers.
     pub fn ordered_legs(&self) -> Vec<OrderedLeg> {
         let total: f64 = self
             .tracks
@@ -157,13 +159,15 @@ impl Scene<'_> {
         let mut out = Vec::new();
         let (mut done, mut lanes) = (0.0, 0);
         for t in self.tracks {
+            let mut previous = Leg::Aux;
             for (i, s) in t.path.windows(2).enumerate() {
                 let len = (s[1].0 - s[0].0).hypot(s[1].1 - s[0].1);
                 let kind = t.legs.get(i).copied().unwrap_or(Leg::Aux);
-                let lane = (kind == Leg::Main).then(|| {
+                let lane = (kind == Leg::Main && previous != Leg::Main).then(|| {
                     lanes += 1;
                     lanes
                 });
+                previous = kind;
                 let mid = if total > 0.0 { (done + len / 2.0) / total } else { 0.0 };
                 out.push(OrderedLeg { a: s[0], b: s[1], kind, t: mid, lane });
                 done += len;

@@ -248,10 +248,10 @@ fn arrow(out: &mut String, tip: (f64, f64), u: (f64, f64), stroke: f64, colour: 
 /// The legend entries: symbol and label.
 fn legend(scene: &Scene) -> Vec<(Swatch, &'static str)> {
     let mut v = vec![
-        (Swatch::Lane, "main lane"),
+        (Swatch::Lane, "main segment"),
         (Swatch::Aux, "auxiliary leg"),
         (Swatch::Start, "start"),
-        (Swatch::LaneNumber, "lane number"),
+        (Swatch::LaneNumber, "main segment number"),
         (Swatch::End, "end"),
         (Swatch::Cell(CellClass::Covered), "covered"),
         (Swatch::Cell(CellClass::Missed), "missed (coverable)"),
@@ -287,9 +287,14 @@ fn legend_layout(items: &[(Swatch, &str)], avail: f64) -> (Vec<(f64, usize)>, us
 /// The scale bar: its length in map pixels and its label.
 fn scale_bar(scene: &Scene, target_px: f64) -> (f64, String) {
     let sc = scene.scale;
-    if sc.known && sc.mm_per_px > 0.0 {
+    if sc.mm_per_px > 0.0 {
         let mm = nice_length(target_px * sc.mm_per_px);
         let label = if mm >= 1000.0 { format!("{} m", mm / 1000.0) } else { format!("{mm} mm") };
+        // A default scale is drawn like a known one, and says it is assumed.
+        let label = match sc.known {
+            true => label,
+            false => format!("{label} (assumed {} mm/px)", sc.mm_per_px),
+        };
         (mm / sc.mm_per_px, label)
     } else {
         let px = nice_length(target_px);
@@ -421,7 +426,7 @@ fn draw_path(out: &mut String, scene: &Scene, view: &View, main_w: f64) {
     for l in legs.iter().filter(|l| scene.has_arrow(l)) {
         draw_arrow(out, l, view, main_w);
     }
-    // Every tenth lane numbered where it begins.
+    // Every tenth main segment numbered where it begins (the summary counts main segments).
     for l in &legs {
         if let Some(n) = l.lane.filter(|n| n.is_multiple_of(LANE_NUMBER_EVERY)) {
             badge(out, view.at(l.a), &n.to_string(), 8.5, &hex(order_colour(l.t)), 1.2);
@@ -482,10 +487,12 @@ fn draw_footer(out: &mut String, scene: &Scene, view: &View, top: f64) {
     x += bar_w + 6.0;
     let length_px = scene.length_px();
     let sc = scene.scale;
-    let total = if sc.known {
-        format!("last leg ({:.1} m driven)", length_px * sc.mm_per_px / 1000.0)
-    } else {
-        format!("last leg ({length_px:.0} px driven)")
+    let total = match sc.known {
+        true => format!("last leg ({:.1} m driven)", length_px * sc.mm_per_px / 1000.0),
+        false => format!(
+            "last leg ({:.1} m driven at the assumed scale)",
+            length_px * sc.mm_per_px / 1000.0
+        ),
     };
     text(out, x, y + TEXT_SIZE * 0.36, TEXT_SIZE, false, "start", &total);
 
@@ -595,10 +602,10 @@ mod tests {
         assert!(s.contains("href=\"data:image/png;base64,iVBORw0KGgo"));
         assert!(s.contains("isoc · demo &lt;&amp;&gt;"), "text is escaped");
         for label in [
-            "main lane",
+            "main segment",
             "auxiliary leg",
             "start",
-            "lane number",
+            "main segment number",
             "end",
             "covered",
             "missed (coverable)",
@@ -641,11 +648,12 @@ mod tests {
     }
 
     #[test]
-    fn an_unknown_scale_is_in_pixels() {
+    fn an_assumed_scale_is_drawn_and_said() {
         let (s, ..) = render_demo(Scale { mm_per_px: 7.65, known: false });
-        // A fifth of 200 px is 40 px, drawn as 20 px.
-        assert!(s.contains(">20 px (scale unknown)</text>"), "{}", &s[s.len() - 600..]);
-        assert!(s.contains("px driven)"));
+        // A fifth of 200 px at 7.65 mm/px is 306 mm, drawn as 200 mm.
+        assert!(s.contains(">200 mm (assumed 7.65 mm/px)</text>"), "{}", &s[s.len() - 600..]);
+        assert!(s.contains("m driven at the assumed scale)"));
+        assert!(!s.contains("scale unknown"));
     }
 
     #[test]

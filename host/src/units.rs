@@ -107,9 +107,20 @@ impl fmt::Display for Length {
     }
 }
 
-/// Parses a safety margin: a length with its unit (`10mm`, `1.5px`, `0.02m`) or `0`.
+/// Parses a safety margin: a length with its unit (`10mm`, `1.5px`, `0.02m`) or `0`. A negative
+/// one (`-3mm`, which the command line accepts as a value) is refused by name: the margin is
+/// how far the body keeps from every obstacle beyond touching, 0 or more.
 pub fn parse_margin(s: &str) -> Result<Length, String> {
     let t = s.trim();
+    if let Some(rest) = t.strip_prefix('-') {
+        let zero = rest.trim_end_matches(|c: char| c.is_ascii_alphabetic());
+        if zero.parse::<f64>().is_ok_and(|v| v == 0.0) {
+            return parse_margin(rest);
+        }
+        return Err(format!(
+            "margin '{t}' is negative: the margin is how far the robot's body keeps from every obstacle beyond touching, 0 or more (e.g. 0, 10mm, 1.5px, 0.02m)"
+        ));
+    }
     if let Ok(v) = t.parse::<f64>() {
         if v == 0.0 {
             return Ok(Length::Px(0.0));
@@ -118,11 +129,15 @@ pub fn parse_margin(s: &str) -> Result<Length, String> {
             "margin '{t}' has no unit: give it in px, mm or m (e.g. 10mm, 1.5px, 0.02m)"
         ));
     }
-    let zero = ["0px", "0mm", "0cm", "0m"].iter().any(|z| t.eq_ignore_ascii_case(z));
-    if zero {
+    let number = t.trim_end_matches(|c: char| c.is_ascii_alphabetic()).trim();
+    let unit = t[number.len()..].trim();
+    let unit_known = ["px", "mm", "cm", "m"].iter().any(|u| unit.eq_ignore_ascii_case(u));
+    if unit_known && number.parse::<f64>().is_ok_and(|v| v == 0.0) {
         return Ok(Length::Px(0.0));
     }
-    t.parse::<Length>().map_err(|e| format!("margin: {e}"))
+    t.parse::<Length>().map_err(|_| {
+        format!("margin '{t}' is not a length: give 0 or more with its unit (e.g. 0, 10mm, 1.5px, 0.02m)")
+    })
 }
 
 /// Parses a coverage goal: a percentage of the coverable pixels in `0..=100` (`99.6`, `99.6%`).

@@ -5,14 +5,20 @@
 //! centre to an obstacle pixel *square*) and coverage (distance between pixel *centres*).
 //! Working a row at a time needs only two row buffers, never a per-pixel distance map.
 
+use crate::error::PlanError;
 use crate::grid::bitplane::{words_per_row, BitPlane};
 
 /// Widest map the row buffers support, in pixels.
 pub const MAX_MAP_SIDE: usize = 8192;
 /// `u64` words of one row buffer.
 pub const MAX_ROW_WORDS: usize = MAX_MAP_SIDE / 64;
-/// Largest disc radius, in pixels.
+/// Rows a disc may reach on either side of its centre, plus one: the bound of [`Disc::build`]'s
+/// scan.
 pub const MAX_DISC_RADIUS: usize = 512;
+/// Largest radius a [`Disc`] takes, px (its rows then reach at most `MAX_DISC_RADIUS - 1`
+/// pixels). The planner refuses a robot whose discs would be larger
+/// ([`crate::plan::PlanError::RobotTooLarge`]) rather than plan with a smaller one.
+pub const MAX_RADIUS_PX: f32 = (MAX_DISC_RADIUS - 1) as f32;
 /// Rows of a disc whose half-widths a [`Disc`] holds in a table (`|dy| < DISC_TABLE`: discs up
 /// to this radius, robots up to twice it wide); farther rows compute theirs by the same rule
 /// when asked. A table of every row (`2 MAX_DISC_RADIUS + 1` of them) would be 2 KiB in every
@@ -29,7 +35,7 @@ pub type RowBuf = [u64; MAX_ROW_WORDS];
 #[derive(Clone, Debug)]
 pub struct Disc {
     reach: i32,
-    /// The squared radius (clamped to `MAX_DISC_RADIUS - 1`).
+    /// The squared radius.
     r2: f32,
     /// `true`: [`Disc::clearance`] (pixel squares, strictly closer); `false`: [`Disc::centres`].
     strict: bool,
@@ -71,8 +77,19 @@ impl Disc {
         }
     }
 
+    /// `true` if a disc of `radius` px can be built as asked: `0 <= radius <=`
+    /// [`MAX_RADIUS_PX`]. A disc of a larger radius would be cut to that one, and a robot
+    /// planned with it would get a wrong plan (c-space, coverage) instead of an error: the
+    /// planner checks its largest radius with [`check_radius`] first.
+    pub fn fits(radius: f32) -> bool {
+        (0.0..=MAX_RADIUS_PX).contains(&radius)
+    }
+
+    /// A disc of `radius`, which [`Disc::fits`] (the planner checks that first; a negative
+    /// radius is taken as 0, a radius beyond [`MAX_RADIUS_PX`] as that radius).
     fn build(radius: f32, strict: bool) -> Self {
-        let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
+        debug_assert!(Self::fits(radius.max(0.0)), "disc radius {radius} px beyond the limit");
+        let r = radius.clamp(0.0, MAX_RADIUS_PX);
         let mut disc = Self { reach: 0, r2: r * r, strict, table: [-1; DISC_TABLE] };
         let mut reach = 0;
         while reach + 1 < MAX_DISC_RADIUS as i32 && disc.inside(disc.gap(reach + 1), 0.0) {
@@ -119,6 +136,15 @@ impl Disc {
             None => self.row_half_width(ady),
         };
         (hw >= 0).then_some(hw)
+    }
+}
+
+/// `Ok` if a disc of `radius_px` [`Disc::fits`]; else the error that names the limit.
+pub fn check_radius(radius_px: f32) -> Result<(), PlanError> {
+    if Disc::fits(radius_px) {
+        Ok(())
+    } else {
+        Err(PlanError::RobotTooLarge { radius_px, max_radius_px: MAX_RADIUS_PX })
     }
 }
 
@@ -284,11 +310,9 @@ mod tests {
     #[test]
     fn disc_rows_follow_the_rule() {
         for strict in [true, false] {
-            for radius in
-                [0.0f32, 0.4, 1.0, 3.5, 8.5, 17.3, 126.9, 127.5, 128.0, 200.25, 511.0, 600.0]
-            {
+            for radius in [0.0f32, 0.4, 1.0, 3.5, 8.5, 17.3, 126.9, 127.5, 128.0, 200.25, 511.0] {
                 let d = Disc::build(radius, strict);
-                let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
+                let r = radius;
                 let gap = |k: i32| {
                     if !strict {
                         k as f32
@@ -322,5 +346,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_radius_beyond_the_limit_is_an_error_naming_it() {
+        assert!(check_radius(MAX_RADIUS_PX).is_ok());
+        assert!(check_radius(0.0).is_ok());
+        let e = check_radius(515.0).unwrap_err();
+        assert_eq!(e, PlanError::RobotTooLarge { radius_px: 515.0, max_radius_px: 511.0 });
+        assert!(check_radius(f32::NAN).is_err());
+        assert!(check_radius(-1.0).is_err());
+        // The largest disc reaches its full radius: nothing is cut.
+        assert_eq!(Disc::clearance(MAX_RADIUS_PX).reach(), MAX_DISC_RADIUS as i32 - 1);
+        assert_eq!(Disc::centres(MAX_RADIUS_PX).reach(), MAX_DISC_RADIUS as i32 - 1);
     }
 }

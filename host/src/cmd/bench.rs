@@ -88,7 +88,8 @@ pub struct BenchArgs {
     pub resolution: Option<f64>,
 
     /// Safety margin the robot's body keeps from every obstacle: 10mm, 1.5px, 0.02m [default: 0].
-    #[arg(long, value_name = "N[px|mm|m]", value_parser = parse_margin, default_value = "0")]
+    #[arg(long, value_name = "N[px|mm|m]", value_parser = parse_margin, default_value = "0",
+          allow_hyphen_values = true)]
     pub margin: Length,
 
     /// Approaches, comma-separated: auto, auto-quick, exhaustive, quadrant, inertia, bcdc,
@@ -354,8 +355,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
     let Outcome { report: rep, bad_maps } = execute(args)?;
     let text = render(&rep, args.format);
     match &args.output {
-        Some(path) => std::fs::write(path, &text)
-            .map_err(|source| Error::Write { path: path.clone(), source })?,
+        Some(path) => crate::safe_write::write("-o", path, text.as_bytes())?,
         // A closed stdout (`isoc bench ... | head`) is not an error worth a panic.
         None => {
             let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());

@@ -30,7 +30,10 @@ of the leg leaving it.
   isoc export plan.json --format ros-path -o path.yaml
   ros2 topic pub --once /plan nav_msgs/msg/Path \"$(cat path.yaml)\"
 
-Exit codes: 0 written; 2 bad arguments or an unreadable plan; 1 output failure.")]
+The plan is checked first: its pixels, millimetres and metres must agree (an edited point is
+refused, exit 2). The file is written safely: to a temporary beside it, then renamed over it.
+
+Exit codes: 0 written; 2 bad arguments, an unreadable or edited plan; 1 output failure.")]
 pub struct ExportArgs {
     /// The plan file (`isoc plan -o`).
     #[arg(value_name = "plan.json")]
@@ -58,14 +61,16 @@ pub fn run(args: &ExportArgs) -> Result<(), Error> {
         )?;
     }
     let plan = PlanFile::load(&args.plan)?.mission(args.mission).map_err(Error::Usage)?;
+    // An edited point (pixels, millimetres and metres that disagree) is not exported.
+    crate::plancheck::check_geometry(&plan)
+        .map_err(|e| Error::Usage(format!("refusing the plan '{}': {e}", args.plan.display())))?;
     let text = match args.format {
         ExportFormat::Csv => export::to_csv(&plan),
         ExportFormat::RosPath => export::to_ros_path(&plan),
         ExportFormat::Geojson => export::to_geojson(&plan),
     };
     match &args.output {
-        Some(path) => std::fs::write(path, &text)
-            .map_err(|source| Error::Write { path: path.clone(), source })?,
+        Some(path) => crate::safe_write::write("-o", path, text.as_bytes())?,
         // A closed stdout (`isoc export ... | head`) is not an error worth a panic.
         None => {
             let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());

@@ -3,7 +3,8 @@
 //! The order of the work: refuse outputs that name an input, load the map (only regular files,
 //! sizes checked first), refuse robot widths the planner cannot serve, plan, survey the map's
 //! regions (and with `--all-regions` plan each one as its own mission), check independently,
-//! write the files, print the summary (text, or one JSON object with `--json`).
+//! write the files (all or none, each through a synced temporary renamed into place:
+//! [`crate::safe_write`]), print the summary (text, or one JSON object with `--json`).
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +27,7 @@ use crate::planio::{
 };
 use crate::planning::{check_map_size, plan_map, Planned};
 use crate::regions::{self, Survey};
+use crate::safe_write::{self, Contents};
 use crate::scene::{Scale, Scene, Track};
 use crate::units::{parse_coverage_goal, parse_margin, parse_start, Length, Point as StartPoint};
 use crate::{png, svg};
@@ -128,7 +130,8 @@ pub struct PlanArgs {
 
     /// Safety margin the robot's body keeps from every obstacle, beyond touching: 10mm, 1.5px,
     /// 0.02m [default: 0, the body may touch a wall]. Real robots drift: 10-20 mm is typical.
-    #[arg(long, value_name = "N<px|mm|m>", value_parser = parse_margin, default_value = "0")]
+    #[arg(long, value_name = "N<px|mm|m>", value_parser = parse_margin, default_value = "0",
+          allow_hyphen_values = true)]
     pub margin: Length,
 
     /// Millimetres per pixel [default: the YAML map's resolution, else 7.65]. Overrides a YAML
@@ -477,12 +480,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
         Vec::new()
     };
 
-    if let Some(path) = &args.output {
-        plan.save(path)?;
-    }
-    if args.svg.is_some() || args.png.is_some() {
-        draw(&ctx, &plan, &checked)?;
-    }
+    write_outputs(&ctx, &plan, &checked)?;
     let checks: Vec<CheckReport> = checked.into_iter().map(|(r, _)| r).collect();
     let summary = Summary::new(summary::Parts {
         plan: &plan,
@@ -733,10 +731,19 @@ fn plan_file(ctx: &Ctx, runs: &[Planned]) -> PlanFile {
         start_yaw_deg: Some(first.start_yaw_deg),
         waypoints_m: Some(first.m),
         missions,
+        scale: Some(
+            match (ctx.scale.known, args.resolution) {
+                (false, _) => "assumed",
+                (true, Some(_)) => "given",
+                (true, None) => "map",
+            }
+            .to_string(),
+        ),
     }
 }
 
-fn draw(ctx: &Ctx, plan: &PlanFile, checked: &[(CheckReport, Masks)]) -> Result<(), Error> {
+/// The picture of the plan, as SVG.
+fn draw(ctx: &Ctx, plan: &PlanFile, checked: &[(CheckReport, Masks)]) -> String {
     let header = summary::picture_header(plan, &ctx.summary_info());
     let missions: Vec<PlanFile> =
         (1..=plan.mission_count()).filter_map(|n| plan.mission(n).ok()).collect();
@@ -761,18 +768,42 @@ fn draw(ctx: &Ctx, plan: &PlanFile, checked: &[(CheckReport, Masks)]) -> Result<
         header: &header,
         scale: ctx.scale,
     };
-    let doc = svg::render(&scene);
-    if let Some(out) = &ctx.args.svg {
-        std::fs::write(out, &doc).map_err(|source| Error::Write { path: out.clone(), source })?;
-    }
-    if let Some(out) = &ctx.args.png {
-        png::save(&doc, out).map_err(|e| Error::Write {
+    svg::render(&scene)
+}
+
+/// Writes `-o`, `--svg` and `--png` all or none ([`safe_write`]): every picture is rendered
+/// and every destination staged before any file is replaced.
+fn write_outputs(
+    ctx: &Ctx,
+    plan: &PlanFile,
+    checked: &[(CheckReport, Masks)],
+) -> Result<(), Error> {
+    let args = ctx.args;
+    let json = args.output.as_ref().map(|_| plan.file_text());
+    let doc = match args.svg.is_some() || args.png.is_some() {
+        true => Some(draw(ctx, plan, checked)),
+        false => None,
+    };
+    let png_bytes = match (&args.png, &doc) {
+        (Some(out), Some(doc)) => Some(png::render(doc).map_err(|e| Error::Write {
             path: out.clone(),
             source: match e {
                 png::RenderError::Io(io) => io,
                 other => std::io::Error::other(other.to_string()),
             },
-        })?;
+        })?),
+        _ => None,
+    };
+    let mut outs = Vec::new();
+    if let (Some(path), Some(text)) = (&args.output, &json) {
+        outs.push(Contents { option: "-o", path, bytes: text.as_bytes() });
     }
+    if let (Some(path), Some(doc)) = (&args.svg, &doc) {
+        outs.push(Contents { option: "--svg", path, bytes: doc.as_bytes() });
+    }
+    if let (Some(path), Some(bytes)) = (&args.png, &png_bytes) {
+        outs.push(Contents { option: "--png", path, bytes });
+    }
+    safe_write::write_all_or_none(&outs)?;
     Ok(())
 }

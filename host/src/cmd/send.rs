@@ -44,10 +44,14 @@ fn positive(s: &str) -> Result<f64, String> {
 The robot must stand at the plan's start pose (printed first) when the mission starts: its
 counters are zeroed there and every move is an absolute wheel target from that pose.
 
-Before anything is sent the plan is checked: its pixels and millimetres agree, every waypoint
-keeps the robot inside the map, and on the plan's map (or --map) the map is the one planned on
-(its content hash) and the path keeps the robot's body clear of every obstacle. A plan that fails
-is refused with the first offending waypoint (exit 2); --no-map-check skips the map part.
+Before anything is sent the plan is checked: its pixels, millimetres and metres agree, every
+waypoint keeps the robot inside the map, and on the plan's map (or --map) the map is the one
+planned on (its content hash, a ROS map's scale) and the path keeps the robot's body clear of
+every obstacle. A plan that fails is refused with the first offending waypoint (exit 2);
+--no-map-check skips the map part. Then the plan must suit the robot: made for a robot at least
+as wide as its body (--robot-diameter-mm, 130 for a Khepera III), with a margin at least what
+driving on whole encoder pulses can move it off the path (about 1-2 mm on a room of a few
+metres); a plan that does not is refused with the isoc plan command that makes one that does.
 
 Each move is sent once (F, or P with --direct) and confirmed by polling R until both wheels are
 within --tolerance of their targets and stand still (E reads 0, 0): a move started while the
@@ -124,6 +128,12 @@ pub struct SendArgs {
     /// Distance between the wheels, mm (`isoc calibrate` measures it).
     #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
     pub wheel_base_mm: f64,
+
+    /// The robot's body, mm across: a plan for a narrower robot is refused [default: 130, a
+    /// Khepera III].
+    #[arg(long, value_name = "MM", value_parser = positive,
+          default_value_t = crate::preflight::KHEPERA3_BODY_MM)]
+    pub robot_diameter_mm: f64,
 
     /// Ratio of the right wheel's diameter to the left's (`isoc calibrate` measures it).
     #[arg(long, value_name = "R", value_parser = positive, default_value_t = 1.0)]
@@ -384,6 +394,18 @@ pub fn load_mission(args: &SendArgs) -> Result<Mission, SendError> {
         })?;
     let mut mission = compile_plan(plan, drive_config(args)?)?;
     mission.validated = validated;
+    // Before the port: the plan must suit this robot and its drive (crate::preflight).
+    let passed = crate::preflight::check(
+        &mission.plan,
+        &args.plan,
+        &mission.drive,
+        &mission.stats,
+        args.robot_diameter_mm,
+    )
+    .map_err(|e| SendError::Input(format!("refusing the plan '{}': {e}", args.plan.display())))?;
+    for w in &passed.warnings {
+        eprint_line(w);
+    }
     Ok(mission)
 }
 
