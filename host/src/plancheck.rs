@@ -304,8 +304,8 @@ fn check_scale(plan: &PlanFile, map: &Map, path: &Path) -> Result<(), PlanProble
         if (res - y).abs() > SCALE_EPS * y {
             return Err(PlanProblem::Scale {
                 path: path.into(),
-                map: format!("{y} mm/px (its YAML's resolution)"),
-                plan: format!("{res} mm/px"),
+                map: format!("{} mm/px (its YAML's resolution)", crate::planio::round_to(y, 9)),
+                plan: format!("{} mm/px", crate::planio::round_to(res, 9)),
             });
         }
     }

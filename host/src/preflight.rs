@@ -260,8 +260,9 @@ pub fn plan_command(plan: &PlanFile, plan_path: &Path, width_mm: f64, margin_mm:
     if plan.objective != "length" {
         words.extend(["--objective".into(), shell_word(&plan.objective)]);
     }
+    // The goal is an f32 in the core, written to plan.json as its shortest decimal.
     let default_goal = f64::from(isoc_core::plan::DEFAULT_COVERAGE_GOAL_PCT);
-    if (plan.coverage_goal_pct - default_goal).abs() > 1e-6 {
+    if (plan.coverage_goal_pct - default_goal).abs() > 1e-4 {
         words.extend(["--coverage-goal".into(), plan.coverage_goal_pct.to_string()]);
     }
     if plan.map.min_obstacle_area > 0 {

@@ -526,7 +526,7 @@ fn unwritable_output() {
     assert_fails(
         &isoc(&["plan", map.to_str().unwrap(), "-w", "17px", "-o", out.to_str().unwrap()]),
         1,
-        &["cannot write plan"],
+        &["cannot write -o", "no output was written"],
     );
     let png = dir.path().join("no/such/dir/plan.png");
     assert_fails(

@@ -122,6 +122,9 @@ fn all_regions_plans_each_as_a_mission_and_send_drives_one() {
         yaml.to_str().unwrap(),
         "-w",
         "0.35m",
+        // the margin `isoc send` demands on this 18 m map (its pre-flight check)
+        "--margin",
+        "5mm",
         "--all-regions",
         "-o",
         json.to_str().unwrap(),
@@ -143,7 +146,7 @@ fn all_regions_plans_each_as_a_mission_and_send_drives_one() {
         coverable += rep.coverable_px;
     }
     // Together the regions hold all the coverable free space (the bands split it cleanly).
-    let all = isoc(&["plan", yaml.to_str().unwrap(), "-w", "0.35m", "--json"]);
+    let all = isoc(&["plan", yaml.to_str().unwrap(), "-w", "0.35m", "--margin", "5mm", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&all)).unwrap();
     assert_eq!(Some(coverable as u64), v["regions"]["coverable_px"].as_u64());
 

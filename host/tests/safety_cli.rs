@@ -110,14 +110,16 @@ fn the_scale_comes_from_the_map_and_the_metres_are_checked() {
 
     // The scale edited to 9 mm/px and the millimetres rescaled: the metres disagree.
     let mut edited = good.clone();
-    let k = 9.0 / good.resolution_mm_per_px;
     edited.resolution_mm_per_px = 9.0;
-    for w in &mut edited.waypoints_mm {
-        *w = [w[0] * k, w[1] * k].map(|v| (v * 100.0).round() / 100.0);
-    }
+    edited.waypoints_mm =
+        edited.waypoints_px.iter().map(|p| p.map(|v| (v * 9.0 * 100.0).round() / 100.0)).collect();
     let e1 = dir.path().join("edited-mm.json");
     edited.save(&e1).unwrap();
-    assert_fails(&dry_run(&e1, &[]), 2, &["refusing the plan", "the plan was edited"]);
+    assert_fails(
+        &dry_run(&e1, &[]),
+        2,
+        &["refusing the plan", "in the plan's map frame", "edited"],
+    );
 
     // ... and the metres too: the map's YAML still says 7.65 mm/px.
     let frame = edited.map_frame();
@@ -129,10 +131,16 @@ fn the_scale_comes_from_the_map_and_the_metres_are_checked() {
     edited.start_m = Some(to_m(&edited.start_px));
     let e2 = dir.path().join("edited-m.json");
     edited.save(&e2).unwrap();
-    assert_fails(&dry_run(&e2, &[]), 2, &["0.00765", "YAML's resolution", "9 mm/px"]);
-    // Without the map check the scale is still the plan's own record only: refused there by
-    // nothing else, so --no-map-check is the user's explicit choice (and warned about).
+    assert_fails(
+        &dry_run(&e2, &[]),
+        2,
+        &["gives 7.65 mm/px (its YAML's resolution), the plan 9 mm/px"],
+    );
+    // Without the map (--no-map-check) a plan edited consistently in all three cannot be told
+    // from a plan made at 9 mm/px: it is driven, with the warnings that the map was not
+    // checked and the scale is the plan's own.
     let o = dry_run(&e2, &["--no-map-check"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("warning"), "{}", stderr(&o));
 }
 
