@@ -8,7 +8,8 @@
 //! The plan's robot (`robot_width_px × resolution_mm_per_px`) must be at least as wide as the
 //! robot's body: a Khepera III is [`KHEPERA3_BODY_MM`] across (`isoc send
 //! --robot-diameter-mm` for another robot). A plan for a narrower robot keeps too little room
-//! from the walls. A wider one is safe, but its lanes leave strips uncovered: a warning says so.
+//! from the walls. A wider one is safe, but its lanes leave strips uncovered: a warning says so
+//! when the strips are a pixel of the map wide or more.
 //!
 //! # The margin the drive can hold
 //! A plan keeps its robot's centre `w/2 + margin` from every obstacle square, and with the
@@ -199,9 +200,12 @@ pub fn check(
         });
     }
     let mut warnings = Vec::new();
-    if width_mm - slack_mm > body_mm {
+    // Strips narrower than a pixel are below what the map (and its coverage count) can show:
+    // 17 px at 7.65 mm/px is 130.05 mm, a Khepera III's body to within the map's grain.
+    if width_mm - body_mm > res {
         warnings.push(format!(
-            "warning: the plan is for a robot {width_mm:.2} mm wide, this one is {body_mm} mm: its lanes are farther apart than the body is wide, and leave strips uncovered"
+            "warning: the plan is for a robot {width_mm:.2} mm wide, this one is {body_mm} mm: its lanes are farther apart than the body is wide, and leave strips up to {:.1} mm wide uncovered",
+            width_mm - body_mm
         ));
     }
     if plan.scale.as_deref() == Some("assumed") {

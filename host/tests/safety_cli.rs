@@ -79,7 +79,7 @@ fn a_plan_for_a_narrower_robot_is_refused_unless_the_robot_is_that_narrow() {
     plan(&map("02_003__300x300.png"), &wide, &["-w", "150mm", "--margin", "10mm"]);
     let o = dry_run(&wide, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stderr(&o).contains("leave strips uncovered"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("leave strips up to 20.0 mm wide uncovered"), "{}", stderr(&o));
 }
 
 #[test]

@@ -257,12 +257,14 @@ fn obstacle_near(p: [f64; 2], plan: &PlanFile) -> [f64; 2] {
 fn an_edited_plan_is_refused_before_a_byte_is_sent() {
     let st = setup();
     let res = st.plan.resolution_mm_per_px;
-    // One waypoint moved into an obstacle, pixels and millimetres alike.
+    // One waypoint moved into an obstacle, pixels, millimetres and metres alike.
     let k = st.plan.waypoints_px.len() / 2;
     let mut p = st.plan.clone();
     let o = obstacle_near(p.waypoints_px[k], &p);
     p.waypoints_px[k] = o;
     p.waypoints_mm[k] = [o[0] * res, o[1] * res];
+    let (mx, my) = p.map_frame().to_map((o[0], o[1]));
+    p.waypoints_m.as_mut().unwrap()[k] = [mx, my];
     let err = refused(&p, &st, &[]);
     assert!(err.contains(&format!("waypoint {k} (")) && err.contains("of an obstacle"), "{err}");
     // All millimetres doubled.
