@@ -238,6 +238,14 @@ pub const MAX_PLAN_WAYPOINTS: u64 =
 /// their indentation (3 x 70 bytes), and its leg (20 bytes), with room to spare.
 pub const MAX_WAYPOINT_BYTES: u64 = 256;
 
+/// Runs of consecutive main legs in `legs`: what the pictures number ([`PlanFile::main_leg_count`]).
+pub fn main_leg_runs(legs: &[Leg]) -> usize {
+    legs.iter()
+        .enumerate()
+        .filter(|&(i, l)| *l == Leg::Main && (i == 0 || legs[i - 1] != Leg::Main))
+        .count()
+}
+
 /// Largest plan file read, bytes: [`MAX_PLAN_WAYPOINTS`] of [`MAX_WAYPOINT_BYTES`] each, twice
 /// (a plan of every region repeats its first mission at the top), and 1 MiB for the rest. A
 /// larger file is refused from its size, before a byte of it is read.
@@ -442,6 +450,13 @@ impl PlanFile {
         let mut text = self.to_json();
         text.push('\n');
         text
+    }
+
+    /// The main legs as the pictures number them: each run of consecutive main legs is one
+    /// (the planner writes a main segment, and a completion piece it drives as a segment, as
+    /// main legs; `stats.main_segments` counts the main segments alone).
+    pub fn main_leg_count(&self) -> usize {
+        main_leg_runs(&self.legs)
     }
 
     /// The waypoints in pixels as `(x, y)` pairs.

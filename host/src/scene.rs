@@ -123,9 +123,9 @@ pub struct OrderedLeg {
     pub kind: Leg,
     /// Position in the order: 0 for the first leg, 1 for the last.
     pub t: f64,
-    /// For the first leg of a main segment (a run of main legs, which the planner writes as
-    /// one per main segment), the main segment's number in the order of travel (from 1): the
-    /// pictures number what the summary counts as "main segments".
+    /// For the first leg of a run of main legs (a main segment, or a completion piece driven as
+    /// one), its number in the order of travel (from 1): what the summary counts as "main legs"
+    /// ([`crate::planio::main_leg_runs`]).
     pub lane: Option<usize>,
 }
 
@@ -148,7 +148,7 @@ impl Scene<'_> {
     }
 
     /// Every leg of every track, in the order of travel, with its place in the order (by
-    /// distance driven, so the colour changes evenly along the path) and main segment numbers.
+    /// distance driven, so the colour changes evenly along the path) and main leg numbers.
     pub fn ordered_legs(&self) -> Vec<OrderedLeg> {
         let total: f64 = self
             .tracks

@@ -248,10 +248,10 @@ fn arrow(out: &mut String, tip: (f64, f64), u: (f64, f64), stroke: f64, colour: 
 /// The legend entries: symbol and label.
 fn legend(scene: &Scene) -> Vec<(Swatch, &'static str)> {
     let mut v = vec![
-        (Swatch::Lane, "main segment"),
+        (Swatch::Lane, "main leg"),
         (Swatch::Aux, "auxiliary leg"),
         (Swatch::Start, "start"),
-        (Swatch::LaneNumber, "main segment number"),
+        (Swatch::LaneNumber, "main leg number"),
         (Swatch::End, "end"),
         (Swatch::Cell(CellClass::Covered), "covered"),
         (Swatch::Cell(CellClass::Missed), "missed (coverable)"),
@@ -426,7 +426,7 @@ fn draw_path(out: &mut String, scene: &Scene, view: &View, main_w: f64) {
     for l in legs.iter().filter(|l| scene.has_arrow(l)) {
         draw_arrow(out, l, view, main_w);
     }
-    // Every tenth main segment numbered where it begins (the summary counts main segments).
+    // Every tenth main leg numbered where it begins (the summary counts them as "main legs").
     for l in &legs {
         if let Some(n) = l.lane.filter(|n| n.is_multiple_of(LANE_NUMBER_EVERY)) {
             badge(out, view.at(l.a), &n.to_string(), 8.5, &hex(order_colour(l.t)), 1.2);
@@ -595,6 +595,30 @@ mod tests {
     }
 
     #[test]
+    fn the_numbers_count_runs_of_main_legs_as_the_summary_does() {
+        let (map, _, _) = demo();
+        // Two main legs in a row are one main leg of the summary's count, then an auxiliary
+        // link, then two separate main legs.
+        let path = [(10.0, 10.0), (50.0, 10.0), (90.0, 10.0), (90.0, 30.0), (10.0, 30.0)];
+        let path = [&path[..], &[(10.0, 50.0), (90.0, 50.0)]].concat();
+        let legs = [Leg::Main, Leg::Main, Leg::Aux, Leg::Main, Leg::Aux, Leg::Main];
+        let (_, masks) = check_with_masks(&map, 8.0, 0.0, &path);
+        let tracks = [Track { path: &path, legs: &legs }];
+        let header = vec!["t".to_string()];
+        let scene = Scene {
+            map: &map,
+            masks: &masks,
+            robot_width_px: 8.0,
+            tracks: &tracks,
+            header: &header,
+            scale: Scale { mm_per_px: 10.0, known: true },
+        };
+        let numbers: Vec<Option<usize>> = scene.ordered_legs().iter().map(|l| l.lane).collect();
+        assert_eq!(numbers, [Some(1), None, None, Some(2), None, Some(3)]);
+        assert_eq!(crate::planio::main_leg_runs(&legs), 3);
+    }
+
+    #[test]
     fn svg_has_every_layer_and_a_legend_entry_for_each() {
         let (s, map, path, legs) = render_demo(Scale { mm_per_px: 10.0, known: true });
         assert!(s.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
@@ -602,10 +626,10 @@ mod tests {
         assert!(s.contains("href=\"data:image/png;base64,iVBORw0KGgo"));
         assert!(s.contains("isoc · demo &lt;&amp;&gt;"), "text is escaped");
         for label in [
-            "main segment",
+            "main leg",
             "auxiliary leg",
             "start",
-            "main segment number",
+            "main leg number",
             "end",
             "covered",
             "missed (coverable)",

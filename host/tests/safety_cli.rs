@@ -286,7 +286,17 @@ fn the_picture_of_a_plan_without_a_scale_says_the_scale_is_assumed() {
     assert!(s.contains("(assumed 7.65 mm/px)"), "scale bar");
     assert!(s.contains("m driven at the assumed scale)"));
     assert!(!s.contains("scale unknown"));
-    assert!(s.contains("main segment number"));
+    assert!(s.contains("main leg number"));
+    // The header gives the figures at the assumed scale too, and the main legs the picture
+    // numbers, as the summary counts them.
+    assert!(s.contains("= 130 mm (assumed 7.65 mm/px)"), "header");
+    let json = dir.path().join("p.json");
+    let legs = plan(&map("02_003__300x300.png"), &json, &["-w", "17px"]).main_leg_count();
+    assert!(s.contains(&format!("{legs} main legs")), "header");
+    // The summary (without -o, the whole screen) counts the same.
+    let o2 = isoc(&["plan", &map("02_003__300x300.png"), "-w", "17px"]);
+    let summary = String::from_utf8_lossy(&o2.stdout).into_owned();
+    assert!(summary.contains(&format!("{legs} main legs")), "{summary}");
     // With --resolution the scale is known and said plainly.
     let o = isoc(&[
         "plan",

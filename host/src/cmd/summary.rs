@@ -146,6 +146,9 @@ pub struct Summary {
     pub start_yaw_deg: f64,
     /// Waypoints of the path.
     pub waypoints: usize,
+    /// Main legs as the pictures number them ([`crate::planio::main_leg_runs`]): the main
+    /// segments and the completion pieces driven as segments.
+    pub main_legs: usize,
     /// The plan's figures.
     pub stats: PlanStats,
     /// Bytes of the output waypoint buffer.
@@ -243,6 +246,7 @@ impl Summary {
             start_heading_deg: plan.start_heading_deg,
             start_yaw_deg: plan.start_yaw_deg.unwrap_or_default(),
             waypoints: plan.waypoints_px.len(),
+            main_legs: plan.main_leg_count(),
             stats: plan.stats.clone(),
             output_bytes: p.runs.first().map_or(0, |r| r.output_bytes),
             regions: RegionsSummary {
@@ -355,8 +359,8 @@ pub fn text(s: &Summary, plan: &PlanFile, full: bool) -> String {
             writeln!(t, "robot       {} px = {:.1} mm wide", s.robot_width_px, s.robot_width_mm);
         let _ = writeln!(
             t,
-            "orientation {} approach, main lines at {:.2}°, {} main segments, {} c-space region(s)",
-            s.approach, s.angle_deg, st.main_segments, s.regions.count
+            "orientation {} approach, main lines at {:.2}°, {} main segments, {} c-space region(s); {} main legs with the completion pieces (numbered in the pictures)",
+            s.approach, s.angle_deg, st.main_segments, s.regions.count, s.main_legs
         );
         let _ = writeln!(
             t,
@@ -454,20 +458,17 @@ pub fn picture_header(p: &PlanFile, info: &Info) -> Vec<String> {
         1 => String::new(),
         n => format!(" · {n} missions (every region)"),
     };
-    let robot = if info.scale.known {
-        format!(
-            "robot {} px = {:.0} mm",
-            p.robot_width_px,
-            p.robot_width_px * p.resolution_mm_per_px
-        )
-    } else {
-        format!("robot {} px", p.robot_width_px)
+    // An image map without --resolution: the figures at the assumed scale, said so.
+    let assumed = match info.scale.known {
+        true => String::new(),
+        false => format!(" (assumed {} mm/px)", p.resolution_mm_per_px),
     };
-    let length = if info.scale.known {
-        format!("length {:.0} px = {:.2} m", s.length_px, s.length_mm / 1000.0)
-    } else {
-        format!("length {:.0} px", s.length_px)
-    };
+    let robot = format!(
+        "robot {} px = {:.0} mm{assumed}",
+        p.robot_width_px,
+        p.robot_width_px * p.resolution_mm_per_px
+    );
+    let length = format!("length {:.0} px = {:.2} m", s.length_px, s.length_mm / 1000.0);
     let unknown = match (info.unknown_px, info.unknown) {
         (0, _) => String::new(),
         (n, UnknownArg::Free) => format!(" · {n} unknown px planned as free"),
@@ -476,6 +477,11 @@ pub fn picture_header(p: &PlanFile, info: &Info) -> Vec<String> {
     vec![
         format!("isoc · {} · {} · main lines at {:.1}°{missions}", name, p.approach, p.angle_deg),
         format!("{length} · coverage {:.2} % · {} turns · {robot}", s.coverage_pct, s.turns),
-        format!("unreachable {} px{unknown}", s.unreachable_px),
+        format!(
+            "{} main segments, {} main legs with the completion pieces · unreachable {} px{unknown}",
+            s.main_segments,
+            p.main_leg_count(),
+            s.unreachable_px
+        ),
     ]
 }
