@@ -123,10 +123,13 @@ pub struct PlanFile {
     /// Heading at the start, degrees in [0, 360): the direction of the first leg unless given.
     pub start_heading_deg: f64,
     /// The path, pixels; waypoint 0 is the start.
+    #[serde(deserialize_with = "bounded::list")]
     pub waypoints_px: Vec<[f64; 2]>,
     /// The path, millimetres.
+    #[serde(deserialize_with = "bounded::list")]
     pub waypoints_mm: Vec<[f64; 2]>,
     /// Kind of each leg: `legs[i]` joins waypoints `i` and `i + 1`.
+    #[serde(deserialize_with = "bounded::list")]
     pub legs: Vec<Leg>,
     /// Figures.
     pub stats: PlanStats,
@@ -147,10 +150,18 @@ pub struct PlanFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_yaw_deg: Option<f64>,
     /// The path in the map frame, metres (x right, y up).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "bounded::some_list"
+    )]
     pub waypoints_m: Option<Vec<[f64; 2]>>,
     /// With `--all-regions`: one mission per region of the map, the one above first.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "bounded::some_list"
+    )]
     pub missions: Option<Vec<Mission>>,
     /// Where `resolution_mm_per_px` comes from: `"map"` (a ROS map's YAML), `"given"`
     /// (`--resolution`) or `"assumed"` (an image map without `--resolution`: the default 7.65;
@@ -175,15 +186,66 @@ pub struct Mission {
     /// Heading at the start in the map frame, degrees in [0, 360).
     pub start_yaw_deg: f64,
     /// The path, pixels.
+    #[serde(deserialize_with = "bounded::list")]
     pub waypoints_px: Vec<[f64; 2]>,
     /// The path, millimetres (image frame).
+    #[serde(deserialize_with = "bounded::list")]
     pub waypoints_mm: Vec<[f64; 2]>,
     /// The path, metres (map frame).
+    #[serde(deserialize_with = "bounded::list")]
     pub waypoints_m: Vec<[f64; 2]>,
     /// Kind of each leg.
+    #[serde(deserialize_with = "bounded::list")]
     pub legs: Vec<Leg>,
     /// Figures (coverage of this region).
     pub stats: PlanStats,
+}
+
+/// Lists read with a bound: a list longer than [`MAX_PLAN_WAYPOINTS`] stops the parser at its
+/// first entry beyond (the file is not read further), so a plan of millions of waypoints costs
+/// no more than one at the limit.
+mod bounded {
+    use std::fmt;
+    use std::marker::PhantomData;
+
+    use serde::de::{Deserialize, Deserializer, Error as _, SeqAccess, Visitor};
+
+    use super::MAX_PLAN_WAYPOINTS;
+
+    struct Bounded<T>(PhantomData<T>);
+
+    impl<'de, T: Deserialize<'de>> Visitor<'de> for Bounded<T> {
+        type Value = Vec<T>;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            write!(f, "a list of at most {MAX_PLAN_WAYPOINTS} entries")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+            let mut v = Vec::new();
+            while let Some(x) = seq.next_element()? {
+                if v.len() as u64 >= MAX_PLAN_WAYPOINTS {
+                    return Err(A::Error::custom(format!(
+                        "a list of more than the {MAX_PLAN_WAYPOINTS} waypoints a plan may hold"
+                    )));
+                }
+                v.push(x);
+            }
+            Ok(v)
+        }
+    }
+
+    /// A bounded list.
+    pub fn list<'de, D: Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Vec<T>, D::Error> {
+        d.deserialize_seq(Bounded(PhantomData))
+    }
+
+    /// An optional bounded list (present: a list; the field's `default` covers absent).
+    pub fn some_list<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Option<Vec<T>>, D::Error> {
+        list(d).map(Some)
+    }
 }
 
 fn default_objective() -> String {
@@ -237,6 +299,20 @@ pub const MAX_PLAN_WAYPOINTS: u64 =
 /// millimetres and its metres, each a pretty-printed pair of at most 24-character numbers with
 /// their indentation (3 x 70 bytes), and its leg (20 bytes), with room to spare.
 pub const MAX_WAYPOINT_BYTES: u64 = 256;
+
+/// A reader that counts the bytes it gave.
+struct Counted<R> {
+    inner: R,
+    read: u64,
+}
+
+impl<R: std::io::Read> std::io::Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
 
 /// Runs of consecutive main legs in `legs`: what the pictures number ([`PlanFile::main_leg_count`]).
 pub fn main_leg_runs(legs: &[Leg]) -> usize {
@@ -425,16 +501,22 @@ impl PlanFile {
         if meta.len() > MAX_PLAN_FILE_BYTES {
             return Err(too_large(meta.len()));
         }
+        // Parsed as it is read, so that a list beyond the limit ends the reading ([`bounded`]).
         let file = std::fs::File::open(path).map_err(io)?;
-        let mut bytes = Vec::with_capacity(meta.len() as usize);
-        file.take(MAX_PLAN_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
-        if bytes.len() as u64 > MAX_PLAN_FILE_BYTES {
+        let mut reader = Counted { inner: file.take(MAX_PLAN_FILE_BYTES + 1), read: 0 };
+        let parsed = serde_json::from_reader(std::io::BufReader::new(&mut reader));
+        if reader.read > MAX_PLAN_FILE_BYTES {
             return Err(too_large(0));
         }
-        let text = String::from_utf8(bytes).map_err(|e| {
-            io(std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error()))
+        let plan: PlanFile = parsed.map_err(|source| {
+            if source.is_io() {
+                io(source.into())
+            } else {
+                PlanIoError::Json { path: path.into(), source }
+            }
         })?;
-        Self::from_json(&text, path)
+        plan.validate().map_err(|message| PlanIoError::Invalid { path: path.into(), message })?;
+        Ok(plan)
     }
 
     /// Writes the plan as pretty JSON, safely ([`crate::safe_write`]: a temporary beside it,

@@ -243,8 +243,14 @@ fn a_plan_with_more_waypoints_than_the_limit_is_refused() {
     // Compact JSON, under the byte limit.
     let text = serde_json::to_string(&pl).unwrap();
     assert!((text.len() as u64) < MAX_PLAN_FILE_BYTES);
-    std::fs::write(&p, text).unwrap();
+    std::fs::write(&p, &text).unwrap();
     assert_fails(&dry_run(&p, &[]), 2, &[&format!("more than the {MAX_PLAN_WAYPOINTS}")]);
+    // The reading stops at the first waypoint beyond the limit: a file cut after the pixels,
+    // with garbage where the rest should be, fails on the limit, not on what follows.
+    let cut = text.find("\"waypoints_mm\"").unwrap();
+    std::fs::write(&p, format!("{}\u{0}garbage", &text[..cut])).unwrap();
+    let err = assert_fails(&dry_run(&p, &[]), 2, &[&format!("more than the {MAX_PLAN_WAYPOINTS}")]);
+    assert!(!err.contains("EOF") && !err.contains("expected"), "{err}");
 }
 
 #[test]
