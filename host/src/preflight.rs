@@ -217,6 +217,20 @@ pub fn check(
     Ok(Passed { warnings, need_mm })
 }
 
+/// For `isoc plan`: a note when `plan`'s margin is below what a Khepera III's drive (its
+/// default settings) can hold, so that `isoc send` would refuse it; `None` when it would not.
+pub fn plan_note(plan: &PlanFile) -> Option<String> {
+    let res = plan.resolution_mm_per_px;
+    let margin_mm = plan.margin_px * res;
+    let need_mm = DriveMargin::for_plan(&DriveConfig::default(), plan).total_mm(0.0);
+    (margin_mm + PX_ROUNDING * res < need_mm).then(|| {
+        format!(
+            "note: isoc send drives this plan on a Khepera III only with a margin of at least {need_mm:.2} mm (driving on whole encoder pulses moves the robot that far off the path), it has {margin_mm:.2} mm: plan with --margin {} (10-20 mm for a real robot)",
+            mm(need_mm.ceil())
+        )
+    })
+}
+
 /// Four significant digits, for messages.
 fn round_sig(v: f64) -> f64 {
     let digits = 3 - v.abs().log10().floor() as i32;

@@ -86,7 +86,13 @@ fn a_plan_for_a_narrower_robot_is_refused_unless_the_robot_is_that_narrow() {
 fn a_plan_without_the_margin_the_drive_holds_is_refused_with_the_command_that_fixes_it() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("plan.json");
-    plan(&map("02_003__300x300.png"), &p, &["-w", "130mm"]);
+    let m = map("02_003__300x300.png");
+    let o = isoc(&["plan", &m, "-w", "130mm", "-o", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // isoc plan says so when it writes the plan ...
+    assert!(stderr(&o).contains("only with a margin of at least 1.01 mm"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("plan with --margin 2mm"), "{}", stderr(&o));
+    // ... and isoc send refuses it.
     let err = assert_fails(&dry_run(&p, &[]), 2, &["encoder pulses", "--margin 2mm"]);
     // The command is one line, ready to run: it makes a plan the same check passes.
     let cmd = err.lines().find_map(|l| l.split("Plan with a margin: ").nth(1)).unwrap();
@@ -94,6 +100,7 @@ fn a_plan_without_the_margin_the_drive_holds_is_refused_with_the_command_that_fi
     assert_eq!(words[..2], ["isoc", "plan"], "{cmd}");
     let o = Command::new(env!("CARGO_BIN_EXE_isoc")).args(&words[1..]).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{cmd}: {}", stderr(&o));
+    assert!(!stderr(&o).contains("only with a margin"), "{}", stderr(&o));
     let o = dry_run(&p, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }

@@ -468,6 +468,11 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome, Error> {
     if let Some(w) = summary::left_out_warning(&left_out, &survey, covered, args.all_regions) {
         warnings.push(w);
     }
+    // Said when the plan is made, not first at the robot: `isoc send` refuses a margin below
+    // what the drive can hold.
+    if let Some(note) = crate::preflight::plan_note(&plan) {
+        warnings.push(note);
+    }
 
     // The independent check: needed for pictures (covered, missed, unreachable cells).
     let need_check = args.check || args.svg.is_some() || args.png.is_some();
