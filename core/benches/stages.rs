@@ -21,7 +21,7 @@ use isoc_core::beam::{
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::{build_cspace, Space};
 use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
-use isoc_core::grid::obstacles::{count_obstacle_runs, Obstacles, Run};
+use isoc_core::grid::obstacles::{count_obstacle_runs, obstacle_index_words, Obstacles, Run};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::route::{route_scratch_words, RoutePath, Router, MAX_ROUTE_POINTS};
@@ -95,7 +95,8 @@ fn build(name: &str) -> Fixture {
     let mut csm = BitPlaneMut::new(w, h, &mut cs).unwrap();
     build_cspace(&fp, W / 2.0, &mut csm);
     // the obstacle runs live as long as the benchmark process
-    let idx: &'static mut [u32] = Box::leak(vec![0u32; h + 1].into_boxed_slice());
+    let idx: &'static mut [u32] =
+        Box::leak(vec![0u32; obstacle_index_words(w, h)].into_boxed_slice());
     let runs: &'static mut [Run] =
         Box::leak(vec![Run::default(); count_obstacle_runs(&fp)].into_boxed_slice());
     let obstacles = Obstacles::build(&fp, idx, runs).unwrap();

@@ -70,7 +70,7 @@ pub enum Buffer {
     SavedVisits,
     /// The region's row extents (one per map row).
     RowExtents,
-    /// The obstacle runs' row index (one per map row, plus one).
+    /// The obstacle runs' row and block index (`u32` words).
     ObstacleIndex,
     /// The obstacle runs of the map.
     ObstacleRuns,
@@ -136,7 +136,8 @@ impl Buffer {
             Buffer::Scratch => "u32 words",
             Buffer::Items | Buffer::BoundaryPieces | Buffer::OrderSegments => "items",
             Buffer::Visits | Buffer::SavedVisits => "visits",
-            Buffer::RowExtents | Buffer::ObstacleIndex => "rows",
+            Buffer::RowExtents => "rows",
+            Buffer::ObstacleIndex => "u32 words",
             Buffer::ObstacleRuns | Buffer::BcdcSliceRuns => "runs",
             Buffer::Waypoints | Buffer::RoutePoints => "points",
             Buffer::Anchors => "anchors",

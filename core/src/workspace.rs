@@ -17,7 +17,7 @@
 //! | `Visits` | one [`Visit`] per item | the visiting order |
 //! | `SavedVisits` | [`WorkspaceLayout::saved_visits`] [`Visit`]s | `auto`'s kept lane orders |
 //! | `RowExtents` | one [`RowSpan`] per row | the region's row extents |
-//! | `ObstacleIndex` | one `u32` per row, plus one | where each row's obstacle runs start |
+//! | `ObstacleIndex` | [`crate::grid::obstacles::obstacle_index_words`] `u32`s | where each row's obstacle runs start, and each 64 px block of a row |
 //! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] [`Run`]s | the obstacle runs |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
@@ -66,7 +66,7 @@ use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
-use crate::grid::obstacles::Run;
+use crate::grid::obstacles::{obstacle_index_words, Run};
 use crate::plan::Waypoint;
 use crate::route::route_scratch_words;
 use crate::tour::{order_scratch_words, Item, Visit};
@@ -247,7 +247,7 @@ impl WorkspaceLayout {
             Buffer::Visits => self.items * visit,
             Buffer::SavedVisits => self.saved_visits * visit,
             Buffer::RowExtents => self.height * core::mem::size_of::<RowSpan>(),
-            Buffer::ObstacleIndex => (self.height + 1) * 4,
+            Buffer::ObstacleIndex => obstacle_index_words(self.width, self.height) * 4,
             Buffer::ObstacleRuns => self.obstacle_runs * core::mem::size_of::<Run>(),
             Buffer::Scratch => self.scratch_words * 4,
             _ => 0,

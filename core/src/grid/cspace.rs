@@ -316,7 +316,8 @@ pub(crate) mod testing {
         /// Storage sized for the obstacles of `free`.
         pub fn new(free: &BitPlane) -> Storage {
             let n = crate::grid::obstacles::count_obstacle_runs(free);
-            Storage { idx: vec![0; free.height() + 1], runs: vec![Default::default(); n] }
+            let idx = crate::grid::obstacles::obstacle_index_words(free.width(), free.height());
+            Storage { idx: vec![0; idx], runs: vec![Default::default(); n] }
         }
 
         /// The space of `region` with the obstacles of `free` at radius `clearance`.

@@ -21,14 +21,17 @@
 //!   `[r, W - r] x [r, H - r]`, which is convex, so a segment is when both its ends are.
 //!
 //! # Memory
-//! One `u32` per row (the index of its first run, plus one at the end) and one `u32` per run
-//! (a [`Run`]: `start`, `end` exclusive, two `u16`), in caller memory: the ten test maps have 2.1 to 4.8
-//! runs a row (640 x 640 map 03_001: 3089 runs, 14.7 KiB with the index), a few times less than a
-//! bit plane. [`count_obstacle_runs`] sizes the buffer for a given map.
+//! One `u32` per row (the index of its first run, plus one at the end), one `u16` per
+//! [`BLOCK_PX`] columns of a row (the block index: where a query's walk along the row starts, in
+//! place of a binary search) and one `u32` per run (a [`Run`]: `start`, `end` exclusive, two
+//! `u16`), in caller memory: the ten test maps have 2.1 to 4.8 runs a row (640 x 640 map 03_001:
+//! 3089 runs, 27.5 KiB with both indexes), a few times less than a bit plane.
+//! [`count_obstacle_runs`] sizes the runs for a given map, [`obstacle_index_words`] the indexes.
 //!
 //! # Measured
-//! A segment test costs one binary search per row the segment's capsule spans (`|dy| + 2r + 2`
-//! rows) plus an exact distance per nearby run, a few hundred nanoseconds for a lane-long segment.
+//! A segment test costs one block look-up per row the segment's capsule spans (`|dy| + 2r + 2`
+//! rows) plus an exact distance per nearby run, a few hundred nanoseconds for a lane-long
+//! segment (the block index took 16 % of `auto`'s instructions off the binary searches).
 
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
@@ -81,21 +84,28 @@ pub struct Obstacles<'a> {
     row_start: &'a [u32],
     /// The runs, sorted along each row.
     runs: &'a [Run],
+    /// `blocks[y * nb + k]`: the first run of row `y` (counted from the row's first) that ends
+    /// past column `k * BLOCK_PX`, so a query starts there instead of searching the row.
+    blocks: &'a [u16],
+    /// Blocks a row, `ceil(width / BLOCK_PX)`.
+    nb: usize,
 }
 
 impl<'a> Obstacles<'a> {
     /// The obstacles of `free` (bit = free pixel; the outside of the map counts as obstacle
-    /// without being stored). `index` needs `height + 1` words, `runs` one word per run
-    /// ([`count_obstacle_runs`]).
+    /// without being stored). `index` needs [`obstacle_index_words`] words (the row index and
+    /// the block index), `runs` one word per run ([`count_obstacle_runs`]).
     pub fn build(
         free: &BitPlane,
         index: &'a mut [u32],
         runs: &'a mut [Run],
     ) -> Result<Obstacles<'a>, CapacityError> {
         let (w, h) = (free.width(), free.height());
-        CapacityError::check(Buffer::ObstacleIndex, h + 1, index.len())?;
+        let nb = w.div_ceil(BLOCK_PX);
+        CapacityError::check(Buffer::ObstacleIndex, obstacle_index_words(w, h), index.len())?;
+        let (row_start, tail) = index.split_at_mut(h + 1);
         let mut n = 0usize;
-        for (y, start) in index.iter_mut().enumerate().take(h) {
+        for (y, start) in row_start.iter_mut().enumerate().take(h) {
             *start = n as u32;
             for_each_obstacle_run(free, y, |s, e| {
                 if n < runs.len() {
@@ -104,9 +114,21 @@ impl<'a> Obstacles<'a> {
                 n += 1;
             });
         }
-        index[h] = n as u32;
+        row_start[h] = n as u32;
         CapacityError::check(Buffer::ObstacleRuns, n, runs.len())?;
-        Ok(Obstacles { width: w, height: h, row_start: &index[..h + 1], runs: &runs[..n] })
+        let runs = &runs[..n];
+        let blocks = &mut bytemuck::cast_slice_mut::<u32, u16>(tail)[..h * nb];
+        for y in 0..h {
+            let row = &runs[row_start[y] as usize..row_start[y + 1] as usize];
+            let mut i = 0usize;
+            for (k, slot) in blocks[y * nb..(y + 1) * nb].iter_mut().enumerate() {
+                while i < row.len() && usize::from(row[i].end) <= k * BLOCK_PX {
+                    i += 1;
+                }
+                *slot = i as u16;
+            }
+        }
+        Ok(Obstacles { width: w, height: h, row_start: &row_start[..], runs, blocks, nb })
     }
 
     /// Width of the map, px.
@@ -124,15 +146,31 @@ impl<'a> Obstacles<'a> {
         self.runs.len()
     }
 
-    /// The runs of row `y` as `(start, end)` (end exclusive) that overlap `[x0, x1]`.
+    /// The runs of row `y` as `(start, end)` (end exclusive) that overlap `[x0, x1]`: `end >=
+    /// x0` and `start <= x1`, which for whole columns is `end >= ceil(x0)` and `start <=
+    /// floor(x1)` (a `NaN` bound reads as the old search read it: `x0` as no bound, `x1` as
+    /// excluding every run). The block index gives the first candidate; a short walk the rest.
     fn row_runs(&self, y: usize, x0: f64, x1: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
         let row = &self.runs[self.row_start[y] as usize..self.row_start[y + 1] as usize];
-        // first run whose end reaches x0
-        let first = row.partition_point(|v| f64::from(v.end) < x0);
+        let lo = if x0.is_nan() { 0 } else { ceil_col(x0.clamp(-COL_LIMIT, COL_LIMIT)) };
+        let hi = if x1.is_nan() { -1 } else { floor_col(x1.clamp(-COL_LIMIT, COL_LIMIT)) };
+        let mut first = if lo <= 0 {
+            0
+        } else {
+            let k = (lo - 1) as usize / BLOCK_PX;
+            if k >= self.nb {
+                row.len()
+            } else {
+                usize::from(self.blocks[y * self.nb + k])
+            }
+        };
+        while first < row.len() && i64::from(row[first].end) < lo {
+            first += 1;
+        }
         row[first..]
             .iter()
+            .take_while(move |v| i64::from(v.start) <= hi)
             .map(|v| (f64::from(v.start), f64::from(v.end)))
-            .take_while(move |&(s, _)| s <= x1)
     }
 
     /// Rows `y` whose strip `[y, y+1]` can come closer than `r` to y-coordinates in `[y0, y1]`.
@@ -326,6 +364,39 @@ impl<'a> Obstacles<'a> {
                 emit(s, e);
             }
         }
+    }
+}
+
+/// Columns of a block of the run index.
+pub const BLOCK_PX: usize = 64;
+
+/// `u32` words of the `index` [`Obstacles::build`] takes for a `width` x `height` map: the row
+/// index (one a row, plus one) and the block index (a `u16` per [`BLOCK_PX`] columns of a row).
+pub const fn obstacle_index_words(width: usize, height: usize) -> usize {
+    height + 1 + (height * width.div_ceil(BLOCK_PX)).div_ceil(2)
+}
+
+/// Bounds a column query is clamped to before it is rounded to whole columns (far beyond any
+/// map, [`crate::grid::morph::MAX_MAP_SIDE`] px).
+const COL_LIMIT: f64 = 1e9;
+
+/// `ceil(x)` of an `x` within `COL_LIMIT` (exact: every such integer is an `f64`).
+fn ceil_col(x: f64) -> i64 {
+    let t = x as i64; // toward zero
+    if (t as f64) < x {
+        t + 1
+    } else {
+        t
+    }
+}
+
+/// `floor(x)` of an `x` within `COL_LIMIT`.
+fn floor_col(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
+    } else {
+        t
     }
 }
 

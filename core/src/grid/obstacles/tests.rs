@@ -7,7 +7,7 @@ use std::vec;
 use std::vec::Vec;
 
 /// A map from a predicate (true = free).
-fn map(w: usize, h: usize, free: impl Fn(i32, i32) -> bool) -> Vec<u64> {
+fn map(w: usize, h: usize, mut free: impl FnMut(i32, i32) -> bool) -> Vec<u64> {
     let mut words = vec![0u64; plane_words(w, h)];
     let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
     for y in 0..h as i32 {
@@ -59,7 +59,7 @@ fn clutter(w: usize, h: usize, seed: u64) -> Vec<u64> {
 }
 
 fn build<'a>(plane: &BitPlane, idx: &'a mut Vec<u32>, runs: &'a mut Vec<Run>) -> Obstacles<'a> {
-    idx.resize(plane.height() + 1, 0);
+    idx.resize(obstacle_index_words(plane.width(), plane.height()), 0);
     runs.resize(count_obstacle_runs(plane), Run::default());
     Obstacles::build(plane, idx, runs).unwrap()
 }
@@ -69,7 +69,7 @@ fn runs_are_counted_and_capacity_is_checked() {
     let words = map(70, 3, |x, y| !(x == 0 || (y == 1 && (10..20).contains(&x)) || x >= 64));
     let p = BitPlane::new(70, 3, &words).unwrap();
     assert_eq!(count_obstacle_runs(&p), 3 * 2 + 1);
-    let mut idx = vec![0u32; 4];
+    let mut idx = vec![0u32; obstacle_index_words(70, 3)];
     let mut runs = vec![Run::default(); 6];
     assert_eq!(
         Obstacles::build(&p, &mut idx, &mut runs).unwrap_err(),
@@ -228,6 +228,48 @@ fn free_intervals_match_point_tests() {
                 let c = o.segment_clearance(p(s + 1e-3), p(e - 1e-3), 1e9);
                 assert!(e - s < 2e-3 || f64::from(c) >= r - 1e-4, "{s} {e}: {c} < {r}");
             }
+        }
+    }
+}
+
+/// The runs of a row overlapping `[x0, x1]` as the binary search over the row found them before
+/// the block index: the first run whose end reaches `x0`, then every run starting by `x1`.
+fn row_runs_by_search(o: &Obstacles, y: usize, x0: f64, x1: f64) -> Vec<(f64, f64)> {
+    let row = &o.runs[o.row_start[y] as usize..o.row_start[y + 1] as usize];
+    let first = row.partition_point(|v| f64::from(v.end) < x0);
+    row[first..]
+        .iter()
+        .map(|v| (f64::from(v.start), f64::from(v.end)))
+        .take_while(|&(s, _)| s <= x1)
+        .collect()
+}
+
+/// The block index finds the same runs as the binary search, for bounds on and off whole
+/// columns, across block edges, outside the map and not finite.
+#[test]
+fn block_index_matches_the_binary_search() {
+    for (w, h, seed) in [(200usize, 30usize, 3u64), (64, 20, 5), (130, 25, 11), (7, 9, 13)] {
+        let mut rng = Rng(seed);
+        let words = map(w, h, |_, _| !rng.next().is_multiple_of(5));
+        let plane = BitPlane::new(w, h, &words).unwrap();
+        let (mut idx, mut runs) = (Vec::new(), Vec::new());
+        let o = build(&plane, &mut idx, &mut runs);
+        let mut rng = Rng(seed + 1);
+        let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e12, 1e12, 0.0, -0.5];
+        for _ in 0..4000 {
+            let pick = |rng: &mut Rng| match rng.next() % 8 {
+                0 => specials[(rng.next() % specials.len() as u64) as usize],
+                1 => (rng.next() % (w as u64 + 3)) as f64 - 1.0,
+                2 => {
+                    64.0 * (rng.next() % 4) as f64
+                        + [-1.0, -1e-9, 0.0, 1e-9, 1.0][(rng.next() % 5) as usize]
+                }
+                _ => rng.unit() * (w as f64 + 40.0) - 20.0,
+            };
+            let (x0, x1) = (pick(&mut rng), pick(&mut rng));
+            let y = (rng.next() % h as u64) as usize;
+            let got: Vec<(f64, f64)> = o.row_runs(y, x0, x1).collect();
+            assert_eq!(got, row_runs_by_search(&o, y, x0, x1), "{w}x{h} row {y} [{x0}, {x1}]");
         }
     }
 }
