@@ -74,6 +74,8 @@ pub enum Buffer {
     ObstacleIndex,
     /// The obstacle runs of the map.
     ObstacleRuns,
+    /// The sure clear and sure blocked pixels (two bit planes, `u64` words).
+    SurePlanes,
     /// The order's scratch (neighbour lists, cost cache), also completion's and the anchored
     /// beam's (`u32` words).
     Scratch,
@@ -113,6 +115,7 @@ impl Buffer {
             Buffer::RowExtents => "row extents",
             Buffer::ObstacleIndex => "obstacle row index",
             Buffer::ObstacleRuns => "obstacle runs",
+            Buffer::SurePlanes => "sure-pixel planes",
             Buffer::Scratch => "order scratch",
             Buffer::Waypoints => "output waypoints",
             Buffer::Anchors => "wall anchors",
@@ -132,7 +135,7 @@ impl Buffer {
             Buffer::Arena | Buffer::FreePlane | Buffer::RegionPlane | Buffer::CoverPlane => {
                 "u64 words"
             }
-            Buffer::Router => "u64 words",
+            Buffer::Router | Buffer::SurePlanes => "u64 words",
             Buffer::Scratch => "u32 words",
             Buffer::Items | Buffer::BoundaryPieces | Buffer::OrderSegments => "items",
             Buffer::Visits | Buffer::SavedVisits => "visits",

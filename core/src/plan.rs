@@ -27,7 +27,7 @@ use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
-use crate::grid::obstacles::Obstacles;
+use crate::grid::obstacles::{Obstacles, SurePixels};
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
 use crate::route::Router;
 use crate::workspace::Workspace;
@@ -108,6 +108,8 @@ pub fn plan(
     }
     // the obstacles as runs: the exact geometry every piece of path is checked against
     let obstacles = Obstacles::build(&free, ws.obstacle_index, ws.obstacle_runs)?;
+    // ... and the sure pixels, which settle most tests of that geometry without measuring
+    let obstacles = obstacles.with_sure(SurePixels::build(&free, clearance, ws.sure)?);
     let mut cs_m = plane_mut(w, h, &mut *cover_w)?;
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);

@@ -19,6 +19,7 @@
 //! | `RowExtents` | one [`RowSpan`] per row | the region's row extents |
 //! | `ObstacleIndex` | [`crate::grid::obstacles::obstacle_index_words`] `u32`s | where each row's obstacle runs start, and each 64 px block of a row |
 //! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] [`Run`]s | the obstacle runs |
+//! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]) |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
@@ -66,7 +67,7 @@ use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
-use crate::grid::obstacles::{obstacle_index_words, Run};
+use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
 use crate::plan::Waypoint;
 use crate::route::route_scratch_words;
 use crate::tour::{order_scratch_words, Item, Visit};
@@ -184,7 +185,7 @@ pub struct WorkspaceLayout {
 
 impl WorkspaceLayout {
     /// The regions of the arena, in order.
-    pub const REGIONS: [Buffer; 12] = [
+    pub const REGIONS: [Buffer; 13] = [
         Buffer::FreePlane,
         Buffer::RegionPlane,
         Buffer::CoverPlane,
@@ -196,6 +197,7 @@ impl WorkspaceLayout {
         Buffer::RowExtents,
         Buffer::ObstacleIndex,
         Buffer::ObstacleRuns,
+        Buffer::SurePlanes,
         Buffer::Scratch,
     ];
 
@@ -249,6 +251,7 @@ impl WorkspaceLayout {
             Buffer::RowExtents => self.height * core::mem::size_of::<RowSpan>(),
             Buffer::ObstacleIndex => obstacle_index_words(self.width, self.height) * 4,
             Buffer::ObstacleRuns => self.obstacle_runs * core::mem::size_of::<Run>(),
+            Buffer::SurePlanes => sure_words(self.width, self.height) * 8,
             Buffer::Scratch => self.scratch_words * 4,
             _ => 0,
         }
@@ -291,6 +294,7 @@ pub struct Workspace<'a> {
     pub(crate) rows: &'a mut [RowSpan],
     pub(crate) obstacle_index: &'a mut [u32],
     pub(crate) obstacle_runs: &'a mut [Run],
+    pub(crate) sure: &'a mut [u64],
     pub(crate) scratch: &'a mut [u32],
 }
 
@@ -330,6 +334,7 @@ impl<'a> Workspace<'a> {
             rows: cast(take(Buffer::RowExtents))?,
             obstacle_index: ints(take(Buffer::ObstacleIndex))?,
             obstacle_runs: cast(take(Buffer::ObstacleRuns))?,
+            sure: words(take(Buffer::SurePlanes))?,
             scratch: ints(take(Buffer::Scratch))?,
         })
     }

@@ -194,50 +194,14 @@ impl Clearance for Space<'_> {
     }
 }
 
-use crate::grid::bitplane::words_per_row;
-use crate::grid::morph::{dilate_row_or_by, last_word_mask, Disc};
+use crate::grid::morph::{erode_free, Disc};
 
 /// Builds the configuration space of a disc robot of clearance radius `clearance` over `free`
 /// (bit = 1: free pixel) into `out`: a pixel is set when its centre is no closer than
 /// `clearance` to any obstacle pixel square or to the map border (everything outside the map
 /// counts as obstacle). Returns the number of c-space pixels.
 pub fn build_cspace(free: &BitPlane, clearance: f32, out: &mut BitPlaneMut) -> u64 {
-    let (w, h) = (free.width(), free.height());
-    let n = words_per_row(w);
-    let disc = Disc::clearance(clearance);
-    // The border: columns/rows within `reach` of the outside are blocked (row dy = 0 reaches
-    // farthest horizontally, and the disc is symmetric).
-    let border = disc.reach();
-    let mask = last_word_mask(w);
-    let mut total = 0u64;
-    for y in 0..h {
-        let blocked_row = (y as i32) < border || (y as i32) >= h as i32 - border;
-        let row_out = out.row_mut(y);
-        if blocked_row || w as i32 <= 2 * border {
-            row_out.fill(0);
-            continue;
-        }
-        // the obstacles (the free row inverted) dilated into the output row, inverted at last
-        row_out.fill(0);
-        for dy in -disc.reach()..=disc.reach() {
-            let Some(hw) = disc.half_width(dy) else { continue };
-            let yy = (y as i32 + dy) as usize; // in range: border rows were skipped
-            let src = free.row(yy);
-            let obstacle = |i: usize| if i == n - 1 { !src[i] & mask } else { !src[i] };
-            dilate_row_or_by(n, obstacle, hw as usize, row_out, w);
-        }
-        for d in row_out.iter_mut() {
-            *d = !*d;
-        }
-        row_out[n - 1] &= mask;
-        // clear the border bands
-        let b = border as usize;
-        for x in (0..b).chain(w - b..w) {
-            row_out[x / 64] &= !(1u64 << (x % 64));
-        }
-        total += row_out.iter().map(|v| u64::from(v.count_ones())).sum::<u64>();
-    }
-    total
+    erode_free(free, &Disc::clearance(clearance), out)
 }
 
 #[cfg(test)]

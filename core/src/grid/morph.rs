@@ -5,7 +5,7 @@
 //! centre to an obstacle pixel *square*) and coverage (distance between pixel *centres*).
 //! Working a row at a time needs only two row buffers, never a per-pixel distance map.
 
-use crate::grid::bitplane::{words_per_row, BitPlane};
+use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 
 /// Widest map the row buffers support, in pixels.
 pub const MAX_MAP_SIDE: usize = 8192;
@@ -31,10 +31,22 @@ pub struct Disc {
     reach: i32,
     /// The squared radius (clamped to `MAX_DISC_RADIUS - 1`).
     r2: f32,
-    /// `true`: [`Disc::clearance`] (pixel squares, strictly closer); `false`: [`Disc::centres`].
-    strict: bool,
+    /// Between what the distance is measured.
+    measure: Measure,
     /// Half-widths of rows `|dy| < DISC_TABLE` (`-1`: the row is outside).
     table: [i16; DISC_TABLE],
+}
+
+/// The distance conventions of a [`Disc`]: between which parts of two pixels `d` columns (or
+/// rows) apart the gap along an axis is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Measure {
+    /// Centre to centre: `d`; inside when within the radius ([`Disc::centres`]).
+    Centres,
+    /// Centre to square: `max(0, d - 0.5)`; inside when strictly closer ([`Disc::clearance`]).
+    CentreToSquare,
+    /// Square to square: `max(0, d - 1)`; inside when strictly closer ([`Disc::squares`]).
+    SquareToSquare,
 }
 
 impl Disc {
@@ -42,38 +54,43 @@ impl Disc {
     /// the obstacles that forbid the robot's centre on `(x, y)`. Touching (distance exactly
     /// `radius`) is allowed.
     pub fn clearance(radius: f32) -> Self {
-        Self::build(radius, true)
+        Self::build(radius, Measure::CentreToSquare)
     }
 
     /// Pixels whose *centre* lies within `radius` (inclusive) of the centre of pixel `(x, y)`.
     pub fn centres(radius: f32) -> Self {
-        Self::build(radius, false)
+        Self::build(radius, Measure::Centres)
     }
 
-    /// The gap along an axis between a pixel centre and the pixel `d >= 0` pixels away: to its
-    /// square, `max(0, d - 0.5)` (strict), or to its centre, `d`.
+    /// Pixels whose *square* comes closer than `radius` to the *square* of pixel `(x, y)`: the
+    /// obstacles that keep some point of that square closer than `radius` (the least distance
+    /// between two grid squares is the one between their nearest corners).
+    pub fn squares(radius: f32) -> Self {
+        Self::build(radius, Measure::SquareToSquare)
+    }
+
+    /// The gap along an axis to the pixel `d >= 0` pixels away, by the disc's [`Measure`].
     fn gap(&self, d: i32) -> f32 {
-        if !self.strict {
-            d as f32
-        } else if d == 0 {
-            0.0
-        } else {
-            d as f32 - 0.5
+        match self.measure {
+            Measure::Centres => d as f32,
+            Measure::CentreToSquare if d == 0 => 0.0,
+            Measure::CentreToSquare => d as f32 - 0.5,
+            Measure::SquareToSquare => (d - 1).max(0) as f32,
         }
     }
 
     /// Whether the pixel `(gx, gy)` gaps away lies inside.
     fn inside(&self, gx: f32, gy: f32) -> bool {
-        if self.strict {
-            gx * gx + gy * gy < self.r2
-        } else {
+        if self.measure == Measure::Centres {
             gx * gx + gy * gy <= self.r2 + 1e-4
+        } else {
+            gx * gx + gy * gy < self.r2
         }
     }
 
-    fn build(radius: f32, strict: bool) -> Self {
+    fn build(radius: f32, measure: Measure) -> Self {
         let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
-        let mut disc = Self { reach: 0, r2: r * r, strict, table: [-1; DISC_TABLE] };
+        let mut disc = Self { reach: 0, r2: r * r, measure, table: [-1; DISC_TABLE] };
         let mut reach = 0;
         while reach + 1 < MAX_DISC_RADIUS as i32 && disc.inside(disc.gap(reach + 1), 0.0) {
             reach += 1;
@@ -230,6 +247,48 @@ pub fn dilated_row_or(src: &BitPlane, disc: &Disc, y: usize, out: &mut [u64]) {
     out[n - 1] &= last_word_mask(src.width());
 }
 
+/// Writes into `out` the pixels of `free` (bit = 1: free pixel) whose `disc` holds no obstacle
+/// pixel, the outside of the map counting as obstacle (rows and columns within the disc's reach
+/// of the border are unset). Returns the number of pixels set. The obstacles are dilated row by
+/// row into the output row, which is inverted at last.
+pub fn erode_free(free: &BitPlane, disc: &Disc, out: &mut BitPlaneMut) -> u64 {
+    let (w, h) = (free.width(), free.height());
+    let n = words_per_row(w);
+    // The border: columns/rows within `reach` of the outside are blocked (row dy = 0 reaches
+    // farthest horizontally, and the disc is symmetric).
+    let border = disc.reach();
+    let mask = last_word_mask(w);
+    let mut total = 0u64;
+    for y in 0..h {
+        let blocked_row = (y as i32) < border || (y as i32) >= h as i32 - border;
+        let row_out = out.row_mut(y);
+        if blocked_row || w as i32 <= 2 * border {
+            row_out.fill(0);
+            continue;
+        }
+        // the obstacles (the free row inverted) dilated into the output row, inverted at last
+        row_out.fill(0);
+        for dy in -disc.reach()..=disc.reach() {
+            let Some(hw) = disc.half_width(dy) else { continue };
+            let yy = (y as i32 + dy) as usize; // in range: border rows were skipped
+            let src = free.row(yy);
+            let obstacle = |i: usize| if i == n - 1 { !src[i] & mask } else { !src[i] };
+            dilate_row_or_by(n, obstacle, hw as usize, row_out, w);
+        }
+        for d in row_out.iter_mut() {
+            *d = !*d;
+        }
+        row_out[n - 1] &= mask;
+        // clear the border bands
+        let b = border as usize;
+        for x in (0..b).chain(w - b..w) {
+            row_out[x / 64] &= !(1u64 << (x % 64));
+        }
+        total += row_out.iter().map(|v| u64::from(v.count_ones())).sum::<u64>();
+    }
+    total
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;
@@ -283,21 +342,19 @@ mod tests {
     /// the table and past it.
     #[test]
     fn disc_rows_follow_the_rule() {
-        for strict in [true, false] {
+        for measure in [Measure::Centres, Measure::CentreToSquare, Measure::SquareToSquare] {
             for radius in
                 [0.0f32, 0.4, 1.0, 3.5, 8.5, 17.3, 126.9, 127.5, 128.0, 200.25, 511.0, 600.0]
             {
-                let d = Disc::build(radius, strict);
+                let d = Disc::build(radius, measure);
                 let r = radius.clamp(0.0, MAX_DISC_RADIUS as f32 - 1.0);
-                let gap = |k: i32| {
-                    if !strict {
-                        k as f32
-                    } else if k == 0 {
-                        0.0
-                    } else {
-                        k as f32 - 0.5
-                    }
+                let gap = |k: i32| match measure {
+                    Measure::Centres => k as f32,
+                    Measure::CentreToSquare if k == 0 => 0.0,
+                    Measure::CentreToSquare => k as f32 - 0.5,
+                    Measure::SquareToSquare => (k - 1).max(0) as f32,
                 };
+                let strict = measure != Measure::Centres;
                 let inside = |gx: f32, gy: f32| {
                     if strict {
                         gx * gx + gy * gy < r * r
@@ -309,7 +366,7 @@ mod tests {
                 while reach + 1 < MAX_DISC_RADIUS as i32 && inside(gap(reach + 1), 0.0) {
                     reach += 1;
                 }
-                assert_eq!(d.reach(), reach, "{radius} {strict}");
+                assert_eq!(d.reach(), reach, "{radius} {measure:?}");
                 for dy in -reach - 2..=reach + 2 {
                     let mut hw: i32 = -1;
                     if dy.abs() <= reach {
@@ -318,7 +375,7 @@ mod tests {
                         }
                     }
                     let want = (dy.abs() <= reach && hw >= 0).then_some(hw);
-                    assert_eq!(d.half_width(dy), want, "radius {radius} strict {strict} dy {dy}");
+                    assert_eq!(d.half_width(dy), want, "radius {radius} {measure:?} dy {dy}");
                 }
             }
         }

@@ -38,6 +38,10 @@ use crate::geometry::Point;
 use crate::grid::bitplane::{words_per_row, BitPlane};
 use crate::grid::morph::{for_each_run_by, last_word_mask};
 
+mod sure;
+use sure::{patch_reach, Grouping, Patch, Verdict, Walk};
+pub use sure::{sure_words, SurePixels, SURE_MARGIN_PX};
+
 /// Most blocked intervals gathered for one piece of a line in [`Obstacles::free_intervals`];
 /// a piece with more is halved (down to [`MIN_PIECE_PX`]).
 pub const PIECE_INTERVALS: usize = 64;
@@ -89,6 +93,9 @@ pub struct Obstacles<'a> {
     blocks: &'a [u16],
     /// Blocks a row, `ceil(width / BLOCK_PX)`.
     nb: usize,
+    /// The sure pixels at the planner's clearance radius, which settle most tests before any run
+    /// is measured ([`Obstacles::with_sure`]).
+    sure: Option<SurePixels<'a>>,
 }
 
 impl<'a> Obstacles<'a> {
@@ -128,7 +135,74 @@ impl<'a> Obstacles<'a> {
                 *slot = i as u16;
             }
         }
-        Ok(Obstacles { width: w, height: h, row_start: &row_start[..], runs, blocks, nb })
+        Ok(Obstacles {
+            width: w,
+            height: h,
+            row_start: &row_start[..],
+            runs,
+            blocks,
+            nb,
+            sure: None,
+        })
+    }
+
+    /// These obstacles with the sure pixels of their map (built from the same free plane), which
+    /// answer the tests at their radius without measuring runs: the answers stay those of the
+    /// exact tests (see [`SurePixels`]).
+    pub fn with_sure(self, sure: SurePixels<'a>) -> Obstacles<'a> {
+        Obstacles { sure: Some(sure), ..self }
+    }
+
+    /// [`SurePixels::walk`] over the segment `a`-`b` at radius `r`, handing `f` the rectangle of
+    /// every run within reach of the squares that are not sure clear (see [`Self::runs_of`]).
+    fn sure_walk(
+        &self,
+        a: (f64, f64),
+        b: (f64, f64),
+        r: f64,
+        grouping: Grouping,
+        stop_at_blocked: bool,
+        mut f: impl FnMut(f64, f64, f64, f64) -> bool,
+    ) -> Walk {
+        let Some(sure) = self.sure else { return Walk::Unanswered };
+        sure.walk(a, b, r, grouping, stop_at_blocked, |p| self.runs_of(p, r, &mut f))
+    }
+
+    /// Calls `f(x0, y0, x1, y1)` for the rectangle of every run within [`patch_reach`] of the
+    /// patch `p`: among them every run closer than `r` plus [`SURE_MARGIN_PX`] to the segment
+    /// whose squares the patch holds, since the segment's other squares are sure clear (the
+    /// runs left out would pass any test at `r`: leaving them out changes no answer). Stops
+    /// when `f` returns `false`, and then returns `false`.
+    fn runs_of(&self, p: Patch, r: f64, mut f: impl FnMut(f64, f64, f64, f64) -> bool) -> bool {
+        let k = patch_reach(r);
+        // whole columns: the runs with `end >= lo` and `start <= hi` (as `row_runs` finds them)
+        let (lo, hi) = (p.c0.saturating_sub(k), p.c1 + 1 + k);
+        let k0 = lo.saturating_sub(1) / BLOCK_PX;
+        for y in p.y0.saturating_sub(k)..(p.y1 + k + 1).min(self.height) {
+            let (rs, re) = (self.row_start[y] as usize, self.row_start[y + 1] as usize);
+            let row = &self.runs[rs..re];
+            let mut i = if lo == 0 || k0 >= self.nb {
+                if lo == 0 {
+                    0
+                } else {
+                    row.len()
+                }
+            } else {
+                usize::from(self.blocks[y * self.nb + k0])
+            };
+            while i < row.len() && usize::from(row[i].end) < lo {
+                i += 1;
+            }
+            let yf = y as f64;
+            while i < row.len() && usize::from(row[i].start) <= hi {
+                let v = row[i];
+                if !f(f64::from(v.start), yf, f64::from(v.end), yf + 1.0) {
+                    return false;
+                }
+                i += 1;
+            }
+        }
+        true
     }
 
     /// Width of the map, px.
@@ -230,18 +304,28 @@ impl<'a> Obstacles<'a> {
             return false;
         }
         let r2 = r * r;
+        // every run that may come closer than `r` is measured, each the same way, so the answer
+        // is the same whichever runs beside them are measured (or skipped by the sure pixels)
         if a == b {
             // a point: its distance to a square is the point-to-rectangle distance alone (what
             // the segment distance reduces to, bit for bit)
-            return self.for_each_run_near(a, b, r, |x0, y0, x1, y1| {
-                point_rect_dist2(a, (x0, y0, x1, y1)) >= r2
-            });
+            let test = |x0, y0, x1, y1| point_rect_dist2(a, (x0, y0, x1, y1)) >= r2;
+            return match self.sure_walk(a, b, r, Grouping::Near, true, test) {
+                Walk::Clear | Walk::Passed => true,
+                Walk::Blocked => false,
+                Walk::Unanswered => self.for_each_run_near(a, b, r, test),
+            };
         }
         let far = FarTest::new(a, b, r);
-        self.for_each_run_near(a, b, r, |x0, y0, x1, y1| {
+        let test = |x0, y0, x1, y1| {
             let rect = (x0, y0, x1, y1);
             far.clear(rect) || segment_rect_dist2(a, b, rect) >= r2
-        })
+        };
+        match self.sure_walk(a, b, r, Grouping::Near, true, test) {
+            Walk::Clear | Walk::Passed => true,
+            Walk::Blocked => false,
+            Walk::Unanswered => self.for_each_run_near(a, b, r, test),
+        }
     }
 
     /// The least distance from the segment `a`-`b` to an obstacle square or the outside of the
@@ -267,6 +351,11 @@ impl<'a> Obstacles<'a> {
     pub fn box_clear(&self, x0: f32, y0: f32, x1: f32, y1: f32, r: f32) -> bool {
         let (x0, y0, x1, y1, r) =
             (f64::from(x0), f64::from(y0), f64::from(x1), f64::from(y1), f64::from(r));
+        match self.sure.map_or(Verdict::Open, |s| s.boxed(x0, y0, x1, y1, r)) {
+            Verdict::Clear => return true,
+            Verdict::Blocked => return false,
+            Verdict::Open => {}
+        }
         if !self.inside_border((x0, y0), r) || !self.inside_border((x1, y1), r) {
             return false;
         }
@@ -326,7 +415,9 @@ impl<'a> Obstacles<'a> {
             let c1 = (c0 + len).min(t_hi);
             blocked.clear();
             let mut full = false;
-            self.for_each_run_near(at(c0), at(c1), r, |x0, y0, x1, y1| {
+            // the runs that block some of the piece (each met once: one patch; a run out of
+            // the sure pixels' reach blocks none of it, so leaving it out changes nothing)
+            let mut block = |x0, y0, x1, y1| {
                 if let Some((s, e)) = line_rounded_rect(origin, dir, (x0, y0, x1, y1), r) {
                     let (s, e) = (s.max(c0), e.min(c1));
                     if e > s && blocked.push((s, e)).is_err() {
@@ -335,7 +426,11 @@ impl<'a> Obstacles<'a> {
                     }
                 }
                 true
-            });
+            };
+            let (p0, p1) = (at(c0), at(c1));
+            if self.sure_walk(p0, p1, r, Grouping::One, false, &mut block) == Walk::Unanswered {
+                self.for_each_run_near(p0, p1, r, &mut block);
+            }
             if full {
                 if len > MIN_PIECE_PX {
                     len *= 0.5;
@@ -590,5 +685,7 @@ fn line_rounded_rect(
     (hi > lo).then_some((lo, hi))
 }
 
+#[cfg(test)]
+mod sure_tests;
 #[cfg(test)]
 mod tests;

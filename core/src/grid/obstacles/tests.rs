@@ -7,7 +7,7 @@ use std::vec;
 use std::vec::Vec;
 
 /// A map from a predicate (true = free).
-fn map(w: usize, h: usize, mut free: impl FnMut(i32, i32) -> bool) -> Vec<u64> {
+pub(super) fn map(w: usize, h: usize, mut free: impl FnMut(i32, i32) -> bool) -> Vec<u64> {
     let mut words = vec![0u64; plane_words(w, h)];
     let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
     for y in 0..h as i32 {
@@ -19,7 +19,7 @@ fn map(w: usize, h: usize, mut free: impl FnMut(i32, i32) -> bool) -> Vec<u64> {
 }
 
 /// Brute force: exact distance from `p` to every obstacle square and to the outside.
-fn brute_clearance(plane: &BitPlane, p: (f64, f64)) -> f64 {
+pub(super) fn brute_clearance(plane: &BitPlane, p: (f64, f64)) -> f64 {
     let (w, h) = (plane.width() as f64, plane.height() as f64);
     let mut best = p.0.min(p.1).min(w - p.0).min(h - p.1).max(0.0);
     for y in 0..plane.height() as i32 {
@@ -33,20 +33,20 @@ fn brute_clearance(plane: &BitPlane, p: (f64, f64)) -> f64 {
     best
 }
 
-struct Rng(u64);
+pub(super) struct Rng(pub(super) u64);
 impl Rng {
-    fn next(&mut self) -> u64 {
+    pub(super) fn next(&mut self) -> u64 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;
         self.0 ^= self.0 << 17;
         self.0
     }
-    fn unit(&mut self) -> f64 {
+    pub(super) fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
 
-fn clutter(w: usize, h: usize, seed: u64) -> Vec<u64> {
+pub(super) fn clutter(w: usize, h: usize, seed: u64) -> Vec<u64> {
     let mut rng = Rng(seed);
     let blocks: Vec<(i32, i32, i32, i32)> = (0..12)
         .map(|_| {
@@ -58,7 +58,11 @@ fn clutter(w: usize, h: usize, seed: u64) -> Vec<u64> {
     map(w, h, |x, y| !blocks.iter().any(|b| x >= b.0 && x < b.2 && y >= b.1 && y < b.3))
 }
 
-fn build<'a>(plane: &BitPlane, idx: &'a mut Vec<u32>, runs: &'a mut Vec<Run>) -> Obstacles<'a> {
+pub(super) fn build<'a>(
+    plane: &BitPlane,
+    idx: &'a mut Vec<u32>,
+    runs: &'a mut Vec<Run>,
+) -> Obstacles<'a> {
     idx.resize(obstacle_index_words(plane.width(), plane.height()), 0);
     runs.resize(count_obstacle_runs(plane), Run::default());
     Obstacles::build(plane, idx, runs).unwrap()

@@ -1,0 +1,292 @@
+//! Sure pixels: two bit planes that settle most clearance tests before any run is measured.
+//!
+//! At one clearance radius `r`, a pixel is
+//! - *sure clear* when every point of its closed square is at least `r +` [`SURE_MARGIN_PX`] from
+//!   every obstacle square and from the outside of the map (the least distance between two grid
+//!   squares is between their nearest corners, so this is a dilation of the obstacles by
+//!   [`Disc::squares`]);
+//! - *sure blocked* when every point of its closed square is closer than `r -` [`SURE_MARGIN_PX`]
+//!   to an obstacle square or to the outside: its centre is closer than that minus half the
+//!   square's diagonal ([`Disc::clearance`] at the smaller radius; a sufficient condition).
+//!
+//! A segment (or a box) lies in the union of the closed squares it touches. If they are all sure
+//! clear, every point of it clears `r` with the margin to spare; if one is sure blocked, some
+//! point of it is closer than `r` by the margin. Either way the exact test
+//! ([`super::Obstacles`]) would answer the same: its rounding (about 1e-11 px, 1e-9 px of slack
+//! in its quick acceptance) is far below the margin, and so is the rounding of the squares
+//! found here (a square missed or added by rounding is touched within 1e-12 px). Only the
+//! segments that touch neither kind alone (those passing within the margin band of the
+//! clearance boundary, or in the one-pixel band where neither condition is decided) are
+//! measured exactly, run by run.
+//!
+//! # Memory
+//! Two bit planes of the map, in caller memory ([`sure_words`]): 100 KiB for a 640 x 640 map,
+//! 3.5 KiB for 120 x 222.
+
+use crate::error::{Buffer, CapacityError};
+use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
+use crate::grid::morph::{erode_free, Disc};
+
+/// How far inside (sure clear) or beyond (sure blocked) the clearance radius a pixel must be,
+/// px: far above every rounding of the exact test and of the square walk, and above the
+/// [`crate::segments::LANE_INSET_PX`] by which lane cutting widens the radius.
+pub const SURE_MARGIN_PX: f64 = 0.01;
+
+/// Radii (px) within this of the one the planes were built for are answered from them: the
+/// margin less this still dwarfs every rounding.
+const SURE_REACH_PX: f64 = 0.002;
+
+/// Half the diagonal of a pixel square: the farthest a point of the square lies from its
+/// centre (the rounding of the smaller radius to `f32` is far within the margin).
+const HALF_DIAGONAL_PX: f64 = core::f64::consts::FRAC_1_SQRT_2;
+
+/// `u64` words the two planes of a `width` x `height` map take.
+pub const fn sure_words(width: usize, height: usize) -> usize {
+    2 * plane_words(width, height)
+}
+
+/// What the sure pixels say about a segment or a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Verdict {
+    /// Every point clears the radius.
+    Clear,
+    /// Some point is closer than the radius.
+    Blocked,
+    /// Not settled: measure it.
+    Open,
+}
+
+/// How [`SurePixels::walk`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Walk {
+    /// The planes do not answer (another radius, or the segment reaches the outside).
+    Unanswered,
+    /// Every square touched is sure clear (no patch was given).
+    Clear,
+    /// A sure blocked square is touched, or a patch failed.
+    Blocked,
+    /// Every patch passed.
+    Passed,
+}
+
+/// How [`SurePixels::walk`] groups the squares that are not sure clear.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Grouping {
+    /// In patches of nearby rows and a bounded hull (a run may fall in two patches' reach).
+    Near,
+    /// All in one patch (each run within reach of them is met once).
+    One,
+}
+
+/// Squares of rows `y0..=y1`, columns `c0..=c1`: the hull of some of the squares a segment
+/// touches that are not sure clear. The runs that can come within the radius plus
+/// [`SURE_MARGIN_PX`] of them lie within [`patch_reach`] rows and columns of the hull.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Patch {
+    pub(crate) y0: usize,
+    pub(crate) y1: usize,
+    pub(crate) c0: usize,
+    pub(crate) c1: usize,
+}
+
+/// Rows and columns (whole px) beyond a patch within which the runs that may come closer than
+/// `r` plus [`SURE_MARGIN_PX`] to it lie, with one to spare for rounding.
+pub(crate) fn patch_reach(r: f64) -> usize {
+    libm::ceil(r + SURE_MARGIN_PX) as usize + 1
+}
+
+/// Widest hull of a [`Grouping::Near`] patch, in [`patch_reach`]es: wider, a new patch starts
+/// (a long segment along a wall gets several small windows rather than one over all of it).
+const PATCH_SPAN_REACHES: usize = 4;
+
+/// One row of the squares a segment touches.
+enum Row {
+    Clear,
+    Blocked,
+    /// The first and last square that is not sure clear.
+    Open(usize, usize),
+}
+
+/// The sure clear and sure blocked pixels of a map at one clearance radius (see the module
+/// docs).
+#[derive(Clone, Copy, Debug)]
+pub struct SurePixels<'a> {
+    pub(super) clear: BitPlane<'a>,
+    pub(super) blocked: BitPlane<'a>,
+    /// The radius the planes were built for.
+    r: f64,
+}
+
+impl<'a> SurePixels<'a> {
+    /// The sure pixels of `free` (bit = free pixel) at clearance radius `r`, in `words`
+    /// ([`sure_words`]).
+    pub fn build(
+        free: &BitPlane,
+        r: f32,
+        words: &'a mut [u64],
+    ) -> Result<SurePixels<'a>, CapacityError> {
+        let (w, h) = (free.width(), free.height());
+        let pw = plane_words(w, h);
+        CapacityError::check(Buffer::SurePlanes, 2 * pw, words.len())?;
+        let (cw, bw) = words[..2 * pw].split_at_mut(pw);
+        let misfit = CapacityError { buffer: Buffer::SurePlanes, needed: 2 * pw, capacity: 0 };
+        let m = SURE_MARGIN_PX as f32;
+        {
+            // (both planes are `pw` words: they always fit)
+            let mut clear = BitPlaneMut::new(w, h, &mut *cw).ok_or(misfit)?;
+            erode_free(free, &Disc::squares(r + m), &mut clear);
+            let mut blocked = BitPlaneMut::new(w, h, &mut *bw).ok_or(misfit)?;
+            // the c-space at the smaller radius, inverted (a radius at or below zero marks
+            // nothing: sure blocked then stays empty)
+            let rb = (f64::from(r) - SURE_MARGIN_PX - HALF_DIAGONAL_PX) as f32;
+            if rb > 0.0 {
+                erode_free(free, &Disc::clearance(rb), &mut blocked);
+                let mask = crate::grid::morph::last_word_mask(w);
+                let n = words_per_row(w);
+                for y in 0..h {
+                    let row = blocked.row_mut(y);
+                    for v in row.iter_mut() {
+                        *v = !*v;
+                    }
+                    row[n - 1] &= mask;
+                }
+            } else {
+                blocked.clear();
+            }
+        }
+        Ok(SurePixels {
+            clear: BitPlane::new(w, h, cw).ok_or(misfit)?,
+            blocked: BitPlane::new(w, h, bw).ok_or(misfit)?,
+            r: f64::from(r),
+        })
+    }
+
+    /// Whether the planes answer for radius `r`.
+    fn answers(&self, r: f64) -> bool {
+        (r - self.r).abs() <= SURE_REACH_PX
+    }
+
+    /// Walks the closed squares the segment `a`-`b` (finite coordinates) touches, row by row,
+    /// for radius `r`, and hands the squares that are not sure clear to `patch` in groups (each
+    /// with its hull); a `false` from `patch` ends the walk with [`Walk::Blocked`]. A sure
+    /// blocked square ends it so too when `stop_at_blocked` (else it counts as not sure clear).
+    /// `grouping`: how the squares are grouped ([`Grouping`]).
+    pub(crate) fn walk(
+        &self,
+        a: (f64, f64),
+        b: (f64, f64),
+        r: f64,
+        grouping: Grouping,
+        stop_at_blocked: bool,
+        mut patch: impl FnMut(Patch) -> bool,
+    ) -> Walk {
+        if !self.answers(r) {
+            return Walk::Unanswered;
+        }
+        let width = self.clear.width();
+        let (w, h) = (width as f64, self.clear.height() as f64);
+        let (xmin, xmax) = (a.0.min(b.0), a.0.max(b.0));
+        let (ymin, ymax) = (a.1.min(b.1), a.1.max(b.1));
+        if !(xmin >= 0.0 && ymin >= 0.0 && xmax < w && ymax < h) {
+            return Walk::Unanswered; // reaches the outside: the exact test says so
+        }
+        let reach = patch_reach(r);
+        let mut open: Option<Patch> = None;
+        let mut given = false;
+        // x along the segment as a function of y (rounding moves a square's edge by 1e-12 px at
+        // most: a square missed or added so is touched within that, which the margin covers)
+        let slope = if b.1 != a.1 { (b.0 - a.0) / (b.1 - a.1) } else { 0.0 };
+        let x_at = |y: f64| if b.1 != a.1 { a.0 + (y - a.1) * slope } else { a.0 };
+        for y in ymin as usize..=ymax as usize {
+            let yf = y as f64;
+            // the part of the segment in the row's closed strip, and the squares it touches
+            let (xl, xh) = if b.1 == a.1 {
+                (xmin, xmax)
+            } else {
+                let (p, q) = (x_at(yf.max(ymin)), x_at((yf + 1.0).min(ymax)));
+                (p.min(q).max(xmin), p.max(q).min(xmax))
+            };
+            let c0 = (xl.max(0.0) as usize).min(width - 1);
+            let c1 = (xh.max(0.0) as usize).min(width - 1);
+            let Some((n0, n1)) = (match self.row_scan(y, c0, c1) {
+                Row::Clear => None,
+                Row::Blocked if stop_at_blocked => return Walk::Blocked,
+                Row::Blocked => Some((c0, c1)),
+                Row::Open(n0, n1) => Some((n0, n1)),
+            }) else {
+                continue;
+            };
+            let here = Patch { y0: y, y1: y, c0: n0, c1: n1 };
+            open = Some(match open {
+                None => here,
+                Some(p) => {
+                    let (c0, c1) = (p.c0.min(n0), p.c1.max(n1));
+                    let near = y - p.y1 <= 2 * reach && c1 - c0 <= PATCH_SPAN_REACHES * reach;
+                    if grouping == Grouping::One || near {
+                        Patch { y0: p.y0, y1: y, c0, c1 }
+                    } else {
+                        given = true;
+                        if !patch(p) {
+                            return Walk::Blocked;
+                        }
+                        here
+                    }
+                }
+            });
+        }
+        match open {
+            None if !given => Walk::Clear,
+            None => Walk::Passed,
+            Some(p) if patch(p) => Walk::Passed,
+            Some(_) => Walk::Blocked,
+        }
+    }
+
+    /// The verdict on the box `[x0, x1] x [y0, y1]` at radius `r`.
+    pub(crate) fn boxed(&self, x0: f64, y0: f64, x1: f64, y1: f64, r: f64) -> Verdict {
+        let (w, h) = (self.clear.width() as f64, self.clear.height() as f64);
+        if !(self.answers(r) && x0 >= 0.0 && y0 >= 0.0 && x1 < w && y1 < h) || x0 > x1 || y0 > y1 {
+            return Verdict::Open;
+        }
+        let (c0, c1) = (x0 as usize, x1 as usize);
+        let mut all_clear = true;
+        for y in y0 as usize..=y1 as usize {
+            match self.row_scan(y, c0, c1) {
+                Row::Blocked => return Verdict::Blocked,
+                Row::Open(..) => all_clear = false,
+                Row::Clear => {}
+            }
+        }
+        if all_clear {
+            Verdict::Clear
+        } else {
+            Verdict::Open
+        }
+    }
+
+    /// The squares `c0..=c1` of row `y`: all sure clear, one sure blocked, or the first and
+    /// last that are not sure clear.
+    fn row_scan(&self, y: usize, c0: usize, c1: usize) -> Row {
+        let (clear, blocked) = (self.clear.row(y), self.blocked.row(y));
+        let (w0, w1) = (c0 / 64, c1 / 64);
+        let mut first = None;
+        let mut last = 0;
+        for wi in w0..=w1 {
+            let lo = if wi == w0 { u64::MAX << (c0 % 64) } else { u64::MAX };
+            let hi = if wi == w1 { u64::MAX >> (63 - c1 % 64) } else { u64::MAX };
+            let mask = lo & hi;
+            if blocked[wi] & mask != 0 {
+                return Row::Blocked;
+            }
+            let open = !clear[wi] & mask;
+            if open != 0 {
+                first = first.or(Some(wi * 64 + open.trailing_zeros() as usize));
+                last = wi * 64 + 63 - open.leading_zeros() as usize;
+            }
+        }
+        match first {
+            None => Row::Clear,
+            Some(f) => Row::Open(f, last),
+        }
+    }
+}
