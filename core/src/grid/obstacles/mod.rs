@@ -175,8 +175,9 @@ impl<'a> Obstacles<'a> {
     /// when `f` returns `false`, and then returns `false`.
     fn runs_of(&self, p: Patch, r: f64, mut f: impl FnMut(f64, f64, f64, f64) -> bool) -> bool {
         let k = patch_reach(r);
-        // whole columns: the runs with `end >= lo` and `start <= hi` (as `row_runs` finds them)
-        let (lo, hi) = (p.c0.saturating_sub(k), p.c1 + 1 + k);
+        // whole columns: the runs with `end >= lo` and `start <= hi`, those with a square at
+        // most `k` columns from the patch's (`end` is exclusive)
+        let (lo, hi) = ((p.c0 + 1).saturating_sub(k), p.c1 + k);
         let k0 = lo.saturating_sub(1) / BLOCK_PX;
         for y in p.y0.saturating_sub(k)..(p.y1 + k + 1).min(self.height) {
             let (rs, re) = (self.row_start[y] as usize, self.row_start[y + 1] as usize);

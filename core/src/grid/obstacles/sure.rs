@@ -90,9 +90,11 @@ pub(crate) struct Patch {
 }
 
 /// Rows and columns (whole px) beyond a patch within which the runs that may come closer than
-/// `r` plus [`SURE_MARGIN_PX`] to it lie, with one to spare for rounding.
+/// `r` plus [`SURE_MARGIN_PX`] to it lie: a square `k` rows away is `k - 1` away, so `k` up to
+/// `ceil(r + margin)` (and a millionth of a pixel more, for a point of the segment that lies
+/// in a square of the patch only up to rounding).
 pub(crate) fn patch_reach(r: f64) -> usize {
-    libm::ceil(r + SURE_MARGIN_PX) as usize + 1
+    libm::ceil(r + SURE_MARGIN_PX + 1e-6) as usize
 }
 
 /// Widest hull of a [`Grouping::Near`] patch, in [`patch_reach`]es: wider, a new patch starts
@@ -266,19 +268,38 @@ impl<'a> SurePixels<'a> {
 
     /// The squares `c0..=c1` of row `y`: all sure clear, one sure blocked, or the first and
     /// last that are not sure clear.
+    #[inline]
     fn row_scan(&self, y: usize, c0: usize, c1: usize) -> Row {
-        let (clear, blocked) = (self.clear.row(y), self.blocked.row(y));
+        let at = y * self.clear.stride();
+        let (w0, w1) = (at + c0 / 64, at + c1 / 64);
+        let (clear, blocked) = (&self.clear.words()[w0..=w1], &self.blocked.words()[w0..=w1]);
+        if w0 == w1 {
+            // one word (most segments' rows)
+            let mask = (u64::MAX << (c0 % 64)) & (u64::MAX >> (63 - c1 % 64));
+            let open = !clear[0] & mask;
+            return if blocked[0] & mask != 0 {
+                Row::Blocked
+            } else if open == 0 {
+                Row::Clear
+            } else {
+                let base = c0 & !63;
+                Row::Open(
+                    base + open.trailing_zeros() as usize,
+                    base + 63 - open.leading_zeros() as usize,
+                )
+            };
+        }
         let (w0, w1) = (c0 / 64, c1 / 64);
         let mut first = None;
         let mut last = 0;
-        for wi in w0..=w1 {
+        for (k, wi) in (w0..=w1).enumerate() {
             let lo = if wi == w0 { u64::MAX << (c0 % 64) } else { u64::MAX };
             let hi = if wi == w1 { u64::MAX >> (63 - c1 % 64) } else { u64::MAX };
             let mask = lo & hi;
-            if blocked[wi] & mask != 0 {
+            if blocked[k] & mask != 0 {
                 return Row::Blocked;
             }
-            let open = !clear[wi] & mask;
+            let open = !clear[k] & mask;
             if open != 0 {
                 first = first.or(Some(wi * 64 + open.trailing_zeros() as usize));
                 last = wi * 64 + 63 - open.leading_zeros() as usize;
