@@ -19,9 +19,12 @@
 //! clearance boundary, or in the one-pixel band where neither condition is decided) are
 //! measured exactly, run by run.
 //!
+//! A long segment first looks at a coarse plane (a bit per 8 x 8 block whose pixels are all
+//! sure clear) and skips the rows of each band of blocks it finds all clear.
+//!
 //! # Memory
-//! Two bit planes of the map, in caller memory ([`sure_words`]): 100 KiB for a 640 x 640 map,
-//! 3.5 KiB for 120 x 222.
+//! Two bit planes of the map and the coarse plane, in caller memory ([`sure_words`]): 101.3 KiB
+//! for a 640 x 640 map, 7.2 KiB for 120 x 222, 3.9 MiB for 4000 x 4000.
 
 use crate::error::{Buffer, CapacityError};
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
@@ -40,9 +43,13 @@ const SURE_REACH_PX: f64 = 0.002;
 /// centre (the rounding of the smaller radius to `f32` is far within the margin).
 const HALF_DIAGONAL_PX: f64 = core::f64::consts::FRAC_1_SQRT_2;
 
-/// `u64` words the two planes of a `width` x `height` map take.
+/// Side of the blocks of [`SurePixels`]' coarse plane, px.
+const COARSE_PX: usize = 8;
+
+/// `u64` words the planes of a `width` x `height` map take: the two planes and the coarse one.
 pub const fn sure_words(width: usize, height: usize) -> usize {
     2 * plane_words(width, height)
+        + plane_words(width.div_ceil(COARSE_PX), height.div_ceil(COARSE_PX))
 }
 
 /// What the sure pixels say about a segment or a box.
@@ -115,6 +122,9 @@ enum Row {
 pub struct SurePixels<'a> {
     pub(super) clear: BitPlane<'a>,
     pub(super) blocked: BitPlane<'a>,
+    /// Blocks of [`COARSE_PX`] x [`COARSE_PX`] pixels all sure clear: a long segment skips
+    /// their rows without a look at its squares.
+    pub(super) coarse: BitPlane<'a>,
     /// The radius the planes were built for.
     r: f64,
 }
@@ -129,9 +139,12 @@ impl<'a> SurePixels<'a> {
     ) -> Result<SurePixels<'a>, CapacityError> {
         let (w, h) = (free.width(), free.height());
         let pw = plane_words(w, h);
-        CapacityError::check(Buffer::SurePlanes, 2 * pw, words.len())?;
-        let (cw, bw) = words[..2 * pw].split_at_mut(pw);
-        let misfit = CapacityError { buffer: Buffer::SurePlanes, needed: 2 * pw, capacity: 0 };
+        let (gw, gh) = (w.div_ceil(COARSE_PX), h.div_ceil(COARSE_PX));
+        let needed = sure_words(w, h);
+        CapacityError::check(Buffer::SurePlanes, needed, words.len())?;
+        let (cw, rest) = words[..needed].split_at_mut(pw);
+        let (bw, gwords) = rest.split_at_mut(pw);
+        let misfit = CapacityError { buffer: Buffer::SurePlanes, needed, capacity: 0 };
         let m = SURE_MARGIN_PX as f32;
         {
             // (both planes are `pw` words: they always fit)
@@ -155,10 +168,28 @@ impl<'a> SurePixels<'a> {
             } else {
                 blocked.clear();
             }
+            // the coarse plane: a block whose every pixel is sure clear (blocks the map's edge
+            // cuts are not: their pixels are near the outside anyway)
+            let mut coarse = BitPlaneMut::new(gw, gh, &mut *gwords).ok_or(misfit)?;
+            coarse.clear();
+            let clear = clear.view();
+            for by in 0..h / COARSE_PX {
+                for bx in 0..w / COARSE_PX {
+                    let (x0, y0) = (bx * COARSE_PX, by * COARSE_PX);
+                    let full = (y0..y0 + COARSE_PX).all(|y| {
+                        let byte = clear.row(y)[x0 / 64] >> (x0 % 64) & 0xff;
+                        byte == 0xff
+                    });
+                    if full {
+                        coarse.set(bx as i32, by as i32, true);
+                    }
+                }
+            }
         }
         Ok(SurePixels {
             clear: BitPlane::new(w, h, cw).ok_or(misfit)?,
             blocked: BitPlane::new(w, h, bw).ok_or(misfit)?,
+            coarse: BitPlane::new(gw, gh, gwords).ok_or(misfit)?,
             r: f64::from(r),
         })
     }
@@ -199,7 +230,26 @@ impl<'a> SurePixels<'a> {
         // most: a square missed or added so is touched within that, which the margin covers)
         let slope = if b.1 != a.1 { (b.0 - a.0) / (b.1 - a.1) } else { 0.0 };
         let x_at = |y: f64| if b.1 != a.1 { a.0 + (y - a.1) * slope } else { a.0 };
-        for y in ymin as usize..=ymax as usize {
+        let mut skip_to = 0usize;
+        let (ya, yb) = (ymin as usize, ymax as usize);
+        for y in ya..=yb {
+            if y == ya || y % COARSE_PX == 0 {
+                // a band of rows within one row of blocks: skipped if every block it touches
+                // is all sure clear (the squares of each row lie within the band's x-range)
+                let band_end = (y / COARSE_PX + 1) * COARSE_PX; // exclusive
+                let (p, q) = (x_at((y as f64).max(ymin)), x_at((band_end as f64).min(ymax)));
+                let (xl, xh) = if b.1 == a.1 {
+                    (xmin, xmax)
+                } else {
+                    (p.min(q).max(xmin), p.max(q).min(xmax))
+                };
+                if self.coarse_clear(y / COARSE_PX, xl, xh) {
+                    skip_to = band_end;
+                }
+            }
+            if y < skip_to {
+                continue;
+            }
             let yf = y as f64;
             // the part of the segment in the row's closed strip, and the squares it touches
             let (xl, xh) = if b.1 == a.1 {
@@ -264,6 +314,20 @@ impl<'a> SurePixels<'a> {
         } else {
             Verdict::Open
         }
+    }
+
+    /// `true` if the blocks of block row `by` over columns `[xl, xh]` are all sure clear.
+    fn coarse_clear(&self, by: usize, xl: f64, xh: f64) -> bool {
+        let g = &self.coarse;
+        if by >= g.height() {
+            return false;
+        }
+        let (b0, b1) = (xl.max(0.0) as usize / COARSE_PX, xh.max(0.0) as usize / COARSE_PX);
+        if b1 >= g.width() {
+            return false;
+        }
+        let row = g.row(by);
+        (b0..=b1).all(|bx| row[bx / 64] >> (bx % 64) & 1 == 1)
     }
 
     /// The squares `c0..=c1` of row `y`: all sure clear, one sure blocked, or the first and

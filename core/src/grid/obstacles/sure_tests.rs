@@ -66,6 +66,16 @@ fn sure_pixels_keep_their_margins() {
             }
         }
         assert!(clear > 0 && (r < 1.0 || blocked > 0), "r {r}: {clear} clear, {blocked} blocked");
+        // a coarse block is set exactly when its 8 x 8 pixels are all sure clear
+        let mut full = 0;
+        for by in 0..h as i32 / 8 {
+            for bx in 0..w as i32 / 8 {
+                let all = (0..64).all(|i| sure.clear.get(bx * 8 + i % 8, by * 8 + i / 8));
+                assert_eq!(sure.coarse.get(bx, by), all, "block {bx},{by} r {r}");
+                full += usize::from(all);
+            }
+        }
+        assert!(r > 8.0 || full > 0, "r {r}: no full block");
     }
 }
 
