@@ -30,6 +30,8 @@ use crate::error::{Buffer, CapacityError};
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::morph::{erode_free, Disc};
 
+use super::{Obstacles, BLOCK_PX};
+
 /// How far inside (sure clear) or beyond (sure blocked) the clearance radius a pixel must be,
 /// px: far above every rounding of the exact test and of the square walk, and above the
 /// [`crate::segments::LANE_INSET_PX`] by which lane cutting widens the radius.
@@ -373,5 +375,60 @@ impl<'a> SurePixels<'a> {
             None => Row::Clear,
             Some(f) => Row::Open(f, last),
         }
+    }
+}
+
+impl Obstacles<'_> {
+    /// [`SurePixels::walk`] over the segment `a`-`b` at radius `r`, handing `f` the rectangle of
+    /// every run within reach of the squares that are not sure clear (see [`Self::runs_of`]).
+    pub(super) fn sure_walk(
+        &self,
+        a: (f64, f64),
+        b: (f64, f64),
+        r: f64,
+        grouping: Grouping,
+        stop_at_blocked: bool,
+        mut f: impl FnMut(f64, f64, f64, f64) -> bool,
+    ) -> Walk {
+        let Some(sure) = self.sure else { return Walk::Unanswered };
+        sure.walk(a, b, r, grouping, stop_at_blocked, |p| self.runs_of(p, r, &mut f))
+    }
+
+    /// Calls `f(x0, y0, x1, y1)` for the rectangle of every run within [`patch_reach`] of the
+    /// patch `p`: among them every run closer than `r` plus [`SURE_MARGIN_PX`] to the segment
+    /// whose squares the patch holds, since the segment's other squares are sure clear (the
+    /// runs left out would pass any test at `r`: leaving them out changes no answer). Stops
+    /// when `f` returns `false`, and then returns `false`.
+    fn runs_of(&self, p: Patch, r: f64, mut f: impl FnMut(f64, f64, f64, f64) -> bool) -> bool {
+        let k = patch_reach(r);
+        // whole columns: the runs with `end >= lo` and `start <= hi`, those with a square at
+        // most `k` columns from the patch's (`end` is exclusive)
+        let (lo, hi) = ((p.c0 + 1).saturating_sub(k), p.c1 + k);
+        let k0 = lo.saturating_sub(1) / BLOCK_PX;
+        for y in p.y0.saturating_sub(k)..(p.y1 + k + 1).min(self.height) {
+            let (rs, re) = (self.row_start[y] as usize, self.row_start[y + 1] as usize);
+            let row = &self.runs[rs..re];
+            let mut i = if lo == 0 || k0 >= self.nb {
+                if lo == 0 {
+                    0
+                } else {
+                    row.len()
+                }
+            } else {
+                usize::from(self.blocks[y * self.nb + k0])
+            };
+            while i < row.len() && usize::from(row[i].end) < lo {
+                i += 1;
+            }
+            let yf = y as f64;
+            while i < row.len() && usize::from(row[i].start) <= hi {
+                let v = row[i];
+                if !f(f64::from(v.start), yf, f64::from(v.end), yf + 1.0) {
+                    return false;
+                }
+                i += 1;
+            }
+        }
+        true
     }
 }
