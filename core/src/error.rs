@@ -70,10 +70,12 @@ pub enum Buffer {
     SavedVisits,
     /// The region's row extents (one per map row).
     RowExtents,
-    /// The obstacle runs' row index (one per map row, plus one).
+    /// The obstacle runs' row and block index (`u32` words).
     ObstacleIndex,
     /// The obstacle runs of the map.
     ObstacleRuns,
+    /// The sure clear and sure blocked pixels (two bit planes, `u64` words).
+    SurePlanes,
     /// The order's scratch (neighbour lists, cost cache), also completion's and the anchored
     /// beam's (`u32` words).
     Scratch,
@@ -113,6 +115,7 @@ impl Buffer {
             Buffer::RowExtents => "row extents",
             Buffer::ObstacleIndex => "obstacle row index",
             Buffer::ObstacleRuns => "obstacle runs",
+            Buffer::SurePlanes => "sure-pixel planes",
             Buffer::Scratch => "order scratch",
             Buffer::Waypoints => "output waypoints",
             Buffer::Anchors => "wall anchors",
@@ -132,11 +135,12 @@ impl Buffer {
             Buffer::Arena | Buffer::FreePlane | Buffer::RegionPlane | Buffer::CoverPlane => {
                 "u64 words"
             }
-            Buffer::Router => "u64 words",
+            Buffer::Router | Buffer::SurePlanes => "u64 words",
             Buffer::Scratch => "u32 words",
             Buffer::Items | Buffer::BoundaryPieces | Buffer::OrderSegments => "items",
             Buffer::Visits | Buffer::SavedVisits => "visits",
-            Buffer::RowExtents | Buffer::ObstacleIndex => "rows",
+            Buffer::RowExtents => "rows",
+            Buffer::ObstacleIndex => "u32 words",
             Buffer::ObstacleRuns | Buffer::BcdcSliceRuns => "runs",
             Buffer::Waypoints | Buffer::RoutePoints => "points",
             Buffer::Anchors => "anchors",

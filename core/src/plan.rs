@@ -28,7 +28,7 @@ use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::morph::check_radius;
-use crate::grid::obstacles::Obstacles;
+use crate::grid::obstacles::{Obstacles, SurePixels};
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
 use crate::route::Router;
 use crate::workspace::Workspace;
@@ -78,8 +78,10 @@ pub fn plan(
     if 2.0 * clearance > w as f32 || 2.0 * clearance > h as f32 {
         return Err(PlanError::RobotWiderThanMap);
     }
-    // the largest disc the planner builds: the robust part of the region's (below)
-    check_radius(clearance + staircase_ripple(clearance))?;
+    // the largest disc the planner builds: the robust part of the region's (below), or the
+    // sure pixels' (r + SURE_MARGIN_PX), whichever is wider
+    let sure = clearance + crate::grid::obstacles::SURE_MARGIN_PX as f32;
+    check_radius((clearance + staircase_ripple(clearance)).max(sure))?;
     let pw = plane_words(w, h);
     let plane_of = |buffer, words: &mut [u64]| -> Result<(), CapacityError> {
         CapacityError::check(buffer, pw, words.len())
@@ -111,6 +113,8 @@ pub fn plan(
     }
     // the obstacles as runs: the exact geometry every piece of path is checked against
     let obstacles = Obstacles::build(&free, ws.obstacle_index, ws.obstacle_runs)?;
+    // ... and the sure pixels, which settle most tests of that geometry without measuring
+    let obstacles = obstacles.with_sure(SurePixels::build(&free, clearance, ws.sure)?);
     let mut cs_m = plane_mut(w, h, &mut *cover_w)?;
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
