@@ -264,6 +264,21 @@ pub(crate) fn full_builds(
         };
         pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
     }
+    // border laps, the lanes clipped inside them: other lanes, so a build of their own
+    for f in finalists.iter() {
+        let variant = Variant { beam: f.beam, completion: Completion::Laps };
+        let built = match build_path(scene, bufs, f.angle, variant, out) {
+            // with all of the output (no kept copy to make room for), a lapped path that does
+            // not fit is not a candidate: the other variants' paths did fit (the output no
+            // longer holds the last one's: the winner is built again)
+            Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && pick.keep.is_none() => {
+                pick.last = None;
+                continue;
+            }
+            r => r?,
+        };
+        pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
+    }
     let best = pick.best.map_or(Choice { angle: 0.0, variant: Variant::DEFAULT }, |b| b.1);
     let built = if pick.keep.is_some() {
         pick.best_built

@@ -81,6 +81,10 @@ pub(crate) enum Completion {
     WallsAndPoints,
     /// Wall pieces only: every point target is left to the spurs of the last round.
     WallsThenSpurs,
+    /// Border laps (every boundary piece of the region, [`crate::completion::laps`]) with the
+    /// lanes clipped inside the band they sweep, then wall pieces and point targets for what
+    /// is left.
+    Laps,
 }
 
 impl Completion {
@@ -92,6 +96,43 @@ impl Completion {
     /// The round may add point targets.
     pub(crate) fn points(self) -> bool {
         self != Completion::WallsThenSpurs
+    }
+
+    /// How the lanes end: at the c-space edge, or clipped inside the laps' band.
+    pub(crate) fn lane_ends(self) -> LaneEnds {
+        if self == Completion::Laps {
+            LaneEnds::InsideLaps
+        } else {
+            LaneEnds::AtEdge
+        }
+    }
+}
+
+/// Where a lane ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum LaneEnds {
+    /// At the exact clearance boundary (the c-space edge).
+    AtEdge,
+    /// [`LAP_INSET_WIDTHS`] robot widths further in: the border laps sweep the band outside.
+    InsideLaps,
+}
+
+/// How far inside the c-space edge lanes end when border laps run along it, in robot widths:
+/// a lap on the edge covers `w / 2` beyond it, and a lane's end cap `w / 2` beyond its end,
+/// so lanes ending half a width in leave no gap where they meet the lap squarely.
+pub(crate) const LAP_INSET_WIDTHS: f32 = 0.5;
+
+impl LaneEnds {
+    /// The space lanes are cut from: the scene's, its clearance grown by the inset (the
+    /// obstacles and the region are the same, so every lane is still body-clear).
+    pub(crate) fn space<'s>(self, scene: &Scene<'s>) -> Space<'s> {
+        match self {
+            LaneEnds::AtEdge => scene.space,
+            LaneEnds::InsideLaps => Space {
+                clearance: scene.space.clearance + LAP_INSET_WIDTHS * scene.b,
+                ..scene.space
+            },
+        }
     }
 }
 
@@ -167,7 +208,9 @@ pub(crate) fn build_path(
     variant: Variant,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
-    let (built, n_main) = lanes(scene, bufs, angle, variant.beam, OrderEffort::Full, out)?;
+    let ends = variant.completion.lane_ends();
+    let n_main = cut_lanes_within(scene, bufs, angle, variant.beam, &ends.space(scene))?;
+    let built = order_and_emit(scene, bufs, n_main, OrderEffort::Full, out)?;
     Ok(finish(scene, bufs, n_main, built, variant.completion, out)?.0)
 }
 
@@ -193,6 +236,17 @@ pub(crate) fn cut_lanes(
     angle: f32,
     beam: BeamKind,
 ) -> Result<usize, PlanError> {
+    cut_lanes_within(scene, bufs, angle, beam, &scene.space)
+}
+
+/// [`cut_lanes`] against `space` (the scene's, or its clearance grown: [`LaneEnds::space`]).
+pub(crate) fn cut_lanes_within(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    beam: BeamKind,
+    space: &Space,
+) -> Result<usize, PlanError> {
     let beam = match beam {
         BeamKind::Anchored => Beam::anchored(
             &scene.region,
@@ -205,7 +259,7 @@ pub(crate) fn cut_lanes(
     };
     let segs = &mut *bufs.segs;
     let mut k = 0usize;
-    let n = cut_main_segments(&scene.space, &scene.ext, &beam, |s| {
+    let n = cut_main_segments(space, &scene.ext, &beam, |s| {
         if let Some(slot) = segs.get_mut(k) {
             *slot = Item::lane(s);
         }

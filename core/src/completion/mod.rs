@@ -9,6 +9,7 @@
 
 pub mod boundary;
 pub mod coverage;
+pub(crate) mod laps;
 pub mod nearest;
 pub(crate) mod spurs;
 pub(crate) mod walls;
@@ -16,7 +17,8 @@ pub(crate) mod walls;
 use crate::build::{
     cover_path, emit, estimated_link_cost, insert_targets, Buffers, Built, Completion, Scene,
 };
-use crate::completion::coverage::completion_targets;
+use crate::completion::coverage::{completion_targets, covered_free};
+use crate::completion::laps::{add_laps, insert_laps};
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
@@ -31,6 +33,8 @@ use walls::add_wall_pieces;
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Round {
     pub(crate) end: usize,
+    /// The border laps are `bufs.segs[n..laps_end]` (none unless [`Completion::Laps`]).
+    pub(crate) laps_end: usize,
     pub(crate) walls_end: usize,
     /// How far it went.
     pub(crate) reached: FirstRound,
@@ -64,7 +68,8 @@ pub(crate) fn finish(
 ) -> Result<(Built, Round), PlanError> {
     let path = &out[..lanes.waypoints];
     let first = add_completion_targets(scene, bufs, n_main, n_main, path, completion)?;
-    Ok((finish_from(scene, bufs, n_main, first.end, lanes, out)?, first))
+    let built = finish_items(scene, bufs, n_main, first.laps_end, first.end, lanes, out)?;
+    Ok((built, first))
 }
 
 /// [`finish`] after its first completion round, whose items are `bufs.segs[n_main..n]`.
@@ -76,8 +81,23 @@ pub(crate) fn finish_from(
     lanes: Built,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
+    finish_items(scene, bufs, n_main, n_main, n, lanes, out)
+}
+
+/// [`finish_from`] with border laps: `bufs.segs[n_main..laps_end]` are laps (inserted chain by
+/// chain), the rest up to `n` wall pieces and point targets.
+fn finish_items(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    n_main: usize,
+    laps_end: usize,
+    n: usize,
+    lanes: Built,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
     let mut built = if n > n_main {
-        insert_targets(scene, bufs, n_main, n);
+        insert_laps(scene, bufs, n_main, laps_end);
+        insert_targets(scene, bufs, laps_end, n);
         {
             let segs = &bufs.segs[..n];
             let visits = &mut bufs.visits[..n];
@@ -110,11 +130,26 @@ pub(crate) fn add_completion_targets(
 ) -> Result<Round, PlanError> {
     // covered coverable pixels (a path point off a pixel centre can also reach a few free
     // pixels no centre reaches: those do not count)
-    let covered = cover_path(scene, bufs, path);
+    let mut covered = cover_path(scene, bufs, path);
+    // laps first, whatever the coverage: the lanes were clipped for them
+    let n = if completion == Completion::Laps {
+        let end = add_laps(scene, bufs, n);
+        covered = covered_free(&scene.coverable, &bufs.cover.view());
+        end
+    } else {
+        n
+    };
+    let laps_end = n;
     let allowed = (scene.coverable_px as f64 * (1.0 - f64::from(scene.goal_pct) / 100.0)) as u64;
     let missing = scene.coverable_px.saturating_sub(covered);
     if missing <= allowed {
-        return Ok(Round { end: n, walls_end: n, reached: FirstRound::Nothing, met: true });
+        return Ok(Round {
+            end: n,
+            walls_end: n,
+            laps_end,
+            reached: FirstRound::Nothing,
+            met: true,
+        });
     }
     let mut need = missing - allowed;
     let n = if completion.walls() {
@@ -123,7 +158,7 @@ pub(crate) fn add_completion_targets(
         n
     };
     let reached = if need == 0 { FirstRound::Walls } else { FirstRound::Points };
-    let walls_round = Round { end: n, walls_end: n, reached, met: need == 0 };
+    let walls_round = Round { end: n, walls_end: n, laps_end, reached, met: need == 0 };
     if need == 0 || !completion.points() {
         return Ok(walls_round);
     }

@@ -1,0 +1,269 @@
+//! Border laps (issue 22): one lap along the region's c-space edge and one around each of its
+//! holes, the peer's move. Lanes one width apart that run into a wall leave the band along it
+//! uncovered, and its first pixel rows are covered only from within a pixel of the edge: point
+//! targets reach them one detour at a time, a lap sweeps the whole band in one pass. The lap is
+//! the chain of the region's boundary pieces ([`crate::completion::boundary`], traced once per
+//! plan), each already body-clear; the lanes of a lapped build end inside the band the lap
+//! sweeps ([`crate::build::LaneEnds::InsideLaps`]), and completion adds only what lap and lanes
+//! both miss.
+
+use crate::build::{Buffers, Scene};
+use crate::completion::coverage::rasterize_path;
+use crate::error::{Buffer, CapacityError};
+use crate::geometry::{dist2_point_segment, Point};
+use crate::grid::cspace::{Clearance, Space};
+use crate::tour::{Item, Visit};
+
+/// How far a lap piece may be moved outwards onto the exact clearance boundary, px: a boundary
+/// piece is a chord of border pixel centres within a pixel of them
+/// ([`crate::completion::boundary`]), so it lies up to about a pixel and a half inside the
+/// boundary.
+const HUG_MAX_PX: f32 = 2.0;
+/// Halvings of the outward move's interval: [`HUG_MAX_PX`] / 2^10, 0.002 px.
+const HUG_STEPS: u32 = 10;
+/// How far off a piece's midpoint the region is probed for its outside, px.
+const OUTSIDE_PROBE_PX: f32 = 1.5;
+
+/// `piece` moved sideways towards the outside of the region as far as it stays clear (to
+/// within [`HUG_MAX_PX`] / 2^[`HUG_STEPS`] of the exact clearance boundary): a lap on the
+/// boundary itself covers the wall's pixels that a chord of pixel centres misses by a sliver
+/// each (the teeth of a staircase wall). Its ends stay on region pixels, in sight of their
+/// centres (where the router reaches them). Unchanged where the outside is not clear-cut (both
+/// or neither side of the piece in the region); `None` where even the piece itself has an end
+/// the router cannot reach (a stretch cut from a chord of pixel centres may end off the
+/// region's pixels).
+fn hug(space: &Space, piece: Item) -> Option<Item> {
+    let d = piece.b.sub(piece.a);
+    let len = d.norm();
+    if len < 1e-3 {
+        return None;
+    }
+    let n = Point::new(-d.y / len, d.x / len);
+    let mid = piece.a.lerp(piece.b, 0.5);
+    let inside = |p: Point| {
+        let (x, y) = p.pixel();
+        space.region.get(x, y)
+    };
+    // an end the router can reach: on a region pixel, in sight of its centre
+    let reachable = |p: Point| {
+        let (x, y) = p.pixel();
+        let c = Point::pixel_centre(x as usize, y as usize);
+        space.region.get(x, y) && space.segment_clear(p, c)
+    };
+    let fits = |o: Point| {
+        let (a, b) = (piece.a.add(o), piece.b.add(o));
+        reachable(a) && reachable(b) && space.segment_clear(a, b)
+    };
+    if !fits(Point::new(0.0, 0.0)) {
+        return None;
+    }
+    let probe = n.scale(OUTSIDE_PROBE_PX);
+    let out = match (inside(mid.add(probe)), inside(mid.sub(probe))) {
+        (false, true) => n,
+        (true, false) => n.scale(-1.0),
+        _ => return Some(piece),
+    };
+    let (mut lo, mut hi) = (0.0f32, HUG_MAX_PX);
+    for _ in 0..HUG_STEPS {
+        let t = 0.5 * (lo + hi);
+        if fits(out.scale(t)) {
+            lo = t;
+        } else {
+            hi = t;
+        }
+    }
+    let o = out.scale(lo);
+    Some(Item { a: piece.a.add(o), b: piece.b.add(o), ..piece })
+}
+
+/// Longest stretch of a boundary piece moved outwards as one, px: the exact clearance
+/// boundary along a staircase wall dips about a pixel into every step (the robot reaches
+/// deeper into a step a few pixels long than at its corners), and a lap following the dips
+/// covers the wall's pixels there, each of which would otherwise be a point target.
+const LAP_SUB_PX: f32 = 3.0;
+/// Most distance of a vertex of the hugged stretches from the lap piece they are merged into,
+/// px (along straight walls the stretches line up and become one piece again).
+const LAP_MERGE_PX: f32 = 0.1;
+/// Most stretches merged into one lap piece (the vertices checked against its chord).
+const LAP_MERGE_MAX: usize = 16;
+
+/// Grows lap pieces from hugged stretches: consecutive stretches whose vertices are within
+/// [`LAP_MERGE_PX`] of one clear chord become one piece.
+struct LapMerger {
+    /// The piece being grown: its start, and the vertices after it (its end last).
+    start: Option<Point>,
+    verts: heapless::Vec<Point, LAP_MERGE_MAX>,
+}
+
+impl LapMerger {
+    /// Adds the stretch `a`-`b`; returns a finished piece when the stretch does not extend the
+    /// one being grown.
+    fn push(&mut self, space: &Space, a: Point, b: Point) -> Option<Item> {
+        if let (Some(s), Some(&e)) = (self.start, self.verts.last()) {
+            let joined = e.dist(a) <= LAP_MERGE_PX;
+            let straight = joined
+                && !self.verts.is_full()
+                && self
+                    .verts
+                    .iter()
+                    .all(|&v| dist2_point_segment(v, s, b) <= LAP_MERGE_PX * LAP_MERGE_PX)
+                && dist2_point_segment(a, s, b) <= LAP_MERGE_PX * LAP_MERGE_PX
+                && space.segment_clear(s, b);
+            if straight {
+                let _ = self.verts.push(b);
+                return None;
+            }
+        }
+        let done = self.finish();
+        self.start = Some(a);
+        let _ = self.verts.push(b);
+        done
+    }
+
+    fn finish(&mut self) -> Option<Item> {
+        let piece = match (self.start, self.verts.last()) {
+            (Some(s), Some(&e)) => Some(Item::wall(s, e)),
+            _ => None,
+        };
+        self.start = None;
+        self.verts.clear();
+        piece
+    }
+}
+
+/// Appends the border laps to `bufs.segs` after the first `n`: every boundary piece of `scene`
+/// in the traced order (each starts where the one before ended, so the order chains them), cut
+/// into stretches of at most [`LAP_SUB_PX`] each moved outwards onto the clearance boundary
+/// ([`hug`]) and merged again where they line up. Draws what they cover into `bufs.cover` and
+/// returns the new end. Pieces that do not fit are noted in the shortfall (completion then
+/// covers their band as it would without laps).
+pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
+    // the fine laps when they fit the items' room, else the pieces as cut (a build whose
+    // completion then runs short of room misses the goal and loses to the other variants)
+    let room = bufs.segs.len().saturating_sub(n);
+    let fine = lap_pieces(scene, bufs, n, LAP_SUB_PX, false).1 - n <= room;
+    let sub = if fine { LAP_SUB_PX } else { f32::INFINITY };
+    let (k, needed) = lap_pieces(scene, bufs, n, sub, true);
+    if needed > k {
+        let cap = bufs.segs.len();
+        bufs.shortfall.note(CapacityError { buffer: Buffer::Items, needed, capacity: cap });
+    }
+    k
+}
+
+/// [`add_laps`] with stretches of at most `sub` px: returns the new end and how many items the
+/// laps need; with `write` unset only counts them (nothing is stored or drawn).
+fn lap_pieces(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    n: usize,
+    sub: f32,
+    write: bool,
+) -> (usize, usize) {
+    let mut k = n;
+    let mut needed = n;
+    let mut merger = LapMerger { start: None, verts: heapless::Vec::new() };
+    let put = |piece: Item, k: &mut usize, needed: &mut usize, bufs: &mut Buffers| {
+        *needed += 1;
+        if !write {
+            return;
+        }
+        if let Some(slot) = bufs.segs.get_mut(*k) {
+            *slot = piece;
+            *k += 1;
+            rasterize_path(&mut bufs.cover, [piece.a, piece.b].into_iter(), scene.r);
+        }
+    };
+    for piece in scene.border {
+        let parts = libm::ceilf(piece.length() / sub).max(1.0) as u32;
+        for i in 0..parts {
+            let (t0, t1) = (i as f32 / parts as f32, (i + 1) as f32 / parts as f32);
+            let sub = Item::wall(piece.a.lerp(piece.b, t0), piece.a.lerp(piece.b, t1));
+            let done = match hug(&scene.space, sub) {
+                Some(h) => merger.push(&scene.space, h.a, h.b),
+                None => merger.finish(),
+            };
+            if let Some(done) = done {
+                put(done, &mut k, &mut needed, bufs);
+            }
+        }
+    }
+    if let Some(done) = merger.finish() {
+        put(done, &mut k, &mut needed, bufs);
+    }
+    (k, needed)
+}
+
+/// Consecutive boundary pieces whose ends are at most this far apart, px, belong to one lap
+/// (the piece builder starts a piece where the last ended, moved sideways by a fraction of a
+/// pixel at most; a new contour starts anywhere).
+const LAP_JOIN_PX: f32 = 2.0;
+
+/// Inserts the laps `bufs.segs[n_old..n]` into the order `bufs.visits[..n_old]`, each lap as a
+/// whole: the chain of its pieces, entered at the piece and in the direction that make the
+/// cheapest insertion (Euclidean estimate of the links it replaces and adds). A closed lap
+/// (its last piece ends where its first begins) may be entered at any piece and is left where
+/// it was entered; an open one (a piece of its contour was not clear) only at its ends.
+/// Inserted one at a time, the laps' pieces would scatter between the lanes they pass.
+pub(crate) fn insert_laps(scene: &Scene, bufs: &mut Buffers, n_old: usize, n: usize) {
+    let mut first = n_old;
+    let mut len = n_old;
+    while first < n {
+        let segs = &bufs.segs[..n];
+        let mut last = first;
+        while last + 1 < n && segs[last].b.dist(segs[last + 1].a) <= LAP_JOIN_PX {
+            last += 1;
+        }
+        let lap = &segs[first..=last];
+        let closed = lap.len() > 1 && lap[lap.len() - 1].b.dist(lap[0].a) <= LAP_JOIN_PX;
+        let m = lap.len();
+        // the link of the lap broken where it is entered at piece j: the one into j
+        let broken = |j: usize| if j == 0 { 0.0 } else { lap[j - 1].b.dist(lap[j].a) };
+        let wrap = if closed { lap[m - 1].b.dist(lap[0].a) } else { 0.0 };
+        let visits = &mut bufs.visits[..n];
+        let ends = |v: Visit| {
+            let s = segs[v.segment as usize];
+            if v.reversed() {
+                (s.b, s.a)
+            } else {
+                (s.a, s.b)
+            }
+        };
+        // (added cost, position, entry piece, reversed)
+        let mut best = (f32::MAX, len, 0usize, false);
+        let mut prev_exit = scene.start;
+        #[allow(clippy::needless_range_loop)] // i == len is the append position
+        for i in 0..=len {
+            let next_entry = if i < len { Some(ends(visits[i]).0) } else { None };
+            let base = next_entry.map_or(0.0, |q| prev_exit.dist(q));
+            let entries = if closed { m } else { 1 };
+            for j in 0..entries {
+                // forward from piece j round to j - 1, or backward from j - 1 round to j
+                let jl = if j == 0 { m - 1 } else { j - 1 };
+                let saved = if j == 0 { wrap } else { broken(j) } - wrap;
+                for (rev, entry, exit) in
+                    [(false, lap[j].a, lap[jl].b), (true, lap[jl].b, lap[j].a)]
+                {
+                    let add = prev_exit.dist(entry) + next_entry.map_or(0.0, |q| exit.dist(q))
+                        - base
+                        - saved;
+                    if add < best.0 {
+                        best = (add, i, j, rev);
+                    }
+                }
+            }
+            if i < len {
+                prev_exit = ends(visits[i]).1;
+            }
+        }
+        let (_, pos, j, rev) = best;
+        visits.copy_within(pos..len, pos + m);
+        for k in 0..m {
+            // forward: pieces j, j+1, .., j-1; backward: j-1, j-2, .., j, each reversed
+            let piece = if rev { (j + 2 * m - 1 - k) % m } else { (j + k) % m };
+            visits[pos + k] = Visit::new((first + piece) as u32, rev);
+        }
+        len += m;
+        first = last + 1;
+    }
+}
