@@ -3,12 +3,11 @@
 //! It collects candidate orientations (the dominant wall directions of the region, the inertia
 //! axis, the best local minima of a cheap proxy: `Gamma` plus a link per segment), ranks them
 //! by an estimate of the complete path, builds the best few in full (each with the uniform and
-//! the wall-anchored beam and three ways of completion, the best beams also with border laps),
-//! builds BCDC's cells along both axes, and keeps the best by [`crate::build::path_score`].
+//! the wall-anchored beam and three ways of completion) and keeps the best by
+//! [`crate::build::path_score`].
 
 use core::f32::consts::PI;
 
-use crate::bcdc::build::build_bcdc_path;
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
@@ -156,8 +155,7 @@ pub(crate) fn proxy_minima(
 /// point target as a spur), their lanes' order kept from the first stage. Returns the best
 /// build and, if its path is at hand, its figures: with `keep`, the best path is copied there
 /// as it is found; without, only when the best build was the last one (its path is still in
-/// `out`). Last, the finalists with border laps and BCDC's cells along both axes. `quick`:
-/// the uniform beams with point targets only.
+/// `out`). `quick`: the uniform beams with point targets only.
 pub(crate) fn full_builds(
     scene: &Scene,
     bufs: &mut Buffers,
@@ -269,15 +267,17 @@ pub(crate) fn full_builds(
     // border laps, the lanes clipped inside them: other lanes, so a build of their own
     for f in finalists.iter() {
         let variant = Variant { beam: f.beam, completion: Completion::Laps };
-        pick.try_build(scene, bufs, out, Choice { angle: f.angle, variant })?;
-    }
-    // the BCDC baseline's cells along both axes: on offices whose rooms are rectangles its
-    // lanes, fitted cell by cell, are sometimes shorter than any beam's
-    if !quick {
-        for angle in BCDC_AXES {
-            let variant = Variant { beam: BeamKind::Cells, completion: Completion::Points };
-            pick.try_build(scene, bufs, out, Choice { angle, variant })?;
-        }
+        let built = match build_path(scene, bufs, f.angle, variant, out) {
+            // with all of the output (no kept copy to make room for), a lapped path that does
+            // not fit is not a candidate: the other variants' paths did fit (the output no
+            // longer holds the last one's: the winner is built again)
+            Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && pick.keep.is_none() => {
+                pick.last = None;
+                continue;
+            }
+            r => r?,
+        };
+        pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
     }
     let best = pick.best.map_or(Choice { angle: 0.0, variant: Variant::DEFAULT }, |b| b.1);
     let built = if pick.keep.is_some() {
@@ -286,26 +286,6 @@ pub(crate) fn full_builds(
         pick.last.and_then(|(last, b)| (last == best).then_some(b))
     };
     Ok(Winner { angle: best.angle, variant: best.variant, built })
-}
-
-/// The sweep directions of the cells builds `auto` tries (BCDC's own two, [`bcdc_angle`]).
-///
-/// [`bcdc_angle`]: crate::bcdc::build::bcdc_angle
-const BCDC_AXES: [f32; 2] = [PI / 2.0, 0.0];
-
-/// Builds the path of one of `auto`'s choices: the BCDC baseline's for [`BeamKind::Cells`],
-/// else [`build_path`].
-pub(crate) fn build_choice(
-    scene: &Scene,
-    bufs: &mut Buffers,
-    angle: f32,
-    variant: Variant,
-    out: &mut [Waypoint],
-) -> Result<Built, PlanError> {
-    match variant.beam {
-        BeamKind::Cells => build_bcdc_path(scene, bufs, angle, out),
-        BeamKind::Uniform | BeamKind::Anchored => build_path(scene, bufs, angle, variant, out),
-    }
 }
 
 /// Beams that `auto` completes in all three ways.
@@ -352,26 +332,6 @@ pub(crate) struct Pick<'o> {
 }
 
 impl Pick<'_> {
-    /// Builds `choice` ([`build_choice`]) and considers it. With all of the output (no kept
-    /// copy to make room for), a path that does not fit is not a candidate: the first stage's
-    /// paths did fit (and as the output no longer holds the last build's path, the winner is
-    /// built again).
-    fn try_build(
-        &mut self,
-        scene: &Scene,
-        bufs: &mut Buffers,
-        out: &mut [Waypoint],
-        choice: Choice,
-    ) -> Result<(), PlanError> {
-        match build_choice(scene, bufs, choice.angle, choice.variant, out) {
-            Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && self.keep.is_none() => {
-                self.last = None;
-                Ok(())
-            }
-            r => self.consider(scene, bufs, r?, out, choice).map(|_| ()),
-        }
-    }
-
     /// Scores the build just made (its path in `out`), keeps it if best; returns its score.
     pub(crate) fn consider(
         &mut self,

@@ -69,9 +69,6 @@ pub(crate) enum BeamKind {
     Uniform,
     /// [`Beam::anchored`]: lines also on the long walls parallel to the beam.
     Anchored,
-    /// The BCDC baseline's cells ([`crate::bcdc`]): lanes cut and ordered cell by cell, built
-    /// by `bcdc/build.rs` (`auto` tries it too, and keeps it where it is shorter).
-    Cells,
 }
 
 /// How a build's first completion round completes its lanes (the last round always adds what
@@ -258,8 +255,7 @@ pub(crate) fn cut_lanes_within(
             lane_spacing(scene.b),
             bufs.order_scratch,
         )?,
-        // (a cells build cuts its lanes in `bcdc`: here it is the uniform beam it sweeps)
-        BeamKind::Uniform | BeamKind::Cells => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
+        BeamKind::Uniform => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
     let segs = &mut *bufs.segs;
     let mut k = 0usize;

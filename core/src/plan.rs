@@ -16,10 +16,10 @@
 
 use core::f32::consts::PI;
 
-use crate::auto::{auto_angle, build_choice};
+use crate::auto::auto_angle;
 use crate::bcdc::build::{bcdc_angle, build_bcdc_path};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
-use crate::build::{cover_path, Buffers, Built, Scene, Variant};
+use crate::build::{build_path, cover_path, Buffers, Built, Scene, Variant};
 use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
 use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
 use crate::error::{Buffer, CapacityError};
@@ -232,7 +232,7 @@ pub fn plan(
         None if matches!(params.approach, Approach::Bcdc | Approach::BcdcBest) => {
             build_bcdc_path(&scene, &mut bufs, angle, out)?
         }
-        None => build_choice(&scene, &mut bufs, angle, variant, out)?,
+        None => build_path(&scene, &mut bufs, angle, variant, out)?,
     };
     let path = &out[..built.waypoints];
     let cov = CoverageCount {

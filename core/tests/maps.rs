@@ -115,9 +115,7 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
     // times, and the corners around the posts need about three completion items per main
     // segment. The default workspace runs out of room short of the goal and says so; one with
     // room for three covers the goal. (So many main segments also exceed what `auto` keeps
-    // orders of in the visits buffer: its second stage orders those lanes again.) `auto`
-    // also tries BCDC's cells, whose lanes, fitted cell by cell between the posts, leave
-    // fewer corners: it covers the goal in the default room.
+    // orders of in the visits buffer: its second stage orders those lanes again.)
     let (w, h) = (360usize, 360usize);
     let mut words = vec![0u64; plane_words(w, h)];
     let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
@@ -127,18 +125,7 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
             p.set(x, y, !post);
         }
     }
-    {
-        let params = PlanParams { approach: Approach::Auto, ..PlanParams::default() };
-        let layout = WorkspaceLayout::for_needs(Needs::for_map(w, h, 17.0));
-        let planned = plan_words(w, h, words.clone(), &params, &layout);
-        let s = planned.result.expect("plan");
-        let goal = f64::from(params.coverage_goal_pct);
-        assert!(f64::from(s.stats.coverage_pct) >= goal, "auto: {}", s.stats.coverage_pct);
-        assert!(!s.stats.completion_capped, "auto: capped");
-        let worst = worst_clearance(&words, w, h, &planned.out[..s.waypoints]);
-        assert!(worst >= 8.5 - 1.0, "auto: clearance {worst}");
-    }
-    for approach in [Approach::AutoQuick] {
+    for approach in [Approach::Auto, Approach::AutoQuick] {
         let params = PlanParams { approach, ..PlanParams::default() };
         let name = approach.name();
         let mut needs = Needs::for_map(w, h, 17.0);
