@@ -284,3 +284,49 @@ pub(crate) fn insert_laps(scene: &Scene, bufs: &mut Buffers, n_old: usize, n: us
         first = last + 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
+    use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+    use crate::grid::cspace::{build_cspace, testing::Storage};
+    use std::vec;
+
+    #[test]
+    fn hugged_pieces_lie_on_the_clearance_boundary() {
+        // a 60 x 40 room (the map's outside is the wall) and a robot of radius 8.3: the region's
+        // border pixel centres are at 8.5 px from the walls, the clearance boundary at 8.3
+        let (w, h, r) = (60usize, 40usize, 8.3f32);
+        let mut free_w = vec![u64::MAX; plane_words(w, h)];
+        let mut free_m = BitPlaneMut::new(w, h, &mut free_w).unwrap();
+        free_m.mask_padding();
+        let free = BitPlane::new(w, h, &free_w).unwrap();
+        let mut cs_w = vec![0u64; plane_words(w, h)];
+        let mut cs_m = BitPlaneMut::new(w, h, &mut cs_w).unwrap();
+        assert!(build_cspace(&free, r, &mut cs_m) > 0);
+        let region = BitPlane::new(w, h, &cs_w).unwrap();
+        let mut st = Storage::new(&free);
+        let space = st.space(&free, region, r);
+        let mut vis_w = vec![0u64; plane_words(w, h)];
+        let mut visited = BitPlaneMut::new(w, h, &mut vis_w).unwrap();
+        let mut pieces = vec![Item::default(); 64];
+        let mut points = [Point::default(); PIECE_POINTS];
+        let (n, _) = boundary_pieces(&region, &space, &mut visited, 34.0, &mut pieces, &mut points);
+        assert!(n >= 4, "{n} pieces");
+        let mut moved = 0;
+        for p in &pieces[..n] {
+            let hugged = hug(&space, *p).expect("a piece of pixel centres is reachable");
+            assert!(space.segment_clear(hugged.a, hugged.b), "{hugged:?}");
+            let c = space.obstacles.segment_clearance(hugged.a, hugged.b, 2.0 * r);
+            // on the boundary to within the bisection's step (and the clearance's rounding)
+            assert!(c >= r && c <= r + HUG_MAX_PX / (1u32 << HUG_STEPS) as f32 + 1e-3, "{c}");
+            if hugged.a.dist(p.a) > 0.1 {
+                moved += 1;
+            }
+        }
+        // the pieces along the walls moved out by the 0.2 px between pixel centres and boundary
+        assert!(moved >= 4, "{moved} of {n} moved");
+    }
+}
