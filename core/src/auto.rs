@@ -11,8 +11,8 @@ use core::f32::consts::PI;
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
-    build_lapped, build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind,
-    Buffers, Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
+    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Buffers,
+    Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
@@ -267,15 +267,7 @@ pub(crate) fn full_builds(
     // border laps, the lanes clipped inside them: other lanes, so a build of their own
     for f in finalists.iter() {
         let variant = Variant { beam: f.beam, completion: Completion::Laps };
-        let bound = pick.best.map_or(f32::INFINITY, |(s, _)| s);
-        let built = match build_lapped(scene, bufs, f.angle, f.beam, bound, out) {
-            Ok(Some(built)) => built,
-            // its lanes and laps alone are no shorter than the best path (the output may
-            // hold its lanes' path instead of the last build's: the winner is built again)
-            Ok(None) => {
-                pick.last = None;
-                continue;
-            }
+        let built = match build_path(scene, bufs, f.angle, variant, out) {
             // with all of the output (no kept copy to make room for), a lapped path that does
             // not fit is not a candidate: the other variants' paths did fit (the output no
             // longer holds the last one's: the winner is built again)
@@ -283,7 +275,7 @@ pub(crate) fn full_builds(
                 pick.last = None;
                 continue;
             }
-            Err(e) => return Err(e),
+            r => r?,
         };
         pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
     }

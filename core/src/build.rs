@@ -214,32 +214,6 @@ pub(crate) fn build_path(
     Ok(finish(scene, bufs, n_main, built, variant.completion, out)?.0)
 }
 
-/// [`build_path`] with border laps ([`Completion::Laps`]), unless its lanes and laps alone
-/// are already at least `bound` long (`None`: it cannot beat a path of score `bound`, and
-/// neither the lanes' order nor the completion is made). Checked twice: on the lanes' and the
-/// laps' lengths before the order, and with the lanes' links after it.
-pub(crate) fn build_lapped(
-    scene: &Scene,
-    bufs: &mut Buffers,
-    angle: f32,
-    beam: BeamKind,
-    bound: f32,
-    out: &mut [Waypoint],
-) -> Result<Option<Built>, PlanError> {
-    let space = LaneEnds::InsideLaps.space(scene);
-    let n_main = cut_lanes_within(scene, bufs, angle, beam, &space)?;
-    let laps = crate::completion::laps::laps_length(scene, bufs, n_main);
-    let lanes: f32 = bufs.segs[..n_main].iter().map(|s| s.length()).sum();
-    if lanes + laps >= bound {
-        return Ok(None);
-    }
-    let built = order_and_emit(scene, bufs, n_main, OrderEffort::Full, out)?;
-    if built.length + laps >= bound {
-        return Ok(None);
-    }
-    Ok(Some(finish(scene, bufs, n_main, built, Completion::Laps, out)?.0))
-}
-
 /// Main segments of the `beam` at `angle`, their order (into `bufs.visits`) and path (into `out`). Returns the path's figures and the number of
 /// main segments.
 pub(crate) fn lanes(

@@ -138,8 +138,12 @@ impl LapMerger {
 /// returns the new end. Pieces that do not fit are noted in the shortfall (completion then
 /// covers their band as it would without laps).
 pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
-    let sub = lap_stretch(scene, bufs, n);
-    let (k, needed, _) = lap_pieces(scene, bufs, n, sub, true);
+    // the fine laps when they fit the items' room, else the pieces as cut (a build whose
+    // completion then runs short of room misses the goal and loses to the other variants)
+    let room = bufs.segs.len().saturating_sub(n);
+    let fine = lap_pieces(scene, bufs, n, LAP_SUB_PX, false).1 - n <= room;
+    let sub = if fine { LAP_SUB_PX } else { f32::INFINITY };
+    let (k, needed) = lap_pieces(scene, bufs, n, sub, true);
     if needed > k {
         let cap = bufs.segs.len();
         bufs.shortfall.note(CapacityError { buffer: Buffer::Items, needed, capacity: cap });
@@ -147,46 +151,25 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
     k
 }
 
-/// The length of the laps [`add_laps`] would append after the first `n` items (nothing is
-/// stored or drawn): with the lanes' own, a lower bound of a lapped path's length.
-pub(crate) fn laps_length(scene: &Scene, bufs: &mut Buffers, n: usize) -> f32 {
-    let sub = lap_stretch(scene, bufs, n);
-    lap_pieces(scene, bufs, n, sub, false).2
-}
-
-/// The stretch length of [`add_laps`]: the fine laps ([`LAP_SUB_PX`]) when they fit the
-/// items' room after the first `n`, else the pieces as cut (a build whose completion then runs
-/// short of room misses the goal and loses to the other variants).
-fn lap_stretch(scene: &Scene, bufs: &mut Buffers, n: usize) -> f32 {
-    let room = bufs.segs.len().saturating_sub(n);
-    if lap_pieces(scene, bufs, n, LAP_SUB_PX, false).1 - n <= room {
-        LAP_SUB_PX
-    } else {
-        f32::INFINITY
-    }
-}
-
-/// [`add_laps`] with stretches of at most `sub` px: returns the new end, how many items the
-/// laps need and the length of those that fit; with `write` unset only counts and measures
-/// them (nothing is stored or drawn, the end stays `n`).
+/// [`add_laps`] with stretches of at most `sub` px: returns the new end and how many items the
+/// laps need; with `write` unset only counts them (nothing is stored or drawn).
 fn lap_pieces(
     scene: &Scene,
     bufs: &mut Buffers,
     n: usize,
     sub: f32,
     write: bool,
-) -> (usize, usize, f32) {
-    let cap = bufs.segs.len();
-    let (mut k, mut needed, mut length) = (n, n, 0.0f32);
+) -> (usize, usize) {
+    let mut k = n;
+    let mut needed = n;
     let mut merger = LapMerger { start: None, verts: heapless::Vec::new() };
-    let mut put = |piece: Item, k: &mut usize, needed: &mut usize, bufs: &mut Buffers| {
+    let put = |piece: Item, k: &mut usize, needed: &mut usize, bufs: &mut Buffers| {
         *needed += 1;
-        if *needed > cap {
+        if !write {
             return;
         }
-        length += piece.length();
-        if write {
-            bufs.segs[*k] = piece;
+        if let Some(slot) = bufs.segs.get_mut(*k) {
+            *slot = piece;
             *k += 1;
             rasterize_path(&mut bufs.cover, [piece.a, piece.b].into_iter(), scene.r);
         }
@@ -208,7 +191,7 @@ fn lap_pieces(
     if let Some(done) = merger.finish() {
         put(done, &mut k, &mut needed, bufs);
     }
-    (k, needed, length)
+    (k, needed)
 }
 
 /// Consecutive boundary pieces whose ends are at most this far apart, px, belong to one lap
