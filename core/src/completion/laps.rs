@@ -141,37 +141,30 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
     // the fine laps when they fit the items' room, else the pieces as cut (a build whose
     // completion then runs short of room misses the goal and loses to the other variants)
     let room = bufs.segs.len().saturating_sub(n);
-    let fine = lap_pieces(scene, bufs, n, LAP_SUB_PX, false).1 - n <= room;
-    let sub = if fine { LAP_SUB_PX } else { f32::INFINITY };
-    let (k, needed) = lap_pieces(scene, bufs, n, sub, true);
+    let (k, needed) = match lap_pieces(scene, bufs, n, LAP_SUB_PX) {
+        (_, needed) if needed - n > room => lap_pieces(scene, bufs, n, f32::INFINITY),
+        fine => fine,
+    };
     if needed > k {
         let cap = bufs.segs.len();
         bufs.shortfall.note(CapacityError { buffer: Buffer::Items, needed, capacity: cap });
     }
+    for piece in &bufs.segs[n..k] {
+        rasterize_path(&mut bufs.cover, [piece.a, piece.b].into_iter(), scene.r);
+    }
     k
 }
 
-/// [`add_laps`] with stretches of at most `sub` px: returns the new end and how many items the
-/// laps need; with `write` unset only counts them (nothing is stored or drawn).
-fn lap_pieces(
-    scene: &Scene,
-    bufs: &mut Buffers,
-    n: usize,
-    sub: f32,
-    write: bool,
-) -> (usize, usize) {
-    let mut k = n;
-    let mut needed = n;
+/// The laps of [`add_laps`] with stretches of at most `sub` px into `bufs.segs[n..]` (as many
+/// as fit): returns the new end and how many items the laps need.
+fn lap_pieces(scene: &Scene, bufs: &mut Buffers, n: usize, sub: f32) -> (usize, usize) {
+    let (mut k, mut needed) = (n, n);
     let mut merger = LapMerger { start: None, verts: heapless::Vec::new() };
     let put = |piece: Item, k: &mut usize, needed: &mut usize, bufs: &mut Buffers| {
         *needed += 1;
-        if !write {
-            return;
-        }
         if let Some(slot) = bufs.segs.get_mut(*k) {
             *slot = piece;
             *k += 1;
-            rasterize_path(&mut bufs.cover, [piece.a, piece.b].into_iter(), scene.r);
         }
     };
     for piece in scene.border {
