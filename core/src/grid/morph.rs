@@ -369,9 +369,7 @@ mod tests {
     #[test]
     fn disc_rows_follow_the_rule() {
         for measure in [Measure::Centres, Measure::CentreToSquare, Measure::SquareToSquare] {
-            for radius in
-                [0.0f32, 0.4, 1.0, 3.5, 8.5, 17.3, 126.9, 127.5, 128.0, 200.25, 511.0]
-            {
+            for radius in [0.0f32, 0.4, 1.0, 3.5, 8.5, 17.3, 126.9, 127.5, 128.0, 200.25, 511.0] {
                 let d = Disc::build(radius, measure);
                 let r = radius;
                 let gap = |k: i32| match measure {
