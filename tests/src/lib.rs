@@ -67,9 +67,21 @@ pub fn plan_with_margin(
     resolution: f64,
     out: &Path,
 ) -> PlanFile {
+    plan_with(map, width, margin_mm, resolution, &[], out)
+}
+
+/// [`plan_with_margin`] with `extra` arguments (`["--approach", "exhaustive"]`, say).
+pub fn plan_with(
+    map: &Path,
+    width: &str,
+    margin_mm: f64,
+    resolution: f64,
+    extra: &[&str],
+    out: &Path,
+) -> PlanFile {
     let res = resolution.to_string();
     let margin = format!("{margin_mm}mm");
-    let argv = [
+    let mut argv = vec![
         "plan",
         map.to_str().unwrap(),
         "-w",
@@ -81,6 +93,7 @@ pub fn plan_with_margin(
         "-o",
         out.to_str().unwrap(),
     ];
+    argv.extend_from_slice(extra);
     let cli = PlanCli::parse_from(argv);
     execute(&cli.args).expect("planning failed").plan
 }

@@ -59,7 +59,7 @@ const FRAME_BUDGET: u64 = 1024;
 /// the wall histograms and the regions list are out of the stack already. The test reports these,
 /// fails on any other function over budget, and fails on an entry here that is no longer over
 /// budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 8] = [
+const KNOWN_OVER_BUDGET: [(&str, &str); 10] = [
     ("bcdc::build::build_bcdc_path", "BCDC's cells and adjacency (heapless Vecs of MAX_CELLS = 512, MAX_ADJACENCIES = 2048) and the lane-cell list, inlined; only --approach bcdc"),
     ("bcdc::bcdc_order", "the same BCDC cells and adjacency where not inlined into build_bcdc_path"),
     ("bcdc::cells::decompose", "[u32; MAX_CELLS] lane and fill arrays, a slice's intervals and runs"),
@@ -68,6 +68,8 @@ const KNOWN_OVER_BUDGET: [(&str, &str); 8] = [
     ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),
     ("auto::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs)"),
     ("build::cut_lanes", "the lane cutter's intervals, inlined (cut_main_segments' 1 KiB)"),
+    ("plan::plan", "1144-1184 B since the sure pixels (issue 22): the obstacles with their block index and sure planes, the space and the region's views, held across the whole pipeline in one 224-line function; the fix is issue 22 item 5's split of plan() into stages"),
+    ("completion::add_completion_targets", "1040 B since the border laps (issue 22): the lap round's ends beside the wall round's"),
 ];
 
 /// Maps the STM32F405 layout cannot hold today, with why; the fix is item 3 of issue 15 (a

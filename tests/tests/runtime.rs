@@ -24,13 +24,17 @@ use khepera_protocol::motion::{Move, MoveKind};
 use khepera_sim::{DriveParams, FaultConfig, Firmware, FirmwareConfig, Pose};
 
 const MAP: &str = "02_001__120x222.png";
+/// The approach of the tests' plan (see `setup`).
+const FIXTURE: [&str; 2] = ["--approach", "exhaustive"];
 const SEND: &str = env!("CARGO_BIN_EXE_isoc-e2e-send");
 const SIM: &str = env!("CARGO_BIN_EXE_isoc-e2e-sim");
 const TIMEOUT: Duration = Duration::from_secs(120);
 
 fn setup(dir: &Path) -> (PathBuf, PlanFile) {
     let plan_path = dir.join("plan.json");
-    let plan = plan(&map_path(MAP), "130mm", 7.65, &plan_path);
+    // the paper's exhaustive approach: main segments the length of the room, the long
+    // straights these tests stop the robot on (`auto`'s border laps leave 02_001 none)
+    let plan = plan_with(&map_path(MAP), "130mm", MISSION_MARGIN_MM, 7.65, &FIXTURE, &plan_path);
     (plan_path, plan)
 }
 

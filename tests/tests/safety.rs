@@ -25,6 +25,8 @@ use khepera_sim::{FaultConfig, Pose, SimReport};
 use serialport::SerialPort as _;
 
 const MAP: &str = "02_001__120x222.png";
+/// The approach of the tests' plan (see `setup`).
+const FIXTURE: [&str; 2] = ["--approach", "auto-quick"];
 const SEND: &str = env!("CARGO_BIN_EXE_isoc-e2e-send");
 const SPEEDUP: f64 = 100.0;
 
@@ -38,7 +40,9 @@ struct Setup {
 fn setup() -> Setup {
     let dir = tempfile::tempdir().unwrap();
     let plan_path = dir.path().join("plan.json");
-    let plan = plan(&map_path(MAP), "130mm", 7.65, &plan_path);
+    // auto-quick (no border laps): main segments the length of the room, the long straights
+    // the unmapped box is put on (`auto`'s border laps leave 02_001 none)
+    let plan = plan_with(&map_path(MAP), "130mm", MISSION_MARGIN_MM, 7.65, &FIXTURE, &plan_path);
     let journal = dir.path().join("journal.log");
     Setup { _dir: dir, plan_path, plan, journal }
 }
