@@ -98,6 +98,21 @@ pub fn plan_with(
     execute(&cli.args).expect("planning failed").plan
 }
 
+/// `true` when the slow job asks for every seed of a matrix (`ISOC_FULL=1`, scripts/slow.sh);
+/// CI keeps one case of each.
+pub fn full() -> bool {
+    std::env::var_os("ISOC_FULL").is_some_and(|v| v == "1")
+}
+
+/// `all` under [`full`], else its first `ci` entries.
+pub fn seeds<T: Copy>(all: &[T], ci: usize) -> Vec<T> {
+    if full() {
+        all.to_vec()
+    } else {
+        all[..ci.min(all.len())].to_vec()
+    }
+}
+
 pub fn send_args(args: &[&str]) -> SendArgs {
     SendCli::parse_from(std::iter::once("send").chain(args.iter().copied())).args
 }

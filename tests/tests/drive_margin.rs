@@ -103,10 +103,10 @@ fn check_map(name: &str, width: &str, seeds: &[u64]) {
 
 #[test]
 fn the_lab_map_at_17_px_drives_clear_at_the_margin_the_rule_demands() {
-    check_map("03_001__640x640.png", "17px", &[1, 2]);
+    check_map("03_001__640x640.png", "17px", &seeds(&[1, 2], 1));
 }
 
 #[test]
 fn the_02_003_room_at_130_mm_drives_clear_at_the_margin_the_rule_demands() {
-    check_map("02_003__300x300.png", "130mm", &[1, 2, 3]);
+    check_map("02_003__300x300.png", "130mm", &seeds(&[1, 2, 3], 1));
 }

@@ -323,7 +323,8 @@ fn the_issues_reset_is_rebased_within_the_margin_or_stops_the_robot() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for seed in ["23", "7"] {
+    // seed 23 is the issue's (the reset in a turn); 7 too under ISOC_FULL=1 (scripts/slow.sh)
+    for seed in seeds(&["23", "7"], 1) {
         let journal = dir.path().join(format!("{seed}.log"));
         let mut sim = Process::new(SIM)
             .args(["--pty", "--map", s(&map), "--seed", seed])
