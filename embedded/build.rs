@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use isoc_core::grid::bitplane::{plane_words, BitPlane};
 use isoc_core::grid::obstacles::count_obstacle_runs;
 
-/// Luma at or above which a pixel is free (`isoc_host::mapio::FREE_THRESHOLD`).
+/// Luma at or above which a pixel is free (`isoc_host::maps::FREE_THRESHOLD`).
 const FREE_THRESHOLD: u8 = 128;
 
 fn main() {

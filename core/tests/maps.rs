@@ -24,7 +24,7 @@ fn load(path: &std::path::Path) -> (usize, usize, Vec<u64>) {
 }
 
 /// Clearance shortfall allowed for the rounding of the `f32` waypoints, px: the host's
-/// independent checker's allowance (`isoc_host::check::FLOAT_ROUNDING_PX`); an `f32` of a
+/// independent checker's allowance (`isoc_host::checker::FLOAT_ROUNDING_PX`); an `f32` of a
 /// coordinate below 4096 px is within 2.5e-4 px of the value the planner computed.
 const FLOAT_ROUNDING_PX: f64 = 1e-3;
 

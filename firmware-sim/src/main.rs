@@ -21,8 +21,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use clap::Parser;
-use isoc_host::mapio;
-use isoc_host::planio::PlanFile;
+use isoc_host::maps;
+use isoc_host::planfile::PlanFile;
 use khepera_sim::map::MapImage;
 use khepera_sim::model::OdometryError;
 use khepera_sim::serve::{serve, EndReason, SimConfig};
@@ -192,7 +192,7 @@ impl Write for PtyMaster {
 }
 
 /// The simulator's world from a map as `isoc` reads it.
-fn map_image(map: &mapio::Map, mm_per_px: f64, path: &Path) -> Result<MapImage, String> {
+fn map_image(map: &maps::Map, mm_per_px: f64, path: &Path) -> Result<MapImage, String> {
     MapImage::from_free(map.width(), map.height(), map.free(), mm_per_px)
         .map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -222,12 +222,12 @@ fn run(cli: Cli) -> Result<(), String> {
         None => None,
     };
     let map = match &cli.map {
-        Some(path) => Some(mapio::load(path).map_err(|e| e.to_string())?),
+        Some(path) => Some(maps::load(path).map_err(|e| e.to_string())?),
         None => None,
     };
     let res = cli
         .resolution
-        .or_else(|| map.as_ref().and_then(mapio::Map::resolution_mm_per_px))
+        .or_else(|| map.as_ref().and_then(maps::Map::resolution_mm_per_px))
         .or_else(|| plan.as_ref().map(|p| p.resolution_mm_per_px));
     if let Some(r) = res {
         if !(r.is_finite() && r > 0.0) {

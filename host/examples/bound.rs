@@ -1,4 +1,4 @@
-//! The area bound and the dead-end bound ([`isoc_host::bound`]) of each map:
+//! The area bound and the dead-end bound ([`isoc_host::bench::length_bound`]) of each map:
 //!
 //! ```sh
 //! cargo run --release -p isoc-host --example bound -- maps/*.png [--width 17] [--goal 99.6]
@@ -7,8 +7,8 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use isoc_host::bound::lower_bound;
-use isoc_host::mapio;
+use isoc_host::bench::length_bound::lower_bound;
+use isoc_host::maps;
 
 #[derive(Parser)]
 #[command(about = "Lower bounds on the length of a covering path")]
@@ -32,7 +32,7 @@ fn main() {
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for path in &cli.maps {
-        let map = match mapio::load(path) {
+        let map = match maps::load(path) {
             Ok(m) => m,
             Err(e) => {
                 eprintln!("error: {e}");

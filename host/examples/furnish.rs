@@ -1,4 +1,4 @@
-//! Generates furnished floor plans ([`isoc_host::furnish`]):
+//! Generates furnished floor plans ([`isoc_host::maps::furnished`]):
 //!
 //! ```sh
 //! cargo run --release -p isoc-host --example furnish -- --seed 7 --size 1000x800 [--rotate 20] --out room.png
@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::Parser;
-use isoc_host::furnish::{furnish, FurnishParams, SHIPPED};
+use isoc_host::maps::furnished::{furnish, FurnishParams, SHIPPED};
 
 #[derive(Parser)]
 #[command(about = "Generate furnished floor plans (white free, black obstacle)")]

@@ -13,9 +13,9 @@ use std::path::PathBuf;
 use clap::Parser;
 use isoc_core::plan::{Approach, PlanParams};
 use isoc_host::bench::efficiency;
-use isoc_host::check;
-use isoc_host::mapio;
-use isoc_host::planning::plan_map;
+use isoc_host::checker;
+use isoc_host::maps;
+use isoc_host::planner::plan_map;
 
 #[derive(Parser)]
 #[command(about = "Path length against coverage goal")]
@@ -47,7 +47,7 @@ fn main() {
     println!("| {} |", head.join(" | "));
     println!("|---|{}", "---:|".repeat(cli.goals.len()));
     for path in &cli.maps {
-        let map = mapio::load(path).unwrap_or_else(|e| {
+        let map = maps::load(path).unwrap_or_else(|e| {
             eprintln!("error: {e}");
             std::process::exit(2);
         });
@@ -65,7 +65,7 @@ fn main() {
                 Ok(p) => {
                     let pts: Vec<(f64, f64)> =
                         p.waypoints.iter().map(|w| (f64::from(w.p.x), f64::from(w.p.y))).collect();
-                    let rep = check::check(&map, cli.width, 0.0, &pts);
+                    let rep = checker::check(&map, cli.width, 0.0, &pts);
                     let len = f64::from(p.summary.stats.length_px);
                     let grow = last
                         .map_or(String::new(), |l| format!(" {:+.1} %", 100.0 * (len / l - 1.0)));

@@ -2,7 +2,7 @@
 //! when `--peer` names a driver, with the peer), then runs the judge's `evaluate.py` (coverage,
 //! efficiency) and `clearance.py` (exact clearance) on every plan file, and prints one markdown
 //! table per approach, a summary table, and the length split of our plans
-//! ([`isoc_host::anatomy`]).
+//! ([`isoc_host::bench::length_breakdown`]).
 //!
 //! ```sh
 //! cargo run --release -p isoc-host --example judge_table -- maps/*.png \
@@ -21,10 +21,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use clap::Parser;
-use isoc_host::anatomy::{anatomy, Anatomy};
+use isoc_host::bench::length_breakdown::{anatomy, Anatomy};
 use isoc_host::bench::{mean, median};
 use isoc_host::cmd::plan::{execute, PlanArgs};
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
 use serde::Serialize;
 
 #[derive(Parser)]

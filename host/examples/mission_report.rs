@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
 use khepera_protocol::motion::{compile, DriveConfig, Move};
 
 fn main() {

@@ -4,9 +4,9 @@ use std::path::PathBuf;
 
 use isoc_core::plan::PlanError;
 
-use crate::mapio::MapError;
-use crate::planio::PlanIoError;
-use crate::safe_write::WriteError;
+use crate::maps::MapError;
+use crate::outputs::safe_write::WriteError;
+use crate::planfile::PlanIoError;
 
 /// Exit code for usage and input errors (bad arguments, unreadable or unsuitable maps).
 pub const EXIT_INPUT: i32 = 2;

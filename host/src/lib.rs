@@ -1,35 +1,33 @@
 //! The host side of isoc: map loading, plan files, pictures, an independent path checker, and
 //! the `isoc` subcommands built on them.
+//!
+//! One folder per concept: [`maps`] (map files, the map frame, what a robot can reach),
+//! [`planfile`] (plan.json, its validation, its export), [`planner`] (the core run on a map, the
+//! drive model), [`checker`] (the independent checker), [`pictures`] (SVG and PNG), [`bench`]
+//! (the measurements and their report), [`robot`] (the serial link and the mission runner),
+//! [`outputs`] (output files that never lose an input or an older file) and [`cmd`] (one module
+//! per subcommand).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod anatomy;
 pub mod bench;
-pub mod bound;
-pub mod check;
+pub mod checker;
 pub mod cmd;
-pub mod drive_constants;
 pub mod error;
-pub mod export;
-pub mod fonts;
-pub mod frame;
-pub mod furnish;
-pub mod journal;
 pub mod localize;
 pub mod localized_mission;
-pub mod maphash;
-pub mod mapio;
+pub mod maps;
 pub mod outputs;
-pub mod plancheck;
-pub mod planio;
-pub mod planning;
-pub mod png;
-pub mod preflight;
-pub mod regions;
+pub mod pictures;
+pub mod planfile;
+pub mod planner;
 pub mod robot;
-pub mod safe_write;
-pub mod scene;
-pub mod svg;
-pub mod umbmark;
 pub mod units;
+
+// The paths the localisation files (`localize.rs`, `localized_mission.rs`, `cmd/localized.rs`)
+// still name. Their own branch moves them into `localisation/` and names the new paths; these
+// aliases go with that move.
+use checker as check;
+use maps as mapio;
+use planfile::validate as plancheck;

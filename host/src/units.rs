@@ -5,7 +5,7 @@
 //! Millimetres need the map's resolution (mm per pixel) to become pixels.
 //!
 //! A point is `X,Y` in pixels of the image frame (`20,35` or `20px,35px`) or in metres of the
-//! ROS map frame (`1.20m,3.45m`, see [`crate::frame`]).
+//! ROS map frame (`1.20m,3.45m`, see [`crate::maps::map_frame`]).
 
 use std::fmt;
 use std::str::FromStr;

@@ -186,7 +186,7 @@ fn sizes_are_checked_before_decoding() {
     // A file larger than any supported map can be (sparse: no disk used).
     let huge = dir.path().join("huge.pgm");
     let f = std::fs::File::create(&huge).unwrap();
-    f.set_len(isoc_host::mapio::MAX_MAP_FILE_BYTES + 1).unwrap();
+    f.set_len(isoc_host::maps::MAX_MAP_FILE_BYTES + 1).unwrap();
     refused(
         &["plan", huge.to_str().unwrap(), "-w", "17px"],
         2,

@@ -7,8 +7,8 @@ use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
-use isoc_host::check::check;
-use isoc_host::mapio::Map;
+use isoc_host::checker::check;
+use isoc_host::maps::Map;
 
 /// A room rotated by `deg` about the map's centre: free inside a `rw` x `rh` rectangle.
 fn rotated_room(w: usize, h: usize, rw: f64, rh: f64, deg: f64) -> Map {

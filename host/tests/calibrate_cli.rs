@@ -3,7 +3,7 @@
 
 use std::process::{Command, Output};
 
-use isoc_host::umbmark::{end_offset, square, Direction};
+use isoc_host::robot::umbmark::{end_offset, square, Direction};
 use khepera_protocol::motion::DriveConfig;
 
 fn isoc(args: &[&str]) -> Output {

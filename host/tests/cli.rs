@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use image::{GrayImage, Luma};
-use isoc_host::check;
-use isoc_host::mapio;
-use isoc_host::planio::{Leg, PlanFile};
+use isoc_host::checker;
+use isoc_host::maps;
+use isoc_host::planfile::{Leg, PlanFile};
 
 const ROBOT_PX: f64 = 17.0;
 /// The checker and the core may differ by this much coverage (percentage points).
@@ -45,7 +45,10 @@ fn assert_fails(o: &Output, code: i32, needles: &[&str]) {
 
 /// Plans `map` at 17 px, returns the plan file (as typed and as raw JSON) and the checker's
 /// report.
-fn plan_and_check(map: &Path, extra: &[&str]) -> (PlanFile, serde_json::Value, check::CheckReport) {
+fn plan_and_check(
+    map: &Path,
+    extra: &[&str],
+) -> (PlanFile, serde_json::Value, checker::CheckReport) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("plan.json");
     let mut args =
@@ -61,8 +64,8 @@ fn plan_and_check(map: &Path, extra: &[&str]) -> (PlanFile, serde_json::Value, c
     let raw: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let plan = PlanFile::load(&out).unwrap();
-    let m = mapio::load(map).unwrap();
-    let rep = check::check(&m, plan.robot_width_px, plan.margin_px, &plan.points_px());
+    let m = maps::load(map).unwrap();
+    let rep = checker::check(&m, plan.robot_width_px, plan.margin_px, &plan.points_px());
     (plan, raw, rep)
 }
 
@@ -131,7 +134,7 @@ fn check_map(name: &str) {
     let map = maps_dir().join(name);
     let (plan, raw, rep) = plan_and_check(&map, &[]);
     assert_all_fields(&raw);
-    let m = mapio::load(&map).unwrap();
+    let m = maps::load(&map).unwrap();
     assert_eq!((plan.map.width as usize, plan.map.height as usize), (m.width(), m.height()));
     assert_eq!(plan.robot_width_px, ROBOT_PX);
     assert_eq!(plan.legs.len() + 1, plan.waypoints_px.len());
@@ -333,7 +336,7 @@ fn ros_yaml_with_negate_and_thresholds() {
          negate: 1\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n",
     )
     .unwrap();
-    let m = mapio::load(&yaml).unwrap();
+    let m = maps::load(&yaml).unwrap();
     assert_eq!(m.free_px(), 94 * 64 - 4 * 37);
     assert!(!m.is_free(49, 10), "unknown must be an obstacle");
     assert_eq!(m.resolution_mm_per_px(), Some(50.0));
@@ -344,7 +347,7 @@ fn ros_yaml_with_negate_and_thresholds() {
     let plan = PlanFile::load(&out).unwrap();
     assert_eq!(plan.robot_width_px, 17.0);
     assert_eq!(plan.resolution_mm_per_px, 50.0);
-    let rep = check::check(&m, 17.0, 0.0, &plan.points_px());
+    let rep = checker::check(&m, 17.0, 0.0, &plan.points_px());
     assert!(rep.collision_free(), "{rep:?}");
     // --resolution overrides the YAML's, with a warning.
     let o = isoc(&[
@@ -367,11 +370,11 @@ fn ros_yaml_with_negate_and_thresholds() {
     assert_eq!(PlanFile::load(&out).unwrap().resolution_mm_per_px, 25.0);
     // Thresholds: with free_thresh above 0.5 the grey band (p = 0.498) is free.
     std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\nnegate: 1\noccupied_thresh: 0.9\nfree_thresh: 0.55\n").unwrap();
-    let m = mapio::load(&yaml).unwrap();
+    let m = maps::load(&yaml).unwrap();
     assert_eq!(m.free_px(), 94 * 64);
     // And with occupied_thresh below it, occupied.
     std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\nnegate: 1\noccupied_thresh: 0.45\nfree_thresh: 0.3\n").unwrap();
-    let m = mapio::load(&yaml).unwrap();
+    let m = maps::load(&yaml).unwrap();
     assert_eq!(m.free_px(), 94 * 64 - 4 * 37);
     // Without negate the same picture is all obstacle inside.
     std::fs::write(&yaml, "image: img/room.pgm\nresolution: 0.05\n").unwrap();
@@ -558,7 +561,7 @@ fn speck_filter_is_checked_on_the_filtered_map() {
     assert!(stdout(&o).contains("check: 0 colliding"), "{}", stdout(&o));
     let plan = PlanFile::load(&out).unwrap();
     assert!(plan.stats.specks_removed > 0);
-    let (filtered, removed) = mapio::load(&map).unwrap().without_specks(50);
+    let (filtered, removed) = maps::load(&map).unwrap().without_specks(50);
     assert_eq!(u64::from(removed), plan.stats.specks_removed);
     assert_eq!(filtered.free_px() as u64, plan.stats.free_px);
     assert_fails(
@@ -579,7 +582,7 @@ fn objective_time_turns_less() {
     assert_eq!(raw["objective"], "time");
     assert_eq!(by_length.objective, "length");
     let (l, t) = (&by_length.stats, &by_time.stats);
-    let cost = |s: &isoc_host::planio::PlanStats| s.length_px + 5.8 * s.turning_deg.to_radians();
+    let cost = |s: &isoc_host::planfile::PlanStats| s.length_px + 5.8 * s.turning_deg.to_radians();
     assert!(t.turning_deg < l.turning_deg, "turning {} vs {}", t.turning_deg, l.turning_deg);
     assert!(cost(t) <= cost(l) * (1.0 + 1e-6), "{} vs {}", cost(t), cost(l));
     assert!(rep.collision_free());

@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use isoc_host::mapio::{self, parse_ros_yaml};
-use isoc_host::planio::PlanFile;
+use isoc_host::maps::{self, parse_ros_yaml};
+use isoc_host::planfile::PlanFile;
 use isoc_host::units::{parse_point, Length};
 use proptest::prelude::*;
 
@@ -58,7 +58,7 @@ proptest! {
         let mut data = if png_head { b"\x89PNG\r\n\x1a\n".to_vec() } else { vec![] };
         data.extend_from_slice(&bytes);
         std::fs::write(&p, &data).unwrap();
-        if let Ok(m) = mapio::load(&p) {
+        if let Ok(m) = maps::load(&p) {
             prop_assert!(m.width() > 0 && m.height() > 0);
         }
     }

@@ -1,5 +1,5 @@
 //! The planner on random maps up to 64 x 64 (random rectangles and specks, robot widths, starts,
-//! approaches and goals), each plan judged by the independent checker (`isoc_host::check`),
+//! approaches and goals), each plan judged by the independent checker (`isoc_host::checker`),
 //! which shares no code with the planner.
 //!
 //! What is promised, and so asserted: `plan` never panics (a bad request is an error value), and
@@ -17,8 +17,8 @@ use isoc_core::geometry::Point;
 use isoc_core::grid::bitplane::BitPlane;
 use isoc_core::plan::{plan, Approach, PlanError, PlanParams, PlanSummary, Waypoint};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
-use isoc_host::check::check;
-use isoc_host::mapio::Map;
+use isoc_host::checker::check;
+use isoc_host::maps::Map;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use image::{GrayImage, Luma};
-use isoc_host::check;
-use isoc_host::mapio;
-use isoc_host::planio::PlanFile;
+use isoc_host::checker;
+use isoc_host::maps;
+use isoc_host::planfile::PlanFile;
 
 fn isoc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_isoc")).args(args).output().expect("run isoc")
@@ -61,7 +61,7 @@ fn a_split_map_reports_the_regions_it_leaves_out() {
         assert!(out.contains(l.trim()), "summary lacks {l:?}:\n{out}");
     }
     // Every suggested start is accepted and plans that region.
-    let map = mapio::load(&yaml).unwrap();
+    let map = maps::load(&yaml).unwrap();
     for l in &lines {
         let start = l.split("--start ").nth(1).unwrap().split(' ').next().unwrap();
         let p = dir.path().join("r.json");
@@ -77,7 +77,7 @@ fn a_split_map_reports_the_regions_it_leaves_out() {
         ]);
         assert_eq!(o.status.code(), Some(0), "{start}: {}", stderr(&o));
         let plan = PlanFile::load(&p).unwrap();
-        let rep = check::check(&map, plan.robot_width_px, plan.margin_px, &plan.points_px());
+        let rep = checker::check(&map, plan.robot_width_px, plan.margin_px, &plan.points_px());
         assert!(rep.collision_free() && rep.coverage_pct >= 99.5, "{start}: {rep:?}");
         // The metres printed beside it name the same start.
         let metres = l.split("(= ").nth(1).unwrap().trim_end_matches(')');
@@ -136,11 +136,11 @@ fn all_regions_plans_each_as_a_mission_and_send_drives_one() {
     assert_eq!(missions.len(), 3);
     // Mission 1 is the plan of the single-region file.
     assert_eq!(missions[0].waypoints_px, plan.waypoints_px);
-    let map = mapio::load(&yaml).unwrap();
+    let map = maps::load(&yaml).unwrap();
     let mut coverable = 0;
     for n in 1..=3 {
         let m = plan.mission(n).unwrap();
-        let rep = check::check(&map, m.robot_width_px, m.margin_px, &m.points_px());
+        let rep = checker::check(&map, m.robot_width_px, m.margin_px, &m.points_px());
         assert!(rep.collision_free(), "mission {n}: {rep:?}");
         assert!(rep.coverage_pct >= 99.5, "mission {n} covers {:.2} %", rep.coverage_pct);
         coverable += rep.coverable_px;

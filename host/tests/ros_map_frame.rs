@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use image::{GrayImage, Luma};
-use isoc_host::check;
-use isoc_host::export::RosPath;
-use isoc_host::mapio;
-use isoc_host::planio::PlanFile;
+use isoc_host::checker;
+use isoc_host::maps;
+use isoc_host::planfile::export::RosPath;
+use isoc_host::planfile::PlanFile;
 
 fn isoc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_isoc")).args(args).output().expect("run isoc")
@@ -130,7 +130,7 @@ fn a_start_in_metres_is_the_same_pixel() {
 fn unknown_cells_are_obstacles_unless_freed() {
     let dir = tempfile::tempdir().unwrap();
     let yaml = ros_map(dir.path());
-    let map = mapio::load(&yaml).unwrap();
+    let map = maps::load(&yaml).unwrap();
     assert_eq!(map.unknown_px(), 400);
     assert!(!map.is_free(100, 60) && map.is_unknown(100, 60));
     let out = dir.path().join("p.json");
@@ -140,13 +140,13 @@ fn unknown_cells_are_obstacles_unless_freed() {
     let p = plan(&yaml, &out, &[]);
     assert_eq!(p.unknown_cells.as_deref(), Some("obstacle"));
     // The path keeps its distance from the unknown patch like from any obstacle.
-    let rep = check::check(&map, 17.0, 0.0, &p.points_px());
+    let rep = checker::check(&map, 17.0, 0.0, &p.points_px());
     assert!(rep.collision_free(), "{rep:?}");
     // --unknown free: the patch is planned through and covered.
     let p = plan(&yaml, &out, &["--unknown", "free"]);
     assert_eq!(p.unknown_cells.as_deref(), Some("free"));
     let freed = map.with_unknown_free();
-    let rep = check::check(&freed, 17.0, 0.0, &p.points_px());
+    let rep = checker::check(&freed, 17.0, 0.0, &p.points_px());
     assert!(rep.collision_free() && rep.coverage_pct >= 99.5, "{rep:?}");
     assert_eq!(p.stats.free_px, freed.free_px() as u64);
     let o = isoc(&["plan", yaml.to_str().unwrap(), "-w", "0.85m", "--unknown", "free"]);
@@ -232,12 +232,12 @@ fn ros_modes_scale_and_raw() {
         "image: raw.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nmode: raw\nnegate: 0\n",
     )
     .unwrap();
-    let m = mapio::load(&yaml).unwrap();
+    let m = maps::load(&yaml).unwrap();
     assert_eq!((m.free_px(), m.unknown_px()), (48 * 36, 8 * 36));
     // The same image as trinary: 0 is black, occupied; 255 free; 100 occupied.
     std::fs::write(&yaml, "image: raw.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nmode: trinary\n")
         .unwrap();
-    let m = mapio::load(&yaml).unwrap();
+    let m = maps::load(&yaml).unwrap();
     // The border (100: p = 0.61, between the thresholds) is unknown in trinary.
     assert_eq!((m.free_px(), m.unknown_px()), (8 * 36, 60 * 40 - 56 * 36));
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use image::{GrayImage, Luma};
-use isoc_host::planio::{PlanFile, MAX_PLAN_FILE_BYTES, MAX_PLAN_WAYPOINTS};
+use isoc_host::planfile::{PlanFile, MAX_PLAN_FILE_BYTES, MAX_PLAN_WAYPOINTS};
 
 fn isoc(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_isoc")).args(args).output().expect("run isoc")
@@ -245,7 +245,7 @@ fn a_plan_with_more_waypoints_than_the_limit_is_refused() {
     let last_mm = *pl.waypoints_mm.last().unwrap();
     pl.waypoints_px.resize(n, last);
     pl.waypoints_mm.resize(n, last_mm);
-    pl.legs.resize(n - 1, isoc_host::planio::Leg::Aux);
+    pl.legs.resize(n - 1, isoc_host::planfile::Leg::Aux);
     pl.waypoints_m = None;
     // Compact JSON, under the byte limit.
     let text = serde_json::to_string(&pl).unwrap();

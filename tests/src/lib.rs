@@ -17,7 +17,7 @@ use std::time::Duration;
 use clap::Parser;
 use isoc_host::cmd::plan::{execute, PlanArgs};
 use isoc_host::cmd::send::SendArgs;
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
 use isoc_host::robot::{Flow, Observer};
 use khepera_protocol::motion::Move;
 use khepera_sim::map::MapImage;
@@ -144,7 +144,7 @@ pub fn sim_config(plan: &PlanFile, map: &Path, faults: FaultConfig, speedup: f64
 
 /// The simulator's world for `map`, read as `isoc` reads it (as the `khepera-sim` binary does).
 pub fn sim_world(map: &Path, mm_per_px: f64) -> MapImage {
-    let m = isoc_host::mapio::load(map).expect("map loads");
+    let m = isoc_host::maps::load(map).expect("map loads");
     MapImage::from_free(m.width(), m.height(), m.free(), mm_per_px).expect("map fits the simulator")
 }
 
@@ -358,8 +358,8 @@ pub fn quiet() -> bool {
 /// `room` is where the robot may stand: the real map with `margin_mm` (exact), or a map with
 /// the margin drawn in and margin 0.
 pub fn executed_coverage(
-    map: &isoc_host::mapio::Map,
-    room: &isoc_host::mapio::Map,
+    map: &isoc_host::maps::Map,
+    room: &isoc_host::maps::Map,
     mm_per_px: f64,
     trace_mm: &[(f64, f64)],
     start_mm: (f64, f64),
@@ -369,7 +369,7 @@ pub fn executed_coverage(
     let (w, h) = (map.width(), map.height());
     let r = body_mm / 2.0 / mm_per_px;
     let need = r + margin_mm / mm_per_px;
-    let clearance = isoc_host::check::centre_clearance(room, need + 2.0);
+    let clearance = isoc_host::checker::centre_clearance(room, need + 2.0);
     let cspace: Vec<bool> = (0..w * h).map(|i| room.free()[i] && clearance[i] >= need).collect();
     // The start's region (or the c-space pixel nearest the start).
     let (sx, sy) = ((start_mm.0 / mm_per_px) as i64, (start_mm.1 / mm_per_px) as i64);
@@ -381,9 +381,9 @@ pub fn executed_coverage(
         })
         .expect("some c-space");
     let mut region = vec![false; w * h];
-    isoc_host::check::flood8(&cspace, w, h, seed, &mut region);
+    isoc_host::checker::flood8(&cspace, w, h, seed, &mut region);
     // Pixels within r of a region pixel's centre.
-    let coverable = isoc_host::check::within_of_centres(&region, w, h, r);
+    let coverable = isoc_host::checker::within_of_centres(&region, w, h, r);
     let covered = rasterise(trace_mm, w, h, mm_per_px, body_mm / 2.0);
     let free = map.free();
     let coverable_n = (0..w * h).filter(|&i| coverable[i] && free[i]).count();

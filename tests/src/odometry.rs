@@ -10,10 +10,10 @@ use isoc_host::cmd::calibrate::{drive_runs, CalibrateError, Operator};
 use isoc_host::cmd::localized::LocalizedSetup;
 use isoc_host::cmd::send::load_mission;
 use isoc_host::localized_mission::{LocalizedReport, StopObserver};
-use isoc_host::mapio::Map;
-use isoc_host::planio::PlanFile;
+use isoc_host::maps::Map;
+use isoc_host::planfile::PlanFile;
+use isoc_host::robot::umbmark::{calibrate, Direction, Offset};
 use isoc_host::robot::{run_mission, Clock, Link, LinkConfig, MissionConfig};
-use isoc_host::umbmark::{calibrate, Direction, Offset};
 use khepera_protocol::motion::{Compiler, DriveConfig};
 use khepera_sim::map::MapImage;
 use khepera_sim::model::OdometryError;
@@ -179,7 +179,7 @@ pub fn drive_with(
     };
     let r = robot.borrow();
     let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
-    let real = isoc_host::mapio::load(map_path).expect("map loads");
+    let real = isoc_host::maps::load(map_path).expect("map loads");
     let (coverage_pct, _, _) =
         executed_coverage(&real, &real, res, &trace, (start.x_mm, start.y_mm), BODY_MM, MARGIN_MM);
     let last = wp.last().copied().unwrap_or_default();
@@ -257,7 +257,7 @@ pub fn plan_with_margin(map_name: &str, dir: &Path) -> PathBuf {
 
 /// The real map of `maps/`, for the checker.
 pub fn real_map(map_name: &str) -> Map {
-    isoc_host::mapio::load(&crate::map_path(map_name)).expect("map loads")
+    isoc_host::maps::load(&crate::map_path(map_name)).expect("map loads")
 }
 
 /// What `isoc send --localize` did on a robot put down away from the plan's start.

@@ -14,8 +14,8 @@ use std::rc::Rc;
 
 use isoc_e2e::virtual_robot::{connect, VirtualRobot};
 use isoc_host::cmd::calibrate::{drive_runs, CalibrateError, Operator};
+use isoc_host::robot::umbmark::{calibrate, Direction, Offset};
 use isoc_host::robot::{Link, LinkConfig};
-use isoc_host::umbmark::{calibrate, Direction, Offset};
 use khepera_protocol::motion::DriveConfig;
 use khepera_sim::map::MapImage;
 use khepera_sim::model::OdometryError;
@@ -76,7 +76,7 @@ const RUNS: u32 = 20;
 /// `r` from the end moves the end by `δ |r|`; summed over the square (lever arms in units of
 /// the side: the four straights' `|r_start + r_end|² = 1, 5, 5, 1`, the corners' `1, 2, 1`, the
 /// last turn's 0) and split evenly on the two coordinates, a run's end scatters by `σ_end` per
-/// coordinate. The first-order estimates (the module notes of `isoc_host::umbmark`) combine four
+/// coordinate. The first-order estimates (the module notes of `isoc_host::robot::umbmark`) combine four
 /// centre-of-gravity coordinates: `σ_a = σ_β = σ_end / (4 L √n)`; `B = B_a (π/2) / (π/2 + a)`
 /// gives `σ_B = B σ_a / (π/2)`, and `β = -L (E - 1) / B` gives `σ_E = B σ_β / L`. An offset
 /// measured with the ultrasound is the difference of two wall distances, each a mean of

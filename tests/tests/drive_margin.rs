@@ -1,7 +1,7 @@
 //! Issue 21, item 1: no plan `isoc send` accepts ends in contact, on `khepera-sim` at contact
 //! tolerance 0.
 //!
-//! The rule (`host/src/preflight.rs`): a plan whose margin is below what driving on whole
+//! The rule (`host/src/robot/preflight.rs`): a plan whose margin is below what driving on whole
 //! encoder pulses can move the robot off its path is refused before a byte is sent, with the
 //! `isoc plan` command that makes one it accepts. Here the rule is checked against the
 //! simulator, not against itself:
@@ -17,8 +17,8 @@ use std::sync::atomic::AtomicBool;
 
 use isoc_e2e::*;
 use isoc_host::cmd::send::{compile_plan, drive_config, load_mission, send_over};
-use isoc_host::planio::PlanFile;
-use isoc_host::preflight::{self, Refusal, KHEPERA3_BODY_MM};
+use isoc_host::planfile::PlanFile;
+use isoc_host::robot::preflight::{self, Refusal, KHEPERA3_BODY_MM};
 use khepera_sim::FaultConfig;
 
 const SPEEDUP: f64 = 100.0;

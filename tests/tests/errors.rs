@@ -13,7 +13,7 @@ use serialport::{SerialPort, TTYPort};
 
 const SEND: &str = env!("CARGO_BIN_EXE_isoc-e2e-send");
 
-fn small_plan(dir: &std::path::Path) -> (std::path::PathBuf, isoc_host::planio::PlanFile) {
+fn small_plan(dir: &std::path::Path) -> (std::path::PathBuf, isoc_host::planfile::PlanFile) {
     let path = dir.join("plan.json");
     let plan = plan(&map_path("02_001__120x222.png"), "17px", 7.65, &path);
     (path, plan)
@@ -134,6 +134,6 @@ fn vanished_port_ends_with_an_error_and_a_resumable_journal() {
     assert_eq!(out.status.code(), Some(1));
     assert!(err.contains("lost the serial port"), "{err}");
     assert!(err.contains("--resume"), "{err}");
-    let j = isoc_host::journal::read(&journal).unwrap();
+    let j = isoc_host::robot::journal::read(&journal).unwrap();
     assert!(!j.done && j.confirmed.len() >= 9);
 }

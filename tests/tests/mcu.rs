@@ -17,9 +17,9 @@ use std::sync::OnceLock;
 
 use isoc_core::plan::{LegKind, PlanParams, Waypoint};
 use isoc_e2e::root;
-use isoc_host::mapio;
-use isoc_host::planio::round_to;
-use isoc_host::planning::plan_map;
+use isoc_host::maps;
+use isoc_host::planfile::round_to;
+use isoc_host::planner::plan_map;
 use object::{Object, ObjectSection, ObjectSymbol};
 
 /// The targets and maps `mcu.sh` runs by default: every map the images plan.
@@ -189,7 +189,7 @@ fn cortex_m_plans_are_the_host_plans() {
                 .iter()
                 .find(|l| l.target == target && l.map == map)
                 .unwrap_or_else(|| panic!("no mcu line for {target} {map}"));
-            let m = mapio::load(&root().join("maps").join(format!("{map}.png"))).unwrap();
+            let m = maps::load(&root().join("maps").join(format!("{map}.png"))).unwrap();
             let params = PlanParams { robot_width_px: 17.0, ..PlanParams::default() };
             let host = plan_map(&m, &params).unwrap();
             assert_eq!(host.replans, 0, "{map}: the host planned again for room");
@@ -421,7 +421,7 @@ fn the_mcu_plans_a_map_sent_over_its_uart_as_the_host_does() {
     run();
     const MAP: &str = "02_001__120x222";
     const MM_PER_PX: f32 = 7.65;
-    let m = mapio::load(&root().join("maps").join(format!("{MAP}.png"))).unwrap();
+    let m = maps::load(&root().join("maps").join(format!("{MAP}.png"))).unwrap();
     let (w, h) = (m.width() as u16, m.height() as u16);
     let mut bits = vec![0u8; packed_len(w, h)];
     for y in 0..h {

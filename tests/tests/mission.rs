@@ -9,7 +9,7 @@ use khepera_sim::FaultConfig;
 const MAP: &str = "02_003__300x300.png";
 const SPEEDUP: f64 = 100.0;
 
-fn check_track(run: &Run, plan: &isoc_host::planio::PlanFile, label: &str, max_dev: f64) -> f64 {
+fn check_track(run: &Run, plan: &isoc_host::planfile::PlanFile, label: &str, max_dev: f64) -> f64 {
     let dev = max_deviation_mm(&run.sim.trace, &plan_mm(plan));
     let (ratio, both, planned) = coverage_ratio(&run.sim.trace, plan, 65.0);
     eprintln!(

@@ -13,8 +13,8 @@ use std::time::{Duration, Instant};
 
 use isoc_e2e::root;
 use isoc_host::cmd::send::compile_plan;
-use isoc_host::journal;
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
+use isoc_host::robot::journal;
 use khepera_protocol::motion::DriveConfig;
 
 const ISOC: &str = env!("CARGO_BIN_EXE_isoc-e2e-isoc");

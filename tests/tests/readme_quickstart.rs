@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 use isoc_e2e::*;
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
 use khepera_sim::FaultConfig;
 
 const ISOC: &str = env!("CARGO_BIN_EXE_isoc-e2e-isoc");

@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 
 use isoc_e2e::*;
 use isoc_host::cmd::send::{load_mission, send_over, SendError};
-use isoc_host::journal;
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
+use isoc_host::robot::journal;
 use isoc_host::robot::{Link, LinkConfig, RobotError, SystemClock};
 use khepera_protocol::text::Command;
 use khepera_sim::FaultConfig;

@@ -17,8 +17,8 @@ use isoc_e2e::*;
 use isoc_host::cmd::send::{
     complete_text, load_mission, mission_config, reset_allowance_mm, send_over, SendError,
 };
-use isoc_host::journal;
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
+use isoc_host::robot::journal;
 use isoc_host::robot::{run_mission, Event, Link, LinkConfig, Observer, RobotError};
 use khepera_protocol::motion::{Move, MoveKind};
 use khepera_sim::{DriveParams, FaultConfig, Firmware, FirmwareConfig, Pose};

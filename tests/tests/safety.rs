@@ -18,8 +18,8 @@ use std::time::Duration;
 
 use isoc_e2e::*;
 use isoc_host::cmd::send::{load_mission, send_over, JournalFate, Mission, SendError};
-use isoc_host::journal::{self, Journal};
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
+use isoc_host::robot::journal::{self, Journal};
 use isoc_host::robot::{obstacle_in_front, Link, LinkConfig, RobotError, SystemClock, Travel};
 use khepera_sim::{FaultConfig, Pose, SimReport};
 use serialport::SerialPort as _;
@@ -237,7 +237,7 @@ fn refused(plan: &PlanFile, st: &Setup, extra: &[&str]) -> String {
 /// An obstacle pixel of the map whose square a body at its centre would overlap, away from the
 /// border, nearest to `p` (px).
 fn obstacle_near(p: [f64; 2], plan: &PlanFile) -> [f64; 2] {
-    let map = isoc_host::mapio::load(&map_path(MAP)).unwrap();
+    let map = isoc_host::maps::load(&map_path(MAP)).unwrap();
     let r = plan.robot_width_px / 2.0;
     let mut best = ([0.0, 0.0], f64::INFINITY);
     for y in 0..map.height() {
@@ -295,7 +295,7 @@ fn a_plan_for_another_map_is_refused() {
     let err = refused(&p, &st, &[]);
     assert!(err.contains("is not the one the plan was made for"), "{err}");
     // The right hash, the wrong map: the same room with one more obstacle pixel.
-    let map = isoc_host::mapio::load(&map_path(MAP)).unwrap();
+    let map = isoc_host::maps::load(&map_path(MAP)).unwrap();
     let other = st.plan_path.with_file_name("other.pgm");
     let k = map.free().iter().position(|&f| f).unwrap();
     let mut pgm = format!("P5\n{} {}\n255\n", map.width(), map.height()).into_bytes();
@@ -361,7 +361,7 @@ fn a_wall_in_front_of_a_move_stops_the_robot_which_resumes_once_it_is_cleared() 
     let (k, c, half) = unmapped_box(&mission, &st.plan);
     let res = st.plan.resolution_mm_per_px;
     // The simulator's room has the box; the plan's map (checked by the sender) does not.
-    let map = isoc_host::mapio::load(&map_path(MAP)).unwrap();
+    let map = isoc_host::maps::load(&map_path(MAP)).unwrap();
     let boxed: Vec<bool> = (0..map.width() * map.height())
         .map(|i| {
             let (x, y) = ((i % map.width()) as f64 + 0.5, (i / map.width()) as f64 + 0.5);

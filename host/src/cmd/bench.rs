@@ -9,12 +9,13 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use isoc_core::plan::{Approach, PlanError, DEFAULT_COVERAGE_GOAL_PCT};
 
-use crate::bench::{self, BenchMap, BenchSettings, Drive, Objective, Report, DEFAULT_APPROACHES};
+use crate::bench::{self, BenchMap, BenchSettings, Report, DEFAULT_APPROACHES};
 use crate::cmd::plan::{check_robot_width, DEFAULT_RESOLUTION_MM_PER_PX};
 use crate::error::{eprint_line, Error};
-use crate::mapio;
+use crate::maps;
 use crate::outputs::{refuse_clashes, Input, Output};
-use crate::planning::check_map_size;
+use crate::planner::check_map_size;
+use crate::planner::drive_model::{Drive, Objective};
 use crate::units::{parse_coverage_goal, parse_margin, Length};
 
 /// The progress bar appears once the benchmark has run this long.
@@ -172,7 +173,7 @@ fn map_name(path: &Path) -> String {
 }
 
 fn load_map(args: &BenchArgs, path: PathBuf) -> Result<BenchMap, Error> {
-    let map = mapio::load(&path)?;
+    let map = maps::load(&path)?;
     let resolution =
         args.resolution.or(map.resolution_mm_per_px()).unwrap_or(DEFAULT_RESOLUTION_MM_PER_PX);
     let robot_px = args.robot_width.to_px(resolution);
@@ -188,8 +189,8 @@ fn load_map(args: &BenchArgs, path: PathBuf) -> Result<BenchMap, Error> {
         return Err(Error::Usage(format!(
             "robot width {} px with a margin of {} px on each side is wider than the map '{}' \
              ({w} x {h} px)",
-            crate::planio::round_to(robot_px, 2),
-            crate::planio::round_to(margin_px, 2),
+            crate::planfile::round_to(robot_px, 2),
+            crate::planfile::round_to(margin_px, 2),
             path.display()
         )));
     }
@@ -286,7 +287,7 @@ pub fn execute(args: &BenchArgs) -> Result<Outcome, Error> {
     if let Some(out) = &args.output {
         let inputs: Vec<Input> = files
             .iter()
-            .flat_map(|f| mapio::input_files(f))
+            .flat_map(|f| maps::input_files(f))
             .map(|path| Input { what: "a map", path })
             .collect();
         refuse_clashes(&inputs, &[Output { option: "-o", path: out }])?;
@@ -355,7 +356,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Error> {
     let Outcome { report: rep, bad_maps } = execute(args)?;
     let text = render(&rep, args.format);
     match &args.output {
-        Some(path) => crate::safe_write::write("-o", path, text.as_bytes())?,
+        Some(path) => crate::outputs::safe_write::write("-o", path, text.as_bytes())?,
         // A closed stdout (`isoc bench ... | head`) is not an error worth a panic.
         None => {
             let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());

@@ -2,7 +2,7 @@
 //! end offsets of squares driven clockwise and counter-clockwise, or drives the squares itself
 //! (`--port`) and takes the offsets from the user or from the robot's ultrasound against the
 //! walls around it, then prints the wheel base and diameter ratio that explain them and the
-//! `isoc send` options that apply them. The method is in [`crate::umbmark`].
+//! `isoc send` options that apply them. The method is in [`crate::robot::umbmark`].
 
 use std::io::{BufRead, Write};
 use std::process::ExitCode;
@@ -14,10 +14,12 @@ use khepera_protocol::motion::{speed_mm_s_to_units, DriveConfig};
 use khepera_protocol::text::{Command, Reply};
 
 use crate::error::eprint_line;
+use crate::robot::umbmark::{
+    calibrate, square, Calibration, Direction, Offset, Runs, UmbmarkError,
+};
 use crate::robot::{
     run_mission, Clock, Link, LinkConfig, MissionConfig, ResumePoint, RobotError, SystemClock,
 };
-use crate::umbmark::{calibrate, square, Calibration, Direction, Offset, Runs, UmbmarkError};
 
 /// Exit code: the robot or the link failed.
 pub const EXIT_ROBOT: u8 = 1;
@@ -172,17 +174,17 @@ impl CalibrateError {
 
 /// The drive settings of the arguments, on a robot that reported firmware `reported`
 /// (`(major, revision)`; `None`: no robot, 2.x): its documented pulse size and speed units
-/// ([`crate::drive_constants`]).
+/// ([`crate::robot::drive_constants`]).
 pub fn drive_config(
     args: &CalibrateArgs,
     reported: Option<(u16, u16)>,
 ) -> Result<DriveConfig, CalibrateError> {
-    let flags = crate::drive_constants::DriveFlags {
+    let flags = crate::robot::drive_constants::DriveFlags {
         mm_per_pulse: args.mm_per_pulse,
         force: args.force_drive_constants,
         ..Default::default()
     };
-    let constants = crate::drive_constants::resolve(&flags, reported)
+    let constants = crate::robot::drive_constants::resolve(&flags, reported)
         .map_err(|e| CalibrateError::Input(e.to_string()))?;
     let mut d = constants.apply(DriveConfig::default());
     d.wheel_base_mm = args.wheel_base_mm;

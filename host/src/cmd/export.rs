@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use crate::error::Error;
-use crate::export;
 use crate::outputs::{refuse_clashes, Input, Output};
-use crate::planio::PlanFile;
+use crate::planfile::export;
+use crate::planfile::PlanFile;
 
 /// Export format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -62,7 +62,7 @@ pub fn run(args: &ExportArgs) -> Result<(), Error> {
     }
     let plan = PlanFile::load(&args.plan)?.mission(args.mission).map_err(Error::Usage)?;
     // An edited point (pixels, millimetres and metres that disagree) is not exported.
-    crate::plancheck::check_geometry(&plan)
+    crate::planfile::validate::check_geometry(&plan)
         .map_err(|e| Error::Usage(format!("refusing the plan '{}': {e}", args.plan.display())))?;
     let text = match args.format {
         ExportFormat::Csv => export::to_csv(&plan),
@@ -70,7 +70,7 @@ pub fn run(args: &ExportArgs) -> Result<(), Error> {
         ExportFormat::Geojson => export::to_geojson(&plan),
     };
     match &args.output {
-        Some(path) => crate::safe_write::write("-o", path, text.as_bytes())?,
+        Some(path) => crate::outputs::safe_write::write("-o", path, text.as_bytes())?,
         // A closed stdout (`isoc export ... | head`) is not an error worth a panic.
         None => {
             let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes());

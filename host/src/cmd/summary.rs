@@ -7,14 +7,14 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::check::CheckReport;
+use crate::checker::CheckReport;
 use crate::cmd::plan::UnknownArg;
-use crate::frame::{MapFrame, MAP_FRAME_ID};
-use crate::mapio::Map;
-use crate::planio::{PlanFile, PlanStats};
-use crate::planning::Planned;
-use crate::regions::{Survey, LEFT_OUT_REPORT_PCT};
-use crate::scene::Scale;
+use crate::maps::map_frame::{MapFrame, MAP_FRAME_ID};
+use crate::maps::reachable::{Survey, LEFT_OUT_REPORT_PCT};
+use crate::maps::Map;
+use crate::pictures::scene::Scale;
+use crate::planfile::{PlanFile, PlanStats};
+use crate::planner::Planned;
 
 /// Facts about the map beside the plan file.
 #[derive(Clone, Copy, Debug)]
@@ -146,7 +146,7 @@ pub struct Summary {
     pub start_yaw_deg: f64,
     /// Waypoints of the path.
     pub waypoints: usize,
-    /// Main legs as the pictures number them ([`crate::planio::main_leg_runs`]): the main
+    /// Main legs as the pictures number them ([`crate::planfile::main_leg_runs`]): the main
     /// segments and the completion pieces driven as segments.
     pub main_legs: usize,
     /// The plan's figures.

@@ -11,18 +11,27 @@
 //!   what a reset mid-move may have hidden.
 //!
 //! Time comes from a [`Clock`] ([`clock`]), so tests run all of it on a simulated clock.
+//!
+//! Beside the layers: the drive constants of the firmware the robot reports
+//! ([`drive_constants`]), the pre-flight checks that a plan suits the robot ([`preflight`]), the
+//! mission journal of `isoc send --journal` ([`journal`]), and the UMBmark calibration of its
+//! odometry ([`umbmark`]).
 
 pub mod clock;
+pub mod drive_constants;
+pub mod journal;
 pub mod link;
 pub mod mission;
 pub mod observer;
 pub mod obstacle;
 pub mod port;
+pub mod preflight;
 pub mod replan;
 pub mod reset_bound;
 #[cfg(test)]
 mod toy;
 pub mod track;
+pub mod umbmark;
 
 pub use clock::{Clock, SystemClock};
 pub use link::{command_text, Link, LinkConfig, LinkError, LinkStats};

@@ -1,12 +1,12 @@
 //! What a picture of a plan shows: the map's cells by what the plan does with them, the path
 //! coloured by the order of travel, and the colours of each.
 //!
-//! The SVG ([`crate::svg`]) draws a scene; the PNG ([`crate::png`]) is that SVG rendered, so the
-//! two pictures are one.
+//! The SVG ([`crate::pictures::svg`]) draws a scene; the PNG ([`crate::pictures::png`]) is that SVG
+//! rendered, so the two pictures are one.
 
-use crate::check::Masks;
-use crate::mapio::Map;
-use crate::planio::Leg;
+use crate::checker::Masks;
+use crate::maps::Map;
+use crate::planfile::Leg;
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
@@ -100,7 +100,7 @@ pub struct Track<'a> {
 pub struct Scene<'a> {
     /// The map as planned (speck filter and unknown cells applied).
     pub map: &'a Map,
-    /// Covered and coverable pixels from the independent checker ([`crate::check`]).
+    /// Covered and coverable pixels from the independent checker ([`crate::checker`]).
     pub masks: &'a Masks,
     /// Robot diameter, pixels.
     pub robot_width_px: f64,
@@ -125,7 +125,7 @@ pub struct OrderedLeg {
     pub t: f64,
     /// For the first leg of a run of main legs (a main segment, or a completion piece driven as
     /// one), its number in the order of travel (from 1): what the summary counts as "main legs"
-    /// ([`crate::planio::main_leg_runs`]).
+    /// ([`crate::planfile::main_leg_runs`]).
     pub lane: Option<usize>,
 }
 

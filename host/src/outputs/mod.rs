@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 
+pub mod safe_write;
+
 /// One file a command reads.
 #[derive(Clone, Debug)]
 pub struct Input {

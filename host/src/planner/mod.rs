@@ -9,7 +9,9 @@ use isoc_core::grid::obstacles::count_obstacle_runs;
 use isoc_core::plan::{plan, PlanError, PlanParams, PlanSummary, Waypoint};
 use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
 
-use crate::mapio::Map;
+use crate::maps::Map;
+
+pub mod drive_model;
 
 /// A plan and what it cost.
 #[derive(Clone, Debug)]

@@ -2,7 +2,7 @@
 //! read from the plan file alone (so it works on any plan `isoc plan` wrote).
 //!
 //! *Method.* The planner writes every visit as an auxiliary route to its entry and one main leg
-//! to its exit ([`crate::planio::Leg`]), and every spur as an out-and-back of auxiliary legs
+//! to its exit ([`crate::planfile::Leg`]), and every spur as an out-and-back of auxiliary legs
 //! inserted at the nearest point of the path. So:
 //! - *lanes*: main legs parallel to the beam (within [`PARALLEL_RAD`]);
 //! - *pieces*: the other main legs (wall pieces between lane ends, boundary pieces along the
@@ -16,7 +16,7 @@
 //! parallel to the lanes) count as lanes: the split is by geometry, not by the planner's item
 //! kinds, which the plan file does not record.
 
-use crate::planio::{Leg, PlanFile};
+use crate::planfile::{Leg, PlanFile};
 
 /// Heading difference under which a main leg counts as parallel to the beam, radians.
 pub const PARALLEL_RAD: f64 = 1e-3;
@@ -122,7 +122,7 @@ pub fn anatomy(plan: &PlanFile) -> Anatomy {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planio::{MapInfo, PlanStats, PLAN_FILE_VERSION};
+    use crate::planfile::{MapInfo, PlanStats, PLAN_FILE_VERSION};
 
     fn plan_with(angle_deg: f64, pts: &[[f64; 2]], legs: &[Leg]) -> PlanFile {
         PlanFile {

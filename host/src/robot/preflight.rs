@@ -1,7 +1,7 @@
 //! Pre-flight checks of `isoc send`: a plan is driven only if the robot it is driven on can
 //! follow it without touching a wall. They run after the plan's own checks
-//! ([`crate::plancheck`]: its numbers agree, it is the map's, its path is body-clear) and after
-//! the mission is compiled, before the port is opened: a refused plan never sends a byte
+//! ([`crate::planfile::validate`]: its numbers agree, it is the map's, its path is body-clear) and
+//! after the mission is compiled, before the port is opened: a refused plan never sends a byte
 //! (exit 2), and the refusal gives the `isoc plan` command that makes one the robot can drive.
 //!
 //! # The robot's body
@@ -47,15 +47,15 @@
 //! simulator's end on the target).
 //!
 //! # The scale
-//! The plan's scale is checked against its map by [`crate::plancheck`] (a ROS map's YAML), and
-//! against the plan's own map-frame record; where it was assumed (an image map planned without
+//! The plan's scale is checked against its map by [`crate::planfile::validate`] (a ROS map's YAML),
+//! and against the plan's own map-frame record; where it was assumed (an image map planned without
 //! `--resolution`) a warning says so: the room's size in millimetres is then a guess.
 
 use std::path::Path;
 
 use khepera_protocol::motion::{DriveConfig, MissionStats};
 
-use crate::planio::PlanFile;
+use crate::planfile::PlanFile;
 
 /// The body of a Khepera III, mm across (K-Team's manual: 130 mm diameter).
 pub const KHEPERA3_BODY_MM: f64 = 130.0;
@@ -234,12 +234,12 @@ pub fn plan_note(plan: &PlanFile) -> Option<String> {
 /// Four significant digits, for messages.
 fn round_sig(v: f64) -> f64 {
     let digits = 3 - v.abs().log10().floor() as i32;
-    crate::planio::round_to(v, digits.max(0))
+    crate::planfile::round_to(v, digits.max(0))
 }
 
 /// A length in mm as the command line takes it, without trailing zeros.
 fn mm(v: f64) -> String {
-    let s = format!("{:.2}", crate::planio::round_to(v, 2));
+    let s = format!("{:.2}", crate::planfile::round_to(v, 2));
     let s = s.trim_end_matches('0').trim_end_matches('.');
     format!("{s}mm")
 }

@@ -30,7 +30,7 @@
 //! term), by an exact dynamic programme over the branches.
 //!
 //! *Pixels.* The c-space is sampled at pixel centres (exact clearance to the obstacle squares,
-//! [`crate::check::centre_clearance`]), coverable pixels are those within `r` of a sample (the
+//! [`crate::checker::centre_clearance`]), coverable pixels are those within `r` of a sample (the
 //! judge's and the checker's definition up to the cusps). Between samples the continuous
 //! c-space can reach half a diagonal further, so the bound gives that slack away:
 //! `O_B` uses `r +` [`SAMPLE_SLACK_PX`], depths lose twice it and the interface diameter gains
@@ -38,8 +38,8 @@
 //!
 //! *Measured.* See docs/bench.md ("A tighter lower bound").
 
-use crate::check::centre_clearance;
-use crate::mapio::Map;
+use crate::checker::centre_clearance;
+use crate::maps::Map;
 
 /// Half a pixel diagonal: how much closer a continuous c-space point can be than the nearest
 /// pixel-centre sample.
@@ -578,13 +578,13 @@ mod tests {
             let cov = coverable(&m, 17.0);
             for approach in [Approach::Auto, Approach::Bcdc] {
                 let params = PlanParams { robot_width_px: 17.0, approach, ..PlanParams::default() };
-                let planned = crate::planning::plan_map(&m, &params).unwrap();
+                let planned = crate::planner::plan_map(&m, &params).unwrap();
                 let pts: Vec<(f64, f64)> = planned
                     .waypoints
                     .iter()
                     .map(|w| (f64::from(w.p.x), f64::from(w.p.y)))
                     .collect();
-                let (_, masks) = crate::check::check_with_masks(&m, 17.0, 0.0, &pts);
+                let (_, masks) = crate::checker::check_with_masks(&m, 17.0, 0.0, &pts);
                 let covered = (0..cov.len()).filter(|&i| cov[i] && masks.covered[i]).count();
                 let total = cov.iter().filter(|&&c| c).count();
                 let g = 100.0 * covered as f64 / total as f64;

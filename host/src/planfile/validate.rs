@@ -15,22 +15,23 @@
 //!   (radius `robot_width_px / 2 + margin_px`) inside the map (its border is a wall).
 //!
 //! With the map ([`check_on_map`]; the file named in `plan.json`, or `--map`):
-//! - its content hash ([`crate::maphash`]) is the one `isoc plan` recorded: the same map;
+//! - its content hash ([`crate::maps::content_hash`]) is the one `isoc plan` recorded: the same
+//!   map;
 //! - the scale is the map's: a ROS map's YAML gives its resolution and origin, and the plan's
 //!   must be the same (the moves are compiled from the plan's millimetres, so a plan whose scale
 //!   was edited, or overridden with `isoc plan --resolution`, would drive a larger or smaller
 //!   mission than the room). An image map has no scale of its own: there the metres above are
 //!   the only record the plan's scale is checked against;
-//! - the path is body-clear on it: the independent checker ([`crate::check`]: the exact clearance
+//! - the path is body-clear on it: the independent checker ([`crate::checker`]: the exact clearance
 //!   `robot_width_px / 2 + margin_px` from every obstacle square, no tolerance beyond float
 //!   rounding), after the same speck filter the plan was made with.
 
 use std::path::{Path, PathBuf};
 
-use crate::check;
-use crate::maphash;
-use crate::mapio::{self, Map};
-use crate::planio::PlanFile;
+use crate::checker;
+use crate::maps::content_hash;
+use crate::maps::{self, Map};
+use crate::planfile::PlanFile;
 
 /// Half a unit of the third decimal: older `isoc plan`s wrote pixels to 3 decimals (today's
 /// write the planner's exact `f32` values).
@@ -243,7 +244,7 @@ pub fn check_geometry(plan: &PlanFile) -> Result<(), PlanProblem> {
                 resolution: res,
             });
         }
-        let slack = check::FLOAT_ROUNDING_PX;
+        let slack = checker::FLOAT_ROUNDING_PX;
         let inside = |v: f64, size: f64| v >= r - slack && v <= size - r + slack;
         if !(inside(px[0], w) && inside(px[1], h)) {
             return Err(PlanProblem::OutsideMap {
@@ -304,8 +305,8 @@ fn check_scale(plan: &PlanFile, map: &Map, path: &Path) -> Result<(), PlanProble
         if (res - y).abs() > SCALE_EPS * y {
             return Err(PlanProblem::Scale {
                 path: path.into(),
-                map: format!("{} mm/px (its YAML's resolution)", crate::planio::round_to(y, 9)),
-                plan: format!("{} mm/px", crate::planio::round_to(res, 9)),
+                map: format!("{} mm/px (its YAML's resolution)", crate::planfile::round_to(y, 9)),
+                plan: format!("{} mm/px", crate::planfile::round_to(res, 9)),
             });
         }
     }
@@ -350,7 +351,7 @@ pub fn check_on_map(plan: &PlanFile, map: &Map, path: &Path) -> Result<(), PlanP
         });
     }
     let recorded = plan.map.content_sha256.as_ref().ok_or(PlanProblem::NoHash)?;
-    let actual = maphash::content_sha256(map);
+    let actual = content_hash::content_sha256(map);
     if !actual.eq_ignore_ascii_case(recorded) {
         return Err(PlanProblem::Hash { path: path.into(), recorded: recorded.clone(), actual });
     }
@@ -372,11 +373,11 @@ pub fn check_on_map(plan: &PlanFile, map: &Map, path: &Path) -> Result<(), PlanP
         map
     };
     let pts = plan.points_px();
-    let report = check::check(planned_on, plan.robot_width_px, plan.margin_px, &pts);
+    let report = checker::check(planned_on, plan.robot_width_px, plan.margin_px, &pts);
     match report.violations.first() {
         None if report.collision_free() => Ok(()),
         first => {
-            let v = first.copied().unwrap_or(check::Violation {
+            let v = first.copied().unwrap_or(checker::Violation {
                 at: pts.first().copied().unwrap_or_default(),
                 clearance_px: report.min_clearance_px,
                 leg: 0,
@@ -417,8 +418,7 @@ pub fn validate(
         return Ok(Validated::WithoutMap);
     }
     let path = map_file(plan, plan_path, explicit_map);
-    let map =
-        mapio::load(&path).map_err(|e| PlanProblem::MapUnreadable { error: e.to_string() })?;
+    let map = maps::load(&path).map_err(|e| PlanProblem::MapUnreadable { error: e.to_string() })?;
     check_on_map(plan, &map, &path)?;
     Ok(Validated::WithMap(path))
 }
@@ -426,7 +426,7 @@ pub fn validate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planio::{Leg, MapInfo, PlanStats, PLAN_FILE_VERSION};
+    use crate::planfile::{Leg, MapInfo, PlanStats, PLAN_FILE_VERSION};
 
     /// A 40 x 20 px room with a wall all round and a post at x 18..22, y 0..8; a 6 px robot.
     fn room() -> Map {
@@ -452,7 +452,7 @@ mod tests {
                 path: "room.png".into(),
                 width: 40,
                 height: 20,
-                content_sha256: Some(maphash::content_sha256(map)),
+                content_sha256: Some(content_hash::content_sha256(map)),
                 min_obstacle_area: 0,
             },
             start_px: px[0],

@@ -1,5 +1,5 @@
-//! The PNG picture of a plan: its SVG ([`crate::svg`]) rendered by resvg, text set in the
-//! bundled font ([`crate::fonts`]), so the two pictures are one.
+//! The PNG picture of a plan: its SVG ([`crate::pictures::svg`]) rendered by resvg, text set in the
+//! bundled font ([`crate::pictures::fonts`]), so the two pictures are one.
 
 use std::path::Path;
 
@@ -9,7 +9,7 @@ use resvg::usvg;
 /// Why a picture could not be rendered.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    /// resvg could not read the SVG (a bug in [`crate::svg`]).
+    /// resvg could not read the SVG (a bug in [`crate::pictures::svg`]).
     #[error("cannot render the picture: {0}")]
     Svg(String),
     /// The picture has no pixels or is too large to allocate.
@@ -23,8 +23,8 @@ pub enum RenderError {
 /// Renders `svg` at its own size into PNG bytes.
 pub fn render(svg: &str) -> Result<Vec<u8>, RenderError> {
     let opt = usvg::Options {
-        fontdb: crate::fonts::database(),
-        font_family: crate::fonts::FAMILY.to_string(),
+        fontdb: crate::pictures::fonts::database(),
+        font_family: crate::pictures::fonts::FAMILY.to_string(),
         ..usvg::Options::default()
     };
     let tree = usvg::Tree::from_str(svg, &opt).map_err(|e| RenderError::Svg(e.to_string()))?;
@@ -36,10 +36,10 @@ pub fn render(svg: &str) -> Result<Vec<u8>, RenderError> {
     pixmap.encode_png().map_err(|e| RenderError::Io(std::io::Error::other(e.to_string())))
 }
 
-/// Renders `svg` and writes it to `path` ([`crate::safe_write`]: an older file survives a
+/// Renders `svg` and writes it to `path` ([`crate::outputs::safe_write`]: an older file survives a
 /// failure).
 pub fn save(svg: &str, path: &Path) -> Result<(), RenderError> {
     let bytes = render(svg)?;
-    crate::safe_write::write("--png", path, &bytes).map_err(std::io::Error::other)?;
+    crate::outputs::safe_write::write("--png", path, &bytes).map_err(std::io::Error::other)?;
     Ok(())
 }

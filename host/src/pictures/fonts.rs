@@ -5,9 +5,9 @@
 use std::sync::{Arc, OnceLock};
 
 /// DejaVu Sans (Book), subset to Latin-1 and the symbols the pictures use.
-pub const REGULAR: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+pub const REGULAR: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// DejaVu Sans Bold, subset the same way.
-pub const BOLD: &[u8] = include_bytes!("../assets/fonts/DejaVuSans-Bold.ttf");
+pub const BOLD: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans-Bold.ttf");
 /// The family name the SVG asks for (with generic fallbacks for other viewers).
 pub const FAMILY: &str = "DejaVu Sans";
 

@@ -1,10 +1,10 @@
 //! A plan's path for other tools: CSV, a ROS `nav_msgs/Path` as YAML, GeoJSON.
 //!
-//! Every format gives the path in the ROS map frame (metres, x right, y up; [`crate::frame`]);
-//! CSV also in pixels and image-frame millimetres. The yaw of a waypoint is the direction of
-//! the leg leaving it in the map frame (the last waypoint keeps the arriving leg's; a waypoint
-//! that repeats the previous one keeps its yaw); the first waypoint's is the plan's start
-//! heading.
+//! Every format gives the path in the ROS map frame (metres, x right, y up;
+//! [`crate::maps::map_frame`]); CSV also in pixels and image-frame millimetres. The yaw of a
+//! waypoint is the direction of the leg leaving it in the map frame (the last waypoint keeps the
+//! arriving leg's; a waypoint that repeats the previous one keeps its yaw); the first waypoint's is
+//! the plan's start heading.
 //!
 //! `ros-path` is the YAML of a `nav_msgs/msg/Path` message, as `ros2 topic pub` and a ROS 2
 //! node's YAML loader read it: `header` (`stamp`, `frame_id: map`) and `poses`, each a
@@ -16,14 +16,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::frame::MAP_FRAME_ID;
-use crate::planio::{Leg, PlanFile};
+use crate::maps::map_frame::MAP_FRAME_ID;
+use crate::planfile::{Leg, PlanFile};
 
 /// Decimal places of metres in the exports (a micrometre).
 const DECIMALS: i32 = 6;
 
 fn round(v: f64) -> f64 {
-    crate::planio::round_to(v, DECIMALS)
+    crate::planfile::round_to(v, DECIMALS)
 }
 
 /// The map-frame yaw of each waypoint, radians (see the module docs).
@@ -77,7 +77,7 @@ pub fn to_csv(plan: &PlanFile) -> String {
             mm[1].to_string(),
             round(m[i].0).to_string(),
             round(m[i].1).to_string(),
-            crate::planio::round_to(yaws[i].to_degrees().rem_euclid(360.0), 3).to_string(),
+            crate::planfile::round_to(yaws[i].to_degrees().rem_euclid(360.0), 3).to_string(),
         ]);
     }
     // Writing records into a Vec cannot fail; the fields are UTF-8.
@@ -178,7 +178,7 @@ impl RosPath {
 }
 
 fn round_q(v: f64) -> f64 {
-    crate::planio::round_to(v, 9)
+    crate::planfile::round_to(v, 9)
 }
 
 /// The `nav_msgs/Path` YAML of `plan`.
@@ -213,7 +213,7 @@ pub fn to_geojson(plan: &PlanFile) -> String {
                 "properties": {
                     "kind": "start",
                     "frame": frame,
-                    "yaw_deg": crate::planio::round_to(yaw0.to_degrees().rem_euclid(360.0), 3),
+                    "yaw_deg": crate::planfile::round_to(yaw0.to_degrees().rem_euclid(360.0), 3),
                 },
                 "geometry": { "type": "Point", "coordinates": m.first().copied().unwrap_or_default() },
             },
@@ -227,7 +227,7 @@ pub fn to_geojson(plan: &PlanFile) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planio::{MapInfo, PlanStats, PLAN_FILE_VERSION};
+    use crate::planfile::{MapInfo, PlanStats, PLAN_FILE_VERSION};
 
     /// An L-shaped path on a 100-row map at 50 mm/px, origin (1, 2, 0): right, a repeated
     /// waypoint, then up the image (map +y).

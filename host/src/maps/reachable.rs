@@ -22,7 +22,7 @@ use isoc_core::grid::cspace::build_cspace;
 use isoc_core::grid::flood::{flood_plane, SeedStack, FLOOD_STACK};
 use isoc_core::grid::regions::{find_regions, MAX_REGIONS};
 
-use crate::mapio::Map;
+use crate::maps::Map;
 
 /// Share of the coverable free space below which a plan of one region is reported as leaving
 /// regions out, percent.
@@ -219,7 +219,7 @@ mod tests {
                 start: Some(isoc_core::Point::new(r.start_px.0 as f32, r.start_px.1 as f32)),
                 ..Default::default()
             };
-            let p = crate::planning::plan_map(&m, &params).unwrap();
+            let p = crate::planner::plan_map(&m, &params).unwrap();
             assert_eq!(u64::from(p.summary.stats.coverable_px), r.coverable_px, "region {i}");
         }
     }

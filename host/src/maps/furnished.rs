@@ -515,7 +515,7 @@ fn furnish_room(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapio::Map;
+    use crate::maps::Map;
 
     fn small(seed: u64, rotate_deg: f64) -> Plan {
         furnish(&FurnishParams { seed, width: 420, height: 320, rotate_deg }).unwrap()
@@ -582,7 +582,7 @@ mod tests {
             });
             let (w, h) = (map.width(), map.height());
             let ok: Vec<bool> =
-                crate::check::centre_clearance(&map, r + 1.0).iter().map(|&c| c >= r).collect();
+                crate::checker::centre_clearance(&map, r + 1.0).iter().map(|&c| c >= r).collect();
             let idx = |x: f64, y: f64| -> usize {
                 // the door centre's nearest body-clear pixel centre within 2 px
                 let (cx, cy) = (x.floor() as i64, y.floor() as i64);

@@ -11,7 +11,7 @@
 
 use sha2::{Digest, Sha256};
 
-use crate::mapio::Map;
+use crate::maps::Map;
 
 /// The content hash of `map` (see the module docs).
 pub fn content_sha256(map: &Map) -> String {
