@@ -128,9 +128,25 @@ fn capsule_row(cap: &Capsule, yc: f32) -> Option<(f32, f32)> {
 
 /// Marks in `cover` every pixel whose centre lies within `r` of the segment `a`-`b`.
 pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
+    rasterize_leg_rows(cover, a, b, r, 0, usize::MAX);
+}
+
+/// [`rasterize_leg`] in the rows `rows_lo..=rows_hi` only.
+pub fn rasterize_leg_rows(
+    cover: &mut BitPlaneMut,
+    a: Point,
+    b: Point,
+    r: f32,
+    rows_lo: usize,
+    rows_hi: usize,
+) {
     let (w, h) = (cover.width(), cover.height());
+    if h == 0 {
+        return;
+    }
     let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
     let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
+    let (y0, y1) = (y0.max(rows_lo), y1.min(rows_hi));
     let (lo_end, hi_end) = if a.y <= b.y { (a, b) } else { (b, a) };
     let cap = Capsule::new(a, b, r);
     for y in y0..=y1 {

@@ -11,6 +11,7 @@ pub mod boundary;
 pub mod coverage;
 pub(crate) mod laps;
 pub mod nearest;
+pub(crate) mod prune;
 pub(crate) mod spurs;
 pub(crate) mod walls;
 
@@ -110,6 +111,7 @@ fn finish_items(
         lanes
     };
     let n2 = spur_round(scene, bufs, n_main, n, &mut built, out)?;
+    let mut built = prune::prune(scene, bufs, built, out);
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)
