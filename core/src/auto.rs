@@ -15,6 +15,7 @@ use crate::build::{
     Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
 use crate::completion::nearest::{index_path, nearest_indexed};
+use crate::completion::prune::prune;
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::path::Waypoint;
@@ -338,9 +339,13 @@ impl Pick<'_> {
         scene: &Scene,
         bufs: &mut Buffers,
         built: Built,
-        out: &[Waypoint],
+        out: &mut [Waypoint],
         choice: Choice,
     ) -> Result<f32, PlanError> {
+        // pricing turns, the builds are compared pruned (the prune shortens and the winner by
+        // length plus turning may change); by length alone, only the winner is pruned
+        // (`plan()`): the prune seldom reorders builds
+        let built = if scene.turn_cost > 0.0 { prune(scene, bufs, built, out) } else { built };
         let met = built.goal_sure || goal_met(scene, bufs, &out[..built.waypoints]);
         let short = if met { 0.0 } else { UNREACHABLE_COST };
         let score = path_score(scene, &built, out) + short;

@@ -248,6 +248,14 @@ pub fn plan(
         }
         None => build_path(&scene, &mut bufs, angle, variant, out)?,
     };
+    // the ISOC plans' detours that the goal no longer needs (BCDC stays the paper's baseline;
+    // `auto` pricing turns pruned every build it compared)
+    let pruned = prebuilt.is_some() && scene.turn_cost > 0.0;
+    let built = match params.approach {
+        Approach::Bcdc | Approach::BcdcBest => built,
+        _ if pruned => built,
+        _ => crate::completion::prune::prune(&scene, &mut bufs, built, out),
+    };
     let path = &out[..built.waypoints];
     let cov = CoverageCount {
         covered: cover_path(&scene, &mut bufs, path),

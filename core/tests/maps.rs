@@ -374,7 +374,8 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     let layout = WorkspaceLayout::for_map(w, h, 17.0);
     let mut arena = vec![0u64; layout.arena_words()];
     let mut ws = Workspace::new(&layout, &mut arena).unwrap();
-    let mut out = vec![Waypoint::default(); s.waypoints * 3 / 2];
+    // half of it is less than the plan (the path as built is longer: the prune cuts it after)
+    let mut out = vec![Waypoint::default(); s.waypoints * 2 - 1];
     let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
     assert_eq!(tight.waypoints, s.waypoints);
     assert_eq!(tight.stats.length_px, s.stats.length_px);

@@ -128,42 +128,54 @@ fn capsule_row(cap: &Capsule, yc: f32) -> Option<(f32, f32)> {
 
 /// Marks in `cover` every pixel whose centre lies within `r` of the segment `a`-`b`.
 pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
-    rasterize_leg_rows(cover, a, b, r, 0, usize::MAX);
-}
-
-/// [`rasterize_leg`] in the rows `rows_lo..=rows_hi` only.
-pub fn rasterize_leg_rows(
-    cover: &mut BitPlaneMut,
-    a: Point,
-    b: Point,
-    r: f32,
-    rows_lo: usize,
-    rows_hi: usize,
-) {
-    let (w, h) = (cover.width(), cover.height());
-    if h == 0 {
-        return;
-    }
-    let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
-    let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
-    let (y0, y1) = (y0.max(rows_lo), y1.min(rows_hi));
-    let (lo_end, hi_end) = if a.y <= b.y { (a, b) } else { (b, a) };
-    let cap = Capsule::new(a, b, r);
-    for y in y0..=y1 {
-        let yc = y as f32 + 0.5;
-        // rows strictly between the two end discs' reach of a near-vertical leg: the band alone
-        let interval = if libm::fabsf(b.x - a.x) < 1e-6 && yc >= lo_end.y && yc <= hi_end.y {
-            Some((a.x - r, a.x + r))
-        } else {
-            capsule_row(&cap, yc)
-        };
-        if let Some((lo, hi)) = interval {
-            // centres c + 0.5 in [lo, hi]
-            let x0 = crate::geometry::floor_i32(lo - 0.5);
-            let x0 = if (x0 as f32) < lo - 0.5 { x0 + 1 } else { x0 };
-            let x1 = crate::geometry::floor_i32(hi - 0.5);
+    let w = cover.width();
+    let leg = LegCover::new(a, b, r, cover.height());
+    for y in leg.y0..=leg.y1 {
+        if let Some((x0, x1)) = leg.row_span(y) {
             set_run(cover.row_mut(y), w, x0, x1);
         }
+    }
+}
+
+/// What one leg covers, row by row: the pixels whose centre lies within `r` of the segment
+/// `a`-`b`, exactly as [`rasterize_leg`] marks them (it draws these spans).
+#[derive(Clone, Copy)]
+pub(crate) struct LegCover {
+    cap: Capsule,
+    /// The lower end (smaller `y`) and the upper one.
+    lo_end: Point,
+    hi_end: Point,
+    /// The rows the leg may reach (clamped to the plane).
+    pub(crate) y0: usize,
+    pub(crate) y1: usize,
+}
+
+impl LegCover {
+    /// The leg `a`-`b` at radius `r` on a plane of `height` rows (at least one).
+    pub(crate) fn new(a: Point, b: Point, r: f32, height: usize) -> Self {
+        let y0 = libm::floorf(a.y.min(b.y) - r - 0.5).max(0.0) as usize;
+        let y1 = (libm::ceilf(a.y.max(b.y) + r) as i64).clamp(0, height as i64 - 1) as usize;
+        let (lo_end, hi_end) = if a.y <= b.y { (a, b) } else { (b, a) };
+        LegCover { cap: Capsule::new(a, b, r), lo_end, hi_end, y0, y1 }
+    }
+
+    /// The columns `x0..=x1` of row `y` whose centres the leg covers (unclamped), if any.
+    pub(crate) fn row_span(&self, y: usize) -> Option<(i32, i32)> {
+        let Capsule { a, b, r, .. } = self.cap;
+        let yc = y as f32 + 0.5;
+        // rows strictly between the two end discs' reach of a near-vertical leg: the band alone
+        let interval =
+            if libm::fabsf(b.x - a.x) < 1e-6 && yc >= self.lo_end.y && yc <= self.hi_end.y {
+                Some((a.x - r, a.x + r))
+            } else {
+                capsule_row(&self.cap, yc)
+            };
+        let (lo, hi) = interval?;
+        // centres c + 0.5 in [lo, hi]
+        let x0 = crate::geometry::floor_i32(lo - 0.5);
+        let x0 = if (x0 as f32) < lo - 0.5 { x0 + 1 } else { x0 };
+        let x1 = crate::geometry::floor_i32(hi - 0.5);
+        (x0 <= x1).then_some((x0, x1))
     }
 }
 

@@ -111,7 +111,6 @@ fn finish_items(
         lanes
     };
     let n2 = spur_round(scene, bufs, n_main, n, &mut built, out)?;
-    let mut built = prune::prune(scene, bufs, built, out);
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(built)

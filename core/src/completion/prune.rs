@@ -8,25 +8,66 @@
 //! path is kept in the cover plane and every cut is measured in the rows it touches.
 
 use crate::build::{Buffers, Built, Scene};
-use crate::completion::coverage::{covered_free, rasterize_leg_rows, rasterize_path};
+use crate::completion::coverage::{covered_free, rasterize_leg, rasterize_path, LegCover};
 use crate::geometry::Point;
+use crate::grid::bitplane::BitPlaneMut;
 use crate::grid::cspace::Clearance;
 use crate::path::{LegKind, Waypoint};
 
 /// A cut must shorten the path by at least this, px (shorter ones are not worth a test).
-const PRUNE_MIN_SAVING_PX: f32 = 0.5;
+const PRUNE_MIN_SAVING_PX: f32 = 0.1;
 /// Passes over the path (a cut can make the waypoint before it a candidate again: it is tried
-/// at once; a second pass catches the detours that a later cut freed).
-const PRUNE_PASSES: usize = 2;
+/// at once; the later passes catch the detours that a later cut freed).
+const PRUNE_PASSES: usize = 3;
 /// A waypoint on a main leg is cut only where both its legs are at most this many robot widths
-/// long (lap pieces, short lanes): a cut redraws the rows its legs span, and a long lane's rows
-/// hold most of the path.
+/// long (lap pieces, short lanes): the pixels a cut may lose are listed one by one.
 const PRUNE_MAIN_LEG_WIDTHS: f32 = 4.0;
+/// Most pixels a cut may put at stake (covered by the two legs cut, not by the leg that
+/// replaces them), listed in the order's scratch (free once the path is built); a cut that
+/// puts more at stake is not tried.
+const PRUNE_STAKE_PX: usize = 4096;
+
+/// The pixels a cut puts at stake, `x | y << 16` each.
+struct Stake<'s> {
+    px: &'s mut [u32],
+    len: usize,
+}
+
+impl Stake<'_> {
+    fn push(&mut self, x: usize, y: usize) -> bool {
+        match self.px.get_mut(self.len) {
+            Some(slot) => {
+                *slot = x as u32 | (y as u32) << 16;
+                self.len += 1;
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.px[..self.len].iter().map(|&v| ((v & 0xffff) as usize, (v >> 16) as usize))
+    }
+
+    /// Drops the pixels `covered` says are covered.
+    fn retain_uncovered(&mut self, mut covered: impl FnMut(usize, usize) -> bool) {
+        let mut kept = 0;
+        for i in 0..self.len {
+            let v = self.px[i];
+            if !covered((v & 0xffff) as usize, (v >> 16) as usize) {
+                self.px[kept] = v;
+                kept += 1;
+            }
+        }
+        self.len = kept;
+    }
+}
 
 /// Cuts the detours of `out[..built.waypoints]` that the coverage goal does not need (see the
-/// module docs); returns the path's new figures. Only auxiliary waypoints between two
-/// auxiliary legs are cut, so every main segment stays as it is; a cut leg is body-clear
-/// (`space.segment_clear`). Leaves the path's coverage in `bufs.cover`.
+/// module docs); returns the path's new figures. A cut replaces a waypoint by the straight,
+/// body-clear leg (`space.segment_clear`) past it: any waypoint between two auxiliary legs,
+/// and one on a main leg where both its legs are short ([`PRUNE_MAIN_LEG_WIDTHS`]). Leaves the
+/// path's coverage of the coverable pixels in `bufs.cover`.
 pub(crate) fn prune(
     scene: &Scene,
     bufs: &mut Buffers,
@@ -46,8 +87,9 @@ pub(crate) fn prune(
     }
     // every cut keeps it
     built.goal_sure = true;
-    let (w, h) = (scene.coverable.width(), scene.coverable.height());
-    let r = scene.r;
+    let room = bufs.order_scratch.len().min(PRUNE_STAKE_PX);
+    let (stake_px, _) = bufs.order_scratch.split_at_mut(room);
+    let mut stake = Stake { px: stake_px, len: 0 };
     for _ in 0..PRUNE_PASSES {
         let mut cuts = 0usize;
         let mut k = 1usize;
@@ -56,44 +98,36 @@ pub(crate) fn prune(
             let aux = out[k].leg == LegKind::Auxiliary && out[k + 1].leg == LegKind::Auxiliary;
             let short = p.dist(c).max(c.dist(q)) <= PRUNE_MAIN_LEG_WIDTHS * scene.b;
             let saving = p.dist(c) + c.dist(q) - p.dist(q);
-            if !(aux || short) || saving < PRUNE_MIN_SAVING_PX || !scene.space.segment_clear(p, q) {
+            let cut = (aux || short)
+                && saving >= PRUNE_MIN_SAVING_PX
+                && at_stake(scene, p, c, q, &mut stake)
+                && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, covered, need)
+                && scene.space.segment_clear(p, q);
+            if !cut {
                 k += 1;
                 continue;
             }
-            // the rows the two legs touch: there the coverage is drawn again without them
-            let lo = libm::floorf(p.y.min(c.y).min(q.y) - r - 0.5).max(0.0) as usize;
-            let hi =
-                (libm::ceilf(p.y.max(c.y).max(q.y) + r) as i64).clamp(0, h as i64 - 1) as usize;
-            let x_lo = libm::floorf(p.x.min(c.x).min(q.x) - r - 0.5).max(0.0) as usize;
-            let x_hi =
-                (libm::ceilf(p.x.max(c.x).max(q.x) + r) as i64).clamp(0, w as i64 - 1) as usize;
-            let (wl, wh) = (x_lo / 64, x_hi / 64);
-            let before = count_box(scene, bufs, lo, hi, wl, wh);
-            redraw_box(scene, bufs, &out[..n], Some(k), lo, hi, wl, wh);
-            let after = count_box(scene, bufs, lo, hi, wl, wh);
-            let left = covered + after - before;
-            if left as f64 >= need {
-                // the cut keeps the goal: the plane already holds the new path's coverage
-                covered = left;
-                if out[k].leg == LegKind::Main {
-                    out[k + 1].leg = LegKind::Main;
-                }
+            // the pixels lost leave the plane, the new leg's are drawn
+            for (x, y) in stake.iter() {
+                bufs.cover.row_mut(y)[x / 64] &= !(1u64 << (x % 64));
+            }
+            rasterize_leg(&mut bufs.cover, p, q, scene.r);
+            covered = covered_free(&scene.coverable, &bufs.cover.view());
+            if out[k].leg == LegKind::Main {
+                out[k + 1].leg = LegKind::Main;
+            }
+            out.copy_within(k + 1..n, k);
+            n -= 1;
+            built.length -= saving;
+            cuts += 1;
+            // the waypoint before may now be cut too (a spur folds up from its tip)
+            if k > 1 {
+                k -= 1;
+            }
+            // a spur folded to nothing leaves the same point twice
+            if k + 1 < n && out[k].p == out[k + 1].p && out[k + 1].leg == LegKind::Auxiliary {
                 out.copy_within(k + 1..n, k);
                 n -= 1;
-                built.length -= saving;
-                cuts += 1;
-                // the waypoint before may now be cut too (a spur folds up from its tip)
-                if k > 1 {
-                    k -= 1;
-                }
-                // a spur folded to nothing leaves the same point twice
-                if k + 1 < n && out[k].p == out[k + 1].p && out[k + 1].leg == LegKind::Auxiliary {
-                    out.copy_within(k + 1..n, k);
-                    n -= 1;
-                }
-            } else {
-                redraw_box(scene, bufs, &out[..n], None, lo, hi, wl, wh);
-                k += 1;
             }
         }
         if cuts == 0 {
@@ -104,57 +138,120 @@ pub(crate) fn prune(
     built
 }
 
-/// Covered coverable pixels of the cover plane in rows `lo..=hi`, words `wl..=wh`.
-fn count_box(scene: &Scene, bufs: &Buffers, lo: usize, hi: usize, wl: usize, wh: usize) -> u64 {
-    let cover = bufs.cover.view();
+/// The pixels cutting `c` from `p`-`c`-`q` puts at stake into `stake`: coverable pixels the
+/// legs `p`-`c` and `c`-`q` cover and `p`-`q` does not. `false` if there are more than
+/// [`PRUNE_STAKE_PX`].
+fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> bool {
+    stake.len = 0;
+    let h = scene.coverable.height();
+    let w = scene.coverable.width() as i32;
+    let new = LegCover::new(p, q, scene.r, h);
+    let first = LegCover::new(p, c, scene.r, h);
+    for (leg, second) in [(first, false), (LegCover::new(c, q, scene.r, h), true)] {
+        for y in leg.y0..=leg.y1 {
+            let Some((x0, x1)) = leg.row_span(y) else { continue };
+            let row = scene.coverable.row(y);
+            let inside =
+                |span: Option<(i32, i32)>, x: i32| span.is_some_and(|(a, b)| a <= x && x <= b);
+            let new_span = if y >= new.y0 && y <= new.y1 { new.row_span(y) } else { None };
+            let first_span =
+                if second && y >= first.y0 && y <= first.y1 { first.row_span(y) } else { None };
+            for x in x0.max(0)..=x1.min(w - 1) {
+                // listed with the first leg, or still covered by the new one
+                let kept = inside(first_span, x) || inside(new_span, x);
+                let x = x as usize;
+                if kept || row[x / 64] >> (x % 64) & 1 == 0 {
+                    continue;
+                }
+                if !stake.push(x, y) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// `true` if the path `path` without its waypoint `k` still covers `need` pixels: of the pixels
+/// at stake, those no other leg covers are lost. Leaves only the lost pixels in `stake`.
+fn keeps_goal(
+    scene: &Scene,
+    cover: &BitPlaneMut,
+    path: &[Waypoint],
+    k: usize,
+    stake: &mut Stake,
+    covered: u64,
+    need: f64,
+) -> bool {
+    let (p, q) = (path[k - 1].p, path[k + 1].p);
+    // what the new leg adds, counted only when the loss needs it
+    let gain = || new_cover(scene, cover, p, q);
+    if stake.len == 0 {
+        return (covered as f64) >= need || ((covered + gain()) as f64) >= need;
+    }
+    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (usize::MAX, 0, usize::MAX, 0);
+    for (x, y) in stake.iter() {
+        (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(x), x_hi.max(x), y_lo.min(y), y_hi.max(y));
+    }
+    let r = scene.r + 1.0;
+    let (bx0, bx1) = (x_lo as f32 - r, x_hi as f32 + 1.0 + r);
+    let (by0, by1) = (y_lo as f32 - r, y_hi as f32 + 1.0 + r);
+    let h = scene.coverable.height();
+    let mut prev = path[0].p;
+    for (i, wp) in path.iter().enumerate() {
+        // the legs into and out of waypoint k are the ones cut (leg i ends at waypoint i)
+        let (a, b) = (prev, wp.p);
+        prev = b;
+        if i == k || i == k + 1 {
+            continue;
+        }
+        if a.x.max(b.x) < bx0 || a.x.min(b.x) > bx1 || a.y.max(b.y) < by0 || a.y.min(b.y) > by1 {
+            continue;
+        }
+        let leg = LegCover::new(a, b, scene.r, h);
+        // the pixels at stake come row by row: each row's span is cut once
+        let mut row = (usize::MAX, None);
+        stake.retain_uncovered(|x, y| {
+            if row.0 != y {
+                row = (y, if y >= leg.y0 && y <= leg.y1 { leg.row_span(y) } else { None });
+            }
+            row.1.is_some_and(|(x0, x1)| x0 <= x as i32 && x as i32 <= x1)
+        });
+        if stake.len == 0 {
+            break;
+        }
+    }
+    let left = covered - stake.len as u64;
+    (left as f64) >= need || ((left + gain()) as f64) >= need
+}
+
+/// Coverable pixels the leg `p`-`q` covers that `cover` does not hold yet (as
+/// [`rasterize_leg`] would draw them).
+fn new_cover(scene: &Scene, cover: &BitPlaneMut, p: Point, q: Point) -> u64 {
+    let leg = LegCover::new(p, q, scene.r, scene.coverable.height());
+    let w = scene.coverable.width() as i32;
+    let view = cover.view();
     let mut n = 0u64;
-    for y in lo..=hi {
-        let (f, c) = (scene.coverable.row(y), cover.row(y));
-        for i in wl..=wh {
-            n += u64::from((f[i] & c[i]).count_ones());
+    for y in leg.y0..=leg.y1 {
+        let Some((x0, x1)) = leg.row_span(y) else { continue };
+        let (x0, x1) = (x0.max(0), x1.min(w - 1));
+        if x0 > x1 {
+            continue;
+        }
+        let (x0, x1) = (x0 as usize, x1 as usize);
+        let (f, c) = (scene.coverable.row(y), view.row(y));
+        for wi in x0 / 64..=x1 / 64 {
+            let mut m = u64::MAX;
+            if wi == x0 / 64 {
+                m &= u64::MAX << (x0 % 64);
+            }
+            if wi == x1 / 64 {
+                m &= u64::MAX >> (63 - x1 % 64);
+            }
+            n += u64::from((f[wi] & !c[wi] & m).count_ones());
         }
     }
     n
-}
-
-/// Draws the coverage of `path` again in rows `lo..=hi`, words `wl..=wh` (cleared first; legs
-/// reaching into the box are drawn over their whole rows, which outside the box only sets
-/// pixels the plane already holds); with `skip = Some(k)`, as if waypoint `k` were cut.
-#[allow(clippy::too_many_arguments)]
-fn redraw_box(
-    scene: &Scene,
-    bufs: &mut Buffers,
-    path: &[Waypoint],
-    skip: Option<usize>,
-    lo: usize,
-    hi: usize,
-    wl: usize,
-    wh: usize,
-) {
-    for y in lo..=hi {
-        bufs.cover.row_mut(y)[wl..=wh].fill(0);
-    }
-    let r = scene.r;
-    let (y_lo, y_hi) = (lo as f32 - r - 1.0, hi as f32 + r + 1.0);
-    let (x_lo, x_hi) = ((wl * 64) as f32 - r - 1.0, ((wh + 1) * 64) as f32 + r + 1.0);
-    let mut draw = |a: Point, b: Point| {
-        let outside = a.y.max(b.y) < y_lo
-            || a.y.min(b.y) > y_hi
-            || a.x.max(b.x) < x_lo
-            || a.x.min(b.x) > x_hi;
-        if !outside {
-            rasterize_leg_rows(&mut bufs.cover, a, b, r, lo, hi);
-        }
-    };
-    let mut prev = path[0].p;
-    draw(prev, prev);
-    for (i, wp) in path.iter().enumerate().skip(1) {
-        if skip == Some(i) {
-            continue;
-        }
-        draw(prev, wp.p);
-        prev = wp.p;
-    }
 }
 
 #[cfg(test)]
