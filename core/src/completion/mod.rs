@@ -11,6 +11,7 @@ pub mod boundary;
 pub mod coverage;
 pub(crate) mod laps;
 pub mod nearest;
+pub(crate) mod prune;
 pub(crate) mod spurs;
 pub(crate) mod walls;
 

@@ -1,0 +1,356 @@
+//! Completion as an optimisation (issue 22, item 3): the rounds add items greedily, by gain per
+//! detour, and each item's gain is counted against what the path covered when it was chosen;
+//! the re-order, the new links and the later items then cover some of it again. So a complete
+//! path holds detours that no longer pay: a point target whose pixels the links now reach, a
+//! spur into a corner a lap already swept. The prune walks the path and cuts every such detour
+//! short (a waypoint between two auxiliary legs replaced by the straight, body-clear leg past
+//! it) as long as the path still covers the coverage goal, counted exactly: the coverage of the
+//! path is kept in the cover plane and every cut is measured in the rows it touches.
+
+use crate::build::{Buffers, Built, Scene};
+use crate::completion::coverage::{covered_free, rasterize_leg, rasterize_path, LegCover};
+use crate::geometry::Point;
+use crate::grid::bitplane::BitPlaneMut;
+use crate::grid::cspace::Clearance;
+use crate::path::{LegKind, Waypoint};
+
+/// A cut must shorten the path by at least this, px (shorter ones are not worth a test).
+const PRUNE_MIN_SAVING_PX: f32 = 0.1;
+/// Passes over the path (a cut can make the waypoint before it a candidate again: it is tried
+/// at once; the later passes catch the detours that a later cut freed).
+const PRUNE_PASSES: usize = 3;
+/// A waypoint on a main leg is cut only where both its legs are at most this many robot widths
+/// long (lap pieces, short lanes): the pixels a cut may lose are listed one by one.
+const PRUNE_MAIN_LEG_WIDTHS: f32 = 4.0;
+/// Most pixels a cut may put at stake (covered by the two legs cut, not by the leg that
+/// replaces them), listed in the order's scratch (free once the path is built); a cut that
+/// puts more at stake is not tried.
+const PRUNE_STAKE_PX: usize = 4096;
+
+/// The pixels a cut puts at stake, `x | y << 16` each.
+struct Stake<'s> {
+    px: &'s mut [u32],
+    len: usize,
+}
+
+impl Stake<'_> {
+    fn push(&mut self, x: usize, y: usize) -> bool {
+        match self.px.get_mut(self.len) {
+            Some(slot) => {
+                *slot = x as u32 | (y as u32) << 16;
+                self.len += 1;
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.px[..self.len].iter().map(|&v| ((v & 0xffff) as usize, (v >> 16) as usize))
+    }
+
+    /// Drops the pixels `covered` says are covered.
+    fn retain_uncovered(&mut self, mut covered: impl FnMut(usize, usize) -> bool) {
+        let mut kept = 0;
+        for i in 0..self.len {
+            let v = self.px[i];
+            if !covered((v & 0xffff) as usize, (v >> 16) as usize) {
+                self.px[kept] = v;
+                kept += 1;
+            }
+        }
+        self.len = kept;
+    }
+}
+
+/// Cuts the detours of `out[..built.waypoints]` that the coverage goal does not need (see the
+/// module docs); returns the path's new figures. A cut replaces a waypoint by the straight,
+/// body-clear leg (`space.segment_clear`) past it: any waypoint between two auxiliary legs,
+/// and one on a main leg where both its legs are short ([`PRUNE_MAIN_LEG_WIDTHS`]). Leaves the
+/// path's coverage of the coverable pixels in `bufs.cover`.
+pub(crate) fn prune(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    mut built: Built,
+    out: &mut [Waypoint],
+) -> Built {
+    let mut n = built.waypoints;
+    if n < 3 {
+        return built;
+    }
+    bufs.cover.clear();
+    rasterize_path(&mut bufs.cover, out[..n].iter().map(|w| w.p), scene.r);
+    let mut covered = covered_free(&scene.coverable, &bufs.cover.view());
+    let need = scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 0.5;
+    if (covered as f64) < need {
+        return built; // nothing to spare (the plan reports what it reached)
+    }
+    // every cut keeps it
+    built.goal_sure = true;
+    let room = bufs.order_scratch.len().min(PRUNE_STAKE_PX);
+    let (stake_px, _) = bufs.order_scratch.split_at_mut(room);
+    let mut stake = Stake { px: stake_px, len: 0 };
+    for _ in 0..PRUNE_PASSES {
+        let mut cuts = 0usize;
+        let mut k = 1usize;
+        while k + 1 < n {
+            let (p, c, q) = (out[k - 1].p, out[k].p, out[k + 1].p);
+            let aux = out[k].leg == LegKind::Auxiliary && out[k + 1].leg == LegKind::Auxiliary;
+            let short = p.dist(c).max(c.dist(q)) <= PRUNE_MAIN_LEG_WIDTHS * scene.b;
+            let saving = p.dist(c) + c.dist(q) - p.dist(q);
+            let cut = (aux || short)
+                && saving >= PRUNE_MIN_SAVING_PX
+                && at_stake(scene, p, c, q, &mut stake)
+                && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, covered, need)
+                && scene.space.segment_clear(p, q);
+            if !cut {
+                k += 1;
+                continue;
+            }
+            // the pixels lost leave the plane, the new leg's are drawn
+            for (x, y) in stake.iter() {
+                bufs.cover.row_mut(y)[x / 64] &= !(1u64 << (x % 64));
+            }
+            rasterize_leg(&mut bufs.cover, p, q, scene.r);
+            covered = covered_free(&scene.coverable, &bufs.cover.view());
+            if out[k].leg == LegKind::Main {
+                out[k + 1].leg = LegKind::Main;
+            }
+            out.copy_within(k + 1..n, k);
+            n -= 1;
+            built.length -= saving;
+            cuts += 1;
+            // the waypoint before may now be cut too (a spur folds up from its tip)
+            if k > 1 {
+                k -= 1;
+            }
+            // a spur folded to nothing leaves the same point twice
+            if k + 1 < n && out[k].p == out[k + 1].p && out[k + 1].leg == LegKind::Auxiliary {
+                out.copy_within(k + 1..n, k);
+                n -= 1;
+            }
+        }
+        if cuts == 0 {
+            break;
+        }
+    }
+    built.waypoints = n;
+    built
+}
+
+/// The pixels cutting `c` from `p`-`c`-`q` puts at stake into `stake`: coverable pixels the
+/// legs `p`-`c` and `c`-`q` cover and `p`-`q` does not. `false` if there are more than
+/// [`PRUNE_STAKE_PX`].
+fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> bool {
+    stake.len = 0;
+    let h = scene.coverable.height();
+    let w = scene.coverable.width() as i32;
+    let new = LegCover::new(p, q, scene.r, h);
+    let first = LegCover::new(p, c, scene.r, h);
+    for (leg, second) in [(first, false), (LegCover::new(c, q, scene.r, h), true)] {
+        for y in leg.y0..=leg.y1 {
+            let Some((x0, x1)) = leg.row_span(y) else { continue };
+            let row = scene.coverable.row(y);
+            let inside =
+                |span: Option<(i32, i32)>, x: i32| span.is_some_and(|(a, b)| a <= x && x <= b);
+            let new_span = if y >= new.y0 && y <= new.y1 { new.row_span(y) } else { None };
+            let first_span =
+                if second && y >= first.y0 && y <= first.y1 { first.row_span(y) } else { None };
+            for x in x0.max(0)..=x1.min(w - 1) {
+                // listed with the first leg, or still covered by the new one
+                let kept = inside(first_span, x) || inside(new_span, x);
+                let x = x as usize;
+                if kept || row[x / 64] >> (x % 64) & 1 == 0 {
+                    continue;
+                }
+                if !stake.push(x, y) {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// `true` if the path `path` without its waypoint `k` still covers `need` pixels: of the pixels
+/// at stake, those no other leg covers are lost. Leaves only the lost pixels in `stake`.
+fn keeps_goal(
+    scene: &Scene,
+    cover: &BitPlaneMut,
+    path: &[Waypoint],
+    k: usize,
+    stake: &mut Stake,
+    covered: u64,
+    need: f64,
+) -> bool {
+    let (p, q) = (path[k - 1].p, path[k + 1].p);
+    // what the new leg adds, counted only when the loss needs it
+    let gain = || new_cover(scene, cover, p, q);
+    if stake.len == 0 {
+        return (covered as f64) >= need || ((covered + gain()) as f64) >= need;
+    }
+    let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (usize::MAX, 0, usize::MAX, 0);
+    for (x, y) in stake.iter() {
+        (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(x), x_hi.max(x), y_lo.min(y), y_hi.max(y));
+    }
+    let r = scene.r + 1.0;
+    let (bx0, bx1) = (x_lo as f32 - r, x_hi as f32 + 1.0 + r);
+    let (by0, by1) = (y_lo as f32 - r, y_hi as f32 + 1.0 + r);
+    let h = scene.coverable.height();
+    let mut prev = path[0].p;
+    for (i, wp) in path.iter().enumerate() {
+        // the legs into and out of waypoint k are the ones cut (leg i ends at waypoint i)
+        let (a, b) = (prev, wp.p);
+        prev = b;
+        if i == k || i == k + 1 {
+            continue;
+        }
+        if a.x.max(b.x) < bx0 || a.x.min(b.x) > bx1 || a.y.max(b.y) < by0 || a.y.min(b.y) > by1 {
+            continue;
+        }
+        let leg = LegCover::new(a, b, scene.r, h);
+        // the pixels at stake come row by row: each row's span is cut once
+        let mut row = (usize::MAX, None);
+        stake.retain_uncovered(|x, y| {
+            if row.0 != y {
+                row = (y, if y >= leg.y0 && y <= leg.y1 { leg.row_span(y) } else { None });
+            }
+            row.1.is_some_and(|(x0, x1)| x0 <= x as i32 && x as i32 <= x1)
+        });
+        if stake.len == 0 {
+            break;
+        }
+    }
+    let left = covered - stake.len as u64;
+    (left as f64) >= need || ((left + gain()) as f64) >= need
+}
+
+/// Coverable pixels the leg `p`-`q` covers that `cover` does not hold yet (as
+/// [`rasterize_leg`] would draw them).
+fn new_cover(scene: &Scene, cover: &BitPlaneMut, p: Point, q: Point) -> u64 {
+    let leg = LegCover::new(p, q, scene.r, scene.coverable.height());
+    let w = scene.coverable.width() as i32;
+    let view = cover.view();
+    let mut n = 0u64;
+    for y in leg.y0..=leg.y1 {
+        let Some((x0, x1)) = leg.row_span(y) else { continue };
+        let (x0, x1) = (x0.max(0), x1.min(w - 1));
+        if x0 > x1 {
+            continue;
+        }
+        let (x0, x1) = (x0 as usize, x1 as usize);
+        let (f, c) = (scene.coverable.row(y), view.row(y));
+        for wi in x0 / 64..=x1 / 64 {
+            let mut m = u64::MAX;
+            if wi == x0 / 64 {
+                m &= u64::MAX << (x0 % 64);
+            }
+            if wi == x1 / 64 {
+                m &= u64::MAX >> (63 - x1 % 64);
+            }
+            n += u64::from((f[wi] & !c[wi] & m).count_ones());
+        }
+    }
+    n
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::beam::{RowExtents, RowSpan};
+    use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+    use crate::grid::cspace::{build_cspace, testing::Storage};
+    use crate::path::Shortfall;
+    use crate::route::{route_scratch_words, Router};
+    use crate::tour::{Item, Visit};
+    use std::vec;
+
+    /// An 80 x 48 room (the map's outside is the wall), a lane along its middle and a detour
+    /// off it to `(40, 30)` on the way back: the detour is cut exactly when the coverable set
+    /// does not need the pixels only it covers.
+    fn pruned(coverable_is_lane_only: bool) -> (Built, std::vec::Vec<Waypoint>, u64, u64) {
+        let (w, h, r) = (80usize, 48usize, 8.5f32);
+        let mut free_w = vec![u64::MAX; plane_words(w, h)];
+        let mut free_m = BitPlaneMut::new(w, h, &mut free_w).unwrap();
+        free_m.mask_padding();
+        let free = BitPlane::new(w, h, &free_w).unwrap();
+        let mut cs_w = vec![0u64; plane_words(w, h)];
+        let mut cs_m = BitPlaneMut::new(w, h, &mut cs_w).unwrap();
+        assert!(build_cspace(&free, r, &mut cs_m) > 0);
+        let region = BitPlane::new(w, h, &cs_w).unwrap();
+        let mut st = Storage::new(&free);
+        let space = st.space(&free, region, r);
+        let mut spans = vec![RowSpan::default(); h];
+        let ext = RowExtents::compute(&region, &mut spans);
+        let wp = |x: f32, y: f32, leg| Waypoint { p: Point::new(x, y), leg };
+        let mut path = vec![
+            wp(12.0, 20.0, LegKind::Auxiliary),
+            wp(68.0, 20.0, LegKind::Main),
+            wp(40.0, 30.0, LegKind::Auxiliary),
+            wp(12.0, 20.0, LegKind::Auxiliary),
+        ];
+        // the coverable set: what the lane covers, or what the whole path covers
+        let mut cov_w = vec![0u64; plane_words(w, h)];
+        let mut cov_m = BitPlaneMut::new(w, h, &mut cov_w).unwrap();
+        let reach = if coverable_is_lane_only { 2 } else { path.len() };
+        rasterize_path(&mut cov_m, path[..reach].iter().map(|w| w.p), r);
+        let coverable = BitPlane::new(w, h, &cov_w).unwrap();
+        let coverable_px = covered_free(&coverable, &coverable);
+        let scene = Scene {
+            coverable,
+            coverable_px,
+            region,
+            space,
+            ext,
+            border: &[],
+            r,
+            b: 2.0 * r,
+            start: path[0].p,
+            goal_pct: 100.0,
+            turn_cost: 0.0,
+        };
+        let mut scratch_w = vec![0u64; plane_words(w, h)];
+        let mut route_w = vec![0u64; route_scratch_words(w, h)];
+        let (mut segs, mut visits, mut saved) =
+            (vec![Item::default(); 4], vec![Visit::default(); 4], vec![Visit::default(); 4]);
+        let mut order_scratch = vec![0u32; 64];
+        let mut bufs = Buffers {
+            cover: BitPlaneMut::new(w, h, &mut scratch_w).unwrap(),
+            router: Router::new(w, h, &mut route_w).unwrap(),
+            segs: &mut segs,
+            visits: &mut visits,
+            saved: &mut saved,
+            order_scratch: &mut order_scratch,
+            shortfall: Shortfall::default(),
+        };
+        let length = path.windows(2).map(|p| p[0].p.dist(p[1].p)).sum();
+        let built = Built { waypoints: path.len(), length, ..Built::default() };
+        let built = prune(&scene, &mut bufs, built, &mut path);
+        // the plane holds the pruned path's coverage, as drawn from scratch
+        let kept = covered_free(&scene.coverable, &bufs.cover.view());
+        bufs.cover.clear();
+        rasterize_path(&mut bufs.cover, path[..built.waypoints].iter().map(|w| w.p), r);
+        assert_eq!(kept, covered_free(&scene.coverable, &bufs.cover.view()));
+        (built, path, kept, coverable_px)
+    }
+
+    #[test]
+    fn a_detour_the_goal_does_not_need_is_cut() {
+        let (built, path, covered, coverable) = pruned(true);
+        assert_eq!(built.waypoints, 3, "{:?}", &path[..built.waypoints]);
+        assert_eq!(path[1].p, Point::new(68.0, 20.0));
+        assert_eq!(path[2].p, Point::new(12.0, 20.0));
+        assert!((built.length - 112.0).abs() < 1e-3, "{}", built.length);
+        assert_eq!(covered, coverable);
+        assert!(built.goal_sure);
+    }
+
+    #[test]
+    fn a_detour_the_goal_needs_is_kept() {
+        let (built, path, covered, coverable) = pruned(false);
+        assert_eq!(built.waypoints, 4, "{:?}", &path[..built.waypoints]);
+        assert_eq!(path[2].p, Point::new(40.0, 30.0));
+        assert_eq!(covered, coverable);
+    }
+}
