@@ -11,7 +11,7 @@
 //! | `FreePlane` | [`WorkspaceLayout::plane_words`] | the map (speck-filtered), then the coverable set |
 //! | `RegionPlane` | the same | the speck filter's marks, then the region being covered |
 //! | `CoverPlane` | the same | the c-space, the region's robust pixels, the boundary trace's marks, then the covered area |
-//! | `Router` | [`WorkspaceLayout::route_words`] | the router's coarse grid, best table and heap |
+//! | `Router` | [`WorkspaceLayout::route_words`] | the router's coarse grid, best table and heap; the links and routes it keeps for the plan |
 //! | `Items` | [`WorkspaceLayout::items`] [`Item`]s | main segments, then completion items |
 //! | `BoundaryPieces` | [`WorkspaceLayout::boundary_pieces`] [`Item`]s | the region's boundary pieces |
 //! | `Visits` | one [`Visit`] per item | the visiting order |
@@ -69,7 +69,7 @@ use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
 use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
 use crate::plan::Waypoint;
-use crate::route::route_scratch_words;
+use crate::route::{route_scratch_words, route_scratch_words_lean};
 use crate::tour::{order_scratch_words, Item, Visit};
 
 /// Main segments budgeted per main line (each obstacle a line crosses adds one).
@@ -236,6 +236,17 @@ impl WorkspaceLayout {
     /// This layout with room for exactly `runs` obstacle runs.
     pub const fn with_obstacle_runs(self, runs: usize) -> WorkspaceLayout {
         WorkspaceLayout { obstacle_runs: runs, ..self }
+    }
+
+    /// This layout with the router's fewest words ([`route_scratch_words_lean`]): it keeps no
+    /// links nor routes between searches, so a plan routes more slowly (640 x 640: 55 KiB
+    /// less), with the same result.
+    pub const fn with_lean_router(self) -> WorkspaceLayout {
+        let route = route_scratch_words_lean(self.width, self.height);
+        WorkspaceLayout {
+            route_words: if route > FLOOD_STACK { route } else { FLOOD_STACK },
+            ..self
+        }
     }
 
     /// Bytes of region `buffer` (0 for a buffer that is not a region of the arena).

@@ -380,3 +380,27 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     assert_eq!(tight.stats.length_px, s.stats.length_px);
     assert_eq!(&out[..tight.waypoints], &roomy.out[..s.waypoints]);
 }
+
+#[test]
+fn a_lean_router_plans_the_same_paths() {
+    // the links and routes the router keeps for a plan only spare it searches: with the
+    // router's fewest words (nothing kept) every approach plans the same waypoints, bit for bit
+    for name in ["02_001__120x222.png", "02_002__288x288.png"] {
+        let (w, h, words) = load(&maps_dir().join(name));
+        let full = WorkspaceLayout::for_map(w, h, 17.0);
+        let lean = full.with_lean_router();
+        assert!(lean.bytes() < full.bytes());
+        for approach in [Approach::Auto, Approach::AutoQuick, Approach::Bcdc, Approach::Inertia] {
+            let params = PlanParams { approach, ..PlanParams::default() };
+            let a = plan_words(w, h, words.clone(), &params, &full);
+            let b = plan_words(w, h, words.clone(), &params, &lean);
+            let (sa, sb) = (a.result.unwrap(), b.result.unwrap());
+            assert_eq!(sa.waypoints, sb.waypoints, "{name} {}", approach.name());
+            assert_eq!(sa.stats.length_px.to_bits(), sb.stats.length_px.to_bits());
+            let bits = |o: &[Waypoint]| {
+                o.iter().map(|p| (p.p.x.to_bits(), p.p.y.to_bits(), p.leg)).collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&a.out[..sa.waypoints]), bits(&b.out[..sb.waypoints]), "{name}");
+        }
+    }
+}

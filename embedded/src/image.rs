@@ -54,9 +54,12 @@ macro_rules! plan_image {
         use isoc_mcu::map::$map as m;
         use isoc_mcu::{clock, hash, stack};
 
-        /// `isoc plan`'s workspace for this map: sized for it, its obstacle runs counted.
+        /// `isoc plan`'s workspace for this map: sized for it, its obstacle runs counted, the
+        /// router lean (it keeps no links nor routes: the same plan in less RAM).
         const LAYOUT: WorkspaceLayout =
-            WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX).with_obstacle_runs(m::RUNS);
+            WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX)
+                .with_obstacle_runs(m::RUNS)
+                .with_lean_router();
         const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);
 
         const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };

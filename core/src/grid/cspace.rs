@@ -30,6 +30,12 @@ pub trait Clearance {
     fn segment_clear(&self, a: Point, b: Point) -> bool;
     /// `true` if the robot's centre may stand anywhere in the box `[x0, x1] x [y0, y1]`.
     fn box_clear(&self, x0: f32, y0: f32, x1: f32, y1: f32) -> bool;
+    /// A key that stays the same while the answers above stay the same, so that a searcher may
+    /// keep answers it computed for this key ([`crate::route::Router`] keeps its links between
+    /// coarse cells); `None` (the default): keep nothing.
+    fn cache_key(&self) -> Option<u64> {
+        None
+    }
 }
 
 /// A bare pixel set read as a space whose pixels are *wholly* allowed (their closed squares): a
@@ -191,6 +197,15 @@ impl Clearance for Space<'_> {
     }
     fn box_clear(&self, x0: f32, y0: f32, x1: f32, y1: f32) -> bool {
         self.obstacles.box_clear(x0, y0, x1, y1, self.clearance)
+    }
+    /// The memory of the region and of the obstacles and the clearance radius: the planner
+    /// changes none of them while a plan's router lives.
+    fn cache_key(&self) -> Option<u64> {
+        let mix = |h: u64, v: u64| (h ^ v).wrapping_mul(0x0100_0000_01b3);
+        let h = mix(0xcbf2_9ce4_8422_2325, self.region.words().as_ptr() as usize as u64);
+        let h = mix(h, self.obstacles.identity() as u64);
+        let h = mix(h, u64::from(self.clearance.to_bits()));
+        Some(mix(h, (self.region.width() as u64) << 32 | self.region.height() as u64))
     }
 }
 

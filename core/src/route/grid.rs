@@ -153,6 +153,17 @@ pub(super) fn link_cost<C: Clearance>(
     if clear(cs, p, q) {
         return Some(edist(p, q));
     }
+    local_link(cs, p, q, win, path)
+}
+
+/// The length of the pixel path from `p` to `q` inside `win` if every leg of it is clear.
+fn local_link<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> Option<f32> {
     let k = local_path(cs, p, q, win, path)?;
     let mut len = 0.0;
     let mut prev = p;
@@ -164,6 +175,24 @@ pub(super) fn link_cost<C: Clearance>(
         prev = next;
     }
     Some(len)
+}
+
+/// [`link_cost`], with which kind of link it found ([`Links`] state): the straight segment, a
+/// pixel path, or none.
+pub(super) fn link<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> (u16, Option<f32>) {
+    if clear(cs, p, q) {
+        return (Links::STRAIGHT, Some(edist(p, q)));
+    }
+    match local_link(cs, p, q, win, path) {
+        Some(len) => (Links::LOCAL, Some(len)),
+        None => (Links::NONE, None),
+    }
 }
 
 impl Win {

@@ -41,13 +41,25 @@
 //! the search stops with a [`RouteError::Capacity`] ([`Buffer::RouteSearch`]). After the search the heap words
 //! hold the raw route. The scratch's last [`ROUTE_PATH_WORDS`] words are the router's own
 //! [`RoutePath`] ([`Router::distance`], [`Router::route_here`]: 2 KiB no caller's stack frame
-//! holds). Scratch: 640 x 640: 25.9 KiB (4 px cells); 800 x 400: 21.8 KiB; 4000 x 4000:
-//! 217.6 KiB (8 px cells); at least 12.8 KiB (the minimum heap of 1024 entries). Stack: about
-//! 1.1 KiB (grid tables and the local search window).
+//! holds).
+//!
+//! # What it keeps
+//! Given room for it ([`route_scratch_words`]; [`route_scratch_words_lean`] keeps nothing),
+//! the router keeps, for the space it routes in ([`Clearance::cache_key`]), what each search
+//! found of the links between neighbouring cells ([`Links`]: two bits per cell and direction)
+//! and the routes it searched for ([`memo`]): a plan routes the same pairs and crosses the same
+//! cells again and again. Neither changes a route (both keep exactly what would be found again);
+//! they take 12 % of `auto`'s instructions off map 03_001 and 38 % off a furnished
+//! 800 x 1000 plan.
+//!
+//! Scratch: 640 x 640: 97.8 KiB (4 px cells; 25.9 KiB lean); 800 x 400: 77.9 KiB (21.8 KiB
+//! lean); 4000 x 4000: 761.9 KiB (8 px cells; 217.6 KiB lean); at least 12.8 KiB (the minimum
+//! heap of 1024 entries). Stack: about 1.1 KiB (grid tables and the local search window).
 
 use core::fmt;
 
 mod grid;
+mod memo;
 mod path;
 mod search;
 #[cfg(test)]
@@ -189,7 +201,32 @@ const fn heap_capacity(cells: usize) -> usize {
 }
 
 const fn level_words(width: usize, height: usize, cell: usize) -> usize {
+    lean_words(width, height, cell) + kept_words(width, height, cell)
+}
+
+/// Words of a router with `cell` px cells that keeps no links nor routes: the search's and
+/// the route path's.
+const fn lean_words(width: usize, height: usize, cell: usize) -> usize {
     search_words(width, height, cell) + ROUTE_PATH_WORDS
+}
+
+/// Words of what a router with `cell` px cells keeps between searches: the links and the
+/// routes ([`memo`]).
+const fn kept_words(width: usize, height: usize, cell: usize) -> usize {
+    link_words(width, height, cell) + memo::memo_words(grid_cells(width, height, cell))
+}
+
+/// Largest cell size (px) whose links the router keeps between searches.
+pub const MAX_LINKED_CELL: usize = 15;
+
+/// Words of the links kept between searches with `cell` px cells: a `u16` per cell, two bits
+/// per direction ([`Links`]); none for cells above [`MAX_LINKED_CELL`].
+const fn link_words(width: usize, height: usize, cell: usize) -> usize {
+    if cell <= MAX_LINKED_CELL {
+        grid_cells(width, height, cell).div_ceil(4)
+    } else {
+        0
+    }
 }
 
 /// Words of one search with `cell` px cells (the nibbles, the best table, the heap).
@@ -208,9 +245,17 @@ pub const fn route_cell_size(width: usize, height: usize) -> usize {
     s
 }
 
-/// Number of `u64` words of scratch a [`Router`] needs for a map of `width` x `height` pixels.
+/// Number of `u64` words of scratch a [`Router`] takes for a map of `width` x `height` pixels,
+/// with room to keep links and routes between searches (which makes a plan's routing about a
+/// third cheaper and changes no route).
 pub const fn route_scratch_words(width: usize, height: usize) -> usize {
     level_words(width, height, route_cell_size(width, height))
+}
+
+/// The fewest `u64` words of scratch a [`Router`] needs for a map of `width` x `height` pixels:
+/// it then keeps nothing between searches (the same routes, found again each time).
+pub const fn route_scratch_words_lean(width: usize, height: usize) -> usize {
+    lean_words(width, height, route_cell_size(width, height))
 }
 
 /// Number of `u64` words of scratch a [`Router`] with `cell` px cells needs
@@ -257,6 +302,13 @@ pub struct Router<'a> {
     scratch: &'a mut [u64],
     /// The points of the routes the router holds itself ([`ROUTE_PATH_WORDS`] of the scratch).
     path: &'a mut [Point],
+    /// What the searches with the first cell size found of the links between neighbouring
+    /// cells, for the space of key `links_key` ([`Links`]).
+    links: &'a mut [u16],
+    /// The [`Clearance::cache_key`] of the space `links` and `memo` hold answers for.
+    links_key: Option<u64>,
+    /// The routes found in that space.
+    memo: memo::Memo<'a>,
     stats: RouteStats,
     /// Cap on the heap entries (tests force the budget path with it).
     heap_limit: usize,
@@ -275,14 +327,16 @@ pub struct RouteStats {
 
 impl<'a> Router<'a> {
     /// A router for maps of `width` x `height` pixels over `scratch`, which must hold at least
-    /// [`route_scratch_words`]`(width, height)` words. Extra scratch is used to retry failed
-    /// searches with finer cells.
+    /// [`route_scratch_words_lean`]`(width, height)` words; with [`route_scratch_words`] it
+    /// keeps links and routes between searches. Extra scratch is used to retry failed searches
+    /// with finer cells.
     pub fn new(width: usize, height: usize, scratch: &'a mut [u64]) -> Result<Self, CapacityError> {
         Self::with_cell_size(width, height, route_cell_size(width, height), scratch)
     }
 
     /// A router whose first search uses `cell` px cells (clamped to at least 1); `scratch` must
-    /// hold [`route_scratch_words_for_cell`]`(width, height, cell)` words.
+    /// hold the search's words, and holds [`route_scratch_words_for_cell`]`(width, height,
+    /// cell)` to keep links and routes.
     pub fn with_cell_size(
         width: usize,
         height: usize,
@@ -293,17 +347,32 @@ impl<'a> Router<'a> {
         let needed = if grid_cells(width, height, cell) >= MAX_CELLS {
             usize::MAX // the grid's cell indices would not fit a heap entry
         } else {
-            level_words(width, height, cell)
+            lean_words(width, height, cell)
         };
         CapacityError::check(Buffer::Router, needed, scratch.len())?;
-        // the router's own path at the end; the searches get the rest
+        // the router's own path at the end, what it keeps before it (if there is room for
+        // it); the searches get the rest
         let (scratch, path) = scratch.split_at_mut(scratch.len() - ROUTE_PATH_WORDS);
+        let keeps = scratch.len() + ROUTE_PATH_WORDS >= level_words(width, height, cell);
+        let (memo_words, link_words) = if keeps {
+            (memo::memo_words(grid_cells(width, height, cell)), link_words(width, height, cell))
+        } else {
+            (0, 0)
+        };
+        let (scratch, memo) = scratch.split_at_mut(scratch.len() - memo_words);
+        let (scratch, links) = scratch.split_at_mut(scratch.len() - link_words);
+        links.fill(0);
+        let links: &mut [u16] = bytemuck::cast_slice_mut(links);
+        let links = &mut links[..link_words * 4];
         Ok(Self {
             width,
             height,
             cell,
             scratch,
             path: bytemuck::cast_slice_mut(path),
+            links,
+            links_key: None,
+            memo: memo::Memo::new(memo),
             stats: RouteStats::default(),
             heap_limit: usize::MAX,
         })
@@ -333,6 +402,51 @@ impl<'a> Router<'a> {
         if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
             return Err(RouteError::EndpointBlocked);
         }
+        // the links and routes kept are those of this space, or none
+        let key = cs.cache_key();
+        if key.is_some() && key != self.links_key {
+            self.links.fill(0);
+            self.memo.clear();
+            self.links_key = key;
+        }
+        let linked = key.is_some();
+        let memo = linked && out.capacity() == MAX_ROUTE_POINTS;
+        if memo {
+            match self.memo.get(a, b) {
+                Some(memo::Kept::Unreachable) => return Err(RouteError::Unreachable),
+                Some(memo::Kept::Route(len, start, inner)) => {
+                    // room checked: the route was found into a path of the same capacity
+                    let _ = out.push(a);
+                    for k in 0..inner {
+                        let _ = out.push(self.memo.point(start, k));
+                    }
+                    let _ = out.push(b);
+                    return Ok(len);
+                }
+                None => {}
+            }
+        }
+        let found = self.route_anew(cs, a, b, linked, out);
+        // routes found by a search (a straight one is cheap to find again)
+        if memo && self.stats.searches > 0 {
+            match found {
+                Ok(len) => self.memo.put(a, b, Some((len, out))),
+                Err(RouteError::Unreachable) => self.memo.put(a, b, None),
+                Err(_) => {}
+            }
+        }
+        found
+    }
+
+    /// [`Router::route`] once its endpoints are checked, without the memo.
+    fn route_anew<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+        linked: bool,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
         if clear(cs, a, b) {
             // Both fit: capacity is far above 2.
             let _ = out.push(a);
@@ -345,7 +459,7 @@ impl<'a> Router<'a> {
             if grid_cells(self.width, self.height, s) < MAX_CELLS
                 && self.scratch.len() >= search_words(self.width, self.height, s)
             {
-                match self.search(cs, s, a, b, out) {
+                match self.search(cs, s, a, b, linked && s == self.cell, out) {
                     Ok(len) => return Ok(len),
                     Err(
                         e @ (RouteError::Unreachable
@@ -407,6 +521,36 @@ impl<'a> Router<'a> {
             && (y as usize) < self.height
             && cs.is_free(x, y)
             && cs.point_clear(p)
+    }
+}
+
+/// The links between neighbouring cells the searches with the router's first cell size found,
+/// kept for the rest of the router's life (a plan): two bits per cell and direction, a `u16`
+/// per cell. A link leaves a cell from its representative, which is fixed for every cell but
+/// the two endpoints' (whose links are never kept), so what a search finds holds for the next.
+pub(crate) struct Links;
+
+impl Links {
+    /// Not yet tried.
+    pub(crate) const UNKNOWN: u16 = 0;
+    /// The straight segment between the representatives (its cost their distance).
+    pub(crate) const STRAIGHT: u16 = 1;
+    /// No link.
+    pub(crate) const NONE: u16 = 2;
+    /// A pixel path inside the two cells (found again when needed).
+    pub(crate) const LOCAL: u16 = 3;
+
+    /// The state of the link from cell `c` in direction `dir`.
+    #[inline]
+    pub(crate) fn get(links: &[u16], c: usize, dir: usize) -> u16 {
+        (links[c] >> (2 * dir)) & 3
+    }
+
+    /// Sets the state of the link from cell `c` in direction `dir`.
+    #[inline]
+    pub(crate) fn set(links: &mut [u16], c: usize, dir: usize, v: u16) {
+        let sh = 2 * dir;
+        links[c] = (links[c] & !(3 << sh)) | (v << sh);
     }
 }
 

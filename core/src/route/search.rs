@@ -1,6 +1,6 @@
 //! The A* search on the coarse grid, over a nibble plane and a binary heap in the scratch.
 
-use super::grid::{link_cost, Grid};
+use super::grid::{link, link_cost, Grid};
 use super::path::reconstruct;
 use super::*;
 
@@ -12,9 +12,12 @@ impl Router<'_> {
         s: usize,
         a: Point,
         b: Point,
+        linked: bool,
         out: &mut RoutePath,
     ) -> Result<f32, RouteError> {
         let grid = Grid::new(self.width, self.height, s, a, b);
+        // the links kept between searches (none: every link is tried)
+        let links: &mut [u16] = if linked { &mut *self.links } else { &mut [] };
         let nib_words = grid.cells.div_ceil(16);
         let (nib, rest) = self.scratch.split_at_mut(nib_words);
         let (best, heap) = rest.split_at_mut(BEST_SLOTS);
@@ -95,11 +98,12 @@ impl Router<'_> {
                 }
                 full[dir] == 1
             };
-            let full_c = match prior {
-                NIB_OPEN_FULL => true,
-                NIB_OPEN_PARTIAL => false,
-                _ => grid.full(cs, c),
+            let mut full_c = match prior {
+                NIB_OPEN_FULL => Some(true),
+                NIB_OPEN_PARTIAL => Some(false),
+                _ => None,
             };
+            let keep_c = !links.is_empty() && c != grid.ca && c != grid.cb;
             for (dir, &n) in nbr.iter().enumerate() {
                 if n == usize::MAX {
                     continue;
@@ -112,18 +116,38 @@ impl Router<'_> {
                     st.set(n, NIB_BLOCKED);
                     continue;
                 };
-                let full_n = is_full(&mut st, dir);
-                if !full_n {
-                    st.set(n, NIB_OPEN_PARTIAL);
-                }
-                let inside_free_box = full_c
-                    && full_n
-                    && ((dir & 1) == 0
-                        || (is_full(&mut st, (dir + 7) % 8) && is_full(&mut st, (dir + 1) % 8)));
-                let lc = if inside_free_box {
-                    Some(edist(rc, rn))
-                } else {
-                    grid.window(rc, rn, c, n).and_then(|w| link_cost(cs, rc, rn, w, &mut lpath))
+                let keep = keep_c && n != grid.ca && n != grid.cb;
+                let known = if keep { Links::get(links, c, dir) } else { Links::UNKNOWN };
+                let lc = match known {
+                    Links::STRAIGHT => Some(edist(rc, rn)),
+                    Links::NONE => None,
+                    Links::LOCAL => {
+                        grid.window(rc, rn, c, n).and_then(|w| link_cost(cs, rc, rn, w, &mut lpath))
+                    }
+                    _ => {
+                        let full_n = is_full(&mut st, dir);
+                        if !full_n {
+                            st.set(n, NIB_OPEN_PARTIAL);
+                        }
+                        let fc = *full_c.get_or_insert_with(|| grid.full(cs, c));
+                        let inside_free_box = fc
+                            && full_n
+                            && ((dir & 1) == 0
+                                || (is_full(&mut st, (dir + 7) % 8)
+                                    && is_full(&mut st, (dir + 1) % 8)));
+                        let (state, lc) = if inside_free_box {
+                            (Links::STRAIGHT, Some(edist(rc, rn)))
+                        } else {
+                            match grid.window(rc, rn, c, n) {
+                                None => (Links::NONE, None),
+                                Some(w) => link(cs, rc, rn, w, &mut lpath),
+                            }
+                        };
+                        if keep {
+                            Links::set(links, c, dir, state);
+                        }
+                        lc
+                    }
                 };
                 if let Some(lc) = lc {
                     let f = g + lc + HEURISTIC_WEIGHT * edist(rn, b);

@@ -95,18 +95,20 @@ fn c(x: i32, y: i32) -> Point {
 #[test]
 fn sizes() {
     assert_eq!(route_cell_size(640, 640), 4);
-    // the search's words, then the router's own path (ROUTE_PATH_WORDS = 256)
-    assert_eq!(route_scratch_words(640, 640), 3056 + ROUTE_PATH_WORDS);
-    assert!(route_scratch_words(640, 640) * 8 <= 24 * 1024 + ROUTE_PATH_WORDS * 8);
+    // the search's words, the kept links (a u16 a cell), the kept routes (a ring of a
+    // sixteenth as many points as cells, 256 to 4096, and a 3-word slot per 4 points), then
+    // the router's own path (ROUTE_PATH_WORDS = 256)
+    assert_eq!(route_scratch_words(640, 640), 3056 + 6400 + 2800 + ROUTE_PATH_WORDS);
     assert_eq!(route_cell_size(4000, 4000), 8);
-    assert_eq!(route_scratch_words(4000, 4000), 27_599 + ROUTE_PATH_WORDS);
-    assert_eq!(route_scratch_words(800, 400), 2_530 + ROUTE_PATH_WORDS);
-    assert_eq!(route_scratch_words(120, 222), 1_385 + ROUTE_PATH_WORDS);
-    assert!(route_scratch_words(4000, 4000) * 8 <= 256 * 1024);
+    assert_eq!(route_scratch_words(4000, 4000), 27_599 + 62_500 + 7168 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(800, 400), 2_530 + 5000 + 2186 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(120, 222), 1_385 + 420 + 448 + ROUTE_PATH_WORDS);
+    assert!(route_scratch_words(4000, 4000) * 8 <= 800 * 1024);
     assert_eq!(route_cell_size(100, 100), 4);
     assert_eq!(route_cell_size(300, 300), 4);
+    // 16 px cells keep no links
     assert_eq!(route_cell_size(8000, 8000), 16);
-    assert!(route_scratch_words(8000, 8000) * 8 <= 256 * 1024);
+    assert!(route_scratch_words(8000, 8000) * 8 <= 320 * 1024);
 }
 
 #[test]
@@ -533,4 +535,58 @@ fn diag_640() {
             a.dist(b)
         );
     }
+}
+
+/// One route `a`-`b` as its length's bits and points' bits.
+fn route_bits<C: Clearance>(r: &mut Router, cs: &C, a: Point, b: Point) -> Option<(u32, Vec<u64>)> {
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
+    let len = r.route(cs, a, b, &mut path).ok()?;
+    let pts = path.iter().map(|p| (u64::from(p.x.to_bits()) << 32) | u64::from(p.y.to_bits()));
+    Some((len.to_bits(), pts.collect()))
+}
+
+/// The links and routes a router keeps for a space change no route: a router that routed many
+/// pairs before (each twice, and in a second space between) routes every pair bit for bit as a
+/// new router does, and the second time without a search.
+#[test]
+fn kept_links_and_routes_change_nothing() {
+    use crate::grid::cspace::testing::{region_space, Storage};
+    let mut rng = Rng(0x51_7CC1_B727_220A);
+    let (w, h) = (320, 320);
+    let maps = [random_map(&mut rng, w, h, 40), random_map(&mut rng, w, h, 60)];
+    let planes = [maps[0].plane(), maps[1].plane()];
+    let mut stores = [Storage::new(&planes[0]), Storage::new(&planes[1])];
+    let [s0, s1] = &mut stores;
+    let spaces = [region_space(s0, planes[0]), region_space(s1, planes[1])];
+    let mut pairs = Vec::new();
+    for k in 0..60 {
+        let cs = &planes[k % 2];
+        let (pa, pb) = (random_free(&mut rng, cs), random_free(&mut rng, cs));
+        pairs.push((k % 2, c(pa.0, pa.1), c(pb.0, pb.1)));
+    }
+    let mut kept = scratch(w, h);
+    let mut shared = Router::new(w, h, &mut kept).unwrap();
+    let (mut searched, mut again) = (0, 0);
+    for &(m, a, b) in &pairs {
+        let mut fresh_words = scratch(w, h);
+        let mut fresh = Router::new(w, h, &mut fresh_words).unwrap();
+        let want = route_bits(&mut fresh, &spaces[m], a, b);
+        assert_eq!(route_bits(&mut shared, &spaces[m], a, b), want, "{a:?} -> {b:?}");
+        if shared.stats().searches > 0 && want.is_some() {
+            searched += 1;
+            // the same pair again: the kept route
+            assert_eq!(route_bits(&mut shared, &spaces[m], a, b), want);
+            if shared.stats().searches == 0 {
+                again += 1;
+            }
+        }
+        // and the other space in between (the kept answers are dropped, not reused)
+        let other = &spaces[1 - m];
+        let mut fresh_words = scratch(w, h);
+        let mut fresh = Router::new(w, h, &mut fresh_words).unwrap();
+        assert_eq!(route_bits(&mut shared, other, a, b), route_bits(&mut fresh, other, a, b));
+    }
+    assert!(searched >= 10, "{searched}");
+    assert_eq!(again, searched);
 }

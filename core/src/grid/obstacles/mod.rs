@@ -163,6 +163,13 @@ impl<'a> Obstacles<'a> {
         self.height
     }
 
+    /// Where the runs are in memory, and how many (with the sure planes' address): what
+    /// [`crate::grid::cspace::Clearance::cache_key`] tells spaces apart by.
+    pub fn identity(&self) -> usize {
+        let sure = self.sure.map_or(0, |s| s.clear.words().as_ptr() as usize);
+        (self.runs.as_ptr() as usize ^ self.runs.len().rotate_left(40)) ^ sure.rotate_left(20)
+    }
+
     /// Number of runs.
     pub fn runs(&self) -> usize {
         self.runs.len()
