@@ -19,7 +19,7 @@
 use isoc_core::completion::coverage::{coverable_in_place, staircase_ripple};
 use isoc_core::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::build_cspace;
-use isoc_core::grid::flood::{flood_plane, SeedStack, FLOOD_STACK};
+use isoc_core::grid::flood::{flood_plane, Connectivity, Fill, SeedStack, FLOOD_STACK};
 use isoc_core::grid::regions::{find_regions, MAX_REGIONS};
 
 use crate::mapio::Map;
@@ -74,7 +74,15 @@ impl Survey {
         let mut mark = BitPlaneMut::new(map.width(), map.height(), &mut mark_w)?;
         let mut seeds = vec![0u64; FLOOD_STACK];
         let mut stack = SeedStack::new(&mut seeds);
-        flood_plane(&planes.cspace(), false, &mut mark, &mut stack, (x, y), true, |_, _, _| {});
+        flood_plane(
+            &planes.cspace(),
+            Fill::Set,
+            &mut mark,
+            &mut stack,
+            (x, y),
+            Connectivity::Eight,
+            |_, _, _| {},
+        );
         self.regions.iter().position(|r| mark.get(r.seed_px.0, r.seed_px.1))
     }
 
@@ -163,7 +171,15 @@ pub fn survey(map: &Map, robot_width_px: f64, margin_px: f64) -> Survey {
     let mut regions = Vec::with_capacity(found.largest.len());
     for r in found.largest.iter().take(MAX_REGIONS) {
         mark.clear();
-        let area = flood_plane(&cspace, false, &mut mark, &mut stack, r.seed, true, |_, _, _| {});
+        let area = flood_plane(
+            &cspace,
+            Fill::Set,
+            &mut mark,
+            &mut stack,
+            r.seed,
+            Connectivity::Eight,
+            |_, _, _| {},
+        );
         let coverable = planes.count_coverable(&mark.view());
         regions.push(Region {
             seed_px: r.seed,

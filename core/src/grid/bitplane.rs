@@ -64,6 +64,21 @@ impl<'a> BitPlane<'a> {
         (self.words[y * self.stride + x / 64] >> (x % 64)) & 1 == 1
     }
 
+    /// The bits of pixels `x0..x0 + n` of row `y` (bit `i`: pixel `x0 + i`), all inside the
+    /// plane, `n` at most 64.
+    #[inline]
+    pub fn bits(&self, x0: usize, y: usize, n: usize) -> u64 {
+        let i = y * self.stride + x0 / 64;
+        let sh = x0 % 64;
+        let lo = self.words[i] >> sh;
+        let v = if sh + n > 64 { lo | (self.words[i + 1] << (64 - sh)) } else { lo };
+        if n >= 64 {
+            v
+        } else {
+            v & ((1u64 << n) - 1)
+        }
+    }
+
     /// The words of row `y`.
     pub fn row(&self, y: usize) -> &'a [u64] {
         &self.words[y * self.stride..(y + 1) * self.stride]

@@ -30,6 +30,11 @@ pub trait Clearance {
     fn segment_clear(&self, a: Point, b: Point) -> bool;
     /// `true` if the robot's centre may stand anywhere in the box `[x0, x1] x [y0, y1]`.
     fn box_clear(&self, x0: f32, y0: f32, x1: f32, y1: f32) -> bool;
+    /// Bit `i`: [`Self::is_free`]`(x0 + i, y)`, for `n` (at most 64) pixels of a row inside
+    /// the map.
+    fn free_bits(&self, x0: i32, y: i32, n: usize) -> u64 {
+        (0..n).filter(|&i| self.is_free(x0 + i as i32, y)).fold(0, |m, i| m | 1 << i)
+    }
     /// A key that stays the same while the answers above stay the same, so that a searcher may
     /// keep answers it computed for this key ([`crate::route::Router`] keeps its links between
     /// coarse cells); `None` (the default): keep nothing.
@@ -50,6 +55,9 @@ impl Clearance for BitPlane<'_> {
     }
     fn is_free(&self, x: i32, y: i32) -> bool {
         self.get(x, y)
+    }
+    fn free_bits(&self, x0: i32, y: i32, n: usize) -> u64 {
+        self.bits(x0 as usize, y as usize, n)
     }
     fn point_clear(&self, p: Point) -> bool {
         let (x, y) = p.pixel();
@@ -188,6 +196,10 @@ impl Clearance for Space<'_> {
     #[inline]
     fn is_free(&self, x: i32, y: i32) -> bool {
         self.region.get(x, y)
+    }
+    #[inline]
+    fn free_bits(&self, x0: i32, y: i32, n: usize) -> u64 {
+        self.region.bits(x0 as usize, y as usize, n)
     }
     fn point_clear(&self, p: Point) -> bool {
         self.obstacles.point_clear(p, self.clearance)

@@ -10,6 +10,25 @@
 use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::morph::{last_word_mask, set_run};
 
+/// Which neighbours of a pixel belong to its component.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Connectivity {
+    /// The four sharing a side.
+    Four,
+    /// The eight sharing a side or a corner (the planner's regions: a disc robot passes
+    /// diagonally between two c-space pixels that touch at a corner).
+    Eight,
+}
+
+/// Which pixels of a plane a fill fills.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fill {
+    /// The set pixels.
+    Set,
+    /// The unset pixels (the obstacles of a free-space plane).
+    Unset,
+}
+
 /// Seeds the planner's fills hold (`u64` words of the workspace lent to [`SeedStack`]).
 pub const FLOOD_STACK: usize = 1024;
 
@@ -53,7 +72,7 @@ impl<'a> SeedStack<'a> {
     }
 }
 
-/// Fills the component of `seed` (4- or 8-connected) made of pixels where `inside` holds and the
+/// Fills the component of `seed` (`connectivity`) made of pixels where `inside` holds and the
 /// mark is unset, setting their marks. `on_span(y, x0, x1)` sees every filled run. Returns the
 /// number of pixels filled (0 if the seed is not fillable). `stack` holds the seeds (cleared
 /// first; a stack without room fills nothing).
@@ -62,7 +81,7 @@ pub fn flood<I, S>(
     mark: &mut BitPlaneMut,
     stack: &mut SeedStack,
     seed: (i32, i32),
-    eight: bool,
+    connectivity: Connectivity,
     mut on_span: S,
 ) -> u64
 where
@@ -100,7 +119,10 @@ where
             }
             area += (r - l + 1) as u64;
             on_span(y, l, r);
-            let (a, b) = if eight { (l - 1, r + 1) } else { (l, r) };
+            let (a, b) = match connectivity {
+                Connectivity::Eight => (l - 1, r + 1),
+                Connectivity::Four => (l, r),
+            };
             for ny in [y - 1, y + 1] {
                 let mut x = a;
                 while x <= b {
@@ -121,22 +143,22 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        push_repair_seeds(&fillable, mark, eight, stack);
+        push_repair_seeds(&fillable, mark, connectivity, stack);
         if stack.is_empty() {
             return area;
         }
     }
 }
 
-/// Word-level scanline fill: like [`flood`] for `inside` given as a plane (`invert`: fill the
-/// unset pixels instead), with spans found by bit scanning.
+/// Word-level scanline fill: like [`flood`] for the pixels of `inside` that `fill` says, with
+/// spans found by bit scanning.
 pub fn flood_plane<S>(
     inside: &BitPlane,
-    invert: bool,
+    fill: Fill,
     mark: &mut BitPlaneMut,
     stack: &mut SeedStack,
     seed: (i32, i32),
-    eight: bool,
+    connectivity: Connectivity,
     mut on_span: S,
 ) -> u64
 where
@@ -145,7 +167,10 @@ where
     let (w, h) = (mark.width(), mark.height());
     let n = words_per_row(w);
     let last = last_word_mask(w);
-    let flip = if invert { u64::MAX } else { 0 };
+    let flip = match fill {
+        Fill::Unset => u64::MAX,
+        Fill::Set => 0,
+    };
     let fill_word = |m: &BitPlaneMut, y: usize, wi: usize| -> u64 {
         let v = (inside.row(y)[wi] ^ flip) & !m.view().row(y)[wi];
         if wi == n - 1 {
@@ -199,7 +224,10 @@ where
             set_run(mark.row_mut(yu), w, l as i32, r as i32);
             area += (r - l + 1) as u64;
             on_span(y, l as i32, r as i32);
-            let (a, bb) = if eight { (l.saturating_sub(1), (r + 1).min(w - 1)) } else { (l, r) };
+            let (a, bb) = match connectivity {
+                Connectivity::Eight => (l.saturating_sub(1), (r + 1).min(w - 1)),
+                Connectivity::Four => (l, r),
+            };
             for ny in [y - 1, y + 1] {
                 if ny < 0 || ny as usize >= h {
                     continue;
@@ -231,7 +259,7 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        push_repair_seeds(&fillable, mark, eight, stack);
+        push_repair_seeds(&fillable, mark, connectivity, stack);
         if stack.is_empty() {
             return area;
         }
@@ -243,7 +271,7 @@ where
 fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
     fillable: &F,
     mark: &BitPlaneMut,
-    eight: bool,
+    connectivity: Connectivity,
     stack: &mut SeedStack,
 ) {
     let (w, h) = (mark.width() as i32, mark.height() as i32);
@@ -259,7 +287,7 @@ fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
                 || mark.get(x + 1, y)
                 || mark.get(x, y - 1)
                 || mark.get(x, y + 1)
-                || (eight
+                || (connectivity == Connectivity::Eight
                     && (mark.get(x - 1, y - 1)
                         || mark.get(x + 1, y - 1)
                         || mark.get(x - 1, y + 1)
@@ -286,8 +314,14 @@ mod tests {
         let mut words = vec![0u64; plane_words(w, h)];
         let mut mark = BitPlaneMut::new(w, h, &mut words).unwrap();
         let mut seeds = vec![0u64; FLOOD_STACK];
-        let area =
-            flood(inside, &mut mark, &mut SeedStack::new(&mut seeds), (0, 0), false, |_, _, _| {});
+        let area = flood(
+            inside,
+            &mut mark,
+            &mut SeedStack::new(&mut seeds),
+            (0, 0),
+            Connectivity::Four,
+            |_, _, _| {},
+        );
         let want = (w as u64) + (w as u64 / 2) * (h as u64 - 1);
         assert_eq!(area, want);
         assert_eq!(mark.view().count_ones(), want);
@@ -304,8 +338,9 @@ mod tests {
                 inside.set(x, y, v);
             }
         }
-        for eight in [false, true] {
-            for invert in [false, true] {
+        for connectivity in [Connectivity::Four, Connectivity::Eight] {
+            for fill in [Fill::Set, Fill::Unset] {
+                let invert = fill == Fill::Unset;
                 let mut a = vec![0u64; plane_words(w, h)];
                 let mut b = vec![0u64; plane_words(w, h)];
                 let mut ma = BitPlaneMut::new(w, h, &mut a).unwrap();
@@ -320,10 +355,11 @@ mod tests {
                     &mut ma,
                     &mut st,
                     seed,
-                    eight,
+                    connectivity,
                     |_, _, _| {},
                 );
-                let nb = flood_plane(&view, invert, &mut mb, &mut st, seed, eight, |_, _, _| {});
+                let nb =
+                    flood_plane(&view, fill, &mut mb, &mut st, seed, connectivity, |_, _, _| {});
                 assert_eq!(na, nb);
                 assert_eq!(a, b);
             }
@@ -338,8 +374,11 @@ mod tests {
         let mut mark = BitPlaneMut::new(w, h, &mut words).unwrap();
         let mut seeds = vec![0u64; FLOOD_STACK];
         let mut st = SeedStack::new(&mut seeds);
-        assert_eq!(flood(inside, &mut mark, &mut st, (0, 0), false, |_, _, _| {}), 1);
+        assert_eq!(flood(inside, &mut mark, &mut st, (0, 0), Connectivity::Four, |_, _, _| {}), 1);
         mark.clear();
-        assert_eq!(flood(inside, &mut mark, &mut st, (0, 0), true, |_, _, _| {}), 10);
+        assert_eq!(
+            flood(inside, &mut mark, &mut st, (0, 0), Connectivity::Eight, |_, _, _| {}),
+            10
+        );
     }
 }

@@ -7,7 +7,7 @@
 //! area into free space first.
 
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
-use crate::grid::flood::{flood_plane, SeedStack};
+use crate::grid::flood::{flood_plane, Connectivity::Eight, Fill, SeedStack};
 
 /// Most regions tracked individually (the largest ones are kept).
 pub const MAX_REGIONS: usize = 64;
@@ -81,8 +81,15 @@ pub fn for_each_region<F: FnMut(Region)>(
                 if visited.get(x, y as i32) {
                     continue;
                 }
-                let area =
-                    flood_plane(cspace, false, visited, stack, (x, y as i32), true, |_, _, _| {});
+                let area = flood_plane(
+                    cspace,
+                    Fill::Set,
+                    visited,
+                    stack,
+                    (x, y as i32),
+                    Eight,
+                    |_, _, _| {},
+                );
                 count += 1;
                 f(Region { seed: (x, y as i32), area });
             }
@@ -111,7 +118,7 @@ pub fn extract_region(
     stack: &mut SeedStack,
 ) -> u64 {
     out.clear();
-    flood_plane(cspace, false, out, stack, seed, true, |_, _, _| {})
+    flood_plane(cspace, Fill::Set, out, stack, seed, Eight, |_, _, _| {})
 }
 
 /// Turns every 8-connected obstacle component of fewer than `min_area` pixels into free space.
@@ -144,9 +151,9 @@ pub fn remove_specks(
             if view.get(x, y) || visited.get(x, y) {
                 continue;
             }
-            let area = flood_plane(&view, true, visited, stack, (x, y), true, |_, _, _| {});
+            let area = flood_plane(&view, Fill::Unset, visited, stack, (x, y), Eight, |_, _, _| {});
             if area < u64::from(min_area) {
-                flood_plane(&view, true, specks, stack, (x, y), true, |_, _, _| {});
+                flood_plane(&view, Fill::Unset, specks, stack, (x, y), Eight, |_, _, _| {});
                 removed += 1;
             }
         }

@@ -16,6 +16,8 @@ pub(super) struct Grid {
     pub(super) cb: usize,
     /// Pixel offsets `(dy << 4) | dx` of a full cell, nearest to the centre first (s <= 16).
     pub(super) near: [u8; 256],
+    /// The same as bit indices `dy * s + dx` of the cell's pixels (s <= 8).
+    pub(super) near_bit: [u8; 64],
 }
 
 impl Grid {
@@ -40,7 +42,14 @@ impl Grid {
             };
             near[..k].sort_unstable_by_key(|&v| d2(v));
         }
-        Self { w, h, s, gw, gh, cells: gw * gh, a, b, ca: cell_of(a), cb: cell_of(b), near }
+        let mut near_bit = [0u8; 64];
+        if s <= 8 {
+            for (nb, &v) in near_bit.iter_mut().zip(&near[..s * s]) {
+                *nb = ((v >> 4) as usize * s + (v & 15) as usize) as u8;
+            }
+        }
+        let (ca, cb) = (cell_of(a), cell_of(b));
+        Self { w, h, s, gw, gh, cells: gw * gh, a, b, ca, cb, near, near_bit }
     }
 
     pub(super) fn xy(&self, c: usize) -> (i32, i32) {
@@ -67,6 +76,27 @@ impl Grid {
         }
         let (x0, y0, x1, y1) = self.bounds(c);
         let s = self.s as i32;
+        if s <= 8 && x1 - x0 == s && y1 - y0 == s {
+            // the pixel nearest to the centre (most often free), else the cell's pixels as one
+            // mask and the first of them in order from the centre
+            let v = self.near[0];
+            let (x, y) = (x0 + (v & 15) as i32, y0 + (v >> 4) as i32);
+            if cs.is_free(x, y) {
+                return Some(Point::pixel_centre(x as usize, y as usize));
+            }
+            let n = self.s;
+            let mut mask = 0u64;
+            for dy in 0..n {
+                mask |= cs.free_bits(x0, y0 + dy as i32, n) << (dy * n);
+            }
+            if mask == 0 {
+                return None;
+            }
+            let k = self.near_bit[..n * n].iter().position(|&i| mask >> i & 1 == 1)?;
+            let v = self.near[k];
+            let (x, y) = (x0 + (v & 15) as i32, y0 + (v >> 4) as i32);
+            return Some(Point::pixel_centre(x as usize, y as usize));
+        }
         if s <= 16 && x1 - x0 == s && y1 - y0 == s {
             return self.near[..(s * s) as usize]
                 .iter()
