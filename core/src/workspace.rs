@@ -239,7 +239,7 @@ impl WorkspaceLayout {
     }
 
     /// This layout with the router's fewest words ([`route_scratch_words_lean`]): it keeps no
-    /// links nor routes between searches, so a plan routes more slowly (640 x 640: 55 KiB
+    /// links nor routes between searches, so a plan routes more slowly (640 x 640: 97 KiB
     /// less), with the same result.
     pub const fn with_lean_router(self) -> WorkspaceLayout {
         let route = route_scratch_words_lean(self.width, self.height);

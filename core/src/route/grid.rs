@@ -207,8 +207,9 @@ fn local_link<C: Clearance>(
     Some(len)
 }
 
-/// [`link_cost`], with which kind of link it found ([`Links`] state): the straight segment, a
-/// pixel path, or none.
+/// [`link_cost`], with what to keep of the link it found ([`Links`] state): the straight
+/// segment ([`Links::CLEAR`]), a pixel path (kept as [`Links::UNKNOWN`]: found again when
+/// needed), or none.
 pub(super) fn link<C: Clearance>(
     cs: &C,
     p: Point,
@@ -217,10 +218,10 @@ pub(super) fn link<C: Clearance>(
     path: &mut [u8; LOCAL_PIXELS],
 ) -> (u16, Option<f32>) {
     if clear(cs, p, q) {
-        return (Links::STRAIGHT, Some(edist(p, q)));
+        return (Links::CLEAR, Some(edist(p, q)));
     }
     match local_link(cs, p, q, win, path) {
-        Some(len) => (Links::LOCAL, Some(len)),
+        Some(len) => (Links::UNKNOWN, Some(len)),
         None => (Links::NONE, None),
     }
 }

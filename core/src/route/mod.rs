@@ -46,14 +46,14 @@
 //! # What it keeps
 //! Given room for it ([`route_scratch_words`]; [`route_scratch_words_lean`] keeps nothing),
 //! the router keeps, for the space it routes in ([`Clearance::cache_key`]), what each search
-//! found of the links between neighbouring cells ([`Links`]: two bits per cell and direction)
+//! found of the links between neighbouring cells ([`Links`]: two bits per cell and direction, and each cell's representative)
 //! and the routes it searched for ([`memo`]): a plan routes the same pairs and crosses the same
 //! cells again and again. Neither changes a route (both keep exactly what would be found again);
 //! they take 12 % of `auto`'s instructions off map 03_001 and 38 % off a furnished
 //! 800 x 1000 plan.
 //!
-//! Scratch: 640 x 640: 97.8 KiB (4 px cells; 25.9 KiB lean); 800 x 400: 77.9 KiB (21.8 KiB
-//! lean); 4000 x 4000: 761.9 KiB (8 px cells; 217.6 KiB lean); at least 12.8 KiB (the minimum
+//! Scratch: 640 x 640: 122.8 KiB (4 px cells; 25.9 KiB lean); 800 x 400: 97.4 KiB (21.8 KiB
+//! lean); 4000 x 4000: 1006 KiB (8 px cells; 217.6 KiB lean); at least 12.8 KiB (the minimum
 //! heap of 1024 entries). Stack: about 1.1 KiB (grid tables and the local search window).
 
 use core::fmt;
@@ -220,10 +220,11 @@ const fn kept_words(width: usize, height: usize, cell: usize) -> usize {
 pub const MAX_LINKED_CELL: usize = 15;
 
 /// Words of the links kept between searches with `cell` px cells: a `u16` per cell, two bits
-/// per direction ([`Links`]); none for cells above [`MAX_LINKED_CELL`].
+/// per direction ([`Links`]), and a byte per cell for its representative (which pixel of the
+/// cell, or none); none for cells above [`MAX_LINKED_CELL`].
 const fn link_words(width: usize, height: usize, cell: usize) -> usize {
     if cell <= MAX_LINKED_CELL {
-        grid_cells(width, height, cell).div_ceil(4)
+        (grid_cells(width, height, cell) * 3).div_ceil(8)
     } else {
         0
     }
@@ -305,6 +306,8 @@ pub struct Router<'a> {
     /// What the searches with the first cell size found of the links between neighbouring
     /// cells, for the space of key `links_key` ([`Links`]).
     links: &'a mut [u16],
+    /// The cells' representatives they found ([`Links::rep`]).
+    reps: &'a mut [u8],
     /// The [`Clearance::cache_key`] of the space `links` and `memo` hold answers for.
     links_key: Option<u64>,
     /// The routes found in that space.
@@ -362,8 +365,9 @@ impl<'a> Router<'a> {
         let (scratch, memo) = scratch.split_at_mut(scratch.len() - memo_words);
         let (scratch, links) = scratch.split_at_mut(scratch.len() - link_words);
         links.fill(0);
+        let kept = if link_words > 0 { grid_cells(width, height, cell) } else { 0 };
+        let (links, reps) = bytemuck::cast_slice_mut::<u64, u8>(links).split_at_mut(2 * kept);
         let links: &mut [u16] = bytemuck::cast_slice_mut(links);
-        let links = &mut links[..link_words * 4];
         Ok(Self {
             width,
             height,
@@ -371,6 +375,7 @@ impl<'a> Router<'a> {
             scratch,
             path: bytemuck::cast_slice_mut(path),
             links,
+            reps,
             links_key: None,
             memo: memo::Memo::new(memo),
             stats: RouteStats::default(),
@@ -406,6 +411,7 @@ impl<'a> Router<'a> {
         let key = cs.cache_key();
         if key.is_some() && key != self.links_key {
             self.links.fill(0);
+            self.reps.fill(0);
             self.memo.clear();
             self.links_key = key;
         }
@@ -528,27 +534,62 @@ impl<'a> Router<'a> {
 /// kept for the rest of the router's life (a plan): two bits per cell and direction, a `u16`
 /// per cell. A link leaves a cell from its representative, which is fixed for every cell but
 /// the two endpoints' (whose links are never kept), so what a search finds holds for the next.
-pub(crate) struct Links;
+struct Links;
+
+/// [`Links::rep`]: a cell without a representative.
+const NO_REP: u8 = 255;
 
 impl Links {
-    /// Not yet tried.
-    pub(crate) const UNKNOWN: u16 = 0;
-    /// The straight segment between the representatives (its cost their distance).
-    pub(crate) const STRAIGHT: u16 = 1;
+    /// Not yet tried, or a pixel path inside the two cells (found again when needed).
+    const UNKNOWN: u16 = 0;
+    /// The straight segment between the representatives, tested clear (its cost their
+    /// distance; the route's reconstruction need not test it again).
+    const CLEAR: u16 = 1;
     /// No link.
-    pub(crate) const NONE: u16 = 2;
-    /// A pixel path inside the two cells (found again when needed).
-    pub(crate) const LOCAL: u16 = 3;
+    const NONE: u16 = 2;
+    /// The straight segment between the representatives inside a box of cells where the robot
+    /// may stand anywhere (its cost their distance; not tested itself).
+    const BOX: u16 = 3;
 
     /// The state of the link from cell `c` in direction `dir`.
     #[inline]
-    pub(crate) fn get(links: &[u16], c: usize, dir: usize) -> u16 {
+    fn get(links: &[u16], c: usize, dir: usize) -> u16 {
         (links[c] >> (2 * dir)) & 3
+    }
+
+    /// [`Grid::rep`] of cell `c`, kept in `reps` (a byte a cell: 0 not yet found, [`NO_REP`]
+    /// none, else 1 + the pixel's index `dy * s + dx` in the cell) but for the endpoints'
+    /// cells (whose representatives are the endpoints).
+    #[inline]
+    fn rep<C: Clearance>(grid: &grid::Grid, cs: &C, reps: &mut [u8], c: usize) -> Option<Point> {
+        if reps.is_empty() || c == grid.ca || c == grid.cb {
+            return grid.rep(cs, c);
+        }
+        let (x0, y0, _, _) = grid.bounds(c);
+        let s = grid.s;
+        match reps[c] {
+            0 => {
+                let p = grid.rep(cs, c);
+                reps[c] = match p {
+                    None => NO_REP,
+                    Some(p) => {
+                        let (x, y) = p.pixel();
+                        ((y - y0) as usize * s + (x - x0) as usize + 1) as u8
+                    }
+                };
+                p
+            }
+            NO_REP => None,
+            v => {
+                let i = (v - 1) as usize;
+                Some(Point::pixel_centre(x0 as usize + i % s, y0 as usize + i / s))
+            }
+        }
     }
 
     /// Sets the state of the link from cell `c` in direction `dir`.
     #[inline]
-    pub(crate) fn set(links: &mut [u16], c: usize, dir: usize, v: u16) {
+    fn set(links: &mut [u16], c: usize, dir: usize, v: u16) {
         let sh = 2 * dir;
         links[c] = (links[c] & !(3 << sh)) | (v << sh);
     }

@@ -103,15 +103,18 @@ pub(super) fn emit_link<C: Clearance>(
 
 /// Walks back from `last` (parent of the goal), reverses the parent chain in place, then emits
 /// the raw route forward into the heap area, shortens it by line of sight and refines it.
+/// `kept`: the links and representatives the router keeps (empty: none kept); a link kept as
+/// tested clear is not tested again.
 pub(super) fn reconstruct<C: Clearance>(
     cs: &C,
     grid: &Grid,
     st: &mut Search,
+    kept: (&[u16], &mut [u8]),
     last: usize,
-    a: Point,
-    b: Point,
+    (a, b): (Point, Point),
     out: &mut RoutePath,
 ) -> Result<f32, RouteError> {
+    let (links, reps) = kept;
     // Reverse the parent pointers into successor pointers.
     let mut cur = last;
     let mut code = NIB_TO_GOAL;
@@ -154,9 +157,18 @@ pub(super) fn reconstruct<C: Clearance>(
         let d = (code - 1) as usize;
         let (cx, cy) = grid.xy(cur);
         let next = (cy + DIRS[d].1) as usize * grid.gw + (cx + DIRS[d].0) as usize;
-        let rn = grid.rep(cs, next).ok_or(RouteError::Unreachable)?;
-        let win = grid.window(rc, rn, cur, next);
-        emit_link(cs, rc, rn, win, &mut lpath, &mut raw)?;
+        let rn = Links::rep(grid, cs, reps, next).ok_or(RouteError::Unreachable)?;
+        let ends = [grid.ca, grid.cb];
+        let kept_clear = !links.is_empty()
+            && !ends.contains(&cur)
+            && !ends.contains(&next)
+            && Links::get(links, cur, d) == Links::CLEAR;
+        if kept_clear {
+            raw.push(cs, rn)?; // what `emit_link` does after testing it clear
+        } else {
+            let win = grid.window(rc, rn, cur, next);
+            emit_link(cs, rc, rn, win, &mut lpath, &mut raw)?;
+        }
         cur = next;
         rc = rn;
     }

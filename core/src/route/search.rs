@@ -18,6 +18,7 @@ impl Router<'_> {
         let grid = Grid::new(self.width, self.height, s, a, b);
         // the links kept between searches (none: every link is tried)
         let links: &mut [u16] = if linked { &mut *self.links } else { &mut [] };
+        let reps: &mut [u8] = if linked { &mut *self.reps } else { &mut [] };
         let nib_words = grid.cells.div_ceil(16);
         let (nib, rest) = self.scratch.split_at_mut(nib_words);
         let (best, heap) = rest.split_at_mut(BEST_SLOTS);
@@ -34,7 +35,7 @@ impl Router<'_> {
             let (f, c, d) = unpack(e);
             if d == DIR_GOAL {
                 self.stats.peak_open = self.stats.peak_open.max(st.peak as u32);
-                return reconstruct(cs, &grid, &mut st, c, a, b, out);
+                return reconstruct(cs, &grid, &mut st, (links, reps), c, (a, b), out);
             }
             let prior = st.get(c);
             if !is_open(prior) {
@@ -42,7 +43,7 @@ impl Router<'_> {
             }
             st.set(c, if d == DIR_SOURCE { NIB_SOURCE } else { d as u8 + 1 });
             self.stats.expanded += 1;
-            let Some(rc) = grid.rep(cs, c) else { continue };
+            let Some(rc) = Links::rep(&grid, cs, reps, c) else { continue };
             let g = (f - HEURISTIC_WEIGHT * edist(rc, b)).max(0.0);
             if st.len + 10 > st.heap.len() {
                 st.compact(&grid);
@@ -112,18 +113,15 @@ impl Router<'_> {
                 if !is_open(state) {
                     continue;
                 }
-                let Some(rn) = grid.rep(cs, n) else {
+                let Some(rn) = Links::rep(&grid, cs, reps, n) else {
                     st.set(n, NIB_BLOCKED);
                     continue;
                 };
                 let keep = keep_c && n != grid.ca && n != grid.cb;
                 let known = if keep { Links::get(links, c, dir) } else { Links::UNKNOWN };
                 let lc = match known {
-                    Links::STRAIGHT => Some(edist(rc, rn)),
+                    Links::CLEAR | Links::BOX => Some(edist(rc, rn)),
                     Links::NONE => None,
-                    Links::LOCAL => {
-                        grid.window(rc, rn, c, n).and_then(|w| link_cost(cs, rc, rn, w, &mut lpath))
-                    }
                     _ => {
                         let full_n = is_full(&mut st, dir);
                         if !full_n {
@@ -136,7 +134,7 @@ impl Router<'_> {
                                 || (is_full(&mut st, (dir + 7) % 8)
                                     && is_full(&mut st, (dir + 1) % 8)));
                         let (state, lc) = if inside_free_box {
-                            (Links::STRAIGHT, Some(edist(rc, rn)))
+                            (Links::BOX, Some(edist(rc, rn)))
                         } else {
                             match grid.window(rc, rn, c, n) {
                                 None => (Links::NONE, None),

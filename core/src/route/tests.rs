@@ -95,15 +95,16 @@ fn c(x: i32, y: i32) -> Point {
 #[test]
 fn sizes() {
     assert_eq!(route_cell_size(640, 640), 4);
-    // the search's words, the kept links (a u16 a cell), the kept routes (a ring of a
+    // the search's words, the kept links (a u16 and a byte a cell), the kept routes (a ring of a
     // sixteenth as many points as cells, 256 to 4096, and a 3-word slot per 4 points), then
     // the router's own path (ROUTE_PATH_WORDS = 256)
-    assert_eq!(route_scratch_words(640, 640), 3056 + 6400 + 2800 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(640, 640), 3056 + 9600 + 2800 + ROUTE_PATH_WORDS);
     assert_eq!(route_cell_size(4000, 4000), 8);
-    assert_eq!(route_scratch_words(4000, 4000), 27_599 + 62_500 + 7168 + ROUTE_PATH_WORDS);
-    assert_eq!(route_scratch_words(800, 400), 2_530 + 5000 + 2186 + ROUTE_PATH_WORDS);
-    assert_eq!(route_scratch_words(120, 222), 1_385 + 420 + 448 + ROUTE_PATH_WORDS);
-    assert!(route_scratch_words(4000, 4000) * 8 <= 800 * 1024);
+    assert_eq!(route_scratch_words(4000, 4000), 27_599 + 93_750 + 7168 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(800, 400), 2_530 + 7500 + 2186 + ROUTE_PATH_WORDS);
+    assert_eq!(route_scratch_words(120, 222), 1_385 + 630 + 448 + ROUTE_PATH_WORDS);
+    assert!(route_scratch_words(4000, 4000) * 8 <= 1024 * 1024);
+    assert_eq!(route_scratch_words_lean(640, 640), 3056 + ROUTE_PATH_WORDS);
     assert_eq!(route_cell_size(100, 100), 4);
     assert_eq!(route_cell_size(300, 300), 4);
     // 16 px cells keep no links
@@ -313,7 +314,8 @@ fn finer_retry_when_the_coarse_grid_fails() {
 
 #[test]
 fn scratch_too_small() {
-    let mut s = vec![0u64; route_scratch_words(640, 640) - 1];
+    // the lean size is the least (the full one keeps links and routes besides)
+    let mut s = vec![0u64; route_scratch_words_lean(640, 640) - 1];
     let e = Router::new(640, 640, &mut s).expect_err("too small");
     assert_eq!((e.buffer, e.capacity), (Buffer::Router, s.len()));
 }
