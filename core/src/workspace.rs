@@ -68,7 +68,7 @@ use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
 use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
-use crate::plan::Waypoint;
+use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
 use crate::tour::{order_scratch_words, Item, Visit};
 
@@ -145,7 +145,7 @@ impl Needs {
     }
 
     /// These needs grown to what a plan reported it lacked (`None`: nothing to grow).
-    pub fn covering(self, shortfall: &crate::plan::Shortfall) -> Option<Needs> {
+    pub fn covering(self, shortfall: &crate::path::Shortfall) -> Option<Needs> {
         let mut n = self;
         if let Some(e) = shortfall.items {
             n.items = n.items.max(e.needed);

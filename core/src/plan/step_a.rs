@@ -1,87 +1,47 @@
-//! The ISOC algorithm (paper, Section 2.3): Step A (map, robot), Step B (main lines and main
-//! segments), Step C (visiting order and auxiliary segments), then completion and measurement.
-//!
-//! On top of the paper:
-//! - the configuration space is exact for a disc robot, and only the region holding the start is
-//!   covered (the rest is reported as unreachable);
-//! - *completion*: lanes one robot width apart leave slivers uncovered along walls that are not
-//!   parallel to the beam and in corners; the planner finds robot positions that cover them
-//!   ([`crate::completion`]) and visits them as zero-length segments in the same tour;
-//! - `auto` orients the beam by the length of the complete path rather than by `Gamma`.
-//!
-//! Files: Step A is here; Step B is [`crate::beam`] (orientation) and [`crate::segments`] (main
-//! segments); Step C is [`crate::tour`] (visiting order) and [`crate::route`] (auxiliary
-//! segments), put together per orientation by `build.rs`; beyond the paper are
-//! [`crate::completion`], `auto.rs` and the baseline [`crate::bcdc`].
+//! Step A (paper, Section 2.3): the map (with the speck filter), the configuration space, the
+//! region holding the start, its coverable set and exact geometry, and the workspace's regions
+//! put together into the scene every construction reads and the buffers it works in.
 
-use core::f32::consts::PI;
-
-use crate::auto::auto_angle;
-use crate::bcdc::build::{bcdc_angle, build_bcdc_path};
-use crate::beam::{exhaustive_search, inertia_axis, quadrant_search, RowExtents};
-use crate::build::{build_path, cover_path, Buffers, Built, Scene, Variant};
+use crate::beam::RowExtents;
+use crate::build::{Buffers, Scene};
 use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
-use crate::completion::coverage::{coverable_in_place, staircase_ripple, CoverageCount};
+use crate::completion::coverage::{coverable_in_place, staircase_ripple};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
-use crate::grid::morph::check_radius;
 use crate::grid::obstacles::{Obstacles, SurePixels};
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
+use crate::path::Shortfall;
 use crate::route::Router;
 use crate::workspace::Workspace;
 
-pub use crate::error::PlanError;
-pub use crate::params::{Approach, PlanParams, DEFAULT_COVERAGE_GOAL_PCT};
-use crate::path::path_stats;
-pub use crate::path::{LegKind, PlanStats, PlanSummary, Shortfall, Waypoint};
+use super::validate::Checked;
+use super::{PlanError, PlanParams};
 
 /// Longest boundary piece, in robot widths.
 const BORDER_PIECE_WIDTHS: f32 = 2.0;
 
-/// Plans a coverage path over `map` (bit = 1: free pixel), writing the waypoints into `out`.
-pub fn plan(
+/// What Step A counted, for the plan's figures.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Counts {
+    /// Free pixels of the map (after the speck filter).
+    pub(super) free_px: u64,
+    /// Regions of the c-space.
+    pub(super) regions: u32,
+    /// Specks the filter removed.
+    pub(super) specks: u32,
+}
+
+/// Step A over the workspace `ws`: the scene, the buffers and the counts.
+pub(super) fn step_a<'w>(
     map: &BitPlane,
     params: &PlanParams,
-    ws: &mut Workspace,
-    out: &mut [Waypoint],
-) -> Result<PlanSummary, PlanError> {
-    let (w, h) = (map.width(), map.height());
-    let rw = params.robot_width_px;
-    if !rw.is_finite() || rw <= 0.0 {
-        return Err(PlanError::InvalidRobotWidth);
-    }
-    let turn_cost = params.turn_cost_px_per_rad;
-    if !turn_cost.is_finite() || turn_cost < 0.0 {
-        return Err(PlanError::InvalidTurnCost);
-    }
-    let margin = params.margin_px;
-    if !margin.is_finite() || margin < 0.0 {
-        return Err(PlanError::InvalidMargin);
-    }
-    // the clearance radius: every point of the path keeps this far from the obstacles
-    let clearance = rw * 0.5 + margin;
-    if w == 0 || h == 0 {
-        return Err(PlanError::EmptyMap);
-    }
-    let lay = ws.layout;
-    if w > lay.width || h > lay.height {
-        return Err(PlanError::MapTooLarge {
-            width: w,
-            height: h,
-            max_width: lay.width,
-            max_height: lay.height,
-        });
-    }
-    if 2.0 * clearance > w as f32 || 2.0 * clearance > h as f32 {
-        return Err(PlanError::RobotWiderThanMap);
-    }
-    // the largest disc the planner builds: the robust part of the region's (below), or the
-    // sure pixels' (r + SURE_MARGIN_PX), whichever is wider
-    let sure = clearance + crate::grid::obstacles::SURE_MARGIN_PX as f32;
-    check_radius((clearance + staircase_ripple(clearance)).max(sure))?;
+    checked: &Checked,
+    ws: &'w mut Workspace<'_>,
+) -> Result<(Scene<'w>, Buffers<'w>, Counts), PlanError> {
+    let Checked { w, h, rw, clearance, turn_cost } = *checked;
     let pw = plane_words(w, h);
     let plane_of = |buffer, words: &mut [u64]| -> Result<(), CapacityError> {
         CapacityError::check(buffer, pw, words.len())
@@ -92,7 +52,7 @@ pub fn plan(
     let (free_w, region_w, cover_w) =
         (&mut ws.free[..pw], &mut ws.region[..pw], &mut ws.cover[..pw]);
 
-    // Step A: the map (with the speck filter) and the configuration space.
+    // the map (with the speck filter) and the configuration space
     free_w.copy_from_slice(&map.words()[..pw]);
     let mut region_m = plane_mut(w, h, region_w)?;
     // The fills' seeds, in the router's region until the router is made (after the regions).
@@ -207,7 +167,7 @@ pub fn plan(
         goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
         turn_cost,
     };
-    let mut bufs = Buffers {
+    let bufs = Buffers {
         cover: scratch_m,
         router,
         segs: ws.items,
@@ -216,68 +176,7 @@ pub fn plan(
         order_scratch: ws.scratch,
         shortfall,
     };
-
-    // Step B: orientation (`auto` and BCDC build complete paths to choose it: the winner's is
-    // in `out` if `prebuilt` says so).
-    let mut prebuilt: Option<Built> = None;
-    let mut variant = Variant::DEFAULT;
-    let angle = match (params.angle_deg, params.approach) {
-        (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
-        (None, Approach::Exhaustive) => exhaustive_search(&scene.region, &scene.ext, scene.b).0,
-        (None, Approach::Quadrant) => quadrant_search(&scene.region, scene.b).0,
-        (None, Approach::Inertia) => inertia_axis(&scene.region),
-        (None, Approach::Auto | Approach::AutoQuick) => {
-            let winner =
-                auto_angle(&scene, &mut bufs, params.approach == Approach::AutoQuick, out)?;
-            (prebuilt, variant) = (winner.built, winner.variant);
-            winner.angle
-        }
-        (None, Approach::Bcdc | Approach::BcdcBest) => {
-            let (a, built) =
-                bcdc_angle(&scene, &mut bufs, out, params.approach == Approach::BcdcBest)?;
-            prebuilt = built;
-            a
-        }
-    };
-
-    // Steps B (segments) and C (order, auxiliary segments), completion.
-    let built = match prebuilt {
-        Some(b) => b,
-        None if matches!(params.approach, Approach::Bcdc | Approach::BcdcBest) => {
-            build_bcdc_path(&scene, &mut bufs, angle, out)?
-        }
-        None => build_path(&scene, &mut bufs, angle, variant, out)?,
-    };
-    let path = &out[..built.waypoints];
-    let cov = CoverageCount {
-        covered: cover_path(&scene, &mut bufs, path),
-        coverable: scene.coverable_px,
-    };
-    let mut stats = path_stats(path);
-    stats.coverage_pct = cov.percent();
-    stats.covered_px = cov.covered as u32;
-    stats.coverable_px = cov.coverable as u32;
-    stats.free_px = free_px as u32;
-    stats.unreachable_px = (free_px - cov.coverable.min(free_px)) as u32;
-    stats.regions = region_count;
-    stats.main_segments = built.main_segments;
-    stats.extra_targets = built.targets;
-    stats.skipped = built.skipped;
-    stats.route_budget_exceeded = built.over_budget;
-    stats.specks_removed = specks;
-    let goal = f64::from(scene.goal_pct) / 100.0;
-    let completion_short =
-        bufs.shortfall.items.is_some() || bufs.shortfall.boundary_pieces.is_some();
-    stats.completion_capped =
-        completion_short && (cov.covered as f64) < cov.coverable as f64 * goal - 0.5;
-    stats.shortfall = bufs.shortfall;
-    Ok(PlanSummary {
-        approach: params.approach,
-        angle_rad: angle,
-        start,
-        waypoints: built.waypoints,
-        stats,
-    })
+    Ok((scene, bufs, Counts { free_px, regions: region_count, specks }))
 }
 
 /// The `w` x `h` plane over `words` (which hold `plane_words(w, h)`: checked above).

@@ -1,0 +1,46 @@
+//! The ISOC algorithm (paper, Section 2.3): Step A (map, robot), Step B (main lines and main
+//! segments), Step C (visiting order and auxiliary segments), then completion and measurement.
+//!
+//! On top of the paper:
+//! - the configuration space is exact for a disc robot, and only the region holding the start is
+//!   covered (the rest is reported as unreachable);
+//! - *completion*: lanes one robot width apart leave slivers uncovered along walls that are not
+//!   parallel to the beam and in corners; the planner finds robot positions that cover them
+//!   ([`crate::completion`]) and visits them as zero-length segments in the same tour;
+//! - `auto` orients the beam by the length of the complete path rather than by `Gamma`.
+//!
+//! [`plan`] runs five stages, a file each: `validate.rs` (the parameters against the map and
+//! the workspace), `step_a.rs` (Step A: the map, the configuration space, the region, its
+//! exact geometry), `orient.rs` (the beam's orientation), `build.rs` (the complete path of
+//! it) and `measure.rs` (its figures). Step B is [`crate::beam`] (orientation) and
+//! [`crate::segments`] (main segments); Step C is [`crate::tour`] (visiting order) and
+//! [`crate::route`] (auxiliary segments), put together per orientation by the crate's
+//! `build.rs`; beyond the paper are [`crate::completion`], `auto.rs` and the baseline
+//! [`crate::bcdc`].
+
+mod build;
+mod measure;
+mod orient;
+mod step_a;
+mod validate;
+
+use crate::grid::bitplane::BitPlane;
+use crate::workspace::Workspace;
+
+pub use crate::error::PlanError;
+pub use crate::params::{Approach, PlanParams, DEFAULT_COVERAGE_GOAL_PCT};
+pub use crate::path::{LegKind, PlanStats, PlanSummary, Shortfall, Waypoint};
+
+/// Plans a coverage path over `map` (bit = 1: free pixel), writing the waypoints into `out`.
+pub fn plan(
+    map: &BitPlane,
+    params: &PlanParams,
+    ws: &mut Workspace,
+    out: &mut [Waypoint],
+) -> Result<PlanSummary, PlanError> {
+    let checked = validate::validate(map, params, &ws.layout)?;
+    let (scene, mut bufs, counts) = step_a::step_a(map, params, &checked, ws)?;
+    let orientation = orient::orient(params, &scene, &mut bufs, out)?;
+    let built = build::build(params, &scene, &mut bufs, orientation, out)?;
+    Ok(measure::measure(params, &scene, &mut bufs, orientation.angle, built, counts, out))
+}

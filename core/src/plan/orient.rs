@@ -1,0 +1,49 @@
+//! Step B's orientation: the angle of the beam, by the approach asked for (`auto` and BCDC
+//! build complete paths to choose it, and may leave the winner's in the output).
+
+use core::f32::consts::PI;
+
+use crate::auto::auto_angle;
+use crate::bcdc::build::bcdc_angle;
+use crate::beam::{exhaustive_search, inertia_axis, quadrant_search};
+use crate::build::{Buffers, Built, Scene, Variant};
+use crate::path::Waypoint;
+
+use super::{Approach, PlanError, PlanParams};
+
+/// The orientation chosen: the angle, the variant to build it with, and the winner's figures
+/// when its path is already in the output.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Orientation {
+    pub(super) angle: f32,
+    pub(super) variant: Variant,
+    pub(super) prebuilt: Option<Built>,
+}
+
+/// The beam's orientation for `params` (its fixed angle, or its approach's choice).
+pub(super) fn orient(
+    params: &PlanParams,
+    scene: &Scene,
+    bufs: &mut Buffers,
+    out: &mut [Waypoint],
+) -> Result<Orientation, PlanError> {
+    let mut prebuilt: Option<Built> = None;
+    let mut variant = Variant::DEFAULT;
+    let angle = match (params.angle_deg, params.approach) {
+        (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
+        (None, Approach::Exhaustive) => exhaustive_search(&scene.region, &scene.ext, scene.b).0,
+        (None, Approach::Quadrant) => quadrant_search(&scene.region, scene.b).0,
+        (None, Approach::Inertia) => inertia_axis(&scene.region),
+        (None, Approach::Auto | Approach::AutoQuick) => {
+            let winner = auto_angle(scene, bufs, params.approach == Approach::AutoQuick, out)?;
+            (prebuilt, variant) = (winner.built, winner.variant);
+            winner.angle
+        }
+        (None, Approach::Bcdc | Approach::BcdcBest) => {
+            let (a, built) = bcdc_angle(scene, bufs, out, params.approach == Approach::BcdcBest)?;
+            prebuilt = built;
+            a
+        }
+    };
+    Ok(Orientation { angle, variant, prebuilt })
+}
