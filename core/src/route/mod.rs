@@ -49,8 +49,8 @@
 //! found of the links between neighbouring cells ([`Links`]: two bits per cell and direction, and each cell's representative)
 //! and the routes it searched for ([`memo`]): a plan routes the same pairs and crosses the same
 //! cells again and again. Neither changes a route (both keep exactly what would be found again);
-//! they take 12 % of `auto`'s instructions off map 03_001 and 38 % off a furnished
-//! 800 x 1000 plan.
+//! they take 13 % of `auto`'s instructions off map 03_001 and 45 % off a furnished
+//! 800 x 1000 plan (callgrind).
 //!
 //! Scratch: 640 x 640: 122.8 KiB (4 px cells; 25.9 KiB lean); 800 x 400: 97.4 KiB (21.8 KiB
 //! lean); 4000 x 4000: 1006 KiB (8 px cells; 217.6 KiB lean); at least 12.8 KiB (the minimum
