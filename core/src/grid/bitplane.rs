@@ -236,4 +236,35 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn bits_match_get() {
+        let mut seed = 0x0fed_cba9_8765_4321u64;
+        for width in [1usize, 16, 63, 64, 65, 130, 200] {
+            let height = 3;
+            let mut words = vec![0u64; plane_words(width, height)];
+            for w in words.iter_mut() {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                *w = seed;
+            }
+            let p = BitPlane::new(width, height, &words).unwrap();
+            for y in 0..height {
+                for x0 in 0..width {
+                    for n in 1..=(width - x0).min(64) {
+                        let m = p.bits(x0, y, n);
+                        for i in 0..64 {
+                            let want = i < n && p.get((x0 + i) as i32, y as i32);
+                            assert_eq!(
+                                m >> i & 1 == 1,
+                                want,
+                                "w {width} y {y} x0 {x0} n {n} i {i}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -250,13 +250,14 @@ pub(super) fn local_path<C: Clearance>(
         return None;
     }
     let idx = |x: i32, y: i32| ((y - win.y0) * win.w + (x - win.x0)) as usize;
+    // the window's free pixels, a row of them at a time (the window lies inside the map)
     let mut free = [0u64; LOCAL_PIXELS / 64];
     for y in win.y0..win.y0 + win.h {
-        for x in win.x0..win.x0 + win.w {
-            if cs.is_free(x, y) {
-                let i = idx(x, y);
-                free[i / 64] |= 1 << (i % 64);
-            }
+        let m = cs.free_bits(win.x0, y, win.w as usize);
+        let o = idx(win.x0, y);
+        free[o / 64] |= m << (o % 64);
+        if o % 64 + win.w as usize > 64 {
+            free[o / 64 + 1] |= m >> (64 - o % 64);
         }
     }
     let bit = |m: &[u64; LOCAL_PIXELS / 64], i: usize| (m[i / 64] >> (i % 64)) & 1 == 1;
