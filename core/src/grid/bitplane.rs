@@ -64,6 +64,21 @@ impl<'a> BitPlane<'a> {
         (self.words[y * self.stride + x / 64] >> (x % 64)) & 1 == 1
     }
 
+    /// The bits of pixels `x0..x0 + n` of row `y` (bit `i`: pixel `x0 + i`), all inside the
+    /// plane, `n` at most 64.
+    #[inline]
+    pub fn bits(&self, x0: usize, y: usize, n: usize) -> u64 {
+        let i = y * self.stride + x0 / 64;
+        let sh = x0 % 64;
+        let lo = self.words[i] >> sh;
+        let v = if sh + n > 64 { lo | (self.words[i + 1] << (64 - sh)) } else { lo };
+        if n >= 64 {
+            v
+        } else {
+            v & ((1u64 << n) - 1)
+        }
+    }
+
     /// The words of row `y`.
     pub fn row(&self, y: usize) -> &'a [u64] {
         &self.words[y * self.stride..(y + 1) * self.stride]
@@ -214,6 +229,37 @@ mod tests {
                                 got && (wi * 64 + b) < width,
                                 expect,
                                 "w {width} y {y} wi {wi} dx {dx} b {b}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bits_match_get() {
+        let mut seed = 0x0fed_cba9_8765_4321u64;
+        for width in [1usize, 16, 63, 64, 65, 130, 200] {
+            let height = 3;
+            let mut words = vec![0u64; plane_words(width, height)];
+            for w in words.iter_mut() {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                *w = seed;
+            }
+            let p = BitPlane::new(width, height, &words).unwrap();
+            for y in 0..height {
+                for x0 in 0..width {
+                    for n in 1..=(width - x0).min(64) {
+                        let m = p.bits(x0, y, n);
+                        for i in 0..64 {
+                            let want = i < n && p.get((x0 + i) as i32, y as i32);
+                            assert_eq!(
+                                m >> i & 1 == 1,
+                                want,
+                                "w {width} y {y} x0 {x0} n {n} i {i}"
                             );
                         }
                     }

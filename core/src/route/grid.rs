@@ -16,6 +16,8 @@ pub(super) struct Grid {
     pub(super) cb: usize,
     /// Pixel offsets `(dy << 4) | dx` of a full cell, nearest to the centre first (s <= 16).
     pub(super) near: [u8; 256],
+    /// The same as bit indices `dy * s + dx` of the cell's pixels (s <= 8).
+    pub(super) near_bit: [u8; 64],
 }
 
 impl Grid {
@@ -40,7 +42,14 @@ impl Grid {
             };
             near[..k].sort_unstable_by_key(|&v| d2(v));
         }
-        Self { w, h, s, gw, gh, cells: gw * gh, a, b, ca: cell_of(a), cb: cell_of(b), near }
+        let mut near_bit = [0u8; 64];
+        if s <= 8 {
+            for (nb, &v) in near_bit.iter_mut().zip(&near[..s * s]) {
+                *nb = ((v >> 4) as usize * s + (v & 15) as usize) as u8;
+            }
+        }
+        let (ca, cb) = (cell_of(a), cell_of(b));
+        Self { w, h, s, gw, gh, cells: gw * gh, a, b, ca, cb, near, near_bit }
     }
 
     pub(super) fn xy(&self, c: usize) -> (i32, i32) {
@@ -67,6 +76,27 @@ impl Grid {
         }
         let (x0, y0, x1, y1) = self.bounds(c);
         let s = self.s as i32;
+        if s <= 8 && x1 - x0 == s && y1 - y0 == s {
+            // the pixel nearest to the centre (most often free), else the cell's pixels as one
+            // mask and the first of them in order from the centre
+            let v = self.near[0];
+            let (x, y) = (x0 + (v & 15) as i32, y0 + (v >> 4) as i32);
+            if cs.is_free(x, y) {
+                return Some(Point::pixel_centre(x as usize, y as usize));
+            }
+            let n = self.s;
+            let mut mask = 0u64;
+            for dy in 0..n {
+                mask |= cs.free_bits(x0, y0 + dy as i32, n) << (dy * n);
+            }
+            if mask == 0 {
+                return None;
+            }
+            let k = self.near_bit[..n * n].iter().position(|&i| mask >> i & 1 == 1)?;
+            let v = self.near[k];
+            let (x, y) = (x0 + (v & 15) as i32, y0 + (v >> 4) as i32);
+            return Some(Point::pixel_centre(x as usize, y as usize));
+        }
         if s <= 16 && x1 - x0 == s && y1 - y0 == s {
             return self.near[..(s * s) as usize]
                 .iter()
@@ -153,6 +183,17 @@ pub(super) fn link_cost<C: Clearance>(
     if clear(cs, p, q) {
         return Some(edist(p, q));
     }
+    local_link(cs, p, q, win, path)
+}
+
+/// The length of the pixel path from `p` to `q` inside `win` if every leg of it is clear.
+fn local_link<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> Option<f32> {
     let k = local_path(cs, p, q, win, path)?;
     let mut len = 0.0;
     let mut prev = p;
@@ -164,6 +205,25 @@ pub(super) fn link_cost<C: Clearance>(
         prev = next;
     }
     Some(len)
+}
+
+/// [`link_cost`], with what to keep of the link it found ([`Links`] state): the straight
+/// segment ([`Links::CLEAR`]), a pixel path (kept as [`Links::UNKNOWN`]: found again when
+/// needed), or none.
+pub(super) fn link<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> (u16, Option<f32>) {
+    if clear(cs, p, q) {
+        return (Links::CLEAR, Some(edist(p, q)));
+    }
+    match local_link(cs, p, q, win, path) {
+        Some(len) => (Links::UNKNOWN, Some(len)),
+        None => (Links::NONE, None),
+    }
 }
 
 impl Win {
@@ -190,13 +250,14 @@ pub(super) fn local_path<C: Clearance>(
         return None;
     }
     let idx = |x: i32, y: i32| ((y - win.y0) * win.w + (x - win.x0)) as usize;
+    // the window's free pixels, a row of them at a time (the window lies inside the map)
     let mut free = [0u64; LOCAL_PIXELS / 64];
     for y in win.y0..win.y0 + win.h {
-        for x in win.x0..win.x0 + win.w {
-            if cs.is_free(x, y) {
-                let i = idx(x, y);
-                free[i / 64] |= 1 << (i % 64);
-            }
+        let m = cs.free_bits(win.x0, y, win.w as usize);
+        let o = idx(win.x0, y);
+        free[o / 64] |= m << (o % 64);
+        if o % 64 + win.w as usize > 64 {
+            free[o / 64 + 1] |= m >> (64 - o % 64);
         }
     }
     let bit = |m: &[u64; LOCAL_PIXELS / 64], i: usize| (m[i / 64] >> (i % 64)) & 1 == 1;
