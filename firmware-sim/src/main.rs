@@ -10,8 +10,8 @@
 //!             [--slip <FRACTION>] [--no-sensor-noise]
 //! ```
 //!
-//! Maps and plans are read with `isoc-host`'s readers (`mapio`, `planio`): the simulator sees
-//! the map exactly as `isoc plan` and `isoc send` do (PNG, PGM, ROS `map_server` YAML).
+//! Maps and plans are read with `isoc-files` (`maps`, `planfile`), the readers of `isoc plan` and
+//! `isoc send`: the simulator sees the map exactly as they do (PNG, PGM, ROS `map_server` YAML).
 
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
@@ -21,8 +21,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use clap::Parser;
-use isoc_host::maps;
-use isoc_host::planfile::PlanFile;
+use isoc_files::maps;
+use isoc_files::planfile::PlanFile;
 use khepera_sim::map::MapImage;
 use khepera_sim::model::OdometryError;
 use khepera_sim::serve::{serve, EndReason, SimConfig};

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 
-pub mod safe_write;
+pub use isoc_files::safe_write;
 
 /// One file a command reads.
 #[derive(Clone, Debug)]
