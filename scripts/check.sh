@@ -21,9 +21,27 @@ step "format"
 cargo fmt --all -- --check
 cargo fmt --manifest-path embedded/Cargo.toml -- --check
 
-step "layout: no source file of the core longer than 700 lines (one concept a file)"
-long=$(find core/src -name '*.rs' -exec wc -l {} + | awk '$2 != "total" && $1 > 700 {print}')
+step "layout: no source file longer than 700 lines (one concept a file, tests in their own files)"
+# Files still over the limit, each named with who splits it; every other file of these crates is
+# held to 700 lines. Take a file off this list when it is split.
+over_limit_allowed=(
+    host/src/localize.rs         # the localisation helper moves and splits it (host/src/localisation/)
+    protocol/src/frame/mod.rs    # issue 23: one generic assembler for MapAssembler and MissionAssembler
+    protocol/src/motion.rs       # issue 23: the protocol crate by concept
+    protocol/src/text.rs         # issue 23: the protocol crate by concept
+)
+long=$(find core/src files/src host/src protocol/src firmware-sim/src onboard/src -name '*.rs' \
+    -exec wc -l {} + | awk '$2 != "total" && $1 > 700 {print $2 " " $1}' | while read -r f n; do
+    allowed=0
+    for a in "${over_limit_allowed[@]}"; do [ "$f" = "$a" ] && allowed=1; done
+    [ "$allowed" -eq 1 ] || echo "$f: $n lines"
+done)
 if [ -n "$long" ]; then echo "too long (split by concept):"; echo "$long"; exit 1; fi
+
+step "layout: the simulator does not link the isoc tool (it reads maps and plans with isoc-files)"
+if cargo tree -p khepera-sim -e normal,build,dev --prefix none | grep -q '^isoc-host '; then
+    echo "khepera-sim depends on isoc-host: read maps and plans with isoc-files"; exit 1
+fi
 
 step "clippy (all targets, benches included; warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
