@@ -107,6 +107,15 @@ impl fmt::Display for Length {
     }
 }
 
+/// A positive, finite number (`--resolution`, `--wheel-base`, `--speed`, …): the one parser of
+/// every such flag, so that all of them accept and refuse the same text.
+pub fn parse_positive(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
+}
+
 /// Parses a safety margin: a length with its unit (`10mm`, `1.5px`, `0.02m`) or `0`. A negative
 /// one (`-3mm`, which the command line accepts as a value) is refused by name: the margin is
 /// how far the body keeps from every obstacle beyond touching, 0 or more.
@@ -215,6 +224,15 @@ pub fn parse_start(s: &str) -> Result<Point, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn positive_numbers_only() {
+        assert_eq!(parse_positive("1.5"), Ok(1.5));
+        assert_eq!(parse_positive(" 88 "), Ok(88.0));
+        for bad in ["0", "-1", "-0.0", "nan", "inf", "1e999", "", "x", "1.5mm"] {
+            assert_eq!(parse_positive(bad), Err(format!("'{bad}' is not a positive number")));
+        }
+    }
 
     #[test]
     fn coverage_goals() {

@@ -16,6 +16,7 @@ use crate::maps;
 use crate::outputs::{refuse_clashes, Input, Output};
 use crate::planner::check_map_size;
 use crate::planner::drive_model::{Drive, Objective};
+use crate::units::parse_positive;
 use crate::units::{parse_coverage_goal, parse_margin, Length};
 
 /// The progress bar appears once the benchmark has run this long.
@@ -32,13 +33,6 @@ pub enum Format {
     Json,
     /// Markdown tables, ready for a README.
     Md,
-}
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a positive number")),
-    }
 }
 
 /// Names tried for the error message (those the core knows are listed).
@@ -85,7 +79,7 @@ pub struct BenchArgs {
     pub robot_width: Length,
 
     /// Millimetres per pixel [default: a YAML map's resolution, else 7.65].
-    #[arg(long, value_name = "MM_PER_PX", value_parser = positive, allow_hyphen_values = true)]
+    #[arg(long, value_name = "MM_PER_PX", value_parser = parse_positive, allow_hyphen_values = true)]
     pub resolution: Option<f64>,
 
     /// Safety margin the robot's body keeps from every obstacle: 10mm, 1.5px, 0.02m [default: 0].
@@ -113,12 +107,12 @@ pub struct BenchArgs {
     pub output: Option<PathBuf>,
 
     /// Straight speed of the drive-time estimate, mm/s [default: 104.2].
-    #[arg(long, value_name = "V", value_parser = positive, allow_hyphen_values = true)]
+    #[arg(long, value_name = "V", value_parser = parse_positive, allow_hyphen_values = true)]
     pub speed_mm_s: Option<f64>,
 
     /// Turn rate of the drive-time estimate, degrees/s [default: 2 V / 88 mm, 135.6 at the
     /// default speed].
-    #[arg(long, value_name = "W", value_parser = positive, allow_hyphen_values = true)]
+    #[arg(long, value_name = "W", value_parser = parse_positive, allow_hyphen_values = true)]
     pub turn_deg_s: Option<f64>,
 
     /// What auto (and BCDC's choice of sweep) minimises: the path length (the paper's measure),

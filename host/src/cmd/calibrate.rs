@@ -20,6 +20,7 @@ use crate::robot::umbmark::{
 use crate::robot::{
     run_mission, Clock, Link, LinkConfig, MissionConfig, ResumePoint, RobotError, SystemClock,
 };
+use crate::units::parse_positive;
 
 /// Exit code: the robot or the link failed.
 pub const EXIT_ROBOT: u8 = 1;
@@ -32,13 +33,6 @@ pub const US_ALL: i16 = 0b11111;
 pub const READINGS: usize = 8;
 /// Body radius of a Khepera III, mm: the transducers sit on the rim.
 pub const RIM_MM: f64 = 65.0;
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a positive number")),
-    }
-}
 
 fn offset(s: &str) -> Result<Offset, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
@@ -88,7 +82,7 @@ corrects them, so a second calibration starts from the first one's output.
 Exit codes: 0 done; 1 robot or link failure; 2 bad arguments or measurements.")]
 pub struct CalibrateArgs {
     /// Side of the square, mm.
-    #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 500.0,
+    #[arg(long, value_name = "MM", value_parser = parse_positive, default_value_t = 500.0,
           allow_hyphen_values = true)]
     pub side_mm: f64,
 
@@ -120,7 +114,7 @@ pub struct CalibrateArgs {
     /// Wheel travel per encoder pulse, mm [default: the documented value of the firmware the
     /// robot reports (2.x 0.0466, 3.x 0.03068); without --port: 2.x]. A value nearer to another
     /// firmware's is refused unless --force-drive-constants.
-    #[arg(long, value_name = "MM", value_parser = positive)]
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub mm_per_pulse: Option<f64>,
 
     /// Drive with --mm-per-pulse even where it contradicts the firmware the robot reports.
@@ -128,15 +122,15 @@ pub struct CalibrateArgs {
     pub force_drive_constants: bool,
 
     /// The wheel base the squares are (or were) driven with, mm.
-    #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
+    #[arg(long, value_name = "MM", value_parser = parse_positive, default_value_t = 88.0)]
     pub wheel_base_mm: f64,
 
     /// The right/left wheel diameter ratio the squares are (or were) driven with.
-    #[arg(long, value_name = "R", value_parser = positive, default_value_t = 1.0)]
+    #[arg(long, value_name = "R", value_parser = parse_positive, default_value_t = 1.0)]
     pub wheel_ratio: f64,
 
     /// Cruise speed, mm/s [default: 104, J,l15000].
-    #[arg(long, value_name = "MM_S", value_parser = positive)]
+    #[arg(long, value_name = "MM_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
 
     /// Reply timeout, ms.

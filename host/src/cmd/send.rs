@@ -12,6 +12,7 @@ use crate::error::eprint_line;
 use crate::planfile::validate::Validated;
 use crate::robot::journal::JournalError;
 use crate::robot::{DevicePort, Link, LinkError, RobotError, SystemClock, RESUME_LOOKAHEAD};
+use crate::units::parse_positive;
 
 mod drive;
 mod messages;
@@ -36,13 +37,6 @@ pub const EXIT_INPUT: u8 = 2;
 /// Exit code: interrupted by Ctrl-C; the journal is resumable. SIGTERM and SIGHUP stop the robot
 /// the same way and exit with 143 and 129 ([`super::stop_signals::exit_code`]).
 pub const EXIT_INTERRUPTED: u8 = 130;
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a positive number")),
-    }
-}
 
 /// Arguments of `isoc send`.
 #[derive(Args, Debug, Clone)]
@@ -136,7 +130,7 @@ pub struct SendArgs {
     /// Wheel travel per encoder pulse, mm [default: the documented value of the firmware the
     /// robot reports: 2.x 0.0466, 3.x 0.03068]. A value nearer to another firmware's is refused
     /// unless --force-drive-constants.
-    #[arg(long, value_name = "MM", value_parser = positive)]
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub mm_per_pulse: Option<f64>,
 
     /// Take the drive constants of this firmware major version (2 or 3) [default: the version
@@ -151,21 +145,21 @@ pub struct SendArgs {
     pub force_drive_constants: bool,
 
     /// Distance between the wheels, mm (`isoc calibrate` measures it).
-    #[arg(long, value_name = "MM", value_parser = positive, default_value_t = 88.0)]
+    #[arg(long, value_name = "MM", value_parser = parse_positive, default_value_t = 88.0)]
     pub wheel_base_mm: f64,
 
     /// The robot's body, mm across: a plan for a narrower robot is refused [default: 130, a
     /// Khepera III].
-    #[arg(long, value_name = "MM", value_parser = positive,
+    #[arg(long, value_name = "MM", value_parser = parse_positive,
           default_value_t = crate::robot::preflight::KHEPERA3_BODY_MM)]
     pub robot_diameter_mm: f64,
 
     /// Ratio of the right wheel's diameter to the left's (`isoc calibrate` measures it).
-    #[arg(long, value_name = "R", value_parser = positive, default_value_t = 1.0)]
+    #[arg(long, value_name = "R", value_parser = parse_positive, default_value_t = 1.0)]
     pub wheel_ratio: f64,
 
     /// Cruise speed of the moves, mm/s [default: J,l15000, 104 mm/s on firmware 2.x, 69 on 3.x].
-    #[arg(long, value_name = "MM_S", value_parser = positive)]
+    #[arg(long, value_name = "MM_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
 
     /// Acceleration of the J profile, firmware units.
@@ -175,7 +169,7 @@ pub struct SendArgs {
 
     /// Speed units per mm/s [default: the documented value of the firmware the robot reports:
     /// 2.x 144.01, 3.x 218.72]; refused like --mm-per-pulse when it contradicts the robot.
-    #[arg(long, value_name = "UNITS", value_parser = positive)]
+    #[arg(long, value_name = "UNITS", value_parser = parse_positive)]
     pub speed_units: Option<f64>,
 
     /// Send P (position without profile) instead of F.
@@ -215,7 +209,7 @@ pub struct SendArgs {
     /// each wheel's relative travel error while it accelerates or brakes (khepera-sim's --slip).
     /// The default suits a slip of 1 %; a smaller value than the robot's makes the filter
     /// overconfident, and it loses the robot.
-    #[arg(long, value_name = "FRACTION", requires = "localize", value_parser = positive,
+    #[arg(long, value_name = "FRACTION", requires = "localize", value_parser = parse_positive,
           default_value_t = crate::localize::LocalizeConfig::DEFAULT_SLIP)]
     pub slip: f64,
 }

@@ -7,6 +7,7 @@ use isoc_core::grid::regions::MAX_SPECK_AREA;
 use isoc_core::plan::{Approach, DEFAULT_COVERAGE_GOAL_PCT};
 
 use crate::planner::drive_model::Objective;
+use crate::units::parse_positive;
 use crate::units::{parse_coverage_goal, parse_margin, parse_start, Length, Point as StartPoint};
 
 /// How unknown map cells are planned.
@@ -63,13 +64,6 @@ impl From<ApproachArg> for Approach {
     }
 }
 
-fn positive(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}' is not a positive number")),
-    }
-}
-
 fn finite(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
@@ -105,7 +99,7 @@ pub struct PlanArgs {
 
     /// Millimetres per pixel [default: the YAML map's resolution, else 7.65]. Overrides a YAML
     /// map's resolution.
-    #[arg(long, value_name = "MM_PER_PX", value_parser = positive, allow_hyphen_values = true)]
+    #[arg(long, value_name = "MM_PER_PX", value_parser = parse_positive, allow_hyphen_values = true)]
     pub resolution: Option<f64>,
 
     /// How the beam of main lines is oriented.
