@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use isoc_host::cmd::calibrate::{drive_runs, CalibrateError, Operator};
-use isoc_host::cmd::localized::LocalizedSetup;
 use isoc_host::cmd::send::load_mission;
-use isoc_host::localized_mission::{LocalizedReport, StopObserver};
+use isoc_host::localisation::command::LocalizedSetup;
+use isoc_host::localisation::mission::{LocalizedReport, StopObserver};
 use isoc_host::maps::Map;
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::umbmark::{calibrate, Direction, Offset};
@@ -98,7 +98,7 @@ struct Truth<'r, 'w> {
 }
 
 impl StopObserver for Truth<'_, '_> {
-    fn stop(&mut self, s: &isoc_host::localized_mission::Stop) {
+    fn stop(&mut self, s: &isoc_host::localisation::mission::Stop) {
         let p = self.robot.borrow().fw.pose();
         let e = s.estimate.pose;
         let err = (p.x_mm - e.x_mm).hypot(p.y_mm - e.y_mm);
@@ -333,7 +333,7 @@ struct CountStops<'s> {
 }
 
 impl StopObserver for CountStops<'_> {
-    fn stop(&mut self, _: &isoc_host::localized_mission::Stop) {
+    fn stop(&mut self, _: &isoc_host::localisation::mission::Stop) {
         self.stops += 1;
         if self.interrupt_at == Some(self.stops) {
             self.stop.store(true, std::sync::atomic::Ordering::SeqCst);

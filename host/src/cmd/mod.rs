@@ -3,7 +3,6 @@
 pub mod bench;
 pub mod calibrate;
 pub mod export;
-pub mod localized;
 pub mod plan;
 pub mod send;
 pub mod stop_signals;

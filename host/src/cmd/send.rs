@@ -216,7 +216,7 @@ pub struct SendArgs {
     /// The default suits a slip of 1 %; a smaller value than the robot's makes the filter
     /// overconfident, and it loses the robot.
     #[arg(long, value_name = "FRACTION", requires = "localize", value_parser = positive,
-          default_value_t = crate::localize::LocalizeConfig::DEFAULT_SLIP)]
+          default_value_t = crate::localisation::LocalizeConfig::DEFAULT_SLIP)]
     pub slip: f64,
 }
 
@@ -231,7 +231,7 @@ pub enum SendError {
     Journal(#[from] JournalError),
     /// A `--localize` mission stopped (the robot was stopped).
     #[error("{0}")]
-    Localized(crate::localized_mission::LocalizedError),
+    Localized(crate::localisation::mission::LocalizedError),
     /// The robot or link failed.
     #[error("{error}")]
     Robot {
@@ -263,7 +263,7 @@ impl SendError {
     /// can continue the mission and a resume can fix the error.
     pub fn hint(&self) -> Option<String> {
         if let SendError::Localized(e) = self {
-            return super::localized::hint(e);
+            return crate::localisation::command::hint(e);
         }
         let SendError::Robot { error, confirmed, moved, journal } = self else {
             // Bad input or a journal of another mission: the message says what is wrong.
@@ -321,7 +321,7 @@ impl SendError {
                 super::stop_signals::exit_code()
             }
             SendError::Robot { .. } => EXIT_ROBOT,
-            SendError::Localized(e) => super::localized::exit_code(e),
+            SendError::Localized(e) => crate::localisation::command::exit_code(e),
         }
     }
 }
@@ -403,7 +403,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
     };
     // Before the port: a map that cannot be read is bad input.
     let localized = match args.localize {
-        true => Some(super::localized::LocalizedSetup::new(args, &mission)?),
+        true => Some(crate::localisation::command::LocalizedSetup::new(args, &mission)?),
         false => None,
     };
     let port = open_port(args, path)?;

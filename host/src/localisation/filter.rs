@@ -4,7 +4,7 @@
 //!
 //! Pure: no port, no clock. The caller reports each move's counter changes ([`Localizer::predict`])
 //! and the readings taken when the robot stands ([`Localizer::update`]), and reads the pose back
-//! ([`Localizer::estimate`]); `crate::localized_mission` drives a robot with it.
+//! ([`Localizer::estimate`]); `super::mission` drives a robot with it.
 //!
 //! # Method
 //! A Gaussian on the state `(x, y, θ, k_B, E_d)`: the pose in the image frame (mm, heading from
@@ -55,315 +55,19 @@
 
 use khepera_protocol::motion::{odometry_step_mm, wrap_angle, DriveConfig, Pose};
 
-use rand::{RngExt as _, SeedableRng};
-use rand_distr::StandardNormal;
+use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use crate::check::centre_clearance;
-use crate::mapio::Map;
+use super::gauss::{
+    chol3, draw3, effective_size, inv3, log_gauss3, moments, mul, transpose, Matrix, Vector, N,
+};
+use super::range_map::RangeMap;
+use super::sensors::{Readings, SensorModel};
 
-/// Directions of the nine horizontal IR sensors (the `N` reply's order), degrees from the
-/// heading, positive to the robot's left (Khepera III manual, Fig. 3.9).
-pub const IR_DIRECTIONS_DEG: [f64; 9] =
-    [135.0, 90.0, 45.0, 10.0, -10.0, -45.0, -90.0, -135.0, 180.0];
-/// Directions of the five ultrasound transducers (`G,1` to `G,5`), degrees, positive left.
-pub const US_DIRECTIONS_DEG: [f64; 5] = [90.0, 45.0, 0.0, -45.0, -90.0];
-/// Angular step of the rays that sample an ultrasound beam, degrees.
-pub const US_RAY_STEP_DEG: f64 = 2.5;
 /// Consecutive poor fits that make the estimate lost.
 pub const LOST_UPDATES: u32 = 3;
 /// Fewer informative readings than this say nothing about the fit.
 pub const MIN_INFORMATIVE: usize = 3;
-/// Farthest a ray is followed, mm (the ultrasound's 4 m).
-const MAX_RAY_MM: f64 = 4000.0;
-/// Cap of the clearance table, pixels: sphere tracing steps at most this far.
-const CLEARANCE_CAP_PX: f64 = 64.0;
-
-/// The map as the sensors see it: obstacles and the border, ray casts in millimetres.
-#[derive(Clone, Debug)]
-pub struct RangeMap {
-    map: Map,
-    mm_per_px: f64,
-    /// Distance from each pixel centre to the nearest obstacle square, px (capped).
-    clearance: Vec<f64>,
-}
-
-impl RangeMap {
-    /// The map at `mm_per_px`.
-    pub fn new(map: Map, mm_per_px: f64) -> Self {
-        let clearance = centre_clearance(&map, CLEARANCE_CAP_PX);
-        Self { map, mm_per_px, clearance }
-    }
-
-    /// The map.
-    pub fn map(&self) -> &Map {
-        &self.map
-    }
-
-    /// Millimetres per pixel.
-    pub fn mm_per_px(&self) -> f64 {
-        self.mm_per_px
-    }
-
-    /// The clearance at `(x, y)` (px): `None` in an obstacle or outside the map, else a lower
-    /// bound of the distance to the nearest obstacle square (the table is exact from pixel
-    /// centres to squares, and 1-Lipschitz: less the offset from the centre).
-    #[inline]
-    fn probe(&self, x: f64, y: f64) -> Option<f64> {
-        if !(x >= 0.0 && y >= 0.0) {
-            return None;
-        }
-        let (c, r) = (x as usize, y as usize);
-        let w = self.map.width();
-        if c >= w || r >= self.map.height() {
-            return None;
-        }
-        let i = r * w + c;
-        if !self.map.free()[i] {
-            return None;
-        }
-        let (ox, oy) = (x - (c as f64 + 0.5), y - (r as f64 + 0.5));
-        Some((self.clearance[i] - (ox * ox + oy * oy).sqrt()).max(0.0))
-    }
-
-    /// Distance from `(x_mm, y_mm)` along `angle` (image frame) to the first obstacle pixel or
-    /// the border, up to `max_mm`; `None` if nothing is nearer. Sphere tracing on the clearance
-    /// table while the ray is more than a pixel from every obstacle; nearer, it goes from pixel
-    /// to pixel (where it leaves each, exactly), so that a ray along a wall costs one step a
-    /// pixel and finds the first obstacle pixel it enters.
-    pub fn ray_mm(&self, x_mm: f64, y_mm: f64, angle: f64, max_mm: f64) -> Option<f64> {
-        let s = self.mm_per_px;
-        let (ox, oy) = (x_mm / s, y_mm / s);
-        let (dx, dy) = (angle.cos(), angle.sin());
-        let max_px = max_mm / s;
-        let mut t = 0.0;
-        self.probe(ox, oy)?;
-        while t <= max_px {
-            let (x, y) = (ox + dx * t, oy + dy * t);
-            match self.probe(x, y) {
-                Some(free) if free >= 1.0 => t += free,
-                Some(_) => {
-                    // Leave this pixel: the nearer of its two boundaries ahead.
-                    let (c, r) = (x.floor(), y.floor());
-                    let tx = if dx > 0.0 {
-                        (c + 1.0 - ox) / dx
-                    } else if dx < 0.0 {
-                        (c - ox) / dx
-                    } else {
-                        f64::INFINITY
-                    };
-                    let ty = if dy > 0.0 {
-                        (r + 1.0 - oy) / dy
-                    } else if dy < 0.0 {
-                        (r - oy) / dy
-                    } else {
-                        f64::INFINITY
-                    };
-                    let exit = tx.min(ty).max(t);
-                    // Just past the boundary: the next pixel.
-                    let next = exit + 1e-9;
-                    if self.probe(ox + dx * next, oy + dy * next).is_none() {
-                        return (exit <= max_px).then_some(exit * s);
-                    }
-                    t = next;
-                }
-                None => return Some(t * s),
-            }
-        }
-        None
-    }
-
-    /// Distance from `(x_mm, y_mm)` to the nearest obstacle square, mm, up to the table's cap
-    /// of 64 px (a lower bound, within a pixel of the truth below the cap).
-    pub fn clearance_mm(&self, x_mm: f64, y_mm: f64) -> f64 {
-        let s = self.mm_per_px;
-        self.probe(x_mm / s, y_mm / s).unwrap_or(0.0) * s
-    }
-}
-
-/// What the sensors read at one stop.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Readings {
-    /// The nine horizontal IR values of `N`, in reply order (`None`: not read).
-    pub ir: Option<[u16; 9]>,
-    /// The ultrasound echoes of `G,1` to `G,5`, mm from the transducer: `Some(None)` no echo,
-    /// `None` not read.
-    pub us: [Option<Option<f64>>; 5],
-}
-
-/// The sensors' physics as the host models it: the Khepera III's geometry and ranges, and noise
-/// a little wider than the simulator's (a model is never exact).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SensorModel {
-    /// Body radius, mm: the sensors sit on the rim.
-    pub body_radius_mm: f64,
-    /// IR reading with nothing in range.
-    pub ir_base: f64,
-    /// IR reading at saturation.
-    pub ir_max: f64,
-    /// Nearer than this (mm from the rim) the IR saturates.
-    pub ir_min_mm: f64,
-    /// Distance beyond `ir_min_mm` at which the IR reading is half way, mm.
-    pub ir_half_mm: f64,
-    /// Farthest the IR sees, mm from the rim.
-    pub ir_range_mm: f64,
-    /// IR noise: counts, plus `ir_sigma_rel` of the signal above the base.
-    pub ir_sigma: f64,
-    /// See [`Self::ir_sigma`].
-    pub ir_sigma_rel: f64,
-    /// Ultrasound window, mm from the transducer.
-    pub us_min_mm: f64,
-    /// See [`Self::us_min_mm`].
-    pub us_max_mm: f64,
-    /// Half width of the ultrasound beam, degrees.
-    pub us_half_beam_deg: f64,
-    /// Ultrasound noise, mm, plus `us_sigma_rel` of the range (and the cm rounding).
-    pub us_sigma_mm: f64,
-    /// See [`Self::us_sigma_mm`].
-    pub us_sigma_rel: f64,
-    /// Share of readings that are outliers (a uniform over the sensor's range).
-    pub outlier: f64,
-    /// Echoes averaged into one ultrasound reading (their noise, independent, shrinks by the
-    /// root of it).
-    pub us_averaged: f64,
-}
-
-impl SensorModel {
-    /// A Khepera III: IR about 2 to 20 cm, the five ultrasound transducers 20 cm to 4 m. The IR
-    /// curve is the simulator's guess; on a real robot measure it (it depends on the walls'
-    /// colour and material).
-    pub const KHEPERA3: SensorModel = SensorModel {
-        body_radius_mm: 65.0,
-        ir_base: 12.0,
-        ir_max: 1023.0,
-        ir_min_mm: 20.0,
-        ir_half_mm: 30.0,
-        ir_range_mm: 200.0,
-        ir_sigma: 4.0,
-        ir_sigma_rel: 0.04,
-        us_min_mm: 200.0,
-        us_max_mm: 4000.0,
-        us_half_beam_deg: 15.0,
-        us_sigma_mm: 10.0,
-        us_sigma_rel: 0.01,
-        outlier: 0.05,
-        us_averaged: 1.0,
-    };
-
-    /// The IR reading for an obstacle `d_mm` from the rim (`None`: nothing in range).
-    pub fn ir_value(&self, d_mm: Option<f64>) -> f64 {
-        match d_mm {
-            Some(d) if d < self.ir_range_mm => {
-                let u = (d - self.ir_min_mm).max(0.0) / self.ir_half_mm;
-                (self.ir_base + (self.ir_max - self.ir_base) / (1.0 + u * u)).min(self.ir_max)
-            }
-            _ => self.ir_base,
-        }
-    }
-
-    /// The IR values the nine sensors would read at `p`.
-    pub fn expected_ir(&self, map: &RangeMap, p: &Pose) -> [f64; 9] {
-        let r = self.body_radius_mm;
-        IR_DIRECTIONS_DEG.map(|dir| {
-            let a = p.heading_rad - dir.to_radians();
-            let d = map.ray_mm(p.x_mm, p.y_mm, a, r + self.ir_range_mm).map(|d| d - r);
-            self.ir_value(d)
-        })
-    }
-
-    /// The nearest obstacle in transducer `i`'s beam (0-based), mm from the transducer, before
-    /// the window is applied.
-    pub fn us_range(&self, map: &RangeMap, p: &Pose, i: usize) -> Option<f64> {
-        let axis = p.heading_rad - US_DIRECTIONS_DEG[i].to_radians();
-        let r = self.body_radius_mm;
-        let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
-        let k = (self.us_half_beam_deg / US_RAY_STEP_DEG).round() as i32;
-        (-k..=k)
-            .filter_map(|j| {
-                let a = axis + (f64::from(j) * US_RAY_STEP_DEG).to_radians();
-                map.ray_mm(sx, sy, a, MAX_RAY_MM)
-            })
-            .reduce(f64::min)
-    }
-
-    /// Log-likelihood of the readings at `p` (the map known to `map_sd` mm), and how many of
-    /// the *informative* readings (an obstacle measured or predicted in range) the pose explains
-    /// within three standard deviations, of how many. Each reading: a Gaussian around its
-    /// prediction mixed with a uniform outlier share; for the ultrasound, "no echo" has the
-    /// probability that the predicted range falls outside the window.
-    pub fn log_likelihood(
-        &self,
-        map: &RangeMap,
-        p: &Pose,
-        r: &Readings,
-        map_sd: f64,
-    ) -> (f64, usize, usize) {
-        let mut ll = 0.0;
-        let (mut good, mut n) = (0, 0);
-        let norm = (2.0 * std::f64::consts::PI).sqrt();
-        if let Some(ir) = &r.ir {
-            let floor = self.ir_base + 3.0 * self.ir_sigma;
-            for (i, &v) in ir.iter().enumerate() {
-                let v = f64::from(v);
-                let rim = self.body_radius_mm;
-                let a = p.heading_rad - IR_DIRECTIONS_DEG[i].to_radians();
-                let d = map.ray_mm(p.x_mm, p.y_mm, a, rim + self.ir_range_mm).map(|d| d - rim);
-                let w = self.ir_value(d);
-                // The reading's noise, and the map's, through the curve's slope.
-                let slope = d.map_or(0.0, |d| {
-                    let u = (d - self.ir_min_mm).max(0.0) / self.ir_half_mm;
-                    (self.ir_max - self.ir_base) * 2.0 * u / self.ir_half_mm / (1.0 + u * u).powi(2)
-                });
-                let sd =
-                    (self.ir_sigma + self.ir_sigma_rel * (w - self.ir_base)).hypot(slope * map_sd);
-                let z = (v - w) / sd;
-                let g = (-0.5 * z * z).exp() / (sd * norm);
-                ll += ((1.0 - self.outlier) * g + self.outlier / self.ir_max).ln();
-                if v > floor || w > floor {
-                    n += 1;
-                    good += usize::from(z.abs() <= 3.0);
-                }
-            }
-        }
-        let window = self.us_max_mm - self.us_min_mm;
-        for (i, reading) in r.us.iter().enumerate() {
-            let Some(echo) = reading else { continue };
-            let range = self.us_range(map, p, i);
-            let p_in = range.map_or(0.0, |d| {
-                let sd = self.us_sigma(d);
-                phi((d - self.us_min_mm) / sd) * phi((self.us_max_mm - d) / sd)
-            });
-            let lik = match (echo, range) {
-                (Some(z), Some(d)) => {
-                    let sd = self.us_sigma(d).hypot(map_sd);
-                    let e = (z - d) / sd;
-                    n += 1;
-                    good += usize::from(e.abs() <= 3.0 && p_in > 0.01);
-                    let g = (-0.5 * e * e).exp() / (sd * norm);
-                    (1.0 - self.outlier) * p_in * g + self.outlier / window
-                }
-                (Some(_), None) => {
-                    n += 1;
-                    self.outlier / window
-                }
-                (None, _) => {
-                    if p_in > 0.5 {
-                        n += 1;
-                    }
-                    (1.0 - self.outlier) * (1.0 - p_in) + self.outlier
-                }
-            };
-            ll += lik.ln();
-        }
-        (ll, good, n)
-    }
-
-    fn us_sigma(&self, range: f64) -> f64 {
-        let s = self.us_sigma_mm + self.us_sigma_rel * range;
-        // Rounding to whole centimetres: 10 mm / sqrt(12).
-        ((s * s + 100.0 / 12.0) / self.us_averaged.max(1.0)).sqrt()
-    }
-}
 
 /// Settings of the filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -416,23 +120,12 @@ impl Default for LocalizeConfig {
         }
     }
 }
-
-/// The state: pose (x mm, y mm, θ rad), true wheel base over the assumed one, diameter ratio.
-const N: usize = 5;
-type Vector = [f64; N];
-type Matrix = [[f64; N]; N];
-
 /// Stages of the update at most (see [`Localizer::update`]).
 pub const MAX_STAGES: usize = 4;
 
 /// Finite-difference steps of the state for the motion's Jacobian (mm, mm, rad, and the two
 /// geometry factors).
 const STEPS: Vector = [0.5, 0.5, 0.002, 1e-4, 1e-4];
-
-/// The standard normal distribution function.
-fn phi(x: f64) -> f64 {
-    0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
-}
 
 /// The filter's answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -515,112 +208,6 @@ pub struct Localizer {
 
 fn pose_of(x: &Vector) -> Pose {
     Pose::new(x[0], x[1], x[2])
-}
-
-/// The lower Cholesky factor of a 3 x 3 covariance (a tiny jitter keeps it positive).
-fn chol3(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut l = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..=i {
-            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
-            if i == j {
-                l[i][i] = (a[i][i] + 1e-12 - s).max(1e-12).sqrt();
-            } else {
-                l[i][j] = (a[i][j] - s) / l[j][j];
-            }
-        }
-    }
-    l
-}
-
-/// A draw from N(mu, L Lᵀ).
-fn draw3(mu: &[f64; 3], l: &[[f64; 3]; 3], rng: &mut Pcg64Mcg) -> [f64; 3] {
-    let g: [f64; 3] = core::array::from_fn(|_| rng.sample::<f64, _>(StandardNormal));
-    core::array::from_fn(|i| mu[i] + (0..=i).map(|k| l[i][k] * g[k]).sum::<f64>())
-}
-
-/// Log density of N(mu, L Lᵀ) at `x`, up to the `2π` factor both densities compared share.
-fn log_gauss3(x: &[f64; 3], mu: &[f64; 3], l: &[[f64; 3]; 3]) -> f64 {
-    // Solve L y = x - mu.
-    let d = [x[0] - mu[0], x[1] - mu[1], wrap_angle(x[2] - mu[2])];
-    let mut y = [0.0; 3];
-    for i in 0..3 {
-        let s: f64 = (0..i).map(|k| l[i][k] * y[k]).sum();
-        y[i] = (d[i] - s) / l[i][i];
-    }
-    let logdet: f64 = (0..3).map(|i| l[i][i].ln()).sum();
-    -0.5 * y.iter().map(|v| v * v).sum::<f64>() - logdet
-}
-
-/// The inverse of a symmetric 3 x 3 matrix.
-fn inv3(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let c = |i: usize, j: usize| {
-        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
-        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
-        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
-    };
-    let det: f64 = (0..3).map(|j| a[0][j] * c(0, j)).sum();
-    let det = if det.abs() < 1e-300 { 1e-300 } else { det };
-    core::array::from_fn(|i| core::array::from_fn(|j| c(j, i) / det))
-}
-
-/// The effective sample size of log-weights `lw`: `(Σ w)² / Σ w²`.
-fn effective_size(lw: &[f64]) -> f64 {
-    let max = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (s, s2) = lw.iter().fold((0.0, 0.0), |(s, s2), l| {
-        let w = (l - max).exp();
-        (s + w, s2 + w * w)
-    });
-    if s2 > 0.0 {
-        s * s / s2
-    } else {
-        0.0
-    }
-}
-
-/// Weighted mean and covariance of `draws` with log-weights `lw` (headings around `centre`).
-fn moments(draws: &[[f64; 3]], lw: &[f64], centre: &[f64; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
-    let max = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let w: Vec<f64> = lw.iter().map(|l| (l - max).exp()).collect();
-    let sum: f64 = w.iter().sum();
-    let rel = |x: &[f64; 3]| [x[0], x[1], centre[2] + wrap_angle(x[2] - centre[2])];
-    let mut mu = [0.0; 3];
-    for (x, wi) in draws.iter().zip(&w) {
-        let x = rel(x);
-        for i in 0..3 {
-            mu[i] += wi * x[i] / sum;
-        }
-    }
-    let mut p = [[0.0; 3]; 3];
-    for (x, wi) in draws.iter().zip(&w) {
-        let x = rel(x);
-        for i in 0..3 {
-            for j in 0..3 {
-                p[i][j] += wi * (x[i] - mu[i]) * (x[j] - mu[j]) / sum;
-            }
-        }
-    }
-    (mu, p)
-}
-
-fn mul(a: &Matrix, b: &Matrix) -> Matrix {
-    let mut c = [[0.0; N]; N];
-    for i in 0..N {
-        for j in 0..N {
-            c[i][j] = (0..N).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
-}
-
-fn transpose(a: &Matrix) -> Matrix {
-    let mut t = [[0.0; N]; N];
-    for i in 0..N {
-        for j in 0..N {
-            t[i][j] = a[j][i];
-        }
-    }
-    t
 }
 
 impl Localizer {
@@ -839,33 +426,9 @@ impl Localizer {
 
 #[cfg(test)]
 mod tests {
+    use super::super::range_map::test_room;
     use super::*;
     use khepera_protocol::motion::odometry_step;
-    use std::f64::consts::PI;
-
-    /// A 2 m x 1.5 m room at 5 mm/px with a 0.3 m pillar, walls one pixel thick.
-    fn room() -> RangeMap {
-        let map = Map::from_fn(400, 300, |x, y| {
-            let wall = x == 0 || y == 0 || x == 399 || y == 299;
-            let pillar = (250..310).contains(&x) && (100..160).contains(&y);
-            !(wall || pillar)
-        });
-        RangeMap::new(map, 5.0)
-    }
-
-    #[test]
-    fn rays_hit_the_walls_where_they_are() {
-        let m = room();
-        // From (500, 750) mm towards -x: the wall's inner face at x = 5 mm.
-        let d = m.ray_mm(500.0, 750.0, PI, 4000.0).unwrap();
-        assert!((d - 495.0).abs() < 0.01, "{d}");
-        // Towards +x: the pillar's face at 1250 mm.
-        let d = m.ray_mm(500.0, 650.0, 0.0, 4000.0).unwrap();
-        assert!((d - 750.0).abs() < 0.01, "{d}");
-        assert_eq!(m.ray_mm(500.0, 650.0, 0.0, 700.0), None);
-        assert!((m.clearance_mm(50.0, 750.0) - 45.0).abs() < 5.0);
-        assert!(m.clearance_mm(500.0, 750.0) >= 300.0, "capped at 64 px");
-    }
 
     /// Exact readings at `p` (the model's own prediction, rounded as the robot reports them).
     fn readings_at(m: &RangeMap, p: &Pose) -> Readings {
@@ -884,7 +447,7 @@ mod tests {
         // The robot stands in a corner, its back and left 40-50 mm from the walls, 12 mm and 2°
         // from where the filter was told (within 3 of the start uncertainties given): the IR
         // sensors see both walls.
-        let m = room();
+        let m = test_room();
         let truth = Pose::new(120.0, 110.0, 0.0);
         let told = Pose::new(130.0, 117.0, 2f64.to_radians());
         let cfg =
@@ -905,7 +468,7 @@ mod tests {
         // The robot's true wheel base is 1 % longer and its right wheel 1 % larger than the
         // filter is told: it drives a loop of straights and turns, reporting its counters, and
         // the readings of where it really is.
-        let m = room();
+        let m = test_room();
         let assumed = DriveConfig::default();
         let truth = DriveConfig { wheel_base_mm: 88.88, wheel_ratio: 1.01, ..assumed };
         let start = Pose::new(300.0, 300.0, 0.0);
@@ -942,7 +505,7 @@ mod tests {
 
     #[test]
     fn readings_from_elsewhere_stop_the_filter_with_a_clear_error() {
-        let m = room();
+        let m = test_room();
         let start = Pose::new(300.0, 300.0, 0.0);
         let mut f =
             Localizer::new(m.clone(), start, DriveConfig::default(), LocalizeConfig::default());

@@ -1,5 +1,5 @@
 //! A mission that knows where the robot is: each move is compiled from the *estimated* pose
-//! ([`crate::localize`]) to the plan's next corner, driven through the [`Link`], and followed by
+//! ([`super::filter`]) to the plan's next corner, driven through the [`Link`], and followed by
 //! a stop where the robot reads its IR and ultrasound sensors, so that odometry errors are
 //! corrected move by move instead of adding up over the mission.
 //!
@@ -36,7 +36,7 @@ use khepera_protocol::motion::{
 };
 use khepera_protocol::text::{Command, Reply};
 
-use crate::localize::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
+use super::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
 
 /// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).

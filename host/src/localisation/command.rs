@@ -1,4 +1,4 @@
-//! `isoc send --localize`: the plan driven closed loop ([`crate::localized_mission`]), with the
+//! `isoc send --localize`: the plan driven closed loop ([`super::mission`]), with the
 //! progress, the messages and the exit codes of the command.
 
 use std::io::{Read, Write};
@@ -6,12 +6,12 @@ use std::sync::atomic::AtomicBool;
 
 use khepera_protocol::motion::Pose;
 
-use super::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
-use crate::error::eprint_line;
-use crate::localize::RangeMap;
-use crate::localized_mission::{
+use super::mission::{
     run_localized, LocalizedConfig, LocalizedError, LocalizedReport, Stop, StopObserver,
 };
+use super::RangeMap;
+use crate::cmd::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
+use crate::error::eprint_line;
 use crate::plancheck::Validated;
 use crate::robot::{Clock, Link, RobotError};
 
@@ -46,7 +46,7 @@ impl LocalizedSetup {
         );
         let mut cfg = LocalizedConfig {
             mission: crate::robot::MissionConfig {
-                reset_allowance_mm: super::send::reset_allowance_mm(plan),
+                reset_allowance_mm: crate::cmd::send::reset_allowance_mm(plan),
                 ..mission_config(args, mission.drive)
             },
             ..LocalizedConfig::default()
@@ -74,7 +74,7 @@ impl LocalizedSetup {
         tap: &mut dyn StopObserver,
         quiet: bool,
     ) -> Result<LocalizedReport, SendError> {
-        let corners = crate::localized_mission::corners(&self.waypoints_mm).len();
+        let corners = super::mission::corners(&self.waypoints_mm).len();
         if !quiet {
             eprint_line(&format!(
                 "isoc send --localize: {corners} waypoints; a stop and a sensor reading after every move"
@@ -165,7 +165,9 @@ pub fn done_text(r: &LocalizedReport) -> String {
 /// The exit code of a localized mission's error.
 pub fn exit_code(e: &LocalizedError) -> u8 {
     match e {
-        LocalizedError::Robot(RobotError::Interrupted { .. }) => super::stop_signals::exit_code(),
+        LocalizedError::Robot(RobotError::Interrupted { .. }) => {
+            crate::cmd::stop_signals::exit_code()
+        }
         LocalizedError::Plan(_) => EXIT_INPUT,
         _ => EXIT_ROBOT,
     }

@@ -1,0 +1,24 @@
+//! `isoc send --localize`: a mission that knows where the robot is, and stops it when it does
+//! not.
+//!
+//! - [`range_map`]: the map as the sensors see it (ray casts, clearances, in mm);
+//! - [`sensors`]: the Khepera III's IR and ultrasound sensors as the host models them, and the
+//!   likelihood of a stop's readings;
+//! - [`filter`]: the pose estimator (pose, wheel base and diameter ratio) on those readings;
+//! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
+//!   after each;
+//! - [`command`]: the command's messages, progress and exit codes.
+//!
+//! Pure apart from [`mission`] and [`command`], which talk to the robot through a
+//! [`crate::robot::Link`]; nothing here opens a file or a port.
+
+pub mod command;
+pub mod filter;
+mod gauss;
+pub mod mission;
+pub mod range_map;
+pub mod sensors;
+
+pub use filter::{Estimate, LocalizeConfig, LocalizeError, Localizer, UpdateInfo};
+pub use range_map::RangeMap;
+pub use sensors::{Readings, SensorModel};

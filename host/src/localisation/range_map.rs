@@ -1,0 +1,143 @@
+//! The map as the sensors see it: its obstacles and border, ray casts and clearances in
+//! millimetres (what the sensor model and the mission's budgets measure against).
+
+use crate::check::centre_clearance;
+use crate::mapio::Map;
+
+/// Farthest a ray is followed, mm (the ultrasound's 4 m).
+pub(crate) const MAX_RAY_MM: f64 = 4000.0;
+/// Cap of the clearance table, pixels: sphere tracing steps at most this far.
+const CLEARANCE_CAP_PX: f64 = 64.0;
+
+/// The map as the sensors see it: obstacles and the border, ray casts in millimetres.
+#[derive(Clone, Debug)]
+pub struct RangeMap {
+    map: Map,
+    mm_per_px: f64,
+    /// Distance from each pixel centre to the nearest obstacle square, px (capped).
+    clearance: Vec<f64>,
+}
+
+impl RangeMap {
+    /// The map at `mm_per_px`.
+    pub fn new(map: Map, mm_per_px: f64) -> Self {
+        let clearance = centre_clearance(&map, CLEARANCE_CAP_PX);
+        Self { map, mm_per_px, clearance }
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// Millimetres per pixel.
+    pub fn mm_per_px(&self) -> f64 {
+        self.mm_per_px
+    }
+
+    /// The clearance at `(x, y)` (px): `None` in an obstacle or outside the map, else a lower
+    /// bound of the distance to the nearest obstacle square (the table is exact from pixel
+    /// centres to squares, and 1-Lipschitz: less the offset from the centre).
+    #[inline]
+    fn probe(&self, x: f64, y: f64) -> Option<f64> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (c, r) = (x as usize, y as usize);
+        let w = self.map.width();
+        if c >= w || r >= self.map.height() {
+            return None;
+        }
+        let i = r * w + c;
+        if !self.map.free()[i] {
+            return None;
+        }
+        let (ox, oy) = (x - (c as f64 + 0.5), y - (r as f64 + 0.5));
+        Some((self.clearance[i] - (ox * ox + oy * oy).sqrt()).max(0.0))
+    }
+
+    /// Distance from `(x_mm, y_mm)` along `angle` (image frame) to the first obstacle pixel or
+    /// the border, up to `max_mm`; `None` if nothing is nearer. Sphere tracing on the clearance
+    /// table while the ray is more than a pixel from every obstacle; nearer, it goes from pixel
+    /// to pixel (where it leaves each, exactly), so that a ray along a wall costs one step a
+    /// pixel and finds the first obstacle pixel it enters.
+    pub fn ray_mm(&self, x_mm: f64, y_mm: f64, angle: f64, max_mm: f64) -> Option<f64> {
+        let s = self.mm_per_px;
+        let (ox, oy) = (x_mm / s, y_mm / s);
+        let (dx, dy) = (angle.cos(), angle.sin());
+        let max_px = max_mm / s;
+        let mut t = 0.0;
+        self.probe(ox, oy)?;
+        while t <= max_px {
+            let (x, y) = (ox + dx * t, oy + dy * t);
+            match self.probe(x, y) {
+                Some(free) if free >= 1.0 => t += free,
+                Some(_) => {
+                    // Leave this pixel: the nearer of its two boundaries ahead.
+                    let (c, r) = (x.floor(), y.floor());
+                    let tx = if dx > 0.0 {
+                        (c + 1.0 - ox) / dx
+                    } else if dx < 0.0 {
+                        (c - ox) / dx
+                    } else {
+                        f64::INFINITY
+                    };
+                    let ty = if dy > 0.0 {
+                        (r + 1.0 - oy) / dy
+                    } else if dy < 0.0 {
+                        (r - oy) / dy
+                    } else {
+                        f64::INFINITY
+                    };
+                    let exit = tx.min(ty).max(t);
+                    // Just past the boundary: the next pixel.
+                    let next = exit + 1e-9;
+                    if self.probe(ox + dx * next, oy + dy * next).is_none() {
+                        return (exit <= max_px).then_some(exit * s);
+                    }
+                    t = next;
+                }
+                None => return Some(t * s),
+            }
+        }
+        None
+    }
+
+    /// Distance from `(x_mm, y_mm)` to the nearest obstacle square, mm, up to the table's cap
+    /// of 64 px (a lower bound, within a pixel of the truth below the cap).
+    pub fn clearance_mm(&self, x_mm: f64, y_mm: f64) -> f64 {
+        let s = self.mm_per_px;
+        self.probe(x_mm / s, y_mm / s).unwrap_or(0.0) * s
+    }
+}
+
+/// A 2 m x 1.5 m room at 5 mm/px with a 0.3 m pillar, walls one pixel thick (for the tests).
+#[cfg(test)]
+pub(crate) fn test_room() -> RangeMap {
+    let map = Map::from_fn(400, 300, |x, y| {
+        let wall = x == 0 || y == 0 || x == 399 || y == 299;
+        let pillar = (250..310).contains(&x) && (100..160).contains(&y);
+        !(wall || pillar)
+    });
+    RangeMap::new(map, 5.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn rays_hit_the_walls_where_they_are() {
+        let m = test_room();
+        // From (500, 750) mm towards -x: the wall's inner face at x = 5 mm.
+        let d = m.ray_mm(500.0, 750.0, PI, 4000.0).unwrap();
+        assert!((d - 495.0).abs() < 0.01, "{d}");
+        // Towards +x: the pillar's face at 1250 mm.
+        let d = m.ray_mm(500.0, 650.0, 0.0, 4000.0).unwrap();
+        assert!((d - 750.0).abs() < 0.01, "{d}");
+        assert_eq!(m.ray_mm(500.0, 650.0, 0.0, 700.0), None);
+        assert!((m.clearance_mm(50.0, 750.0) - 45.0).abs() < 5.0);
+        assert!(m.clearance_mm(500.0, 750.0) >= 300.0, "capped at 64 px");
+    }
+}
