@@ -52,6 +52,7 @@ impl LocalizedSetup {
             ..LocalizedConfig::default()
         };
         cfg.localize.slip = args.slip;
+        cfg.margin_mm = crate::cmd::send::reset_allowance_mm(plan);
         Ok(Self {
             waypoints_mm: plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect(),
             start,
@@ -191,6 +192,12 @@ pub fn hint(e: &LocalizedError) -> Option<String> {
         }
         LocalizedError::Robot(_) | LocalizedError::Link(_) => Some(format!(
             "once the robot answers on the port again (cable, power, --port, --baud), {again}"
+        )),
+        LocalizedError::Blocked { .. } => Some(format!(
+            "the robot was stopped before an obstacle the map does not show: take it away (or add it to the map and plan again), then {again}"
+        )),
+        LocalizedError::Guard(_) => Some(format!(
+            "the robot was stopped: check it was not reset or moved by hand, then {again}"
         )),
         LocalizedError::Plan(_) => None,
     }

@@ -36,6 +36,7 @@ use khepera_protocol::motion::{
 };
 use khepera_protocol::text::{Command, Reply};
 
+use super::guard::{self, Blocker, GuardError, Guarded};
 use super::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
 
@@ -67,6 +68,10 @@ pub struct LocalizedConfig {
     pub lateral_sigma_mm: f64,
     /// Ultrasound measurements averaged per transducer and stop.
     pub us_repeats: u32,
+    /// The plan's margin, mm: a leg whose corner lies less than this (and three standard
+    /// deviations of the estimate) beyond the obstacle the guard stops the robot at ends there
+    /// (a wall at the end of a lane, reached as near as is safe).
+    pub margin_mm: f64,
 }
 
 impl Default for LocalizedConfig {
@@ -80,6 +85,7 @@ impl Default for LocalizedConfig {
             learn_geometry: true,
             lateral_sigma_mm: 1.5,
             us_repeats: 1,
+            margin_mm: 0.0,
         }
     }
 }
@@ -132,6 +138,10 @@ pub struct LocalizedReport {
     pub last: Option<Estimate>,
     /// Largest position spread of the estimate over the mission, mm.
     pub max_spread_mm: f64,
+    /// Straights the guard stopped (the IR sensors saw something within their travel).
+    pub guard_stops: usize,
+    /// Corners counted reached as near as the sensors allowed (a wall within the margin).
+    pub near_corners: usize,
 }
 
 /// Why a localized mission stopped.
@@ -168,6 +178,26 @@ pub enum LocalizedError {
         corners: usize,
         /// Moves tried for it.
         moves: usize,
+    },
+    /// A guarded straight failed.
+    #[error(transparent)]
+    Guard(#[from] GuardError),
+    /// The IR sensors see something in the way that the corner lies beyond.
+    #[error(
+        "an obstacle blocks the way to waypoint {corner} of {corners} after {moves} moves: the {} IR sensor reads {} (at most {:.0} mm more travel), {ahead_mm:.0} mm short of the waypoint; the robot was stopped",
+        blocker.sensor_name(), blocker.reading, blocker.travel_mm
+    )]
+    Blocked {
+        /// Corner index.
+        corner: usize,
+        /// Corners in all.
+        corners: usize,
+        /// Moves driven.
+        moves: usize,
+        /// What the sensors see.
+        blocker: Blocker,
+        /// How far the corner lies beyond it, mm.
+        ahead_mm: f64,
     },
     /// The plan cannot be driven.
     #[error("{0}")]
@@ -242,6 +272,8 @@ struct Run<'a, P, C> {
     stop: &'a AtomicBool,
     obs: &'a mut dyn StopObserver,
     report: LocalizedReport,
+    /// The IR readings of the last stop.
+    last_ir: Option<[u16; 9]>,
 }
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
@@ -266,6 +298,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
                 error,
             });
         }
+        self.last_ir = readings.ir;
         let estimate = self.loc.estimate();
         self.report.max_spread_mm = self.report.max_spread_mm.max(estimate.spread_mm);
         self.report.last = Some(estimate);
@@ -289,8 +322,18 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             ..*mv
         };
         let index = self.report.moves;
-        self.drv.drive_move(index, &target, self.counts)?;
-        self.drv.confirm(index, &target, None)?;
+        if mv.kind == MoveKind::Straight {
+            let (cfg, model) = (self.cfg.mission, self.cfg.localize.sensors);
+            let link = self.drv.link();
+            let end =
+                guard::drive_straight(link, &cfg, &model, index, &target, self.counts, self.stop)?;
+            if let Guarded::Stopped { .. } = end {
+                self.report.guard_stops += 1;
+            }
+        } else {
+            self.drv.drive_move(index, &target, self.counts)?;
+            self.drv.confirm(index, &target, None)?;
+        }
         let now = self.drv.link().read_counters()?;
         self.loc.predict(
             i64::from(now.0) - i64::from(self.counts.0),
@@ -396,6 +439,7 @@ pub fn run_localized<P: Read + Write, C: Clock>(
         stop,
         obs,
         report: LocalizedReport { corners: corners.len(), ..LocalizedReport::default() },
+        last_ir: None,
     };
     let result = drive_corners(&mut run, &corners);
     run.report.elapsed_s = run.drv.link().clock().now().saturating_sub(t0).as_secs_f64();
@@ -468,11 +512,39 @@ fn drive_corners<P: Read + Write, C: Clock>(
             * turn.abs().min(std::f64::consts::FRAC_PI_2).sin();
         let tolerance = (0.1 * budget).clamp(0.5, 5.0);
         // Facing the goal closely enough: drive straight on (the compiler starts facing it).
-        let heading = if turn.abs() < std::f64::consts::FRAC_PI_2 && miss <= tolerance {
-            aim
-        } else {
-            e.pose.heading_rad
-        };
+        let straight_on = turn.abs() < std::f64::consts::FRAC_PI_2 && miss <= tolerance;
+        let (mut goal, mut heading) = (goal, if straight_on { aim } else { e.pose.heading_rad });
+        // The guard: never farther straight on than the IR sensors of this stop allow.
+        let blocker = run
+            .last_ir
+            .filter(|_| straight_on)
+            .and_then(|ir| guard::free_travel(&run.cfg.localize.sensors, &ir, true));
+        if let Some(b) = blocker {
+            let length = (goal.0 - here.0).hypot(goal.1 - here.1);
+            if b.travel_mm <= run.cfg.arrive_mm {
+                // Nothing left to drive this way: a wall at the leg's end within the margin
+                // (the corner reached as near as is safe), or something in the way.
+                let beyond = dist - b.travel_mm;
+                if beyond <= run.cfg.margin_mm + 3.0 * e.spread_mm {
+                    run.report.near_corners += 1;
+                    i += 1;
+                    tries = 0;
+                    continue;
+                }
+                return Err(LocalizedError::Blocked {
+                    corner: i,
+                    corners: corners.len(),
+                    moves: run.report.moves,
+                    blocker: b,
+                    ahead_mm: beyond,
+                });
+            }
+            let allowed = b.travel_mm - run.cfg.arrive_mm;
+            if length > allowed {
+                goal = (here.0 + dx * allowed / dist, here.1 + dy * allowed / dist);
+                heading = aim_heading(here, goal, &drive);
+            }
+        }
         let plan = [here, goal];
         let mut c = Compiler::new(&plan, Some(heading), &drive).final_approach(false);
         let Some(mv) = c.next() else {

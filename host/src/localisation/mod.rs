@@ -5,6 +5,7 @@
 //! - [`sensors`]: the Khepera III's IR and ultrasound sensors as the host models them, and the
 //!   likelihood of a stop's readings;
 //! - [`filter`]: the pose estimator (pose, wheel base and diameter ratio) on those readings;
+//! - [`guard`]: the safety layer, the IR sensors' word on the way ahead whatever the estimate;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
 //! - [`command`]: the command's messages, progress and exit codes.
@@ -15,6 +16,7 @@
 pub mod command;
 pub mod filter;
 mod gauss;
+pub mod guard;
 pub mod mission;
 pub mod range_map;
 pub mod sensors;

@@ -1,0 +1,251 @@
+//! The safety layer: what the IR proximity sensors say about the way ahead, whatever the
+//! estimate says. A straight is driven with the sensors read between the position polls, and
+//! stopped as soon as something they see lies closer than the travel the move still has to go.
+//!
+//! # The rule
+//! An IR reading `v` is turned into the *nearest* distance it admits: the distance the sensor
+//! model's curve gives for `v + 3σ(v)` (its noise, [`GUARD_SIGMAS`]), 0 when that saturates
+//! (the sensors cannot tell 0 from 2 cm). The point seen lies that far from the rim along the
+//! sensor's axis. A circular body of radius `r` going straight touches a point `(x, y)` of its
+//! own frame (x along the travel) after `x - √(r² - y²)` of travel if `|y| < r`, never if not.
+//! The smallest such travel over the sensors that look the way of the travel is the
+//! *free travel*; a move whose remaining travel exceeds it is stopped at once.
+//!
+//! A stopped robot still runs on for its *stopping distance*, `v t + v² / 2a` at the profile's
+//! top speed `v` and deceleration `a`, `t` one guard cycle (a position and a proximity reading
+//! on the wire and the poll interval): [`stopping_mm`]. The sensors see 20 cm from the rim,
+//! more than ten times that; an obstacle they see only nearer than the stopping distance (one
+//! that enters the sensors' rays sideways, between two of them) is the layer's limit, said in
+//! `docs/robot.md`.
+//!
+//! Rotations in place are not guarded: the round body sweeps no new ground.
+
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use khepera_protocol::motion::{DriveConfig, Move};
+use khepera_protocol::text::{IR_SENSORS, IR_SENSOR_NAMES};
+
+use super::sensors::{SensorModel, IR_DIRECTIONS_DEG};
+use crate::robot::track::{MoveTrack, Verdict};
+use crate::robot::{Clock, Link, MissionConfig, RobotError, Travel};
+
+/// Standard deviations of reading noise the guard allows for (a reading that much above its
+/// value puts the obstacle nearer).
+pub const GUARD_SIGMAS: f64 = 3.0;
+
+/// Sensors that look where a forward straight goes (the `N` order): left 45, front-left,
+/// front-right, right 45. Those at 90° and behind see no point the body can reach ahead.
+pub const FORWARD_SENSORS: [usize; 4] = [2, 3, 4, 5];
+/// Sensors that look where a backward straight goes: back-left, back-right, back.
+pub const BACKWARD_SENSORS: [usize; 3] = [0, 7, 8];
+
+/// Bytes of one guard cycle on the wire: `R` and its reply (`r,<l>,<r>`), `N` and its reply
+/// (11 values up to 4 digits), with their line ends.
+pub const GUARD_CYCLE_BYTES: f64 = 2.0 + 26.0 + 2.0 + 60.0;
+
+/// The nearest distance from the rim an IR reading admits, mm (`None`: nothing within the
+/// sensor's range even then).
+pub fn nearest_mm(m: &SensorModel, value: u16) -> Option<f64> {
+    let v = f64::from(value);
+    let sd = m.ir_sigma + m.ir_sigma_rel * (v - m.ir_base).max(0.0);
+    let hi = v + GUARD_SIGMAS * sd;
+    if hi >= m.ir_max {
+        return Some(0.0);
+    }
+    // The curve's inverse: v = base + (max - base) / (1 + u²), d = min + half · u.
+    let q = (m.ir_max - m.ir_base) / (hi - m.ir_base) - 1.0;
+    let d = m.ir_min_mm + m.ir_half_mm * q.max(0.0).sqrt();
+    (d < m.ir_range_mm).then_some(d)
+}
+
+/// What limits the travel: the sensor, its reading, and the travel before the body may touch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Blocker {
+    /// The sensor (`N` order).
+    pub sensor: usize,
+    /// Its reading.
+    pub reading: u16,
+    /// Travel before contact, mm (0: none left).
+    pub travel_mm: f64,
+}
+
+impl Blocker {
+    /// The sensor's name.
+    pub fn sensor_name(&self) -> &'static str {
+        IR_SENSOR_NAMES[self.sensor]
+    }
+}
+
+/// The travel a straight (`forward` or back) may go before the body may touch what the nine
+/// horizontal IR sensors `ir` see (the module notes); `None`: nothing they see is in the way.
+pub fn free_travel(m: &SensorModel, ir: &[u16; 9], forward: bool) -> Option<Blocker> {
+    let r = m.body_radius_mm;
+    let sensors: &[usize] = if forward { &FORWARD_SENSORS } else { &BACKWARD_SENSORS };
+    sensors
+        .iter()
+        .filter_map(|&i| {
+            let d = nearest_mm(m, ir[i])?;
+            let a = IR_DIRECTIONS_DEG[i].to_radians();
+            let (mut x, y) = ((r + d) * a.cos(), (r + d) * a.sin());
+            if !forward {
+                x = -x;
+            }
+            (y.abs() < r && x > 0.0).then(|| Blocker {
+                sensor: i,
+                reading: ir[i],
+                travel_mm: (x - (r * r - y * y).sqrt()).max(0.0),
+            })
+        })
+        .min_by(|a, b| a.travel_mm.total_cmp(&b.travel_mm))
+}
+
+/// How far a straight at the profile's top speed runs on after the guard's stop: one guard
+/// cycle at top speed (the readings of `GUARD_CYCLE_BYTES` at `baud`, and the poll interval),
+/// then the braking at the profile's deceleration, mm.
+pub fn stopping_mm(drive: &DriveConfig, baud: u32, poll: Duration) -> f64 {
+    let v = drive.max_speed_mm_s();
+    let cycle = GUARD_CYCLE_BYTES * 10.0 / f64::from(baud.max(1)) + poll.as_secs_f64();
+    v * cycle + v * v / (2.0 * drive.est_acc_mm_s2)
+}
+
+/// How a guarded straight ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Guarded {
+    /// It reached its targets.
+    Reached,
+    /// The guard stopped it; it stands at `counts`.
+    Stopped {
+        /// What the sensors saw.
+        blocker: Blocker,
+        /// The travel it still had to go, mm.
+        remaining_mm: f64,
+        /// Where it came to rest.
+        counts: (i32, i32),
+    },
+}
+
+/// Why a guarded straight failed.
+#[derive(Debug, thiserror::Error)]
+pub enum GuardError {
+    /// The robot or the link.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// Two readings off the move's way: a reset (or the robot moved); it was stopped.
+    #[error(
+        "move {} read counters ({}, {}) off its way: the robot was reset or moved; it was stopped",
+        index + 1, read.0, read.1
+    )]
+    OffTheWay {
+        /// Move index (from 0).
+        index: usize,
+        /// The reading.
+        read: (i32, i32),
+    },
+}
+
+impl From<crate::robot::LinkError> for GuardError {
+    fn from(e: crate::robot::LinkError) -> Self {
+        GuardError::Robot(e.into())
+    }
+}
+
+/// Drive the straight `mv` (absolute targets) from counters `from`, reading the proximity
+/// sensors at every poll and stopping it when they see something within its remaining travel
+/// (the module notes). Stall detection as in a plain mission.
+#[allow(clippy::too_many_arguments)] // the link, the move and the three settings it obeys
+pub fn drive_straight<P: Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    cfg: &MissionConfig,
+    model: &SensorModel,
+    index: usize,
+    mv: &Move,
+    from: (i32, i32),
+    stop: &AtomicBool,
+) -> Result<Guarded, GuardError> {
+    let target = (mv.left, mv.right);
+    let travel = Travel::of(mv, from);
+    let forward = travel != Travel::Backward;
+    let mm = cfg.drive.mm_per_pulse;
+    let remaining = |read: (i32, i32)| {
+        let l = f64::from(target.0) - f64::from(read.0);
+        let r = f64::from(target.1) - f64::from(read.1);
+        (0.5 * (l + r) * mm).abs()
+    };
+    link.request(&mv.command(&cfg.drive))?;
+    let mut track = MoveTrack::new(cfg.rules(), from, target, link.clock().now());
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            link.stop_wheels()?;
+            return Err(RobotError::Interrupted { confirmed: index }.into());
+        }
+        let asked = link.clock().now();
+        let read = link.read_counters()?;
+        let now = link.clock().now();
+        match track.on_reading_asked(read, asked, now) {
+            Verdict::Confirmed => return Ok(Guarded::Reached),
+            Verdict::Still => {}
+            Verdict::CheckSpeeds => {
+                let speeds = link.read_speeds()?;
+                if !track.on_speeds(speeds, link.clock().now()) {
+                    link.clock().sleep(cfg.poll_interval);
+                }
+            }
+            Verdict::OnTheWay => {
+                let ir = horizontal(&link.read_proximity()?);
+                let left = remaining(read);
+                if let Some(blocker) = free_travel(model, &ir, forward) {
+                    if blocker.travel_mm < left {
+                        let counts = stop_and_settle(link, cfg)?;
+                        return Ok(Guarded::Stopped { blocker, remaining_mm: left, counts });
+                    }
+                }
+                link.clock().sleep(cfg.poll_interval);
+            }
+            Verdict::Reset { read, .. } => {
+                let _ = link.stop_wheels();
+                return Err(GuardError::OffTheWay { index, read });
+            }
+            Verdict::Stalled { read } => {
+                link.stop_wheels()?;
+                let proximity = link.read_proximity().ok();
+                return Err(RobotError::Stalled {
+                    port: link.name().to_string(),
+                    index,
+                    counts: read,
+                    target,
+                    travel,
+                    proximity,
+                    threshold: cfg.obstacle_threshold,
+                }
+                .into());
+            }
+        }
+    }
+}
+
+/// Stops the wheels and polls until two readings agree (at most for the stall timeout).
+fn stop_and_settle<P: Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    cfg: &MissionConfig,
+) -> Result<(i32, i32), GuardError> {
+    link.stop_wheels()?;
+    let since = link.clock().now();
+    let mut last = link.read_counters()?;
+    loop {
+        link.clock().sleep(cfg.poll_interval.max(Duration::from_millis(1)));
+        let read = link.read_counters()?;
+        if read == last || link.clock().now().saturating_sub(since) >= cfg.stall_timeout {
+            return Ok(read);
+        }
+        last = read;
+    }
+}
+
+/// The IR proximity values of `N` as the nine horizontal ones.
+pub fn horizontal(p: &[u16; IR_SENSORS]) -> [u16; 9] {
+    let mut ir = [0u16; 9];
+    ir.copy_from_slice(&p[..9]);
+    ir
+}
