@@ -150,8 +150,22 @@ pub fn done_text(r: &LocalizedReport) -> String {
             e.wheel_base_mm, e.wheel_ratio, e.wheel_base_mm, e.wheel_ratio
         )
     });
+    let guard = if r.guard_stops + r.marked_px + r.skipped == 0 {
+        String::new()
+    } else {
+        format!(
+            "; {} straights stopped by the IR guard, {} pixels the map lacks marked, {} ways around driven",
+            r.guard_stops, r.marked_px, r.detours
+        )
+    };
+    let left_out = r.first_skipped.map_or(String::new(), |k| {
+        format!(
+            "; {} waypoints left out (the first: waypoint {k}): no way around what the sensors saw reaches them, and the coverage around them is missing",
+            r.skipped
+        )
+    });
     format!(
-        "isoc send: mission complete (localized): {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{learnt}",
+        "isoc send: mission complete (localized): {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{guard}{left_out}{learnt}",
         r.moves,
         r.rotations,
         r.stops,

@@ -230,6 +230,12 @@ impl Localizer {
         &self.map
     }
 
+    /// Match the readings against `map` from now on (the working copy with what the sensors saw
+    /// marked in).
+    pub fn set_map(&mut self, map: RangeMap) {
+        self.map = map;
+    }
+
     /// The settings.
     pub fn config(&self) -> &LocalizeConfig {
         &self.cfg

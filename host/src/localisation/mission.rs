@@ -36,6 +36,7 @@ use khepera_protocol::motion::{
 };
 use khepera_protocol::text::{Command, Reply};
 
+use super::detour::{unmapped_points, way_around};
 use super::guard::{self, Blocker, GuardError, Guarded};
 use super::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
@@ -46,6 +47,9 @@ pub const US_ALL: i16 = 0b11111;
 pub const MAX_MOVES_PER_CORNER: usize = 200;
 /// Lateral tolerance of merging collinear waypoints into one leg, mm (the compiler's).
 pub const MERGE_MM: f64 = 0.01;
+/// Ways around an obstacle tried for one plan corner before it is left out (each after the
+/// last one was blocked again: the obstacle is seen a little more each time).
+pub const MAX_DETOURS: usize = 12;
 
 /// Settings of a localized mission.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -72,6 +76,8 @@ pub struct LocalizedConfig {
     /// deviations of the estimate) beyond the obstacle the guard stops the robot at ends there
     /// (a wall at the end of a lane, reached as near as is safe).
     pub margin_mm: f64,
+    /// Drive around what blocks a leg (else stop the mission there).
+    pub detour: bool,
 }
 
 impl Default for LocalizedConfig {
@@ -86,6 +92,7 @@ impl Default for LocalizedConfig {
             lateral_sigma_mm: 1.5,
             us_repeats: 1,
             margin_mm: 0.0,
+            detour: true,
         }
     }
 }
@@ -142,6 +149,14 @@ pub struct LocalizedReport {
     pub guard_stops: usize,
     /// Corners counted reached as near as the sensors allowed (a wall within the margin).
     pub near_corners: usize,
+    /// Pixels marked in the working map (obstacles the sensors saw and the map lacks).
+    pub marked_px: usize,
+    /// Ways around driven.
+    pub detours: usize,
+    /// Plan corners left out: no way around what the sensors saw reaches them.
+    pub skipped: usize,
+    /// The first of them.
+    pub first_skipped: Option<usize>,
 }
 
 /// Why a localized mission stopped.
@@ -300,6 +315,10 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         }
         self.last_ir = readings.ir;
         let estimate = self.loc.estimate();
+        if let Some(ir) = &readings.ir {
+            let seen = unmapped_points(self.loc.map(), &self.cfg.localize.sensors, &estimate, ir);
+            self.mark(&seen);
+        }
         self.report.max_spread_mm = self.report.max_spread_mm.max(estimate.spread_mm);
         self.report.last = Some(estimate);
         self.obs.stop(&Stop {
@@ -345,6 +364,30 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             self.report.rotations += 1;
         }
         Ok(())
+    }
+
+    /// Mark `points_mm` in the working map.
+    fn mark(&mut self, points_mm: &[(f64, f64)]) {
+        if let Some(m) = self.loc.map().with_obstacles(points_mm) {
+            let before = self.loc.map().map().free_px();
+            self.report.marked_px += before - m.map().free_px();
+            self.loc.set_map(m);
+        }
+    }
+
+    /// Mark what blocks the way (the point the blocking sensor sees, from the estimate `e`).
+    fn mark_blocker(&mut self, e: &Estimate, b: &Blocker) {
+        let m = self.cfg.localize.sensors;
+        let a = e.pose.heading_rad - super::sensors::IR_DIRECTIONS_DEG[b.sensor].to_radians();
+        let d = m.body_radius_mm + super::detour::central_mm(&m, b.reading);
+        self.mark(&[(e.pose.x_mm + d * a.cos(), e.pose.y_mm + d * a.sin())]);
+    }
+
+    /// The clearance a way around keeps: the body's radius and the plan's margin, less a
+    /// pixel (the plan's own lanes keep the margin to the pixel).
+    fn detour_clearance_mm(&self) -> f64 {
+        let map = self.loc.map();
+        self.cfg.localize.sensors.body_radius_mm + (self.cfg.margin_mm - map.mm_per_px()).max(0.0)
     }
 
     /// The room along the leg from `from` to `to`: the smallest clearance of the robot's centre,
@@ -464,19 +507,30 @@ fn drive_corners<P: Read + Write, C: Clock>(
     corners: &[(f64, f64)],
 ) -> Result<(), LocalizedError> {
     run.sense(0, MoveKind::Rotate)?;
+    // The legs' ends: the plan's corners, and the corners of the ways around what blocks them
+    // (`plan[i]`: the plan corner leg `i` ends at, `None` for a way around).
+    let mut legs: Vec<(f64, f64)> = corners.to_vec();
+    let mut plan: Vec<Option<usize>> = (0..corners.len()).map(Some).collect();
+    let plan_index = |plan: &[Option<usize>], i: usize| {
+        plan[i..].iter().flatten().next().copied().unwrap_or(corners.len() - 1)
+    };
     let mut i = 1;
     let mut tries = 0;
-    while i < corners.len() {
+    // Ways around tried for the next plan corner.
+    let mut detours = 0;
+    while i < legs.len() {
         if run.stop.load(Ordering::Relaxed) {
             run.drv.link().stop_wheels()?;
             return Err(RobotError::Interrupted { confirmed: run.report.moves }.into());
         }
         let e = run.loc.estimate();
-        let target = corners[i];
+        let target = legs[i];
+        let corner = plan_index(&plan, i);
         let here = (e.pose.x_mm, e.pose.y_mm);
         let (dx, dy) = (target.0 - here.0, target.1 - here.1);
         let dist = dx.hypot(dy);
         if dist <= run.cfg.arrive_mm {
+            detours = if plan[i].is_some() { 0 } else { detours };
             i += 1;
             tries = 0;
             continue;
@@ -484,7 +538,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
         tries += 1;
         if tries > MAX_MOVES_PER_CORNER {
             return Err(LocalizedError::NotReached {
-                corner: i,
+                corner,
                 corners: corners.len(),
                 moves: tries - 1,
             });
@@ -527,17 +581,45 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 let beyond = dist - b.travel_mm;
                 if beyond <= run.cfg.margin_mm + 3.0 * e.spread_mm {
                     run.report.near_corners += 1;
+                    detours = if plan[i].is_some() { 0 } else { detours };
                     i += 1;
                     tries = 0;
                     continue;
                 }
-                return Err(LocalizedError::Blocked {
-                    corner: i,
-                    corners: corners.len(),
-                    moves: run.report.moves,
-                    blocker: b,
-                    ahead_mm: beyond,
-                });
+                if !run.cfg.detour {
+                    return Err(LocalizedError::Blocked {
+                        corner,
+                        corners: corners.len(),
+                        moves: run.report.moves,
+                        blocker: b,
+                        ahead_mm: beyond,
+                    });
+                }
+                // Something in the way: marked, and driven around, or the corner left out.
+                run.mark_blocker(&e, &b);
+                detours += 1;
+                let way = (detours <= MAX_DETOURS)
+                    .then(|| way_around(run.loc.map(), here, target, run.detour_clearance_mm()))
+                    .flatten()
+                    .filter(|w| w.len() > 2);
+                tries = 0;
+                match way {
+                    Some(way) => {
+                        let inner = &way[1..way.len() - 1];
+                        legs.splice(i..i, inner.iter().copied());
+                        plan.splice(i..i, inner.iter().map(|_| None));
+                        run.report.detours += 1;
+                    }
+                    None => {
+                        if plan[i].is_some() {
+                            run.report.skipped += 1;
+                            run.report.first_skipped.get_or_insert(corner);
+                            detours = 0;
+                        }
+                        i += 1;
+                    }
+                }
+                continue;
             }
             let allowed = b.travel_mm - run.cfg.arrive_mm;
             if length > allowed {
@@ -545,21 +627,22 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 heading = aim_heading(here, goal, &drive);
             }
         }
-        let plan = [here, goal];
-        let mut c = Compiler::new(&plan, Some(heading), &drive).final_approach(false);
+        let ends = [here, goal];
+        let mut c = Compiler::new(&ends, Some(heading), &drive).final_approach(false);
         let Some(mv) = c.next() else {
             if let Some(err) = c.error() {
                 return Err(LocalizedError::Plan(format!(
-                    "cannot compile the move to waypoint {i}: {err}"
+                    "cannot compile the move to waypoint {corner}: {err}"
                 )));
             }
             // Within a pulse: reached.
+            detours = if plan[i].is_some() { 0 } else { detours };
             i += 1;
             tries = 0;
             continue;
         };
         run.drive(&mv)?;
-        run.sense(i, mv.kind)?;
+        run.sense(corner, mv.kind)?;
     }
     Ok(())
 }

@@ -6,6 +6,7 @@
 //!   likelihood of a stop's readings;
 //! - [`filter`]: the pose estimator (pose, wheel base and diameter ratio) on those readings;
 //! - [`guard`]: the safety layer, the IR sensors' word on the way ahead whatever the estimate;
+//! - [`detour`]: obstacles the map lacks, marked in a working copy, and the way around them;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
 //! - [`command`]: the command's messages, progress and exit codes.
@@ -14,6 +15,7 @@
 //! [`crate::robot::Link`]; nothing here opens a file or a port.
 
 pub mod command;
+pub mod detour;
 pub mod filter;
 mod gauss;
 pub mod guard;

@@ -103,6 +103,33 @@ impl RangeMap {
         None
     }
 
+    /// This map with the pixels that hold `points_mm` marked occupied (an obstacle the sensors
+    /// see and the map lacks); points outside the map or on an obstacle change nothing. `None`
+    /// when no pixel changed.
+    pub fn with_obstacles(&self, points_mm: &[(f64, f64)]) -> Option<RangeMap> {
+        let s = self.mm_per_px;
+        let (w, h) = (self.map.width(), self.map.height());
+        let mut marks: Vec<usize> = points_mm
+            .iter()
+            .filter_map(|&(x, y)| {
+                let (c, r) = ((x / s).floor(), (y / s).floor());
+                let inside = c >= 0.0 && r >= 0.0 && (c as usize) < w && (r as usize) < h;
+                let i = inside.then(|| r as usize * w + c as usize)?;
+                self.map.free()[i].then_some(i)
+            })
+            .collect();
+        if marks.is_empty() {
+            return None;
+        }
+        marks.sort_unstable();
+        let free = self.map.free();
+        let map = Map::from_fn(w, h, |x, y| {
+            let i = y * w + x;
+            free[i] && marks.binary_search(&i).is_err()
+        });
+        Some(RangeMap::new(map, s))
+    }
+
     /// Distance from `(x_mm, y_mm)` to the nearest obstacle square, mm, up to the table's cap
     /// of 64 px (a lower bound, within a pixel of the truth below the cap).
     pub fn clearance_mm(&self, x_mm: f64, y_mm: f64) -> f64 {
