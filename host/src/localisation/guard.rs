@@ -249,3 +249,55 @@ pub fn horizontal(p: &[u16; IR_SENSORS]) -> [u16; 9] {
     ir.copy_from_slice(&p[..9]);
     ir
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::range_map::test_room;
+    use super::*;
+    use khepera_protocol::motion::Pose;
+
+    #[test]
+    fn a_reading_never_puts_the_obstacle_farther_than_it_is() {
+        let m = SensorModel::KHEPERA3;
+        for d in (0..200).step_by(5) {
+            let v = m.ir_value(Some(f64::from(d))).round() as u16;
+            if let Some(near) = nearest_mm(&m, v) {
+                assert!(near <= f64::from(d) + 1e-9, "{d} mm read {v}: nearest {near:.1}");
+            } else {
+                // Nothing admitted only where the reading is lost in the noise floor.
+                assert!(d >= 150, "{d} mm read {v} admits nothing");
+            }
+        }
+        assert_eq!(nearest_mm(&m, m.ir_base as u16), None, "the floor sees nothing");
+        assert_eq!(nearest_mm(&m, 1023), Some(0.0), "saturated: could touch");
+    }
+
+    #[test]
+    fn a_wall_ahead_limits_the_travel_to_its_distance_less_the_body() {
+        // The test room's west wall has its face at x = 5 mm; the robot faces it from x = 160.
+        let room = test_room();
+        let m = SensorModel::KHEPERA3;
+        let p = Pose::new(160.0, 750.0, std::f64::consts::PI);
+        let ir = m.expected_ir(&room, &p).map(|v| v.round() as u16);
+        let b = free_travel(&m, &ir, true).expect("the wall is in the way");
+        let gap = 160.0 - 5.0 - m.body_radius_mm;
+        assert!(b.travel_mm <= gap, "{b:?} against a gap of {gap} mm");
+        assert!(b.travel_mm >= gap - 30.0, "{b:?}: not needlessly short");
+        // Backwards nothing is in the way, and the wall beside a lane is not in it either.
+        assert_eq!(free_travel(&m, &ir, false), None);
+        let along = Pose::new(600.0, 5.0 + m.body_radius_mm + 20.0, 0.0);
+        let ir = m.expected_ir(&room, &along).map(|v| v.round() as u16);
+        assert_eq!(free_travel(&m, &ir, true), None, "{ir:?}");
+    }
+
+    #[test]
+    fn the_robot_stops_well_within_what_the_sensors_see() {
+        // At 115 200 baud and the runner's 10 ms poll interval: one cycle at top speed and the
+        // braking, against the 20 cm the sensors see.
+        let drive = DriveConfig::default();
+        let s = stopping_mm(&drive, 115_200, Duration::from_millis(10));
+        let v = drive.max_speed_mm_s();
+        assert!(s > v * v / (2.0 * drive.est_acc_mm_s2), "{s}");
+        assert!(s < SensorModel::KHEPERA3.ir_range_mm / 4.0, "{s:.1} mm");
+    }
+}
