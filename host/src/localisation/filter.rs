@@ -31,6 +31,11 @@
 //!   the pose (the Gaussian conditional). Nothing is linearised: the walls of a pixel map are
 //!   staircases and camera maps are speckled, and a ray that grazes an edge or a speck is
 //!   weighed as it is.
+//! - **Noise**: the configured slip and travel noise are a floor, not a belief. Each update's
+//!   correction is compared with the variance the update took off the prior (covariance
+//!   matching, Mehra, IEEE Trans. Automatic Control 17(5), 1972): corrections larger than the
+//!   prediction allowed scale the motion noise up (`Localizer::noise_scale`), so a robot on a
+//!   floor that slips more than assumed gets an honest uncertainty within some twenty stops.
 //! - **Confidence**: the estimate is *lost* when its uncertainty exceeds
 //!   [`LocalizeConfig::max_spread_mm`] / [`LocalizeConfig::max_spread_deg`], or when the
 //!   estimate explains fewer than [`LocalizeConfig::min_fit`] of the informative readings (an
@@ -120,6 +125,15 @@ impl Default for LocalizeConfig {
         }
     }
 }
+/// Step of the noise scale's logarithm per unit of excess normalised innovation (see
+/// `Localizer::learn_noise`): about twenty stops to follow a change.
+pub const NOISE_RATE: f64 = 0.05;
+/// Largest normalised innovation one stop counts with (3σ squared): one wild correction moves
+/// the scale by at most a half.
+pub const NOISE_SAMPLE_MAX: f64 = 9.0;
+/// Largest noise scale: five times the configured slip (6 % for the default 1.2 %).
+pub const NOISE_SCALE_MAX: f64 = 25.0;
+
 /// Stages of the update at most (see [`Localizer::update`]).
 pub const MAX_STAGES: usize = 4;
 
@@ -143,6 +157,9 @@ pub struct Estimate {
     pub wheel_ratio: f64,
     /// Uncertainty (standard deviation) of that ratio.
     pub ratio_spread: f64,
+    /// The slip the filter assumes now (the configured one, scaled by what the innovations
+    /// showed).
+    pub slip: f64,
 }
 
 /// What an update found.
@@ -204,6 +221,9 @@ pub struct Localizer {
     p: Matrix,
     poor: u32,
     rng: Pcg64Mcg,
+    /// The motion noise's scale (variance) as learnt from the innovations, at least 1: the
+    /// configured slip and travel noise are a floor (the module notes, "Noise").
+    noise_scale: f64,
 }
 
 fn pose_of(x: &Vector) -> Pose {
@@ -222,7 +242,8 @@ impl Localizer {
         p[3][3] = g * g;
         p[4][4] = (g * drive.wheel_ratio).powi(2);
         let x = [start.x_mm, start.y_mm, wrap_angle(start.heading_rad), 1.0, drive.wheel_ratio];
-        Self { map, drive, cfg, x, p, poor: 0, rng: Pcg64Mcg::seed_from_u64(cfg.seed) }
+        let rng = Pcg64Mcg::seed_from_u64(cfg.seed);
+        Self { map, drive, cfg, x, p, poor: 0, rng, noise_scale: 1.0 }
     }
 
     /// The map.
@@ -296,7 +317,7 @@ impl Localizer {
         let fp = mul(&mul(&f, &self.p), &transpose(&f));
         for i in 0..N {
             for j in 0..N {
-                self.p[i][j] = fp[i][j] + gq[i][j];
+                self.p[i][j] = fp[i][j] + self.noise_scale * gq[i][j];
             }
         }
         self.x = x1;
@@ -354,6 +375,7 @@ impl Localizer {
             }
         }
         let d: [f64; 3] = [mu2[0] - mu[0], mu2[1] - mu[1], wrap_angle(mu2[2] - mu[2])];
+        self.learn_noise(&d, &pp, &p2);
         let mut x = self.x;
         let mut p = self.p;
         for i in 0..3 {
@@ -384,6 +406,37 @@ impl Localizer {
         self.p = p;
         let (_, used, informative) = m.log_likelihood(&self.map, &pose_of(&self.x), r, map_sd);
         self.finish(used, informative)
+    }
+
+    /// Covariance matching on the update's correction `d` (prior pose covariance `prior`,
+    /// posterior `post`): in a filter whose motion noise is right, each component's correction
+    /// has the variance the update took off it, `E[d_j²] = P⁻_jj - P⁺_jj` (the law of total
+    /// variance, for any likelihood). Over the components the readings pinned (at least half
+    /// the prior variance taken off) the mean of `d_j² / (P⁻_jj - P⁺_jj)` is 1 on average; the
+    /// log of the noise scale follows its excess by a step of [`NOISE_RATE`] (each sample cut
+    /// at [`NOISE_SAMPLE_MAX`]), within 1 and [`NOISE_SCALE_MAX`].
+    #[allow(clippy::needless_range_loop)] // index arithmetic on small matrices
+    fn learn_noise(&mut self, d: &[f64; 3], prior: &[[f64; 3]; 3], post: &[[f64; 3]; 3]) {
+        let (mut sum, mut k) = (0.0, 0);
+        for j in 0..3 {
+            let taken = prior[j][j] - post[j][j];
+            if taken > 0.5 * prior[j][j] && taken > 0.0 {
+                sum += d[j] * d[j] / taken;
+                k += 1;
+            }
+        }
+        if k == 0 {
+            return;
+        }
+        let sample = (sum / f64::from(k)).min(NOISE_SAMPLE_MAX);
+        let log = self.noise_scale.ln() + NOISE_RATE * (sample - 1.0);
+        self.noise_scale = log.clamp(0.0, NOISE_SCALE_MAX.ln()).exp();
+    }
+
+    /// The motion noise's scale learnt so far (variance, over the configured one's): the slip
+    /// the filter now assumes is the configured one times its root.
+    pub fn noise_scale(&self) -> f64 {
+        self.noise_scale
     }
 
     /// The confidence checks after an update.
@@ -426,6 +479,7 @@ impl Localizer {
             wheel_base_mm: self.drive.wheel_base_mm * self.x[3],
             wheel_ratio: self.x[4],
             ratio_spread: p[4][4].max(0.0).sqrt(),
+            slip: self.cfg.slip * self.noise_scale.sqrt(),
         }
     }
 }

@@ -413,7 +413,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     /// move's start) and from the diameter ratio's uncertainty `σ_E`, which bends it:
     /// `σ(L) = hypot(L σ_h, L² σ_E / (2 B))`.
     fn piece_mm(&self, e: &Estimate, drive: &DriveConfig, budget_mm: f64) -> f64 {
-        let sigma_h = e.spread_rad.hypot(self.slip_heading(drive));
+        let sigma_h = e.spread_rad.hypot(slip_heading(drive, e.slip));
         let sigma_e = e.ratio_spread;
         let b = drive.wheel_base_mm;
         let drift = |l: f64| (l * sigma_h).hypot(l * l * sigma_e / (2.0 * b));
@@ -435,14 +435,14 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         }
         lo
     }
+}
 
-    /// A move's heading noise from slip (its start ramp), rad: what a piece starts with
-    /// besides the estimate's own uncertainty.
-    fn slip_heading(&self, drive: &DriveConfig) -> f64 {
-        let v = drive.max_speed_mm_s();
-        let ramp = v * v / drive.est_acc_mm_s2 / 2.0;
-        std::f64::consts::SQRT_2 * self.cfg.localize.slip * ramp / drive.wheel_base_mm
-    }
+/// A move's heading noise from a wheel slip of `slip` on its start ramp, rad: what a piece
+/// starts with besides the estimate's own uncertainty.
+fn slip_heading(drive: &DriveConfig, slip: f64) -> f64 {
+    let v = drive.max_speed_mm_s();
+    let ramp = v * v / drive.est_acc_mm_s2 / 2.0;
+    std::f64::consts::SQRT_2 * slip * ramp / drive.wheel_base_mm
 }
 
 /// Drive the plan `waypoints_mm` (image frame, mm) on the robot behind `link`, standing at

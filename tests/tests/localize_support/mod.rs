@@ -1,0 +1,247 @@
+//! The runs of `isoc send --localize` the localisation tests and their matrix share: a plan
+//! (130 mm robot, 20 mm margin, 7.65 mm/px), a simulated robot with any odometry errors, an
+//! optional box the map lacks and an optional misplacement, driven through the command's own
+//! code on the in-process simulator (simulated time) at contact tolerance 0; the outcome with
+//! the judge's coverage and the estimate's consistency against the simulator's truth.
+
+#![allow(dead_code)] // each test file uses part of it
+
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::sync::atomic::AtomicBool;
+
+use isoc_e2e::odometry::{BODY_MM, LINK_BAUD, MARGIN_MM};
+use isoc_e2e::virtual_robot::{connect, VirtualRobot};
+use isoc_host::cmd::send::load_mission;
+use isoc_host::localisation::command::LocalizedSetup;
+use isoc_host::localisation::mission::{Stop, StopObserver};
+use isoc_host::mapio::Map;
+use isoc_host::planio::PlanFile;
+use isoc_host::robot::{Link, LinkConfig};
+use khepera_sim::map::MapImage;
+use khepera_sim::{DriveParams, Firmware, FirmwareConfig, Pose};
+
+/// A robot's odometry against the nominal Khepera III: wheel base error (relative), diameter
+/// ratio, slip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Odometry {
+    /// Relative wheel base error (0.02: 2 % longer).
+    pub base: f64,
+    /// Right over left wheel diameter.
+    pub ratio: f64,
+    /// Slip (relative travel error on the ramps, standard deviation).
+    pub slip: f64,
+}
+
+impl Odometry {
+    /// The presets of `khepera_sim::model::OdometryError`.
+    pub const TYPICAL: Odometry = Odometry { base: 0.01, ratio: 1.01, slip: 0.01 };
+    /// See [`Odometry::TYPICAL`].
+    pub const POOR: Odometry = Odometry { base: 0.02, ratio: 1.02, slip: 0.03 };
+
+    /// `base +2 % ratio -0.5 % slip 2 %`.
+    pub fn label(&self) -> String {
+        format!(
+            "base {:+.1} % ratio {:+.1} % slip {:.1} %",
+            100.0 * self.base,
+            100.0 * (self.ratio - 1.0),
+            100.0 * self.slip
+        )
+    }
+}
+
+/// A map for a run: one of `maps/` (by name) or a file written for the test.
+pub fn map_file(name: &str, dir: &Path) -> PathBuf {
+    if name == "two_rooms" {
+        let p = dir.join("two_rooms.pgm");
+        write_pgm(&two_rooms(), &p);
+        p
+    } else if name.starts_with("furn_") {
+        isoc_e2e::root().join("maps/generated").join(name)
+    } else {
+        isoc_e2e::map_path(name)
+    }
+}
+
+/// Two rooms of 160 × 160 px (1.22 m at 7.65 mm/px) joined by a corridor 40 px (306 mm) wide
+/// and 80 px long: the body (130 mm) and its margins (2 × 20 mm) leave 136 mm of play.
+pub fn two_rooms() -> Map {
+    Map::from_fn(400, 164, |x, y| {
+        let room = (2..162).contains(&y) && ((2..162).contains(&x) || (238..398).contains(&x));
+        let corridor = (62..102).contains(&y) && (162..238).contains(&x);
+        room || corridor
+    })
+}
+
+fn write_pgm(map: &Map, path: &Path) {
+    let (w, h) = (map.width(), map.height());
+    let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
+    bytes.extend(map.free().iter().map(|&f| if f { 255u8 } else { 0 }));
+    std::fs::write(path, bytes).expect("the map is written");
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The command's completion line, or its error.
+    pub result: Result<String, String>,
+    /// Collisions the simulator registered.
+    pub collisions: usize,
+    /// The judge's executed coverage of the true track, percent.
+    pub executed_pct: f64,
+    /// The same judge on the plan's own path, percent.
+    pub plan_pct: f64,
+    /// Stops with readings.
+    pub stops: usize,
+    /// Stops where the true position lay within 3 times the reported spread of the estimate.
+    pub within_3sigma: usize,
+    /// Largest distance of the estimate from the truth, mm.
+    pub max_error_mm: f64,
+    /// The error and spread at the first stop, mm.
+    pub first: Option<(f64, f64)>,
+}
+
+impl Outcome {
+    /// Executed coverage over the plan's own.
+    pub fn of_plan(&self) -> f64 {
+        self.executed_pct / self.plan_pct.max(1e-9)
+    }
+
+    /// A line for the logs.
+    pub fn line(&self) -> String {
+        format!(
+            "{}; {} collisions; coverage {:.2} % (plan {:.2} %, {:.1} % of it); {}/{} stops within 3 sigma; estimate off by at most {:.1} mm",
+            match &self.result {
+                Ok(_) => "completed".to_string(),
+                Err(e) => format!("stopped: {e}"),
+            },
+            self.collisions,
+            self.executed_pct,
+            self.plan_pct,
+            100.0 * self.of_plan(),
+            self.within_3sigma,
+            self.stops,
+            self.max_error_mm
+        )
+    }
+}
+
+/// A run's setting.
+#[derive(Clone, Copy, Debug)]
+pub struct Case<'a> {
+    /// Map name (see [`map_file`]).
+    pub map: &'a str,
+    /// The robot's odometry.
+    pub odometry: Odometry,
+    /// Seed of the slip and the sensor noise.
+    pub seed: u64,
+    /// A box of this many pixels a side the map lacks, at the middle of the plan's longest leg.
+    pub box_px: Option<usize>,
+    /// The robot put down this far from the plan's start (mm, mm, degrees).
+    pub shift: (f64, f64, f64),
+}
+
+impl<'a> Case<'a> {
+    /// `map`, `odometry`, `seed`, no box, on the start pose.
+    pub fn new(map: &'a str, odometry: Odometry, seed: u64) -> Self {
+        Self { map, odometry, seed, box_px: None, shift: (0.0, 0.0, 0.0) }
+    }
+}
+
+struct Truth<'r, 'w> {
+    robot: &'r Rc<RefCell<VirtualRobot<'w>>>,
+    stops: usize,
+    within: usize,
+    worst: f64,
+    first: Option<(f64, f64)>,
+}
+
+impl StopObserver for Truth<'_, '_> {
+    fn stop(&mut self, s: &Stop) {
+        let p = self.robot.borrow().fw.pose();
+        let e = s.estimate;
+        let err = (p.x_mm - e.pose.x_mm).hypot(p.y_mm - e.pose.y_mm);
+        self.stops += 1;
+        self.within += usize::from(err <= 3.0 * e.spread_mm);
+        self.worst = self.worst.max(err);
+        self.first.get_or_insert((err, e.spread_mm));
+    }
+}
+
+/// Drive `case`.
+pub fn run(case: &Case<'_>) -> Outcome {
+    let dir = tempfile::tempdir().unwrap();
+    let map_path = map_file(case.map, dir.path());
+    let plan_path = dir.path().join("plan.json");
+    isoc_e2e::plan_with_margin(&map_path, "130mm", MARGIN_MM, 7.65, &plan_path);
+    let plan = PlanFile::load(&plan_path).expect("plan loads");
+    let res = plan.resolution_mm_per_px;
+    let wp: Vec<(f64, f64)> = plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect();
+    let real = isoc_host::mapio::load(&map_path).expect("map loads");
+    let (w, h) = (real.width(), real.height());
+    let mut free = real.free().to_vec();
+    if let Some(side) = case.box_px {
+        // The middle of the plan's longest leg.
+        let len = |s: &[(f64, f64)]| (s[1].0 - s[0].0).hypot(s[1].1 - s[0].1);
+        let leg = wp.windows(2).max_by(|a, b| len(a).total_cmp(&len(b))).expect("a leg");
+        let mid = (0.5 * (leg[0].0 + leg[1].0) / res, 0.5 * (leg[0].1 + leg[1].1) / res);
+        let x0 = (mid.0 - side as f64 / 2.0).round() as usize;
+        let y0 = (mid.1 - side as f64 / 2.0).round() as usize;
+        for y in y0..(y0 + side).min(h) {
+            for x in x0..(x0 + side).min(w) {
+                free[y * w + x] = false;
+            }
+        }
+    }
+    let world = MapImage::from_free(w, h, &free, res).expect("the world");
+    let drive = DriveParams {
+        wheel_base_mm: DriveParams::KHEPERA3.wheel_base_mm * (1.0 + case.odometry.base),
+        wheel_ratio: case.odometry.ratio,
+        slip: case.odometry.slip,
+        ..DriveParams::KHEPERA3
+    };
+    let cfg = FirmwareConfig {
+        drive,
+        noise_seed: case.seed,
+        contact_tolerance_mm: 0.0,
+        link_baud: LINK_BAUD,
+        ..FirmwareConfig::default()
+    };
+    let start = Pose::from_degrees(
+        plan.start_px[0] * res + case.shift.0,
+        plan.start_px[1] * res + case.shift.1,
+        plan.start_heading_deg + case.shift.2,
+    );
+    let fw = Firmware::new(cfg, Some(world.world()), start).expect("the start is free");
+    let robot = VirtualRobot::shared(fw);
+    let (port, clock) = connect(&robot);
+    let mut link = Link::new(port, "sim", clock, LinkConfig::default());
+    let (p, m) = (plan_path.to_str().unwrap(), map_path.to_str().unwrap());
+    let args = isoc_e2e::send_args(&[p, "--localize", "--map", m, "--port", "sim"]);
+    let mission = load_mission(&args).expect("the plan passes the checks");
+    let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
+    let stop = AtomicBool::new(false);
+    let mut truth = Truth { robot: &robot, stops: 0, within: 0, worst: 0.0, first: None };
+    let result = setup
+        .send(&mut link, &stop, &mut truth, isoc_e2e::quiet())
+        .map(|rep| isoc_host::localisation::command::done_text(&rep))
+        .map_err(|e| e.to_string());
+    let (stops, within, worst, first) = (truth.stops, truth.within, truth.worst, truth.first);
+    let r = robot.borrow();
+    let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
+    let plan_start = (plan.start_px[0] * res, plan.start_px[1] * res);
+    let judge = |path: &[(f64, f64)]| {
+        isoc_e2e::executed_coverage(&real, &real, res, path, plan_start, BODY_MM, MARGIN_MM).0
+    };
+    Outcome {
+        result,
+        collisions: r.probe.collisions.len(),
+        executed_pct: judge(&trace),
+        plan_pct: judge(&wp),
+        stops,
+        within_3sigma: within,
+        max_error_mm: worst,
+        first,
+    }
+}
