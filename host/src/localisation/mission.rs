@@ -38,6 +38,7 @@ use khepera_protocol::text::{Command, Reply};
 
 use super::detour::{unmapped_points, way_around};
 use super::guard::{self, Blocker, GuardError, Guarded};
+use super::start_search::search_start;
 use super::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
 
@@ -78,6 +79,10 @@ pub struct LocalizedConfig {
     pub margin_mm: f64,
     /// Drive around what blocks a leg (else stop the mission there).
     pub detour: bool,
+    /// Search the start pose from the readings before the first move
+    /// ([`super::start_search`]); else the filter starts from the plan's start with
+    /// [`LocalizeConfig::start_sigma_mm`].
+    pub search_start: bool,
 }
 
 impl Default for LocalizedConfig {
@@ -93,6 +98,7 @@ impl Default for LocalizedConfig {
             us_repeats: 1,
             margin_mm: 0.0,
             detour: true,
+            search_start: true,
         }
     }
 }
@@ -157,6 +163,8 @@ pub struct LocalizedReport {
     pub skipped: usize,
     /// The first of them.
     pub first_skipped: Option<usize>,
+    /// How far from the plan's start the start search found the robot (mm, degrees).
+    pub start_offset: (f64, f64),
 }
 
 /// Why a localized mission stopped.
@@ -473,7 +481,21 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     drv.link().request(&Command::Configure { index: 0, value: US_ALL })?;
     let mut lcfg = cfg.localize;
     lcfg.sensors.us_averaged = f64::from(cfg.us_repeats.max(1));
-    let loc = Localizer::new(map, start, drive0, lcfg);
+    // Where the robot was put down: searched around the plan's start before the first move.
+    let mut origin = start;
+    let mut start_offset = (0.0, 0.0);
+    if cfg.search_start {
+        let first = read_sensors(drv.link(), cfg.us_repeats)?;
+        let found = search_start(&map, &lcfg.sensors, start, &first);
+        origin = found.pose;
+        lcfg.start_sigma_mm = found.sigma_mm;
+        lcfg.start_sigma_deg = found.sigma_deg;
+        start_offset = (
+            found.pose.distance_mm(&start),
+            wrap_angle(found.pose.heading_rad - start.heading_rad).to_degrees(),
+        );
+    }
+    let loc = Localizer::new(map, origin, drive0, lcfg);
     let mut run = Run {
         drv,
         cfg: *cfg,
@@ -481,7 +503,11 @@ pub fn run_localized<P: Read + Write, C: Clock>(
         counts: (0, 0),
         stop,
         obs,
-        report: LocalizedReport { corners: corners.len(), ..LocalizedReport::default() },
+        report: LocalizedReport {
+            corners: corners.len(),
+            start_offset,
+            ..LocalizedReport::default()
+        },
         last_ir: None,
     };
     let result = drive_corners(&mut run, &corners);

@@ -7,6 +7,7 @@
 //! - [`filter`]: the pose estimator (pose, wheel base and diameter ratio) on those readings;
 //! - [`guard`]: the safety layer, the IR sensors' word on the way ahead whatever the estimate;
 //! - [`detour`]: obstacles the map lacks, marked in a working copy, and the way around them;
+//! - [`start_search`]: where the robot was put down, searched before the first move;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
 //! - [`command`]: the command's messages, progress and exit codes.
@@ -22,6 +23,7 @@ pub mod guard;
 pub mod mission;
 pub mod range_map;
 pub mod sensors;
+pub mod start_search;
 
 pub use filter::{Estimate, LocalizeConfig, LocalizeError, Localizer, UpdateInfo};
 pub use range_map::RangeMap;
