@@ -7,7 +7,8 @@ use std::sync::atomic::AtomicBool;
 use khepera_protocol::motion::Pose;
 
 use super::mission::{
-    run_localized, LocalizedConfig, LocalizedError, LocalizedReport, Stop, StopObserver,
+    run_localized, Journalling, LocalizedConfig, LocalizedError, LocalizedReport, Stop,
+    StopObserver,
 };
 use super::RangeMap;
 use crate::cmd::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
@@ -90,6 +91,7 @@ impl LocalizedSetup {
             &self.cfg,
             stop,
             &mut progress,
+            Journalling::Off,
         );
         match r {
             Ok(rep) => {
@@ -213,6 +215,9 @@ pub fn hint(e: &LocalizedError) -> Option<String> {
         )),
         LocalizedError::Guard(_) => Some(format!(
             "the robot was stopped: check it was not reset or moved by hand, then {again}"
+        )),
+        LocalizedError::Journal(_) => Some(format!(
+            "the robot was stopped: the journal could not be written (disk full, or the file removed?); free the disk, then {again}"
         )),
         LocalizedError::Plan(_) => None,
     }

@@ -162,6 +162,44 @@ pub struct Estimate {
     pub slip: f64,
 }
 
+/// The filter's whole state, for a journal: the means, the covariance, the noise scale.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FilterState {
+    /// `(x, y, θ, k_B, E_d)`.
+    pub x: [f64; N],
+    /// Their covariance.
+    pub p: [[f64; N]; N],
+    /// The learnt noise scale.
+    pub noise_scale: f64,
+}
+
+impl FilterState {
+    /// The 31 numbers: the means, the covariance row by row, the noise scale.
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = self.x.to_vec();
+        v.extend(self.p.iter().flatten());
+        v.push(self.noise_scale);
+        v
+    }
+
+    /// From [`FilterState::values`]; `None` unless 31 finite numbers with a covariance whose
+    /// diagonal is not negative and a noise scale of at least 1.
+    pub fn from_values(v: &[f64]) -> Option<Self> {
+        if v.len() != N + N * N + 1 || !v.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let x: [f64; N] = core::array::from_fn(|i| v[i]);
+        let p: [[f64; N]; N] = core::array::from_fn(|i| core::array::from_fn(|j| v[N + i * N + j]));
+        let noise_scale = v[N + N * N];
+        ((0..N).all(|i| p[i][i] >= 0.0) && noise_scale >= 1.0).then_some(Self { x, p, noise_scale })
+    }
+
+    /// The pose of the state.
+    pub fn pose(&self) -> Pose {
+        pose_of(&self.x)
+    }
+}
+
 /// What an update found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UpdateInfo {
@@ -431,6 +469,18 @@ impl Localizer {
         let sample = (sum / f64::from(k)).min(NOISE_SAMPLE_MAX);
         let log = self.noise_scale.ln() + NOISE_RATE * (sample - 1.0);
         self.noise_scale = log.clamp(0.0, NOISE_SCALE_MAX.ln()).exp();
+    }
+
+    /// The whole state (for a journal).
+    pub fn state(&self) -> FilterState {
+        FilterState { x: self.x, p: self.p, noise_scale: self.noise_scale }
+    }
+
+    /// Go on from `s` (a journal's last stop).
+    pub fn restore(&mut self, s: &FilterState) {
+        self.x = s.x;
+        self.p = s.p;
+        self.noise_scale = s.noise_scale.clamp(1.0, NOISE_SCALE_MAX);
     }
 
     /// The motion noise's scale learnt so far (variance, over the configured one's): the slip

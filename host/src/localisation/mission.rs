@@ -38,6 +38,7 @@ use khepera_protocol::text::{Command, Reply};
 
 use super::detour::{unmapped_points, way_around};
 use super::guard::{self, Blocker, GuardError, Guarded};
+use super::journal::{LocalizedJournal, LocalizedJournalError, ResumeState};
 use super::start_search::search_start;
 use super::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
@@ -222,9 +223,22 @@ pub enum LocalizedError {
         /// How far the corner lies beyond it, mm.
         ahead_mm: f64,
     },
+    /// The journal could not be written: the robot was stopped rather than drive unrecorded.
+    #[error(transparent)]
+    Journal(#[from] LocalizedJournalError),
     /// The plan cannot be driven.
     #[error("{0}")]
     Plan(String),
+}
+
+/// Whether a localized mission keeps a journal, and whether it goes on from one.
+pub enum Journalling<'j> {
+    /// No journal.
+    Off,
+    /// A new journal: the mission starts at the plan's start.
+    Record(&'j mut LocalizedJournal),
+    /// Go on from the journal's last stop (the robot stands where it stopped).
+    Resume(&'j mut LocalizedJournal, ResumeState),
 }
 
 /// The plan's waypoints with repeats dropped and collinear runs merged (the corners where the
@@ -297,6 +311,8 @@ struct Run<'a, P, C> {
     report: LocalizedReport,
     /// The IR readings of the last stop.
     last_ir: Option<[u16; 9]>,
+    /// The journal, written at every stop and mark.
+    journal: Option<&'a mut LocalizedJournal>,
 }
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
@@ -325,7 +341,10 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         let estimate = self.loc.estimate();
         if let Some(ir) = &readings.ir {
             let seen = unmapped_points(self.loc.map(), &self.cfg.localize.sensors, &estimate, ir);
-            self.mark(&seen);
+            self.mark(&seen)?;
+        }
+        if let Some(j) = self.journal.as_deref_mut() {
+            j.stop(corner, self.counts, &self.loc.state())?;
         }
         self.report.max_spread_mm = self.report.max_spread_mm.max(estimate.spread_mm);
         self.report.last = Some(estimate);
@@ -375,20 +394,24 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     }
 
     /// Mark `points_mm` in the working map.
-    fn mark(&mut self, points_mm: &[(f64, f64)]) {
+    fn mark(&mut self, points_mm: &[(f64, f64)]) -> Result<(), LocalizedError> {
         if let Some(m) = self.loc.map().with_obstacles(points_mm) {
+            if let Some(j) = self.journal.as_deref_mut() {
+                j.marks(points_mm)?;
+            }
             let before = self.loc.map().map().free_px();
             self.report.marked_px += before - m.map().free_px();
             self.loc.set_map(m);
         }
+        Ok(())
     }
 
     /// Mark what blocks the way (the point the blocking sensor sees, from the estimate `e`).
-    fn mark_blocker(&mut self, e: &Estimate, b: &Blocker) {
+    fn mark_blocker(&mut self, e: &Estimate, b: &Blocker) -> Result<(), LocalizedError> {
         let m = self.cfg.localize.sensors;
         let a = e.pose.heading_rad - super::sensors::IR_DIRECTIONS_DEG[b.sensor].to_radians();
         let d = m.body_radius_mm + super::detour::central_mm(&m, b.reading);
-        self.mark(&[(e.pose.x_mm + d * a.cos(), e.pose.y_mm + d * a.sin())]);
+        self.mark(&[(e.pose.x_mm + d * a.cos(), e.pose.y_mm + d * a.sin())])
     }
 
     /// The clearance a way around keeps: the body's radius and the plan's margin, less a
@@ -463,6 +486,7 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     cfg: &LocalizedConfig,
     stop: &AtomicBool,
     obs: &mut dyn StopObserver,
+    journal: Journalling<'_>,
 ) -> Result<LocalizedReport, LocalizedError> {
     let corners = corners(waypoints_mm);
     if corners.is_empty() {
@@ -476,7 +500,14 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     if cfg.mission.firmware.is_none() {
         drv.connect()?;
     }
-    drv.zero_counters()?;
+    let (journal, resume) = match journal {
+        Journalling::Off => (None, None),
+        Journalling::Record(j) => (Some(j), None),
+        Journalling::Resume(j, r) => (Some(j), Some(r)),
+    };
+    if resume.is_none() {
+        drv.zero_counters()?;
+    }
     drv.set_profile()?;
     drv.link().request(&Command::Configure { index: 0, value: US_ALL })?;
     let mut lcfg = cfg.localize;
@@ -484,7 +515,7 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     // Where the robot was put down: searched around the plan's start before the first move.
     let mut origin = start;
     let mut start_offset = (0.0, 0.0);
-    if cfg.search_start {
+    if cfg.search_start && resume.is_none() {
         let first = read_sensors(drv.link(), cfg.us_repeats)?;
         let found = search_start(&map, &lcfg.sensors, start, &first);
         origin = found.pose;
@@ -495,12 +526,32 @@ pub fn run_localized<P: Read + Write, C: Clock>(
             wrap_angle(found.pose.heading_rad - start.heading_rad).to_degrees(),
         );
     }
-    let loc = Localizer::new(map, origin, drive0, lcfg);
+    let mut counts = (0, 0);
+    let mut first = 0;
+    let mut map = map;
+    if let Some(r) = &resume {
+        origin = r.filter.pose();
+        if let Some(m) = map.with_obstacles(&r.marks) {
+            map = m;
+        }
+    }
+    let mut loc = Localizer::new(map, origin, drive0, lcfg);
+    if let Some(r) = &resume {
+        // The robot stands where it stopped: the counters say how far the move on its way
+        // went after the journal's last stop.
+        loc.restore(&r.filter);
+        counts = drv.link().read_counters()?;
+        loc.predict(
+            i64::from(counts.0) - i64::from(r.counts.0),
+            i64::from(counts.1) - i64::from(r.counts.1),
+        );
+        first = r.corner;
+    }
     let mut run = Run {
         drv,
         cfg: *cfg,
         loc,
-        counts: (0, 0),
+        counts,
         stop,
         obs,
         report: LocalizedReport {
@@ -509,8 +560,14 @@ pub fn run_localized<P: Read + Write, C: Clock>(
             ..LocalizedReport::default()
         },
         last_ir: None,
+        journal,
     };
-    let result = drive_corners(&mut run, &corners);
+    let mut result = drive_corners(&mut run, &corners, first);
+    if result.is_ok() {
+        if let Some(j) = run.journal.as_deref_mut() {
+            result = j.done().map_err(LocalizedError::from);
+        }
+    }
     run.report.elapsed_s = run.drv.link().clock().now().saturating_sub(t0).as_secs_f64();
     match result {
         Ok(()) => Ok(run.report),
@@ -531,8 +588,9 @@ pub fn run_localized<P: Read + Write, C: Clock>(
 fn drive_corners<P: Read + Write, C: Clock>(
     run: &mut Run<'_, P, C>,
     corners: &[(f64, f64)],
+    first: usize,
 ) -> Result<(), LocalizedError> {
-    run.sense(0, MoveKind::Rotate)?;
+    run.sense(first, MoveKind::Rotate)?;
     // The legs' ends: the plan's corners, and the corners of the ways around what blocks them
     // (`plan[i]`: the plan corner leg `i` ends at, `None` for a way around).
     let mut legs: Vec<(f64, f64)> = corners.to_vec();
@@ -540,7 +598,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
     let plan_index = |plan: &[Option<usize>], i: usize| {
         plan[i..].iter().flatten().next().copied().unwrap_or(corners.len() - 1)
     };
-    let mut i = 1;
+    let mut i = first.max(1);
     let mut tries = 0;
     // Ways around tried for the next plan corner.
     let mut detours = 0;
@@ -622,7 +680,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
                     });
                 }
                 // Something in the way: marked, and driven around, or the corner left out.
-                run.mark_blocker(&e, &b);
+                run.mark_blocker(&e, &b)?;
                 detours += 1;
                 let way = (detours <= MAX_DETOURS)
                     .then(|| way_around(run.loc.map(), here, target, run.detour_clearance_mm()))

@@ -8,6 +8,7 @@
 //! - [`guard`]: the safety layer, the IR sensors' word on the way ahead whatever the estimate;
 //! - [`detour`]: obstacles the map lacks, marked in a working copy, and the way around them;
 //! - [`start_search`]: where the robot was put down, searched before the first move;
+//! - [`journal`]: the journal a localized mission is resumed from;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
 //! - [`command`]: the command's messages, progress and exit codes.
@@ -20,6 +21,7 @@ pub mod detour;
 pub mod filter;
 mod gauss;
 pub mod guard;
+pub mod journal;
 pub mod mission;
 pub mod range_map;
 pub mod sensors;
