@@ -5,8 +5,9 @@
 //! [`planfile`] (plan.json, its validation, its export), [`planner`] (the core run on a map, the
 //! drive model), [`checker`] (the independent checker), [`pictures`] (SVG and PNG), [`bench`]
 //! (the measurements and their report), [`robot`] (the serial link and the mission runner),
-//! [`outputs`] (output files that never lose an input or an older file) and [`cmd`] (one module
-//! per subcommand).
+//! [`localisation`] (`isoc send --localize`: the pose filter, the IR guard, unmapped obstacles,
+//! its journal), [`outputs`] (output files that never lose an input or an older file) and
+//! [`cmd`] (one module per subcommand).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -23,10 +24,3 @@ pub mod planfile;
 pub mod planner;
 pub mod robot;
 pub mod units;
-
-// The paths the localisation files (`localize.rs`, `localized_mission.rs`, `cmd/localized.rs`)
-// still name. Their own branch moves them into `localisation/` and names the new paths; these
-// aliases go with that move.
-use checker as check;
-use maps as mapio;
-use planfile::validate as plancheck;

@@ -13,7 +13,7 @@ use super::mission::{
 use super::RangeMap;
 use crate::cmd::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
 use crate::error::eprint_line;
-use crate::plancheck::Validated;
+use crate::planfile::validate::Validated;
 use crate::robot::{Clock, Link, RobotError};
 
 /// A localized mission ready to drive: the plan's corners, its start pose, the map the sensors
@@ -35,7 +35,7 @@ impl LocalizedSetup {
                     .into(),
             ));
         };
-        let map = crate::mapio::load(path).map_err(|e| {
+        let map = crate::maps::load(path).map_err(|e| {
             SendError::Input(format!("--localize: cannot read the map '{}': {e}", path.display()))
         })?;
         let plan = &mission.plan;

@@ -37,10 +37,10 @@ use khepera_protocol::motion::{
 use khepera_protocol::text::{Command, Reply};
 
 use super::detour::{unmapped_points, way_around};
-use super::guard::{self, Blocker, GuardError, Guarded};
-use super::journal::{LocalizedJournal, LocalizedJournalError, ResumeState};
+use super::guard::{self, Blocker, Guarded};
+use super::journal::LocalizedJournal;
 use super::start_search::search_start;
-use super::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
+use super::{Estimate, LocalizeConfig, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
 
 /// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
@@ -52,6 +52,8 @@ pub const MERGE_MM: f64 = 0.01;
 /// Ways around an obstacle tried for one plan corner before it is left out (each after the
 /// last one was blocked again: the obstacle is seen a little more each time).
 pub const MAX_DETOURS: usize = 12;
+
+pub use super::outcome::{Journalling, LocalizedError, LocalizedReport, Stop, StopObserver};
 
 /// Settings of a localized mission.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,143 +104,6 @@ impl Default for LocalizedConfig {
             search_start: true,
         }
     }
-}
-
-/// One stop of the robot, for an observer.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stop {
-    /// The corner being driven to.
-    pub corner: usize,
-    /// The move just driven.
-    pub kind: MoveKind,
-    /// The counters the robot stands at.
-    pub counts: (i32, i32),
-    /// The estimate after the readings.
-    pub estimate: Estimate,
-    /// Time spent reading the sensors at this stop, s.
-    pub sensing_s: f64,
-    /// The readings.
-    pub readings: Readings,
-}
-
-/// Hears of every stop (tests compare the estimate with the simulator's truth).
-pub trait StopObserver {
-    /// The robot stopped and was localized.
-    fn stop(&mut self, _s: &Stop) {}
-}
-
-impl StopObserver for () {}
-
-/// What a localized mission did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LocalizedReport {
-    /// Corners of the merged plan.
-    pub corners: usize,
-    /// Moves driven.
-    pub moves: usize,
-    /// Of which rotations.
-    pub rotations: usize,
-    /// Stops with sensor readings.
-    pub stops: usize,
-    /// Time spent reading sensors, s.
-    pub sensing_s: f64,
-    /// Request lines of the sensor readings.
-    pub sensing_lines: u64,
-    /// Bytes of the sensor readings (requests and replies).
-    pub sensing_bytes: u64,
-    /// Whole mission time, s.
-    pub elapsed_s: f64,
-    /// The last estimate.
-    pub last: Option<Estimate>,
-    /// Largest position spread of the estimate over the mission, mm.
-    pub max_spread_mm: f64,
-    /// Straights the guard stopped (the IR sensors saw something within their travel).
-    pub guard_stops: usize,
-    /// Corners counted reached as near as the sensors allowed (a wall within the margin).
-    pub near_corners: usize,
-    /// Pixels marked in the working map (obstacles the sensors saw and the map lacks).
-    pub marked_px: usize,
-    /// Ways around driven.
-    pub detours: usize,
-    /// Plan corners left out: no way around what the sensors saw reaches them.
-    pub skipped: usize,
-    /// The first of them.
-    pub first_skipped: Option<usize>,
-    /// How far from the plan's start the start search found the robot (mm, degrees).
-    pub start_offset: (f64, f64),
-}
-
-/// Why a localized mission stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum LocalizedError {
-    /// The robot or the link failed.
-    #[error(transparent)]
-    Robot(#[from] RobotError),
-    /// The link failed between moves.
-    #[error(transparent)]
-    Link(#[from] LinkError),
-    /// The estimate lost confidence; the robot was stopped.
-    #[error(
-        "localization lost on the way to waypoint {corner} of {corners}, after {moves} moves: {error}; the robot was stopped"
-    )]
-    Lost {
-        /// Corner index.
-        corner: usize,
-        /// Corners in all.
-        corners: usize,
-        /// Moves driven.
-        moves: usize,
-        /// Why.
-        error: LocalizeError,
-    },
-    /// A corner was not reached within [`MAX_MOVES_PER_CORNER`] moves.
-    #[error(
-        "waypoint {corner} of {corners} not reached after {moves} moves; the robot was stopped"
-    )]
-    NotReached {
-        /// Corner index.
-        corner: usize,
-        /// Corners in all.
-        corners: usize,
-        /// Moves tried for it.
-        moves: usize,
-    },
-    /// A guarded straight failed.
-    #[error(transparent)]
-    Guard(#[from] GuardError),
-    /// The IR sensors see something in the way that the corner lies beyond.
-    #[error(
-        "an obstacle blocks the way to waypoint {corner} of {corners} after {moves} moves: the {} IR sensor reads {} (at most {:.0} mm more travel), {ahead_mm:.0} mm short of the waypoint; the robot was stopped",
-        blocker.sensor_name(), blocker.reading, blocker.travel_mm
-    )]
-    Blocked {
-        /// Corner index.
-        corner: usize,
-        /// Corners in all.
-        corners: usize,
-        /// Moves driven.
-        moves: usize,
-        /// What the sensors see.
-        blocker: Blocker,
-        /// How far the corner lies beyond it, mm.
-        ahead_mm: f64,
-    },
-    /// The journal could not be written: the robot was stopped rather than drive unrecorded.
-    #[error(transparent)]
-    Journal(#[from] LocalizedJournalError),
-    /// The plan cannot be driven.
-    #[error("{0}")]
-    Plan(String),
-}
-
-/// Whether a localized mission keeps a journal, and whether it goes on from one.
-pub enum Journalling<'j> {
-    /// No journal.
-    Off,
-    /// A new journal: the mission starts at the plan's start.
-    Record(&'j mut LocalizedJournal),
-    /// Go on from the journal's last stop (the robot stands where it stopped).
-    Resume(&'j mut LocalizedJournal, ResumeState),
 }
 
 /// The plan's waypoints with repeats dropped and collinear runs merged (the corners where the

@@ -11,6 +11,7 @@
 //! - [`journal`]: the journal a localized mission is resumed from;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
+//! - [`outcome`]: what a mission tells (its stops), returns (its report) and why it stops;
 //! - [`command`]: the command's messages, progress and exit codes.
 //!
 //! Pure apart from [`mission`] and [`command`], which talk to the robot through a
@@ -23,6 +24,7 @@ mod gauss;
 pub mod guard;
 pub mod journal;
 pub mod mission;
+pub mod outcome;
 pub mod range_map;
 pub mod sensors;
 pub mod start_search;

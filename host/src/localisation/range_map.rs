@@ -1,8 +1,8 @@
 //! The map as the sensors see it: its obstacles and border, ray casts and clearances in
 //! millimetres (what the sensor model and the mission's budgets measure against).
 
-use crate::check::centre_clearance;
-use crate::mapio::Map;
+use crate::checker::centre_clearance;
+use crate::maps::Map;
 
 /// Farthest a ray is followed, mm (the ultrasound's 4 m).
 pub(crate) const MAX_RAY_MM: f64 = 4000.0;

@@ -16,8 +16,8 @@ use isoc_e2e::virtual_robot::{connect, VirtualRobot};
 use isoc_host::cmd::send::load_mission;
 use isoc_host::localisation::command::LocalizedSetup;
 use isoc_host::localisation::mission::{Stop, StopObserver};
-use isoc_host::mapio::Map;
-use isoc_host::planio::PlanFile;
+use isoc_host::maps::Map;
+use isoc_host::planfile::PlanFile;
 use isoc_host::robot::{Link, LinkConfig};
 use khepera_sim::map::MapImage;
 use khepera_sim::{DriveParams, Firmware, FirmwareConfig, Pose};
@@ -178,7 +178,7 @@ pub fn run(case: &Case<'_>) -> Outcome {
     let plan = PlanFile::load(&plan_path).expect("plan loads");
     let res = plan.resolution_mm_per_px;
     let wp: Vec<(f64, f64)> = plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect();
-    let real = isoc_host::mapio::load(&map_path).expect("map loads");
+    let real = isoc_host::maps::load(&map_path).expect("map loads");
     let (w, h) = (real.width(), real.height());
     let mut free = real.free().to_vec();
     if let Some(side) = case.box_px {
