@@ -87,9 +87,14 @@ baud; missions take 20-50 % longer than open loop.
 The map must be the room as the sensors see it (walls and furniture at their places). An
 estimate that loses confidence (its uncertainty grows too large, or the readings match the map
 nowhere near it: an unmapped obstacle, a wrong map or start pose, the robot was carried) stops
-the robot with a message and exit code 1 rather than guessing; on a slippery floor (more than
-1 % slip) tell it the slip with --slip. A localized mission is not
-journalled (its moves depend on the readings): after a stop, start again from the start pose.
+the robot with a message and exit code 1 rather than guessing. The filter learns the floor's
+slip from its own corrections (--slip is the least it assumes). Before the first move the start
+pose is searched within 50 mm and 10 degrees of the plan's. Straights are guarded: the IR
+sensors are read at every poll and the robot is stopped when they see something within the
+travel left, whatever the estimate says. What they see and the map lacks is marked in a working
+copy of the map and driven around; a waypoint no way reaches is left out, and the completion
+line says so. With --journal every stop is recorded (the estimate and what was marked); after a
+stop, --journal <file> --resume goes on from where the robot stands.
 
 Exit codes: 0 mission complete; 1 robot or link failure, or the localization was lost; 2 bad
 arguments or input (a refused plan); 130, 143, 129 interrupted by Ctrl-C, SIGTERM, SIGHUP (the
@@ -208,13 +213,12 @@ pub struct SendArgs {
 
     /// Closed loop: localize the robot on the plan's map with its IR and ultrasound sensors after
     /// every move and compile each next move from the estimated pose (see below).
-    #[arg(long, conflicts_with_all = ["journal", "resume", "no_map_check", "dry_run"])]
+    #[arg(long, conflicts_with_all = ["no_map_check", "dry_run"])]
     pub localize: bool,
 
-    /// --localize: the robot's random slip as the filter assumes it, the standard deviation of
-    /// each wheel's relative travel error while it accelerates or brakes (khepera-sim's --slip).
-    /// The default suits a slip of 1 %; a smaller value than the robot's makes the filter
-    /// overconfident, and it loses the robot.
+    /// --localize: the least random slip the filter assumes, the standard deviation of each
+    /// wheel's relative travel error while it accelerates or brakes (khepera-sim's --slip). The
+    /// filter scales it up (to five times) when its corrections show more.
     #[arg(long, value_name = "FRACTION", requires = "localize", value_parser = positive,
           default_value_t = crate::localisation::LocalizeConfig::DEFAULT_SLIP)]
     pub slip: f64,
@@ -429,9 +433,16 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
             setup.config_mut().mission.drive = m.drive;
         }
         setup.config_mut().mission.firmware = Some(firmware);
-        let r = setup.send(&mut link, stop, &mut (), false);
+        let journal = args.journal.as_deref();
+        let r = setup.send_journalled(&mut link, stop, &mut (), false, journal, args.resume);
         if let Err(e) = &r {
-            if let Some(h) = e.hint() {
+            let hint = match e {
+                SendError::Localized(l) => {
+                    crate::localisation::command::hint_with_journal(l, journal)
+                }
+                _ => e.hint(),
+            };
+            if let Some(h) = hint {
                 eprint_line(&format!("isoc send: {h}"));
             }
         }

@@ -2,10 +2,12 @@
 //! progress, the messages and the exit codes of the command.
 
 use std::io::{Read, Write};
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use khepera_protocol::motion::Pose;
 
+use super::journal::{LocalizedJournal, LocalizedJournalError};
 use super::mission::{
     run_localized, Journalling, LocalizedConfig, LocalizedError, LocalizedReport, Stop,
     StopObserver,
@@ -76,7 +78,52 @@ impl LocalizedSetup {
         tap: &mut dyn StopObserver,
         quiet: bool,
     ) -> Result<LocalizedReport, SendError> {
-        let corners = super::mission::corners(&self.waypoints_mm).len();
+        self.send_journalled(link, stop, tap, quiet, None, false)
+    }
+
+    /// [`LocalizedSetup::send`] with a journal at `journal` (created; a file that exists is
+    /// never overwritten), or, with `resume`, going on from the one there: the robot stands
+    /// where the last run left it.
+    pub fn send_journalled<P: Read + Write, C: Clock>(
+        self,
+        link: &mut Link<P, C>,
+        stop: &AtomicBool,
+        tap: &mut dyn StopObserver,
+        quiet: bool,
+        journal: Option<&Path>,
+        resume: bool,
+    ) -> Result<LocalizedReport, SendError> {
+        let plan_corners = super::mission::corners(&self.waypoints_mm);
+        let input = |e: LocalizedJournalError| SendError::Input(e.to_string());
+        let mut state = None;
+        let mut file = match (journal, resume) {
+            (None, _) => None,
+            (Some(p), false) => Some(LocalizedJournal::create(p, &plan_corners).map_err(input)?),
+            (Some(p), true) => {
+                state = super::journal::read(p, &plan_corners).map_err(input)?;
+                if state.as_ref().is_some_and(|s| s.done) {
+                    eprint_line(&format!(
+                        "isoc send: the journal '{}' records a complete mission: nothing remains",
+                        p.display()
+                    ));
+                    return Ok(LocalizedReport::default());
+                }
+                Some(LocalizedJournal::resume(p).map_err(input)?)
+            }
+        };
+        if let (false, Some(s)) = (quiet, &state) {
+            let e = s.filter.pose();
+            eprint_line(&format!(
+                "isoc send --localize: resuming on the way to waypoint {}, from the journal's last estimate ({:.0}, {:.0}) mm and the travel the counters show since",
+                s.corner, e.x_mm, e.y_mm
+            ));
+        }
+        let journalling = match (file.as_mut(), state) {
+            (None, _) => Journalling::Off,
+            (Some(j), None) => Journalling::Record(j),
+            (Some(j), Some(s)) => Journalling::Resume(j, s),
+        };
+        let corners = plan_corners.len();
         if !quiet {
             eprint_line(&format!(
                 "isoc send --localize: {corners} waypoints; a stop and a sensor reading after every move"
@@ -91,7 +138,7 @@ impl LocalizedSetup {
             &self.cfg,
             stop,
             &mut progress,
-            Journalling::Off,
+            journalling,
         );
         match r {
             Ok(rep) => {
@@ -193,10 +240,23 @@ pub fn exit_code(e: &LocalizedError) -> u8 {
 
 /// What to do after a localized mission stopped.
 pub fn hint(e: &LocalizedError) -> Option<String> {
-    let again = "start the mission again from the plan's start pose (a localized mission is not journalled)";
+    hint_with_journal(e, None)
+}
+
+/// What to do after a localized mission stopped, that kept the journal `journal`.
+pub fn hint_with_journal(e: &LocalizedError, journal: Option<&Path>) -> Option<String> {
+    let over = "start the mission again from the plan's start pose";
+    let resume = journal.map(|j| {
+        format!(
+            "continue with --journal {} --resume (the robot goes on from where it stands)",
+            j.display()
+        )
+    });
+    let again = resume.as_deref().unwrap_or(over);
     match e {
+        // The estimate itself is in doubt: no resuming from it.
         LocalizedError::Lost { .. } => Some(format!(
-            "the robot was stopped where it stands: check that the map is the room as it is (nothing unmapped near the robot) and that the robot was put at the start pose, then {again}"
+            "the robot was stopped where it stands: check that the map is the room as it is (nothing unmapped near the robot) and that the robot was put at the start pose, then {over}"
         )),
         LocalizedError::NotReached { .. } => Some(format!(
             "the robot was stopped: something may hold it back (a wheel, an obstacle), then {again}"

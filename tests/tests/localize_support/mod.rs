@@ -18,7 +18,7 @@ use isoc_host::localisation::command::LocalizedSetup;
 use isoc_host::localisation::mission::{Stop, StopObserver};
 use isoc_host::maps::Map;
 use isoc_host::planfile::PlanFile;
-use isoc_host::robot::{Link, LinkConfig};
+use isoc_host::robot::{Clock, Link, LinkConfig};
 use khepera_sim::map::MapImage;
 use khepera_sim::{DriveParams, Firmware, FirmwareConfig, Pose};
 
@@ -244,4 +244,102 @@ pub fn run(case: &Case<'_>) -> Outcome {
         max_error_mm: worst,
         first,
     }
+}
+
+/// Sets the stop flag (as Ctrl-C does) at stop `at`, and hears the truth as [`Truth`] does.
+struct Interrupt<'r, 'w, 's> {
+    truth: Truth<'r, 'w>,
+    at: Option<usize>,
+    flag: &'s AtomicBool,
+}
+
+impl StopObserver for Interrupt<'_, '_, '_> {
+    fn stop(&mut self, s: &Stop) {
+        self.truth.stop(s);
+        if self.at == Some(self.truth.stops) {
+            self.flag.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    }
+}
+
+/// Drive `case` with `--journal`, Ctrl-C at stop `interrupt_at`, then `--journal --resume` on
+/// the same robot where it stopped (not carried back): the first run's error and the whole
+/// outcome (both runs' track and stops).
+pub fn run_interrupted(case: &Case<'_>, interrupt_at: usize) -> (String, u8, Outcome) {
+    let dir = tempfile::tempdir().unwrap();
+    let map_path = map_file(case.map, dir.path());
+    let plan_path = dir.path().join("plan.json");
+    let journal = dir.path().join("journal.txt");
+    isoc_e2e::plan_with_margin(&map_path, "130mm", MARGIN_MM, 7.65, &plan_path);
+    let plan = PlanFile::load(&plan_path).expect("plan loads");
+    let res = plan.resolution_mm_per_px;
+    let wp: Vec<(f64, f64)> = plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect();
+    let real = isoc_host::maps::load(&map_path).expect("map loads");
+    let world = MapImage::from_free(real.width(), real.height(), real.free(), res).unwrap();
+    let drive = DriveParams {
+        wheel_base_mm: DriveParams::KHEPERA3.wheel_base_mm * (1.0 + case.odometry.base),
+        wheel_ratio: case.odometry.ratio,
+        slip: case.odometry.slip,
+        ..DriveParams::KHEPERA3
+    };
+    let cfg = FirmwareConfig {
+        drive,
+        noise_seed: case.seed,
+        contact_tolerance_mm: 0.0,
+        link_baud: LINK_BAUD,
+        ..FirmwareConfig::default()
+    };
+    let start =
+        Pose::from_degrees(plan.start_px[0] * res, plan.start_px[1] * res, plan.start_heading_deg);
+    let fw = Firmware::new(cfg, Some(world.world()), start).expect("the start is free");
+    let robot = VirtualRobot::shared(fw);
+    let (port, clock) = connect(&robot);
+    let mut link = Link::new(port, "sim", clock, LinkConfig::default());
+    let (p, m, j) =
+        (plan_path.to_str().unwrap(), map_path.to_str().unwrap(), journal.to_str().unwrap());
+    let stop = AtomicBool::new(false);
+    let truth = Truth { robot: &robot, stops: 0, within: 0, worst: 0.0, first: None };
+    let mut obs = Interrupt { truth, at: Some(interrupt_at), flag: &stop };
+    let send = |resume: bool,
+                link: &mut Link<_, _>,
+                obs: &mut Interrupt<'_, '_, '_>,
+                stop: &AtomicBool| {
+        let mut argv = vec![p, "--localize", "--map", m, "--port", "sim", "--journal", j];
+        if resume {
+            argv.push("--resume");
+        }
+        let args = isoc_e2e::send_args(&argv);
+        let mission = load_mission(&args).expect("the plan passes the checks");
+        let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
+        setup.send_journalled(link, stop, obs, isoc_e2e::quiet(), Some(journal.as_path()), resume)
+    };
+    let first = send(false, &mut link, &mut obs, &stop);
+    let err = first.expect_err("interrupted");
+    let (text, code) = (err.to_string(), err.exit_code());
+    // The robot stands where it was stopped for a while; then the same command with --resume.
+    link.clock().sleep(std::time::Duration::from_secs(5));
+    stop.store(false, std::sync::atomic::Ordering::SeqCst);
+    obs.at = None;
+    let result = send(true, &mut link, &mut obs, &stop)
+        .map(|rep| isoc_host::localisation::command::done_text(&rep))
+        .map_err(|e| e.to_string());
+    let t = &obs.truth;
+    let (stops, within, worst, first) = (t.stops, t.within, t.worst, t.first);
+    let r = robot.borrow();
+    let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
+    let s = (start.x_mm, start.y_mm);
+    let judge = |path: &[(f64, f64)]| {
+        isoc_e2e::executed_coverage(&real, &real, res, path, s, BODY_MM, MARGIN_MM).0
+    };
+    let outcome = Outcome {
+        result,
+        collisions: r.probe.collisions.len(),
+        executed_pct: judge(&trace),
+        plan_pct: judge(&wp),
+        stops,
+        within_3sigma: within,
+        max_error_mm: worst,
+        first,
+    };
+    (text, code, outcome)
 }
