@@ -121,7 +121,7 @@ impl LocalizedSetup {
         let journalling = match (file.as_mut(), state) {
             (None, _) => Journalling::Off,
             (Some(j), None) => Journalling::Record(j),
-            (Some(j), Some(s)) => Journalling::Resume(j, s),
+            (Some(j), Some(s)) => Journalling::Resume(j, Box::new(s)),
         };
         let corners = plan_corners.len();
         if !quiet {

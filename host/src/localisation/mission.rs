@@ -343,6 +343,7 @@ fn slip_heading(drive: &DriveConfig, slip: f64) -> f64 {
 
 /// Drive the plan `waypoints_mm` (image frame, mm) on the robot behind `link`, standing at
 /// `start` with its counters about to be zeroed, localizing it on `map` at every stop.
+#[allow(clippy::too_many_arguments)] // the link, the plan, start and map, settings, Ctrl-C, observer, journal
 pub fn run_localized<P: Read + Write, C: Clock>(
     link: &mut Link<P, C>,
     waypoints_mm: &[(f64, f64)],

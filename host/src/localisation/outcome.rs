@@ -142,5 +142,5 @@ pub enum Journalling<'j> {
     /// A new journal: the mission starts at the plan's start.
     Record(&'j mut LocalizedJournal),
     /// Go on from the journal's last stop (the robot stands where it stopped).
-    Resume(&'j mut LocalizedJournal, ResumeState),
+    Resume(&'j mut LocalizedJournal, Box<ResumeState>),
 }

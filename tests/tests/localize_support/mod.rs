@@ -311,18 +311,18 @@ pub fn run_interrupted(case: &Case<'_>, interrupt_at: usize) -> (String, u8, Out
         let args = isoc_e2e::send_args(&argv);
         let mission = load_mission(&args).expect("the plan passes the checks");
         let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
-        setup.send_journalled(link, stop, obs, isoc_e2e::quiet(), Some(journal.as_path()), resume)
+        setup
+            .send_journalled(link, stop, obs, isoc_e2e::quiet(), Some(journal.as_path()), resume)
+            .map(|rep| isoc_host::localisation::command::done_text(&rep))
+            .map_err(|e| (e.to_string(), e.exit_code()))
     };
     let first = send(false, &mut link, &mut obs, &stop);
-    let err = first.expect_err("interrupted");
-    let (text, code) = (err.to_string(), err.exit_code());
+    let (text, code) = first.expect_err("interrupted");
     // The robot stands where it was stopped for a while; then the same command with --resume.
     link.clock().sleep(std::time::Duration::from_secs(5));
     stop.store(false, std::sync::atomic::Ordering::SeqCst);
     obs.at = None;
-    let result = send(true, &mut link, &mut obs, &stop)
-        .map(|rep| isoc_host::localisation::command::done_text(&rep))
-        .map_err(|e| e.to_string());
+    let result = send(true, &mut link, &mut obs, &stop).map_err(|e| e.0);
     let t = &obs.truth;
     let (stops, within, worst, first) = (t.stops, t.within, t.worst, t.first);
     let r = robot.borrow();
