@@ -10,6 +10,8 @@
 # - a larger in-process reset matrix (ISOC_RESET_SEEDS=60: 360 runs in simulated time);
 # - the ignored tests: the core's timings and BCDC's map reports (release), the report of every
 #   map's mission (tests/tests/all_maps.rs);
+# - issue 24's matrix of `isoc send --localize` (tests/tests/localize_matrix.rs: 150 runs in
+#   simulated time, about an hour) and the six start placements (localize_start.rs);
 # - the real-time reset matrix on the real programs (scripts/reset-matrix.sh).
 # The peer comparison (scripts/peer/against_the_peer.sh) needs the outside judge and is run on
 # its own (docs/bench.md, "Against the peer").
@@ -23,6 +25,10 @@ ISOC_FULL=1 ISOC_MCU_FULL=1 ISOC_RESET_SEEDS=60 cargo test -p isoc-e2e --no-fail
 step "ignored tests: core timings and map reports (release), every map's mission"
 cargo test --release -p isoc-core --lib -- --ignored --nocapture
 cargo test -p isoc-e2e --test all_maps -- --ignored --nocapture
+
+step "issue 24's localisation matrix (five maps, ten robots, three seeds) and six start placements"
+cargo test -p isoc-e2e --test localize_matrix -- --ignored --nocapture
+cargo test -p isoc-e2e --test localize_start -- --ignored --nocapture
 
 step "the real-time reset matrix"
 bash scripts/reset-matrix.sh

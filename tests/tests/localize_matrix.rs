@@ -67,6 +67,7 @@ fn the_matrix_of_issue_24() {
     values.push(("preset poor".into(), Odometry::POOR));
     let (mut runs, mut done, mut collisions) = (0, 0, 0);
     let mut failures = Vec::new();
+    let mut inconsistent: Vec<String> = Vec::new();
     eprintln!("| odometry | runs | completed | collisions | stops within 3 sigma |");
     eprintln!("|---|---:|---:|---:|---:|");
     for (label, odometry) in &values {
@@ -90,7 +91,9 @@ fn the_matrix_of_issue_24() {
         }
         let share = within as f64 / stops.max(1) as f64;
         eprintln!("| {label} | {n} | {ok} | {hit} | {:.2} % of {stops} |", 100.0 * share);
-        assert!(share >= CONSISTENT, "{label}: {:.2} % within 3 sigma", 100.0 * share);
+        if share < CONSISTENT {
+            inconsistent.push(format!("{label}: {:.2} % within 3 sigma", 100.0 * share));
+        }
         runs += n;
         done += ok;
         collisions += hit;
@@ -100,5 +103,6 @@ fn the_matrix_of_issue_24() {
         eprintln!("not completed: {f}");
     }
     assert_eq!(collisions, 0);
+    assert!(inconsistent.is_empty(), "{inconsistent:?}");
     assert!(done as f64 >= 0.9 * runs as f64, "{done} of {runs}");
 }
