@@ -1,18 +1,21 @@
-//! `isoc send --localize`: the plan driven closed loop ([`crate::localized_mission`]), with the
+//! `isoc send --localize`: the plan driven closed loop ([`super::mission`]), with the
 //! progress, the messages and the exit codes of the command.
 
 use std::io::{Read, Write};
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use khepera_protocol::motion::Pose;
 
-use super::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
-use crate::error::eprint_line;
-use crate::localize::RangeMap;
-use crate::localized_mission::{
-    run_localized, LocalizedConfig, LocalizedError, LocalizedReport, Stop, StopObserver,
+use super::journal::{LocalizedJournal, LocalizedJournalError};
+use super::mission::{
+    run_localized, Journalling, LocalizedConfig, LocalizedError, LocalizedReport, Stop,
+    StopObserver,
 };
-use crate::plancheck::Validated;
+use super::RangeMap;
+use crate::cmd::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
+use crate::error::eprint_line;
+use crate::planfile::validate::Validated;
 use crate::robot::{Clock, Link, RobotError};
 
 /// A localized mission ready to drive: the plan's corners, its start pose, the map the sensors
@@ -34,7 +37,7 @@ impl LocalizedSetup {
                     .into(),
             ));
         };
-        let map = crate::mapio::load(path).map_err(|e| {
+        let map = crate::maps::load(path).map_err(|e| {
             SendError::Input(format!("--localize: cannot read the map '{}': {e}", path.display()))
         })?;
         let plan = &mission.plan;
@@ -46,12 +49,13 @@ impl LocalizedSetup {
         );
         let mut cfg = LocalizedConfig {
             mission: crate::robot::MissionConfig {
-                reset_allowance_mm: super::send::reset_allowance_mm(plan),
+                reset_allowance_mm: crate::cmd::send::reset_allowance_mm(plan),
                 ..mission_config(args, mission.drive)
             },
             ..LocalizedConfig::default()
         };
         cfg.localize.slip = args.slip;
+        cfg.margin_mm = crate::cmd::send::reset_allowance_mm(plan);
         Ok(Self {
             waypoints_mm: plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect(),
             start,
@@ -74,7 +78,52 @@ impl LocalizedSetup {
         tap: &mut dyn StopObserver,
         quiet: bool,
     ) -> Result<LocalizedReport, SendError> {
-        let corners = crate::localized_mission::corners(&self.waypoints_mm).len();
+        self.send_journalled(link, stop, tap, quiet, None, false)
+    }
+
+    /// [`LocalizedSetup::send`] with a journal at `journal` (created; a file that exists is
+    /// never overwritten), or, with `resume`, going on from the one there: the robot stands
+    /// where the last run left it.
+    pub fn send_journalled<P: Read + Write, C: Clock>(
+        self,
+        link: &mut Link<P, C>,
+        stop: &AtomicBool,
+        tap: &mut dyn StopObserver,
+        quiet: bool,
+        journal: Option<&Path>,
+        resume: bool,
+    ) -> Result<LocalizedReport, SendError> {
+        let plan_corners = super::mission::corners(&self.waypoints_mm);
+        let input = |e: LocalizedJournalError| SendError::Input(e.to_string());
+        let mut state = None;
+        let mut file = match (journal, resume) {
+            (None, _) => None,
+            (Some(p), false) => Some(LocalizedJournal::create(p, &plan_corners).map_err(input)?),
+            (Some(p), true) => {
+                state = super::journal::read(p, &plan_corners).map_err(input)?;
+                if state.as_ref().is_some_and(|s| s.done) {
+                    eprint_line(&format!(
+                        "isoc send: the journal '{}' records a complete mission: nothing remains",
+                        p.display()
+                    ));
+                    return Ok(LocalizedReport::default());
+                }
+                Some(LocalizedJournal::resume(p).map_err(input)?)
+            }
+        };
+        if let (false, Some(s)) = (quiet, &state) {
+            let e = s.filter.pose();
+            eprint_line(&format!(
+                "isoc send --localize: resuming on the way to waypoint {}, from the journal's last estimate ({:.0}, {:.0}) mm and the travel the counters show since",
+                s.corner, e.x_mm, e.y_mm
+            ));
+        }
+        let journalling = match (file.as_mut(), state) {
+            (None, _) => Journalling::Off,
+            (Some(j), None) => Journalling::Record(j),
+            (Some(j), Some(s)) => Journalling::Resume(j, Box::new(s)),
+        };
+        let corners = plan_corners.len();
         if !quiet {
             eprint_line(&format!(
                 "isoc send --localize: {corners} waypoints; a stop and a sensor reading after every move"
@@ -89,6 +138,7 @@ impl LocalizedSetup {
             &self.cfg,
             stop,
             &mut progress,
+            journalling,
         );
         match r {
             Ok(rep) => {
@@ -149,8 +199,23 @@ pub fn done_text(r: &LocalizedReport) -> String {
             e.wheel_base_mm, e.wheel_ratio, e.wheel_base_mm, e.wheel_ratio
         )
     });
+    let guard = if r.guard_stops + r.marked_px + r.skipped == 0 {
+        String::new()
+    } else {
+        format!(
+            "; {} straights stopped by the IR guard, {} pixels the map lacks marked, {} ways around driven",
+            r.guard_stops, r.marked_px, r.detours
+        )
+    };
+    let left_out = r.first_skipped.map_or(String::new(), |k| {
+        format!(
+            "; {} waypoints left out (the first: waypoint {k}): no way around what the sensors saw reaches them, and the coverage around them is missing",
+            r.skipped
+        )
+    });
+    let (off_mm, off_deg) = r.start_offset;
     format!(
-        "isoc send: mission complete (localized): {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{learnt}",
+        "isoc send: mission complete (localized): robot found {off_mm:.0} mm, {off_deg:.1}° from the plan's start; {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{guard}{left_out}{learnt}",
         r.moves,
         r.rotations,
         r.stops,
@@ -165,7 +230,9 @@ pub fn done_text(r: &LocalizedReport) -> String {
 /// The exit code of a localized mission's error.
 pub fn exit_code(e: &LocalizedError) -> u8 {
     match e {
-        LocalizedError::Robot(RobotError::Interrupted { .. }) => super::stop_signals::exit_code(),
+        LocalizedError::Robot(RobotError::Interrupted { .. }) => {
+            crate::cmd::stop_signals::exit_code()
+        }
         LocalizedError::Plan(_) => EXIT_INPUT,
         _ => EXIT_ROBOT,
     }
@@ -173,10 +240,23 @@ pub fn exit_code(e: &LocalizedError) -> u8 {
 
 /// What to do after a localized mission stopped.
 pub fn hint(e: &LocalizedError) -> Option<String> {
-    let again = "start the mission again from the plan's start pose (a localized mission is not journalled)";
+    hint_with_journal(e, None)
+}
+
+/// What to do after a localized mission stopped, that kept the journal `journal`.
+pub fn hint_with_journal(e: &LocalizedError, journal: Option<&Path>) -> Option<String> {
+    let over = "start the mission again from the plan's start pose";
+    let resume = journal.map(|j| {
+        format!(
+            "continue with --journal {} --resume (the robot goes on from where it stands)",
+            j.display()
+        )
+    });
+    let again = resume.as_deref().unwrap_or(over);
     match e {
+        // The estimate itself is in doubt: no resuming from it.
         LocalizedError::Lost { .. } => Some(format!(
-            "the robot was stopped where it stands: check that the map is the room as it is (nothing unmapped near the robot) and that the robot was put at the start pose, then {again}"
+            "the robot was stopped where it stands: check that the map is the room as it is (nothing unmapped near the robot) and that the robot was put at the start pose, then {over}"
         )),
         LocalizedError::NotReached { .. } => Some(format!(
             "the robot was stopped: something may hold it back (a wheel, an obstacle), then {again}"
@@ -189,6 +269,15 @@ pub fn hint(e: &LocalizedError) -> Option<String> {
         }
         LocalizedError::Robot(_) | LocalizedError::Link(_) => Some(format!(
             "once the robot answers on the port again (cable, power, --port, --baud), {again}"
+        )),
+        LocalizedError::Blocked { .. } => Some(format!(
+            "the robot was stopped before an obstacle the map does not show: take it away (or add it to the map and plan again), then {again}"
+        )),
+        LocalizedError::Guard(_) => Some(format!(
+            "the robot was stopped: check it was not reset or moved by hand, then {again}"
+        )),
+        LocalizedError::Journal(_) => Some(format!(
+            "the robot was stopped: the journal could not be written (disk full, or the file removed?); free the disk, then {again}"
         )),
         LocalizedError::Plan(_) => None,
     }

@@ -1,5 +1,5 @@
 //! A mission that knows where the robot is: each move is compiled from the *estimated* pose
-//! ([`crate::localize`]) to the plan's next corner, driven through the [`Link`], and followed by
+//! ([`super::filter`]) to the plan's next corner, driven through the [`Link`], and followed by
 //! a stop where the robot reads its IR and ultrasound sensors, so that odometry errors are
 //! corrected move by move instead of adding up over the mission.
 //!
@@ -36,7 +36,11 @@ use khepera_protocol::motion::{
 };
 use khepera_protocol::text::{Command, Reply};
 
-use crate::localize::{Estimate, LocalizeConfig, LocalizeError, Localizer, RangeMap, Readings};
+use super::detour::{unmapped_points, way_around};
+use super::guard::{self, Blocker, Guarded};
+use super::journal::LocalizedJournal;
+use super::start_search::search_start;
+use super::{Estimate, LocalizeConfig, Localizer, RangeMap, Readings};
 use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
 
 /// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
@@ -45,6 +49,11 @@ pub const US_ALL: i16 = 0b11111;
 pub const MAX_MOVES_PER_CORNER: usize = 200;
 /// Lateral tolerance of merging collinear waypoints into one leg, mm (the compiler's).
 pub const MERGE_MM: f64 = 0.01;
+/// Ways around an obstacle tried for one plan corner before it is left out (each after the
+/// last one was blocked again: the obstacle is seen a little more each time).
+pub const MAX_DETOURS: usize = 12;
+
+pub use super::outcome::{Journalling, LocalizedError, LocalizedReport, Stop, StopObserver};
 
 /// Settings of a localized mission.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,6 +76,16 @@ pub struct LocalizedConfig {
     pub lateral_sigma_mm: f64,
     /// Ultrasound measurements averaged per transducer and stop.
     pub us_repeats: u32,
+    /// The plan's margin, mm: a leg whose corner lies less than this (and three standard
+    /// deviations of the estimate) beyond the obstacle the guard stops the robot at ends there
+    /// (a wall at the end of a lane, reached as near as is safe).
+    pub margin_mm: f64,
+    /// Drive around what blocks a leg (else stop the mission there).
+    pub detour: bool,
+    /// Search the start pose from the readings before the first move
+    /// ([`super::start_search`]); else the filter starts from the plan's start with
+    /// [`LocalizeConfig::start_sigma_mm`].
+    pub search_start: bool,
 }
 
 impl Default for LocalizedConfig {
@@ -80,98 +99,11 @@ impl Default for LocalizedConfig {
             learn_geometry: true,
             lateral_sigma_mm: 1.5,
             us_repeats: 1,
+            margin_mm: 0.0,
+            detour: true,
+            search_start: true,
         }
     }
-}
-
-/// One stop of the robot, for an observer.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stop {
-    /// The corner being driven to.
-    pub corner: usize,
-    /// The move just driven.
-    pub kind: MoveKind,
-    /// The counters the robot stands at.
-    pub counts: (i32, i32),
-    /// The estimate after the readings.
-    pub estimate: Estimate,
-    /// Time spent reading the sensors at this stop, s.
-    pub sensing_s: f64,
-    /// The readings.
-    pub readings: Readings,
-}
-
-/// Hears of every stop (tests compare the estimate with the simulator's truth).
-pub trait StopObserver {
-    /// The robot stopped and was localized.
-    fn stop(&mut self, _s: &Stop) {}
-}
-
-impl StopObserver for () {}
-
-/// What a localized mission did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LocalizedReport {
-    /// Corners of the merged plan.
-    pub corners: usize,
-    /// Moves driven.
-    pub moves: usize,
-    /// Of which rotations.
-    pub rotations: usize,
-    /// Stops with sensor readings.
-    pub stops: usize,
-    /// Time spent reading sensors, s.
-    pub sensing_s: f64,
-    /// Request lines of the sensor readings.
-    pub sensing_lines: u64,
-    /// Bytes of the sensor readings (requests and replies).
-    pub sensing_bytes: u64,
-    /// Whole mission time, s.
-    pub elapsed_s: f64,
-    /// The last estimate.
-    pub last: Option<Estimate>,
-    /// Largest position spread of the estimate over the mission, mm.
-    pub max_spread_mm: f64,
-}
-
-/// Why a localized mission stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum LocalizedError {
-    /// The robot or the link failed.
-    #[error(transparent)]
-    Robot(#[from] RobotError),
-    /// The link failed between moves.
-    #[error(transparent)]
-    Link(#[from] LinkError),
-    /// The estimate lost confidence; the robot was stopped.
-    #[error(
-        "localization lost on the way to waypoint {corner} of {corners}, after {moves} moves: {error}; the robot was stopped"
-    )]
-    Lost {
-        /// Corner index.
-        corner: usize,
-        /// Corners in all.
-        corners: usize,
-        /// Moves driven.
-        moves: usize,
-        /// Why.
-        error: LocalizeError,
-    },
-    /// A corner was not reached within [`MAX_MOVES_PER_CORNER`] moves.
-    #[error(
-        "waypoint {corner} of {corners} not reached after {moves} moves; the robot was stopped"
-    )]
-    NotReached {
-        /// Corner index.
-        corner: usize,
-        /// Corners in all.
-        corners: usize,
-        /// Moves tried for it.
-        moves: usize,
-    },
-    /// The plan cannot be driven.
-    #[error("{0}")]
-    Plan(String),
 }
 
 /// The plan's waypoints with repeats dropped and collinear runs merged (the corners where the
@@ -242,6 +174,10 @@ struct Run<'a, P, C> {
     stop: &'a AtomicBool,
     obs: &'a mut dyn StopObserver,
     report: LocalizedReport,
+    /// The IR readings of the last stop.
+    last_ir: Option<[u16; 9]>,
+    /// The journal, written at every stop and mark.
+    journal: Option<&'a mut LocalizedJournal>,
 }
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
@@ -266,7 +202,15 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
                 error,
             });
         }
+        self.last_ir = readings.ir;
         let estimate = self.loc.estimate();
+        if let Some(ir) = &readings.ir {
+            let seen = unmapped_points(self.loc.map(), &self.cfg.localize.sensors, &estimate, ir);
+            self.mark(&seen)?;
+        }
+        if let Some(j) = self.journal.as_deref_mut() {
+            j.stop(corner, self.counts, &self.loc.state())?;
+        }
         self.report.max_spread_mm = self.report.max_spread_mm.max(estimate.spread_mm);
         self.report.last = Some(estimate);
         self.obs.stop(&Stop {
@@ -289,8 +233,18 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             ..*mv
         };
         let index = self.report.moves;
-        self.drv.drive_move(index, &target, self.counts)?;
-        self.drv.confirm(index, &target, None)?;
+        if mv.kind == MoveKind::Straight {
+            let (cfg, model) = (self.cfg.mission, self.cfg.localize.sensors);
+            let link = self.drv.link();
+            let end =
+                guard::drive_straight(link, &cfg, &model, index, &target, self.counts, self.stop)?;
+            if let Guarded::Stopped { .. } = end {
+                self.report.guard_stops += 1;
+            }
+        } else {
+            self.drv.drive_move(index, &target, self.counts)?;
+            self.drv.confirm(index, &target, None)?;
+        }
         let now = self.drv.link().read_counters()?;
         self.loc.predict(
             i64::from(now.0) - i64::from(self.counts.0),
@@ -302,6 +256,34 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             self.report.rotations += 1;
         }
         Ok(())
+    }
+
+    /// Mark `points_mm` in the working map.
+    fn mark(&mut self, points_mm: &[(f64, f64)]) -> Result<(), LocalizedError> {
+        if let Some(m) = self.loc.map().with_obstacles(points_mm) {
+            if let Some(j) = self.journal.as_deref_mut() {
+                j.marks(points_mm)?;
+            }
+            let before = self.loc.map().map().free_px();
+            self.report.marked_px += before - m.map().free_px();
+            self.loc.set_map(m);
+        }
+        Ok(())
+    }
+
+    /// Mark what blocks the way (the point the blocking sensor sees, from the estimate `e`).
+    fn mark_blocker(&mut self, e: &Estimate, b: &Blocker) -> Result<(), LocalizedError> {
+        let m = self.cfg.localize.sensors;
+        let a = e.pose.heading_rad - super::sensors::IR_DIRECTIONS_DEG[b.sensor].to_radians();
+        let d = m.body_radius_mm + super::detour::central_mm(&m, b.reading);
+        self.mark(&[(e.pose.x_mm + d * a.cos(), e.pose.y_mm + d * a.sin())])
+    }
+
+    /// The clearance a way around keeps: the body's radius and the plan's margin, less a
+    /// pixel (the plan's own lanes keep the margin to the pixel).
+    fn detour_clearance_mm(&self) -> f64 {
+        let map = self.loc.map();
+        self.cfg.localize.sensors.body_radius_mm + (self.cfg.margin_mm - map.mm_per_px()).max(0.0)
     }
 
     /// The room along the leg from `from` to `to`: the smallest clearance of the robot's centre,
@@ -327,7 +309,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     /// move's start) and from the diameter ratio's uncertainty `σ_E`, which bends it:
     /// `σ(L) = hypot(L σ_h, L² σ_E / (2 B))`.
     fn piece_mm(&self, e: &Estimate, drive: &DriveConfig, budget_mm: f64) -> f64 {
-        let sigma_h = e.spread_rad.hypot(self.slip_heading(drive));
+        let sigma_h = e.spread_rad.hypot(slip_heading(drive, e.slip));
         let sigma_e = e.ratio_spread;
         let b = drive.wheel_base_mm;
         let drift = |l: f64| (l * sigma_h).hypot(l * l * sigma_e / (2.0 * b));
@@ -349,18 +331,19 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         }
         lo
     }
+}
 
-    /// A move's heading noise from slip (its start ramp), rad: what a piece starts with
-    /// besides the estimate's own uncertainty.
-    fn slip_heading(&self, drive: &DriveConfig) -> f64 {
-        let v = drive.max_speed_mm_s();
-        let ramp = v * v / drive.est_acc_mm_s2 / 2.0;
-        std::f64::consts::SQRT_2 * self.cfg.localize.slip * ramp / drive.wheel_base_mm
-    }
+/// A move's heading noise from a wheel slip of `slip` on its start ramp, rad: what a piece
+/// starts with besides the estimate's own uncertainty.
+fn slip_heading(drive: &DriveConfig, slip: f64) -> f64 {
+    let v = drive.max_speed_mm_s();
+    let ramp = v * v / drive.est_acc_mm_s2 / 2.0;
+    std::f64::consts::SQRT_2 * slip * ramp / drive.wheel_base_mm
 }
 
 /// Drive the plan `waypoints_mm` (image frame, mm) on the robot behind `link`, standing at
 /// `start` with its counters about to be zeroed, localizing it on `map` at every stop.
+#[allow(clippy::too_many_arguments)] // the link, the plan, start and map, settings, Ctrl-C, observer, journal
 pub fn run_localized<P: Read + Write, C: Clock>(
     link: &mut Link<P, C>,
     waypoints_mm: &[(f64, f64)],
@@ -369,6 +352,7 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     cfg: &LocalizedConfig,
     stop: &AtomicBool,
     obs: &mut dyn StopObserver,
+    journal: Journalling<'_>,
 ) -> Result<LocalizedReport, LocalizedError> {
     let corners = corners(waypoints_mm);
     if corners.is_empty() {
@@ -382,22 +366,74 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     if cfg.mission.firmware.is_none() {
         drv.connect()?;
     }
-    drv.zero_counters()?;
+    let (journal, resume) = match journal {
+        Journalling::Off => (None, None),
+        Journalling::Record(j) => (Some(j), None),
+        Journalling::Resume(j, r) => (Some(j), Some(r)),
+    };
+    if resume.is_none() {
+        drv.zero_counters()?;
+    }
     drv.set_profile()?;
     drv.link().request(&Command::Configure { index: 0, value: US_ALL })?;
     let mut lcfg = cfg.localize;
     lcfg.sensors.us_averaged = f64::from(cfg.us_repeats.max(1));
-    let loc = Localizer::new(map, start, drive0, lcfg);
+    // Where the robot was put down: searched around the plan's start before the first move.
+    let mut origin = start;
+    let mut start_offset = (0.0, 0.0);
+    if cfg.search_start && resume.is_none() {
+        let first = read_sensors(drv.link(), cfg.us_repeats)?;
+        let found = search_start(&map, &lcfg.sensors, start, &first);
+        origin = found.pose;
+        lcfg.start_sigma_mm = found.sigma_mm;
+        lcfg.start_sigma_deg = found.sigma_deg;
+        start_offset = (
+            found.pose.distance_mm(&start),
+            wrap_angle(found.pose.heading_rad - start.heading_rad).to_degrees(),
+        );
+    }
+    let mut counts = (0, 0);
+    let mut first = 0;
+    let mut map = map;
+    if let Some(r) = &resume {
+        origin = r.filter.pose();
+        if let Some(m) = map.with_obstacles(&r.marks) {
+            map = m;
+        }
+    }
+    let mut loc = Localizer::new(map, origin, drive0, lcfg);
+    if let Some(r) = &resume {
+        // The robot stands where it stopped: the counters say how far the move on its way
+        // went after the journal's last stop.
+        loc.restore(&r.filter);
+        counts = drv.link().read_counters()?;
+        loc.predict(
+            i64::from(counts.0) - i64::from(r.counts.0),
+            i64::from(counts.1) - i64::from(r.counts.1),
+        );
+        first = r.corner;
+    }
     let mut run = Run {
         drv,
         cfg: *cfg,
         loc,
-        counts: (0, 0),
+        counts,
         stop,
         obs,
-        report: LocalizedReport { corners: corners.len(), ..LocalizedReport::default() },
+        report: LocalizedReport {
+            corners: corners.len(),
+            start_offset,
+            ..LocalizedReport::default()
+        },
+        last_ir: None,
+        journal,
     };
-    let result = drive_corners(&mut run, &corners);
+    let mut result = drive_corners(&mut run, &corners, first);
+    if result.is_ok() {
+        if let Some(j) = run.journal.as_deref_mut() {
+            result = j.done().map_err(LocalizedError::from);
+        }
+    }
     run.report.elapsed_s = run.drv.link().clock().now().saturating_sub(t0).as_secs_f64();
     match result {
         Ok(()) => Ok(run.report),
@@ -418,21 +454,33 @@ pub fn run_localized<P: Read + Write, C: Clock>(
 fn drive_corners<P: Read + Write, C: Clock>(
     run: &mut Run<'_, P, C>,
     corners: &[(f64, f64)],
+    first: usize,
 ) -> Result<(), LocalizedError> {
-    run.sense(0, MoveKind::Rotate)?;
-    let mut i = 1;
+    run.sense(first, MoveKind::Rotate)?;
+    // The legs' ends: the plan's corners, and the corners of the ways around what blocks them
+    // (`plan[i]`: the plan corner leg `i` ends at, `None` for a way around).
+    let mut legs: Vec<(f64, f64)> = corners.to_vec();
+    let mut plan: Vec<Option<usize>> = (0..corners.len()).map(Some).collect();
+    let plan_index = |plan: &[Option<usize>], i: usize| {
+        plan[i..].iter().flatten().next().copied().unwrap_or(corners.len() - 1)
+    };
+    let mut i = first.max(1);
     let mut tries = 0;
-    while i < corners.len() {
+    // Ways around tried for the next plan corner.
+    let mut detours = 0;
+    while i < legs.len() {
         if run.stop.load(Ordering::Relaxed) {
             run.drv.link().stop_wheels()?;
             return Err(RobotError::Interrupted { confirmed: run.report.moves }.into());
         }
         let e = run.loc.estimate();
-        let target = corners[i];
+        let target = legs[i];
+        let corner = plan_index(&plan, i);
         let here = (e.pose.x_mm, e.pose.y_mm);
         let (dx, dy) = (target.0 - here.0, target.1 - here.1);
         let dist = dx.hypot(dy);
         if dist <= run.cfg.arrive_mm {
+            detours = if plan[i].is_some() { 0 } else { detours };
             i += 1;
             tries = 0;
             continue;
@@ -440,7 +488,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
         tries += 1;
         if tries > MAX_MOVES_PER_CORNER {
             return Err(LocalizedError::NotReached {
-                corner: i,
+                corner,
                 corners: corners.len(),
                 moves: tries - 1,
             });
@@ -468,26 +516,83 @@ fn drive_corners<P: Read + Write, C: Clock>(
             * turn.abs().min(std::f64::consts::FRAC_PI_2).sin();
         let tolerance = (0.1 * budget).clamp(0.5, 5.0);
         // Facing the goal closely enough: drive straight on (the compiler starts facing it).
-        let heading = if turn.abs() < std::f64::consts::FRAC_PI_2 && miss <= tolerance {
-            aim
-        } else {
-            e.pose.heading_rad
-        };
-        let plan = [here, goal];
-        let mut c = Compiler::new(&plan, Some(heading), &drive).final_approach(false);
+        let straight_on = turn.abs() < std::f64::consts::FRAC_PI_2 && miss <= tolerance;
+        let (mut goal, mut heading) = (goal, if straight_on { aim } else { e.pose.heading_rad });
+        // The guard: never farther straight on than the IR sensors of this stop allow.
+        let blocker = run
+            .last_ir
+            .filter(|_| straight_on)
+            .and_then(|ir| guard::free_travel(&run.cfg.localize.sensors, &ir, true));
+        if let Some(b) = blocker {
+            let length = (goal.0 - here.0).hypot(goal.1 - here.1);
+            if b.travel_mm <= run.cfg.arrive_mm {
+                // Nothing left to drive this way: a wall at the leg's end within the margin
+                // (the corner reached as near as is safe), or something in the way.
+                let beyond = dist - b.travel_mm;
+                if beyond <= run.cfg.margin_mm + 3.0 * e.spread_mm {
+                    run.report.near_corners += 1;
+                    detours = if plan[i].is_some() { 0 } else { detours };
+                    i += 1;
+                    tries = 0;
+                    continue;
+                }
+                if !run.cfg.detour {
+                    return Err(LocalizedError::Blocked {
+                        corner,
+                        corners: corners.len(),
+                        moves: run.report.moves,
+                        blocker: b,
+                        ahead_mm: beyond,
+                    });
+                }
+                // Something in the way: marked, and driven around, or the corner left out.
+                run.mark_blocker(&e, &b)?;
+                detours += 1;
+                let way = (detours <= MAX_DETOURS)
+                    .then(|| way_around(run.loc.map(), here, target, run.detour_clearance_mm()))
+                    .flatten()
+                    .filter(|w| w.len() > 2);
+                tries = 0;
+                match way {
+                    Some(way) => {
+                        let inner = &way[1..way.len() - 1];
+                        legs.splice(i..i, inner.iter().copied());
+                        plan.splice(i..i, inner.iter().map(|_| None));
+                        run.report.detours += 1;
+                    }
+                    None => {
+                        if plan[i].is_some() {
+                            run.report.skipped += 1;
+                            run.report.first_skipped.get_or_insert(corner);
+                            detours = 0;
+                        }
+                        i += 1;
+                    }
+                }
+                continue;
+            }
+            let allowed = b.travel_mm - run.cfg.arrive_mm;
+            if length > allowed {
+                goal = (here.0 + dx * allowed / dist, here.1 + dy * allowed / dist);
+                heading = aim_heading(here, goal, &drive);
+            }
+        }
+        let ends = [here, goal];
+        let mut c = Compiler::new(&ends, Some(heading), &drive).final_approach(false);
         let Some(mv) = c.next() else {
             if let Some(err) = c.error() {
                 return Err(LocalizedError::Plan(format!(
-                    "cannot compile the move to waypoint {i}: {err}"
+                    "cannot compile the move to waypoint {corner}: {err}"
                 )));
             }
             // Within a pulse: reached.
+            detours = if plan[i].is_some() { 0 } else { detours };
             i += 1;
             tries = 0;
             continue;
         };
         run.drive(&mv)?;
-        run.sense(i, mv.kind)?;
+        run.sense(corner, mv.kind)?;
     }
     Ok(())
 }
