@@ -172,6 +172,20 @@ fn the_readme_session_plans_drives_is_interrupted_and_resumes() {
     let (code, _, err) =
         wait(&mut command(SESSION[4], &pty, dir.path()).spawn().unwrap(), "resume");
     assert_eq!(code, Some(0), "{err}");
+    // Ctrl-C brakes the robot where it is: if it was in the last metres of the next move, the
+    // resume finds that move done from the robot's counters (and says so) instead of driving it.
+    let c = confirmed;
+    let complete = if err.contains(&format!("move {} recorded as done by its counters", c + 1)) {
+        format!(
+            "mission complete: {n} moves: {} moves driven (moves {} to {n}), 1 found done from \
+             the robot's counters (move {}), {c} confirmed before;",
+            n - c - 1,
+            c + 2,
+            c + 1
+        )
+    } else {
+        complete
+    };
     assert!(err.contains(&complete), "{err}");
     // The README's own example adds up the same way (its counts: a stop in move 97).
     let block = readme_session().join("\n");

@@ -81,7 +81,8 @@ pub(crate) fn prune(
     bufs.cover.clear();
     rasterize_path(&mut bufs.cover, out[..n].iter().map(|w| w.p), scene.r);
     let mut covered = covered_free(&scene.coverable, &bufs.cover.view());
-    let need = scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 0.5;
+    // whole pixels: the goal is a promise (coverage_pct >= goal), not a rounding of it
+    let need = libm::ceil(scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 1e-9);
     if (covered as f64) < need {
         return built; // nothing to spare (the plan reports what it reached)
     }
