@@ -195,10 +195,27 @@ fn a_map_in_frames_is_planned_and_covered_on_board() {
         assert_eq!(reply, want);
     }
     let events = c.log_onboard();
-    let Some(OnBoardEvent::PlanStarted { waypoints, moves }) = events.first().copied() else {
+    let Some(OnBoardEvent::Planned { waypoints, moves }) = events.first().copied() else {
         panic!("not planned: {events:?}");
     };
     assert!(waypoints > 4 && moves > 4, "{waypoints} waypoints, {moves} moves");
+    // The plan is held: nothing moves until the host says `PlanDrive` (of this map).
+    c.wait(1_000_000);
+    assert_eq!(c.fw.mission_progress(), None);
+    assert_eq!(c.cmd("R"), "r,0,0");
+    let drive = |map_id| Body::PlanDrive(khepera_protocol::frame::PlanDrive { map_id });
+    assert_eq!(c.cmd(&q_line(500, drive(4))), "q,order,500", "another map's plan");
+    assert_eq!(c.cmd(&q_line(501, drive(3))), "q,ok,501");
+    c.wait(200_000);
+    let progress = c.fw.mission_progress();
+    assert!(progress.is_some(), "driving");
+    // A repeat (after a lost reply) does not restart it.
+    assert_eq!(c.cmd(&q_line(502, drive(3))), "q,ok,502");
+    assert_eq!(c.fw.mission_progress(), progress);
+    assert_eq!(
+        c.log_onboard().get(1).copied(),
+        Some(OnBoardEvent::PlanStarted { waypoints, moves })
+    );
     let mut t = 0;
     while c.fw.mission_progress().is_some() {
         c.wait(1_000_000);

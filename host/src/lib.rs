@@ -18,6 +18,7 @@ pub mod error;
 pub mod localize;
 pub mod localized_mission;
 pub mod maps;
+pub mod onboard_link;
 pub mod outputs;
 pub mod pictures;
 pub mod planfile;

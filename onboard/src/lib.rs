@@ -5,9 +5,10 @@
 //! Compact frames (`khepera_protocol::frame`) carry a compiled mission, or an occupancy map that
 //! the robot plans on board with `isoc-core` ([`planner`]); the robot then drives the moves
 //! itself, as the host would (`I,l0,l0`, `J`, then `F`/`P` to each target in turn: [`OnBoard::start`]
-//! and [`OnBoard::step`] over the robot's [`Base`]). A host reads the on-board plan back as a
-//! mission transfer ([`Body::PlanRead`], answered by a frame reply), so it holds, CRC-checked,
-//! the very moves the robot drives.
+//! and [`OnBoard::step`] over the robot's [`Base`]). A committed mission starts at once; a
+//! committed map is planned and the plan held: a host reads it back as a mission transfer
+//! ([`Body::PlanRead`], answered by a frame reply), so it holds, CRC-checked, the very moves the
+//! robot would drive, checks them against the map, and only then says [`Body::PlanDrive`].
 //!
 //! A stock Khepera III answers `$` to `Q`; so does a firmware without on-board memory. With
 //! memory, `Q` answers `q,version,1` and frames are answered as `protocol/FORMAT.md` specifies.
@@ -23,7 +24,8 @@
 #![warn(missing_docs)]
 
 use khepera_protocol::frame::{
-    parse_q_line, Body, Envelope, FrameStatus, QReply, QRequest, Receiver, WireMove, FORMAT_VERSION,
+    parse_q_line, Body, Envelope, FrameStatus, PlanDrive, QReply, QRequest, Receiver, WireMove,
+    FORMAT_VERSION,
 };
 use khepera_protocol::motion::DriveConfig;
 
@@ -58,7 +60,14 @@ pub enum OnBoardEvent {
         /// Moves in the mission.
         moves: usize,
     },
-    /// A committed map was planned on board; its mission started executing.
+    /// A committed map was planned on board; the plan is held until [`Body::PlanDrive`].
+    Planned {
+        /// Waypoints of the plan.
+        waypoints: usize,
+        /// Moves compiled from them.
+        moves: usize,
+    },
+    /// The on-board plan started executing ([`Body::PlanDrive`]).
     PlanStarted {
         /// Waypoints of the plan.
         waypoints: usize,
@@ -154,6 +163,8 @@ pub struct OnBoard<'a> {
     receiver: Receiver<'a>,
     plan_moves: &'a mut [WireMove],
     plan_len: usize,
+    /// Waypoints of the last on-board plan.
+    plan_waypoints: usize,
     /// What the last on-board plan's read-back header says (`None`: no plan).
     plan_header: Option<khepera_protocol::frame::MissionHeader>,
     exec: Option<Execution>,
@@ -168,6 +179,7 @@ impl<'a> OnBoard<'a> {
             receiver: Receiver::new(mem.map_bits, mem.mission_moves),
             plan_moves: mem.plan_moves,
             plan_len: 0,
+            plan_waypoints: 0,
             plan_header: None,
             exec: None,
             #[cfg(feature = "planner")]
@@ -269,6 +281,10 @@ impl<'a> OnBoard<'a> {
             };
             return (answer, None, None);
         }
+        if let Body::PlanDrive(d) = &env.body {
+            let (status, start) = self.drive_plan(d);
+            return (Answer::Status(QReply::Status { status, seq: Some(env.seq) }), start, None);
+        }
         let (reply, start, event) = self.handle_frame(&env, drive);
         (Answer::Status(reply), start, event)
     }
@@ -307,19 +323,9 @@ impl<'a> OnBoard<'a> {
             Body::MapEnd(_) if !map_was_committed => {
                 let aborted = self.abort().or(aborted);
                 match self.plan(drive) {
+                    // Held: the host reads it back and checks it before `PlanDrive`.
                     Ok((waypoints, moves)) => {
-                        self.exec = Some(Execution {
-                            source: Source::Plan,
-                            current: 0,
-                            total: moves,
-                            profiled: true,
-                        });
-                        // The robot's current `J` profile drives the plan.
-                        let start = Start {
-                            profile: None,
-                            event: OnBoardEvent::PlanStarted { waypoints, moves },
-                        };
-                        (reply, Some(start), aborted)
+                        (reply, None, aborted.or(Some(OnBoardEvent::Planned { waypoints, moves })))
                     }
                     Err(f) => {
                         let status = match f {
@@ -332,6 +338,25 @@ impl<'a> OnBoard<'a> {
             }
             _ => (reply, None, aborted),
         }
+    }
+
+    /// `PlanDrive`: start driving the held plan of that map (a repeat while it runs, after a
+    /// lost reply, is `ok` without a restart); `order` without one.
+    fn drive_plan(&mut self, d: &PlanDrive) -> (FrameStatus, Option<Start>) {
+        let Some(h) = self.plan_header.filter(|h| h.mission_id == d.map_id) else {
+            return (FrameStatus::Order, None);
+        };
+        if self.exec.is_some_and(|e| e.source == Source::Plan) {
+            return (FrameStatus::Ok, None);
+        }
+        let profiled = h.target == 0;
+        let total = self.plan_len;
+        self.exec = Some(Execution { source: Source::Plan, current: 0, total, profiled });
+        let start = Start {
+            profile: profiled.then_some((h.max_speed, h.acc)),
+            event: OnBoardEvent::PlanStarted { waypoints: self.plan_waypoints, moves: total },
+        };
+        (FrameStatus::Ok, Some(start))
     }
 
     /// Plan the committed map: `(waypoints, moves)`.
@@ -354,6 +379,7 @@ impl<'a> OnBoard<'a> {
         let (waypoints, moves) =
             planner::plan_and_compile(header, bits, mem, drive, self.plan_moves)?;
         self.plan_len = moves;
+        self.plan_waypoints = waypoints;
         self.plan_header = Some(readback::header(header, drive, &self.plan_moves[..moves]));
         Ok((waypoints, moves))
     }

@@ -46,6 +46,7 @@ fn sample_bodies() -> Vec<Body> {
         Body::MapChunk(MapChunk { index: 0, bytes: heapless::Vec::new() }),
         Body::MapEnd(TransferEnd { id: 42, chunks: 256, crc32: 0 }),
         Body::Abort,
+        Body::PlanDrive(khepera_protocol::frame::PlanDrive { map_id: 42 }),
     ]
 }
 

@@ -67,6 +67,8 @@ fn arb_body() -> impl Strategy<Value = Body> {
         map_chunk,
         arb_end().prop_map(Body::MapEnd),
         Just(Body::Abort),
+        any::<u16>()
+            .prop_map(|map_id| Body::PlanDrive(khepera_protocol::frame::PlanDrive { map_id })),
     ]
 }
 

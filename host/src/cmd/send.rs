@@ -211,6 +211,16 @@ pub struct SendArgs {
     #[arg(long, conflicts_with_all = ["journal", "resume", "no_map_check", "dry_run"])]
     pub localize: bool,
 
+    /// Send the mission as CRC-protected mission frames (the `Q` extension) instead of one
+    /// text move at a time; the robot drives it by itself, the host follows its counters.
+    #[arg(long, conflicts_with_all = ["localize", "dry_run", "onboard"])]
+    pub compact: bool,
+
+    /// Upload the plan's map as frames; the robot plans it on board, the host reads the plan
+    /// back and checks it against the map before the robot drives it (the `Q` extension).
+    #[arg(long, conflicts_with_all = ["localize", "dry_run", "no_map_check"])]
+    pub onboard: bool,
+
     /// --localize: the robot's random slip as the filter assumes it, the standard deviation of
     /// each wheel's relative travel error while it accelerates or brakes (khepera-sim's --slip).
     /// The default suits a slip of 1 %; a smaller value than the robot's makes the filter
@@ -232,6 +242,9 @@ pub enum SendError {
     /// A `--localize` mission stopped (the robot was stopped).
     #[error("{0}")]
     Localized(crate::localized_mission::LocalizedError),
+    /// `--compact` or `--onboard` could not hand the mission to the robot (it did not move).
+    #[error("{0}")]
+    OnBoard(crate::onboard_link::OnBoardError),
     /// The robot or link failed.
     #[error("{error}")]
     Robot {
@@ -322,6 +335,7 @@ impl SendError {
             }
             SendError::Robot { .. } => EXIT_ROBOT,
             SendError::Localized(e) => super::localized::exit_code(e),
+            SendError::OnBoard(e) => e.exit_code(),
         }
     }
 }
@@ -437,7 +451,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         }
         return r.map(|_| ());
     }
-    let res = send_over(args, &mission, port, path, stop, &mut (), false);
+    let res = crate::onboard_link::send(args, &mission, port, path, stop, &mut (), false);
     match res {
         Ok(o) => {
             eprint_line(&format!("isoc send: {}", complete_text(&o)));

@@ -103,7 +103,7 @@ impl Envelope {
     }
 }
 
-/// The messages. The postcard variant index (0..=7, in this order) is the wire tag.
+/// The messages. The postcard variant index (0..=8, in this order) is the wire tag.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, MaxSize)]
 pub enum Body {
     /// 0: starts a mission transfer (discards any previous one).
@@ -124,6 +124,18 @@ pub enum Body {
     /// as a mission transfer (header, chunks, end: [`PlanRead`]); answered by a frame reply
     /// ([`encode_q_frame_reply`]), or a status when there is no such frame.
     PlanRead(PlanRead),
+    /// 8: drive the plan the robot made of map `map_id` ([`PlanDrive`]): a robot plans a
+    /// committed map and holds the plan, so that the host can read it back and check it
+    /// before anything moves.
+    PlanDrive(PlanDrive),
+}
+
+/// Start driving the on-board plan of map `map_id` (the id of its [`MapHeader`]), with the
+/// `J` profile its read-back header names. Answered `ok`; `order` without such a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, MaxSize)]
+pub struct PlanDrive {
+    /// The planned map's id.
+    pub map_id: u16,
 }
 
 /// Read-back of the robot's on-board plan: frame `index` of the mission transfer that would

@@ -12,7 +12,7 @@ use crate::error::eprint_line;
 use crate::robot::drive_constants::{self};
 use crate::robot::journal::{self, Journal};
 use crate::robot::{
-    run_mission, DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer,
+    DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer,
     ResumePoint, RobotError, SystemClock,
 };
 
@@ -273,7 +273,7 @@ pub fn send_over<P: Read + Write>(
         reset_allowance_mm: reset_allowance_mm(&mission.plan),
         ..mission_config(args, mission.drive)
     };
-    let result = run_mission(&mut link, &mission.moves, &cfg, resume, stop, &mut obs);
+    let result = crate::onboard_link::drive(args, link, mission, &cfg, resume, stop, &mut obs);
     if let Some(b) = &obs.bar {
         b.abandon();
     }
