@@ -498,3 +498,109 @@ fn the_mcu_plans_a_map_sent_over_its_uart_as_the_host_does() {
         got.len()
     );
 }
+
+/// A small room (48 x 36 px, a wall of one pixel all round) as a PGM file: its missions take a
+/// few seconds of real time on the serve image.
+fn small_room(path: &Path) {
+    let (w, h) = (48usize, 36usize);
+    let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
+    for y in 0..h {
+        for x in 0..w {
+            let wall = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            bytes.push(if wall { 0 } else { 255 });
+        }
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Records the moves confirmed to the sender's observer.
+#[derive(Default)]
+struct Confirmed(Vec<(usize, i32, i32)>);
+
+impl isoc_host::robot::Observer for Confirmed {
+    fn confirmed(
+        &mut self,
+        index: usize,
+        mv: &khepera_protocol::motion::Move,
+    ) -> Result<isoc_host::robot::Flow, String> {
+        self.0.push((index, mv.left, mv.right));
+        Ok(isoc_host::robot::Flow::Continue)
+    }
+}
+
+/// `isoc send --compact` and `--onboard` drive a mission end to end on the Cortex-M4F serve
+/// image over its UART: the mission in frames, then the map planned on the MCU, read back,
+/// checked against the map by the host and driven; the moves the host confirms are the host's
+/// compiled ones, then those the same firmware code plans on x86_64.
+#[test]
+fn isoc_send_compact_and_onboard_drive_the_serve_image() {
+    use isoc_host::cmd::send::load_mission;
+    use isoc_host::onboard_link;
+    use khepera_protocol::frame::{packed_len, set_cell, MapHeader, WireMove};
+    use khepera_sim::onboard::planner::{plan_and_compile, PlannerBuffers};
+    use khepera_sim::onboard::MAX_MOVES;
+    use serialport::SerialPort as _;
+    use std::sync::atomic::AtomicBool;
+
+    run();
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("room.pgm");
+    small_room(&map);
+    let plan_path = dir.path().join("plan.json");
+    let plan = isoc_e2e::plan(&map, "130mm", 7.65, &plan_path);
+    let p = plan_path.to_str().unwrap();
+
+    let mut qemu = ServeImage::start();
+    qemu.master.set_timeout(std::time::Duration::from_millis(5)).unwrap();
+    let stop = AtomicBool::new(false);
+    let quiet = isoc_e2e::quiet();
+
+    // --compact: the host's moves, sent as mission frames.
+    let args = isoc_e2e::send_args(&[p, "--compact", "--port", "qemu", "--poll-ms", "2"]);
+    let mission = load_mission(&args).unwrap();
+    let mut tap = Confirmed::default();
+    let out = onboard_link::send(&args, &mission, &mut qemu.master, "qemu", &stop, &mut tap, quiet)
+        .unwrap_or_else(|e| panic!("--compact on the MCU: {e}"));
+    assert_eq!(out.report.moves_driven, mission.moves.len());
+    let want: Vec<_> =
+        mission.moves.iter().enumerate().map(|(i, m)| (i, m.left, m.right)).collect();
+    assert_eq!(tap.0, want, "--compact: every move confirmed, in order");
+
+    // --onboard: the MCU plans the room; the same firmware code on x86_64 is the referee.
+    let args = isoc_e2e::send_args(&[p, "--onboard", "--port", "qemu", "--poll-ms", "2"]);
+    let mission = load_mission(&args).unwrap();
+    let mut tap = Confirmed::default();
+    let out = onboard_link::send(&args, &mission, &mut qemu.master, "qemu", &stop, &mut tap, quiet)
+        .unwrap_or_else(|e| panic!("--onboard on the MCU: {e}"));
+    let m = mapio::load(&map).unwrap();
+    let (w, h) = (m.width() as u16, m.height() as u16);
+    let mut bits = vec![0u8; packed_len(w, h)];
+    for y in 0..h {
+        for x in 0..w {
+            set_cell(&mut bits, w, x, y, !m.is_free(i64::from(x), i64::from(y)));
+        }
+    }
+    let res = plan.resolution_mm_per_px;
+    let header = MapHeader {
+        map_id: onboard_link::ONBOARD_MAP_ID,
+        width: w,
+        height: h,
+        resolution_mm: res as f32,
+        robot_width_mm: ((plan.robot_width_px + 2.0 * plan.margin_px) * res) as f32,
+        start_x: plan.start_px[0].floor() as u16,
+        start_y: plan.start_px[1].floor() as u16,
+        start_heading_rad: plan.start_heading_deg.to_radians() as f32,
+    };
+    let drive = khepera_sim::FirmwareConfig::default().drive.to_drive_config();
+    let mut buffers = PlannerBuffers::new();
+    let mut moves = vec![WireMove::default(); MAX_MOVES];
+    let (_, n) = plan_and_compile(&header, &bits, &mut buffers.memory(), &drive, &mut moves)
+        .expect("the room plans on x86_64");
+    let want: Vec<_> = moves[..n].iter().enumerate().map(|(i, m)| (i, m.left, m.right)).collect();
+    assert_eq!(out.report.moves_driven, n);
+    assert_eq!(tap.0, want, "--onboard: the MCU's plan, every move confirmed, in order");
+    eprintln!(
+        "the serve image drove --compact ({} moves) and --onboard ({n} moves, planned on the MCU)",
+        mission.moves.len()
+    );
+}
