@@ -173,3 +173,42 @@ fn a_stock_robot_is_refused_before_anything_moves() {
         assert!(report.onboard.is_empty());
     }
 }
+
+/// The `isoc` program: `send --onboard` drives a mission to the end (exit 0), and `send
+/// --compact` on a stock robot is refused with what to do instead (exit 1), the robot unmoved.
+#[test]
+fn the_isoc_program_sends_onboard_and_refuses_a_stock_robot() {
+    use std::process::{Command, Stdio};
+    const ISOC: &str = env!("CARGO_BIN_EXE_isoc-e2e-isoc");
+    let s = setup();
+    let isoc = |mode: &str, port: &str| {
+        let o = Command::new(ISOC)
+            .args(["send", &s.plan_path, mode, "--port", port, "--poll-ms", "2"])
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        eprintln!("isoc send {mode}:\n{err}");
+        (o.status.code(), err)
+    };
+    let robot = Sim::start(sim(&s, true, true));
+    let (code, err) = isoc("--onboard", &robot.path.clone());
+    let report = robot.finish();
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("mission complete") && err.contains("the robot planned"), "{err}");
+    assert!(report.collisions.is_empty(), "{:?}", report.collisions);
+
+    let robot = Sim::start(sim(&s, false, false));
+    let (code, err) = isoc("--compact", &robot.path.clone());
+    let report = robot.finish();
+    assert_eq!(code, Some(i32::from(EXIT_ROBOT)), "{err}");
+    assert!(
+        err.contains("stock Khepera III firmware") && err.contains("without --compact"),
+        "{err}"
+    );
+    assert!(report.onboard.is_empty());
+    assert_eq!(report.trace.first().map(|p| (p.x_mm, p.y_mm)), {
+        let f = report.final_pose;
+        Some((f.x_mm, f.y_mm))
+    });
+}
