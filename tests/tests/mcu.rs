@@ -572,7 +572,7 @@ fn isoc_send_compact_and_onboard_drive_the_serve_image() {
     let mut tap = Confirmed::default();
     let out = onboard_link::send(&args, &mission, &mut qemu.master, "qemu", &stop, &mut tap, quiet)
         .unwrap_or_else(|e| panic!("--onboard on the MCU: {e}"));
-    let m = mapio::load(&map).unwrap();
+    let m = maps::load(&map).unwrap();
     let (w, h) = (m.width() as u16, m.height() as u16);
     let mut bits = vec![0u8; packed_len(w, h)];
     for y in 0..h {

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use isoc_e2e::*;
 use isoc_host::cmd::send::{load_mission, SendError, EXIT_ROBOT};
 use isoc_host::onboard_link::{self, OnBoardError};
-use isoc_host::planio::PlanFile;
+use isoc_host::planfile::PlanFile;
 use isoc_host::robot::{Flow, Observer, RobotError};
 use khepera_protocol::motion::Move;
 use khepera_sim::onboard::OnBoardEvent;

@@ -12,8 +12,8 @@ use crate::error::eprint_line;
 use crate::robot::drive_constants::{self};
 use crate::robot::journal::{self, Journal};
 use crate::robot::{
-    DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer,
-    ResumePoint, RobotError, SystemClock,
+    DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer, ResumePoint, RobotError,
+    SystemClock,
 };
 
 use super::messages::{hms, last_confirmed_text, summary_text, where_text};
