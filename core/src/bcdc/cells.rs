@@ -1,6 +1,9 @@
 //! Steps 1 and 2 of BCDC: the sweep's cells and their adjacency, and each cell's lanes.
-
-use heapless::Vec;
+//!
+//! Memory: every buffer is carved from the caller's `u32` scratch ([`Stack`]), none from the
+//! stack frame (the Cortex-M budget of 1 KiB a frame): the cells and the adjacency stay for the
+//! cell tour, a slice's intervals and the per-cell lane counters are lent for the sweep only.
+//! A slice's runs are not kept: the sweep walks the slice again to hand them out.
 
 use super::*;
 use crate::beam::{for_each_run, region_box, Beam};
@@ -9,14 +12,16 @@ use crate::segments::lane_pieces;
 use crate::tour::cell_tour::{CellSet, Way};
 
 /// One cell: slices `first..=last` of the fine sweep, one interval on each.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
 pub(super) struct Cell {
     pub(super) first: u32,
     pub(super) last: u32,
-    /// The first slice's side needs no lane (the neighbour's last lane covers it).
-    pub(super) open_first: bool,
-    /// The last slice's side needs no lane.
-    pub(super) open_last: bool,
+    /// The first slice's side needs no lane (the neighbour's last lane covers it): 0 or 1.
+    pub(super) open_first: u8,
+    /// The last slice's side needs no lane: 0 or 1.
+    pub(super) open_last: u8,
+    pub(super) _pad: [u8; 2],
     /// Lanes; their segments (`nsegs`, lane by lane, each in order along the slice) start at
     /// `offset` in `segs`.
     pub(super) lanes: u32,
@@ -31,6 +36,70 @@ pub(super) struct Cell {
     pub(super) internal: [f32; 4],
     /// Orientation that drives the cell backwards, per orientation.
     pub(super) rev: [u8; 4],
+}
+
+/// `u32` words of one [`Cell`].
+pub(super) const CELL_WORDS: usize = core::mem::size_of::<Cell>() / 4;
+const _: () = assert!(core::mem::size_of::<Cell>() == 4 * CELL_WORDS);
+
+/// A fixed-capacity list in caller memory (a `heapless::Vec` that does not live in the frame).
+#[derive(Debug)]
+pub(super) struct Stack<'a, T> {
+    buf: &'a mut [T],
+    len: usize,
+}
+
+impl<'a, T: Copy> Stack<'a, T> {
+    pub(super) fn new(buf: &'a mut [T]) -> Self {
+        Stack { buf, len: 0 }
+    }
+
+    /// Appends `v`; `Err` when full.
+    pub(super) fn push(&mut self, v: T) -> Result<(), T> {
+        match self.buf.get_mut(self.len) {
+            Some(slot) => {
+                *slot = v;
+                self.len += 1;
+                Ok(())
+            }
+            None => Err(v),
+        }
+    }
+
+    pub(super) fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    pub(super) fn last_mut(&mut self) -> Option<&mut T> {
+        self.len.checked_sub(1).map(|i| &mut self.buf[i])
+    }
+}
+
+impl<T> core::ops::Deref for Stack<'_, T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.buf[..self.len]
+    }
+}
+
+impl<T> core::ops::DerefMut for Stack<'_, T> {
+    fn deref_mut(&mut self) -> &mut [T] {
+        &mut self.buf[..self.len]
+    }
+}
+
+/// The first `n` words of `words` (a [`Buffer::Scratch`] shortfall when it holds fewer) and
+/// the rest.
+pub(super) fn take(
+    words: &mut [u32],
+    n: usize,
+    total: usize,
+) -> Result<(&mut [u32], &mut [u32]), CapacityError> {
+    if words.len() < n {
+        let needed = total - words.len() + n;
+        return Err(CapacityError { buffer: Buffer::Scratch, needed, capacity: total });
+    }
+    Ok(words.split_at_mut(n))
 }
 
 /// Lane positions of a cell: lane `i` (for `i0 <= i <= i1`) lies on slice `lo + round(i * span /
@@ -75,16 +144,55 @@ impl LanePlan {
 }
 
 /// An interval of a slice: runs `r0..r1` of the slice, from `t0` to `t1` along the slice.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
 pub(super) struct Interval {
     pub(super) r0: u16,
     pub(super) r1: u16,
     pub(super) t0: f32,
     pub(super) t1: f32,
-    pub(super) cell: u16,
+    pub(super) cell: u32,
 }
 
-pub(super) type Runs = Vec<(Point, Point), MAX_SLICE_RUNS>;
+/// `u32` words of a slice's buffers: two slices' intervals, the overlap degrees and partners,
+/// the flags of the cells opened on the slice.
+pub(super) const SLICE_WORDS: usize =
+    2 * MAX_SLICE_INTERVALS * (core::mem::size_of::<Interval>() / 4)
+        + 3 * MAX_SLICE_INTERVALS / 2
+        + MAX_SLICE_INTERVALS / 4;
+
+/// The sweep's buffers for one slice and the one before, lent from the scratch.
+pub(super) struct SliceBufs<'a> {
+    prev: Stack<'a, Interval>,
+    cur: Stack<'a, Interval>,
+    cur_deg: &'a mut [u16],
+    cur_partner: &'a mut [u16],
+    prev_deg: &'a mut [u16],
+    opened_open: &'a mut [u8],
+}
+
+impl<'a> SliceBufs<'a> {
+    /// Carved from the front of `words` ([`SLICE_WORDS`]); `total` is the whole scratch (for
+    /// the shortfall).
+    pub(super) fn carve(words: &'a mut [u32], total: usize) -> Result<Self, CapacityError> {
+        let iw = MAX_SLICE_INTERVALS * (core::mem::size_of::<Interval>() / 4);
+        let (w, _) = take(words, SLICE_WORDS, total)?;
+        let (prev, w) = w.split_at_mut(iw);
+        let (cur, w) = w.split_at_mut(iw);
+        let (degs, flags) = w.split_at_mut(3 * MAX_SLICE_INTERVALS / 2);
+        let degs: &mut [u16] = bytemuck::cast_slice_mut(degs);
+        let (cur_deg, degs) = degs.split_at_mut(MAX_SLICE_INTERVALS);
+        let (cur_partner, prev_deg) = degs.split_at_mut(MAX_SLICE_INTERVALS);
+        Ok(SliceBufs {
+            prev: Stack::new(bytemuck::cast_slice_mut(prev)),
+            cur: Stack::new(bytemuck::cast_slice_mut(cur)),
+            cur_deg,
+            cur_partner,
+            prev_deg,
+            opened_open: bytemuck::cast_slice_mut(flags),
+        })
+    }
+}
 
 pub(super) fn overlaps(p: &Interval, q: &Interval) -> bool {
     p.t0 <= q.t1 && q.t0 <= p.t1
@@ -103,33 +211,48 @@ pub(super) fn covered_by<'a>(iv: &Interval, by: impl Iterator<Item = &'a Interva
     reach >= iv.t1 - CONTAIN_TOL
 }
 
-pub(super) type Cells = Vec<Cell, MAX_CELLS>;
-pub(super) type Adjacency = Vec<(u16, u16), MAX_ADJACENCIES>;
+/// The cells of a decomposition (in caller memory).
+pub(super) type Cells<'a> = Stack<'a, Cell>;
+/// Its adjacency: (cell closed, cell opened) pairs.
+pub(super) type Adjacency<'a> = Stack<'a, [u16; 2]>;
 
-/// The sweep. With `build`, it creates the cells and the adjacency; without, it replays the same
-/// labelling (cell ids are given in the same order). Calls `on_interval(slice, cell, runs)` for
-/// every interval.
-pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
+/// What a sweep does beside labelling the intervals.
+pub(super) enum Build<'x, 'a> {
+    /// Count the cells and the adjacencies.
+    Count { cells: &'x mut usize, adjacencies: &'x mut usize },
+    /// Create the cells and the adjacency.
+    Cells(&'x mut Cells<'a>, &'x mut Adjacency<'a>),
+    /// Replay the labelling (cell ids are given in the same order).
+    Replay,
+}
+
+/// The sweep: labels every interval of every slice with its cell and, as `build` says, counts
+/// or creates the cells and the adjacency. Calls `on_run(slice, cell, a, b)` for every run of
+/// the region on a slice, with the cell of its interval.
+pub(super) fn sweep<F: FnMut(u32, usize, Point, Point)>(
     region: &BitPlane,
     bx: (f32, f32, f32, f32),
     beam: &Beam,
-    mut build: Option<(&mut Cells, &mut Adjacency)>,
-    mut on_interval: F,
+    bufs: &mut SliceBufs,
+    mut build: Build,
+    mut on_run: F,
 ) -> Result<(), CapacityError> {
-    let mut prev: Vec<Interval, MAX_SLICE_INTERVALS> = Vec::new();
+    let SliceBufs { prev, cur, cur_deg, cur_partner, prev_deg, opened_open } = bufs;
+    prev.clear();
     let mut next_cell = 0usize;
     for j in 0..beam.lines {
-        let mut cur: Vec<Interval, MAX_SLICE_INTERVALS> = Vec::new();
-        let mut runs: Runs = Vec::new();
+        cur.clear();
+        let mut nruns = 0usize;
         // the first of the slice's buffers to run out (needed: at least one more)
         let mut full: Option<CapacityError> = None;
         let over = |buffer, capacity| CapacityError { buffer, needed: capacity + 1, capacity };
         for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
             let (t0, t1) = (a.dot(beam.dir), b.dot(beam.dir));
-            let r = runs.len() as u16;
-            if runs.push((a, b)).is_err() {
+            let r = nruns as u16;
+            if nruns >= MAX_SLICE_RUNS {
                 full.get_or_insert(over(Buffer::BcdcSliceRuns, MAX_SLICE_RUNS));
             }
+            nruns += 1;
             match cur.last_mut() {
                 Some(iv) if t0 - iv.t1 <= TOPOLOGY_GAP => {
                     iv.t1 = t1;
@@ -146,9 +269,11 @@ pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
             return Err(e);
         }
         // overlap degrees and (for degree 1) the partner
-        let mut cur_deg = [0u16; MAX_SLICE_INTERVALS];
-        let mut cur_partner = [0u16; MAX_SLICE_INTERVALS];
-        let mut prev_deg = [0u16; MAX_SLICE_INTERVALS];
+        let n = cur.len();
+        cur_deg[..n].fill(0);
+        cur_partner[..n].fill(0);
+        prev_deg[..prev.len()].fill(0);
+        opened_open[..n].fill(0);
         for (ci, c) in cur.iter().enumerate() {
             for (pi, p) in prev.iter().enumerate() {
                 if overlaps(c, p) {
@@ -159,8 +284,7 @@ pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
             }
         }
         let continues = |ci: usize| cur_deg[ci] == 1 && prev_deg[cur_partner[ci] as usize] == 1;
-        let mut opened_open = [false; MAX_SLICE_INTERVALS];
-        for ci in 0..cur.len() {
+        for ci in 0..n {
             if continues(ci) {
                 cur[ci].cell = prev[cur_partner[ci] as usize].cell;
                 continue;
@@ -171,23 +295,44 @@ pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
                 let (needed, capacity) = (id + 1, MAX_CELLS);
                 return Err(CapacityError { buffer: Buffer::BcdcCells, needed, capacity });
             }
-            cur[ci].cell = id as u16;
-            if let Some((cells, adj)) = build.as_mut() {
-                for p in prev.iter().filter(|p| overlaps(&cur[ci], p)) {
-                    adj.push((p.cell, id as u16)).map_err(|_| CapacityError {
-                        buffer: Buffer::BcdcAdjacencies,
-                        needed: MAX_ADJACENCIES + 1,
-                        capacity: MAX_ADJACENCIES,
+            cur[ci].cell = id as u32;
+            let adjacent = prev.iter().filter(|p| overlaps(&cur[ci], p));
+            match &mut build {
+                Build::Count { cells, adjacencies } => {
+                    **cells += 1;
+                    **adjacencies += adjacent.count();
+                    if **adjacencies > MAX_ADJACENCIES {
+                        return Err(CapacityError {
+                            buffer: Buffer::BcdcAdjacencies,
+                            needed: MAX_ADJACENCIES + 1,
+                            capacity: MAX_ADJACENCIES,
+                        });
+                    }
+                }
+                Build::Cells(cells, adj) => {
+                    for p in adjacent {
+                        adj.push([p.cell as u16, id as u16]).map_err(|_| CapacityError {
+                            buffer: Buffer::BcdcAdjacencies,
+                            needed: MAX_ADJACENCIES + 1,
+                            capacity: MAX_ADJACENCIES,
+                        })?;
+                    }
+                    // open side: the previous slice's overlapping intervals cover this one
+                    let open = cur_deg[ci] > 0
+                        && covered_by(&cur[ci], prev.iter().filter(|p| overlaps(&cur[ci], p)));
+                    opened_open[ci] = open as u8;
+                    let cell =
+                        Cell { first: j, last: j, open_first: open as u8, ..Cell::default() };
+                    cells.push(cell).map_err(|_| CapacityError {
+                        buffer: Buffer::BcdcCells,
+                        needed: id + 1,
+                        capacity: cells.len(),
                     })?;
                 }
-                // open side: the previous slice's overlapping intervals cover this one
-                let open = cur_deg[ci] > 0
-                    && covered_by(&cur[ci], prev.iter().filter(|p| overlaps(&cur[ci], p)));
-                opened_open[ci] = open;
-                let _ = cells.push(Cell { first: j, last: j, open_first: open, ..Cell::default() });
+                Build::Replay => {}
             }
         }
-        if let Some((cells, _)) = build.as_mut() {
+        if let Build::Cells(cells, _) = &mut build {
             for (pi, p) in prev.iter().enumerate() {
                 let continued = prev_deg[pi] == 1
                     && cur.iter().enumerate().any(|(ci, c)| continues(ci) && c.cell == p.cell);
@@ -195,18 +340,26 @@ pub(super) fn sweep<F: FnMut(u32, usize, &[(Point, Point)])>(
                     continue;
                 }
                 let any_open =
-                    cur.iter().enumerate().any(|(ci, c)| opened_open[ci] && overlaps(c, p));
+                    cur.iter().enumerate().any(|(ci, c)| opened_open[ci] != 0 && overlaps(c, p));
                 cells[p.cell as usize].open_last =
-                    !any_open && covered_by(p, cur.iter().filter(|c| overlaps(c, p)));
+                    (!any_open && covered_by(p, cur.iter().filter(|c| overlaps(c, p)))) as u8;
             }
             for c in cur.iter() {
                 cells[c.cell as usize].last = j;
             }
         }
-        for c in cur.iter() {
-            on_interval(j, c.cell as usize, &runs[c.r0 as usize..c.r1 as usize]);
+        if n > 0 {
+            // the slice's runs again, each with its interval's cell
+            let (mut r, mut k) = (0u16, 0usize);
+            for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
+                while k + 1 < n && r >= cur[k].r1 {
+                    k += 1;
+                }
+                on_run(j, cur[k].cell as usize, a, b);
+                r += 1;
+            });
         }
-        prev = cur;
+        core::mem::swap(prev, cur);
     }
     Ok(())
 }
@@ -266,70 +419,90 @@ pub(super) fn drive(cell: &Cell, segs: &[Item], o: u8, mut f: impl FnMut(u32, bo
     }
 }
 
+/// A decomposition: the cells (with their lanes in `segs`) and the adjacency, in the front of
+/// the scratch it was given.
+pub(super) struct Decomposition<'a> {
+    pub(super) cells: Cells<'a>,
+    pub(super) adj: Adjacency<'a>,
+    /// Lane segments written.
+    pub(super) needed: usize,
+}
+
 /// Steps 1 and 2: the cells (and their adjacency) of the sweep at `sweep_angle`, and their lanes
-/// in `segs` (cell by cell, from each cell's `offset`). Returns the number of lanes.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn decompose(
-    space: &Space,
-    ext: &RowExtents,
-    b: f32,
-    sweep_angle: f32,
+/// in `segs` (cell by cell, from each cell's `offset`). The cells and the adjacency are made in
+/// the front of `scratch` (returned with the rest); the sweep borrows what follows them.
+pub(super) fn decompose<'a>(
+    sweep_of: &Sweep,
     segs: &mut [Item],
     visits_cap: usize,
-    cells: &mut Cells,
-    adj: &mut Adjacency,
-) -> Result<usize, CapacityError> {
+    scratch: &'a mut [u32],
+) -> Result<(Decomposition<'a>, &'a mut [u32]), CapacityError> {
+    let (space, ext, b, sweep_angle) = (sweep_of.space, sweep_of.ext, sweep_of.b, sweep_of.angle);
+    let total = scratch.len();
     let region = &space.region;
     let bx = region_box(ext);
     let fine = Beam::new(ext, sweep_angle, SLICE_STEP);
     // lanes at most b apart: at most this many slices
     let max_gap = (libm::floorf(b / fine.spacing) as i64).max(1);
 
-    // 1. decomposition
-    sweep(region, bx, &fine, Some((&mut *cells, &mut *adj)), |_, _, _| {})?;
+    // 1. decomposition: count the cells and the edges, then make them
+    let (mut n_cells, mut n_adj) = (0usize, 0usize);
+    {
+        let mut bufs = SliceBufs::carve(scratch, total)?;
+        let count = Build::Count { cells: &mut n_cells, adjacencies: &mut n_adj };
+        sweep(region, bx, &fine, &mut bufs, count, |_, _, _, _| {})?;
+    }
+    let (cell_words, rest) = take(scratch, n_cells * CELL_WORDS, total)?;
+    let (adj_words, rest) = take(rest, n_adj, total)?;
+    let mut cells = Cells::new(bytemuck::cast_slice_mut(cell_words));
+    let mut adj = Adjacency::new(bytemuck::cast_slice_mut(adj_words));
+    let needed = {
+        let (lane_words, lent) = take(rest, n_cells, total)?;
+        let mut bufs = SliceBufs::carve(lent, total)?;
+        sweep(region, bx, &fine, &mut bufs, Build::Cells(&mut cells, &mut adj), |_, _, _, _| {})?;
 
-    // 2. lanes: count their body-clear pieces, then write them cell by cell. A lane whose
-    // slice is nowhere body-clear has no piece: the cell counts only the lanes that have one
-    // (`lanes`), its segments keep the lane numbers of the plan (`line0 + i`).
-    let mut last_lane = [u32::MAX; MAX_CELLS];
-    sweep(region, bx, &fine, None, |j, c, runs| {
-        let cell = &mut cells[c];
-        if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
-            let before = cell.nsegs;
-            for &(a, b) in runs {
+        // 2. lanes: count their body-clear pieces, then write them cell by cell. A lane whose
+        // slice is nowhere body-clear has no piece: the cell counts only the lanes that have one
+        // (`lanes`), its segments keep the lane numbers of the plan (`line0 + i`).
+        let last_lane = &mut *lane_words;
+        last_lane.fill(u32::MAX);
+        sweep(region, bx, &fine, &mut bufs, Build::Replay, |j, c, a, b| {
+            let cell = &mut cells[c];
+            if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
+                let before = cell.nsegs;
                 lane_pieces(space, &fine, j, a, b, |_, _| cell.nsegs += 1);
+                if cell.nsegs > before && last_lane[c] != i {
+                    last_lane[c] = i;
+                    cell.lanes += 1;
+                }
             }
-            if cell.nsegs > before && last_lane[c] != i {
-                last_lane[c] = i;
-                cell.lanes += 1;
-            }
+        })?;
+        let (mut total_segs, mut line) = (0u32, 0u32);
+        for c in cells.iter_mut() {
+            c.offset = total_segs;
+            total_segs += c.nsegs;
+            c.line0 = line;
+            line += LanePlan::of(c, max_gap).count() + 1;
         }
-    })?;
-    let (mut total, mut line) = (0u32, 0u32);
-    for c in cells.iter_mut() {
-        c.offset = total;
-        total += c.nsegs;
-        c.line0 = line;
-        line += LanePlan::of(c, max_gap).count() + 1;
-    }
-    let needed = total as usize;
-    if needed > segs.len() || needed > visits_cap {
-        let capacity = segs.len().min(visits_cap);
-        return Err(CapacityError { buffer: Buffer::Items, needed, capacity });
-    }
-    let mut fill = [0u32; MAX_CELLS];
-    sweep(region, bx, &fine, None, |j, c, runs| {
-        let cell = &cells[c];
-        if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
-            for &(a, b) in runs {
+        let needed = total_segs as usize;
+        if needed > segs.len() || needed > visits_cap {
+            let capacity = segs.len().min(visits_cap);
+            return Err(CapacityError { buffer: Buffer::Items, needed, capacity });
+        }
+        let fill = last_lane;
+        fill.fill(0);
+        sweep(region, bx, &fine, &mut bufs, Build::Replay, |j, c, a, b| {
+            let cell = &cells[c];
+            if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
                 lane_pieces(space, &fine, j, a, b, |a, b| {
                     segs[(cell.offset + fill[c]) as usize] =
                         Item::lane(MainSegment { a, b, line: cell.line0 + i });
                     fill[c] += 1;
                 });
             }
-        }
-    })?;
+        })?;
+        needed
+    };
     for c in cells.iter_mut() {
         if c.lanes == 0 {
             continue;
@@ -360,12 +533,12 @@ pub(super) fn decompose(
         }
     }
 
-    Ok(needed)
+    Ok((Decomposition { cells, adj, needed }, rest))
 }
 
 /// The cells of a decomposition as the cell-tour engine sees them: way `w` is the orientation
 /// ([`lane_at`]), its corners the lanes' segment ends.
-pub(super) struct CellWays<'c>(pub(super) &'c Cells);
+pub(super) struct CellWays<'c>(pub(super) &'c [Cell]);
 
 impl CellSet for CellWays<'_> {
     #[inline]

@@ -32,16 +32,19 @@
 //! so `line + 1` is the next lane of the same cell (as neighbouring main lines are for ISOC).
 //!
 //! # Memory
-//! Cells and adjacency are fixed-capacity ([`MAX_CELLS`], [`MAX_ADJACENCIES`],
-//! [`MAX_SLICE_INTERVALS`]); the cell tour (four words a cell) and the link-cost cache (two
-//! words an entry, at least 64 entries) use the caller's `scratch`.
+//! Every buffer is the caller's `scratch` (none is in a stack frame: the Cortex-M budget of
+//! 1 KiB a frame): the cells (17 words each) and the adjacency (a word an edge), counted by a
+//! first sweep and made by a second, at its front; behind them, lent for the sweep, a slice's
+//! intervals and flags (1 248 words) and a word a cell; then the toured cells, the cell tour
+//! (four words a cell) and the link-cost cache (two words an entry, at least 64 entries). The
+//! capacities stay bounds ([`MAX_CELLS`], [`MAX_ADJACENCIES`], [`MAX_SLICE_INTERVALS`],
+//! [`MAX_SLICE_RUNS`]); a scratch too small for a decomposition is a [`Buffer::Scratch`]
+//! shortfall.
 
 pub(crate) mod build;
 mod cells;
 #[cfg(test)]
 mod tests;
-
-use heapless::Vec;
 
 use crate::beam::RowExtents;
 use crate::error::{Buffer, CapacityError};
@@ -54,7 +57,7 @@ use crate::tour::cell_tour::{
 use crate::tour::costs::{Costs, Ends};
 use crate::tour::Item;
 use crate::tour::Visit;
-use cells::{decompose, drive, Adjacency, CellWays, Cells};
+use cells::{decompose, drive, CellWays, Decomposition};
 
 /// Most cells of a decomposition.
 pub const MAX_CELLS: usize = 512;
@@ -133,7 +136,8 @@ pub struct BcdcBuffers<'b> {
     pub segs: &'b mut [Item],
     /// Their visiting order.
     pub visits: &'b mut [Visit],
-    /// Scratch (four words a cell, then the cost cache: two words an entry, at least 64).
+    /// Scratch (the cells and their graph, the cell tour, then the cost cache: see the module's
+    /// Memory).
     pub scratch: &'b mut [u32],
 }
 
@@ -145,7 +149,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     bufs: BcdcBuffers,
     link_cost: &mut F,
 ) -> Result<BcdcResult, CapacityError> {
-    let Sweep { space, ext, b, angle: sweep_angle, start } = *sweep;
+    let (ext, start) = (sweep.ext, sweep.start);
     let BcdcBuffers { segs, visits, scratch } = bufs;
     let mut result = BcdcResult {
         segments: 0,
@@ -159,19 +163,21 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     if ext.is_empty() {
         return Ok(result);
     }
-    let mut cells: Cells = Vec::new();
-    let mut adj: Adjacency = Vec::new();
-    let needed = decompose(space, ext, b, sweep_angle, segs, visits.len(), &mut cells, &mut adj)?;
+    let scratch_len = scratch.len();
+    let (dec, rest) = decompose(sweep, segs, visits.len(), scratch)?;
+    let Decomposition { cells, adj, needed } = dec;
 
     // 3. cell order
-    let with_lanes: Vec<u16, MAX_CELLS> =
-        cells.iter().enumerate().filter(|(_, c)| c.lanes > 0).map(|(i, _)| i as u16).collect();
-    let nc = with_lanes.len();
-    let scratch_len = scratch.len();
-    let (visited, rest) = split(scratch, MAX_CELLS.div_ceil(32))?;
-    let (steps, rest) = split(rest, nc)?;
-    let (links, rest) = split(rest, nc)?;
-    let (back, rest) = split(rest, nc)?;
+    let nc = cells.iter().filter(|c| c.lanes > 0).count();
+    let (with_lanes, rest) = split(rest, nc.div_ceil(2), scratch_len)?;
+    let with_lanes: &mut [u16] = &mut bytemuck::cast_slice_mut(with_lanes)[..nc];
+    for (slot, i) in with_lanes.iter_mut().zip((0..cells.len()).filter(|&i| cells[i].lanes > 0)) {
+        *slot = i as u16;
+    }
+    let (visited, rest) = split(rest, MAX_CELLS.div_ceil(32), scratch_len)?;
+    let (steps, rest) = split(rest, nc, scratch_len)?;
+    let (links, rest) = split(rest, nc, scratch_len)?;
+    let (back, rest) = split(rest, nc, scratch_len)?;
     let ends = Ends { segs: &segs[..needed], start, e: 2 * needed + 1 };
     let short = CapacityError {
         buffer: Buffer::Scratch,
@@ -186,7 +192,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
         backup: &mut [],
     };
     let ways = CellWays(&cells);
-    greedy_priced(&ways, &mut costs, &with_lanes, &adj, visited, &mut tour);
+    greedy_priced(&ways, &mut costs, with_lanes, &adj, visited, &mut tour);
     let cost = descend::<f32, _, _>(&ways, &mut costs, &mut tour, &BCDC_SEARCH);
     let lanes_len: f32 = segs[..needed].iter().map(|s| s.length()).sum();
 
@@ -209,9 +215,17 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     Ok(result)
 }
 
-/// The first `n` words of `scratch` and the rest.
-fn split(scratch: &mut [u32], n: usize) -> Result<(&mut [u32], &mut [u32]), CapacityError> {
-    CapacityError::check(Buffer::Scratch, n + MIN_CACHE_WORDS, scratch.len())?;
+/// The first `n` words of `scratch` (part of a scratch of `total` words) and the rest, which
+/// must still hold the smallest cost cache.
+fn split(
+    scratch: &mut [u32],
+    n: usize,
+    total: usize,
+) -> Result<(&mut [u32], &mut [u32]), CapacityError> {
+    if scratch.len() < n + MIN_CACHE_WORDS {
+        let needed = total - scratch.len() + n + MIN_CACHE_WORDS;
+        return Err(CapacityError { buffer: Buffer::Scratch, needed, capacity: total });
+    }
     Ok(scratch.split_at_mut(n))
 }
 

@@ -175,11 +175,13 @@ fn order_visits_every_cell_once_with_alternating_lanes() {
         let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);
         let mut segs = vec![Item::default(); 4096];
-        let (mut cells, mut adj) = (Cells::new(), Adjacency::new());
         let mut st = Storage::new(&region);
         let space = region_space(&mut st, region);
-        let n =
-            decompose(&space, &ext, 17.0, angle, &mut segs, 4096, &mut cells, &mut adj).unwrap();
+        let mut scratch = vec![0u32; 1 << 16];
+        let start = Point::default();
+        let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle, start };
+        let (dec, _) = decompose(&sweep, &mut segs, 4096, &mut scratch).unwrap();
+        let (cells, n) = (&dec.cells, dec.needed);
         assert_eq!(n, out.res.segments);
         assert!(segs[..n]
             .iter()
@@ -234,7 +236,8 @@ fn lane_plan_spacing() {
         (0, 17, true, true),
         (0, 100, false, true),
     ] {
-        let c = Cell { first, last, open_first: of, open_last: ol, ..Cell::default() };
+        let (open_first, open_last) = (of as u8, ol as u8);
+        let c = Cell { first, last, open_first, open_last, ..Cell::default() };
         let p = LanePlan::of(&c, 17);
         let mut lanes = StdVec::new();
         for j in first..=last {
@@ -459,18 +462,9 @@ fn maps_decomposition_stats() {
         let space = st.space(&map, region, 8.5);
         for deg in [0.0f32, 90.0] {
             let t = std::time::Instant::now();
-            let (mut cells, mut adj) = (Cells::new(), Adjacency::new());
-            decompose(
-                &space,
-                &ext,
-                17.0,
-                deg.to_radians(),
-                &mut segs,
-                visits.len(),
-                &mut cells,
-                &mut adj,
-            )
-            .unwrap();
+            let start = Point::default();
+            let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle: deg.to_radians(), start };
+            decompose(&sweep, &mut segs, visits.len(), &mut scratch).unwrap();
             let t_dec = t.elapsed().as_secs_f64() * 1e3;
             let mut router = Router::new(w, h, &mut route_words).unwrap();
             let mut cost = |p: Point, q: Point| router.distance(&space, p, q).unwrap_or(1.0e7);

@@ -230,7 +230,7 @@ pub(crate) fn greedy_priced<C: CellSet, F: FnMut(Point, Point) -> f32>(
     cells: &C,
     costs: &mut Costs<F>,
     toured: &[u16],
-    edges: &[(u16, u16)],
+    edges: &[[u16; 2]],
     visited: &mut [u32],
     tour: &mut CellTour,
 ) {
@@ -261,7 +261,7 @@ pub(crate) fn greedy_priced<C: CellSet, F: FnMut(Point, Point) -> f32>(
             }
         }
         if let Some(cc) = cur_cell {
-            for &(p, q) in edges {
+            for &[p, q] in edges {
                 let other = if p == cc {
                     q
                 } else if q == cc {
