@@ -51,8 +51,6 @@
 //!
 //! | function | frame | what |
 //! |---|---:|---|
-//! | `bcdc::build::build_bcdc_path` (with `bcdc_order`) | 42.7 KiB | BCDC's cells and cell graph ([`crate::bcdc::MAX_CELLS`], [`crate::bcdc::MAX_ADJACENCIES`]): only `--approach bcdc` |
-//! | `bcdc::cells::decompose` | 19.3 KiB | a slice's intervals and runs, twice |
 //! | `segments::cut_main_segments` (closure) | 1.9 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs) |
 //! | `auto::full_builds`, `auto::auto_angle`, `build::cut_lanes`, `Router::route_here` | 1.0-1.2 KiB | candidate lists, intervals, the local search windows |
 //!

@@ -59,10 +59,9 @@ const FRAME_BUDGET: u64 = 1024;
 /// the wall histograms and the regions list are out of the stack already. The test reports these,
 /// fails on any other function over budget, and fails on an entry here that is no longer over
 /// budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 10] = [
-    ("bcdc::build::build_bcdc_path", "BCDC's cells and adjacency (heapless Vecs of MAX_CELLS = 512, MAX_ADJACENCIES = 2048) and the lane-cell list, inlined; only --approach bcdc"),
-    ("bcdc::bcdc_order", "the same BCDC cells and adjacency where not inlined into build_bcdc_path"),
-    ("bcdc::cells::decompose", "[u32; MAX_CELLS] lane and fill arrays, a slice's intervals and runs"),
+const KNOWN_OVER_BUDGET: [(&str, &str); 9] = [
+    ("bcdc::cells::decompose::{closure", "lane_pieces' blocked intervals (PIECE_INTERVALS = 64 f64 pairs, the same 1.8-2.1 KiB as cut_main_segments' entry) monomorphised for BCDC's lane passes (inlined in decompose's 19.3 KiB frame until issue 25); the fix is segments.rs's; only --approach bcdc"),
+    ("cell_tour::greedy_priced", "the greedy cell step's candidate and option lists (heapless::Vec of 24 and 96 entries, 1.2 KiB; inlined in bcdc_order's 42.7 KiB frame until issue 25); only --approach bcdc"),
     ("segments::cut_main_segments", "blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
     ("auto::full_builds", "the finalists' heapless::Vec and a built path's summary"),
     ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),

@@ -2,8 +2,8 @@
 //!
 //! Memory: every buffer is carved from the caller's `u32` scratch ([`Stack`]), none from the
 //! stack frame (the Cortex-M budget of 1 KiB a frame): the cells and the adjacency stay for the
-//! cell tour, a slice's intervals and the per-cell lane counters are lent for the sweep only.
-//! A slice's runs are not kept: the sweep walks the slice again to hand them out.
+//! cell tour, a slice's intervals and runs and the per-cell lane counters are lent for the sweep
+//! only.
 
 use super::*;
 use crate::beam::{for_each_run, region_box, Beam};
@@ -155,11 +155,15 @@ pub(super) struct Interval {
 }
 
 /// `u32` words of a slice's buffers: two slices' intervals, the overlap degrees and partners,
-/// the flags of the cells opened on the slice.
+/// the flags of the cells opened on the slice, the slice's runs.
 pub(super) const SLICE_WORDS: usize =
     2 * MAX_SLICE_INTERVALS * (core::mem::size_of::<Interval>() / 4)
         + 3 * MAX_SLICE_INTERVALS / 2
-        + MAX_SLICE_INTERVALS / 4;
+        + MAX_SLICE_INTERVALS / 4
+        + MAX_SLICE_RUNS * RUN_WORDS;
+
+/// `u32` words of one run (its two ends).
+const RUN_WORDS: usize = core::mem::size_of::<[Point; 2]>() / 4;
 
 /// The sweep's buffers for one slice and the one before, lent from the scratch.
 pub(super) struct SliceBufs<'a> {
@@ -169,6 +173,7 @@ pub(super) struct SliceBufs<'a> {
     cur_partner: &'a mut [u16],
     prev_deg: &'a mut [u16],
     opened_open: &'a mut [u8],
+    runs: Stack<'a, [Point; 2]>,
 }
 
 impl<'a> SliceBufs<'a> {
@@ -179,6 +184,7 @@ impl<'a> SliceBufs<'a> {
         let (w, _) = take(words, SLICE_WORDS, total)?;
         let (prev, w) = w.split_at_mut(iw);
         let (cur, w) = w.split_at_mut(iw);
+        let (runs, w) = w.split_at_mut(MAX_SLICE_RUNS * RUN_WORDS);
         let (degs, flags) = w.split_at_mut(3 * MAX_SLICE_INTERVALS / 2);
         let degs: &mut [u16] = bytemuck::cast_slice_mut(degs);
         let (cur_deg, degs) = degs.split_at_mut(MAX_SLICE_INTERVALS);
@@ -190,6 +196,7 @@ impl<'a> SliceBufs<'a> {
             cur_partner,
             prev_deg,
             opened_open: bytemuck::cast_slice_mut(flags),
+            runs: Stack::new(bytemuck::cast_slice_mut(runs)),
         })
     }
 }
@@ -237,22 +244,21 @@ pub(super) fn sweep<F: FnMut(u32, usize, Point, Point)>(
     mut build: Build,
     mut on_run: F,
 ) -> Result<(), CapacityError> {
-    let SliceBufs { prev, cur, cur_deg, cur_partner, prev_deg, opened_open } = bufs;
+    let SliceBufs { prev, cur, cur_deg, cur_partner, prev_deg, opened_open, runs } = bufs;
     prev.clear();
     let mut next_cell = 0usize;
     for j in 0..beam.lines {
         cur.clear();
-        let mut nruns = 0usize;
+        runs.clear();
         // the first of the slice's buffers to run out (needed: at least one more)
         let mut full: Option<CapacityError> = None;
         let over = |buffer, capacity| CapacityError { buffer, needed: capacity + 1, capacity };
         for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
             let (t0, t1) = (a.dot(beam.dir), b.dot(beam.dir));
-            let r = nruns as u16;
-            if nruns >= MAX_SLICE_RUNS {
+            let r = runs.len() as u16;
+            if runs.push([a, b]).is_err() {
                 full.get_or_insert(over(Buffer::BcdcSliceRuns, MAX_SLICE_RUNS));
             }
-            nruns += 1;
             match cur.last_mut() {
                 Some(iv) if t0 - iv.t1 <= TOPOLOGY_GAP => {
                     iv.t1 = t1;
@@ -348,16 +354,10 @@ pub(super) fn sweep<F: FnMut(u32, usize, Point, Point)>(
                 cells[c.cell as usize].last = j;
             }
         }
-        if n > 0 {
-            // the slice's runs again, each with its interval's cell
-            let (mut r, mut k) = (0u16, 0usize);
-            for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
-                while k + 1 < n && r >= cur[k].r1 {
-                    k += 1;
-                }
-                on_run(j, cur[k].cell as usize, a, b);
-                r += 1;
-            });
+        for c in cur.iter() {
+            for &[a, b] in &runs[c.r0 as usize..c.r1 as usize] {
+                on_run(j, c.cell as usize, a, b);
+            }
         }
         core::mem::swap(prev, cur);
     }
