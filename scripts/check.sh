@@ -29,18 +29,12 @@ step "clippy (all targets, benches included; warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair, Cortex-M under QEMU)"
+# scripts/run-tests.sh: every test binary of the workspace, several at once (the end-to-end
+# binaries wait on real-time ptys, not on a core), then the doc tests.
 if [ "$mcu" -eq 1 ]; then
-    cargo test --workspace --no-fail-fast
+    bash scripts/run-tests.sh --workspace
 else
-    # Every test target but tests/tests/mcu.rs.
-    e2e_tests=()
-    for t in tests/tests/*.rs; do
-        name=$(basename "$t" .rs)
-        [ "$name" = mcu ] || e2e_tests+=(--test "$name")
-    done
-    cargo test --workspace --exclude isoc-e2e --no-fail-fast
-    cargo test -p isoc-e2e --lib --bins --examples "${e2e_tests[@]}" --no-fail-fast
-    cargo test -p isoc-e2e --doc --no-fail-fast
+    bash scripts/run-tests.sh --skip mcu --workspace
     echo "check: SKIPPED tests/tests/mcu.rs (the Cortex-M images; see the set-up step)"
 fi
 
