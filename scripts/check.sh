@@ -25,7 +25,6 @@ step "layout: no source file longer than 700 lines (one concept a file, tests in
 # Files still over the limit, each named with who splits it; every other file of these crates is
 # held to 700 lines. Take a file off this list when it is split.
 over_limit_allowed=(
-    host/src/localize.rs         # the localisation helper moves and splits it (host/src/localisation/)
     protocol/src/frame/mod.rs    # issue 23: one generic assembler for MapAssembler and MissionAssembler
     protocol/src/motion.rs       # issue 23: the protocol crate by concept
     protocol/src/text.rs         # issue 23: the protocol crate by concept
@@ -37,6 +36,11 @@ long=$(find core/src files/src host/src protocol/src firmware-sim/src onboard/sr
     [ "$allowed" -eq 1 ] || echo "$f: $n lines"
 done)
 if [ -n "$long" ]; then echo "too long (split by concept):"; echo "$long"; exit 1; fi
+for a in "${over_limit_allowed[@]}"; do
+    if [ ! -f "$a" ] || [ "$(wc -l <"$a")" -le 700 ]; then
+        echo "$a is no longer over 700 lines: take it off over_limit_allowed"; exit 1
+    fi
+done
 
 step "layout: the simulator does not link the isoc tool (it reads maps and plans with isoc-files)"
 if cargo tree -p khepera-sim -e normal,build,dev --prefix none | grep -q '^isoc-host '; then
