@@ -59,15 +59,14 @@ const FRAME_BUDGET: u64 = 1024;
 /// the wall histograms and the regions list are out of the stack already. The test reports these,
 /// fails on any other function over budget, and fails on an entry here that is no longer over
 /// budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 9] = [
+const KNOWN_OVER_BUDGET: [(&str, &str); 8] = [
     ("bcdc::cells::decompose::{closure", "lane_pieces' blocked intervals (PIECE_INTERVALS = 64 f64 pairs, the same 1.8-2.1 KiB as cut_main_segments' entry) monomorphised for BCDC's lane passes (inlined in decompose's 19.3 KiB frame until issue 25); the fix is segments.rs's; only --approach bcdc"),
     ("cell_tour::greedy_priced", "the greedy cell step's candidate and option lists (heapless::Vec of 24 and 96 entries, 1.2 KiB; inlined in bcdc_order's 42.7 KiB frame until issue 25); only --approach bcdc"),
     ("segments::cut_main_segments", "blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
     ("auto::full_builds", "the finalists' heapless::Vec and a built path's summary"),
     ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),
-    ("auto::auto_angle", "candidate and minima lists (heapless::Vec of 16 and 8 angle pairs)"),
     ("build::cut_lanes", "the lane cutter's intervals, inlined (cut_main_segments' 1 KiB)"),
-    ("plan::plan", "1144-1184 B since the sure pixels (issue 22): the obstacles with their block index and sure planes, the space and the region's views, held across the whole pipeline in one 224-line function; the fix is issue 22 item 5's split of plan() into stages"),
+    ("plan::plan", "1848-1904 B: plan()'s five stages (core/src/plan/) are inlined into it, with the obstacles, their block index and sure planes, the space and the region's views; the fix is stages that are not inlined, or their state in the workspace"),
     ("completion::add_completion_targets", "1040 B since the border laps (issue 22): the lap round's ends beside the wall round's"),
 ];
 

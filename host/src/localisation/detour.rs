@@ -93,7 +93,7 @@ impl PartialOrd for Open {
 
 /// Does the segment from `a` to `b` (mm) keep `need_mm` of clearance (sampled every half
 /// pixel)?
-fn clear(map: &RangeMap, a: (f64, f64), b: (f64, f64), need_mm: f64) -> bool {
+pub(super) fn clear(map: &RangeMap, a: (f64, f64), b: (f64, f64), need_mm: f64) -> bool {
     let len = (b.0 - a.0).hypot(b.1 - a.1);
     let n = (2.0 * len / map.mm_per_px()).ceil().max(1.0) as usize;
     (0..=n).all(|k| {

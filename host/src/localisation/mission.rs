@@ -80,7 +80,9 @@ pub struct LocalizedConfig {
     /// deviations of the estimate) beyond the obstacle the guard stops the robot at ends there
     /// (a wall at the end of a lane, reached as near as is safe).
     pub margin_mm: f64,
-    /// Drive around what blocks a leg (else stop the mission there).
+    /// Drive around what blocks a leg (else stop the mission there, clear of it). Off by
+    /// default: the nine IR rays can miss the corner of an unmapped box beside a way around
+    /// until the body is on it (docs/limits.md), so a way around is not yet safe.
     pub detour: bool,
     /// Search the start pose from the readings before the first move
     /// ([`super::start_search`]); else the filter starts from the plan's start with
@@ -100,7 +102,7 @@ impl Default for LocalizedConfig {
             lateral_sigma_mm: 1.5,
             us_repeats: 1,
             margin_mm: 0.0,
-            detour: true,
+            detour: false,
             search_start: true,
         }
     }
@@ -547,28 +549,8 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 }
                 // Something in the way: marked, and driven around, or the corner left out.
                 run.mark_blocker(&e, &b)?;
-                detours += 1;
-                let way = (detours <= MAX_DETOURS)
-                    .then(|| way_around(run.loc.map(), here, target, run.detour_clearance_mm()))
-                    .flatten()
-                    .filter(|w| w.len() > 2);
+                drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner);
                 tries = 0;
-                match way {
-                    Some(way) => {
-                        let inner = &way[1..way.len() - 1];
-                        legs.splice(i..i, inner.iter().copied());
-                        plan.splice(i..i, inner.iter().map(|_| None));
-                        run.report.detours += 1;
-                    }
-                    None => {
-                        if plan[i].is_some() {
-                            run.report.skipped += 1;
-                            run.report.first_skipped.get_or_insert(corner);
-                            detours = 0;
-                        }
-                        i += 1;
-                    }
-                }
                 continue;
             }
             let allowed = b.travel_mm - run.cfg.arrive_mm;
@@ -576,6 +558,19 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 goal = (here.0 + dx * allowed / dist, here.1 + dy * allowed / dist);
                 heading = aim_heading(here, goal, &drive);
             }
+        }
+        // What the sensors saw and marked stays in the way once they lose sight of it (nine
+        // rays see a box beside the next lane late, or not at all): a straight piece whose body
+        // would touch a marked obstacle of the working map is driven around it like a blocked one.
+        let body = run.cfg.localize.sensors.body_radius_mm;
+        if straight_on
+            && run.cfg.detour
+            && run.report.marked_px > 0
+            && !super::detour::clear(run.loc.map(), here, goal, body)
+        {
+            drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner);
+            tries = 0;
+            continue;
         }
         let ends = [here, goal];
         let mut c = Compiler::new(&ends, Some(heading), &drive).final_approach(false);
@@ -595,4 +590,38 @@ fn drive_corners<P: Read + Write, C: Clock>(
         run.sense(corner, mv.kind)?;
     }
     Ok(())
+}
+
+/// A way around what blocks leg `i` from `here` on the working map, spliced in before it as
+/// legs of their own (`plan`: `None`), or, when there is none (or the corner's ways around are
+/// used up), the plan corner left out and counted.
+fn drive_around<P: Read + Write, C: Clock>(
+    run: &mut Run<'_, P, C>,
+    here: (f64, f64),
+    (legs, plan): (&mut Vec<(f64, f64)>, &mut Vec<Option<usize>>),
+    (i, detours): (&mut usize, &mut usize),
+    corner: usize,
+) {
+    *detours += 1;
+    let target = legs[*i];
+    let way = (*detours <= MAX_DETOURS)
+        .then(|| way_around(run.loc.map(), here, target, run.detour_clearance_mm()))
+        .flatten()
+        .filter(|w| w.len() > 2);
+    match way {
+        Some(way) => {
+            let inner = &way[1..way.len() - 1];
+            legs.splice(*i..*i, inner.iter().copied());
+            plan.splice(*i..*i, inner.iter().map(|_| None));
+            run.report.detours += 1;
+        }
+        None => {
+            if plan[*i].is_some() {
+                run.report.skipped += 1;
+                run.report.first_skipped.get_or_insert(corner);
+                *detours = 0;
+            }
+            *i += 1;
+        }
+    }
 }

@@ -138,6 +138,8 @@ pub struct Case<'a> {
     pub seed: u64,
     /// A box of this many pixels a side the map lacks, at the middle of the plan's longest leg.
     pub box_px: Option<usize>,
+    /// Drive around what blocks a leg (`LocalizedConfig::detour`, off by default).
+    pub detour: bool,
     /// The robot put down this far from the plan's start (mm, mm, degrees).
     pub shift: (f64, f64, f64),
 }
@@ -145,7 +147,7 @@ pub struct Case<'a> {
 impl<'a> Case<'a> {
     /// `map`, `odometry`, `seed`, no box, on the start pose.
     pub fn new(map: &'a str, odometry: Odometry, seed: u64) -> Self {
-        Self { map, odometry, seed, box_px: None, shift: (0.0, 0.0, 0.0) }
+        Self { map, odometry, seed, box_px: None, detour: false, shift: (0.0, 0.0, 0.0) }
     }
 }
 
@@ -220,7 +222,8 @@ pub fn run(case: &Case<'_>) -> Outcome {
     let (p, m) = (plan_path.to_str().unwrap(), map_path.to_str().unwrap());
     let args = isoc_e2e::send_args(&[p, "--localize", "--map", m, "--port", "sim"]);
     let mission = load_mission(&args).expect("the plan passes the checks");
-    let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
+    let mut setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
+    setup.config_mut().detour = case.detour;
     let stop = AtomicBool::new(false);
     let mut truth = Truth { robot: &robot, stops: 0, within: 0, worst: 0.0, first: None };
     let result = setup
