@@ -194,23 +194,9 @@ pub fn count_uncovered_capsule(
     let mut n = 0;
     for y in y0..=y1 {
         let Some((lo, hi)) = capsule_row(&cap, y as f32 + 0.5) else { continue };
-        let x0 = (libm::ceilf(lo - 0.5) as i32).max(0);
-        let x1 = (libm::floorf(hi - 0.5) as i32).min(w as i32 - 1);
-        if x0 > x1 {
-            continue;
-        }
-        let (x0, x1) = (x0 as usize, x1 as usize);
-        let (fr, cr) = (free.row(y), cover.view().row(y));
-        for wi in x0 / 64..=x1 / 64 {
-            let mut m = u64::MAX;
-            if wi == x0 / 64 {
-                m &= u64::MAX << (x0 % 64);
-            }
-            if wi == x1 / 64 {
-                m &= u64::MAX >> (63 - x1 % 64);
-            }
-            n += (fr[wi] & !cr[wi] & m).count_ones();
-        }
+        let x0 = libm::ceilf(lo - 0.5) as i32;
+        let x1 = libm::floorf(hi - 0.5) as i32;
+        n += count_row_span(free.row(y), cover.view().row(y), w, x0, x1);
     }
     n
 }
@@ -409,7 +395,7 @@ fn nearest_set(row: &[u64], width: usize, x: i32, hw: i32) -> Option<i32> {
 }
 
 /// Number of pixels set in `a` and not in `b` among columns `x0..=x1` (clipped to the row).
-fn count_row_span(a: &[u64], b: &[u64], width: usize, x0: i32, x1: i32) -> u32 {
+pub(crate) fn count_row_span(a: &[u64], b: &[u64], width: usize, x0: i32, x1: i32) -> u32 {
     let x0 = x0.max(0);
     let x1 = x1.min(width as i32 - 1);
     if x0 > x1 {

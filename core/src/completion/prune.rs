@@ -8,7 +8,9 @@
 //! path is kept in the cover plane and every cut is measured in the rows it touches.
 
 use crate::build::{Buffers, Built, Scene};
-use crate::completion::coverage::{covered_free, rasterize_leg, rasterize_path, LegCover};
+use crate::completion::coverage::{
+    count_row_span, covered_free, rasterize_leg, rasterize_path, LegCover,
+};
 use crate::geometry::Point;
 use crate::grid::bitplane::BitPlaneMut;
 use crate::grid::cspace::Clearance;
@@ -230,27 +232,12 @@ fn keeps_goal(
 /// [`rasterize_leg`] would draw them).
 fn new_cover(scene: &Scene, cover: &BitPlaneMut, p: Point, q: Point) -> u64 {
     let leg = LegCover::new(p, q, scene.r, scene.coverable.height());
-    let w = scene.coverable.width() as i32;
+    let w = scene.coverable.width();
     let view = cover.view();
     let mut n = 0u64;
     for y in leg.y0..=leg.y1 {
         let Some((x0, x1)) = leg.row_span(y) else { continue };
-        let (x0, x1) = (x0.max(0), x1.min(w - 1));
-        if x0 > x1 {
-            continue;
-        }
-        let (x0, x1) = (x0 as usize, x1 as usize);
-        let (f, c) = (scene.coverable.row(y), view.row(y));
-        for wi in x0 / 64..=x1 / 64 {
-            let mut m = u64::MAX;
-            if wi == x0 / 64 {
-                m &= u64::MAX << (x0 % 64);
-            }
-            if wi == x1 / 64 {
-                m &= u64::MAX >> (63 - x1 % 64);
-            }
-            n += u64::from((f[wi] & !c[wi] & m).count_ones());
-        }
+        n += u64::from(count_row_span(scene.coverable.row(y), view.row(y), w, x0, x1));
     }
     n
 }
