@@ -1,17 +1,41 @@
-//! The errors of the `isoc` commands, with their exit codes.
+//! The errors of the `isoc` commands, and the one exit-code scheme of every subcommand
+//! (docs/reference.md, "Exit codes"): 0 done, [`EXIT_FAILURE`] when the work failed,
+//! [`EXIT_INPUT`] for bad arguments or input (clap's own usage errors exit 2 too), and
+//! `128 +` the signal's number when Ctrl-C, SIGTERM or SIGHUP stopped the robot
+//! ([`crate::cmd::stop_signals::exit_code`]: 130, 143, 129, the shell's convention).
 
 use std::path::PathBuf;
 
 use isoc_core::plan::PlanError;
 
 use crate::maps::MapError;
-use crate::outputs::safe_write::WriteError;
 use crate::planfile::PlanIoError;
+use isoc_files::safe_write::WriteError;
 
-/// Exit code for usage and input errors (bad arguments, unreadable or unsuitable maps).
-pub const EXIT_INPUT: i32 = 2;
-/// Exit code for planning failures and output errors.
-pub const EXIT_FAILURE: i32 = 1;
+/// Exit code for usage and input errors: bad arguments, an unreadable or unsuitable map, plan,
+/// journal or measurement, a plan refused before the robot moves.
+pub const EXIT_INPUT: u8 = 2;
+/// Exit code for a failure of the work itself: the planner, an output file, the robot or its
+/// link (the robot was stopped), a lost localisation.
+pub const EXIT_FAILURE: u8 = 1;
+
+/// An error a subcommand ends with: its message (`Display`) and its exit code in the scheme
+/// above.
+pub trait CommandError: std::fmt::Display {
+    /// The process exit code: [`EXIT_INPUT`], [`EXIT_FAILURE`] or `128 +` a signal's number.
+    fn exit_code(&self) -> u8;
+}
+
+/// The process exit code of a subcommand's result, printing its error (`error: ...` on stderr).
+pub fn finish<E: CommandError>(result: Result<(), E>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprint_line(&format!("error: {e}"));
+            std::process::ExitCode::from(e.exit_code())
+        }
+    }
+}
 
 /// Why a command failed.
 #[derive(Debug, thiserror::Error)]
@@ -78,9 +102,9 @@ pub fn is_input_error(e: &PlanError) -> bool {
     )
 }
 
-impl Error {
-    /// The process exit code: [`EXIT_INPUT`] for input errors, [`EXIT_FAILURE`] otherwise.
-    pub fn exit_code(&self) -> i32 {
+impl CommandError for Error {
+    /// [`EXIT_INPUT`] for input errors, [`EXIT_FAILURE`] otherwise.
+    fn exit_code(&self) -> u8 {
         match self {
             Error::Map(_) | Error::Usage(_) => EXIT_INPUT,
             Error::Plan { error, .. } if is_input_error(error) => EXIT_INPUT,

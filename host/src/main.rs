@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use isoc_host::cmd;
-use isoc_host::error::{eprint_line, Error};
+use isoc_host::error::finish;
 
 #[derive(Parser, Debug)]
 #[command(name = "isoc", version, about = "Coverage path planning for mobile robots (ISOC)")]
@@ -27,29 +27,14 @@ enum Command {
     Export(cmd::export::ExportArgs),
 }
 
-fn run(cli: Cli) -> Result<(), Error> {
-    match cli.command {
-        Command::Plan(args) => cmd::plan::run(&args),
-        Command::Bench(args) => cmd::bench::run(&args),
-        Command::Export(args) => cmd::export::run(&args),
-        // Dispatched in `main` (its own exit codes).
-        Command::Send(_) | Command::Calibrate(_) => Ok(()),
-    }
-}
-
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Command::Send(args) = &cli.command {
-        return cmd::send::main(args);
-    }
-    if let Command::Calibrate(args) = &cli.command {
-        return cmd::calibrate::main(args);
-    }
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprint_line(&format!("error: {e}"));
-            ExitCode::from(e.exit_code() as u8)
-        }
+    // Every subcommand ends the same way: 0, or its error on stderr and the exit code of the one
+    // scheme (`isoc_host::error`; docs/reference.md, "Exit codes").
+    match Cli::parse().command {
+        Command::Plan(args) => finish(cmd::plan::run(&args)),
+        Command::Send(args) => cmd::send::main(&args),
+        Command::Calibrate(args) => cmd::calibrate::main(&args),
+        Command::Bench(args) => finish(cmd::bench::run(&args)),
+        Command::Export(args) => finish(cmd::export::run(&args)),
     }
 }

@@ -159,3 +159,84 @@ fn umbmark_with_the_robots_ultrasound_against_the_walls() {
         check(&format!("typical, ultrasound, seed {seed}"), truth, got, true);
     }
 }
+
+/// The port of a virtual robot that keeps a copy of every byte the host sends.
+struct Tap<'w> {
+    port: isoc_e2e::virtual_robot::VirtualPort<'w>,
+    sent: Rc<RefCell<Vec<u8>>>,
+}
+
+impl std::io::Read for Tap<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.port.read(buf)
+    }
+}
+
+impl std::io::Write for Tap<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.port.write(buf)?;
+        self.sent.borrow_mut().extend_from_slice(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.port.flush()
+    }
+}
+
+/// `isoc calibrate --port` on a robot that reports firmware 3.x drives with 3.x's speed units
+/// (218.72 per mm/s, docs/khepera3-protocol.md), as `isoc send` does: `--speed 100` is
+/// `J,l21872`, and the robot cruises at 100 mm/s. With 2.x's 144.01 it would send 14 401 and
+/// the 3.x robot would cruise at 65.8 mm/s. `--acc` reaches the `J` line too.
+#[test]
+fn calibrate_on_a_firmware_3_robot_uses_its_speed_units() {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: isoc_host::cmd::calibrate::CalibrateArgs,
+    }
+    let args = Cli::try_parse_from([
+        "isoc-calibrate",
+        "--port",
+        "sim",
+        "--runs",
+        "1",
+        "--speed",
+        "100",
+        "--acc",
+        "8",
+    ])
+    .unwrap()
+    .args;
+    let truth = DriveParams::for_firmware(3);
+    let cfg = FirmwareConfig { drive: truth, version: 3, revision: 1, ..FirmwareConfig::default() };
+    let map = room();
+    let robot = VirtualRobot::shared(Firmware::new(cfg, Some(map.world()), START).unwrap());
+    let (port, clock) = connect(&robot);
+    let sent = Rc::new(RefCell::new(Vec::new()));
+    let tap = Tap { port, sent: sent.clone() };
+    let mut link = Link::new(tap, "sim", clock, LinkConfig::default());
+    let mut hands = Hands { robot: robot.clone(), tape_measure: true };
+    let (runs, drive) = isoc_host::cmd::calibrate::drive_on_robot(&mut link, &args, &mut hands)
+        .expect("the runs complete");
+    assert_eq!((runs.cw.len(), runs.ccw.len()), (1, 1));
+    assert_eq!(drive.speed_units_per_mm_s, DriveConfig::KHEPERA3_FW3.speed_units_per_mm_s);
+    assert_eq!(drive.mm_per_pulse, DriveConfig::KHEPERA3_FW3.mm_per_pulse);
+    assert_eq!((drive.max_speed, drive.acc), (21_872, 8));
+    let sent = String::from_utf8(sent.borrow().clone()).unwrap();
+    let profiles: Vec<&str> = sent.lines().filter(|l| l.starts_with('J')).collect();
+    assert!(!profiles.is_empty(), "no speed profile sent: {sent}");
+    assert!(profiles.iter().all(|l| *l == "J,l21872,l8"), "{profiles:?}");
+    // The robot's speed between its trace points (the same wheel speed on a straight).
+    let r = robot.borrow();
+    assert!(r.probe.collisions.is_empty());
+    let top = r
+        .probe
+        .trace
+        .windows(2)
+        .filter(|w| w[1].t_s > w[0].t_s)
+        .map(|w| (w[1].x_mm - w[0].x_mm).hypot(w[1].y_mm - w[0].y_mm) / (w[1].t_s - w[0].t_s))
+        .fold(0.0, f64::max);
+    eprintln!("top speed of the firmware 3.x robot: {top:.6} mm/s");
+    assert!((top - 100.0).abs() < 1e-6, "top speed {top} mm/s");
+}

@@ -10,10 +10,9 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use clap::{Args, ValueEnum};
-use khepera_protocol::motion::{speed_mm_s_to_units, DriveConfig};
+use khepera_protocol::motion::DriveConfig;
 use khepera_protocol::text::{Command, Reply};
 
-use crate::error::eprint_line;
 use crate::robot::umbmark::{
     calibrate, square, Calibration, Direction, Offset, Runs, UmbmarkError,
 };
@@ -22,10 +21,7 @@ use crate::robot::{
 };
 use crate::units::parse_positive;
 
-/// Exit code: the robot or the link failed.
-pub const EXIT_ROBOT: u8 = 1;
-/// Exit code: bad arguments or measurements.
-pub const EXIT_INPUT: u8 = 2;
+use crate::error::{CommandError, EXIT_FAILURE, EXIT_INPUT};
 
 /// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
 pub const US_ALL: i16 = 0b11111;
@@ -76,8 +72,10 @@ clockwise square, which turns right; on the right for the counter-clockwise one;
 room is wide enough); the robot measures those walls with its ultrasound before and after each
 run. Put it back on the mark (squarely) between runs.
 
-Pass the drive settings the robot is driven with (--wheel-base-mm, --wheel-ratio): the result
-corrects them, so a second calibration starts from the first one's output.
+Pass the drive settings the robot is driven with (the drive options of isoc send:
+--wheel-base-mm, --wheel-ratio, --speed, --acc, ...): the result corrects the wheel base and
+ratio, so a second calibration starts from the first one's output. With --port the pulse size
+and speed units are those of the firmware the robot reports with B, as for isoc send.
 
 Exit codes: 0 done; 1 robot or link failure; 2 bad arguments or measurements.")]
 pub struct CalibrateArgs {
@@ -111,27 +109,9 @@ pub struct CalibrateArgs {
     #[arg(long, value_enum, default_value_t = Measure::Typed)]
     pub measure: Measure,
 
-    /// Wheel travel per encoder pulse, mm [default: the documented value of the firmware the
-    /// robot reports (2.x 0.0466, 3.x 0.03068); without --port: 2.x]. A value nearer to another
-    /// firmware's is refused unless --force-drive-constants.
-    #[arg(long, value_name = "MM", value_parser = parse_positive)]
-    pub mm_per_pulse: Option<f64>,
-
-    /// Drive with --mm-per-pulse even where it contradicts the firmware the robot reports.
-    #[arg(long)]
-    pub force_drive_constants: bool,
-
-    /// The wheel base the squares are (or were) driven with, mm.
-    #[arg(long, value_name = "MM", value_parser = parse_positive, default_value_t = 88.0)]
-    pub wheel_base_mm: f64,
-
-    /// The right/left wheel diameter ratio the squares are (or were) driven with.
-    #[arg(long, value_name = "R", value_parser = parse_positive, default_value_t = 1.0)]
-    pub wheel_ratio: f64,
-
-    /// Cruise speed, mm/s [default: 104, J,l15000].
-    #[arg(long, value_name = "MM_S", value_parser = parse_positive)]
-    pub speed: Option<f64>,
+    /// The drive settings the squares are (or were) driven with (shared with `isoc send`).
+    #[command(flatten)]
+    pub drive: super::drive_args::DriveArgs,
 
     /// Reply timeout, ms.
     #[arg(long, value_name = "MS", default_value_t = 500,
@@ -156,41 +136,26 @@ pub enum CalibrateError {
     Sensing(String),
 }
 
-impl CalibrateError {
-    /// The exit code.
-    pub fn exit_code(&self) -> u8 {
+impl CommandError for CalibrateError {
+    /// [`EXIT_FAILURE`] when the robot, the link or the sensing failed, [`EXIT_INPUT`] for bad
+    /// arguments or measurements.
+    fn exit_code(&self) -> u8 {
         match self {
-            CalibrateError::Robot(_) | CalibrateError::Sensing(_) => EXIT_ROBOT,
+            CalibrateError::Robot(_) | CalibrateError::Sensing(_) => EXIT_FAILURE,
             _ => EXIT_INPUT,
         }
     }
 }
 
 /// The drive settings of the arguments, on a robot that reported firmware `reported`
-/// (`(major, revision)`; `None`: no robot, 2.x): its documented pulse size and speed units
-/// ([`crate::robot::drive_constants`]).
+/// (`(major, revision)`; `None`: no robot, `--firmware` or 2.x): its documented pulse size and
+/// speed units unless the options refine them ([`DriveArgs::config`](super::drive_args::DriveArgs::config),
+/// the same settings `isoc send` drives with).
 pub fn drive_config(
     args: &CalibrateArgs,
     reported: Option<(u16, u16)>,
 ) -> Result<DriveConfig, CalibrateError> {
-    let flags = crate::robot::drive_constants::DriveFlags {
-        mm_per_pulse: args.mm_per_pulse,
-        force: args.force_drive_constants,
-        ..Default::default()
-    };
-    let constants = crate::robot::drive_constants::resolve(&flags, reported)
-        .map_err(|e| CalibrateError::Input(e.to_string()))?;
-    let mut d = constants.apply(DriveConfig::default());
-    d.wheel_base_mm = args.wheel_base_mm;
-    d.wheel_ratio = args.wheel_ratio;
-    if let Some(v) = args.speed {
-        d.max_speed = speed_mm_s_to_units(v, &d);
-        if !(1..=43_000).contains(&d.max_speed) {
-            return Err(CalibrateError::Input(format!("--speed {v} mm/s is out of range")));
-        }
-    }
-    d.validate().map_err(|e| CalibrateError::Input(format!("drive settings: {e}")))?;
-    Ok(d)
+    args.drive.config(reported).map_err(CalibrateError::Input)
 }
 
 /// The report `isoc calibrate` prints.
@@ -448,6 +413,21 @@ pub fn drive_runs<P: std::io::Read + Write, C: Clock>(
     Ok(out)
 }
 
+/// Drive the squares of `args` on the robot behind `link` with the drive settings for the
+/// firmware it reports (`B`: its pulse size and speed units, as `isoc send` would drive it),
+/// and collect the offsets from `operator`. Returns the runs and the settings they were driven
+/// with.
+pub fn drive_on_robot<P: std::io::Read + Write, C: Clock>(
+    link: &mut Link<P, C>,
+    args: &CalibrateArgs,
+    operator: &mut dyn Operator,
+) -> Result<(Runs, DriveConfig), CalibrateError> {
+    let firmware = link.version().map_err(RobotError::from)?;
+    let drive = drive_config(args, Some(firmware))?;
+    let runs = drive_runs(link, &drive, args.side_mm, args.runs, operator)?;
+    Ok((runs, drive))
+}
+
 /// `isoc calibrate` without the exit code.
 pub fn run(args: &CalibrateArgs) -> Result<String, CalibrateError> {
     let mut drive = drive_config(args, None)?;
@@ -469,32 +449,27 @@ pub fn run(args: &CalibrateArgs) -> Result<String, CalibrateError> {
             })?;
             let cfg = LinkConfig { timeout: Duration::from_millis(args.timeout_ms), retries: 5 };
             let mut link = Link::new(port, path.clone(), SystemClock::new(), cfg);
-            // The pulse size and speed units of the robot's firmware.
-            let firmware = link.version().map_err(RobotError::from)?;
-            drive = drive_config(args, Some(firmware))?;
             let stdin = std::io::stdin();
             let mut person = Person {
                 input: stdin.lock(),
                 out: std::io::stderr(),
                 types_offsets: args.measure == Measure::Typed,
             };
-            drive_runs(&mut link, &drive, args.side_mm, args.runs, &mut person)?
+            let (runs, on_robot) = drive_on_robot(&mut link, args, &mut person)?;
+            drive = on_robot;
+            runs
         }
     };
     let c = calibrate(&runs, &drive)?;
     Ok(report_text(&runs, &c, &drive))
 }
 
-/// `isoc calibrate`, printing its report (stdout) or error (stderr).
+/// `isoc calibrate`, printing its report (stdout) or error (stderr), returning the exit code.
 pub fn main(args: &CalibrateArgs) -> ExitCode {
-    match run(args) {
-        Ok(text) => {
-            println!("{text}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprint_line(&format!("error: {e}"));
-            ExitCode::from(e.exit_code())
-        }
-    }
+    crate::error::finish(run(args).map(|text| {
+        let mut out = std::io::stdout().lock();
+        // (a closed stdout loses the report, as it would any output, but is no panic)
+        let _ = writeln!(out, "{text}");
+        let _ = out.flush();
+    }))
 }

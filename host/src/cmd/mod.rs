@@ -2,8 +2,8 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod drive_args;
 pub mod export;
 pub mod plan;
 pub mod send;
 pub mod stop_signals;
-pub mod summary;

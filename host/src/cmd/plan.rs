@@ -13,7 +13,6 @@ use isoc_core::tour::MAX_ORDER_SEGMENTS;
 use isoc_core::Point;
 
 use crate::checker::{self, CheckReport, Masks};
-use crate::cmd::summary::{self, LeftOut, Summary};
 use crate::error::{eprint_line, Error};
 use crate::maps::content_hash;
 use crate::maps::map_frame::MapFrame;
@@ -30,9 +29,11 @@ use crate::units::{Length, Point as StartPoint};
 
 mod args;
 mod plan_file;
+pub mod summary;
 
 pub use args::{ApproachArg, PlanArgs, UnknownArg};
 use plan_file::plan_file;
+use summary::{LeftOut, Summary};
 
 /// Millimetres per pixel when neither the map nor `--resolution` says (a 130 mm Khepera III is
 /// 17 px).

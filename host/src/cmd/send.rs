@@ -19,24 +19,24 @@ mod messages;
 mod mission;
 mod resume;
 
-pub use drive::{send_over, SendOutcome};
+pub use drive::send_over;
 pub use messages::{
     complete_text, dry_run_lines, last_confirmed_text, pose_at, remaining_text, start_text,
     summary_text, where_text,
 };
 pub use mission::{
-    compile_plan, drive_config, drive_flags, for_firmware, link_config, load_mission,
-    mission_config, reset_allowance_mm, Mission, MARGIN_PX_DECIMALS,
+    compile_plan, drive_config, for_firmware, link_config, load_mission, mission_config,
+    reset_allowance_mm, Mission, SendOutcome, MARGIN_PX_DECIMALS,
 };
 pub use resume::{resume_view, ResumeView};
 
-/// Exit code: the robot or the link failed.
-pub const EXIT_ROBOT: u8 = 1;
+/// Exit code: the robot or the link failed (the scheme's [`EXIT_FAILURE`](crate::error::EXIT_FAILURE)).
+pub const EXIT_ROBOT: u8 = crate::error::EXIT_FAILURE;
 /// Exit code: bad arguments or input files.
-pub const EXIT_INPUT: u8 = 2;
+pub use crate::error::EXIT_INPUT;
 /// Exit code: interrupted by Ctrl-C; the journal is resumable. SIGTERM and SIGHUP stop the robot
 /// the same way and exit with 143 and 129 ([`super::stop_signals::exit_code`]).
-pub const EXIT_INTERRUPTED: u8 = 130;
+pub const EXIT_INTERRUPTED: u8 = 128 + signal_hook::consts::SIGINT as u8;
 
 /// Arguments of `isoc send`.
 #[derive(Args, Debug, Clone)]
@@ -132,50 +132,15 @@ pub struct SendArgs {
     #[arg(long)]
     pub dry_run: bool,
 
-    /// Wheel travel per encoder pulse, mm [default: the documented value of the firmware the
-    /// robot reports: 2.x 0.0466, 3.x 0.03068]. A value nearer to another firmware's is refused
-    /// unless --force-drive-constants.
-    #[arg(long, value_name = "MM", value_parser = parse_positive)]
-    pub mm_per_pulse: Option<f64>,
-
-    /// Take the drive constants of this firmware major version (2 or 3) [default: the version
-    /// the robot reports with B; --dry-run: 2]. One that contradicts the robot is refused unless
-    /// --force-drive-constants.
-    #[arg(long, value_name = "MAJOR", value_parser = clap::value_parser!(u16).range(2..=3))]
-    pub firmware: Option<u16>,
-
-    /// Drive with --firmware, --mm-per-pulse and --speed-units even where they contradict the
-    /// firmware the robot reports.
-    #[arg(long)]
-    pub force_drive_constants: bool,
-
-    /// Distance between the wheels, mm (`isoc calibrate` measures it).
-    #[arg(long, value_name = "MM", value_parser = parse_positive, default_value_t = 88.0)]
-    pub wheel_base_mm: f64,
+    /// The drive settings (shared with `isoc calibrate`).
+    #[command(flatten)]
+    pub drive: super::drive_args::DriveArgs,
 
     /// The robot's body, mm across: a plan for a narrower robot is refused [default: 130, a
     /// Khepera III].
     #[arg(long, value_name = "MM", value_parser = parse_positive,
           default_value_t = crate::robot::preflight::KHEPERA3_BODY_MM)]
     pub robot_diameter_mm: f64,
-
-    /// Ratio of the right wheel's diameter to the left's (`isoc calibrate` measures it).
-    #[arg(long, value_name = "R", value_parser = parse_positive, default_value_t = 1.0)]
-    pub wheel_ratio: f64,
-
-    /// Cruise speed of the moves, mm/s [default: J,l15000, 104 mm/s on firmware 2.x, 69 on 3.x].
-    #[arg(long, value_name = "MM_S", value_parser = parse_positive)]
-    pub speed: Option<f64>,
-
-    /// Acceleration of the J profile, firmware units.
-    #[arg(long, value_name = "N", default_value_t = 10,
-          value_parser = clap::value_parser!(i32).range(1..))]
-    pub acc: i32,
-
-    /// Speed units per mm/s [default: the documented value of the firmware the robot reports:
-    /// 2.x 144.01, 3.x 218.72]; refused like --mm-per-pulse when it contradicts the robot.
-    #[arg(long, value_name = "UNITS", value_parser = parse_positive)]
-    pub speed_units: Option<f64>,
 
     /// Send P (position without profile) instead of F.
     #[arg(long)]
@@ -267,6 +232,12 @@ pub enum JournalFate {
     /// This run created it, the robot never moved and nothing was recorded: it was removed, so
     /// that the same command can simply be run again.
     Removed(PathBuf),
+}
+
+impl crate::error::CommandError for SendError {
+    fn exit_code(&self) -> u8 {
+        SendError::exit_code(self)
+    }
 }
 
 impl SendError {
@@ -473,11 +444,5 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
 
 /// `isoc send`, printing its error and returning the exit code.
 pub fn main(args: &SendArgs) -> ExitCode {
-    match run(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprint_line(&format!("error: {e}"));
-            ExitCode::from(e.exit_code())
-        }
-    }
+    crate::error::finish(run(args))
 }

@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use khepera_protocol::motion::{DriveConfig, Move};
+use khepera_protocol::motion::Move;
 
 use crate::error::eprint_line;
 use crate::robot::drive_constants::{self};
@@ -17,7 +17,9 @@ use crate::robot::{
 };
 
 use super::messages::{hms, last_confirmed_text, summary_text, where_text};
-use super::mission::{for_firmware, link_config, mission_config, reset_allowance_mm, Mission};
+use super::mission::{
+    for_firmware, link_config, mission_config, reset_allowance_mm, Mission, SendOutcome,
+};
 use super::resume::journal_to_resume;
 use super::{JournalFate, SendArgs, SendError};
 
@@ -116,20 +118,6 @@ impl Observer for Progress<'_> {
     }
 }
 
-/// What a completed `isoc send` did.
-#[derive(Clone, Debug)]
-pub struct SendOutcome {
-    /// The runner's report.
-    pub report: MissionReport,
-    /// The index of the move the run started with (0, or the resume point): the number of moves
-    /// the journal confirmed before.
-    pub first_move: usize,
-    /// Moves of the mission.
-    pub moves: usize,
-    /// The drive settings it was driven with (the constants of the robot's firmware).
-    pub drive: DriveConfig,
-}
-
 /// Run the mission of `args` over an already open `port` (the CLI opens the serial device;
 /// tests pass one side of a pty pair). `stop` interrupts it (Ctrl-C, SIGTERM, SIGHUP); `tap`
 /// hears every reading, confirmed move and event after the journal and the progress display
@@ -200,7 +188,7 @@ pub fn send_over<P: Read + Write>(
         &drive_constants::Resolved {
             mm_per_pulse: mission.drive.mm_per_pulse,
             speed_units_per_mm_s: mission.drive.speed_units_per_mm_s,
-            base: drive_constants::documented(firmware.0).map(|f| f.major).or(args.firmware),
+            base: drive_constants::documented(firmware.0).map(|f| f.major).or(args.drive.firmware),
         },
         Some(firmware),
     ));

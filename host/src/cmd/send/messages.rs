@@ -6,8 +6,7 @@ use khepera_protocol::text::Command;
 
 use crate::robot::command_text;
 
-use super::drive::SendOutcome;
-use super::mission::Mission;
+use super::mission::{Mission, SendOutcome};
 
 pub(super) fn hms(s: f64) -> String {
     let s = s.max(0.0).round() as u64;

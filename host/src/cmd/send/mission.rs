@@ -5,15 +5,13 @@
 use std::time::Duration;
 
 use khepera_protocol::motion::{
-    counts_to_mm, speed_mm_s_to_units, Compiler, DriveConfig, MissionStats, Move, MoveKind,
-    TargetCommand,
+    counts_to_mm, Compiler, DriveConfig, MissionStats, Move, MoveKind, TargetCommand,
 };
 
 use crate::error::eprint_line;
 use crate::planfile::validate::{self, Validated};
 use crate::planfile::PlanFile;
-use crate::robot::drive_constants::{self, DriveFlags};
-use crate::robot::{LinkConfig, MissionConfig};
+use crate::robot::{LinkConfig, MissionConfig, MissionReport};
 
 use super::{SendArgs, SendError};
 
@@ -43,39 +41,30 @@ impl Mission {
     }
 }
 
-/// The drive-constant flags of the arguments.
-pub fn drive_flags(args: &SendArgs) -> DriveFlags {
-    DriveFlags {
-        firmware: args.firmware,
-        mm_per_pulse: args.mm_per_pulse,
-        speed_units: args.speed_units,
-        force: args.force_drive_constants,
-    }
+/// What a completed `isoc send` did.
+#[derive(Clone, Debug)]
+pub struct SendOutcome {
+    /// The runner's report.
+    pub report: MissionReport,
+    /// The index of the move the run started with (0, or the resume point): the number of moves
+    /// the journal confirmed before.
+    pub first_move: usize,
+    /// Moves of the mission.
+    pub moves: usize,
+    /// The drive settings it was driven with (the constants of the robot's firmware).
+    pub drive: DriveConfig,
 }
 
 /// The drive settings the arguments ask for, on a robot that reported firmware `reported`
-/// (`(major, revision)`; `None` before the robot is asked: `--firmware` or 2.x).
+/// (`(major, revision)`; `None` before the robot is asked: `--firmware` or 2.x): the shared
+/// drive options ([`DriveArgs::config`](crate::cmd::drive_args::DriveArgs::config)) and
+/// `--direct`.
 pub fn drive_config(
     args: &SendArgs,
     reported: Option<(u16, u16)>,
 ) -> Result<DriveConfig, SendError> {
-    let constants = drive_constants::resolve(&drive_flags(args), reported)
-        .map_err(|e| SendError::Input(e.to_string()))?;
-    let mut d = constants.apply(DriveConfig::default());
-    d.wheel_base_mm = args.wheel_base_mm;
-    d.wheel_ratio = args.wheel_ratio;
-    if let Some(v) = args.speed {
-        d.max_speed = speed_mm_s_to_units(v, &d);
-        if !(1..=43_000).contains(&d.max_speed) {
-            return Err(SendError::Input(format!(
-                "--speed {v} mm/s is {} speed units, outside 1..=43000",
-                d.max_speed
-            )));
-        }
-    }
-    d.acc = args.acc;
+    let mut d = args.drive.config(reported).map_err(SendError::Input)?;
     d.target = if args.direct { TargetCommand::Direct } else { TargetCommand::Profiled };
-    d.validate().map_err(|e| SendError::Input(format!("drive settings: {e}")))?;
     Ok(d)
 }
 

@@ -61,12 +61,12 @@ pub(super) fn other_firmware_of(
     mission: &Mission,
     contents: &JournalContents,
 ) -> Option<u16> {
-    if args.firmware.is_some() {
+    if args.drive.firmware.is_some() {
         return None;
     }
     drive_constants::DOCUMENTED.iter().map(|f| f.major).find(|&major| {
         let mut on = args.clone();
-        on.firmware = Some(major);
+        on.drive.firmware = Some(major);
         drive_config(&on, None).ok().is_some_and(|drive| {
             drive != mission.drive
                 && compile_plan(mission.plan.clone(), drive)

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::UnknownArg;
 use crate::checker::CheckReport;
-use crate::cmd::plan::UnknownArg;
 use crate::maps::map_frame::{MapFrame, MAP_FRAME_ID};
 use crate::maps::reachable::{Survey, LEFT_OUT_REPORT_PCT};
 use crate::maps::Map;
