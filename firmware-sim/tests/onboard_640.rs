@@ -4,50 +4,18 @@
 //! the frame that triggers it, after a negative control). `harness = false`: the test harness
 //! allocates on its own threads.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, PlanParams, Waypoint};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
+use isoc_test_support::counted;
 use khepera_protocol::frame::{
     encode_q_line, packed_len, set_cell, Envelope, MapFrames, MapHeader, MAX_Q_LINE,
 };
 use khepera_sim::onboard::OnBoardBuffers;
 use khepera_sim::{Firmware, FirmwareConfig, Pose};
 
-struct Counting;
-static ARMED: AtomicBool = AtomicBool::new(false);
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    COUNT.store(0, Ordering::SeqCst);
-    ARMED.store(true, Ordering::SeqCst);
-    let r = f();
-    ARMED.store(false, Ordering::SeqCst);
-    (r, COUNT.load(Ordering::SeqCst))
-}
+static GLOBAL: isoc_test_support::Counting = isoc_test_support::Counting;
 
 const MM_PER_PX: f32 = 7.65;
 const ROBOT_PX: f32 = 17.0;

@@ -2,6 +2,7 @@
 //! around encoding, parsing, line splitting, motion compilation and a whole frame transfer,
 //! after a negative control shows the counter is live.
 
+use isoc_test_support::counted;
 use khepera_protocol::frame::{
     encode_q_line, encode_q_reply, parse_q_reply, Envelope, MapFrames, MapHeader, MissionFrames,
     Receiver, WireMove, MAX_Q_LINE, MAX_Q_REPLY,
@@ -11,37 +12,9 @@ use khepera_protocol::motion::{compile, DriveConfig, Move, Pose};
 use khepera_protocol::text::{
     encode_command, encode_reply, parse_command, parse_reply, Command, Reply, MAX_LINE,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-struct Counting;
-static ARMED: AtomicBool = AtomicBool::new(false);
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::SeqCst) {
-            COUNT.fetch_add(1, Ordering::SeqCst);
-        }
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    COUNT.store(0, Ordering::SeqCst);
-    ARMED.store(true, Ordering::SeqCst);
-    let r = f();
-    ARMED.store(false, Ordering::SeqCst);
-    (r, COUNT.load(Ordering::SeqCst))
-}
+static GLOBAL: isoc_test_support::Counting = isoc_test_support::Counting;
 
 fn main() {
     // Negative control: the counter sees a Box.
