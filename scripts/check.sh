@@ -25,9 +25,6 @@ step "layout: no source file longer than 700 lines (one concept a file, tests in
 # Files still over the limit, each named with who splits it; every other file of these crates is
 # held to 700 lines. Take a file off this list when it is split.
 over_limit_allowed=(
-    protocol/src/frame/mod.rs    # issue 23: one generic assembler for MapAssembler and MissionAssembler
-    protocol/src/motion.rs       # issue 23: the protocol crate by concept
-    protocol/src/text.rs         # issue 23: the protocol crate by concept
 )
 long=$(find core/src files/src host/src protocol/src firmware-sim/src onboard/src -name '*.rs' \
     -exec wc -l {} + | awk '$2 != "total" && $1 > 700 {print $2 " " $1}' | while read -r f n; do
