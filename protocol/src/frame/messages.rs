@@ -44,7 +44,7 @@ pub enum Body {
     Abort,
     /// 7: asks a robot that planned a map on board for frame `index` of that plan, sent back
     /// as a mission transfer (header, chunks, end: [`PlanRead`]); answered by a frame reply
-    /// ([`encode_q_frame_reply`]), or a status when there is no such frame.
+    /// ([`encode_q_frame_reply`](super::encode_q_frame_reply)), or a status when there is no such frame.
     PlanRead(PlanRead),
     /// 8: drive the plan the robot made of map `map_id` ([`PlanDrive`]): a robot plans a
     /// committed map and holds the plan, so that the host can read it back and check it

@@ -36,7 +36,7 @@ pub fn encode_q_probe(buf: &mut [u8]) -> Result<usize, FrameError> {
     Ok(2)
 }
 
-/// Write `Q,<COBS bytes in lower-case hex>\n`; returns the length (≤ [`MAX_Q_LINE`] + 1).
+/// Write `Q,<COBS bytes in lower-case hex>\n`; returns the length (≤ [`MAX_Q_LINE`](super::MAX_Q_LINE) + 1).
 pub fn encode_q_line(env: &Envelope, buf: &mut [u8]) -> Result<usize, FrameError> {
     let mut c = [0u8; MAX_FRAME_COBS];
     let n = encode_frame_cobs(env, &mut c)?;
@@ -81,7 +81,7 @@ fn decode_hex_frame(hex: &[u8]) -> Result<Envelope, FrameError> {
 }
 
 /// Write the robot's frame reply `q,frame,<COBS bytes in lower-case hex>\r\n` (the answer to
-/// a [`Body::PlanRead`]); returns the length (≤ [`MAX_Q_FRAME_REPLY`]).
+/// a [`Body::PlanRead`](super::Body::PlanRead)); returns the length (≤ [`MAX_Q_FRAME_REPLY`](super::MAX_Q_FRAME_REPLY)).
 pub fn encode_q_frame_reply(env: &Envelope, buf: &mut [u8]) -> Result<usize, FrameError> {
     let mut c = [0u8; MAX_FRAME_COBS];
     let n = encode_frame_cobs(env, &mut c)?;
@@ -127,7 +127,7 @@ impl QReply {
     }
 }
 
-/// Write a `q` reply (`q,ok,12\r\n`); returns the length (≤ [`MAX_Q_REPLY`]).
+/// Write a `q` reply (`q,ok,12\r\n`); returns the length (≤ [`MAX_Q_REPLY`](super::MAX_Q_REPLY)).
 pub fn encode_q_reply(r: &QReply, buf: &mut [u8]) -> Result<usize, FrameError> {
     let mut w = Cursor { buf, pos: 0 };
     w.put(b"q,")?;

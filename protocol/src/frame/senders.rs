@@ -12,7 +12,7 @@ use super::messages::{
 use super::status::FrameError;
 use super::{MAP_CHUNK_BYTES, MISSION_CHUNK_MOVES};
 
-/// The bodies of a map transfer: header, chunks, end. Number them with [`Envelope::new`].
+/// The bodies of a map transfer: header, chunks, end. Number them with [`Envelope::new`](super::Envelope::new).
 #[derive(Clone, Debug)]
 pub struct MapFrames<'a> {
     header: MapHeader,

@@ -8,7 +8,7 @@ use core::fmt;
 pub enum FrameError {
     /// The output buffer is too small.
     BufferTooSmall,
-    /// A frame is longer than [`MAX_FRAME_COBS`].
+    /// A frame is longer than [`MAX_FRAME_COBS`](super::MAX_FRAME_COBS).
     TooLong,
     /// The `Q` line payload is not an even number of hex digits.
     Hex,
@@ -16,7 +16,7 @@ pub enum FrameError {
     Cobs,
     /// CRC-16 mismatch.
     Crc,
-    /// The frame's version byte is not [`FORMAT_VERSION`].
+    /// The frame's version byte is not [`FORMAT_VERSION`](super::FORMAT_VERSION).
     Version(u8),
     /// CRC fine but the content does not decode (bad tag, overlong chunk, trailing bytes...).
     Malformed,

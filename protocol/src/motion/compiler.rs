@@ -5,7 +5,10 @@ use core::f64::consts::PI;
 
 use crate::text::{Command, MAX_COMMAND_LEN};
 
-use super::kinematics::*;
+use super::kinematics::{
+    counts_to_mm, heading_from_counts, mm_to_counts, odometry_step, pose_from_counts,
+    trapezoid_time_s, turn_for_wheel_travel, wheel_factors, wheel_travel_mm, wrap_angle,
+};
 use super::moves::{CompileError, MissionStats, Move, MoveKind, FINAL_APPROACH_BASES};
 use super::{DriveConfig, Pose, TargetCommand, ACK_LEN, LINK_BAUD};
 

@@ -29,7 +29,7 @@ pub struct Move {
     /// The exact planned pose after the move: the plan's corner (for a rotation: the corner it
     /// turns at) and the plan's heading of the next leg.
     pub pose_after: Pose,
-    /// The pose reached by dead reckoning of the integer targets ([`odometry_step`]) — what an
+    /// The pose reached by dead reckoning of the integer targets ([`odometry_step`](super::odometry_step)) — what an
     /// ideal robot reaches.
     pub pose_counts: Pose,
 }
@@ -112,9 +112,9 @@ pub struct MissionStats {
     pub commands: usize,
     /// Bytes of those commands on the wire (terminators included).
     pub wire_bytes: usize,
-    /// Bytes of the robot's acknowledgements ([`ACK_LEN`] per command).
+    /// Bytes of the robot's acknowledgements ([`ACK_LEN`](super::ACK_LEN) per command).
     pub reply_bytes: usize,
-    /// Time the bytes take on a [`LINK_BAUD`] link (requests + replies), s.
+    /// Time the bytes take on a [`LINK_BAUD`](super::LINK_BAUD) link (requests + replies), s.
     pub link_time_s: f64,
     /// Estimated motion time: trapezoidal profile per move plus the per-move overhead, s.
     pub est_duration_s: f64,

@@ -158,7 +158,7 @@ pub(super) fn emit_reply<S: Sink>(r: &Reply, s: &mut S) -> Result<(), EncodeErro
 }
 
 /// Encode a request into `buf` (e.g. `D,l20000,l20000\n`); returns the number of bytes written.
-/// [`MAX_COMMAND_LEN`] bytes always suffice. On error `buf` may hold a partial line.
+/// [`MAX_COMMAND_LEN`](super::MAX_COMMAND_LEN) bytes always suffice. On error `buf` may hold a partial line.
 pub fn encode_command(cmd: &Command, buf: &mut [u8]) -> Result<usize, EncodeError> {
     let mut w = Writer { buf, pos: 0 };
     emit_command(cmd, &mut w)?;
@@ -166,7 +166,7 @@ pub fn encode_command(cmd: &Command, buf: &mut [u8]) -> Result<usize, EncodeErro
 }
 
 /// Encode a reply into `buf` (e.g. `r,123,-4\r\n`); returns the number of bytes written.
-/// [`MAX_REPLY_LEN`] bytes always suffice. On error `buf` may hold a partial line.
+/// [`MAX_REPLY_LEN`](super::MAX_REPLY_LEN) bytes always suffice. On error `buf` may hold a partial line.
 pub fn encode_reply(r: &Reply, buf: &mut [u8]) -> Result<usize, EncodeError> {
     let mut w = Writer { buf, pos: 0 };
     emit_reply(r, &mut w)?;
