@@ -104,7 +104,8 @@ pub(super) fn clear(map: &RangeMap, a: (f64, f64), b: (f64, f64), need_mm: f64) 
 
 /// A way from `from` to `to` (mm) on which the robot's centre keeps `need_mm` to every obstacle
 /// of `map`, as corners (the first `from`, the last `to`); `None` if there is none (the module
-/// notes). The start itself may be nearer: the robot stands there.
+/// notes). The start itself may be nearer: the robot stands there, and leaves by steps that
+/// each take it farther from every obstacle until it keeps `need_mm`.
 pub fn way_around(
     map: &RangeMap,
     from: (f64, f64),
@@ -121,9 +122,11 @@ pub fn way_around(
     let centre = |i: usize| (((i % w) as f64 + 0.5) * s, ((i / w) as f64 + 0.5) * s);
     // At a pixel centre the clearance is exact; keeping half a diagonal more there keeps
     // `need_mm` on the segments between neighbouring centres (it is 1-Lipschitz).
-    let ok = |i: usize| {
-        map.clearance_mm(centre(i).0, centre(i).1) >= need_mm + s * std::f64::consts::FRAC_1_SQRT_2
-    };
+    let clr = |i: usize| map.clearance_mm(centre(i).0, centre(i).1);
+    let ok = |i: usize| clr(i) >= need_mm + s * std::f64::consts::FRAC_1_SQRT_2;
+    // A robot standing nearer than that (beside what it has not yet seen free) leaves by
+    // steps that each take it farther from everything: never nearer than it stands.
+    let step_ok = |i: usize, j: usize| ok(j) || (!ok(i) && clr(j) > clr(i));
     let (start, goal) = (cell(from)?, cell(to)?);
     if !ok(goal) {
         return None;
@@ -148,7 +151,7 @@ pub fn way_around(
                 continue;
             }
             let j = ny as usize * w + nx as usize;
-            if !ok(j) {
+            if !step_ok(i, j) {
                 continue;
             }
             let step = if dx != 0 && dy != 0 { std::f64::consts::SQRT_2 } else { 1.0 } * s;

@@ -34,17 +34,19 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use khepera_protocol::motion::{
     aim_heading, max_arc_mm, wrap_angle, Compiler, DriveConfig, Move, MoveKind, Pose,
 };
-use khepera_protocol::text::{Command, Reply};
+use khepera_protocol::text::Command;
 
 use super::detour::{unmapped_points, way_around};
 use super::guard::{self, Blocker, Guarded};
 use super::journal::LocalizedJournal;
+use super::reading::sub;
+pub use super::reading::{read_sensors, US_ALL};
+use super::sensors::IR_DIRECTIONS_DEG;
 use super::start_search::search_start;
-use super::{Estimate, LocalizeConfig, Localizer, RangeMap, Readings};
-use crate::robot::{Clock, Driver, Link, LinkError, LinkStats, MissionConfig, RobotError};
+use super::unseen::Unseen;
+use super::{Estimate, LocalizeConfig, Localizer, RangeMap};
+use crate::robot::{Clock, Driver, Link, LinkError, MissionConfig, RobotError};
 
-/// The ultrasound transducers: all five enabled (configuration value 0, manual Appendix A).
-pub const US_ALL: i16 = 0b11111;
 /// Moves the mission may spend on reaching one waypoint before it stops the robot and gives up.
 pub const MAX_MOVES_PER_CORNER: usize = 200;
 /// Lateral tolerance of merging collinear waypoints into one leg, mm (the compiler's).
@@ -52,6 +54,10 @@ pub const MERGE_MM: f64 = 0.01;
 /// Ways around an obstacle tried for one plan corner before it is left out (each after the
 /// last one was blocked again: the obstacle is seen a little more each time).
 pub const MAX_DETOURS: usize = 12;
+/// How far the scan before a way around turns the robot either side of the way, degrees: half
+/// the gap between the front rays (±10°) and the 45° ones, so that a front ray looks into the
+/// middle of it ([`super::unseen`]).
+pub const SCAN_DEG: f64 = (IR_DIRECTIONS_DEG[2] - IR_DIRECTIONS_DEG[3]) / 2.0;
 
 pub use super::outcome::{Journalling, LocalizedError, LocalizedReport, Stop, StopObserver};
 
@@ -80,9 +86,9 @@ pub struct LocalizedConfig {
     /// deviations of the estimate) beyond the obstacle the guard stops the robot at ends there
     /// (a wall at the end of a lane, reached as near as is safe).
     pub margin_mm: f64,
-    /// Drive around what blocks a leg (else stop the mission there, clear of it). Off by
-    /// default: the nine IR rays can miss the corner of an unmapped box beside a way around
-    /// until the body is on it (docs/limits.md), so a way around is not yet safe.
+    /// Drive around what blocks a leg (else stop the mission there, clear of it): planned on
+    /// the working map with the ground around what was seen taken as occupied until the rays
+    /// see it free ([`super::unseen`]), after a scan to either side.
     pub detour: bool,
     /// Search the start pose from the readings before the first move
     /// ([`super::start_search`]); else the filter starts from the plan's start with
@@ -132,41 +138,6 @@ pub fn corners(waypoints_mm: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
-/// Read the sensors the filter uses: the nine horizontal IR values and the five echoes, each
-/// the mean of `us_repeats` measurements (no echo if any of them had none).
-pub fn read_sensors<P: Read + Write, C: Clock>(
-    link: &mut Link<P, C>,
-    us_repeats: u32,
-) -> Result<Readings, RobotError> {
-    let mut r = Readings::default();
-    if let Reply::Proximity { values, .. } = link.request(&Command::Proximity)? {
-        let mut ir = [0u16; 9];
-        ir.copy_from_slice(&values[..9]);
-        r.ir = Some(ir);
-    }
-    let n = us_repeats.max(1);
-    for (i, slot) in r.us.iter_mut().enumerate() {
-        let mut sum = Some(0.0);
-        for _ in 0..n {
-            if let Reply::Ultrasound { echoes, echo, .. } =
-                link.request(&Command::Ultrasound(i as u8 + 1))?
-            {
-                sum =
-                    sum.and_then(|s| (echoes > 0).then(|| s + f64::from(echo[0].distance) * 10.0));
-            }
-        }
-        *slot = Some(sum.map(|s| s / f64::from(n)));
-    }
-    Ok(r)
-}
-
-fn sub(a: LinkStats, b: LinkStats) -> (u64, u64) {
-    (
-        a.lines_sent - b.lines_sent,
-        (a.bytes_sent + a.bytes_received) - (b.bytes_sent + b.bytes_received),
-    )
-}
-
 /// The runner and the filter, one mission.
 struct Run<'a, P, C> {
     drv: Driver<'a, P, C>,
@@ -180,6 +151,12 @@ struct Run<'a, P, C> {
     last_ir: Option<[u16; 9]>,
     /// The journal, written at every stop and mark.
     journal: Option<&'a mut LocalizedJournal>,
+    /// What the rays and the body have seen free around the marks (with ways around on).
+    unseen: Unseen,
+    /// Where the estimate was at the last stop (the body swept the ground since).
+    last_at: Option<(f64, f64)>,
+    /// Where the last scan was made (a robot that has not moved a pixel since sees nothing new).
+    scanned_at: Option<(f64, f64)>,
 }
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
@@ -209,7 +186,12 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         if let Some(ir) = &readings.ir {
             let seen = unmapped_points(self.loc.map(), &self.cfg.localize.sensors, &estimate, ir);
             self.mark(&seen)?;
+            if self.cfg.detour {
+                let m = self.cfg.localize.sensors;
+                self.unseen.carve_stop(&m, &estimate, ir, self.last_at);
+            }
         }
+        self.last_at = Some((estimate.pose.x_mm, estimate.pose.y_mm));
         if let Some(j) = self.journal.as_deref_mut() {
             j.stop(corner, self.counts, &self.loc.state())?;
         }
@@ -268,6 +250,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             }
             let before = self.loc.map().map().free_px();
             self.report.marked_px += before - m.map().free_px();
+            self.unseen.mark(points_mm);
             self.loc.set_map(m);
         }
         Ok(())
@@ -286,6 +269,47 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     fn detour_clearance_mm(&self) -> f64 {
         let map = self.loc.map();
         self.cfg.localize.sensors.body_radius_mm + (self.cfg.margin_mm - map.mm_per_px()).max(0.0)
+    }
+
+    /// The map a way around is planned on and a straight near a mark is checked against: the
+    /// working map with the ground around the marks not yet seen free occupied, and both
+    /// dilated by three standard deviations of the estimate's position (where they may lie
+    /// from the robot's point of view).
+    fn planning_map(&self) -> RangeMap {
+        let e = self.loc.estimate();
+        self.unseen.planning_map(self.loc.map(), 3.0 * e.spread_mm)
+    }
+
+    /// Has the robot scanned where it stands (within a pixel)?
+    fn scanned_here(&self, here: (f64, f64)) -> bool {
+        let px = self.loc.map().mm_per_px();
+        self.scanned_at.is_some_and(|s| (s.0 - here.0).hypot(s.1 - here.1) < px)
+    }
+
+    /// Look before a way around: turn [`SCAN_DEG`] to either side of the heading `aim` and read
+    /// the sensors at each (the rays carve what they cross, and mark what they see).
+    fn scan(&mut self, corner: usize, aim: f64) -> Result<(), LocalizedError> {
+        let e = self.loc.estimate();
+        self.scanned_at = Some((e.pose.x_mm, e.pose.y_mm));
+        for side in [1.0, -1.0] {
+            let e = self.loc.estimate();
+            let here = (e.pose.x_mm, e.pose.y_mm);
+            let look = aim + side * SCAN_DEG.to_radians();
+            let mut drive = self.cfg.mission.drive;
+            if self.cfg.learn_geometry {
+                drive.wheel_base_mm = e.wheel_base_mm;
+                drive.wheel_ratio = e.wheel_ratio;
+            }
+            let ahead = (here.0 + 100.0 * look.cos(), here.1 + 100.0 * look.sin());
+            let ends = [here, ahead];
+            let mut c =
+                Compiler::new(&ends, Some(e.pose.heading_rad), &drive).final_approach(false);
+            if let Some(mv) = c.next().filter(|mv| mv.kind == MoveKind::Rotate) {
+                self.drive(&mv)?;
+                self.sense(corner, mv.kind)?;
+            }
+        }
+        Ok(())
     }
 
     /// The room along the leg from `from` to `to`: the smallest clearance of the robot's centre,
@@ -415,6 +439,11 @@ pub fn run_localized<P: Read + Write, C: Clock>(
         );
         first = r.corner;
     }
+    // The ground around a mark is unknown out to the body's diameter ([`super::unseen`]).
+    let mut unseen = Unseen::new(loc.map(), 2.0 * lcfg.sensors.body_radius_mm);
+    if let Some(r) = &resume {
+        unseen.mark(&r.marks);
+    }
     let mut run = Run {
         drv,
         cfg: *cfg,
@@ -429,6 +458,9 @@ pub fn run_localized<P: Read + Write, C: Clock>(
         },
         last_ir: None,
         journal,
+        unseen,
+        last_at: None,
+        scanned_at: None,
     };
     let mut result = drive_corners(&mut run, &corners, first);
     if result.is_ok() {
@@ -547,8 +579,13 @@ fn drive_corners<P: Read + Write, C: Clock>(
                         ahead_mm: beyond,
                     });
                 }
-                // Something in the way: marked, and driven around, or the corner left out.
+                // Something in the way: marked, looked at from either side, and driven around,
+                // or the corner left out.
                 run.mark_blocker(&e, &b)?;
+                if !run.scanned_here(here) {
+                    run.scan(corner, aim)?;
+                    continue;
+                }
                 drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner);
                 tries = 0;
                 continue;
@@ -560,14 +597,21 @@ fn drive_corners<P: Read + Write, C: Clock>(
             }
         }
         // What the sensors saw and marked stays in the way once they lose sight of it (nine
-        // rays see a box beside the next lane late, or not at all): a straight piece whose body
-        // would touch a marked obstacle of the working map is driven around it like a blocked one.
-        let body = run.cfg.localize.sensors.body_radius_mm;
+        // rays see a box beside the next lane late, or not at all), and so does the ground
+        // around it they have not seen free: a straight piece whose body (with three standard
+        // deviations of the estimate and of the piece's drift) would touch either is looked at
+        // from either side, and then driven around like a blocked one (the estimate's 3σ is in the
+        // planning map's dilation).
+        let body = run.cfg.localize.sensors.body_radius_mm + 3.0 * run.cfg.lateral_sigma_mm;
         if straight_on
             && run.cfg.detour
-            && run.report.marked_px > 0
-            && !super::detour::clear(run.loc.map(), here, goal, body)
+            && run.unseen.has_marks()
+            && !super::detour::clear(&run.planning_map(), here, goal, body)
         {
+            if !run.scanned_here(here) {
+                run.scan(corner, aim)?;
+                continue;
+            }
             drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner);
             tries = 0;
             continue;
@@ -604,8 +648,9 @@ fn drive_around<P: Read + Write, C: Clock>(
 ) {
     *detours += 1;
     let target = legs[*i];
+    let need = run.detour_clearance_mm();
     let way = (*detours <= MAX_DETOURS)
-        .then(|| way_around(run.loc.map(), here, target, run.detour_clearance_mm()))
+        .then(|| way_around(&run.planning_map(), here, target, need))
         .flatten()
         .filter(|w| w.len() > 2);
     match way {

@@ -7,14 +7,16 @@
 //! - [`filter`]: the pose estimator (pose, wheel base and diameter ratio) on those readings;
 //! - [`guard`]: the safety layer, the IR sensors' word on the way ahead whatever the estimate;
 //! - [`detour`]: obstacles the map lacks, marked in a working copy, and the way around them;
+//! - [`unseen`]: the ground around those obstacles the sensors have not yet seen free;
 //! - [`start_search`]: where the robot was put down, searched before the first move;
 //! - [`journal`]: the journal a localized mission is resumed from;
+//! - [`reading`]: a stop's readings, read over the link;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
 //! - [`outcome`]: what a mission tells (its stops), returns (its report) and why it stops;
 //! - [`command`]: the command's messages, progress and exit codes.
 //!
-//! Pure apart from [`mission`] and [`command`], which talk to the robot through a
+//! Pure apart from [`reading`], [`mission`] and [`command`], which talk to the robot through a
 //! [`crate::robot::Link`]; nothing here opens a file or a port.
 
 pub mod command;
@@ -26,8 +28,10 @@ pub mod journal;
 pub mod mission;
 pub mod outcome;
 pub mod range_map;
+pub mod reading;
 pub mod sensors;
 pub mod start_search;
+pub mod unseen;
 
 pub use filter::{Estimate, LocalizeConfig, LocalizeError, Localizer, UpdateInfo};
 pub use range_map::RangeMap;
