@@ -11,9 +11,9 @@ fn boxed(detour: bool) -> Case<'static> {
 }
 
 #[test]
-fn a_box_the_map_lacks_stops_the_mission_clear_of_it() {
-    // The default: the IR guard stops the robot before the box and the mission ends there,
-    // saying what blocks it; the body never touches the box.
+fn without_ways_around_a_box_the_map_lacks_stops_the_mission_clear_of_it() {
+    // Without ways around (the default): the IR guard stops the robot before the box and the mission ends
+    // there, saying what blocks it; the body never touches the box.
     let o = run(&boxed(false));
     eprintln!("{}\n{:?}", o.line(), o.result);
     assert_eq!(o.collisions, 0, "{:?}", o.result);
@@ -25,8 +25,6 @@ fn a_box_the_map_lacks_stops_the_mission_clear_of_it() {
 }
 
 #[test]
-#[ignore = "known defect (issue 24): on the way around, the body clips the box's corner that \
-            the nine IR rays do not see (docs/limits.md); run by scripts/slow.sh"]
 fn a_box_the_map_lacks_on_02_003_is_driven_around() {
     // What issue 24 asks: the robot drives around the box, 0 collisions, >= 85 % of the plan's
     // own coverage by the same judge.

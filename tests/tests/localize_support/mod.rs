@@ -145,9 +145,10 @@ pub struct Case<'a> {
 }
 
 impl<'a> Case<'a> {
-    /// `map`, `odometry`, `seed`, no box, on the start pose.
+    /// `map`, `odometry`, `seed`, no box, on the start pose, ways around as by default.
     pub fn new(map: &'a str, odometry: Odometry, seed: u64) -> Self {
-        Self { map, odometry, seed, box_px: None, detour: false, shift: (0.0, 0.0, 0.0) }
+        let detour = isoc_host::localisation::mission::LocalizedConfig::default().detour;
+        Self { map, odometry, seed, box_px: None, detour, shift: (0.0, 0.0, 0.0) }
     }
 }
 
