@@ -8,6 +8,7 @@
 
 use core::f32::consts::PI;
 
+use crate::bcdc::build::{build_bcdc_within, BCDC_ANGLES, BCDC_AXES};
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
@@ -101,13 +102,17 @@ pub(crate) fn auto_angle(
     // a path that needs more than half builds again with all of it
     let half = out.len() / 2;
     let (work, keep) = out.split_at_mut(half);
-    match full_builds(scene, bufs, cands, quick, work, Some(keep)) {
+    // BCDC's plans too (not in a hurry, nor on the large maps)
+    let cells = full > 1;
+    match full_builds(scene, bufs, cands, quick, cells, work, Some(keep)) {
         Ok(w @ Winner { built: Some(built), .. }) => {
             out.copy_within(half..half + built.waypoints, 0);
             Ok(w)
         }
         Err(PlanError::Capacity(CapacityError { buffer: Buffer::Waypoints, .. }))
-        | Ok(Winner { built: None, .. }) => full_builds(scene, bufs, cands, quick, out, None),
+        | Ok(Winner { built: None, .. }) => {
+            full_builds(scene, bufs, cands, quick, cells, out, None)
+        }
         Err(e) => Err(e),
     }
 }
@@ -156,12 +161,15 @@ pub(crate) fn proxy_minima(
 /// point target as a spur), their lanes' order kept from the first stage. Returns the best
 /// build and, if its path is at hand, its figures: with `keep`, the best path is copied there
 /// as it is found; without, only when the best build was the last one (its path is still in
-/// `out`). `quick`: the uniform beams with point targets only.
+/// `out`). `quick`: the uniform beams with point targets only. `cells`: BCDC's plan of each
+/// axis is a build too, given up where its lanes or its cell order are already as long as the
+/// best build so far.
 pub(crate) fn full_builds(
     scene: &Scene,
     bufs: &mut Buffers,
     cands: &[(f32, f32)],
     quick: bool,
+    cells: bool,
     out: &mut [Waypoint],
     keep: Option<&mut [Waypoint]>,
 ) -> Result<Winner, PlanError> {
@@ -279,6 +287,30 @@ pub(crate) fn full_builds(
             r => r?,
         };
         pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
+    }
+    // BCDC's plan of each axis (lanes spaced to fit each cell: its edge on rectilinear rooms),
+    // so that `auto` is never longer than the baseline (it is pruned like any winner); given
+    // up before its cell order or its completion where they cannot make it win
+    for &a in BCDC_ANGLES[..BCDC_AXES].iter().filter(|_| cells) {
+        let limit = pick.best.map_or(f32::INFINITY, |(s, _)| s);
+        let built = match build_bcdc_within(scene, bufs, a, limit, out) {
+            Ok(Some(built)) => built,
+            // its lanes or its cell order already as long as the best build
+            Ok(None) => continue,
+            // with a kept copy, a path that needs more than the half: all of the output again
+            Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && pick.keep.is_some() => {
+                return Err(PlanError::Capacity(e));
+            }
+            // a decomposition or a path that does not fit: BCDC has no plan here (the output
+            // may no longer hold the last build's path)
+            Err(PlanError::Capacity(_)) => {
+                pick.last = None;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let variant = Variant { beam: BeamKind::Cells, completion: Completion::Points };
+        pick.consider(scene, bufs, built, out, Choice { angle: a, variant })?;
     }
     let best = pick.best.map_or(Choice { angle: 0.0, variant: Variant::DEFAULT }, |b| b.1);
     let built = if pick.keep.is_some() {

@@ -2,6 +2,7 @@
 //! order, the auxiliary segments routed between them, and the helpers the variants share
 //! (coverage of a path, its score).
 
+use crate::bcdc::build::build_bcdc_path;
 use crate::beam::{Beam, RowExtents};
 use crate::completion::coverage::{covered_free, rasterize_path};
 use crate::completion::finish;
@@ -69,6 +70,10 @@ pub(crate) enum BeamKind {
     Uniform,
     /// [`Beam::anchored`]: lines also on the long walls parallel to the beam.
     Anchored,
+    /// No beam: BCDC's cells, each with its own lanes spaced to fit it
+    /// ([`crate::bcdc::build::build_bcdc_path`], the baseline's plan as it plans it), which
+    /// `auto` weighs against its own builds.
+    Cells,
 }
 
 /// How a build's first completion round completes its lanes (the last round always adds what
@@ -208,6 +213,9 @@ pub(crate) fn build_path(
     variant: Variant,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
+    if variant.beam == BeamKind::Cells {
+        return build_bcdc_path(scene, bufs, angle, out);
+    }
     let ends = variant.completion.lane_ends();
     let n_main = cut_lanes_within(scene, bufs, angle, variant.beam, &ends.space(scene))?;
     let built = order_and_emit(scene, bufs, n_main, OrderEffort::Full, out)?;
@@ -255,7 +263,8 @@ pub(crate) fn cut_lanes_within(
             lane_spacing(scene.b),
             bufs.order_scratch,
         )?,
-        BeamKind::Uniform => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
+        // (BCDC's cells are cut by its decomposition: `build_path` does not come here for them)
+        BeamKind::Uniform | BeamKind::Cells => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
     let segs = &mut *bufs.segs;
     let mut k = 0usize;

@@ -3,7 +3,7 @@
 
 use core::f32::consts::PI;
 
-use crate::bcdc::{bcdc_order, BcdcBuffers, Sweep};
+use crate::bcdc::{bcdc_order_within, BcdcBuffers, Sweep};
 use crate::build::insert_targets;
 use crate::build::{emit, path_score, Buffers, Built, Completion, Scene, UNREACHABLE_COST};
 use crate::completion::add_completion_targets;
@@ -20,6 +20,20 @@ pub(crate) fn build_bcdc_path(
     angle: f32,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
+    let built = build_bcdc_within(scene, bufs, angle, f32::INFINITY, out)?;
+    // (no finite plan reaches an infinite limit)
+    Ok(built.unwrap_or(Built { length: f32::INFINITY, ..Built::default() }))
+}
+
+/// [`build_bcdc_path`], given up (`None`, nothing written to `out`) where its lanes or its cell
+/// order are already at least `limit` px long ([`crate::bcdc::bcdc_order_within`]).
+pub(crate) fn build_bcdc_within(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    limit: f32,
+    out: &mut [Waypoint],
+) -> Result<Option<Built>, PlanError> {
     let n_main = {
         let router = &mut bufs.router;
         let space = &scene.space;
@@ -28,7 +42,10 @@ pub(crate) fn build_bcdc_path(
         let sweep =
             Sweep { space: &scene.space, ext: &scene.ext, b: scene.b, angle, start: scene.start };
         let out = BcdcBuffers { segs: bufs.segs, visits: bufs.visits, scratch: bufs.order_scratch };
-        bcdc_order(&sweep, out, &mut cost)?.segments
+        match bcdc_order_within(&sweep, out, &mut cost, limit)? {
+            Some(order) => order.segments,
+            None => return Ok(None),
+        }
     };
     let built = emit(scene, bufs, n_main, out)?;
     let n = add_completion_targets(
@@ -49,8 +66,14 @@ pub(crate) fn build_bcdc_path(
     let n2 = spur_round(scene, bufs, n_main, n, &mut built, out)?;
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
-    Ok(built)
+    Ok(Some(built))
 }
+
+/// The sweep directions of [`bcdc_angle`] (the axes; the first wins a tie), and the four of
+/// [`crate::plan::Approach::BcdcBest`].
+pub(crate) const BCDC_ANGLES: [f32; 4] = [PI / 2.0, 0.0, PI / 4.0, 3.0 * PI / 4.0];
+/// How many of [`BCDC_ANGLES`] the default BCDC sweeps.
+pub(crate) const BCDC_AXES: usize = 2;
 
 /// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis),
 /// or of four directions for [`crate::plan::Approach::BcdcBest`]. Returns the angle and, when the last build
@@ -61,8 +84,7 @@ pub(crate) fn bcdc_angle(
     out: &mut [Waypoint],
     four: bool,
 ) -> Result<(f32, Option<Built>), PlanError> {
-    let angles = [PI / 2.0, 0.0, PI / 4.0, 3.0 * PI / 4.0];
-    let tried = if four { &angles[..] } else { &angles[..2] };
+    let tried = if four { &BCDC_ANGLES[..] } else { &BCDC_ANGLES[..BCDC_AXES] };
     let mut best: Option<(f32, f32)> = None;
     let mut last: Option<(f32, Built)> = None;
     for &a in tried {

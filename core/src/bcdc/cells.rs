@@ -5,8 +5,9 @@
 //! cell tour, a slice's intervals and runs and the per-cell lane counters are lent for the sweep
 //! only.
 
+use super::slices::slice_runs;
 use super::*;
-use crate::beam::{for_each_run, region_box, Beam};
+use crate::beam::{region_box, Beam};
 use crate::grid::bitplane::BitPlane;
 use crate::segments::lane_pieces;
 use crate::tour::cell_tour::{CellSet, Way};
@@ -253,7 +254,7 @@ pub(super) fn sweep<F: FnMut(u32, usize, Point, Point)>(
         // the first of the slice's buffers to run out (needed: at least one more)
         let mut full: Option<CapacityError> = None;
         let over = |buffer, capacity| CapacityError { buffer, needed: capacity + 1, capacity };
-        for_each_run(region, bx, beam, j, SAMPLE_STEP, |a, b| {
+        slice_runs(region, bx, beam, j, SAMPLE_STEP, |a, b| {
             let (t0, t1) = (a.dot(beam.dir), b.dot(beam.dir));
             let r = runs.len() as u16;
             if runs.push([a, b]).is_err() {

@@ -43,6 +43,7 @@
 
 pub(crate) mod build;
 mod cells;
+mod slices;
 #[cfg(test)]
 mod tests;
 
@@ -149,6 +150,31 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     bufs: BcdcBuffers,
     link_cost: &mut F,
 ) -> Result<BcdcResult, CapacityError> {
+    let done = bcdc_order_within(sweep, bufs, link_cost, f32::INFINITY)?;
+    // (every bound and estimate is finite: nothing is given up)
+    Ok(done.unwrap_or(BcdcResult {
+        segments: 0,
+        lanes: 0,
+        cells: 0,
+        cells_with_lanes: 0,
+        adjacencies: 0,
+        cost: f32::INFINITY,
+        link_evaluations: 0,
+    }))
+}
+
+/// [`bcdc_order`], given up (`None`) as soon as the path is known to be at least `limit` px
+/// long: after the decomposition, when its lanes and the turns between the lanes of each cell
+/// (by straight line, in the cell's cheapest way) come to `limit`, and after the cell order,
+/// when its estimate does. The path drives every lane and, routed, every turn of its cells'
+/// ways and every link of the order; completion only adds to them. `auto` weighs BCDC's plan
+/// against its own builds this way, without ordering or completing a plan that cannot win.
+pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
+    sweep: &Sweep,
+    bufs: BcdcBuffers,
+    link_cost: &mut F,
+    limit: f32,
+) -> Result<Option<BcdcResult>, CapacityError> {
     let (ext, start) = (sweep.ext, sweep.start);
     let BcdcBuffers { segs, visits, scratch } = bufs;
     let mut result = BcdcResult {
@@ -161,11 +187,20 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
         link_evaluations: 0,
     };
     if ext.is_empty() {
-        return Ok(result);
+        return Ok(Some(result));
     }
     let scratch_len = scratch.len();
     let (dec, rest) = decompose(sweep, segs, visits.len(), scratch)?;
     let Decomposition { cells, adj, needed } = dec;
+    let lanes_len: f32 = segs[..needed].iter().map(|s| s.length()).sum();
+    let turns: f32 = cells
+        .iter()
+        .filter(|c| c.lanes > 0)
+        .map(|c| c.internal.iter().copied().fold(f32::INFINITY, f32::min))
+        .sum();
+    if lanes_len + turns >= limit {
+        return Ok(None);
+    }
 
     // 3. cell order
     let nc = cells.iter().filter(|c| c.lanes > 0).count();
@@ -194,7 +229,9 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     let ways = CellWays(&cells);
     greedy_priced(&ways, &mut costs, with_lanes, &adj, visited, &mut tour);
     let cost = descend::<f32, _, _>(&ways, &mut costs, &mut tour, &BCDC_SEARCH);
-    let lanes_len: f32 = segs[..needed].iter().map(|s| s.length()).sum();
+    if cost + lanes_len >= limit {
+        return Ok(None);
+    }
 
     // visits: all lanes of a cell consecutive, alternating
     let mut n = 0usize;
@@ -212,7 +249,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     result.adjacencies = adj.len() as u32;
     result.cost = cost + lanes_len;
     result.link_evaluations = costs.calls;
-    Ok(result)
+    Ok(Some(result))
 }
 
 /// The first `n` words of `scratch` (part of a scratch of `total` words) and the rest, which
