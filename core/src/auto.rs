@@ -32,6 +32,11 @@ const AUTO_FULL_BUILDS: usize = 3;
 const AUTO_LARGE_MAP_PX: usize = 4_000_000;
 /// `auto`: candidates closer than this (radians) count as one.
 const AUTO_SAME_ANGLE: f32 = 0.75 * PI / 180.0;
+/// `auto`: BCDC's plans with more cells (with lanes) than this are not among its builds: a
+/// furnished room has hundreds, and BCDC's cell order would take longer than all of `auto`'s
+/// own builds (the paper's maps have 4-45, and 66 and 80 on 03_001, where BCDC's plans are a
+/// third longer than `auto`'s).
+const AUTO_BCDC_MAX_CELLS: usize = 64;
 /// `auto`: dominant wall directions tried.
 const AUTO_WALL_DIRECTIONS: usize = 3;
 /// `auto-quick`: dominant wall directions tried.
@@ -293,7 +298,7 @@ pub(crate) fn full_builds(
     // up before its cell order or its completion where they cannot make it win
     for &a in BCDC_ANGLES[..BCDC_AXES].iter().filter(|_| cells) {
         let limit = pick.best.map_or(f32::INFINITY, |(s, _)| s);
-        let built = match build_bcdc_within(scene, bufs, a, limit, out) {
+        let built = match build_bcdc_within(scene, bufs, a, limit, AUTO_BCDC_MAX_CELLS, out) {
             Ok(Some(built)) => built,
             // its lanes or its cell order already as long as the best build
             Ok(None) => continue,

@@ -20,18 +20,20 @@ pub(crate) fn build_bcdc_path(
     angle: f32,
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
-    let built = build_bcdc_within(scene, bufs, angle, f32::INFINITY, out)?;
+    let built = build_bcdc_within(scene, bufs, angle, f32::INFINITY, usize::MAX, out)?;
     // (no finite plan reaches an infinite limit)
     Ok(built.unwrap_or(Built { length: f32::INFINITY, ..Built::default() }))
 }
 
 /// [`build_bcdc_path`], given up (`None`, nothing written to `out`) where its lanes or its cell
-/// order are already at least `limit` px long ([`crate::bcdc::bcdc_order_within`]).
+/// order are already at least `limit` px long, or more than `max_cells` cells have lanes
+/// ([`crate::bcdc::bcdc_order_within`]).
 pub(crate) fn build_bcdc_within(
     scene: &Scene,
     bufs: &mut Buffers,
     angle: f32,
     limit: f32,
+    max_cells: usize,
     out: &mut [Waypoint],
 ) -> Result<Option<Built>, PlanError> {
     let n_main = {
@@ -42,7 +44,7 @@ pub(crate) fn build_bcdc_within(
         let sweep =
             Sweep { space: &scene.space, ext: &scene.ext, b: scene.b, angle, start: scene.start };
         let out = BcdcBuffers { segs: bufs.segs, visits: bufs.visits, scratch: bufs.order_scratch };
-        match bcdc_order_within(&sweep, out, &mut cost, limit)? {
+        match bcdc_order_within(&sweep, out, &mut cost, limit, max_cells)? {
             Some(order) => order.segments,
             None => return Ok(None),
         }

@@ -150,7 +150,7 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     bufs: BcdcBuffers,
     link_cost: &mut F,
 ) -> Result<BcdcResult, CapacityError> {
-    let done = bcdc_order_within(sweep, bufs, link_cost, f32::INFINITY)?;
+    let done = bcdc_order_within(sweep, bufs, link_cost, f32::INFINITY, usize::MAX)?;
     // (every bound and estimate is finite: nothing is given up)
     Ok(done.unwrap_or(BcdcResult {
         segments: 0,
@@ -169,11 +169,15 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
 /// when its estimate does. The path drives every lane and, routed, every turn of its cells'
 /// ways and every link of the order; completion only adds to them. `auto` weighs BCDC's plan
 /// against its own builds this way, without ordering or completing a plan that cannot win.
+/// Also given up where more than `max_cells` cells have lanes (the cell order routes links
+/// between every pair of nearby cells: on a furnished room's hundreds of cells it takes longer
+/// than all of `auto`'s own builds).
 pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
     sweep: &Sweep,
     bufs: BcdcBuffers,
     link_cost: &mut F,
     limit: f32,
+    max_cells: usize,
 ) -> Result<Option<BcdcResult>, CapacityError> {
     let (ext, start) = (sweep.ext, sweep.start);
     let BcdcBuffers { segs, visits, scratch } = bufs;
@@ -198,7 +202,7 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
         .filter(|c| c.lanes > 0)
         .map(|c| c.internal.iter().copied().fold(f32::INFINITY, f32::min))
         .sum();
-    if lanes_len + turns >= limit {
+    if lanes_len + turns >= limit || cells.iter().filter(|c| c.lanes > 0).count() > max_cells {
         return Ok(None);
     }
 
