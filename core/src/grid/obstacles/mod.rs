@@ -271,12 +271,14 @@ impl<'a> Obstacles<'a> {
                 Walk::Unanswered => self.for_each_run_near(a, b, r, test),
             };
         }
-        let far = FarTest::new(a, b, r);
-        let test = |x0, y0, x1, y1| {
+        // set up at the first run measured (most segments' squares are all sure clear)
+        let mut far: Option<FarTest> = None;
+        let mut test = |x0, y0, x1, y1| {
             let rect = (x0, y0, x1, y1);
-            far.clear(rect) || segment_rect_dist2(a, b, rect) >= r2
+            far.get_or_insert_with(|| FarTest::new(a, b, r)).clear(rect)
+                || segment_rect_dist2(a, b, rect) >= r2
         };
-        match self.sure_walk(a, b, r, Grouping::Near, true, test) {
+        match self.sure_walk(a, b, r, Grouping::Near, true, &mut test) {
             Walk::Clear | Walk::Passed => true,
             Walk::Blocked => false,
             Walk::Unanswered => self.for_each_run_near(a, b, r, test),

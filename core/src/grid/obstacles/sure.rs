@@ -129,6 +129,8 @@ pub struct SurePixels<'a> {
     pub(super) coarse: BitPlane<'a>,
     /// The radius the planes were built for.
     r: f64,
+    /// [`patch_reach`] of that radius (a `ceil` per test saved).
+    reach: usize,
 }
 
 impl<'a> SurePixels<'a> {
@@ -193,12 +195,23 @@ impl<'a> SurePixels<'a> {
             blocked: BitPlane::new(w, h, bw).ok_or(misfit)?,
             coarse: BitPlane::new(gw, gh, gwords).ok_or(misfit)?,
             r: f64::from(r),
+            reach: patch_reach(f64::from(r)),
         })
     }
 
     /// Whether the planes answer for radius `r`.
     fn answers(&self, r: f64) -> bool {
         (r - self.r).abs() <= SURE_REACH_PX
+    }
+
+    /// [`patch_reach`]`(r)`, without its `ceil` at the planes' own radius.
+    #[inline]
+    pub(crate) fn reach(&self, r: f64) -> usize {
+        if r == self.r {
+            self.reach
+        } else {
+            patch_reach(r)
+        }
     }
 
     /// Walks the closed squares the segment `a`-`b` (finite coordinates) touches, row by row,
@@ -225,16 +238,18 @@ impl<'a> SurePixels<'a> {
         if !(xmin >= 0.0 && ymin >= 0.0 && xmax < w && ymax < h) {
             return Walk::Unanswered; // reaches the outside: the exact test says so
         }
-        let reach = patch_reach(r);
+        let reach = self.reach(r);
         let mut open: Option<Patch> = None;
         let mut given = false;
         // x along the segment as a function of y (rounding moves a square's edge by 1e-12 px at
         // most: a square missed or added so is touched within that, which the margin covers)
         let slope = if b.1 != a.1 { (b.0 - a.0) / (b.1 - a.1) } else { 0.0 };
         let x_at = |y: f64| if b.1 != a.1 { a.0 + (y - a.1) * slope } else { a.0 };
-        let mut skip_to = 0usize;
         let (ya, yb) = (ymin as usize, ymax as usize);
-        for y in ya..=yb {
+        let mut next = ya;
+        while next <= yb {
+            let y = next;
+            next += 1;
             if y == ya || y % COARSE_PX == 0 {
                 // a band of rows within one row of blocks: skipped if every block it touches
                 // is all sure clear (the squares of each row lie within the band's x-range)
@@ -246,11 +261,10 @@ impl<'a> SurePixels<'a> {
                     (p.min(q).max(xmin), p.max(q).min(xmax))
                 };
                 if self.coarse_clear(y / COARSE_PX, xl, xh) {
-                    skip_to = band_end;
+                    // the band's rows are skipped: the next row looked at starts a band
+                    next = band_end;
+                    continue;
                 }
-            }
-            if y < skip_to {
-                continue;
             }
             let yf = y as f64;
             // the part of the segment in the row's closed strip, and the squares it touches
@@ -391,7 +405,7 @@ impl Obstacles<'_> {
         mut f: impl FnMut(f64, f64, f64, f64) -> bool,
     ) -> Walk {
         let Some(sure) = self.sure else { return Walk::Unanswered };
-        sure.walk(a, b, r, grouping, stop_at_blocked, |p| self.runs_of(p, r, &mut f))
+        sure.walk(a, b, r, grouping, stop_at_blocked, |p| self.runs_of(&sure, p, r, &mut f))
     }
 
     /// Calls `f(x0, y0, x1, y1)` for the rectangle of every run within [`patch_reach`] of the
@@ -399,24 +413,25 @@ impl Obstacles<'_> {
     /// whose squares the patch holds, since the segment's other squares are sure clear (the
     /// runs left out would pass any test at `r`: leaving them out changes no answer). Stops
     /// when `f` returns `false`, and then returns `false`.
-    fn runs_of(&self, p: Patch, r: f64, mut f: impl FnMut(f64, f64, f64, f64) -> bool) -> bool {
-        let k = patch_reach(r);
+    fn runs_of(
+        &self,
+        sure: &SurePixels,
+        p: Patch,
+        r: f64,
+        mut f: impl FnMut(f64, f64, f64, f64) -> bool,
+    ) -> bool {
+        let k = sure.reach(r);
         // whole columns: the runs with `end >= lo` and `start <= hi`, those with a square at
         // most `k` columns from the patch's (`end` is exclusive)
         let (lo, hi) = ((p.c0 + 1).saturating_sub(k), p.c1 + k);
         let k0 = lo.saturating_sub(1) / BLOCK_PX;
+        if lo != 0 && k0 >= self.nb {
+            return true; // beyond every row's last block: no run reaches the patch
+        }
         for y in p.y0.saturating_sub(k)..(p.y1 + k + 1).min(self.height) {
             let (rs, re) = (self.row_start[y] as usize, self.row_start[y + 1] as usize);
             let row = &self.runs[rs..re];
-            let mut i = if lo == 0 || k0 >= self.nb {
-                if lo == 0 {
-                    0
-                } else {
-                    row.len()
-                }
-            } else {
-                usize::from(self.blocks[y * self.nb + k0])
-            };
+            let mut i = if lo == 0 { 0 } else { usize::from(self.blocks[y * self.nb + k0]) };
             while i < row.len() && usize::from(row[i].end) < lo {
                 i += 1;
             }
