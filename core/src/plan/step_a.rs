@@ -80,35 +80,8 @@ pub(super) fn step_a<'w>(
         return Err(PlanError::NoRoomForRobot);
     }
     let (largest, region_count) = largest_region(&cs_m.view(), &mut region_m, &mut seeds);
-    let seed = match params.start {
-        Some(p) => {
-            if !(p.x.is_finite() && p.y.is_finite())
-                || p.x < 0.0
-                || p.y < 0.0
-                || p.x >= w as f32
-                || p.y >= h as f32
-            {
-                return Err(PlanError::StartOutsideMap);
-            }
-            let (x, y) = p.pixel();
-            if !free.get(x, y) {
-                return Err(PlanError::StartInObstacle);
-            }
-            if !cs_m.get(x, y) || !obstacles.point_clear(p, clearance) {
-                return Err(PlanError::StartTooCloseToObstacle);
-            }
-            (x, y)
-        }
-        None => largest.map(|r| r.seed).ok_or(PlanError::NoRoomForRobot)?,
-    };
-    let start = params.start.unwrap_or(Point::pixel_centre(seed.0 as usize, seed.1 as usize));
-    if params.start.is_none() && !obstacles.point_clear(start, clearance) {
-        return Err(PlanError::DefaultStartNotClear {
-            x: start.x,
-            y: start.y,
-            clearance_px: clearance,
-        });
-    }
+    let (seed, start) =
+        start_of(params, &free, &cs_m.view(), &obstacles, clearance, largest.map(|r| r.seed))?;
     extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
     let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
@@ -116,13 +89,7 @@ pub(super) fn step_a<'w>(
     // into the coverable set (free pixels within w/2 of the region, but for what only the
     // ripple's cusps reach), which is all the planner needs of the free pixels from here on;
     // the c-space plane becomes the covered-area scratch.
-    let ripple = staircase_ripple(clearance);
-    build_cspace(&free, clearance + ripple, &mut cs_m);
-    for y in 0..h {
-        for (c, r) in cs_m.row_mut(y).iter_mut().zip(region.row(y)) {
-            *c &= *r;
-        }
-    }
+    let ripple = robust_pixels(&free, &region, clearance, &mut cs_m);
     let mut coverable_m = plane_mut(w, h, free_w)?;
     // a row of scratch, in the router's region too (the router is made next)
     let row = &mut ws.route[..words_per_row(w)];
@@ -147,12 +114,12 @@ pub(super) fn step_a<'w>(
     let router = Router::new(w, h, ws.route)?;
     let mut shortfall = Shortfall::default();
     if border_needed > n_border {
-        let e = CapacityError {
+        let capacity = ws.boundary.len();
+        shortfall.note(CapacityError {
             buffer: Buffer::BoundaryPieces,
             needed: border_needed,
-            capacity: ws.boundary.len(),
-        };
-        shortfall.note(e);
+            capacity,
+        });
     }
     let scene = Scene {
         coverable: coverable_plane,
@@ -177,6 +144,58 @@ pub(super) fn step_a<'w>(
         shortfall,
     };
     Ok((scene, bufs, Counts { free_px, regions: region_count, specks }))
+}
+
+/// The start and its pixel: the caller's `params.start` (inside the map, on a free pixel of
+/// `free`, on the c-space `cs` and body-clear), else the centre of the largest region's `seed`
+/// pixel (body-clear).
+fn start_of(
+    params: &PlanParams,
+    free: &BitPlane,
+    cs: &BitPlane,
+    obstacles: &Obstacles,
+    clearance: f32,
+    seed: Option<(i32, i32)>,
+) -> Result<((i32, i32), Point), PlanError> {
+    let (w, h) = (free.width(), free.height());
+    let Some(p) = params.start else {
+        let seed = seed.ok_or(PlanError::NoRoomForRobot)?;
+        let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
+        if !obstacles.point_clear(start, clearance) {
+            let (x, y) = (start.x, start.y);
+            return Err(PlanError::DefaultStartNotClear { x, y, clearance_px: clearance });
+        }
+        return Ok((seed, start));
+    };
+    if !(p.x.is_finite() && p.y.is_finite())
+        || p.x < 0.0
+        || p.y < 0.0
+        || p.x >= w as f32
+        || p.y >= h as f32
+    {
+        return Err(PlanError::StartOutsideMap);
+    }
+    let (x, y) = p.pixel();
+    if !free.get(x, y) {
+        return Err(PlanError::StartInObstacle);
+    }
+    if !cs.get(x, y) || !obstacles.point_clear(p, clearance) {
+        return Err(PlanError::StartTooCloseToObstacle);
+    }
+    Ok(((x, y), p))
+}
+
+/// Turns the c-space plane `cs` into the region's robust pixels: those that clear the
+/// obstacles of `free` by the staircase ripple more than `clearance` (returned).
+fn robust_pixels(free: &BitPlane, region: &BitPlane, clearance: f32, cs: &mut BitPlaneMut) -> f32 {
+    let ripple = staircase_ripple(clearance);
+    build_cspace(free, clearance + ripple, cs);
+    for y in 0..free.height() {
+        for (c, r) in cs.row_mut(y).iter_mut().zip(region.row(y)) {
+            *c &= *r;
+        }
+    }
+    ripple
 }
 
 /// The `w` x `h` plane over `words` (which hold `plane_words(w, h)`: checked above).
