@@ -218,9 +218,12 @@ pub(super) fn refine<C: Clearance>(cs: &C, out: &mut RoutePath) -> f32 {
                 if lo > 0.0 {
                     let nv = v.lerp(t, lo);
                     // The unchanged leg is a sub-segment of a clear one; check it anyway, since
-                    // sampling differs.
+                    // sampling differs. (The moved leg is the one `ok` last passed: `nv` is
+                    // that point, bit for bit, and the test is not repeated.)
                     let d = p.dist(v) + v.dist(n) - p.dist(nv) - nv.dist(n);
-                    if d > 0.0 && clear(cs, p, nv) && clear(cs, nv, n) {
+                    let unchanged_clear =
+                        || if toward_p { clear(cs, p, nv) } else { clear(cs, nv, n) };
+                    if d > 0.0 && unchanged_clear() {
                         gain += d;
                         v = nv;
                     }
