@@ -3,7 +3,27 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step's wall and CPU seconds (the checks' child processes, user + system) are printed
+# when the next step starts and at the end: where a CI run's time goes.
+step_name="" step_t0=$SECONDS step_cpu0=0
+# (`times` in this shell, not in a $(...) subshell, which would see no children of its own.)
+times_file=$(mktemp)
+trap 'rm -f "$times_file"' EXIT
+cpu_now() {
+    times >"$times_file"
+    cpu=$(awk 'NR == 2 { for (i = 1; i <= 2; i++) { split($i, t, /[ms]/); s += t[1] * 60 + t[2] } print int(s) }' "$times_file")
+}
+step_end() {
+    [ -n "$step_name" ] || return 0
+    cpu_now
+    printf '==> (%s: %d s wall, %d s CPU)\n' "$step_name" $((SECONDS - step_t0)) $((cpu - step_cpu0))
+}
+step() {
+    step_end
+    cpu_now
+    step_name=${1:0:60} step_t0=$SECONDS step_cpu0=$cpu
+    printf '\n==> %s\n' "$*"
+}
 
 step "set-up: Debian packages the Cortex-M images need (installed when missing)"
 # As root (CI) a failed set-up stops the checks. Another user cannot install the packages: if
@@ -42,6 +62,41 @@ for a in "${over_limit_allowed[@]}"; do
     fi
 done
 
+step "layout: every test file is in a test binary; a target left out of \`cargo test\` has no tests"
+# A package's test files may be modules of one binary (tests/main.rs, `#[path = "x.rs"] mod x;`
+# lines) with `autotests = false`: a file added to tests/ and named nowhere would be a test that
+# runs nowhere. And a lib or bin with `test = false` (no test binary to link) must hold no test.
+targets=$(cargo metadata --no-deps --format-version 1 | grep -o '{"kind":\[[^]]*\][^{}]*}')
+in_binary=$(printf '%s\n' "$targets" | grep '"kind":\["test"\]' \
+    | sed 's/.*"src_path":"\([^"]*\)".*/\1/' | while read -r root; do
+    echo "$root"
+    # the modules of a merged binary, by their #[path] or by their name beside the root
+    sed -n 's/^#\[path = "\([^"]*\)"\]$/\1/p; s/^mod \([a-z0-9_]*\);$/\1.rs/p' "$root" \
+        | while read -r m; do echo "$(dirname "$root")/$m"; done
+done | sort -u)
+lost=""
+for f in $(git ls-files --cached --others --exclude-standard -- '*/tests/*.rs' | grep -E '^[^/]+/tests/[^/]+\.rs$'); do
+    grep -qxF "$(pwd)/$f" <<<"$in_binary" || lost="$lost $f"
+done
+if [ -n "$lost" ]; then
+    echo "in no test binary (add a #[path] mod line to the package's tests/main.rs, or a [[test]]):$lost"
+    exit 1
+fi
+untested=$(printf '%s\n' "$targets" | grep -E '"kind":\["(lib|bin)"\]' | grep ',"test":false' \
+    | sed 's/.*"kind":\["\([a-z]*\)"\].*"src_path":"\([^"]*\)".*/\1 \2/' | while read -r kind src; do
+    # a lib: its whole folder; a bin: its file, which must declare no module files of its own
+    if [ "$kind" = lib ]; then
+        grep -rlE '#\[(test|cfg\(test\))\]' "$(dirname "$src")" || true
+    else
+        grep -lE '#\[(test|cfg\(test\))\]|^[[:space:]]*(pub )?mod [a-z0-9_]+;' "$src" || true
+    fi
+done)
+if [ -n "$untested" ]; then
+    echo "tests (or module files) in a target with test = false, which cargo test never runs:"
+    echo "$untested"
+    exit 1
+fi
+
 step "layout: the simulator does not link the isoc tool (it reads maps and plans with isoc-files)"
 if cargo tree -p khepera-sim -e normal,build,dev --prefix none | grep -q '^isoc-host '; then
     echo "khepera-sim depends on isoc-host: read maps and plans with isoc-files"; exit 1
@@ -61,8 +116,11 @@ else
 fi
 
 step "no_std canaries: isoc-core + khepera-protocol without std or an allocator"
-cargo build --manifest-path canary/Cargo.toml
-cargo build --manifest-path protocol/canary/Cargo.toml
+# One target folder for both (they are their own workspaces): the second reuses the first's
+# dependencies.
+cargo build --manifest-path canary/Cargo.toml --target-dir target/canary
+cargo build --manifest-path protocol/canary/Cargo.toml --target-dir target/canary
 
+step_end
 echo
-echo "all checks passed"
+echo "all checks passed in $SECONDS s"

@@ -14,7 +14,7 @@
 # In real time (no --speedup): what a reset may have hidden is bounded by the sender's clock
 # times the robot's top speed, so the simulated robot's clock must run at the sender's.
 # Slow (up to a few minutes a run); the quick version, in simulated time, is
-# `cargo test -p isoc-e2e --test runtime resets_mid_move` (ISOC_RESET_SEEDS=N for more seeds).
+# `cargo test -p isoc-e2e --test e2e runtime::resets_mid_move` (ISOC_RESET_SEEDS=N for more seeds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SEEDS=${SEEDS:-$(seq 1 10)}

@@ -10,8 +10,12 @@
 # default `--workspace`), starts the longest first, --jobs at a time (default: cores + 1),
 # each in its package's directory as cargo would, and prints each binary's output in full when
 # it ends, with its wall time. Doc tests run after them with `cargo test --doc`.
-# --skip NAME leaves out the test binary of tests/NAME.rs (e.g. `--skip mcu` where the Cortex-M
-# packages are missing); the build still builds it.
+# A package's integration tests are one binary of one module a file (`tests/main.rs`, see
+# tests/tests/main.rs): such a binary is run once per module, each in its own process with the
+# module's tests named exactly (`--exact`), as when every file was its own binary; its runs are
+# named `<binary> <module>`.
+# --skip NAME leaves out the test binary NAME or the module NAME of a merged binary (e.g.
+# `--skip mcu` where the Cortex-M packages are missing); the build still builds it.
 # Exit status 1 when any binary fails (every binary still runs: no fail-fast), 2 on bad
 # arguments.
 set -euo pipefail
@@ -36,32 +40,60 @@ trap 'rm -rf "$work"' EXIT
 
 cargo test --no-run --message-format=json-render-diagnostics "$@" >"$work/build.json"
 
-# One line per test binary: "<package dir> <executable>". Only artifacts built with the test
-# profile (profile.test true) are test binaries; the khepera-sim and isoc binaries the e2e
-# tests drive are built alongside them.
-sed -n 's/.*"manifest_path":"\([^"]*\)\/Cargo.toml".*"profile":{[^}]*"test":true[^}]*}.*"executable":"\([^"]*\)".*/\1 \2/p' \
+# One line per test binary: "<package dir> <source> <executable>". Only artifacts built with
+# the test profile (profile.test true) are test binaries; the khepera-sim and isoc binaries the
+# e2e tests drive are built alongside them.
+sed -n 's/.*"manifest_path":"\([^"]*\)\/Cargo.toml".*"src_path":"\([^"]*\)".*"profile":{[^}]*"test":true[^}]*}.*"executable":"\([^"]*\)".*/\1 \2 \3/p' \
     "$work/build.json" | sort -u >"$work/binaries"
 if [ ! -s "$work/binaries" ]; then
     echo "run-tests.sh: cargo built no test binary for: $*" >&2
     exit 1
 fi
 
-# The longest first, so the slowest binary is never left to run alone at the end. The order
-# is by name (known slow ones first); a binary not listed keeps cargo's order after them.
+# One line per run: "<name> <package dir> <executable> <list of test names, or ->". A merged
+# binary (its source a tests/main.rs) is one run per module: the tests whose names start with
+# "<module>::", from the binary's own `--list`.
+runs="$work/runs"
+: >"$runs"
+while read -r dir src exe; do
+    bin=$(basename "$exe" | sed 's/-[0-9a-f]*$//')
+    case "$src" in
+        */tests/main.rs)
+            (cd "$dir" && "$exe" --list --format terse) </dev/null >"$work/$bin.list"
+            sed -n 's/^\([A-Za-z0-9_]*\)::.*: test$/\1/p' "$work/$bin.list" | sort -u >"$work/$bin.modules"
+            if [ ! -s "$work/$bin.modules" ]; then
+                echo "run-tests.sh: the merged test binary $bin lists no test" >&2
+                exit 1
+            fi
+            if grep -v -E '^[A-Za-z0-9_]+::.*: test$' "$work/$bin.list" | grep -q .; then
+                echo "run-tests.sh: $src: tests outside a module (every test of a merged binary is in a module of its own file):" >&2
+                grep -v -E '^[A-Za-z0-9_]+::.*: test$' "$work/$bin.list" >&2
+                exit 1
+            fi
+            while read -r m; do
+                sed -n "s/^\(${m}::.*\): test\$/\1/p" "$work/$bin.list" >"$work/$bin.$m.tests"
+                echo "$m $dir $exe $work/$bin.$m.tests" >>"$runs"
+            done <"$work/$bin.modules" ;;
+        *) echo "$bin $dir $exe -" >>"$runs" ;;
+    esac
+done <"$work/binaries"
+
+# The longest first, so the slowest run is never left to run alone at the end. The order is by
+# name (known slow ones first); a run not listed keeps cargo's order after them.
 slow_first="runtime mcu localize drive_margin mission resume safety readme errors all_maps readme_quickstart maps"
 ordered="$work/ordered"
 : >"$ordered"
 for name in $slow_first; do
-    grep -E "/deps/${name}-[0-9a-f]+\$" "$work/binaries" >>"$ordered" || true
+    grep -E "^${name} " "$runs" >>"$ordered" || true
 done
-grep -v -x -F -f "$ordered" "$work/binaries" >>"$ordered" || true
+grep -v -x -F -f "$ordered" "$runs" >>"$ordered" || true
 for name in $SKIP; do
-    if grep -qE "/deps/${name}-[0-9a-f]+\$" "$ordered"; then
-        grep -vE "/deps/${name}-[0-9a-f]+\$" "$ordered" >"$ordered.kept" || true
+    if grep -qE "^${name} " "$ordered"; then
+        grep -vE "^${name} " "$ordered" >"$ordered.kept" || true
         mv "$ordered.kept" "$ordered"
-        echo "run-tests.sh: SKIPPING the test binary $name (--skip)"
+        echo "run-tests.sh: SKIPPING the tests $name (--skip)"
     else
-        echo "run-tests.sh: --skip $name: no such test binary" >&2
+        echo "run-tests.sh: --skip $name: no such test binary or module" >&2
         exit 2
     fi
 done
@@ -69,14 +101,20 @@ done
 failed="$work/failed"
 : >"$failed"
 run_one() {
-    local dir=$1 exe=$2 log=$3 start end rc
+    local name=$1 dir=$2 exe=$3 tests=$4 log=$5 start end rc label args=()
+    label=$(basename "$exe")
+    if [ "$tests" != - ]; then
+        label="$label $name"
+        mapfile -t args <"$tests"
+        args=(--exact "${args[@]}")
+    fi
     start=$(date +%s)
     rc=0
-    (cd "$dir" && "$exe") </dev/null >"$log" 2>&1 || rc=$?
+    (cd "$dir" && "$exe" "${args[@]}") </dev/null >"$log" 2>&1 || rc=$?
     end=$(date +%s)
-    [ "$rc" -eq 0 ] || echo "$(basename "$exe") ($dir)" >>"$failed"
+    [ "$rc" -eq 0 ] || echo "$label ($dir)" >>"$failed"
     {
-        printf '\n---- %s (%s), %d s, %s\n' "$(basename "$exe")" "${dir##*/}" $((end - start)) \
+        printf '\n---- %s (%s), %d s, %s\n' "$label" "${dir##*/}" $((end - start)) \
             "$([ "$rc" -eq 0 ] && echo ok || echo "FAILED, exit $rc")"
         cat "$log"
     } >"$log.end"
@@ -91,14 +129,14 @@ print_ended() {
 
 running=0
 i=0
-while read -r dir exe; do
+while read -r name dir exe tests; do
     i=$((i + 1))
     if [ "$running" -ge "$JOBS" ]; then
         wait -n || true
         running=$((running - 1))
         print_ended
     fi
-    run_one "$dir" "$exe" "$work/$i.log" &
+    run_one "$name" "$dir" "$exe" "$tests" "$work/$i.log" &
     running=$((running + 1))
 done <"$ordered"
 while [ "$running" -gt 0 ]; do
@@ -117,4 +155,4 @@ if [ -s "$failed" ]; then
     sed 's/^/  /' "$failed"
     exit 1
 fi
-echo "run-tests.sh: every test binary passed ($(wc -l <"$ordered") binaries, $JOBS at a time)"
+echo "run-tests.sh: every test binary passed ($(wc -l <"$work/binaries") binaries in $(wc -l <"$ordered") runs, $JOBS at a time)"

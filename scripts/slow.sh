@@ -24,11 +24,11 @@ ISOC_FULL=1 ISOC_MCU_FULL=1 ISOC_RESET_SEEDS=60 cargo test -p isoc-e2e --no-fail
 
 step "ignored tests: core timings and map reports (release), every map's mission"
 cargo test --release -p isoc-core --lib -- --ignored --nocapture
-cargo test -p isoc-e2e --test all_maps -- --ignored --nocapture
+cargo test -p isoc-e2e --test e2e all_maps:: -- --ignored --nocapture
 
 step "issue 24's localisation matrix (five maps, ten robots, three seeds) and six start placements"
-cargo test -p isoc-e2e --test localize_matrix -- --ignored --nocapture
-cargo test -p isoc-e2e --test localize_start -- --ignored --nocapture
+cargo test -p isoc-e2e --test e2e localize_matrix:: -- --ignored --nocapture
+cargo test -p isoc-e2e --test e2e localize_start:: -- --ignored --nocapture
 
 step "the real-time reset matrix"
 bash scripts/reset-matrix.sh

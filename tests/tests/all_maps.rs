@@ -2,7 +2,7 @@
 //! `khepera-sim` at contact tolerance 0 over a pty, reported as a table (printed only; the
 //! compiled missions of the maps are in `docs/robot.md`). It takes a few minutes, so it is not
 //! part of the default suite:
-//! `cargo test --release -p isoc-e2e --test all_maps -- --ignored --nocapture`.
+//! `cargo test --release -p isoc-e2e --test e2e all_maps:: -- --ignored --nocapture`.
 
 use isoc_e2e::*;
 use khepera_sim::FaultConfig;
