@@ -13,6 +13,8 @@ mod body_clear;
 mod calibrate_cli;
 #[path = "cli.rs"]
 mod cli;
+#[path = "module_cycles.rs"]
+mod module_cycles;
 #[path = "parsers.rs"]
 mod parsers;
 #[path = "plan_random.rs"]
