@@ -212,8 +212,7 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
     // a 360 x 360 room with a grid of 6 x 6 px posts: every main line is cut about a dozen
     // times, and the corners around the posts need about three completion items per main
     // segment. The default workspace runs out of room short of the goal and says so; one with
-    // room for three covers the goal (`auto` may cover it in the default room with BCDC's
-    // build). (So many main segments also exceed what `auto` keeps orders of in the visits
+    // room for three covers the goal. (So many main segments also exceed what `auto` keeps orders of in the visits
     // buffer: its second stage orders those lanes again.)
     let (w, h) = (360usize, 360usize);
     let mut words = vec![0u64; plane_words(w, h)];
@@ -229,15 +228,7 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
         let name = approach.name();
         let mut needs = Needs::for_map(w, h, 17.0);
         let small = WorkspaceLayout::for_needs(needs);
-        let planned = plan_words(w, h, words.clone(), &params, &small);
-        let s = planned.result.expect("plan");
-        if approach == Approach::Auto && s.stats.coverage_pct >= 99.5 {
-            // among auto's builds is BCDC's, whose cells fit between the posts: it covers
-            // the goal in the default room (the other builds ran short)
-            let worst = worst_clearance(&words, w, h, &planned.out[..s.waypoints]);
-            assert_clear(worst, name);
-            continue;
-        }
+        let s = plan_words(w, h, words.clone(), &params, &small).result.expect("plan");
         assert!(s.stats.coverage_pct < 99.5, "{name}: {}", s.stats.coverage_pct);
         assert!(s.stats.completion_capped, "{name}: the shortfall is not reported");
         let e = s.stats.shortfall.items.expect("the items' shortfall");
