@@ -212,8 +212,8 @@ fn cluttered_map_needs_and_gets_more_completion_room() {
     // a 360 x 360 room with a grid of 6 x 6 px posts: every main line is cut about a dozen
     // times, and the corners around the posts need about three completion items per main
     // segment. The default workspace runs out of room short of the goal and says so; one with
-    // room for three covers the goal. (So many main segments also exceed what `auto` keeps orders of in the visits
-    // buffer: its second stage orders those lanes again.)
+    // room for three covers the goal. (So many main segments also exceed what `auto` keeps
+    // orders of in the visits buffer: its second stage orders those lanes again.)
     let (w, h) = (360usize, 360usize);
     let mut words = vec![0u64; plane_words(w, h)];
     let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
