@@ -8,7 +8,7 @@
 
 use core::f32::consts::PI;
 
-use crate::bcdc::build::{build_bcdc_within, BCDC_ANGLES, BCDC_AXES};
+use crate::bcdc::build::{build_bcdc_within, Sweeps};
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
@@ -48,6 +48,17 @@ const AUTO_SEGMENT_WEIGHT: f32 = 1.5;
 /// this share of the output (1 / this).
 const LANES_COPY_SHARE: usize = 4;
 
+/// How wide `auto`'s search of the orientation is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Breadth {
+    /// [`crate::plan::Approach::Auto`]: every candidate (the wall directions, the inertia
+    /// axis, the proxy's minima), the best few built in full, both beams, every completion.
+    Full,
+    /// [`crate::plan::Approach::AutoQuick`]: the two main wall directions and the inertia axis,
+    /// the best one built, the uniform beam with point targets only.
+    Quick,
+}
+
 /// What `auto` chose: the orientation and the variant of the best complete build, and its
 /// figures if its path is in `out` (else the caller builds it again, the same as every step is
 /// deterministic).
@@ -60,12 +71,12 @@ pub(crate) struct Winner {
 
 /// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best
 /// local minima of a cheap proxy: `Gamma` plus a link per segment), rank them by an estimate of
-/// the complete path, build the best few in full and keep the shortest. `quick`
-/// ([`crate::plan::Approach::AutoQuick`]): fewer candidates, one built, one way.
+/// the complete path, build the best few in full and keep the shortest. [`Breadth::Quick`]:
+/// fewer candidates, one built, one way.
 pub(crate) fn auto_angle(
     scene: &Scene,
     bufs: &mut Buffers,
-    quick: bool,
+    breadth: Breadth,
     out: &mut [Waypoint],
 ) -> Result<Winner, PlanError> {
     let mut cands: heapless::Vec<(f32, f32), 16> = heapless::Vec::new();
@@ -84,12 +95,15 @@ pub(crate) fn auto_angle(
     CapacityError::check(Buffer::Scratch, WALL_SCRATCH_WORDS, bufs.order_scratch.len())?;
     let nd = wall_directions(&scene.region, bufs.order_scratch, &mut dirs);
     // quick: the two main wall directions (the third has rarely won)
-    let nd = if quick { nd.min(AUTO_QUICK_WALL_DIRECTIONS) } else { nd };
+    let nd = match breadth {
+        Breadth::Full => nd,
+        Breadth::Quick => nd.min(AUTO_QUICK_WALL_DIRECTIONS),
+    };
     for &d in &dirs[..nd] {
         push(&mut cands, d);
     }
     push(&mut cands, inertia_axis(&scene.region));
-    if !quick {
+    if breadth == Breadth::Full {
         proxy_minima(scene, &mut cands, push);
     }
     for c in cands.iter_mut() {
@@ -97,7 +111,9 @@ pub(crate) fn auto_angle(
     }
     cands.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
     // large maps: one orientation built in full keeps them within seconds
-    let full = if quick || scene.region.width() * scene.region.height() > AUTO_LARGE_MAP_PX {
+    let full = if breadth == Breadth::Quick
+        || scene.region.width() * scene.region.height() > AUTO_LARGE_MAP_PX
+    {
         1
     } else {
         AUTO_FULL_BUILDS
@@ -109,14 +125,14 @@ pub(crate) fn auto_angle(
     let (work, keep) = out.split_at_mut(half);
     // BCDC's plans too (not in a hurry, nor on the large maps)
     let cells = full > 1;
-    match full_builds(scene, bufs, cands, quick, cells, work, Some(keep)) {
+    match full_builds(scene, bufs, cands, breadth, cells, work, Some(keep)) {
         Ok(w @ Winner { built: Some(built), .. }) => {
             out.copy_within(half..half + built.waypoints, 0);
             Ok(w)
         }
         Err(PlanError::Capacity(CapacityError { buffer: Buffer::Waypoints, .. }))
         | Ok(Winner { built: None, .. }) => {
-            full_builds(scene, bufs, cands, quick, cells, out, None)
+            full_builds(scene, bufs, cands, breadth, cells, out, None)
         }
         Err(e) => Err(e),
     }
@@ -166,14 +182,14 @@ pub(crate) fn proxy_minima(
 /// point target as a spur), their lanes' order kept from the first stage. Returns the best
 /// build and, if its path is at hand, its figures: with `keep`, the best path is copied there
 /// as it is found; without, only when the best build was the last one (its path is still in
-/// `out`). `quick`: the uniform beams with point targets only. `cells`: BCDC's plan of each
-/// axis is a build too, given up where its lanes or its cell order are already as long as the
-/// best build so far.
+/// `out`). [`Breadth::Quick`]: the uniform beams with point targets only. `cells`: BCDC's plan
+/// of each axis is a build too, given up where its lanes or its cell order are already as long
+/// as the best build so far.
 pub(crate) fn full_builds(
     scene: &Scene,
     bufs: &mut Buffers,
     cands: &[(f32, f32)],
-    quick: bool,
+    breadth: Breadth,
     cells: bool,
     out: &mut [Waypoint],
     keep: Option<&mut [Waypoint]>,
@@ -189,7 +205,9 @@ pub(crate) fn full_builds(
     let slot_len = bufs.saved.len() / (wanted + 1);
     for &(_, a) in cands {
         for beam in [BeamKind::Uniform, BeamKind::Anchored] {
-            if beam == BeamKind::Anchored && (quick || !anchors_differ(scene, bufs, a)?) {
+            if beam == BeamKind::Anchored
+                && (breadth == Breadth::Quick || !anchors_differ(scene, bufs, a)?)
+            {
                 continue; // the anchored beam is the uniform one
             }
             let (lanes_built, n_main) = lanes(scene, bufs, a, beam, OrderEffort::Full, out)?;
@@ -201,7 +219,10 @@ pub(crate) fn full_builds(
                 continue;
             }
             // the lanes' order, for the second stage: into a free slot of the saved visits
-            let slot = if quick { None } else { free_slot(&finalists) };
+            let slot = match breadth {
+                Breadth::Full => free_slot(&finalists),
+                Breadth::Quick => None,
+            };
             if let Some(at) = slot.map(|k| k * slot_len).filter(|_| n_main <= slot_len) {
                 bufs.saved[at..at + n_main].copy_from_slice(&bufs.visits[..n_main]);
             }
@@ -209,7 +230,7 @@ pub(crate) fn full_builds(
             let (built, first) = finish(scene, bufs, n_main, lanes_built, variant.completion, out)?;
             let round = first.reached;
             let score = pick.consider(scene, bufs, built, out, Choice { angle: a, variant })?;
-            if quick {
+            if breadth == Breadth::Quick {
                 continue;
             }
             // a finalist? (its lanes are cut again in the second stage, the same as every step
@@ -296,7 +317,7 @@ pub(crate) fn full_builds(
     // BCDC's plan of each axis (lanes spaced to fit each cell: its edge on rectilinear rooms),
     // so that `auto` is never longer than the baseline (it is pruned like any winner); given
     // up before its cell order or its completion where they cannot make it win
-    for &a in BCDC_ANGLES[..BCDC_AXES].iter().filter(|_| cells) {
+    for &a in Sweeps::Axes.angles().iter().filter(|_| cells) {
         let limit = pick.best.map_or(f32::INFINITY, |(s, _)| s);
         let built = match build_bcdc_within(scene, bufs, a, limit, AUTO_BCDC_MAX_CELLS, out) {
             Ok(Some(built)) => built,

@@ -77,19 +77,36 @@ pub(crate) const BCDC_ANGLES: [f32; 4] = [PI / 2.0, 0.0, PI / 4.0, 3.0 * PI / 4.
 /// How many of [`BCDC_ANGLES`] the default BCDC sweeps.
 pub(crate) const BCDC_AXES: usize = 2;
 
-/// BCDC sweep direction: the better of the two axes (the paper's BCDC sweeps along an axis),
-/// or of four directions for [`crate::plan::Approach::BcdcBest`]. Returns the angle and, when the last build
-/// is the winner, its figures (its path is still in `out`).
+/// Which of [`BCDC_ANGLES`] BCDC's sweep direction is chosen among.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Sweeps {
+    /// The two axes ([`crate::plan::Approach::Bcdc`]: the paper's BCDC sweeps along an axis).
+    Axes,
+    /// The axes and the two diagonals ([`crate::plan::Approach::BcdcBest`]).
+    AxesAndDiagonals,
+}
+
+impl Sweeps {
+    /// The sweep directions tried, radians (the first wins a tie).
+    pub(crate) fn angles(self) -> &'static [f32] {
+        match self {
+            Sweeps::Axes => &BCDC_ANGLES[..BCDC_AXES],
+            Sweeps::AxesAndDiagonals => &BCDC_ANGLES[..],
+        }
+    }
+}
+
+/// BCDC sweep direction: the better of `sweeps`' directions. Returns the angle and, when the
+/// last build is the winner, its figures (its path is still in `out`).
 pub(crate) fn bcdc_angle(
     scene: &Scene,
     bufs: &mut Buffers,
     out: &mut [Waypoint],
-    four: bool,
+    sweeps: Sweeps,
 ) -> Result<(f32, Option<Built>), PlanError> {
-    let tried = if four { &BCDC_ANGLES[..] } else { &BCDC_ANGLES[..BCDC_AXES] };
     let mut best: Option<(f32, f32)> = None;
     let mut last: Option<(f32, Built)> = None;
-    for &a in tried {
+    for &a in sweeps.angles() {
         let built = build_bcdc_path(scene, bufs, a, out)?;
         let score = path_score(scene, &built, out);
         if best.is_none_or(|(s, _)| score < s) {

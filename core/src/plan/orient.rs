@@ -3,8 +3,8 @@
 
 use core::f32::consts::PI;
 
-use crate::auto::auto_angle;
-use crate::bcdc::build::bcdc_angle;
+use crate::auto::{auto_angle, Breadth};
+use crate::bcdc::build::{bcdc_angle, Sweeps};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search};
 use crate::build::{Buffers, Built, Scene, Variant};
 use crate::path::Waypoint;
@@ -35,12 +35,19 @@ pub(super) fn orient(
         (None, Approach::Quadrant) => quadrant_search(&scene.region, scene.b).0,
         (None, Approach::Inertia) => inertia_axis(&scene.region),
         (None, Approach::Auto | Approach::AutoQuick) => {
-            let winner = auto_angle(scene, bufs, params.approach == Approach::AutoQuick, out)?;
+            let breadth =
+                if params.approach == Approach::AutoQuick { Breadth::Quick } else { Breadth::Full };
+            let winner = auto_angle(scene, bufs, breadth, out)?;
             (prebuilt, variant) = (winner.built, winner.variant);
             winner.angle
         }
         (None, Approach::Bcdc | Approach::BcdcBest) => {
-            let (a, built) = bcdc_angle(scene, bufs, out, params.approach == Approach::BcdcBest)?;
+            let sweeps = if params.approach == Approach::BcdcBest {
+                Sweeps::AxesAndDiagonals
+            } else {
+                Sweeps::Axes
+            };
+            let (a, built) = bcdc_angle(scene, bufs, out, sweeps)?;
             prebuilt = built;
             a
         }
