@@ -3,12 +3,18 @@
 //! those moves, so the host reassembles it with the protocol's own `MissionAssembler`.
 
 use khepera_protocol::frame::{
-    Body, Crc32, MapHeader, MissionChunk, MissionHeader, TransferEnd, WireMove, MISSION_CHUNK_MOVES,
+    Body, Crc32, MissionChunk, MissionHeader, TransferEnd, WireMove, MISSION_CHUNK_MOVES,
 };
-use khepera_protocol::motion::{DriveConfig, TargetCommand};
+#[cfg(feature = "planner")]
+use khepera_protocol::{
+    frame::MapHeader,
+    motion::{DriveConfig, TargetCommand},
+};
 
 /// The read-back header of a plan of `map` compiled for `drive` into `moves`: the map's id,
 /// the start cell's centre in mm and the start heading, driven with `F` and `drive`'s profile.
+/// Only a robot that plans (`planner`) has a plan to read back.
+#[cfg(feature = "planner")]
 pub(crate) fn header(map: &MapHeader, drive: &DriveConfig, moves: &[WireMove]) -> MissionHeader {
     let res = map.resolution_mm;
     MissionHeader {
