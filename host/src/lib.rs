@@ -18,7 +18,6 @@ pub mod cmd;
 pub mod error;
 pub mod localisation;
 pub mod maps;
-pub mod onboard_link;
 pub mod outputs;
 pub mod pictures;
 pub mod planfile;

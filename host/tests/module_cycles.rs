@@ -16,13 +16,7 @@ type Module = Vec<String>;
 
 /// Cycles known and left, with why. The check fails when one is no longer there, so the list
 /// cannot go stale.
-const KNOWN_CYCLES: &[(&str, &[&str], &str)] = &[(
-    "host",
-    &["cmd", "localisation", "onboard_link"],
-    "isoc send's --localize (localisation/command.rs) and --compact/--onboard (onboard_link/) \
-     take send's arguments, errors and mission from cmd::send, which calls them: they are modes \
-     of the command and belong under cmd/send/ (localisation/ is another worktree's)",
-)];
+const KNOWN_CYCLES: &[(&str, &[&str], &str)] = &[];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     let mut entries: Vec<PathBuf> =

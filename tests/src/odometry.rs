@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use isoc_host::cmd::calibrate::{drive_runs, CalibrateError, Operator};
 use isoc_host::cmd::send::load_mission;
-use isoc_host::localisation::command::LocalizedSetup;
+use isoc_host::cmd::send::localize::LocalizedSetup;
 use isoc_host::localisation::mission::{LocalizedReport, StopObserver};
 use isoc_host::maps::Map;
 use isoc_host::planfile::PlanFile;

@@ -533,7 +533,7 @@ impl isoc_host::robot::Observer for Confirmed {
 #[test]
 fn isoc_send_compact_and_onboard_drive_the_serve_image() {
     use isoc_host::cmd::send::load_mission;
-    use isoc_host::onboard_link;
+    use isoc_host::cmd::send::onboard_link;
     use khepera_protocol::frame::{packed_len, set_cell, MapHeader, WireMove};
     use khepera_sim::onboard::planner::{plan_and_compile, PlannerBuffers};
     use khepera_sim::onboard::MAX_MOVES;

@@ -6,8 +6,8 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use isoc_e2e::*;
+use isoc_host::cmd::send::onboard_link::{self, OnBoardError};
 use isoc_host::cmd::send::{load_mission, SendError, EXIT_ROBOT};
-use isoc_host::onboard_link::{self, OnBoardError};
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::{Flow, Observer, RobotError};
 use khepera_protocol::motion::Move;

@@ -15,8 +15,10 @@ use crate::robot::{DevicePort, Link, LinkError, RobotError, SystemClock, RESUME_
 use crate::units::parse_positive;
 
 mod drive;
+pub mod localize;
 mod messages;
 mod mission;
+pub mod onboard_link;
 mod resume;
 
 pub use drive::send_over;
@@ -207,7 +209,7 @@ pub enum SendError {
     Localized(crate::localisation::mission::LocalizedError),
     /// `--compact` or `--onboard` could not hand the mission to the robot (it did not move).
     #[error("{0}")]
-    OnBoard(crate::onboard_link::OnBoardError),
+    OnBoard(onboard_link::OnBoardError),
     /// The robot or link failed.
     #[error("{error}")]
     Robot {
@@ -245,7 +247,7 @@ impl SendError {
     /// can continue the mission and a resume can fix the error.
     pub fn hint(&self) -> Option<String> {
         if let SendError::Localized(e) = self {
-            return crate::localisation::command::hint(e);
+            return localize::hint(e);
         }
         let SendError::Robot { error, confirmed, moved, journal } = self else {
             // Bad input or a journal of another mission: the message says what is wrong.
@@ -303,7 +305,7 @@ impl SendError {
                 super::stop_signals::exit_code()
             }
             SendError::Robot { .. } => EXIT_ROBOT,
-            SendError::Localized(e) => crate::localisation::command::exit_code(e),
+            SendError::Localized(e) => localize::exit_code(e),
             SendError::OnBoard(e) => e.exit_code(),
         }
     }
@@ -386,7 +388,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
     };
     // Before the port: a map that cannot be read is bad input.
     let localized = match args.localize {
-        true => Some(crate::localisation::command::LocalizedSetup::new(args, &mission)?),
+        true => Some(localize::LocalizedSetup::new(args, &mission)?),
         false => None,
     };
     let port = open_port(args, path)?;
@@ -416,9 +418,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         let r = setup.send_journalled(&mut link, stop, &mut (), false, journal, args.resume);
         if let Err(e) = &r {
             let hint = match e {
-                SendError::Localized(l) => {
-                    crate::localisation::command::hint_with_journal(l, journal)
-                }
+                SendError::Localized(l) => localize::hint_with_journal(l, journal),
                 _ => e.hint(),
             };
             if let Some(h) = hint {
@@ -427,7 +427,7 @@ pub fn run(args: &SendArgs) -> Result<(), SendError> {
         }
         return r.map(|_| ());
     }
-    let res = crate::onboard_link::send(args, &mission, port, path, stop, &mut (), false);
+    let res = onboard_link::send(args, &mission, port, path, stop, &mut (), false);
     match res {
         Ok(o) => {
             eprint_line(&format!("isoc send: {}", complete_text(&o)));

@@ -13,13 +13,14 @@
 //! - [`reading`]: a stop's readings, read over the link;
 //! - [`mission`]: the plan driven move by move from the estimate, with a stop and a reading
 //!   after each;
-//! - [`outcome`]: what a mission tells (its stops), returns (its report) and why it stops;
-//! - [`command`]: the command's messages, progress and exit codes.
+//! - [`outcome`]: what a mission tells (its stops), returns (its report) and why it stops.
 //!
-//! Pure apart from [`reading`], [`mission`] and [`command`], which talk to the robot through a
+//! The command's messages, progress and exit codes are `isoc send`'s
+//! ([`crate::cmd::send::localize`]).
+//!
+//! Pure apart from [`reading`] and [`mission`], which talk to the robot through a
 //! [`crate::robot::Link`]; nothing here opens a file or a port.
 
-pub mod command;
 pub mod detour;
 pub mod filter;
 mod gauss;

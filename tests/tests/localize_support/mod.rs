@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 use isoc_e2e::odometry::{BODY_MM, LINK_BAUD, MARGIN_MM};
 use isoc_e2e::virtual_robot::{connect, VirtualRobot};
 use isoc_host::cmd::send::load_mission;
-use isoc_host::localisation::command::LocalizedSetup;
+use isoc_host::cmd::send::localize::LocalizedSetup;
 use isoc_host::localisation::mission::{Stop, StopObserver};
 use isoc_host::maps::Map;
 use isoc_host::planfile::PlanFile;
@@ -229,7 +229,7 @@ pub fn run(case: &Case<'_>) -> Outcome {
     let mut truth = Truth { robot: &robot, stops: 0, within: 0, worst: 0.0, first: None };
     let result = setup
         .send(&mut link, &stop, &mut truth, isoc_e2e::quiet())
-        .map(|rep| isoc_host::localisation::command::done_text(&rep))
+        .map(|rep| isoc_host::cmd::send::localize::done_text(&rep))
         .map_err(|e| e.to_string());
     let (stops, within, worst, first) = (truth.stops, truth.within, truth.worst, truth.first);
     let r = robot.borrow();
@@ -317,7 +317,7 @@ pub fn run_interrupted(case: &Case<'_>, interrupt_at: usize) -> (String, u8, Out
         let setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
         setup
             .send_journalled(link, stop, obs, isoc_e2e::quiet(), Some(journal.as_path()), resume)
-            .map(|rep| isoc_host::localisation::command::done_text(&rep))
+            .map(|rep| isoc_host::cmd::send::localize::done_text(&rep))
             .map_err(|e| (e.to_string(), e.exit_code()))
     };
     let first = send(false, &mut link, &mut obs, &stop);

@@ -261,7 +261,7 @@ pub fn send_over<P: Read + Write>(
         reset_allowance_mm: reset_allowance_mm(&mission.plan),
         ..mission_config(args, mission.drive)
     };
-    let result = crate::onboard_link::drive(args, link, mission, &cfg, resume, stop, &mut obs);
+    let result = super::onboard_link::drive(args, link, mission, &cfg, resume, stop, &mut obs);
     if let Some(b) = &obs.bar {
         b.abandon();
     }

@@ -1,4 +1,4 @@
-//! `isoc send --localize`: the plan driven closed loop ([`super::mission`]), with the
+//! `isoc send --localize`: the plan driven closed loop ([`crate::localisation::mission`]), with the
 //! progress, the messages and the exit codes of the command.
 
 use std::io::{Read, Write};
@@ -7,14 +7,14 @@ use std::sync::atomic::AtomicBool;
 
 use khepera_protocol::motion::Pose;
 
-use super::journal::{LocalizedJournal, LocalizedJournalError};
-use super::mission::{
+use crate::cmd::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
+use crate::error::eprint_line;
+use crate::localisation::journal::{LocalizedJournal, LocalizedJournalError};
+use crate::localisation::mission::{
     run_localized, Journalling, LocalizedConfig, LocalizedError, LocalizedReport, Stop,
     StopObserver,
 };
-use super::RangeMap;
-use crate::cmd::send::{mission_config, Mission, SendArgs, SendError, EXIT_INPUT, EXIT_ROBOT};
-use crate::error::eprint_line;
+use crate::localisation::RangeMap;
 use crate::planfile::validate::Validated;
 use crate::robot::{Clock, Link, RobotError};
 
@@ -93,14 +93,14 @@ impl LocalizedSetup {
         journal: Option<&Path>,
         resume: bool,
     ) -> Result<LocalizedReport, SendError> {
-        let plan_corners = super::mission::corners(&self.waypoints_mm);
+        let plan_corners = crate::localisation::mission::corners(&self.waypoints_mm);
         let input = |e: LocalizedJournalError| SendError::Input(e.to_string());
         let mut state = None;
         let mut file = match (journal, resume) {
             (None, _) => None,
             (Some(p), false) => Some(LocalizedJournal::create(p, &plan_corners).map_err(input)?),
             (Some(p), true) => {
-                state = super::journal::read(p, &plan_corners).map_err(input)?;
+                state = crate::localisation::journal::read(p, &plan_corners).map_err(input)?;
                 if state.as_ref().is_some_and(|s| s.done) {
                     eprint_line(&format!(
                         "isoc send: the journal '{}' records a complete mission: nothing remains",
