@@ -203,6 +203,16 @@ mod tests {
     use super::*;
     use std::vec;
 
+    /// Fills `words` with xorshift64 words from `seed` (padding bits included).
+    fn random_words(seed: &mut u64, words: &mut [u64]) {
+        for w in words.iter_mut() {
+            *seed ^= *seed << 13;
+            *seed ^= *seed >> 7;
+            *seed ^= *seed << 17;
+            *w = *seed;
+        }
+    }
+
     #[test]
     fn shifted_word_matches_get() {
         let mut seed = 0x1234_5678_9abc_def0u64;
@@ -210,12 +220,7 @@ mod tests {
             let height = 4;
             // every bit random, padding included (shifted_word must ignore it, as get does)
             let mut words = vec![0u64; plane_words(width, height)];
-            for w in words.iter_mut() {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                *w = seed;
-            }
+            random_words(&mut seed, &mut words);
             let p = BitPlane::new(width, height, &words).unwrap();
             for y in -1..=height as i32 {
                 for wi in 0..p.stride() {
@@ -243,12 +248,7 @@ mod tests {
         for width in [1usize, 16, 63, 64, 65, 130, 200] {
             let height = 3;
             let mut words = vec![0u64; plane_words(width, height)];
-            for w in words.iter_mut() {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                *w = seed;
-            }
+            random_words(&mut seed, &mut words);
             let p = BitPlane::new(width, height, &words).unwrap();
             for y in 0..height {
                 for x0 in 0..width {
