@@ -6,6 +6,7 @@
 #![deny(unsafe_code)]
 
 pub mod odometry;
+pub mod simulated;
 pub mod virtual_robot;
 
 use std::path::{Path, PathBuf};

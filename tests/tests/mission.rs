@@ -1,22 +1,22 @@
-//! A full mission for a paper map, planned with isoc-host and driven over a pty on khepera-sim:
-//! clean, and with dropped and corrupted replies and a robot reset.
+//! A full mission for a paper map, planned with isoc-host and driven by `isoc send`'s code on
+//! the in-process simulated robot, on simulated time: clean, and with dropped and corrupted
+//! replies and a robot reset.
 
+use isoc_e2e::simulated::{drive_in_process, Run};
 use isoc_e2e::*;
 use isoc_host::cmd::send::SendError;
 use isoc_host::robot::RobotError;
 use khepera_sim::FaultConfig;
 
 const MAP: &str = "02_003__300x300.png";
-const SPEEDUP: f64 = 100.0;
 
 fn check_track(run: &Run, plan: &isoc_host::planfile::PlanFile, label: &str, max_dev: f64) -> f64 {
     let dev = max_deviation_mm(&run.sim.trace, &plan_mm(plan));
     let (ratio, both, planned) = coverage_ratio(&run.sim.trace, plan, 65.0);
     eprintln!(
-        "{label}: {} trace points, sim time {:.1} s, wall {:.1} s, max deviation {dev:.2} mm, coverage {both}/{planned} px = {:.3} %, collisions {}, faults {:?}",
+        "{label}: {} trace points, sim time {:.1} s, max deviation {dev:.2} mm, coverage {both}/{planned} px = {:.3} %, collisions {}, faults {:?}",
         run.sim.trace.len(),
         run.sim.sim_time_s,
-        run.wall_s,
         ratio * 100.0,
         run.sim.collisions.len(),
         run.sim.faults
@@ -41,7 +41,7 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
 
     // Clean link.
     let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--timeout-ms", "200"]);
-    let clean = drive_on_sim(&plan, &map, &args, FaultConfig::NONE, SPEEDUP, &mut ());
+    let clean = drive_in_process(&plan, &map, &args, FaultConfig::NONE, &mut ());
     let out = clean.result.as_ref().expect("clean mission completes");
     assert_eq!(out.report.moves_driven, out.moves);
     assert_eq!(out.report.rebases, 0);
@@ -63,7 +63,7 @@ fn full_mission_follows_the_plan_and_the_faulty_link_changes_nothing() {
             reset_at_reading: true,
         };
         let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--timeout-ms", "60"]);
-        let faulty = drive_on_sim(&plan, &map, &args, faults, SPEEDUP, &mut ());
+        let faulty = drive_in_process(&plan, &map, &args, faults, &mut ());
         let label = format!("faulty (seed {seed})");
         // A reset that may have hidden more than the margin allows stops the robot instead
         // (tests/tests/runtime.rs drives that case over many seeds).

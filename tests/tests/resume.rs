@@ -1,18 +1,20 @@
 //! Missions interrupted and resumed from the journal: the sender killed in the middle of a move
-//! (library hook), the robot power-cycled between two runs, and the `isoc send` process itself
-//! interrupted with Ctrl-C (SIGINT) and killed (SIGKILL). Every run completes the mission with
-//! each move confirmed exactly once and the track on the plan.
+//! (library hook) and the robot power-cycled between two runs, on the in-process simulated robot
+//! on simulated time; and the `isoc send` process itself interrupted with Ctrl-C (SIGINT) and
+//! killed (SIGKILL), over a pty in real time (a process and its signals: what the in-process
+//! runs cannot be). Every run completes the mission with each move confirmed exactly once and
+//! the track on the plan.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command as Process, Stdio};
-use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
+use isoc_e2e::simulated::{room, SimRobot};
 use isoc_e2e::*;
-use isoc_host::cmd::send::{load_mission, send_over, SendError};
+use isoc_host::cmd::send::{load_mission, SendError};
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::journal;
-use isoc_host::robot::{Link, LinkConfig, RobotError, SystemClock};
+use isoc_host::robot::RobotError;
 use khepera_protocol::text::Command;
 use khepera_sim::FaultConfig;
 
@@ -33,11 +35,16 @@ fn check_journal(path: &Path, moves: usize) {
     assert_eq!(idx, (0..moves).collect::<Vec<_>>(), "each move confirmed exactly once");
 }
 
-fn check_track(sim: &khepera_sim::SimReport, plan: &PlanFile, max_dev: f64) {
-    let dev = max_deviation_mm(&sim.trace, &plan_mm(plan));
-    let (ratio, _, _) = coverage_ratio(&sim.trace, plan, 65.0);
+fn check_track(
+    trace: &[khepera_sim::TracePoint],
+    collisions: &[impl std::fmt::Debug],
+    plan: &PlanFile,
+    max_dev: f64,
+) {
+    let dev = max_deviation_mm(trace, &plan_mm(plan));
+    let (ratio, _, _) = coverage_ratio(trace, plan, 65.0);
     eprintln!("max deviation {dev:.2} mm, coverage {:.3} %", ratio * 100.0);
-    assert!(sim.collisions.is_empty(), "{:?}", sim.collisions);
+    assert!(collisions.is_empty(), "{collisions:?}");
     assert!(dev <= max_dev, "track strays {dev:.2} mm");
     assert!(ratio >= 0.99, "coverage {ratio}");
 }
@@ -51,12 +58,11 @@ fn killed_mid_move_then_resumed() {
     let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j]);
     let mission = load_mission(&args).unwrap();
     let n = mission.moves.len();
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
-    let path = sim.path.clone();
-    let stop = AtomicBool::new(false);
+    let room = room(&plan, &map_path(MAP));
+    let sim = SimRobot::at_start(&room, &plan, FaultConfig::NONE);
     // Run 1 dies right after sending move 25 (confirmed: 0..=24).
     let mut hooks = AbandonAfter { moves: Some(25), send_next: true };
-    let r1 = send_over(&args, &mission, &mut sim.slave, &path, &stop, &mut hooks, quiet());
+    let r1 = sim.send(&args, &mission, &mut hooks, quiet());
     assert!(
         matches!(
             r1,
@@ -64,11 +70,11 @@ fn killed_mid_move_then_resumed() {
         ),
         "{r1:?}"
     );
-    // The robot drives move 25 on its own meanwhile.
-    std::thread::sleep(Duration::from_millis(30));
+    // The robot drives move 25 on its own meanwhile (3 s: what the 30 ms between the two runs
+    // were to the pty simulator at 100 times real time).
+    sim.wait(Duration::from_secs(3));
     let args2 = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j, "--resume"]);
-    let out = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), quiet())
-        .expect("resumed mission completes");
+    let out = sim.send(&args2, &mission, &mut (), quiet()).expect("resumed mission completes");
     assert_eq!(out.first_move, 25);
     // Move 26 driven on by the resumed run, or found done if the robot finished it meanwhile:
     // the counts add up either way.
@@ -76,13 +82,12 @@ fn killed_mid_move_then_resumed() {
     assert!(r.moves_found <= 1, "{r:?}");
     assert_eq!(out.first_move + r.moves_found + r.moves_driven, n, "{r:?}");
     assert_eq!(out.report.rebases, 0);
-    let report = sim.finish();
+    let report = sim.report();
     check_journal(&journal, n);
-    check_track(&report, &plan, 1.0);
+    check_track(&report.trace, &report.collisions, &plan, 1.0);
     // Resuming a complete journal does nothing.
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
-    let path = sim.path.clone();
-    let again = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), true).unwrap();
+    let sim = SimRobot::at_start(&room, &plan, FaultConfig::NONE);
+    let again = sim.send(&args2, &mission, &mut (), true).unwrap();
     assert_eq!(again.report.moves_driven, 0);
 }
 
@@ -95,28 +100,26 @@ fn robot_power_cycled_between_runs_is_rebased_from_the_journal() {
     let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j]);
     let mission = load_mission(&args).unwrap();
     let n = mission.moves.len();
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
-    let path = sim.path.clone();
-    let stop = AtomicBool::new(false);
+    let room = room(&plan, &map_path(MAP));
+    let sim = SimRobot::at_start(&room, &plan, FaultConfig::NONE);
     let mut hooks = AbandonAfter { moves: Some(40), send_next: false };
-    let r1 = send_over(&args, &mission, &mut sim.slave, &path, &stop, &mut hooks, quiet());
+    let r1 = sim.send(&args, &mission, &mut hooks, quiet());
     assert!(r1.is_err());
     // Power cycle: `M` zeroes the counters and restores the power-on profile, as a reset does.
     {
-        let mut link = Link::new(&mut sim.slave, "sim", SystemClock::new(), LinkConfig::default());
+        let mut link = sim.link();
         link.request(&Command::ResetMotors).unwrap();
         assert_eq!(link.read_counters().unwrap(), (0, 0));
     }
     let args2 = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j, "--resume"]);
-    let out = send_over(&args2, &mission, &mut sim.slave, &path, &stop, &mut (), quiet())
-        .expect("resumed mission completes");
+    let out = sim.send(&args2, &mission, &mut (), quiet()).expect("resumed mission completes");
     assert_eq!(out.first_move, 40);
     assert_eq!(out.report.moves_driven, n - 40);
-    let report = sim.finish();
+    let report = sim.report();
     check_journal(&journal, n);
     let text = std::fs::read_to_string(&journal).unwrap();
     assert!(text.contains("re-based to the journal's last confirmed move"), "{text}");
-    check_track(&report, &plan, 1.0);
+    check_track(&report.trace, &report.collisions, &plan, 1.0);
 }
 
 fn journal_lines(path: &Path) -> usize {
@@ -181,5 +184,5 @@ fn sender_process_interrupted_and_killed_then_resumed() {
     check_journal(&journal, n);
     // Ctrl-C stops the robot with `D,l0,l0` mid-move; the resumed run re-sends that move's
     // absolute target, so the track stays on the plan.
-    check_track(&report, &plan, 1.0);
+    check_track(&report.trace, &report.collisions, &plan, 1.0);
 }

@@ -1,5 +1,6 @@
-//! `isoc send` never drives a wrong, shifted or rammed mission (issue 12), over a pty on
-//! `khepera-sim` with contact tolerance 0:
+//! `isoc send` never drives a wrong, shifted or rammed mission (issue 12), on `khepera-sim`'s
+//! robot with contact tolerance 0, in process on simulated time (the plans refused before the
+//! port is opened: the `isoc send` process over a pty, which must hear nothing):
 //! - a journal cut at every byte offset of its last two lines (the robot standing at the end of
 //!   its last move, or still driving the next) is resumed onto the plan: every move confirmed
 //!   once, the mission ending within a pulse of the plan's end, no collision;
@@ -13,16 +14,18 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::Duration;
 
+use isoc_e2e::simulated::{room, start_of, Report, Silent, SimRobot};
+use isoc_e2e::virtual_robot::SimClock;
 use isoc_e2e::*;
-use isoc_host::cmd::send::{load_mission, send_over, JournalFate, Mission, SendError};
+use isoc_host::cmd::send::{
+    load_mission, send_on, JournalFate, Mission, RobotPort, SendArgs, SendError,
+};
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::journal::{self, Journal};
-use isoc_host::robot::{obstacle_in_front, Link, LinkConfig, RobotError, SystemClock, Travel};
-use khepera_sim::{FaultConfig, Pose, SimReport};
-use serialport::SerialPort as _;
+use isoc_host::robot::{obstacle_in_front, RobotError, Travel};
+use khepera_sim::{FaultConfig, Pose};
 
 const MAP: &str = "02_001__120x222.png";
 /// The approach of the tests' plan (see `setup`).
@@ -59,16 +62,6 @@ fn args(st: &Setup, extra: &[&str]) -> isoc_host::cmd::send::SendArgs {
     send_args(&a)
 }
 
-/// A simulator for the plan's map whose robot stands at `pose` with its counters at `counts`.
-fn sim_at(plan: &PlanFile, pose: Pose, counts: (i32, i32)) -> Sim {
-    let mut cfg = sim_config(plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP);
-    cfg.start = pose;
-    let mut sim = Sim::start(cfg);
-    let mut link = Link::new(&mut sim.slave, "sim", SystemClock::new(), LinkConfig::default());
-    link.set_counters(counts).unwrap();
-    sim
-}
-
 fn sim_pose(p: khepera_protocol::motion::Pose) -> Pose {
     Pose { x_mm: p.x_mm, y_mm: p.y_mm, heading: p.heading_rad }
 }
@@ -85,7 +78,7 @@ fn check_journal(path: &Path, moves: usize) -> String {
 /// The mission ended within a pulse-rounding distance of the plan's end (the largest distance
 /// the motion compiler's integer targets leave between the robot and its plan in this mission),
 /// with no collision.
-fn check_end(report: &SimReport, plan: &PlanFile, mission: &Mission, label: &str) -> f64 {
+fn check_end(report: &Report, plan: &PlanFile, mission: &Mission, label: &str) -> f64 {
     assert!(report.collisions.is_empty(), "{label}: collisions {:?}", report.collisions);
     let end = plan.waypoints_mm.last().unwrap();
     let fin = report.final_pose;
@@ -109,7 +102,7 @@ fn a_journal_cut_anywhere_in_its_last_two_lines_resumes_onto_the_plan() {
     // its last two lines.
     let m = n - 4;
     let resume = args(&st, &["--resume"]);
-    let stop = AtomicBool::new(false);
+    let room = room(&st.plan, &map_path(MAP));
     let mut torn_seen = 0;
     let mut worst: f64 = 0.0;
     for moving in [false, true] {
@@ -129,17 +122,15 @@ fn a_journal_cut_anywhere_in_its_last_two_lines_resumes_onto_the_plan() {
             let label = format!("cut at byte {cut} of {}, robot moving: {moving}", full.len());
             // The robot stands at the end of the last confirmed move, its counters there.
             let at = &moves[last];
-            let mut sim = sim_at(&st.plan, sim_pose(at.pose_counts), (at.left, at.right));
+            let sim = SimRobot::at(&room, sim_pose(at.pose_counts), (at.left, at.right));
             if moving {
-                let mut link =
-                    Link::new(&mut sim.slave, "sim", SystemClock::new(), LinkConfig::default());
-                link.request(&moves[m].command(&mission.drive)).unwrap();
+                sim.link().request(&moves[m].command(&mission.drive)).unwrap();
             }
-            let path = sim.path.clone();
-            let out = send_over(&resume, &mission, &mut sim.slave, &path, &stop, &mut (), quiet())
+            let out = sim
+                .send(&resume, &mission, &mut (), quiet())
                 .unwrap_or_else(|e| panic!("{label}: {e}"));
             assert_eq!(out.report.rebases, 0, "{label}");
-            let report = sim.finish();
+            let report = sim.report();
             let text = check_journal(&st.journal, n);
             if !ends.contains(&cut) {
                 torn_seen += 1;
@@ -173,29 +164,19 @@ fn a_journal_cut_after_a_killed_run_resumes_onto_the_plan() {
     let mission = load_mission(&a).unwrap();
     let n = mission.moves.len();
     let m = n / 2;
-    let mut sim = Sim::start(sim_config(&st.plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP));
-    let path = sim.path.clone();
-    let stop = AtomicBool::new(false);
+    let room = room(&st.plan, &map_path(MAP));
+    let sim = SimRobot::at_start(&room, &st.plan, FaultConfig::NONE);
     let mut die = AbandonAfter { moves: Some(m), send_next: true };
-    let r = send_over(&a, &mission, &mut sim.slave, &path, &stop, &mut die, quiet());
+    let r = sim.send(&a, &mission, &mut die, quiet());
     assert!(matches!(r, Err(SendError::Robot { error: RobotError::Interrupted { .. }, .. })));
     let bytes = std::fs::read(&st.journal).unwrap();
     let ends: Vec<usize> =
         bytes.iter().enumerate().filter(|(_, &b)| b == b'\n').map(|(i, _)| i + 1).collect();
     let cut = ends[ends.len() - 3] + 5;
     std::fs::write(&st.journal, &bytes[..cut]).unwrap();
-    let out = send_over(
-        &args(&st, &["--resume"]),
-        &mission,
-        &mut sim.slave,
-        &path,
-        &stop,
-        &mut (),
-        quiet(),
-    )
-    .expect("resumed");
+    let out = sim.send(&args(&st, &["--resume"]), &mission, &mut (), quiet()).expect("resumed");
     assert_eq!(out.report.rebases, 0);
-    let report = sim.finish();
+    let report = sim.report();
     let text = check_journal(&st.journal, n);
     assert!(text.contains("journal ends in a torn entry; robot found"), "{text}");
     check_end(&report, &st.plan, &mission, "killed run");
@@ -368,17 +349,14 @@ fn a_wall_in_front_of_a_move_stops_the_robot_which_resumes_once_it_is_cleared() 
             map.free()[i] && !((x - c[0]).abs() < half && (y - c[1]).abs() < half)
         })
         .collect();
-    let mut cfg = sim_config(&st.plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP);
-    cfg.map = Some(Arc::new(
-        khepera_sim::map::MapImage::from_free(map.width(), map.height(), &boxed, res).unwrap(),
-    ));
-    let mut sim = Sim::start(cfg);
-    let path = sim.path.clone();
-    let stop = AtomicBool::new(false);
-    let e = send_over(&a, &mission, &mut sim.slave, &path, &stop, &mut (), quiet()).unwrap_err();
-    // Let the stopped robot prove it stays stopped: no re-send drives it on.
-    std::thread::sleep(Duration::from_millis(300));
-    let report = sim.finish();
+    let boxed_room =
+        khepera_sim::map::MapImage::from_free(map.width(), map.height(), &boxed, res).unwrap();
+    let sim = SimRobot::new(Some(&boxed_room), FaultConfig::NONE, start_of(&st.plan));
+    let e = sim.send(&a, &mission, &mut (), quiet()).unwrap_err();
+    // Let the stopped robot prove it stays stopped: no re-send drives it on (30 s: what 300 ms
+    // were to the pty simulator at 100 times real time).
+    sim.wait(Duration::from_secs(30));
+    let report = sim.report();
     eprintln!("{e}");
     let SendError::Robot {
         error: RobotError::Stalled { index, counts, travel, proximity, threshold, .. },
@@ -405,21 +383,28 @@ fn a_wall_in_front_of_a_move_stops_the_robot_which_resumes_once_it_is_cleared() 
     assert!(off <= mission.stats.max_rounding_error_mm, "{said:?} against {pose:?}");
 
     // Cleared: the same robot (where it stopped, its counters) on the room without the box.
-    let mut sim = sim_at(&st.plan, pose, *counts);
-    let out = send_over(
-        &args(&st, &["--resume"]),
-        &mission,
-        &mut sim.slave,
-        &path,
-        &stop,
-        &mut (),
-        quiet(),
-    )
-    .expect("resumed once cleared");
-    let _ = out;
-    let report = sim.finish();
+    let room = room(&st.plan, &map_path(MAP));
+    let sim = SimRobot::at(&room, pose, *counts);
+    let out = sim.send(&args(&st, &["--resume"]), &mission, &mut (), quiet());
+    out.expect("resumed once cleared");
+    let report = sim.report();
     check_journal(&st.journal, n);
     check_end(&report, &st.plan, &mission, "cleared");
+}
+
+/// `isoc send`'s run of `args` on `port` on the simulated `clock`: what the process prints of a
+/// failure (`error: ...`, then its hint), and its exit code.
+fn failed<P: std::io::Read + std::io::Write>(
+    args: &SendArgs,
+    port: P,
+    clock: SimClock,
+) -> (u8, String) {
+    let mission = load_mission(args).unwrap();
+    let stop = AtomicBool::new(false);
+    let robot = RobotPort { port, name: "sim", clock };
+    let e = send_on(args, &mission, robot, &stop, &mut (), true).unwrap_err();
+    let hint = e.hint().map_or(String::new(), |h| format!("\nisoc send: {h}"));
+    (e.exit_code(), format!("error: {e}{hint}"))
 }
 
 #[test]
@@ -427,50 +412,52 @@ fn each_error_says_what_to_do() {
     let st = setup();
     let p = s(&st.plan_path);
     let j = s(&st.journal);
+    let on = |extra: &[&str]| {
+        let mut a = vec![p, "--port", "sim", "--timeout-ms", "200", "--retries", "2"];
+        a.extend(["--poll-ms", "2"]);
+        a.extend(extra);
+        send_args(&a)
+    };
     // A robot that never answers, with a journal: nothing moved, nothing recorded; the journal
     // this run created is removed and the same command suggested.
-    let (master, slave) = serialport::TTYPort::pair().unwrap();
-    cloexec(&master);
-    cloexec(&slave);
-    let silent = slave.name().unwrap();
-    let (code, err) = send_binary(&st.plan_path, &silent, &["--journal", j]);
+    let (code, err) = failed(&on(&["--journal", j]), Silent, SimClock::default());
     eprintln!("{err}");
-    assert_eq!(code, Some(1));
+    assert_eq!(code, 1);
     assert!(err.contains("the robot has not moved and nothing was recorded"), "{err}");
     assert!(err.contains("run the same command again") && !err.contains("--resume"), "{err}");
     assert!(!st.journal.exists(), "the empty journal was removed");
     // A journal folder that does not exist: no resume hint.
-    let (code, err) = send_binary(&st.plan_path, &silent, &["--journal", "/nonexistent/j.log"]);
-    assert_ne!(code, Some(0));
+    let (code, err) =
+        failed(&on(&["--journal", "/nonexistent/j.log"]), Silent, SimClock::default());
+    assert_ne!(code, 0);
     assert!(err.contains("/nonexistent/j.log") && !err.contains("--resume"), "{err}");
-    drop((master, slave));
 
     // A journal of another mission: refused, exit 2, no resume hint.
     let other = st.plan_path.with_file_name("other.log");
     Journal::create(&other, &[khepera_protocol::motion::Move::ZERO]).unwrap();
-    let sim = Sim::start(sim_config(&st.plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP));
-    let (code, err) = send_binary(&st.plan_path, &sim.path, &["--journal", s(&other), "--resume"]);
-    assert_eq!(code, Some(2), "{err}");
+    let room = room(&st.plan, &map_path(MAP));
+    let sim = SimRobot::at_start(&room, &st.plan, FaultConfig::NONE);
+    let (code, err) =
+        failed(&on(&["--journal", s(&other), "--resume"]), sim.port(), sim.clock.clone());
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("belongs to another mission") && !err.contains("continue with"), "{err}");
     // --resume without a journal file.
-    let (code, err) = send_binary(&st.plan_path, &sim.path, &["--journal", j, "--resume"]);
-    assert_eq!(code, Some(2), "{err}");
+    let (code, err) = failed(&on(&["--journal", j, "--resume"]), sim.port(), sim.clock.clone());
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("does not exist (start the mission without --resume)"), "{err}");
-    drop(sim);
 
     // Interrupted after some moves: the journal holds them, a resume continues.
     let a = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--journal", j]);
     let mission = load_mission(&a).unwrap();
-    let mut sim = Sim::start(sim_config(&st.plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP));
-    let path = sim.path.clone();
-    let stop = AtomicBool::new(false);
+    let sim = SimRobot::at_start(&room, &st.plan, FaultConfig::NONE);
     let mut die = AbandonAfter { moves: Some(30), send_next: false };
-    let e = send_over(&a, &mission, &mut sim.slave, &path, &stop, &mut die, true).unwrap_err();
+    let e = sim.send(&a, &mission, &mut die, true).unwrap_err();
     let hint = e.hint().unwrap();
     assert!(hint.starts_with(&format!("continue with --journal {j} --resume")), "{hint}");
     assert!(hint.contains("holds 30 confirmed moves"), "{hint}");
 
-    // --resume --dry-run: the journal checked and left as it is, only what remains printed.
+    // --resume --dry-run (the `isoc send` process; it asks no robot): the journal checked and
+    // left as it is, only what remains printed.
     let before = std::fs::read(&st.journal).unwrap();
     let out =
         Command::new(SEND).args([p, "--journal", j, "--resume", "--dry-run"]).output().unwrap();
@@ -502,18 +489,14 @@ fn each_error_says_what_to_do() {
     assert_eq!(std::fs::read(&st.journal).unwrap(), torn);
     std::fs::write(&st.journal, &before).unwrap();
 
-    drop(sim);
-
     // Without a journal, a run that moved the robot cannot be continued.
     let a = send_args(&[p, "--port", "sim", "--poll-ms", "2"]);
-    let mut sim = Sim::start(sim_config(&st.plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP));
-    let path = sim.path.clone();
+    let sim = SimRobot::at_start(&room, &st.plan, FaultConfig::NONE);
     let mut die = AbandonAfter { moves: Some(5), send_next: false };
-    let e = send_over(&a, &mission, &mut sim.slave, &path, &stop, &mut die, true).unwrap_err();
+    let e = sim.send(&a, &mission, &mut die, true).unwrap_err();
     let hint = e.hint().unwrap();
     assert!(
         hint.contains("start again from the plan's start pose") && !hint.contains("--resume"),
         "{hint}"
     );
-    drop(sim);
 }

@@ -21,7 +21,7 @@ mod mission;
 pub mod onboard_link;
 mod resume;
 
-pub use drive::send_over;
+pub use drive::{send_on, send_over, RobotPort};
 pub use messages::{
     complete_text, dry_run_lines, last_confirmed_text, pose_at, remaining_text, start_text,
     summary_text, where_text,

@@ -1,9 +1,13 @@
 //! The mission driven over an open port: the firmware asked, the mission run with the progress
 //! display and the journal as its observer.
+//!
+//! All of it runs on a [`Clock`]: [`send_over`] on the system clock (the product, a real robot),
+//! [`send_on`] on the one it is given (a simulated clock: tests drive the in-process simulated
+//! robot on simulated time, the same moves, timeouts and stops in simulated seconds).
 
 use std::io::{IsTerminal as _, Read, Write};
 use std::sync::atomic::AtomicBool;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use khepera_protocol::motion::Move;
@@ -12,8 +16,8 @@ use crate::error::eprint_line;
 use crate::robot::drive_constants::{self};
 use crate::robot::journal::{self, Journal};
 use crate::robot::{
-    DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer, ResumePoint, RobotError,
-    SystemClock,
+    run_mission, Clock, DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer,
+    ResumePoint, RobotError, SystemClock,
 };
 
 use super::messages::{hms, last_confirmed_text, summary_text, where_text};
@@ -25,14 +29,16 @@ use super::{JournalFate, SendArgs, SendError};
 
 /// Progress display and journal, as the mission's [`Observer`]; `tap` hears everything after
 /// them and decides the [`Flow`] (tests abandon the mission with it, as a killed sender would).
-struct Progress<'a> {
+struct Progress<'a, C> {
     mission: &'a Mission,
     tap: &'a mut dyn Observer,
     journal: Option<Journal>,
     bar: Option<ProgressBar>,
-    started: Instant,
+    /// The link's clock: the elapsed time and the ETA of the progress lines.
+    clock: C,
+    started: Duration,
     first: usize,
-    last_log: Instant,
+    last_log: Duration,
     last_pct: f64,
     quiet: bool,
     /// Moves confirmed in total.
@@ -43,7 +49,7 @@ struct Progress<'a> {
     moved: bool,
 }
 
-impl Progress<'_> {
+impl<C: Clock> Progress<'_, C> {
     fn log(&self, line: &str) {
         if self.quiet {
             return;
@@ -55,7 +61,7 @@ impl Progress<'_> {
     }
 }
 
-impl Observer for Progress<'_> {
+impl<C: Clock> Observer for Progress<'_, C> {
     fn confirmed(&mut self, index: usize, mv: &Move) -> Result<Flow, String> {
         if let Some(j) = &mut self.journal {
             j.record(index, mv).map_err(|e| e.to_string())?;
@@ -71,14 +77,14 @@ impl Observer for Progress<'_> {
             }
             None => {
                 let pct = (index + 1) as f64 * 100.0 / n.max(1) as f64;
-                let now = Instant::now();
+                let now = self.clock.now();
                 if index + 1 == n
                     || pct - self.last_pct >= 10.0
                     || now - self.last_log >= Duration::from_secs(10)
                 {
                     self.last_pct = pct;
                     self.last_log = now;
-                    let el = self.started.elapsed().as_secs_f64();
+                    let el = (now - self.started).as_secs_f64();
                     let done_here = (index + 1 - self.first).max(1) as f64;
                     let eta = el / done_here * (n - index - 1) as f64;
                     self.log(&format!(
@@ -119,9 +125,9 @@ impl Observer for Progress<'_> {
 }
 
 /// Run the mission of `args` over an already open `port` (the CLI opens the serial device;
-/// tests pass one side of a pty pair). `stop` interrupts it (Ctrl-C, SIGTERM, SIGHUP); `tap`
-/// hears every reading, confirmed move and event after the journal and the progress display
-/// (`&mut ()` for none).
+/// tests pass one side of a pty pair), on the system clock. `stop` interrupts it (Ctrl-C,
+/// SIGTERM, SIGHUP); `tap` hears every reading, confirmed move and event after the journal and
+/// the progress display (`&mut ()` for none).
 ///
 /// The robot is asked its firmware (`B`) first, and the mission is driven with that firmware's
 /// drive constants ([`drive_constants`]): `mission` is compiled again when they differ from the
@@ -136,8 +142,76 @@ pub fn send_over<P: Read + Write>(
     tap: &mut dyn Observer,
     quiet: bool,
 ) -> Result<SendOutcome, SendError> {
-    let mut link =
-        Link::new(DevicePort::new(port), port_name, SystemClock::new(), link_config(args));
+    let link = Link::new(DevicePort::new(port), port_name, SystemClock::new(), link_config(args));
+    let drive = |link,
+                 mission: &Mission,
+                 cfg: &MissionConfig,
+                 resume,
+                 stop: &AtomicBool,
+                 obs: &mut dyn Observer| {
+        super::onboard_link::drive(args, link, mission, cfg, resume, stop, obs)
+    };
+    send_link(args, mission, link, stop, tap, quiet, drive)
+}
+
+/// The robot's end of the wire as [`send_on`] drives it.
+pub struct RobotPort<'a, P, C> {
+    /// The byte port to the robot.
+    pub port: P,
+    /// Its name in messages.
+    pub name: &'a str,
+    /// The clock that times the link's replies, polls and stalls and the mission's resets:
+    /// [`SystemClock`] for a real robot, a simulated one that the robot model follows in tests.
+    pub clock: C,
+}
+
+/// [`send_over`] on `robot`'s clock: the same run, step for step, with time read from and
+/// waited on `robot.clock` (tests drive the in-process simulated robot on simulated time).
+/// Text moves only: `--compact` and `--onboard` (`onboard_link`) follow the robot's own
+/// mission on the system clock, and are refused here before a byte is sent.
+pub fn send_on<P: Read + Write, C: Clock + Clone>(
+    args: &SendArgs,
+    mission: &Mission,
+    robot: RobotPort<'_, P, C>,
+    stop: &AtomicBool,
+    tap: &mut dyn Observer,
+    quiet: bool,
+) -> Result<SendOutcome, SendError> {
+    if super::onboard_link::Mode::of(args) != super::onboard_link::Mode::Text {
+        return Err(SendError::Input(
+            "--compact and --onboard run on the system clock only (send_over)".into(),
+        ));
+    }
+    let link = Link::new(DevicePort::new(robot.port), robot.name, robot.clock, link_config(args));
+    let drive = |mut link: Link<_, C>,
+                 mission: &Mission,
+                 cfg: &MissionConfig,
+                 resume,
+                 stop: &AtomicBool,
+                 obs: &mut dyn Observer| {
+        run_mission(&mut link, &mission.moves, cfg, resume, stop, obs)
+    };
+    send_link(args, mission, link, stop, tap, quiet, drive)
+}
+
+/// The run of [`send_over`] and [`send_on`] over `link`, with `drive` running the mission
+/// (`onboard_link::drive`, or [`run_mission`] for text moves).
+fn send_link<P: Read + Write, C: Clock + Clone>(
+    args: &SendArgs,
+    mission: &Mission,
+    mut link: Link<DevicePort<P>, C>,
+    stop: &AtomicBool,
+    tap: &mut dyn Observer,
+    quiet: bool,
+    drive: impl FnOnce(
+        Link<DevicePort<P>, C>,
+        &Mission,
+        &MissionConfig,
+        Option<ResumePoint>,
+        &AtomicBool,
+        &mut dyn Observer,
+    ) -> Result<MissionReport, RobotError>,
+) -> Result<SendOutcome, SendError> {
     let log = |line: &str| {
         if !quiet {
             eprint_line(&format!("isoc send: {line}"));
@@ -241,14 +315,16 @@ pub fn send_over<P: Read + Write>(
         b.reset_eta();
         b
     });
+    let clock = link.clock().clone();
     let mut obs = Progress {
         mission,
         tap,
         journal,
         bar,
-        started: Instant::now(),
+        started: clock.now(),
         first,
-        last_log: Instant::now(),
+        last_log: clock.now(),
+        clock,
         last_pct: -100.0,
         quiet,
         confirmed: first,
@@ -261,7 +337,7 @@ pub fn send_over<P: Read + Write>(
         reset_allowance_mm: reset_allowance_mm(&mission.plan),
         ..mission_config(args, mission.drive)
     };
-    let result = super::onboard_link::drive(args, link, mission, &cfg, resume, stop, &mut obs);
+    let result = drive(link, mission, &cfg, resume, stop, &mut obs);
     if let Some(b) = &obs.bar {
         b.abandon();
     }
