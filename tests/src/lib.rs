@@ -1,6 +1,6 @@
 //! End-to-end test support: plan a map with `isoc-host`, run `khepera-sim` on one side of a pty
 //! pair, drive the mission with `isoc send`'s code over the other side, and measure the
-//! executed track against the plan.
+//! executed track against the plan; or the same in process on simulated time ([`simulated`]).
 
 // One `unsafe` block, allowed where it is: `cloexec`'s fcntl (serialport has no close-on-exec).
 #![deny(unsafe_code)]

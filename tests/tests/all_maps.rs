@@ -1,14 +1,15 @@
 //! A 130 mm mission of every map in `maps/`, planned with the e2e margin (10 mm) and driven on
-//! `khepera-sim` at contact tolerance 0 over a pty, reported as a table (printed only; the
-//! compiled missions of the maps are in `docs/robot.md`). It takes a few minutes, so it is not
-//! part of the default suite:
+//! `khepera-sim`'s robot at contact tolerance 0, in process on simulated time, reported as a
+//! table (printed only; the compiled missions of the maps are in `docs/robot.md`). A report,
+//! not a check of the default suite (about 20 s):
 //! `cargo test --release -p isoc-e2e --test e2e all_maps:: -- --ignored --nocapture`.
 
+use isoc_e2e::simulated::drive_in_process;
 use isoc_e2e::*;
 use khepera_sim::FaultConfig;
 
 #[test]
-#[ignore = "a few minutes: the report of every map's mission (run with --ignored)"]
+#[ignore = "the report of every map's mission (run with --ignored)"]
 fn every_map_is_driven_without_a_collision() {
     let dir = tempfile::tempdir().unwrap();
     let mut names: Vec<String> = std::fs::read_dir(root().join("maps"))
@@ -26,7 +27,7 @@ fn every_map_is_driven_without_a_collision() {
         let plan = plan(&map, "130mm", 7.65, &plan_path);
         let p = plan_path.to_str().unwrap();
         let args = send_args(&[p, "--port", "sim", "--poll-ms", "2", "--timeout-ms", "200"]);
-        let run = drive_on_sim(&plan, &map, &args, FaultConfig::NONE, 200.0, &mut ());
+        let run = drive_in_process(&plan, &map, &args, FaultConfig::NONE, &mut ());
         let dev = max_deviation_mm(&run.sim.trace, &plan_mm(&plan));
         let (ratio, _, _) = coverage_ratio(&run.sim.trace, &plan, 65.0);
         let last = plan.waypoints_mm.last().unwrap();

@@ -1,5 +1,5 @@
-//! Issue 21, item 1: no plan `isoc send` accepts ends in contact, on `khepera-sim` at contact
-//! tolerance 0.
+//! Issue 21, item 1: no plan `isoc send` accepts ends in contact, on `khepera-sim`'s robot at
+//! contact tolerance 0, in process on simulated time.
 //!
 //! The rule (`host/src/robot/preflight.rs`): a plan whose margin is below what driving on whole
 //! encoder pulses can move the robot off its path is refused before a byte is sent, with the
@@ -13,15 +13,12 @@
 //!
 //! And the README's plans sent as they are (`readme_quickstart.rs`).
 
-use std::sync::atomic::AtomicBool;
-
+use isoc_e2e::simulated::{drive_in_process, room, SimRobot};
 use isoc_e2e::*;
-use isoc_host::cmd::send::{compile_plan, drive_config, load_mission, send_over};
+use isoc_host::cmd::send::{compile_plan, drive_config, load_mission};
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::preflight::{self, Refusal, KHEPERA3_BODY_MM};
 use khepera_sim::FaultConfig;
-
-const SPEEDUP: f64 = 100.0;
 
 /// What the rule demands of `plan` (made at margin 0), mm.
 fn demanded_mm(plan: &PlanFile, path: &std::path::Path) -> f64 {
@@ -40,11 +37,10 @@ fn demanded_mm(plan: &PlanFile, path: &std::path::Path) -> f64 {
 fn drive_unchecked(plan: &PlanFile, path: &std::path::Path, map: &std::path::Path) -> usize {
     let args = send_args(&[path.to_str().unwrap(), "--port", "sim", "--poll-ms", "2"]);
     let mission = compile_plan(plan.clone(), drive_config(&args, None).unwrap()).unwrap();
-    let mut sim = Sim::start(sim_config(plan, map, FaultConfig::NONE, SPEEDUP));
-    let stop = AtomicBool::new(false);
-    let port = sim.path.clone();
-    let _ = send_over(&args, &mission, &mut sim.slave, &port, &stop, &mut (), quiet());
-    sim.finish().collisions.len()
+    let room = room(plan, map);
+    let sim = SimRobot::at_start(&room, plan, FaultConfig::NONE);
+    let _ = sim.send(&args, &mission, &mut (), quiet());
+    sim.report().collisions.len()
 }
 
 fn check_map(name: &str, width: &str, seeds: &[u64]) {
@@ -84,7 +80,7 @@ fn check_map(name: &str, width: &str, seeds: &[u64]) {
         let mission = load_mission(&args).expect("the rule accepts its own margin");
         let need_now = preflight::DriveMargin::for_plan(&mission.drive, &plan)
             .total_mm(mission.stats.max_rounding_error_mm);
-        let run = drive_on_sim(&plan, &map, &args, faults, SPEEDUP, &mut ());
+        let run = drive_in_process(&plan, &map, &args, faults, &mut ());
         let label = format!("{name} at {margin} mm, seed {seed}");
         let out = run.result.as_ref().unwrap_or_else(|e| panic!("{label}: {e}"));
         assert_eq!(out.report.moves_driven, out.moves, "{label}");
