@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use isoc_e2e::virtual_robot::{connect, VirtualRobot};
 use isoc_e2e::*;
 use isoc_host::cmd::send::{
-    complete_text, load_mission, mission_config, reset_allowance_mm, send_over, SendError,
+    complete_text, load_mission, mission_config, reset_allowance_mm, SendError,
 };
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::journal;
@@ -458,15 +458,15 @@ fn resume_messages_count_from_one_and_add_up() {
         send_args(&[s(&plan_path), "--port", "sim", "--poll-ms", "2", "--journal", s(&journal)]);
     let mission = load_mission(&args).unwrap();
     let n = mission.moves.len();
-    let mut sim = Sim::start(sim_config(&plan, &map_path(MAP), FaultConfig::NONE, 100.0));
-    let path = sim.path.clone();
-    let stop = AtomicBool::new(false);
+    // (in process, on simulated time)
+    let room = isoc_e2e::simulated::room(&plan, &map_path(MAP));
+    let sim = isoc_e2e::simulated::SimRobot::at_start(&room, &plan, FaultConfig::NONE);
     // Dies with 25 moves confirmed (moves 1 to 25), having sent move 26, which the robot
-    // drives to its end on its own (2 s at 100 times real time: 200 s, far more than a move).
+    // drives to its end on its own (200 s, far more than a move).
     let mut die = AbandonAfter { moves: Some(25), send_next: true };
-    let r = send_over(&args, &mission, &mut sim.slave, &path, &stop, &mut die, true);
+    let r = sim.send(&args, &mission, &mut die, true);
     assert!(matches!(r, Err(SendError::Robot { confirmed: 25, .. })), "{r:?}");
-    std::thread::sleep(Duration::from_secs(2));
+    sim.wait(Duration::from_secs(200));
     let mut resumed = args.clone();
     resumed.resume = true;
     #[derive(Default)]
@@ -480,7 +480,7 @@ fn resume_messages_count_from_one_and_add_up() {
         }
     }
     let mut said = Said::default();
-    let out = send_over(&resumed, &mission, &mut sim.slave, &path, &stop, &mut said, true).unwrap();
+    let out = sim.send(&resumed, &mission, &mut said, true).unwrap();
     let resumed_line = said.0.iter().find(|l| l.starts_with("robot found")).expect("found");
     assert!(resumed_line.starts_with("robot found at the end of move 26 "), "{resumed_line}");
     assert!(
@@ -499,7 +499,6 @@ fn resume_messages_count_from_one_and_add_up() {
     );
     let text = std::fs::read_to_string(&journal).unwrap();
     assert!(text.contains("robot found at the end of move 26 "), "{text}");
-    drop(sim);
 }
 
 /// Item 7, the other way: the robot left at mission 1's start (`--start-from` without

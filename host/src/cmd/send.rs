@@ -20,6 +20,8 @@ mod messages;
 mod mission;
 pub mod onboard_link;
 mod resume;
+#[cfg(test)]
+mod tests;
 
 pub use drive::{send_on, send_over, RobotPort};
 pub use messages::{

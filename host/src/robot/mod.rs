@@ -29,7 +29,7 @@ pub mod preflight;
 pub mod replan;
 pub mod reset_bound;
 #[cfg(test)]
-mod toy;
+pub(crate) mod toy;
 pub mod track;
 pub mod umbmark;
 
