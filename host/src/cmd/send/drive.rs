@@ -179,7 +179,7 @@ pub fn send_on<P: Read + Write, C: Clock + Clone>(
 ) -> Result<SendOutcome, SendError> {
     if super::onboard_link::Mode::of(args) != super::onboard_link::Mode::Text {
         return Err(SendError::Input(
-            "--compact and --onboard run on the system clock only (send_over)".into(),
+            "--compact and --onboard follow the robot on the system clock only: drive them with send_over".into(),
         ));
     }
     let link = Link::new(DevicePort::new(robot.port), robot.name, robot.clock, link_config(args));
