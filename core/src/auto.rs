@@ -140,6 +140,7 @@ pub(crate) fn auto_angle(
 
 /// `auto`'s candidates from the proxy: the best local minima of `Gamma` plus a link per
 /// segment over [`AUTO_SCAN_STEPS`] orientations.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn proxy_minima(
     scene: &Scene,
     cands: &mut heapless::Vec<(f32, f32), 16>,
@@ -246,7 +247,10 @@ pub(crate) fn full_builds(
             }
         }
     }
-    for f in finalists.clone() {
+    // (by index, not over a clone: the finalists are not changed from here on, and a second
+    // list would sit in this frame)
+    for k in 0..finalists.len() {
+        let f = finalists[k];
         if f.round == FirstRound::Nothing {
             continue; // nothing to complete: the other variants are the same build
         }
@@ -423,6 +427,7 @@ impl Pick<'_> {
 
 /// `true` if the wall-anchored beam at `angle` differs from the uniform one. Where more walls
 /// qualify than a beam holds anchors, there is no anchored beam (the shortfall is noted).
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn anchors_differ(
     scene: &Scene,
     bufs: &mut Buffers,

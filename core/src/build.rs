@@ -192,6 +192,7 @@ pub(crate) fn path_score(scene: &Scene, built: &Built, out: &[Waypoint]) -> f32 
 
 /// Draws what `path` covers into `bufs.cover` (cleared first) and counts the covered coverable
 /// pixels.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn cover_path(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -> u64 {
     bufs.cover.clear();
     rasterize_path(&mut bufs.cover, path.iter().map(|w| w.p), scene.r);
@@ -224,6 +225,7 @@ pub(crate) fn build_path(
 
 /// Main segments of the `beam` at `angle`, their order (into `bufs.visits`) and path (into `out`). Returns the path's figures and the number of
 /// main segments.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn lanes(
     scene: &Scene,
     bufs: &mut Buffers,

@@ -35,6 +35,7 @@ impl MainSegment {
 /// Each piece is body-clear in exact geometry ([`lane_pieces`]): the line's runs over the
 /// region's pixels (sampled every [`CUT_STEP`]) say where the lanes are, the obstacle squares say
 /// exactly where they end.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn cut_main_segments(
     space: &Space,
     ext: &RowExtents,
@@ -76,6 +77,7 @@ pub const LANE_SHIFT_STEP_PX: f64 = 0.05;
 /// sideways, in steps of [`LANE_SHIFT_STEP_PX`] up to [`LANE_SHIFT_MAX_PX`] either way, to where its
 /// pieces are longest in sum, each extra piece counting as one line spacing lost (the link and
 /// turns it costs); its lanes then stay a little off the beam's line.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn lane_pieces(
     space: &Space,
     beam: &Beam,

@@ -52,23 +52,13 @@ const F405_MAPS: [&str; 3] = ["02_001__120x222", "02_002__288x288", "02_003__300
 /// "Stack").
 const FRAME_BUDGET: u64 = 1024;
 
-/// Core functions known to exceed [`FRAME_BUDGET`] today (on at least one target), with what
-/// fills their frames: each waits for more of phase 2 of issue 15 (every buffer larger than a
-/// few hundred bytes from the workspace). The speck filter's span list, the fills' seed stacks,
-/// the row buffers, the disc tables, the route paths, the boundary piece builder's points and
-/// the wall histograms and the regions list are out of the stack already. The test reports these,
-/// fails on any other function over budget, and fails on an entry here that is no longer over
-/// budget anywhere (delete it then).
-const KNOWN_OVER_BUDGET: [(&str, &str); 8] = [
-    ("bcdc::cells::decompose::{closure", "lane_pieces' blocked intervals (PIECE_INTERVALS = 64 f64 pairs, the same 1.8-2.1 KiB as cut_main_segments' entry) monomorphised for BCDC's lane passes (inlined in decompose's 19.3 KiB frame until issue 25); the fix is segments.rs's; only --approach bcdc"),
-    ("cell_tour::greedy_priced", "the greedy cell step's candidate and option lists (heapless::Vec of 24 and 96 entries, 1.2 KiB; inlined in bcdc_order's 42.7 KiB frame until issue 25); only --approach bcdc"),
-    ("segments::cut_main_segments", "blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of the exact clearance test, inlined"),
-    ("auto::full_builds", "the finalists' heapless::Vec and a built path's summary"),
-    ("route::Router>::route", "the 16 x 16 local search grids (3 x 256 bytes), in route (route_here where inlined)"),
-    ("build::cut_lanes", "the lane cutter's intervals, inlined (cut_main_segments' 1 KiB)"),
-    ("plan::plan", "1848-1904 B: plan()'s five stages (core/src/plan/) are inlined into it, with the obstacles, their block index and sure planes, the space and the region's views; the fix is stages that are not inlined, or their state in the workspace"),
-    ("completion::add_completion_targets", "1040 B since the border laps (issue 22): the lap round's ends beside the wall round's"),
-];
+/// Core functions known to exceed [`FRAME_BUDGET`] (on at least one target), each with what
+/// fills its frame. Empty since issue 25: the last eight (BCDC's and the lane cutters' blocked
+/// intervals, the greedy cell step's option list, `auto`'s and `plan`'s inlined stages, the
+/// router's local search windows, completion's discs) moved out of the frames or into
+/// functions of their own. The test reports an entry here, fails on any other function over
+/// budget, and fails on an entry that is no longer over budget anywhere (delete it then).
+const KNOWN_OVER_BUDGET: [(&str, &str); 0] = [];
 
 /// Maps the STM32F405 layout cannot hold today, with why; the fix is item 3 of issue 15 (a
 /// workspace that fits the part: smaller planes and order scratch). The test fails on

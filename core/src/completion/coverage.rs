@@ -127,6 +127,7 @@ fn capsule_row(cap: &Capsule, yc: f32) -> Option<(f32, f32)> {
 }
 
 /// Marks in `cover` every pixel whose centre lies within `r` of the segment `a`-`b`.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn rasterize_leg(cover: &mut BitPlaneMut, a: Point, b: Point, r: f32) {
     let w = cover.width();
     let leg = LegCover::new(a, b, r, cover.height());
@@ -235,6 +236,7 @@ impl CoverageCount {
 /// (on a coarse grid, plus the nearest region pixel) that covers most uncovered free pixels.
 /// Each chosen position is marked covered and handed to `on_target(position, gain)`; stops early
 /// when that returns `false`. Returns the pixels gained.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
     free: &BitPlane,
     region: &BitPlane,

@@ -137,6 +137,7 @@ impl LapMerger {
 /// ([`hug`]) and merged again where they line up. Draws what they cover into `bufs.cover` and
 /// returns the new end. Pieces that do not fit are noted in the shortfall (completion then
 /// covers their band as it would without laps).
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
     // the fine laps when they fit the items' room, else the pieces as cut (a build whose
     // completion then runs short of room misses the goal and loses to the other variants)

@@ -59,6 +59,7 @@ pub(crate) enum FirstRound {
 /// Everything after the lanes (`bufs.segs[..n_main]` in the order `bufs.visits[..n_main]`, their
 /// path `lanes` in `out`): the first completion round, the re-order with its items, the path,
 /// the spurs; the first round completes as `completion` says.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn finish(
     scene: &Scene,
     bufs: &mut Buffers,

@@ -17,6 +17,7 @@ pub(crate) const MAX_WALL_PIECE: f32 = 3.0;
 /// Greedy (lazy) selection of wall pieces by uncovered pixels gained per pixel driven, until
 /// `need` pixels are gained or no piece gains enough. Candidates join the same-side ends of main
 /// segments on neighbouring lines when the straight piece between them is collision-free.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn add_wall_pieces(
     scene: &Scene,
     bufs: &mut Buffers,

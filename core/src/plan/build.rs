@@ -11,6 +11,7 @@ use super::{Approach, PlanError, PlanParams};
 /// The complete path of the orientation `o` in `out`, its detours that the coverage goal no
 /// longer needs pruned ([`crate::completion::prune`]; BCDC stays the paper's baseline, and
 /// `auto` pricing turns pruned every build it compared already).
+#[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn build(
     params: &PlanParams,
     scene: &Scene,

@@ -8,6 +8,7 @@ use super::step_a::Counts;
 use super::PlanParams;
 
 /// The summary of the path `out[..built.waypoints]` at `angle`.
+#[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn measure(
     params: &PlanParams,
     scene: &Scene,

@@ -39,8 +39,27 @@ pub fn plan(
     out: &mut [Waypoint],
 ) -> Result<PlanSummary, PlanError> {
     let checked = validate::validate(map, params, &ws.layout)?;
-    let (scene, mut bufs, counts) = step_a::step_a(map, params, &checked, ws)?;
-    let orientation = orient::orient(params, &scene, &mut bufs, out)?;
-    let built = build::build(params, &scene, &mut bufs, orientation, out)?;
-    Ok(measure::measure(params, &scene, &mut bufs, orientation.angle, built, counts, out))
+    // Step A's scene and buffers used where they are, in its result (not moved out of it: a
+    // second copy of them in this frame)
+    match step_a::step_a(map, params, &checked, ws) {
+        Ok((ref scene, ref mut bufs, counts)) => {
+            orient_build_measure(params, scene, bufs, counts, out)
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The stages after Step A. A function of its own (not inlined): their results stay out of
+/// the frame that holds Step A's (the Cortex-M budget of 1 KiB a frame).
+#[inline(never)]
+fn orient_build_measure(
+    params: &PlanParams,
+    scene: &crate::build::Scene,
+    bufs: &mut crate::build::Buffers,
+    counts: step_a::Counts,
+    out: &mut [Waypoint],
+) -> Result<PlanSummary, PlanError> {
+    let orientation = orient::orient(params, scene, bufs, out)?;
+    let built = build::build(params, scene, bufs, orientation, out)?;
+    Ok(measure::measure(params, scene, bufs, orientation.angle, built, counts, out))
 }

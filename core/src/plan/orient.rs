@@ -21,6 +21,7 @@ pub(super) struct Orientation {
 }
 
 /// The beam's orientation for `params` (its fixed angle, or its approach's choice).
+#[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn orient(
     params: &PlanParams,
     scene: &Scene,

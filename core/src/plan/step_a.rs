@@ -35,6 +35,7 @@ pub(super) struct Counts {
 }
 
 /// Step A over the workspace `ws`: the scene, the buffers and the counts.
+#[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn step_a<'w>(
     map: &BitPlane,
     params: &PlanParams,

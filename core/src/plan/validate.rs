@@ -24,6 +24,7 @@ pub(super) struct Checked {
 }
 
 /// Checks `params` and `map` against each other and the workspace `lay`.
+#[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn validate(
     map: &BitPlane,
     params: &PlanParams,

@@ -235,6 +235,7 @@ impl Win {
 
 /// Breadth-first search (8-connected, free pixels) inside `win` from `p`'s pixel to `q`'s;
 /// writes the pixel path (both ends included) into `path` and returns its length.
+#[inline(never)] // its window buffers (576 B) in a frame of their own, not the router's (the 1 KiB budget)
 pub(super) fn local_path<C: Clearance>(
     cs: &C,
     p: Point,

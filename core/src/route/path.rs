@@ -105,6 +105,7 @@ pub(super) fn emit_link<C: Clearance>(
 /// the raw route forward into the heap area, shortens it by line of sight and refines it.
 /// `kept`: the links and representatives the router keeps (empty: none kept); a link kept as
 /// tested clear is not tested again.
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(super) fn reconstruct<C: Clearance>(
     cs: &C,
     grid: &Grid,

@@ -6,6 +6,7 @@ use super::*;
 
 impl Router<'_> {
     /// One A* search with `s` px cells; on success fills `out` and returns the length.
+    #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
     pub(super) fn search<C: Clearance>(
         &mut self,
         cs: &C,

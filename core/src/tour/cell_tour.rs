@@ -277,41 +277,56 @@ pub(crate) fn greedy_priced<C: CellSet, F: FnMut(Point, Point) -> f32>(
                 }
             }
         }
-        // (cell, way) by straight-line lower bound, priced cheapest first
-        let mut options: heapless::Vec<
-            (f32, u16, Way),
-            { 4 * (PRICED_CANDIDATES + PRICED_NEIGHBOURS) },
-        > = heapless::Vec::new();
-        for &(_, c) in cand.iter() {
-            for w in Way::ALL {
-                let e = ends.pt(cells.entry(c as usize, w));
-                let _ = options.push((pc.dist(e) + cells.inner(c as usize, w), c, w));
-            }
-        }
-        options.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
-        // the first option stands unless a cheaper one is found (costs may be huge)
-        let (_, c0, w0) = options[0];
-        let mut best = (f32::MAX, c0, w0, f32::MAX);
-        for &(lb, c, w) in options.iter() {
-            if lb >= best.0 {
-                break;
-            }
-            let l = costs.cost(cur, cells.entry(c as usize, w));
-            let v = l + cells.inner(c as usize, w);
-            if v < best.0 {
-                best = (v, c, w, l);
-            }
-        }
-        if best.3 == f32::MAX {
-            best.3 = costs.cost(cur, cells.entry(c0 as usize, w0));
-        }
-        let (_, c, w, l) = best;
+        let (_, c, w, l) = cheapest_way(cells, costs, cur, pc, &cand);
         visited[c as usize / 32] |= 1 << (c % 32);
         tour.steps[k] = Step::new(c as usize, w);
         tour.links[k] = l;
         cur = cells.exit(c as usize, w);
         cur_cell = Some(c);
     }
+}
+
+/// [`greedy_priced`]'s step: the cheapest (cell, way) of the candidates `cand` from end `cur`
+/// at `pc`, as (priced length, cell, way, link). A function of its own (not inlined): its
+/// option list (768 B) stays out of the caller's frame (the Cortex-M budget of 1 KiB a frame).
+#[inline(never)]
+fn cheapest_way<C: CellSet, F: FnMut(Point, Point) -> f32>(
+    cells: &C,
+    costs: &mut Costs<F>,
+    cur: u32,
+    pc: Point,
+    cand: &[(f32, u16)],
+) -> (f32, u16, Way, f32) {
+    let ends = costs.ends;
+    // (cell, way) by straight-line lower bound, priced cheapest first
+    let mut options: heapless::Vec<
+        (f32, u16, Way),
+        { 4 * (PRICED_CANDIDATES + PRICED_NEIGHBOURS) },
+    > = heapless::Vec::new();
+    for &(_, c) in cand.iter() {
+        for w in Way::ALL {
+            let e = ends.pt(cells.entry(c as usize, w));
+            let _ = options.push((pc.dist(e) + cells.inner(c as usize, w), c, w));
+        }
+    }
+    options.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+    // the first option stands unless a cheaper one is found (costs may be huge)
+    let (_, c0, w0) = options[0];
+    let mut best = (f32::MAX, c0, w0, f32::MAX);
+    for &(lb, c, w) in options.iter() {
+        if lb >= best.0 {
+            break;
+        }
+        let l = costs.cost(cur, cells.entry(c as usize, w));
+        let v = l + cells.inner(c as usize, w);
+        if v < best.0 {
+            best = (v, c, w, l);
+        }
+    }
+    if best.3 == f32::MAX {
+        best.3 = costs.cost(cur, cells.entry(c0 as usize, w0));
+    }
+    best
 }
 
 /// 2-opt on the cell sequence: reverses runs of cells (each driven backwards, when every cell
