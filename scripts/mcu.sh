@@ -15,7 +15,12 @@
 #
 # length_px as `isoc plan` writes stats.length_px (2 decimals; the exact f32 bits are in the
 # image's own output), hash the FNV-1a waypoint hash (embedded/src/hash.rs), flash and ram from
-# the ELF (text + data, data + bss: every static), stack the painted high-water mark.
+# the ELF (text + data, data + bss: every static), stack the painted high-water mark. After
+# each, what the plan used of every workspace region and of the waypoint buffer (bytes
+# used/size; painted before the plan and read back like the stack, embedded/src/usage.rs):
+#
+#   mcu-memory: <target> <map-file-stem> FreePlane=<used>/<size> ... Scratch=<used>/<size> Waypoints=<used>/<size>
+#
 # --skip-run: images built (their stack frames are read) but not run, e.g. the CI's
 # `thumbv7m-none-eabi:03_001__640x640` (the longest run, about 100 s; the full set without
 # --skip-run is the slow job, see embedded/README.md).
@@ -202,6 +207,10 @@ for r in "${runs[@]}"; do
     RAM["$target $stem"]=$ram
     WAYPOINTS["$target $stem"]=$(field waypoint_buffer "$txt")
     echo "mcu: $target $stem length_px=$(field length_px "$txt") waypoints=$(field waypoints "$txt") hash=$(field hash "$txt") flash=$flash ram=$ram stack=$(field stack "$txt") instructions=$(field instructions "$txt")"
+    # what the plan used of each workspace region and of the waypoint buffer (bytes used/size,
+    # painted and read back like the stack: embedded/src/usage.rs)
+    memory=$(grep -m1 '^memory:' "$txt" | cut -d' ' -f2- || true)
+    if [ -n "$memory" ]; then echo "mcu-memory: $target $stem $memory"; fi
 done
 
 if [ "$BUDGET" -eq 1 ]; then

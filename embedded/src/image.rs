@@ -92,6 +92,7 @@ macro_rules! plan_image {
             );
             // SAFETY: the only references to the statics, taken once, single-threaded.
             let (arena, out) = unsafe { (&mut *addr_of_mut!(ARENA), &mut *addr_of_mut!(OUT)) };
+            isoc_mcu::usage::paint(arena, out);
             let map = BitPlane::new(m::WIDTH, m::HEIGHT, &MAP).expect("map plane");
             let params = PlanParams { robot_width_px: ROBOT_WIDTH_PX, ..PlanParams::default() };
             clock::start(&mut cp.SYST);
@@ -121,6 +122,17 @@ macro_rules! plan_image {
                 high_water,
                 stack::size(),
                 u8::from(stack::exhausted())
+            );
+            // what the plan used of each region and of the waypoint buffer, bytes: used/size
+            cortex_m_semihosting::hprint!("memory:");
+            for b in WorkspaceLayout::REGIONS {
+                let used = isoc_mcu::usage::region_used(&LAYOUT, arena, b);
+                cortex_m_semihosting::hprint!(" {:?}={}/{}", b, used, LAYOUT.region_bytes(b));
+            }
+            hprintln!(
+                " Waypoints={}/{}",
+                isoc_mcu::usage::waypoint_bytes_used(out),
+                LAYOUT.waypoint_bytes()
             );
             debug::exit(if result.is_ok() { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
             loop {
