@@ -45,16 +45,19 @@
 //! not the 1 KiB list of [`crate::grid::regions::find_regions`].
 //!
 //! (Row buffers and disc tables sized for `MAX_MAP_SIDE` are gone: rows are dilated and inverted
-//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) No frame is over the budget
-//! on either target since issue 25 (`KNOWN_OVER_BUDGET` is empty): the largest left are
-//! 0.8-1.0 KiB (`bcdc::cells::decompose`, `step_a`, `Router::search`, the exact test's
-//! `free_intervals_of`, which keeps a piece's blocking runs, 6 B each, and computes their
-//! intervals again rather than keeping [`crate::grid::obstacles::PIECE_INTERVALS`] `f64`
-//! pairs). What filled the last eight (1.0-2.1 KiB) were buffers of callees inlined into them;
-//! those callees are functions of their own now (`#[inline(never)]`, each said where it
-//! stands): the plan's stages, the lane cutters, the router's search, route reconstruction and
-//! local window search, `auto`'s proxy minima and anchors check, the greedy cell step's
-//! option list, completion's disc users (`completion_targets`, `rasterize_leg`).
+//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) One function is still over
+//! the budget (Cortex-M4F and M3, release, `-Z emit-stack-sizes`; each frame alone, not a call
+//! chain's depth), listed with its cause in `tests/tests/mcu.rs`:
+//!
+//! | function | frame | what |
+//! |---|---:|---|
+//! | `segments::lane_pieces` (three monomorphs) | 2.0 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs), `free_intervals` inlined |
+//!
+//! The other seven of issue 25 (1.0-1.8 KiB) held buffers of callees inlined into them; those
+//! callees are functions of their own now (`#[inline(never)]`, each said where it stands): the
+//! plan's stages, the lane cutters, the router's search, route reconstruction and local window
+//! search, `auto`'s proxy minima and anchors check, the greedy cell step's option list,
+//! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
 //! 7.3 KiB (02_001, 02_002, 02_003) and 7.7 KiB (03_001) on the Cortex-M4F, 7.0 and 7.4 KiB on

@@ -342,21 +342,6 @@ impl<'a> Obstacles<'a> {
         r: f64,
         mut emit: impl FnMut(f64, f64),
     ) {
-        self.free_intervals_of(origin, dir, t_lo, t_hi, r, &mut emit);
-    }
-
-    /// [`Self::free_intervals`], one function for every caller (not inlined into each lane
-    /// cutter, whose frames it would fill: the Cortex-M budget of 1 KiB a frame).
-    #[inline(never)]
-    fn free_intervals_of(
-        &self,
-        origin: (f64, f64),
-        dir: (f64, f64),
-        t_lo: f64,
-        t_hi: f64,
-        r: f64,
-        emit: &mut dyn FnMut(f64, f64),
-    ) {
         let (w, h) = (self.width as f64, self.height as f64);
         // the border: clip to the inner rectangle
         let Some((t_lo, t_hi)) = line_box_closed(origin, dir, (r, r, w - r, h - r))
@@ -382,34 +367,17 @@ impl<'a> Obstacles<'a> {
         };
         let mut c0 = t_lo;
         let mut len = PIECE_PX;
-        // the blocking runs of a piece, kept as the runs (6 bytes, not the 16 of an interval:
-        // the buffer stays small enough for the frame budget); their intervals are computed
-        // again where needed, by the same function of the same numbers, so to the bit the same
-        let mut blocked: heapless::Vec<BlockingRun, PIECE_INTERVALS> = heapless::Vec::new();
+        let mut blocked: heapless::Vec<(f64, f64), PIECE_INTERVALS> = heapless::Vec::new();
         while c0 < t_hi {
             let c1 = (c0 + len).min(t_hi);
-            let interval = |b: &BlockingRun| -> (f64, f64) {
-                let rect =
-                    (f64::from(b.start), f64::from(b.y), f64::from(b.end), f64::from(b.y) + 1.0);
-                // (a run is kept only where this is `Some`)
-                line_rounded_rect(origin, dir, rect, r)
-                    .map_or((c0, c0), |(s, e)| (s.max(c0), e.min(c1)))
-            };
             blocked.clear();
             let mut full = false;
             // the runs that block some of the piece (each met once: one patch; a run out of
             // the sure pixels' reach blocks none of it, so leaving it out changes nothing)
-            let mut block = |x0: f64, y0: f64, x1: f64, y1: f64| {
-                // every rectangle is a run: whole columns of one row (`Run`'s `u16`s, a row
-                // below MAX_MAP_SIDE)
-                let b = BlockingRun { start: x0 as u16, end: x1 as u16, y: y0 as u16 };
-                debug_assert!(
-                    (f64::from(b.start), f64::from(b.end), f64::from(b.y), y1)
-                        == (x0, x1, y0, y0 + 1.0)
-                );
+            let mut block = |x0, y0, x1, y1| {
                 if let Some((s, e)) = line_rounded_rect(origin, dir, (x0, y0, x1, y1), r) {
                     let (s, e) = (s.max(c0), e.min(c1));
-                    if e > s && blocked.push(b).is_err() {
+                    if e > s && blocked.push((s, e)).is_err() {
                         full = true;
                         return false;
                     }
@@ -426,13 +394,12 @@ impl<'a> Obstacles<'a> {
                     continue;
                 }
                 // too crowded to resolve: leave this sliver out
-                c0 = c1;
-                len = PIECE_PX;
-                continue;
+                blocked.clear();
+                let _ = blocked.push((c0, c1));
             }
-            blocked.sort_unstable_by(|p, q| interval(p).0.total_cmp(&interval(q).0));
+            blocked.sort_unstable_by(|p, q| p.0.total_cmp(&q.0));
             let mut cur = c0;
-            for (s, e) in blocked.iter().map(interval) {
+            for &(s, e) in blocked.iter() {
                 if s > cur {
                     push(cur, s, &mut run);
                 }
@@ -450,15 +417,6 @@ impl<'a> Obstacles<'a> {
             }
         }
     }
-}
-
-/// An obstacle run that blocks part of a piece in [`Obstacles::free_intervals`]: its columns
-/// `start..end` of row `y`.
-#[derive(Clone, Copy, Debug)]
-struct BlockingRun {
-    start: u16,
-    end: u16,
-    y: u16,
 }
 
 /// Columns of a block of the run index.
