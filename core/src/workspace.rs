@@ -60,9 +60,9 @@
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 7.3 KiB (02_001, 02_002, 02_003) and 7.7 KiB (03_001) on the Cortex-M4F, 7.0 and 7.4 KiB on
-//! the Cortex-M3 (it was 60 KB while the speck filter's span list sat on the stack);
-//! `scripts/mcu.sh` prints it per map.
+//! 7.9 KiB (8 080-8 104 B, every map) on the Cortex-M4F, 7.4-7.8 KiB on the Cortex-M3 (it was
+//! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
+//! 25's frames); `scripts/mcu.sh` prints it per map.
 
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::RowSpan;
