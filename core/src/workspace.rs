@@ -45,19 +45,24 @@
 //! not the 1 KiB list of [`crate::grid::regions::find_regions`].
 //!
 //! (Row buffers and disc tables sized for `MAX_MAP_SIDE` are gone: rows are dilated and inverted
-//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) Frames still over the budget,
-//! Cortex-M4F (`thumbv7em-none-eabihf`, release, `-Z emit-stack-sizes`; each frame alone, not a
-//! call chain's depth), each listed with its cause in `tests/tests/mcu.rs`:
+//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) One function is still over
+//! the budget (Cortex-M4F and M3, release, `-Z emit-stack-sizes`; each frame alone, not a call
+//! chain's depth), listed with its cause in `tests/tests/mcu.rs`:
 //!
 //! | function | frame | what |
 //! |---|---:|---|
-//! | `segments::cut_main_segments` (closure) | 1.9 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs) |
-//! | `auto::full_builds`, `auto::auto_angle`, `build::cut_lanes`, `Router::route_here` | 1.0-1.2 KiB | candidate lists, intervals, the local search windows |
+//! | `segments::lane_pieces` (three monomorphs) | 2.0 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs), `free_intervals` inlined |
+//!
+//! The other seven of issue 25 (1.0-1.8 KiB) held buffers of callees inlined into them; those
+//! callees are functions of their own now (`#[inline(never)]`, each said where it stands): the
+//! plan's stages, the lane cutters, the router's search, route reconstruction and local window
+//! search, `auto`'s proxy minima and anchors check, the greedy cell step's option list,
+//! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 7.3 KiB (02_001, 02_002, 02_003) and 7.7 KiB (03_001) on the Cortex-M4F, 7.0 and 7.4 KiB on
-//! the Cortex-M3 (it was 60 KB while the speck filter's span list sat on the stack);
-//! `scripts/mcu.sh` prints it per map.
+//! 7.9 KiB (8 080-8 104 B, every map) on the Cortex-M4F, 7.4-7.8 KiB on the Cortex-M3 (it was
+//! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
+//! 25's frames); `scripts/mcu.sh` prints it per map.
 
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::RowSpan;
