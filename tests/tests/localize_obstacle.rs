@@ -35,3 +35,24 @@ fn a_box_the_map_lacks_on_02_003_is_driven_around() {
     assert!(done.contains("ways around driven"), "{done}");
     assert!(o.of_plan() >= 0.85, "{:.2} % of the plan's {:.2} %", o.executed_pct, o.plan_pct);
 }
+
+#[test]
+#[ignore = "seeds 1-3 of the box: not yet met on every seed (docs/robot.md)"]
+fn a_box_the_map_lacks_on_02_003_is_driven_around_on_every_seed() {
+    // The same as the CI test on the seeds fixed beside it (1, 2, 3); `ISOC_BOX_SEEDS` runs a
+    // part of them.
+    let seeds: Vec<u64> = std::env::var("ISOC_BOX_SEEDS")
+        .unwrap_or_else(|_| "1,2,3".into())
+        .split(',')
+        .map(|s| s.trim().parse().expect("ISOC_BOX_SEEDS: numbers"))
+        .collect();
+    let mut failed = Vec::new();
+    for seed in seeds {
+        let o = run(&Case { seed, ..boxed(true) });
+        eprintln!("seed {seed}: {}", o.line());
+        if o.collisions > 0 || o.result.is_err() || o.of_plan() < 0.85 {
+            failed.push(format!("seed {seed}: {}", o.line()));
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
+}

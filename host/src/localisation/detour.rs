@@ -7,8 +7,9 @@
 //! mapped obstacle within that farthest distance plus the estimate's uncertainty (3σ of
 //! position, 3σ of heading at that reach) and a pixel, sees something the map lacks. The pixel
 //! at the distance its value gives is marked occupied ([`unmapped_points`],
-//! [`RangeMap::with_obstacles`]). The filter matches later readings against the marked map, so
-//! the obstacle explains them instead of making the estimate lost.
+//! [`RangeMap::with_obstacles`]). The filter leaves the readings whose rays meet a mark out of
+//! its updates ([`super::filter`], "Unmapped"): the obstacle neither pulls the estimate nor
+//! makes it lost.
 //!
 //! # The way around
 //! [`way_around`]: an A* search over the map's pixels where the robot's centre keeps the body's
@@ -28,14 +29,7 @@ use super::sensors::{SensorModel, IR_DIRECTIONS_DEG};
 /// The farthest distance from the rim an IR reading admits, mm: the curve's distance for the
 /// reading 3σ below its value; `None` unless that is still clearly above the noise floor.
 pub fn farthest_mm(m: &SensorModel, value: u16) -> Option<f64> {
-    let v = f64::from(value);
-    let sd = m.ir_sigma + m.ir_sigma_rel * (v - m.ir_base).max(0.0);
-    let lo = v - GUARD_SIGMAS * sd;
-    if lo <= m.ir_base + GUARD_SIGMAS * m.ir_sigma {
-        return None;
-    }
-    let q = ((m.ir_max - m.ir_base) / (lo - m.ir_base) - 1.0).max(0.0);
-    Some(m.ir_min_mm + m.ir_half_mm * q.sqrt())
+    m.ir_farthest_mm(value, GUARD_SIGMAS)
 }
 
 /// The distance from the rim the curve gives for `value`, mm (no noise allowance).

@@ -36,6 +36,21 @@
 //!   matching, Mehra, IEEE Trans. Automatic Control 17(5), 1972): corrections larger than the
 //!   prediction allowed scale the motion noise up (`Localizer::noise_scale`), so a robot on a
 //!   floor that slips more than assumed gets an honest uncertainty within some twenty stops.
+//! - **Unmapped** ([`LocalizeConfig::match_user_map`], off by default): the readings are
+//!   matched against the user's map only. A reading that sees something the map lacks (an IR
+//!   value or an echo nearer than the map admits from anywhere within 3σ of the prior) is left
+//!   out of the update, and so is every reading whose ray or beam meets a point marked in the
+//!   working map ([`Localizer::set_map`]). Matching the marks counts the filter's own error
+//!   twice: a mark's position is an earlier estimate plus a noisy reading's distance. (02_003
+//!   with a box the map lacks, seed 2, marks matched: 495 of 629 stops within 3σ, the robot
+//!   turning in place beside the box for some ninety stops, 2.5-4 mm from an estimate that
+//!   claimed ±0.5-1 mm; with this: 610 of 610.)
+//! - **Map** ([`LocalizeConfig::map_floor`], off by default): a pixel map places a wall within
+//!   a pixel, and that error is the same at every stop that sees the same walls: readings
+//!   taken again from one spot (turning in place, scanning) are not new evidence of it. With
+//!   the floor the update keeps each coordinate's variance at least the pixel's (`px² / 12`).
+//!   Without it, a robot that turned in place for a thousand stops (the same run with the
+//!   marks left out) ended with a spread of 0 and a drive configuration the compiler refused.
 //! - **Confidence**: the estimate is *lost* when its uncertainty exceeds
 //!   [`LocalizeConfig::max_spread_mm`] / [`LocalizeConfig::max_spread_deg`], or when the
 //!   estimate explains fewer than [`LocalizeConfig::min_fit`] of the informative readings (an
@@ -66,8 +81,9 @@ use rand_pcg::Pcg64Mcg;
 use super::gauss::{
     chol3, draw3, effective_size, inv3, log_gauss3, moments, mul, transpose, Matrix, Vector, N,
 };
+use super::guard::GUARD_SIGMAS;
 use super::range_map::RangeMap;
-use super::sensors::{Readings, SensorModel};
+use super::sensors::{Readings, SensorModel, IR_DIRECTIONS_DEG};
 
 /// Consecutive poor fits that make the estimate lost.
 pub const LOST_UPDATES: u32 = 3;
@@ -101,6 +117,13 @@ pub struct LocalizeConfig {
     pub samples: usize,
     /// Seed of the update's draws.
     pub seed: u64,
+    /// Match the readings against the user's map, leaving out those that see what it lacks and
+    /// those whose rays meet a mark (the module notes, "Unmapped"); else against the working
+    /// map with the marks. Off by default until the ways around it serves pass (docs/robot.md).
+    pub match_user_map: bool,
+    /// Keep each coordinate's variance at least the map pixel's (the module notes, "Map"). Off
+    /// by default: with it the ways around on 02_003 shrink (docs/robot.md).
+    pub map_floor: bool,
 }
 
 impl LocalizeConfig {
@@ -122,6 +145,8 @@ impl Default for LocalizeConfig {
             min_fit: 0.5,
             samples: 200,
             seed: 1,
+            match_user_map: false,
+            map_floor: false,
         }
     }
 }
@@ -252,7 +277,10 @@ pub enum LocalizeError {
 /// for each move, a Gaussian particle update for each stop's readings (the module notes).
 #[derive(Clone, Debug)]
 pub struct Localizer {
+    /// The working map: the user's with what the sensors saw and it lacks marked in.
     map: RangeMap,
+    /// The user's map, which the readings are matched against (the module notes, "Unmapped").
+    base: RangeMap,
     drive: DriveConfig,
     cfg: LocalizeConfig,
     x: Vector,
@@ -281,16 +309,18 @@ impl Localizer {
         p[4][4] = (g * drive.wheel_ratio).powi(2);
         let x = [start.x_mm, start.y_mm, wrap_angle(start.heading_rad), 1.0, drive.wheel_ratio];
         let rng = Pcg64Mcg::seed_from_u64(cfg.seed);
-        Self { map, drive, cfg, x, p, poor: 0, rng, noise_scale: 1.0 }
+        let base = map.clone();
+        Self { map, base, drive, cfg, x, p, poor: 0, rng, noise_scale: 1.0 }
     }
 
-    /// The map.
+    /// The working map (the user's with the marks).
     pub fn map(&self) -> &RangeMap {
         &self.map
     }
 
-    /// Match the readings against `map` from now on (the working copy with what the sensors saw
-    /// marked in).
+    /// The working copy of the map, with what the sensors saw and the map lacks marked in, from
+    /// now on: the readings whose rays meet a mark are not matched (the module notes,
+    /// "Unmapped").
     pub fn set_map(&mut self, map: RangeMap) {
         self.map = map;
     }
@@ -371,11 +401,14 @@ impl Localizer {
     pub fn update(&mut self, r: &Readings) -> Result<UpdateInfo, LocalizeError> {
         let m = self.cfg.sensors;
         let map_sd = self.map.mm_per_px() / 12f64.sqrt();
+        let (ir_used, r) = &self.matchable(r);
         let mu: [f64; 3] = [self.x[0], self.x[1], self.x[2]];
         let pp: [[f64; 3]; 3] = core::array::from_fn(|i| core::array::from_fn(|j| self.p[i][j]));
         let n = self.cfg.samples.max(10);
-        let ll =
-            |x: &[f64; 3]| m.log_likelihood(&self.map, &Pose::new(x[0], x[1], x[2]), r, map_sd).0;
+        let base = if self.cfg.match_user_map { &self.base } else { &self.map };
+        let ll = |x: &[f64; 3]| {
+            m.log_likelihood_of(base, &Pose::new(x[0], x[1], x[2]), r, map_sd, ir_used).0
+        };
         // Stage 1: from the prior.
         let l1 = chol3(&pp);
         let draws1: Vec<[f64; 3]> = (0..n).map(|_| draw3(&mu, &l1, &mut self.rng)).collect();
@@ -414,6 +447,13 @@ impl Localizer {
         }
         let d: [f64; 3] = [mu2[0] - mu[0], mu2[1] - mu[1], wrap_angle(mu2[2] - mu[2])];
         self.learn_noise(&d, &pp, &p2);
+        // The map's own error (its pixels) is the same at every stop that sees the same walls:
+        // no number of stops pins a coordinate closer than it (the module notes, "Map").
+        if self.cfg.map_floor {
+            for (i, row) in p2.iter_mut().enumerate().take(2) {
+                row[i] = row[i].max(map_sd * map_sd);
+            }
+        }
         let mut x = self.x;
         let mut p = self.p;
         for i in 0..3 {
@@ -442,8 +482,69 @@ impl Localizer {
         }
         self.x = x;
         self.p = p;
-        let (_, used, informative) = m.log_likelihood(&self.map, &pose_of(&self.x), r, map_sd);
+        let base = if self.cfg.match_user_map { &self.base } else { &self.map };
+        let (_, used, informative) =
+            m.log_likelihood_of(base, &pose_of(&self.x), r, map_sd, ir_used);
         self.finish(used, informative)
+    }
+
+    /// The readings an update may match against the user's map, from the prior (the module
+    /// notes, "Unmapped"): the IR sensors' mask and the echoes (those left out read as not
+    /// read). Left out is a reading that sees something the map lacks: an IR value sure of an
+    /// obstacle (3σ below it still reads one) where the map has none within the farthest
+    /// distance it admits, an echo shorter by 3σ than the nearest mapped obstacle in a beam
+    /// widened by 3σ of the heading; and every reading whose ray or beam meets a mark first,
+    /// from anywhere within 3σ of the prior (a mark's position comes from an earlier estimate:
+    /// matching it would count the filter's own error as a measurement).
+    fn matchable(&self, r: &Readings) -> ([bool; 9], Readings) {
+        if !self.cfg.match_user_map {
+            return ([true; 9], *r);
+        }
+        let m = self.cfg.sensors;
+        let e = self.estimate();
+        let p = e.pose;
+        let rim = m.body_radius_mm;
+        let px = self.map.mm_per_px();
+        let marked = self.map.map().free_px() != self.base.map().free_px();
+        let dh = GUARD_SIGMAS * e.spread_rad;
+        let slack = |reach: f64| GUARD_SIGMAS * e.spread_mm + reach * dh + px;
+        let mut ir_used = [true; 9];
+        if let Some(ir) = &r.ir {
+            for (i, used) in ir_used.iter_mut().enumerate() {
+                let a = p.heading_rad - IR_DIRECTIONS_DEG[i].to_radians();
+                let unmapped = m.ir_farthest_mm(ir[i], GUARD_SIGMAS).is_some_and(|far| {
+                    let reach = rim + far + slack(rim + far);
+                    self.base.ray_mm(p.x_mm, p.y_mm, a, reach).is_none()
+                });
+                let reach = rim + m.ir_range_mm;
+                let on_mark = marked && {
+                    let lateral = slack(reach) - reach * dh;
+                    [-1.0, 0.0, 1.0].iter().any(|&k| {
+                        let a = a + k * dh;
+                        let (ox, oy) = (-a.sin() * k * lateral, a.cos() * k * lateral);
+                        let (x, y) = (p.x_mm + ox, p.y_mm + oy);
+                        let hit = |map: &RangeMap| map.ray_mm(x, y, a, reach + slack(reach));
+                        hit(&self.map) != hit(&self.base)
+                    })
+                };
+                *used = !unmapped && !on_mark;
+            }
+        }
+        let mut out = *r;
+        for (i, echo) in out.us.iter_mut().enumerate() {
+            let Some(z) = *echo else { continue };
+            let half = m.us_half_beam_deg + dh.to_degrees();
+            let mapped = m.us_range_within(&self.base, &p, i, half);
+            let short = z
+                .zip(mapped)
+                .is_some_and(|(z, d)| z + GUARD_SIGMAS * (m.us_sigma(d) + e.spread_mm) + px < d)
+                || (z.is_some() && mapped.is_none());
+            let on_mark = marked && m.us_range_within(&self.map, &p, i, half) != mapped;
+            if short || on_mark {
+                *echo = None;
+            }
+        }
+        (ir_used, out)
     }
 
     /// Covariance matching on the update's correction `d` (prior pose covariance `prior`,
@@ -625,5 +726,62 @@ mod tests {
         let Some(err) = err else { panic!("never lost") };
         let text = err.to_string();
         assert!(text.contains("match no pose") || text.contains("uncertain"), "{text}");
+    }
+    #[test]
+    fn with_the_user_map_matched_what_the_map_lacks_and_the_marks_are_left_out() {
+        // A box the map lacks stands 60 mm ahead of the front sensors' rim; the robot stands
+        // 120 mm and more from every wall, facing +x.
+        let m = test_room();
+        let s = SensorModel::KHEPERA3;
+        let at = Pose::new(600.0, 750.0, 0.0);
+        let face: Vec<(f64, f64)> = (0..30).map(|k| (727.0, 677.5 + 5.0 * f64::from(k))).collect();
+        let world = m.with_obstacles(&face).unwrap();
+        let r = readings_at(&world, &at);
+        let on = LocalizeConfig { match_user_map: true, ..Default::default() };
+        let f = Localizer::new(m.clone(), at, DriveConfig::default(), on);
+        let (ir_used, left) = f.matchable(&r);
+        // The front rays (±10°) see the box where the map has nothing: left out; the others
+        // see the map as it is.
+        for (i, used) in ir_used.iter().enumerate() {
+            assert_eq!(*used, !(i == 3 || i == 4), "IR {i}: {:?}", r.ir);
+        }
+        assert_eq!(left.us, r.us, "the box is nearer than the echoes' 20 cm");
+        // 300 mm back the front echo (0°) comes from the box, far short of the wall: left out.
+        let back = Pose::new(400.0, 750.0, 0.0);
+        let rb = readings_at(&world, &back);
+        let fb = Localizer::new(m.clone(), back, DriveConfig::default(), on);
+        let (_, left) = fb.matchable(&rb);
+        assert!(rb.us[2].flatten().is_some() && left.us[2].is_none(), "{:?}", rb.us);
+        assert_eq!(left.us[0], rb.us[0]);
+        // Once the box is marked in the working map, the rays that meet a mark are left out too.
+        let mut g = f.clone();
+        g.set_map(world.clone());
+        let (ir_marked, _) = g.matchable(&r);
+        assert!(!ir_marked[3] && !ir_marked[4] && ir_marked[0]);
+        // Off (the default), every reading is matched, against the working map.
+        let off = Localizer::new(m, at, DriveConfig::default(), LocalizeConfig::default());
+        assert_eq!(off.matchable(&r), ([true; 9], r));
+        assert!(s.ir_farthest_mm(r.ir.unwrap()[3], 3.0).is_some());
+    }
+
+    #[test]
+    fn with_the_map_floor_no_number_of_stops_pins_a_coordinate_below_the_pixel() {
+        // A robot turning in place in a corner, read at every stop: the same walls each time.
+        let m = test_room();
+        let at = Pose::new(120.0, 110.0, 0.0);
+        let floor = 5.0 / 12f64.sqrt() * std::f64::consts::SQRT_2;
+        let spread = |map_floor: bool| {
+            let cfg = LocalizeConfig { map_floor, ..Default::default() };
+            let mut f = Localizer::new(m.clone(), at, DriveConfig::default(), cfg);
+            let mut truth = at;
+            for _ in 0..40 {
+                f.predict(200, -200);
+                truth = odometry_step(truth, 200, -200, &DriveConfig::default());
+                f.update(&readings_at(&m, &truth)).expect("confident");
+            }
+            f.estimate().spread_mm
+        };
+        assert!(spread(true) >= floor - 1e-9, "{} against {floor}", spread(true));
+        assert!(spread(false) < floor, "without the floor the stops add up: {}", spread(false));
     }
 }

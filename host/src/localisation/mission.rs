@@ -422,14 +422,14 @@ pub fn run_localized<P: Read + Write, C: Clock>(
     }
     let mut counts = (0, 0);
     let mut first = 0;
-    let mut map = map;
     if let Some(r) = &resume {
         origin = r.filter.pose();
-        if let Some(m) = map.with_obstacles(&r.marks) {
-            map = m;
-        }
     }
+    let marked = resume.as_ref().and_then(|r| map.with_obstacles(&r.marks));
     let mut loc = Localizer::new(map, origin, drive0, lcfg);
+    if let Some(m) = marked {
+        loc.set_map(m);
+    }
     if let Some(r) = &resume {
         // The robot stands where it stopped: the counters say how far the move on its way
         // went after the journal's last stop.

@@ -95,6 +95,20 @@ impl SensorModel {
         }
     }
 
+    /// The farthest distance from the rim an IR reading admits, mm: the curve's distance for the
+    /// reading `sigmas` standard deviations below its value; `None` unless that is still
+    /// clearly (`sigmas` of the floor's noise) above the noise floor.
+    pub fn ir_farthest_mm(&self, value: u16, sigmas: f64) -> Option<f64> {
+        let v = f64::from(value);
+        let sd = self.ir_sigma + self.ir_sigma_rel * (v - self.ir_base).max(0.0);
+        let lo = v - sigmas * sd;
+        if lo <= self.ir_base + sigmas * self.ir_sigma {
+            return None;
+        }
+        let q = ((self.ir_max - self.ir_base) / (lo - self.ir_base) - 1.0).max(0.0);
+        Some(self.ir_min_mm + self.ir_half_mm * q.sqrt())
+    }
+
     /// The IR values the nine sensors would read at `p`.
     pub fn expected_ir(&self, map: &RangeMap, p: &Pose) -> [f64; 9] {
         let r = self.body_radius_mm;
@@ -108,15 +122,27 @@ impl SensorModel {
     /// The nearest obstacle in transducer `i`'s beam (0-based), mm from the transducer, before
     /// the window is applied.
     pub fn us_range(&self, map: &RangeMap, p: &Pose, i: usize) -> Option<f64> {
+        self.us_range_within(map, p, i, self.us_half_beam_deg)
+    }
+
+    /// [`Self::us_range`] over a beam `half_deg` wide either side of the transducer's axis
+    /// (rays every [`US_RAY_STEP_DEG`], and at its edges).
+    pub fn us_range_within(
+        &self,
+        map: &RangeMap,
+        p: &Pose,
+        i: usize,
+        half_deg: f64,
+    ) -> Option<f64> {
         let axis = p.heading_rad - US_DIRECTIONS_DEG[i].to_radians();
         let r = self.body_radius_mm;
         let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
-        let k = (self.us_half_beam_deg / US_RAY_STEP_DEG).round() as i32;
+        let k = (half_deg / US_RAY_STEP_DEG).round() as i32;
+        let edge = [-half_deg, half_deg];
         (-k..=k)
-            .filter_map(|j| {
-                let a = axis + (f64::from(j) * US_RAY_STEP_DEG).to_radians();
-                map.ray_mm(sx, sy, a, MAX_RAY_MM)
-            })
+            .map(|j| f64::from(j) * US_RAY_STEP_DEG)
+            .chain(edge.into_iter().filter(|_| f64::from(k) * US_RAY_STEP_DEG != half_deg))
+            .filter_map(|deg| map.ray_mm(sx, sy, axis + deg.to_radians(), MAX_RAY_MM))
             .reduce(f64::min)
     }
 
@@ -132,12 +158,25 @@ impl SensorModel {
         r: &Readings,
         map_sd: f64,
     ) -> (f64, usize, usize) {
+        self.log_likelihood_of(map, p, r, map_sd, &[true; 9])
+    }
+
+    /// [`Self::log_likelihood`] of the IR readings `ir_used` says (and the ultrasound echoes
+    /// read): the others say nothing about the pose.
+    pub fn log_likelihood_of(
+        &self,
+        map: &RangeMap,
+        p: &Pose,
+        r: &Readings,
+        map_sd: f64,
+        ir_used: &[bool; 9],
+    ) -> (f64, usize, usize) {
         let mut ll = 0.0;
         let (mut good, mut n) = (0, 0);
         let norm = (2.0 * std::f64::consts::PI).sqrt();
         if let Some(ir) = &r.ir {
             let floor = self.ir_base + 3.0 * self.ir_sigma;
-            for (i, &v) in ir.iter().enumerate() {
+            for (i, &v) in ir.iter().enumerate().filter(|&(i, _)| ir_used[i]) {
                 let v = f64::from(v);
                 let rim = self.body_radius_mm;
                 let a = p.heading_rad - IR_DIRECTIONS_DEG[i].to_radians();
@@ -192,7 +231,7 @@ impl SensorModel {
         (ll, good, n)
     }
 
-    fn us_sigma(&self, range: f64) -> f64 {
+    pub(crate) fn us_sigma(&self, range: f64) -> f64 {
         let s = self.us_sigma_mm + self.us_sigma_rel * range;
         // Rounding to whole centimetres: 10 mm / sqrt(12).
         ((s * s + 100.0 / 12.0) / self.us_averaged.max(1.0)).sqrt()

@@ -14,8 +14,8 @@
 //! ([`super::guard::nearest_mm`]: an obstacle is never nearer), or the body stood on it or swept
 //! it between two stops. Both from the estimate, less three standard deviations of its position
 //! and heading at the ray's reach (and a pixel): what is carved is free whatever the error within
-//! 3σ. The filter keeps matching its readings against the marked points only (what was seen), so
-//! the unseen ground never predicts a reading.
+//! 3σ. The filter matches no reading against the marks or the unseen ground (its rays are left
+//! out, [`super::filter`], "Unmapped"): neither predicts a reading.
 //!
 //! The reach is the body's diameter: an obstacle the robot must drive around is at least as
 //! big as what the robot could touch beside a seen point before a ray meets it (the 35° gap
