@@ -12,7 +12,10 @@
 #   map's mission (tests/tests/all_maps.rs);
 # - issue 24's matrix of `isoc send --localize` (tests/tests/localize_matrix.rs: 150 runs in
 #   simulated time, about an hour) and the six start placements (localize_start.rs);
-# - the real-time reset matrix on the real programs (scripts/reset-matrix.sh).
+# - the real-time reset matrix on the real programs (scripts/reset-matrix.sh);
+# - last, issue 24's unmapped box on seeds 1-3 (localize_obstacle.rs, ignored): it fails today
+#   on seeds 2 and 3 (docs/robot.md says why), so it runs after everything else and its
+#   failure is the job's honest verdict on that bar.
 # The peer comparison (scripts/peer/against_the_peer.sh) needs the outside judge and is run on
 # its own (docs/bench.md, "Against the peer").
 set -euo pipefail
@@ -32,6 +35,9 @@ cargo test -p isoc-e2e --test e2e localize_start:: -- --ignored --nocapture
 
 step "the real-time reset matrix"
 bash scripts/reset-matrix.sh
+
+step "issue 24's unmapped box on seeds 1, 2 and 3 (fails today on 2 and 3: docs/robot.md)"
+cargo test -p isoc-e2e --test e2e localize_obstacle:: -- --ignored --nocapture
 
 echo
 echo "slow job passed"
