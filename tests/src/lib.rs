@@ -293,16 +293,6 @@ pub fn plan_mm(plan: &PlanFile) -> Vec<(f64, f64)> {
     plan.waypoints_mm.iter().map(|p| (p[0], p[1])).collect()
 }
 
-/// What [`drive_on_sim`] measured.
-pub struct Run {
-    /// The sender's result.
-    pub result: Result<isoc_host::cmd::send::SendOutcome, isoc_host::cmd::send::SendError>,
-    /// The simulator's report.
-    pub sim: SimReport,
-    /// Wall time of the send, s.
-    pub wall_s: f64,
-}
-
 /// Leaves the mission right after `moves` moves are confirmed in total, without stopping the
 /// robot, as a killed sender would; with `send_next`, after sending the next move's command (the
 /// robot drives it on its own).
@@ -322,27 +312,6 @@ impl Observer for AbandonAfter {
             Flow::Continue
         })
     }
-}
-
-/// Drive `mission` (compiled from `args`) on a simulator for `plan`, with `tap` observing.
-pub fn drive_on_sim(
-    plan: &PlanFile,
-    map: &Path,
-    args: &SendArgs,
-    faults: FaultConfig,
-    speedup: f64,
-    tap: &mut dyn Observer,
-) -> Run {
-    let mission = isoc_host::cmd::send::load_mission(args).expect("mission compiles");
-    let mut sim = Sim::start(sim_config(plan, map, faults, speedup));
-    let stop = AtomicBool::new(false);
-    let path = sim.path.clone();
-    let t0 = std::time::Instant::now();
-    let result =
-        isoc_host::cmd::send::send_over(args, &mission, &mut sim.slave, &path, &stop, tap, quiet());
-    let wall_s = t0.elapsed().as_secs_f64();
-    let sim = sim.finish();
-    Run { result, sim, wall_s }
 }
 
 /// Progress and events of the sender are shown when `ISOC_E2E_VERBOSE` is set.

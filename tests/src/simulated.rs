@@ -152,7 +152,7 @@ pub struct Run {
 }
 
 /// Drive `mission` (compiled from `args`) on a simulated robot at the start of `plan` on `map`,
-/// with `faults` and `tap` observing: [`crate::drive_on_sim`] on simulated time.
+/// with `faults` and `tap` observing, on simulated time.
 pub fn drive_in_process(
     plan: &PlanFile,
     map: &Path,
