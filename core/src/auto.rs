@@ -26,8 +26,15 @@ use crate::tour::ItemKind;
 const AUTO_SCAN_STEPS: u32 = 90;
 /// `auto`: candidate orientations planned in full.
 const AUTO_CANDIDATES: usize = 2;
-/// `auto`: candidates built in full (the best by estimate).
-const AUTO_FULL_BUILDS: usize = 3;
+/// `auto`: candidates built in full (the best by estimate), by length alone. A third was
+/// built until issue 22's measurements: on the ten paper maps and the thirteen furnished plans
+/// of `maps/generated` none of its builds was the shortest (the winners' orientations ranked
+/// first or second by the estimate), and dropping it takes a tenth of `auto`'s instructions off
+/// the ten maps with the same plans.
+const AUTO_FULL_BUILDS: usize = 2;
+/// `auto`: candidates built in full when turns are priced: there the third pays (02_003: its
+/// orientation turns the least, and wins by length plus turning).
+const AUTO_FULL_BUILDS_PRICED: usize = 3;
 /// `auto`: maps larger than this many pixels build only the best estimate in full.
 const AUTO_LARGE_MAP_PX: usize = 4_000_000;
 /// `auto`: candidates closer than this (radians) count as one.
@@ -115,6 +122,8 @@ pub(crate) fn auto_angle(
         || scene.region.width() * scene.region.height() > AUTO_LARGE_MAP_PX
     {
         1
+    } else if scene.turn_cost > 0.0 {
+        AUTO_FULL_BUILDS_PRICED
     } else {
         AUTO_FULL_BUILDS
     };
@@ -350,7 +359,7 @@ pub(crate) fn full_builds(
 /// Beams that `auto` completes in all three ways.
 pub(crate) const AUTO_FINALISTS: usize = 2;
 /// Most beams `auto` builds: both beams of each orientation built in full.
-pub(crate) const AUTO_MAX_BEAMS: usize = 2 * AUTO_FULL_BUILDS;
+pub(crate) const AUTO_MAX_BEAMS: usize = 2 * AUTO_FULL_BUILDS_PRICED;
 
 /// A beam of `auto`'s first stage that made the second.
 #[derive(Clone, Copy, Debug)]
