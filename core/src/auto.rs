@@ -27,10 +27,11 @@ const AUTO_SCAN_STEPS: u32 = 90;
 /// `auto`: candidate orientations planned in full.
 const AUTO_CANDIDATES: usize = 2;
 /// `auto`: candidates built in full (the best by estimate), by length alone. A third was
-/// built until issue 22's measurements: on the ten paper maps and the thirteen furnished plans
-/// of `maps/generated` none of its builds was the shortest (the winners' orientations ranked
-/// first or second by the estimate), and dropping it takes a tenth of `auto`'s instructions off
-/// the ten maps with the same plans.
+/// built until issue 22's measurements: on the ten paper maps and on twelve of the thirteen
+/// furnished plans of `maps/generated` none of its builds was the shortest (the winners'
+/// orientations ranked first or second by the estimate; on furn_06, where no build reaches the
+/// goal in its workspace, the third scored best among them), and dropping it takes a
+/// tenth of `auto`'s instructions off the ten maps with the same plans.
 const AUTO_FULL_BUILDS: usize = 2;
 /// `auto`: candidates built in full when turns are priced: there the third pays (02_003: its
 /// orientation turns the least, and wins by length plus turning).
