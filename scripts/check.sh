@@ -8,7 +8,10 @@ cd "$(dirname "$0")/.."
 step_name="" step_t0=$SECONDS step_cpu0=0
 # (`times` in this shell, not in a $(...) subshell, which would see no children of its own.)
 times_file=$(mktemp)
-trap 'rm -f "$times_file"' EXIT
+prebuild="" prebuild_log=$(mktemp)
+# (the background build of the Cortex-M images below, its own process group: stopped with the
+# checks when one fails before it has finished)
+trap 'rm -f "$times_file" "$prebuild_log"; [ -z "$prebuild" ] || kill -- -"$prebuild" 2>/dev/null || true' EXIT
 cpu_now() {
     times >"$times_file"
     cpu=$(awk 'NR == 2 { for (i = 1; i <= 2; i++) { split($i, t, /[ms]/); s += t[1] * 60 + t[2] } print int(s) }' "$times_file")
@@ -35,6 +38,16 @@ if [ "$(id -u)" -eq 0 ]; then
 elif ! bash scripts/mcu-setup.sh; then
     mcu=0
     echo "check: SKIPPING the Cortex-M images (tests/tests/mcu.rs): not root and the packages above are missing; install them (as root) to run that part too"
+fi
+if [ "$mcu" -eq 1 ]; then
+    # The Cortex-M images take minutes of CPU to build (build-std, two targets) and share nothing
+    # with the host's build: built from here on in the background, at a lower priority, they
+    # fill the cores that the steps below leave idle (the test build's links, its last long
+    # crates). tests/tests/mcu.rs runs mcu.sh again, which waits for this one (a lock) and finds
+    # the images built; a failure here is reported at the end, and that test fails on it too.
+    setsid nice -n 5 bash scripts/mcu.sh --build-only >"$prebuild_log" 2>&1 &
+    prebuild=$!
+    echo "check: building the Cortex-M images in the background (scripts/mcu.sh --build-only, pid $prebuild)"
 fi
 
 step "format"
@@ -110,6 +123,19 @@ if [ "$mcu" -eq 1 ]; then
 else
     bash scripts/run-tests.sh --skip mcu --workspace
     echo "check: SKIPPED tests/tests/mcu.rs (the Cortex-M images; see the set-up step)"
+fi
+
+if [ -n "$prebuild" ]; then
+    step "the background build of the Cortex-M images (its CPU time is counted here)"
+    rc=0
+    wait "$prebuild" || rc=$?
+    prebuild=""
+    if [ "$rc" -ne 0 ]; then
+        cat "$prebuild_log"
+        echo "check: scripts/mcu.sh --build-only FAILED (exit $rc)"
+        exit 1
+    fi
+    tail -n 3 "$prebuild_log"
 fi
 
 step "no_std canaries: isoc-core + khepera-protocol without std or an allocator"

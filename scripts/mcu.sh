@@ -2,7 +2,7 @@
 # The planner core on Cortex-M under QEMU (see embedded/README.md).
 #
 #   bash scripts/mcu.sh [--maps "STEM ..."] [--targets "TRIPLE ..."] [--skip-run "TRIPLE:STEM ..."]
-#                       [--jobs N] [--no-budget]
+#                       [--jobs N] [--no-budget] [--build-only]
 #
 # Installs what it needs when it is missing (Debian packages, as root), builds one bare-metal
 # image per target and map (embedded/, RUSTC_BOOTSTRAP=1 cargo build -Zbuild-std=core with
@@ -27,6 +27,10 @@
 # (the workspace in the SRAM; the waypoint buffer and the stack, as measured on the MPS2 run of
 # the same image, in the CCM; for a map whose link fails the sizes are the MPS2 image's).
 #
+# --build-only: the images (plan images, serve, the STM32F405 links) are built and nothing is run
+# or printed on stdout; scripts/check.sh starts it in the background while clippy and the host's
+# test build run, so that the test's own mcu.sh finds every image built. One mcu.sh at a time:
+# another one waits for the lock (embedded/target/mcu/.lock) until the first has finished.
 # Everything else (build logs, the images' raw output) goes to stderr and to
 # embedded/target/mcu/<target>/<stem>.{mps2.elf,txt}; the M4F's serve image (the firmware with
 # the Q extension on UART0, see embedded/README.md) is built as serve.mps2.elf, not run. Exit status 1 when a build, run or plan fails
@@ -40,6 +44,7 @@ TARGETS="thumbv7em-none-eabihf thumbv7m-none-eabi"
 BUDGET=1
 BUDGET_MAPS="02_001__120x222 02_002__288x288 02_003__300x300 03_001__640x640"
 SKIP_RUN=""
+BUILD_ONLY=0
 JOBS=$(nproc 2>/dev/null || echo 2)
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -48,7 +53,8 @@ while [ $# -gt 0 ]; do
         --skip-run) SKIP_RUN="$2"; shift 2 ;;
         --jobs) JOBS="$2"; shift 2 ;;
         --no-budget) BUDGET=0; shift ;;
-        -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
+        --build-only) BUILD_ONLY=1; shift ;;
+        -h|--help) sed -n '2,37p' "$0"; exit 0 ;;
         *) echo "mcu.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -64,6 +70,15 @@ bash scripts/mcu-setup.sh >&2
 export PATH=/usr/bin:$PATH
 export RUSTC_BOOTSTRAP=1
 OUT=embedded/target/mcu
+
+# One mcu.sh at a time: two would rebuild each other's images (the memory map is chosen by an
+# environment variable) and copy half-built ones.
+mkdir -p "$OUT"
+exec 9>"$OUT/.lock"
+if ! flock -n 9; then
+    log "another scripts/mcu.sh is building or running the images: waiting for it"
+    flock 9
+fi
 
 machine_of() {
     case "$1" in
@@ -147,6 +162,24 @@ case " $TARGETS " in
         fi ;;
 esac
 log "built in $((SECONDS - t0)) s"
+if [ "$BUILD_ONLY" -eq 1 ]; then
+    for target in $TARGETS; do
+        for stem in $MAPS; do
+            if [ ! -f "$OUT/$target/$stem.mps2.elf" ]; then
+                cat "$OUT/$target/build.mps2.log" >&2
+                log "FAILED: build $target $stem"
+                status=1
+            fi
+        done
+    done
+    if [ "$BUDGET" -eq 1 ]; then
+        # shellcheck disable=SC2086
+        build thumbv7em-none-eabihf stm32f405 $BUDGET_MAPS
+        log "linked against the STM32F405: $BUDGET_MAPS"
+    fi
+    log "done in $SECONDS s (--build-only)"
+    exit $status
+fi
 
 # the runs, $JOBS at a time
 runs=()
