@@ -32,11 +32,12 @@ use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use khepera_protocol::motion::{
-    aim_heading, max_arc_mm, wrap_angle, Compiler, DriveConfig, Move, MoveKind, Pose,
+    aim_heading, max_arc_mm, wrap_angle, Compiler, DriveConfig, Move, MoveKind, Pose, LINK_BAUD,
 };
 use khepera_protocol::text::Command;
 
 use super::detour::{unmapped_points, way_around};
+use super::escape::{self, MAX_ESCAPE_STEPS};
 use super::guard::{self, Blocker, Guarded};
 use super::journal::LocalizedJournal;
 use super::reading::sub;
@@ -314,6 +315,93 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         Ok(())
     }
 
+    /// The drive settings a move is compiled with (the wheel base and ratio the filter learnt).
+    fn drive_config(&self, e: &Estimate) -> DriveConfig {
+        let mut drive = self.cfg.mission.drive;
+        if self.cfg.learn_geometry {
+            drive.wheel_base_mm = e.wheel_base_mm;
+            drive.wheel_ratio = e.wheel_ratio;
+        }
+        drive
+    }
+
+    /// A way out of the unseen ground, checked by the sensors as it goes ([`super::escape`]):
+    /// until the way around's rule holds where the robot stands, face the way out, look into
+    /// the gaps, read, and drive at most what the readings and the body rule allow. `Ok(true)`
+    /// if the robot moved.
+    fn escape(&mut self, corner: usize) -> Result<bool, LocalizedError> {
+        let m = self.cfg.localize.sensors;
+        let r = m.body_radius_mm;
+        let px = self.loc.map().mm_per_px();
+        let need = self.detour_clearance_mm();
+        let mut moved = false;
+        for _ in 0..MAX_ESCAPE_STEPS {
+            let e = self.loc.estimate();
+            let here = (e.pose.x_mm, e.pose.y_mm);
+            let plan = self.planning_map();
+            if escape::holds(&plan, here, need) {
+                break;
+            }
+            // The body and 3σ of a piece's drift; the ring the estimate cannot resolve: the
+            // disc carved less 3σ at the body's reach, then dilated by 3σ of position.
+            let body = r + 3.0 * self.cfg.lateral_sigma_mm;
+            let near = |e: &Estimate| {
+                r + 2.0 * guard::GUARD_SIGMAS * e.spread_mm
+                    + guard::GUARD_SIGMAS * r * e.spread_rad
+                    + px
+            };
+            let real_body = body + 3.0 * e.spread_mm;
+            let search = 2.0 * self.unseen.reach_mm();
+            let Some(out) =
+                escape::way_out(&plan, self.loc.map(), here, (need, body, near(&e)), search)
+            else {
+                break;
+            };
+            let drive = self.drive_config(&e);
+            let aim = aim_heading(here, out, &drive);
+            // Look into the gaps either side of the way out, then face it and read.
+            self.scan(corner, aim)?;
+            let e = self.loc.estimate();
+            let ahead = (e.pose.x_mm + 100.0 * aim.cos(), e.pose.y_mm + 100.0 * aim.sin());
+            let ends = [(e.pose.x_mm, e.pose.y_mm), ahead];
+            let mut c =
+                Compiler::new(&ends, Some(e.pose.heading_rad), &drive).final_approach(false);
+            if let Some(mv) = c.next().filter(|mv| mv.kind == MoveKind::Rotate) {
+                self.drive(&mv)?;
+                self.sense(corner, mv.kind)?;
+            }
+            let e = self.loc.estimate();
+            let here = (e.pose.x_mm, e.pose.y_mm);
+            let plan = self.planning_map();
+            let h = e.pose.heading_rad;
+            let d = (h.cos(), h.sin());
+            let stopping = guard::stopping_mm(&drive, LINK_BAUD, self.cfg.mission.poll_interval);
+            let seen = self
+                .last_ir
+                .map(|ir| guard::free_travel(&m, &ir, true).map_or(m.ir_range_mm, |b| b.travel_mm))
+                .unwrap_or(0.0);
+            let to_out = (out.0 - here.0).hypot(out.1 - here.1);
+            let step = to_out
+                .min(r)
+                .min(seen - stopping)
+                .min(escape::step_limit(&plan, here, d, body, near(&e), r))
+                .min(escape::real_limit(self.loc.map(), here, d, real_body, r));
+            if step < px {
+                break;
+            }
+            let goal = (here.0 + step * d.0, here.1 + step * d.1);
+            let ends = [here, goal];
+            let mut c = Compiler::new(&ends, Some(h), &drive).final_approach(false);
+            let Some(mv) = c.next().filter(|mv| mv.kind == MoveKind::Straight) else {
+                break;
+            };
+            self.drive(&mv)?;
+            self.sense(corner, mv.kind)?;
+            moved = true;
+        }
+        Ok(moved)
+    }
+
     /// The room along the leg from `from` to `to`: the smallest clearance of the robot's centre,
     /// less the body, mm.
     fn budget(&self, from: (f64, f64), to: (f64, f64)) -> f64 {
@@ -588,7 +676,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
                     run.scan(corner, aim)?;
                     continue;
                 }
-                drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner);
+                drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner)?;
                 tries = 0;
                 continue;
             }
@@ -614,7 +702,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 run.scan(corner, aim)?;
                 continue;
             }
-            drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner);
+            drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner)?;
             tries = 0;
             continue;
         }
@@ -640,17 +728,29 @@ fn drive_corners<P: Read + Write, C: Clock>(
 
 /// A way around what blocks leg `i` from `here` on the working map, spliced in before it as
 /// legs of their own (`plan`: `None`), or, when there is none (or the corner's ways around are
-/// used up), the plan corner left out and counted.
+/// used up), the plan corner left out and counted. A robot standing where a way around may not
+/// start (in the unseen ground) first leaves it by the sensed way out ([`super::escape`]); if
+/// it moved, the leg is tried again from where it stands.
 fn drive_around<P: Read + Write, C: Clock>(
     run: &mut Run<'_, P, C>,
     here: (f64, f64),
     (legs, plan): (&mut Vec<(f64, f64)>, &mut Vec<Option<usize>>),
     (i, detours): (&mut usize, &mut usize),
     corner: usize,
-) {
+) -> Result<(), LocalizedError> {
     *detours += 1;
     let target = legs[*i];
     let need = run.detour_clearance_mm();
+    if *detours <= MAX_DETOURS
+        && !escape::holds(&run.planning_map(), here, need)
+        && run.escape(corner)?
+    {
+        return Ok(());
+    }
+    let here = {
+        let e = run.loc.estimate();
+        (e.pose.x_mm, e.pose.y_mm)
+    };
     let way = (*detours <= MAX_DETOURS)
         .then(|| way_around(&run.planning_map(), here, target, need))
         .flatten()
@@ -671,4 +771,5 @@ fn drive_around<P: Read + Write, C: Clock>(
             *i += 1;
         }
     }
+    Ok(())
 }

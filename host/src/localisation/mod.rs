@@ -8,6 +8,7 @@
 //! - [`guard`]: the safety layer, the IR sensors' word on the way ahead whatever the estimate;
 //! - [`detour`]: obstacles the map lacks, marked in a working copy, and the way around them;
 //! - [`unseen`]: the ground around those obstacles the sensors have not yet seen free;
+//! - [`escape`]: the sensed way out of that ground when the robot stands in it;
 //! - [`start_search`]: where the robot was put down, searched before the first move;
 //! - [`journal`]: the journal a localized mission is resumed from;
 //! - [`reading`]: a stop's readings, read over the link;
@@ -22,6 +23,7 @@
 //! [`crate::robot::Link`]; nothing here opens a file or a port.
 
 pub mod detour;
+pub mod escape;
 pub mod filter;
 mod gauss;
 pub mod guard;
