@@ -32,12 +32,12 @@ use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use khepera_protocol::motion::{
-    aim_heading, max_arc_mm, wrap_angle, Compiler, DriveConfig, Move, MoveKind, Pose, LINK_BAUD,
+    aim_heading, max_arc_mm, wrap_angle, Compiler, DriveConfig, Move, MoveKind, Pose,
 };
 use khepera_protocol::text::Command;
 
 use super::detour::{unmapped_points, way_around};
-use super::escape::{self, MAX_ESCAPE_STEPS};
+use super::escape;
 use super::guard::{self, Blocker, Guarded};
 use super::journal::LocalizedJournal;
 use super::reading::sub;
@@ -47,6 +47,9 @@ use super::start_search::search_start;
 use super::unseen::Unseen;
 use super::{Estimate, LocalizeConfig, Localizer, RangeMap};
 use crate::robot::{Clock, Driver, Link, LinkError, MissionConfig, RobotError};
+
+mod pieces;
+mod way_out;
 
 /// Moves the mission may spend on reaching one waypoint before it stops the robot and gives up.
 pub const MAX_MOVES_PER_CORNER: usize = 200;
@@ -324,137 +327,6 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         }
         drive
     }
-
-    /// A way out of the unseen ground, checked by the sensors as it goes ([`super::escape`]):
-    /// until the way around's rule holds where the robot stands, face the way out, look into
-    /// the gaps, read, and drive at most what the readings and the body rule allow. `Ok(true)`
-    /// if the robot moved.
-    fn escape(&mut self, corner: usize) -> Result<bool, LocalizedError> {
-        let m = self.cfg.localize.sensors;
-        let r = m.body_radius_mm;
-        let px = self.loc.map().mm_per_px();
-        let need = self.detour_clearance_mm();
-        let mut moved = false;
-        for _ in 0..MAX_ESCAPE_STEPS {
-            let e = self.loc.estimate();
-            let here = (e.pose.x_mm, e.pose.y_mm);
-            let plan = self.planning_map();
-            if escape::holds(&plan, here, need) {
-                break;
-            }
-            // The body and 3σ of a piece's drift; the ring the estimate cannot resolve: the
-            // disc carved less 3σ at the body's reach, then dilated by 3σ of position.
-            let body = r + 3.0 * self.cfg.lateral_sigma_mm;
-            let near = |e: &Estimate| {
-                r + 2.0 * guard::GUARD_SIGMAS * e.spread_mm
-                    + guard::GUARD_SIGMAS * r * e.spread_rad
-                    + px
-            };
-            let real_body = body + 3.0 * e.spread_mm;
-            let search = 2.0 * self.unseen.reach_mm();
-            let Some(out) =
-                escape::way_out(&plan, self.loc.map(), here, (need, body, near(&e)), search)
-            else {
-                break;
-            };
-            let drive = self.drive_config(&e);
-            let aim = aim_heading(here, out, &drive);
-            // Look into the gaps either side of the way out, then face it and read.
-            self.scan(corner, aim)?;
-            let e = self.loc.estimate();
-            let ahead = (e.pose.x_mm + 100.0 * aim.cos(), e.pose.y_mm + 100.0 * aim.sin());
-            let ends = [(e.pose.x_mm, e.pose.y_mm), ahead];
-            let mut c =
-                Compiler::new(&ends, Some(e.pose.heading_rad), &drive).final_approach(false);
-            if let Some(mv) = c.next().filter(|mv| mv.kind == MoveKind::Rotate) {
-                self.drive(&mv)?;
-                self.sense(corner, mv.kind)?;
-            }
-            let e = self.loc.estimate();
-            let here = (e.pose.x_mm, e.pose.y_mm);
-            let plan = self.planning_map();
-            let h = e.pose.heading_rad;
-            let d = (h.cos(), h.sin());
-            let stopping = guard::stopping_mm(&drive, LINK_BAUD, self.cfg.mission.poll_interval);
-            let seen = self
-                .last_ir
-                .map(|ir| guard::free_travel(&m, &ir, true).map_or(m.ir_range_mm, |b| b.travel_mm))
-                .unwrap_or(0.0);
-            let to_out = (out.0 - here.0).hypot(out.1 - here.1);
-            let step = to_out
-                .min(r)
-                .min(seen - stopping)
-                .min(escape::step_limit(&plan, here, d, body, near(&e), r))
-                .min(escape::real_limit(self.loc.map(), here, d, real_body, r));
-            if step < px {
-                break;
-            }
-            let goal = (here.0 + step * d.0, here.1 + step * d.1);
-            let ends = [here, goal];
-            let mut c = Compiler::new(&ends, Some(h), &drive).final_approach(false);
-            let Some(mv) = c.next().filter(|mv| mv.kind == MoveKind::Straight) else {
-                break;
-            };
-            self.drive(&mv)?;
-            self.sense(corner, mv.kind)?;
-            moved = true;
-        }
-        Ok(moved)
-    }
-
-    /// The room along the leg from `from` to `to`: the smallest clearance of the robot's centre,
-    /// less the body, mm.
-    fn budget(&self, from: (f64, f64), to: (f64, f64)) -> f64 {
-        let map = self.loc.map();
-        let len = (to.0 - from.0).hypot(to.1 - from.1);
-        let n = (len / 10.0).ceil().max(1.0) as usize;
-        let r = self.cfg.localize.sensors.body_radius_mm;
-        (0..=n)
-            .map(|k| {
-                let t = k as f64 / n as f64;
-                map.clearance_mm(from.0 + t * (to.0 - from.0), from.1 + t * (to.1 - from.1))
-            })
-            .fold(f64::INFINITY, f64::min)
-            - r
-    }
-
-    /// The length of the next piece of a leg: the longest whose sideways drift stays within
-    /// [`LocalizedConfig::lateral_sigma_mm`] (one standard deviation) and, three of them plus
-    /// the estimate's spread, within the room `budget_mm`. The drift of a piece of length `L`
-    /// comes from the heading uncertainty `σ_h` (the estimate's spread and the slip of the
-    /// move's start) and from the diameter ratio's uncertainty `σ_E`, which bends it:
-    /// `σ(L) = hypot(L σ_h, L² σ_E / (2 B))`.
-    fn piece_mm(&self, e: &Estimate, drive: &DriveConfig, budget_mm: f64) -> f64 {
-        let sigma_h = e.spread_rad.hypot(slip_heading(drive, e.slip));
-        let sigma_e = e.ratio_spread;
-        let b = drive.wheel_base_mm;
-        let drift = |l: f64| (l * sigma_h).hypot(l * l * sigma_e / (2.0 * b));
-        let room = ((budget_mm - 3.0 * e.spread_mm) / 3.0).min(self.cfg.lateral_sigma_mm);
-        let (mut lo, mut hi) = (self.cfg.min_piece_mm, self.cfg.max_piece_mm);
-        if drift(hi) <= room {
-            return hi;
-        }
-        if drift(lo) >= room {
-            return lo;
-        }
-        for _ in 0..30 {
-            let mid = 0.5 * (lo + hi);
-            if drift(mid) <= room {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
-    }
-}
-
-/// A move's heading noise from a wheel slip of `slip` on its start ramp, rad: what a piece
-/// starts with besides the estimate's own uncertainty.
-fn slip_heading(drive: &DriveConfig, slip: f64) -> f64 {
-    let v = drive.max_speed_mm_s();
-    let ramp = v * v / drive.est_acc_mm_s2 / 2.0;
-    std::f64::consts::SQRT_2 * slip * ramp / drive.wheel_base_mm
 }
 
 /// Drive the plan `waypoints_mm` (image frame, mm) on the robot behind `link`, standing at
