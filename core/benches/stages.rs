@@ -21,7 +21,9 @@ use isoc_core::beam::{
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::grid::cspace::{build_cspace, Space};
 use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
-use isoc_core::grid::obstacles::{count_obstacle_runs, obstacle_index_words, Obstacles, Run};
+use isoc_core::grid::obstacles::{
+    count_obstacle_runs, obstacle_index_words, Obstacles, PieceIntervals, Run, PIECE_INTERVALS,
+};
 use isoc_core::grid::regions::{extract_region, find_regions};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::route::{route_scratch_words, RoutePath, Router, MAX_ROUTE_POINTS};
@@ -113,7 +115,9 @@ fn build(name: &str) -> Fixture {
     let angle = exhaustive_search(&rp, &ext, W).0;
     let mut segs = Vec::new();
     let space = Space { region: rp, obstacles, clearance: W / 2.0 };
-    cut_main_segments(&space, &ext, &Beam::new(&ext, angle, W), |s| segs.push(Item::lane(s)));
+    let mut iv: PieceIntervals = [[0.0; 2]; PIECE_INTERVALS];
+    let beam = Beam::new(&ext, angle, W);
+    cut_main_segments(&space, &ext, &beam, &mut iv, |s| segs.push(Item::lane(s)));
     // fixed pseudo-random pairs of region pixels (LCG)
     let mut cells = Vec::new();
     for y in 0..h as i32 {
@@ -202,9 +206,10 @@ fn cut_segments(bencher: Bencher, map: &str) {
     let (space, ext) = (f.space(), f.ext());
     let beam = Beam::new(&ext, f.angle, W);
     let mut segs = vec![Item::default(); 8192];
+    let mut iv: PieceIntervals = [[0.0; 2]; PIECE_INTERVALS];
     bencher.bench_local(|| {
         let mut k = 0;
-        cut_main_segments(&space, &ext, &beam, |s| {
+        cut_main_segments(&space, &ext, &beam, &mut iv, |s| {
             segs[k % 8192] = Item::lane(s);
             k += 1;
         })

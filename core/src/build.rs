@@ -10,6 +10,7 @@ use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
 use crate::grid::cspace::{Clearance, Space};
+use crate::grid::obstacles::{lend_piece_intervals, PIECE_INTERVAL_WORDS};
 use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
 use crate::route::{RouteError, Router};
 use crate::segments::cut_main_segments;
@@ -269,8 +270,16 @@ pub(crate) fn cut_lanes_within(
         BeamKind::Uniform | BeamKind::Cells => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
     let segs = &mut *bufs.segs;
+    // the exact test's scratch: the order's scratch is idle while lanes are cut
+    let capacity = bufs.order_scratch.len();
+    let needed = PIECE_INTERVAL_WORDS;
+    let (intervals, _) = lend_piece_intervals(bufs.order_scratch).ok_or(CapacityError {
+        buffer: Buffer::Scratch,
+        needed,
+        capacity,
+    })?;
     let mut k = 0usize;
-    let n = cut_main_segments(space, &scene.ext, &beam, |s| {
+    let n = cut_main_segments(space, &scene.ext, &beam, intervals, |s| {
         if let Some(slot) = segs.get_mut(k) {
             *slot = Item::lane(s);
         }

@@ -6,6 +6,7 @@
 use crate::beam::{for_each_run, region_box, Beam, RowExtents};
 use crate::geometry::Point;
 use crate::grid::cspace::{Clearance, Space};
+use crate::grid::obstacles::PieceIntervals;
 
 /// Sampling step along a main line when cutting the final segments, px.
 pub const CUT_STEP: f32 = 0.5;
@@ -34,19 +35,20 @@ impl MainSegment {
 ///
 /// Each piece is body-clear in exact geometry ([`lane_pieces`]): the line's runs over the
 /// region's pixels (sampled every [`CUT_STEP`]) say where the lanes are, the obstacle squares say
-/// exactly where they end.
+/// exactly where they end. `intervals` is the exact test's scratch, lent by the caller.
 #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn cut_main_segments(
     space: &Space,
     ext: &RowExtents,
     beam: &Beam,
+    intervals: &mut PieceIntervals,
     mut emit: impl FnMut(MainSegment),
 ) -> usize {
     let bx = region_box(ext);
     let mut n = 0usize;
     for k in 0..beam.lines {
         for_each_run(&space.region, bx, beam, k, CUT_STEP, |a, b| {
-            lane_pieces(space, beam, k, a, b, |a, b| {
+            lane_pieces(space, beam, k, a, b, intervals, |a, b| {
                 emit(MainSegment { a, b, line: k });
                 n += 1;
             });
@@ -77,6 +79,9 @@ pub const LANE_SHIFT_STEP_PX: f64 = 0.05;
 /// sideways, in steps of [`LANE_SHIFT_STEP_PX`] up to [`LANE_SHIFT_MAX_PX`] either way, to where its
 /// pieces are longest in sum, each extra piece counting as one line spacing lost (the link and
 /// turns it costs); its lanes then stay a little off the beam's line.
+///
+/// `intervals` is the exact test's scratch ([`crate::grid::obstacles::Obstacles::free_intervals`]),
+/// lent by the caller so that this frame stays under 1 KiB.
 #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn lane_pieces(
     space: &Space,
@@ -84,16 +89,17 @@ pub fn lane_pieces(
     k: u32,
     a: Point,
     b: Point,
+    intervals: &mut PieceIntervals,
     mut emit: impl FnMut(Point, Point),
 ) {
     let run = RunLine::new(beam, k, a, b);
     let (mut count, mut total) = (0u32, 0.0f64);
-    run.pieces(space, 0.0, |p, q| {
+    run.pieces(space, intervals, 0.0, |p, q| {
         count += 1;
         total += f64::from(p.dist(q));
     });
     if count <= 1 {
-        run.pieces(space, 0.0, emit);
+        run.pieces(space, intervals, 0.0, emit);
         return;
     }
     let penalty = f64::from(beam.spacing);
@@ -104,7 +110,7 @@ pub fn lane_pieces(
         for sign in [1.0, -1.0] {
             let delta = sign * f64::from(i) * LANE_SHIFT_STEP_PX;
             let (mut c, mut t) = (0u32, 0.0f64);
-            run.pieces(space, delta, |p, q| {
+            run.pieces(space, intervals, delta, |p, q| {
                 c += 1;
                 t += f64::from(p.dist(q));
             });
@@ -118,7 +124,7 @@ pub fn lane_pieces(
             break;
         }
     }
-    run.pieces(space, best.1, &mut emit);
+    run.pieces(space, intervals, best.1, &mut emit);
 }
 
 /// A run of samples on a beam line, in `f64`: the line's direction `u`, normal `n` and
@@ -153,7 +159,13 @@ impl RunLine {
     }
 
     /// The clear pieces of the run moved `delta` px along the normal.
-    fn pieces(&self, space: &Space, delta: f64, mut emit: impl FnMut(Point, Point)) {
+    fn pieces(
+        &self,
+        space: &Space,
+        intervals: &mut PieceIntervals,
+        delta: f64,
+        mut emit: impl FnMut(Point, Point),
+    ) {
         let u = self.u;
         let v = self.v + delta;
         let o = (self.n.0 * v, self.n.1 * v);
@@ -185,7 +197,7 @@ impl RunLine {
             }
             None
         };
-        space.obstacles.free_intervals(o, u, self.lo, self.hi, r, |s, e| {
+        space.obstacles.free_intervals(intervals, o, u, self.lo, self.hi, r, |s, e| {
             let (Some(s), Some(e)) = (settle(s, e), settle(e, s)) else { return };
             if e < s {
                 return;

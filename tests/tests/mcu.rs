@@ -54,18 +54,11 @@ const FRAME_BUDGET: u64 = 1024;
 
 /// Core functions known to exceed [`FRAME_BUDGET`] (on at least one target), each with what
 /// fills its frame. The test reports these, fails on any other function over budget, and fails
-/// on an entry that is no longer over budget anywhere (delete it then). Seven of the eight of
+/// on an entry that is no longer over budget anywhere (delete it then). Empty: the eight of
 /// issue 25 are gone (the greedy cell step's option list, `auto`'s and `plan`'s inlined stages,
-/// the router's search windows, completion's discs moved into functions of their own); the
-/// three lane cutters' entries are this one function's monomorphs now.
-const KNOWN_OVER_BUDGET: [(&str, &str); 1] = [(
-    "segments::lane_pieces",
-    "2064-2072 B, its three monomorphs (main segments, BCDC's two lane passes): the exact test's \
-     blocked intervals (PIECE_INTERVALS = 64 f64 pairs, 1 KiB) of Obstacles::free_intervals, \
-     inlined; a version that kept the blocking runs (6 B each) and computed their intervals \
-     again fit the budget (952 B) with the same plans but cost 21 % more instructions on 03_001 \
-     (3.6 % on 02_001, Cortex-M4F) for a cause not found, so it was not kept",
-)];
+/// the router's search windows, completion's discs moved into functions of their own; the lane
+/// cutters' blocked intervals, `PIECE_INTERVALS` `f64` pairs, lent from the order scratch).
+const KNOWN_OVER_BUDGET: [(&str, &str); 0] = [];
 
 /// Maps the STM32F405 layout cannot hold today, with why; the fix is item 3 of issue 15 (a
 /// workspace that fits the part: smaller planes and order scratch). The test fails on

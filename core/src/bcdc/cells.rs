@@ -9,6 +9,7 @@ use super::slices::slice_runs;
 use super::*;
 use crate::beam::{region_box, Beam};
 use crate::grid::bitplane::BitPlane;
+use crate::grid::obstacles::{lend_piece_intervals, PIECE_INTERVAL_WORDS};
 use crate::segments::lane_pieces;
 use crate::tour::cell_tour::{CellSet, Way};
 
@@ -459,6 +460,13 @@ pub(super) fn decompose<'a>(
     let mut adj = Adjacency::new(bytemuck::cast_slice_mut(adj_words));
     let needed = {
         let (lane_words, lent) = take(rest, n_cells, total)?;
+        // the exact test's scratch of `lane_pieces`, then the sweep's buffers
+        let needed = total - lent.len() + PIECE_INTERVAL_WORDS;
+        let (intervals, lent) = lend_piece_intervals(lent).ok_or(CapacityError {
+            buffer: Buffer::Scratch,
+            needed,
+            capacity: total,
+        })?;
         let mut bufs = SliceBufs::carve(lent, total)?;
         sweep(region, bx, &fine, &mut bufs, Build::Cells(&mut cells, &mut adj), |_, _, _, _| {})?;
 
@@ -471,7 +479,7 @@ pub(super) fn decompose<'a>(
             let cell = &mut cells[c];
             if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
                 let before = cell.nsegs;
-                lane_pieces(space, &fine, j, a, b, |_, _| cell.nsegs += 1);
+                lane_pieces(space, &fine, j, a, b, intervals, |_, _| cell.nsegs += 1);
                 if cell.nsegs > before && last_lane[c] != i {
                     last_lane[c] = i;
                     cell.lanes += 1;
@@ -495,7 +503,7 @@ pub(super) fn decompose<'a>(
         sweep(region, bx, &fine, &mut bufs, Build::Replay, |j, c, a, b| {
             let cell = &cells[c];
             if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
-                lane_pieces(space, &fine, j, a, b, |a, b| {
+                lane_pieces(space, &fine, j, a, b, intervals, |a, b| {
                     segs[(cell.offset + fill[c]) as usize] =
                         Item::lane(MainSegment { a, b, line: cell.line0 + i });
                     fill[c] += 1;

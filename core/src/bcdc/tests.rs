@@ -113,7 +113,8 @@ fn lanes_cover_the_region() {
         let mut st = Storage::new(&region);
         let space = region_space(&mut st, region);
         let beam = Beam::new(&ext, angle, 17.0);
-        let k = crate::segments::cut_main_segments(&space, &ext, &beam, |s| isoc.push(s));
+        let mut iv = [[0.0; 2]; crate::grid::obstacles::PIECE_INTERVALS];
+        let k = crate::segments::cut_main_segments(&space, &ext, &beam, &mut iv, |s| isoc.push(s));
         let mut near_isoc = 0;
         for y in 0..h as i32 {
             for x in 0..w as i32 {

@@ -45,6 +45,30 @@ use sure::{Grouping, Verdict, Walk};
 /// Most blocked intervals gathered for one piece of a line in [`Obstacles::free_intervals`];
 /// a piece with more is halved (down to [`MIN_PIECE_PX`]).
 pub const PIECE_INTERVALS: usize = 64;
+/// The blocked intervals `[t0, t1]` of one piece of a line, [`PIECE_INTERVALS`] of them (1 KiB):
+/// the caller lends them (from a scratch region idle while lanes are cut,
+/// [`lend_piece_intervals`]) so that no stack frame holds them (the Cortex-M budget of 1 KiB a
+/// frame).
+pub type PieceIntervals = [[f64; 2]; PIECE_INTERVALS];
+
+/// `u32` words [`lend_piece_intervals`] needs: the intervals, plus one word to reach an 8-byte
+/// boundary.
+pub const PIECE_INTERVAL_WORDS: usize = PIECE_INTERVALS * 4 + 1;
+
+/// [`PieceIntervals`] carved from the front of `words` (skipping a word to reach an 8-byte
+/// boundary) and the words after them; `None` if `words` holds fewer than
+/// [`PIECE_INTERVAL_WORDS`].
+pub fn lend_piece_intervals(words: &mut [u32]) -> Option<(&mut PieceIntervals, &mut [u32])> {
+    if words.len() < PIECE_INTERVAL_WORDS {
+        return None;
+    }
+    let skip =
+        usize::from(!(words.as_ptr() as usize).is_multiple_of(core::mem::align_of::<[f64; 2]>()));
+    let (buf, rest) = words[skip..].split_at_mut(PIECE_INTERVALS * 4);
+    let buf: &mut [[f64; 2]] = bytemuck::try_cast_slice_mut(buf).ok()?;
+    Some((buf.try_into().ok()?, rest))
+}
+
 /// Longest piece of a line whose blocked intervals are gathered at once, px.
 pub const PIECE_PX: f64 = 32.0;
 /// Shortest piece of a line [`Obstacles::free_intervals`] halves down to, px; a piece this short
@@ -333,8 +357,12 @@ impl<'a> Obstacles<'a> {
     /// Calls `emit(t0, t1)` for every maximal interval `[t0, t1]` (of positive length) of
     /// parameters `t` in `[t_lo, t_hi]` at which `origin + t * dir` (`dir` a unit vector) is at
     /// least `r` from every obstacle square and from the outside of the map, in increasing order.
+    /// `blocked` is the lent scratch of one piece's blocked intervals (its contents do not
+    /// matter).
+    #[allow(clippy::too_many_arguments)] // the line, its range, the radius, the scratch, the sink
     pub fn free_intervals(
         &self,
+        blocked: &mut PieceIntervals,
         origin: (f64, f64),
         dir: (f64, f64),
         t_lo: f64,
@@ -367,19 +395,22 @@ impl<'a> Obstacles<'a> {
         };
         let mut c0 = t_lo;
         let mut len = PIECE_PX;
-        let mut blocked: heapless::Vec<(f64, f64), PIECE_INTERVALS> = heapless::Vec::new();
         while c0 < t_hi {
             let c1 = (c0 + len).min(t_hi);
-            blocked.clear();
+            let mut nb = 0usize; // blocked intervals gathered
             let mut full = false;
             // the runs that block some of the piece (each met once: one patch; a run out of
             // the sure pixels' reach blocks none of it, so leaving it out changes nothing)
             let mut block = |x0, y0, x1, y1| {
                 if let Some((s, e)) = line_rounded_rect(origin, dir, (x0, y0, x1, y1), r) {
                     let (s, e) = (s.max(c0), e.min(c1));
-                    if e > s && blocked.push((s, e)).is_err() {
-                        full = true;
-                        return false;
+                    if e > s {
+                        let Some(slot) = blocked.get_mut(nb) else {
+                            full = true;
+                            return false;
+                        };
+                        *slot = [s, e];
+                        nb += 1;
                     }
                 }
                 true
@@ -394,12 +425,13 @@ impl<'a> Obstacles<'a> {
                     continue;
                 }
                 // too crowded to resolve: leave this sliver out
-                blocked.clear();
-                let _ = blocked.push((c0, c1));
+                blocked[0] = [c0, c1];
+                nb = 1;
             }
-            blocked.sort_unstable_by(|p, q| p.0.total_cmp(&q.0));
+            let blocked = &mut blocked[..nb];
+            blocked.sort_unstable_by(|p, q| p[0].total_cmp(&q[0]));
             let mut cur = c0;
-            for &(s, e) in blocked.iter() {
+            for &[s, e] in blocked.iter() {
                 if s > cur {
                     push(cur, s, &mut run);
                 }

@@ -149,8 +149,10 @@ fn sure_pixels_change_no_answer() {
             let origin = (rng.unit() * w as f64, rng.unit() * h as f64);
             let rl = f64::from(r) + 1e-3;
             let (mut want, mut got) = (Vec::new(), Vec::new());
-            exact.free_intervals(origin, u, -150.0, 150.0, rl, |s, e| want.push((s, e)));
-            fast.free_intervals(origin, u, -150.0, 150.0, rl, |s, e| got.push((s, e)));
+            let mut blocked = [[0.0; 2]; PIECE_INTERVALS];
+            let b = &mut blocked;
+            exact.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| want.push((s, e)));
+            fast.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| got.push((s, e)));
             assert_eq!(got, want, "line {origin:?} {u:?}");
         }
     }

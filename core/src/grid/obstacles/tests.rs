@@ -210,7 +210,8 @@ fn free_intervals_match_point_tests() {
             let origin = (rng.unit() * w as f64, rng.unit() * h as f64);
             let r = 1.0 + rng.unit() * 5.0;
             let mut ivs: Vec<(f64, f64)> = Vec::new();
-            o.free_intervals(origin, u, -200.0, 200.0, r, |s, e| ivs.push((s, e)));
+            let mut blocked = [[0.0; 2]; PIECE_INTERVALS];
+            o.free_intervals(&mut blocked, origin, u, -200.0, 200.0, r, |s, e| ivs.push((s, e)));
             for pair in ivs.windows(2) {
                 assert!(pair[0].1 < pair[1].0, "{ivs:?}");
             }
