@@ -159,6 +159,9 @@ impl RunLine {
     }
 
     /// The clear pieces of the run moved `delta` px along the normal.
+    // a frame of its own, not its caller's: with the exact test inlined it is most of
+    // `lane_pieces`' frame, over the Cortex-M budget of 1 KiB on the M4F with the shifts' locals
+    #[inline(never)]
     fn pieces(
         &self,
         space: &Space,

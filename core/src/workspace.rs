@@ -40,27 +40,24 @@
 //! | the boundary piece builder's points | [`crate::completion::boundary::PIECE_POINTS`], 2 KiB | `Router`, before the router is made |
 //! | the router's own route path ([`crate::route::RoutePath`]) | [`crate::route::ROUTE_PATH_WORDS`], 2 KiB | `Router`: its last words, always |
 //! | the wall-direction histograms | [`crate::beam::walls::WALL_SCRATCH_WORDS`], 1.4 KiB | `Scratch`, before `auto`'s estimates |
+//! | the lane cutters' blocked intervals ([`crate::grid::obstacles::PieceIntervals`]) | [`crate::grid::obstacles::PIECE_INTERVAL_WORDS`], 1 KiB | `Scratch`, while lanes are cut (BCDC: after its cells, adjacency and lane counters) |
 //!
 //! and the planner keeps only the largest region ([`crate::grid::regions::largest_region`]),
 //! not the 1 KiB list of [`crate::grid::regions::find_regions`].
 //!
 //! (Row buffers and disc tables sized for `MAX_MAP_SIDE` are gone: rows are dilated and inverted
-//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) One function is still over
-//! the budget (Cortex-M4F and M3, release, `-Z emit-stack-sizes`; each frame alone, not a call
-//! chain's depth), listed with its cause in `tests/tests/mcu.rs`:
-//!
-//! | function | frame | what |
-//! |---|---:|---|
-//! | `segments::lane_pieces` (three monomorphs) | 2.0 KiB | the exact test's blocked intervals ([`crate::grid::obstacles::PIECE_INTERVALS`] `f64` pairs), `free_intervals` inlined |
-//!
-//! The other seven of issue 25 (1.0-1.8 KiB) held buffers of callees inlined into them; those
-//! callees are functions of their own now (`#[inline(never)]`, each said where it stands): the
+//! word by word, a [`crate::grid::morph::Disc`] tables 128 rows.) No core function is over the
+//! budget (Cortex-M4F and M3, release, `-Z emit-stack-sizes`; each frame alone, not a call
+//! chain's depth; `KNOWN_OVER_BUDGET` in `tests/tests/mcu.rs` is empty). Of the frames of
+//! 1.0-42.7 KiB issue 25 listed, BCDC's cell graph and decomposition moved into `Scratch`,
+//! `segments::lane_pieces` lends the intervals above, and the others held buffers of callees
+//! inlined into them; those callees are functions of their own now (`#[inline(never)]`, each said where it stands): the
 //! plan's stages, the lane cutters, the router's search, route reconstruction and local window
 //! search, `auto`'s proxy minima and anchors check, the greedy cell step's option list,
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 7.9 KiB (8 080-8 104 B, every map) on the Cortex-M4F, 7.4-7.8 KiB on the Cortex-M3 (it was
+//! 6.8-7.4 KiB (6 952-7 612 B) on the Cortex-M4F, 7.0 KiB (7 216 B) on the Cortex-M3 (it was
 //! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
 //! 25's frames); `scripts/mcu.sh` prints it per map.
 
