@@ -227,62 +227,16 @@ pub fn to_geojson(plan: &PlanFile) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planfile::{MapInfo, PlanStats, PLAN_FILE_VERSION};
 
     /// An L-shaped path on a 100-row map at 50 mm/px, origin (1, 2, 0): right, a repeated
     /// waypoint, then up the image (map +y).
     fn plan() -> PlanFile {
         let px = vec![[10.0, 90.0], [30.0, 90.0], [30.0, 90.0], [30.0, 70.0]];
-        let mm = px.iter().map(|p| [p[0] * 50.0, p[1] * 50.0]).collect();
+        let legs = vec![Leg::Main, Leg::Aux, Leg::Aux];
         PlanFile {
-            version: PLAN_FILE_VERSION,
-            approach: "auto".into(),
-            objective: "length".into(),
-            angle_deg: 0.0,
-            robot_width_px: 4.0,
-            margin_px: 0.0,
-            coverage_goal_pct: 99.6,
-            resolution_mm_per_px: 50.0,
-            map: MapInfo {
-                path: "m.yaml".into(),
-                width: 100,
-                height: 100,
-                content_sha256: None,
-                min_obstacle_area: 0,
-            },
-            start_px: [10.0, 90.0],
-            start_heading_deg: 0.0,
-            waypoints_px: px,
-            waypoints_mm: mm,
-            legs: vec![Leg::Main, Leg::Aux, Leg::Aux],
-            stats: PlanStats {
-                length_px: 40.0,
-                length_mm: 2000.0,
-                main_length_px: 20.0,
-                aux_length_px: 20.0,
-                coverage_pct: 100.0,
-                coverable_px: 10,
-                covered_px: 10,
-                free_px: 10,
-                unreachable_px: 0,
-                turns: 1,
-                turning_deg: 90.0,
-                main_segments: 1,
-                regions: 1,
-                plan_ms: 1.0,
-                workspace_bytes: 1,
-                extra_targets: 0,
-                skipped: 0,
-                specks_removed: 0,
-            },
             frame: Some("map".into()),
             origin: Some([1.0, 2.0, 0.0]),
-            unknown_cells: None,
-            start_m: None,
-            start_yaw_deg: None,
-            waypoints_m: None,
-            missions: None,
-            scale: None,
+            ..super::super::fixture::l_shaped(px, legs, "m.yaml")
         }
     }
 

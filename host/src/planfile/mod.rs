@@ -5,4 +5,6 @@
 pub use isoc_files::planfile::*;
 
 pub mod export;
+#[cfg(test)]
+pub(crate) mod fixture;
 pub mod validate;
