@@ -47,8 +47,9 @@ pub struct MapInfo {
     pub min_obstacle_area: u32,
 }
 
-/// Figures about a plan, as the core planner computed them (plus host timings).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// Figures about a plan, as the core planner computed them (plus host timings). `Default` is
+/// all zeros (for test plans whose figures nothing reads).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanStats {
     /// Path length in pixels.
     pub length_px: f64,
