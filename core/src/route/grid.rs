@@ -2,8 +2,29 @@
 
 use super::*;
 
-/// Geometry of one coarse grid and the endpoint overrides.
+/// The pixels `[x0, x1) x [y0, y1)` a search runs in: the whole map, or a window around the
+/// endpoints ([`Router::window`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Area {
+    pub(super) x0: usize,
+    pub(super) y0: usize,
+    pub(super) x1: usize,
+    pub(super) y1: usize,
+}
+
+impl Area {
+    /// Its cells of `s` px.
+    pub(super) const fn cells(&self, s: usize) -> usize {
+        grid_cells(self.x1 - self.x0, self.y1 - self.y0, s)
+    }
+}
+
+/// Geometry of one coarse grid over an [`Area`] and the endpoint overrides.
 pub(super) struct Grid {
+    /// The area's first column and row.
+    pub(super) x0: usize,
+    pub(super) y0: usize,
+    /// Its end column and row (exclusive).
     pub(super) w: usize,
     pub(super) h: usize,
     pub(super) s: usize,
@@ -21,12 +42,14 @@ pub(super) struct Grid {
 }
 
 impl Grid {
-    pub(super) fn new(w: usize, h: usize, s: usize, a: Point, b: Point) -> Self {
-        let gw = w.div_ceil(s);
-        let gh = h.div_ceil(s);
+    /// The grid of `s` px cells over `area`, which holds `a` and `b`.
+    pub(super) fn new(area: Area, s: usize, a: Point, b: Point) -> Self {
+        let Area { x0, y0, x1: w, y1: h } = area;
+        let gw = (w - x0).div_ceil(s);
+        let gh = (h - y0).div_ceil(s);
         let cell_of = |p: Point| {
             let (x, y) = p.pixel();
-            (y as usize / s) * gw + x as usize / s
+            ((y as usize - y0) / s) * gw + (x as usize - x0) / s
         };
         let mut near = [0u8; 256];
         if s <= 16 {
@@ -49,7 +72,7 @@ impl Grid {
             }
         }
         let (ca, cb) = (cell_of(a), cell_of(b));
-        Self { w, h, s, gw, gh, cells: gw * gh, a, b, ca, cb, near, near_bit }
+        Self { x0, y0, w, h, s, gw, gh, cells: gw * gh, a, b, ca, cb, near, near_bit }
     }
 
     pub(super) fn xy(&self, c: usize) -> (i32, i32) {
@@ -60,8 +83,8 @@ impl Grid {
     pub(super) fn bounds(&self, c: usize) -> (i32, i32, i32, i32) {
         let (cx, cy) = self.xy(c);
         let s = self.s as i32;
-        let x0 = cx * s;
-        let y0 = cy * s;
+        let x0 = self.x0 as i32 + cx * s;
+        let y0 = self.y0 as i32 + cy * s;
         (x0, y0, (x0 + s).min(self.w as i32), (y0 + s).min(self.h as i32))
     }
 

@@ -64,6 +64,7 @@ mod path;
 mod search;
 #[cfg(test)]
 pub(crate) mod tests;
+mod window;
 
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
@@ -230,10 +231,10 @@ const fn link_words(width: usize, height: usize, cell: usize) -> usize {
     }
 }
 
-/// Words of one search with `cell` px cells (the nibbles, the best table, the heap).
+/// Words of one search with `cell` px cells over the map (the nibbles, the best table, the
+/// heap).
 const fn search_words(width: usize, height: usize, cell: usize) -> usize {
-    let cells = grid_cells(width, height, cell);
-    cells.div_ceil(16) + BEST_SLOTS + heap_capacity(cells)
+    window::search_words_cells(grid_cells(width, height, cell))
 }
 
 /// Coarse cell size (px) the router uses for a map of `width` x `height` pixels: 4 px, or the
@@ -404,9 +405,9 @@ impl<'a> Router<'a> {
     ) -> Result<f32, RouteError> {
         out.clear();
         self.stats = RouteStats::default();
-        if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
+        let (Some(ea), Some(eb)) = (self.entry(cs, a), self.entry(cs, b)) else {
             return Err(RouteError::EndpointBlocked);
-        }
+        };
         // the links and routes kept are those of this space, or none
         let key = cs.cache_key();
         if key.is_some() && key != self.links_key {
@@ -432,7 +433,7 @@ impl<'a> Router<'a> {
                 None => {}
             }
         }
-        let found = self.route_anew(cs, a, b, linked, out);
+        let found = self.route_between(cs, (a, ea), (b, eb), linked, out);
         // routes found by a search (a straight one is cheap to find again)
         if memo && self.stats.searches > 0 {
             match found {
@@ -444,47 +445,6 @@ impl<'a> Router<'a> {
         found
     }
 
-    /// [`Router::route`] once its endpoints are checked, without the memo.
-    fn route_anew<C: Clearance>(
-        &mut self,
-        cs: &C,
-        a: Point,
-        b: Point,
-        linked: bool,
-        out: &mut RoutePath,
-    ) -> Result<f32, RouteError> {
-        if clear(cs, a, b) {
-            // Both fit: capacity is far above 2.
-            let _ = out.push(a);
-            let _ = out.push(b);
-            return Ok(a.dist(b));
-        }
-        let mut s = self.cell;
-        let mut err = RouteError::Unreachable;
-        loop {
-            if grid_cells(self.width, self.height, s) < MAX_CELLS
-                && self.scratch.len() >= search_words(self.width, self.height, s)
-            {
-                match self.search(cs, s, a, b, linked && s == self.cell, out) {
-                    Ok(len) => return Ok(len),
-                    Err(
-                        e @ (RouteError::Unreachable
-                        | RouteError::Capacity(CapacityError {
-                            buffer: Buffer::RouteSearch,
-                            ..
-                        })),
-                    ) => err = e,
-                    Err(e) => return Err(e),
-                }
-            }
-            if s == 1 {
-                out.clear();
-                return Err(err);
-            }
-            s /= 2;
-        }
-    }
-
     /// Length only (same value as [`Router::route`] returns).
     pub fn distance<C: Clearance>(
         &mut self,
@@ -492,7 +452,7 @@ impl<'a> Router<'a> {
         a: Point,
         b: Point,
     ) -> Result<f32, RouteError> {
-        if !self.endpoint_ok(cs, a) || !self.endpoint_ok(cs, b) {
+        if self.entry(cs, a).is_none() || self.entry(cs, b).is_none() {
             return Err(RouteError::EndpointBlocked);
         }
         if clear(cs, a, b) {
@@ -514,19 +474,6 @@ impl<'a> Router<'a> {
         let n = path.len();
         self.path = path.into_buf();
         result.map(|len| (len, &self.path[..n]))
-    }
-
-    fn endpoint_ok<C: Clearance>(&self, cs: &C, p: Point) -> bool {
-        if !p.x.is_finite() || !p.y.is_finite() {
-            return false;
-        }
-        let (x, y) = p.pixel();
-        x >= 0
-            && y >= 0
-            && (x as usize) < self.width
-            && (y as usize) < self.height
-            && cs.is_free(x, y)
-            && cs.point_clear(p)
     }
 }
 

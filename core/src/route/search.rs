@@ -1,22 +1,23 @@
 //! The A* search on the coarse grid, over a nibble plane and a binary heap in the scratch.
 
-use super::grid::{link, link_cost, Grid};
+use super::grid::{link, link_cost, Area, Grid};
 use super::path::reconstruct;
 use super::*;
 
 impl Router<'_> {
-    /// One A* search with `s` px cells; on success fills `out` and returns the length.
+    /// One A* search with `s` px cells over `area` (which holds `a` and `b`); on success fills
+    /// `out` and returns the length.
     #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
     pub(super) fn search<C: Clearance>(
         &mut self,
         cs: &C,
-        s: usize,
+        (s, area): (usize, Area),
         a: Point,
         b: Point,
         linked: bool,
         out: &mut RoutePath,
     ) -> Result<f32, RouteError> {
-        let grid = Grid::new(self.width, self.height, s, a, b);
+        let grid = Grid::new(area, s, a, b);
         // the links kept between searches (none: every link is tried)
         let links: &mut [u16] = if linked { &mut *self.links } else { &mut [] };
         let reps: &mut [u8] = if linked { &mut *self.reps } else { &mut [] };

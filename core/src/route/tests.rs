@@ -312,6 +312,91 @@ fn finer_retry_when_the_coarse_grid_fails() {
     assert!((len - (290.0 + 250.0)).abs() < 1.0, "{len}");
 }
 
+/// The same corridor, short: with the default scratch the router retries in a window around
+/// the endpoints (the map's grid at 2 px would not fit) and routes.
+#[test]
+fn finer_retry_in_a_window_around_the_endpoints() {
+    let (w, h) = (400, 400);
+    let mut m = Map::closed(w, h);
+    m.fill(10, 40, 71, 41, true); // corridor along row 40 ...
+    m.fill(70, 40, 71, 71, true); // ... then down column 70
+    for x in (8..70).step_by(4) {
+        m.set(x + 2, 42, true);
+    }
+    for y in (40..70).step_by(4) {
+        m.set(72, y + 2, true);
+    }
+    let cs = m.plane();
+    let (a, b) = (c(10, 40), c(70, 70));
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
+    let mut s = scratch(w, h);
+    let mut r = Router::new(w, h, &mut s).unwrap();
+    // the window's grid fits what the first search uses; the map's at 2 px does not
+    assert!(r.scratch.len() < search_words(w, h, 2));
+    let window = r.window(2, a, b).expect("a window");
+    assert!(window != r.map_area() && window.x0 <= 10 && window.x1 > 70 && window.y1 > 70);
+    let len = r.route(&cs, a, b, &mut path).unwrap();
+    assert!(r.stats().searches >= 2);
+    let len = check_path(&cs, &path, a, b, len);
+    assert!((len - 90.0).abs() < 1.0, "{len}");
+}
+
+/// A space whose pixel `hole` is not a c-space pixel although the points in it are clear (its
+/// centre's disc touches an obstacle, a point beside the centre's does not).
+struct Hole<'a> {
+    p: BitPlane<'a>,
+    hole: (i32, i32),
+}
+impl Clearance for Hole<'_> {
+    fn width(&self) -> usize {
+        self.p.width()
+    }
+    fn height(&self) -> usize {
+        self.p.height()
+    }
+    fn is_free(&self, x: i32, y: i32) -> bool {
+        (x, y) != self.hole && self.p.get(x, y)
+    }
+    fn segment_clear(&self, a: Point, b: Point) -> bool {
+        self.p.segment_clear(a, b)
+    }
+    fn point_clear(&self, p: Point) -> bool {
+        self.p.point_clear(p)
+    }
+    fn box_clear(&self, x0: f32, y0: f32, x1: f32, y1: f32) -> bool {
+        self.p.box_clear(x0, y0, x1, y1)
+    }
+}
+
+/// An endpoint that is clear in a pixel that is not a c-space pixel routes from a neighbouring
+/// c-space pixel's centre (the step to it clear), both ways; one that is not clear is refused.
+#[test]
+fn endpoint_clear_off_the_cspace_pixels() {
+    let (w, h) = (120, 120);
+    let mut m = Map::open(w, h);
+    m.fill(30, 0, 32, 100, false); // a wall to go around
+    let cs = Hole { p: m.plane(), hole: (10, 50) };
+    let a = Point::new(10.3, 50.8);
+    let b = c(60, 50);
+    let mut buf = [Point::default(); MAX_ROUTE_POINTS];
+    let mut path = RoutePath::new(&mut buf);
+    let mut s = scratch(w, h);
+    let mut r = Router::new(w, h, &mut s).unwrap();
+    for (p, q) in [(a, b), (b, a)] {
+        let len = r.route(&cs, p, q, &mut path).unwrap();
+        let total = check_path(&cs.p, &path, p, q, len);
+        assert!(total > p.dist(q), "{total}");
+        assert_eq!(r.distance(&cs, p, q), Ok(len));
+    }
+    m.set(11, 50, false);
+    let cs = Hole { p: m.plane(), hole: (10, 50) };
+    assert_eq!(
+        r.route(&cs, Point::new(11.5, 50.5), b, &mut path),
+        Err(RouteError::EndpointBlocked)
+    );
+}
+
 #[test]
 fn scratch_too_small() {
     // the lean size is the least (the full one keeps links and routes besides)

@@ -1,0 +1,189 @@
+//! What the router does when the first search cannot: finer searches in a window around the
+//! endpoints, and endpoints off the c-space's pixels.
+//!
+//! # Finer searches in a window
+//! The coarse grid misses connections through gaps narrower than its cells whose pixels the
+//! cells' representatives do not reach (between furniture legs, in a broken doorway). Finer
+//! cells find most of them, but a search over the whole map at 1 px needs 15 times the words of
+//! one at 4 px (800 x 1000: 87 756 against 5 724). A search bounded to a window around the
+//! endpoints needs only the window's cells: the router retries with halved cells (down to 1 px)
+//! in the largest window around the endpoints whose search fits the scratch the first search
+//! uses ([`Router::window`]; 800 x 1000 px: 223 x 223 px at 1 px cells, 446 x 446 px at 2 px),
+//! so the retries take no memory of their own. Any route found there is as clear as one found
+//! over the map; it may be longer than the map's best route that leaves the window.
+//!
+//! # Endpoints off the c-space's pixels
+//! A point of a path (a spur's start on a leg) can be exactly clear ([`Clearance::point_clear`])
+//! although the pixel it lies in is not a c-space pixel, whose *centre* is the robot position
+//! the pixel stands for. The searches walk pixels, so the router starts such an endpoint from a
+//! neighbouring c-space pixel's centre whose step from the point is itself clear, exactly
+//! ([`Router::entry`]), and the route keeps the step.
+
+use super::grid::Area;
+use super::*;
+
+/// Words of one search over `cells` cells (the nibbles, the best table, the heap).
+pub(super) const fn search_words_cells(cells: usize) -> usize {
+    cells.div_ceil(16) + BEST_SLOTS + heap_capacity(cells)
+}
+
+impl Router<'_> {
+    /// The whole map.
+    pub(super) fn map_area(&self) -> Area {
+        Area { x0: 0, y0: 0, x1: self.width, y1: self.height }
+    }
+
+    /// The area of a search with `s` px cells from `a` to `b`: the whole map if its grid fits
+    /// the scratch, else the largest window around the endpoints' pixels (their bounding box
+    /// grown by the same margin on every side, cut to the map) whose grid does, or `None`
+    /// when not even the bounding box does.
+    pub(super) fn window(&self, s: usize, a: Point, b: Point) -> Option<Area> {
+        let room = self.scratch.len();
+        let fits = |area: Area| {
+            let cells = area.cells(s);
+            cells < MAX_CELLS && search_words_cells(cells) <= room
+        };
+        let map = self.map_area();
+        if fits(map) {
+            return Some(map);
+        }
+        let (ax, ay) = a.pixel();
+        let (bx, by) = b.pixel();
+        // endpoints are inside the map (checked by `route`)
+        let (lx, hx) = (ax.min(bx) as usize, ax.max(bx) as usize + 1);
+        let (ly, hy) = (ay.min(by) as usize, ay.max(by) as usize + 1);
+        let grown = |m: usize| Area {
+            x0: lx.saturating_sub(m),
+            y0: ly.saturating_sub(m),
+            x1: (hx + m).min(self.width),
+            y1: (hy + m).min(self.height),
+        };
+        if !fits(grown(0)) {
+            return None;
+        }
+        // the largest margin that fits (the map itself does not)
+        let (mut lo, mut hi) = (0usize, self.width.max(self.height));
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if fits(grown(mid)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Some(grown(lo))
+    }
+
+    /// Where a search starts for the endpoint `p`: `p` itself when it is clear and its pixel is
+    /// a c-space pixel; else, if `p` is clear, the centre of the nearest of
+    /// the 8 neighbouring c-space pixels whose straight step from `p` is clear; `None` when
+    /// `p` is outside the map, not finite, not clear, or no such neighbour exists.
+    pub(super) fn entry<C: Clearance>(&self, cs: &C, p: Point) -> Option<Point> {
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return None;
+        }
+        let (x, y) = p.pixel();
+        let inside = |x: i32, y: i32| {
+            x >= 0 && y >= 0 && (x as usize) < self.width && (y as usize) < self.height
+        };
+        if !inside(x, y) || !cs.point_clear(p) {
+            return None;
+        }
+        if cs.is_free(x, y) {
+            return Some(p);
+        }
+        let mut best: Option<(f32, Point)> = None;
+        for &(dx, dy) in &DIRS {
+            let (nx, ny) = (x + dx, y + dy);
+            if !inside(nx, ny) || !cs.is_free(nx, ny) {
+                continue;
+            }
+            let q = Point::pixel_centre(nx as usize, ny as usize);
+            let d = p.dist2(q);
+            if best.is_none_or(|(bd, _)| d < bd) && clear(cs, p, q) {
+                best = Some((d, q));
+            }
+        }
+        best.map(|(_, q)| q)
+    }
+
+    /// [`Router::route`] from `a` to `b` through their search starts `ea` and `eb`
+    /// ([`Router::entry`]): the straight segment if clear, else the searches from `ea` to `eb`
+    /// with the steps `a`-`ea` and `eb`-`b` around them, shortened again.
+    pub(super) fn route_between<C: Clearance>(
+        &mut self,
+        cs: &C,
+        (a, ea): (Point, Point),
+        (b, eb): (Point, Point),
+        linked: bool,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        if clear(cs, a, b) {
+            // Both fit: capacity is far above 2.
+            let _ = out.push(a);
+            let _ = out.push(b);
+            return Ok(a.dist(b));
+        }
+        if (ea, eb) == (a, b) {
+            return self.search_levels(cs, a, b, linked, out);
+        }
+        if clear(cs, ea, eb) {
+            out.clear();
+            let _ = out.push(ea);
+            let _ = out.push(eb);
+        } else {
+            self.search_levels(cs, ea, eb, linked, out)?;
+        }
+        let room = |out: &RoutePath| {
+            CapacityError::check(Buffer::RoutePoints, out.len() + 1, out.capacity())
+                .map_err(RouteError::Capacity)
+        };
+        if ea != a {
+            room(out)?;
+            let _ = out.push(a); // room checked
+            out.rotate_right(1);
+        }
+        if eb != b {
+            room(out)?;
+            let _ = out.push(b); // room checked
+        }
+        Ok(path::refine(cs, out))
+    }
+
+    /// The searches from `a` to `b` (both search starts): the first with the router's cells
+    /// over the map, then with halved cells down to 1 px over the largest area whose search
+    /// fits the scratch ([`Router::window`]), until one routes.
+    fn search_levels<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+        linked: bool,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        let map = self.map_area();
+        let mut s = self.cell;
+        let mut err = RouteError::Unreachable;
+        loop {
+            if let Some(area) = self.window(s, a, b) {
+                let keep = linked && s == self.cell && area == map;
+                match self.search(cs, (s, area), a, b, keep, out) {
+                    Ok(len) => return Ok(len),
+                    Err(
+                        e @ (RouteError::Unreachable
+                        | RouteError::Capacity(CapacityError {
+                            buffer: Buffer::RouteSearch,
+                            ..
+                        })),
+                    ) => err = e,
+                    Err(e) => return Err(e),
+                }
+            }
+            if s == 1 {
+                out.clear();
+                return Err(err);
+            }
+            s /= 2;
+        }
+    }
+}
