@@ -155,29 +155,16 @@ fn run(approach: Approach) {
         assert_clear(worst, &name);
         assert!(s.stats.coverage_pct >= 99.5, "{name}: coverage {}", s.stats.coverage_pct);
         // Every segment and completion target given to the router is placed on the path (a
-        // skipped item is area the plan claims and does not drive), but for the listed plans,
-        // which must skip exactly as many: the list can neither grow nor go stale.
-        let known = KNOWN_SKIPS
-            .iter()
-            .find(|(m, a, _)| *m == name && *a == approach.name())
-            .map_or(0, |k| k.2);
+        // skipped item is area the plan claims and does not drive), on every map with every
+        // approach: none is unreachable, none left out for the router's room.
         assert_eq!(
-            s.stats.skipped,
-            known,
-            "{name} {}: {} router items skipped, {known} listed in KNOWN_SKIPS",
-            approach.name(),
-            s.stats.skipped
+            (s.stats.skipped, s.stats.route_budget_exceeded),
+            (0, 0),
+            "{name} {}: router items skipped, left out for room",
+            approach.name()
         );
     }
 }
-
-/// Plans that still leave router items out (map, approach, items), not yet explained: `auto`,
-/// the default, skips none on any map.
-const KNOWN_SKIPS: &[(&str, &str, u32)] = &[
-    ("03_001__640x640.png", "auto-quick", 2),
-    ("03_001__640x640.png", "bcdc", 1),
-    ("03_002__640x641.png", "inertia", 1),
-];
 
 /// The least exact clearance of the path (segment to obstacle square), px: each leg is cut into
 /// pieces of at most [`PIECE_PX`], each measured exactly against the squares near it.
