@@ -35,9 +35,14 @@ pub(crate) fn spur_round(
     for t in n..n2 {
         let target = bufs.segs[t].a;
         match add_spur(scene, bufs, out, built.waypoints, target)? {
-            Ok((len, extra)) => {
+            Ok((len, extra, reached)) => {
                 built.waypoints = len;
                 built.length += extra;
+                if !reached {
+                    // the spur went as near as the robot gets: the target itself is left out
+                    built.skipped += 1;
+                    built.goal_sure = false;
+                }
             }
             Err(e) => {
                 match e {
@@ -51,26 +56,30 @@ pub(crate) fn spur_round(
     Ok(n2)
 }
 
-/// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`.
-/// Returns the new length and the added distance, or why the router did not reach it.
+/// Adds an out-and-back detour to `target` from the nearest point of the path `out[..len]`,
+/// or where the router cannot reach `target`, to the point nearest to it that the robot
+/// reaches ([`crate::route::Router::route_toward_here`]: it covers what it can of the
+/// target's area). Returns the new length, the added distance and whether the spur reached
+/// `target`, or why the router did not route.
 pub(crate) fn add_spur(
     scene: &Scene,
     bufs: &mut Buffers,
     out: &mut [Waypoint],
     len: usize,
     target: Point,
-) -> Result<Result<(usize, f32), RouteError>, PlanError> {
+) -> Result<Result<(usize, f32, bool), RouteError>, PlanError> {
     if len == 0 {
         return Ok(Err(RouteError::Unreachable));
     }
     let best = nearest_on_path(&out[..len], target);
     let (_, i, p) = best;
-    let (dist, route) = match bufs.router.route_here(&scene.space, p, target) {
+    let (dist, route) = match bufs.router.route_toward_here(&scene.space, p, target) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e)),
     };
     // new points: p, route[1..], reversed route[..len-1] (back to p)
     let k = route.len();
+    let reached = route.last() == Some(&target);
     let leg = if i < len { out[i].leg } else { LegKind::Auxiliary };
     let add = 1 + (k - 1) + (k - 1);
     CapacityError::check(Buffer::Waypoints, len + add, out.len())?;
@@ -86,5 +95,5 @@ pub(crate) fn add_spur(
         out[j] = Waypoint { p: q, leg: LegKind::Auxiliary };
         j += 1;
     }
-    Ok(Ok((len + add, 2.0 * dist)))
+    Ok(Ok((len + add, 2.0 * dist, reached)))
 }

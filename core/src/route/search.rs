@@ -6,7 +6,9 @@ use super::*;
 
 impl Router<'_> {
     /// One A* search with `s` px cells over `area` (which holds `a` and `b`); on success fills
-    /// `out` and returns the length.
+    /// `out` and returns the length. With [`Goal::Nearest`] a search that cannot reach `b`
+    /// routes to the representative nearest to `b` of the cells it reached instead (none
+    /// nearer than `a`: [`RouteError::Unreachable`]).
     #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
     pub(super) fn search<C: Clearance>(
         &mut self,
@@ -14,10 +16,12 @@ impl Router<'_> {
         (s, area): (usize, Area),
         a: Point,
         b: Point,
-        linked: bool,
+        (linked, goal): (bool, Goal),
         out: &mut RoutePath,
     ) -> Result<f32, RouteError> {
         let grid = Grid::new(area, s, a, b);
+        // the reached cell nearest to `b`: its distance, index and representative
+        let mut nearest = (edist(a, b), usize::MAX, a);
         // the links kept between searches (none: every link is tried)
         let links: &mut [u16] = if linked { &mut *self.links } else { &mut [] };
         let reps: &mut [u8] = if linked { &mut *self.reps } else { &mut [] };
@@ -46,7 +50,11 @@ impl Router<'_> {
             st.set(c, if d == DIR_SOURCE { NIB_SOURCE } else { d as u8 + 1 });
             self.stats.expanded += 1;
             let Some(rc) = Links::rep(&grid, cs, reps, c) else { continue };
-            let g = (f - HEURISTIC_WEIGHT * edist(rc, b)).max(0.0);
+            let to_b = edist(rc, b);
+            if goal == Goal::Nearest && to_b < nearest.0 {
+                nearest = (to_b, c, rc);
+            }
+            let g = (f - HEURISTIC_WEIGHT * to_b).max(0.0);
             if st.len + 10 > st.heap.len() {
                 st.compact(&grid);
                 if st.len + 10 > st.heap.len() {
@@ -158,8 +166,22 @@ impl Router<'_> {
             }
         }
         self.stats.peak_open = self.stats.peak_open.max(st.peak as u32);
+        if nearest.1 != usize::MAX {
+            // the goal is the nearest cell's representative, which ends its own chain
+            let (_, c, rc) = nearest;
+            return reconstruct(cs, &grid, &mut st, (links, reps), c, (a, rc), out);
+        }
         Err(RouteError::Unreachable)
     }
+}
+
+/// Where a search ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Goal {
+    /// At its goal, or nowhere.
+    Exact,
+    /// At its goal, or as near to it as the cells it reached go.
+    Nearest,
 }
 
 /// Packs a heap entry: priority bits (non-negative `f32`, so bit order is numeric order) in the

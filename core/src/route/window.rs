@@ -20,6 +20,7 @@
 //! ([`Router::entry`]), and the route keeps the step.
 
 use super::grid::Area;
+use super::search::Goal;
 use super::*;
 
 /// Words of one search over `cells` cells (the nibbles, the best table, the heap).
@@ -167,7 +168,7 @@ impl Router<'_> {
         loop {
             if let Some(area) = self.window(s, a, b) {
                 let keep = linked && s == self.cell && area == map;
-                match self.search(cs, (s, area), a, b, keep, out) {
+                match self.search(cs, (s, area), a, b, (keep, Goal::Exact), out) {
                     Ok(len) => return Ok(len),
                     Err(
                         e @ (RouteError::Unreachable
@@ -185,5 +186,54 @@ impl Router<'_> {
             }
             s /= 2;
         }
+    }
+}
+
+impl Router<'_> {
+    /// [`Router::route_here`], or where `b` cannot be reached, the route to the point nearest
+    /// to `b` that a search with 1 px cells reaches from `a` in the largest window around them
+    /// that fits the scratch ([`Router::window`]): the length and the points (the last one the
+    /// point reached). For completion: a spur toward a target it cannot reach covers what it
+    /// can of the target's area.
+    pub fn route_toward_here<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+    ) -> Result<(f32, &[Point]), RouteError> {
+        let mut path = RoutePath::new(core::mem::take(&mut self.path));
+        let mut found = self.route(cs, a, b, &mut path);
+        if found == Err(RouteError::Unreachable) {
+            found = self.search_nearest(cs, a, b, &mut path);
+        }
+        let n = path.len();
+        self.path = path.into_buf();
+        found.map(|len| (len, &self.path[..n]))
+    }
+}
+
+impl Router<'_> {
+    /// The route from `a` to the point nearest to `b` that a search with 1 px cells reaches in
+    /// the largest window around them that fits the scratch.
+    fn search_nearest<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        let (Some(ea), Some(eb)) = (self.entry(cs, a), self.entry(cs, b)) else {
+            return Err(RouteError::EndpointBlocked);
+        };
+        let area = self.window(1, ea, eb).ok_or(RouteError::Unreachable)?;
+        let len = self.search(cs, (1, area), ea, eb, (false, Goal::Nearest), out)?;
+        if ea == a {
+            return Ok(len);
+        }
+        CapacityError::check(Buffer::RoutePoints, out.len() + 1, out.capacity())
+            .map_err(RouteError::Capacity)?;
+        let _ = out.push(a); // room checked
+        out.rotate_right(1);
+        Ok(path::refine(cs, out))
     }
 }
