@@ -408,10 +408,16 @@ pub(crate) fn emit(
     for v in visits.iter() {
         let s = segs[v.segment as usize];
         let (entry, exit) = if v.reversed() { (s.b, s.a) } else { (s.a, s.b) };
-        let route = match bufs.router.route_here(&scene.space, cur, entry) {
-            Ok((l, route)) => {
+        // the tour's link, through a gap narrower than the coarse cells too (a route that ends
+        // short of the entry is no link)
+        let route = match bufs.router.route_toward_here(&scene.space, cur, entry) {
+            Ok((l, route)) if route.last() == Some(&entry) => {
                 length += l;
                 route
+            }
+            Ok(_) => {
+                skipped += 1;
+                continue;
             }
             Err(RouteError::Capacity(_)) => {
                 over_budget += 1;

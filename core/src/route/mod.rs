@@ -18,12 +18,13 @@
 //!    distance to the goal (the octile distance would overestimate these Euclidean edge costs)
 //!    weighted by [`HEURISTIC_WEIGHT`] = 1.1: at most 10 % above the optimum of that graph, in
 //!    practice the same length after step 4, for half the expansions on long routes.
-//! 3. If the coarse search fails, it is retried with halved cells (down to 1 px): over the map
-//!    when the caller's scratch holds that grid ([`route_scratch_words_for_cell`]), else in the
-//!    largest window around the endpoints whose grid fits the scratch the first search uses, so
-//!    gaps narrower than a coarse cell route without more memory (`window.rs`); if none routes,
-//!    the error stands. An endpoint that is clear in a pixel that is not a c-space pixel is
-//!    searched from a neighbouring c-space pixel's centre, the step to it clear.
+//! 3. If the coarse search fails, it is retried with halved cells (down to 1 px) as far as the
+//!    caller's scratch allows ([`route_scratch_words_for_cell`]); otherwise the error stands.
+//!    [`Router::route_toward_here`] (completion's spurs) then retries with 1 px cells in the
+//!    largest window around the endpoints whose grid fits the scratch the first search uses,
+//!    so gaps narrower than a coarse cell route without more memory (`window.rs`). An endpoint
+//!    that is clear in a pixel that is not a c-space pixel is searched from a neighbouring
+//!    c-space pixel's centre, the step to it clear.
 //! 4. The cell path is shortened by line of sight (from each kept point, the farthest visible
 //!    later point by exponential and binary search), then each bend is slid along its legs as far
 //!    as the other leg stays clear, so the route hugs the corners.

@@ -312,8 +312,9 @@ fn finer_retry_when_the_coarse_grid_fails() {
     assert!((len - (290.0 + 250.0)).abs() < 1.0, "{len}");
 }
 
-/// The same corridor, short: with the default scratch the router retries in a window around
-/// the endpoints (the map's grid at 2 px would not fit) and routes.
+/// The same corridor, short: with the default scratch `route` finds no route (the map's grid at
+/// 2 px would not fit), `route_toward_here` retries with 1 px cells in a window around the
+/// endpoints and reaches `b`.
 #[test]
 fn finer_retry_in_a_window_around_the_endpoints() {
     let (w, h) = (400, 400);
@@ -334,12 +335,23 @@ fn finer_retry_in_a_window_around_the_endpoints() {
     let mut r = Router::new(w, h, &mut s).unwrap();
     // the window's grid fits what the first search uses; the map's at 2 px does not
     assert!(r.scratch.len() < search_words(w, h, 2));
-    let window = r.window(2, a, b).expect("a window");
+    let window = r.window(1, a, b).expect("a window");
     assert!(window != r.map_area() && window.x0 <= 10 && window.x1 > 70 && window.y1 > 70);
-    let len = r.route(&cs, a, b, &mut path).unwrap();
-    assert!(r.stats().searches >= 2);
+    assert_eq!(r.route(&cs, a, b, &mut path), Err(RouteError::Unreachable));
+    let (len, pts) = r.route_toward_here(&cs, a, b).unwrap();
+    path.clear();
+    for &p in pts {
+        path.push(p).unwrap();
+    }
     let len = check_path(&cs, &path, a, b, len);
     assert!((len - 90.0).abs() < 1.0, "{len}");
+    // a target beyond a wall: the spur goes as near as the corridor's end
+    m.fill(70, 71, 71, 72, false);
+    m.set(70, 75, true);
+    let cs = m.plane();
+    let target = c(70, 75);
+    let (_, pts) = r.route_toward_here(&cs, a, target).unwrap();
+    assert_eq!(*pts.last().unwrap(), c(70, 70));
 }
 
 /// A space whose pixel `hole` is not a c-space pixel although the points in it are clear (its

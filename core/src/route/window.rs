@@ -1,16 +1,20 @@
-//! What the router does when the first search cannot: finer searches in a window around the
-//! endpoints, and endpoints off the c-space's pixels.
+//! What the router does for the plan's links and spurs when the first search cannot, and
+//! endpoints off the c-space's pixels.
 //!
-//! # Finer searches in a window
+//! # A finer search in a window
 //! The coarse grid misses connections through gaps narrower than its cells whose pixels the
 //! cells' representatives do not reach (between furniture legs, in a broken doorway). Finer
 //! cells find most of them, but a search over the whole map at 1 px needs 15 times the words of
 //! one at 4 px (800 x 1000: 87 756 against 5 724). A search bounded to a window around the
-//! endpoints needs only the window's cells: the router retries with halved cells (down to 1 px)
-//! in the largest window around the endpoints whose search fits the scratch the first search
-//! uses ([`Router::window`]; 800 x 1000 px: 223 x 223 px at 1 px cells, 446 x 446 px at 2 px),
-//! so the retries take no memory of their own. Any route found there is as clear as one found
-//! over the map; it may be longer than the map's best route that leaves the window.
+//! endpoints needs only the window's cells: [`Router::route_toward_here`] (the tour's links as
+//! the path is written, completion's spurs) retries with 1 px cells in the largest window
+//! around the endpoints whose search fits the scratch the first search uses
+//! ([`Router::window`]; 800 x 1000 px: 223 x 223 px), so the retry takes no memory of its own,
+//! and where even that search cannot reach the goal, it routes to the reached point nearest to
+//! it (a spur toward a target the robot cannot reach covers what it can; a link must reach its
+//! entry). Any route found there is as clear as one found over the map; it may be longer than
+//! the map's best route that leaves the window. [`Router::route`] and [`Router::distance`]
+//! (the order's and BCDC's costs) do not retry so.
 //!
 //! # Endpoints off the c-space's pixels
 //! A point of a path (a spur's start on a leg) can be exactly clear ([`Clearance::point_clear`])
@@ -152,8 +156,8 @@ impl Router<'_> {
     }
 
     /// The searches from `a` to `b` (both search starts): the first with the router's cells
-    /// over the map, then with halved cells down to 1 px over the largest area whose search
-    /// fits the scratch ([`Router::window`]), until one routes.
+    /// over the map, then with halved cells down to 1 px over the map as far as the scratch
+    /// holds their grids, until one routes.
     fn search_levels<C: Clearance>(
         &mut self,
         cs: &C,
@@ -166,9 +170,10 @@ impl Router<'_> {
         let mut s = self.cell;
         let mut err = RouteError::Unreachable;
         loop {
-            if let Some(area) = self.window(s, a, b) {
-                let keep = linked && s == self.cell && area == map;
-                match self.search(cs, (s, area), a, b, (keep, Goal::Exact), out) {
+            let fits = search_words_cells(map.cells(s)) <= self.scratch.len();
+            if grid_cells(self.width, self.height, s) < MAX_CELLS && fits {
+                let keep = linked && s == self.cell;
+                match self.search(cs, (s, map), a, b, (keep, Goal::Exact), out) {
                     Ok(len) => return Ok(len),
                     Err(
                         e @ (RouteError::Unreachable
@@ -190,11 +195,12 @@ impl Router<'_> {
 }
 
 impl Router<'_> {
-    /// [`Router::route_here`], or where `b` cannot be reached, the route to the point nearest
-    /// to `b` that a search with 1 px cells reaches from `a` in the largest window around them
-    /// that fits the scratch ([`Router::window`]): the length and the points (the last one the
-    /// point reached). For completion: a spur toward a target it cannot reach covers what it
-    /// can of the target's area.
+    /// [`Router::route_here`], or where that finds no route, the route of a search with 1 px
+    /// cells in the largest window around `a` and `b` that fits the scratch
+    /// ([`Router::window`]): to `b` if it reaches it, else to the reached point nearest to `b`.
+    /// The length and the points (the last one `b` or the point reached). For completion: a
+    /// spur through a gap narrower than the coarse cells reaches its target, and one toward a
+    /// target the robot cannot reach covers what it can of the target's area.
     pub fn route_toward_here<C: Clearance>(
         &mut self,
         cs: &C,
@@ -213,8 +219,8 @@ impl Router<'_> {
 }
 
 impl Router<'_> {
-    /// The route from `a` to the point nearest to `b` that a search with 1 px cells reaches in
-    /// the largest window around them that fits the scratch.
+    /// The route from `a` to `b`, or to the point nearest to `b` that a search with 1 px cells
+    /// reaches, in the largest window around them that fits the scratch.
     fn search_nearest<C: Clearance>(
         &mut self,
         cs: &C,
