@@ -5,6 +5,10 @@
 //! and 5.8 px per radian, the default coverage goal) once and prints, per plan, the angle and
 //! length bits, the waypoint count and an FNV-1a hash of every waypoint's `f32` bits and leg
 //! kind: two trees plan identically when their fingerprints are equal line by line.
+//!
+//! `--mcu`: in the Cortex-M images' layout instead of `isoc plan`'s (the lean router, no sure
+//! planes, the lean waypoint output; embedded/README.md): its fingerprints must equal the
+//! default layout's.
 
 use std::time::Instant;
 
@@ -18,6 +22,7 @@ fn main() {
     let mut repeat = 5;
     let mut angle = None;
     let mut fingerprint = false;
+    let mut mcu = false;
 
     let mut i = 0;
     while i < args.len() {
@@ -38,12 +43,16 @@ fn main() {
                 fingerprint = true;
                 args.remove(i);
             }
+            "--mcu" => {
+                mcu = true;
+                args.remove(i);
+            }
             _ => i += 1,
         }
     }
     if fingerprint {
         for path in &args {
-            fingerprints(path);
+            fingerprints(path, mcu);
         }
         return;
     }
@@ -61,7 +70,7 @@ fn main() {
             p.set(x as i32, y as i32, px.0[0] >= 128);
         }
         let map = BitPlane::new(w, h, &words).unwrap();
-        let layout = WorkspaceLayout::for_map(w, h, 17.0);
+        let layout = layout_of(w, h, mcu);
         let mut arena = vec![0u64; layout.arena_words()];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let mut params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
@@ -100,7 +109,7 @@ fn fnv(h: u64, v: u32) -> u64 {
 }
 
 /// One fingerprint line per approach and objective of the map at `path` (see the module docs).
-fn fingerprints(path: &str) {
+fn fingerprints(path: &str, mcu: bool) {
     let img = image::open(path).expect("map").to_luma8();
     let (w, h) = (img.width() as usize, img.height() as usize);
     let mut words = vec![0u64; plane_words(w, h)];
@@ -109,7 +118,7 @@ fn fingerprints(path: &str) {
         p.set(x as i32, y as i32, px.0[0] >= 128);
     }
     let map = BitPlane::new(w, h, &words).unwrap();
-    let layout = WorkspaceLayout::for_map(w, h, 17.0);
+    let layout = layout_of(w, h, mcu);
     let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let name = std::path::Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
@@ -146,6 +155,16 @@ fn fingerprints(path: &str) {
                 s.stats.extra_targets,
             );
         }
+    }
+}
+
+/// `isoc plan`'s layout of a `w` x `h` map for a 17 px robot, or (`mcu`) the Cortex-M images'.
+fn layout_of(w: usize, h: usize, mcu: bool) -> WorkspaceLayout {
+    let layout = WorkspaceLayout::for_map(w, h, 17.0);
+    if mcu {
+        layout.with_lean_router().without_sure_planes().with_lean_waypoints()
+    } else {
+        layout
     }
 }
 

@@ -80,11 +80,13 @@ pub(crate) struct Winner {
 /// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best
 /// local minima of a cheap proxy: `Gamma` plus a link per segment), rank them by an estimate of
 /// the complete path, build the best few in full and keep the shortest. [`Breadth::Quick`]:
-/// fewer candidates, one built, one way.
+/// fewer candidates, one built, one way. `keep_best`: the best path so far is kept in the
+/// second half of `out` (else the caller builds the winner again unless it was the last).
 pub(crate) fn auto_angle(
     scene: &Scene,
     bufs: &mut Buffers,
     breadth: Breadth,
+    keep_best: bool,
     out: &mut [Waypoint],
 ) -> Result<Winner, PlanError> {
     let mut cands: heapless::Vec<(f32, f32), 16> = heapless::Vec::new();
@@ -130,11 +132,14 @@ pub(crate) fn auto_angle(
     };
     let cands = &cands[..cands.len().min(full)];
     // the best path so far is kept in the second half of `out` (no rebuild of the winner);
-    // a path that needs more than half builds again with all of it
+    // a path that needs more than half builds again with all of it; BCDC's plans are builds
+    // too (not in a hurry, nor on the large maps)
+    let cells = full > 1;
+    if !keep_best {
+        return full_builds(scene, bufs, cands, breadth, cells, out, None);
+    }
     let half = out.len() / 2;
     let (work, keep) = out.split_at_mut(half);
-    // BCDC's plans too (not in a hurry, nor on the large maps)
-    let cells = full > 1;
     match full_builds(scene, bufs, cands, breadth, cells, work, Some(keep)) {
         Ok(w @ Winner { built: Some(built), .. }) => {
             out.copy_within(half..half + built.waypoints, 0);

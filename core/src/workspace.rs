@@ -25,6 +25,14 @@
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
 //!
+//! A controller trades instructions for RAM with three layouts that plan the same paths, bit for
+//! bit (the Cortex-M images use all three; `plan_maps --fingerprint --mcu` and
+//! `core/tests/maps.rs` check it): [`WorkspaceLayout::with_lean_router`] (the router keeps no
+//! links nor routes), [`WorkspaceLayout::without_sure_planes`] (no sure planes: every
+//! clearance test measured run by run) and [`WorkspaceLayout::with_lean_waypoints`] (an output
+//! of one build, a third of the default: `auto` builds its winner again instead of keeping a
+//! copy of it).
+//!
 //! # Stack
 //! Beside the arena the planner needs only a small stack. **Budget: no core function reserves a
 //! frame larger than 1 KiB** (`FRAME_BUDGET` in `tests/tests/mcu.rs`, which reads every core
@@ -78,6 +86,12 @@ pub const SEGMENTS_PER_LINE: usize = 10;
 pub const SEGMENTS_EXTRA: usize = 64;
 /// Waypoints budgeted per item (its two ends plus the route to it).
 pub const WAYPOINTS_PER_SEGMENT: usize = 6;
+/// Waypoints budgeted per item by [`WorkspaceLayout::with_lean_waypoints`] (a controller's
+/// output): its two ends, the routes sharing what point targets (one waypoint each) and the
+/// item slots a plan does not fill leave. The largest build of the ten test maps needs 0.3 to
+/// 1.3 waypoints per item slot (03_001: 2 072 for 1 668 slots); a plan that needs more fails
+/// with the capacity error of [`Buffer::Waypoints`], which says how many.
+pub const LEAN_WAYPOINTS_PER_SEGMENT: usize = 2;
 /// Completion items budgeted per main segment by [`Needs::for_map`]: enough for the ten test
 /// maps (at most 0.7 per main segment in the plans kept); a room cluttered with small obstacles
 /// needs more, which a plan reports ([`crate::plan::Shortfall`]).
@@ -181,6 +195,15 @@ pub struct WorkspaceLayout {
     pub scratch_words: usize,
     /// Waypoints the output slice should hold.
     pub max_waypoints: usize,
+    /// The sure pixels' planes are built ([`Buffer::SurePlanes`]): the exact clearance test's
+    /// index, which settles most tests before any obstacle run is measured. Without them every
+    /// test is measured run by run: the same answers ([`crate::grid::obstacles::SurePixels`]),
+    /// in more instructions.
+    pub sure_planes: bool,
+    /// `auto` keeps a copy of its best path so far in the second half of the output (no
+    /// rebuild of the winner). Without, the output holds one build at a time and the winner is
+    /// built again unless it was the last: the same plan, in more instructions.
+    pub keep_best_path: bool,
 }
 
 impl WorkspaceLayout {
@@ -230,6 +253,27 @@ impl WorkspaceLayout {
             obstacle_runs: needs.obstacle_runs,
             scratch_words: if order > histogram { order } else { histogram },
             max_waypoints: segments * WAYPOINTS_PER_SEGMENT,
+            sure_planes: true,
+            keep_best_path: true,
+        }
+    }
+
+    /// This layout without the sure pixels' planes (a controller's: 640 x 640, 101 KiB less;
+    /// the same plans in more instructions, see [`Self::sure_planes`]).
+    pub const fn without_sure_planes(self) -> WorkspaceLayout {
+        WorkspaceLayout { sure_planes: false, ..self }
+    }
+
+    /// This layout with an output of [`LEAN_WAYPOINTS_PER_SEGMENT`] waypoints per item slot
+    /// (a third of [`WAYPOINTS_PER_SEGMENT`]'s), which holds one build: `auto` keeps no copy of
+    /// its best path ([`Self::keep_best_path`]) and builds the winner again unless it was the
+    /// last (the same plan, in more instructions).
+    pub const fn with_lean_waypoints(self) -> WorkspaceLayout {
+        let segments = self.items + self.boundary_pieces;
+        WorkspaceLayout {
+            max_waypoints: segments * LEAN_WAYPOINTS_PER_SEGMENT,
+            keep_best_path: false,
+            ..self
         }
     }
 
@@ -262,7 +306,7 @@ impl WorkspaceLayout {
             Buffer::RowExtents => self.height * core::mem::size_of::<RowSpan>(),
             Buffer::ObstacleIndex => obstacle_index_words(self.width, self.height) * 4,
             Buffer::ObstacleRuns => self.obstacle_runs * core::mem::size_of::<Run>(),
-            Buffer::SurePlanes => sure_words(self.width, self.height) * 8,
+            Buffer::SurePlanes if self.sure_planes => sure_words(self.width, self.height) * 8,
             Buffer::Scratch => self.scratch_words * 4,
             _ => 0,
         }

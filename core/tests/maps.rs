@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use isoc_core::error::Buffer;
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
 use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
@@ -417,6 +418,37 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     assert_eq!(tight.waypoints, s.waypoints);
     assert_eq!(tight.stats.length_px, s.stats.length_px);
     assert_eq!(&out[..tight.waypoints], &roomy.out[..s.waypoints]);
+}
+
+#[test]
+fn the_controller_layout_plans_the_same_paths() {
+    // the Cortex-M images' layout (embedded/): the lean router, no sure planes (every
+    // clearance test measured run by run), an output of one build (`auto` keeps no copy of its
+    // best path and builds the winner again): the same waypoints, bit for bit, by length and
+    // with turns priced
+    for name in ["02_001__120x222.png", "02_003__300x300.png"] {
+        let (w, h, words) = load(&maps_dir().join(name));
+        let full = WorkspaceLayout::for_map(w, h, 17.0);
+        let lean = full.with_lean_router().without_sure_planes().with_lean_waypoints();
+        assert!(lean.bytes() < full.bytes() && lean.max_waypoints < full.max_waypoints);
+        assert!(!lean.keep_best_path && lean.region_bytes(Buffer::SurePlanes) == 0);
+        for (approach, turn_cost) in
+            [(Approach::Auto, 0.0), (Approach::Auto, 5.8), (Approach::AutoQuick, 0.0)]
+        {
+            let params =
+                PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
+            let a = plan_words(w, h, words.clone(), &params, &full);
+            let b = plan_words(w, h, words.clone(), &params, &lean);
+            let (sa, sb) = (a.result.unwrap(), b.result.unwrap());
+            let what = format!("{name} {} turn {turn_cost}", approach.name());
+            assert_eq!(sa.waypoints, sb.waypoints, "{what}");
+            assert_eq!(sa.stats, sb.stats, "{what}");
+            let bits = |o: &[Waypoint]| {
+                o.iter().map(|p| (p.p.x.to_bits(), p.p.y.to_bits(), p.leg)).collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&a.out[..sa.waypoints]), bits(&b.out[..sb.waypoints]), "{what}");
+        }
+    }
 }
 
 #[test]

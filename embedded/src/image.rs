@@ -9,7 +9,7 @@ pub fn round2(v: f64) -> f64 {
 }
 
 /// An image that plans the map module `$map` of [`crate::map`] (robot 17 px wide, default
-/// parameters, `isoc plan`'s workspace for the map) from static memory and reports over
+/// parameters, `isoc plan`'s workspace for the map made lean) from static memory and reports over
 /// semihosting what the host compares: the length, the waypoint count and hash, the
 /// instructions it took and the stack's high-water mark. The lines are `key=value` words after
 /// a tag; `scripts/mcu.sh` reads them.
@@ -54,12 +54,16 @@ macro_rules! plan_image {
         use isoc_mcu::map::$map as m;
         use isoc_mcu::{clock, hash, stack};
 
-        /// `isoc plan`'s workspace for this map: sized for it, its obstacle runs counted, the
-        /// router lean (it keeps no links nor routes: the same plan in less RAM).
+        /// `isoc plan`'s workspace for this map, lean: sized for it, its obstacle runs
+        /// counted, the router lean (it keeps no links nor routes), no sure planes (every
+        /// clearance test measured), an output of one build (`auto` builds its winner again):
+        /// the same plan in less RAM and more instructions.
         const LAYOUT: WorkspaceLayout =
             WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX)
                 .with_obstacle_runs(m::RUNS)
-                .with_lean_router();
+                .with_lean_router()
+                .without_sure_planes()
+                .with_lean_waypoints();
         const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);
 
         const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };

@@ -39,11 +39,12 @@ pub fn plan(
     out: &mut [Waypoint],
 ) -> Result<PlanSummary, PlanError> {
     let checked = validate::validate(map, params, &ws.layout)?;
+    let keep_best = ws.layout.keep_best_path;
     // Step A's scene and buffers used where they are, in its result (not moved out of it: a
     // second copy of them in this frame)
     match step_a::step_a(map, params, &checked, ws) {
         Ok((ref scene, ref mut bufs, counts)) => {
-            orient_build_measure(params, scene, bufs, counts, out)
+            orient_build_measure(params, scene, bufs, counts, keep_best, out)
         }
         Err(e) => Err(e),
     }
@@ -57,9 +58,10 @@ fn orient_build_measure(
     scene: &crate::build::Scene,
     bufs: &mut crate::build::Buffers,
     counts: step_a::Counts,
+    keep_best: bool,
     out: &mut [Waypoint],
 ) -> Result<PlanSummary, PlanError> {
-    let orientation = orient::orient(params, scene, bufs, out)?;
+    let orientation = orient::orient(params, scene, bufs, keep_best, out)?;
     let built = build::build(params, scene, bufs, orientation, out)?;
     Ok(measure::measure(params, scene, bufs, orientation.angle, built, counts, out))
 }

@@ -20,12 +20,15 @@ pub(super) struct Orientation {
     pub(super) prebuilt: Option<Built>,
 }
 
-/// The beam's orientation for `params` (its fixed angle, or its approach's choice).
+/// The beam's orientation for `params` (its fixed angle, or its approach's choice); `keep_best`:
+/// `auto` keeps a copy of its best path in the output
+/// ([`crate::workspace::WorkspaceLayout::keep_best_path`]).
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn orient(
     params: &PlanParams,
     scene: &Scene,
     bufs: &mut Buffers,
+    keep_best: bool,
     out: &mut [Waypoint],
 ) -> Result<Orientation, PlanError> {
     let mut prebuilt: Option<Built> = None;
@@ -38,7 +41,7 @@ pub(super) fn orient(
         (None, Approach::Auto | Approach::AutoQuick) => {
             let breadth =
                 if params.approach == Approach::AutoQuick { Breadth::Quick } else { Breadth::Full };
-            let winner = auto_angle(scene, bufs, breadth, out)?;
+            let winner = auto_angle(scene, bufs, breadth, keep_best, out)?;
             (prebuilt, variant) = (winner.built, winner.variant);
             winner.angle
         }
