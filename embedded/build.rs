@@ -10,6 +10,9 @@
 //! - `ISOC_MCU_MEMORY`: `mps2` (default: the MPS2 AN385/AN386 boards QEMU models, code in ZBT
 //!   SSRAM1, data in SSRAM2/3, 4 MiB each) or `stm32f405` (1 MiB flash, 128 KiB SRAM, 64 KiB CCM
 //!   holding the stack: the link fails when the statics do not fit).
+//! - `ISOC_MCU_SURE_PLANES`: `1` (default) or `0`: the plan images' workspace without the sure
+//!   planes (`WorkspaceLayout::without_sure_planes`: 101 KiB less for 640 x 640, the same plan
+//!   in about twice the instructions; `map::SURE_PLANES`).
 //!
 //! The `.x` files in `memory/` become `$OUT_DIR/memory.x`, which cortex-m-rt's `link.x` includes.
 
@@ -25,6 +28,7 @@ const FREE_THRESHOLD: u8 = 128;
 
 fn main() {
     println!("cargo:rerun-if-env-changed=ISOC_MCU_MEMORY");
+    println!("cargo:rerun-if-env-changed=ISOC_MCU_SURE_PLANES");
     println!("cargo:rerun-if-changed=build.rs");
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("OUT_DIR"));
     let manifest = PathBuf::from(env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
@@ -52,9 +56,16 @@ fn main() {
         .filter_map(|n| Some(n.strip_prefix("plan_")?.strip_suffix(".rs")?.to_string()))
         .collect();
     stems.sort();
+    let sure = match env::var("ISOC_MCU_SURE_PLANES").as_deref() {
+        Err(_) | Ok("1") => true,
+        Ok("0") => false,
+        Ok(other) => fail(&format!("ISOC_MCU_SURE_PLANES={other}: 0 or 1")),
+    };
     let mut rs = format!(
         "/// Name of the memory map linked against (`ISOC_MCU_MEMORY`).\n\
-         pub const MEMORY: &str = {memory:?};\n"
+         pub const MEMORY: &str = {memory:?};\n\
+         /// The plan images' workspace has the sure planes (`ISOC_MCU_SURE_PLANES`).\n\
+         pub const SURE_PLANES: bool = {sure};\n"
     );
     for stem in &stems {
         let path = manifest.join("..").join("maps").join(format!("{stem}.png"));

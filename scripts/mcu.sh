@@ -2,7 +2,7 @@
 # The planner core on Cortex-M under QEMU (see embedded/README.md).
 #
 #   bash scripts/mcu.sh [--maps "STEM ..."] [--targets "TRIPLE ..."] [--skip-run "TRIPLE:STEM ..."]
-#                       [--jobs N] [--no-budget] [--build-only]
+#                       [--jobs N] [--no-budget] [--build-only] [--no-sure-planes]
 #
 # Installs what it needs when it is missing (Debian packages, as root), builds one bare-metal
 # image per target and map (embedded/, RUSTC_BOOTSTRAP=1 cargo build -Zbuild-std=core with
@@ -32,6 +32,8 @@
 # (the workspace in the SRAM; the waypoint buffer and the stack, as measured on the MPS2 run of
 # the same image, in the CCM; for a map whose link fails the sizes are the MPS2 image's).
 #
+# --no-sure-planes: the plan images' workspace without the sure planes (ISOC_MCU_SURE_PLANES=0,
+# embedded/build.rs: less RAM, the same plans in about twice the instructions).
 # --build-only: the images (plan images, serve, the STM32F405 links) are built and nothing is run
 # or printed on stdout; scripts/check.sh starts it in the background while clippy and the host's
 # test build run, so that the test's own mcu.sh finds every image built. One mcu.sh at a time:
@@ -59,7 +61,8 @@ while [ $# -gt 0 ]; do
         --jobs) JOBS="$2"; shift 2 ;;
         --no-budget) BUDGET=0; shift ;;
         --build-only) BUILD_ONLY=1; shift ;;
-        -h|--help) sed -n '2,37p' "$0"; exit 0 ;;
+        --no-sure-planes) export ISOC_MCU_SURE_PLANES=0; shift ;;
+        -h|--help) sed -n '2,44p' "$0"; exit 0 ;;
         *) echo "mcu.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done

@@ -55,15 +55,16 @@ macro_rules! plan_image {
         use isoc_mcu::{clock, hash, stack};
 
         /// `isoc plan`'s workspace for this map, lean: sized for it, its obstacle runs
-        /// counted, the router lean (it keeps no links nor routes), no sure planes (every
-        /// clearance test measured), an output of one build (`auto` builds its winner again):
-        /// the same plan in less RAM and more instructions.
-        const LAYOUT: WorkspaceLayout =
+        /// counted, the router lean (it keeps no links nor routes), an output of one build
+        /// (`auto` builds its winner again), and with `ISOC_MCU_SURE_PLANES=0` no sure planes
+        /// (every clearance test measured): the same plan in less RAM and more instructions.
+        const LEAN: WorkspaceLayout =
             WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX)
                 .with_obstacle_runs(m::RUNS)
                 .with_lean_router()
-                .without_sure_planes()
                 .with_lean_waypoints();
+        const LAYOUT: WorkspaceLayout =
+            if isoc_mcu::map::SURE_PLANES { LEAN } else { LEAN.without_sure_planes() };
         const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);
 
         const NO_WAYPOINT: Waypoint = Waypoint { p: Point::new(0.0, 0.0), leg: LegKind::Main };
@@ -86,11 +87,12 @@ macro_rules! plan_image {
             stack::paint();
             let mut cp = cortex_m::Peripherals::take().expect("core peripherals");
             hprintln!(
-                "isoc-mcu: map={} width={} height={} memory={} workspace={} waypoint_buffer={}",
+                "isoc-mcu: map={} width={} height={} memory={} sure_planes={} workspace={} waypoint_buffer={}",
                 m::NAME,
                 m::WIDTH,
                 m::HEIGHT,
                 isoc_mcu::map::MEMORY,
+                u8::from(isoc_mcu::map::SURE_PLANES),
                 LAYOUT.bytes(),
                 LAYOUT.waypoint_bytes()
             );

@@ -73,14 +73,12 @@ pub(super) fn step_a<'w>(
         return Err(PlanError::EmptyMap);
     }
     // the obstacles as runs: the exact geometry every piece of path is checked against
-    let obstacles = Obstacles::build(&free, ws.obstacle_index, ws.obstacle_runs)?;
+    let mut obstacles = Obstacles::build(&free, ws.obstacle_index, ws.obstacle_runs)?;
     // ... and the sure pixels, which settle most tests of that geometry without measuring
     // (unless the layout leaves them out: the same answers, measured)
-    let obstacles = if ws.layout.sure_planes {
-        obstacles.with_sure(SurePixels::build(&free, clearance, ws.sure)?)
-    } else {
-        obstacles
-    };
+    if ws.layout.sure_planes {
+        obstacles.set_sure(SurePixels::build(&free, clearance, ws.sure)?);
+    }
     let mut cs_m = plane_mut(w, h, &mut *cover_w)?;
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);

@@ -177,6 +177,11 @@ impl<'a> Obstacles<'a> {
         Obstacles { sure: Some(sure), ..self }
     }
 
+    /// [`Self::with_sure`] in place.
+    pub(crate) fn set_sure(&mut self, sure: SurePixels<'a>) {
+        self.sure = Some(sure);
+    }
+
     /// Width of the map, px.
     pub fn width(&self) -> usize {
         self.width
