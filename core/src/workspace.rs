@@ -88,9 +88,11 @@ pub const SEGMENTS_EXTRA: usize = 64;
 pub const WAYPOINTS_PER_SEGMENT: usize = 6;
 /// Waypoints budgeted per item by [`WorkspaceLayout::with_lean_waypoints`] (a controller's
 /// output): its two ends, the routes sharing what point targets (one waypoint each) and the
-/// item slots a plan does not fill leave. The largest build of the ten test maps needs 0.3 to
-/// 1.3 waypoints per item slot (03_001: 2 072 for 1 668 slots); a plan that needs more fails
-/// with the capacity error of [`Buffer::Waypoints`], which says how many.
+/// item slots a plan does not fill leave. The ten test maps plan the same down to outputs of 0.3
+/// to 1.3 waypoints per item slot (03_001: 2 072 for 1 668 slots, its largest build). A build
+/// that does not fit fails the plan with the capacity error of [`Buffer::Waypoints`], which says
+/// how many, but for `auto`'s lapped and BCDC builds: those are left out of its choice, which
+/// can change the plan.
 pub const LEAN_WAYPOINTS_PER_SEGMENT: usize = 2;
 /// Completion items budgeted per main segment by [`Needs::for_map`]: enough for the ten test
 /// maps (at most 0.7 per main segment in the plans kept); a room cluttered with small obstacles

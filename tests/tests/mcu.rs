@@ -64,8 +64,8 @@ const KNOWN_OVER_BUDGET: [(&str, &str); 0] = [];
 /// workspace that fits the part: smaller planes and order scratch). The test fails on
 /// any 02 map that does not fit and is not listed, and on a listed one that fits now.
 const KNOWN_F405_MISFITS: [(&str, &str); 2] = [
-    ("02_002__288x288", "the workspace alone (154 KiB) exceeds the 128 KiB SRAM"),
-    ("02_003__300x300", "the workspace alone (160 KiB) exceeds the 128 KiB SRAM"),
+    ("02_002__288x288", "the workspace alone (186 416 B) exceeds the 128 KiB SRAM"),
+    ("02_003__300x300", "the workspace alone (192 944 B) exceeds the 128 KiB SRAM"),
 ];
 
 /// One `mcu:` line.
