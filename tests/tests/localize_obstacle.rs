@@ -40,15 +40,18 @@ fn a_box_the_map_lacks_on_02_003_is_driven_around() {
 #[ignore = "seeds 1-3 of the box: not yet met on every seed (docs/robot.md)"]
 fn a_box_the_map_lacks_on_02_003_is_driven_around_on_every_seed() {
     // The same as the CI test on the seeds fixed beside it (1, 2, 3); `ISOC_BOX_SEEDS` runs a
-    // part of them.
+    // part of them, `ISOC_BOX_FILTER=user_map,floor` turns on the filter's settings named
+    // (`LocalizeConfig::match_user_map`, `map_floor`).
     let seeds: Vec<u64> = std::env::var("ISOC_BOX_SEEDS")
         .unwrap_or_else(|_| "1,2,3".into())
         .split(',')
         .map(|s| s.trim().parse().expect("ISOC_BOX_SEEDS: numbers"))
         .collect();
+    let filter = std::env::var("ISOC_BOX_FILTER").unwrap_or_default();
+    let (match_user_map, map_floor) = (filter.contains("user_map"), filter.contains("floor"));
     let mut failed = Vec::new();
     for seed in seeds {
-        let o = run(&Case { seed, ..boxed(true) });
+        let o = run(&Case { seed, match_user_map, map_floor, ..boxed(true) });
         eprintln!("seed {seed}: {}", o.line());
         if o.collisions > 0 || o.result.is_err() || o.of_plan() < 0.85 {
             failed.push(format!("seed {seed}: {}", o.line()));

@@ -49,6 +49,7 @@ use super::{Estimate, LocalizeConfig, Localizer, RangeMap};
 use crate::robot::{Clock, Driver, Link, LinkError, MissionConfig, RobotError};
 
 mod pieces;
+mod turn_room;
 mod way_out;
 
 /// Moves the mission may spend on reaching one waypoint before it stops the robot and gives up.
@@ -232,6 +233,14 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
                 self.report.guard_stops += 1;
             }
         } else {
+            // (A step off what lies too near to turn beside: its own move, before this one.)
+            self.room_to_turn(mv)?;
+            let index = self.report.moves;
+            let target = Move {
+                left: self.counts.0.saturating_add(mv.left),
+                right: self.counts.1.saturating_add(mv.right),
+                ..*mv
+            };
             self.drv.drive_move(index, &target, self.counts)?;
             self.drv.confirm(index, &target, None)?;
         }

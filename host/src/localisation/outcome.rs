@@ -70,6 +70,8 @@ pub struct LocalizedReport {
     pub first_skipped: Option<usize>,
     /// How far from the plan's start the start search found the robot (mm, degrees).
     pub start_offset: (f64, f64),
+    /// Steps off a wall before a turn that had no room for its drift (`mission::turn_room`).
+    pub step_offs: usize,
 }
 
 /// Why a localized mission stopped.
@@ -126,6 +128,22 @@ pub enum LocalizedError {
         blocker: Blocker,
         /// How far the corner lies beyond it, mm.
         ahead_mm: f64,
+    },
+    /// A turn in place needs room for the centre's drift that the robot cannot gain by a step
+    /// along its heading (`mission::turn_room`).
+    #[error(
+        "no room to turn at ({:.0}, {:.0}) mm after {moves} moves: a turn there may move the body {drift_mm:.1} mm, and it is {short_mm:.1} mm short of room for that beside an obstacle; the robot was stopped",
+        at.0, at.1
+    )]
+    NoRoomToTurn {
+        /// Where the estimate stands, mm.
+        at: (f64, f64),
+        /// Room missing, mm.
+        short_mm: f64,
+        /// The turn's drift (three standard deviations), mm.
+        drift_mm: f64,
+        /// Moves driven.
+        moves: usize,
     },
     /// The journal could not be written: the robot was stopped rather than drive unrecorded.
     #[error(transparent)]

@@ -142,13 +142,26 @@ pub struct Case<'a> {
     pub detour: bool,
     /// The robot put down this far from the plan's start (mm, mm, degrees).
     pub shift: (f64, f64, f64),
+    /// Match the user's map only (`LocalizeConfig::match_user_map`, off by default).
+    pub match_user_map: bool,
+    /// The pixel's variance as a floor (`LocalizeConfig::map_floor`, off by default).
+    pub map_floor: bool,
 }
 
 impl<'a> Case<'a> {
     /// `map`, `odometry`, `seed`, no box, on the start pose, ways around as by default.
     pub fn new(map: &'a str, odometry: Odometry, seed: u64) -> Self {
-        let detour = isoc_host::localisation::mission::LocalizedConfig::default().detour;
-        Self { map, odometry, seed, box_px: None, detour, shift: (0.0, 0.0, 0.0) }
+        let d = isoc_host::localisation::mission::LocalizedConfig::default();
+        Self {
+            map,
+            odometry,
+            seed,
+            box_px: None,
+            detour: d.detour,
+            shift: (0.0, 0.0, 0.0),
+            match_user_map: d.localize.match_user_map,
+            map_floor: d.localize.map_floor,
+        }
     }
 }
 
@@ -158,6 +171,34 @@ struct Truth<'r, 'w> {
     within: usize,
     worst: f64,
     first: Option<(f64, f64)>,
+    /// The last stops (truth and estimate), printed after a collision with `ISOC_LOC_DEBUG`.
+    recent: std::collections::VecDeque<String>,
+    /// The true world (width, height, free, mm a pixel), for the clearance in that report.
+    world: Option<(usize, usize, Vec<bool>, f64)>,
+}
+
+/// Stops kept for the collision report (`ISOC_LOC_DEBUG=<n>` keeps `n`).
+fn recent_stops() -> usize {
+    std::env::var("ISOC_LOC_DEBUG").ok().and_then(|v| v.parse().ok()).unwrap_or(12)
+}
+
+/// The distance from `(x, y)` to the nearest occupied square of `world` (w × h, `res` mm a
+/// pixel) within 40 px, mm (the simulator's exact rule: point to square).
+fn clearance_mm(world: &(usize, usize, Vec<bool>, f64), x: f64, y: f64) -> f64 {
+    let (w, h, free, res) = world;
+    let (cx, cy) = (x / res, y / res);
+    let mut best = f64::INFINITY;
+    let (c0, r0) = ((cx as i64 - 40).max(0), (cy as i64 - 40).max(0));
+    for r in r0..(cy as i64 + 41).min(*h as i64) {
+        for c in c0..(cx as i64 + 41).min(*w as i64) {
+            if !free[r as usize * w + c as usize] {
+                let dx = (c as f64 - cx).max(cx - (c as f64 + 1.0)).max(0.0);
+                let dy = (r as f64 - cy).max(cy - (r as f64 + 1.0)).max(0.0);
+                best = best.min(dx.hypot(dy) * res);
+            }
+        }
+    }
+    best
 }
 
 impl StopObserver for Truth<'_, '_> {
@@ -165,6 +206,27 @@ impl StopObserver for Truth<'_, '_> {
         let p = self.robot.borrow().fw.pose();
         let e = s.estimate;
         let err = (p.x_mm - e.pose.x_mm).hypot(p.y_mm - e.pose.y_mm);
+        if std::env::var_os("ISOC_LOC_DEBUG").is_some() {
+            if self.recent.len() >= recent_stops() {
+                self.recent.pop_front();
+            }
+            let clear = self.world.as_ref().map_or(f64::NAN, |w| clearance_mm(w, p.x_mm, p.y_mm));
+            self.recent.push_back(format!(
+                "stop {} corner {} after {:?}: clearance {clear:.2} mm, true ({:.1}, {:.1}, {:.1} deg), estimate ({:.1}, {:.1}, {:.1} deg) +-{:.1} mm, off {:.1} mm; ir {:?}",
+                self.stops + 1,
+                s.corner,
+                s.kind,
+                p.x_mm,
+                p.y_mm,
+                p.heading.to_degrees(),
+                e.pose.x_mm,
+                e.pose.y_mm,
+                e.pose.heading_rad.to_degrees(),
+                e.spread_mm,
+                err,
+                s.readings.ir
+            ));
+        }
         self.stops += 1;
         self.within += usize::from(err <= 3.0 * e.spread_mm);
         self.worst = self.worst.max(err);
@@ -225,14 +287,30 @@ pub fn run(case: &Case<'_>) -> Outcome {
     let mission = load_mission(&args).expect("the plan passes the checks");
     let mut setup = LocalizedSetup::new(&args, &mission).expect("the map loads");
     setup.config_mut().detour = case.detour;
+    setup.config_mut().localize.match_user_map = case.match_user_map;
+    setup.config_mut().localize.map_floor = case.map_floor;
     let stop = AtomicBool::new(false);
-    let mut truth = Truth { robot: &robot, stops: 0, within: 0, worst: 0.0, first: None };
+    let mut truth = Truth {
+        robot: &robot,
+        stops: 0,
+        within: 0,
+        worst: 0.0,
+        first: None,
+        recent: Default::default(),
+        world: Some((w, h, free.clone(), res)),
+    };
     let result = setup
         .send(&mut link, &stop, &mut truth, isoc_e2e::quiet())
         .map(|rep| isoc_host::cmd::send::localize::done_text(&rep))
         .map_err(|e| e.to_string());
     let (stops, within, worst, first) = (truth.stops, truth.within, truth.worst, truth.first);
     let r = robot.borrow();
+    if std::env::var_os("ISOC_LOC_DEBUG").is_some() && !r.probe.collisions.is_empty() {
+        for line in &truth.recent {
+            eprintln!("{line}");
+        }
+        eprintln!("collisions: {:?}", r.probe.collisions);
+    }
     let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
     let plan_start = (plan.start_px[0] * res, plan.start_px[1] * res);
     let judge = |path: &[(f64, f64)]| {
@@ -302,7 +380,15 @@ pub fn run_interrupted(case: &Case<'_>, interrupt_at: usize) -> (String, u8, Out
     let (p, m, j) =
         (plan_path.to_str().unwrap(), map_path.to_str().unwrap(), journal.to_str().unwrap());
     let stop = AtomicBool::new(false);
-    let truth = Truth { robot: &robot, stops: 0, within: 0, worst: 0.0, first: None };
+    let truth = Truth {
+        robot: &robot,
+        stops: 0,
+        within: 0,
+        worst: 0.0,
+        first: None,
+        recent: Default::default(),
+        world: None,
+    };
     let mut obs = Interrupt { truth, at: Some(interrupt_at), flag: &stop };
     let send = |resume: bool,
                 link: &mut Link<_, _>,

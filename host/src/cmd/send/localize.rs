@@ -273,6 +273,9 @@ pub fn hint_with_journal(e: &LocalizedError, journal: Option<&Path>) -> Option<S
         LocalizedError::Blocked { .. } => Some(format!(
             "the robot was stopped before an obstacle the map does not show: take it away (or add it to the map and plan again), then {again}"
         )),
+        LocalizedError::NoRoomToTurn { .. } => Some(format!(
+            "the robot was stopped beside an obstacle, too near to turn safely: move it a few centimetres clear by hand, then {over}"
+        )),
         LocalizedError::Guard(_) => Some(format!(
             "the robot was stopped: check it was not reset or moved by hand, then {again}"
         )),

@@ -1,0 +1,158 @@
+//! Room to turn: a rotation in place is not quite in place. With wheels whose travels differ
+//! from what the counters say (the diameter ratio the filter has not pinned down, the slip on
+//! the ramps, the travel noise), the centre moves while the robot turns, and a robot that turns
+//! again and again beside a wall (the scans before a way around, the ways out) walks towards it
+//! a little with every turn. On 02_003 with a box the map lacks (seed 2, `match_user_map` and
+//! `map_floor` on) some hundred and fifty turns at one spot took the body from 5 mm to contact
+//! with a mapped wall: the collision of `docs/robot.md`.
+//!
+//! # The rule
+//! A turn whose wheels travel `s` each moves the centre by half the difference of their
+//! errors: at most `δ = s (3/√2 · hypot(slip, travel noise) + 3/2 · σ_E)` (three standard
+//! deviations of each wheel's relative error, `σ_E` the ratio's uncertainty), [`turn_drift_mm`].
+//! It is driven only where the working map (with the marks) keeps the body, three standard
+//! deviations of the estimate's position and `δ` clear of the centre ([`Run::room_to_turn`]).
+//! Elsewhere the robot first steps straight along its heading, forwards or backwards, whichever
+//! gains that room sooner without coming nearer to anything on the way, guarded by the IR
+//! sensors of that side ([`super::super::guard`]). If neither does within a body's radius the
+//! mission stops there, saying so ([`LocalizedError::NoRoomToTurn`]).
+
+use std::f64::consts::FRAC_1_SQRT_2;
+use std::io::{Read, Write};
+
+use khepera_protocol::motion::{wheel_factors, Move, MoveKind, Pose};
+
+use super::super::guard::{self, Guarded};
+use super::super::Estimate;
+use super::{LocalizedError, Run};
+use crate::robot::Clock;
+
+/// Steps off a wall before one turn: the first gains the room the estimate asks for; a second
+/// covers what the first step's own uncertainty added.
+pub const MAX_STEP_OFFS: usize = 2;
+
+/// How far the centre may move while the wheels travel `s_mm` each for a turn in place (three
+/// standard deviations, the module notes), mm.
+pub fn turn_drift_mm(e: &Estimate, travel_noise: f64, s_mm: f64) -> f64 {
+    s_mm.abs() * (3.0 * FRAC_1_SQRT_2 * e.slip.hypot(travel_noise) + 1.5 * e.ratio_spread)
+}
+
+impl<P: Read + Write, C: Clock> Run<'_, P, C> {
+    /// The room a turn leaves on the working map where the estimate `e` stands: the clearance
+    /// less the body, 3σ of the position and the turn's drift for wheel travels of `s_mm`, mm
+    /// (negative: the turn may touch).
+    fn turn_slack_mm(&self, e: &Estimate, at: (f64, f64), s_mm: f64) -> f64 {
+        let r = self.cfg.localize.sensors.body_radius_mm;
+        let drift = turn_drift_mm(e, self.cfg.localize.travel_noise, s_mm);
+        self.loc.map().clearance_mm(at.0, at.1) - r - 3.0 * e.spread_mm - drift
+    }
+
+    /// Before the rotation `mv` (counts relative to where the robot stands): step off what lies
+    /// within the body, 3σ and the turn's drift (the module notes).
+    pub(super) fn room_to_turn(&mut self, mv: &Move) -> Result<(), LocalizedError> {
+        let mm = self.cfg.mission.drive.mm_per_pulse;
+        let s = 0.5 * (f64::from(mv.left).abs() + f64::from(mv.right).abs()) * mm;
+        let r = self.cfg.localize.sensors.body_radius_mm;
+        let px = self.loc.map().mm_per_px();
+        for _ in 0..MAX_STEP_OFFS {
+            let e = self.loc.estimate();
+            let here = (e.pose.x_mm, e.pose.y_mm);
+            let slack = self.turn_slack_mm(&e, here, s);
+            if slack >= 0.0 {
+                return Ok(());
+            }
+            // The shortest step along the heading, either way, after which the turn has its
+            // room, and on which the centre never comes nearer to the map and the marks than it
+            // stands (in half pixels).
+            let h = e.pose.heading_rad;
+            let keep = self.loc.map().clearance_mm(here.0, here.1);
+            let step = |sign: f64| {
+                let mut t = 0.0;
+                while t < r {
+                    t = (t + 0.5 * px).min(r);
+                    let p = (here.0 + sign * t * h.cos(), here.1 + sign * t * h.sin());
+                    if self.loc.map().clearance_mm(p.0, p.1) < keep {
+                        return None;
+                    }
+                    if self.turn_slack_mm(&e, p, s) >= 0.0 {
+                        return Some(t);
+                    }
+                }
+                None
+            };
+            let best = match (step(1.0), step(-1.0)) {
+                (Some(f), Some(b)) => Some(if f <= b { f } else { -b }),
+                (Some(f), None) => Some(f),
+                (None, Some(b)) => Some(-b),
+                (None, None) => None,
+            };
+            let Some(t) = best else {
+                return Err(self.no_room(&e, slack, s));
+            };
+            if !self.step_straight(&e, t)? {
+                return Err(self.no_room(&e, slack, s));
+            }
+        }
+        let e = self.loc.estimate();
+        let slack = self.turn_slack_mm(&e, (e.pose.x_mm, e.pose.y_mm), s);
+        if slack >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.no_room(&e, slack, s))
+        }
+    }
+
+    fn no_room(&self, e: &Estimate, slack: f64, s_mm: f64) -> LocalizedError {
+        LocalizedError::NoRoomToTurn {
+            at: (e.pose.x_mm, e.pose.y_mm),
+            short_mm: -slack,
+            drift_mm: turn_drift_mm(e, self.cfg.localize.travel_noise, s_mm),
+            moves: self.report.moves,
+        }
+    }
+
+    /// Drive `t_mm` straight along the heading of `e` (backwards if negative), guarded by the
+    /// IR sensors of that side, and tell the filter. `false` if the guard stopped it short.
+    fn step_straight(&mut self, e: &Estimate, t_mm: f64) -> Result<bool, LocalizedError> {
+        let drive = self.drive_config(e);
+        let (fl, fr) = wheel_factors(&drive);
+        let counts = |f: f64| (t_mm / (drive.mm_per_pulse * f)).round() as i32;
+        let (dl, dr) = (counts(fl), counts(fr));
+        if dl == 0 && dr == 0 {
+            return Ok(true);
+        }
+        let p = e.pose;
+        let after = Pose::new(
+            p.x_mm + t_mm * p.heading_rad.cos(),
+            p.y_mm + t_mm * p.heading_rad.sin(),
+            p.heading_rad,
+        );
+        let target = Move {
+            left: self.counts.0.saturating_add(dl),
+            right: self.counts.1.saturating_add(dr),
+            kind: MoveKind::Straight,
+            pose_after: after,
+            pose_counts: after,
+        };
+        let (cfg, model) = (self.cfg.mission, self.cfg.localize.sensors);
+        let index = self.report.moves;
+        let link = self.drv.link();
+        let end =
+            guard::drive_straight(link, &cfg, &model, index, &target, self.counts, self.stop)?;
+        let now = self.drv.link().read_counters()?;
+        self.loc.predict(
+            i64::from(now.0) - i64::from(self.counts.0),
+            i64::from(now.1) - i64::from(self.counts.1),
+        );
+        self.counts = now;
+        self.report.moves += 1;
+        self.report.step_offs += 1;
+        Ok(match end {
+            Guarded::Reached => true,
+            Guarded::Stopped { .. } => {
+                self.report.guard_stops += 1;
+                false
+            }
+        })
+    }
+}
