@@ -578,6 +578,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
             && run.cfg.detour
             && run.unseen.has_marks()
             && !super::detour::clear(&run.planning_map(), here, goal, body)
+            && !run.leaves(here, goal, body)
         {
             if !run.scanned_here(here) {
                 run.scan(corner, aim)?;

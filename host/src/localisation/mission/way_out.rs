@@ -12,6 +12,38 @@ use super::{LocalizedError, Run};
 use crate::robot::Clock;
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
+    /// The ring around the robot the estimate `e` cannot resolve: its disc, carved less 3σ at
+    /// the body's reach and then dilated by 3σ of position, and a pixel, mm. What lies within
+    /// it on the planning map is the readings' word, not the map's ([`super::escape`]).
+    pub(super) fn unresolved_mm(&self, e: &Estimate) -> f64 {
+        let r = self.cfg.localize.sensors.body_radius_mm;
+        r + 2.0 * guard::GUARD_SIGMAS * e.spread_mm
+            + guard::GUARD_SIGMAS * r * e.spread_rad
+            + self.loc.map().mm_per_px()
+    }
+
+    /// May a straight from `here` to `goal` that starts nearer than `body_mm` to the planning
+    /// map leave by it? The way out's rule for a step ([`super::escape`]): no square of the
+    /// planning map beyond the unresolved ring comes within `body_mm` of it, and on the map
+    /// with the marks it comes no nearer than the robot stands (nor within the body and 3σ where
+    /// it stands farther), and it is at most a body's radius long. The way around's first legs
+    /// from such a start are such steps
+    /// ([`super::super::detour::way_around`]).
+    pub(super) fn leaves(&self, here: (f64, f64), goal: (f64, f64), body_mm: f64) -> bool {
+        let e = self.loc.estimate();
+        let plan = self.planning_map();
+        let len = (goal.0 - here.0).hypot(goal.1 - here.1);
+        // (At most a body's radius, as a step of the way out: then the robot reads again.)
+        let r = self.cfg.localize.sensors.body_radius_mm;
+        if len <= 0.0 || len > r || plan.clearance_mm(here.0, here.1) >= body_mm {
+            return false;
+        }
+        let d = ((goal.0 - here.0) / len, (goal.1 - here.1) / len);
+        let near = self.unresolved_mm(&e);
+        escape::step_limit(&plan, here, d, body_mm, near, len) >= len
+            && escape::real_limit(self.loc.map(), here, d, body_mm + 3.0 * e.spread_mm, len) >= len
+    }
+
     /// A way out of the unseen ground, checked by the sensors as it goes ([`super::escape`]):
     /// until the way around's rule holds where the robot stands, face the way out, look into
     /// the gaps, read, and drive at most what the readings and the body rule allow. `Ok(true)`
@@ -32,16 +64,15 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             // The body and 3σ of a piece's drift; the ring the estimate cannot resolve: the
             // disc carved less 3σ at the body's reach, then dilated by 3σ of position.
             let body = r + 3.0 * self.cfg.lateral_sigma_mm;
-            let near = |e: &Estimate| {
-                r + 2.0 * guard::GUARD_SIGMAS * e.spread_mm
-                    + guard::GUARD_SIGMAS * r * e.spread_rad
-                    + px
-            };
             let real_body = body + 3.0 * e.spread_mm;
             let search = 2.0 * self.unseen.reach_mm();
-            let Some(out) =
-                escape::way_out(&plan, self.loc.map(), here, (need, body, near(&e)), search)
-            else {
+            let Some(out) = escape::way_out(
+                &plan,
+                self.loc.map(),
+                here,
+                (need, body, self.unresolved_mm(&e)),
+                search,
+            ) else {
                 break;
             };
             let drive = self.drive_config(&e);
@@ -71,7 +102,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             let step = to_out
                 .min(r)
                 .min(seen - stopping)
-                .min(escape::step_limit(&plan, here, d, body, near(&e), r))
+                .min(escape::step_limit(&plan, here, d, body, self.unresolved_mm(&e), r))
                 .min(escape::real_limit(self.loc.map(), here, d, real_body, r));
             if step < px {
                 break;
