@@ -12,10 +12,9 @@
 #   map's mission (tests/tests/all_maps.rs);
 # - issue 24's matrix of `isoc send --localize` (tests/tests/localize_matrix.rs: 150 runs in
 #   simulated time, about an hour) and the six start placements (localize_start.rs);
-# - the real-time reset matrix on the real programs (scripts/reset-matrix.sh);
-# - last, issue 24's unmapped box on seeds 1-3 (localize_obstacle.rs, ignored): it fails today
-#   on seeds 2 and 3 (docs/robot.md says why), so it runs after everything else and its
-#   failure is the job's honest verdict on that bar.
+# - issue 24's unmapped box on seeds 1-3, and on seed 2 with the filter's two optional settings
+#   (localize_obstacle.rs, ignored; CI drives seed 1);
+# - the real-time reset matrix on the real programs (scripts/reset-matrix.sh).
 # The peer comparison (scripts/peer/against_the_peer.sh) needs the outside judge and is run on
 # its own (docs/bench.md, "Against the peer").
 set -euo pipefail
@@ -29,15 +28,13 @@ step "ignored tests: core timings and map reports (release), every map's mission
 cargo test --release -p isoc-core --lib -- --ignored --nocapture
 cargo test -p isoc-e2e --test e2e all_maps:: -- --ignored --nocapture
 
-step "issue 24's localisation matrix (five maps, ten robots, three seeds) and six start placements"
+step "issue 24's localisation matrix (five maps, ten robots, three seeds), six start placements, the box on every seed"
 cargo test -p isoc-e2e --test e2e localize_matrix:: -- --ignored --nocapture
 cargo test -p isoc-e2e --test e2e localize_start:: -- --ignored --nocapture
+cargo test -p isoc-e2e --test e2e localize_obstacle:: -- --ignored --nocapture
 
 step "the real-time reset matrix"
 bash scripts/reset-matrix.sh
-
-step "issue 24's unmapped box on seeds 1, 2 and 3 (fails today on 2 and 3: docs/robot.md)"
-cargo test -p isoc-e2e --test e2e localize_obstacle:: -- --ignored --nocapture
 
 echo
 echo "slow job passed"

@@ -37,7 +37,7 @@ fn a_box_the_map_lacks_on_02_003_is_driven_around() {
 }
 
 #[test]
-#[ignore = "seeds 1-3 of the box: not yet met on every seed (docs/robot.md)"]
+#[ignore = "seeds 1-3 of the box, about four minutes: scripts/slow.sh (CI drives seed 1)"]
 fn a_box_the_map_lacks_on_02_003_is_driven_around_on_every_seed() {
     // The same as the CI test on the seeds fixed beside it (1, 2, 3); `ISOC_BOX_SEEDS` runs a
     // part of them, `ISOC_BOX_FILTER=user_map,floor` turns on the filter's settings named
@@ -58,4 +58,19 @@ fn a_box_the_map_lacks_on_02_003_is_driven_around_on_every_seed() {
         }
     }
     assert!(failed.is_empty(), "{failed:#?}");
+}
+
+#[test]
+#[ignore = "about two minutes: scripts/slow.sh"]
+fn with_the_filter_matching_the_user_map_and_its_pixel_floor_the_box_is_never_touched() {
+    // Seed 2 with `match_user_map` and `map_floor` on once turned in place some hundred and
+    // fifty times beside a mapped wall and touched it (the turn's drift, docs/robot.md). Any
+    // setting a user can pick: 0 collisions, and the mission completes or stops saying why.
+    let case = Case { seed: 2, match_user_map: true, map_floor: true, ..boxed(true) };
+    let o = run(&case);
+    eprintln!("{}", o.line());
+    assert_eq!(o.collisions, 0, "{}", o.line());
+    if let Err(e) = &o.result {
+        assert!(e.contains("the robot was stopped"), "{e}");
+    }
 }

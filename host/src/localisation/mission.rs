@@ -93,9 +93,9 @@ pub struct LocalizedConfig {
     pub margin_mm: f64,
     /// Drive around what blocks a leg (else stop the mission there, clear of it): planned on
     /// the working map with the ground around what was seen taken as occupied until the rays
-    /// see it free ([`super::unseen`]), after a scan to either side. Off by default: on the
-    /// speckled 03_001 (typical errors, seed 1) the ways around the points marked there ended
-    /// in "localization lost" at waypoint 368, where without them the mission completes.
+    /// see it free ([`super::unseen`]), after a scan to either side. On by default (a box the
+    /// map lacks on 02_003: 0 collisions and 86-87 % of the plan's coverage on seeds 1-3,
+    /// docs/robot.md).
     pub detour: bool,
     /// Search the start pose from the readings before the first move
     /// ([`super::start_search`]); else the filter starts from the plan's start with
@@ -115,7 +115,7 @@ impl Default for LocalizedConfig {
             lateral_sigma_mm: 1.5,
             us_repeats: 1,
             margin_mm: 0.0,
-            detour: false,
+            detour: true,
             search_start: true,
         }
     }

@@ -8,8 +8,11 @@
 //!
 //! # The rule
 //! A turn whose wheels travel `s` each moves the centre by half the difference of their
-//! errors: at most `δ = s (3/√2 · hypot(slip, travel noise) + 3/2 · σ_E)` (three standard
-//! deviations of each wheel's relative error, `σ_E` the ratio's uncertainty), [`turn_drift_mm`].
+//! errors. Each wheel's relative error has the standard deviation `hypot(slip, travel noise)`
+//! (the slip counted over the whole travel, not only the ramps it acts on), so the half
+//! difference has `1/√2` of it; the ratio's uncertainty `σ_E` adds `s σ_E / 2`. Three standard
+//! deviations of each: `δ = s (3/√2 · hypot(slip, travel noise) + 3/2 · σ_E)`
+//! ([`turn_drift_mm`]; 3.8 mm for a half turn at the default slip of 1.2 %).
 //! It is driven only where the working map (with the marks) keeps the body, three standard
 //! deviations of the estimate's position and `δ` clear of the centre ([`Run::room_to_turn`]).
 //! Elsewhere the robot first steps straight along its heading, forwards or backwards, whichever
