@@ -13,11 +13,14 @@
 //! difference has `1/√2` of it; the ratio's uncertainty `σ_E` adds `s σ_E / 2`. Three standard
 //! deviations of each: `δ = s (3/√2 · hypot(slip, travel noise) + 3/2 · σ_E)`
 //! ([`turn_drift_mm`]; 3.8 mm for a half turn at the default slip of 1.2 %).
-//! It is driven only where the working map (with the marks) keeps the body, three standard
-//! deviations of the estimate's position and `δ` clear of the centre ([`Run::room_to_turn`]).
+//! It is driven where the working map (with the marks) keeps the body, three standard
+//! deviations of the estimate's position and `δ` clear of the centre, or where no IR reading
+//! of the last stop admits an obstacle that near (a flat one within `δ` of the rim is always
+//! seen saturated by the ray nearest its normal: [`Run::room_to_turn`]).
 //! Elsewhere the robot first steps straight along its heading, forwards or backwards, whichever
-//! gains that room sooner without coming nearer to anything on the way, guarded by the IR
-//! sensors of that side ([`super::super::guard`]). If neither does within a body's radius the
+//! gains that room sooner with nothing of the working map ahead within the body and 3σ (beyond
+//! the ring the estimate cannot resolve, as a step of the way out), guarded by the IR sensors
+//! of that side ([`super::super::guard`]). If neither does within a body's radius the
 //! mission stops there, saying so ([`LocalizedError::NoRoomToTurn`]).
 
 use std::f64::consts::FRAC_1_SQRT_2;
@@ -25,6 +28,7 @@ use std::io::{Read, Write};
 
 use khepera_protocol::motion::{wheel_factors, Move, MoveKind, Pose};
 
+use super::super::escape;
 use super::super::guard::{self, Guarded};
 use super::super::Estimate;
 use super::{LocalizedError, Run};
@@ -50,6 +54,20 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         self.loc.map().clearance_mm(at.0, at.1) - r - 3.0 * e.spread_mm - drift
     }
 
+    /// Do the last stop's IR readings admit something within `drift_mm` of the rim? A flat
+    /// obstacle that near is seen by the ray nearest its normal, at most half the widest gap
+    /// between the rays (45°) off it, within `(r + drift) / cos 22.5° - r` of the rim; a reading
+    /// whose nearest admitted distance ([`guard::nearest_mm`]) is below that may be it. No
+    /// readings: it may.
+    fn ir_admits_within(&self, drift_mm: f64) -> bool {
+        let m = self.cfg.localize.sensors;
+        let r = m.body_radius_mm;
+        let reach = (r + drift_mm) / (std::f64::consts::PI / 8.0).cos() - r;
+        self.last_ir.is_none_or(|ir| {
+            ir.iter().any(|&v| guard::nearest_mm(&m, v).is_some_and(|d| d <= reach))
+        })
+    }
+
     /// Before the rotation `mv` (counts relative to where the robot stands): step off what lies
     /// within the body, 3σ and the turn's drift (the module notes).
     pub(super) fn room_to_turn(&mut self, mv: &Move) -> Result<(), LocalizedError> {
@@ -61,22 +79,25 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             let e = self.loc.estimate();
             let here = (e.pose.x_mm, e.pose.y_mm);
             let slack = self.turn_slack_mm(&e, here, s);
-            if slack >= 0.0 {
+            let drift = turn_drift_mm(&e, self.cfg.localize.travel_noise, s);
+            if slack >= 0.0 || !self.ir_admits_within(drift) {
                 return Ok(());
             }
             // The shortest step along the heading, either way, after which the turn has its
-            // room, and on which the centre never comes nearer to the map and the marks than it
-            // stands (in half pixels).
+            // room, and on which no square of the working map ahead comes within the body and
+            // 3σ of it, leaving out those within the ring the estimate cannot resolve (the way
+            // out's rule, [`super::super::escape::step_limit`]: that ring is the readings'
+            // word, and the guard reads them as it goes).
             let h = e.pose.heading_rad;
-            let keep = self.loc.map().clearance_mm(here.0, here.1);
+            let near = self.unresolved_mm(&e);
+            let body = r + 3.0 * e.spread_mm;
             let step = |sign: f64| {
+                let d = (sign * h.cos(), sign * h.sin());
+                let free = escape::step_limit(self.loc.map(), here, d, body, near, r);
                 let mut t = 0.0;
-                while t < r {
-                    t = (t + 0.5 * px).min(r);
-                    let p = (here.0 + sign * t * h.cos(), here.1 + sign * t * h.sin());
-                    if self.loc.map().clearance_mm(p.0, p.1) < keep {
-                        return None;
-                    }
+                while t < free {
+                    t = (t + 0.5 * px).min(free);
+                    let p = (here.0 + t * d.0, here.1 + t * d.1);
                     if self.turn_slack_mm(&e, p, s) >= 0.0 {
                         return Some(t);
                     }
@@ -98,7 +119,9 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         }
         let e = self.loc.estimate();
         let slack = self.turn_slack_mm(&e, (e.pose.x_mm, e.pose.y_mm), s);
-        if slack >= 0.0 {
+        if slack >= 0.0
+            || !self.ir_admits_within(turn_drift_mm(&e, self.cfg.localize.travel_noise, s))
+        {
             Ok(())
         } else {
             Err(self.no_room(&e, slack, s))
