@@ -49,6 +49,7 @@ use super::{Estimate, LocalizeConfig, Localizer, RangeMap};
 use crate::robot::{Clock, Driver, Link, LinkError, MissionConfig, RobotError};
 
 mod pieces;
+mod turn_room;
 mod way_out;
 
 /// Moves the mission may spend on reaching one waypoint before it stops the robot and gives up.
@@ -92,9 +93,9 @@ pub struct LocalizedConfig {
     pub margin_mm: f64,
     /// Drive around what blocks a leg (else stop the mission there, clear of it): planned on
     /// the working map with the ground around what was seen taken as occupied until the rays
-    /// see it free ([`super::unseen`]), after a scan to either side. Off by default: on the
-    /// speckled 03_001 (typical errors, seed 1) the ways around the points marked there ended
-    /// in "localization lost" at waypoint 368, where without them the mission completes.
+    /// see it free ([`super::unseen`]), after a scan to either side. On by default (a box the
+    /// map lacks on 02_003: 0 collisions and 86-87 % of the plan's coverage on seeds 1-3,
+    /// docs/robot.md).
     pub detour: bool,
     /// Search the start pose from the readings before the first move
     /// ([`super::start_search`]); else the filter starts from the plan's start with
@@ -114,7 +115,7 @@ impl Default for LocalizedConfig {
             lateral_sigma_mm: 1.5,
             us_repeats: 1,
             margin_mm: 0.0,
-            detour: false,
+            detour: true,
             search_start: true,
         }
     }
@@ -232,6 +233,14 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
                 self.report.guard_stops += 1;
             }
         } else {
+            // (A step off what lies too near to turn beside: its own move, before this one.)
+            self.room_to_turn(mv)?;
+            let index = self.report.moves;
+            let target = Move {
+                left: self.counts.0.saturating_add(mv.left),
+                right: self.counts.1.saturating_add(mv.right),
+                ..*mv
+            };
             self.drv.drive_move(index, &target, self.counts)?;
             self.drv.confirm(index, &target, None)?;
         }
@@ -569,6 +578,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
             && run.cfg.detour
             && run.unseen.has_marks()
             && !super::detour::clear(&run.planning_map(), here, goal, body)
+            && !run.leaves(here, goal, body)
         {
             if !run.scanned_here(here) {
                 run.scan(corner, aim)?;

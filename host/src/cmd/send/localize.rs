@@ -213,9 +213,14 @@ pub fn done_text(r: &LocalizedReport) -> String {
             r.skipped
         )
     });
+    let step_offs = if r.step_offs == 0 {
+        String::new()
+    } else {
+        format!("; {} steps off an obstacle to have room to turn", r.step_offs)
+    };
     let (off_mm, off_deg) = r.start_offset;
     format!(
-        "isoc send: mission complete (localized): robot found {off_mm:.0} mm, {off_deg:.1}° from the plan's start; {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{guard}{left_out}{learnt}",
+        "isoc send: mission complete (localized): robot found {off_mm:.0} mm, {off_deg:.1}° from the plan's start; {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{guard}{step_offs}{left_out}{learnt}",
         r.moves,
         r.rotations,
         r.stops,
@@ -272,6 +277,9 @@ pub fn hint_with_journal(e: &LocalizedError, journal: Option<&Path>) -> Option<S
         )),
         LocalizedError::Blocked { .. } => Some(format!(
             "the robot was stopped before an obstacle the map does not show: take it away (or add it to the map and plan again), then {again}"
+        )),
+        LocalizedError::NoRoomToTurn { .. } => Some(format!(
+            "the robot was stopped beside an obstacle, too near to turn safely: move it a few centimetres clear by hand, then {over}"
         )),
         LocalizedError::Guard(_) => Some(format!(
             "the robot was stopped: check it was not reset or moved by hand, then {again}"
