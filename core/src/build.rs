@@ -273,11 +273,25 @@ pub(crate) fn cut_lanes_within(
     // the exact test's scratch: the order's scratch is idle while lanes are cut
     let capacity = bufs.order_scratch.len();
     let needed = PIECE_INTERVAL_WORDS;
-    let (intervals, _) = lend_piece_intervals(bufs.order_scratch).ok_or(CapacityError {
+    let (intervals, rest) = lend_piece_intervals(bufs.order_scratch).ok_or(CapacityError {
         buffer: Buffer::Scratch,
         needed,
         capacity,
     })?;
+    // lanes inside the laps (the clearance grown): sure pixels at that radius for this cut, or
+    // every test measures every run within reach; in the covered-area plane (idle while lanes
+    // are cut) and the scratch after the intervals (answers unchanged: `grown.rs`)
+    let grown;
+    let space = if space.clearance > scene.space.clearance {
+        let coarse = u64_words(rest);
+        grown = space
+            .obstacles
+            .with_grown_sure(space.clearance, bufs.cover.words_mut(), coarse)
+            .map(|obstacles| Space { obstacles, ..*space });
+        grown.as_ref().unwrap_or(space)
+    } else {
+        space
+    };
     let mut k = 0usize;
     let n = cut_main_segments(space, &scene.ext, &beam, intervals, |s| {
         if let Some(slot) = segs.get_mut(k) {
@@ -287,6 +301,15 @@ pub(crate) fn cut_lanes_within(
     });
     CapacityError::check(Buffer::Items, n, segs.len())?;
     Ok(n)
+}
+
+/// The `u64` words within `words` (from its first 8-byte boundary).
+fn u64_words(words: &mut [u32]) -> &mut [u64] {
+    let skip = usize::from(!(words.as_ptr() as usize).is_multiple_of(core::mem::align_of::<u64>()));
+    let skip = skip.min(words.len());
+    let words = &mut words[skip..];
+    let even = words.len() & !1;
+    bytemuck::try_cast_slice_mut(&mut words[..even]).unwrap_or_default()
 }
 
 /// Lane spacing for robot width `w`: a quarter pixel under `w`, so the pixel centres midway

@@ -38,6 +38,7 @@ use crate::geometry::Point;
 use crate::grid::bitplane::{words_per_row, BitPlane};
 use crate::grid::morph::{for_each_run_by, last_word_mask};
 
+mod grown;
 mod sure;
 pub use sure::{sure_words, SurePixels, SURE_MARGIN_PX};
 use sure::{Grouping, Verdict, Walk};

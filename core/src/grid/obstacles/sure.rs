@@ -46,7 +46,30 @@ const SURE_REACH_PX: f64 = 0.002;
 const HALF_DIAGONAL_PX: f64 = core::f64::consts::FRAC_1_SQRT_2;
 
 /// Side of the blocks of [`SurePixels`]' coarse plane, px.
-const COARSE_PX: usize = 8;
+pub(super) const COARSE_PX: usize = 8;
+
+/// `u64` words of the coarse plane of a `width` x `height` map.
+pub(super) const fn coarse_words(width: usize, height: usize) -> usize {
+    plane_words(width.div_ceil(COARSE_PX), height.div_ceil(COARSE_PX))
+}
+
+/// The coarse plane of `clear` into `coarse`: a block whose every pixel is sure clear (blocks
+/// the map's edge cuts are not: their pixels are near the outside anyway).
+pub(super) fn fill_coarse(clear: &BitPlane, coarse: &mut BitPlaneMut) {
+    coarse.clear();
+    for by in 0..clear.height() / COARSE_PX {
+        for bx in 0..clear.width() / COARSE_PX {
+            let (x0, y0) = (bx * COARSE_PX, by * COARSE_PX);
+            let full = (y0..y0 + COARSE_PX).all(|y| {
+                let byte = clear.row(y)[x0 / 64] >> (x0 % 64) & 0xff;
+                byte == 0xff
+            });
+            if full {
+                coarse.set(bx as i32, by as i32, true);
+            }
+        }
+    }
+}
 
 /// `u64` words the planes of a `width` x `height` map take: the two planes and the coarse one.
 pub const fn sure_words(width: usize, height: usize) -> usize {
@@ -172,23 +195,8 @@ impl<'a> SurePixels<'a> {
             } else {
                 blocked.clear();
             }
-            // the coarse plane: a block whose every pixel is sure clear (blocks the map's edge
-            // cuts are not: their pixels are near the outside anyway)
             let mut coarse = BitPlaneMut::new(gw, gh, &mut *gwords).ok_or(misfit)?;
-            coarse.clear();
-            let clear = clear.view();
-            for by in 0..h / COARSE_PX {
-                for bx in 0..w / COARSE_PX {
-                    let (x0, y0) = (bx * COARSE_PX, by * COARSE_PX);
-                    let full = (y0..y0 + COARSE_PX).all(|y| {
-                        let byte = clear.row(y)[x0 / 64] >> (x0 % 64) & 0xff;
-                        byte == 0xff
-                    });
-                    if full {
-                        coarse.set(bx as i32, by as i32, true);
-                    }
-                }
-            }
+            fill_coarse(&clear.view(), &mut coarse);
         }
         Ok(SurePixels {
             clear: BitPlane::new(w, h, cw).ok_or(misfit)?,
@@ -197,6 +205,22 @@ impl<'a> SurePixels<'a> {
             r: f64::from(r),
             reach: patch_reach(f64::from(r)),
         })
+    }
+
+    /// Planes made elsewhere for radius `r` (`grown.rs`: they must keep the definitions).
+    pub(super) fn from_planes(
+        clear: BitPlane<'a>,
+        blocked: BitPlane<'a>,
+        coarse: BitPlane<'a>,
+        r: f32,
+    ) -> SurePixels<'a> {
+        let r = f64::from(r);
+        SurePixels { clear, blocked, coarse, r, reach: patch_reach(r) }
+    }
+
+    /// The radius the planes were built for.
+    pub(super) fn radius(&self) -> f64 {
+        self.r
     }
 
     /// Whether the planes answer for radius `r`.

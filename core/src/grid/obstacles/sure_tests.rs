@@ -24,7 +24,7 @@ fn brute_square_clearance(plane: &BitPlane, x: i32, y: i32) -> f64 {
 }
 
 /// A map with walls, a diagonal wall (a staircase), specks and blocks.
-fn rooms(w: usize, h: usize, seed: u64) -> Vec<u64> {
+pub(super) fn rooms(w: usize, h: usize, seed: u64) -> Vec<u64> {
     let blocks = clutter(w, h, seed);
     let c = BitPlane::new(w, h, &blocks).unwrap();
     map(w, h, |x, y| {
@@ -34,7 +34,7 @@ fn rooms(w: usize, h: usize, seed: u64) -> Vec<u64> {
     })
 }
 
-fn sure_of<'a>(plane: &BitPlane, r: f32, words: &'a mut Vec<u64>) -> SurePixels<'a> {
+pub(super) fn sure_of<'a>(plane: &BitPlane, r: f32, words: &'a mut Vec<u64>) -> SurePixels<'a> {
     words.resize(sure_words(plane.width(), plane.height()), 0);
     SurePixels::build(plane, r, words).unwrap()
 }
@@ -81,7 +81,7 @@ fn sure_pixels_keep_their_margins() {
 
 /// Segments of every kind a plan asks about: random, short and long, between pixel centres
 /// (the region's boundary pixels among them: lane ends), axis-parallel, points.
-fn segments(w: usize, h: usize, rng: &mut Rng) -> Vec<(Point, Point)> {
+pub(super) fn segments(w: usize, h: usize, rng: &mut Rng) -> Vec<(Point, Point)> {
     let mut out = Vec::new();
     let any =
         |rng: &mut Rng| Point::new((rng.unit() * w as f64) as f32, (rng.unit() * h as f64) as f32);
