@@ -94,12 +94,19 @@ pub fn lane_pieces(
 ) {
     let run = RunLine::new(beam, k, a, b);
     let (mut count, mut total) = (0u32, 0.0f64);
+    // the unshifted run's first pieces, emitted from here if no shift beats it (the same
+    // pieces as a second walk would give: every step is deterministic)
+    let mut kept = [(Point::default(), Point::default()); KEPT_PIECES];
     run.pieces(space, intervals, 0.0, |p, q| {
+        if let Some(slot) = kept.get_mut(count as usize) {
+            *slot = (p, q);
+        }
         count += 1;
         total += f64::from(p.dist(q));
     });
+    let unshifted = &kept[..(count as usize).min(KEPT_PIECES)];
     if count <= 1 {
-        run.pieces(space, intervals, 0.0, emit);
+        unshifted.iter().for_each(|&(p, q)| emit(p, q));
         return;
     }
     let penalty = f64::from(beam.spacing);
@@ -124,8 +131,15 @@ pub fn lane_pieces(
             break;
         }
     }
-    run.pieces(space, intervals, best.1, &mut emit);
+    if best.1 == 0.0 && count as usize <= KEPT_PIECES {
+        unshifted.iter().for_each(|&(p, q)| emit(p, q));
+        return;
+    }
+    run.pieces(space, intervals, best.1, emit);
 }
+
+/// Pieces of an unshifted run [`lane_pieces`] keeps (128 B of its frame).
+const KEPT_PIECES: usize = 8;
 
 /// A run of samples on a beam line, in `f64`: the line's direction `u`, normal `n` and
 /// intercept `v`, the samples' parameters `ta..tb` and the span `lo..hi` of their end pixels.
