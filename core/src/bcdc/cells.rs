@@ -433,12 +433,15 @@ pub(super) struct Decomposition<'a> {
 /// Steps 1 and 2: the cells (and their adjacency) of the sweep at `sweep_angle`, and their lanes
 /// in `segs` (cell by cell, from each cell's `offset`). The cells and the adjacency are made in
 /// the front of `scratch` (returned with the rest); the sweep borrows what follows them.
+/// `None` as soon as more than `max_cells` cells are found to have lanes (the rest of their
+/// lanes is then neither cut nor written: `auto` gives such a plan up).
 pub(super) fn decompose<'a>(
     sweep_of: &Sweep,
     segs: &mut [Item],
     visits_cap: usize,
     scratch: &'a mut [u32],
-) -> Result<(Decomposition<'a>, &'a mut [u32]), CapacityError> {
+    max_cells: usize,
+) -> Result<Option<(Decomposition<'a>, &'a mut [u32])>, CapacityError> {
     let (space, ext, b, sweep_angle) = (sweep_of.space, sweep_of.ext, sweep_of.b, sweep_of.angle);
     let total = scratch.len();
     let region = &space.region;
@@ -475,17 +478,25 @@ pub(super) fn decompose<'a>(
         // (`lanes`), its segments keep the lane numbers of the plan (`line0 + i`).
         let last_lane = &mut *lane_words;
         last_lane.fill(u32::MAX);
+        let mut with_lanes = 0usize;
         sweep(region, bx, &fine, &mut bufs, Build::Replay, |j, c, a, b| {
             let cell = &mut cells[c];
+            if with_lanes > max_cells {
+                return; // given up: the count is all that is asked
+            }
             if let Some(i) = LanePlan::of(cell, max_gap).lane_on(j as i64) {
                 let before = cell.nsegs;
                 lane_pieces(space, &fine, j, a, b, intervals, |_, _| cell.nsegs += 1);
                 if cell.nsegs > before && last_lane[c] != i {
                     last_lane[c] = i;
+                    with_lanes += usize::from(cell.lanes == 0);
                     cell.lanes += 1;
                 }
             }
         })?;
+        if with_lanes > max_cells {
+            return Ok(None);
+        }
         let (mut total_segs, mut line) = (0u32, 0u32);
         for c in cells.iter_mut() {
             c.offset = total_segs;
@@ -542,7 +553,7 @@ pub(super) fn decompose<'a>(
         }
     }
 
-    Ok((Decomposition { cells, adj, needed }, rest))
+    Ok(Some((Decomposition { cells, adj, needed }, rest)))
 }
 
 /// The cells of a decomposition as the cell-tour engine sees them: way `w` is the orientation

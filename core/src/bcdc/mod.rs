@@ -194,7 +194,9 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
         return Ok(Some(result));
     }
     let scratch_len = scratch.len();
-    let (dec, rest) = decompose(sweep, segs, visits.len(), scratch)?;
+    let Some((dec, rest)) = decompose(sweep, segs, visits.len(), scratch, max_cells)? else {
+        return Ok(None); // more than `max_cells` cells with lanes
+    };
     let Decomposition { cells, adj, needed } = dec;
     let lanes_len: f32 = segs[..needed].iter().map(|s| s.length()).sum();
     let turns: f32 = cells
@@ -202,7 +204,7 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
         .filter(|c| c.lanes > 0)
         .map(|c| c.internal.iter().copied().fold(f32::INFINITY, f32::min))
         .sum();
-    if lanes_len + turns >= limit || cells.iter().filter(|c| c.lanes > 0).count() > max_cells {
+    if lanes_len + turns >= limit {
         return Ok(None);
     }
 

@@ -181,7 +181,8 @@ fn order_visits_every_cell_once_with_alternating_lanes() {
         let mut scratch = vec![0u32; 1 << 16];
         let start = Point::default();
         let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle, start };
-        let (dec, _) = decompose(&sweep, &mut segs, 4096, &mut scratch).unwrap();
+        let (dec, _) =
+            decompose(&sweep, &mut segs, 4096, &mut scratch, usize::MAX).unwrap().unwrap();
         let (cells, n) = (&dec.cells, dec.needed);
         assert_eq!(n, out.res.segments);
         assert!(segs[..n]
@@ -465,7 +466,7 @@ fn maps_decomposition_stats() {
             let t = std::time::Instant::now();
             let start = Point::default();
             let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle: deg.to_radians(), start };
-            decompose(&sweep, &mut segs, visits.len(), &mut scratch).unwrap();
+            decompose(&sweep, &mut segs, visits.len(), &mut scratch, usize::MAX).unwrap().unwrap();
             let t_dec = t.elapsed().as_secs_f64() * 1e3;
             let mut router = Router::new(w, h, &mut route_words).unwrap();
             let mut cost = |p: Point, q: Point| router.distance(&space, p, q).unwrap_or(1.0e7);
