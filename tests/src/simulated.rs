@@ -21,6 +21,7 @@ use isoc_host::robot::{Clock, Link, LinkConfig, Observer};
 use khepera_sim::faults::FaultStats;
 use khepera_sim::firmware::FirmwareStats;
 use khepera_sim::map::MapImage;
+use khepera_sim::onboard::{OnBoardEvent, OnBoardMemory};
 use khepera_sim::{FaultConfig, Firmware, Pose, TracePoint};
 
 use crate::virtual_robot::{SimClock, VirtualPort, VirtualRobot};
@@ -42,6 +43,15 @@ pub fn start_of(plan: &PlanFile) -> Pose {
     )
 }
 
+/// The pty simulator's firmware settings ([`crate::sim_config`]) with `faults`.
+fn firmware_config(faults: FaultConfig) -> khepera_sim::FirmwareConfig {
+    khepera_sim::FirmwareConfig {
+        faults,
+        contact_tolerance_mm: 0.0,
+        ..khepera_sim::FirmwareConfig::default()
+    }
+}
+
 /// What the robot did, as the pty simulator's [`khepera_sim::SimReport`] tells it.
 #[derive(Clone, Debug)]
 pub struct Report {
@@ -50,6 +60,9 @@ pub struct Report {
     pub trace: Vec<TracePoint>,
     /// Where the body touched an obstacle.
     pub collisions: Vec<TracePoint>,
+    /// What the on-board mission executor (`Q` extension) did, with the simulated time, s
+    /// (nothing on a robot without it: [`SimRobot::new`]).
+    pub onboard: Vec<(f64, OnBoardEvent)>,
     /// Firmware counters (commands, rejected lines, ...).
     pub stats: FirmwareStats,
     /// Faults injected.
@@ -73,13 +86,23 @@ impl<'w> SimRobot<'w> {
     /// firmware settings ([`crate::sim_config`]: contact tolerance 0) and `faults`, at
     /// simulated time 0.
     pub fn new(room: Option<&'w MapImage>, faults: FaultConfig, start: Pose) -> Self {
-        let firmware = khepera_sim::FirmwareConfig {
-            faults,
-            contact_tolerance_mm: 0.0,
-            ..khepera_sim::FirmwareConfig::default()
-        };
-        let fw =
-            Firmware::new(firmware, room.map(MapImage::world), start).expect("the start is free");
+        let fw = Firmware::new(firmware_config(faults), room.map(MapImage::world), start)
+            .expect("the start is free");
+        Self { robot: VirtualRobot::shared(fw), clock: SimClock::default() }
+    }
+
+    /// [`SimRobot::new`] with the `Q` extension (compact frames, maps planned on board) in
+    /// `memory` (`khepera_sim::onboard::OnBoardBuffers::memory`, as the pty simulator has it);
+    /// [`SimRobot::new`] is a stock robot, which answers `$` to `Q`.
+    pub fn with_onboard(
+        room: Option<&'w MapImage>,
+        faults: FaultConfig,
+        start: Pose,
+        memory: OnBoardMemory<'w>,
+    ) -> Self {
+        let world = room.map(MapImage::world);
+        let fw = Firmware::with_onboard(firmware_config(faults), world, start, memory)
+            .expect("the start is free");
         Self { robot: VirtualRobot::shared(fw), clock: SimClock::default() }
     }
 
@@ -135,6 +158,7 @@ impl<'w> SimRobot<'w> {
         Report {
             trace: r.probe.trace.clone(),
             collisions: r.probe.collisions.clone(),
+            onboard: r.probe.onboard.clone(),
             stats: r.fw.stats(),
             faults: r.fw.fault_stats(),
             final_pose: r.fw.pose(),

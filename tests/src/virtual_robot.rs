@@ -13,6 +13,7 @@ use std::rc::Rc;
 use std::time::Duration;
 
 use isoc_host::robot::Clock;
+use khepera_sim::onboard::OnBoardEvent;
 use khepera_sim::{Firmware, Micros, Pose, Probe, TracePoint};
 
 /// Simulated time, shared by the port and the link's clock.
@@ -28,13 +29,15 @@ impl Clock for SimClock {
     }
 }
 
-/// What the firmware reported: the executed track and the collisions.
+/// What the firmware reported: the executed track, the collisions and the on-board missions.
 #[derive(Clone, Debug, Default)]
 pub struct Recorder {
     /// The executed track (image frame, mm).
     pub trace: Vec<TracePoint>,
     /// Where the body hit an obstacle.
     pub collisions: Vec<TracePoint>,
+    /// What the on-board mission executor (`Q` extension) did, with the simulated time, s.
+    pub onboard: Vec<(f64, OnBoardEvent)>,
 }
 
 fn point(t_us: Micros, p: &Pose) -> TracePoint {
@@ -47,6 +50,9 @@ impl Probe for Recorder {
     }
     fn collision(&mut self, t_us: Micros, pose: &Pose) {
         self.collisions.push(point(t_us, pose));
+    }
+    fn onboard(&mut self, t_us: Micros, event: OnBoardEvent) {
+        self.onboard.push((t_us as f64 * 1e-6, event));
     }
 }
 

@@ -1,18 +1,24 @@
-//! `isoc send --compact` and `isoc send --onboard` against khepera-sim over a pty: the mission
+//! `isoc send --compact` and `isoc send --onboard` against the simulated robot: the mission
 //! sent as frames (or the map, planned on the robot and checked by the host) is driven to the
 //! end without a collision, every move confirmed to the observer; a stop brakes the robot's own
 //! mission; a stock robot (no `Q` extension) is refused before anything moves.
+//!
+//! The missions run in process on simulated time (`onboard_link::send_on` against
+//! [`SimRobot`]: the frames, the on-board plan's wait and the following of the robot's counters
+//! on the robot's clock); one test drives the `isoc` program against khepera-sim over a pty in
+//! real time, and tests/tests/mcu.rs drives the Cortex-M serve image over its UART.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use isoc_e2e::simulated::{room, start_of, Report, SimRobot};
 use isoc_e2e::*;
 use isoc_host::cmd::send::onboard_link::{self, OnBoardError};
-use isoc_host::cmd::send::{load_mission, SendError, EXIT_ROBOT};
+use isoc_host::cmd::send::{load_mission, RobotPort, SendError, EXIT_ROBOT};
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::{Flow, Observer, RobotError};
 use khepera_protocol::motion::Move;
-use khepera_sim::onboard::OnBoardEvent;
-use khepera_sim::{FaultConfig, SimConfig};
+use khepera_sim::onboard::{OnBoardBuffers, OnBoardEvent};
+use khepera_sim::{FaultConfig, Pose, SimConfig};
 
 const MAP: &str = "02_001__120x222.png";
 const RES: f64 = 7.65;
@@ -31,14 +37,20 @@ fn setup() -> Setup {
     Setup { plan, plan_path: plan_path.to_str().unwrap().to_string(), _dir: dir }
 }
 
-/// The simulator for `plan`, standing where the robot's on-board plan starts (the centre of
-/// the plan's start cell: the map header carries a cell).
+/// Where the robot stands: the plan's start, or the centre of the plan's start cell, where the
+/// robot's on-board plan starts (the map header carries a cell).
+fn start(s: &Setup, cell_centre: bool) -> Pose {
+    if !cell_centre {
+        return start_of(&s.plan);
+    }
+    let (x, y) = (s.plan.start_px[0].floor() + 0.5, s.plan.start_px[1].floor() + 0.5);
+    SimConfig::start_px(x, y, s.plan.start_heading_deg, RES)
+}
+
+/// The pty simulator (real time) for `plan`, standing at [`start`].
 fn sim(s: &Setup, onboard: bool, cell_centre: bool) -> SimConfig {
     let mut cfg = sim_config(&s.plan, &map_path(MAP), FaultConfig::NONE, SPEEDUP);
-    if cell_centre {
-        let (x, y) = (s.plan.start_px[0].floor() + 0.5, s.plan.start_px[1].floor() + 0.5);
-        cfg.start = SimConfig::start_px(x, y, s.plan.start_heading_deg, RES);
-    }
+    cfg.start = start(s, cell_centre);
     cfg.onboard = onboard;
     cfg
 }
@@ -61,19 +73,28 @@ impl Observer for Confirmed {
     }
 }
 
+/// `isoc send <mode>` in process on simulated time, against a robot with the `Q` extension
+/// (`onboard`) or a stock one, standing at [`start`].
 fn drive(
     s: &Setup,
     mode: &str,
-    cfg: SimConfig,
+    onboard: bool,
+    cell_centre: bool,
     stop: &AtomicBool,
     tap: &mut Confirmed,
-) -> (Result<isoc_host::cmd::send::SendOutcome, SendError>, khepera_sim::SimReport) {
+) -> (Result<isoc_host::cmd::send::SendOutcome, SendError>, Report) {
     let args = send_args(&[&s.plan_path, mode, "--port", "sim", "--poll-ms", "2"]);
     let mission = load_mission(&args).expect("the plan compiles");
-    let mut sim = Sim::start(cfg);
-    let path = sim.path.clone();
-    let r = onboard_link::send(&args, &mission, &mut sim.slave, &path, stop, tap, quiet());
-    (r, sim.finish())
+    let room = room(&s.plan, &map_path(MAP));
+    let at = start(s, cell_centre);
+    let mut buffers = OnBoardBuffers::new();
+    let robot = match onboard {
+        true => SimRobot::with_onboard(Some(&room), FaultConfig::NONE, at, buffers.memory()),
+        false => SimRobot::new(Some(&room), FaultConfig::NONE, at),
+    };
+    let port = RobotPort { port: robot.port(), name: "sim", clock: robot.clock.clone() };
+    let r = onboard_link::send_on(&args, &mission, port, stop, tap, quiet());
+    (r, robot.report())
 }
 
 fn started_and_finished(events: &[(f64, OnBoardEvent)], moves: usize) {
@@ -86,7 +107,7 @@ fn compact_drives_the_mission_sent_as_frames() {
     let s = setup();
     let stop = AtomicBool::new(false);
     let mut tap = Confirmed::default();
-    let (r, report) = drive(&s, "--compact", sim(&s, true, false), &stop, &mut tap);
+    let (r, report) = drive(&s, "--compact", true, false, &stop, &mut tap);
     let out = r.unwrap_or_else(|e| panic!("{e}"));
     assert!(report.collisions.is_empty(), "{:?}", report.collisions);
     assert!(
@@ -111,7 +132,7 @@ fn onboard_plans_on_the_robot_checks_and_drives_it() {
     let s = setup();
     let stop = AtomicBool::new(false);
     let mut tap = Confirmed::default();
-    let (r, report) = drive(&s, "--onboard", sim(&s, true, true), &stop, &mut tap);
+    let (r, report) = drive(&s, "--onboard", true, true, &stop, &mut tap);
     let out = r.unwrap_or_else(|e| panic!("{e}"));
     assert!(report.collisions.is_empty(), "{:?}", report.collisions);
     let kinds: Vec<_> = report.onboard.iter().map(|e| e.1).collect();
@@ -142,7 +163,7 @@ fn a_stop_brakes_the_robots_own_mission() {
     static STOP: AtomicBool = AtomicBool::new(false);
     let s = setup();
     let mut tap = Confirmed { stop_after: Some((4, &STOP)), ..Confirmed::default() };
-    let (r, report) = drive(&s, "--compact", sim(&s, true, false), &STOP, &mut tap);
+    let (r, report) = drive(&s, "--compact", true, false, &STOP, &mut tap);
     let Err(SendError::Robot { error: RobotError::Interrupted { confirmed }, moved, .. }) = &r
     else {
         panic!("{:?}", r.map(|o| o.moves));
@@ -162,7 +183,7 @@ fn a_stock_robot_is_refused_before_anything_moves() {
     let s = setup();
     for mode in ["--compact", "--onboard"] {
         let stop = AtomicBool::new(false);
-        let (r, report) = drive(&s, mode, sim(&s, false, false), &stop, &mut Confirmed::default());
+        let (r, report) = drive(&s, mode, false, false, &stop, &mut Confirmed::default());
         let e = r.err().unwrap_or_else(|| panic!("{mode}: a stock robot drove it"));
         assert!(matches!(e, SendError::OnBoard(OnBoardError::Stock { .. })), "{mode}: {e}");
         assert_eq!(e.exit_code(), EXIT_ROBOT);
@@ -174,8 +195,9 @@ fn a_stock_robot_is_refused_before_anything_moves() {
     }
 }
 
-/// The `isoc` program: `send --onboard` drives a mission to the end (exit 0), and `send
-/// --compact` on a stock robot is refused with what to do instead (exit 1), the robot unmoved.
+/// The `isoc` program against khepera-sim over a pty, in real time (the system clock, the
+/// serial device): `send --onboard` drives a mission to the end (exit 0), and `send --compact`
+/// on a stock robot is refused with what to do instead (exit 1), the robot unmoved.
 #[test]
 fn the_isoc_program_sends_onboard_and_refuses_a_stock_robot() {
     use std::process::{Command, Stdio};

@@ -16,8 +16,8 @@ use crate::error::eprint_line;
 use crate::robot::drive_constants::{self};
 use crate::robot::journal::{self, Journal};
 use crate::robot::{
-    run_mission, Clock, DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer,
-    ResumePoint, RobotError, SystemClock,
+    Clock, DevicePort, Event, Flow, Link, MissionConfig, MissionReport, Observer, ResumePoint,
+    RobotError, SystemClock,
 };
 
 use super::messages::{hms, last_confirmed_text, summary_text, where_text};
@@ -142,16 +142,8 @@ pub fn send_over<P: Read + Write>(
     tap: &mut dyn Observer,
     quiet: bool,
 ) -> Result<SendOutcome, SendError> {
-    let link = Link::new(DevicePort::new(port), port_name, SystemClock::new(), link_config(args));
-    let drive = |link,
-                 mission: &Mission,
-                 cfg: &MissionConfig,
-                 resume,
-                 stop: &AtomicBool,
-                 obs: &mut dyn Observer| {
-        super::onboard_link::drive(args, link, mission, cfg, resume, stop, obs)
-    };
-    send_link(args, mission, link, stop, tap, quiet, drive)
+    let robot = RobotPort { port, name: port_name, clock: SystemClock::new() };
+    send_on(args, mission, robot, stop, tap, quiet)
 }
 
 /// The robot's end of the wire as [`send_on`] drives it.
@@ -166,9 +158,10 @@ pub struct RobotPort<'a, P, C> {
 }
 
 /// [`send_over`] on `robot`'s clock: the same run, step for step, with time read from and
-/// waited on `robot.clock` (tests drive the in-process simulated robot on simulated time).
-/// Text moves only: `--compact` and `--onboard` (`onboard_link`) follow the robot's own
-/// mission on the system clock, and are refused here before a byte is sent.
+/// waited on `robot.clock` (tests drive the in-process simulated robot on simulated time), in
+/// every mode: text moves, and `--compact` and `--onboard`, whose frames and following of the
+/// robot's own mission (`onboard_link::drive`) run on the same clock. (`--onboard`'s plan on
+/// the robot comes first: `onboard_link::send_on`.)
 pub fn send_on<P: Read + Write, C: Clock + Clone>(
     args: &SendArgs,
     mission: &Mission,
@@ -177,25 +170,21 @@ pub fn send_on<P: Read + Write, C: Clock + Clone>(
     tap: &mut dyn Observer,
     quiet: bool,
 ) -> Result<SendOutcome, SendError> {
-    if super::onboard_link::Mode::of(args) != super::onboard_link::Mode::Text {
-        return Err(SendError::Input(
-            "--compact and --onboard follow the robot on the system clock only: drive them with send_over".into(),
-        ));
-    }
     let link = Link::new(DevicePort::new(robot.port), robot.name, robot.clock, link_config(args));
-    let drive = |mut link: Link<_, C>,
+    let drive = |link: Link<_, C>,
                  mission: &Mission,
                  cfg: &MissionConfig,
                  resume,
                  stop: &AtomicBool,
                  obs: &mut dyn Observer| {
-        run_mission(&mut link, &mission.moves, cfg, resume, stop, obs)
+        super::onboard_link::drive(args, link, mission, cfg, resume, stop, obs)
     };
     send_link(args, mission, link, stop, tap, quiet, drive)
 }
 
 /// The run of [`send_over`] and [`send_on`] over `link`, with `drive` running the mission
-/// (`onboard_link::drive`, or [`run_mission`] for text moves).
+/// (`onboard_link::drive`: text moves with [`crate::robot::run_mission`], or the robot's own
+/// mission followed).
 fn send_link<P: Read + Write, C: Clock + Clone>(
     args: &SendArgs,
     mission: &Mission,

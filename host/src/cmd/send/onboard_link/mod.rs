@@ -28,10 +28,10 @@ use std::time::Duration;
 use khepera_protocol::frame::{Body, FrameStatus, MissionFrames, PlanDrive};
 use khepera_protocol::motion::Pose;
 
-use crate::cmd::send::{link_config, Mission, SendArgs, SendError};
+use crate::cmd::send::{link_config, Mission, RobotPort, SendArgs, SendError};
 use crate::robot::{
-    run_mission, DevicePort, Link, LinkError, MissionConfig, MissionReport, Observer, ResumePoint,
-    RobotError, SystemClock,
+    run_mission, Clock, DevicePort, Link, LinkError, MissionConfig, MissionReport, Observer,
+    ResumePoint, RobotError, SystemClock,
 };
 
 pub use onboard::prepare;
@@ -155,11 +155,12 @@ impl From<OnBoardError> for SendError {
     }
 }
 
-/// Drive `mission` on the robot behind `link` as `args` ask (see the module docs); called by
-/// `send_over` in place of [`run_mission`], which a text mission and every `--resume` use.
-pub fn drive<P: Read + Write>(
+/// Drive `mission` on the robot behind `link` as `args` ask (see the module docs), on the
+/// link's clock; called by `send_on` (and so `send_over`) in place of [`run_mission`], which a
+/// text mission and every `--resume` use.
+pub fn drive<P: Read + Write, C: Clock + Clone>(
     args: &SendArgs,
-    link: Link<DevicePort<P>, SystemClock>,
+    link: Link<DevicePort<P>, C>,
     mission: &Mission,
     cfg: &MissionConfig,
     resume: Option<ResumePoint>,
@@ -173,12 +174,13 @@ pub fn drive<P: Read + Write>(
     }
     let name = link.name().to_string();
     let lcfg = link.config();
-    let mut q = QPort::new(link.into_port(), &name, SystemClock::new(), lcfg);
+    let clock = link.clock().clone();
+    let mut q = QPort::new(link.into_port(), &name, clock.clone(), lcfg);
     let started = match mode {
         Mode::Compact => send_mission(&mut q, mission),
         _ => q.frame(0, Body::PlanDrive(PlanDrive { map_id: ONBOARD_MAP_ID }), lcfg.timeout),
     };
-    let mut link = Link::new(q.into_port(), name.clone(), SystemClock::new(), link_config(args));
+    let mut link = Link::new(q.into_port(), name.clone(), clock, link_config(args));
     if let Err(e) = started {
         // (the robot may have started: a lost last reply)
         let _ = link.stop_wheels();
@@ -188,8 +190,8 @@ pub fn drive<P: Read + Write>(
 }
 
 /// The mission transfer of `mission`: `done` on its last frame starts it.
-fn send_mission<P: Read + Write>(
-    q: &mut QPort<P, SystemClock>,
+fn send_mission<P: Read + Write, C: Clock>(
+    q: &mut QPort<P, C>,
     mission: &Mission,
 ) -> Result<FrameStatus, OnBoardError> {
     let start = mission.plan.waypoints_mm.first().copied().unwrap_or([0.0, 0.0]);
@@ -209,8 +211,9 @@ fn send_mission<P: Read + Write>(
     }
 }
 
-/// `isoc send` from the port on, in the mode `args` ask for: `--onboard` plans on the robot
-/// first ([`prepare`]), then [`crate::cmd::send::send_over`] drives the mission.
+/// `isoc send` from the port on, in the mode `args` ask for, on the system clock: `--onboard`
+/// plans on the robot first ([`prepare`]), then [`crate::cmd::send::send_over`] drives the
+/// mission. [`send_on`] is the same run on another clock.
 pub fn send<P: Read + Write>(
     args: &SendArgs,
     mission: &Mission,
@@ -220,7 +223,25 @@ pub fn send<P: Read + Write>(
     tap: &mut dyn Observer,
     quiet: bool,
 ) -> Result<crate::cmd::send::SendOutcome, SendError> {
-    let (robot_mission, port) = prepare(args, mission, port, port_name, quiet)?;
+    let robot = RobotPort { port, name: port_name, clock: SystemClock::new() };
+    send_on(args, mission, robot, stop, tap, quiet)
+}
+
+/// [`send`] on `robot`'s clock: the `Q` probe, the map upload and the on-board plan's wait
+/// ([`prepare`]), the frames and the following of the robot's own mission all time their replies
+/// and polls on `robot.clock` (tests drive the in-process simulated robot on simulated time),
+/// then [`crate::cmd::send::send_on`] drives the mission.
+pub fn send_on<P: Read + Write, C: Clock + Clone>(
+    args: &SendArgs,
+    mission: &Mission,
+    robot: RobotPort<'_, P, C>,
+    stop: &AtomicBool,
+    tap: &mut dyn Observer,
+    quiet: bool,
+) -> Result<crate::cmd::send::SendOutcome, SendError> {
+    let RobotPort { port, name, clock } = robot;
+    let (robot_mission, port) = prepare(args, mission, port, name, clock.clone(), quiet)?;
     let mission = robot_mission.as_ref().unwrap_or(mission);
-    crate::cmd::send::send_over(args, mission, port, port_name, stop, tap, quiet)
+    let robot = RobotPort { port, name, clock };
+    crate::cmd::send::send_on(args, mission, robot, stop, tap, quiet)
 }

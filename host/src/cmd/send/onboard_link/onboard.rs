@@ -24,7 +24,7 @@ use crate::cmd::send::{
 use crate::error::eprint_line;
 use crate::planfile::validate::{self as plancheck, Validated};
 use crate::planfile::{Leg, PlanFile};
-use crate::robot::{DevicePort, Link, RobotError, SystemClock};
+use crate::robot::{Clock, DevicePort, Link, RobotError};
 
 use super::qport::QPort;
 use super::{Mode, OnBoardError, ONBOARD_MAP_ID, PLAN_TIMEOUT};
@@ -39,12 +39,13 @@ fn early(error: RobotError) -> SendError {
 
 /// Checks that the robot on `port` has the `Q` extension (`--compact`, `--onboard`), and for
 /// `--onboard` has it plan the map: returns the mission of the robot's plan (`None`: drive
-/// `host`'s) and the port.
-pub fn prepare<P: Read + Write>(
+/// `host`'s) and the port. Every reply is awaited on `clock` (the system clock for a real robot).
+pub fn prepare<P: Read + Write, C: Clock + Clone>(
     args: &SendArgs,
     host: &Mission,
     port: P,
     port_name: &str,
+    clock: C,
     quiet: bool,
 ) -> Result<(Option<Mission>, P), SendError> {
     let mode = Mode::of(args);
@@ -57,9 +58,9 @@ pub fn prepare<P: Read + Write>(
         }
     };
     let cfg = link_config(args);
-    let mut link = Link::new(DevicePort::new(port), port_name, SystemClock::new(), cfg);
+    let mut link = Link::new(DevicePort::new(port), port_name, clock.clone(), cfg);
     let firmware = link.version().map_err(|e| early(RobotError::Link(e)))?;
-    let mut q = QPort::new(link.into_port(), port_name, SystemClock::new(), cfg);
+    let mut q = QPort::new(link.into_port(), port_name, clock, cfg);
     let version = q.probe()?;
     log(&format!("the robot has the Q extension (frame format {version})"));
     if mode == Mode::Compact {
@@ -140,8 +141,8 @@ fn map_frames(
 
 /// The robot's plan, read back frame by frame into the protocol's assembler (chunk order and
 /// CRC-32 checked).
-fn read_back<P: Read + Write>(
-    q: &mut QPort<P, SystemClock>,
+fn read_back<P: Read + Write, C: Clock>(
+    q: &mut QPort<P, C>,
     seq0: u16,
 ) -> Result<(MissionHeader, Vec<WireMove>), OnBoardError> {
     let seq = |i: u16| seq0.wrapping_add(i);
