@@ -79,15 +79,28 @@ fn a_silent_robot_times_out_on_the_given_clock_and_its_unused_journal_is_removed
     assert!(hint.contains("run the same command again") && !hint.contains("--resume"), "{hint}");
 }
 
+/// `--compact` and `--onboard` run on the given clock too (`onboard_link::send_on`): the toy
+/// robot is a stock one (it answers `$` to `Q`), so both are refused after the firmware query
+/// and the probe, with nothing that moves the robot sent.
 #[test]
-fn compact_and_onboard_are_refused_on_another_clock_before_a_byte() {
-    let a = args(&["--compact"]);
-    let mission = compile_plan(plan(), drive_config(&a, None).unwrap()).unwrap();
-    let (toy_link, toy) = link(Toy::default());
-    let clock = toy_link.clock().clone();
-    let robot = RobotPort { port: toy_link.into_port(), name: "toy", clock };
-    let stop = AtomicBool::new(false);
-    let e = send_on(&a, &mission, robot, &stop, &mut (), true).unwrap_err();
-    assert!(matches!(e, SendError::Input(_)), "{e}");
-    assert!(toy.borrow().log.is_empty(), "{:?}", toy.borrow().log);
+fn compact_and_onboard_on_a_stock_robot_are_refused_on_the_given_clock_before_a_move() {
+    for mode in ["--compact", "--onboard"] {
+        let a = args(&[mode]);
+        let mission = compile_plan(plan(), drive_config(&a, None).unwrap()).unwrap();
+        let (toy_link, toy) = link(Toy::default());
+        let clock = toy_link.clock().clone();
+        let robot = RobotPort { port: toy_link.into_port(), name: "toy", clock };
+        let stop = AtomicBool::new(false);
+        let e = onboard_link::send_on(&a, &mission, robot, &stop, &mut (), true).unwrap_err();
+        assert!(
+            matches!(e, SendError::OnBoard(onboard_link::OnBoardError::Stock { .. })),
+            "{mode}: {e}"
+        );
+        let log = &toy.borrow().log;
+        assert!(log.iter().any(|l| l == "Q"), "{mode}: no probe: {log:?}");
+        assert!(
+            log.iter().all(|l| l.is_empty() || l == "B" || l == "Q"),
+            "{mode}: more than the firmware query and the probe: {log:?}"
+        );
+    }
 }
