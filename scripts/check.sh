@@ -112,16 +112,16 @@ if cargo tree -p khepera-sim -e normal,build,dev --prefix none | grep -q '^isoc-
     echo "khepera-sim depends on isoc-host: read maps and plans with isoc-files"; exit 1
 fi
 
-step "clippy (all targets, benches included; warnings are errors)"
-cargo clippy --workspace --all-targets -- -D warnings
-
-step "tests (unit, property, maps, allocation, CLI, simulator, end-to-end over a pty pair, Cortex-M under QEMU)"
+step "clippy (all targets, benches included; warnings are errors) and the tests (unit, property, maps, allocation, CLI, simulator, end-to-end, Cortex-M under QEMU)"
 # scripts/run-tests.sh: every test binary of the workspace, several at once (the end-to-end
-# binaries wait on real-time ptys, not on a core), then the doc tests.
+# binaries wait on real-time ptys, not on a core), then the doc tests. --clippy: its test
+# build is clippy's run too (clippy-driver compiles the workspace's crates, -D warnings, the
+# benches built as well), so clippy costs its lints and not a type-check of every crate and
+# dependency of its own; a lint stops the checks before a test runs.
 if [ "$mcu" -eq 1 ]; then
-    bash scripts/run-tests.sh --workspace
+    bash scripts/run-tests.sh --clippy --workspace
 else
-    bash scripts/run-tests.sh --skip mcu --workspace
+    bash scripts/run-tests.sh --clippy --skip mcu --workspace
     echo "check: SKIPPED tests/tests/mcu.rs (the Cortex-M images; see the set-up step)"
 fi
 

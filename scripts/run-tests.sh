@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds every test binary of the workspace, then runs several binaries at once.
 #
-#   bash scripts/run-tests.sh [--jobs N] [--skip NAME ...] [CARGO TEST SELECTION ...]
+#   bash scripts/run-tests.sh [--jobs N] [--skip NAME ...] [--clippy] [CARGO TEST SELECTION ...]
 #
 # `cargo test` runs its test binaries one after another. Most of our suite's wall time is
 # end-to-end tests that drive khepera-sim in real time over ptys: they wait on the wire, not
@@ -16,6 +16,20 @@
 # named `<binary> <module>`.
 # --skip NAME leaves out the test binary NAME or the module NAME of a merged binary (e.g.
 # `--skip mcu` where the Cortex-M packages are missing); the build still builds it.
+# --clippy: the test build is also clippy's run (scripts/check.sh): the selection's own crates
+# are compiled by clippy-driver, as `cargo clippy -- -D warnings` runs it (cargo's
+# RUSTC_WORKSPACE_WRAPPER and CLIPPY_ARGS), and the benches are built too (`--bench '*'`, not
+# run), so every target `cargo clippy --all-targets` checks is linted, with its warnings as
+# errors, in the one compile that the tests need anyway. A separate `cargo clippy` type-checks
+# every dependency and every crate of the workspace once more (check metadata is not a build's):
+# on a clean target it took 142 CPU-s (rustc user + system: the dependencies' checks 73.6, the
+# workspace's lints 30.2, proc macros and build scripts 31.8, which the test build shares). The
+# linted build of the workspace's crates took 254 CPU-s against the plain build's 274, and the
+# benches 9.7; but clippy-driver compiles at MIR opt level 0 (its lints read unoptimised MIR):
+# the CPU-bound end-to-end tests (localize, drive_margin, mission) took 117.9 CPU-s against
+# 109.3. The environment is given to these
+# cargo calls only, not to the test binaries (tests/tests/mcu.rs builds the Cortex-M images
+# with Debian's toolchain, which clippy-driver must not wrap).
 # Exit status 1 when any binary fails (every binary still runs: no fail-fast), 2 on bad
 # arguments.
 set -euo pipefail
@@ -23,8 +37,10 @@ cd "$(dirname "$0")/.."
 
 JOBS=$(( $(nproc 2>/dev/null || echo 2) + 1 ))
 SKIP=""
+CLIPPY=0
 while [ $# -gt 0 ]; do
     case "$1" in
+        --clippy) CLIPPY=1; shift ;;
         --jobs) [ $# -ge 2 ] || { echo "run-tests.sh: --jobs wants a number" >&2; exit 2; }
                 JOBS="$2"; shift 2 ;;
         --skip) [ $# -ge 2 ] || { echo "run-tests.sh: --skip wants a test name" >&2; exit 2; }
@@ -38,7 +54,25 @@ case "$JOBS" in ''|*[!0-9]*|0) echo "run-tests.sh: --jobs wants a whole number f
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-cargo test --no-run --message-format=json-render-diagnostics "$@" >"$work/build.json"
+# The cargo calls' environment: with --clippy, clippy-driver as the workspace's compiler (the
+# doc tests' cargo call gets the same, or cargo would rebuild the crates without it).
+cargo_env=(env)
+if [ "$CLIPPY" -eq 1 ]; then
+    driver=$(rustup which clippy-driver 2>/dev/null || command -v clippy-driver || true)
+    if [ -z "$driver" ]; then
+        echo "run-tests.sh: --clippy: no clippy-driver (rustup component add clippy)" >&2
+        exit 2
+    fi
+    # (cargo clippy's own encoding of `-- -D warnings`: each argument and a separator)
+    cargo_env=(env RUSTC_WORKSPACE_WRAPPER="$driver" CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__")
+fi
+
+"${cargo_env[@]}" cargo test --no-run --message-format=json-render-diagnostics "$@" >"$work/build.json"
+if [ "$CLIPPY" -eq 1 ]; then
+    # the benches, linted like every other target (built with the test profile, never run)
+    "${cargo_env[@]}" cargo test --no-run --bench '*' "$@"
+    echo "run-tests.sh: clippy found nothing (every target, warnings as errors)"
+fi
 
 # One line per test binary: "<package dir> <source> <executable>". Only artifacts built with
 # the test profile (profile.test true) are test binaries; the khepera-sim and isoc binaries the
@@ -147,7 +181,7 @@ done
 
 echo
 echo "==> doc tests"
-cargo test --doc --no-fail-fast "$@" || echo "doc tests ($*)" >>"$failed"
+"${cargo_env[@]}" cargo test --doc --no-fail-fast "$@" || echo "doc tests ($*)" >>"$failed"
 
 if [ -s "$failed" ]; then
     echo
