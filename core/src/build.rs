@@ -10,7 +10,7 @@ use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
 use crate::grid::cspace::{Clearance, Space};
-use crate::grid::obstacles::{lend_piece_intervals, PIECE_INTERVAL_WORDS};
+use crate::grid::obstacles::{lend_piece_intervals, PieceIntervals, PIECE_INTERVAL_WORDS};
 use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
 use crate::route::{RouteError, Router};
 use crate::segments::cut_main_segments;
@@ -269,7 +269,6 @@ pub(crate) fn cut_lanes_within(
         // (BCDC's cells are cut by its decomposition: `build_path` does not come here for them)
         BeamKind::Uniform | BeamKind::Cells => Beam::new(&scene.ext, angle, lane_spacing(scene.b)),
     };
-    let segs = &mut *bufs.segs;
     // the exact test's scratch: the order's scratch is idle while lanes are cut
     let capacity = bufs.order_scratch.len();
     let needed = PIECE_INTERVAL_WORDS;
@@ -278,6 +277,22 @@ pub(crate) fn cut_lanes_within(
         needed,
         capacity,
     })?;
+    cut_lanes_in(scene, space, &beam, intervals, rest, &mut bufs.cover, &mut *bufs.segs)
+}
+
+/// [`cut_lanes_within`]'s cut of `beam` into `segs`, once the beam is built and the intervals
+/// lent. Not inlined: the beam's construction and the grown sure pixels would share one frame,
+/// over the 1 KiB a core frame may take on a controller.
+#[inline(never)]
+fn cut_lanes_in(
+    scene: &Scene,
+    space: &Space,
+    beam: &Beam,
+    intervals: &mut PieceIntervals,
+    rest: &mut [u32],
+    cover: &mut BitPlaneMut,
+    segs: &mut [Item],
+) -> Result<usize, PlanError> {
     // lanes inside the laps (the clearance grown): sure pixels at that radius for this cut, or
     // every test measures every run within reach; in the covered-area plane (idle while lanes
     // are cut) and the scratch after the intervals (answers unchanged: `grown.rs`)
@@ -286,14 +301,14 @@ pub(crate) fn cut_lanes_within(
         let coarse = u64_words(rest);
         grown = space
             .obstacles
-            .with_grown_sure(space.clearance, bufs.cover.words_mut(), coarse)
+            .with_grown_sure(space.clearance, cover.words_mut(), coarse)
             .map(|obstacles| Space { obstacles, ..*space });
         grown.as_ref().unwrap_or(space)
     } else {
         space
     };
     let mut k = 0usize;
-    let n = cut_main_segments(space, &scene.ext, &beam, intervals, |s| {
+    let n = cut_main_segments(space, &scene.ext, beam, intervals, |s| {
         if let Some(slot) = segs.get_mut(k) {
             *slot = Item::lane(s);
         }

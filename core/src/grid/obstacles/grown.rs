@@ -30,7 +30,10 @@ impl<'a> Obstacles<'a> {
     /// pixels: the sure clear plane built into `plane` ([`plane_words`] of the map) from the
     /// runs, the coarse plane into `coarse` if it holds [`coarse_words`] (else none), the sure
     /// blocked plane their own. `None` (the caller tests without) if they have no sure pixels,
-    /// theirs are at a larger radius, or `plane` is too small.
+    /// theirs are at a larger radius, `r` is beyond the largest disc ([`Disc::fits`]: a disc
+    /// cut to that one would call pixels sure clear that are not), or `plane` is too small.
+    /// Not inlined: its disc (a row table) stays out of the lane cut's frame (1 KiB budget).
+    #[inline(never)]
     pub fn with_grown_sure<'b>(
         &self,
         r: f32,
@@ -41,12 +44,13 @@ impl<'a> Obstacles<'a> {
         'a: 'b,
     {
         let own = self.sure?;
-        if f64::from(r) < own.radius() {
+        let reach = r + SURE_MARGIN_PX as f32;
+        if f64::from(r) < own.radius() || !Disc::fits(reach) {
             return None;
         }
         let (w, h) = (self.width, self.height);
         let mut clear = BitPlaneMut::new(w, h, &mut plane[..]).filter(|_| w > 0 && h > 0)?;
-        self.sure_clear_into(&Disc::squares(r + SURE_MARGIN_PX as f32), &mut clear);
+        self.sure_clear_into(&Disc::squares(reach), &mut clear);
         let clear = BitPlane::new(w, h, &plane[..plane_words(w, h)])?;
         let (gw, gh) = (coarse_dims(w), coarse_dims(h));
         let coarse = if coarse.len() >= coarse_words(w, h) {

@@ -38,7 +38,8 @@ fn grown_planes_are_the_sure_planes_of_their_radius() {
     }
 }
 
-/// A grown radius below the own one, or a plane too small: no grown sure pixels.
+/// A grown radius below the own one, beyond the discs, or a plane too small: no grown sure
+/// pixels.
 #[test]
 fn grown_sure_needs_a_larger_radius_and_room() {
     let (w, h) = (70usize, 52usize);
@@ -54,6 +55,10 @@ fn grown_sure_needs_a_larger_radius_and_room() {
     assert!(own.with_grown_sure(9.0, &mut short, &mut []).is_none(), "a plane too small");
     // without the coarse plane's words: planes without it, the same answers
     assert!(own.with_grown_sure(9.0, &mut cw, &mut []).is_some());
+    // beyond the largest disc (a disc cut to the limit would call pixels sure clear that are
+    // not): none, and the lanes are measured run by run
+    let beyond = crate::grid::morph::MAX_RADIUS_PX;
+    assert!(own.with_grown_sure(beyond, &mut cw, &mut []).is_none(), "beyond the discs");
 }
 
 /// `segment_clear`, `point_clear` and `free_intervals` answer at the grown radius (and at the
