@@ -5,7 +5,8 @@
 #
 #   bash scripts/slow.sh
 #
-# - every seed of the end-to-end matrices (ISOC_FULL=1: tests/tests/drive_margin.rs, runtime.rs;
+# - every seed of the end-to-end matrices (ISOC_FULL=1: tests/tests/drive_margin.rs, runtime.rs,
+#   localize.rs (03_001);
 #   CI keeps one seed of each) and every Cortex-M run (ISOC_MCU_FULL=1: the M3's 03_001 too);
 # - a larger in-process reset matrix (ISOC_RESET_SEEDS=60: 360 runs in simulated time);
 # - the ignored tests: the core's timings and BCDC's map reports (release), the report of every

@@ -2,11 +2,13 @@
 //! diameter ratio, 1 % slip): the missions 02_003 and 03_001, planned for the 130 mm robot with
 //! a 20 mm margin, driven on the simulator at contact tolerance 0, three seeds each. Done when
 //! no run collides and every executed track covers at least 98 % of the coverable area; open
-//! loop is shown beside it (it collides).
+//! loop is shown beside it (it collides). CI drives the three seeds of 02_003 and the first of
+//! 03_001 (its three take about four minutes); scripts/slow.sh (`ISOC_FULL=1`) drives all.
 
 use isoc_e2e::odometry::{
     drive, localize_misplaced, localize_run, plan_with_margin, Mode, Outcome,
 };
+use isoc_e2e::seeds;
 use khepera_sim::model::OdometryError;
 
 fn show(map: &str, mode: Mode, seed: u64, o: &Outcome) {
@@ -24,13 +26,14 @@ fn show(map: &str, mode: Mode, seed: u64, o: &Outcome) {
     );
 }
 
-fn localized_missions_complete(map: &str) {
+/// The three seeds of `map`, or the first `ci` of them outside the slow job ([`seeds`]).
+fn localized_missions_complete(map: &str, ci: usize) {
     let dir = tempfile::tempdir().unwrap();
     let plan = plan_with_margin(map, dir.path());
     let real = isoc_e2e::map_path(map);
     let open = drive(&plan, &real, Mode::OpenLoop, OdometryError::Typical, 1);
     show(map, Mode::OpenLoop, 1, &open);
-    for seed in [1, 2, 3] {
+    for seed in seeds(&[1, 2, 3], ci) {
         let o = drive(&plan, &real, Mode::Localize, OdometryError::Typical, seed);
         show(map, Mode::Localize, seed, &o);
         assert_eq!(o.failure, None, "{map} seed {seed}");
@@ -41,12 +44,12 @@ fn localized_missions_complete(map: &str) {
 
 #[test]
 fn localized_02_003_completes_with_typical_odometry_errors() {
-    localized_missions_complete("02_003__300x300.png");
+    localized_missions_complete("02_003__300x300.png", 3);
 }
 
 #[test]
 fn localized_03_001_completes_with_typical_odometry_errors() {
-    localized_missions_complete("03_001__640x640.png");
+    localized_missions_complete("03_001__640x640.png", 1);
 }
 
 #[test]
