@@ -244,13 +244,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             self.drv.drive_move(index, &target, self.counts)?;
             self.drv.confirm(index, &target, None)?;
         }
-        let now = self.drv.link().read_counters()?;
-        self.loc.predict(
-            i64::from(now.0) - i64::from(self.counts.0),
-            i64::from(now.1) - i64::from(self.counts.1),
-        );
-        self.counts = now;
-        self.report.moves += 1;
+        self.predict_moved()?;
         if mv.kind == MoveKind::Rotate {
             self.report.rotations += 1;
         }
@@ -258,6 +252,19 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     }
 
     /// Mark `points_mm` in the working map.
+    /// After a move: the filter predicts the travel the counters show since the last ones, and
+    /// the move is counted.
+    fn predict_moved(&mut self) -> Result<(), LocalizedError> {
+        let now = self.drv.link().read_counters()?;
+        self.loc.predict(
+            i64::from(now.0) - i64::from(self.counts.0),
+            i64::from(now.1) - i64::from(self.counts.1),
+        );
+        self.counts = now;
+        self.report.moves += 1;
+        Ok(())
+    }
+
     fn mark(&mut self, points_mm: &[(f64, f64)]) -> Result<(), LocalizedError> {
         if let Some(m) = self.loc.map().with_obstacles(points_mm) {
             if let Some(j) = self.journal.as_deref_mut() {

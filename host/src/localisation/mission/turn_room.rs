@@ -165,13 +165,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         let link = self.drv.link();
         let end =
             guard::drive_straight(link, &cfg, &model, index, &target, self.counts, self.stop)?;
-        let now = self.drv.link().read_counters()?;
-        self.loc.predict(
-            i64::from(now.0) - i64::from(self.counts.0),
-            i64::from(now.1) - i64::from(self.counts.1),
-        );
-        self.counts = now;
-        self.report.moves += 1;
+        self.predict_moved()?;
         self.report.step_offs += 1;
         Ok(match end {
             Guarded::Reached => true,
