@@ -375,11 +375,6 @@ pub fn centre_clearance(map: &Map, cap: f64) -> Vec<f64> {
         }
     }
     let reach = (cap + 1.0).ceil() as i64;
-    let f = |dx: i64, dy: i64| {
-        let a = (dx as f64 - 0.5).max(0.0);
-        let b = (dy as f64 - 0.5).max(0.0);
-        (a * a + b * b).sqrt()
-    };
     let mut out = vec![cap; w * h];
     for y in 0..h as i64 {
         for x in 0..w as i64 {
@@ -388,12 +383,93 @@ pub fn centre_clearance(map: &Map, cap: f64) -> Vec<f64> {
                 let yy = y + dy;
                 let dx =
                     if yy < 0 || yy >= h as i64 { 0 } else { hd[yy as usize * w + x as usize] };
-                best = best.min(f(dx, dy.abs()));
+                best = best.min(centre_to_square(dx, dy.abs()));
             }
             out[y as usize * w + x as usize] = best;
         }
     }
     out
+}
+
+/// Distance from a pixel centre to the square `dx` columns and `dy` rows away (both ≥ 0).
+#[inline]
+fn centre_to_square(dx: i64, dy: i64) -> f64 {
+    let a = (dx as f64 - 0.5).max(0.0);
+    let b = (dy as f64 - 0.5).max(0.0);
+    (a * a + b * b).sqrt()
+}
+
+/// Lowers `clearance`, the table [`centre_clearance`] made with `cap` on a map `w` × `h`, for
+/// the pixels `added` (indices `y * w + x`) that have become obstacles since: afterwards it is
+/// what [`centre_clearance`] gives on the map with them, bit for bit.
+///
+/// Why it agrees: a pixel's entry is the least of `cap` and the distances to every obstacle
+/// square, each by the same formula ([`centre_to_square`], non-decreasing in the offset, so the
+/// nearest square of a row gives that row's least); the least over the old squares and the
+/// added ones is the least of the old entry and the added squares' distances. A square more
+/// than `cap + 1` pixels away in either axis is farther than the cap, so only the added
+/// pixels' bounding box grown by that reach is visited: a mark on a 640 × 640 map costs about
+/// the box's area times its rows, not the whole map's area times 131 rows (which made a
+/// localised mission's map updates most of its time).
+pub fn lower_clearance(w: usize, h: usize, added: &[usize], cap: f64, clearance: &mut [f64]) {
+    if added.is_empty() || w == 0 || h == 0 {
+        return;
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+    for &i in added {
+        let (x, y) = (i % w, i / w);
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let reach = (cap + 1.0).ceil() as usize;
+    let (bx0, bx1) = (x0.saturating_sub(reach), (x1 + reach).min(w - 1));
+    let bw = bx1 - bx0 + 1;
+    // Per row of the added pixels' box, the horizontal offset to the nearest added pixel of
+    // that row, over the grown columns (`NONE`: no added pixel in the row).
+    const NONE: i64 = i64::MAX;
+    let rows = y1 - y0 + 1;
+    let mut hd = vec![NONE; rows * bw];
+    for &i in added {
+        let (x, y) = (i % w, i / w);
+        hd[(y - y0) * bw + (x - bx0)] = 0;
+    }
+    for row in hd.chunks_mut(bw) {
+        let mut last = None;
+        for (k, d) in row.iter_mut().enumerate() {
+            if *d == 0 {
+                last = Some(k);
+            } else if let Some(l) = last {
+                *d = (k - l) as i64;
+            }
+        }
+        let mut next = None;
+        for k in (0..bw).rev() {
+            if row[k] == 0 {
+                next = Some(k);
+            } else if let Some(n) = next {
+                row[k] = row[k].min((n - k) as i64);
+            }
+        }
+    }
+    for y in y0.saturating_sub(reach)..=(y1 + reach).min(h - 1) {
+        let (r0, r1) = (y.max(y0 + reach) - reach, (y + reach).min(y1));
+        if r0 > r1 {
+            continue;
+        }
+        for x in bx0..=bx1 {
+            let i = y * w + x;
+            let mut best = clearance[i];
+            for yy in r0..=r1 {
+                let dx = hd[(yy - y0) * bw + (x - bx0)];
+                if dx != NONE {
+                    best = best.min(centre_to_square(dx, (yy as i64 - y as i64).abs()));
+                }
+            }
+            clearance[i] = best;
+        }
+    }
 }
 
 /// Marks the pixels whose centre is within `r` of segment `a`-`b`.

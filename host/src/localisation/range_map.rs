@@ -1,7 +1,7 @@
 //! The map as the sensors see it: its obstacles and border, ray casts and clearances in
 //! millimetres (what the sensor model and the mission's budgets measure against).
 
-use crate::checker::centre_clearance;
+use crate::checker::{centre_clearance, lower_clearance};
 use crate::maps::Map;
 
 /// Farthest a ray is followed, mm (the ultrasound's 4 m).
@@ -122,12 +122,18 @@ impl RangeMap {
             return None;
         }
         marks.sort_unstable();
+        marks.dedup();
         let free = self.map.free();
         let map = Map::from_fn(w, h, |x, y| {
             let i = y * w + x;
             free[i] && marks.binary_search(&i).is_err()
         });
-        Some(RangeMap::new(map, s))
+        // The table of the marked map, lowered near the marks only: the same table
+        // `RangeMap::new` would build (bit for bit, see `lower_clearance`), without a pass
+        // over the whole map at every mark.
+        let mut clearance = self.clearance.clone();
+        lower_clearance(w, h, &marks, CLEARANCE_CAP_PX, &mut clearance);
+        Some(Self { map, mm_per_px: s, clearance })
     }
 
     /// Distance from `(x_mm, y_mm)` to the nearest obstacle square, mm, up to the table's cap
@@ -166,5 +172,34 @@ mod tests {
         assert_eq!(m.ray_mm(500.0, 650.0, 0.0, 700.0), None);
         assert!((m.clearance_mm(50.0, 750.0) - 45.0).abs() < 5.0);
         assert!(m.clearance_mm(500.0, 750.0) >= 300.0, "capped at 64 px");
+    }
+
+    #[test]
+    fn marks_give_the_table_a_rebuild_gives_bit_for_bit() {
+        // Marks near a wall, beside the pillar, in open floor, at the map's edge and in a
+        // second batch on top of the first: each time the lowered table is the one
+        // `RangeMap::new` builds from the marked map, every entry's bits the same.
+        let m = test_room();
+        let batches: [&[(f64, f64)]; 3] = [
+            &[(12.0, 700.0), (1240.0, 520.0), (900.0, 900.0), (905.0, 903.0)],
+            &[(1990.0, 1490.0), (7.0, 7.0), (600.0, 10.0)],
+            &[(901.0, 960.0), (1000.0, 1000.0), (1500.0, 200.0), (1500.0, 205.0)],
+        ];
+        let mut cur = m;
+        for points in batches {
+            let lowered = cur.with_obstacles(points).expect("free pixels were marked");
+            let rebuilt = RangeMap::new(lowered.map.clone(), lowered.mm_per_px);
+            assert_eq!(lowered.clearance.len(), rebuilt.clearance.len());
+            let differ = lowered
+                .clearance
+                .iter()
+                .zip(&rebuilt.clearance)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(differ, 0, "entries differ from a rebuild");
+            cur = lowered;
+        }
+        // Marks on obstacles or outside the map change nothing.
+        assert!(cur.with_obstacles(&[(-5.0, 10.0), (1.0, 1.0), (1300.0, 600.0)]).is_none());
     }
 }
