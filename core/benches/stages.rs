@@ -262,7 +262,12 @@ fn bcdc_order(bencher: Bencher, map: &str) {
         let mut cost =
             |p: Point, q: Point| router.distance(&region, p, q).unwrap_or(UNREACHABLE_COST);
         let sweep = Sweep { space: &region, ext: &ext, b: W, angle: 0.0, start: f.start };
-        let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+        let bufs = BcdcBuffers {
+            segs: &mut segs,
+            visits: &mut visits,
+            scratch: &mut scratch,
+            nominal_words: 0,
+        };
         isoc_core::bcdc::bcdc_order(&sweep, bufs, &mut cost).unwrap()
     });
 }

@@ -14,7 +14,7 @@ use crate::grid::obstacles::{lend_piece_intervals, PieceIntervals, PIECE_INTERVA
 use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
 use crate::route::{RouteError, Router};
 use crate::segments::cut_main_segments;
-use crate::tour::{order_segments, Item, Visit};
+use crate::tour::{order_in, Item, Mode, Visit};
 
 pub(crate) use crate::tour::UNREACHABLE_COST;
 
@@ -60,6 +60,9 @@ pub(crate) struct Buffers<'a> {
     pub(crate) saved: &'a mut [Visit],
     /// The order's scratch, also completion's gains and path index and the anchor histogram.
     pub(crate) order_scratch: &'a mut [u32],
+    /// The order scratch's nominal length, which the cost caches' slot counts are computed from
+    /// ([`crate::workspace::WorkspaceLayout::scratch_nominal_words`]).
+    pub(crate) order_nominal: usize,
     /// What ran out over the plan's builds (without failing it).
     pub(crate) shortfall: Shortfall,
 }
@@ -346,11 +349,12 @@ pub(crate) fn order_and_emit(
         let visits = &mut bufs.visits[..n];
         let space = &scene.space;
         let mut cost = |p: Point, q: Point| estimated_link_cost(space, p, q);
-        let order = match effort {
-            OrderEffort::Full => order_segments,
-            OrderEffort::Quick => crate::tour::order_segments_quick,
+        let mode = match effort {
+            OrderEffort::Full => Mode::Build,
+            OrderEffort::Quick => Mode::BuildQuick,
         };
-        order(segs, scene.start, &mut cost, bufs.order_scratch, visits)?;
+        let (scratch, nominal) = (&mut *bufs.order_scratch, bufs.order_nominal);
+        order_in(segs, scene.start, &mut cost, scratch, nominal, visits, mode)?;
     }
     emit(scene, bufs, n, out)
 }

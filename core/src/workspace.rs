@@ -78,7 +78,7 @@ use crate::grid::morph::MAX_MAP_SIDE;
 use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
 use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
-use crate::tour::{order_scratch_words, Item, Visit};
+use crate::tour::{order_scratch_words, order_scratch_words_within, Item, Visit};
 
 /// Main segments budgeted per main line (each obstacle a line crosses adds one).
 pub const SEGMENTS_PER_LINE: usize = 10;
@@ -193,8 +193,16 @@ pub struct WorkspaceLayout {
     /// Obstacle runs ([`crate::grid::obstacles::count_obstacle_runs`] of the map must not exceed
     /// it).
     pub obstacle_runs: usize,
-    /// `u32` words of the scratch.
+    /// `u32` words of the scratch: what the order of up to [`Self::items`] items takes of a
+    /// scratch of [`Self::scratch_nominal_words`] ([`order_scratch_words_within`]: its cost
+    /// cache in compact slots), or the histograms' words if more.
     pub scratch_words: usize,
+    /// The scratch's nominal length: the words it would have with cost caches of two-word slots
+    /// ([`order_scratch_words`] of every item slot and boundary piece, or the histograms').
+    /// The caches' slot counts are computed from it, not from [`Self::scratch_words`], so the
+    /// order (and BCDC's cell order) is the one of the nominal scratch ([`crate::tour`]'s
+    /// `Costs`): plans do not depend on the compact slots.
+    pub scratch_nominal_words: usize,
     /// Waypoints the output slice should hold.
     pub max_waypoints: usize,
     /// The sure pixels' planes are built ([`Buffer::SurePlanes`]): the exact clearance test's
@@ -238,10 +246,10 @@ impl WorkspaceLayout {
         let (w, h) = (needs.width, needs.height);
         let segments = needs.items + needs.boundary_pieces;
         let order = order_scratch_words(segments);
-        // the anchored beam's histogram: a bin per pixel of extent (at most w + h), plus two
-        let histogram = w + h + 3;
-        // ... and before them the wall directions' histograms
-        let histogram = if histogram > WALL_SCRATCH_WORDS { histogram } else { WALL_SCRATCH_WORDS };
+        // the order sees at most the item slots: the words it takes of the nominal scratch
+        let nominal = if order > histogram_words(w, h) { order } else { histogram_words(w, h) };
+        let order = order_scratch_words_within(needs.items, nominal);
+        let histogram = histogram_words(w, h);
         // the router's region also holds the fills' seeds before the router is made
         let route = route_scratch_words(w, h);
         WorkspaceLayout {
@@ -254,6 +262,7 @@ impl WorkspaceLayout {
             saved_visits: segments / BORDER_SHARE,
             obstacle_runs: needs.obstacle_runs,
             scratch_words: if order > histogram { order } else { histogram },
+            scratch_nominal_words: nominal,
             max_waypoints: segments * WAYPOINTS_PER_SEGMENT,
             sure_planes: true,
             keep_best_path: true,
@@ -333,6 +342,17 @@ impl WorkspaceLayout {
     /// Bytes of an output slice of [`Self::max_waypoints`] waypoints.
     pub const fn waypoint_bytes(&self) -> usize {
         self.max_waypoints * core::mem::size_of::<Waypoint>()
+    }
+}
+
+/// `u32` words of the scratch's histograms: the anchored beam's, a bin per pixel of extent (at
+/// most `w + h`) plus two, and before them the wall directions'.
+const fn histogram_words(w: usize, h: usize) -> usize {
+    let beam = w + h + 3;
+    if beam > WALL_SCRATCH_WORDS {
+        beam
+    } else {
+        WALL_SCRATCH_WORDS
     }
 }
 

@@ -140,6 +140,10 @@ pub struct BcdcBuffers<'b> {
     /// Scratch (the cells and their graph, the cell tour, then the cost cache: see the module's
     /// Memory).
     pub scratch: &'b mut [u32],
+    /// The scratch's nominal length, which the cost cache's slot count is computed from (a
+    /// workspace's [`crate::workspace::WorkspaceLayout::scratch_nominal_words`]; at most
+    /// `scratch.len()`: the scratch's own length).
+    pub nominal_words: usize,
 }
 
 /// Decomposes the region into cells for `sweep`, orders the cells, writes every cell's lanes to
@@ -180,7 +184,7 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
     max_cells: usize,
 ) -> Result<Option<BcdcResult>, CapacityError> {
     let (ext, start) = (sweep.ext, sweep.start);
-    let BcdcBuffers { segs, visits, scratch } = bufs;
+    let BcdcBuffers { segs, visits, scratch, nominal_words } = bufs;
     let mut result = BcdcResult {
         segments: 0,
         lanes: 0,
@@ -220,12 +224,15 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
     let (links, rest) = split(rest, nc, scratch_len)?;
     let (back, rest) = split(rest, nc, scratch_len)?;
     let ends = Ends { segs: &segs[..needed], start, e: 2 * needed + 1 };
-    let short = CapacityError {
+    let used = scratch_len - rest.len();
+    let short = |cache: usize| CapacityError {
         buffer: Buffer::Scratch,
-        needed: scratch_len - rest.len() + MIN_CACHE_WORDS,
+        needed: used + cache,
         capacity: scratch_len,
     };
-    let mut costs = Costs::new(ends, link_cost, rest).ok_or(short)?;
+    // the cache's slots those of the nominal scratch (the tour's `Costs`: the same cell order)
+    let extra = nominal_words.saturating_sub(scratch_len);
+    let mut costs = Costs::new(ends, link_cost, rest, extra).map_err(short)?;
     let mut tour = CellTour {
         steps: bytemuck::cast_slice_mut(steps),
         links: bytemuck::cast_slice_mut(links),

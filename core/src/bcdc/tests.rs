@@ -38,7 +38,12 @@ fn run(words: &[u64], w: usize, h: usize, b: f32, angle: f32, start: Point) -> O
     let mut st = Storage::new(&region);
     let space = region_space(&mut st, region);
     let sweep = Sweep { space: &space, ext: &ext, b, angle, start };
-    let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+    let bufs = BcdcBuffers {
+        segs: &mut segs,
+        visits: &mut visits,
+        scratch: &mut scratch,
+        nominal_words: 0,
+    };
     let res = bcdc_order(&sweep, bufs, &mut cost).unwrap();
     segs.truncate(res.segments);
     visits.truncate(res.segments);
@@ -473,7 +478,12 @@ fn maps_decomposition_stats() {
             let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
             let t = std::time::Instant::now();
             let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle: deg.to_radians(), start };
-            let bufs = BcdcBuffers { segs: &mut segs, visits: &mut visits, scratch: &mut scratch };
+            let bufs = BcdcBuffers {
+                segs: &mut segs,
+                visits: &mut visits,
+                scratch: &mut scratch,
+                nominal_words: 0,
+            };
             let r = bcdc_order(&sweep, bufs, &mut cost).unwrap();
             let t_all = t.elapsed().as_secs_f64() * 1e3;
             std::println!(

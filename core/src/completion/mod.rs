@@ -24,8 +24,8 @@ use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::path::Waypoint;
-use crate::tour::improve_order;
 use crate::tour::Item;
+use crate::tour::{order_in, Mode};
 use spurs::spur_round;
 use walls::add_wall_pieces;
 
@@ -105,7 +105,8 @@ fn finish_items(
             let visits = &mut bufs.visits[..n];
             let space = &scene.space;
             let mut cost = |p: Point, q: Point| estimated_link_cost(space, p, q);
-            improve_order(segs, scene.start, &mut cost, bufs.order_scratch, visits)?;
+            let (scratch, nominal) = (&mut *bufs.order_scratch, bufs.order_nominal);
+            order_in(segs, scene.start, &mut cost, scratch, nominal, visits, Mode::Improve)?;
         }
         emit(scene, bufs, n, out)?
     } else {

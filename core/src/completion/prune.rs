@@ -310,6 +310,7 @@ mod tests {
             visits: &mut visits,
             saved: &mut saved,
             order_scratch: &mut order_scratch,
+            order_nominal: 64,
             shortfall: Shortfall::default(),
         };
         let length = path.windows(2).map(|p| p[0].p.dist(p[1].p)).sum();

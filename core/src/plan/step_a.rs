@@ -145,6 +145,7 @@ pub(super) fn step_a<'w>(
         visits: ws.visits,
         saved: ws.saved,
         order_scratch: ws.scratch,
+        order_nominal: ws.layout.scratch_nominal_words,
         shortfall,
     };
     Ok((scene, bufs, Counts { free_px, regions: region_count, specks }))

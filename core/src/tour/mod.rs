@@ -31,7 +31,10 @@
 //!    touched and kept only if the total fell (at most `n` extra `link_cost` calls).
 //! 4. Exact costs are cached in an open-addressing table in the scratch keyed by the unordered
 //!    pair of end ids (`2 * segment + {0: a, 1: b}`, the start is `2 * n`), so each pair is
-//!    requested at most once while the table has room.
+//!    requested at most once while the table has room. A slot is a value word and a key of
+//!    as many bits as the largest key needs; the slot count is that of a *nominal* scratch of
+//!    two-word slots (a workspace's `scratch_nominal_words`), so the compact table hits, misses
+//!    and evicts as the two-word one and the order is the same ([`costs::Costs`]).
 //!
 //! The cost is assumed symmetric: `link_cost` is always called with the lower end id first.
 //! Non-finite costs (an unreachable pair) count as [`UNREACHABLE_COST`]. The work is bounded
@@ -220,6 +223,67 @@ pub const fn order_scratch_words(n_segments: usize) -> usize {
     fixed_words(n_segments) + 2 * cache_slots(n_segments)
 }
 
+/// Slots of the cost cache for `n_segments` segments in `rest_words` words of two-word slots
+/// (the *nominal* words, see [`costs::Costs`]): the largest power of two of slots that fits,
+/// from [`MIN_CACHE_SLOTS`] up to [`CACHE_GROWTH`] times the recommended count; 0 if fewer than
+/// [`MIN_CACHE_SLOTS`] fit.
+pub(crate) const fn cache_slots_for(n_segments: usize, rest_words: usize) -> usize {
+    if rest_words < 2 * MIN_CACHE_SLOTS {
+        return 0;
+    }
+    let mut slots = MIN_CACHE_SLOTS;
+    while slots * 4 <= rest_words && slots < CACHE_GROWTH * cache_slots(n_segments) {
+        slots *= 2;
+    }
+    slots
+}
+
+/// Bits of a cache key for `e` ends: those of the largest key, `lo * e + hi + 1 = e (e - 1)`
+/// (`lo = e - 2`, `hi = e - 1`; at most 32 bits, [`MAX_ORDER_SEGMENTS`]).
+pub(crate) const fn key_bits(e: usize) -> u32 {
+    let largest = (e as u64) * (e as u64).saturating_sub(1);
+    let bits = u64::BITS - largest.leading_zeros();
+    if bits == 0 {
+        1
+    } else {
+        bits
+    }
+}
+
+/// `u32` words the compact cache of `slots` slots takes for `e` ends: a value word a slot, then
+/// the keys ([`key_bits`] a slot, in whole words, and a word of padding).
+pub(crate) const fn cache_words(slots: usize, e: usize) -> usize {
+    slots + (slots * key_bits(e) as usize).div_ceil(32) + 1
+}
+
+/// `u32` words an order of up to `max_segments` segments takes of a scratch whose *nominal*
+/// length is `nominal_words` (the cache's slot count is that scratch's, [`cache_slots_for`];
+/// the slots are stored compact, [`cache_words`]): the most over every segment count (a
+/// smaller order leaves more words to the cache, up to [`CACHE_GROWTH`] times its recommended
+/// count), so that no order within the nominal scratch runs short. A workspace's scratch is
+/// this ([`crate::workspace::WorkspaceLayout::scratch_words`]); 0 where the nominal scratch
+/// holds no order.
+pub const fn order_scratch_words_within(max_segments: usize, nominal_words: usize) -> usize {
+    let mut most = 0;
+    let mut n = 1;
+    while n <= max_segments {
+        let fixed = fixed_words(n);
+        if fixed > nominal_words {
+            break;
+        }
+        let slots = cache_slots_for(n, nominal_words - fixed);
+        if slots == 0 {
+            break;
+        }
+        let words = fixed + cache_words(slots, n_ends(n));
+        if words > most {
+            most = words;
+        }
+        n += 1;
+    }
+    most
+}
+
 /// Fewest `u32` words [`order_segments`] accepts: a 64-slot cache. Between this and
 /// [`order_scratch_words`] the cache takes what is left (the largest power of two of slots that
 /// fits): a smaller cache only means more repeated `link_cost` calls. More scratch than
@@ -241,7 +305,7 @@ pub fn order_segments<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
 ) -> Result<f32, CapacityError> {
-    order_impl(segs, start, link_cost, scratch, out, Mode::Build)
+    order_impl(segs, start, link_cost, scratch, 0, out, Mode::Build)
 }
 
 /// [`order_segments`] without the iterated local search phases (the constructions and the
@@ -253,7 +317,7 @@ pub fn order_segments_quick<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     out: &mut [Visit],
 ) -> Result<f32, CapacityError> {
-    order_impl(segs, start, link_cost, scratch, out, Mode::BuildQuick)
+    order_impl(segs, start, link_cost, scratch, 0, out, Mode::BuildQuick)
 }
 
 /// Improves the order given in `visits[..segs.len()]` (every segment exactly once) by the same
@@ -267,13 +331,30 @@ pub fn improve_order<F: FnMut(Point, Point) -> f32>(
     scratch: &mut [u32],
     visits: &mut [Visit],
 ) -> Result<f32, CapacityError> {
-    order_impl(segs, start, link_cost, scratch, visits, Mode::Improve)
+    order_impl(segs, start, link_cost, scratch, 0, visits, Mode::Improve)
+}
+
+/// [`order_segments`] (and its quick form, or [`improve_order`] in `out`, as `mode` says) in a
+/// scratch whose cache is sized as in one of `nominal_words` words (at least `scratch.len()`;
+/// a workspace's [`crate::workspace::WorkspaceLayout::scratch_nominal_words`]): the order is the
+/// one that scratch would give, in fewer words ([`costs::Costs`], compact slots).
+pub(crate) fn order_in<F: FnMut(Point, Point) -> f32>(
+    segs: &[Item],
+    start: Point,
+    link_cost: &mut F,
+    scratch: &mut [u32],
+    nominal_words: usize,
+    out: &mut [Visit],
+    mode: Mode,
+) -> Result<f32, CapacityError> {
+    let extra = nominal_words.saturating_sub(scratch.len());
+    order_impl(segs, start, link_cost, scratch, extra, out, mode)
 }
 
 /// What [`order_impl`] does: build an order (with or without the iterated local searches), or
 /// improve the one given.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Mode {
+pub(crate) enum Mode {
     Build,
     BuildQuick,
     Improve,
@@ -284,6 +365,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     start: Point,
     link_cost: &mut F,
     scratch: &mut [u32],
+    nominal_extra: usize,
     out: &mut [Visit],
     mode: Mode,
 ) -> Result<f32, CapacityError> {
@@ -292,24 +374,28 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     CapacityError::check(Buffer::OrderSegments, n, MAX_ORDER_SEGMENTS)?;
     CapacityError::check(Buffer::Visits, n, out.len())?;
     let scratch_len = scratch.len();
-    CapacityError::check(Buffer::Scratch, order_min_scratch_words(n), scratch_len)?;
+    let e = n_ends(n);
+    // the nominal scratch holds the smallest cache of two-word slots, the scratch itself the
+    // fixed words and that cache compact
+    CapacityError::check(Buffer::Scratch, order_min_scratch_words(n), scratch_len + nominal_extra)?;
+    let least = fixed_words(n) + cache_words(MIN_CACHE_SLOTS, e);
+    CapacityError::check(Buffer::Scratch, least, scratch_len)?;
     if n == 0 {
         return Ok(0.0);
     }
-    let e = n_ends(n);
     let (tp, rest) = scratch.split_at_mut(2 * e);
     let (neigh, rest) = rest.split_at_mut(NEIGH_WORDS * e);
     let (visited, rest) = rest.split_at_mut(n.div_ceil(32));
     let (saved, rest) = rest.split_at_mut(e);
     let (active, rest) = rest.split_at_mut(e.div_ceil(32));
     let ends = Ends { segs, start, e };
-    // (the cache has its 64 slots: the scratch holds `order_min_scratch_words`)
-    let short = CapacityError {
+    let fixed = scratch_len - rest.len();
+    let short = |cache: usize| CapacityError {
         buffer: Buffer::Scratch,
-        needed: order_min_scratch_words(n),
+        needed: fixed + cache,
         capacity: scratch_len,
     };
-    let mut ctx = Costs::new(ends, link_cost, rest).ok_or(short)?;
+    let mut ctx = Costs::new(ends, link_cost, rest, nominal_extra).map_err(short)?;
     ctx.moves_left = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
 
     let initial = mode == Mode::Improve && {

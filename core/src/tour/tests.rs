@@ -590,3 +590,103 @@ fn timing() {
         );
     }
 }
+
+/// The two-word table the compact cache stands for (a key word and a value word a slot, the
+/// same home slot and probe run): whether a lookup hits, and the value.
+fn model_lookup(table: &mut [u32], e: u32, i: u32, j: u32, link: impl Fn() -> f32) -> (bool, f32) {
+    let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+    let key = lo * e + hi + 1;
+    let slots = table.len() / 2;
+    let home = (key.wrapping_mul(0x9E37_79B1) >> 7) as usize & (slots - 1);
+    let mut free = None;
+    for k in 0..MAX_PROBE.min(slots) {
+        let s = (home + k) & (slots - 1);
+        if table[2 * s] == key {
+            return (true, f32::from_bits(table[2 * s + 1]));
+        }
+        if table[2 * s] == 0 {
+            free = Some(s);
+            break;
+        }
+    }
+    let v = link();
+    let s = free.unwrap_or(home);
+    table[2 * s] = key;
+    table[2 * s + 1] = v.to_bits();
+    (false, v)
+}
+
+#[test]
+fn compact_cache_hits_and_misses_as_two_word_slots() {
+    // keys of 20 and 24 bits, and of 32 (the most segments); a small nominal table, so that
+    // probe runs fill and evict
+    for (n, rest) in [(300usize, 2 * 512 + 7), (2100, 4 * 1024), (MAX_ORDER_SEGMENTS, 4096)] {
+        let e = n_ends(n);
+        let segs: Vec<Item> = (0..n)
+            .map(|k| {
+                let y = k as f32 * 3.0;
+                Item::wall(Point::new(0.0, y), Point::new(50.0 + (k % 7) as f32, y + 1.0))
+            })
+            .collect();
+        let ends = Ends { segs: &segs, start: Point::new(-5.0, -5.0), e };
+        let slots = cache_slots_for(n, rest);
+        let mut model = vec![0u32; 2 * slots];
+        let mut scratch = vec![0u32; cache_words(slots, e)];
+        // a value word and the key's bits a slot, and a word of padding
+        assert_eq!(scratch.len(), slots + slots * key_bits(e) as usize / 32 + 1);
+        assert!(scratch.len() <= model.len() + 1);
+        let extra = rest.saturating_sub(scratch.len());
+        let mut link = |p: Point, q: Point| p.dist(q);
+        let mut c = Costs::new(ends, &mut link, &mut scratch, extra).unwrap();
+        assert_eq!(c.slots(), slots);
+        let mut rng = Rng(n as u64);
+        let mut misses = 0;
+        for _ in 0..20 * slots {
+            // pairs from a window, so that many repeat
+            let i = (rng.next() % e as u64) as u32;
+            let j = ((i as u64 + rng.next() % 40) % e as u64) as u32;
+            if i == j {
+                continue;
+            }
+            let before = c.calls;
+            let v = c.cost(i, j);
+            let link_ij = || ends.pt(i.min(j)).dist(ends.pt(i.max(j)));
+            let (hit, want) = model_lookup(&mut model, e as u32, i, j, link_ij);
+            assert_eq!(c.calls == before, hit, "pair ({i}, {j})");
+            assert_eq!(v.to_bits(), want.to_bits());
+            misses += usize::from(!hit);
+        }
+        assert!(misses > slots, "the table was filled and evicted ({misses} misses)");
+    }
+}
+
+#[test]
+fn an_order_in_the_compact_scratch_is_the_nominal_scratchs() {
+    // every segment count up to the largest takes what `order_scratch_words_within` gives, and
+    // orders as in the nominal scratch (which, with its own length as nominal, has the same
+    // slot count): the same visits, total and link calls
+    let mut rng = Rng(17);
+    let all = beam(&mut rng, 60, 10.0, 400.0);
+    let walls = [(200.0, 50.0, 400.0)];
+    let nominal = order_scratch_words(all.len() + all.len() / 2);
+    let within = order_scratch_words_within(all.len(), nominal);
+    assert!(within < nominal, "{within} of {nominal} words");
+    for n in [3, all.len() / 5, all.len() / 2, all.len()] {
+        let segs = &all[..n];
+        let start = Point::new(0.0, 0.0);
+        let go = |scratch: &mut [u32], nominal: usize| {
+            let mut calls = 0u32;
+            let mut cost = |p: Point, q: Point| {
+                calls += 1;
+                wall_cost(&walls, p, q)
+            };
+            let mut out = vec![Visit::new(0, false); n];
+            let total =
+                order_in(segs, start, &mut cost, scratch, nominal, &mut out, Mode::Build).unwrap();
+            (total.to_bits(), out, calls)
+        };
+        let wide = go(&mut vec![0u32; nominal], nominal);
+        let compact = go(&mut vec![0u32; within], nominal);
+        assert_eq!(wide, compact, "{n} segments");
+    }
+}
