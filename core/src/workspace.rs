@@ -22,6 +22,11 @@
 //! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]) |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
+//! The `Scratch` region holds the order of up to [`WorkspaceLayout::items`] items with its cost
+//! cache in compact slots, the slot counts those of a *nominal* scratch of two-word slots
+//! ([`WorkspaceLayout::scratch_nominal_words`]), so the orders are the nominal scratch's, bit
+//! for bit, in fewer bytes (640 x 640: 135 000 B where the nominal scratch is 159 604 B).
+//!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
 //!
@@ -65,7 +70,7 @@
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 6.8-7.4 KiB (6 952-7 612 B) on the Cortex-M4F, 7.0 KiB (7 216 B) on the Cortex-M3 (it was
+//! 7.4-7.7 KiB (7 568-7 884 B) on the Cortex-M4F, 7.3 KiB (7 456 B) on the Cortex-M3 (it was
 //! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
 //! 25's frames); `scripts/mcu.sh` prints it per map.
 

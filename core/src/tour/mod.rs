@@ -34,7 +34,7 @@
 //!    requested at most once while the table has room. A slot is a value word and a key of
 //!    as many bits as the largest key needs; the slot count is that of a *nominal* scratch of
 //!    two-word slots (a workspace's `scratch_nominal_words`), so the compact table hits, misses
-//!    and evicts as the two-word one and the order is the same ([`costs::Costs`]).
+//!    and evicts as the two-word one and the order is the same (`costs.rs`, `Costs`).
 //!
 //! The cost is assumed symmetric: `link_cost` is always called with the lower end id first.
 //! Non-finite costs (an unreachable pair) count as [`UNREACHABLE_COST`]. The work is bounded
@@ -337,7 +337,7 @@ pub fn improve_order<F: FnMut(Point, Point) -> f32>(
 /// [`order_segments`] (and its quick form, or [`improve_order`] in `out`, as `mode` says) in a
 /// scratch whose cache is sized as in one of `nominal_words` words (at least `scratch.len()`;
 /// a workspace's [`crate::workspace::WorkspaceLayout::scratch_nominal_words`]): the order is the
-/// one that scratch would give, in fewer words ([`costs::Costs`], compact slots).
+/// one that scratch would give, in fewer words (`costs.rs`, `Costs`: compact slots).
 pub(crate) fn order_in<F: FnMut(Point, Point) -> f32>(
     segs: &[Item],
     start: Point,
