@@ -141,8 +141,8 @@ pub struct BcdcBuffers<'b> {
     /// Memory).
     pub scratch: &'b mut [u32],
     /// The scratch's nominal length, which the cost cache's slot count is computed from (a
-    /// workspace's [`crate::workspace::WorkspaceLayout::scratch_nominal_words`]; at most
-    /// `scratch.len()`: the scratch's own length).
+    /// workspace's [`crate::workspace::WorkspaceLayout::scratch_nominal_words`]; a value not
+    /// above `scratch.len()`, e.g. 0, means the scratch's own length).
     pub nominal_words: usize,
 }
 

@@ -335,6 +335,8 @@ fn scratch_sizes() {
     assert_eq!(order_scratch_words(500) * 4, 44_604);
     assert_eq!(order_scratch_words(1668) * 4, 159_604);
     assert_eq!(order_scratch_words(4000) * 4, 356_604);
+    // 640 x 640's workspace: the order of its 1 112 item slots in the nominal scratch
+    assert_eq!(order_scratch_words_within(1112, order_scratch_words(1668)) * 4, 135_000);
     assert!(order_min_scratch_words(500) < order_scratch_words(500));
     // A smaller cache still works (more repeated calls), down to the minimum.
     let mut rng = Rng(3);
