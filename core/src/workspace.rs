@@ -22,6 +22,11 @@
 //! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]) |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
+//! The `Scratch` region holds the order of up to [`WorkspaceLayout::items`] items with its cost
+//! cache in compact slots, the slot counts those of a *nominal* scratch of two-word slots
+//! ([`WorkspaceLayout::scratch_nominal_words`]), so the orders are the nominal scratch's, bit
+//! for bit, in fewer bytes (640 x 640: 135 000 B where the nominal scratch is 159 604 B).
+//!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
 //!
@@ -65,7 +70,7 @@
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 6.8-7.4 KiB (6 952-7 612 B) on the Cortex-M4F, 7.0 KiB (7 216 B) on the Cortex-M3 (it was
+//! 7.4-7.7 KiB (7 568-7 884 B) on the Cortex-M4F, 7.3 KiB (7 456 B) on the Cortex-M3 (it was
 //! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
 //! 25's frames); `scripts/mcu.sh` prints it per map.
 
@@ -78,7 +83,7 @@ use crate::grid::morph::MAX_MAP_SIDE;
 use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
 use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
-use crate::tour::{order_scratch_words, Item, Visit};
+use crate::tour::{order_scratch_words, order_scratch_words_within, Item, Visit};
 
 /// Main segments budgeted per main line (each obstacle a line crosses adds one).
 pub const SEGMENTS_PER_LINE: usize = 10;
@@ -193,8 +198,16 @@ pub struct WorkspaceLayout {
     /// Obstacle runs ([`crate::grid::obstacles::count_obstacle_runs`] of the map must not exceed
     /// it).
     pub obstacle_runs: usize,
-    /// `u32` words of the scratch.
+    /// `u32` words of the scratch: what the order of up to [`Self::items`] items takes of a
+    /// scratch of [`Self::scratch_nominal_words`] ([`order_scratch_words_within`]: its cost
+    /// cache in compact slots), or the histograms' words if more.
     pub scratch_words: usize,
+    /// The scratch's nominal length: the words it would have with cost caches of two-word slots
+    /// ([`order_scratch_words`] of every item slot and boundary piece, or the histograms').
+    /// The caches' slot counts are computed from it, not from [`Self::scratch_words`], so the
+    /// order (and BCDC's cell order) is the one of the nominal scratch ([`crate::tour`]'s
+    /// `Costs`): plans do not depend on the compact slots.
+    pub scratch_nominal_words: usize,
     /// Waypoints the output slice should hold.
     pub max_waypoints: usize,
     /// The sure pixels' planes are built ([`Buffer::SurePlanes`]): the exact clearance test's
@@ -238,10 +251,10 @@ impl WorkspaceLayout {
         let (w, h) = (needs.width, needs.height);
         let segments = needs.items + needs.boundary_pieces;
         let order = order_scratch_words(segments);
-        // the anchored beam's histogram: a bin per pixel of extent (at most w + h), plus two
-        let histogram = w + h + 3;
-        // ... and before them the wall directions' histograms
-        let histogram = if histogram > WALL_SCRATCH_WORDS { histogram } else { WALL_SCRATCH_WORDS };
+        // the order sees at most the item slots: the words it takes of the nominal scratch
+        let nominal = if order > histogram_words(w, h) { order } else { histogram_words(w, h) };
+        let order = order_scratch_words_within(needs.items, nominal);
+        let histogram = histogram_words(w, h);
         // the router's region also holds the fills' seeds before the router is made
         let route = route_scratch_words(w, h);
         WorkspaceLayout {
@@ -254,6 +267,7 @@ impl WorkspaceLayout {
             saved_visits: segments / BORDER_SHARE,
             obstacle_runs: needs.obstacle_runs,
             scratch_words: if order > histogram { order } else { histogram },
+            scratch_nominal_words: nominal,
             max_waypoints: segments * WAYPOINTS_PER_SEGMENT,
             sure_planes: true,
             keep_best_path: true,
@@ -333,6 +347,17 @@ impl WorkspaceLayout {
     /// Bytes of an output slice of [`Self::max_waypoints`] waypoints.
     pub const fn waypoint_bytes(&self) -> usize {
         self.max_waypoints * core::mem::size_of::<Waypoint>()
+    }
+}
+
+/// `u32` words of the scratch's histograms: the anchored beam's, a bin per pixel of extent (at
+/// most `w + h`) plus two, and before them the wall directions'.
+const fn histogram_words(w: usize, h: usize) -> usize {
+    let beam = w + h + 3;
+    if beam > WALL_SCRATCH_WORDS {
+        beam
+    } else {
+        WALL_SCRATCH_WORDS
     }
 }
 
