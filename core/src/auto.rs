@@ -15,6 +15,7 @@ use crate::build::{
     build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Buffers,
     Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
+use crate::completion::laps::has_islands;
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::prune::prune;
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
@@ -75,7 +76,16 @@ pub(crate) struct Winner {
     pub(crate) angle: f32,
     pub(crate) variant: Variant,
     pub(crate) built: Option<Built>,
+    /// The second best build, where its score is within [`RUNNER_UP_MARGIN`] of the winner's
+    /// and turns are not priced: the prune may make it the shorter ([`crate::plan`] prunes
+    /// both and keeps the shorter).
+    pub(crate) runner_up: Option<Choice>,
 }
+
+/// How far behind the winner (a share of its score) the second best build is pruned too, by
+/// length alone: the prune has shortened `auto`'s builds by up to 1.3 % on the ten paper maps
+/// (03_001: 16720 → 16499 px), so a build further behind has not been seen to overtake it.
+pub(crate) const RUNNER_UP_MARGIN: f32 = 0.02;
 
 /// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best
 /// local minima of a cheap proxy: `Gamma` plus a link per segment), rank them by an estimate of
@@ -210,7 +220,7 @@ pub(crate) fn full_builds(
     out: &mut [Waypoint],
     keep: Option<&mut [Waypoint]>,
 ) -> Result<Winner, PlanError> {
-    let mut pick = Pick { best: None, best_built: None, last: None, keep };
+    let mut pick = Pick { best: None, second: None, best_built: None, last: None, keep };
     // the beams of the second stage, best first by their first-stage score
     let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
     // pricing turns, the winners are less often among the best with point targets: then every
@@ -318,9 +328,14 @@ pub(crate) fn full_builds(
         };
         pick.consider(scene, bufs, built, out, Choice { angle: f.angle, variant })?;
     }
-    // border laps, the lanes clipped inside them: other lanes, so a build of their own
-    for f in finalists.iter() {
-        let variant = Variant { beam: f.beam, completion: Completion::Laps };
+    // border laps, the lanes clipped inside them: other lanes, so a build of their own; and,
+    // where the region has islands, a lap along its outer contour alone, the lanes clipped
+    // there only (the islands left to wall pieces and point targets)
+    let islands = has_islands(scene);
+    let lapped = [Completion::Laps, Completion::OuterLaps];
+    let lapped = lapped.iter().filter(|&&c| islands || c == Completion::Laps);
+    for (f, &completion) in lapped.flat_map(|c| finalists.iter().map(move |f| (f, c))) {
+        let variant = Variant { beam: f.beam, completion };
         let built = match build_path(scene, bufs, f.angle, variant, out) {
             // with all of the output (no kept copy to make room for), a lapped path that does
             // not fit is not a candidate: the other variants' paths did fit (the output no
@@ -363,7 +378,15 @@ pub(crate) fn full_builds(
     } else {
         pick.last.and_then(|(last, b)| (last == best).then_some(b))
     };
-    Ok(Winner { angle: best.angle, variant: best.variant, built })
+    let runner_up = match (pick.best, pick.second) {
+        (Some((s, _)), Some((r, choice)))
+            if scene.turn_cost <= 0.0 && r <= s * (1.0 + RUNNER_UP_MARGIN) =>
+        {
+            Some(choice)
+        }
+        _ => None,
+    };
+    Ok(Winner { angle: best.angle, variant: best.variant, built, runner_up })
 }
 
 /// Beams that `auto` completes in all three ways.
@@ -401,6 +424,8 @@ pub(crate) struct Choice {
 pub(crate) struct Pick<'o> {
     /// The best build's score and choice.
     pub(crate) best: Option<(f32, Choice)>,
+    /// The second best's.
+    pub(crate) second: Option<(f32, Choice)>,
     /// Its figures, when its path is in `keep`.
     pub(crate) best_built: Option<Built>,
     /// The last build (its path is still in the output).
@@ -426,7 +451,12 @@ impl Pick<'_> {
         let met = built.goal_sure || goal_met(scene, bufs, &out[..built.waypoints]);
         let short = if met { 0.0 } else { UNREACHABLE_COST };
         let score = path_score(scene, &built, out) + short;
-        if self.best.is_none_or(|(s, _)| score < s) {
+        if self.best.is_some_and(|(s, _)| score >= s) {
+            if self.second.is_none_or(|(s, _)| score < s) {
+                self.second = Some((score, choice));
+            }
+        } else {
+            self.second = self.best;
             self.best = Some((score, choice));
             if let Some(keep) = self.keep.as_deref_mut() {
                 let n = built.waypoints;

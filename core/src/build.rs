@@ -6,6 +6,7 @@ use crate::bcdc::build::build_bcdc_path;
 use crate::beam::{Beam, RowExtents};
 use crate::completion::coverage::{covered_free, rasterize_path};
 use crate::completion::finish;
+use crate::completion::laps::{clip_lanes_at_laps, LapSet};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
@@ -91,6 +92,12 @@ pub(crate) enum Completion {
     /// lanes clipped inside the band they sweep, then wall pieces and point targets for what
     /// is left.
     Laps,
+    /// A lap along the region's outer contour only, the lanes clipped inside its band where
+    /// they meet it and running to the c-space edge where they meet an island
+    /// ([`crate::completion::laps::clip_lanes_at_laps`]), then wall pieces and point targets:
+    /// the islands (chair and table legs, columns) are left to them. Round a small island the
+    /// lanes cover most of the band already, and a lap round it pays for little.
+    OuterLaps,
 }
 
 impl Completion {
@@ -102,6 +109,15 @@ impl Completion {
     /// The round may add point targets.
     pub(crate) fn points(self) -> bool {
         self != Completion::WallsThenSpurs
+    }
+
+    /// Which contours the round laps first (`None`: no laps).
+    pub(crate) fn laps(self) -> Option<LapSet> {
+        match self {
+            Completion::Laps => Some(LapSet::All),
+            Completion::OuterLaps => Some(LapSet::Outer),
+            _ => None,
+        }
     }
 
     /// How the lanes end: at the c-space edge, or clipped inside the laps' band.
@@ -220,6 +236,10 @@ pub(crate) fn build_path(
     }
     let ends = variant.completion.lane_ends();
     let n_main = cut_lanes_within(scene, bufs, angle, variant.beam, &ends.space(scene))?;
+    let n_main = match variant.completion {
+        Completion::OuterLaps => clip_lanes_at_laps(scene, bufs.segs, n_main, LapSet::Outer),
+        _ => n_main,
+    };
     let built = order_and_emit(scene, bufs, n_main, OrderEffort::Full, out)?;
     Ok(finish(scene, bufs, n_main, built, variant.completion, out)?.0)
 }

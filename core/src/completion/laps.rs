@@ -7,7 +7,7 @@
 //! sweeps ([`crate::build::LaneEnds::InsideLaps`]), and completion adds only what lap and lanes
 //! both miss.
 
-use crate::build::{Buffers, Scene};
+use crate::build::{Buffers, Scene, LAP_INSET_WIDTHS};
 use crate::completion::coverage::rasterize_path;
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::{dist2_point_segment, Point};
@@ -138,12 +138,12 @@ impl LapMerger {
 /// returns the new end. Pieces that do not fit are noted in the shortfall (completion then
 /// covers their band as it would without laps).
 #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
-pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
+pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize, set: LapSet) -> usize {
     // the fine laps when they fit the items' room, else the pieces as cut (a build whose
     // completion then runs short of room misses the goal and loses to the other variants)
     let room = bufs.segs.len().saturating_sub(n);
-    let (k, needed) = match lap_pieces(scene, bufs, n, LAP_SUB_PX) {
-        (_, needed) if needed - n > room => lap_pieces(scene, bufs, n, f32::INFINITY),
+    let (k, needed) = match lap_pieces(scene, bufs, n, LAP_SUB_PX, set) {
+        (_, needed) if needed - n > room => lap_pieces(scene, bufs, n, f32::INFINITY, set),
         fine => fine,
     };
     if needed > k {
@@ -158,7 +158,13 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize) -> usize {
 
 /// The laps of [`add_laps`] with stretches of at most `sub` px into `bufs.segs[n..]` (as many
 /// as fit): returns the new end and how many items the laps need.
-fn lap_pieces(scene: &Scene, bufs: &mut Buffers, n: usize, sub: f32) -> (usize, usize) {
+fn lap_pieces(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    n: usize,
+    sub: f32,
+    set: LapSet,
+) -> (usize, usize) {
     let (mut k, mut needed) = (n, n);
     let mut merger = LapMerger { start: None, verts: heapless::Vec::new() };
     let put = |piece: Item, k: &mut usize, needed: &mut usize, bufs: &mut Buffers| {
@@ -168,7 +174,8 @@ fn lap_pieces(scene: &Scene, bufs: &mut Buffers, n: usize, sub: f32) -> (usize, 
             *k += 1;
         }
     };
-    for piece in scene.border {
+    let lapped = contours(scene.border).filter(|c| set.laps(c));
+    for piece in lapped.flatten() {
         let parts = libm::ceilf(piece.length() / sub).max(1.0) as u32;
         for i in 0..parts {
             let (t0, t1) = (i as f32 / parts as f32, (i + 1) as f32 / parts as f32);
@@ -192,6 +199,167 @@ fn lap_pieces(scene: &Scene, bufs: &mut Buffers, n: usize, sub: f32) -> (usize, 
 /// (the piece builder starts a piece where the last ended, moved sideways by a fraction of a
 /// pixel at most; a new contour starts anywhere).
 const LAP_JOIN_PX: f32 = 2.0;
+
+/// Which contours of the region a build laps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum LapSet {
+    /// The outer contour and every island ([`crate::build::Completion::Laps`]).
+    All,
+    /// The outer contour alone ([`crate::build::Completion::OuterLaps`]; with it, the
+    /// stretches of a contour that came out open, which are not known to be islands).
+    Outer,
+}
+
+impl LapSet {
+    /// `true` if the set laps `contour` (one of [`contours`]).
+    fn laps(self, contour: &[Item]) -> bool {
+        self == LapSet::All || !is_island(contour)
+    }
+}
+
+/// The region's boundary pieces split into contours (runs of pieces each starting within
+/// [`LAP_JOIN_PX`] of where the one before ended), in the traced order.
+fn contours(border: &[Item]) -> impl Iterator<Item = &[Item]> {
+    let mut rest = border;
+    core::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let mut last = 0;
+        while last + 1 < rest.len() && rest[last].b.dist(rest[last + 1].a) <= LAP_JOIN_PX {
+            last += 1;
+        }
+        let (contour, tail) = rest.split_at(last + 1);
+        rest = tail;
+        Some(contour)
+    })
+}
+
+/// `true` if `contour` is closed and goes round an island of the region (a hole of its
+/// c-space). The tracing ([`crate::completion::boundary`]) keeps the outside of the region on
+/// its left: clockwise on the image (y down) round the outer contour, a positive shoelace area
+/// there, and anticlockwise round a hole, a negative one (a second trace of a stretch of the
+/// outer contour goes the outer contour's way).
+pub(crate) fn is_island(contour: &[Item]) -> bool {
+    let (Some(first), Some(last)) = (contour.first(), contour.last()) else {
+        return false;
+    };
+    if contour.len() < 2 || last.b.dist(first.a) > LAP_JOIN_PX {
+        return false;
+    }
+    // the pieces and the joins between them (each join within LAP_JOIN_PX), from the first
+    // point (small products: the sign of a small island's area stays exact in f32)
+    let o = first.a;
+    let cross = |p: Point, q: Point| (p.x - o.x) * (q.y - o.y) - (q.x - o.x) * (p.y - o.y);
+    let mut twice_area = 0.0f32;
+    for (k, piece) in contour.iter().enumerate() {
+        let next = contour[(k + 1) % contour.len()].a;
+        twice_area += cross(piece.a, piece.b) + cross(piece.b, next);
+    }
+    twice_area < 0.0
+}
+
+/// Clips the lanes `segs[..n]` (cut to the c-space edge) where they meet a contour that `set`
+/// laps: each end whose nearest boundary piece is on such a contour is moved along the lane to
+/// the first point [`LAP_INSET_WIDTHS`] widths further from the obstacles than the exact
+/// clearance, as [`crate::build::LaneEnds::InsideLaps`] cuts every lane; the ends at the
+/// other contours stay on the edge. (The inset from the lapped pieces alone, which keeps the
+/// lanes that end between a wall and a post, made 02_003, 03_002 and furn_09 25-55 px
+/// longer.) A lane with no such point (one along the lapped wall, within the lap's band) is
+/// dropped. Keeps the lanes in order; returns their new number. Every lane kept is a stretch
+/// of a body-clear lane.
+pub(crate) fn clip_lanes_at_laps(scene: &Scene, segs: &mut [Item], n: usize, set: LapSet) -> usize {
+    // clear of the obstacles by the inset more than the clearance, as the lanes of a build
+    // lapped all round are cut: near a wall with posts in front of it that may be nowhere
+    // along the lane (the lane is dropped, its pixels left to completion)
+    let grown = scene.space.clearance + LAP_INSET_WIDTHS * scene.b;
+    let clear = |p: Point| scene.space.obstacles.point_clear(p, grown);
+    let lapped = |e: Point| {
+        let mut best = (f32::MAX, false);
+        for c in contours(scene.border) {
+            let d = c.iter().map(|p| dist2_point_segment(e, p.a, p.b)).fold(f32::MAX, f32::min);
+            if d < best.0 {
+                best = (d, set.laps(c));
+            }
+        }
+        best.1
+    };
+    let mut k = 0;
+    for i in 0..n {
+        let lane = segs[i];
+        let len = lane.a.dist(lane.b);
+        let kept = if len > 0.0 {
+            let u = lane.b.sub(lane.a).scale(1.0 / len);
+            let t0 = if lapped(lane.a) { first_clear(&clear, lane.a, u, len) } else { Some(0.0) };
+            let back = u.scale(-1.0);
+            let t1 =
+                if lapped(lane.b) { first_clear(&clear, lane.b, back, len) } else { Some(0.0) };
+            match (t0, t1) {
+                (Some(t0), Some(t1)) if t0 < len - t1 => {
+                    // an end not moved stays as cut (bit for bit: on the clearance boundary)
+                    let a = if t0 > 0.0 { lane.a.add(u.scale(t0)) } else { lane.a };
+                    let b = if t1 > 0.0 { lane.b.add(back.scale(t1)) } else { lane.b };
+                    // a stretch of a clear lane, to within rounding: checked all the same
+                    Some(if scene.space.segment_clear(a, b) { Item { a, b, ..lane } } else { lane })
+                }
+                _ => None,
+            }
+        } else {
+            Some(lane)
+        };
+        if let Some(lane) = kept {
+            segs[k] = lane;
+            k += 1;
+        }
+    }
+    k
+}
+
+/// Step along a lane, px, in the search for the first point clear at the grown clearance
+/// (then refined by [`CLIP_STEPS`] halvings: 1 / 2^10 px).
+const CLIP_STEP_PX: f32 = 1.0;
+/// Halvings of the last step of that search.
+const CLIP_STEPS: u32 = 10;
+
+/// The least distance `t` from `e` along the unit direction `u` (at most `len`) at which
+/// `clear` holds, to within [`CLIP_STEP_PX`] / 2^[`CLIP_STEPS`] (the point found is clear);
+/// `None` if no point of the lane is.
+fn first_clear(clear: &impl Fn(Point) -> bool, e: Point, u: Point, len: f32) -> Option<f32> {
+    let at = |t: f32| e.add(u.scale(t));
+    let mut lo = 0.0f32;
+    let mut hi = None;
+    let mut t = 0.0f32;
+    while t <= len {
+        if clear(at(t)) {
+            hi = Some(t);
+            break;
+        }
+        lo = t;
+        t += CLIP_STEP_PX;
+    }
+    let mut hi = match hi {
+        Some(h) => h,
+        None if clear(at(len)) => len,
+        None => return None,
+    };
+    if hi == 0.0 {
+        return Some(0.0);
+    }
+    for _ in 0..CLIP_STEPS {
+        let m = 0.5 * (lo + hi);
+        if clear(at(m)) {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    Some(hi)
+}
+
+/// `true` if the region of `scene` has an island to lap.
+pub(crate) fn has_islands(scene: &Scene) -> bool {
+    contours(scene.border).any(is_island)
+}
 
 /// Inserts the laps `bufs.segs[n_old..n]` into the order `bufs.visits[..n_old]`, each lap as a
 /// whole: the chain of its pieces, entered at the piece and in the direction that make the
@@ -305,5 +473,34 @@ mod tests {
         }
         // the pieces along the walls moved out by the 0.2 px between pixel centres and boundary
         assert!(moved >= 4, "{moved} of {n} moved");
+    }
+
+    #[test]
+    fn the_outer_contour_is_no_island_and_a_hole_is() {
+        // a 100 x 70 region with a 12 x 10 hole in it and a notch in its outer contour
+        let (w, h) = (120usize, 90usize);
+        let mut words = vec![0u64; plane_words(w, h)];
+        let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+        for y in 10..80 {
+            for x in 10..110 {
+                let hole = (50..62).contains(&x) && (30..40).contains(&y);
+                let notch = (70..80).contains(&x) && y < 20;
+                p.set(x, y, !hole && !notch);
+            }
+        }
+        let mut vw = vec![0u64; plane_words(w, h)];
+        let mut visited = BitPlaneMut::new(w, h, &mut vw).unwrap();
+        let mut out = vec![Item::default(); 256];
+        let mut points = [Point::default(); PIECE_POINTS];
+        let region = p.view();
+        let (n, _) = boundary_pieces(&region, &region, &mut visited, 40.0, &mut out, &mut points);
+        let found: std::vec::Vec<(usize, bool)> =
+            contours(&out[..n]).map(|c| (c.len(), is_island(c))).collect();
+        // the outer contour first (traced from the top), then the hole
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert!(!found[0].1 && found[1].1, "{found:?}");
+        // an open stretch (half of the hole's contour) is no island
+        let hole = contours(&out[..n]).nth(1).unwrap();
+        assert!(hole.len() >= 4 && !is_island(&hole[..hole.len() / 2]), "{hole:?}");
     }
 }

@@ -34,7 +34,7 @@ use walls::add_wall_pieces;
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Round {
     pub(crate) end: usize,
-    /// The border laps are `bufs.segs[n..laps_end]` (none unless [`Completion::Laps`]).
+    /// The border laps are `bufs.segs[n..laps_end]` (none unless [`Completion::laps`] says which).
     pub(crate) laps_end: usize,
     pub(crate) walls_end: usize,
     /// How far it went.
@@ -134,8 +134,8 @@ pub(crate) fn add_completion_targets(
     // pixels no centre reaches: those do not count)
     let mut covered = cover_path(scene, bufs, path);
     // laps first, whatever the coverage: the lanes were clipped for them
-    let n = if completion == Completion::Laps {
-        let end = add_laps(scene, bufs, n);
+    let n = if let Some(set) = completion.laps() {
+        let end = add_laps(scene, bufs, n, set);
         covered = covered_free(&scene.coverable, &bufs.cover.view());
         end
     } else {

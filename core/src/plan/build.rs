@@ -2,7 +2,9 @@
 //! orientation, unless its path is already built.
 
 use crate::bcdc::build::build_bcdc_path;
-use crate::build::{build_path, Buffers, Built, Scene};
+use crate::build::{build_path, path_score, Buffers, Built, Scene};
+use crate::completion::prune::prune;
+use crate::error::Buffer;
 use crate::path::Waypoint;
 
 use super::orient::Orientation;
@@ -10,7 +12,8 @@ use super::{Approach, PlanError, PlanParams};
 
 /// The complete path of the orientation `o` in `out`, its detours that the coverage goal no
 /// longer needs pruned ([`crate::completion::prune`]; BCDC stays the paper's baseline, and
-/// `auto` pricing turns pruned every build it compared already).
+/// `auto` pricing turns pruned every build it compared already). Where `auto` names a runner-up
+/// ([`crate::auto::Winner::runner_up`]), it is built and pruned too and the shorter kept.
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn build(
     params: &PlanParams,
@@ -27,9 +30,51 @@ pub(super) fn build(
         }
         None => build_path(scene, bufs, o.angle, o.variant, out)?,
     };
-    Ok(match params.approach {
-        Approach::Bcdc | Approach::BcdcBest => built,
-        _ if pruned => built,
-        _ => crate::completion::prune::prune(scene, bufs, built, out),
-    })
+    let built = match params.approach {
+        Approach::Bcdc | Approach::BcdcBest => return Ok(built),
+        _ if pruned => return Ok(built),
+        _ => prune(scene, bufs, built, out),
+    };
+    match o.runner_up {
+        Some(runner) => shorter_pruned(scene, bufs, o, runner, built, out),
+        None => Ok(built),
+    }
+}
+
+/// `auto`'s winner `o` (built and pruned in `out`) or its runner-up pruned, whichever scores
+/// less (the winner on a tie). The runner-up is built after the winner's path where it fits,
+/// else over it, and then the winner is built again if it stays the better (the same path:
+/// every step is deterministic), so the result does not depend on the output's size.
+#[inline(never)] // a frame of its own (the 1 KiB frame budget)
+fn shorter_pruned(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    o: Orientation,
+    runner: crate::auto::Choice,
+    built: Built,
+    out: &mut [Waypoint],
+) -> Result<Built, PlanError> {
+    let n = built.waypoints;
+    let winner_score = path_score(scene, &built, out);
+    let tail = &mut out[n..];
+    match build_path(scene, bufs, runner.angle, runner.variant, tail) {
+        Ok(second) => {
+            let second = prune(scene, bufs, second, tail);
+            if path_score(scene, &second, tail) < winner_score {
+                out.copy_within(n..n + second.waypoints, 0);
+                return Ok(second);
+            }
+            Ok(built)
+        }
+        Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints => {
+            let second = build_path(scene, bufs, runner.angle, runner.variant, out)?;
+            let second = prune(scene, bufs, second, out);
+            if path_score(scene, &second, out) < winner_score {
+                return Ok(second);
+            }
+            let again = build_path(scene, bufs, o.angle, o.variant, out)?;
+            Ok(prune(scene, bufs, again, out))
+        }
+        Err(e) => Err(e),
+    }
 }

@@ -3,7 +3,7 @@
 
 use core::f32::consts::PI;
 
-use crate::auto::{auto_angle, Breadth};
+use crate::auto::{auto_angle, Breadth, Choice};
 use crate::bcdc::build::{bcdc_angle, Sweeps};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search};
 use crate::build::{Buffers, Built, Scene, Variant};
@@ -18,6 +18,8 @@ pub(super) struct Orientation {
     pub(super) angle: f32,
     pub(super) variant: Variant,
     pub(super) prebuilt: Option<Built>,
+    /// `auto`: a second build to prune beside the winner, the shorter kept.
+    pub(super) runner_up: Option<Choice>,
 }
 
 /// The beam's orientation for `params` (its fixed angle, or its approach's choice); `keep_best`:
@@ -32,6 +34,7 @@ pub(super) fn orient(
     out: &mut [Waypoint],
 ) -> Result<Orientation, PlanError> {
     let mut prebuilt: Option<Built> = None;
+    let mut runner_up = None;
     let mut variant = Variant::DEFAULT;
     let angle = match (params.angle_deg, params.approach) {
         (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
@@ -42,7 +45,7 @@ pub(super) fn orient(
             let breadth =
                 if params.approach == Approach::AutoQuick { Breadth::Quick } else { Breadth::Full };
             let winner = auto_angle(scene, bufs, breadth, keep_best, out)?;
-            (prebuilt, variant) = (winner.built, winner.variant);
+            (prebuilt, variant, runner_up) = (winner.built, winner.variant, winner.runner_up);
             winner.angle
         }
         (None, Approach::Bcdc | Approach::BcdcBest) => {
@@ -56,5 +59,5 @@ pub(super) fn orient(
             a
         }
     };
-    Ok(Orientation { angle, variant, prebuilt })
+    Ok(Orientation { angle, variant, prebuilt, runner_up })
 }
