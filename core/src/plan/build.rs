@@ -14,6 +14,7 @@ use super::{Approach, PlanError, PlanParams};
 /// longer needs pruned ([`crate::completion::prune`]; BCDC stays the paper's baseline, and
 /// `auto` pricing turns pruned every build it compared already). Where `auto` names a runner-up
 /// ([`crate::auto::Winner::runner_up`]), it is built and pruned too and the shorter kept.
+/// Returns the path's figures and the angle of the orientation it was built at.
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn build(
     params: &PlanParams,
@@ -21,7 +22,7 @@ pub(super) fn build(
     bufs: &mut Buffers,
     o: Orientation,
     out: &mut [Waypoint],
-) -> Result<Built, PlanError> {
+) -> Result<(f32, Built), PlanError> {
     let pruned = o.prebuilt.is_some() && scene.turn_cost > 0.0;
     let built = match o.prebuilt {
         Some(b) => b,
@@ -31,20 +32,21 @@ pub(super) fn build(
         None => build_path(scene, bufs, o.angle, o.variant, out)?,
     };
     let built = match params.approach {
-        Approach::Bcdc | Approach::BcdcBest => return Ok(built),
-        _ if pruned => return Ok(built),
+        Approach::Bcdc | Approach::BcdcBest => return Ok((o.angle, built)),
+        _ if pruned => return Ok((o.angle, built)),
         _ => prune(scene, bufs, built, out),
     };
     match o.runner_up {
         Some(runner) => shorter_pruned(scene, bufs, o, runner, built, out),
-        None => Ok(built),
+        None => Ok((o.angle, built)),
     }
 }
 
 /// `auto`'s winner `o` (built and pruned in `out`) or its runner-up pruned, whichever scores
 /// less (the winner on a tie). The runner-up is built after the winner's path where it fits,
 /// else over it, and then the winner is built again if it stays the better (the same path:
-/// every step is deterministic), so the result does not depend on the output's size.
+/// every step is deterministic), so the result does not depend on the output's size. Returns
+/// the angle of the one kept and its figures.
 #[inline(never)] // a frame of its own (the 1 KiB frame budget)
 fn shorter_pruned(
     scene: &Scene,
@@ -53,7 +55,7 @@ fn shorter_pruned(
     runner: crate::auto::Choice,
     built: Built,
     out: &mut [Waypoint],
-) -> Result<Built, PlanError> {
+) -> Result<(f32, Built), PlanError> {
     let n = built.waypoints;
     let winner_score = path_score(scene, &built, out);
     let tail = &mut out[n..];
@@ -62,18 +64,18 @@ fn shorter_pruned(
             let second = prune(scene, bufs, second, tail);
             if path_score(scene, &second, tail) < winner_score {
                 out.copy_within(n..n + second.waypoints, 0);
-                return Ok(second);
+                return Ok((runner.angle, second));
             }
-            Ok(built)
+            Ok((o.angle, built))
         }
         Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints => {
             let second = build_path(scene, bufs, runner.angle, runner.variant, out)?;
             let second = prune(scene, bufs, second, out);
             if path_score(scene, &second, out) < winner_score {
-                return Ok(second);
+                return Ok((runner.angle, second));
             }
             let again = build_path(scene, bufs, o.angle, o.variant, out)?;
-            Ok(prune(scene, bufs, again, out))
+            Ok((o.angle, prune(scene, bufs, again, out)))
         }
         Err(e) => Err(e),
     }

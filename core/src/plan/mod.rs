@@ -62,6 +62,6 @@ fn orient_build_measure(
     out: &mut [Waypoint],
 ) -> Result<PlanSummary, PlanError> {
     let orientation = orient::orient(params, scene, bufs, keep_best, out)?;
-    let built = build::build(params, scene, bufs, orientation, out)?;
-    Ok(measure::measure(params, scene, bufs, orientation.angle, built, counts, out))
+    let (angle, built) = build::build(params, scene, bufs, orientation, out)?;
+    Ok(measure::measure(params, scene, bufs, angle, built, counts, out))
 }
