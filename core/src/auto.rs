@@ -83,8 +83,10 @@ pub(crate) struct Winner {
 }
 
 /// How far behind the winner (a share of its score) the second best build is pruned too, by
-/// length alone: the prune has shortened `auto`'s builds by up to 1.3 % on the ten paper maps
-/// (03_001: 16720 → 16499 px), so a build further behind has not been seen to overtake it.
+/// length alone. A margin, not a bound (the prune shortened 02_001's lapped build by 5 %): the
+/// runner-ups that won on the ten paper maps were 0.1-1.1 % behind (02_002, 03_001, 02_001),
+/// and a build further behind is not built again, which keeps the cost of the second build and
+/// prune to the plans where it may pay.
 pub(crate) const RUNNER_UP_MARGIN: f32 = 0.02;
 
 /// `auto`: collect candidate orientations (the main wall directions, the inertia axis, the best

@@ -263,11 +263,12 @@ pub(crate) fn is_island(contour: &[Item]) -> bool {
 /// laps: each end whose nearest boundary piece is on such a contour is moved along the lane to
 /// the first point [`LAP_INSET_WIDTHS`] widths further from the obstacles than the exact
 /// clearance, as [`crate::build::LaneEnds::InsideLaps`] cuts every lane; the ends at the
-/// other contours stay on the edge. (The inset from the lapped pieces alone, which keeps the
-/// lanes that end between a wall and a post, made 02_003, 03_002 and furn_09 25-55 px
-/// longer.) A lane with no such point (one along the lapped wall, within the lap's band) is
-/// dropped. Keeps the lanes in order; returns their new number. Every lane kept is a stretch
-/// of a body-clear lane.
+/// other contours stay on the edge. A lane with no such point (one along the lapped wall,
+/// within the lap's band) is dropped. Keeps the lanes in order; returns their new number.
+/// Every lane kept is a stretch of a body-clear lane. (The inset from the lapped pieces alone,
+/// which keeps the lanes that end between a wall and a post, made 02_003, 03_002 and furn_09
+/// 27-55 px longer and 03_001 44 px shorter.)
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub(crate) fn clip_lanes_at_laps(scene: &Scene, segs: &mut [Item], n: usize, set: LapSet) -> usize {
     // clear of the obstacles by the inset more than the clearance, as the lanes of a build
     // lapped all round are cut: near a wall with posts in front of it that may be nowhere
