@@ -2,7 +2,9 @@
 //! orientation, unless its path is already built.
 
 use crate::bcdc::build::build_bcdc_path;
-use crate::build::{build_path, Buffers, Built, Scene};
+use crate::build::{build_path, path_score, Buffers, Built, Scene};
+use crate::completion::prune::prune;
+use crate::error::Buffer;
 use crate::path::Waypoint;
 
 use super::orient::Orientation;
@@ -10,7 +12,9 @@ use super::{Approach, PlanError, PlanParams};
 
 /// The complete path of the orientation `o` in `out`, its detours that the coverage goal no
 /// longer needs pruned ([`crate::completion::prune`]; BCDC stays the paper's baseline, and
-/// `auto` pricing turns pruned every build it compared already).
+/// `auto` pricing turns pruned every build it compared already). Where `auto` names a runner-up
+/// ([`crate::auto::Winner::runner_up`]), it is built and pruned too and the shorter kept.
+/// Returns the path's figures and the angle of the orientation it was built at.
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn build(
     params: &PlanParams,
@@ -18,7 +22,7 @@ pub(super) fn build(
     bufs: &mut Buffers,
     o: Orientation,
     out: &mut [Waypoint],
-) -> Result<Built, PlanError> {
+) -> Result<(f32, Built), PlanError> {
     let pruned = o.prebuilt.is_some() && scene.turn_cost > 0.0;
     let built = match o.prebuilt {
         Some(b) => b,
@@ -27,9 +31,52 @@ pub(super) fn build(
         }
         None => build_path(scene, bufs, o.angle, o.variant, out)?,
     };
-    Ok(match params.approach {
-        Approach::Bcdc | Approach::BcdcBest => built,
-        _ if pruned => built,
-        _ => crate::completion::prune::prune(scene, bufs, built, out),
-    })
+    let built = match params.approach {
+        Approach::Bcdc | Approach::BcdcBest => return Ok((o.angle, built)),
+        _ if pruned => return Ok((o.angle, built)),
+        _ => prune(scene, bufs, built, out),
+    };
+    match o.runner_up {
+        Some(runner) => shorter_pruned(scene, bufs, o, runner, built, out),
+        None => Ok((o.angle, built)),
+    }
+}
+
+/// `auto`'s winner `o` (built and pruned in `out`) or its runner-up pruned, whichever scores
+/// less (the winner on a tie). The runner-up is built after the winner's path where it fits,
+/// else over it, and then the winner is built again if it stays the better (the same path:
+/// every step is deterministic), so the result does not depend on the output's size. Returns
+/// the angle of the one kept and its figures.
+#[inline(never)] // a frame of its own (the 1 KiB frame budget)
+fn shorter_pruned(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    o: Orientation,
+    runner: crate::auto::Choice,
+    built: Built,
+    out: &mut [Waypoint],
+) -> Result<(f32, Built), PlanError> {
+    let n = built.waypoints;
+    let winner_score = path_score(scene, &built, out);
+    let tail = &mut out[n..];
+    match build_path(scene, bufs, runner.angle, runner.variant, tail) {
+        Ok(second) => {
+            let second = prune(scene, bufs, second, tail);
+            if path_score(scene, &second, tail) < winner_score {
+                out.copy_within(n..n + second.waypoints, 0);
+                return Ok((runner.angle, second));
+            }
+            Ok((o.angle, built))
+        }
+        Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints => {
+            let second = build_path(scene, bufs, runner.angle, runner.variant, out)?;
+            let second = prune(scene, bufs, second, out);
+            if path_score(scene, &second, out) < winner_score {
+                return Ok((runner.angle, second));
+            }
+            let again = build_path(scene, bufs, o.angle, o.variant, out)?;
+            Ok((o.angle, prune(scene, bufs, again, out)))
+        }
+        Err(e) => Err(e),
+    }
 }
