@@ -338,7 +338,7 @@ impl<'a> Obstacles<'a> {
     pub fn box_clear(&self, x0: f32, y0: f32, x1: f32, y1: f32, r: f32) -> bool {
         let (x0, y0, x1, y1, r) =
             (f64::from(x0), f64::from(y0), f64::from(x1), f64::from(y1), f64::from(r));
-        match self.sure.map_or(Verdict::Open, |s| s.boxed(x0, y0, x1, y1, r)) {
+        match self.sure.as_ref().map_or(Verdict::Open, |s| s.boxed(x0, y0, x1, y1, r)) {
             Verdict::Clear => return true,
             Verdict::Blocked => return false,
             Verdict::Open => {}

@@ -428,8 +428,8 @@ impl Obstacles<'_> {
         stop_at_blocked: bool,
         mut f: impl FnMut(f64, f64, f64, f64) -> bool,
     ) -> Walk {
-        let Some(sure) = self.sure else { return Walk::Unanswered };
-        sure.walk(a, b, r, grouping, stop_at_blocked, |p| self.runs_of(&sure, p, r, &mut f))
+        let Some(sure) = &self.sure else { return Walk::Unanswered };
+        sure.walk(a, b, r, grouping, stop_at_blocked, |p| self.runs_of(sure, p, r, &mut f))
     }
 
     /// Calls `f(x0, y0, x1, y1)` for the rectangle of every run within [`patch_reach`] of the
