@@ -383,8 +383,13 @@ pub(crate) fn estimated_link_cost(space: &Space, p: Point, q: Point) -> f32 {
 /// `bufs.visits[..n_old]`, each at its cheapest position and orientation (Euclidean estimate of
 /// the links it replaces and adds).
 pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n: usize) {
-    let segs = &bufs.segs[..n];
-    let visits = &mut bufs.visits[..n];
+    cheapest_insertions(&bufs.segs[..n], &mut bufs.visits[..n], scene.start, n_old);
+}
+
+/// [`insert_targets`] on plain slices: `segs[n_old..]` into the order `visits[..n_old]` of the
+/// path from `start` (the first minimum of the added length wins, position before
+/// orientation).
+fn cheapest_insertions(segs: &[Item], visits: &mut [Visit], start: Point, n_old: usize) {
     let ends = |v: Visit| {
         let s = segs[v.segment as usize];
         if v.reversed() {
@@ -397,11 +402,14 @@ pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n:
         // position i: insert before visits[i] (i == len: append)
         let len = t;
         let mut best = (f32::MAX, len, false);
-        let mut prev_exit = scene.start;
+        let mut prev_exit = start;
+        // a point target (both ends the same bits) reversed adds the same, bit for bit, and a
+        // tie never replaces the best: its reversal is not priced (half the work)
+        let ways = if same_bits(s.a, s.b) { 1 } else { 2 };
         #[allow(clippy::needless_range_loop)] // i == len is the append position
         for i in 0..=len {
             let next_entry = if i < len { Some(ends(visits[i]).0) } else { None };
-            for (rev, (e, x)) in [(false, (s.a, s.b)), (true, (s.b, s.a))] {
+            for (rev, (e, x)) in [(false, (s.a, s.b)), (true, (s.b, s.a))].into_iter().take(ways) {
                 let add =
                     prev_exit.dist(e) + next_entry.map_or(0.0, |q| x.dist(q) - prev_exit.dist(q));
                 if add < best.0 {
@@ -416,6 +424,11 @@ pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n:
         visits.copy_within(pos..len, pos + 1);
         visits[pos] = Visit::new(t as u32, rev);
     }
+}
+
+/// `true` if `p` and `q` have the same coordinates, bit for bit.
+fn same_bits(p: Point, q: Point) -> bool {
+    p.x.to_bits() == q.x.to_bits() && p.y.to_bits() == q.y.to_bits()
 }
 
 /// Writes the path of the order `bufs.visits[..n]`: start, then for each visit the auxiliary
@@ -483,4 +496,85 @@ pub(crate) fn emit(
         over_budget,
         goal_sure: false,
     })
+}
+
+#[cfg(test)]
+mod insertion_tests {
+    extern crate std;
+    use super::*;
+    use std::vec::Vec;
+
+    /// The insertion as it priced every item both ways (before point targets were priced once).
+    fn reference(segs: &[Item], visits: &mut [Visit], start: Point, n_old: usize) {
+        let ends = |v: Visit| {
+            let s = segs[v.segment as usize];
+            if v.reversed() {
+                (s.b, s.a)
+            } else {
+                (s.a, s.b)
+            }
+        };
+        for (t, &s) in segs.iter().enumerate().skip(n_old) {
+            let mut best = (f32::MAX, t, false);
+            let mut prev_exit = start;
+            #[allow(clippy::needless_range_loop)] // i == t is the append position
+            for i in 0..=t {
+                let next_entry = if i < t { Some(ends(visits[i]).0) } else { None };
+                for (rev, (e, x)) in [(false, (s.a, s.b)), (true, (s.b, s.a))] {
+                    let add = prev_exit.dist(e)
+                        + next_entry.map_or(0.0, |q| x.dist(q) - prev_exit.dist(q));
+                    if add < best.0 {
+                        best = (add, i, rev);
+                    }
+                }
+                if i < t {
+                    prev_exit = ends(visits[i]).1;
+                }
+            }
+            visits.copy_within(best.1..t, best.1 + 1);
+            visits[best.1] = Visit::new(t as u32, best.2);
+        }
+    }
+
+    #[test]
+    fn point_targets_priced_once_insert_as_priced_both_ways() {
+        let mut state = 11u64;
+        let mut rnd = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            // coarse coordinates: many equal distances, so ties are exercised
+            ((state >> 40) % 64) as f32 * 2.5
+        };
+        for trial in 0..40 {
+            let lanes = 3 + trial % 9;
+            let mut segs: Vec<Item> = Vec::new();
+            for k in 0..lanes {
+                segs.push(Item::lane(crate::segments::MainSegment {
+                    a: Point::new(rnd(), rnd()),
+                    b: Point::new(rnd(), rnd()),
+                    line: k as u32,
+                }));
+            }
+            for k in 0..30 {
+                let p = Point::new(rnd(), rnd());
+                segs.push(match k % 3 {
+                    0 => Item::wall(p, Point::new(rnd(), rnd())),
+                    // a target on a lane's end: its distance ties with the lane's
+                    1 => Item::target(segs[k % lanes].b),
+                    _ => Item::target(p),
+                });
+            }
+            let order = |v: &mut Vec<Visit>| {
+                v.clear();
+                v.extend((0..lanes).map(|k| Visit::new(k as u32, k % 2 == 1)));
+                v.resize(segs.len(), Visit::new(0, false));
+            };
+            let (mut got, mut want) = (Vec::new(), Vec::new());
+            order(&mut got);
+            order(&mut want);
+            let start = Point::new(rnd(), rnd());
+            cheapest_insertions(&segs, &mut got, start, lanes);
+            reference(&segs, &mut want, start, lanes);
+            assert_eq!(got, want, "trial {trial}");
+        }
+    }
 }
