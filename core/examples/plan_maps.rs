@@ -4,7 +4,8 @@
 //! `--fingerprint` instead plans every map with every approach and both objectives (turn cost 0
 //! and 5.8 px per radian, the default coverage goal) once and prints, per plan, the angle and
 //! length bits, the waypoint count and an FNV-1a hash of every waypoint's `f32` bits and leg
-//! kind: two trees plan identically when their fingerprints are equal line by line.
+//! kind: two trees plan identically when their fingerprints are equal line by line. With
+//! `--approach NAME`, only that approach (both objectives).
 //!
 //! `--mcu`: in the Cortex-M images' layout instead of `isoc plan`'s (the lean router, no sure
 //! planes, the lean waypoint output; embedded/README.md): its fingerprints must equal the
@@ -19,6 +20,7 @@ use isoc_core::workspace::{Workspace, WorkspaceLayout};
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut approach = Approach::Auto;
+    let mut only = None;
     let mut repeat = 5;
     let mut angle = None;
     let mut fingerprint = false;
@@ -29,6 +31,7 @@ fn main() {
         match args[i].as_str() {
             "--approach" => {
                 approach = Approach::from_name(&args[i + 1]).expect("approach");
+                only = Some(approach);
                 args.drain(i..i + 2);
             }
             "--repeat" => {
@@ -52,7 +55,7 @@ fn main() {
     }
     if fingerprint {
         for path in &args {
-            fingerprints(path, mcu);
+            fingerprints(path, mcu, only);
         }
         return;
     }
@@ -109,7 +112,7 @@ fn fnv(h: u64, v: u32) -> u64 {
 }
 
 /// One fingerprint line per approach and objective of the map at `path` (see the module docs).
-fn fingerprints(path: &str, mcu: bool) {
+fn fingerprints(path: &str, mcu: bool, only: Option<Approach>) {
     let img = image::open(path).expect("map").to_luma8();
     let (w, h) = (img.width() as usize, img.height() as usize);
     let mut words = vec![0u64; plane_words(w, h)];
@@ -123,7 +126,7 @@ fn fingerprints(path: &str, mcu: bool) {
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let name = std::path::Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
     for turn_cost in [0.0f32, 5.8] {
-        for approach in Approach::ALL {
+        for approach in Approach::ALL.into_iter().filter(|a| only.is_none_or(|o| o == *a)) {
             let params =
                 PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
             let mut ws = Workspace::new(&layout, &mut arena).unwrap();
