@@ -12,8 +12,8 @@ use crate::bcdc::build::{build_bcdc_within, Sweeps};
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
-    build_path, cut_lanes, emit, goal_met, lane_spacing, lanes, path_score, BeamKind, Buffers,
-    Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
+    build_path, cover_path, cut_lanes, emit, goal_shortfall, lane_spacing, lanes, path_score,
+    BeamKind, Buffers, Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::prune::prune;
@@ -216,6 +216,8 @@ pub(crate) fn full_builds(
     // pricing turns, the winners are less often among the best with point targets: then every
     // beam is completed all three ways
     let wanted = if scene.turn_cost > 0.0 { AUTO_MAX_BEAMS } else { AUTO_FINALISTS };
+    // every beam is kept in the list (those past `wanted` without a slot): where none of the
+    // best `wanted` meets the goal with point targets, all of them go on (below)
     // the finalists' lanes' orders live in the saved visits, a slot each (and one for the beam
     // being built)
     let slot_len = bufs.saved.len() / (wanted + 1);
@@ -236,7 +238,7 @@ pub(crate) fn full_builds(
             }
             // the lanes' order, for the second stage: into a free slot of the saved visits
             let slot = match breadth {
-                Breadth::Full => free_slot(&finalists),
+                Breadth::Full => free_slot(&finalists, wanted),
                 Breadth::Quick => None,
             };
             if let Some(at) = slot.map(|k| k * slot_len).filter(|_| n_main <= slot_len) {
@@ -253,14 +255,27 @@ pub(crate) fn full_builds(
             // is deterministic, and ordered as kept, or again if they did not fit a slot)
             let kept = slot.filter(|_| n_main <= slot_len);
             let rank = finalists.iter().position(|f| score < f.score).unwrap_or(finalists.len());
-            if rank < wanted {
-                if finalists.len() == wanted {
+            if rank < AUTO_MAX_BEAMS {
+                if finalists.is_full() {
                     finalists.pop();
                 }
-                let f = Finalist { score, angle: a, beam, round, n_main, slot: kept };
+                let slot = kept.filter(|_| rank < wanted);
+                let f = Finalist { score, angle: a, beam, round, n_main, slot };
                 let _ = finalists.insert(rank, f);
+                // the beam pushed past the best `wanted` gives its slot back
+                if let Some(f) = finalists.get_mut(wanted) {
+                    f.slot = None;
+                }
             }
         }
+    }
+    // The point-target builds of the first stage rank the beams for the second. Where none
+    // of the best meets the goal (on a furnished plan the candidate targets outgrow the items
+    // buffer, and every such build falls short by a few percent), their order says little of
+    // the second stage's lengths: every beam goes on (furn_01: the beam ranked third there is
+    // the one whose wall pieces and spurs win).
+    if finalists.iter().take(wanted).any(|f| f.score < UNREACHABLE_COST) {
+        finalists.truncate(wanted);
     }
     // (by index, not over a clone: the finalists are not changed from here on, and a second
     // list would sit in this frame)
@@ -281,7 +296,7 @@ pub(crate) fn full_builds(
         debug_assert_eq!(n_main, f.n_main);
         // the lanes' order is the same for both variants: kept in the slot no finalist holds,
         // and their path at the end of `out`
-        let spare = free_slot(&finalists).unwrap_or(wanted) * slot_len;
+        let spare = free_slot(&finalists, wanted).unwrap_or(wanted) * slot_len;
         let saved = n_main <= slot_len;
         if saved {
             bufs.saved[spare..spare + n_main].copy_from_slice(&bufs.visits[..n_main]);
@@ -385,9 +400,10 @@ pub(crate) struct Finalist {
     pub(crate) slot: Option<usize>,
 }
 
-/// A slot of the visits tail no finalist holds (there is one more than finalists).
-pub(crate) fn free_slot(finalists: &[Finalist]) -> Option<usize> {
-    (0..=finalists.len()).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
+/// A slot of the visits tail no finalist holds (there are `wanted + 1`, and at most `wanted`
+/// finalists hold one).
+pub(crate) fn free_slot(finalists: &[Finalist], wanted: usize) -> Option<usize> {
+    (0..=wanted).find(|&k| finalists.iter().all(|f| f.slot != Some(k)))
 }
 
 /// One of `auto`'s complete builds: an orientation and a variant.
@@ -423,8 +439,12 @@ impl Pick<'_> {
         // length plus turning may change); by length alone, only the winner is pruned
         // (`plan()`): the prune seldom reorders builds
         let built = if scene.turn_cost > 0.0 { prune(scene, bufs, built, out) } else { built };
-        let met = built.goal_sure || goal_met(scene, bufs, &out[..built.waypoints]);
-        let short = if met { 0.0 } else { UNREACHABLE_COST };
+        let covered = if built.goal_sure {
+            None
+        } else {
+            Some(cover_path(scene, bufs, &out[..built.waypoints]))
+        };
+        let short = covered.map_or(0.0, |c| goal_shortfall(scene, c));
         let score = path_score(scene, &built, out) + short;
         if self.best.is_none_or(|(s, _)| score < s) {
             self.best = Some((score, choice));

@@ -200,10 +200,19 @@ pub(crate) fn cover_path(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -
     covered_free(&scene.coverable, &bufs.cover.view())
 }
 
-/// `true` if `path` covers the coverage goal (rasterises into `bufs.cover`).
-pub(crate) fn goal_met(scene: &Scene, bufs: &mut Buffers, path: &[Waypoint]) -> bool {
-    let covered = cover_path(scene, bufs, path);
-    covered as f64 >= scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 0.5
+/// What a complete path that covers `covered` coverable pixels adds to its score for falling
+/// short of the coverage goal: 0 if it meets it; else [`UNREACHABLE_COST`], so that every
+/// build that meets the goal ranks first, plus the least length that could cover what it
+/// misses of the goal (a disc of width `w` sweeps at most `w` new pixels per pixel of path), so
+/// that of two builds that both fall short, the shorter one ranks first only if it does not
+/// miss more than its lead can cover.
+pub(crate) fn goal_shortfall(scene: &Scene, covered: u64) -> f32 {
+    let goal = scene.coverable_px as f64 * f64::from(scene.goal_pct) / 100.0 - 0.5;
+    if covered as f64 >= goal {
+        0.0
+    } else {
+        UNREACHABLE_COST + ((goal - covered as f64) / f64::from(scene.b)) as f32
+    }
 }
 
 /// Builds the path for one orientation: main segments, order, routes, completion, re-order,
