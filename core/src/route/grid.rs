@@ -218,10 +218,35 @@ fn local_link<C: Clearance>(
     path: &mut [u8; LOCAL_PIXELS],
 ) -> Option<f32> {
     let k = local_path(cs, p, q, win, path)?;
+    path_length(p, q, win, &path[..k], |a, b| clear(cs, a, b))
+}
+
+/// The length of the pixel path from `p` to `q` inside `win` whose legs [`local_link`] found
+/// clear before ([`Links::LOCAL`]): the same path and the same sum, without the tests.
+pub(super) fn local_length<C: Clearance>(
+    cs: &C,
+    p: Point,
+    q: Point,
+    win: Win,
+    path: &mut [u8; LOCAL_PIXELS],
+) -> Option<f32> {
+    let k = local_path(cs, p, q, win, path)?;
+    path_length(p, q, win, &path[..k], |_, _| true)
+}
+
+/// The length of the legs `p`, the pixels' centres, `q`, if `leg_clear` accepts each of them.
+#[inline]
+fn path_length(
+    p: Point,
+    q: Point,
+    win: Win,
+    pixels: &[u8],
+    mut leg_clear: impl FnMut(Point, Point) -> bool,
+) -> Option<f32> {
     let mut len = 0.0;
     let mut prev = p;
-    for next in path[..k].iter().map(|&i| win.centre(i)).chain(core::iter::once(q)) {
-        if !clear(cs, prev, next) {
+    for next in pixels.iter().map(|&i| win.centre(i)).chain(core::iter::once(q)) {
+        if !leg_clear(prev, next) {
             return None;
         }
         len += edist(prev, next);
@@ -231,8 +256,8 @@ fn local_link<C: Clearance>(
 }
 
 /// [`link_cost`], with what to keep of the link it found ([`Links`] state): the straight
-/// segment ([`Links::CLEAR`]), a pixel path (kept as [`Links::UNKNOWN`]: found again when
-/// needed), or none.
+/// segment ([`Links::CLEAR`]), a pixel path ([`Links::LOCAL`]: found again when needed,
+/// without testing it), or none.
 pub(super) fn link<C: Clearance>(
     cs: &C,
     p: Point,
@@ -244,7 +269,7 @@ pub(super) fn link<C: Clearance>(
         return (Links::CLEAR, Some(edist(p, q)));
     }
     match local_link(cs, p, q, win, path) {
-        Some(len) => (Links::UNKNOWN, Some(len)),
+        Some(len) => (Links::LOCAL, Some(len)),
         None => (Links::NONE, None),
     }
 }

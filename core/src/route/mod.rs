@@ -492,16 +492,19 @@ struct Links;
 const NO_REP: u8 = 255;
 
 impl Links {
-    /// Not yet tried, or a pixel path inside the two cells (found again when needed).
+    /// Not yet tried.
     const UNKNOWN: u16 = 0;
-    /// The straight segment between the representatives, tested clear (its cost their
-    /// distance; the route's reconstruction need not test it again).
+    /// The straight segment between the representatives, tested clear or inside a box of
+    /// cells where the robot may stand anywhere (its cost their distance; the route's
+    /// reconstruction need not test it, the test of a chord in such a box passes).
     const CLEAR: u16 = 1;
     /// No link.
     const NONE: u16 = 2;
-    /// The straight segment between the representatives inside a box of cells where the robot
-    /// may stand anywhere (its cost their distance; not tested itself).
-    const BOX: u16 = 3;
+    /// No straight segment (tested), but a pixel path inside the two cells whose legs were all
+    /// tested clear: its cost is found again by the pixel search alone (furnished plans have
+    /// thousands of such links between the cells round chair legs, each asked for by many
+    /// searches, and testing a path's legs took 16 000 instructions a link).
+    const LOCAL: u16 = 3;
 
     /// The state of the link from cell `c` in direction `dir`.
     #[inline]

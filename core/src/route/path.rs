@@ -82,15 +82,17 @@ impl RawPoints<'_> {
 }
 
 /// Appends the points after `p` of the leg(s) `p -> q` chosen by [`super::grid::link_cost`] (ending with `q`).
+/// `blocked`: the straight segment is known not to be clear ([`Links::LOCAL`]), so it is not
+/// tested again.
 pub(super) fn emit_link<C: Clearance>(
     cs: &C,
-    p: Point,
-    q: Point,
+    (p, q): (Point, Point),
+    blocked: bool,
     win: Option<Win>,
     path: &mut [u8; LOCAL_PIXELS],
     raw: &mut RawPoints,
 ) -> Result<(), RouteError> {
-    if !clear(cs, p, q) {
+    if blocked || !clear(cs, p, q) {
         // The search accepted this link, so the local path exists.
         let win = win.ok_or(RouteError::Unreachable)?;
         let k = local_path(cs, p, q, win, path).ok_or(RouteError::Unreachable)?;
@@ -148,7 +150,7 @@ pub(super) fn reconstruct<C: Clearance>(
         let code = nibs.get(cur);
         if code == NIB_TO_GOAL {
             let win = grid.window(rc, b, cur, grid.cb);
-            emit_link(cs, rc, b, win, &mut lpath, &mut raw)?;
+            emit_link(cs, (rc, b), false, win, &mut lpath, &mut raw)?;
             break;
         }
         steps += 1;
@@ -160,15 +162,16 @@ pub(super) fn reconstruct<C: Clearance>(
         let next = (cy + DIRS[d].1) as usize * grid.gw + (cx + DIRS[d].0) as usize;
         let rn = Links::rep(grid, cs, reps, next).ok_or(RouteError::Unreachable)?;
         let ends = [grid.ca, grid.cb];
-        let kept_clear = !links.is_empty()
-            && !ends.contains(&cur)
-            && !ends.contains(&next)
-            && Links::get(links, cur, d) == Links::CLEAR;
-        if kept_clear {
+        let kept = if !links.is_empty() && !ends.contains(&cur) && !ends.contains(&next) {
+            Links::get(links, cur, d)
+        } else {
+            Links::UNKNOWN
+        };
+        if kept == Links::CLEAR {
             raw.push(cs, rn)?; // what `emit_link` does after testing it clear
         } else {
             let win = grid.window(rc, rn, cur, next);
-            emit_link(cs, rc, rn, win, &mut lpath, &mut raw)?;
+            emit_link(cs, (rc, rn), kept == Links::LOCAL, win, &mut lpath, &mut raw)?;
         }
         cur = next;
         rc = rn;

@@ -1,6 +1,6 @@
 //! The A* search on the coarse grid, over a nibble plane and a binary heap in the scratch.
 
-use super::grid::{link, link_cost, Area, Grid};
+use super::grid::{link, link_cost, local_length, Area, Grid};
 use super::path::reconstruct;
 use super::*;
 
@@ -130,8 +130,11 @@ impl Router<'_> {
                 let keep = keep_c && n != grid.ca && n != grid.cb;
                 let known = if keep { Links::get(links, c, dir) } else { Links::UNKNOWN };
                 let lc = match known {
-                    Links::CLEAR | Links::BOX => Some(edist(rc, rn)),
+                    Links::CLEAR => Some(edist(rc, rn)),
                     Links::NONE => None,
+                    Links::LOCAL => grid
+                        .window(rc, rn, c, n)
+                        .and_then(|w| local_length(cs, rc, rn, w, &mut lpath)),
                     _ => {
                         let full_n = is_full(&mut st, dir);
                         if !full_n {
@@ -144,7 +147,7 @@ impl Router<'_> {
                                 || (is_full(&mut st, (dir + 7) % 8)
                                     && is_full(&mut st, (dir + 1) % 8)));
                         let (state, lc) = if inside_free_box {
-                            (Links::BOX, Some(edist(rc, rn)))
+                            (Links::CLEAR, Some(edist(rc, rn)))
                         } else {
                             match grid.window(rc, rn, c, n) {
                                 None => (Links::NONE, None),
