@@ -79,6 +79,12 @@ impl Grid {
         ((c % self.gw) as i32, (c / self.gw) as i32)
     }
 
+    /// The first pixel (column, row) of cell `c`.
+    #[inline]
+    pub(super) fn origin(&self, c: usize) -> (usize, usize) {
+        (self.x0 + (c % self.gw) * self.s, self.y0 + (c / self.gw) * self.s)
+    }
+
     /// Pixel range `[x0, x1) x [y0, y1)` of cell `c`.
     pub(super) fn bounds(&self, c: usize) -> (i32, i32, i32, i32) {
         let (cx, cy) = self.xy(c);

@@ -513,33 +513,49 @@ impl Links {
     }
 
     /// [`Grid::rep`] of cell `c`, kept in `reps` (a byte a cell: 0 not yet found, [`NO_REP`]
-    /// none, else 1 + the pixel's index `dy * s + dx` in the cell) but for the endpoints'
-    /// cells (whose representatives are the endpoints).
-    #[inline]
+    /// none, else 1 + the pixel's offset `dy << 4 | dx` in the cell: at most 239 for cells of
+    /// up to [`MAX_LINKED_CELL`] px, decoded without a division) but for the endpoints' cells
+    /// (whose representatives are the endpoints). A search asks for millions of them (a
+    /// furnished 800 x 1000 plan: 7.8 M), nearly all kept: that case is inlined.
+    #[inline(always)]
     fn rep<C: Clearance>(grid: &grid::Grid, cs: &C, reps: &mut [u8], c: usize) -> Option<Point> {
+        if !reps.is_empty() && c != grid.ca && c != grid.cb {
+            match reps[c] {
+                0 => {}
+                NO_REP => return None,
+                v => {
+                    let (x0, y0) = grid.origin(c);
+                    let i = v - 1;
+                    let (dx, dy) = (usize::from(i & 15), usize::from(i >> 4));
+                    return Some(Point::pixel_centre(x0 + dx, y0 + dy));
+                }
+            }
+        }
+        Self::find_rep(grid, cs, reps, c)
+    }
+
+    /// [`Links::rep`] not kept yet: found (and kept, but for the endpoints' cells).
+    #[inline(never)]
+    fn find_rep<C: Clearance>(
+        grid: &grid::Grid,
+        cs: &C,
+        reps: &mut [u8],
+        c: usize,
+    ) -> Option<Point> {
+        let p = grid.rep(cs, c);
         if reps.is_empty() || c == grid.ca || c == grid.cb {
-            return grid.rep(cs, c);
+            return p;
         }
-        let (x0, y0, _, _) = grid.bounds(c);
-        let s = grid.s;
-        match reps[c] {
-            0 => {
-                let p = grid.rep(cs, c);
-                reps[c] = match p {
-                    None => NO_REP,
-                    Some(p) => {
-                        let (x, y) = p.pixel();
-                        ((y - y0) as usize * s + (x - x0) as usize + 1) as u8
-                    }
-                };
-                p
+        let (x0, y0) = grid.origin(c);
+        reps[c] = match p {
+            None => NO_REP,
+            Some(p) => {
+                let (x, y) = p.pixel();
+                let (dx, dy) = (x as usize - x0, y as usize - y0);
+                ((dy << 4 | dx) + 1) as u8
             }
-            NO_REP => None,
-            v => {
-                let i = (v - 1) as usize;
-                Some(Point::pixel_centre(x0 as usize + i % s, y0 as usize + i / s))
-            }
-        }
+        };
+        p
     }
 
     /// Sets the state of the link from cell `c` in direction `dir`.

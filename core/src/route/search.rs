@@ -37,6 +37,7 @@ impl Router<'_> {
         let h0 = HEURISTIC_WEIGHT * edist(a, b);
         st.push(pack(h0, grid.ca, DIR_SOURCE));
         let mut lpath = [0u8; LOCAL_PIXELS];
+        let (bx, by) = grid.xy(grid.cb);
         while let Some(e) = st.pop() {
             let (f, c, d) = unpack(e);
             if d == DIR_GOAL {
@@ -65,7 +66,6 @@ impl Router<'_> {
                 }
             }
             let (cx, cy) = grid.xy(c);
-            let (bx, by) = grid.xy(grid.cb);
             if (cx - bx).abs() <= 1 && (cy - by).abs() <= 1 {
                 if let Some(w) = grid.window(rc, b, c, grid.cb) {
                     if let Some(lc) = link_cost(cs, rc, b, w, &mut lpath) {
