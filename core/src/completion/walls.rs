@@ -78,7 +78,8 @@ pub(crate) fn add_wall_pieces(
     }
     // lazy greedy: cached gains only shrink as coverage grows; the cost of a piece is its
     // length plus the way to and from the path (zero for the lane-end pieces)
-    // gains in the order scratch's first `count` words, costs in the next `count`
+    // gains in the order scratch's first `count` words, costs in the next `count`, then their
+    // ratios
     let count = (m - n).min(bufs.order_scratch.len() / 4);
     {
         let (head, index_words) = bufs.order_scratch.split_at_mut(2 * count);
@@ -94,40 +95,45 @@ pub(crate) fn add_wall_pieces(
             head[count + c] = (s.length() + approach + 1.0).to_bits();
         }
     }
+    // gain per cost of each candidate, kept after the costs (the index is done with): the
+    // selection compares them again and again (O(count^2)), each a division before
+    let ratio = |w: &[u32], c: usize| w[c] as f32 / f32::from_bits(w[count + c]);
+    for c in 0..count {
+        bufs.order_scratch[2 * count + c] = ratio(bufs.order_scratch, c).to_bits();
+    }
+    let kept_ratio = |w: &[u32], c: usize| f32::from_bits(w[2 * count + c]);
     let mut kept = 0usize;
     while *need > 0 && kept < count {
-        // gain per cost of candidate `c` (gains, then costs, in the scratch)
-        let ratio = |w: &[u32], c: usize| w[c] as f32 / f32::from_bits(w[count + c]);
+        let w = &mut *bufs.order_scratch;
         let mut best = kept;
         for c in kept + 1..count {
-            if ratio(bufs.order_scratch, c) > ratio(bufs.order_scratch, best) {
+            if kept_ratio(w, c) > kept_ratio(w, best) {
                 best = c;
             }
         }
         let s = bufs.segs[n + best];
         let g = count_uncovered_capsule(&scene.coverable, &bufs.cover, s.a, s.b, scene.r);
-        bufs.order_scratch[best] = g;
+        w[best] = g;
+        w[2 * count + best] = ratio(w, best).to_bits();
+        let rb = kept_ratio(w, best);
         if g < MIN_WALL_GAIN {
             // re-evaluated below the bar; is it still the best? if so nothing is worth it
-            let still_best = (kept..count).all(|c| {
-                c == best || ratio(bufs.order_scratch, c) <= ratio(bufs.order_scratch, best)
-            });
+            let still_best = (kept..count).all(|c| c == best || kept_ratio(w, c) <= rb);
             if still_best {
                 break;
             }
             continue;
         }
-        let still_best = (kept..count).all(|c| {
-            c == best || ratio(bufs.order_scratch, c) <= ratio(bufs.order_scratch, best) + 1e-6
-        });
+        let still_best = (kept..count).all(|c| c == best || kept_ratio(w, c) <= rb + 1e-6);
         if !still_best {
             continue;
         }
         rasterize_path(&mut bufs.cover, [s.a, s.b].into_iter(), scene.r);
         *need = need.saturating_sub(u64::from(g));
         bufs.segs.swap(n + kept, n + best);
-        bufs.order_scratch.swap(kept, best);
-        bufs.order_scratch.swap(count + kept, count + best);
+        for at in [0, count, 2 * count] {
+            w.swap(at + kept, at + best);
+        }
         kept += 1;
     }
     n + kept
