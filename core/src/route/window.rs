@@ -210,11 +210,59 @@ impl Router<'_> {
         let mut path = RoutePath::new(core::mem::take(&mut self.path));
         let mut found = self.route(cs, a, b, &mut path);
         if found == Err(RouteError::Unreachable) {
-            found = self.search_nearest(cs, a, b, &mut path);
+            found = self.nearest_kept(cs, a, b, &mut path);
         }
         let n = path.len();
         self.path = path.into_buf();
         found.map(|len| (len, &self.path[..n]))
+    }
+
+    /// [`Router::search_nearest`], kept in the memo (under `a` mirrored to `x < 0`, a key no
+    /// route of the map has, with the point reached among the inner points) when the router
+    /// keeps routes for `cs`: a plan asks for the same spurs toward the targets it cannot
+    /// reach in build after build, and each is a search with 1 px cells in a window
+    /// (furn_06: 95 % of the plan's instructions). The same answers: the search depends on
+    /// `a`, `b`, the space and the scratch's size alone.
+    fn nearest_kept<C: Clearance>(
+        &mut self,
+        cs: &C,
+        a: Point,
+        b: Point,
+        out: &mut RoutePath,
+    ) -> Result<f32, RouteError> {
+        let kept = cs.cache_key().is_some()
+            && cs.cache_key() == self.links_key
+            && out.capacity() == MAX_ROUTE_POINTS;
+        if !kept {
+            return self.search_nearest(cs, a, b, out);
+        }
+        let key = Point::new(-1.0 - a.x, a.y);
+        match self.memo.get(key, b) {
+            Some(memo::Kept::Unreachable) => return Err(RouteError::Unreachable),
+            Some(memo::Kept::Route(len, start, inner)) => {
+                out.clear();
+                // room: the route was found into a path of the same capacity
+                let _ = out.push(a);
+                for k in 0..inner {
+                    let _ = out.push(self.memo.point(start, k));
+                }
+                return Ok(len);
+            }
+            None => {}
+        }
+        let found = self.search_nearest(cs, a, b, out);
+        match found {
+            Ok(len) => {
+                // the last point (the one reached) kept as an inner one: a placeholder after it
+                if out.push(key).is_ok() {
+                    self.memo.put(key, b, Some((len, out)));
+                    out.truncate(out.len() - 1);
+                }
+            }
+            Err(RouteError::Unreachable) => self.memo.put(key, b, None),
+            Err(_) => {}
+        }
+        found
     }
 }
 
