@@ -492,16 +492,19 @@ struct Links;
 const NO_REP: u8 = 255;
 
 impl Links {
-    /// Not yet tried, or a pixel path inside the two cells (found again when needed).
+    /// Not yet tried.
     const UNKNOWN: u16 = 0;
-    /// The straight segment between the representatives, tested clear (its cost their
-    /// distance; the route's reconstruction need not test it again).
+    /// The straight segment between the representatives, tested clear or inside a box of
+    /// cells where the robot may stand anywhere (its cost their distance; the route's
+    /// reconstruction need not test it, the test of a chord in such a box passes).
     const CLEAR: u16 = 1;
     /// No link.
     const NONE: u16 = 2;
-    /// The straight segment between the representatives inside a box of cells where the robot
-    /// may stand anywhere (its cost their distance; not tested itself).
-    const BOX: u16 = 3;
+    /// No straight segment (tested), but a pixel path inside the two cells whose legs were all
+    /// tested clear: its cost is found again by the pixel search alone (furnished plans have
+    /// thousands of such links between the cells round chair legs, each asked for by many
+    /// searches, and testing a path's legs took 16 000 instructions a link).
+    const LOCAL: u16 = 3;
 
     /// The state of the link from cell `c` in direction `dir`.
     #[inline]
@@ -510,33 +513,49 @@ impl Links {
     }
 
     /// [`Grid::rep`] of cell `c`, kept in `reps` (a byte a cell: 0 not yet found, [`NO_REP`]
-    /// none, else 1 + the pixel's index `dy * s + dx` in the cell) but for the endpoints'
-    /// cells (whose representatives are the endpoints).
-    #[inline]
+    /// none, else 1 + the pixel's offset `dy << 4 | dx` in the cell: at most 239 for cells of
+    /// up to [`MAX_LINKED_CELL`] px, decoded without a division) but for the endpoints' cells
+    /// (whose representatives are the endpoints). A search asks for millions of them (a
+    /// furnished 800 x 1000 plan: 7.8 M), nearly all kept: that case is inlined.
+    #[inline(always)]
     fn rep<C: Clearance>(grid: &grid::Grid, cs: &C, reps: &mut [u8], c: usize) -> Option<Point> {
+        if !reps.is_empty() && c != grid.ca && c != grid.cb {
+            match reps[c] {
+                0 => {}
+                NO_REP => return None,
+                v => {
+                    let (x0, y0) = grid.origin(c);
+                    let i = v - 1;
+                    let (dx, dy) = (usize::from(i & 15), usize::from(i >> 4));
+                    return Some(Point::pixel_centre(x0 + dx, y0 + dy));
+                }
+            }
+        }
+        Self::find_rep(grid, cs, reps, c)
+    }
+
+    /// [`Links::rep`] not kept yet: found (and kept, but for the endpoints' cells).
+    #[inline(never)]
+    fn find_rep<C: Clearance>(
+        grid: &grid::Grid,
+        cs: &C,
+        reps: &mut [u8],
+        c: usize,
+    ) -> Option<Point> {
+        let p = grid.rep(cs, c);
         if reps.is_empty() || c == grid.ca || c == grid.cb {
-            return grid.rep(cs, c);
+            return p;
         }
-        let (x0, y0, _, _) = grid.bounds(c);
-        let s = grid.s;
-        match reps[c] {
-            0 => {
-                let p = grid.rep(cs, c);
-                reps[c] = match p {
-                    None => NO_REP,
-                    Some(p) => {
-                        let (x, y) = p.pixel();
-                        ((y - y0) as usize * s + (x - x0) as usize + 1) as u8
-                    }
-                };
-                p
+        let (x0, y0) = grid.origin(c);
+        reps[c] = match p {
+            None => NO_REP,
+            Some(p) => {
+                let (x, y) = p.pixel();
+                let (dx, dy) = (x as usize - x0, y as usize - y0);
+                ((dy << 4 | dx) + 1) as u8
             }
-            NO_REP => None,
-            v => {
-                let i = (v - 1) as usize;
-                Some(Point::pixel_centre(x0 as usize + i % s, y0 as usize + i / s))
-            }
-        }
+        };
+        p
     }
 
     /// Sets the state of the link from cell `c` in direction `dir`.
