@@ -27,6 +27,8 @@ mod localize_obstacle;
 mod localize_resume;
 #[path = "localize_start.rs"]
 mod localize_start;
+#[path = "localize_turn.rs"]
+mod localize_turn;
 #[path = "mission.rs"]
 mod mission;
 #[path = "onboard_send.rs"]

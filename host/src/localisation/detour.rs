@@ -218,6 +218,7 @@ mod tests {
             wheel_base_mm: 88.0,
             wheel_ratio: 1.0,
             ratio_spread: 0.001,
+            travel_noise: 0.001,
             slip: 0.012,
         };
         // Front-left and front-right read an obstacle 50 mm from the rim; the map has none there.

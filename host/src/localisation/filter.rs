@@ -185,6 +185,8 @@ pub struct Estimate {
     /// The slip the filter assumes now (the configured one, scaled by what the innovations
     /// showed).
     pub slip: f64,
+    /// The travel noise it assumes now (the configured one, scaled alike).
+    pub travel_noise: f64,
 }
 
 /// The filter's whole state, for a journal: the means, the covariance, the noise scale.
@@ -292,6 +294,15 @@ pub struct Localizer {
     noise_scale: f64,
 }
 
+/// The travel a wheel covers accelerating and braking in a move of `travel_mm` with the drive
+/// settings `drive` (the `J` profile's two ramps: `v² / a`, or all of a short move), mm: the
+/// travel the slip acts on (the simulator's model, `khepera-sim`: a wheel rolls without slip at
+/// constant speed).
+pub fn ramp_mm(drive: &DriveConfig, travel_mm: f64) -> f64 {
+    let v = drive.max_speed_mm_s();
+    (v * v / drive.est_acc_mm_s2).min(travel_mm.abs())
+}
+
 fn pose_of(x: &Vector) -> Pose {
     Pose::new(x[0], x[1], x[2])
 }
@@ -330,11 +341,9 @@ impl Localizer {
         &self.cfg
     }
 
-    /// The travel a wheel covers accelerating and braking in a move of `travel_mm` (the `J`
-    /// profile's two ramps: `v² / a`, or all of a short move).
+    /// [`ramp_mm`] with the filter's drive settings.
     fn ramp_mm(&self, travel_mm: f64) -> f64 {
-        let v = self.drive.max_speed_mm_s();
-        (v * v / self.drive.est_acc_mm_s2).min(travel_mm.abs())
+        ramp_mm(&self.drive, travel_mm)
     }
 
     /// The motion of state `x` for counter changes of `(nl, nr)` mm of nominal travel, with
@@ -631,6 +640,7 @@ impl Localizer {
             wheel_ratio: self.x[4],
             ratio_spread: p[4][4].max(0.0).sqrt(),
             slip: self.cfg.slip * self.noise_scale.sqrt(),
+            travel_noise: self.cfg.travel_noise * self.noise_scale.sqrt(),
         }
     }
 }

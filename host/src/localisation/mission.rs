@@ -65,6 +65,7 @@ pub const MAX_DETOURS: usize = 12;
 pub const SCAN_DEG: f64 = (IR_DIRECTIONS_DEG[2] - IR_DIRECTIONS_DEG[3]) / 2.0;
 
 pub use super::outcome::{Journalling, LocalizedError, LocalizedReport, Stop, StopObserver};
+pub use turn_room::turn_drift_mm;
 
 /// Settings of a localized mission.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -229,6 +229,7 @@ mod tests {
             wheel_base_mm: 88.0,
             wheel_ratio: 1.0,
             ratio_spread: 0.001,
+            travel_noise: 0.001,
             slip: 0.01,
         }
     }

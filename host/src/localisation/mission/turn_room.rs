@@ -8,11 +8,15 @@
 //!
 //! # The rule
 //! A turn whose wheels travel `s` each moves the centre by half the difference of their
-//! errors. Each wheel's relative error has the standard deviation `hypot(slip, travel noise)`
-//! (the slip counted over the whole travel, not only the ramps it acts on), so the half
-//! difference has `1/√2` of it; the ratio's uncertainty `σ_E` adds `s σ_E / 2`. Three standard
-//! deviations of each: `δ = s (3/√2 · hypot(slip, travel noise) + 3/2 · σ_E)`
-//! ([`turn_drift_mm`]; 3.8 mm for a half turn at the default slip of 1.2 %).
+//! errors. Each wheel's error has two parts: the slip, which acts only where the wheel's speed
+//! changes (the simulator's model, `khepera-sim`: a wheel rolls without slip at constant speed,
+//! and the filter predicts with the same), so on the profile's two ramps `s_ramp = min(v²/a, s)`
+//! (54 mm at the default `J,l15000,l10`, all of a short turn), and the travel noise over the
+//! whole travel; the standard deviation is `hypot(slip · s_ramp, travel noise · s)`, both as
+//! the filter has learnt them, and the half difference has `1/√2` of it. The ratio's
+//! uncertainty `σ_E` adds `s σ_E / 2`. Three standard deviations of each:
+//! `δ = 3/√2 · hypot(slip · s_ramp, travel noise · s) + 3/2 · s σ_E` ([`turn_drift_mm`]; 1.4 mm
+//! and the ratio's part for a half turn at the default slip of 1.2 %).
 //! It is driven where the working map (with the marks) keeps the body, three standard
 //! deviations of the estimate's position and `δ` clear of the centre, or where no IR reading
 //! of the last stop admits an obstacle that near (a flat one within `δ` of the rim is always
@@ -26,9 +30,10 @@
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::io::{Read, Write};
 
-use khepera_protocol::motion::{wheel_factors, Move, MoveKind, Pose};
+use khepera_protocol::motion::{wheel_factors, DriveConfig, Move, MoveKind, Pose};
 
 use super::super::escape;
+use super::super::filter::ramp_mm;
 use super::super::guard::{self, Guarded};
 use super::super::Estimate;
 use super::{LocalizedError, Run};
@@ -38,10 +43,12 @@ use crate::robot::Clock;
 /// covers what the first step's own uncertainty added.
 pub const MAX_STEP_OFFS: usize = 2;
 
-/// How far the centre may move while the wheels travel `s_mm` each for a turn in place (three
-/// standard deviations, the module notes), mm.
-pub fn turn_drift_mm(e: &Estimate, travel_noise: f64, s_mm: f64) -> f64 {
-    s_mm.abs() * (3.0 * FRAC_1_SQRT_2 * e.slip.hypot(travel_noise) + 1.5 * e.ratio_spread)
+/// How far the centre may move while the wheels travel `s_mm` each for a turn in place driven
+/// with `drive` (three standard deviations, the module notes), mm.
+pub fn turn_drift_mm(e: &Estimate, drive: &DriveConfig, s_mm: f64) -> f64 {
+    let s = s_mm.abs();
+    let wheel = (e.slip * ramp_mm(drive, s)).hypot(e.travel_noise * s);
+    3.0 * FRAC_1_SQRT_2 * wheel + 1.5 * s * e.ratio_spread
 }
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
@@ -50,7 +57,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
     /// (negative: the turn may touch).
     fn turn_slack_mm(&self, e: &Estimate, at: (f64, f64), s_mm: f64) -> f64 {
         let r = self.cfg.localize.sensors.body_radius_mm;
-        let drift = turn_drift_mm(e, self.cfg.localize.travel_noise, s_mm);
+        let drift = turn_drift_mm(e, &self.drive_config(e), s_mm);
         self.loc.map().clearance_mm(at.0, at.1) - r - 3.0 * e.spread_mm - drift
     }
 
@@ -79,7 +86,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             let e = self.loc.estimate();
             let here = (e.pose.x_mm, e.pose.y_mm);
             let slack = self.turn_slack_mm(&e, here, s);
-            let drift = turn_drift_mm(&e, self.cfg.localize.travel_noise, s);
+            let drift = turn_drift_mm(&e, &self.drive_config(&e), s);
             if slack >= 0.0 || !self.ir_admits_within(drift) {
                 return Ok(());
             }
@@ -119,9 +126,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         }
         let e = self.loc.estimate();
         let slack = self.turn_slack_mm(&e, (e.pose.x_mm, e.pose.y_mm), s);
-        if slack >= 0.0
-            || !self.ir_admits_within(turn_drift_mm(&e, self.cfg.localize.travel_noise, s))
-        {
+        if slack >= 0.0 || !self.ir_admits_within(turn_drift_mm(&e, &self.drive_config(&e), s)) {
             Ok(())
         } else {
             Err(self.no_room(&e, slack, s))
@@ -132,7 +137,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         LocalizedError::NoRoomToTurn {
             at: (e.pose.x_mm, e.pose.y_mm),
             short_mm: -slack,
-            drift_mm: turn_drift_mm(e, self.cfg.localize.travel_noise, s_mm),
+            drift_mm: turn_drift_mm(e, &self.drive_config(e), s_mm),
             moves: self.report.moves,
         }
     }
@@ -174,5 +179,66 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
                 false
             }
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn estimate(slip: f64, travel_noise: f64, ratio_spread: f64) -> Estimate {
+        Estimate {
+            pose: Pose::new(0.0, 0.0, 0.0),
+            spread_mm: 0.0,
+            spread_rad: 0.0,
+            wheel_base_mm: 88.0,
+            wheel_ratio: 1.0,
+            ratio_spread,
+            slip,
+            travel_noise,
+        }
+    }
+
+    #[test]
+    fn a_turns_slip_counts_on_the_ramps_only() {
+        let drive = DriveConfig::KHEPERA3_FW2;
+        // `J,l15000,l10`: 15000 / 144.01 = 104.16 mm/s at 200 mm/s², so the two ramps (each
+        // v² / 2a) take 54.24 mm of a wheel's travel.
+        let v: f64 = 15_000.0 / 144.01;
+        let ramps = v * v / 200.0;
+        assert!((ramps - 54.24).abs() < 0.01, "{ramps}");
+        let half_turn = std::f64::consts::PI * 88.0 / 2.0;
+        let e = estimate(0.03, 0.0, 0.0);
+        // A half turn's wheels travel 138 mm, 84 mm of it at constant speed, where no wheel
+        // slips: 3/√2 · 3 % · 54.24 mm = 3.45 mm, not the 8.79 mm of the whole travel.
+        let d = turn_drift_mm(&e, &drive, half_turn);
+        assert!((d - 3.0 * FRAC_1_SQRT_2 * 0.03 * ramps).abs() < 1e-9, "{d}");
+        assert!((d - 3.45).abs() < 0.01, "{d}");
+        // Beyond the ramps a longer turn slips no more; a turn shorter than them slips on all
+        // of its travel.
+        assert_eq!(turn_drift_mm(&e, &drive, 2.0 * half_turn), d);
+        let short = turn_drift_mm(&e, &drive, 20.0);
+        assert!((short - 3.0 * FRAC_1_SQRT_2 * 0.03 * 20.0).abs() < 1e-9, "{short}");
+        // Backwards is the same turn.
+        assert_eq!(turn_drift_mm(&e, &drive, -half_turn), d);
+    }
+
+    #[test]
+    fn the_travel_noise_and_the_ratio_count_over_the_whole_travel() {
+        let drive = DriveConfig::KHEPERA3_FW2;
+        let half_turn = std::f64::consts::PI * 88.0 / 2.0;
+        // Travel noise alone: 3/√2 of a wheel's relative error over all 138 mm.
+        let d = turn_drift_mm(&estimate(0.0, 0.002, 0.0), &drive, half_turn);
+        assert!((d - 3.0 * FRAC_1_SQRT_2 * 0.002 * half_turn).abs() < 1e-9, "{d}");
+        // The ratio's uncertainty alone: half the difference of the wheels' travels, 3σ.
+        let d = turn_drift_mm(&estimate(0.0, 0.0, 0.004), &drive, half_turn);
+        assert!((d - 1.5 * 0.004 * half_turn).abs() < 1e-9, "{d}");
+        // The two wheel errors are independent of each other: they add in quadrature, and the
+        // ratio's (systematic) part adds to their sum.
+        let e = estimate(0.012, 0.001, 0.004);
+        let ramps = (15_000.0f64 / 144.01).powi(2) / 200.0;
+        let wheel = (0.012 * ramps).hypot(0.001 * half_turn);
+        let want = 3.0 * FRAC_1_SQRT_2 * wheel + 1.5 * 0.004 * half_turn;
+        assert!((turn_drift_mm(&e, &drive, half_turn) - want).abs() < 1e-9);
     }
 }
