@@ -10,7 +10,9 @@
 //!
 //! CI runs one representative case (the harshest corner of the matrix on 02_003); the whole
 //! matrix is `#[ignore]`d and run by `scripts/slow.sh`. `ISOC_MATRIX_MAPS` (comma-separated
-//! names) and `ISOC_MATRIX_SEEDS` (`1,2,3`) run a part of it.
+//! names) and `ISOC_MATRIX_SEEDS` (`1,2,3`) run a part of it; `ISOC_MATRIX_FILTER=user_map,floor`
+//! turns on the filter's settings named (`LocalizeConfig::match_user_map`, `map_floor`), and
+//! `ISOC_MATRIX_ROBOTS` (labels as printed, `|`-separated) runs only the robots named.
 
 mod localize_support;
 
@@ -61,10 +63,17 @@ fn the_matrix_of_issue_24() {
         .split(',')
         .map(|s| s.trim().parse().expect("ISOC_MATRIX_SEEDS: numbers"))
         .collect();
+    let filter = std::env::var("ISOC_MATRIX_FILTER").unwrap_or_default();
+    let (match_user_map, map_floor) = (filter.contains("user_map"), filter.contains("floor"));
     let mut values: Vec<(String, Odometry)> =
         unseen().into_iter().map(|o| (o.label(), o)).collect();
     values.push(("preset typical".into(), Odometry::TYPICAL));
     values.push(("preset poor".into(), Odometry::POOR));
+    if let Ok(names) = std::env::var("ISOC_MATRIX_ROBOTS") {
+        let names: Vec<&str> = names.split('|').map(str::trim).collect();
+        values.retain(|(label, _)| names.contains(&label.as_str()));
+        assert!(!values.is_empty(), "ISOC_MATRIX_ROBOTS names no robot of the matrix");
+    }
     let (mut runs, mut done, mut collisions) = (0, 0, 0);
     let mut failures = Vec::new();
     let mut inconsistent: Vec<String> = Vec::new();
@@ -74,8 +83,13 @@ fn the_matrix_of_issue_24() {
         let (mut n, mut ok, mut hit, mut stops, mut within) = (0, 0, 0, 0, 0);
         for &map in &maps {
             for &seed in &seeds {
-                let o = run(&Case::new(map, *odometry, seed));
+                let case = Case { match_user_map, map_floor, ..Case::new(map, *odometry, seed) };
+                let o = run(&case);
                 eprintln!("{map} {label} seed {seed}: {}", o.line());
+                if let (false, Ok(text)) = (completed(&o), &o.result) {
+                    // What the mission says it left out, and why.
+                    eprintln!("  {text}");
+                }
                 n += 1;
                 ok += usize::from(completed(&o));
                 hit += o.collisions;

@@ -18,7 +18,14 @@
 //! `δ = 3/√2 · hypot(slip · s_ramp, travel noise · s) + 3/2 · s σ_E` ([`turn_drift_mm`]; 1.4 mm
 //! and the ratio's part for a half turn at the default slip of 1.2 %).
 //! It is driven where the working map (with the marks) keeps the body, three standard
-//! deviations of the estimate's position and `δ` clear of the centre, or where no IR reading
+//! deviations of the estimate's position and `δ` clear of the centre, or where the chance that
+//! it touches is no more than that of three standard deviations (one-sided, 0.135 %) given
+//! that the robot stands clear now: a round body turning about its centre sweeps nothing new,
+//! so a turn touches only if the clearance `c` is below `δ`, and with the clearance the
+//! estimate gives, `c ~ N(m, σ)` (`m` the working map's less the body, `σ` the position's
+//! spread), cut at 0 (the robot stands where it does and has not touched), that is
+//! `P(c < δ | c ≥ 0)` ([`turn_touch_chance`]; `m ≥ 3σ + δ` implies it, and it lets a robot
+//! whose 3σ disc reaches a wall make a turn as short as its drift is), or where no IR reading
 //! of the last stop admits an obstacle that near (a flat one within `δ` of the rim is always
 //! seen saturated by the ray nearest its normal: [`Run::room_to_turn`]).
 //! Elsewhere the robot first steps straight along its heading, forwards or backwards, whichever
@@ -35,6 +42,7 @@ use khepera_protocol::motion::{wheel_factors, DriveConfig, Move, MoveKind, Pose}
 use super::super::escape;
 use super::super::filter::ramp_mm;
 use super::super::guard::{self, Guarded};
+use super::super::sensors::phi;
 use super::super::Estimate;
 use super::{LocalizedError, Run};
 use crate::robot::Clock;
@@ -51,7 +59,41 @@ pub fn turn_drift_mm(e: &Estimate, drive: &DriveConfig, s_mm: f64) -> f64 {
     3.0 * FRAC_1_SQRT_2 * wheel + 1.5 * s * e.ratio_spread
 }
 
+/// The chance that a turn whose centre may drift `drift_mm` touches, for a body whose clearance
+/// is `N(m_mm, sigma_mm)` cut at 0 (it stands clear now): `P(c < δ | c ≥ 0)` (the module
+/// notes). 1 where the estimate gives no chance of standing clear.
+pub fn turn_touch_chance(m_mm: f64, sigma_mm: f64, drift_mm: f64) -> f64 {
+    if sigma_mm <= 0.0 {
+        return if m_mm >= drift_mm { 0.0 } else { 1.0 };
+    }
+    // P = (Φ((δ - m)/σ) - Φ(-m/σ)) / Φ(m/σ) = 1 - Φ((m - δ)/σ) / Φ(m/σ).
+    let clear = phi(m_mm / sigma_mm);
+    if clear <= 0.0 {
+        return 1.0;
+    }
+    (1.0 - phi((m_mm - drift_mm) / sigma_mm) / clear).clamp(0.0, 1.0)
+}
+
+/// The chance of touching a turn may take: that of three standard deviations, one-sided, as
+/// every other 3σ rule of the mission.
+fn touch_chance_max() -> f64 {
+    phi(-3.0)
+}
+
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
+    /// Has a turn with wheel travels of `s_mm` room where the estimate `e` puts the robot at
+    /// `at`: the working map keeps the body, 3σ and the drift clear, or the chance of touching
+    /// given that the robot stands clear is within 3σ's (the module notes)?
+    fn turn_has_room(&self, e: &Estimate, at: (f64, f64), s_mm: f64) -> bool {
+        if self.turn_slack_mm(e, at, s_mm) >= 0.0 {
+            return true;
+        }
+        let r = self.cfg.localize.sensors.body_radius_mm;
+        let m = self.loc.map().clearance_mm(at.0, at.1) - r;
+        let drift = turn_drift_mm(e, &self.drive_config(e), s_mm);
+        turn_touch_chance(m, e.spread_mm, drift) <= touch_chance_max()
+    }
+
     /// The room a turn leaves on the working map where the estimate `e` stands: the clearance
     /// less the body, 3σ of the position and the turn's drift for wheel travels of `s_mm`, mm
     /// (negative: the turn may touch).
@@ -87,7 +129,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             let here = (e.pose.x_mm, e.pose.y_mm);
             let slack = self.turn_slack_mm(&e, here, s);
             let drift = turn_drift_mm(&e, &self.drive_config(&e), s);
-            if slack >= 0.0 || !self.ir_admits_within(drift) {
+            if self.turn_has_room(&e, here, s) || !self.ir_admits_within(drift) {
                 return Ok(());
             }
             // The shortest step along the heading, either way, after which the turn has its
@@ -105,7 +147,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
                 while t < free {
                     t = (t + 0.5 * px).min(free);
                     let p = (here.0 + t * d.0, here.1 + t * d.1);
-                    if self.turn_slack_mm(&e, p, s) >= 0.0 {
+                    if self.turn_has_room(&e, p, s) {
                         return Some(t);
                     }
                 }
@@ -125,8 +167,11 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             }
         }
         let e = self.loc.estimate();
-        let slack = self.turn_slack_mm(&e, (e.pose.x_mm, e.pose.y_mm), s);
-        if slack >= 0.0 || !self.ir_admits_within(turn_drift_mm(&e, &self.drive_config(&e), s)) {
+        let here = (e.pose.x_mm, e.pose.y_mm);
+        let slack = self.turn_slack_mm(&e, here, s);
+        if self.turn_has_room(&e, here, s)
+            || !self.ir_admits_within(turn_drift_mm(&e, &self.drive_config(&e), s))
+        {
             Ok(())
         } else {
             Err(self.no_room(&e, slack, s))
@@ -221,6 +266,28 @@ mod tests {
         assert!((short - 3.0 * FRAC_1_SQRT_2 * 0.03 * 20.0).abs() < 1e-9, "{short}");
         // Backwards is the same turn.
         assert_eq!(turn_drift_mm(&e, &drive, -half_turn), d);
+    }
+
+    #[test]
+    fn a_turn_is_driven_when_its_chance_of_touching_is_within_three_sigma() {
+        let max = touch_chance_max();
+        assert!((max - 0.00135).abs() < 1e-5, "{max}");
+        // Far from everything the 3σ rule implies it: at m = 3σ + δ the chance is below.
+        assert!(turn_touch_chance(3.0 * 2.0 + 1.0, 2.0, 1.0) <= max);
+        assert!(turn_touch_chance(20.0, 2.0, 1.0) < 1e-9);
+        // A turn that does not move the centre cannot touch a body that stands clear.
+        assert_eq!(turn_touch_chance(-1.0, 2.0, 0.0), 0.0);
+        // The 3σ disc reaches 0.8 mm into a wall (m = 5.2 mm at σ = 2 mm): a short turn's
+        // 0.04 mm of drift touches at 1 in 3570 (within 3σ), a half turn's 3.45 mm at 1 in 5.
+        let short = turn_touch_chance(5.2, 2.0, 0.04);
+        assert!(short < max && short > 2.5e-4, "{short}");
+        let half = turn_touch_chance(5.2, 2.0, 3.45);
+        assert!(half > 0.18, "{half}");
+        // An estimate inside a wall by far gives no chance of standing clear: no turn.
+        assert_eq!(turn_touch_chance(-200.0, 2.0, 0.01), 1.0);
+        // No spread: the clearance as it is.
+        assert_eq!(turn_touch_chance(1.0, 0.0, 0.5), 0.0);
+        assert_eq!(turn_touch_chance(1.0, 0.0, 1.5), 1.0);
     }
 
     #[test]
