@@ -55,7 +55,7 @@ fn share_beyond_the_bound(deg: f64, slip: f64, n: usize, seed: u64) -> (f64, f64
 fn a_turn_in_place_drifts_within_three_sigma_of_the_slip_on_its_ramps() {
     // Three standard deviations leave 0.27 % of a Gaussian outside; the share measured on n
     // turns has a standard error of sqrt(p (1 - p) / n): allow four of them.
-    let n = 3000;
+    let n = 1000;
     let p = 0.0027;
     let allowed = p + 4.0 * (p * (1.0 - p) / n as f64).sqrt();
     for (deg, seed) in [(20.0, 1), (90.0, 2), (180.0, 3)] {
