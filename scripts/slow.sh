@@ -12,7 +12,8 @@
 # - the ignored tests: the core's timings and BCDC's map reports (release), the report of every
 #   map's mission (tests/tests/all_maps.rs);
 # - issue 24's matrix of `isoc send --localize` (tests/tests/localize_matrix.rs: 150 runs in
-#   simulated time, about an hour) and the six start placements (localize_start.rs);
+#   simulated time, in release: 20-130 s a run on the furnished maps, more on 03_001) and the
+#   six start placements (localize_start.rs);
 # - issue 24's unmapped box on seeds 1-3, and on seed 2 with the filter's two optional settings
 #   (localize_obstacle.rs, ignored; CI drives seed 1);
 # - the real-time reset matrix on the real programs (scripts/reset-matrix.sh).
@@ -30,7 +31,7 @@ cargo test --release -p isoc-core --lib -- --ignored --nocapture
 cargo test -p isoc-e2e --test e2e all_maps:: -- --ignored --nocapture
 
 step "issue 24's localisation matrix (five maps, ten robots, three seeds), six start placements, the box on every seed"
-cargo test -p isoc-e2e --test e2e localize_matrix:: -- --ignored --nocapture
+cargo test --release -p isoc-e2e --test e2e localize_matrix:: -- --ignored --nocapture
 cargo test -p isoc-e2e --test e2e localize_start:: -- --ignored --nocapture
 cargo test -p isoc-e2e --test e2e localize_obstacle:: -- --ignored --nocapture
 
