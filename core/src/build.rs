@@ -423,14 +423,7 @@ pub(crate) fn insert_targets(scene: &Scene, bufs: &mut Buffers, n_old: usize, n:
 /// path from `start` (the first minimum of the added length wins, position before
 /// orientation).
 fn cheapest_insertions(segs: &[Item], visits: &mut [Visit], start: Point, n_old: usize) {
-    let ends = |v: Visit| {
-        let s = segs[v.segment as usize];
-        if v.reversed() {
-            (s.b, s.a)
-        } else {
-            (s.a, s.b)
-        }
-    };
+    let ends = |v: Visit| segs[v.segment as usize].ends(v);
     for (t, &s) in segs.iter().enumerate().skip(n_old) {
         // position i: insert before visits[i] (i == len: append)
         let len = t;
@@ -491,7 +484,7 @@ pub(crate) fn emit(
     let (mut skipped, mut over_budget) = (0u32, 0u32);
     for v in visits.iter() {
         let s = segs[v.segment as usize];
-        let (entry, exit) = if v.reversed() { (s.b, s.a) } else { (s.a, s.b) };
+        let (entry, exit) = s.ends(*v);
         // the tour's link, through a gap narrower than the coarse cells too (a route that ends
         // short of the entry is no link)
         let route = match bufs.router.route_toward_here(&scene.space, cur, entry) {
@@ -539,14 +532,7 @@ mod insertion_tests {
 
     /// The insertion as it priced every item both ways (before point targets were priced once).
     fn reference(segs: &[Item], visits: &mut [Visit], start: Point, n_old: usize) {
-        let ends = |v: Visit| {
-            let s = segs[v.segment as usize];
-            if v.reversed() {
-                (s.b, s.a)
-            } else {
-                (s.a, s.b)
-            }
-        };
+        let ends = |v: Visit| segs[v.segment as usize].ends(v);
         for (t, &s) in segs.iter().enumerate().skip(n_old) {
             let mut best = (f32::MAX, t, false);
             let mut prev_exit = start;

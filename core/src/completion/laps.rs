@@ -384,14 +384,7 @@ pub(crate) fn insert_laps(scene: &Scene, bufs: &mut Buffers, n_old: usize, n: us
         let broken = |j: usize| if j == 0 { 0.0 } else { lap[j - 1].b.dist(lap[j].a) };
         let wrap = if closed { lap[m - 1].b.dist(lap[0].a) } else { 0.0 };
         let visits = &mut bufs.visits[..n];
-        let ends = |v: Visit| {
-            let s = segs[v.segment as usize];
-            if v.reversed() {
-                (s.b, s.a)
-            } else {
-                (s.a, s.b)
-            }
-        };
+        let ends = |v: Visit| segs[v.segment as usize].ends(v);
         // (added cost, position, entry piece, reversed)
         let mut best = (f32::MAX, len, 0usize, false);
         let mut prev_exit = scene.start;

@@ -125,6 +125,16 @@ impl Item {
         Item { a: p, b: p, line: 0, kind: ItemKind::Target }
     }
 
+    /// Where a visit `v` of this item enters and leaves it: `(a, b)`, or `(b, a)` reversed.
+    #[inline]
+    pub fn ends(&self, v: Visit) -> (Point, Point) {
+        if v.reversed() {
+            (self.b, self.a)
+        } else {
+            (self.a, self.b)
+        }
+    }
+
     /// Length in px (driven from one end to the other).
     pub fn length(&self) -> f32 {
         self.a.dist(self.b)

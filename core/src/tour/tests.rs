@@ -70,11 +70,7 @@ fn check<F: FnMut(Point, Point) -> f32>(
 }
 
 fn ends_of(s: &Item, v: &Visit) -> (Point, Point) {
-    if v.reversed() {
-        (s.b, s.a)
-    } else {
-        (s.a, s.b)
-    }
+    s.ends(*v)
 }
 
 fn aux_length<F: FnMut(Point, Point) -> f32>(
