@@ -424,18 +424,10 @@ impl<'a> Router<'a> {
         let linked = key.is_some();
         let memo = linked && out.capacity() == MAX_ROUTE_POINTS;
         if memo {
-            match self.memo.get(a, b) {
-                Some(memo::Kept::Unreachable) => return Err(RouteError::Unreachable),
-                Some(memo::Kept::Route(len, start, inner)) => {
-                    // room checked: the route was found into a path of the same capacity
-                    let _ = out.push(a);
-                    for k in 0..inner {
-                        let _ = out.push(self.memo.point(start, k));
-                    }
-                    let _ = out.push(b);
-                    return Ok(len);
-                }
-                None => {}
+            if let Some(kept) = self.replay_kept(a, a, b, out) {
+                // the end, which the memo does not keep (room: as for the inner points)
+                let _ = out.push(b);
+                return kept;
             }
         }
         let found = self.route_between(cs, (a, ea), (b, eb), linked, out);
@@ -448,6 +440,29 @@ impl<'a> Router<'a> {
             }
         }
         found
+    }
+
+    /// What the memo keeps under `(key, b)`, written into `out` as `a` and the kept inner
+    /// points (`None`: nothing kept). Room: a kept route was found into a path of the same
+    /// capacity as `out`.
+    fn replay_kept(
+        &self,
+        key: Point,
+        a: Point,
+        b: Point,
+        out: &mut RoutePath,
+    ) -> Option<Result<f32, RouteError>> {
+        match self.memo.get(key, b)? {
+            memo::Kept::Unreachable => Some(Err(RouteError::Unreachable)),
+            memo::Kept::Route(len, start, inner) => {
+                out.clear();
+                let _ = out.push(a);
+                for k in 0..inner {
+                    let _ = out.push(self.memo.point(start, k));
+                }
+                Some(Ok(len))
+            }
+        }
     }
 
     /// Length only (same value as [`Router::route`] returns).

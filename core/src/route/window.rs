@@ -237,18 +237,8 @@ impl Router<'_> {
             return self.search_nearest(cs, a, b, out);
         }
         let key = Point::new(-1.0 - a.x, a.y);
-        match self.memo.get(key, b) {
-            Some(memo::Kept::Unreachable) => return Err(RouteError::Unreachable),
-            Some(memo::Kept::Route(len, start, inner)) => {
-                out.clear();
-                // room: the route was found into a path of the same capacity
-                let _ = out.push(a);
-                for k in 0..inner {
-                    let _ = out.push(self.memo.point(start, k));
-                }
-                return Ok(len);
-            }
-            None => {}
+        if let Some(kept) = self.replay_kept(key, a, b, out) {
+            return kept;
         }
         let found = self.search_nearest(cs, a, b, out);
         match found {
