@@ -8,7 +8,7 @@
 
 use core::f32::consts::PI;
 
-use crate::bcdc::build::{build_bcdc_within, Sweeps};
+use crate::bcdc::build::{build_bcdc_within, build_cells_lapped, Sweeps};
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::{beam_cost, inertia_axis, wall_directions, Beam};
 use crate::build::{
@@ -212,7 +212,8 @@ pub(crate) fn proxy_minima(
 /// as it is found; without, only when the best build was the last one (its path is still in
 /// `out`). [`Breadth::Quick`]: the uniform beams with point targets only. `cells`: BCDC's plan
 /// of each axis is a build too, given up where its lanes or its cell order are already as long
-/// as the best build so far.
+/// as the best build so far, and BCDC's lanes of the axis where its plan was shorter, lapped
+/// along the outer contour ([`build_cells_lapped`]).
 pub(crate) fn full_builds(
     scene: &Scene,
     bufs: &mut Buffers,
@@ -367,7 +368,9 @@ pub(crate) fn full_builds(
     }
     // BCDC's plan of each axis (lanes spaced to fit each cell: its edge on rectilinear rooms),
     // so that `auto` is never longer than the baseline (it is pruned like any winner); given
-    // up before its cell order or its completion where they cannot make it win
+    // up before its cell order or its completion where they cannot make it win; the axis of
+    // the shorter one is kept for the lapped build of BCDC's lanes (below)
+    let mut cells_axis: Option<(f32, f32)> = None;
     for &a in Sweeps::Axes.angles().iter().filter(|_| cells) {
         let limit = pick.best.map_or(f32::INFINITY, |(s, _)| s);
         let built = match build_bcdc_within(scene, bufs, a, limit, AUTO_BCDC_MAX_CELLS, out) {
@@ -387,7 +390,30 @@ pub(crate) fn full_builds(
             Err(e) => return Err(e),
         };
         let variant = Variant { beam: BeamKind::Cells, completion: Completion::Points };
-        pick.consider(scene, bufs, built, out, Choice { angle: a, variant })?;
+        let score = pick.consider(scene, bufs, built, out, Choice { angle: a, variant })?;
+        if cells_axis.is_none_or(|(s, _)| score < s) {
+            cells_axis = Some((score, a));
+        }
+    }
+    // BCDC's lanes (spaced to fit each cell) clipped at a lap of the outer contour, ordered
+    // and completed as `auto`'s own: at one axis, the one where BCDC's own plan came out
+    // shorter (none where both were given up, nor on the maps of more than
+    // `AUTO_BCDC_MAX_CELLS` cells with lanes). It wins on 01_001 and 02_001 after the prune, as
+    // the runner-up (unpruned it is 0.04 % and 0.6 % behind the best there)
+    if let Some((_, a)) = cells_axis {
+        match build_cells_lapped(scene, bufs, a, AUTO_BCDC_MAX_CELLS, out) {
+            Ok(Some(built)) => {
+                let variant = Variant { beam: BeamKind::Cells, completion: Completion::OuterLaps };
+                pick.consider(scene, bufs, built, out, Choice { angle: a, variant })?;
+            }
+            // (not written: the output still holds the last build's path)
+            Ok(None) => {}
+            Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && pick.keep.is_some() => {
+                return Err(PlanError::Capacity(e));
+            }
+            Err(PlanError::Capacity(_)) => pick.last = None,
+            Err(e) => return Err(e),
+        }
     }
     let best = pick.best.map_or(Choice { angle: 0.0, variant: Variant::DEFAULT }, |b| b.1);
     let built = if pick.keep.is_some() {

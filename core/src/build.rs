@@ -2,7 +2,7 @@
 //! order, the auxiliary segments routed between them, and the helpers the variants share
 //! (coverage of a path, its score).
 
-use crate::bcdc::build::build_bcdc_path;
+use crate::bcdc::build::{build_bcdc_path, build_cells_lapped};
 use crate::beam::{Beam, RowExtents};
 use crate::completion::coverage::{covered_free, rasterize_path};
 use crate::completion::finish;
@@ -75,9 +75,11 @@ pub(crate) enum BeamKind {
     Uniform,
     /// [`Beam::anchored`]: lines also on the long walls parallel to the beam.
     Anchored,
-    /// No beam: BCDC's cells, each with its own lanes spaced to fit it
-    /// ([`crate::bcdc::build::build_bcdc_path`], the baseline's plan as it plans it), which
-    /// `auto` weighs against its own builds.
+    /// No beam: BCDC's cells, each with its own lanes spaced to fit it, which `auto` weighs
+    /// against its own builds: with [`Completion::Points`] the baseline's plan as it plans it
+    /// ([`crate::bcdc::build::build_bcdc_path`]), with [`Completion::OuterLaps`] its lanes
+    /// clipped at a lap of the outer contour and ordered and completed as `auto`'s own
+    /// ([`crate::bcdc::build::build_cells_lapped`]).
     Cells,
 }
 
@@ -244,7 +246,13 @@ pub(crate) fn build_path(
     out: &mut [Waypoint],
 ) -> Result<Built, PlanError> {
     if variant.beam == BeamKind::Cells {
-        return build_bcdc_path(scene, bufs, angle, out);
+        return match variant.completion {
+            Completion::Points => build_bcdc_path(scene, bufs, angle, out),
+            // (no cap: the build `auto` chose had at most its cap of cells, and below the cap
+            // the decomposition is the same)
+            _ => Ok(build_cells_lapped(scene, bufs, angle, usize::MAX, out)?
+                .unwrap_or(Built { length: f32::INFINITY, ..Built::default() })),
+        };
     }
     let ends = variant.completion.lane_ends();
     let n_main = cut_lanes_within(scene, bufs, angle, variant.beam, &ends.space(scene))?;

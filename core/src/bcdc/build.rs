@@ -3,10 +3,15 @@
 
 use core::f32::consts::PI;
 
-use crate::bcdc::{bcdc_order_within, BcdcBuffers, Sweep};
+use crate::bcdc::{bcdc_order_within, cell_lanes, BcdcBuffers, Sweep};
 use crate::build::insert_targets;
-use crate::build::{emit, path_score, Buffers, Built, Completion, Scene, UNREACHABLE_COST};
+use crate::build::{
+    emit, order_and_emit, path_score, Buffers, Built, Completion, OrderEffort, Scene,
+    UNREACHABLE_COST,
+};
 use crate::completion::add_completion_targets;
+use crate::completion::finish;
+use crate::completion::laps::{clip_lanes_at_laps, LapSet};
 use crate::completion::spurs::spur_round;
 use crate::error::PlanError;
 use crate::geometry::Point;
@@ -74,6 +79,35 @@ pub(crate) fn build_bcdc_within(
     built.main_segments = n_main as u32;
     built.targets = (n2 - n_main) as u32;
     Ok(Some(built))
+}
+
+/// BCDC's lanes at `angle` (spaced to fit each cell: a lane on each wall side of a cell, the
+/// others evenly between) with a lap along the region's outer contour: the lanes clipped where
+/// they meet the lapped contour ([`clip_lanes_at_laps`]: a lane along a wall, within the lap's
+/// band, is dropped), ordered as `auto` orders its own lanes (not by BCDC's cell order, which
+/// was made for the lanes before the clip), then completed as [`Completion::OuterLaps`]. The
+/// cells' spacing and the lap together: on 01_001 the lapped builds of the uniform beam lose
+/// to BCDC's plan by the lanes that do not fit its rooms, and BCDC's plan to them by the wall
+/// strips its point targets reach one detour at a time. `None` where more than `max_cells`
+/// cells have lanes (the cap of [`build_bcdc_within`]; below it the decomposition, and so the
+/// build, is the same whatever the cap).
+#[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
+pub(crate) fn build_cells_lapped(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    max_cells: usize,
+    out: &mut [Waypoint],
+) -> Result<Option<Built>, PlanError> {
+    let sweep =
+        Sweep { space: &scene.space, ext: &scene.ext, b: scene.b, angle, start: scene.start };
+    let visits_cap = bufs.visits.len();
+    let Some(n) = cell_lanes(&sweep, bufs.segs, visits_cap, bufs.order_scratch, max_cells)? else {
+        return Ok(None);
+    };
+    let n_main = clip_lanes_at_laps(scene, bufs.segs, n, LapSet::Outer);
+    let built = order_and_emit(scene, bufs, n_main, OrderEffort::Full, out)?;
+    Ok(Some(finish(scene, bufs, n_main, built, Completion::OuterLaps, out)?.0))
 }
 
 /// The sweep directions of [`bcdc_angle`] (the axes; the first wins a tie), and the four of

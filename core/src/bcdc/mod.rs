@@ -167,6 +167,23 @@ pub fn bcdc_order<F: FnMut(Point, Point) -> f32>(
     }))
 }
 
+/// Steps 1 and 2 alone: the lanes of `sweep`'s cells (each cell's spaced to fit it, cell by
+/// cell and numbered as [`bcdc_order`] numbers them) into `segs`, with no cell order; returns
+/// their number, or `None` where more than `max_cells` cells have lanes. `auto`'s lapped build
+/// of BCDC's lanes orders them as its own ([`crate::bcdc::build::build_cells_lapped`]).
+pub(crate) fn cell_lanes(
+    sweep: &Sweep,
+    segs: &mut [Item],
+    visits_cap: usize,
+    scratch: &mut [u32],
+    max_cells: usize,
+) -> Result<Option<usize>, CapacityError> {
+    if sweep.ext.is_empty() {
+        return Ok(Some(0));
+    }
+    Ok(decompose(sweep, segs, visits_cap, scratch, max_cells)?.map(|(d, _)| d.needed))
+}
+
 /// [`bcdc_order`], given up (`None`) as soon as the path is known to be at least `limit` px
 /// long: after the decomposition, when its lanes and the turns between the lanes of each cell
 /// (by straight line, in the cell's cheapest way) come to `limit`, and after the cell order,

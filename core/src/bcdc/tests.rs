@@ -493,3 +493,32 @@ fn maps_decomposition_stats() {
         }
     }
 }
+
+#[test]
+fn cell_lanes_are_the_lanes_of_the_cell_order() {
+    // the lanes alone (auto's lapped build of BCDC's lanes) are BCDC's lanes, bit for bit and
+    // in the same order, numbered the same: only the cell order is left out
+    let words = plane(200, 120, ring);
+    let (w, h) = (200usize, 120usize);
+    let region = BitPlane::new(w, h, &words).unwrap();
+    let mut buf = vec![RowSpan::default(); h];
+    let ext = RowExtents::compute(&region, &mut buf);
+    let mut st = Storage::new(&region);
+    let space = region_space(&mut st, region);
+    for angle in [0.0, PI / 2.0, 0.3] {
+        let start = Point::new(11.0, 11.0);
+        let ordered = run(&words, w, h, 17.0, angle, start);
+        let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle, start };
+        let mut segs = vec![Item::default(); 4096];
+        let mut scratch = vec![0u32; 1 << 14];
+        let n = cell_lanes(&sweep, &mut segs, 4096, &mut scratch, usize::MAX).unwrap().unwrap();
+        assert_eq!(n, ordered.res.segments, "angle {angle}");
+        let bits = |s: &Item| (s.a.x.to_bits(), s.a.y.to_bits(), s.b.x.to_bits(), s.b.y.to_bits());
+        for (k, (got, want)) in segs[..n].iter().zip(&ordered.segs).enumerate() {
+            assert_eq!((bits(got), got.line), (bits(want), want.line), "angle {angle} lane {k}");
+        }
+        // and given up where more cells have lanes than allowed (the ring has four)
+        let capped = cell_lanes(&sweep, &mut segs, 4096, &mut scratch, 3).unwrap();
+        assert!(capped.is_none(), "angle {angle}");
+    }
+}
