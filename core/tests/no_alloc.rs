@@ -16,32 +16,43 @@ fn main() {
     assert_eq!(*b, 7);
     assert!(n >= 1, "counting allocator is not live");
 
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../maps/03_001__640x640.png");
-    let img = image::open(path).expect("map").to_luma8();
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let mut words = vec![0u64; plane_words(w, h)];
-    {
-        let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
-        for (x, y, px) in img.enumerate_pixels() {
-            p.set(x as i32, y as i32, px.0[0] >= 128);
+    // 03_001 with every approach; 02_001 with `auto`, where BCDC's plans are built in full and
+    // BCDC's lanes lapped win as the runner-up (built again and pruned)
+    let runs: [(&str, &[Approach]); 2] = [
+        (
+            "03_001__640x640.png",
+            &[Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia],
+        ),
+        ("02_001__120x222.png", &[Approach::Auto]),
+    ];
+    for (name, approaches) in runs {
+        let path = format!("{}/../maps/{name}", env!("CARGO_MANIFEST_DIR"));
+        let img = image::open(&path).expect("map").to_luma8();
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let mut words = vec![0u64; plane_words(w, h)];
+        {
+            let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
+            for (x, y, px) in img.enumerate_pixels() {
+                p.set(x as i32, y as i32, px.0[0] >= 128);
+            }
         }
-    }
-    let layout = WorkspaceLayout::for_map(w, h, 17.0);
-    let mut arena = vec![0u64; layout.arena_words()];
-    let mut out = vec![Waypoint::default(); layout.max_waypoints];
-    for approach in [Approach::Auto, Approach::Exhaustive, Approach::Quadrant, Approach::Inertia] {
-        let map = BitPlane::new(w, h, &words).unwrap();
-        let mut ws = Workspace::new(&layout, &mut arena).unwrap();
-        let params = PlanParams { approach, ..PlanParams::default() };
-        let (res, n) = counted(|| plan(&map, &params, &mut ws, &mut out));
-        let s = res.expect("plan");
-        assert!(s.waypoints > 100);
-        assert_eq!(n, 0, "{} allocated {n} times while planning", approach.name());
-        println!(
-            "no_alloc: {} planned {} waypoints with 0 allocations",
-            approach.name(),
-            s.waypoints
-        );
+        let layout = WorkspaceLayout::for_map(w, h, 17.0);
+        let mut arena = vec![0u64; layout.arena_words()];
+        let mut out = vec![Waypoint::default(); layout.max_waypoints];
+        for &approach in approaches {
+            let map = BitPlane::new(w, h, &words).unwrap();
+            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
+            let params = PlanParams { approach, ..PlanParams::default() };
+            let (res, n) = counted(|| plan(&map, &params, &mut ws, &mut out));
+            let s = res.expect("plan");
+            assert!(s.waypoints > 100);
+            assert_eq!(n, 0, "{name}: {} allocated {n} times while planning", approach.name());
+            println!(
+                "no_alloc: {name} {} planned {} waypoints with 0 allocations",
+                approach.name(),
+                s.waypoints
+            );
+        }
     }
     println!("1 passed, 0 failed");
 }
