@@ -79,7 +79,16 @@ pub(crate) struct Winner {
     /// The second best build, where its score is within [`RUNNER_UP_MARGIN`] of the winner's
     /// and turns are not priced: the prune may make it the shorter ([`crate::plan`] prunes
     /// both and keeps the shorter).
-    pub(crate) runner_up: Option<Choice>,
+    pub(crate) runner_up: Option<RunnerUp>,
+}
+
+/// `auto`'s second best build, and its figures if its path is in the output right after the
+/// winner's (`out[w..w + n]`, `w` the winner's waypoints: else the caller builds it again, the
+/// same path, as every step is deterministic).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RunnerUp {
+    pub(crate) choice: Choice,
+    pub(crate) built: Option<Built>,
 }
 
 /// How far behind the winner (a share of its score) the second best build is pruned too, by
@@ -155,6 +164,10 @@ pub(crate) fn auto_angle(
     match full_builds(scene, bufs, cands, breadth, cells, work, Some(keep)) {
         Ok(w @ Winner { built: Some(built), .. }) => {
             out.copy_within(half..half + built.waypoints, 0);
+            // the runner-up's path, kept at the end of `keep`, right after the winner's
+            if let Some(RunnerUp { built: Some(second), .. }) = w.runner_up {
+                out.copy_within(out.len() - second.waypoints.., built.waypoints);
+            }
             Ok(w)
         }
         Err(PlanError::Capacity(CapacityError { buffer: Buffer::Waypoints, .. }))
@@ -222,7 +235,8 @@ pub(crate) fn full_builds(
     out: &mut [Waypoint],
     keep: Option<&mut [Waypoint]>,
 ) -> Result<Winner, PlanError> {
-    let mut pick = Pick { best: None, second: None, best_built: None, last: None, keep };
+    let mut pick =
+        Pick { best: None, second: None, best_built: None, second_built: None, last: None, keep };
     // the beams of the second stage, best first by their first-stage score
     let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
     // pricing turns, the winners are less often among the best with point targets: then every
@@ -399,7 +413,7 @@ pub(crate) fn full_builds(
         (Some((s, _)), Some((r, choice)))
             if scene.turn_cost <= 0.0 && r <= s * (1.0 + RUNNER_UP_MARGIN) =>
         {
-            Some(choice)
+            Some(RunnerUp { choice, built: pick.best_built.and(pick.second_built) })
         }
         _ => None,
     };
@@ -444,8 +458,10 @@ pub(crate) struct Pick<'o> {
     pub(crate) best: Option<(f32, Choice)>,
     /// The second best's.
     pub(crate) second: Option<(f32, Choice)>,
-    /// Its figures, when its path is in `keep`.
+    /// Its figures, when its path is in `keep` (at its start).
     pub(crate) best_built: Option<Built>,
+    /// The second best's figures, when its path is in `keep` too (at its end, after the best's).
+    pub(crate) second_built: Option<Built>,
     /// The last build (its path is still in the output).
     pub(crate) last: Option<(Choice, Built)>,
     /// Where the best path is copied as it is found (`None`: it is not kept).
@@ -473,15 +489,33 @@ impl Pick<'_> {
         };
         let short = covered.map_or(0.0, |c| goal_shortfall(scene, c));
         let score = path_score(scene, &built, out) + short;
+        let n = built.waypoints;
         if self.best.is_some_and(|(s, _)| score >= s) {
             if self.second.is_none_or(|(s, _)| score < s) {
                 self.second = Some((score, choice));
+                // kept at the end of `keep` where it fits beside the best's path (else the
+                // runner-up is built again if it is pruned)
+                self.second_built = None;
+                let best_n = self.best_built.map_or(0, |b| b.waypoints);
+                if let Some(keep) = self.keep.as_deref_mut().filter(|k| best_n + n <= k.len()) {
+                    let at = keep.len() - n;
+                    keep[at..].copy_from_slice(&out[..n]);
+                    self.second_built = Some(built);
+                }
             }
         } else {
             self.second = self.best;
             self.best = Some((score, choice));
             if let Some(keep) = self.keep.as_deref_mut() {
-                let n = built.waypoints;
+                // the best's path becomes the second's: moved to the end where both fit
+                self.second_built = match self.best_built {
+                    Some(b) if b.waypoints + n <= keep.len() => {
+                        let at = keep.len() - b.waypoints;
+                        keep.copy_within(..b.waypoints, at);
+                        Some(b)
+                    }
+                    _ => None,
+                };
                 CapacityError::check(Buffer::Waypoints, n, keep.len())?;
                 keep[..n].copy_from_slice(&out[..n]);
                 self.best_built = Some(built);

@@ -1,6 +1,7 @@
 //! Steps B (main segments) and C (order, auxiliary segments) and completion for the chosen
 //! orientation, unless its path is already built.
 
+use crate::auto::RunnerUp;
 use crate::bcdc::build::build_bcdc_path;
 use crate::build::{build_path, path_score, Buffers, Built, Scene};
 use crate::completion::prune::prune;
@@ -13,8 +14,9 @@ use super::{Approach, PlanError, PlanParams};
 /// The complete path of the orientation `o` in `out`, its detours that the coverage goal no
 /// longer needs pruned ([`crate::completion::prune`]; BCDC stays the paper's baseline, and
 /// `auto` pricing turns pruned every build it compared already). Where `auto` names a runner-up
-/// ([`crate::auto::Winner::runner_up`]), it is built and pruned too and the shorter kept.
-/// Returns the path's figures and the angle of the orientation it was built at.
+/// ([`crate::auto::Winner::runner_up`]), it is pruned too (built again unless `auto` kept its
+/// path after the winner's: the same path, as every step is deterministic, so the plan does not
+/// depend on the output's size) and the shorter kept. Returns the path's figures and the angle of the orientation it was built at.
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn build(
     params: &PlanParams,
@@ -31,13 +33,24 @@ pub(super) fn build(
         }
         None => build_path(scene, bufs, o.angle, o.variant, out)?,
     };
+    // where `auto` kept the runner-up's path, it follows the winner's as built
+    let end = built.waypoints;
     let built = match params.approach {
         Approach::Bcdc | Approach::BcdcBest => return Ok((o.angle, built)),
         _ if pruned => return Ok((o.angle, built)),
         _ => prune(scene, bufs, built, out),
     };
     match o.runner_up {
-        Some(runner) => shorter_pruned(scene, bufs, o, runner, built, out),
+        Some(RunnerUp { built: Some(second), choice }) if o.prebuilt.is_some() => {
+            let (head, tail) = out.split_at_mut(end);
+            let second = prune(scene, bufs, second, tail);
+            if path_score(scene, &second, tail) < path_score(scene, &built, head) {
+                out.copy_within(end..end + second.waypoints, 0);
+                return Ok((choice.angle, second));
+            }
+            Ok((o.angle, built))
+        }
+        Some(runner) => shorter_pruned(scene, bufs, o, runner.choice, built, out),
         None => Ok((o.angle, built)),
     }
 }

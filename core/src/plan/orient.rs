@@ -3,7 +3,7 @@
 
 use core::f32::consts::PI;
 
-use crate::auto::{auto_angle, Breadth, Choice};
+use crate::auto::{auto_angle, Breadth, RunnerUp};
 use crate::bcdc::build::{bcdc_angle, Sweeps};
 use crate::beam::{exhaustive_search, inertia_axis, quadrant_search};
 use crate::build::{Buffers, Built, Scene, Variant};
@@ -18,8 +18,9 @@ pub(super) struct Orientation {
     pub(super) angle: f32,
     pub(super) variant: Variant,
     pub(super) prebuilt: Option<Built>,
-    /// `auto`: a second build to prune beside the winner, the shorter kept.
-    pub(super) runner_up: Option<Choice>,
+    /// `auto`: a second build to prune beside the winner, the shorter kept (its path after
+    /// the winner's where [`RunnerUp::built`] says so).
+    pub(super) runner_up: Option<RunnerUp>,
 }
 
 /// The beam's orientation for `params` (its fixed angle, or its approach's choice); `keep_best`:
