@@ -15,7 +15,7 @@ use crate::build::{
     build_path, cover_path, cut_lanes, emit, goal_shortfall, lane_spacing, lanes, path_score,
     BeamKind, Buffers, Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
-use crate::completion::laps::has_islands;
+use crate::completion::laps::{has_islands, start_hug_memo, HugMemo};
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::prune::prune;
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
@@ -237,6 +237,8 @@ pub(crate) fn full_builds(
 ) -> Result<Winner, PlanError> {
     let mut pick =
         Pick { best: None, second: None, best_built: None, second_built: None, last: None, keep };
+    // the saved visits hold the finalists' lane orders until the lapped builds
+    bufs.hugs = HugMemo::Off;
     // the beams of the second stage, best first by their first-stage score
     let mut finalists: heapless::Vec<Finalist, AUTO_MAX_BEAMS> = heapless::Vec::new();
     // pricing turns, the winners are less often among the best with point targets: then every
@@ -363,6 +365,8 @@ pub(crate) fn full_builds(
     // where the region has islands, a lap along its outer contour alone, the lanes clipped
     // there only (the islands left to wall pieces and point targets)
     let islands = has_islands(scene);
+    // from here on the saved visits keep the laps' hugs (the same in every lapped build)
+    start_hug_memo(bufs);
     let lapped = [Completion::Laps, Completion::OuterLaps];
     let lapped = lapped.iter().filter(|&&c| islands || c == Completion::Laps);
     for (f, &completion) in lapped.flat_map(|c| finalists.iter().map(move |f| (f, c))) {

@@ -6,7 +6,7 @@ use crate::bcdc::build::build_bcdc_path;
 use crate::beam::{Beam, RowExtents};
 use crate::completion::coverage::{covered_free, rasterize_path};
 use crate::completion::finish;
-use crate::completion::laps::{clip_lanes_at_laps, LapSet};
+use crate::completion::laps::{clip_lanes_at_laps, HugMemo, LapSet};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
@@ -66,6 +66,8 @@ pub(crate) struct Buffers<'a> {
     pub(crate) order_nominal: usize,
     /// What ran out over the plan's builds (without failing it).
     pub(crate) shortfall: Shortfall,
+    /// Whether [`Self::saved`] keeps the border laps' hugs ([`crate::completion::laps`]).
+    pub(crate) hugs: HugMemo,
 }
 
 /// Which beam a build cuts its lanes from.

@@ -32,11 +32,16 @@ const OUTSIDE_PROBE_PX: f32 = 1.5;
 /// or neither side of the piece in the region); `None` where even the piece itself has an end
 /// the router cannot reach (a stretch cut from a chord of pixel centres may end off the
 /// region's pixels).
-fn hug(space: &Space, piece: Item) -> Option<Item> {
+///
+/// `known`: the [`HugCode`] an earlier hug of the same stretch returned ([`HugMemo`]): its
+/// clearance tests (the piece's fit and the bisection, nearly all of the work) are not made
+/// again, the rest is, the same as the first time. Returns the hugged piece and its code
+/// (`None` where the move found has no code, which cannot happen: see [`HugCode`]).
+fn hug(space: &Space, piece: Item, known: Option<HugCode>) -> (Option<Item>, Option<HugCode>) {
     let d = piece.b.sub(piece.a);
     let len = d.norm();
     if len < 1e-3 {
-        return None;
+        return (None, Some(HUG_UNREACHABLE));
     }
     let n = Point::new(-d.y / len, d.x / len);
     let mid = piece.a.lerp(piece.b, 0.5);
@@ -54,26 +59,98 @@ fn hug(space: &Space, piece: Item) -> Option<Item> {
         let (a, b) = (piece.a.add(o), piece.b.add(o));
         reachable(a) && reachable(b) && space.segment_clear(a, b)
     };
-    if !fits(Point::new(0.0, 0.0)) {
-        return None;
+    let fit = match known {
+        Some(code) => code != HUG_UNREACHABLE,
+        None => fits(Point::new(0.0, 0.0)),
+    };
+    if !fit {
+        return (None, Some(HUG_UNREACHABLE));
     }
     let probe = n.scale(OUTSIDE_PROBE_PX);
     let out = match (inside(mid.add(probe)), inside(mid.sub(probe))) {
         (false, true) => n,
         (true, false) => n.scale(-1.0),
-        _ => return Some(piece),
+        _ => return (Some(piece), Some(0)),
     };
-    let (mut lo, mut hi) = (0.0f32, HUG_MAX_PX);
-    for _ in 0..HUG_STEPS {
-        let t = 0.5 * (lo + hi);
-        if fits(out.scale(t)) {
-            lo = t;
-        } else {
-            hi = t;
+    let lo = match known {
+        Some(code) => f32::from(code) / HUG_CODE_SCALE,
+        None => {
+            let (mut lo, mut hi) = (0.0f32, HUG_MAX_PX);
+            for _ in 0..HUG_STEPS {
+                let t = 0.5 * (lo + hi);
+                if fits(out.scale(t)) {
+                    lo = t;
+                } else {
+                    hi = t;
+                }
+            }
+            lo
         }
-    }
+    };
     let o = out.scale(lo);
-    Some(Item { a: piece.a.add(o), b: piece.b.add(o), ..piece })
+    (Some(Item { a: piece.a.add(o), b: piece.b.add(o), ..piece }), hug_code(lo))
+}
+
+/// What [`hug`] found for one stretch, short of the cheap geometry: [`HUG_UNREACHABLE`]
+/// (the stretch itself does not fit), else its move outwards in units of 1 / [`HUG_CODE_SCALE`]
+/// px (0 where it is not moved). The bisection halves `0..`[`HUG_MAX_PX`] [`HUG_STEPS`] times
+/// from dyadic ends, so every move it finds is a multiple of `HUG_MAX_PX / 2^HUG_STEPS`
+/// = 1 / 512 px below 2 px, exactly: the code is exact, and [`hug_code`] checks it is.
+type HugCode = u16;
+/// [`HugCode`] of a stretch that does not fit.
+const HUG_UNREACHABLE: HugCode = 0xffff;
+/// [`HugCode`] slot of a stretch not hugged yet ([`HugMemo`]).
+const HUG_UNKNOWN: HugCode = 0xfffe;
+/// Units of a [`HugCode`] per px: 2^[`HUG_STEPS`] / [`HUG_MAX_PX`].
+const HUG_CODE_SCALE: f32 = (1u32 << HUG_STEPS) as f32 / HUG_MAX_PX;
+
+/// The [`HugCode`] of the move `lo`, if it gives back `lo` bit for bit.
+fn hug_code(lo: f32) -> Option<HugCode> {
+    let k = lo * HUG_CODE_SCALE;
+    let code = k as HugCode;
+    let exact = k < f32::from(HUG_UNKNOWN) && (f32::from(code) / HUG_CODE_SCALE) == lo;
+    exact.then_some(code)
+}
+
+/// Whether the plan's hugs are kept for its later lapped builds. Every lapped build laps the
+/// same boundary pieces cut into the same stretches (they depend on the region and its
+/// boundary alone, not on the beam), and the lap along the outer contour hugs a subset of
+/// them: each stretch's [`HugCode`] is kept the first time it is found, two a
+/// [`Visit::segment`] word of `bufs.saved` (`auto`'s kept lane orders, idle once its lapped
+/// builds start: [`start_hug_memo`]), and found again from it after that: the same laps, with a
+/// tenth of the clearance tests. Stretches past the words' room are hugged each time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) enum HugMemo {
+    /// `bufs.saved` holds something else: every stretch is hugged.
+    #[default]
+    Off,
+    /// `bufs.saved` holds the memo.
+    On,
+}
+
+/// Starts the hug memo in `bufs.saved` (which nothing else may use from here to the end of
+/// the plan, or until [`HugMemo::Off`] is set again): every slot unknown.
+pub(crate) fn start_hug_memo(bufs: &mut Buffers) {
+    let unknown = u32::from(HUG_UNKNOWN);
+    for v in bufs.saved.iter_mut() {
+        *v = Visit::new(unknown | unknown << 16, false);
+    }
+    bufs.hugs = HugMemo::On;
+}
+
+/// The kept [`HugCode`] of stretch `i`, if any.
+fn memo_get(saved: &[Visit], i: usize) -> Option<HugCode> {
+    let word = saved.get(i / 2)?.segment;
+    let code = (word >> (16 * (i % 2))) as HugCode;
+    (code != HUG_UNKNOWN).then_some(code)
+}
+
+/// Keeps `code` as stretch `i`'s (if there is room).
+fn memo_put(saved: &mut [Visit], i: usize, code: HugCode) {
+    if let Some(v) = saved.get_mut(i / 2) {
+        let shift = 16 * (i % 2);
+        v.segment = v.segment & !(0xffff << shift) | u32::from(code) << shift;
+    }
 }
 
 /// Longest stretch of a boundary piece moved outwards as one, px: the exact clearance
@@ -174,18 +251,33 @@ fn lap_pieces(
             *k += 1;
         }
     };
-    let lapped = contours(scene.border).filter(|c| set.laps(c));
-    for piece in lapped.flatten() {
-        let parts = libm::ceilf(piece.length() / sub).max(1.0) as u32;
-        for i in 0..parts {
-            let (t0, t1) = (i as f32 / parts as f32, (i + 1) as f32 / parts as f32);
-            let sub = Item::wall(piece.a.lerp(piece.b, t0), piece.a.lerp(piece.b, t1));
-            let done = match hug(&scene.space, sub) {
-                Some(h) => merger.push(&scene.space, h.a, h.b),
-                None => merger.finish(),
-            };
-            if let Some(done) = done {
-                put(done, &mut k, &mut needed, bufs);
+    // the fine stretches are kept in the memo, numbered over every contour (lapped or not)
+    let memo = bufs.hugs == HugMemo::On && sub == LAP_SUB_PX;
+    let mut index = 0usize;
+    for contour in contours(scene.border) {
+        let lapped = set.laps(contour);
+        for piece in contour {
+            let parts = libm::ceilf(piece.length() / sub).max(1.0) as u32;
+            if !lapped {
+                index += parts as usize;
+                continue;
+            }
+            for i in 0..parts {
+                let (t0, t1) = (i as f32 / parts as f32, (i + 1) as f32 / parts as f32);
+                let sub = Item::wall(piece.a.lerp(piece.b, t0), piece.a.lerp(piece.b, t1));
+                let known = if memo { memo_get(bufs.saved, index) } else { None };
+                let (hugged, code) = hug(&scene.space, sub, known);
+                if let (true, None, Some(code)) = (memo, known, code) {
+                    memo_put(bufs.saved, index, code);
+                }
+                index += 1;
+                let done = match hugged {
+                    Some(h) => merger.push(&scene.space, h.a, h.b),
+                    None => merger.finish(),
+                };
+                if let Some(done) = done {
+                    put(done, &mut k, &mut needed, bufs);
+                }
             }
         }
     }
@@ -456,7 +548,12 @@ mod tests {
         assert!(n >= 4, "{n} pieces");
         let mut moved = 0;
         for p in &pieces[..n] {
-            let hugged = hug(&space, *p).expect("a piece of pixel centres is reachable");
+            let (hugged, code) = hug(&space, *p, None);
+            let hugged = hugged.expect("a piece of pixel centres is reachable");
+            // found again from its code, the same piece bit for bit
+            let again = hug(&space, *p, code).0.expect("the same piece");
+            let bits = |q: Item| [q.a.x, q.a.y, q.b.x, q.b.y].map(f32::to_bits);
+            assert_eq!(bits(again), bits(hugged));
             assert!(space.segment_clear(hugged.a, hugged.b), "{hugged:?}");
             let c = space.obstacles.segment_clearance(hugged.a, hugged.b, 2.0 * r);
             // on the boundary to within the bisection's step (and the clearance's rounding)

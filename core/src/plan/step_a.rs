@@ -6,6 +6,7 @@ use crate::beam::RowExtents;
 use crate::build::{Buffers, Scene};
 use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
 use crate::completion::coverage::{coverable_in_place, staircase_ripple};
+use crate::completion::laps::HugMemo;
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
@@ -147,6 +148,7 @@ pub(super) fn step_a<'w>(
         order_scratch: ws.scratch,
         order_nominal: ws.layout.scratch_nominal_words,
         shortfall,
+        hugs: HugMemo::Off,
     };
     Ok((scene, bufs, Counts { free_px, regions: region_count, specks }))
 }
