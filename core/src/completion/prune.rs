@@ -101,21 +101,27 @@ pub(crate) fn prune(
             let aux = out[k].leg == LegKind::Auxiliary && out[k + 1].leg == LegKind::Auxiliary;
             let short = p.dist(c).max(c.dist(q)) <= PRUNE_MAIN_LEG_WIDTHS * scene.b;
             let saving = p.dist(c) + c.dist(q) - p.dist(q);
+            // (the tests have no side effects a cut not made keeps: the clearance test, which
+            // fails at most bends a route needs, before the goal's scan of every leg)
             let cut = (aux || short)
                 && saving >= PRUNE_MIN_SAVING_PX
                 && at_stake(scene, p, c, q, &mut stake)
-                && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, covered, need)
-                && scene.space.segment_clear(p, q);
+                && scene.space.segment_clear(p, q)
+                && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, covered, need);
             if !cut {
                 k += 1;
                 continue;
             }
-            // the pixels lost leave the plane, the new leg's are drawn
+            // the pixels lost leave the plane, the new leg's are drawn: only the rows of both
+            // change, so the count changes by theirs (the same count as the whole plane's)
+            let leg = LegCover::new(p, q, scene.r, scene.coverable.height());
+            let rows = stake.iter().fold((leg.y0, leg.y1), |(a, b), (_, y)| (a.min(y), b.max(y)));
+            let before = covered_rows(scene, &bufs.cover, rows);
             for (x, y) in stake.iter() {
                 bufs.cover.row_mut(y)[x / 64] &= !(1u64 << (x % 64));
             }
             rasterize_leg(&mut bufs.cover, p, q, scene.r);
-            covered = covered_free(&scene.coverable, &bufs.cover.view());
+            covered = covered - before + covered_rows(scene, &bufs.cover, rows);
             if out[k].leg == LegKind::Main {
                 out[k + 1].leg = LegKind::Main;
             }
@@ -226,6 +232,14 @@ fn keeps_goal(
     }
     let left = covered - stake.len as u64;
     (left as f64) >= need || ((left + gain()) as f64) >= need
+}
+
+/// Coverable pixels `cover` holds in the rows `rows.0..=rows.1` (of the plane).
+fn covered_rows(scene: &Scene, cover: &BitPlaneMut, rows: (usize, usize)) -> u64 {
+    let view = cover.view();
+    let last = rows.1.min(scene.coverable.height() - 1);
+    let row = |y: usize| scene.coverable.row(y).iter().zip(view.row(y));
+    (rows.0..=last).flat_map(row).map(|(f, c)| u64::from((f & c).count_ones())).sum()
 }
 
 /// Coverable pixels the leg `p`-`q` covers that `cover` does not hold yet (as
