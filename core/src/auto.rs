@@ -15,7 +15,8 @@ use crate::build::{
     build_path, cover_path, cut_lanes, emit, goal_shortfall, lane_spacing, lanes, path_score,
     BeamKind, Buffers, Built, Completion, OrderEffort, Scene, Variant, UNREACHABLE_COST,
 };
-use crate::completion::laps::{has_islands, start_hug_memo, HugMemo};
+use crate::completion::hug_memo::{start_hug_memo, HugMemo};
+use crate::completion::laps::has_islands;
 use crate::completion::nearest::{index_path, nearest_indexed};
 use crate::completion::prune::prune;
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};

@@ -9,6 +9,9 @@
 
 use crate::build::{Buffers, Scene, LAP_INSET_WIDTHS};
 use crate::completion::coverage::rasterize_path;
+use crate::completion::hug_memo::{
+    hug_code, memo_get, memo_put, HugCode, HugMemo, HUG_CODE_SCALE, HUG_UNREACHABLE,
+};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::{dist2_point_segment, Point};
 use crate::grid::cspace::{Clearance, Space};
@@ -18,9 +21,9 @@ use crate::tour::{Item, Visit};
 /// piece is a chord of border pixel centres within a pixel of them
 /// ([`crate::completion::boundary`]), so it lies up to about a pixel and a half inside the
 /// boundary.
-const HUG_MAX_PX: f32 = 2.0;
+pub(super) const HUG_MAX_PX: f32 = 2.0;
 /// Halvings of the outward move's interval: [`HUG_MAX_PX`] / 2^10, 0.002 px.
-const HUG_STEPS: u32 = 10;
+pub(super) const HUG_STEPS: u32 = 10;
 /// How far off a piece's midpoint the region is probed for its outside, px.
 const OUTSIDE_PROBE_PX: f32 = 1.5;
 
@@ -50,14 +53,19 @@ fn hug(space: &Space, piece: Item, known: Option<HugCode>) -> (Option<Item>, Opt
         space.region.get(x, y)
     };
     // an end the router can reach: on a region pixel, in sight of its centre
-    let reachable = |p: Point| {
+    let on_region = |p: Point| {
         let (x, y) = p.pixel();
-        let c = Point::pixel_centre(x as usize, y as usize);
-        space.region.get(x, y) && space.segment_clear(p, c)
+        space.region.get(x, y)
     };
+    let in_sight = |p: Point| {
+        let (x, y) = p.pixel();
+        space.segment_clear(p, Point::pixel_centre(x as usize, y as usize))
+    };
+    // (the cheapest tests first, then the piece's own: past the boundary it fails, and the
+    // ends' sight lines need not be tested)
     let fits = |o: Point| {
         let (a, b) = (piece.a.add(o), piece.b.add(o));
-        reachable(a) && reachable(b) && space.segment_clear(a, b)
+        on_region(a) && on_region(b) && space.segment_clear(a, b) && in_sight(a) && in_sight(b)
     };
     let fit = match known {
         Some(code) => code != HUG_UNREACHABLE,
@@ -89,68 +97,6 @@ fn hug(space: &Space, piece: Item, known: Option<HugCode>) -> (Option<Item>, Opt
     };
     let o = out.scale(lo);
     (Some(Item { a: piece.a.add(o), b: piece.b.add(o), ..piece }), hug_code(lo))
-}
-
-/// What [`hug`] found for one stretch, short of the cheap geometry: [`HUG_UNREACHABLE`]
-/// (the stretch itself does not fit), else its move outwards in units of 1 / [`HUG_CODE_SCALE`]
-/// px (0 where it is not moved). The bisection halves `0..`[`HUG_MAX_PX`] [`HUG_STEPS`] times
-/// from dyadic ends, so every move it finds is a multiple of `HUG_MAX_PX / 2^HUG_STEPS`
-/// = 1 / 512 px below 2 px, exactly: the code is exact, and [`hug_code`] checks it is.
-type HugCode = u16;
-/// [`HugCode`] of a stretch that does not fit.
-const HUG_UNREACHABLE: HugCode = 0xffff;
-/// [`HugCode`] slot of a stretch not hugged yet ([`HugMemo`]).
-const HUG_UNKNOWN: HugCode = 0xfffe;
-/// Units of a [`HugCode`] per px: 2^[`HUG_STEPS`] / [`HUG_MAX_PX`].
-const HUG_CODE_SCALE: f32 = (1u32 << HUG_STEPS) as f32 / HUG_MAX_PX;
-
-/// The [`HugCode`] of the move `lo`, if it gives back `lo` bit for bit.
-fn hug_code(lo: f32) -> Option<HugCode> {
-    let k = lo * HUG_CODE_SCALE;
-    let code = k as HugCode;
-    let exact = k < f32::from(HUG_UNKNOWN) && (f32::from(code) / HUG_CODE_SCALE) == lo;
-    exact.then_some(code)
-}
-
-/// Whether the plan's hugs are kept for its later lapped builds. Every lapped build laps the
-/// same boundary pieces cut into the same stretches (they depend on the region and its
-/// boundary alone, not on the beam), and the lap along the outer contour hugs a subset of
-/// them: each stretch's [`HugCode`] is kept the first time it is found, two a
-/// [`Visit::segment`] word of `bufs.saved` (`auto`'s kept lane orders, idle once its lapped
-/// builds start: [`start_hug_memo`]), and found again from it after that: the same laps, with a
-/// tenth of the clearance tests. Stretches past the words' room are hugged each time.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(crate) enum HugMemo {
-    /// `bufs.saved` holds something else: every stretch is hugged.
-    #[default]
-    Off,
-    /// `bufs.saved` holds the memo.
-    On,
-}
-
-/// Starts the hug memo in `bufs.saved` (which nothing else may use from here to the end of
-/// the plan, or until [`HugMemo::Off`] is set again): every slot unknown.
-pub(crate) fn start_hug_memo(bufs: &mut Buffers) {
-    let unknown = u32::from(HUG_UNKNOWN);
-    for v in bufs.saved.iter_mut() {
-        *v = Visit::new(unknown | unknown << 16, false);
-    }
-    bufs.hugs = HugMemo::On;
-}
-
-/// The kept [`HugCode`] of stretch `i`, if any.
-fn memo_get(saved: &[Visit], i: usize) -> Option<HugCode> {
-    let word = saved.get(i / 2)?.segment;
-    let code = (word >> (16 * (i % 2))) as HugCode;
-    (code != HUG_UNKNOWN).then_some(code)
-}
-
-/// Keeps `code` as stretch `i`'s (if there is room).
-fn memo_put(saved: &mut [Visit], i: usize, code: HugCode) {
-    if let Some(v) = saved.get_mut(i / 2) {
-        let shift = 16 * (i % 2);
-        v.segment = v.segment & !(0xffff << shift) | u32::from(code) << shift;
-    }
 }
 
 /// Longest stretch of a boundary piece moved outwards as one, px: the exact clearance
@@ -219,9 +165,24 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize, set: LapSet)
     // the fine laps when they fit the items' room, else the pieces as cut (a build whose
     // completion then runs short of room misses the goal and loses to the other variants)
     let room = bufs.segs.len().saturating_sub(n);
-    let (k, needed) = match lap_pieces(scene, bufs, n, LAP_SUB_PX, set) {
-        (_, needed) if needed - n > room => lap_pieces(scene, bufs, n, f32::INFINITY, set),
-        fine => fine,
+    // how many pieces the fine laps of `set` need depends on the region alone: with the memo,
+    // counted once in full and kept (a later build whose room is short goes to the pieces as
+    // cut at once); without, the fine laps are given up as soon as they need more than the
+    // room (only that is used of them then)
+    let fine = match bufs.hugs {
+        HugMemo::On(needs) if needs.of(set).is_some_and(|p| p > room) => None,
+        HugMemo::On(_) => Some(lap_pieces(scene, bufs, n, LAP_SUB_PX, set, None)),
+        HugMemo::Off => Some(lap_pieces(scene, bufs, n, LAP_SUB_PX, set, Some(n + room))),
+    };
+    if let (Some((_, needed)), HugMemo::On(needs)) = (fine, &mut bufs.hugs) {
+        needs.keep(set, needed - n);
+    }
+    let (k, needed) = match fine {
+        Some((_, needed)) if needed - n > room => {
+            lap_pieces(scene, bufs, n, f32::INFINITY, set, None)
+        }
+        Some(fine) => fine,
+        None => lap_pieces(scene, bufs, n, f32::INFINITY, set, None),
     };
     if needed > k {
         let cap = bufs.segs.len();
@@ -234,13 +195,15 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize, set: LapSet)
 }
 
 /// The laps of [`add_laps`] with stretches of at most `sub` px into `bufs.segs[n..]` (as many
-/// as fit): returns the new end and how many items the laps need.
+/// as fit): returns the new end and how many items the laps need, or, once they need more
+/// than `give_up` (an end of the items), stops there and returns that need so far.
 fn lap_pieces(
     scene: &Scene,
     bufs: &mut Buffers,
     n: usize,
     sub: f32,
     set: LapSet,
+    give_up: Option<usize>,
 ) -> (usize, usize) {
     let (mut k, mut needed) = (n, n);
     let mut merger = LapMerger { start: None, verts: heapless::Vec::new() };
@@ -252,7 +215,7 @@ fn lap_pieces(
         }
     };
     // the fine stretches are kept in the memo, numbered over every contour (lapped or not)
-    let memo = bufs.hugs == HugMemo::On && sub == LAP_SUB_PX;
+    let memo = bufs.hugs != HugMemo::Off && sub == LAP_SUB_PX;
     let mut index = 0usize;
     for contour in contours(scene.border) {
         let lapped = set.laps(contour);
@@ -277,6 +240,9 @@ fn lap_pieces(
                 };
                 if let Some(done) = done {
                     put(done, &mut k, &mut needed, bufs);
+                    if give_up.is_some_and(|end| needed > end) {
+                        return (k, needed);
+                    }
                 }
             }
         }

@@ -9,6 +9,7 @@
 
 pub mod boundary;
 pub mod coverage;
+pub(crate) mod hug_memo;
 pub(crate) mod laps;
 pub mod nearest;
 pub(crate) mod prune;

@@ -326,7 +326,7 @@ mod tests {
             order_scratch: &mut order_scratch,
             order_nominal: 64,
             shortfall: Shortfall::default(),
-            hugs: crate::completion::laps::HugMemo::Off,
+            hugs: crate::completion::hug_memo::HugMemo::Off,
         };
         let length = path.windows(2).map(|p| p[0].p.dist(p[1].p)).sum();
         let built = Built { waypoints: path.len(), length, ..Built::default() };

@@ -6,7 +6,7 @@ use crate::beam::RowExtents;
 use crate::build::{Buffers, Scene};
 use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
 use crate::completion::coverage::{coverable_in_place, staircase_ripple};
-use crate::completion::laps::HugMemo;
+use crate::completion::hug_memo::HugMemo;
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
