@@ -393,23 +393,31 @@ fn turn_cost_trades_length_for_turning() {
 
 #[test]
 fn auto_with_a_tight_output_buffer_plans_the_same_path() {
-    // `auto` keeps its best path in the second half of the output; when half is too small it
-    // builds again with all of it: same plan, no error
-    let name = "02_003__300x300.png";
-    let params = PlanParams::default();
-    let roomy = plan_path(&maps_dir().join(name), &params);
-    let s = roomy.result.unwrap();
-    let (w, h, words) = load(&maps_dir().join(name));
-    let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
-    let layout = WorkspaceLayout::for_map(w, h, 17.0);
-    let mut arena = vec![0u64; layout.arena_words()];
-    let mut ws = Workspace::new(&layout, &mut arena).unwrap();
-    // half of it is less than the plan (the path as built is longer: the prune cuts it after)
-    let mut out = vec![Waypoint::default(); s.waypoints * 2 - 1];
-    let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
-    assert_eq!(tight.waypoints, s.waypoints);
-    assert_eq!(tight.stats.length_px, s.stats.length_px);
-    assert_eq!(&out[..tight.waypoints], &roomy.out[..s.waypoints]);
+    // `auto` keeps its best path in the second half of the output, and the runner-up's beside
+    // it where both fit (02_002 prunes a runner-up); when half is too small it builds again
+    // with all of it, and a runner-up not kept is built again: same plan, no error
+    for name in ["02_003__300x300.png", "02_002__288x288.png"] {
+        let params = PlanParams::default();
+        let roomy = plan_path(&maps_dir().join(name), &params);
+        let s = roomy.result.unwrap();
+        let (w, h, words) = load(&maps_dir().join(name));
+        let map = isoc_core::grid::bitplane::BitPlane::new(w, h, &words).unwrap();
+        let layout = WorkspaceLayout::for_map(w, h, 17.0);
+        let mut arena = vec![0u64; layout.arena_words()];
+        // half of the first is less than the plan (the path as built is longer: the prune
+        // cuts it after); in the others the best path fits the kept half, and the runner-up's
+        // beside it or not
+        let n = s.waypoints;
+        for len in [n * 2 - 1, n * 2 + n / 2, n * 3, n * 4] {
+            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
+            let mut out = vec![Waypoint::default(); len];
+            let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
+            let what = format!("{name}, an output of {len}");
+            assert_eq!(tight.waypoints, s.waypoints, "{what}");
+            assert_eq!(tight.stats.length_px, s.stats.length_px, "{what}");
+            assert_eq!(&out[..tight.waypoints], &roomy.out[..s.waypoints], "{what}");
+        }
+    }
 }
 
 #[test]
