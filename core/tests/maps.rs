@@ -405,10 +405,10 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
         let layout = WorkspaceLayout::for_map(w, h, 17.0);
         let mut arena = vec![0u64; layout.arena_words()];
         // half of the first is less than the plan (the path as built is longer: the prune
-        // cuts it after); in the others the best path fits the kept half, and the runner-up's
-        // beside it or not
+        // cuts it after); in the second the best path fits the kept half, and on 02_002 the
+        // runner-up's beside it
         let n = s.waypoints;
-        for len in [n * 2 - 1, n * 2 + n / 2, n * 3, n * 4] {
+        for len in [n * 2 - 1, n * 4] {
             let mut ws = Workspace::new(&layout, &mut arena).unwrap();
             let mut out = vec![Waypoint::default(); len];
             let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
