@@ -6,6 +6,7 @@ use crate::bcdc::build::{build_bcdc_path, build_cells_lapped};
 use crate::beam::{Beam, RowExtents};
 use crate::completion::coverage::{covered_free, rasterize_path};
 use crate::completion::finish;
+use crate::completion::hug_memo::HugMemo;
 use crate::completion::laps::{clip_lanes_at_laps, LapSet};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
@@ -66,6 +67,8 @@ pub(crate) struct Buffers<'a> {
     pub(crate) order_nominal: usize,
     /// What ran out over the plan's builds (without failing it).
     pub(crate) shortfall: Shortfall,
+    /// Whether [`Self::saved`] keeps the border laps' hugs ([`crate::completion::laps`]).
+    pub(crate) hugs: HugMemo,
 }
 
 /// Which beam a build cuts its lanes from.

@@ -9,6 +9,9 @@
 
 use crate::build::{Buffers, Scene, LAP_INSET_WIDTHS};
 use crate::completion::coverage::rasterize_path;
+use crate::completion::hug_memo::{
+    hug_code, memo_get, memo_put, HugCode, HugMemo, HUG_CODE_SCALE, HUG_UNREACHABLE,
+};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::{dist2_point_segment, Point};
 use crate::grid::cspace::{Clearance, Space};
@@ -18,9 +21,9 @@ use crate::tour::{Item, Visit};
 /// piece is a chord of border pixel centres within a pixel of them
 /// ([`crate::completion::boundary`]), so it lies up to about a pixel and a half inside the
 /// boundary.
-const HUG_MAX_PX: f32 = 2.0;
+pub(super) const HUG_MAX_PX: f32 = 2.0;
 /// Halvings of the outward move's interval: [`HUG_MAX_PX`] / 2^10, 0.002 px.
-const HUG_STEPS: u32 = 10;
+pub(super) const HUG_STEPS: u32 = 10;
 /// How far off a piece's midpoint the region is probed for its outside, px.
 const OUTSIDE_PROBE_PX: f32 = 1.5;
 
@@ -32,11 +35,16 @@ const OUTSIDE_PROBE_PX: f32 = 1.5;
 /// or neither side of the piece in the region); `None` where even the piece itself has an end
 /// the router cannot reach (a stretch cut from a chord of pixel centres may end off the
 /// region's pixels).
-fn hug(space: &Space, piece: Item) -> Option<Item> {
+///
+/// `known`: the [`HugCode`] an earlier hug of the same stretch returned ([`HugMemo`]): its
+/// clearance tests (the piece's fit and the bisection, nearly all of the work) are not made
+/// again, the rest is, the same as the first time. Returns the hugged piece and its code
+/// (`None` where the move found has no code, which cannot happen: see [`HugCode`]).
+fn hug(space: &Space, piece: Item, known: Option<HugCode>) -> (Option<Item>, Option<HugCode>) {
     let d = piece.b.sub(piece.a);
     let len = d.norm();
     if len < 1e-3 {
-        return None;
+        return (None, Some(HUG_UNREACHABLE));
     }
     let n = Point::new(-d.y / len, d.x / len);
     let mid = piece.a.lerp(piece.b, 0.5);
@@ -45,35 +53,50 @@ fn hug(space: &Space, piece: Item) -> Option<Item> {
         space.region.get(x, y)
     };
     // an end the router can reach: on a region pixel, in sight of its centre
-    let reachable = |p: Point| {
+    let on_region = |p: Point| {
         let (x, y) = p.pixel();
-        let c = Point::pixel_centre(x as usize, y as usize);
-        space.region.get(x, y) && space.segment_clear(p, c)
+        space.region.get(x, y)
     };
+    let in_sight = |p: Point| {
+        let (x, y) = p.pixel();
+        space.segment_clear(p, Point::pixel_centre(x as usize, y as usize))
+    };
+    // (the cheapest tests first, then the piece's own: past the boundary it fails, and the
+    // ends' sight lines need not be tested)
     let fits = |o: Point| {
         let (a, b) = (piece.a.add(o), piece.b.add(o));
-        reachable(a) && reachable(b) && space.segment_clear(a, b)
+        on_region(a) && on_region(b) && space.segment_clear(a, b) && in_sight(a) && in_sight(b)
     };
-    if !fits(Point::new(0.0, 0.0)) {
-        return None;
+    let fit = match known {
+        Some(code) => code != HUG_UNREACHABLE,
+        None => fits(Point::new(0.0, 0.0)),
+    };
+    if !fit {
+        return (None, Some(HUG_UNREACHABLE));
     }
     let probe = n.scale(OUTSIDE_PROBE_PX);
     let out = match (inside(mid.add(probe)), inside(mid.sub(probe))) {
         (false, true) => n,
         (true, false) => n.scale(-1.0),
-        _ => return Some(piece),
+        _ => return (Some(piece), Some(0)),
     };
-    let (mut lo, mut hi) = (0.0f32, HUG_MAX_PX);
-    for _ in 0..HUG_STEPS {
-        let t = 0.5 * (lo + hi);
-        if fits(out.scale(t)) {
-            lo = t;
-        } else {
-            hi = t;
+    let lo = match known {
+        Some(code) => f32::from(code) / HUG_CODE_SCALE,
+        None => {
+            let (mut lo, mut hi) = (0.0f32, HUG_MAX_PX);
+            for _ in 0..HUG_STEPS {
+                let t = 0.5 * (lo + hi);
+                if fits(out.scale(t)) {
+                    lo = t;
+                } else {
+                    hi = t;
+                }
+            }
+            lo
         }
-    }
+    };
     let o = out.scale(lo);
-    Some(Item { a: piece.a.add(o), b: piece.b.add(o), ..piece })
+    (Some(Item { a: piece.a.add(o), b: piece.b.add(o), ..piece }), hug_code(lo))
 }
 
 /// Longest stretch of a boundary piece moved outwards as one, px: the exact clearance
@@ -142,9 +165,24 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize, set: LapSet)
     // the fine laps when they fit the items' room, else the pieces as cut (a build whose
     // completion then runs short of room misses the goal and loses to the other variants)
     let room = bufs.segs.len().saturating_sub(n);
-    let (k, needed) = match lap_pieces(scene, bufs, n, LAP_SUB_PX, set) {
-        (_, needed) if needed - n > room => lap_pieces(scene, bufs, n, f32::INFINITY, set),
-        fine => fine,
+    // how many pieces the fine laps of `set` need depends on the region alone: with the memo,
+    // counted once in full and kept (a later build whose room is short goes to the pieces as
+    // cut at once); without, the fine laps are given up as soon as they need more than the
+    // room (only that is used of them then)
+    let fine = match bufs.hugs {
+        HugMemo::On(needs) if needs.of(set).is_some_and(|p| p > room) => None,
+        HugMemo::On(_) => Some(lap_pieces(scene, bufs, n, LAP_SUB_PX, set, None)),
+        HugMemo::Off => Some(lap_pieces(scene, bufs, n, LAP_SUB_PX, set, Some(n + room))),
+    };
+    if let (Some((_, needed)), HugMemo::On(needs)) = (fine, &mut bufs.hugs) {
+        needs.keep(set, needed - n);
+    }
+    let (k, needed) = match fine {
+        Some((_, needed)) if needed - n > room => {
+            lap_pieces(scene, bufs, n, f32::INFINITY, set, None)
+        }
+        Some(fine) => fine,
+        None => lap_pieces(scene, bufs, n, f32::INFINITY, set, None),
     };
     if needed > k {
         let cap = bufs.segs.len();
@@ -157,13 +195,15 @@ pub(crate) fn add_laps(scene: &Scene, bufs: &mut Buffers, n: usize, set: LapSet)
 }
 
 /// The laps of [`add_laps`] with stretches of at most `sub` px into `bufs.segs[n..]` (as many
-/// as fit): returns the new end and how many items the laps need.
+/// as fit): returns the new end and how many items the laps need, or, once they need more
+/// than `give_up` (an end of the items), stops there and returns that need so far.
 fn lap_pieces(
     scene: &Scene,
     bufs: &mut Buffers,
     n: usize,
     sub: f32,
     set: LapSet,
+    give_up: Option<usize>,
 ) -> (usize, usize) {
     let (mut k, mut needed) = (n, n);
     let mut merger = LapMerger { start: None, verts: heapless::Vec::new() };
@@ -174,18 +214,36 @@ fn lap_pieces(
             *k += 1;
         }
     };
-    let lapped = contours(scene.border).filter(|c| set.laps(c));
-    for piece in lapped.flatten() {
-        let parts = libm::ceilf(piece.length() / sub).max(1.0) as u32;
-        for i in 0..parts {
-            let (t0, t1) = (i as f32 / parts as f32, (i + 1) as f32 / parts as f32);
-            let sub = Item::wall(piece.a.lerp(piece.b, t0), piece.a.lerp(piece.b, t1));
-            let done = match hug(&scene.space, sub) {
-                Some(h) => merger.push(&scene.space, h.a, h.b),
-                None => merger.finish(),
-            };
-            if let Some(done) = done {
-                put(done, &mut k, &mut needed, bufs);
+    // the fine stretches are kept in the memo, numbered over every contour (lapped or not)
+    let memo = bufs.hugs != HugMemo::Off && sub == LAP_SUB_PX;
+    let mut index = 0usize;
+    for contour in contours(scene.border) {
+        let lapped = set.laps(contour);
+        for piece in contour {
+            let parts = libm::ceilf(piece.length() / sub).max(1.0) as u32;
+            if !lapped {
+                index += parts as usize;
+                continue;
+            }
+            for i in 0..parts {
+                let (t0, t1) = (i as f32 / parts as f32, (i + 1) as f32 / parts as f32);
+                let sub = Item::wall(piece.a.lerp(piece.b, t0), piece.a.lerp(piece.b, t1));
+                let known = if memo { memo_get(bufs.saved, index) } else { None };
+                let (hugged, code) = hug(&scene.space, sub, known);
+                if let (true, None, Some(code)) = (memo, known, code) {
+                    memo_put(bufs.saved, index, code);
+                }
+                index += 1;
+                let done = match hugged {
+                    Some(h) => merger.push(&scene.space, h.a, h.b),
+                    None => merger.finish(),
+                };
+                if let Some(done) = done {
+                    put(done, &mut k, &mut needed, bufs);
+                    if give_up.is_some_and(|end| needed > end) {
+                        return (k, needed);
+                    }
+                }
             }
         }
     }
@@ -456,7 +514,12 @@ mod tests {
         assert!(n >= 4, "{n} pieces");
         let mut moved = 0;
         for p in &pieces[..n] {
-            let hugged = hug(&space, *p).expect("a piece of pixel centres is reachable");
+            let (hugged, code) = hug(&space, *p, None);
+            let hugged = hugged.expect("a piece of pixel centres is reachable");
+            // found again from its code, the same piece bit for bit
+            let again = hug(&space, *p, code).0.expect("the same piece");
+            let bits = |q: Item| [q.a.x, q.a.y, q.b.x, q.b.y].map(f32::to_bits);
+            assert_eq!(bits(again), bits(hugged));
             assert!(space.segment_clear(hugged.a, hugged.b), "{hugged:?}");
             let c = space.obstacles.segment_clearance(hugged.a, hugged.b, 2.0 * r);
             // on the boundary to within the bisection's step (and the clearance's rounding)
