@@ -19,7 +19,7 @@ use isoc_core::beam::{
     beam_cost, exhaustive_search, inertia_axis, quadrant_search, Beam, RowExtents, RowSpan,
 };
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::grid::cspace::{build_cspace, Space};
+use isoc_core::grid::cspace::{build_cspace, ClearSteps, Space};
 use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
 use isoc_core::grid::obstacles::{
     count_obstacle_runs, obstacle_index_words, Obstacles, PieceIntervals, Run, PIECE_INTERVALS,
@@ -105,9 +105,12 @@ fn build(name: &str) -> Fixture {
     let mut rm = BitPlaneMut::new(w, h, &mut region).unwrap();
     let mut seeds = vec![0u64; FLOOD_STACK];
     let mut st = SeedStack::new(&mut seeds);
-    let regions = find_regions(&csm.view(), &mut rm, &mut st);
+    // the planner's region: joined by exactly clear steps
+    let csv = csm.view();
+    let steps = ClearSteps { cspace: &csv, obstacles: &obstacles, clearance: W / 2.0 };
+    let regions = find_regions(&csv, &steps, &mut rm, &mut st);
     let seed = regions.largest[0].seed;
-    extract_region(&csm.view(), seed, &mut rm, &mut st);
+    extract_region(&csv, &steps, seed, &mut rm, &mut st);
     let start = Point::pixel_centre(seed.0 as usize, seed.1 as usize);
     let rp = BitPlane::new(w, h, &region).unwrap();
     let mut ext_buf = vec![RowSpan::default(); h];
@@ -154,8 +157,10 @@ fn cspace(bencher: Bencher, map: &str) {
         let mut csm = BitPlaneMut::new(f.w, f.h, &mut cs).unwrap();
         build_cspace(&free, W / 2.0, &mut csm);
         let mut rm = BitPlaneMut::new(f.w, f.h, &mut reg).unwrap();
-        let regions = find_regions(&csm.view(), &mut rm, &mut st);
-        extract_region(&csm.view(), regions.largest[0].seed, &mut rm, &mut st)
+        let csv = csm.view();
+        let steps = ClearSteps { cspace: &csv, obstacles: &f.obstacles, clearance: W / 2.0 };
+        let regions = find_regions(&csv, &steps, &mut rm, &mut st);
+        extract_region(&csv, &steps, regions.largest[0].seed, &mut rm, &mut st)
     });
 }
 

@@ -364,7 +364,13 @@ fn maps_end_to_end() {
                 let (sx, sy) = s.start.pixel();
                 let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
                 let mut st = crate::grid::flood::SeedStack::new(&mut seeds);
-                crate::grid::regions::extract_region(&cs.view(), (sx, sy), &mut reg, &mut st);
+                crate::grid::regions::extract_region(
+                    &cs.view(),
+                    &crate::grid::flood::Connectivity::Eight,
+                    (sx, sy),
+                    &mut reg,
+                    &mut st,
+                );
                 let ripple = staircase_ripple(8.5);
                 crate::grid::cspace::build_cspace(&map, 8.5 + ripple, &mut cs);
                 for (c, r) in cw.iter_mut().zip(&rw) {
@@ -454,9 +460,20 @@ fn maps_decomposition_stats() {
         let mut reg = BitPlaneMut::new(w, h, &mut rw).unwrap();
         let mut seeds = vec![0u64; crate::grid::flood::FLOOD_STACK];
         let mut st = crate::grid::flood::SeedStack::new(&mut seeds);
-        let regions = crate::grid::regions::find_regions(&cs.view(), &mut reg, &mut st);
+        let regions = crate::grid::regions::find_regions(
+            &cs.view(),
+            &crate::grid::flood::Connectivity::Eight,
+            &mut reg,
+            &mut st,
+        );
         let seed = regions.largest[0].seed;
-        crate::grid::regions::extract_region(&cs.view(), seed, &mut reg, &mut st);
+        crate::grid::regions::extract_region(
+            &cs.view(),
+            &crate::grid::flood::Connectivity::Eight,
+            seed,
+            &mut reg,
+            &mut st,
+        );
         let region = reg.view();
         let mut buf = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut buf);

@@ -223,6 +223,40 @@ impl Clearance for Space<'_> {
 
 use crate::grid::morph::{erode_free, Disc};
 
+/// The steps between c-space pixels a body-clear robot takes, for the fills of the region
+/// ([`crate::grid::regions`]): the straight segment between the two pixels' centres is exactly
+/// clear.
+///
+/// A side step between two c-space pixels always is (along a row the distance to a pixel
+/// square is least over a whole unit interval, which holds one of the two centres), and so is
+/// a diagonal step whose two side pixels are not both outside the c-space (two side steps go
+/// round). A diagonal step between two pixels that touch only at a corner is tested against the
+/// obstacle squares: there the robot's body may not fit between the obstacles on either side
+/// (furniture legs 16.97 px apart for a 17 px robot), and pixels joined to the start only by
+/// such corners are out of reach of every path the planner can emit.
+#[derive(Clone, Copy, Debug)]
+pub struct ClearSteps<'a, 'o> {
+    /// The c-space pixels.
+    pub cspace: &'a BitPlane<'a>,
+    /// The obstacles, as runs.
+    pub obstacles: &'a Obstacles<'o>,
+    /// Clearance radius, px.
+    pub clearance: f32,
+}
+
+impl crate::grid::flood::Corners for ClearSteps<'_, '_> {
+    fn passes(&self, (ax, ay): (i32, i32), (bx, by): (i32, i32)) -> bool {
+        if self.cspace.get(ax, by) || self.cspace.get(bx, ay) {
+            return true;
+        }
+        let (a, b) = (
+            Point::pixel_centre(ax as usize, ay as usize),
+            Point::pixel_centre(bx as usize, by as usize),
+        );
+        self.obstacles.segment_clear(a, b, self.clearance)
+    }
+}
+
 /// Builds the configuration space of a disc robot of clearance radius `clearance` over `free`
 /// (bit = 1: free pixel) into `out`: a pixel is set when its centre is no closer than
 /// `clearance` to any obstacle pixel square or to the map border (everything outside the map

@@ -20,6 +20,28 @@ pub enum Connectivity {
     Eight,
 }
 
+/// Whether a fill steps diagonally from a filled pixel to a fillable one that touches it at a
+/// corner. Side steps always pass; [`Connectivity`] answers for every diagonal alike, a
+/// geometric rule (the planner's [`crate::grid::cspace::ClearSteps`]) for each one.
+pub trait Corners {
+    /// `true` if the fill may step from `from` to its diagonal neighbour `to`.
+    fn passes(&self, from: (i32, i32), to: (i32, i32)) -> bool;
+}
+
+impl<C: Corners + ?Sized> Corners for &C {
+    #[inline]
+    fn passes(&self, from: (i32, i32), to: (i32, i32)) -> bool {
+        (**self).passes(from, to)
+    }
+}
+
+impl Corners for Connectivity {
+    #[inline]
+    fn passes(&self, _: (i32, i32), _: (i32, i32)) -> bool {
+        *self == Connectivity::Eight
+    }
+}
+
 /// Which pixels of a plane a fill fills.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fill {
@@ -100,8 +122,10 @@ where
         return 0;
     }
     let mut area = 0u64;
+    // once a seed was lost, the fill ends only when a repair sweep finds nothing more (a sweep
+    // stops when the stack is full, and the seeds it pushed may all lead to dead ends)
+    let mut overflowed = false;
     loop {
-        let mut overflowed = false;
         while let Some((sx, y)) = stack.pop() {
             if !fillable(mark, sx, y) {
                 continue;
@@ -143,7 +167,7 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        push_repair_seeds(&fillable, mark, connectivity, stack);
+        push_repair_seeds(&fillable, mark, &connectivity, stack);
         if stack.is_empty() {
             return area;
         }
@@ -151,17 +175,21 @@ where
 }
 
 /// Word-level scanline fill: like [`flood`] for the pixels of `inside` that `fill` says, with
-/// spans found by bit scanning.
-pub fn flood_plane<S>(
+/// spans found by bit scanning; a diagonal step is taken where `corners` passes it.
+///
+/// Only a span's two ends can need one: a diagonal neighbour of a pixel inside the span is a
+/// side neighbour of the span's next pixel, and beyond an end the row holds no fillable pixel.
+pub fn flood_plane<C, S>(
     inside: &BitPlane,
     fill: Fill,
     mark: &mut BitPlaneMut,
     stack: &mut SeedStack,
     seed: (i32, i32),
-    connectivity: Connectivity,
+    corners: C,
     mut on_span: S,
 ) -> u64
 where
+    C: Corners,
     S: FnMut(i32, i32, i32),
 {
     let (w, h) = (mark.width(), mark.height());
@@ -194,8 +222,10 @@ where
         return 0;
     }
     let mut area = 0u64;
+    // once a seed was lost, the fill ends only when a repair sweep finds nothing more (a sweep
+    // stops when the stack is full, and the seeds it pushed may all lead to dead ends)
+    let mut overflowed = false;
     loop {
-        let mut overflowed = false;
         while let Some((sx, y)) = stack.pop() {
             if !fillable(mark, sx, y) {
                 continue;
@@ -224,15 +254,29 @@ where
             set_run(mark.row_mut(yu), w, l as i32, r as i32);
             area += (r - l + 1) as u64;
             on_span(y, l as i32, r as i32);
-            let (a, bb) = match connectivity {
-                Connectivity::Eight => (l.saturating_sub(1), (r + 1).min(w - 1)),
-                Connectivity::Four => (l, r),
-            };
             for ny in [y - 1, y + 1] {
                 if ny < 0 || ny as usize >= h {
                     continue;
                 }
                 let nyu = ny as usize;
+                // the span's ends step diagonally where the corner passes (asked only of a
+                // fillable neighbour: a geometric rule may cost a segment test)
+                let (li, ri) = (l as i32, r as i32);
+                let a =
+                    if l > 0 && fillable(mark, li - 1, ny) && corners.passes((li, y), (li - 1, ny))
+                    {
+                        l - 1
+                    } else {
+                        l
+                    };
+                let bb = if r + 1 < w
+                    && fillable(mark, ri + 1, ny)
+                    && corners.passes((ri, y), (ri + 1, ny))
+                {
+                    r + 1
+                } else {
+                    r
+                };
                 let mut carry = 0u64;
                 for wi in a / 64..=bb / 64 {
                     let mut m = u64::MAX;
@@ -259,7 +303,7 @@ where
             return area;
         }
         // Repair sweep: fillable pixels adjacent to marks belong to this component.
-        push_repair_seeds(&fillable, mark, connectivity, stack);
+        push_repair_seeds(&fillable, mark, &corners, stack);
         if stack.is_empty() {
             return area;
         }
@@ -267,11 +311,12 @@ where
 }
 
 /// The overflow repair of both fills: pushes (up to the stack's capacity) every fillable pixel
-/// next to a marked one; after an overflow those can only belong to the component being filled.
-fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
+/// next to a marked one (at a corner: where `corners` passes the step); after an overflow those
+/// can only belong to the component being filled.
+fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool, C: Corners>(
     fillable: &F,
     mark: &BitPlaneMut,
-    connectivity: Connectivity,
+    corners: &C,
     stack: &mut SeedStack,
 ) {
     let (w, h) = (mark.width() as i32, mark.height() as i32);
@@ -287,11 +332,9 @@ fn push_repair_seeds<F: Fn(&BitPlaneMut, i32, i32) -> bool>(
                 || mark.get(x + 1, y)
                 || mark.get(x, y - 1)
                 || mark.get(x, y + 1)
-                || (connectivity == Connectivity::Eight
-                    && (mark.get(x - 1, y - 1)
-                        || mark.get(x + 1, y - 1)
-                        || mark.get(x - 1, y + 1)
-                        || mark.get(x + 1, y + 1)));
+                || [(-1, -1), (1, -1), (-1, 1), (1, 1)].iter().any(|&(dx, dy)| {
+                    mark.get(x + dx, y + dy) && corners.passes((x + dx, y + dy), (x, y))
+                });
             if touches {
                 let _ = stack.push((x, y));
             }

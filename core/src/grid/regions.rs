@@ -1,13 +1,15 @@
 //! Regions of the configuration space and the speck filter.
 //!
-//! The c-space may fall apart into disconnected regions (8-connected); the planner covers the
-//! one that holds the start and reports the free area only the others could reach as
-//! unreachable. Tiny obstacle specks (camera noise) would each punch a hole into the c-space and
+//! The c-space may fall apart into disconnected regions; the planner covers the one that holds
+//! the start and reports the free area only the others could reach as unreachable. Which
+//! pixels touching at a corner are joined is the caller's [`Corners`]: the planner joins them
+//! where the diagonal step is exactly clear ([`crate::grid::cspace::ClearSteps`]), so that no
+//! part of its region lies beyond a pinch its paths cannot pass; [`Eight`] joins them all. Tiny obstacle specks (camera noise) would each punch a hole into the c-space and
 //! multiply the main segments, so [`remove_specks`] can turn obstacle components below a given
 //! area into free space first.
 
 use crate::grid::bitplane::{BitPlane, BitPlaneMut};
-use crate::grid::flood::{flood_plane, Connectivity::Eight, Fill, SeedStack};
+use crate::grid::flood::{flood_plane, Connectivity::Eight, Corners, Fill, SeedStack};
 
 /// Most regions tracked individually (the largest ones are kept).
 pub const MAX_REGIONS: usize = 64;
@@ -32,28 +34,31 @@ pub struct Regions {
     pub count: u32,
 }
 
-/// Enumerates the 8-connected regions of `cspace`, using `visited` as scratch (cleared first)
-/// and `stack` for the fills' seeds.
-pub fn find_regions(
+/// Enumerates the regions of `cspace` (joined at corners where `corners` passes), using
+/// `visited` as scratch (cleared first) and `stack` for the fills' seeds.
+pub fn find_regions<C: Corners>(
     cspace: &BitPlane,
+    corners: &C,
     visited: &mut BitPlaneMut,
     stack: &mut SeedStack,
 ) -> Regions {
     let mut out = Regions::default();
-    out.count = for_each_region(cspace, visited, stack, |r| insert_largest(&mut out.largest, r));
+    out.count =
+        for_each_region(cspace, corners, visited, stack, |r| insert_largest(&mut out.largest, r));
     out
 }
 
 /// The largest region of `cspace` (the first found of the largest area, as
 /// [`Regions::largest`]'s first) and the number of regions, without a list (the planner's:
 /// [`Regions`] is 1 KiB).
-pub fn largest_region(
+pub fn largest_region<C: Corners>(
     cspace: &BitPlane,
+    corners: &C,
     visited: &mut BitPlaneMut,
     stack: &mut SeedStack,
 ) -> (Option<Region>, u32) {
     let mut best: Option<Region> = None;
-    let count = for_each_region(cspace, visited, stack, |r| {
+    let count = for_each_region(cspace, corners, visited, stack, |r| {
         if best.is_none_or(|b| r.area > b.area) {
             best = Some(r);
         }
@@ -61,10 +66,12 @@ pub fn largest_region(
     (best, count)
 }
 
-/// Calls `f` with every 8-connected region of `cspace` in scan order of their seeds; returns
-/// how many there are. `visited` is scratch (cleared first), `stack` holds the fills' seeds.
-pub fn for_each_region<F: FnMut(Region)>(
+/// Calls `f` with every region of `cspace` (joined at corners where `corners` passes) in scan
+/// order of their seeds; returns how many there are. `visited` is scratch (cleared first),
+/// `stack` holds the fills' seeds.
+pub fn for_each_region<C: Corners, F: FnMut(Region)>(
     cspace: &BitPlane,
+    corners: &C,
     visited: &mut BitPlaneMut,
     stack: &mut SeedStack,
     mut f: F,
@@ -87,7 +94,7 @@ pub fn for_each_region<F: FnMut(Region)>(
                     visited,
                     stack,
                     (x, y as i32),
-                    Eight,
+                    corners,
                     |_, _, _| {},
                 );
                 count += 1;
@@ -109,16 +116,17 @@ fn insert_largest(list: &mut heapless::Vec<Region, MAX_REGIONS>, r: Region) {
     let _ = list.insert(pos, r);
 }
 
-/// Copies into `out` the region of `cspace` that holds `seed` (cleared first); returns its area.
-/// `stack` holds the fill's seeds.
-pub fn extract_region(
+/// Copies into `out` the region of `cspace` (joined at corners where `corners` passes) that
+/// holds `seed` (cleared first); returns its area. `stack` holds the fill's seeds.
+pub fn extract_region<C: Corners>(
     cspace: &BitPlane,
+    corners: &C,
     seed: (i32, i32),
     out: &mut BitPlaneMut,
     stack: &mut SeedStack,
 ) -> u64 {
     out.clear();
-    flood_plane(cspace, Fill::Set, out, stack, seed, Eight, |_, _, _| {})
+    flood_plane(cspace, Fill::Set, out, stack, seed, corners, |_, _, _| {})
 }
 
 /// Turns every 8-connected obstacle component of fewer than `min_area` pixels into free space.
@@ -196,10 +204,10 @@ mod tests {
         assert_eq!(remove_specks(&mut free, 10, &mut visited, &mut specks, &mut stack), 1);
         assert!(free.get(5, 5) && free.get(6, 5));
         assert!(!free.get(20, 10));
-        let regions = find_regions(&free.view(), &mut visited, &mut stack);
+        let regions = find_regions(&free.view(), &Eight, &mut visited, &mut stack);
         assert_eq!(regions.count, 2);
         assert_eq!(regions.largest[0].area, 20 * 30);
-        let (largest, count) = largest_region(&free.view(), &mut visited, &mut stack);
+        let (largest, count) = largest_region(&free.view(), &Eight, &mut visited, &mut stack);
         assert_eq!((largest, count), (Some(regions.largest[0]), regions.count));
     }
 
@@ -268,5 +276,128 @@ mod tests {
             let freed = obstacle.iter().zip(&want).filter(|(a, b)| **a && !**b).count();
             assert!(removed > 0 || freed == 0, "density {density}: nothing removed");
         }
+    }
+
+    /// Distance², in `f64`, from the segment `a`-`b` to the unit square of pixel `(ox, oy)`:
+    /// zero if they meet, else the least of the ends' distances to the square and the
+    /// square's corners' distances to the segment (two convex sets apart).
+    fn seg_square_d2(a: (f64, f64), b: (f64, f64), ox: i32, oy: i32) -> f64 {
+        let (x0, y0, x1, y1) = (ox as f64, oy as f64, ox as f64 + 1.0, oy as f64 + 1.0);
+        let pt_sq = |p: (f64, f64)| {
+            let gx = (x0 - p.0).max(p.0 - x1).max(0.0);
+            let gy = (y0 - p.1).max(p.1 - y1).max(0.0);
+            gx * gx + gy * gy
+        };
+        let pt_seg = |p: (f64, f64)| {
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            let (qx, qy) = (a.0 + t * dx - p.0, a.1 + t * dy - p.1);
+            qx * qx + qy * qy
+        };
+        // the segment crosses the square if a fine walk along it enters it (the test's maps
+        // are small; the walk is only a cross-check of "meets")
+        let meets = (0..=1000).any(|k| {
+            let t = k as f64 / 1000.0;
+            pt_sq((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))) == 0.0
+        });
+        if meets {
+            return 0.0;
+        }
+        let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+        corners.iter().map(|&c| pt_seg(c)).fold(pt_sq(a).min(pt_sq(b)), f64::min)
+    }
+
+    /// The region of clear steps against a plain reference: a queue over the c-space's
+    /// pixels, side steps always, a diagonal step where a side pixel is in the c-space or the
+    /// centres' segment keeps `r` from every obstacle square (measured in `f64`), on seeded
+    /// noise at three radii, with a seed stack of every size down to one seed (the fill's
+    /// overflow repair asks the same corners). Pinches must occur (some diagonal refused) and
+    /// the 8-connected region must be larger somewhere, or the test proves nothing.
+    #[test]
+    fn clear_steps_match_a_reference_search() {
+        use crate::grid::cspace::testing::Storage;
+        use crate::grid::cspace::{build_cspace, ClearSteps};
+        let (w, h) = (61usize, 47usize);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let (mut refused, mut smaller) = (0usize, 0usize);
+        let radii = [2.5f32, 3.5, 1.5, 2.0, 4.5, 8.5];
+        for (density, r) in [2u64, 3, 4, 6].into_iter().flat_map(|d| radii.map(|r| (d, r))) {
+            let mut fw = vec![0u64; plane_words(w, h)];
+            let mut free = BitPlaneMut::new(w, h, &mut fw).unwrap();
+            for y in 0..h as i32 {
+                for x in 0..w as i32 {
+                    free.set(x, y, rand() % 100 >= density);
+                }
+            }
+            let free = free.view();
+            let mut cw = vec![0u64; plane_words(w, h)];
+            let mut csm = BitPlaneMut::new(w, h, &mut cw).unwrap();
+            build_cspace(&free, r, &mut csm);
+            let cs = csm.view();
+            let mut storage = Storage::new(&free);
+            let space = storage.space(&free, cs, r);
+            let steps = ClearSteps { cspace: &cs, obstacles: &space.obstacles, clearance: r };
+            let obst: std::vec::Vec<(i32, i32)> = (0..h as i32)
+                .flat_map(|y| (0..w as i32).map(move |x| (x, y)))
+                .filter(|&(x, y)| !free.get(x, y))
+                .collect();
+            let clear = |(ax, ay): (i32, i32), (bx, by): (i32, i32)| {
+                let a = (ax as f64 + 0.5, ay as f64 + 0.5);
+                let b = (bx as f64 + 0.5, by as f64 + 0.5);
+                let r2 = f64::from(r) * f64::from(r);
+                obst.iter().all(|&(ox, oy)| seg_square_d2(a, b, ox, oy) >= r2)
+            };
+            let Some(seed) = (0..h as i32)
+                .flat_map(|y| (0..w as i32).map(move |x| (x, y)))
+                .find(|&(x, y)| cs.get(x, y))
+            else {
+                continue;
+            };
+            // the reference
+            let mut want = vec![false; w * h];
+            let mut queue = std::vec![seed];
+            want[seed.1 as usize * w + seed.0 as usize] = true;
+            while let Some((x, y)) = queue.pop() {
+                for (dx, dy) in
+                    [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+                {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if !cs.get(nx, ny) || want[ny as usize * w + nx as usize] {
+                        continue;
+                    }
+                    let corner = dx != 0 && dy != 0 && !cs.get(nx, y) && !cs.get(x, ny);
+                    if corner && !clear((x, y), (nx, ny)) {
+                        refused += 1;
+                        continue;
+                    }
+                    want[ny as usize * w + nx as usize] = true;
+                    queue.push((nx, ny));
+                }
+            }
+            let n_want = want.iter().filter(|&&v| v).count() as u64;
+            for capacity in [1usize, 2, 5, 1024] {
+                let mut seeds = vec![0u64; capacity];
+                let mut stack = SeedStack::new(&mut seeds);
+                let mut ow = vec![0u64; plane_words(w, h)];
+                let mut out = BitPlaneMut::new(w, h, &mut ow).unwrap();
+                let area = extract_region(&cs, &steps, seed, &mut out, &mut stack);
+                assert_eq!(area, n_want, "r {r}, stack {capacity}");
+                for (j, &v) in want.iter().enumerate() {
+                    let (x, y) = ((j % w) as i32, (j / w) as i32);
+                    assert_eq!(out.get(x, y), v, "r {r}, stack {capacity}, at {x},{y}");
+                }
+                let eight = extract_region(&cs, &Eight, seed, &mut out, &mut stack);
+                if capacity == 1024 && eight > area {
+                    smaller += 1;
+                }
+            }
+        }
+        assert!(refused > 0 && smaller > 0, "no pinch: refused {refused}, smaller {smaller}");
     }
 }

@@ -9,7 +9,7 @@ use crate::completion::coverage::{coverable_in_place, staircase_ripple};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
-use crate::grid::cspace::{build_cspace, Space};
+use crate::grid::cspace::{build_cspace, ClearSteps, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::obstacles::{Obstacles, SurePixels};
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
@@ -83,10 +83,13 @@ pub(super) fn step_a<'w>(
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
-    let (largest, region_count) = largest_region(&cs_m.view(), &mut region_m, &mut seeds);
+    // the region: the c-space pixels the start reaches by exactly clear steps
+    let cs = cs_m.view();
+    let steps = ClearSteps { cspace: &cs, obstacles: &obstacles, clearance };
+    let (largest, region_count) = largest_region(&cs, &steps, &mut region_m, &mut seeds);
     let (seed, start) =
-        start_of(params, &free, &cs_m.view(), &obstacles, clearance, largest.map(|r| r.seed))?;
-    extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
+        start_of(params, &free, &cs, &obstacles, clearance, largest.map(|r| r.seed))?;
+    extract_region(&cs, &steps, seed, &mut region_m, &mut seeds);
     let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
     // clear the obstacles by the staircase ripple more than needed), then the free plane turns

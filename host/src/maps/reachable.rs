@@ -1,7 +1,7 @@
 //! The regions of a map a robot can reach, to say what a plan leaves out.
 //!
-//! The planner covers one region of the configuration space (the 8-connected component holding
-//! the start); a band of unknown cells or a narrow door can split a map into several, and the
+//! The planner covers one region of the configuration space (the c-space pixels the start
+//! reaches by exactly clear steps: [`isoc_core::grid::cspace::ClearSteps`]); a band of unknown cells or a narrow door can split a map into several, and the
 //! rest of the free space is then silently "unreachable". This survey finds every region with
 //! the core's own c-space, region and coverable-set code (so a start it suggests is one the
 //! planner accepts, and the start region's figure equals the plan's `coverable_px`), and how
@@ -13,14 +13,15 @@
 //! map: the same for the whole c-space (the union). Two regions' coverable sets may overlap
 //! along the wall between them.
 //!
-//! *Memory*: four bit planes of the map (free, c-space, robust c-space, marks) and a copy of the
-//! free plane per count.
+//! *Memory*: four bit planes of the map (free, c-space, robust c-space, marks), the obstacles as
+//! runs (the steps' exact tests) and a copy of the free plane per count.
 
 use isoc_core::completion::coverage::{coverable_in_place, staircase_ripple};
 use isoc_core::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
-use isoc_core::grid::cspace::build_cspace;
-use isoc_core::grid::flood::{flood_plane, Connectivity, Fill, SeedStack, FLOOD_STACK};
-use isoc_core::grid::regions::{find_regions, MAX_REGIONS};
+use isoc_core::grid::cspace::{build_cspace, ClearSteps};
+use isoc_core::grid::flood::{SeedStack, FLOOD_STACK};
+use isoc_core::grid::obstacles::{count_obstacle_runs, obstacle_index_words, Obstacles, Run};
+use isoc_core::grid::regions::{extract_region, find_regions, MAX_REGIONS};
 
 use crate::maps::Map;
 
@@ -66,7 +67,7 @@ impl Survey {
             return None;
         }
         let (x, y) = (p.0.floor() as i32, p.1.floor() as i32);
-        let planes = Planes::new(map, robot_width_px, margin_px);
+        let mut planes = Planes::new(map, robot_width_px, margin_px);
         if !planes.cspace().get(x, y) {
             return None;
         }
@@ -74,15 +75,9 @@ impl Survey {
         let mut mark = BitPlaneMut::new(map.width(), map.height(), &mut mark_w)?;
         let mut seeds = vec![0u64; FLOOD_STACK];
         let mut stack = SeedStack::new(&mut seeds);
-        flood_plane(
-            &planes.cspace(),
-            Fill::Set,
-            &mut mark,
-            &mut stack,
-            (x, y),
-            Connectivity::Eight,
-            |_, _, _| {},
-        );
+        planes.with_steps(|cspace, steps| {
+            extract_region(cspace, steps, (x, y), &mut mark, &mut stack);
+        })?;
         self.regions.iter().position(|r| mark.get(r.seed_px.0, r.seed_px.1))
     }
 
@@ -108,6 +103,10 @@ struct Planes {
     robust: Vec<u64>,
     body: f32,
     ripple: f32,
+    clearance: f32,
+    /// The obstacles' runs and their index (the planner's exact geometry, for the steps).
+    runs: Vec<Run>,
+    index: Vec<u32>,
 }
 
 impl Planes {
@@ -128,11 +127,30 @@ impl Planes {
             }
         }
         let body = (robot_width_px / 2.0) as f32;
-        Planes { width, height, words, free, cspace, robust, body, ripple }
+        let (runs, index) = match BitPlane::new(width, height, &free) {
+            Some(f) => (
+                vec![Run::default(); count_obstacle_runs(&f)],
+                vec![0; obstacle_index_words(width, height)],
+            ),
+            None => (Vec::new(), Vec::new()),
+        };
+        Planes { width, height, words, free, cspace, robust, body, ripple, clearance, runs, index }
     }
 
     fn cspace(&self) -> BitPlane<'_> {
         BitPlane::new(self.width, self.height, &self.cspace).expect("sized for the map")
+    }
+
+    /// `f` with the c-space and the planner's steps between its pixels (`None` if the map's
+    /// obstacles cannot be indexed).
+    fn with_steps<R>(&mut self, f: impl FnOnce(&BitPlane, &ClearSteps) -> R) -> Option<R> {
+        let (w, h) = (self.width, self.height);
+        let free = BitPlane::new(w, h, &self.free)?;
+        let obstacles = Obstacles::build(&free, &mut self.index, &mut self.runs).ok()?;
+        let cspace = BitPlane::new(w, h, &self.cspace)?;
+        let steps =
+            ClearSteps { cspace: &cspace, obstacles: &obstacles, clearance: self.clearance };
+        Some(f(&cspace, &steps))
     }
 
     /// The coverable pixels of the c-space pixels in `region` (a subset of the c-space).
@@ -157,9 +175,8 @@ impl Planes {
 /// robot `robot_width_px` wide keeping `margin_px` from the obstacles.
 pub fn survey(map: &Map, robot_width_px: f64, margin_px: f64) -> Survey {
     let (w, h) = (map.width(), map.height());
-    let planes = Planes::new(map, robot_width_px, margin_px);
-    let cspace = planes.cspace();
-    let coverable_px = planes.count_coverable(&cspace);
+    let mut planes = Planes::new(map, robot_width_px, margin_px);
+    let coverable_px = planes.count_coverable(&planes.cspace());
 
     let mut mark_w = vec![0u64; planes.words];
     let Some(mut mark) = BitPlaneMut::new(w, h, &mut mark_w) else {
@@ -167,29 +184,29 @@ pub fn survey(map: &Map, robot_width_px: f64, margin_px: f64) -> Survey {
     };
     let mut seeds = vec![0u64; FLOOD_STACK];
     let mut stack = SeedStack::new(&mut seeds);
-    let found = find_regions(&cspace, &mut mark, &mut stack);
-    let mut regions = Vec::with_capacity(found.largest.len());
-    for r in found.largest.iter().take(MAX_REGIONS) {
-        mark.clear();
-        let area = flood_plane(
-            &cspace,
-            Fill::Set,
-            &mut mark,
-            &mut stack,
-            r.seed,
-            Connectivity::Eight,
-            |_, _, _| {},
-        );
-        let coverable = planes.count_coverable(&mark.view());
+    // every region's pixels, filled by the planner's steps, then their coverable counts
+    let mut found_regions = Vec::new();
+    let count = planes.with_steps(|cspace, steps| {
+        let found = find_regions(cspace, steps, &mut mark, &mut stack);
+        for r in found.largest.iter().take(MAX_REGIONS) {
+            let area = extract_region(cspace, steps, r.seed, &mut mark, &mut stack);
+            found_regions.push((r.seed, area, mark.view().words().to_vec()));
+        }
+        found.count
+    });
+    let mut regions = Vec::with_capacity(found_regions.len());
+    for (seed, area, words) in found_regions {
+        let coverable =
+            BitPlane::new(w, h, &words).map_or(0, |region| planes.count_coverable(&region));
         regions.push(Region {
-            seed_px: r.seed,
-            start_px: (f64::from(r.seed.0) + 0.5, f64::from(r.seed.1) + 0.5),
+            seed_px: seed,
+            start_px: (f64::from(seed.0) + 0.5, f64::from(seed.1) + 0.5),
             cspace_px: area,
             coverable_px: coverable,
         });
     }
     regions.sort_by(|a, b| b.coverable_px.cmp(&a.coverable_px).then(b.cspace_px.cmp(&a.cspace_px)));
-    Survey { regions, count: found.count, coverable_px }
+    Survey { regions, count: count.unwrap_or(0), coverable_px }
 }
 
 #[cfg(test)]
