@@ -26,7 +26,7 @@ pub(crate) struct Scene<'a> {
     pub(crate) coverable: BitPlane<'a>,
     /// Pixels of [`Self::coverable`].
     pub(crate) coverable_px: u64,
-    /// The region being covered: c-space pixels 8-connected to the start.
+    /// The region being covered: c-space pixels the start reaches by exactly clear steps.
     pub(crate) region: BitPlane<'a>,
     /// The region with the exact clearance of points and segments: every leg emitted passed
     /// `space.segment_clear`.

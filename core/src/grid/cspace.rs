@@ -169,9 +169,9 @@ pub fn shift_clear<C: Clearance>(cs: &C, a: Point, b: Point) -> Option<(Point, P
 }
 
 /// The space the planner plans in: the pixels of the region being covered (c-space pixels whose
-/// centre is body-clear, 8-connected to the start), and the exact body clearance of points and
-/// segments against the obstacle squares at radius `clearance` (half the robot width plus the
-/// safety margin).
+/// centre is body-clear, reached from the start by exactly clear steps: [`ClearSteps`]), and
+/// the exact body clearance of points and segments against the obstacle squares at radius
+/// `clearance` (half the robot width plus the safety margin).
 ///
 /// **The invariant every emitted path keeps**: each of its legs passed [`Space::segment_clear`],
 /// so at every point of the polyline the robot's centre is at least `clearance` from every

@@ -256,4 +256,35 @@ mod tests {
             assert_eq!(u64::from(p.summary.stats.coverable_px), r.coverable_px, "region {i}");
         }
     }
+
+    /// A corner of a 36 x 36 room closed off by single obstacle pixels on the line
+    /// x + y = 14, three apart: their corners stand 2.83 px apart, less than a 3 px robot, and
+    /// the c-space pixels on either side of each gap touch only at a corner (the judge's
+    /// 8-connected c-space joins them). The survey and the planner both take the corner as a
+    /// region of its own: the plan from the room places nothing there, so it leaves nothing
+    /// out that it set out to cover, and covers its goal.
+    fn room_with_a_pinched_corner() -> Map {
+        Map::from_fn(36, 36, |x, y| !(x + y == 14 && x % 3 == 0))
+    }
+
+    #[test]
+    fn a_corner_behind_a_pinch_is_a_region_of_its_own() {
+        let m = room_with_a_pinched_corner();
+        let s = survey(&m, 3.0, 0.0);
+        assert_eq!(s.count, 2, "{s:?}");
+        let corner = &s.regions[1];
+        assert!(corner.seed_px.0 + corner.seed_px.1 < 14, "{corner:?}");
+        for (i, r) in s.regions.iter().enumerate() {
+            let params = isoc_core::plan::PlanParams {
+                robot_width_px: 3.0,
+                start: Some(isoc_core::Point::new(r.start_px.0 as f32, r.start_px.1 as f32)),
+                ..Default::default()
+            };
+            let p = crate::planner::plan_map(&m, &params).unwrap();
+            let stats = &p.summary.stats;
+            assert_eq!(u64::from(stats.coverable_px), r.coverable_px, "region {i}");
+            assert_eq!(stats.skipped, 0, "region {i}");
+            assert!(stats.coverage_pct >= params.coverage_goal_pct, "region {i}: {stats:?}");
+        }
+    }
 }
