@@ -83,13 +83,15 @@ pub(super) fn step_a<'w>(
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
         return Err(PlanError::NoRoomForRobot);
     }
-    // the region: the c-space pixels the start reaches by exactly clear steps
-    let cs = cs_m.view();
-    let steps = ClearSteps { cspace: &cs, obstacles: &obstacles, clearance };
-    let (largest, region_count) = largest_region(&cs, &steps, &mut region_m, &mut seeds);
-    let (seed, start) =
-        start_of(params, &free, &cs, &obstacles, clearance, largest.map(|r| r.seed))?;
-    extract_region(&cs, &steps, seed, &mut region_m, &mut seeds);
+    let (start, region_count) = start_region(
+        params,
+        &free,
+        &cs_m.view(),
+        &obstacles,
+        clearance,
+        &mut region_m,
+        &mut seeds,
+    )?;
     let region = plane(w, h, &*region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
     // clear the obstacles by the staircase ripple more than needed), then the free plane turns
@@ -152,6 +154,26 @@ pub(super) fn step_a<'w>(
         shortfall,
     };
     Ok((scene, bufs, Counts { free_px, regions: region_count, specks }))
+}
+
+/// The region into `region`: the c-space pixels of `cs` the start reaches by exactly clear
+/// steps ([`ClearSteps`]); returns the start and the number of regions of `cs`. A frame of
+/// its own (the 1 KiB frame budget: Step A's is near it).
+#[inline(never)]
+fn start_region(
+    params: &PlanParams,
+    free: &BitPlane,
+    cs: &BitPlane,
+    obstacles: &Obstacles,
+    clearance: f32,
+    region: &mut BitPlaneMut,
+    seeds: &mut SeedStack,
+) -> Result<(Point, u32), PlanError> {
+    let steps = ClearSteps { cspace: cs, obstacles, clearance };
+    let (largest, region_count) = largest_region(cs, &steps, region, seeds);
+    let (seed, start) = start_of(params, free, cs, obstacles, clearance, largest.map(|r| r.seed))?;
+    extract_region(cs, &steps, seed, region, seeds);
+    Ok((start, region_count))
 }
 
 /// The start and its pixel: the caller's `params.start` (inside the map, on a free pixel of
