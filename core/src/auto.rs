@@ -83,9 +83,10 @@ pub(crate) struct Winner {
     pub(crate) runner_up: Option<RunnerUp>,
 }
 
-/// `auto`'s second best build, and its figures if its path is in the output right after the
-/// winner's (`out[w..w + n]`, `w` the winner's waypoints: else the caller builds it again, the
-/// same path, as every step is deterministic).
+/// `auto`'s second best build, and its figures if its path is kept in the output: at the end
+/// of the kept part while `full_builds` runs, then right after the winner's (`out[w..w + n]`,
+/// `w` the winner's waypoints) once `auto_angle` has copied it there; else the caller builds it
+/// again, the same path, as every step is deterministic.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RunnerUp {
     pub(crate) choice: Choice,
@@ -272,6 +273,7 @@ pub(crate) fn full_builds(
                 Breadth::Quick => None,
             };
             if let Some(at) = slot.map(|k| k * slot_len).filter(|_| n_main <= slot_len) {
+                debug_assert_eq!(bufs.hugs, HugMemo::Off, "the saved visits hold the hug memo");
                 bufs.saved[at..at + n_main].copy_from_slice(&bufs.visits[..n_main]);
             }
             let variant = Variant { beam, completion: Completion::Points };
@@ -329,6 +331,7 @@ pub(crate) fn full_builds(
         let spare = free_slot(&finalists, wanted).unwrap_or(wanted) * slot_len;
         let saved = n_main <= slot_len;
         if saved {
+            debug_assert_eq!(bufs.hugs, HugMemo::Off, "the saved visits hold the hug memo");
             bufs.saved[spare..spare + n_main].copy_from_slice(&bufs.visits[..n_main]);
         }
         let lanes_len = lanes_built.waypoints;

@@ -253,8 +253,13 @@ pub(crate) fn build_path(
             Completion::Points => build_bcdc_path(scene, bufs, angle, out),
             // (no cap: the build `auto` chose had at most its cap of cells, and below the cap
             // the decomposition is the same)
-            _ => Ok(build_cells_lapped(scene, bufs, angle, usize::MAX, out)?
+            Completion::OuterLaps => Ok(build_cells_lapped(scene, bufs, angle, usize::MAX, out)?
                 .unwrap_or(Built { length: f32::INFINITY, ..Built::default() })),
+            // no other completion of BCDC's lanes is a build of `auto`
+            c => {
+                debug_assert!(false, "BCDC's lanes with {c:?}");
+                build_bcdc_path(scene, bufs, angle, out)
+            }
         };
     }
     let ends = variant.completion.lane_ends();

@@ -394,9 +394,10 @@ fn turn_cost_trades_length_for_turning() {
 #[test]
 fn auto_with_a_tight_output_buffer_plans_the_same_path() {
     // `auto` keeps its best path in the second half of the output, and the runner-up's beside
-    // it where both fit (02_002 prunes a runner-up); when half is too small it builds again
-    // with all of it, and a runner-up not kept is built again: same plan, no error
-    for name in ["02_003__300x300.png", "02_002__288x288.png"] {
+    // it where both fit (02_002 prunes a runner-up, 02_001 BCDC's lanes lapped as one); when
+    // half is too small it builds again with all of it, and a runner-up not kept is built
+    // again: same plan, no error
+    for name in ["02_003__300x300.png", "02_002__288x288.png", "02_001__120x222.png"] {
         let params = PlanParams::default();
         let roomy = plan_path(&maps_dir().join(name), &params);
         let s = roomy.result.unwrap();

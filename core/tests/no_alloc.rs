@@ -17,7 +17,8 @@ fn main() {
     assert!(n >= 1, "counting allocator is not live");
 
     // 03_001 with every approach; 02_001 with `auto`, where BCDC's plans are built in full and
-    // BCDC's lanes lapped win as the runner-up (built again and pruned)
+    // BCDC's lanes lapped win as the runner-up (pruned; its path kept
+    // in the output, or built again where it does not fit)
     let runs: [(&str, &[Approach]); 2] = [
         (
             "03_001__640x640.png",

@@ -515,6 +515,9 @@ mod tests {
         let mut moved = 0;
         for p in &pieces[..n] {
             let (hugged, code) = hug(&space, *p, None);
+            // a hug that found a piece always has a code here (else the check below would
+            // hug again from scratch and prove nothing)
+            let code = Some(code.expect("every hug of this map has a code"));
             let hugged = hugged.expect("a piece of pixel centres is reachable");
             // found again from its code, the same piece bit for bit
             let again = hug(&space, *p, code).0.expect("the same piece");

@@ -16,7 +16,8 @@ use super::{Approach, PlanError, PlanParams};
 /// `auto` pricing turns pruned every build it compared already). Where `auto` names a runner-up
 /// ([`crate::auto::Winner::runner_up`]), it is pruned too (built again unless `auto` kept its
 /// path after the winner's: the same path, as every step is deterministic, so the plan does not
-/// depend on the output's size) and the shorter kept. Returns the path's figures and the angle of the orientation it was built at.
+/// depend on the output's size) and the shorter kept. Returns the path's figures and the angle
+/// of the orientation it was built at.
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn build(
     params: &PlanParams,
