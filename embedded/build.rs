@@ -6,7 +6,10 @@
 //!   with: free when the luma is at least 128. Only 8-bit grey PNGs without transparency are
 //!   accepted (the paper's maps are); anything else is refused rather than read another way.
 //!   `$OUT_DIR/maps.rs` has a module per map with its size, name, obstacle-run count (the core's
-//!   own count, which sizes the workspace as the host sizes it) and bytes.
+//!   own count, which sizes the workspace as the host sizes it), the runs of its coverable set
+//!   and region and its boundary pieces (`isoc_core::plan::step_a_counts`: the core's Step A
+//!   of the map for the images' robot and parameters, in a host workspace; they size the
+//!   run-length planes and the pieces' region) and bytes.
 //! - `ISOC_MCU_MEMORY`: `mps2` (default: the MPS2 AN385/AN386 boards QEMU models, code in ZBT
 //!   SSRAM1, data in SSRAM2/3, 4 MiB each) or `stm32f405` (1 MiB flash, 128 KiB SRAM, 64 KiB CCM
 //!   holding the stack: the link fails when the statics do not fit).
@@ -22,9 +25,13 @@ use std::path::{Path, PathBuf};
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane};
 use isoc_core::grid::obstacles::count_obstacle_runs;
+use isoc_core::plan::{step_a_counts, PlanParams, StepACounts};
+use isoc_core::workspace::{PlaneRuns, Workspace, WorkspaceLayout};
 
 /// Luma at or above which a pixel is free (`isoc_host::maps::FREE_THRESHOLD`).
 const FREE_THRESHOLD: u8 = 128;
+/// The images' robot width, px (`isoc_mcu::image::ROBOT_WIDTH_PX`).
+const ROBOT_WIDTH_PX: f32 = 17.0;
 
 fn main() {
     println!("cargo:rerun-if-env-changed=ISOC_MCU_MEMORY");
@@ -73,6 +80,8 @@ fn main() {
         let (width, height, words) = read_map(&path).unwrap_or_else(|e| fail(&e));
         let plane = BitPlane::new(width, height, &words).expect("plane");
         let runs = count_obstacle_runs(&plane);
+        let counts = step_a_of(&plane).unwrap_or_else(|e| fail(&e));
+        let (PlaneRuns { coverable, region }, pieces) = (counts.runs, counts.boundary_pieces);
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
         let bin = out.join(format!("{stem}.bin"));
         fs::write(&bin, bytes).expect("write the map's plane");
@@ -88,12 +97,28 @@ fn main() {
              \x20   pub const HEIGHT: usize = {height};\n\
              \x20   /// Obstacle runs (`isoc_core::grid::obstacles::count_obstacle_runs`).\n\
              \x20   pub const RUNS: usize = {runs};\n\
+             \x20   /// Runs of the coverable set and of the region (`isoc_core::plan::step_a_counts`).\n\
+             \x20   pub const PLANE_RUNS: isoc_core::workspace::PlaneRuns =\n\
+             \x20       isoc_core::workspace::PlaneRuns {{ coverable: {coverable}, region: {region} }};\n\
+             \x20   /// Boundary pieces of the region (`isoc_core::plan::step_a_counts`).\n\
+             \x20   pub const BOUNDARY_PIECES: usize = {pieces};\n\
              \x20   /// The free-space plane's little-endian bytes.\n\
              \x20   pub const BYTES: &[u8] = include_bytes!({bin:?});\n\
              }}\n"
         );
     }
     fs::write(out.join("maps.rs"), rs).expect("write maps.rs");
+}
+
+/// The runs of the coverable set and of the region and the boundary pieces the images' plan
+/// of `map` makes (the core's own Step A, in `isoc plan`'s workspace for the map).
+fn step_a_of(map: &BitPlane) -> Result<StepACounts, String> {
+    let layout = WorkspaceLayout::for_map(map.width(), map.height(), ROBOT_WIDTH_PX);
+    let mut arena = vec![0u64; layout.arena_words()];
+    let params = PlanParams { robot_width_px: ROBOT_WIDTH_PX, ..PlanParams::default() };
+    Workspace::new(&layout, &mut arena)
+        .and_then(|mut ws| step_a_counts(map, &params, &mut ws))
+        .map_err(|e| format!("Step A of the map: {e}"))
 }
 
 fn fail(msg: &str) -> ! {

@@ -66,7 +66,7 @@ impl Fixture {
     }
 
     fn space(&self) -> Space<'_> {
-        Space { region: self.region(), obstacles: self.obstacles, clearance: W / 2.0 }
+        Space { region: self.region().into(), obstacles: self.obstacles, clearance: W / 2.0 }
     }
 
     fn ext(&self) -> RowExtents<'static> {
@@ -114,7 +114,7 @@ fn build(name: &str) -> Fixture {
     let ext = RowExtents::compute(&rp, &mut ext_buf);
     let angle = exhaustive_search(&rp, &ext, W).0;
     let mut segs = Vec::new();
-    let space = Space { region: rp, obstacles, clearance: W / 2.0 };
+    let space = Space { region: rp.into(), obstacles, clearance: W / 2.0 };
     let mut iv: PieceIntervals = [[0.0; 2]; PIECE_INTERVALS];
     let beam = Beam::new(&ext, angle, W);
     cut_main_segments(&space, &ext, &beam, &mut iv, |s| segs.push(Item::lane(s)));

@@ -14,7 +14,7 @@
 use std::time::Instant;
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::plan::{plan, Approach, LegKind, PlanParams, Shortfall, Waypoint};
+use isoc_core::plan::{plan, step_a_counts, Approach, LegKind, PlanParams, Shortfall, Waypoint};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
 fn main() {
@@ -73,7 +73,7 @@ fn main() {
             p.set(x as i32, y as i32, px.0[0] >= 128);
         }
         let map = BitPlane::new(w, h, &words).unwrap();
-        let layout = layout_of(w, h, mcu);
+        let layout = layout_of(&map, mcu);
         let mut arena = vec![0u64; layout.arena_words()];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let mut params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
@@ -121,7 +121,7 @@ fn fingerprints(path: &str, mcu: bool, only: Option<Approach>) {
         p.set(x as i32, y as i32, px.0[0] >= 128);
     }
     let map = BitPlane::new(w, h, &words).unwrap();
-    let layout = layout_of(w, h, mcu);
+    let layout = layout_of(&map, mcu);
     let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
     let name = std::path::Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
@@ -161,11 +161,21 @@ fn fingerprints(path: &str, mcu: bool, only: Option<Approach>) {
     }
 }
 
-/// `isoc plan`'s layout of a `w` x `h` map for a 17 px robot, or (`mcu`) the Cortex-M images'.
-fn layout_of(w: usize, h: usize, mcu: bool) -> WorkspaceLayout {
-    let layout = WorkspaceLayout::for_map(w, h, 17.0);
+/// `isoc plan`'s layout of `map` for a 17 px robot, or (`mcu`) the Cortex-M images' (the
+/// coverable set and the region as run-length rows and the boundary pieces' region, their
+/// counts taken as `embedded/build.rs` takes them: [`step_a_counts`], default parameters).
+fn layout_of(map: &BitPlane, mcu: bool) -> WorkspaceLayout {
+    let layout = WorkspaceLayout::for_map(map.width(), map.height(), 17.0);
     if mcu {
-        layout.with_lean_router().without_sure_planes().with_lean_waypoints()
+        let mut arena = vec![0u64; layout.arena_words()];
+        let mut ws = Workspace::new(&layout, &mut arena).unwrap();
+        let counts = step_a_counts(map, &PlanParams::default(), &mut ws).expect("Step A");
+        layout
+            .with_lean_router()
+            .without_sure_planes()
+            .with_lean_waypoints()
+            .with_run_planes(counts.runs)
+            .with_boundary_pieces(counts.boundary_pieces)
     } else {
         layout
     }

@@ -9,9 +9,10 @@ use crate::completion::finish;
 use crate::completion::laps::{clip_lanes_at_laps, LapSet};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::geometry::Point;
-use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::bitplane::BitPlaneMut;
 use crate::grid::cspace::{Clearance, Space};
 use crate::grid::obstacles::{lend_piece_intervals, PieceIntervals, PIECE_INTERVAL_WORDS};
+use crate::grid::runrows::Plane;
 use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
 use crate::route::{RouteError, Router};
 use crate::segments::cut_main_segments;
@@ -23,11 +24,11 @@ pub(crate) use crate::tour::UNREACHABLE_COST;
 /// exact geometry, the coverable pixels, the robot and the goal.
 pub(crate) struct Scene<'a> {
     /// The coverable set: free pixels within w/2 of the region (the rest cannot be covered).
-    pub(crate) coverable: BitPlane<'a>,
+    pub(crate) coverable: Plane<'a>,
     /// Pixels of [`Self::coverable`].
     pub(crate) coverable_px: u64,
     /// The region being covered: c-space pixels 8-connected to the start.
-    pub(crate) region: BitPlane<'a>,
+    pub(crate) region: Plane<'a>,
     /// The region with the exact clearance of points and segments: every leg emitted passed
     /// `space.segment_clear`.
     pub(crate) space: Space<'a>,

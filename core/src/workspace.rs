@@ -10,6 +10,7 @@
 //! |---|---|---|
 //! | `FreePlane` | [`WorkspaceLayout::plane_words`] | the map (speck-filtered), then the coverable set |
 //! | `RegionPlane` | the same | the speck filter's marks, then the region being covered |
+//! | (either, [`WorkspaceLayout::with_run_planes`]) | [`crate::grid::runrows::run_rows_words`] of the map's runs | the coverable set / the region as run-length rows (Step A builds both as bits in `Scratch`) |
 //! | `CoverPlane` | the same | the c-space, the region's robust pixels, the boundary trace's marks, then the covered area |
 //! | `Router` | [`WorkspaceLayout::route_words`] | the router's coarse grid, best table and heap; the links and routes it keeps for the plan |
 //! | `Items` | [`WorkspaceLayout::items`] [`Item`]s | main segments, then completion items |
@@ -30,13 +31,16 @@
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
 //!
-//! A controller trades instructions for RAM with three layouts that plan the same paths, bit for
-//! bit (the Cortex-M images use all three; `plan_maps --fingerprint --mcu` and
-//! `core/tests/maps.rs` check it): [`WorkspaceLayout::with_lean_router`] (the router keeps no
-//! links nor routes), [`WorkspaceLayout::without_sure_planes`] (no sure planes: every
-//! clearance test measured run by run) and [`WorkspaceLayout::with_lean_waypoints`] (an output
-//! of one build, a third of the default: `auto` builds its winner again instead of keeping a
-//! copy of it).
+//! A controller trades instructions for RAM with layouts that plan the same paths, bit for bit
+//! (the Cortex-M images use them all; `plan_maps --fingerprint --mcu` and `core/tests/maps.rs`
+//! check it): [`WorkspaceLayout::with_lean_router`] (the router keeps no links nor routes),
+//! [`WorkspaceLayout::without_sure_planes`] (no sure planes: every clearance test measured run
+//! by run), [`WorkspaceLayout::with_lean_waypoints`] (an output of one build, a third of the
+//! default: `auto` builds its winner again instead of keeping a copy of it) and
+//! [`WorkspaceLayout::with_run_planes`] (the coverable set and the region as run-length rows:
+//! 640 x 640, 03_001, 88 KiB less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces'
+//! region to the map's count. The counts of the last two come from the map, exactly:
+//! [`crate::plan::step_a_counts`] runs Step A on the host (`embedded/build.rs` does so).
 //!
 //! # Stack
 //! Beside the arena the planner needs only a small stack. **Budget: no core function reserves a
@@ -81,6 +85,7 @@ use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
 use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
+use crate::grid::runrows::run_rows_words;
 use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
 use crate::tour::{order_scratch_words, order_scratch_words_within, Item, Visit};
@@ -219,6 +224,19 @@ pub struct WorkspaceLayout {
     /// rebuild of the winner). Without, the output holds one build at a time and the winner is
     /// built again unless it was the last: the same plan, in more instructions.
     pub keep_best_path: bool,
+    /// The coverable set and the region kept as run-length rows of these many runs
+    /// ([`Self::with_run_planes`]), not as bit planes (`None`: bit planes).
+    pub plane_runs: Option<PlaneRuns>,
+}
+
+/// Runs of the planes a controller keeps as run-length rows
+/// ([`crate::grid::runrows::RunRows`]), counted from the map by [`crate::plan::step_a_counts`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlaneRuns {
+    /// Runs of the coverable set (the free plane's region).
+    pub coverable: usize,
+    /// Runs of the region being covered (the region plane's).
+    pub region: usize,
 }
 
 impl WorkspaceLayout {
@@ -271,6 +289,7 @@ impl WorkspaceLayout {
             max_waypoints: segments * WAYPOINTS_PER_SEGMENT,
             sure_planes: true,
             keep_best_path: true,
+            plane_runs: None,
         }
     }
 
@@ -283,14 +302,40 @@ impl WorkspaceLayout {
     /// This layout with an output of [`LEAN_WAYPOINTS_PER_SEGMENT`] waypoints per item slot
     /// (a third of [`WAYPOINTS_PER_SEGMENT`]'s), which holds one build: `auto` keeps no copy of
     /// its best path ([`Self::keep_best_path`]) and builds the winner again unless it was the
-    /// last (the same plan, in more instructions).
+    /// last (the same plan, in more instructions). The slots are those the output was sized for
+    /// ([`Self::max_waypoints`] over [`WAYPOINTS_PER_SEGMENT`]), whatever
+    /// [`Self::with_boundary_pieces`] made of the pieces' region.
     pub const fn with_lean_waypoints(self) -> WorkspaceLayout {
-        let segments = self.items + self.boundary_pieces;
+        if !self.keep_best_path {
+            return self; // lean already
+        }
+        let segments = self.max_waypoints / WAYPOINTS_PER_SEGMENT;
         WorkspaceLayout {
             max_waypoints: segments * LEAN_WAYPOINTS_PER_SEGMENT,
             keep_best_path: false,
             ..self
         }
+    }
+
+    /// This layout with the coverable set and the region as run-length rows of `runs` runs (a
+    /// controller's: 640 x 640, 03_001, 90 KiB less), counted from the map by
+    /// [`crate::plan::step_a_counts`]. Step A builds both planes as bits in the order scratch
+    /// (idle until the order; it must hold two planes, else a capacity error of
+    /// [`Buffer::Scratch`]), then encodes them; a map with more runs than these fails the plan
+    /// with the capacity error of [`Buffer::FreePlane`] or [`Buffer::RegionPlane`], in `u64`
+    /// words. The same plans, in a few more instructions (a pixel found among its row's runs).
+    pub const fn with_run_planes(self, runs: PlaneRuns) -> WorkspaceLayout {
+        WorkspaceLayout { plane_runs: Some(runs), ..self }
+    }
+
+    /// This layout with room for exactly `pieces` boundary pieces (a controller's, counted from
+    /// the map by [`crate::plan::step_a_counts`]: 03_001, 382 where the budget is 556). Only
+    /// the region of the pieces changes: the output, the saved visits and the order scratch
+    /// keep the sizes the budget gave them (the order's cache slots come from the nominal
+    /// scratch), so the plans are the budget's. A map with more pieces is the plan's shortfall
+    /// of [`Buffer::BoundaryPieces`], as with the budget.
+    pub const fn with_boundary_pieces(self, pieces: usize) -> WorkspaceLayout {
+        WorkspaceLayout { boundary_pieces: pieces, ..self }
     }
 
     /// This layout with room for exactly `runs` obstacle runs.
@@ -313,7 +358,15 @@ impl WorkspaceLayout {
     pub const fn region_bytes(&self, buffer: Buffer) -> usize {
         let (item, visit) = (core::mem::size_of::<Item>(), core::mem::size_of::<Visit>());
         match buffer {
-            Buffer::FreePlane | Buffer::RegionPlane | Buffer::CoverPlane => self.plane_words * 8,
+            Buffer::FreePlane => match self.plane_runs {
+                Some(runs) => run_rows_words(self.height, runs.coverable) * 8,
+                None => self.plane_words * 8,
+            },
+            Buffer::RegionPlane => match self.plane_runs {
+                Some(runs) => run_rows_words(self.height, runs.region) * 8,
+                None => self.plane_words * 8,
+            },
+            Buffer::CoverPlane => self.plane_words * 8,
             Buffer::Router => self.route_words * 8,
             Buffer::Items => self.items * item,
             Buffer::BoundaryPieces => self.boundary_pieces * item,

@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use isoc_core::error::Buffer;
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use isoc_core::plan::{plan, Approach, PlanParams, Waypoint};
-use isoc_core::workspace::{Needs, Workspace, WorkspaceLayout};
+use isoc_core::plan::{plan, step_a_counts, Approach, PlanError, PlanParams, Waypoint};
+use isoc_core::workspace::{Needs, PlaneRuns, Workspace, WorkspaceLayout};
 
 fn maps_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../maps")
@@ -416,14 +416,32 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
 fn the_controller_layout_plans_the_same_paths() {
     // the Cortex-M images' layout (embedded/): the lean router, no sure planes (every
     // clearance test measured run by run), an output of one build (`auto` keeps no copy of its
-    // best path and builds the winner again): the same waypoints, bit for bit, by length and
-    // with turns priced
+    // best path and builds the winner again), the coverable set and the region as run-length
+    // rows and the boundary pieces' region as many as the map has (both counted by the core's
+    // Step A): the same waypoints, bit for bit, by length and with turns priced
     for name in ["02_001__120x222.png", "02_003__300x300.png"] {
         let (w, h, words) = load(&maps_dir().join(name));
         let full = WorkspaceLayout::for_map(w, h, 17.0);
-        let lean = full.with_lean_router().without_sure_planes().with_lean_waypoints();
+        let counts = {
+            let map = BitPlane::new(w, h, &words).unwrap();
+            let mut arena = vec![0u64; full.arena_words()];
+            let mut ws = Workspace::new(&full, &mut arena).unwrap();
+            step_a_counts(&map, &PlanParams::default(), &mut ws).unwrap()
+        };
+        let (runs, pieces) = (counts.runs, counts.boundary_pieces);
+        assert!(pieces > 0 && pieces <= full.boundary_pieces, "{name}: {pieces} pieces");
+        let lean = full
+            .with_lean_router()
+            .without_sure_planes()
+            .with_lean_waypoints()
+            .with_run_planes(runs)
+            .with_boundary_pieces(pieces);
         assert!(lean.bytes() < full.bytes() && lean.max_waypoints < full.max_waypoints);
         assert!(!lean.keep_best_path && lean.region_bytes(Buffer::SurePlanes) == 0);
+        let plane = full.region_bytes(Buffer::RegionPlane);
+        // the runs, in fewer bytes than the bit planes
+        assert!(lean.region_bytes(Buffer::RegionPlane) < plane, "{name}: {runs:?}");
+        assert!(lean.region_bytes(Buffer::FreePlane) < plane, "{name}: {runs:?}");
         for (approach, turn_cost) in
             [(Approach::Auto, 0.0), (Approach::Auto, 5.8), (Approach::AutoQuick, 0.0)]
         {
@@ -441,6 +459,38 @@ fn the_controller_layout_plans_the_same_paths() {
             assert_eq!(bits(&a.out[..sa.waypoints]), bits(&b.out[..sb.waypoints]), "{what}");
         }
     }
+}
+
+#[test]
+fn run_planes_short_of_the_maps_runs_are_a_capacity_error() {
+    // a layout counted for fewer runs than the map's region or coverable set has: the plan
+    // fails with the capacity error of that plane's region (in u64 words), not a wrong plan
+    let (w, h, words) = load(&maps_dir().join("02_001__120x222.png"));
+    let full = WorkspaceLayout::for_map(w, h, 17.0);
+    let map = BitPlane::new(w, h, &words).unwrap();
+    let mut arena = vec![0u64; full.arena_words()];
+    let mut ws = Workspace::new(&full, &mut arena).unwrap();
+    let runs = step_a_counts(&map, &PlanParams::default(), &mut ws).unwrap().runs;
+
+    let short_region = PlaneRuns { region: runs.region - 2, ..runs };
+    let short_coverable = PlaneRuns { coverable: runs.coverable - 2, ..runs };
+    for (short, buffer) in
+        [(short_region, Buffer::RegionPlane), (short_coverable, Buffer::FreePlane)]
+    {
+        let layout = full.with_run_planes(short);
+        let planned = plan_words(w, h, words.clone(), &PlanParams::default(), &layout);
+        match planned.result {
+            Err(PlanError::Capacity(e)) => {
+                assert_eq!(e.buffer, buffer);
+                assert_eq!(e.capacity, layout.region_bytes(buffer) / 8);
+                assert!(e.needed > e.capacity);
+            }
+            other => panic!("{buffer:?}: {other:?}"),
+        }
+    }
+    // exactly the counted runs plan
+    let exact = full.with_run_planes(runs);
+    assert!(plan_words(w, h, words, &PlanParams::default(), &exact).result.is_ok());
 }
 
 #[test]

@@ -8,7 +8,7 @@
 use super::slices::slice_runs;
 use super::*;
 use crate::beam::{region_box, Beam};
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 use crate::grid::obstacles::{lend_piece_intervals, PIECE_INTERVAL_WORDS};
 use crate::segments::lane_pieces;
 use crate::tour::cell_tour::{CellSet, Way};
@@ -239,7 +239,7 @@ pub(super) enum Build<'x, 'a> {
 /// or creates the cells and the adjacency. Calls `on_run(slice, cell, a, b)` for every run of
 /// the region on a slice, with the cell of its interval.
 pub(super) fn sweep<F: FnMut(u32, usize, Point, Point)>(
-    region: &BitPlane,
+    region: &impl Pixels,
     bx: (f32, f32, f32, f32),
     beam: &Beam,
     bufs: &mut SliceBufs,

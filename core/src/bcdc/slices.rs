@@ -7,12 +7,12 @@
 
 use crate::beam::{for_each_run, Beam};
 use crate::geometry::{floor_i32, Point};
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 
 /// Calls `run(a, b)` for every maximal run of samples of line `k` of `beam` inside `region`, as
 /// [`for_each_run`] does (the same runs, the same points).
 pub(super) fn slice_runs<F: FnMut(Point, Point)>(
-    region: &BitPlane,
+    region: &impl Pixels,
     bx: (f32, f32, f32, f32),
     beam: &Beam,
     k: u32,
@@ -68,7 +68,7 @@ pub(super) fn slice_runs<F: FnMut(Point, Point)>(
         if lo > hi {
             return;
         }
-        let row = region.row(y as usize);
+        let row = |wi: usize| region.word(y as usize, wi);
         let mut x = lo;
         while x <= hi {
             let Some(a) = next_bit(row, x, hi, true) else { break };
@@ -96,9 +96,9 @@ pub(super) fn slice_runs<F: FnMut(Point, Point)>(
 }
 
 /// The first pixel `x` in `from..=to` of `row` whose bit is `set` (`to` below the row's width).
-fn next_bit(row: &[u64], from: i32, to: i32, set: bool) -> Option<i32> {
+fn next_bit(row: impl Fn(usize) -> u64, from: i32, to: i32, set: bool) -> Option<i32> {
     let mut wi = (from / 64) as usize;
-    let mut word = if set { row[wi] } else { !row[wi] };
+    let mut word = if set { row(wi) } else { !row(wi) };
     word &= u64::MAX << (from % 64);
     loop {
         if word != 0 {
@@ -109,7 +109,7 @@ fn next_bit(row: &[u64], from: i32, to: i32, set: bool) -> Option<i32> {
         if (wi * 64) as i32 > to {
             return None;
         }
-        word = if set { row[wi] } else { !row[wi] };
+        word = if set { row(wi) } else { !row(wi) };
     }
 }
 
@@ -118,7 +118,7 @@ mod tests {
     extern crate std;
     use super::*;
     use crate::beam::{region_box, RowExtents, RowSpan};
-    use crate::grid::bitplane::{plane_words, BitPlaneMut};
+    use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
     use core::f32::consts::PI;
     use std::vec;
     use std::vec::Vec;

@@ -4,7 +4,7 @@
 use crate::beam::{Beam, RowExtents, MAX_ANCHORS};
 use crate::error::{Buffer, CapacityError};
 use crate::geometry::Point;
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 
 /// A wall parallel to the beam becomes an anchor when at least this many robot widths of it
 /// lie on one line.
@@ -19,7 +19,7 @@ impl Beam {
     /// Errors: `hist` too short ([`Buffer::Scratch`]), or more walls qualify than a beam holds
     /// anchors ([`Buffer::Anchors`]: [`MAX_ANCHORS`] with the two extremes).
     pub fn anchored(
-        region: &BitPlane,
+        region: &impl Pixels,
         ext: &RowExtents,
         angle: f32,
         b: f32,
@@ -38,7 +38,8 @@ impl Beam {
         let (nx, ny) = (libm::roundf(beam.normal.x) as i32, libm::roundf(beam.normal.y) as i32);
         let (dx, dy) = (libm::roundf(beam.dir.x) as i32, libm::roundf(beam.dir.y) as i32);
         for y in 0..region.height() as i32 {
-            for (wi, &word) in region.row(y as usize).iter().enumerate() {
+            for wi in 0..region.stride() {
+                let word = region.word(y as usize, wi);
                 if word == 0 {
                     continue;
                 }

@@ -4,14 +4,14 @@
 use core::f32::consts::PI;
 
 use crate::beam::{beam_cost, Beam, BeamCost, RowExtents};
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 
 /// Number of slopes the exhaustive search tries over `[0, pi)`.
 pub const EXHAUSTIVE_STEPS: u32 = 360;
 
 /// The first approach: slope search over `D = [0, pi)` (eq. 5), minimising `Gamma`.
 /// Returns the best angle and its cost.
-pub fn exhaustive_search(region: &BitPlane, ext: &RowExtents, b: f32) -> (f32, BeamCost) {
+pub fn exhaustive_search(region: &impl Pixels, ext: &RowExtents, b: f32) -> (f32, BeamCost) {
     let mut best = (0.0, BeamCost { gamma: f32::MAX, segments: 0 });
     for i in 0..EXHAUSTIVE_STEPS {
         let a = PI * i as f32 / EXHAUSTIVE_STEPS as f32;

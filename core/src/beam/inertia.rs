@@ -1,16 +1,17 @@
 //! The paper's third approach (Sub-section 2.1, eq. 12-13): the map's inertia axis.
 
 use crate::beam::normalize_angle;
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 
 /// The third approach: the map axis of eq. (12)-(13), from the second moments of the area to
 /// cover (the region's pixels). Eq. (12) gives the axis up to a quarter turn (its `atan` loses
 /// the quadrant); we take the principal axis along which the area is longest.
-pub fn inertia_axis(region: &BitPlane) -> f32 {
+pub fn inertia_axis(region: &impl Pixels) -> f32 {
     let (mut n, mut sx, mut sy) = (0f64, 0f64, 0f64);
     let (mut sxx, mut syy, mut sxy) = (0f64, 0f64, 0f64);
     for y in 0..region.height() {
-        for (wi, &word) in region.row(y).iter().enumerate() {
+        for wi in 0..region.stride() {
+            let word = region.word(y, wi);
             let mut bits = word;
             while bits != 0 {
                 let x = (wi * 64 + bits.trailing_zeros() as usize) as f64;

@@ -37,7 +37,7 @@ pub use walls::wall_directions;
 use core::f32::consts::PI;
 
 use crate::geometry::{floor_i32, Point};
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::{BitPlane, Pixels};
 
 /// The columns of a region's pixels in one row: `x0..=x1` ([`RowSpan::EMPTY`]: none).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -220,7 +220,7 @@ pub fn region_box(ext: &RowExtents) -> (f32, f32, f32, f32) {
 /// Walks line `k` of `beam` in steps of `step` px and calls `run(a, b)` for every maximal run
 /// of samples inside `region` (a and b: first and last inside sample).
 pub fn for_each_run<F: FnMut(Point, Point)>(
-    region: &BitPlane,
+    region: &impl Pixels,
     bx: (f32, f32, f32, f32),
     beam: &Beam,
     k: u32,
@@ -261,7 +261,7 @@ pub struct BeamCost {
 }
 
 /// Evaluates a beam: `Gamma` (eq. 6 in continuous form) and the segment count.
-pub fn beam_cost(region: &BitPlane, ext: &RowExtents, beam: &Beam, step: f32) -> BeamCost {
+pub fn beam_cost(region: &impl Pixels, ext: &RowExtents, beam: &Beam, step: f32) -> BeamCost {
     let bx = region_box(ext);
     let mut cost = BeamCost::default();
     for k in 0..beam.lines {

@@ -7,7 +7,7 @@ use core::f32::consts::PI;
 
 use crate::beam::normalize_angle;
 use crate::geometry::floor_i32;
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 
 /// One of the four maps of eq. (8)-(11): how an index `(i, j)` (row, column) of the composed
 /// quadrant map reads the original map.
@@ -63,7 +63,7 @@ pub const QUADRANT_SLOPES: i32 = 64;
 
 /// `Gamma` of eq. (6) for the discrete beam of eq. (2)-(3) with slope `q / (m + 1)` on quadrant
 /// map `quad`: lines `i = floor(j q / (m + 1)) + k + 1`, intercepts `k` a multiple of `delta`.
-pub fn discrete_gamma(region: &BitPlane, quad: Quadrant, q: i32, q_den: i32, b: f32) -> f32 {
+pub fn discrete_gamma(region: &impl Pixels, quad: Quadrant, q: i32, q_den: i32, b: f32) -> f32 {
     let (w, h) = (region.width() as i32, region.height() as i32);
     let (n, m) = quad.dims(w, h);
     let s = q as f32 / q_den as f32;
@@ -93,7 +93,7 @@ pub fn discrete_gamma(region: &BitPlane, quad: Quadrant, q: i32, q_den: i32, b: 
 
 /// The second approach: the four-quadrant composition, slopes `[0, pi/4]` on each quadrant
 /// map. Returns the best angle (image frame) and its `Gamma`.
-pub fn quadrant_search(region: &BitPlane, b: f32) -> (f32, f32) {
+pub fn quadrant_search(region: &impl Pixels, b: f32) -> (f32, f32) {
     let mut best = (0.0, f32::MAX);
     for quad in Quadrant::ALL {
         for q in 0..=QUADRANT_SLOPES {

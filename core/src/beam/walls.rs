@@ -4,7 +4,7 @@
 use core::f32::consts::PI;
 
 use crate::beam::normalize_angle;
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 
 /// Bins of the wall-direction histogram over `[0, pi)`.
 pub const WALL_BINS: usize = 180;
@@ -17,7 +17,7 @@ pub const WALL_SCRATCH_WORDS: usize = 2 * WALL_BINS;
 /// smoothed, with peaks at least 10 degrees apart. Writes up to `out.len()`; returns the count.
 /// `scratch` holds the histograms (at least [`WALL_SCRATCH_WORDS`] words, else nothing is found;
 /// the planner lends the order scratch, idle until the candidates are estimated).
-pub fn wall_directions(region: &BitPlane, scratch: &mut [u32], out: &mut [f32]) -> usize {
+pub fn wall_directions(region: &impl Pixels, scratch: &mut [u32], out: &mut [f32]) -> usize {
     let Some(scratch) = scratch.get_mut(..WALL_SCRATCH_WORDS) else { return 0 };
     let (hist, smooth) = scratch.split_at_mut(WALL_BINS);
     let (hist, smooth): (&mut [f32], &mut [f32]) =

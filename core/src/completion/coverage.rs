@@ -10,7 +10,7 @@
 //! interval: rasterising costs a few word writes per row, never a per-pixel distance.
 
 use crate::geometry::Point;
-use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut};
+use crate::grid::bitplane::{words_per_row, BitPlane, BitPlaneMut, Pixels};
 use crate::grid::morph::{dilated_row, dilated_row_or, last_word_mask, set_run, Disc};
 
 /// The ripple of the clearance boundary along a 45 degree staircase of pixel squares, at
@@ -182,7 +182,7 @@ impl LegCover {
 
 /// Counts the free pixels not yet in `cover` whose centre lies within `r` of `a`-`b`.
 pub fn count_uncovered_capsule(
-    free: &BitPlane,
+    free: &impl Pixels,
     cover: &BitPlaneMut,
     a: Point,
     b: Point,
@@ -197,7 +197,7 @@ pub fn count_uncovered_capsule(
         let Some((lo, hi)) = capsule_row(&cap, y as f32 + 0.5) else { continue };
         let x0 = libm::ceilf(lo - 0.5) as i32;
         let x1 = libm::floorf(hi - 0.5) as i32;
-        n += count_row_span(free.row(y), cover.view().row(y), w, x0, x1);
+        n += count_row_span(|wi| free.word(y, wi), cover.view().row(y), w, x0, x1);
     }
     n
 }
@@ -238,8 +238,8 @@ impl CoverageCount {
 /// when that returns `false`. Returns the pixels gained.
 #[inline(never)] // a frame of its own, not its caller's (the Cortex-M budget of 1 KiB a frame)
 pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
-    free: &BitPlane,
-    region: &BitPlane,
+    free: &impl Pixels,
+    region: &impl Pixels,
     cover: &mut BitPlaneMut,
     r: f32,
     mut on_target: F,
@@ -260,7 +260,7 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
             }
             let Some(hw) = disc.half_width(dy) else { continue };
             g += count_row_span(
-                free.row(y as usize),
+                |wi| free.word(y as usize, wi),
                 cover.view().row(y as usize),
                 w,
                 cx - hw,
@@ -276,7 +276,7 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
             // being scanned ever gains one)
             let mut skip = 0u64;
             loop {
-                let mut pending = free.row(y)[wi] & !cover.row_mut(y)[wi] & !skip;
+                let mut pending = free.word(y, wi) & !cover.row_mut(y)[wi] & !skip;
                 if wi == n - 1 {
                     pending &= last_word_mask(w);
                 }
@@ -295,7 +295,7 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
                         continue;
                     }
                     let Some(hw) = disc.half_width(dy) else { continue };
-                    let row = region.row(cy as usize);
+                    let row = |wi: usize| region.word(cy as usize, wi);
                     if let Some(dx) = nearest_set(row, w, x, hw) {
                         let d2 = dx * dx + dy * dy;
                         if nearest.is_none_or(|(_, nd)| d2 < nd) {
@@ -347,9 +347,9 @@ pub fn completion_targets<F: FnMut(Point, u32) -> bool>(
 }
 
 /// Offset `dx` in `-hw..=hw` of the set bit of `row` nearest to column `x`, if any.
-fn nearest_set(row: &[u64], width: usize, x: i32, hw: i32) -> Option<i32> {
+fn nearest_set(row: impl Fn(usize) -> u64, width: usize, x: i32, hw: i32) -> Option<i32> {
     let bit = |c: i32| {
-        c >= 0 && (c as usize) < width && (row[c as usize / 64] >> (c as usize % 64)) & 1 == 1
+        c >= 0 && (c as usize) < width && (row(c as usize / 64) >> (c as usize % 64)) & 1 == 1
     };
     // lowest set bit at or right of x within the span
     let right = {
@@ -357,7 +357,7 @@ fn nearest_set(row: &[u64], width: usize, x: i32, hw: i32) -> Option<i32> {
         let mut found = None;
         while c <= end {
             let wi = c as usize / 64;
-            let word = row[wi] >> (c as usize % 64);
+            let word = row(wi) >> (c as usize % 64);
             if word != 0 {
                 let cand = c + word.trailing_zeros() as i32;
                 if cand <= end {
@@ -378,7 +378,7 @@ fn nearest_set(row: &[u64], width: usize, x: i32, hw: i32) -> Option<i32> {
         let mut found = None;
         while c >= end {
             let wi = c as usize / 64;
-            let word = row[wi] << (63 - c as usize % 64);
+            let word = row(wi) << (63 - c as usize % 64);
             if word != 0 {
                 let cand = c - word.leading_zeros() as i32;
                 if cand >= end {
@@ -397,7 +397,13 @@ fn nearest_set(row: &[u64], width: usize, x: i32, hw: i32) -> Option<i32> {
 }
 
 /// Number of pixels set in `a` and not in `b` among columns `x0..=x1` (clipped to the row).
-pub(crate) fn count_row_span(a: &[u64], b: &[u64], width: usize, x0: i32, x1: i32) -> u32 {
+pub(crate) fn count_row_span(
+    a: impl Fn(usize) -> u64,
+    b: &[u64],
+    width: usize,
+    x0: i32,
+    x1: i32,
+) -> u32 {
     let x0 = x0.max(0);
     let x1 = x1.min(width as i32 - 1);
     if x0 > x1 {
@@ -405,6 +411,7 @@ pub(crate) fn count_row_span(a: &[u64], b: &[u64], width: usize, x0: i32, x1: i3
     }
     let (x0, x1) = (x0 as usize, x1 as usize);
     let mut n = 0;
+    #[allow(clippy::needless_range_loop)] // `a` is read by index too, through its closure
     for wi in x0 / 64..=x1 / 64 {
         let mut m = u64::MAX;
         if wi == x0 / 64 {
@@ -413,15 +420,15 @@ pub(crate) fn count_row_span(a: &[u64], b: &[u64], width: usize, x0: i32, x1: i3
         if wi == x1 / 64 {
             m &= u64::MAX >> (63 - x1 % 64);
         }
-        n += (a[wi] & !b[wi] & m).count_ones();
+        n += (a(wi) & !b[wi] & m).count_ones();
     }
     n
 }
 
 /// Covered pixels of `cover` that are free (all of them coverable when `cover` was drawn by a
 /// path inside the region).
-pub fn covered_free(free: &BitPlane, cover: &BitPlane) -> u64 {
-    free.words().iter().zip(cover.words()).map(|(f, c)| u64::from((f & c).count_ones())).sum()
+pub fn covered_free(free: &impl Pixels, cover: &BitPlane) -> u64 {
+    free.count_and(cover)
 }
 
 #[cfg(test)]
@@ -472,7 +479,7 @@ mod span_tests {
             for hw in [0, 1, 5, 17, 70] {
                 let want = (0..=hw).flat_map(|d| [-d, d]).find(|&d| get(x + d));
                 assert_eq!(
-                    nearest_set(&row, width, x, hw).map(i32::abs),
+                    nearest_set(|wi| row[wi], width, x, hw).map(i32::abs),
                     want.map(i32::abs),
                     "x {x} hw {hw}"
                 );

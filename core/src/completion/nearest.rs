@@ -10,7 +10,7 @@
 //! of equally near legs the hint, else the lowest-numbered one.
 
 use crate::geometry::Point;
-use crate::grid::bitplane::BitPlane;
+use crate::grid::bitplane::Pixels;
 use crate::path::Waypoint;
 
 /// Grid cell side, px: a few robot widths, so that a query meets a handful of legs.
@@ -241,7 +241,7 @@ pub(crate) fn nearest_on_path(path: &[Waypoint], p: Point) -> (f32, usize, Point
 /// The nearest-point index of `path` over the map of `plane`, in `scratch` (`None`: too short
 /// a path, or too little scratch).
 pub(crate) fn index_path<'s>(
-    plane: &BitPlane,
+    plane: &impl Pixels,
     path: &[Waypoint],
     scratch: &'s mut [u32],
 ) -> Option<PathIndex<'s>> {

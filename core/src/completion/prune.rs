@@ -153,7 +153,7 @@ fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> b
     for (leg, second) in [(first, false), (LegCover::new(c, q, scene.r, h), true)] {
         for y in leg.y0..=leg.y1 {
             let Some((x0, x1)) = leg.row_span(y) else { continue };
-            let row = scene.coverable.row(y);
+            let row = |wi: usize| scene.coverable.word(y, wi);
             let inside =
                 |span: Option<(i32, i32)>, x: i32| span.is_some_and(|(a, b)| a <= x && x <= b);
             let new_span = if y >= new.y0 && y <= new.y1 { new.row_span(y) } else { None };
@@ -163,7 +163,7 @@ fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> b
                 // listed with the first leg, or still covered by the new one
                 let kept = inside(first_span, x) || inside(new_span, x);
                 let x = x as usize;
-                if kept || row[x / 64] >> (x % 64) & 1 == 0 {
+                if kept || row(x / 64) >> (x % 64) & 1 == 0 {
                     continue;
                 }
                 if !stake.push(x, y) {
@@ -237,7 +237,8 @@ fn new_cover(scene: &Scene, cover: &BitPlaneMut, p: Point, q: Point) -> u64 {
     let mut n = 0u64;
     for y in leg.y0..=leg.y1 {
         let Some((x0, x1)) = leg.row_span(y) else { continue };
-        n += u64::from(count_row_span(scene.coverable.row(y), view.row(y), w, x0, x1));
+        let free = |wi| scene.coverable.word(y, wi);
+        n += u64::from(count_row_span(free, view.row(y), w, x0, x1));
     }
     n
 }
@@ -286,9 +287,9 @@ mod tests {
         let coverable = BitPlane::new(w, h, &cov_w).unwrap();
         let coverable_px = covered_free(&coverable, &coverable);
         let scene = Scene {
-            coverable,
+            coverable: coverable.into(),
             coverable_px,
-            region,
+            region: region.into(),
             space,
             ext,
             border: &[],

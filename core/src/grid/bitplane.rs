@@ -197,6 +197,89 @@ impl<'a> BitPlaneMut<'a> {
     }
 }
 
+/// Read access to a plane's pixels, whatever holds them: a [`BitPlane`], run-length rows
+/// ([`crate::grid::runrows::RunRows`]) or either ([`crate::grid::runrows::Plane`]). The readers
+/// of the region and of the coverable set take any of them, so a controller keeps those planes
+/// as runs (a few KiB) and the host as bits, and both read the same pixels.
+pub trait Pixels {
+    /// Width in pixels.
+    fn width(&self) -> usize;
+    /// Height in pixels.
+    fn height(&self) -> usize;
+    /// Words per row ([`words_per_row`] of the width).
+    fn stride(&self) -> usize {
+        words_per_row(self.width())
+    }
+    /// The bit of pixel `(x, y)`; `false` outside the plane.
+    fn get(&self, x: i32, y: i32) -> bool;
+    /// The bits of pixels `x0..x0 + n` of row `y` (bit `i`: pixel `x0 + i`), all inside the
+    /// plane, `n` at most 64.
+    fn bits(&self, x0: usize, y: usize, n: usize) -> u64;
+    /// Word `wi` of row `y` as a bit plane stores it (padding bits included), `y` and `wi`
+    /// inside the plane.
+    fn word(&self, y: usize, wi: usize) -> u64;
+    /// Word `wi` of row `y` seen from `dx` (-1, 0 or 1) pixels over ([`BitPlane::shifted_word`]:
+    /// 0 outside the plane, padding bits ignored).
+    fn shifted_word(&self, y: i32, wi: usize, dx: i32) -> u64 {
+        let stride = self.stride();
+        if y < 0 || y as usize >= self.height() || wi >= stride {
+            return 0;
+        }
+        let y = y as usize;
+        let tail = self.width() % 64;
+        let word = |i: usize| {
+            let w = self.word(y, i);
+            if i + 1 == stride && tail != 0 {
+                w & ((1u64 << tail) - 1)
+            } else {
+                w
+            }
+        };
+        match dx {
+            0 => word(wi),
+            1 => (word(wi) >> 1) | if wi + 1 < stride { word(wi + 1) << 63 } else { 0 },
+            -1 => (word(wi) << 1) | if wi > 0 { word(wi - 1) >> 63 } else { 0 },
+            _ => 0,
+        }
+    }
+    /// Set bits of `self & other` over every word (padding included), `other` of the same size.
+    fn count_and(&self, other: &BitPlane) -> u64;
+}
+
+impl Pixels for BitPlane<'_> {
+    #[inline]
+    fn width(&self) -> usize {
+        self.width
+    }
+    #[inline]
+    fn height(&self) -> usize {
+        self.height
+    }
+    #[inline]
+    fn stride(&self) -> usize {
+        self.stride
+    }
+    #[inline]
+    fn get(&self, x: i32, y: i32) -> bool {
+        BitPlane::get(self, x, y)
+    }
+    #[inline]
+    fn bits(&self, x0: usize, y: usize, n: usize) -> u64 {
+        BitPlane::bits(self, x0, y, n)
+    }
+    #[inline]
+    fn word(&self, y: usize, wi: usize) -> u64 {
+        self.words[y * self.stride + wi]
+    }
+    #[inline]
+    fn shifted_word(&self, y: i32, wi: usize, dx: i32) -> u64 {
+        BitPlane::shifted_word(self, y, wi, dx)
+    }
+    fn count_and(&self, other: &BitPlane) -> u64 {
+        self.words.iter().zip(other.words).map(|(f, c)| u64::from((f & c).count_ones())).sum()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

@@ -7,8 +7,9 @@
 //! obstacle squares ([`Space`]).
 
 use crate::geometry::Point;
-use crate::grid::bitplane::{BitPlane, BitPlaneMut};
+use crate::grid::bitplane::{BitPlane, BitPlaneMut, Pixels};
 use crate::grid::obstacles::Obstacles;
+use crate::grid::runrows::Plane;
 
 /// Where the robot's centre may go, as the planner's searches and its geometry ask it.
 ///
@@ -178,8 +179,8 @@ pub fn shift_clear<C: Clearance>(cs: &C, a: Point, b: Point) -> Option<(Point, P
 /// obstacle square and from the outside of the map, in exact geometry.
 #[derive(Clone, Copy, Debug)]
 pub struct Space<'a> {
-    /// The region's pixels.
-    pub region: BitPlane<'a>,
+    /// The region's pixels (bits, or run-length rows in a controller's layout).
+    pub region: Plane<'a>,
     /// The obstacles, as runs.
     pub obstacles: Obstacles<'a>,
     /// Clearance radius, px.
@@ -214,7 +215,7 @@ impl Clearance for Space<'_> {
     /// changes none of them while a plan's router lives.
     fn cache_key(&self) -> Option<u64> {
         let mix = |h: u64, v: u64| (h ^ v).wrapping_mul(0x0100_0000_01b3);
-        let h = mix(0xcbf2_9ce4_8422_2325, self.region.words().as_ptr() as usize as u64);
+        let h = mix(0xcbf2_9ce4_8422_2325, self.region.identity() as u64);
         let h = mix(h, self.obstacles.identity() as u64);
         let h = mix(h, u64::from(self.clearance.to_bits()));
         Some(mix(h, (self.region.width() as u64) << 32 | self.region.height() as u64))
@@ -319,7 +320,7 @@ pub(crate) mod testing {
             clearance: f32,
         ) -> Space<'a> {
             let obstacles = Obstacles::build(free, &mut self.idx, &mut self.runs).unwrap();
-            Space { region, obstacles, clearance }
+            Space { region: region.into(), obstacles, clearance }
         }
     }
 

@@ -8,3 +8,4 @@ pub mod flood;
 pub mod morph;
 pub mod obstacles;
 pub mod regions;
+pub mod runrows;

@@ -25,7 +25,8 @@ mod step_a;
 mod validate;
 
 use crate::grid::bitplane::BitPlane;
-use crate::workspace::Workspace;
+use crate::grid::runrows::{count_runs, Plane};
+use crate::workspace::{PlaneRuns, Workspace};
 
 pub use crate::error::PlanError;
 pub use crate::params::{Approach, PlanParams, DEFAULT_COVERAGE_GOAL_PCT};
@@ -48,6 +49,40 @@ pub fn plan(
         }
         Err(e) => Err(e),
     }
+}
+
+/// What Step A of a map makes, counted exactly by [`step_a_counts`]: the sizes a controller's
+/// layout can take from the map rather than from a budget.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepACounts {
+    /// Runs of the coverable set and of the region
+    /// ([`crate::workspace::WorkspaceLayout::with_run_planes`]).
+    pub runs: PlaneRuns,
+    /// Boundary pieces of the region
+    /// ([`crate::workspace::WorkspaceLayout::with_boundary_pieces`]).
+    pub boundary_pieces: usize,
+}
+
+/// [`StepACounts`] of `map` with `params`: Step A in `ws` (a workspace for the map: the host's
+/// layout, or any that holds what Step A makes), as [`plan`] runs it, so a controller's build
+/// counts on the host what the controller's plan of the same map will hold. Errors as
+/// [`plan`]'s Step A.
+pub fn step_a_counts(
+    map: &BitPlane,
+    params: &PlanParams,
+    ws: &mut Workspace,
+) -> Result<StepACounts, PlanError> {
+    let checked = validate::validate(map, params, &ws.layout)?;
+    let (scene, bufs, _) = step_a::step_a(map, params, &checked, ws)?;
+    let runs = |p: &Plane| match p {
+        Plane::Bits(bits) => count_runs(bits),
+        Plane::Runs(runs) => runs.runs(),
+    };
+    let boundary_pieces = bufs.shortfall.boundary_pieces.map_or(scene.border.len(), |e| e.needed);
+    Ok(StepACounts {
+        runs: PlaneRuns { coverable: runs(&scene.coverable), region: runs(&scene.region) },
+        boundary_pieces,
+    })
 }
 
 /// The stages after Step A. A function of its own (not inlined): their results stay out of

@@ -3,6 +3,7 @@
 //! put together into the scene every construction reads and the buffers it works in.
 
 use crate::beam::RowExtents;
+use crate::beam::RowSpan;
 use crate::build::{Buffers, Scene};
 use crate::completion::boundary::{boundary_pieces, PIECE_POINTS};
 use crate::completion::coverage::{coverable_in_place, staircase_ripple};
@@ -11,10 +12,12 @@ use crate::geometry::Point;
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::cspace::{build_cspace, Space};
 use crate::grid::flood::{SeedStack, FLOOD_STACK};
-use crate::grid::obstacles::{Obstacles, SurePixels};
+use crate::grid::obstacles::{Obstacles, Run, SurePixels};
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
+use crate::grid::runrows::{Plane, RunRows};
 use crate::path::Shortfall;
 use crate::route::Router;
+use crate::tour::Item;
 use crate::workspace::Workspace;
 
 use super::validate::Checked;
@@ -35,6 +38,12 @@ pub(super) struct Counts {
 }
 
 /// Step A over the workspace `ws`: the scene, the buffers and the counts.
+///
+/// The free and region planes are built as bit planes: in their own regions (the host's
+/// layout), or, when the layout keeps them as run-length rows
+/// ([`crate::workspace::WorkspaceLayout::with_run_planes`]), in the order scratch (idle until
+/// the order), then encoded into their regions ([`RunRows::encode`]: a capacity error of the
+/// plane's region when the map has more runs than the layout counted).
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn step_a<'w>(
     map: &BitPlane,
@@ -42,23 +51,150 @@ pub(super) fn step_a<'w>(
     checked: &Checked,
     ws: &'w mut Workspace<'_>,
 ) -> Result<(Scene<'w>, Buffers<'w>, Counts), PlanError> {
-    let Checked { w, h, rw, clearance, turn_cost } = *checked;
+    let Checked { w, h, .. } = *checked;
     let pw = plane_words(w, h);
     let plane_of = |buffer, words: &mut [u64]| -> Result<(), CapacityError> {
         CapacityError::check(buffer, pw, words.len())
     };
-    plane_of(Buffer::FreePlane, ws.free)?;
-    plane_of(Buffer::RegionPlane, ws.region)?;
     plane_of(Buffer::CoverPlane, ws.cover)?;
-    let (free_w, region_w, cover_w) =
-        (&mut ws.free[..pw], &mut ws.region[..pw], &mut ws.cover[..pw]);
+    let Workspace {
+        layout,
+        free,
+        region,
+        cover,
+        route,
+        items,
+        boundary,
+        visits,
+        saved,
+        rows,
+        obstacle_index,
+        obstacle_runs,
+        sure,
+        scratch,
+    } = ws;
+    let parts = Parts {
+        sure_planes: layout.sure_planes,
+        boundary,
+        rows,
+        obstacle_index,
+        obstacle_runs,
+        sure,
+    };
+    let runs = layout.plane_runs.is_some();
+    // the bit planes: in the scratch's first words until they are encoded, or in their regions
+    let (free_w, region_w) = if runs {
+        CapacityError::check(Buffer::Scratch, 4 * pw, scratch.len())?;
+        let bits: &mut [u64] = bytemuck::try_cast_slice_mut(&mut scratch[..4 * pw])
+            .map_err(|_| CapacityError { buffer: Buffer::Scratch, needed: 4 * pw, capacity: 0 })?;
+        bits.split_at_mut(pw)
+    } else {
+        plane_of(Buffer::FreePlane, free)?;
+        plane_of(Buffer::RegionPlane, region)?;
+        (&mut free[..pw], &mut region[..pw])
+    };
+    let made =
+        bit_planes(map, params, checked, (free_w, region_w), &mut cover[..pw], route, parts)?;
+    let (region, coverable) = if runs {
+        let bits: &[u64] = bytemuck::cast_slice(&scratch[..4 * pw]);
+        let (coverable_bits, region_bits) = bits.split_at(pw);
+        let region_bits = plane(w, h, region_bits)?;
+        let region = RunRows::encode(&region_bits, region, Buffer::RegionPlane)?;
+        let coverable_bits = plane(w, h, coverable_bits)?;
+        (
+            Plane::Runs(region),
+            Plane::Runs(RunRows::encode(&coverable_bits, free, Buffer::FreePlane)?),
+        )
+    } else {
+        // the same planes, seen for the plan's whole life
+        (Plane::Bits(plane(w, h, region)?), Plane::Bits(plane(w, h, free)?))
+    };
+    let Made { counts, coverable_px, obstacles, start, ext, n_border, border_needed, border } =
+        made;
+    let rw = checked.rw;
+    let capacity = border.len();
+    let router = Router::new(w, h, route)?;
+    let mut shortfall = Shortfall::default();
+    if border_needed > n_border {
+        shortfall.note(CapacityError {
+            buffer: Buffer::BoundaryPieces,
+            needed: border_needed,
+            capacity,
+        });
+    }
+    let scene = Scene {
+        coverable,
+        coverable_px,
+        region,
+        space: Space { region, obstacles, clearance: checked.clearance },
+        ext,
+        border: &border[..n_border],
+        r: rw * 0.5,
+        b: rw,
+        start,
+        goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
+        turn_cost: checked.turn_cost,
+    };
+    let bufs = Buffers {
+        cover: plane_mut(w, h, &mut cover[..pw])?,
+        router,
+        segs: items,
+        visits,
+        saved,
+        order_scratch: scratch,
+        order_nominal: layout.scratch_nominal_words,
+        shortfall,
+    };
+    Ok((scene, bufs, counts))
+}
+
+/// The regions Step A writes beside the free and region planes.
+struct Parts<'w> {
+    sure_planes: bool,
+    boundary: &'w mut [Item],
+    rows: &'w mut [RowSpan],
+    obstacle_index: &'w mut [u32],
+    obstacle_runs: &'w mut [Run],
+    sure: &'w mut [u64],
+}
+
+/// What Step A made in [`Parts`], for the scene and the buffers.
+struct Made<'w> {
+    counts: Counts,
+    coverable_px: u64,
+    obstacles: Obstacles<'w>,
+    start: Point,
+    ext: RowExtents<'w>,
+    n_border: usize,
+    /// Boundary pieces the region has (more than `n_border` when they did not fit).
+    border_needed: usize,
+    border: &'w [Item],
+}
+
+/// Step A's work on bit planes: the map (with the speck filter) into `free_w`, the region into
+/// `region_w`, the free plane turned into the coverable set (both left there); the c-space and
+/// the speck and trace marks in `cover_w`, the fills' seeds, a row and the boundary points in
+/// `route` (before the router is made); the rest into `parts`.
+#[inline(never)] // called for either layout: one frame, not two copies in step_a's
+fn bit_planes<'w>(
+    map: &BitPlane,
+    params: &PlanParams,
+    checked: &Checked,
+    (free_w, region_w): (&mut [u64], &mut [u64]),
+    cover_w: &mut [u64],
+    route: &mut [u64],
+    parts: Parts<'w>,
+) -> Result<Made<'w>, PlanError> {
+    let Checked { w, h, rw, clearance, .. } = *checked;
+    let pw = plane_words(w, h);
+    let Parts { sure_planes, boundary, rows, obstacle_index, obstacle_runs, sure } = parts;
 
     // the map (with the speck filter) and the configuration space
     free_w.copy_from_slice(&map.words()[..pw]);
     let mut region_m = plane_mut(w, h, region_w)?;
     // The fills' seeds, in the router's region until the router is made (after the regions).
-    CapacityError::check(Buffer::Router, FLOOD_STACK, ws.route.len())?;
-    let mut seeds = SeedStack::new(&mut ws.route[..FLOOD_STACK]);
+    CapacityError::check(Buffer::Router, FLOOD_STACK, route.len())?;
+    let mut seeds = SeedStack::new(&mut route[..FLOOD_STACK]);
     let specks = {
         let mut free_m = plane_mut(w, h, &mut *free_w)?;
         free_m.mask_padding();
@@ -73,11 +209,11 @@ pub(super) fn step_a<'w>(
         return Err(PlanError::EmptyMap);
     }
     // the obstacles as runs: the exact geometry every piece of path is checked against
-    let mut obstacles = Obstacles::build(&free, ws.obstacle_index, ws.obstacle_runs)?;
+    let mut obstacles = Obstacles::build(&free, obstacle_index, obstacle_runs)?;
     // ... and the sure pixels, which settle most tests of that geometry without measuring
     // (unless the layout leaves them out: the same answers, measured)
-    if ws.layout.sure_planes {
-        obstacles.set_sure(SurePixels::build(&free, clearance, ws.sure)?);
+    if sure_planes {
+        obstacles.set_sure(SurePixels::build(&free, clearance, sure)?);
     }
     let mut cs_m = plane_mut(w, h, &mut *cover_w)?;
     if build_cspace(&free, clearance, &mut cs_m) == 0 {
@@ -87,7 +223,7 @@ pub(super) fn step_a<'w>(
     let (seed, start) =
         start_of(params, &free, &cs_m.view(), &obstacles, clearance, largest.map(|r| r.seed))?;
     extract_region(&cs_m.view(), seed, &mut region_m, &mut seeds);
-    let region = plane(w, h, &*region_w)?;
+    let region = plane(w, h, region_w)?;
     // The c-space is no longer needed: its plane takes the region's robust pixels (those that
     // clear the obstacles by the staircase ripple more than needed), then the free plane turns
     // into the coverable set (free pixels within w/2 of the region, but for what only the
@@ -96,59 +232,35 @@ pub(super) fn step_a<'w>(
     let ripple = robust_pixels(&free, &region, clearance, &mut cs_m);
     let mut coverable_m = plane_mut(w, h, free_w)?;
     // a row of scratch, in the router's region too (the router is made next)
-    let row = &mut ws.route[..words_per_row(w)];
+    let row = &mut route[..words_per_row(w)];
     let coverable =
         coverable_in_place(&mut coverable_m, &region, &cs_m.view(), rw * 0.5, ripple, row);
-    let coverable_plane = plane(w, h, &*free_w)?;
     let mut scratch_m = plane_mut(w, h, cover_w)?;
 
-    let ext = RowExtents::compute(&region, ws.rows);
-    let space = Space { region, obstacles, clearance };
+    let ext = RowExtents::compute(&region, rows);
+    let space = Space { region: region.into(), obstacles, clearance };
     // boundary pieces do not depend on the orientation: cut them once (the piece builder's
     // points in the router's region, before the router is made)
-    let points = bytemuck::cast_slice_mut(&mut ws.route[..PIECE_POINTS]);
+    let points = bytemuck::cast_slice_mut(&mut route[..PIECE_POINTS]);
     let (n_border, border_needed) = boundary_pieces(
-        &space.region,
+        &region,
         &space,
         &mut scratch_m,
         BORDER_PIECE_WIDTHS * rw,
-        ws.boundary,
+        boundary,
         points,
     );
-    let router = Router::new(w, h, ws.route)?;
-    let mut shortfall = Shortfall::default();
-    if border_needed > n_border {
-        let capacity = ws.boundary.len();
-        shortfall.note(CapacityError {
-            buffer: Buffer::BoundaryPieces,
-            needed: border_needed,
-            capacity,
-        });
-    }
-    let scene = Scene {
-        coverable: coverable_plane,
+    let made = Made {
+        counts: Counts { free_px, regions: region_count, specks },
         coverable_px: coverable,
-        region,
-        space,
-        ext,
-        border: &ws.boundary[..n_border],
-        r: rw * 0.5,
-        b: rw,
+        obstacles,
         start,
-        goal_pct: params.coverage_goal_pct.clamp(0.0, 100.0),
-        turn_cost,
+        ext,
+        n_border,
+        border_needed,
+        border: boundary,
     };
-    let bufs = Buffers {
-        cover: scratch_m,
-        router,
-        segs: ws.items,
-        visits: ws.visits,
-        saved: ws.saved,
-        order_scratch: ws.scratch,
-        order_nominal: ws.layout.scratch_nominal_words,
-        shortfall,
-    };
-    Ok((scene, bufs, Counts { free_px, regions: region_count, specks }))
+    Ok(made)
 }
 
 /// The start and its pixel: the caller's `params.start` (inside the map, on a free pixel of
