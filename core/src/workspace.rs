@@ -38,7 +38,7 @@
 //! by run), [`WorkspaceLayout::with_lean_waypoints`] (an output of one build, a third of the
 //! default: `auto` builds its winner again instead of keeping a copy of it) and
 //! [`WorkspaceLayout::with_run_planes`] (the coverable set and the region as run-length rows:
-//! 640 x 640, 03_001, 88 KiB less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces'
+//! 640 x 640, 03_001, 88 720 B less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces'
 //! region to the map's count. The counts of the last two come from the map, exactly:
 //! [`crate::plan::step_a_counts`] runs Step A on the host (`embedded/build.rs` does so).
 //!
@@ -74,7 +74,9 @@
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 7.4-7.7 KiB (7 568-7 884 B) on the Cortex-M4F, 7.3 KiB (7 456 B) on the Cortex-M3 (it was
+//! 7.7-7.9 KiB (7 872-8 132 B) on the Cortex-M4F, 7.5 KiB (7 728 B) on the Cortex-M3 with the
+//! run-length planes (Step A's work on bit planes a frame of its own under `step_a`; 7 632 B on
+//! the M4F's 03_001 before them; it was
 //! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
 //! 25's frames); `scripts/mcu.sh` prints it per map.
 
@@ -318,7 +320,7 @@ impl WorkspaceLayout {
     }
 
     /// This layout with the coverable set and the region as run-length rows of `runs` runs (a
-    /// controller's: 640 x 640, 03_001, 90 KiB less), counted from the map by
+    /// controller's: 640 x 640, 03_001, 88 720 B less), counted from the map by
     /// [`crate::plan::step_a_counts`]. Step A builds both planes as bits in the order scratch
     /// (idle until the order; it must hold two planes, else a capacity error of
     /// [`Buffer::Scratch`]), then encodes them; a map with more runs than these fails the plan

@@ -42,8 +42,10 @@ fn skipped(target: &str, map: &str) -> bool {
     !full() && SLOW_RUNS.iter().any(|&(t, m)| t == target && m == map)
 }
 
-/// The maps the STM32F405 (128 KiB SRAM + 64 KiB CCM) must hold today, stack included.
-const F405_MAPS: [&str; 3] = ["02_001__120x222", "02_002__288x288", "02_003__300x300"];
+/// The maps whose STM32F405 (128 KiB SRAM + 64 KiB CCM) link is checked: each fits, stack
+/// included, or is a known misfit ([`KNOWN_F405_MISFITS`]).
+const F405_MAPS: [&str; 4] =
+    ["02_001__120x222", "02_002__288x288", "02_003__300x300", "03_001__640x640"];
 
 /// Largest stack frame a core function may reserve, bytes: the planner runs in a few KiB of
 /// stack beside its workspace, so every buffer larger than a few hundred bytes comes from the
@@ -60,12 +62,25 @@ const FRAME_BUDGET: u64 = 1024;
 /// cutters' blocked intervals, `PIECE_INTERVALS` `f64` pairs, lent from the order scratch).
 const KNOWN_OVER_BUDGET: [(&str, &str); 0] = [];
 
-/// Maps the STM32F405 layout cannot hold today, with why; the fix is item 3 of issue 15 (a
-/// workspace that fits the part: smaller planes and order scratch). The test fails on
-/// any 02 map that does not fit and is not listed, and on a listed one that fits now.
-const KNOWN_F405_MISFITS: [(&str, &str); 2] = [
-    ("02_002__288x288", "the workspace alone (186 416 B) exceeds the 128 KiB SRAM"),
-    ("02_003__300x300", "the workspace alone (192 944 B) exceeds the 128 KiB SRAM"),
+/// Maps the STM32F405 layout cannot hold today, with why and what is missing (issue 25: a
+/// workspace that fits the part; embedded/README.md, "What 03_001 in 192 KiB needs"). The test
+/// fails on any map of [`F405_MAPS`] that does not fit and is not listed, and on a listed one
+/// that fits now.
+const KNOWN_F405_MISFITS: [(&str, &str); 3] = [
+    (
+        "02_002__288x288",
+        "the statics (SRAM 148 672 B, of which 23 328 B sure planes) exceed the 128 KiB SRAM",
+    ),
+    (
+        "02_003__300x300",
+        "the statics (SRAM 155 288 B, of which 24 304 B sure planes) exceed the 128 KiB SRAM",
+    ),
+    (
+        "03_001__640x640",
+        "the statics (SRAM 409 560 B) exceed the 128 KiB SRAM by 278 488 B: the order scratch \
+         (135 000 B), the sure planes (103 680 B), the cover plane (51 200 B) take the most; the \
+         CCM holds the waypoints (40 032 B) and the stack (7 872 B)",
+    ),
 ];
 
 /// One `mcu:` line.
@@ -211,7 +226,7 @@ fn cortex_m_plans_are_the_host_plans() {
 }
 
 #[test]
-fn stm32f405_holds_the_02_maps() {
+fn stm32f405_holds_each_map_or_says_what_is_missing() {
     let run = run();
     for map in F405_MAPS {
         let line = run

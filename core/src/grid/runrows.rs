@@ -1,11 +1,13 @@
 //! Run-length rows: a plane kept as the runs of set pixels of each row, for a controller.
 //!
 //! The region being covered and the coverable set are written once, in Step A, and only read
-//! from then on; they are a few runs a row (640 x 640, 03_001: 1 156 and 981 runs, 5.2 and
-//! 4.5 KiB, where a bit plane is 50 KiB). [`WorkspaceLayout::with_run_planes`] keeps them so:
-//! Step A builds them as bit planes in the order scratch (idle until the order), then encodes
-//! them into their regions ([`RunRows::encode`]); every reader takes a [`Pixels`], so it reads
-//! the same pixels from either. The host keeps bit planes (fewer instructions a pixel).
+//! from then on; they are a few runs a row (640 x 640, 03_001: 1 156 and 981 runs, 7 192 and
+//! 6 488 B with their row starts, where a bit plane is 51 200 B).
+//! [`WorkspaceLayout::with_run_planes`] keeps them so: Step A builds them as bit planes in the
+//! order scratch (idle until the order), then encodes them into their regions
+//! ([`RunRows::encode`]); every reader takes a [`Pixels`], so it reads the same pixels from
+//! either. The host keeps bit planes (fewer instructions a pixel: its `plan_maps --mcu`, with
+//! the run planes and no sure planes, takes 11 % more than with bit planes).
 //!
 //! [`WorkspaceLayout::with_run_planes`]: crate::workspace::WorkspaceLayout::with_run_planes
 
