@@ -69,11 +69,13 @@ const KNOWN_OVER_BUDGET: [(&str, &str); 0] = [];
 const KNOWN_F405_MISFITS: [(&str, &str); 3] = [
     (
         "02_002__288x288",
-        "the statics (SRAM 148 672 B, of which 23 328 B sure planes) exceed the 128 KiB SRAM",
+        "the statics (SRAM 148 672 B, of which 23 328 B sure planes) exceed the 128 KiB SRAM \
+         (without the sure planes, mcu.sh --no-sure-planes, it fits: 125 344 B)",
     ),
     (
         "02_003__300x300",
-        "the statics (SRAM 155 288 B, of which 24 304 B sure planes) exceed the 128 KiB SRAM",
+        "the statics (SRAM 155 288 B, of which 24 304 B sure planes) exceed the 128 KiB SRAM \
+         (without the sure planes, mcu.sh --no-sure-planes, it fits: 130 984 B)",
     ),
     (
         "03_001__640x640",
