@@ -159,7 +159,7 @@ fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> b
     for (leg, second) in [(first, false), (LegCover::new(c, q, scene.r, h), true)] {
         for y in leg.y0..=leg.y1 {
             let Some((x0, x1)) = leg.row_span(y) else { continue };
-            let row = scene.coverable.row(y);
+            let row = |wi: usize| scene.coverable.word(y, wi);
             let inside =
                 |span: Option<(i32, i32)>, x: i32| span.is_some_and(|(a, b)| a <= x && x <= b);
             let new_span = if y >= new.y0 && y <= new.y1 { new.row_span(y) } else { None };
@@ -169,7 +169,7 @@ fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> b
                 // listed with the first leg, or still covered by the new one
                 let kept = inside(first_span, x) || inside(new_span, x);
                 let x = x as usize;
-                if kept || row[x / 64] >> (x % 64) & 1 == 0 {
+                if kept || row(x / 64) >> (x % 64) & 1 == 0 {
                     continue;
                 }
                 if !stake.push(x, y) {
@@ -238,8 +238,11 @@ fn keeps_goal(
 fn covered_rows(scene: &Scene, cover: &BitPlaneMut, rows: (usize, usize)) -> u64 {
     let view = cover.view();
     let last = rows.1.min(scene.coverable.height() - 1);
-    let row = |y: usize| scene.coverable.row(y).iter().zip(view.row(y));
-    (rows.0..=last).flat_map(row).map(|(f, c)| u64::from((f & c).count_ones())).sum()
+    let row = |y: usize| {
+        let free = move |wi| scene.coverable.word(y, wi);
+        view.row(y).iter().enumerate().map(move |(wi, c)| u64::from((free(wi) & c).count_ones()))
+    };
+    (rows.0..=last).flat_map(row).sum()
 }
 
 /// Coverable pixels the leg `p`-`q` covers that `cover` does not hold yet (as
@@ -251,7 +254,8 @@ fn new_cover(scene: &Scene, cover: &BitPlaneMut, p: Point, q: Point) -> u64 {
     let mut n = 0u64;
     for y in leg.y0..=leg.y1 {
         let Some((x0, x1)) = leg.row_span(y) else { continue };
-        n += u64::from(count_row_span(scene.coverable.row(y), view.row(y), w, x0, x1));
+        let free = |wi| scene.coverable.word(y, wi);
+        n += u64::from(count_row_span(free, view.row(y), w, x0, x1));
     }
     n
 }
@@ -300,9 +304,9 @@ mod tests {
         let coverable = BitPlane::new(w, h, &cov_w).unwrap();
         let coverable_px = covered_free(&coverable, &coverable);
         let scene = Scene {
-            coverable,
+            coverable: coverable.into(),
             coverable_px,
-            region,
+            region: region.into(),
             space,
             ext,
             border: &[],
