@@ -142,6 +142,45 @@ impl RangeMap {
         let s = self.mm_per_px;
         self.probe(x_mm / s, y_mm / s).unwrap_or(0.0) * s
     }
+
+    /// The exact distance from `(x_mm, y_mm)` to the nearest obstacle square (outside the map
+    /// counts as one), mm: the point-to-square distance collisions are judged by, where
+    /// [`RangeMap::clearance_mm`] may be up to half a pixel's diagonal short (the table is
+    /// exact at pixel centres only). Beyond the table's cap, the capped bound. The truth lies
+    /// within that bound and the bound plus a diagonal (the table is 1-Lipschitz both ways),
+    /// so only the squares that near are visited: meant for points near an obstacle (the
+    /// turn rule's, `mission::turn_room`), a few hundred squares each.
+    pub fn exact_clearance_mm(&self, x_mm: f64, y_mm: f64) -> f64 {
+        let s = self.mm_per_px;
+        let (x, y) = (x_mm / s, y_mm / s);
+        let Some(lo) = self.probe(x, y) else {
+            return 0.0;
+        };
+        let reach = lo + std::f64::consts::SQRT_2;
+        if reach >= CLEARANCE_CAP_PX - 1.0 {
+            return lo * s;
+        }
+        let (w, h) = (self.map.width() as i64, self.map.height() as i64);
+        let free = self.map.free();
+        let (c0, c1) = ((x - reach).floor() as i64, (x + reach).floor() as i64);
+        let (r0, r1) = ((y - reach).floor() as i64, (y + reach).floor() as i64);
+        let mut best = reach;
+        for r in r0..=r1 {
+            let dy = (r as f64 - y).max(y - (r + 1) as f64).max(0.0);
+            if dy >= best {
+                continue;
+            }
+            for c in c0..=c1 {
+                let inside = (0..w).contains(&c) && (0..h).contains(&r);
+                if inside && free[(r * w + c) as usize] {
+                    continue;
+                }
+                let dx = (c as f64 - x).max(x - (c + 1) as f64).max(0.0);
+                best = best.min(dx.hypot(dy));
+            }
+        }
+        best.max(lo) * s
+    }
 }
 
 /// A 2 m x 1.5 m room at 5 mm/px with a 0.3 m pillar, walls one pixel thick (for the tests).
@@ -172,6 +211,33 @@ mod tests {
         assert_eq!(m.ray_mm(500.0, 650.0, 0.0, 700.0), None);
         assert!((m.clearance_mm(50.0, 750.0) - 45.0).abs() < 5.0);
         assert!(m.clearance_mm(500.0, 750.0) >= 300.0, "capped at 64 px");
+    }
+
+    #[test]
+    fn the_exact_clearance_is_the_point_to_square_distance() {
+        // test_room: the west wall's squares span x 0-5 mm, the pillar x 1250-1550 mm, y
+        // 500-800 mm, at 5 mm/px.
+        let m = test_room();
+        for (p, want) in [
+            // Beside the west wall, anywhere within a pixel: the distance to its face.
+            ((50.0, 752.5), 45.0),
+            ((52.4, 750.1), 47.4),
+            // Diagonal from the pillar's corner (1250, 500).
+            ((1240.0, 490.0), 10.0 * std::f64::consts::SQRT_2),
+            // On the wall's face and in it.
+            ((5.0, 750.0), 0.0),
+            ((2.0, 750.0), 0.0),
+        ] {
+            let exact = m.exact_clearance_mm(p.0, p.1);
+            assert!((exact - want).abs() < 1e-9, "{p:?}: {exact} against {want}");
+            // The table's bound is never above it, and at most half a diagonal below.
+            let lo = m.clearance_mm(p.0, p.1);
+            assert!(lo <= exact + 1e-9 && exact - lo <= 5.0 * std::f64::consts::SQRT_2, "{p:?}");
+        }
+        // The bound was short off the pixel centre: 52.4 mm is 2.4 mm past the centre at 52.5.
+        assert!(m.clearance_mm(52.4, 750.1) < 47.4 - 0.1);
+        // Far from everything: the capped bound.
+        assert_eq!(m.exact_clearance_mm(800.0, 1000.0), m.clearance_mm(800.0, 1000.0));
     }
 
     #[test]
