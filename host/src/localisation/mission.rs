@@ -235,11 +235,12 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             }
         } else {
             // (A step off what lies too near to turn beside: its own move, before this one.)
-            self.room_to_turn(mv)?;
+            // (And a turn off a wall first: the rest of the rotation is what is left.)
+            let rest = self.room_to_turn(mv)?;
             let index = self.report.moves;
             let target = Move {
-                left: self.counts.0.saturating_add(mv.left),
-                right: self.counts.1.saturating_add(mv.right),
+                left: self.counts.0.saturating_add(rest.left),
+                right: self.counts.1.saturating_add(rest.right),
                 ..*mv
             };
             self.drv.drive_move(index, &target, self.counts)?;

@@ -72,6 +72,9 @@ pub struct LocalizedReport {
     pub start_offset: (f64, f64),
     /// Steps off a wall before a turn that had no room for its drift (`mission::turn_room`).
     pub step_offs: usize,
+    /// Turns off a wall before a step off it (a turn first by a small angle whose drift has
+    /// room, `mission::turn_room`).
+    pub turns_off: usize,
 }
 
 /// Why a localized mission stopped.

@@ -218,6 +218,11 @@ pub fn done_text(r: &LocalizedReport) -> String {
     } else {
         format!("; {} steps off an obstacle to have room to turn", r.step_offs)
     };
+    let step_offs = if r.turns_off == 0 {
+        step_offs
+    } else {
+        format!("{step_offs} ({} of them after a small turn off a wall)", r.turns_off)
+    };
     let (off_mm, off_deg) = r.start_offset;
     format!(
         "isoc send: mission complete (localized): robot found {off_mm:.0} mm, {off_deg:.1}° from the plan's start; {} moves ({} rotations), {} stops with readings, {:.0} s of sensing ({:.2} s, {:.0} bytes a stop) in {}; largest uncertainty ±{:.1} mm{guard}{step_offs}{left_out}{learnt}",
