@@ -24,6 +24,13 @@ fn show(map: &str, mode: Mode, seed: u64, o: &Outcome) {
         o.max_estimate_error_mm,
         o.max_deviation_mm,
     );
+    if let Some(r) = &o.localized {
+        // What the mission did about what it saw: a coverage below the bar is read from here.
+        eprintln!(
+            "  {} pixels the map lacks marked, {} waypoints left out (first {:?}), {} ways around, {} guard stops, {} steps off a wall ({} after a turn off it)",
+            r.marked_px, r.skipped, r.first_skipped, r.detours, r.guard_stops, r.step_offs, r.turns_off
+        );
+    }
 }
 
 /// The three seeds of `map`, or the first `ci` of them outside the slow job ([`seeds`]).

@@ -3,9 +3,13 @@
 //!
 //! # Marking
 //! At a stop, an IR reading that is sure of an obstacle (even 3σ below its value it reads one
-//! within range: [`farthest_mm`]) and whose ray, cast from the estimate on the map, meets no
-//! mapped obstacle within that farthest distance plus the estimate's uncertainty (3σ of
-//! position, 3σ of heading at that reach) and a pixel, sees something the map lacks. The pixel
+//! within range: [`farthest_mm`]) and whose ray, cast on the map from anywhere within the
+//! estimate's uncertainty (origins across 3σ of position sideways, every half pixel, headings
+//! 3σ either side), meets no mapped obstacle within that farthest distance plus the
+//! uncertainty along it (3σ of position, 3σ of heading at that reach) and a pixel, sees
+//! something the map lacks. (With the estimate's ray alone, a table leg of 3 px the true ray
+//! met and the estimate's passed beside was marked: one such pixel on furn_09 left 21
+//! waypoints out.) The pixel
 //! at the distance its value gives is marked occupied ([`unmapped_points`],
 //! [`RangeMap::with_obstacles`]). The filter leaves the readings whose rays meet a mark out of
 //! its updates ([`super::filter`], "Unmapped"): the obstacle neither pulls the estimate nor
@@ -55,14 +59,30 @@ pub fn unmapped_points(
             let a = p.heading_rad - IR_DIRECTIONS_DEG[i].to_radians();
             let slack = GUARD_SIGMAS * (e.spread_mm + (r + far) * e.spread_rad) + map.mm_per_px();
             let reach = r + far + slack;
-            let mapped = map.ray_mm(p.x_mm, p.y_mm, a, reach);
-            if mapped.is_some() {
+            if mapped_within(map, e, a, reach) {
                 return None;
             }
             let d = r + central_mm(m, ir[i]);
             Some((p.x_mm + d * a.cos(), p.y_mm + d * a.sin()))
         })
         .collect()
+}
+
+/// Does a ray at `a` meet a mapped obstacle within `reach_mm` from anywhere within 3σ of the
+/// estimate `e`: origins across 3σ of position sideways every half pixel, headings 3σ either
+/// side and straight (the module notes)?
+fn mapped_within(map: &RangeMap, e: &Estimate, a: f64, reach_mm: f64) -> bool {
+    let p = e.pose;
+    let dh = GUARD_SIGMAS * e.spread_rad;
+    let lateral = GUARD_SIGMAS * e.spread_mm;
+    let step = 0.5 * map.mm_per_px();
+    let n = (lateral / step).ceil() as i32;
+    let (nx, ny) = (-a.sin(), a.cos());
+    (-n..=n).any(|j| {
+        let o = (f64::from(j) * step).clamp(-lateral, lateral);
+        let (x, y) = (p.x_mm + o * nx, p.y_mm + o * ny);
+        [0.0, -dh, dh].iter().any(|&k| map.ray_mm(x, y, a + k, reach_mm).is_some())
+    })
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -237,5 +257,41 @@ mod tests {
         let mut ir2 = [12u16; 9];
         ir2[3] = s.ir_value(Some(55.0)).round() as u16;
         assert!(unmapped_points(&m, &s, &e2, &ir2).is_empty());
+    }
+
+    #[test]
+    fn a_small_mapped_obstacle_beside_the_estimates_ray_is_not_marked() {
+        // A mapped post of 3 × 3 px, its near side 6 mm beside the front-left ray of an estimate
+        // ±3 mm (3σ: 9 mm), 50 mm beyond the rim: a robot within 3σ of the estimate sees it;
+        // the estimate's own ray passes beside it.
+        let base = test_room();
+        let px = base.mm_per_px();
+        let s = SensorModel::KHEPERA3;
+        let e = Estimate {
+            pose: Pose::new(600.0, 750.0, 0.0),
+            spread_mm: 3.0,
+            spread_rad: 0.5f64.to_radians(),
+            wheel_base_mm: 88.0,
+            wheel_ratio: 1.0,
+            ratio_spread: 0.001,
+            travel_noise: 0.001,
+            slip: 0.012,
+        };
+        let a = -IR_DIRECTIONS_DEG[3].to_radians();
+        let (d, n) = ((a.cos(), a.sin()), (-a.sin(), a.cos()));
+        let at = |along: f64, side: f64| {
+            (600.0 + along * d.0 + side * n.0, 750.0 + along * d.1 + side * n.1)
+        };
+        let post: Vec<(f64, f64)> = (0..3)
+            .flat_map(|i| (0..3).map(move |j| (i, j)))
+            .map(|(i, j)| at(115.0 + (f64::from(i) + 0.5) * px, 6.0 + (f64::from(j) + 0.5) * px))
+            .collect();
+        let m = base.with_obstacles(&post).expect("the post is marked in");
+        assert!(m.ray_mm(600.0, 750.0, a, 300.0).is_none(), "the estimate's ray misses it");
+        let mut ir = [12u16; 9];
+        ir[3] = s.ir_value(Some(50.0)).round() as u16;
+        assert!(unmapped_points(&m, &s, &e, &ir).is_empty());
+        // The same reading where nothing is mapped near is still marked.
+        assert_eq!(unmapped_points(&base, &s, &e, &ir).len(), 1);
     }
 }
