@@ -171,7 +171,7 @@ struct Truth<'r, 'w> {
     within: usize,
     worst: f64,
     first: Option<(f64, f64)>,
-    /// The last stops (truth and estimate), printed after a collision with `ISOC_LOC_DEBUG`.
+    /// The last stops (truth and estimate), printed after a collision or a stop with `ISOC_LOC_DEBUG`.
     recent: std::collections::VecDeque<String>,
     /// The true world (width, height, free, mm a pixel), for the clearance in that report.
     world: Option<(usize, usize, Vec<bool>, f64)>,
@@ -305,7 +305,9 @@ pub fn run(case: &Case<'_>) -> Outcome {
         .map_err(|e| e.to_string());
     let (stops, within, worst, first) = (truth.stops, truth.within, truth.worst, truth.first);
     let r = robot.borrow();
-    if std::env::var_os("ISOC_LOC_DEBUG").is_some() && !r.probe.collisions.is_empty() {
+    // The last stops after a collision or a stop ("localization lost", "no room to turn").
+    let failed = !r.probe.collisions.is_empty() || result.is_err();
+    if std::env::var_os("ISOC_LOC_DEBUG").is_some() && failed {
         for line in &truth.recent {
             eprintln!("{line}");
         }
