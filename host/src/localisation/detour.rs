@@ -210,6 +210,20 @@ mod tests {
     use super::*;
     use khepera_protocol::motion::Pose;
 
+    /// An estimate at (600, 750) mm facing +x, `spread_mm` of position, the nominal drive.
+    fn estimate_at_600_750(spread_mm: f64) -> Estimate {
+        Estimate {
+            pose: Pose::new(600.0, 750.0, 0.0),
+            spread_mm,
+            spread_rad: 0.5f64.to_radians(),
+            wheel_base_mm: 88.0,
+            wheel_ratio: 1.0,
+            ratio_spread: 0.001,
+            travel_noise: 0.001,
+            slip: 0.012,
+        }
+    }
+
     #[test]
     fn the_way_around_the_pillar_keeps_the_clearance() {
         // The pillar of the test room spans x 1250-1550 mm, y 500-800 mm.
@@ -231,16 +245,7 @@ mod tests {
     fn a_box_the_map_lacks_is_marked_where_the_sensor_sees_it() {
         let m = test_room();
         let s = SensorModel::KHEPERA3;
-        let e = Estimate {
-            pose: Pose::new(600.0, 750.0, 0.0),
-            spread_mm: 2.0,
-            spread_rad: 0.5f64.to_radians(),
-            wheel_base_mm: 88.0,
-            wheel_ratio: 1.0,
-            ratio_spread: 0.001,
-            travel_noise: 0.001,
-            slip: 0.012,
-        };
+        let e = estimate_at_600_750(2.0);
         // Front-left and front-right read an obstacle 50 mm from the rim; the map has none there.
         let mut ir = [12u16; 9];
         let v = s.ir_value(Some(50.0)).round() as u16;
@@ -267,16 +272,7 @@ mod tests {
         let base = test_room();
         let px = base.mm_per_px();
         let s = SensorModel::KHEPERA3;
-        let e = Estimate {
-            pose: Pose::new(600.0, 750.0, 0.0),
-            spread_mm: 3.0,
-            spread_rad: 0.5f64.to_radians(),
-            wheel_base_mm: 88.0,
-            wheel_ratio: 1.0,
-            ratio_spread: 0.001,
-            travel_noise: 0.001,
-            slip: 0.012,
-        };
+        let e = estimate_at_600_750(3.0);
         let a = -IR_DIRECTIONS_DEG[3].to_radians();
         let (d, n) = ((a.cos(), a.sin()), (-a.sin(), a.cos()));
         let at = |along: f64, side: f64| {
