@@ -85,6 +85,13 @@ impl Grid {
         (self.x0 + (c % self.gw) * self.s, self.y0 + (c / self.gw) * self.s)
     }
 
+    /// The first pixel (column, row) of the cell at grid column `cx`, row `cy` (both in the
+    /// grid): [`Self::origin`] of its index, without a division.
+    #[inline]
+    pub(super) fn origin_at(&self, cx: i32, cy: i32) -> (usize, usize) {
+        (self.x0 + cx as usize * self.s, self.y0 + cy as usize * self.s)
+    }
+
     /// Pixel range `[x0, x1) x [y0, y1)` of cell `c`.
     pub(super) fn bounds(&self, c: usize) -> (i32, i32, i32, i32) {
         let (cx, cy) = self.xy(c);

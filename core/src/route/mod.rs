@@ -410,9 +410,6 @@ impl<'a> Router<'a> {
     ) -> Result<f32, RouteError> {
         out.clear();
         self.stats = RouteStats::default();
-        let (Some(ea), Some(eb)) = (self.entry(cs, a), self.entry(cs, b)) else {
-            return Err(RouteError::EndpointBlocked);
-        };
         // the links and routes kept are those of this space, or none
         let key = cs.cache_key();
         if key.is_some() && key != self.links_key {
@@ -423,13 +420,21 @@ impl<'a> Router<'a> {
         }
         let linked = key.is_some();
         let memo = linked && out.capacity() == MAX_ROUTE_POINTS;
-        if memo {
+        // (a start left of the map has no search start: never the key of a kept route, which
+        // the spurs' kept searches toward the nearest point use, `nearest_kept`)
+        if memo && a.x >= 0.0 {
             if let Some(kept) = self.replay_kept(a, a, b, out) {
                 // the end, which the memo does not keep (room: as for the inner points)
                 let _ = out.push(b);
                 return kept;
             }
         }
+        // (after the memo: it keeps only what a search found, and a search ran from both
+        // endpoints' search starts, which depend on the space and the point alone, so a kept
+        // route's endpoints have them again)
+        let (Some(ea), Some(eb)) = (self.entry(cs, a), self.entry(cs, b)) else {
+            return Err(RouteError::EndpointBlocked);
+        };
         let found = self.route_between(cs, (a, ea), (b, eb), linked, out);
         // routes found by a search (a straight one is cheap to find again)
         if memo && self.stats.searches > 0 {
@@ -534,12 +539,25 @@ impl Links {
     /// furnished 800 x 1000 plan: 7.8 M), nearly all kept: that case is inlined.
     #[inline(always)]
     fn rep<C: Clearance>(grid: &grid::Grid, cs: &C, reps: &mut [u8], c: usize) -> Option<Point> {
+        Self::rep_at(grid, cs, reps, c, || grid.origin(c))
+    }
+
+    /// [`Links::rep`] of cell `c`, whose first pixel `origin` gives (the search knows the
+    /// neighbours' cell coordinates: their origins without a division; the same pixel).
+    #[inline(always)]
+    fn rep_at<C: Clearance>(
+        grid: &grid::Grid,
+        cs: &C,
+        reps: &mut [u8],
+        c: usize,
+        origin: impl FnOnce() -> (usize, usize),
+    ) -> Option<Point> {
         if !reps.is_empty() && c != grid.ca && c != grid.cb {
             match reps[c] {
                 0 => {}
                 NO_REP => return None,
                 v => {
-                    let (x0, y0) = grid.origin(c);
+                    let (x0, y0) = origin();
                     let i = v - 1;
                     let (dx, dy) = (usize::from(i & 15), usize::from(i >> 4));
                     return Some(Point::pixel_centre(x0 + dx, y0 + dy));

@@ -50,7 +50,10 @@ impl Router<'_> {
             }
             st.set(c, if d == DIR_SOURCE { NIB_SOURCE } else { d as u8 + 1 });
             self.stats.expanded += 1;
-            let Some(rc) = Links::rep(&grid, cs, reps, c) else { continue };
+            let (cx, cy) = grid.xy(c);
+            let Some(rc) = Links::rep_at(&grid, cs, reps, c, || grid.origin_at(cx, cy)) else {
+                continue;
+            };
             let to_b = edist(rc, b);
             if goal == Goal::Nearest && to_b < nearest.0 {
                 nearest = (to_b, c, rc);
@@ -65,7 +68,6 @@ impl Router<'_> {
                     return Err(RouteError::Capacity(e));
                 }
             }
-            let (cx, cy) = grid.xy(c);
             if (cx - bx).abs() <= 1 && (cy - by).abs() <= 1 {
                 if let Some(w) = grid.window(rc, b, c, grid.cb) {
                     if let Some(lc) = link_cost(cs, rc, b, w, &mut lpath) {
@@ -115,6 +117,8 @@ impl Router<'_> {
                 _ => None,
             };
             let keep_c = !links.is_empty() && c != grid.ca && c != grid.cb;
+            // c's link states, read once (each direction's two bits are set below as found)
+            let mut c_links = if keep_c { links[c] } else { 0 };
             for (dir, &n) in nbr.iter().enumerate() {
                 if n == usize::MAX {
                     continue;
@@ -123,12 +127,14 @@ impl Router<'_> {
                 if !is_open(state) {
                     continue;
                 }
-                let Some(rn) = Links::rep(&grid, cs, reps, n) else {
+                let (dx, dy) = DIRS[dir];
+                let origin = || grid.origin_at(cx + dx, cy + dy);
+                let Some(rn) = Links::rep_at(&grid, cs, reps, n, origin) else {
                     st.set(n, NIB_BLOCKED);
                     continue;
                 };
                 let keep = keep_c && n != grid.ca && n != grid.cb;
-                let known = if keep { Links::get(links, c, dir) } else { Links::UNKNOWN };
+                let known = if keep { Links::get(&[c_links], 0, dir) } else { Links::UNKNOWN };
                 let lc = match known {
                     Links::CLEAR => Some(edist(rc, rn)),
                     Links::NONE => None,
@@ -155,7 +161,8 @@ impl Router<'_> {
                             }
                         };
                         if keep {
-                            Links::set(links, c, dir, state);
+                            Links::set(core::slice::from_mut(&mut c_links), 0, dir, state);
+                            links[c] = c_links;
                         }
                         lc
                     }
@@ -212,7 +219,9 @@ impl Search<'_> {
     /// stays there until the cell closes: compaction keeps each open cell's best entry).
     #[inline]
     pub(super) fn worth_pushing(&mut self, cell: usize, f: f32) -> bool {
-        let slot = ((cell as u32).wrapping_mul(0x9E37_79B1) >> 24) as usize % self.best.len();
+        // (the table is `BEST_SLOTS` long, a power of two: the remainder is a mask)
+        debug_assert_eq!(self.best.len(), BEST_SLOTS);
+        let slot = ((cell as u32).wrapping_mul(0x9E37_79B1) >> 24) as usize % BEST_SLOTS;
         let e = self.best[slot];
         if (e >> 32) as usize == cell + 1 && f32::from_bits(e as u32) <= f {
             return false;
@@ -233,6 +242,7 @@ impl Search<'_> {
         *w = (*w & !(15 << sh)) | (u64::from(v) << sh);
     }
 
+    #[inline]
     pub(super) fn push(&mut self, e: u64) {
         if self.len >= self.heap.len() {
             return; // callers keep headroom; never reached
@@ -240,15 +250,17 @@ impl Search<'_> {
         let mut i = self.len;
         self.len += 1;
         self.peak = self.peak.max(self.len);
+        // (over the live entries: every index below is under `len`, so no bound is tested)
+        let heap = &mut self.heap[..self.len];
         while i > 0 {
             let p = (i - 1) / 2;
-            if self.heap[p] <= e {
+            if heap[p] <= e {
                 break;
             }
-            self.heap[i] = self.heap[p];
+            heap[i] = heap[p];
             i = p;
         }
-        self.heap[i] = e;
+        heap[i] = e;
     }
 
     pub(super) fn pop(&mut self) -> Option<u64> {
@@ -259,6 +271,8 @@ impl Search<'_> {
         self.len -= 1;
         let e = self.heap[self.len];
         let n = self.len;
+        // (over the entries left: `l < n` and `r < n` are tested, so no bound is)
+        let heap = &mut self.heap[..n];
         let mut i = 0;
         loop {
             let l = 2 * i + 1;
@@ -266,15 +280,15 @@ impl Search<'_> {
                 break;
             }
             let r = l + 1;
-            let c = if r < n && self.heap[r] < self.heap[l] { r } else { l };
-            if self.heap[c] >= e {
+            let c = if r < n && heap[r] < heap[l] { r } else { l };
+            if heap[c] >= e {
                 break;
             }
-            self.heap[i] = self.heap[c];
+            heap[i] = heap[c];
             i = c;
         }
         if n > 0 {
-            self.heap[i] = e;
+            heap[i] = e;
         }
         Some(top)
     }
