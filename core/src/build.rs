@@ -14,6 +14,7 @@ use crate::grid::bitplane::BitPlaneMut;
 use crate::grid::cspace::{Clearance, Space};
 use crate::grid::obstacles::{lend_piece_intervals, PieceIntervals, PIECE_INTERVAL_WORDS};
 use crate::grid::runrows::Plane;
+use crate::lane_memo::{LaneKey, LaneMemo};
 use crate::path::{path_stats, LegKind, Shortfall, Waypoint};
 use crate::route::{RouteError, Router};
 use crate::segments::cut_main_segments;
@@ -70,6 +71,8 @@ pub(crate) struct Buffers<'a> {
     pub(crate) shortfall: Shortfall,
     /// Whether [`Self::saved`] keeps the border laps' hugs ([`crate::completion::laps`]).
     pub(crate) hugs: HugMemo,
+    /// The cuts of lanes kept for the plan ([`crate::lane_memo`]).
+    pub(crate) lanes_kept: LaneMemo<'a>,
 }
 
 /// Which beam a build cuts its lanes from.
@@ -299,8 +302,27 @@ pub(crate) fn cut_lanes(
     cut_lanes_within(scene, bufs, angle, beam, &scene.space)
 }
 
-/// [`cut_lanes`] against `space` (the scene's, or its clearance grown: [`LaneEnds::space`]).
+/// [`cut_lanes`] against `space` (the scene's, or its clearance grown: [`LaneEnds::space`]):
+/// copied from [`Buffers::lanes_kept`] where that cut was kept, else cut (and kept there if
+/// it fits).
 pub(crate) fn cut_lanes_within(
+    scene: &Scene,
+    bufs: &mut Buffers,
+    angle: f32,
+    beam: BeamKind,
+    space: &Space,
+) -> Result<usize, PlanError> {
+    let key = LaneKey { angle, beam, clearance: space.clearance };
+    if let Some(n) = bufs.lanes_kept.get(key, bufs.segs) {
+        return Ok(n);
+    }
+    let n = cut_beam(scene, bufs, angle, beam, space)?;
+    bufs.lanes_kept.put(key, &bufs.segs[..n]);
+    Ok(n)
+}
+
+/// [`cut_lanes_within`]'s cut, made.
+fn cut_beam(
     scene: &Scene,
     bufs: &mut Buffers,
     angle: f32,

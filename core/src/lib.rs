@@ -31,6 +31,7 @@ pub mod completion;
 pub mod error;
 pub mod geometry;
 pub mod grid;
+mod lane_memo;
 mod params;
 mod path;
 pub mod plan;

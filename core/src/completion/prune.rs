@@ -331,6 +331,7 @@ mod tests {
             order_nominal: 64,
             shortfall: Shortfall::default(),
             hugs: crate::completion::hug_memo::HugMemo::Off,
+            lanes_kept: crate::lane_memo::LaneMemo::new(&mut []),
         };
         let length = path.windows(2).map(|p| p[0].p.dist(p[1].p)).sum();
         let built = Built { waypoints: path.len(), length, ..Built::default() };

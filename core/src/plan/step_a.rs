@@ -16,6 +16,7 @@ use crate::grid::flood::{SeedStack, FLOOD_STACK};
 use crate::grid::obstacles::{Obstacles, Run, SurePixels};
 use crate::grid::regions::{extract_region, largest_region, remove_specks};
 use crate::grid::runrows::{Plane, RunRows};
+use crate::lane_memo::LaneMemo;
 use crate::path::Shortfall;
 use crate::route::Router;
 use crate::tour::Item;
@@ -114,6 +115,8 @@ pub(super) fn step_a<'w>(
         made;
     let rw = checked.rw;
     let capacity = border.len();
+    // the pieces' region past the pieces: idle for the plan, it keeps cut lanes
+    let (border, idle) = border.split_at_mut(n_border);
     let router = Router::new(w, h, route)?;
     let mut shortfall = Shortfall::default();
     if border_needed > n_border {
@@ -129,7 +132,7 @@ pub(super) fn step_a<'w>(
         region,
         space: Space { region, obstacles, clearance: checked.clearance },
         ext,
-        border: &border[..n_border],
+        border: &*border,
         r: rw * 0.5,
         b: rw,
         start,
@@ -146,6 +149,7 @@ pub(super) fn step_a<'w>(
         order_nominal: layout.scratch_nominal_words,
         shortfall,
         hugs: HugMemo::Off,
+        lanes_kept: LaneMemo::new(idle),
     };
     Ok((scene, bufs, counts))
 }
@@ -170,7 +174,7 @@ struct Made<'w> {
     n_border: usize,
     /// Boundary pieces the region has (more than `n_border` when they did not fit).
     border_needed: usize,
-    border: &'w [Item],
+    border: &'w mut [Item],
 }
 
 /// Step A's work on bit planes: the map (with the speck filter) into `free_w`, the region into
