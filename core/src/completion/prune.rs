@@ -29,6 +29,45 @@ const PRUNE_MAIN_LEG_WIDTHS: f32 = 4.0;
 /// puts more at stake is not tried.
 const PRUNE_STAKE_PX: usize = 4096;
 
+/// Slots of the table of legs found not clear ([`Blocked`]), after the stake in the order's
+/// scratch (where it has room for them).
+const PRUNE_BLOCKED_SLOTS: usize = 1024;
+
+/// The legs `p`-`q` a pass found not clear: a later pass meets most of the same waypoints
+/// between the same neighbours (the passes after the first exist for the few that a cut
+/// freed), and the clearance test is pure, so a leg found here fails again and its cut is not
+/// tried (nor its stake listed: a cut needs both). Direct-mapped over the legs' end bits, a
+/// slot the four `f32`s' bits (an empty slot is all zero bits, which no kept leg is: its ends
+/// differ, a cut saves length).
+struct Blocked<'s> {
+    slots: &'s mut [u32],
+}
+
+impl Blocked<'_> {
+    fn slot(&self, p: Point, q: Point) -> Option<usize> {
+        let n = self.slots.len() / 4;
+        let bits = [p.x.to_bits(), p.y.to_bits(), q.x.to_bits(), q.y.to_bits()];
+        let h = bits.iter().fold(0x9E37_79B9u32, |h, &b| (h ^ b).wrapping_mul(0x0100_0193));
+        (n > 0).then(|| (h as usize % n) * 4)
+    }
+
+    fn holds(&self, p: Point, q: Point) -> bool {
+        let bits = [p.x.to_bits(), p.y.to_bits(), q.x.to_bits(), q.y.to_bits()];
+        self.slot(p, q).is_some_and(|i| self.slots[i..i + 4] == bits)
+    }
+
+    fn keep(&mut self, p: Point, q: Point) {
+        if let Some(i) = self.slot(p, q) {
+            self.slots[i..i + 4].copy_from_slice(&[
+                p.x.to_bits(),
+                p.y.to_bits(),
+                q.x.to_bits(),
+                q.y.to_bits(),
+            ]);
+        }
+    }
+}
+
 /// The pixels a cut puts at stake, `x | y << 16` each.
 struct Stake<'s> {
     px: &'s mut [u32],
@@ -91,8 +130,12 @@ pub(crate) fn prune(
     // every cut keeps it
     built.goal_sure = true;
     let room = bufs.order_scratch.len().min(PRUNE_STAKE_PX);
-    let (stake_px, _) = bufs.order_scratch.split_at_mut(room);
+    let (stake_px, rest) = bufs.order_scratch.split_at_mut(room);
     let mut stake = Stake { px: stake_px, len: 0 };
+    let table = rest.len().min(4 * PRUNE_BLOCKED_SLOTS);
+    let slots = &mut rest[..table];
+    slots.fill(0);
+    let mut blocked = Blocked { slots };
     for _ in 0..PRUNE_PASSES {
         let mut cuts = 0usize;
         let mut k = 1usize;
@@ -103,10 +146,18 @@ pub(crate) fn prune(
             let saving = p.dist(c) + c.dist(q) - p.dist(q);
             // (the tests have no side effects a cut not made keeps: the clearance test, which
             // fails at most bends a route needs, before the goal's scan of every leg)
+            let clear = |blocked: &mut Blocked| {
+                let clear = scene.space.segment_clear(p, q);
+                if !clear {
+                    blocked.keep(p, q);
+                }
+                clear
+            };
             let cut = (aux || short)
                 && saving >= PRUNE_MIN_SAVING_PX
+                && !blocked.holds(p, q)
                 && at_stake(scene, p, c, q, &mut stake)
-                && scene.space.segment_clear(p, q)
+                && clear(&mut blocked)
                 && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, covered, need);
             if !cut {
                 k += 1;
