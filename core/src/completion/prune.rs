@@ -37,8 +37,8 @@ const PRUNE_BLOCKED_SLOTS: usize = 1024;
 /// between the same neighbours (the passes after the first exist for the few that a cut
 /// freed), and the clearance test is pure, so a leg found here fails again and its cut is not
 /// tried (nor its stake listed: a cut needs both). Direct-mapped over the legs' end bits, a
-/// slot the four `f32`s' bits (an empty slot is all zero bits, which no kept leg is: its ends
-/// differ, a cut saves length).
+/// slot the four `f32`s' bits (an empty slot is all zero bits: the leg from the map's corner to
+/// itself, which is not clear either, as the outside of the map is an obstacle).
 struct Blocked<'s> {
     slots: &'s mut [u32],
 }
