@@ -7,14 +7,15 @@
 //!   accepted (the paper's maps are); anything else is refused rather than read another way.
 //!   `$OUT_DIR/maps.rs` has a module per map with its size, name, obstacle-run count (the core's
 //!   own count, which sizes the workspace as the host sizes it), the runs of its coverable set
-//!   and region and its boundary pieces (`isoc_core::plan::step_a_counts`: the core's Step A
-//!   of the map for the images' robot and parameters, in a host workspace; they size the
-//!   run-length planes and the pieces' region) and bytes.
+//!   and region, of its sure planes and its boundary pieces (`isoc_core::plan::step_a_counts`:
+//!   the core's Step A of the map for the images' robot and parameters, in a host workspace;
+//!   they size the run-length planes and the pieces' region) and bytes.
 //! - `ISOC_MCU_MEMORY`: `mps2` (default: the MPS2 AN385/AN386 boards QEMU models, code in ZBT
 //!   SSRAM1, data in SSRAM2/3, 4 MiB each) or `stm32f405` (1 MiB flash, 128 KiB SRAM, 64 KiB CCM
 //!   holding the stack: the link fails when the statics do not fit).
-//! - `ISOC_MCU_SURE_PLANES`: `1` (default) or `0`: the plan images' workspace without the sure
-//!   planes (`WorkspaceLayout::without_sure_planes`: 101 KiB less for 640 x 640, the same plan
+//! - `ISOC_MCU_SURE_PLANES`: `1` (default: the sure planes as run-length rows,
+//!   `WorkspaceLayout::with_sure_runs`) or `0`: the plan images' workspace without the sure
+//!   planes (`WorkspaceLayout::without_sure_planes`: 12 KiB less for 640 x 640, the same plan
 //!   in about twice the instructions; `map::SURE_PLANES`).
 //!
 //! The `.x` files in `memory/` become `$OUT_DIR/memory.x`, which cortex-m-rt's `link.x` includes.
@@ -24,7 +25,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use isoc_core::grid::bitplane::{plane_words, BitPlane};
-use isoc_core::grid::obstacles::count_obstacle_runs;
+use isoc_core::grid::obstacles::{count_obstacle_runs, SureRuns};
 use isoc_core::plan::{step_a_counts, PlanParams, StepACounts};
 use isoc_core::workspace::{PlaneRuns, Workspace, WorkspaceLayout};
 
@@ -82,6 +83,7 @@ fn main() {
         let runs = count_obstacle_runs(&plane);
         let counts = step_a_of(&plane).unwrap_or_else(|e| fail(&e));
         let (PlaneRuns { coverable, region }, pieces) = (counts.runs, counts.boundary_pieces);
+        let SureRuns { clear, blocked } = counts.sure.unwrap_or_else(|| fail("no sure planes"));
         let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
         let bin = out.join(format!("{stem}.bin"));
         fs::write(&bin, bytes).expect("write the map's plane");
@@ -100,6 +102,9 @@ fn main() {
              \x20   /// Runs of the coverable set and of the region (`isoc_core::plan::step_a_counts`).\n\
              \x20   pub const PLANE_RUNS: isoc_core::workspace::PlaneRuns =\n\
              \x20       isoc_core::workspace::PlaneRuns {{ coverable: {coverable}, region: {region} }};\n\
+             \x20   /// Runs of the sure planes (`isoc_core::plan::step_a_counts`).\n\
+             \x20   pub const SURE_RUNS: isoc_core::grid::obstacles::SureRuns =\n\
+             \x20       isoc_core::grid::obstacles::SureRuns {{ clear: {clear}, blocked: {blocked} }};\n\
              \x20   /// Boundary pieces of the region (`isoc_core::plan::step_a_counts`).\n\
              \x20   pub const BOUNDARY_PIECES: usize = {pieces};\n\
              \x20   /// The free-space plane's little-endian bytes.\n\

@@ -7,9 +7,11 @@
 //! kind: two trees plan identically when their fingerprints are equal line by line. With
 //! `--approach NAME`, only that approach (both objectives).
 //!
-//! `--mcu`: in the Cortex-M images' layout instead of `isoc plan`'s (the lean router, no sure
-//! planes, the lean waypoint output; embedded/README.md): its fingerprints must equal the
-//! default layout's.
+//! `--mcu`: in the Cortex-M images' layout instead of `isoc plan`'s (the lean router, the lean
+//! waypoint output, the coverable set, the region and the sure planes as run-length rows, the
+//! boundary pieces counted; embedded/README.md); with `--no-sure-planes` too, without the sure
+//! planes (the images' `ISOC_MCU_SURE_PLANES=0`): its fingerprints must equal the default
+//! layout's.
 
 use std::time::Instant;
 
@@ -26,6 +28,7 @@ fn main() {
     let mut angle = None;
     let mut fingerprint = false;
     let mut mcu = false;
+    let mut sure = true;
 
     let mut i = 0;
     while i < args.len() {
@@ -51,12 +54,16 @@ fn main() {
                 mcu = true;
                 args.remove(i);
             }
+            "--no-sure-planes" => {
+                sure = false;
+                args.remove(i);
+            }
             _ => i += 1,
         }
     }
     if fingerprint {
         for path in &args {
-            fingerprints(path, mcu, only);
+            fingerprints(path, mcu.then_some(sure), only);
         }
         return;
     }
@@ -74,7 +81,7 @@ fn main() {
             p.set(x as i32, y as i32, px.0[0] >= 128);
         }
         let map = BitPlane::new(w, h, &words).unwrap();
-        let layout = layout_of(&map, mcu);
+        let layout = layout_of(&map, mcu.then_some(sure));
         let mut arena = vec![0u64; layout.arena_words()];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
         let mut params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
@@ -113,7 +120,7 @@ fn fnv(h: u64, v: u32) -> u64 {
 }
 
 /// One fingerprint line per approach and objective of the map at `path` (see the module docs).
-fn fingerprints(path: &str, mcu: bool, only: Option<Approach>) {
+fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) {
     let img = image::open(path).expect("map").to_luma8();
     let (w, h) = (img.width() as usize, img.height() as usize);
     let mut words = vec![0u64; plane_words(w, h)];
@@ -162,16 +169,22 @@ fn fingerprints(path: &str, mcu: bool, only: Option<Approach>) {
     }
 }
 
-/// `isoc plan`'s layout of `map` for a 17 px robot, or (`mcu`) the Cortex-M images' (the
-/// coverable set and the region as run-length rows and the boundary pieces' region, their
-/// counts taken as `embedded/build.rs` takes them: [`step_a_counts`], default parameters).
-fn layout_of(map: &BitPlane, mcu: bool) -> WorkspaceLayout {
+/// `isoc plan`'s layout of `map` for a 17 px robot, or (`mcu`: `Some(sure planes)`) the
+/// Cortex-M images' (the coverable set, the region and the sure planes as run-length rows and
+/// the boundary pieces' region, their counts taken as `embedded/build.rs` takes them:
+/// [`step_a_counts`], default parameters).
+fn layout_of(map: &BitPlane, mcu: Option<bool>) -> WorkspaceLayout {
     let layout = WorkspaceLayout::for_map(map.width(), map.height(), 17.0);
-    if mcu {
+    if let Some(sure) = mcu {
         let mut arena = vec![0u64; layout.arena_words()];
         let mut ws = Workspace::new(&layout, &mut arena).unwrap();
         let counts = step_a_counts(map, &PlanParams::default(), &mut ws).expect("Step A");
-        let lean = layout.with_lean_router().without_sure_planes().with_lean_waypoints();
+        let lean = layout.with_lean_router().with_lean_waypoints();
+        let lean = if sure {
+            lean.with_sure_runs(counts.sure.expect("the host layout's sure planes"))
+        } else {
+            lean.without_sure_planes()
+        };
         // Step A builds the run planes as two bit planes in the order scratch: where it is
         // smaller (the larger furnished maps), the planes stay bits (no Cortex-M image plans
         // those maps)

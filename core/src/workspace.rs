@@ -11,7 +11,7 @@
 //! | `FreePlane` | [`WorkspaceLayout::plane_words`] | the map (speck-filtered), then the coverable set |
 //! | `RegionPlane` | the same | the speck filter's marks, then the region being covered |
 //! | (either, [`WorkspaceLayout::with_run_planes`]) | [`crate::grid::runrows::run_rows_words`] of the map's runs | the coverable set / the region as run-length rows (Step A builds both as bits in `Scratch`) |
-//! | `CoverPlane` | the same | the c-space, the region's robust pixels, the boundary trace's marks, then the covered area |
+//! | `CoverPlane` | the same | the speck filter's marks ([`WorkspaceLayout::with_sure_runs`]: then each sure plane as bits before it is encoded), the c-space, the region's robust pixels, the boundary trace's marks, then the covered area |
 //! | `Router` | [`WorkspaceLayout::route_words`] | the router's coarse grid, best table and heap; the links and routes it keeps for the plan |
 //! | `Items` | [`WorkspaceLayout::items`] [`Item`]s | main segments, then completion items |
 //! | `BoundaryPieces` | [`WorkspaceLayout::boundary_pieces`] [`Item`]s | the region's boundary pieces |
@@ -20,7 +20,7 @@
 //! | `RowExtents` | one [`RowSpan`] per row | the region's row extents |
 //! | `ObstacleIndex` | [`crate::grid::obstacles::obstacle_index_words`] `u32`s | where each row's obstacle runs start, and each 64 px block of a row |
 //! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] [`Run`]s | the obstacle runs |
-//! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]) |
+//! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s ([`WorkspaceLayout::with_sure_runs`]: [`crate::grid::obstacles::sure_run_words`] of the map's runs) | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]), as bits or run-length rows, and their coarse plane |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
 //! The `Scratch` region holds the order of up to [`WorkspaceLayout::items`] items with its cost
@@ -38,8 +38,9 @@
 //! by run), [`WorkspaceLayout::with_lean_waypoints`] (an output of one build, a third of the
 //! default: `auto` builds its winner again instead of keeping a copy of it) and
 //! [`WorkspaceLayout::with_run_planes`] (the coverable set and the region as run-length rows:
-//! 640 x 640, 03_001, 88 720 B less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces'
-//! region to the map's count. The counts of the last two come from the map, exactly:
+//! 640 x 640, 03_001, 88 720 B less) and [`WorkspaceLayout::with_sure_runs`] (the sure planes so:
+//! 85 304 B less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces' region to the
+//! map's count. The counts of the last three come from the map, exactly:
 //! [`crate::plan::step_a_counts`] runs Step A on the host (`embedded/build.rs` does so).
 //!
 //! # Stack
@@ -86,7 +87,7 @@ use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
-use crate::grid::obstacles::{obstacle_index_words, sure_words, Run};
+use crate::grid::obstacles::{obstacle_index_words, sure_run_words, sure_words, Run, SureRuns};
 use crate::grid::runrows::run_rows_words;
 use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
@@ -229,6 +230,9 @@ pub struct WorkspaceLayout {
     /// The coverable set and the region kept as run-length rows of these many runs
     /// ([`Self::with_run_planes`]), not as bit planes (`None`: bit planes).
     pub plane_runs: Option<PlaneRuns>,
+    /// The sure pixels' planes kept as run-length rows of these many runs
+    /// ([`Self::with_sure_runs`]), not as bit planes (`None`: bit planes).
+    pub sure_runs: Option<SureRuns>,
 }
 
 /// Runs of the planes a controller keeps as run-length rows
@@ -292,6 +296,7 @@ impl WorkspaceLayout {
             sure_planes: true,
             keep_best_path: true,
             plane_runs: None,
+            sure_runs: None,
         }
     }
 
@@ -328,6 +333,18 @@ impl WorkspaceLayout {
     /// words. The same plans, in a few more instructions (a pixel found among its row's runs).
     pub const fn with_run_planes(self, runs: PlaneRuns) -> WorkspaceLayout {
         WorkspaceLayout { plane_runs: Some(runs), ..self }
+    }
+
+    /// This layout with the sure pixels' planes as run-length rows of `runs` runs (a
+    /// controller's: 640 x 640, 03_001, 103 680 -> 18 376 B), counted from the map by
+    /// [`crate::plan::step_a_counts`]. Step A builds each plane as bits in the covered-area
+    /// plane (idle between the speck filter and the c-space), then encodes it
+    /// ([`crate::grid::obstacles::SurePixels::build_runs`]); a map with more runs than these
+    /// fails the plan with the capacity error of [`Buffer::SurePlanes`]. The same plans, in a
+    /// few more instructions (a row's squares found among its runs). No effect without the sure
+    /// planes ([`Self::without_sure_planes`]).
+    pub const fn with_sure_runs(self, runs: SureRuns) -> WorkspaceLayout {
+        WorkspaceLayout { sure_runs: Some(runs), ..self }
     }
 
     /// This layout with room for exactly `pieces` boundary pieces (a controller's, counted from
@@ -380,7 +397,10 @@ impl WorkspaceLayout {
             Buffer::RowExtents => self.height * core::mem::size_of::<RowSpan>(),
             Buffer::ObstacleIndex => obstacle_index_words(self.width, self.height) * 4,
             Buffer::ObstacleRuns => self.obstacle_runs * core::mem::size_of::<Run>(),
-            Buffer::SurePlanes if self.sure_planes => sure_words(self.width, self.height) * 8,
+            Buffer::SurePlanes if self.sure_planes => match self.sure_runs {
+                Some(runs) => sure_run_words(self.width, self.height, runs) * 8,
+                None => sure_words(self.width, self.height) * 8,
+            },
             Buffer::Scratch => self.scratch_words * 4,
             _ => 0,
         }

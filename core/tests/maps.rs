@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use isoc_core::error::Buffer;
 use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use isoc_core::grid::obstacles::SureRuns;
 use isoc_core::plan::{plan, step_a_counts, Approach, PlanError, PlanParams, Waypoint};
 use isoc_core::workspace::{Needs, PlaneRuns, Workspace, WorkspaceLayout};
 
@@ -423,11 +424,12 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
 
 #[test]
 fn the_controller_layout_plans_the_same_paths() {
-    // the Cortex-M images' layout (embedded/): the lean router, no sure planes (every
-    // clearance test measured run by run), an output of one build (`auto` keeps no copy of its
-    // best path and builds the winner again), the coverable set and the region as run-length
-    // rows and the boundary pieces' region as many as the map has (both counted by the core's
-    // Step A): the same waypoints, bit for bit, by length and with turns priced
+    // the Cortex-M images' layout (embedded/): the lean router, the sure planes as run-length
+    // rows or none (every clearance test measured run by run), an output of one build (`auto`
+    // keeps no copy of its best path and builds the winner again), the coverable set and the
+    // region as run-length rows and the boundary pieces' region as many as the map has (all
+    // counted by the core's Step A): the same waypoints, bit for bit, by length and with turns
+    // priced
     for name in ["02_001__120x222.png", "02_003__300x300.png"] {
         let (w, h, words) = load(&maps_dir().join(name));
         let full = WorkspaceLayout::for_map(w, h, 17.0);
@@ -439,21 +441,29 @@ fn the_controller_layout_plans_the_same_paths() {
         };
         let (runs, pieces) = (counts.runs, counts.boundary_pieces);
         assert!(pieces > 0 && pieces <= full.boundary_pieces, "{name}: {pieces} pieces");
+        let sure = counts.sure.unwrap();
         let lean = full
             .with_lean_router()
-            .without_sure_planes()
             .with_lean_waypoints()
             .with_run_planes(runs)
             .with_boundary_pieces(pieces);
-        assert!(lean.bytes() < full.bytes() && lean.max_waypoints < full.max_waypoints);
-        assert!(!lean.keep_best_path && lean.region_bytes(Buffer::SurePlanes) == 0);
+        let measured = lean.without_sure_planes();
+        let sure_runs = lean.with_sure_runs(sure);
+        assert!(measured.bytes() < full.bytes() && measured.max_waypoints < full.max_waypoints);
+        assert!(!measured.keep_best_path && measured.region_bytes(Buffer::SurePlanes) == 0);
         let plane = full.region_bytes(Buffer::RegionPlane);
         // the runs, in fewer bytes than the bit planes
-        assert!(lean.region_bytes(Buffer::RegionPlane) < plane, "{name}: {runs:?}");
-        assert!(lean.region_bytes(Buffer::FreePlane) < plane, "{name}: {runs:?}");
-        for (approach, turn_cost) in
-            [(Approach::Auto, 0.0), (Approach::Auto, 5.8), (Approach::AutoQuick, 0.0)]
-        {
+        assert!(measured.region_bytes(Buffer::RegionPlane) < plane, "{name}: {runs:?}");
+        assert!(measured.region_bytes(Buffer::FreePlane) < plane, "{name}: {runs:?}");
+        let sure_bits = full.region_bytes(Buffer::SurePlanes);
+        assert!(sure_runs.region_bytes(Buffer::SurePlanes) < sure_bits / 2, "{name}: {sure:?}");
+        for (approach, turn_cost, lean) in [
+            (Approach::Auto, 0.0, measured),
+            (Approach::Auto, 5.8, measured),
+            (Approach::AutoQuick, 0.0, measured),
+            (Approach::Auto, 0.0, sure_runs),
+            (Approach::Auto, 5.8, sure_runs),
+        ] {
             let params =
                 PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
             let a = plan_words(w, h, words.clone(), &params, &full);
@@ -499,6 +509,25 @@ fn run_planes_short_of_the_maps_runs_are_a_capacity_error() {
     }
     // exactly the counted runs plan
     let exact = full.with_run_planes(runs);
+    assert!(plan_words(w, h, words.clone(), &PlanParams::default(), &exact).result.is_ok());
+
+    // the sure planes' runs likewise: the capacity error of their region
+    let sure = step_a_counts(&map, &PlanParams::default(), &mut ws).unwrap().sure.unwrap();
+    for short in
+        [SureRuns { clear: sure.clear - 2, ..sure }, SureRuns { blocked: sure.blocked - 2, ..sure }]
+    {
+        let layout = full.with_sure_runs(short);
+        let planned = plan_words(w, h, words.clone(), &PlanParams::default(), &layout);
+        match planned.result {
+            Err(PlanError::Capacity(e)) => {
+                assert_eq!(e.buffer, Buffer::SurePlanes);
+                assert_eq!(e.capacity, layout.region_bytes(Buffer::SurePlanes) / 8);
+                assert!(e.needed > e.capacity);
+            }
+            other => panic!("{short:?}: {other:?}"),
+        }
+    }
+    let exact = full.with_sure_runs(sure);
     assert!(plan_words(w, h, words, &PlanParams::default(), &exact).result.is_ok());
 }
 

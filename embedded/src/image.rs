@@ -56,16 +56,18 @@ macro_rules! plan_image {
 
         /// `isoc plan`'s workspace for this map, lean: sized for it, its obstacle runs
         /// counted, the router lean (it keeps no links nor routes), an output of one build
-        /// (`auto` builds its winner again), and with `ISOC_MCU_SURE_PLANES=0` no sure planes
-        /// (every clearance test measured), the coverable set and the region as run-length rows
-        /// (their runs counted by `build.rs`), the boundary pieces' region as many as the map
-        /// has (counted there too): the same plan in less RAM and more instructions.
+        /// (`auto` builds its winner again), the sure planes as run-length rows, or with
+        /// `ISOC_MCU_SURE_PLANES=0` none (every clearance test measured), the coverable set and
+        /// the region as run-length rows (their runs, and the sure planes', counted by
+        /// `build.rs`), the boundary pieces' region as many as the map has (counted there too):
+        /// the same plan in less RAM and more instructions.
         const LEAN: WorkspaceLayout =
             WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX)
                 .with_obstacle_runs(m::RUNS)
                 .with_lean_router()
                 .with_lean_waypoints()
                 .with_run_planes(m::PLANE_RUNS)
+                .with_sure_runs(m::SURE_RUNS)
                 .with_boundary_pieces(m::BOUNDARY_PIECES);
         const LAYOUT: WorkspaceLayout =
             if isoc_mcu::map::SURE_PLANES { LEAN } else { LEAN.without_sure_planes() };

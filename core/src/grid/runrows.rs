@@ -130,6 +130,41 @@ impl<'a> RunRows<'a> {
         bits
     }
 
+    /// Whether a pixel of `lo..hi` of row `y` is set (`lo < hi`).
+    #[inline]
+    pub fn any_in(&self, y: usize, lo: usize, hi: usize) -> bool {
+        let row = self.row(y);
+        let i = row.partition_point(|&r| (r >> 16) as usize <= lo);
+        row.get(i).is_some_and(|&r| ((r & 0xffff) as usize) < hi)
+    }
+
+    /// The first and the last pixel of `lo..hi` of row `y` that is not set (`lo < hi`), or
+    /// `None` when all are. The runs are maximal (two runs of a row never touch), so the end of
+    /// the run holding `lo` is not set, nor is the pixel before the run holding `hi - 1`.
+    #[inline]
+    pub fn unset_span(&self, y: usize, lo: usize, hi: usize) -> Option<(usize, usize)> {
+        let row = self.row(y);
+        let i = row.partition_point(|&r| (r >> 16) as usize <= lo);
+        let first = match row.get(i) {
+            Some(&r) if (r & 0xffff) as usize <= lo => {
+                let end = (r >> 16) as usize;
+                if end >= hi {
+                    return None; // one run holds all of them
+                }
+                end
+            }
+            _ => lo,
+        };
+        let last = hi - 1;
+        let j = i + row[i..].partition_point(|&r| (r >> 16) as usize <= last);
+        let last = match row.get(j) {
+            // the run starts after `lo` (else it would hold all of them: returned above)
+            Some(&r) if (r & 0xffff) as usize <= last => (r & 0xffff) as usize - 1,
+            _ => last,
+        };
+        Some((first, last))
+    }
+
     /// Where the runs are (the router's cache key: the memory does not change while it lives).
     pub fn identity(&self) -> usize {
         self.runs.as_ptr() as usize

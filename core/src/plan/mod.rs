@@ -25,6 +25,7 @@ mod step_a;
 mod validate;
 
 use crate::grid::bitplane::BitPlane;
+use crate::grid::obstacles::SureRuns;
 use crate::grid::runrows::{count_runs, Plane};
 use crate::workspace::{PlaneRuns, Workspace};
 
@@ -61,6 +62,9 @@ pub struct StepACounts {
     /// Boundary pieces of the region
     /// ([`crate::workspace::WorkspaceLayout::with_boundary_pieces`]).
     pub boundary_pieces: usize,
+    /// Runs of the sure pixels' planes ([`crate::workspace::WorkspaceLayout::with_sure_runs`];
+    /// `None` when `ws`'s layout has no sure planes).
+    pub sure: Option<SureRuns>,
 }
 
 /// [`StepACounts`] of `map` with `params`: Step A in `ws` (a workspace for the map: the host's
@@ -82,6 +86,7 @@ pub fn step_a_counts(
     Ok(StepACounts {
         runs: PlaneRuns { coverable: runs(&scene.coverable), region: runs(&scene.region) },
         boundary_pieces,
+        sure: scene.space.obstacles.sure_runs(),
     })
 }
 

@@ -76,6 +76,7 @@ pub(super) fn step_a<'w>(
     } = ws;
     let parts = Parts {
         sure_planes: layout.sure_planes,
+        sure_runs: layout.sure_runs.is_some(),
         boundary,
         rows,
         obstacle_index,
@@ -153,6 +154,8 @@ pub(super) fn step_a<'w>(
 /// The regions Step A writes beside the free and region planes.
 struct Parts<'w> {
     sure_planes: bool,
+    /// The sure planes as run-length rows (built as bits in the cover plane first).
+    sure_runs: bool,
     boundary: &'w mut [Item],
     rows: &'w mut [RowSpan],
     obstacle_index: &'w mut [u32],
@@ -189,7 +192,8 @@ fn bit_planes<'w>(
 ) -> Result<Made<'w>, PlanError> {
     let Checked { w, h, rw, clearance, .. } = *checked;
     let pw = plane_words(w, h);
-    let Parts { sure_planes, boundary, rows, obstacle_index, obstacle_runs, sure } = parts;
+    let Parts { sure_planes, sure_runs, boundary, rows, obstacle_index, obstacle_runs, sure } =
+        parts;
 
     // the map (with the speck filter) and the configuration space
     free_w.copy_from_slice(&map.words()[..pw]);
@@ -213,9 +217,14 @@ fn bit_planes<'w>(
     // the obstacles as runs: the exact geometry every piece of path is checked against
     let mut obstacles = Obstacles::build(&free, obstacle_index, obstacle_runs)?;
     // ... and the sure pixels, which settle most tests of that geometry without measuring
-    // (unless the layout leaves them out: the same answers, measured)
+    // (unless the layout leaves them out: the same answers, measured); as run-length rows, each
+    // built as bits in the cover plane first (idle from the speck filter to the c-space)
     if sure_planes {
-        obstacles.set_sure(SurePixels::build(&free, clearance, sure)?);
+        obstacles.set_sure(if sure_runs {
+            SurePixels::build_runs(&free, clearance, sure, cover_w)?
+        } else {
+            SurePixels::build(&free, clearance, sure)?
+        });
     }
     let mut cs_m = plane_mut(w, h, &mut *cover_w)?;
     if build_cspace(&free, clearance, &mut cs_m) == 0 {

@@ -60,7 +60,7 @@ impl<'a> Obstacles<'a> {
         } else {
             BitPlane::new(0, 0, &[])?
         };
-        let sure = SurePixels::from_planes(clear, own.blocked, coarse, r);
+        let sure = SurePixels::from_planes(clear.into(), own.blocked, coarse, r);
         Some(Obstacles { sure: Some(sure), ..*self })
     }
 

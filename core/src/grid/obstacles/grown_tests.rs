@@ -8,6 +8,7 @@ use super::super::sure_tests::{rooms, segments, sure_of};
 use super::super::tests::{build, Rng};
 use super::super::*;
 use crate::grid::bitplane::plane_words;
+use crate::grid::runrows::Plane;
 use std::vec;
 use std::vec::Vec;
 
@@ -26,7 +27,11 @@ fn grown_planes_are_the_sure_planes_of_their_radius() {
         let mut coarse = vec![0u64; coarse_words(w, h)];
         let grown = own.with_grown_sure(r + grow, &mut cw, &mut coarse).unwrap();
         let got = grown.sure.unwrap();
-        assert_eq!(got.clear.words(), want.clear.words(), "clear, r {r} + {grow}");
+        let bits = |p: Plane<'_>| match p {
+            Plane::Bits(b) => b.words().to_vec(),
+            Plane::Runs(_) => panic!("run-length rows"),
+        };
+        assert_eq!(bits(got.clear), bits(want.clear), "clear, r {r} + {grow}");
         assert_eq!(got.coarse.words(), want.coarse.words(), "coarse, r {r} + {grow}");
         assert_eq!(got.radius(), want.radius());
         // the blocked plane is the own radius's: within the grown one's

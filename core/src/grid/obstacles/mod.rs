@@ -40,8 +40,10 @@ use crate::grid::morph::{for_each_run_by, last_word_mask};
 
 mod grown;
 mod sure;
+mod sure_runs;
 pub use sure::{sure_words, SurePixels, SURE_MARGIN_PX};
 use sure::{Grouping, Verdict, Walk};
+pub use sure_runs::{sure_run_words, SureRuns};
 
 /// Most blocked intervals gathered for one piece of a line in [`Obstacles::free_intervals`];
 /// a piece with more is halved (down to [`MIN_PIECE_PX`]).
@@ -178,6 +180,12 @@ impl<'a> Obstacles<'a> {
         Obstacles { sure: Some(sure), ..self }
     }
 
+    /// The runs of the sure pixels' planes ([`SurePixels::runs`]), if these obstacles have
+    /// them: what a controller's layout counts ([`crate::plan::step_a_counts`]).
+    pub fn sure_runs(&self) -> Option<SureRuns> {
+        self.sure.as_ref().map(SurePixels::runs)
+    }
+
     /// [`Self::with_sure`] in place.
     pub(crate) fn set_sure(&mut self, sure: SurePixels<'a>) {
         self.sure = Some(sure);
@@ -196,7 +204,7 @@ impl<'a> Obstacles<'a> {
     /// Where the runs are in memory, and how many (with the sure planes' address): what
     /// [`crate::grid::cspace::Clearance::cache_key`] tells spaces apart by.
     pub fn identity(&self) -> usize {
-        let sure = self.sure.map_or(0, |s| s.clear.words().as_ptr() as usize);
+        let sure = self.sure.map_or(0, |s| s.clear.identity());
         (self.runs.as_ptr() as usize ^ self.runs.len().rotate_left(40)) ^ sure.rotate_left(20)
     }
 

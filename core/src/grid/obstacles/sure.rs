@@ -24,11 +24,15 @@
 //!
 //! # Memory
 //! Two bit planes of the map and the coarse plane, in caller memory ([`sure_words`]): 101.3 KiB
-//! for a 640 x 640 map, 7.2 KiB for 120 x 222, 3.9 MiB for 4000 x 4000.
+//! for a 640 x 640 map, 7.2 KiB for 120 x 222, 3.9 MiB for 4000 x 4000. A controller keeps
+//! the two planes as run-length rows instead ([`SurePixels::build_runs`], `sure_runs.rs`: a few
+//! runs a row; 640 x 640, 03_001: 1 174 and 1 817 runs, 18 376 B with the coarse plane), the same
+//! pixels.
 
 use crate::error::{Buffer, CapacityError};
 use crate::grid::bitplane::{plane_words, words_per_row, BitPlane, BitPlaneMut};
 use crate::grid::morph::{erode_free, Disc};
+use crate::grid::runrows::Plane;
 
 use super::{Obstacles, BLOCK_PX};
 
@@ -134,7 +138,8 @@ pub(crate) fn patch_reach(r: f64) -> usize {
 const PATCH_SPAN_REACHES: usize = 4;
 
 /// One row of the squares a segment touches.
-enum Row {
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Row {
     Clear,
     Blocked,
     /// The first and last square that is not sure clear.
@@ -145,8 +150,10 @@ enum Row {
 /// docs).
 #[derive(Clone, Copy, Debug)]
 pub struct SurePixels<'a> {
-    pub(super) clear: BitPlane<'a>,
-    pub(super) blocked: BitPlane<'a>,
+    /// The sure clear pixels: bits, or run-length rows ([`Self::build_runs`]).
+    pub(super) clear: Plane<'a>,
+    /// The sure blocked pixels: bits, or run-length rows.
+    pub(super) blocked: Plane<'a>,
     /// Blocks of [`COARSE_PX`] x [`COARSE_PX`] pixels all sure clear: a long segment skips
     /// their rows without a look at its squares.
     pub(super) coarse: BitPlane<'a>,
@@ -172,45 +179,29 @@ impl<'a> SurePixels<'a> {
         let (cw, rest) = words[..needed].split_at_mut(pw);
         let (bw, gwords) = rest.split_at_mut(pw);
         let misfit = CapacityError { buffer: Buffer::SurePlanes, needed, capacity: 0 };
-        let m = SURE_MARGIN_PX as f32;
         {
             // (both planes are `pw` words: they always fit)
             let mut clear = BitPlaneMut::new(w, h, &mut *cw).ok_or(misfit)?;
-            erode_free(free, &Disc::squares(r + m), &mut clear);
+            clear_into(free, r, &mut clear);
             let mut blocked = BitPlaneMut::new(w, h, &mut *bw).ok_or(misfit)?;
-            // the c-space at the smaller radius, inverted (a radius at or below zero marks
-            // nothing: sure blocked then stays empty)
-            let rb = (f64::from(r) - SURE_MARGIN_PX - HALF_DIAGONAL_PX) as f32;
-            if rb > 0.0 {
-                erode_free(free, &Disc::clearance(rb), &mut blocked);
-                let mask = crate::grid::morph::last_word_mask(w);
-                let n = words_per_row(w);
-                for y in 0..h {
-                    let row = blocked.row_mut(y);
-                    for v in row.iter_mut() {
-                        *v = !*v;
-                    }
-                    row[n - 1] &= mask;
-                }
-            } else {
-                blocked.clear();
-            }
+            blocked_into(free, r, &mut blocked);
             let mut coarse = BitPlaneMut::new(gw, gh, &mut *gwords).ok_or(misfit)?;
             fill_coarse(&clear.view(), &mut coarse);
         }
         Ok(SurePixels {
-            clear: BitPlane::new(w, h, cw).ok_or(misfit)?,
-            blocked: BitPlane::new(w, h, bw).ok_or(misfit)?,
+            clear: Plane::Bits(BitPlane::new(w, h, cw).ok_or(misfit)?),
+            blocked: Plane::Bits(BitPlane::new(w, h, bw).ok_or(misfit)?),
             coarse: BitPlane::new(gw, gh, gwords).ok_or(misfit)?,
             r: f64::from(r),
             reach: patch_reach(f64::from(r)),
         })
     }
 
-    /// Planes made elsewhere for radius `r` (`grown.rs`: they must keep the definitions).
+    /// Planes made elsewhere for radius `r` (`grown.rs`, `sure_runs.rs`: they must keep the
+    /// definitions).
     pub(super) fn from_planes(
-        clear: BitPlane<'a>,
-        blocked: BitPlane<'a>,
+        clear: Plane<'a>,
+        blocked: Plane<'a>,
         coarse: BitPlane<'a>,
         r: f32,
     ) -> SurePixels<'a> {
@@ -371,12 +362,16 @@ impl<'a> SurePixels<'a> {
     }
 
     /// The squares `c0..=c1` of row `y`: all sure clear, one sure blocked, or the first and
-    /// last that are not sure clear.
+    /// last that are not sure clear. Bit planes here; run-length rows (or a grown bit plane
+    /// beside them) in [`row_scan_planes`], not inlined.
     #[inline]
-    fn row_scan(&self, y: usize, c0: usize, c1: usize) -> Row {
-        let at = y * self.clear.stride();
+    pub(super) fn row_scan(&self, y: usize, c0: usize, c1: usize) -> Row {
+        let (Plane::Bits(clear), Plane::Bits(blocked)) = (&self.clear, &self.blocked) else {
+            return row_scan_planes(&self.clear, &self.blocked, y, c0, c1);
+        };
+        let at = y * clear.stride();
         let (w0, w1) = (at + c0 / 64, at + c1 / 64);
-        let (clear, blocked) = (&self.clear.words()[w0..=w1], &self.blocked.words()[w0..=w1]);
+        let (clear, blocked) = (&clear.words()[w0..=w1], &blocked.words()[w0..=w1]);
         if w0 == w1 {
             // one word (most segments' rows)
             let mask = (u64::MAX << (c0 % 64)) & (u64::MAX >> (63 - c1 % 64));
@@ -414,6 +409,74 @@ impl<'a> SurePixels<'a> {
             Some(f) => Row::Open(f, last),
         }
     }
+}
+
+/// The sure clear pixels of `free` at radius `r` into `out` (a plane of the map's size): the
+/// obstacle squares and the outside dilated by [`Disc::squares`] of `r` plus the margin.
+pub(super) fn clear_into(free: &BitPlane, r: f32, out: &mut BitPlaneMut) {
+    erode_free(free, &Disc::squares(r + SURE_MARGIN_PX as f32), out);
+}
+
+/// The sure blocked pixels of `free` at radius `r` into `out`: the c-space at the smaller
+/// radius, inverted (a radius at or below zero marks nothing: sure blocked then stays empty).
+pub(super) fn blocked_into(free: &BitPlane, r: f32, out: &mut BitPlaneMut) {
+    let (w, h) = (free.width(), free.height());
+    let rb = (f64::from(r) - SURE_MARGIN_PX - HALF_DIAGONAL_PX) as f32;
+    if rb > 0.0 {
+        erode_free(free, &Disc::clearance(rb), out);
+        let mask = crate::grid::morph::last_word_mask(w);
+        let n = words_per_row(w);
+        for y in 0..h {
+            let row = out.row_mut(y);
+            for v in row.iter_mut() {
+                *v = !*v;
+            }
+            row[n - 1] &= mask;
+        }
+    } else {
+        out.clear();
+    }
+}
+
+/// [`SurePixels::row_scan`] over planes either of which may be run-length rows (the same
+/// answer as over their bits). Not inlined: the walk keeps one call here beside the bit
+/// planes' scan.
+#[inline(never)]
+fn row_scan_planes(clear: &Plane, blocked: &Plane, y: usize, c0: usize, c1: usize) -> Row {
+    let blocked = match blocked {
+        Plane::Runs(b) => b.any_in(y, c0, c1 + 1),
+        Plane::Bits(b) => (c0 / 64..=c1 / 64).any(|wi| b.row(y)[wi] & span_mask(wi, c0, c1) != 0),
+    };
+    if blocked {
+        return Row::Blocked;
+    }
+    let open = match clear {
+        Plane::Runs(c) => c.unset_span(y, c0, c1 + 1),
+        Plane::Bits(c) => {
+            let row = c.row(y);
+            let open = |wi: usize| !row[wi] & span_mask(wi, c0, c1);
+            let first = (c0 / 64..=c1 / 64).find(|&wi| open(wi) != 0);
+            first.map(|f| {
+                let l = (f..=c1 / 64).rev().find(|&wi| open(wi) != 0).unwrap_or(f);
+                (
+                    f * 64 + open(f).trailing_zeros() as usize,
+                    l * 64 + 63 - open(l).leading_zeros() as usize,
+                )
+            })
+        }
+    };
+    match open {
+        None => Row::Clear,
+        Some((f, l)) => Row::Open(f, l),
+    }
+}
+
+/// The bits of word `wi` of a row that fall in pixels `c0..=c1`.
+#[inline]
+fn span_mask(wi: usize, c0: usize, c1: usize) -> u64 {
+    let lo = if wi == c0 / 64 { u64::MAX << (c0 % 64) } else { u64::MAX };
+    let hi = if wi == c1 / 64 { u64::MAX >> (63 - c1 % 64) } else { u64::MAX };
+    lo & hi
 }
 
 impl Obstacles<'_> {

@@ -1,0 +1,106 @@
+//! The sure pixels kept as run-length rows, for a controller.
+//!
+//! The sure clear and sure blocked planes are built once, in Step A, and only read from then on
+//! (the exact test's index, [`SurePixels`]); like the region and the coverable set they are a
+//! few runs a row (640 x 640, 03_001: 2 x 51 200 B as bits; 1 174 and 1 817 runs, 17 096 B with
+//! their row starts, as runs). [`SurePixels::build_runs`] builds each plane as bits in a
+//! plane the caller lends (Step A: the covered-area plane, idle between the speck filter and
+//! the c-space), then encodes it ([`RunRows::encode`]); the coarse plane stays bits (1.3 KiB
+//! for 640 x 640). A row's scan answers from the runs as from the bits
+//! ([`RunRows::any_in`], [`RunRows::unset_span`]), so every test answers the same.
+//!
+//! The runs are counted from the map ([`crate::plan::step_a_counts`]): a map with more than the
+//! layout counted fails with the capacity error of [`Buffer::SurePlanes`], never a wrong
+//! answer.
+
+use crate::error::{Buffer, CapacityError};
+use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
+use crate::grid::runrows::{count_runs, run_rows_words, Plane, RunRows};
+
+use super::sure::{blocked_into, clear_into, coarse_words, fill_coarse, COARSE_PX};
+use super::SurePixels;
+
+/// Runs of the two sure planes of a map ([`crate::plan::step_a_counts`] counts them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SureRuns {
+    /// Runs of the sure clear plane.
+    pub clear: usize,
+    /// Runs of the sure blocked plane.
+    pub blocked: usize,
+}
+
+/// `u64` words the sure pixels of a `width` x `height` map take as run-length rows of `runs`:
+/// the coarse plane, then the clear and the blocked plane's rows.
+pub const fn sure_run_words(width: usize, height: usize, runs: SureRuns) -> usize {
+    coarse_words(width, height)
+        + run_rows_words(height, runs.clear)
+        + run_rows_words(height, runs.blocked)
+}
+
+impl<'a> SurePixels<'a> {
+    /// The sure pixels of `free` at clearance radius `r`, as [`Self::build`] makes them, kept
+    /// as run-length rows in `words` ([`sure_run_words`] of the map's runs): each plane built
+    /// as bits in `temp` (a plane of the map's size, overwritten) and encoded. A capacity error
+    /// of [`Buffer::SurePlanes`] when the runs do not fit `words` (of [`Buffer::CoverPlane`]
+    /// when `temp` is not a plane). Not inlined: Step A's frame stays within the 1 KiB budget.
+    #[inline(never)]
+    pub fn build_runs(
+        free: &BitPlane,
+        r: f32,
+        words: &'a mut [u64],
+        temp: &mut [u64],
+    ) -> Result<SurePixels<'a>, CapacityError> {
+        let (w, h) = (free.width(), free.height());
+        let pw = plane_words(w, h);
+        CapacityError::check(Buffer::CoverPlane, pw, temp.len())?;
+        let capacity = words.len();
+        let gn = coarse_words(w, h);
+        CapacityError::check(Buffer::SurePlanes, gn, capacity)?;
+        let (gw, gh) = (w.div_ceil(COARSE_PX), h.div_ceil(COARSE_PX));
+        let misfit = CapacityError { buffer: Buffer::SurePlanes, needed: gn, capacity: 0 };
+        let (gwords, rest) = words.split_at_mut(gn);
+        let temp = &mut temp[..pw];
+        // the clear plane and the coarse plane of it
+        {
+            let mut bits = BitPlaneMut::new(w, h, &mut *temp).ok_or(misfit)?;
+            clear_into(free, r, &mut bits);
+            let mut coarse = BitPlaneMut::new(gw, gh, &mut *gwords).ok_or(misfit)?;
+            fill_coarse(&bits.view(), &mut coarse);
+        }
+        let bits = BitPlane::new(w, h, temp).ok_or(misfit)?;
+        let cn = run_rows_words(h, count_runs(&bits));
+        let short =
+            |more: usize| CapacityError { buffer: Buffer::SurePlanes, needed: more, capacity };
+        if cn > rest.len() {
+            // the whole need: the blocked plane's runs too
+            let mut bits = BitPlaneMut::new(w, h, &mut *temp).ok_or(misfit)?;
+            blocked_into(free, r, &mut bits);
+            return Err(short(gn + cn + run_rows_words(h, count_runs(&bits.view()))));
+        }
+        let (cwords, bwords) = rest.split_at_mut(cn);
+        let clear = RunRows::encode(&bits, cwords, Buffer::SurePlanes)?;
+        // the blocked plane, in the same bits
+        {
+            let mut bits = BitPlaneMut::new(w, h, &mut *temp).ok_or(misfit)?;
+            blocked_into(free, r, &mut bits);
+        }
+        let bits = BitPlane::new(w, h, temp).ok_or(misfit)?;
+        let blocked = RunRows::encode(&bits, bwords, Buffer::SurePlanes)
+            .map_err(|e| short(gn + cn + e.needed))?;
+        let coarse = BitPlane::new(gw, gh, gwords).ok_or(misfit)?;
+        Ok(SurePixels::from_planes(Plane::Runs(clear), Plane::Runs(blocked), coarse, r))
+    }
+
+    /// The runs of the two planes (bits or run-length rows alike).
+    pub fn runs(&self) -> SureRuns {
+        let runs = |p: &Plane| match p {
+            Plane::Bits(bits) => count_runs(bits),
+            Plane::Runs(runs) => runs.runs(),
+        };
+        SureRuns { clear: runs(&self.clear), blocked: runs(&self.blocked) }
+    }
+}
+
+#[cfg(test)]
+#[path = "sure_runs_tests.rs"]
+mod tests;
