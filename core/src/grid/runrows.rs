@@ -30,6 +30,28 @@ pub fn count_runs(plane: &BitPlane) -> usize {
     n
 }
 
+/// Runs of the pixels of `plane` that are *not* set, within its width (padding bits left out):
+/// a row's are one more than its set runs within the width, less one for a set run at its start
+/// and one for a set run reaching its end. What [`RunRows::encode`] finds in the plane inverted with its
+/// padding cleared.
+pub fn count_unset_runs(plane: &BitPlane) -> usize {
+    let w = plane.width();
+    let mut n = 0;
+    for y in 0..plane.height() {
+        let (mut k, mut at_start, mut at_end) = (0usize, false, false);
+        for_each_run(plane.row(y), |a, b| {
+            if a >= w {
+                return; // in the padding
+            }
+            k += 1;
+            at_start |= a == 0;
+            at_end |= b >= w;
+        });
+        n += k + 1 - usize::from(at_start) - usize::from(at_end);
+    }
+    n
+}
+
 /// Calls `f(start, end)` (end exclusive, in pixels from the row's first) for every run of set
 /// bits of `row`, in order; a run may cross words.
 fn for_each_run(row: &[u64], mut f: impl FnMut(usize, usize)) {
@@ -130,12 +152,12 @@ impl<'a> RunRows<'a> {
         bits
     }
 
-    /// Whether a pixel of `lo..hi` of row `y` is set (`lo < hi`).
+    /// Whether every pixel of `lo..hi` of row `y` is set (`lo < hi`): one run holds them.
     #[inline]
-    pub fn any_in(&self, y: usize, lo: usize, hi: usize) -> bool {
+    pub fn all_set(&self, y: usize, lo: usize, hi: usize) -> bool {
         let row = self.row(y);
         let i = row.partition_point(|&r| (r >> 16) as usize <= lo);
-        row.get(i).is_some_and(|&r| ((r & 0xffff) as usize) < hi)
+        row.get(i).is_some_and(|&r| (r & 0xffff) as usize <= lo && (r >> 16) as usize >= hi)
     }
 
     /// The first and the last pixel of `lo..hi` of row `y` that is not set (`lo < hi`), or
@@ -382,6 +404,30 @@ mod tests {
                     for dx in -1..=1 {
                         let (a, b) = (plane.shifted_word(y, wi, dx), bits.shifted_word(y, wi, dx));
                         assert_eq!(a, b, "w {width} y {y} wi {wi} dx {dx}");
+                    }
+                }
+            }
+            // the runs of the unset pixels: those of the plane inverted, padding cleared
+            let mask = crate::grid::morph::last_word_mask(width);
+            let mut inverted: std::vec::Vec<u64> = words.iter().map(|w| !w).collect();
+            for row in inverted.chunks_mut(bits.stride()) {
+                *row.last_mut().unwrap() &= mask;
+            }
+            let inverted = BitPlane::new(width, height, &inverted).unwrap();
+            assert_eq!(count_unset_runs(&bits), count_runs(&inverted), "w {width}");
+            let mut store = vec![0u64; run_rows_words(height, count_runs(&inverted))];
+            let unset = RunRows::encode(&inverted, &mut store, Buffer::SurePlanes).unwrap();
+            for y in 0..height {
+                for lo in 0..width {
+                    for hi in lo + 1..=width {
+                        let all = (lo..hi).all(|x| bits.get(x as i32, y as i32));
+                        assert_eq!(rr.all_set(y, lo, hi), all, "w {width} y {y} {lo}..{hi}");
+                        let mut unset_px = (lo..hi).filter(|&x| !bits.get(x as i32, y as i32));
+                        let first = unset_px.next();
+                        let span = first.map(|f| (f, unset_px.next_back().unwrap_or(f)));
+                        assert_eq!(rr.unset_span(y, lo, hi), span, "w {width} y {y} {lo}..{hi}");
+                        let none = (lo..hi).all(|x| !bits.get(x as i32, y as i32));
+                        assert_eq!(unset.all_set(y, lo, hi), none, "w {width} y {y} {lo}..{hi}");
                     }
                 }
             }

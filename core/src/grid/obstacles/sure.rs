@@ -152,7 +152,8 @@ pub(super) enum Row {
 pub struct SurePixels<'a> {
     /// The sure clear pixels: bits, or run-length rows ([`Self::build_runs`]).
     pub(super) clear: Plane<'a>,
-    /// The sure blocked pixels: bits, or run-length rows.
+    /// The sure blocked pixels as bits, or (`Plane::Runs`) the run-length rows of the pixels
+    /// *not* sure blocked ([`Self::build_runs`]: a run a row fewer).
     pub(super) blocked: Plane<'a>,
     /// Blocks of [`COARSE_PX`] x [`COARSE_PX`] pixels all sure clear: a long segment skips
     /// their rows without a look at its squares.
@@ -444,7 +445,7 @@ pub(super) fn blocked_into(free: &BitPlane, r: f32, out: &mut BitPlaneMut) {
 #[inline(never)]
 fn row_scan_planes(clear: &Plane, blocked: &Plane, y: usize, c0: usize, c1: usize) -> Row {
     let blocked = match blocked {
-        Plane::Runs(b) => b.any_in(y, c0, c1 + 1),
+        Plane::Runs(not_blocked) => !not_blocked.all_set(y, c0, c1 + 1),
         Plane::Bits(b) => (c0 / 64..=c1 / 64).any(|wi| b.row(y)[wi] & span_mask(wi, c0, c1) != 0),
     };
     if blocked {

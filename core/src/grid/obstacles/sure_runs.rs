@@ -6,8 +6,10 @@
 //! their row starts, as runs). [`SurePixels::build_runs`] builds each plane as bits in a
 //! plane the caller lends (Step A: the covered-area plane, idle between the speck filter and
 //! the c-space), then encodes it ([`RunRows::encode`]); the coarse plane stays bits (1.3 KiB
-//! for 640 x 640). A row's scan answers from the runs as from the bits
-//! ([`RunRows::any_in`], [`RunRows::unset_span`]), so every test answers the same.
+//! for 640 x 640). The blocked plane is kept as the runs of the pixels *not* sure blocked: the
+//! outside of the map is sure blocked at both ends of every row, two runs a row that are one
+//! gap less in the complement. A row's scan answers from the runs as from the bits
+//! ([`RunRows::all_set`], [`RunRows::unset_span`]), so every test answers the same.
 //!
 //! The runs are counted from the map ([`crate::plan::step_a_counts`]): a map with more than the
 //! layout counted fails with the capacity error of [`Buffer::SurePlanes`], never a wrong
@@ -15,7 +17,8 @@
 
 use crate::error::{Buffer, CapacityError};
 use crate::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
-use crate::grid::runrows::{count_runs, run_rows_words, Plane, RunRows};
+use crate::grid::morph::last_word_mask;
+use crate::grid::runrows::{count_runs, count_unset_runs, run_rows_words, Plane, RunRows};
 
 use super::sure::{blocked_into, clear_into, coarse_words, fill_coarse, COARSE_PX};
 use super::SurePixels;
@@ -25,7 +28,8 @@ use super::SurePixels;
 pub struct SureRuns {
     /// Runs of the sure clear plane.
     pub clear: usize,
-    /// Runs of the sure blocked plane.
+    /// Runs of the pixels not sure blocked (what is kept of the sure blocked plane: the map's
+    /// outside, sure blocked at both ends of every row, is no run then).
     pub blocked: usize,
 }
 
@@ -74,15 +78,17 @@ impl<'a> SurePixels<'a> {
         if cn > rest.len() {
             // the whole need: the blocked plane's runs too
             let mut bits = BitPlaneMut::new(w, h, &mut *temp).ok_or(misfit)?;
-            blocked_into(free, r, &mut bits);
+            not_blocked_into(free, r, &mut bits);
             return Err(short(gn + cn + run_rows_words(h, count_runs(&bits.view()))));
         }
         let (cwords, bwords) = rest.split_at_mut(cn);
         let clear = RunRows::encode(&bits, cwords, Buffer::SurePlanes)?;
-        // the blocked plane, in the same bits
+        // the blocked plane, in the same bits, kept as the runs of the pixels *not* sure
+        // blocked: a row's outside-of-the-map runs at both ends are not runs then (one run a
+        // row less)
         {
             let mut bits = BitPlaneMut::new(w, h, &mut *temp).ok_or(misfit)?;
-            blocked_into(free, r, &mut bits);
+            not_blocked_into(free, r, &mut bits);
         }
         let bits = BitPlane::new(w, h, temp).ok_or(misfit)?;
         let blocked = RunRows::encode(&bits, bwords, Buffer::SurePlanes)
@@ -91,13 +97,35 @@ impl<'a> SurePixels<'a> {
         Ok(SurePixels::from_planes(Plane::Runs(clear), Plane::Runs(blocked), coarse, r))
     }
 
-    /// The runs of the two planes (bits or run-length rows alike).
+    /// The runs of the two planes as [`Self::build_runs`] keeps them (the sure clear pixels,
+    /// the pixels not sure blocked), from bits or run-length rows alike.
     pub fn runs(&self) -> SureRuns {
-        let runs = |p: &Plane| match p {
+        let clear = match &self.clear {
             Plane::Bits(bits) => count_runs(bits),
             Plane::Runs(runs) => runs.runs(),
         };
-        SureRuns { clear: runs(&self.clear), blocked: runs(&self.blocked) }
+        let blocked = match &self.blocked {
+            Plane::Bits(bits) => count_unset_runs(bits),
+            Plane::Runs(not_blocked) => not_blocked.runs(),
+        };
+        SureRuns { clear, blocked }
+    }
+}
+
+/// The pixels of `free` not sure blocked at radius `r` into `out`: [`blocked_into`] inverted
+/// within the map's width (padding bits clear).
+fn not_blocked_into(free: &BitPlane, r: f32, out: &mut BitPlaneMut) {
+    blocked_into(free, r, out);
+    let (w, h) = (free.width(), free.height());
+    let mask = last_word_mask(w);
+    for y in 0..h {
+        let row = out.row_mut(y);
+        for v in row.iter_mut() {
+            *v = !*v;
+        }
+        if let Some(last) = row.last_mut() {
+            *last &= mask;
+        }
     }
 }
 
