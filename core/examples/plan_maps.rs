@@ -8,8 +8,8 @@
 //! `--approach NAME`, only that approach (both objectives).
 //!
 //! `--mcu`: in the Cortex-M images' layout instead of `isoc plan`'s (the lean router, the lean
-//! waypoint output, the coverable set, the region and the sure planes as run-length rows, the
-//! boundary pieces counted; embedded/README.md); with `--no-sure-planes` too, without the sure
+//! waypoint output, the coverable set, the region and the sure planes as run-length rows, no
+//! block index of the obstacle runs, the boundary pieces counted; embedded/README.md); with `--no-sure-planes` too, without the sure
 //! planes (the images' `ISOC_MCU_SURE_PLANES=0`): its fingerprints must equal the default
 //! layout's.
 
@@ -179,7 +179,7 @@ fn layout_of(map: &BitPlane, mcu: Option<bool>) -> WorkspaceLayout {
         let mut arena = vec![0u64; layout.arena_words()];
         let mut ws = Workspace::new(&layout, &mut arena).unwrap();
         let counts = step_a_counts(map, &PlanParams::default(), &mut ws).expect("Step A");
-        let lean = layout.with_lean_router().with_lean_waypoints();
+        let lean = layout.with_lean_router().with_lean_waypoints().without_obstacle_blocks();
         let lean = if sure {
             lean.with_sure_runs(counts.sure.expect("the host layout's sure planes"))
         } else {

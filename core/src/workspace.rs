@@ -87,7 +87,9 @@ use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
 use crate::grid::morph::MAX_MAP_SIDE;
-use crate::grid::obstacles::{obstacle_index_words, sure_run_words, sure_words, Run, SureRuns};
+use crate::grid::obstacles::{
+    obstacle_index_words, obstacle_row_index_words, sure_run_words, sure_words, Run, SureRuns,
+};
 use crate::grid::runrows::run_rows_words;
 use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
@@ -233,6 +235,9 @@ pub struct WorkspaceLayout {
     /// The sure pixels' planes kept as run-length rows of these many runs
     /// ([`Self::with_sure_runs`]), not as bit planes (`None`: bit planes).
     pub sure_runs: Option<SureRuns>,
+    /// The obstacle index holds the block index (where a query's walk along a row starts);
+    /// without ([`Self::without_obstacle_blocks`]) a query searches the row: the same answers.
+    pub obstacle_blocks: bool,
 }
 
 /// Runs of the planes a controller keeps as run-length rows
@@ -297,6 +302,7 @@ impl WorkspaceLayout {
             keep_best_path: true,
             plane_runs: None,
             sure_runs: None,
+            obstacle_blocks: true,
         }
     }
 
@@ -347,6 +353,14 @@ impl WorkspaceLayout {
         WorkspaceLayout { sure_runs: Some(runs), ..self }
     }
 
+    /// This layout without the obstacle runs' block index (a controller's: 640 x 640, 12 800 B
+    /// less): a query finds a row's first run by a binary search
+    /// ([`crate::grid::obstacles::Obstacles::build_without_blocks`]), the same run; the same
+    /// plans, in a few more instructions.
+    pub const fn without_obstacle_blocks(self) -> WorkspaceLayout {
+        WorkspaceLayout { obstacle_blocks: false, ..self }
+    }
+
     /// This layout with room for exactly `pieces` boundary pieces (a controller's, counted from
     /// the map by [`crate::plan::step_a_counts`]: 03_001, 382 where the budget is 556). Only
     /// the region of the pieces changes: the output, the saved visits and the order scratch
@@ -395,7 +409,10 @@ impl WorkspaceLayout {
             Buffer::Visits => self.items * visit,
             Buffer::SavedVisits => self.saved_visits * visit,
             Buffer::RowExtents => self.height * core::mem::size_of::<RowSpan>(),
-            Buffer::ObstacleIndex => obstacle_index_words(self.width, self.height) * 4,
+            Buffer::ObstacleIndex if self.obstacle_blocks => {
+                obstacle_index_words(self.width, self.height) * 4
+            }
+            Buffer::ObstacleIndex => obstacle_row_index_words(self.height) * 4,
             Buffer::ObstacleRuns => self.obstacle_runs * core::mem::size_of::<Run>(),
             Buffer::SurePlanes if self.sure_planes => match self.sure_runs {
                 Some(runs) => sure_run_words(self.width, self.height, runs) * 8,

@@ -445,6 +445,7 @@ fn the_controller_layout_plans_the_same_paths() {
         let lean = full
             .with_lean_router()
             .with_lean_waypoints()
+            .without_obstacle_blocks()
             .with_run_planes(runs)
             .with_boundary_pieces(pieces);
         let measured = lean.without_sure_planes();

@@ -59,8 +59,8 @@ macro_rules! plan_image {
         /// (`auto` builds its winner again), the sure planes as run-length rows, or with
         /// `ISOC_MCU_SURE_PLANES=0` none (every clearance test measured), the coverable set and
         /// the region as run-length rows (their runs, and the sure planes', counted by
-        /// `build.rs`), the boundary pieces' region as many as the map has (counted there too):
-        /// the same plan in less RAM and more instructions.
+        /// `build.rs`), no block index of the obstacle runs, the boundary pieces' region as many
+        /// as the map has (counted there too): the same plan in less RAM and more instructions.
         const LEAN: WorkspaceLayout =
             WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX)
                 .with_obstacle_runs(m::RUNS)
@@ -68,6 +68,7 @@ macro_rules! plan_image {
                 .with_lean_waypoints()
                 .with_run_planes(m::PLANE_RUNS)
                 .with_sure_runs(m::SURE_RUNS)
+                .without_obstacle_blocks()
                 .with_boundary_pieces(m::BOUNDARY_PIECES);
         const LAYOUT: WorkspaceLayout =
             if isoc_mcu::map::SURE_PLANES { LEAN } else { LEAN.without_sure_planes() };

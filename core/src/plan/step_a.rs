@@ -77,6 +77,7 @@ pub(super) fn step_a<'w>(
     let parts = Parts {
         sure_planes: layout.sure_planes,
         sure_runs: layout.sure_runs.is_some(),
+        obstacle_blocks: layout.obstacle_blocks,
         boundary,
         rows,
         obstacle_index,
@@ -156,6 +157,8 @@ struct Parts<'w> {
     sure_planes: bool,
     /// The sure planes as run-length rows (built as bits in the cover plane first).
     sure_runs: bool,
+    /// The obstacle runs' block index is built.
+    obstacle_blocks: bool,
     boundary: &'w mut [Item],
     rows: &'w mut [RowSpan],
     obstacle_index: &'w mut [u32],
@@ -192,8 +195,16 @@ fn bit_planes<'w>(
 ) -> Result<Made<'w>, PlanError> {
     let Checked { w, h, rw, clearance, .. } = *checked;
     let pw = plane_words(w, h);
-    let Parts { sure_planes, sure_runs, boundary, rows, obstacle_index, obstacle_runs, sure } =
-        parts;
+    let Parts {
+        sure_planes,
+        sure_runs,
+        obstacle_blocks,
+        boundary,
+        rows,
+        obstacle_index,
+        obstacle_runs,
+        sure,
+    } = parts;
 
     // the map (with the speck filter) and the configuration space
     free_w.copy_from_slice(&map.words()[..pw]);
@@ -215,7 +226,11 @@ fn bit_planes<'w>(
         return Err(PlanError::EmptyMap);
     }
     // the obstacles as runs: the exact geometry every piece of path is checked against
-    let mut obstacles = Obstacles::build(&free, obstacle_index, obstacle_runs)?;
+    let mut obstacles = if obstacle_blocks {
+        Obstacles::build(&free, obstacle_index, obstacle_runs)?
+    } else {
+        Obstacles::build_without_blocks(&free, obstacle_index, obstacle_runs)?
+    };
     // ... and the sure pixels, which settle most tests of that geometry without measuring
     // (unless the layout leaves them out: the same answers, measured); as run-length rows, each
     // built as bits in the cover plane first (idle from the speck filter to the c-space)

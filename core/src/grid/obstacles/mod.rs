@@ -39,8 +39,10 @@ use crate::grid::bitplane::{words_per_row, BitPlane};
 use crate::grid::morph::{for_each_run_by, last_word_mask};
 
 mod grown;
+mod index;
 mod sure;
 mod sure_runs;
+pub use index::{obstacle_index_words, obstacle_row_index_words};
 pub use sure::{sure_words, SurePixels, SURE_MARGIN_PX};
 use sure::{Grouping, Verdict, Walk};
 pub use sure_runs::{sure_run_words, SureRuns};
@@ -118,7 +120,8 @@ pub struct Obstacles<'a> {
     /// `blocks[y * nb + k]`: the first run of row `y` (counted from the row's first) that ends
     /// past column `k * BLOCK_PX`, so a query starts there instead of searching the row.
     blocks: &'a [u16],
-    /// Blocks a row, `ceil(width / BLOCK_PX)`.
+    /// Blocks a row, `ceil(width / BLOCK_PX)`; 0 without the block index
+    /// ([`Obstacles::build_without_blocks`]: a query searches the row).
     nb: usize,
     /// The sure pixels at the planner's clearance radius, which settle most tests before any run
     /// is measured ([`Obstacles::with_sure`]).
@@ -134,9 +137,24 @@ impl<'a> Obstacles<'a> {
         index: &'a mut [u32],
         runs: &'a mut [Run],
     ) -> Result<Obstacles<'a>, CapacityError> {
+        Self::build_in(free, index, runs, true)
+    }
+
+    /// [`Self::build`], with the block index if `blocks` (else `index` needs only
+    /// [`obstacle_row_index_words`]).
+    fn build_in(
+        free: &BitPlane,
+        index: &'a mut [u32],
+        runs: &'a mut [Run],
+        blocks: bool,
+    ) -> Result<Obstacles<'a>, CapacityError> {
         let (w, h) = (free.width(), free.height());
-        let nb = w.div_ceil(BLOCK_PX);
-        CapacityError::check(Buffer::ObstacleIndex, obstacle_index_words(w, h), index.len())?;
+        let (nb, words) = if blocks {
+            (w.div_ceil(BLOCK_PX), obstacle_index_words(w, h))
+        } else {
+            (0, obstacle_row_index_words(h))
+        };
+        CapacityError::check(Buffer::ObstacleIndex, words, index.len())?;
         let (row_start, tail) = index.split_at_mut(h + 1);
         let mut n = 0usize;
         for (y, start) in row_start.iter_mut().enumerate().take(h) {
@@ -221,19 +239,7 @@ impl<'a> Obstacles<'a> {
         let row = &self.runs[self.row_start[y] as usize..self.row_start[y + 1] as usize];
         let lo = if x0.is_nan() { 0 } else { ceil_col(x0.clamp(-COL_LIMIT, COL_LIMIT)) };
         let hi = if x1.is_nan() { -1 } else { floor_col(x1.clamp(-COL_LIMIT, COL_LIMIT)) };
-        let mut first = if lo <= 0 {
-            0
-        } else {
-            let k = (lo - 1) as usize / BLOCK_PX;
-            if k >= self.nb {
-                row.len()
-            } else {
-                usize::from(self.blocks[y * self.nb + k])
-            }
-        };
-        while first < row.len() && i64::from(row[first].end) < lo {
-            first += 1;
-        }
+        let first = self.first_reaching(y, row, lo);
         row[first..]
             .iter()
             .take_while(move |v| i64::from(v.start) <= hi)
@@ -467,12 +473,6 @@ impl<'a> Obstacles<'a> {
 
 /// Columns of a block of the run index.
 pub const BLOCK_PX: usize = 64;
-
-/// `u32` words of the `index` [`Obstacles::build`] takes for a `width` x `height` map: the row
-/// index (one a row, plus one) and the block index (a `u16` per [`BLOCK_PX`] columns of a row).
-pub const fn obstacle_index_words(width: usize, height: usize) -> usize {
-    height + 1 + (height * width.div_ceil(BLOCK_PX)).div_ceil(2)
-}
 
 /// Bounds a column query is clamped to before it is rounded to whole columns (far beyond any
 /// map, [`crate::grid::morph::MAX_MAP_SIDE`] px).

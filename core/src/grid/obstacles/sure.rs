@@ -513,13 +513,20 @@ impl Obstacles<'_> {
         // most `k` columns from the patch's (`end` is exclusive)
         let (lo, hi) = ((p.c0 + 1).saturating_sub(k), p.c1 + k);
         let k0 = lo.saturating_sub(1) / BLOCK_PX;
-        if lo != 0 && k0 >= self.nb {
+        if lo != 0 && k0 >= self.nb && self.nb != 0 {
             return true; // beyond every row's last block: no run reaches the patch
         }
         for y in p.y0.saturating_sub(k)..(p.y1 + k + 1).min(self.height) {
             let (rs, re) = (self.row_start[y] as usize, self.row_start[y + 1] as usize);
             let row = &self.runs[rs..re];
-            let mut i = if lo == 0 { 0 } else { usize::from(self.blocks[y * self.nb + k0]) };
+            // the first run reaching `lo` ([`Obstacles::first_reaching`], its block found once)
+            let mut i = if lo == 0 {
+                0
+            } else if self.nb == 0 {
+                row.partition_point(|v| usize::from(v.end) < lo)
+            } else {
+                usize::from(self.blocks[y * self.nb + k0])
+            };
             while i < row.len() && usize::from(row[i].end) < lo {
                 i += 1;
             }
