@@ -18,7 +18,7 @@
 //! | `Visits` | one [`Visit`] per item | the visiting order |
 //! | `SavedVisits` | [`WorkspaceLayout::saved_visits`] [`Visit`]s | `auto`'s kept lane orders |
 //! | `RowExtents` | one [`RowSpan`] per row | the region's row extents |
-//! | `ObstacleIndex` | [`crate::grid::obstacles::obstacle_index_words`] `u32`s | where each row's obstacle runs start, and each 64 px block of a row |
+//! | `ObstacleIndex` | [`crate::grid::obstacles::obstacle_index_words`] `u32`s ([`WorkspaceLayout::without_obstacle_blocks`]: [`crate::grid::obstacles::obstacle_row_index_words`]) | where each row's obstacle runs start, and each 64 px block of a row (without the block index: the row starts alone) |
 //! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] [`Run`]s | the obstacle runs |
 //! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s ([`WorkspaceLayout::with_sure_runs`]: [`crate::grid::obstacles::sure_run_words`] of the map's runs) | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]), as bits or run-length rows, and their coarse plane |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
@@ -38,8 +38,9 @@
 //! by run), [`WorkspaceLayout::with_lean_waypoints`] (an output of one build, a third of the
 //! default: `auto` builds its winner again instead of keeping a copy of it) and
 //! [`WorkspaceLayout::with_run_planes`] (the coverable set and the region as run-length rows:
-//! 640 x 640, 03_001, 88 720 B less) and [`WorkspaceLayout::with_sure_runs`] (the sure planes so:
-//! 85 304 B less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces' region to the
+//! 640 x 640, 03_001, 88 720 B less), [`WorkspaceLayout::with_sure_runs`] (the sure planes so:
+//! 87 864 B less) and [`WorkspaceLayout::without_obstacle_blocks`] (no block index of the
+//! obstacle runs: 12 800 B less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces' region to the
 //! map's count. The counts of the last three come from the map, exactly:
 //! [`crate::plan::step_a_counts`] runs Step A on the host (`embedded/build.rs` does so).
 //!
@@ -75,9 +76,10 @@
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 7.7-7.9 KiB (7 872-8 132 B) on the Cortex-M4F, 7.5 KiB (7 728 B) on the Cortex-M3 with the
-//! run-length planes (Step A's work on bit planes a frame of its own under `step_a`; 7 632 B on
-//! the M4F's 03_001 before them; it was
+//! 8.1-8.3 KiB (8 328-8 500 B) on the Cortex-M4F, 7.9-8.0 KiB (8 072-8 144 B) on the Cortex-M3
+//! with the sure planes as runs and no obstacle block index (`bash scripts/mcu.sh`; 7 872-8 132
+//! and 7 728 B with the run-length planes alone, Step A's work on bit planes a frame of its own
+//! under `step_a`; 7 632 B on the M4F's 03_001 before them; it was
 //! 60 KB while the speck filter's span list sat on the stack, 9 072 B on the M4F before issue
 //! 25's frames); `scripts/mcu.sh` prints it per map.
 

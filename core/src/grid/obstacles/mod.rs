@@ -198,12 +198,6 @@ impl<'a> Obstacles<'a> {
         Obstacles { sure: Some(sure), ..self }
     }
 
-    /// The runs of the sure pixels' planes ([`SurePixels::runs`]), if these obstacles have
-    /// them: what a controller's layout counts ([`crate::plan::step_a_counts`]).
-    pub fn sure_runs(&self) -> Option<SureRuns> {
-        self.sure.as_ref().map(SurePixels::runs)
-    }
-
     /// [`Self::with_sure`] in place.
     pub(crate) fn set_sure(&mut self, sure: SurePixels<'a>) {
         self.sure = Some(sure);

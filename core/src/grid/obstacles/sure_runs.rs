@@ -21,7 +21,7 @@ use crate::grid::morph::last_word_mask;
 use crate::grid::runrows::{count_runs, count_unset_runs, run_rows_words, Plane, RunRows};
 
 use super::sure::{blocked_into, clear_into, coarse_words, fill_coarse, COARSE_PX};
-use super::SurePixels;
+use super::{Obstacles, SurePixels};
 
 /// Runs of the two sure planes of a map ([`crate::plan::step_a_counts`] counts them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,6 +109,14 @@ impl<'a> SurePixels<'a> {
             Plane::Runs(not_blocked) => not_blocked.runs(),
         };
         SureRuns { clear, blocked }
+    }
+}
+
+impl Obstacles<'_> {
+    /// The runs of the sure pixels' planes ([`SurePixels::runs`]), if these obstacles have
+    /// them: what a controller's layout counts ([`crate::plan::step_a_counts`]).
+    pub fn sure_runs(&self) -> Option<SureRuns> {
+        self.sure.as_ref().map(SurePixels::runs)
     }
 }
 
