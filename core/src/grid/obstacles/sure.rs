@@ -440,17 +440,13 @@ pub(super) fn blocked_into(free: &BitPlane, r: f32, out: &mut BitPlaneMut) {
 }
 
 /// [`SurePixels::row_scan`] over planes either of which may be run-length rows (the same
-/// answer as over their bits). Not inlined: the walk keeps one call here beside the bit
-/// planes' scan.
+/// answer as over their bits). The clear squares first: a sure clear square is never sure
+/// blocked (every point of it clears `r +` [`SURE_MARGIN_PX`], where a sure blocked one has a
+/// point closer than `r -` [`SURE_MARGIN_PX`]; at a grown radius the clear squares clear more),
+/// so a row all sure clear is [`Row::Clear`] without a look at the blocked plane, as the bit
+/// scan finds it. Not inlined: the walk keeps one call here beside the bit planes' scan.
 #[inline(never)]
 fn row_scan_planes(clear: &Plane, blocked: &Plane, y: usize, c0: usize, c1: usize) -> Row {
-    let blocked = match blocked {
-        Plane::Runs(not_blocked) => !not_blocked.all_set(y, c0, c1 + 1),
-        Plane::Bits(b) => (c0 / 64..=c1 / 64).any(|wi| b.row(y)[wi] & span_mask(wi, c0, c1) != 0),
-    };
-    if blocked {
-        return Row::Blocked;
-    }
     let open = match clear {
         Plane::Runs(c) => c.unset_span(y, c0, c1 + 1),
         Plane::Bits(c) => {
@@ -466,9 +462,16 @@ fn row_scan_planes(clear: &Plane, blocked: &Plane, y: usize, c0: usize, c1: usiz
             })
         }
     };
-    match open {
-        None => Row::Clear,
-        Some((f, l)) => Row::Open(f, l),
+    let Some((f, l)) = open else { return Row::Clear };
+    // the sure blocked squares lie among the open ones (`f..=l`)
+    let blocked = match blocked {
+        Plane::Runs(not_blocked) => !not_blocked.all_set(y, f, l + 1),
+        Plane::Bits(b) => (f / 64..=l / 64).any(|wi| b.row(y)[wi] & span_mask(wi, f, l) != 0),
+    };
+    if blocked {
+        Row::Blocked
+    } else {
+        Row::Open(f, l)
     }
 }
 

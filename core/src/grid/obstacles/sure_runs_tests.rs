@@ -40,6 +40,12 @@ fn run_rows_scan_every_row_as_the_bits() {
         let runs = runs_of(&plane, r, &mut rw);
         assert_eq!(runs.coarse.words(), bits.coarse.words(), "coarse, r {r}");
         assert!(matches!((runs.clear, runs.blocked), (Plane::Runs(_), Plane::Runs(_))));
+        // no pixel is both (the run scan relies on it: a row all sure clear has none blocked)
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                assert!(!(bits.clear.get(x, y) && bits.blocked.get(x, y)), "{x},{y} r {r}");
+            }
+        }
         // one plane of each kind (the grown radius's sure pixels: clear bits, blocked runs)
         let mixed = [
             SurePixels::from_planes(bits.clear, runs.blocked, bits.coarse, r),
