@@ -356,7 +356,7 @@ impl WorkspaceLayout {
     }
 
     /// This layout without the obstacle runs' block index (a controller's: 640 x 640, 12 800 B
-    /// less): a query finds a row's first run by a binary search
+    /// less): a query finds a row's first run by a walk along the row
     /// ([`crate::grid::obstacles::Obstacles::build_without_blocks`]), the same run; the same
     /// plans, in a few more instructions.
     pub const fn without_obstacle_blocks(self) -> WorkspaceLayout {

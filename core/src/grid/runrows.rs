@@ -178,7 +178,11 @@ impl<'a> RunRows<'a> {
             _ => lo,
         };
         let last = hi - 1;
-        let j = i + row[i..].partition_point(|&r| (r >> 16) as usize <= last);
+        // the run holding `hi - 1` is at `i` or a few after it (a short walk, not a search)
+        let mut j = i;
+        while row.get(j).is_some_and(|&r| (r >> 16) as usize <= last) {
+            j += 1;
+        }
         let last = match row.get(j) {
             // the run starts after `lo` (else it would hold all of them: returned above)
             Some(&r) if (r & 0xffff) as usize <= last => (r & 0xffff) as usize - 1,

@@ -1,10 +1,11 @@
 //! Where a query's walk along a row of obstacle runs starts: the block index, or (a
-//! controller's, [`Obstacles::build_without_blocks`]) a binary search of the row.
+//! controller's, [`Obstacles::build_without_blocks`]) a walk along the row from its first run
+//! (a few runs a row: 4.8 on 640 x 640 03_001; fewer instructions than a binary search there).
 //!
 //! The block index holds, for every [`BLOCK_PX`] columns of a row, the first run that ends past
 //! them: a `u16` per block (640 x 640: 12 800 B of the obstacle index's 15 364 B). The runs of a
 //! row are sorted and disjoint, so their ends increase along it, and the first run reaching a
-//! column is also the row's partition point by `end`: both find the same run, and every query
+//! column is also the first of the row whose `end` reaches it: both find the same run, and every query
 //! walks the same runs from it. Without the block index the index is the row starts alone
 //! ([`obstacle_row_index_words`]).
 
@@ -27,8 +28,8 @@ pub const fn obstacle_row_index_words(height: usize) -> usize {
 
 impl<'a> Obstacles<'a> {
     /// [`Self::build`] without the block index: `index` needs [`obstacle_row_index_words`]
-    /// words. Every test answers the same (a row's first run reaching a column found by a
-    /// binary search), in a few more instructions.
+    /// words. Every test answers the same (a row's first run reaching a column found by a walk
+    /// along the row), in a few more instructions.
     pub fn build_without_blocks(
         free: &BitPlane,
         index: &'a mut [u32],
@@ -45,7 +46,7 @@ impl<'a> Obstacles<'a> {
             return 0;
         }
         if self.nb == 0 {
-            return row.partition_point(|v| i64::from(v.end) < lo);
+            return row.iter().position(|v| i64::from(v.end) >= lo).unwrap_or(row.len());
         }
         let k = (lo - 1) as usize / BLOCK_PX;
         if k >= self.nb {

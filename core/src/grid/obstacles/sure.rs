@@ -526,7 +526,7 @@ impl Obstacles<'_> {
             let mut i = if lo == 0 {
                 0
             } else if self.nb == 0 {
-                row.partition_point(|v| usize::from(v.end) < lo)
+                row.iter().position(|v| usize::from(v.end) >= lo).unwrap_or(row.len())
             } else {
                 usize::from(self.blocks[y * self.nb + k0])
             };
