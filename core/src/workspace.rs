@@ -76,7 +76,7 @@
 //! completion's `completion_targets` and `rasterize_leg`.
 //!
 //! The painted stack high-water of a whole plan (`isoc plan`'s default approach, robot 17 px) is
-//! 8.1-8.4 KiB (8 328-8 576 B) on the Cortex-M4F, 7.9-8.0 KiB (8 072-8 144 B) on the Cortex-M3
+//! 8.1-8.3 KiB (8 336-8 500 B) on the Cortex-M4F, 7.9-8.0 KiB (8 072-8 144 B) on the Cortex-M3
 //! with the sure planes as runs and no obstacle block index (`bash scripts/mcu.sh`; 7 872-8 132
 //! and 7 728 B with the run-length planes alone, Step A's work on bit planes a frame of its own
 //! under `step_a`; 7 632 B on the M4F's 03_001 before them; it was

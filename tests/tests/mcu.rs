@@ -76,7 +76,7 @@ const KNOWN_F405_MISFITS: [(&str, &str); 2] = [
         "03_001__640x640",
         "the statics (SRAM 308 896 B) exceed the 128 KiB SRAM by 177 824 B: the order scratch \
          (135 000 B), the cover plane (51 200 B), the items (26 688 B) and the router (26 496 B) \
-         take the most; the CCM holds the waypoints (40 032 B) and the stack (8 328 B)",
+         take the most; the CCM holds the waypoints (40 032 B) and the stack (8 336 B)",
     ),
 ];
 
