@@ -321,7 +321,10 @@ pub(crate) fn cut_lanes_within(
     Ok(n)
 }
 
-/// [`cut_lanes_within`]'s cut, made.
+/// [`cut_lanes_within`]'s cut, made. Not inlined: the beam built here and the lane memo's
+/// lookup in the caller would share one frame, over the 1 KiB a core frame may take on a
+/// controller.
+#[inline(never)]
 fn cut_beam(
     scene: &Scene,
     bufs: &mut Buffers,

@@ -117,8 +117,6 @@ impl Router<'_> {
                 _ => None,
             };
             let keep_c = !links.is_empty() && c != grid.ca && c != grid.cb;
-            // c's link states, read once (each direction's two bits are set below as found)
-            let mut c_links = if keep_c { links[c] } else { 0 };
             for (dir, &n) in nbr.iter().enumerate() {
                 if n == usize::MAX {
                     continue;
@@ -134,7 +132,7 @@ impl Router<'_> {
                     continue;
                 };
                 let keep = keep_c && n != grid.ca && n != grid.cb;
-                let known = if keep { Links::get(&[c_links], 0, dir) } else { Links::UNKNOWN };
+                let known = if keep { Links::get(links, c, dir) } else { Links::UNKNOWN };
                 let lc = match known {
                     Links::CLEAR => Some(edist(rc, rn)),
                     Links::NONE => None,
@@ -161,8 +159,7 @@ impl Router<'_> {
                             }
                         };
                         if keep {
-                            Links::set(core::slice::from_mut(&mut c_links), 0, dir, state);
-                            links[c] = c_links;
+                            Links::set(links, c, dir, state);
                         }
                         lc
                     }
