@@ -13,6 +13,9 @@
 //! names) and `ISOC_MATRIX_SEEDS` (`1,2,3`) run a part of it; `ISOC_MATRIX_FILTER=user_map,floor`
 //! turns on the filter's settings named (`LocalizeConfig::match_user_map`, `map_floor`), and
 //! `ISOC_MATRIX_ROBOTS` (labels as printed, `|`-separated) runs only the robots named.
+//! `ISOC_LOC_TRACE=<file>` appends one line a stop (stop, corner, move, the true position less
+//! the estimate in x and y, the reported spread, the heading's error and spread in degrees,
+//! the distance, the slip assumed), to read a run's consistency from.
 
 mod localize_support;
 

@@ -23,7 +23,10 @@
 //!   weighted by the readings' likelihood ([`SensorModel::log_likelihood`]: an IR sensor's
 //!   reading from the distance along its axis to the first obstacle, an ultrasound
 //!   transducer's echo from the nearest obstacle in its ±15° beam, rays every
-//!   [`US_RAY_STEP_DEG`]; each a Gaussian mixed with a uniform outlier share, "no echo" the
+//!   [`US_RAY_STEP_DEG`], averaged over the phase of those rays within a step
+//!   ([`SensorModel::us_combs`]: the readings do not tell it, and a speck's echo would
+//!   otherwise pin the heading at a wrong multiple of the step); each a Gaussian mixed with a
+//!   uniform outlier share, "no echo" the
 //!   probability that the predicted range leaves the 20 cm - 4 m window), and the posterior is
 //!   the Gaussian of their weighted moments; a second stage draws from the first's posterior,
 //!   widened, so that readings much sharper than the prediction still get draws near the
@@ -70,8 +73,8 @@
 //! casts.
 //!
 //! # Measured
-//! An update casts about `2 × samples × (9 + 5 × 13)` rays (30 000 with the default 200
-//! samples); the missions: `docs/robot.md`, "Odometry errors, calibration and `--localize`".
+//! An update casts about `2 × samples × (9 + 5 × 13 × US_PHASES)` rays (with the default 200
+//! samples and four phases, 107 600); the missions: `docs/robot.md`, "Odometry errors, calibration and `--localize`".
 
 use khepera_protocol::motion::{odometry_step_mm, wrap_angle, DriveConfig, Pose};
 

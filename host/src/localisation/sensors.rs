@@ -14,6 +14,8 @@ pub const IR_DIRECTIONS_DEG: [f64; 9] =
 pub const US_DIRECTIONS_DEG: [f64; 5] = [90.0, 45.0, 0.0, -45.0, -90.0];
 /// Angular step of the rays that sample an ultrasound beam, degrees.
 pub const US_RAY_STEP_DEG: f64 = 2.5;
+/// Phases of the ray comb an echo's likelihood averages over ([`SensorModel::us_combs`]).
+pub const US_PHASES: usize = 4;
 
 /// What the sensors read at one stop.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -146,6 +148,35 @@ impl SensorModel {
             .reduce(f64::min)
     }
 
+    /// The nearest obstacle in transducer `i`'s beam as [`US_PHASES`] combs of rays see it, mm
+    /// from the transducer: the beam sampled every [`US_RAY_STEP_DEG`] (`2k + 1` rays across
+    /// its width, as [`Self::us_range`]), each comb turned by a phase, the phases spread
+    /// evenly over one step (centred on the axis).
+    ///
+    /// Why: an echo is the nearest obstacle in a cone, and the cone is sampled by rays a step
+    /// apart (`khepera-sim`'s model; on a robot a small target echoes or not alike). A speck of
+    /// a pixel, 7.65 mm, is met by a ray for 0.4° of heading in every 2.5° at a metre: the
+    /// likelihood of one comb is periodic in the heading with the step, with falls of e^7 to
+    /// e^14 at the speck's edges (03_001), and it pinned the heading to a tenth of a degree at
+    /// a wrong multiple of the step. The readings do not fix the phase of the robot's own rays
+    /// within a step, so the likelihood averages over it: the mean over these combs, the
+    /// likelihood convolved with a box of one step in the heading.
+    pub fn us_combs(&self, map: &RangeMap, p: &Pose, i: usize) -> [Option<f64>; US_PHASES] {
+        let axis = p.heading_rad - US_DIRECTIONS_DEG[i].to_radians();
+        let r = self.body_radius_mm;
+        let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
+        let k = (self.us_half_beam_deg / US_RAY_STEP_DEG).round() as i32;
+        core::array::from_fn(|j| {
+            let phase = ((j as f64 + 0.5) / US_PHASES as f64 - 0.5) * US_RAY_STEP_DEG;
+            (-k..=k)
+                .filter_map(|ray| {
+                    let deg = f64::from(ray) * US_RAY_STEP_DEG + phase;
+                    map.ray_mm(sx, sy, axis + deg.to_radians(), MAX_RAY_MM)
+                })
+                .reduce(f64::min)
+        })
+    }
+
     /// Log-likelihood of the readings at `p` (the map known to `map_sd` mm), and how many of
     /// the *informative* readings (an obstacle measured or predicted in range) the pose explains
     /// within three standard deviations, of how many. Each reading: a Gaussian around its
@@ -201,31 +232,38 @@ impl SensorModel {
         let window = self.us_max_mm - self.us_min_mm;
         for (i, reading) in r.us.iter().enumerate() {
             let Some(echo) = reading else { continue };
-            let range = self.us_range(map, p, i);
-            let p_in = range.map_or(0.0, |d| {
-                let sd = self.us_sigma(d);
-                phi((d - self.us_min_mm) / sd) * phi((self.us_max_mm - d) / sd)
-            });
-            let lik = match (echo, range) {
-                (Some(z), Some(d)) => {
-                    let sd = self.us_sigma(d).hypot(map_sd);
-                    let e = (z - d) / sd;
-                    n += 1;
-                    good += usize::from(e.abs() <= 3.0 && p_in > 0.01);
-                    let g = (-0.5 * e * e).exp() / (sd * norm);
-                    (1.0 - self.outlier) * p_in * g + self.outlier / window
-                }
-                (Some(_), None) => {
-                    n += 1;
-                    self.outlier / window
-                }
-                (None, _) => {
-                    if p_in > 0.5 {
-                        n += 1;
-                    }
-                    (1.0 - self.outlier) * (1.0 - p_in) + self.outlier
-                }
-            };
+            // The phase of the beam's rays is not known ([`Self::us_combs`]): the echo's
+            // likelihood is the mean over the combs, each standing for an equal share of a step.
+            let combs = self.us_combs(map, p, i);
+            let (mut lik, mut p_in_mean) = (0.0, 0.0);
+            let (mut informative, mut explained) = (false, false);
+            let weight = 1.0 / US_PHASES as f64;
+            for range in combs {
+                let p_in = range.map_or(0.0, |d| {
+                    let sd = self.us_sigma(d);
+                    phi((d - self.us_min_mm) / sd) * phi((self.us_max_mm - d) / sd)
+                });
+                p_in_mean += weight * p_in;
+                lik += weight
+                    * match (echo, range) {
+                        (Some(z), Some(d)) => {
+                            let sd = self.us_sigma(d).hypot(map_sd);
+                            let e = (z - d) / sd;
+                            informative = true;
+                            explained |= e.abs() <= 3.0 && p_in > 0.01;
+                            let g = (-0.5 * e * e).exp() / (sd * norm);
+                            (1.0 - self.outlier) * p_in * g + self.outlier / window
+                        }
+                        (Some(_), None) => {
+                            informative = true;
+                            self.outlier / window
+                        }
+                        (None, _) => (1.0 - self.outlier) * (1.0 - p_in) + self.outlier,
+                    };
+            }
+            informative |= echo.is_none() && p_in_mean > 0.5;
+            n += usize::from(informative);
+            good += usize::from(informative && explained);
             ll += lik.ln();
         }
         (ll, good, n)

@@ -177,6 +177,12 @@ struct Truth<'r, 'w> {
     world: Option<(usize, usize, Vec<bool>, f64)>,
 }
 
+/// An angle in (-pi, pi].
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    a - t * ((a + std::f64::consts::PI) / t).floor()
+}
+
 /// Stops kept for the collision report (`ISOC_LOC_DEBUG=<n>` keeps `n`).
 fn recent_stops() -> usize {
     std::env::var("ISOC_LOC_DEBUG").ok().and_then(|v| v.parse().ok()).unwrap_or(12)
@@ -226,6 +232,27 @@ impl StopObserver for Truth<'_, '_> {
                 err,
                 s.readings.ir
             ));
+        }
+        if let Some(path) = std::env::var_os("ISOC_LOC_TRACE") {
+            // One line a stop, for reading a run's consistency offline.
+            use std::io::Write as _;
+            let mut f = std::fs::OpenOptions::new().create(true).append(true).open(path).unwrap();
+            let dh = wrap(p.heading - e.pose.heading_rad).to_degrees();
+            writeln!(
+                f,
+                "{} {} {:?} {:.2} {:.2} {:.2} {:.3} {:.3} {:.2} {:.5}",
+                self.stops + 1,
+                s.corner,
+                s.kind,
+                p.x_mm - e.pose.x_mm,
+                p.y_mm - e.pose.y_mm,
+                e.spread_mm,
+                dh,
+                e.spread_rad.to_degrees(),
+                err,
+                e.slip
+            )
+            .unwrap();
         }
         self.stops += 1;
         self.within += usize::from(err <= 3.0 * e.spread_mm);

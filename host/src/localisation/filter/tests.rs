@@ -146,3 +146,37 @@ fn with_the_map_floor_no_number_of_stops_pins_a_coordinate_below_the_pixel() {
     assert!(spread(true) >= floor - 1e-9, "{} against {floor}", spread(true));
     assert!(spread(false) < floor, "without the floor the stops add up: {}", spread(false));
 }
+
+#[test]
+fn echoes_off_specks_leave_the_heading_as_uncertain_as_it_is() {
+    // A 3 m floor at 7.65 mm/px with a one-pixel speck every 306 mm (as on the speckled
+    // laboratory, 03_001); the robot stands between four of them, the filter's prior 1° wide.
+    // An echo off a speck is a ray of the sampled beam meeting a 7.65 mm square: a likelihood
+    // of that beam alone took a heading off by about a ray step (2.5°) for one pinned to a
+    // tenth of a degree. Truths across ±2σ of the prior: the reported 3σ holds each (a 3σ
+    // interval misses 0.27 % of draws; more than one of 41 is no chance).
+    let map = crate::maps::Map::from_fn(400, 400, |x, y| {
+        let wall = x == 0 || y == 0 || x == 399 || y == 399;
+        !(wall || (x % 40 == 20 && y % 40 == 20))
+    });
+    let m = RangeMap::new(map, 7.65);
+    let told = Pose::new(1530.0, 1530.0, 0.3);
+    let cfg = LocalizeConfig { start_sigma_mm: 2.0, start_sigma_deg: 1.0, ..Default::default() };
+    let mut outside = Vec::new();
+    for k in -20..=20 {
+        let off = f64::from(k) * 0.1;
+        let truth = Pose::new(told.x_mm, told.y_mm, told.heading_rad + off.to_radians());
+        let mut f = Localizer::new(m.clone(), told, DriveConfig::default(), cfg);
+        f.update(&readings_at(&m, &truth)).expect("confident");
+        let e = f.estimate();
+        let dh = wrap_angle(e.pose.heading_rad - truth.heading_rad);
+        if dh.abs() > 3.0 * e.spread_rad {
+            outside.push(format!(
+                "{off:.1}°: off {:.2}° ±{:.2}°",
+                dh.to_degrees(),
+                e.spread_rad.to_degrees()
+            ));
+        }
+    }
+    assert!(outside.len() <= 1, "{outside:?}");
+}
