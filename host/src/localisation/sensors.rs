@@ -141,11 +141,10 @@ impl SensorModel {
         let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
         let k = (half_deg / US_RAY_STEP_DEG).round() as i32;
         let edge = [-half_deg, half_deg];
-        (-k..=k)
+        let rays = outwards(k)
             .map(|j| f64::from(j) * US_RAY_STEP_DEG)
-            .chain(edge.into_iter().filter(|_| f64::from(k) * US_RAY_STEP_DEG != half_deg))
-            .filter_map(|deg| map.ray_mm(sx, sy, axis + deg.to_radians(), MAX_RAY_MM))
-            .reduce(f64::min)
+            .chain(edge.into_iter().filter(|_| f64::from(k) * US_RAY_STEP_DEG != half_deg));
+        nearest_ray(map, (sx, sy), rays.map(|deg| axis + deg.to_radians()))
     }
 
     /// The nearest obstacle in transducer `i`'s beam as [`US_PHASES`] combs of rays see it, mm
@@ -168,12 +167,8 @@ impl SensorModel {
         let k = (self.us_half_beam_deg / US_RAY_STEP_DEG).round() as i32;
         core::array::from_fn(|j| {
             let phase = ((j as f64 + 0.5) / US_PHASES as f64 - 0.5) * US_RAY_STEP_DEG;
-            (-k..=k)
-                .filter_map(|ray| {
-                    let deg = f64::from(ray) * US_RAY_STEP_DEG + phase;
-                    map.ray_mm(sx, sy, axis + deg.to_radians(), MAX_RAY_MM)
-                })
-                .reduce(f64::min)
+            let rays = outwards(k).map(|ray| f64::from(ray) * US_RAY_STEP_DEG + phase);
+            nearest_ray(map, (sx, sy), rays.map(|deg| axis + deg.to_radians()))
         })
     }
 
@@ -276,7 +271,82 @@ impl SensorModel {
     }
 }
 
+/// `0, -1, 1, -2, 2, .. -k, k`: a beam's rays from its axis out (the nearest hit is most often
+/// near the axis, and the rays at the edges graze the walls beside).
+fn outwards(k: i32) -> impl Iterator<Item = i32> {
+    (0..=2 * k.max(0)).map(|n| if n % 2 == 0 { n / 2 } else { -(n + 1) / 2 })
+}
+
+/// The nearest hit of the rays from `from` at `angles` on `map`, mm (`None`: none within
+/// [`MAX_RAY_MM`]). Each ray is cast only as far as the nearest hit so far: a ray that goes
+/// farther cannot change the minimum, and the long ones are the dear ones (a ray grazing a wall
+/// steps pixel by pixel). The result is the minimum of the uncapped rays: a ray within its cap
+/// is traced by the same steps.
+fn nearest_ray(map: &RangeMap, from: (f64, f64), angles: impl Iterator<Item = f64>) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for a in angles {
+        // (A hair beyond it, so that no rounding of the cap in pixels drops a nearer hit.)
+        let cap = best.map_or(MAX_RAY_MM, |b| b * (1.0 + 1e-9));
+        if let Some(d) = map.ray_mm(from.0, from.1, a, cap) {
+            best = Some(best.map_or(d, |b| b.min(d)));
+        }
+    }
+    best
+}
+
 /// The standard normal distribution function.
 pub(crate) fn phi(x: f64) -> f64 {
     0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_beam_rays_go_out_from_the_axis() {
+        assert_eq!(outwards(2).collect::<Vec<_>>(), [0, -1, 1, -2, 2]);
+        assert_eq!(outwards(0).collect::<Vec<_>>(), [0]);
+    }
+
+    #[test]
+    fn capped_rays_find_the_nearest_hit_of_the_whole_beam() {
+        // A room with specks of a pixel: every beam's nearest hit, cast ray by ray to the end,
+        // against the capped cast, at poses all over it.
+        let map = crate::maps::Map::from_fn(200, 150, |x, y| {
+            let wall = x == 0 || y == 0 || x == 199 || y == 149;
+            let speck = (x * 7 + y * 13) % 499 == 0 && x > 20 && y > 20;
+            !(wall || speck)
+        });
+        let map = RangeMap::new(map, 7.65);
+        let m = SensorModel::KHEPERA3;
+        let mut n = 0;
+        for step in 0..400 {
+            let (x, y) = (100.0 + (step % 20) as f64 * 65.0, 100.0 + (step / 20) as f64 * 45.0);
+            if map.clearance_mm(x, y) < m.body_radius_mm {
+                continue;
+            }
+            let p = Pose::new(x, y, step as f64 * 0.37);
+            for (i, dir) in US_DIRECTIONS_DEG.iter().enumerate() {
+                let axis = p.heading_rad - dir.to_radians();
+                let (sx, sy) = (x + 65.0 * axis.cos(), y + 65.0 * axis.sin());
+                let all = |phase: f64| {
+                    (-6..=6)
+                        .filter_map(|j| {
+                            let a = axis + (f64::from(j) * US_RAY_STEP_DEG + phase).to_radians();
+                            map.ray_mm(sx, sy, a, MAX_RAY_MM)
+                        })
+                        .reduce(f64::min)
+                };
+                let combs = m.us_combs(&map, &p, i);
+                for (j, c) in combs.iter().enumerate() {
+                    let phase = ((j as f64 + 0.5) / US_PHASES as f64 - 0.5) * US_RAY_STEP_DEG;
+                    assert_eq!(*c, all(phase), "pose {p:?} transducer {i} comb {j}");
+                }
+                assert_eq!(m.us_range(&map, &p, i), all(0.0));
+                n += 1;
+            }
+        }
+        assert!(n >= 500, "{n} beams");
+    }
 }
