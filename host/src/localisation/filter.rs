@@ -332,6 +332,12 @@ impl Localizer {
         &self.map
     }
 
+    /// The user's map, without the marks (what the guard judges a reading by: a mark's
+    /// position is an earlier estimate's plus a noisy reading's).
+    pub fn user_map(&self) -> &RangeMap {
+        &self.base
+    }
+
     /// The working copy of the map, with what the sensors saw and the map lacks marked in, from
     /// now on: the readings whose rays meet a mark are not matched (the module notes,
     /// "Unmapped").

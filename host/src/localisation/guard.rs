@@ -11,6 +11,20 @@
 //! The smallest such travel over the sensors that look the way of the travel is the
 //! *free travel*; a move whose remaining travel exceeds it is stopped at once.
 //!
+//! # The map's word
+//! Near saturation the reading alone says little: 3σ of the host's noise model above a reading
+//! of 900 is saturation, which admits anything from the rim out, so a 45° sensor 28 mm from a
+//! speck that lies beside the body's path (66 mm from the centre sideways) reads "contact
+//! now". On 03_001 (typical errors, seed 1) that stopped 53 straights, each where the plan
+//! turns beside a wall or a speck at its margin, with the estimate within a few mm. So a
+//! reading that would stop the move is judged by the user's map from the estimate
+//! ([`Belief`], [`free_travel_judged`]): when the distances the reading admits and those the
+//! map admits from within 3σ of the estimate (and of the move's drift) overlap, the obstacle
+//! is the mapped one and the point taken is the nearest distance both admit; when they do not
+//! (something the map lacks, or an estimate that is wrong), the reading's own nearest distance
+//! stands, as before. Marks are not the map's word here (their positions are earlier
+//! estimates plus noisy readings): a reading of a marked obstacle keeps the reading's rule.
+//!
 //! A stopped robot still runs on for its *stopping distance*, `v t + v² / 2a` at the profile's
 //! top speed `v` and deceleration `a`, `t` one guard cycle (a position and a proximity reading
 //! on the wire and the poll interval): [`stopping_mm`]. The sensors see 20 cm from the rim,
@@ -27,9 +41,11 @@ use std::time::Duration;
 use khepera_protocol::motion::{DriveConfig, Move};
 use khepera_protocol::text::{IR_SENSORS, IR_SENSOR_NAMES};
 
+use super::range_map::RangeMap;
 use super::sensors::{SensorModel, IR_DIRECTIONS_DEG};
 use crate::robot::track::{MoveTrack, Verdict};
 use crate::robot::{Clock, Link, MissionConfig, RobotError, Travel};
+use khepera_protocol::motion::Pose;
 
 /// Standard deviations of reading noise the guard allows for (a reading that much above its
 /// value puts the obstacle nearer).
@@ -81,24 +97,139 @@ impl Blocker {
 /// The travel a straight (`forward` or back) may go before the body may touch what the nine
 /// horizontal IR sensors `ir` see (the module notes); `None`: nothing they see is in the way.
 pub fn free_travel(m: &SensorModel, ir: &[u16; 9], forward: bool) -> Option<Blocker> {
-    let r = m.body_radius_mm;
     let sensors: &[usize] = if forward { &FORWARD_SENSORS } else { &BACKWARD_SENSORS };
     sensors
         .iter()
-        .filter_map(|&i| {
-            let d = nearest_mm(m, ir[i])?;
-            let a = IR_DIRECTIONS_DEG[i].to_radians();
-            let (mut x, y) = ((r + d) * a.cos(), (r + d) * a.sin());
-            if !forward {
-                x = -x;
+        .filter_map(|&i| blocker_at(m, i, ir[i], nearest_mm(m, ir[i])?, forward))
+        .min_by(|a, b| a.travel_mm.total_cmp(&b.travel_mm))
+}
+
+/// Where the robot is believed to stand, for judging a reading by the map
+/// ([`free_travel_judged`]): the working map, the estimated pose, and three standard deviations
+/// of its position (with the drift a move may add) and heading.
+#[derive(Clone, Copy, Debug)]
+pub struct Belief<'a> {
+    /// The working map (the user's, with the marks).
+    pub map: &'a RangeMap,
+    /// The estimated pose.
+    pub pose: Pose,
+    /// Three standard deviations of the position, mm.
+    pub pos_3sigma_mm: f64,
+    /// Three standard deviations of the heading, rad.
+    pub heading_3sigma_rad: f64,
+}
+
+impl Belief<'_> {
+    /// The belief after `travel_mm` straight along the heading (negative: backwards); the
+    /// uncertainty is the move's own bound, set by the caller.
+    pub fn advanced(&self, travel_mm: f64) -> Self {
+        let h = self.pose.heading_rad;
+        let pose = Pose::new(
+            self.pose.x_mm + travel_mm * h.cos(),
+            self.pose.y_mm + travel_mm * h.sin(),
+            h,
+        );
+        Self { pose, ..*self }
+    }
+
+    /// How far the body, grown by 3σ of position, goes straight (forward or back) before it
+    /// comes to an obstacle of the map, mm, looked at up to `within_mm` (the centre's exact
+    /// clearance, point to square as collisions are judged, sampled every half pixel; the last
+    /// sample before it falls short; `within_mm` if nothing is nearer).
+    pub fn map_travel(&self, m: &SensorModel, forward: bool, within_mm: f64) -> f64 {
+        let need = m.body_radius_mm + self.pos_3sigma_mm;
+        let h = self.pose.heading_rad;
+        let sign = if forward { 1.0 } else { -1.0 };
+        let step = 0.5 * self.map.mm_per_px();
+        let mut t = 0.0;
+        while t < within_mm {
+            let (x, y) = (self.pose.x_mm + sign * t * h.cos(), self.pose.y_mm + sign * t * h.sin());
+            // (The table's bound first; the exact distance only where that is short of it.)
+            if self.map.clearance_mm(x, y) < need && self.map.exact_clearance_mm(x, y) < need {
+                return (t - step).max(0.0);
             }
-            (y.abs() < r && x > 0.0).then(|| Blocker {
-                sensor: i,
-                reading: ir[i],
-                travel_mm: (x - (r * r - y * y).sqrt()).max(0.0),
-            })
+            t += step;
+        }
+        within_mm
+    }
+
+    /// The distances from the rim the map admits for sensor `i`'s obstacle, mm: the nearest and
+    /// farthest hit of the rays from origins 3σ either side of the pose (across the ray) and
+    /// headings 3σ either side, less and plus 3σ of position along the ray; `None` for the
+    /// farthest when one of those rays meets nothing within the sensor's reach.
+    fn admits(&self, m: &SensorModel, i: usize) -> (f64, Option<f64>) {
+        let r = m.body_radius_mm;
+        let a = self.pose.heading_rad - IR_DIRECTIONS_DEG[i].to_radians();
+        let (s, dh) = (self.pos_3sigma_mm, self.heading_3sigma_rad);
+        let reach = r + m.ir_range_mm + s;
+        let (mut lo, mut hi) = (f64::INFINITY, Some(0.0f64));
+        for o in [-s, 0.0, s] {
+            let (x, y) = (self.pose.x_mm - o * a.sin(), self.pose.y_mm + o * a.cos());
+            for k in [-dh, 0.0, dh] {
+                match self.map.ray_mm(x, y, a + k, reach) {
+                    Some(d) => {
+                        lo = lo.min(d - r - s);
+                        hi = hi.map(|h| h.max(d - r + s));
+                    }
+                    None => hi = None,
+                }
+            }
+        }
+        (lo.max(0.0), hi)
+    }
+}
+
+/// [`free_travel`] within `within_mm` of travel, with each reading judged by the map from the
+/// belief `b` (the module notes, "The map's word"): where the distances the reading admits
+/// (within [`GUARD_SIGMAS`] of its noise) and those the map admits from within 3σ of the
+/// estimate overlap, the obstacle is the mapped one, and the travel it allows is the map's:
+/// how far the body, grown by 3σ of position, goes along the move before it comes to a mapped
+/// obstacle ([`Belief::map_travel`]). Where they do not (something the map lacks, or an
+/// estimate that is wrong), the reading's own nearest distance stands. `None`: nothing limits
+/// the travel to less than `within_mm`.
+pub fn free_travel_judged(
+    m: &SensorModel,
+    ir: &[u16; 9],
+    forward: bool,
+    b: &Belief<'_>,
+    within_mm: f64,
+) -> Option<Blocker> {
+    let sensors: &[usize] = if forward { &FORWARD_SENSORS } else { &BACKWARD_SENSORS };
+    let mut by_map: Option<f64> = None;
+    sensors
+        .iter()
+        .filter_map(|&i| {
+            let near = nearest_mm(m, ir[i])?;
+            let alone = blocker_at(m, i, ir[i], near, forward)?;
+            if alone.travel_mm >= within_mm {
+                return None;
+            }
+            let far = m.ir_farthest_mm(ir[i], GUARD_SIGMAS);
+            let (lo, hi) = b.admits(m, i);
+            let explained = far.is_none_or(|f| f >= lo) && hi.is_none_or(|h| h >= near);
+            if !explained {
+                return Some(alone);
+            }
+            let travel = *by_map.get_or_insert_with(|| b.map_travel(m, forward, within_mm));
+            (travel < within_mm).then_some(Blocker { travel_mm: travel, ..alone })
         })
         .min_by(|a, b| a.travel_mm.total_cmp(&b.travel_mm))
+}
+
+/// The travel before the body of radius `r` touches the point `d` mm from the rim on sensor
+/// `i`'s axis, going forward or back; `None` when the point lies beside the body's path.
+fn blocker_at(m: &SensorModel, i: usize, reading: u16, d: f64, forward: bool) -> Option<Blocker> {
+    let r = m.body_radius_mm;
+    let a = IR_DIRECTIONS_DEG[i].to_radians();
+    let (mut x, y) = ((r + d) * a.cos(), (r + d) * a.sin());
+    if !forward {
+        x = -x;
+    }
+    (y.abs() < r && x > 0.0).then(|| Blocker {
+        sensor: i,
+        reading,
+        travel_mm: (x - (r * r - y * y).sqrt()).max(0.0),
+    })
 }
 
 /// How far a straight at the profile's top speed runs on after the guard's stop: one guard
@@ -162,6 +293,7 @@ pub fn drive_straight<P: Read + Write, C: Clock>(
     index: usize,
     mv: &Move,
     from: (i32, i32),
+    belief: Option<&Belief<'_>>,
     stop: &AtomicBool,
 ) -> Result<Guarded, GuardError> {
     let target = (mv.left, mv.right);
@@ -195,8 +327,20 @@ pub fn drive_straight<P: Read + Write, C: Clock>(
             Verdict::OnTheWay => {
                 let ir = horizontal(&link.read_proximity()?);
                 let left = remaining(read);
-                if let Some(blocker) = free_travel(model, &ir, forward) {
-                    if blocker.travel_mm < left {
+                // The map's word only where the reading alone would stop the move.
+                let stops = |b: &Blocker| b.travel_mm < left;
+                let judged = |b: &Belief<'_>| {
+                    // Signed: the belief advances along its heading.
+                    let l = f64::from(read.0) - f64::from(from.0);
+                    let r = f64::from(read.1) - f64::from(from.1);
+                    let done = 0.5 * (l + r) * mm;
+                    free_travel_judged(model, &ir, forward, &b.advanced(done), left)
+                };
+                let blocker = free_travel(model, &ir, forward)
+                    .filter(stops)
+                    .and_then(|b| belief.map_or(Some(b), judged));
+                if let Some(blocker) = blocker {
+                    if stops(&blocker) {
                         let counts = stop_and_settle(link, cfg)?;
                         return Ok(Guarded::Stopped { blocker, remaining_mm: left, counts });
                     }
@@ -288,6 +432,63 @@ mod tests {
         let along = Pose::new(600.0, 5.0 + m.body_radius_mm + 20.0, 0.0);
         let ir = m.expected_ir(&room, &along).map(|v| v.round() as u16);
         assert_eq!(free_travel(&m, &ir, true), None, "{ir:?}");
+    }
+
+    /// A room of 2 m at 2 mm a pixel, walls at the border, with the squares `specks` (mm, x0 y0
+    /// x1 y1) occupied.
+    fn room_with(specks: &[(f64, f64, f64, f64)]) -> RangeMap {
+        let map = crate::maps::Map::from_fn(1000, 1000, |x, y| {
+            let (cx, cy) = (2.0 * x as f64 + 1.0, 2.0 * y as f64 + 1.0);
+            let border = x == 0 || y == 0 || x == 999 || y == 999;
+            let speck = specks.iter().any(|s| (s.0..s.2).contains(&cx) && (s.1..s.3).contains(&cy));
+            !(border || speck)
+        });
+        RangeMap::new(map, 2.0)
+    }
+
+    #[test]
+    fn a_speck_the_map_has_beside_the_path_does_not_stop_the_move() {
+        // A speck 66-72 mm ahead and 66-72 mm to the right of the centre: outside the body's
+        // path (radius 65), 28 mm from the rim on the right 45° sensor's axis. The reading
+        // (about 950) is within 3σ of the host's noise of saturation, so alone it admits
+        // contact now; the map, seen from an estimate within 0.5 mm, puts it where it is.
+        let m = SensorModel::KHEPERA3;
+        let room = room_with(&[(1066.0, 1066.0, 1072.0, 1072.0)]);
+        let p = Pose::new(1000.0, 1000.0, 0.0);
+        let ir = m.expected_ir(&room, &p).map(|v| v.round() as u16);
+        let alone = free_travel(&m, &ir, true).expect("the reading alone blocks");
+        assert_eq!((alone.sensor, alone.travel_mm), (5, 0.0), "{ir:?}");
+        let b = Belief { map: &room, pose: p, pos_3sigma_mm: 0.5, heading_3sigma_rad: 0.001 };
+        assert_eq!(free_travel_judged(&m, &ir, true, &b, 500.0), None);
+        // An estimate 3 mm unsure admits the speck 3 mm nearer, inside the path: the move may
+        // go until the body could touch it (after 49.6 mm), not farther.
+        let unsure = Belief { pos_3sigma_mm: 3.0, ..b };
+        let j = free_travel_judged(&m, &ir, true, &unsure, 500.0).expect("it may touch");
+        assert!(j.travel_mm > 40.0 && j.travel_mm <= 49.6, "{j:?}");
+        // Within a shorter move it does not limit it.
+        assert_eq!(free_travel_judged(&m, &ir, true, &unsure, 30.0), None);
+        // The same reading where the map has nothing: the map does not explain it (something it
+        // lacks, or a wrong estimate), and the reading's own nearest distance stands.
+        let empty = room_with(&[]);
+        let lacks = Belief { map: &empty, ..b };
+        assert_eq!(free_travel_judged(&m, &ir, true, &lacks, 500.0), Some(alone));
+    }
+
+    #[test]
+    fn a_mapped_wall_ahead_still_limits_the_judged_travel() {
+        let room = test_room();
+        let m = SensorModel::KHEPERA3;
+        let p = Pose::new(160.0, 750.0, std::f64::consts::PI);
+        let ir = m.expected_ir(&room, &p).map(|v| v.round() as u16);
+        let gap = 160.0 - 5.0 - m.body_radius_mm;
+        let b = Belief { map: &room, pose: p, pos_3sigma_mm: 4.5, heading_3sigma_rad: 0.005 };
+        let j = free_travel_judged(&m, &ir, true, &b, 500.0).expect("the wall is in the way");
+        assert!(j.travel_mm <= gap - 4.5 && j.travel_mm > gap - 10.0, "{j:?}, gap {gap} mm");
+        // 30 mm from it: the belief advanced by the travel.
+        let near = b.advanced(gap - 30.0);
+        let ir = m.expected_ir(&room, &near.pose).map(|v| v.round() as u16);
+        let j = free_travel_judged(&m, &ir, true, &near, 500.0).expect("nearer still");
+        assert!(j.travel_mm <= 30.0 - 4.5, "{j:?}");
     }
 
     #[test]

@@ -12,7 +12,9 @@
 //!    leg, less the body) is the budget, and a piece is as long as the heading uncertainty
 //!    (the estimate's spread and a move's slip) allows without three standard deviations of
 //!    sideways drift using up the budget, within [`LocalizedConfig::min_piece_mm`] and
-//!    [`LocalizedConfig::max_piece_mm`];
+//!    [`LocalizedConfig::max_piece_mm`]; a piece ends *on the leg's line*, that far beyond the
+//!    point of the leg nearest to the estimate, so that each piece steers back onto the lane
+//!    (`pieces::goal_on`: lanes overlap by a few mm, and offsets that walk leave stripes);
 //! 3. the motion compiler ([`khepera_protocol::motion::Compiler`]) compiles the piece from the
 //!    estimated pose, with the wheel base and diameter ratio the filter has learnt; when facing
 //!    the piece's end misses it sideways by less than a tenth of the budget the robot drives
@@ -20,7 +22,8 @@
 //!    measured heading);
 //! 4. the first compiled move is driven by the mission runner's [`Driver`] (as an absolute
 //!    target from the counters it stands at: no `I`, stall and reset detection as in a plain
-//!    mission), the counters read, the filter told of the move, the
+//!    mission; a straight guarded by the IR sensors, each reading judged by the map from the
+//!    estimate, [`super::guard`]), the counters read, the filter told of the move, the
 //!    sensors read (`N`, `G,1` .. `G,5`) and the filter updated. An estimate that loses
 //!    confidence stops the robot ([`LocalizedError::Lost`]).
 //!
@@ -65,6 +68,7 @@ pub const MAX_DETOURS: usize = 12;
 pub const SCAN_DEG: f64 = (IR_DIRECTIONS_DEG[2] - IR_DIRECTIONS_DEG[3]) / 2.0;
 
 pub use super::outcome::{Journalling, LocalizedError, LocalizedReport, Stop, StopObserver};
+pub use pieces::corners;
 pub use turn_room::turn_drift_mm;
 
 /// Settings of a localized mission.
@@ -122,30 +126,6 @@ impl Default for LocalizedConfig {
     }
 }
 
-/// The plan's waypoints with repeats dropped and collinear runs merged (the corners where the
-/// robot turns).
-pub fn corners(waypoints_mm: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    for &p in waypoints_mm {
-        if out.last() == Some(&p) {
-            continue;
-        }
-        if out.len() >= 2 {
-            let (a, b) = (out[out.len() - 2], out[out.len() - 1]);
-            let (ux, uy) = (b.0 - a.0, b.1 - a.1);
-            let len = ux.hypot(uy);
-            let lateral = (ux * (p.1 - a.1) - uy * (p.0 - a.0)).abs() / len;
-            let forward = ux * (p.0 - b.0) + uy * (p.1 - b.1) > 0.0;
-            if forward && lateral <= MERGE_MM {
-                *out.last_mut().expect("two points") = p;
-                continue;
-            }
-        }
-        out.push(p);
-    }
-    out
-}
-
 /// The runner and the filter, one mission.
 struct Run<'a, P, C> {
     drv: Driver<'a, P, C>,
@@ -165,6 +145,8 @@ struct Run<'a, P, C> {
     last_at: Option<(f64, f64)>,
     /// Where the last scan was made (a robot that has not moved a pixel since sees nothing new).
     scanned_at: Option<(f64, f64)>,
+    /// What the guard stopped the last straight for (told at the next stop).
+    last_guard: Option<(Blocker, f64)>,
 }
 
 impl<P: Read + Write, C: Clock> Run<'_, P, C> {
@@ -212,6 +194,7 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
             estimate,
             sensing_s: dt,
             readings,
+            guarded: self.last_guard.take(),
         });
         Ok(())
     }
@@ -227,11 +210,24 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         let index = self.report.moves;
         if mv.kind == MoveKind::Straight {
             let (cfg, model) = (self.cfg.mission, self.cfg.localize.sensors);
+            // The guard judges a reading by the map from the estimate (3σ of it, and of the
+            // piece's drift): what the map explains is where the map says.
+            let belief = pieces::belief(&self.loc, &self.loc.estimate(), self.cfg.lateral_sigma_mm);
             let link = self.drv.link();
-            let end =
-                guard::drive_straight(link, &cfg, &model, index, &target, self.counts, self.stop)?;
-            if let Guarded::Stopped { .. } = end {
+            let (from, stop) = (self.counts, self.stop);
+            let end = guard::drive_straight(
+                link,
+                &cfg,
+                &model,
+                index,
+                &target,
+                from,
+                Some(&belief),
+                stop,
+            )?;
+            if let Guarded::Stopped { blocker, remaining_mm, .. } = end {
                 self.report.guard_stops += 1;
+                self.last_guard = Some((blocker, remaining_mm));
             }
         } else {
             // (A step off what lies too near to turn beside: its own move, before this one.)
@@ -441,6 +437,7 @@ pub fn run_localized<P: Read + Write, C: Clock>(
         unseen,
         last_at: None,
         scanned_at: None,
+        last_guard: None,
     };
     let mut result = drive_corners(&mut run, &corners, first);
     if result.is_ok() {
@@ -479,6 +476,9 @@ fn drive_corners<P: Read + Write, C: Clock>(
         plan[i..].iter().flatten().next().copied().unwrap_or(corners.len() - 1)
     };
     let mut i = first.max(1);
+    // Where the leg being driven starts (its line is what a piece steers back onto); `None`:
+    // from where the robot stands (after a way out, or a corner left out).
+    let mut from = Some(legs[i - 1]);
     let mut tries = 0;
     // Ways around tried for the next plan corner.
     let mut detours = 0;
@@ -491,10 +491,12 @@ fn drive_corners<P: Read + Write, C: Clock>(
         let target = legs[i];
         let corner = plan_index(&plan, i);
         let here = (e.pose.x_mm, e.pose.y_mm);
+        let lane = (*from.get_or_insert(here), target);
         let (dx, dy) = (target.0 - here.0, target.1 - here.1);
         let dist = dx.hypot(dy);
         if dist <= run.cfg.arrive_mm {
             detours = if plan[i].is_some() { 0 } else { detours };
+            from = Some(target);
             i += 1;
             tries = 0;
             continue;
@@ -517,11 +519,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
         // (Never longer than the compiler drives in one arc: it would cut the piece and aim
         // at a nearer point than this loop.)
         let piece = run.piece_mm(&e, &drive, budget).min(0.99 * max_arc_mm(&drive));
-        let goal = if dist > piece {
-            (here.0 + dx * piece / dist, here.1 + dy * piece / dist)
-        } else {
-            target
-        };
+        let goal = pieces::goal_on(lane, here, piece);
         // The heading the piece's straight must start with (with unequal wheels an arc, aimed
         // off its chord by half its turn).
         let aim = aim_heading(here, goal, &drive);
@@ -533,12 +531,15 @@ fn drive_corners<P: Read + Write, C: Clock>(
         let straight_on = turn.abs() < std::f64::consts::FRAC_PI_2 && miss <= tolerance;
         let (mut goal, mut heading) = (goal, if straight_on { aim } else { e.pose.heading_rad });
         // The guard: never farther straight on than the IR sensors of this stop allow.
+        let belief = pieces::belief(&run.loc, &e, 0.0);
+        let m = run.cfg.localize.sensors;
+        let length = (goal.0 - here.0).hypot(goal.1 - here.1);
+        let within = length + run.cfg.arrive_mm;
         let blocker = run
             .last_ir
             .filter(|_| straight_on)
-            .and_then(|ir| guard::free_travel(&run.cfg.localize.sensors, &ir, true));
+            .and_then(|ir| guard::free_travel_judged(&m, &ir, true, &belief, within));
         if let Some(b) = blocker {
-            let length = (goal.0 - here.0).hypot(goal.1 - here.1);
             if b.travel_mm <= run.cfg.arrive_mm {
                 // Nothing left to drive this way: a wall at the leg's end within the margin
                 // (the corner reached as near as is safe), or something in the way.
@@ -546,6 +547,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 if beyond <= run.cfg.margin_mm + 3.0 * e.spread_mm {
                     run.report.near_corners += 1;
                     detours = if plan[i].is_some() { 0 } else { detours };
+                    from = Some(target);
                     i += 1;
                     tries = 0;
                     continue;
@@ -566,13 +568,20 @@ fn drive_corners<P: Read + Write, C: Clock>(
                     run.scan(corner, aim)?;
                     continue;
                 }
-                drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner)?;
+                from = drive_around(
+                    run,
+                    here,
+                    (&mut legs, &mut plan),
+                    (&mut i, &mut detours),
+                    corner,
+                )?;
                 tries = 0;
                 continue;
             }
             let allowed = b.travel_mm - run.cfg.arrive_mm;
             if length > allowed {
-                goal = (here.0 + dx * allowed / dist, here.1 + dy * allowed / dist);
+                let k = allowed / length;
+                goal = (here.0 + (goal.0 - here.0) * k, here.1 + (goal.1 - here.1) * k);
                 heading = aim_heading(here, goal, &drive);
             }
         }
@@ -593,7 +602,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
                 run.scan(corner, aim)?;
                 continue;
             }
-            drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner)?;
+            from = drive_around(run, here, (&mut legs, &mut plan), (&mut i, &mut detours), corner)?;
             tries = 0;
             continue;
         }
@@ -607,6 +616,7 @@ fn drive_corners<P: Read + Write, C: Clock>(
             }
             // Within a pulse: reached.
             detours = if plan[i].is_some() { 0 } else { detours };
+            from = Some(target);
             i += 1;
             tries = 0;
             continue;
@@ -621,14 +631,16 @@ fn drive_corners<P: Read + Write, C: Clock>(
 /// legs of their own (`plan`: `None`), or, when there is none (or the corner's ways around are
 /// used up), the plan corner left out and counted. A robot standing where a way around may not
 /// start (in the unseen ground) first leaves it by the sensed way out ([`super::escape`]); if
-/// it moved, the leg is tried again from where it stands.
+/// it moved, the leg is tried again from where it stands. Returns where the next leg starts:
+/// the way's start, or `None` (from where the robot stands: it moved, or the corner was left
+/// out and the next leg's line may cross what blocked it).
 fn drive_around<P: Read + Write, C: Clock>(
     run: &mut Run<'_, P, C>,
     here: (f64, f64),
     (legs, plan): (&mut Vec<(f64, f64)>, &mut Vec<Option<usize>>),
     (i, detours): (&mut usize, &mut usize),
     corner: usize,
-) -> Result<(), LocalizedError> {
+) -> Result<Option<(f64, f64)>, LocalizedError> {
     *detours += 1;
     let target = legs[*i];
     let need = run.detour_clearance_mm();
@@ -636,7 +648,7 @@ fn drive_around<P: Read + Write, C: Clock>(
         && !escape::holds(&run.planning_map(), here, need)
         && run.escape(corner)?
     {
-        return Ok(());
+        return Ok(None);
     }
     let here = {
         let e = run.loc.estimate();
@@ -652,6 +664,7 @@ fn drive_around<P: Read + Write, C: Clock>(
             legs.splice(*i..*i, inner.iter().copied());
             plan.splice(*i..*i, inner.iter().map(|_| None));
             run.report.detours += 1;
+            Ok(Some(here))
         }
         None => {
             if plan[*i].is_some() {
@@ -660,7 +673,7 @@ fn drive_around<P: Read + Write, C: Clock>(
                 *detours = 0;
             }
             *i += 1;
+            Ok(None)
         }
     }
-    Ok(())
 }

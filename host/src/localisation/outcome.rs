@@ -23,6 +23,9 @@ pub struct Stop {
     pub sensing_s: f64,
     /// The readings.
     pub readings: Readings,
+    /// What the guard stopped the straight before this stop for, and the travel it still had
+    /// to go, mm (`None`: no straight, or it reached its targets).
+    pub guarded: Option<(Blocker, f64)>,
 }
 
 /// Hears of every stop (tests compare the estimate with the simulator's truth).

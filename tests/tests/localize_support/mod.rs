@@ -16,6 +16,7 @@ use isoc_e2e::virtual_robot::{connect, VirtualRobot};
 use isoc_host::cmd::send::load_mission;
 use isoc_host::cmd::send::localize::LocalizedSetup;
 use isoc_host::localisation::mission::{Stop, StopObserver};
+use isoc_host::localisation::sensors::IR_DIRECTIONS_DEG;
 use isoc_host::maps::Map;
 use isoc_host::planfile::PlanFile;
 use isoc_host::robot::{Clock, Link, LinkConfig};
@@ -207,6 +208,25 @@ fn clearance_mm(world: &(usize, usize, Vec<bool>, f64), x: f64, y: f64) -> f64 {
     best
 }
 
+/// The distance along the ray from `(x, y)` at angle `a` to the first occupied pixel of
+/// `world`, within `max` mm (marched at a tenth of a pixel: for the trace, not a referee).
+fn ray_mm(world: &(usize, usize, Vec<bool>, f64), x: f64, y: f64, a: f64, max: f64) -> Option<f64> {
+    let (w, h, free, res) = world;
+    let step = res / 10.0;
+    let mut t = 0.0;
+    while t <= max {
+        let (px, py) = ((x + t * a.cos()) / res, (y + t * a.sin()) / res);
+        if px < 0.0 || py < 0.0 || px as usize >= *w || py as usize >= *h {
+            return Some(t);
+        }
+        if !free[py as usize * w + px as usize] {
+            return Some(t);
+        }
+        t += step;
+    }
+    None
+}
+
 impl StopObserver for Truth<'_, '_> {
     fn stop(&mut self, s: &Stop) {
         let p = self.robot.borrow().fw.pose();
@@ -238,9 +258,31 @@ impl StopObserver for Truth<'_, '_> {
             use std::io::Write as _;
             let mut f = std::fs::OpenOptions::new().create(true).append(true).open(path).unwrap();
             let dh = wrap(p.heading - e.pose.heading_rad).to_degrees();
+            // After a guard stop: the sensor, its reading, the free travel it gave, the travel
+            // left, and what the true world has on that sensor's ray from the true pose (the
+            // distance from the rim, and the hit's offset ahead and sideways in the true frame).
+            let guard = s.guarded.map_or(String::new(), |(b, left)| {
+                let a = p.heading - IR_DIRECTIONS_DEG[b.sensor].to_radians();
+                let hit = self.world.as_ref().and_then(|w| ray_mm(w, p.x_mm, p.y_mm, a, 265.0));
+                let (ahead, side) = hit.map_or((f64::NAN, f64::NAN), |d| {
+                    let (hx, hy) = (d * a.cos(), d * a.sin());
+                    let (c, sn) = (p.heading.cos(), p.heading.sin());
+                    (hx * c + hy * sn, -hx * sn + hy * c)
+                });
+                format!(
+                    " guard {} {} {:.1} {:.1} {:.1} {:.1} {:.1}",
+                    b.sensor,
+                    b.reading,
+                    b.travel_mm,
+                    left,
+                    hit.map_or(f64::NAN, |d| d - 65.0),
+                    ahead,
+                    side
+                )
+            });
             writeln!(
                 f,
-                "{} {} {:?} {:.2} {:.2} {:.2} {:.3} {:.3} {:.2} {:.5}",
+                "{} {} {:?} {:.2} {:.2} {:.2} {:.3} {:.3} {:.2} {:.5} {:.1} {:.1} {:.2}{guard}",
                 self.stops + 1,
                 s.corner,
                 s.kind,
@@ -250,7 +292,10 @@ impl StopObserver for Truth<'_, '_> {
                 dh,
                 e.spread_rad.to_degrees(),
                 err,
-                e.slip
+                e.slip,
+                p.x_mm,
+                p.y_mm,
+                p.heading.to_degrees()
             )
             .unwrap();
         }
@@ -341,6 +386,25 @@ pub fn run(case: &Case<'_>) -> Outcome {
         eprintln!("collisions: {:?}", r.probe.collisions);
     }
     let trace: Vec<(f64, f64)> = r.probe.trace.iter().map(|t| (t.x_mm, t.y_mm)).collect();
+    if let Some(path) = std::env::var_os("ISOC_LOC_LOST") {
+        // The pixels the plan's path covers and the true track does not (x y, pixels), then
+        // the true track (t x y), for reading where a run's coverage went.
+        use std::io::Write as _;
+        let mut f = std::fs::File::create(path).unwrap();
+        let by_plan = isoc_e2e::rasterise(&wp, w, h, res, BODY_MM / 2.0);
+        let by_track = isoc_e2e::rasterise(&trace, w, h, res, BODY_MM / 2.0);
+        for i in 0..w * h {
+            if real.free()[i] && by_plan[i] && !by_track[i] {
+                writeln!(f, "L {} {}", i % w, i / w).unwrap();
+            }
+        }
+        for t in &r.probe.trace {
+            writeln!(f, "T {:.3} {:.1} {:.1} {:.1}", t.t_s, t.x_mm, t.y_mm, t.heading_deg).unwrap();
+        }
+        for p in &wp {
+            writeln!(f, "W {:.1} {:.1}", p.0, p.1).unwrap();
+        }
+    }
     let plan_start = (plan.start_px[0] * res, plan.start_px[1] * res);
     let judge = |path: &[(f64, f64)]| {
         isoc_e2e::executed_coverage(&real, &real, res, path, plan_start, BODY_MM, MARGIN_MM).0

@@ -369,8 +369,8 @@ impl<P: Read + Write, C: Clock> Run<'_, P, C> {
         let (cfg, model) = (self.cfg.mission, self.cfg.localize.sensors);
         let index = self.report.moves;
         let link = self.drv.link();
-        let end =
-            guard::drive_straight(link, &cfg, &model, index, &target, self.counts, self.stop)?;
+        let (from, stop) = (self.counts, self.stop);
+        let end = guard::drive_straight(link, &cfg, &model, index, &target, from, None, stop)?;
         self.predict_moved()?;
         self.report.step_offs += 1;
         Ok(match end {
