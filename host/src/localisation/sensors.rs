@@ -14,6 +14,8 @@ pub const IR_DIRECTIONS_DEG: [f64; 9] =
 pub const US_DIRECTIONS_DEG: [f64; 5] = [90.0, 45.0, 0.0, -45.0, -90.0];
 /// Angular step of the rays that sample an ultrasound beam, degrees.
 pub const US_RAY_STEP_DEG: f64 = 2.5;
+/// Phases of the ray comb an echo's likelihood averages over ([`SensorModel::us_combs`]).
+pub const US_PHASES: usize = 4;
 
 /// What the sensors read at one stop.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -139,11 +141,35 @@ impl SensorModel {
         let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
         let k = (half_deg / US_RAY_STEP_DEG).round() as i32;
         let edge = [-half_deg, half_deg];
-        (-k..=k)
+        let rays = outwards(k)
             .map(|j| f64::from(j) * US_RAY_STEP_DEG)
-            .chain(edge.into_iter().filter(|_| f64::from(k) * US_RAY_STEP_DEG != half_deg))
-            .filter_map(|deg| map.ray_mm(sx, sy, axis + deg.to_radians(), MAX_RAY_MM))
-            .reduce(f64::min)
+            .chain(edge.into_iter().filter(|_| f64::from(k) * US_RAY_STEP_DEG != half_deg));
+        nearest_ray(map, (sx, sy), rays.map(|deg| axis + deg.to_radians()))
+    }
+
+    /// The nearest obstacle in transducer `i`'s beam as [`US_PHASES`] combs of rays see it, mm
+    /// from the transducer: the beam sampled every [`US_RAY_STEP_DEG`] (`2k + 1` rays across
+    /// its width, as [`Self::us_range`]), each comb turned by a phase, the phases spread
+    /// evenly over one step (centred on the axis).
+    ///
+    /// Why: an echo is the nearest obstacle in a cone, and the cone is sampled by rays a step
+    /// apart (`khepera-sim`'s model; on a robot a small target echoes or not alike). A speck of
+    /// a pixel, 7.65 mm, is met by a ray for 0.4° of heading in every 2.5° at a metre: the
+    /// likelihood of one comb is periodic in the heading with the step, with falls of e^7 to
+    /// e^14 at the speck's edges (03_001), and it pinned the heading to a tenth of a degree at
+    /// a wrong multiple of the step. The readings do not fix the phase of the robot's own rays
+    /// within a step, so the likelihood averages over it: the mean over these combs, the
+    /// likelihood convolved with a box of one step in the heading.
+    pub fn us_combs(&self, map: &RangeMap, p: &Pose, i: usize) -> [Option<f64>; US_PHASES] {
+        let axis = p.heading_rad - US_DIRECTIONS_DEG[i].to_radians();
+        let r = self.body_radius_mm;
+        let (sx, sy) = (p.x_mm + r * axis.cos(), p.y_mm + r * axis.sin());
+        let k = (self.us_half_beam_deg / US_RAY_STEP_DEG).round() as i32;
+        core::array::from_fn(|j| {
+            let phase = ((j as f64 + 0.5) / US_PHASES as f64 - 0.5) * US_RAY_STEP_DEG;
+            let rays = outwards(k).map(|ray| f64::from(ray) * US_RAY_STEP_DEG + phase);
+            nearest_ray(map, (sx, sy), rays.map(|deg| axis + deg.to_radians()))
+        })
     }
 
     /// Log-likelihood of the readings at `p` (the map known to `map_sd` mm), and how many of
@@ -201,31 +227,38 @@ impl SensorModel {
         let window = self.us_max_mm - self.us_min_mm;
         for (i, reading) in r.us.iter().enumerate() {
             let Some(echo) = reading else { continue };
-            let range = self.us_range(map, p, i);
-            let p_in = range.map_or(0.0, |d| {
-                let sd = self.us_sigma(d);
-                phi((d - self.us_min_mm) / sd) * phi((self.us_max_mm - d) / sd)
-            });
-            let lik = match (echo, range) {
-                (Some(z), Some(d)) => {
-                    let sd = self.us_sigma(d).hypot(map_sd);
-                    let e = (z - d) / sd;
-                    n += 1;
-                    good += usize::from(e.abs() <= 3.0 && p_in > 0.01);
-                    let g = (-0.5 * e * e).exp() / (sd * norm);
-                    (1.0 - self.outlier) * p_in * g + self.outlier / window
-                }
-                (Some(_), None) => {
-                    n += 1;
-                    self.outlier / window
-                }
-                (None, _) => {
-                    if p_in > 0.5 {
-                        n += 1;
-                    }
-                    (1.0 - self.outlier) * (1.0 - p_in) + self.outlier
-                }
-            };
+            // The phase of the beam's rays is not known ([`Self::us_combs`]): the echo's
+            // likelihood is the mean over the combs, each standing for an equal share of a step.
+            let combs = self.us_combs(map, p, i);
+            let (mut lik, mut p_in_mean) = (0.0, 0.0);
+            let (mut informative, mut explained) = (false, false);
+            let weight = 1.0 / US_PHASES as f64;
+            for range in combs {
+                let p_in = range.map_or(0.0, |d| {
+                    let sd = self.us_sigma(d);
+                    phi((d - self.us_min_mm) / sd) * phi((self.us_max_mm - d) / sd)
+                });
+                p_in_mean += weight * p_in;
+                lik += weight
+                    * match (echo, range) {
+                        (Some(z), Some(d)) => {
+                            let sd = self.us_sigma(d).hypot(map_sd);
+                            let e = (z - d) / sd;
+                            informative = true;
+                            explained |= e.abs() <= 3.0 && p_in > 0.01;
+                            let g = (-0.5 * e * e).exp() / (sd * norm);
+                            (1.0 - self.outlier) * p_in * g + self.outlier / window
+                        }
+                        (Some(_), None) => {
+                            informative = true;
+                            self.outlier / window
+                        }
+                        (None, _) => (1.0 - self.outlier) * (1.0 - p_in) + self.outlier,
+                    };
+            }
+            informative |= echo.is_none() && p_in_mean > 0.5;
+            n += usize::from(informative);
+            good += usize::from(informative && explained);
             ll += lik.ln();
         }
         (ll, good, n)
@@ -238,7 +271,82 @@ impl SensorModel {
     }
 }
 
+/// `0, -1, 1, -2, 2, .. -k, k`: a beam's rays from its axis out (the nearest hit is most often
+/// near the axis, and the rays at the edges graze the walls beside).
+fn outwards(k: i32) -> impl Iterator<Item = i32> {
+    (0..=2 * k.max(0)).map(|n| if n % 2 == 0 { n / 2 } else { -(n + 1) / 2 })
+}
+
+/// The nearest hit of the rays from `from` at `angles` on `map`, mm (`None`: none within
+/// [`MAX_RAY_MM`]). Each ray is cast only as far as the nearest hit so far: a ray that goes
+/// farther cannot change the minimum, and the long ones are the dear ones (a ray grazing a wall
+/// steps pixel by pixel). The result is the minimum of the uncapped rays: a ray within its cap
+/// is traced by the same steps.
+fn nearest_ray(map: &RangeMap, from: (f64, f64), angles: impl Iterator<Item = f64>) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for a in angles {
+        // (A hair beyond it, so that no rounding of the cap in pixels drops a nearer hit.)
+        let cap = best.map_or(MAX_RAY_MM, |b| b * (1.0 + 1e-9));
+        if let Some(d) = map.ray_mm(from.0, from.1, a, cap) {
+            best = Some(best.map_or(d, |b| b.min(d)));
+        }
+    }
+    best
+}
+
 /// The standard normal distribution function.
 pub(crate) fn phi(x: f64) -> f64 {
     0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_beam_rays_go_out_from_the_axis() {
+        assert_eq!(outwards(2).collect::<Vec<_>>(), [0, -1, 1, -2, 2]);
+        assert_eq!(outwards(0).collect::<Vec<_>>(), [0]);
+    }
+
+    #[test]
+    fn capped_rays_find_the_nearest_hit_of_the_whole_beam() {
+        // A room with specks of a pixel: every beam's nearest hit, cast ray by ray to the end,
+        // against the capped cast, at poses all over it.
+        let map = crate::maps::Map::from_fn(200, 150, |x, y| {
+            let wall = x == 0 || y == 0 || x == 199 || y == 149;
+            let speck = (x * 7 + y * 13) % 499 == 0 && x > 20 && y > 20;
+            !(wall || speck)
+        });
+        let map = RangeMap::new(map, 7.65);
+        let m = SensorModel::KHEPERA3;
+        let mut n = 0;
+        for step in 0..400 {
+            let (x, y) = (100.0 + (step % 20) as f64 * 65.0, 100.0 + (step / 20) as f64 * 45.0);
+            if map.clearance_mm(x, y) < m.body_radius_mm {
+                continue;
+            }
+            let p = Pose::new(x, y, step as f64 * 0.37);
+            for (i, dir) in US_DIRECTIONS_DEG.iter().enumerate() {
+                let axis = p.heading_rad - dir.to_radians();
+                let (sx, sy) = (x + 65.0 * axis.cos(), y + 65.0 * axis.sin());
+                let all = |phase: f64| {
+                    (-6..=6)
+                        .filter_map(|j| {
+                            let a = axis + (f64::from(j) * US_RAY_STEP_DEG + phase).to_radians();
+                            map.ray_mm(sx, sy, a, MAX_RAY_MM)
+                        })
+                        .reduce(f64::min)
+                };
+                let combs = m.us_combs(&map, &p, i);
+                for (j, c) in combs.iter().enumerate() {
+                    let phase = ((j as f64 + 0.5) / US_PHASES as f64 - 0.5) * US_RAY_STEP_DEG;
+                    assert_eq!(*c, all(phase), "pose {p:?} transducer {i} comb {j}");
+                }
+                assert_eq!(m.us_range(&map, &p, i), all(0.0));
+                n += 1;
+            }
+        }
+        assert!(n >= 500, "{n} beams");
+    }
 }
