@@ -4,7 +4,7 @@
 
 extern crate std;
 use super::super::sure::{coarse_words, Row};
-use super::super::sure_tests::{rooms, segments, sure_of};
+use super::super::sure_tests::{rooms, same_free_intervals, segments, sure_of};
 use super::super::tests::{build, Rng};
 use super::super::*;
 use super::{sure_run_words, SureRuns};
@@ -101,18 +101,7 @@ fn run_rows_change_no_answer() {
             blocked += usize::from(!c) + usize::from(!cg);
         }
         assert!(clear > 100 && blocked > 100, "r {r}: {clear} clear, {blocked} blocked");
-        for _ in 0..200 {
-            let ang = rng.unit() * core::f64::consts::PI;
-            let u = (libm::cos(ang), libm::sin(ang));
-            let origin = (rng.unit() * w as f64, rng.unit() * h as f64);
-            let rl = f64::from(r) + 1e-3;
-            let (mut want, mut got) = (Vec::new(), Vec::new());
-            let mut blocked = [[0.0; 2]; PIECE_INTERVALS];
-            let b = &mut blocked;
-            exact.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| want.push((s, e)));
-            fast.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| got.push((s, e)));
-            assert_eq!(got, want, "line {origin:?} {u:?}");
-        }
+        same_free_intervals(&exact, &fast, &mut rng, (w, h), r, 200);
     }
 }
 

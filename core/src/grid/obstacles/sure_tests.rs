@@ -23,6 +23,30 @@ fn brute_square_clearance(plane: &BitPlane, x: i32, y: i32) -> f64 {
     best
 }
 
+/// `fast` cuts `lines` random lines of a `w` × `h` map into the same free intervals as `exact`,
+/// at the lane cutting's radius (just over `r`).
+pub(super) fn same_free_intervals(
+    exact: &Obstacles,
+    fast: &Obstacles,
+    rng: &mut Rng,
+    (w, h): (usize, usize),
+    r: f32,
+    lines: usize,
+) {
+    for _ in 0..lines {
+        let ang = rng.unit() * core::f64::consts::PI;
+        let u = (libm::cos(ang), libm::sin(ang));
+        let origin = (rng.unit() * w as f64, rng.unit() * h as f64);
+        let rl = f64::from(r) + 1e-3;
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        let mut blocked = [[0.0; 2]; PIECE_INTERVALS];
+        let b = &mut blocked;
+        exact.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| want.push((s, e)));
+        fast.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| got.push((s, e)));
+        assert_eq!(got, want, "line {origin:?} {u:?}");
+    }
+}
+
 /// A map with walls, a diagonal wall (a staircase), specks and blocks.
 pub(super) fn rooms(w: usize, h: usize, seed: u64) -> Vec<u64> {
     let blocks = clutter(w, h, seed);
@@ -143,18 +167,7 @@ fn sure_pixels_change_no_answer() {
         // (the segments touching the boundary: the next test)
         assert!(clear > 100 && blocked > 100, "r {r}: {clear} clear, {blocked} blocked");
         // lanes: free intervals along random lines, at the lane cutting's radius
-        for _ in 0..300 {
-            let ang = rng.unit() * core::f64::consts::PI;
-            let u = (libm::cos(ang), libm::sin(ang));
-            let origin = (rng.unit() * w as f64, rng.unit() * h as f64);
-            let rl = f64::from(r) + 1e-3;
-            let (mut want, mut got) = (Vec::new(), Vec::new());
-            let mut blocked = [[0.0; 2]; PIECE_INTERVALS];
-            let b = &mut blocked;
-            exact.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| want.push((s, e)));
-            fast.free_intervals(b, origin, u, -150.0, 150.0, rl, |s, e| got.push((s, e)));
-            assert_eq!(got, want, "line {origin:?} {u:?}");
-        }
+        same_free_intervals(&exact, &fast, &mut rng, (w, h), r, 300);
     }
 }
 
