@@ -74,20 +74,26 @@ impl<'a> LaneMemo<'a> {
     /// The kept cut of `key` into `segs` (its first lanes' worth): its lane count, or `None`
     /// if it is not kept (or `segs` cannot hold it, as a cut would fail then).
     pub(crate) fn get(&self, key: LaneKey, segs: &mut [Item]) -> Option<usize> {
+        let at = self.find(key).ok()?;
+        let n = self.items[at].line as usize;
+        segs.get_mut(..n)?.copy_from_slice(&self.items[at + 1..at + 1 + n]);
+        Some(n)
+    }
+
+    /// Where the cut of `key` is kept (its header's index), or where the kept cuts end.
+    fn find(&self, key: LaneKey) -> Result<usize, usize> {
         let mut at = 0;
         while let Some(h) = self.items.get(at) {
             let n = h.line as usize;
             if n == 0 {
-                return None;
+                break;
             }
             if key.heads(h) {
-                let lanes = &self.items[at + 1..at + 1 + n];
-                segs.get_mut(..n)?.copy_from_slice(lanes);
-                return Some(n);
+                return Ok(at);
             }
             at += 1 + n;
         }
-        None
+        Err(at)
     }
 
     /// Keeps the cut `lanes` of `key` where it fits after those kept (else nothing).
@@ -96,17 +102,9 @@ impl<'a> LaneMemo<'a> {
         if n == 0 {
             return;
         }
-        let mut at = 0;
-        while let Some(h) = self.items.get(at) {
-            let m = h.line as usize;
-            if m == 0 {
-                break;
-            }
-            if key.heads(h) {
-                return; // (kept already)
-            }
-            at += 1 + m;
-        }
+        let Err(at) = self.find(key) else {
+            return; // (kept already)
+        };
         if at + 1 + n > self.items.len() {
             return;
         }
