@@ -13,6 +13,7 @@
 //! planes (the images' `ISOC_MCU_SURE_PLANES=0`): its fingerprints must equal the default
 //! layout's.
 
+use std::process::ExitCode;
 use std::time::Instant;
 
 use isoc_core::error::Buffer;
@@ -20,91 +21,145 @@ use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, step_a_counts, Approach, LegKind, PlanParams, Shortfall, Waypoint};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
-fn main() {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let mut approach = Approach::Auto;
-    let mut only = None;
-    let mut repeat = 5;
-    let mut angle = None;
-    let mut fingerprint = false;
-    let mut mcu = false;
-    let mut sure = true;
+const USAGE: &str =
+    "usage: plan_maps [--approach NAME] [--repeat N] [--angle DEG] [--fingerprint] \
+[--mcu [--no-sure-planes]] MAP.png...";
 
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
+/// The command line: the maps and how to plan them.
+struct Options {
+    maps: Vec<String>,
+    approach: Approach,
+    only: Option<Approach>,
+    repeat: usize,
+    angle: Option<f32>,
+    fingerprint: bool,
+    mcu: bool,
+    sure: bool,
+}
+
+/// Reads the command line; `Ok(None)` for `--help`.
+fn options(args: impl Iterator<Item = String>) -> Result<Option<Options>, String> {
+    let mut o = Options {
+        maps: Vec::new(),
+        approach: Approach::Auto,
+        only: None,
+        repeat: 5,
+        angle: None,
+        fingerprint: false,
+        mcu: false,
+        sure: true,
+    };
+    let mut args = args.peekable();
+    while let Some(a) = args.next() {
+        let mut value = |name: &str| args.next().ok_or_else(|| format!("{name} needs a value"));
+        match a.as_str() {
+            "-h" | "--help" => return Ok(None),
             "--approach" => {
-                approach = Approach::from_name(&args[i + 1]).expect("approach");
-                only = Some(approach);
-                args.drain(i..i + 2);
+                let v = value("--approach")?;
+                o.approach = Approach::from_name(&v).ok_or_else(|| {
+                    let names: Vec<&str> = Approach::ALL.iter().map(|a| a.name()).collect();
+                    format!("--approach {v:?}: not one of {}", names.join(", "))
+                })?;
+                o.only = Some(o.approach);
             }
             "--repeat" => {
-                repeat = args[i + 1].parse().expect("repeat");
-                args.drain(i..i + 2);
+                let v = value("--repeat")?;
+                o.repeat = v.parse().ok().filter(|&n| n > 0).ok_or_else(|| {
+                    format!("--repeat {v:?}: a whole number of plans, at least 1")
+                })?;
             }
             "--angle" => {
-                angle = Some(args[i + 1].parse().expect("angle"));
-                args.drain(i..i + 2);
+                let v = value("--angle")?;
+                let deg = v.parse::<f32>().ok().filter(|d| d.is_finite());
+                o.angle = Some(deg.ok_or_else(|| format!("--angle {v:?}: degrees, a number"))?);
             }
-            "--fingerprint" => {
-                fingerprint = true;
-                args.remove(i);
-            }
-            "--mcu" => {
-                mcu = true;
-                args.remove(i);
-            }
-            "--no-sure-planes" => {
-                sure = false;
-                args.remove(i);
-            }
-            _ => i += 1,
+            "--fingerprint" => o.fingerprint = true,
+            "--mcu" => o.mcu = true,
+            "--no-sure-planes" => o.sure = false,
+            f if f.starts_with('-') => return Err(format!("unknown option {f:?}")),
+            _ => o.maps.push(a),
         }
     }
-    if fingerprint {
-        for path in &args {
-            fingerprints(path, mcu.then_some(sure), only);
+    if o.maps.is_empty() {
+        return Err("no map given".into());
+    }
+    Ok(Some(o))
+}
+
+fn main() -> ExitCode {
+    match options(std::env::args().skip(1)) {
+        Ok(Some(o)) => match run(&o) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("plan_maps: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Ok(None) => {
+            println!("{USAGE}");
+            ExitCode::SUCCESS
         }
-        return;
+        Err(e) => {
+            eprintln!("plan_maps: {e}\n{USAGE}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The map at `path` as a bit plane's words (white free), with its size.
+fn load(path: &str) -> Result<(Vec<u64>, usize, usize), String> {
+    let img = image::open(path).map_err(|e| format!("{path}: {e}"))?.to_luma8();
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let mut words = vec![0u64; plane_words(w, h)];
+    let mut p = BitPlaneMut::new(w, h, &mut words)
+        .ok_or_else(|| format!("{path}: {w} x {h} px is no map"))?;
+    for (x, y, px) in img.enumerate_pixels() {
+        p.set(x as i32, y as i32, px.0[0] >= 128);
+    }
+    Ok((words, w, h))
+}
+
+fn run(o: &Options) -> Result<(), String> {
+    if o.fingerprint {
+        for path in &o.maps {
+            fingerprints(path, o.mcu.then_some(o.sure), o.only)?;
+        }
+        return Ok(());
     }
     if std::env::var("LAYOUT").is_ok() {
         layout_report(640, 640);
         layout_report(4000, 4000);
     }
+    let mut params =
+        PlanParams { approach: o.approach, angle_deg: o.angle, ..PlanParams::default() };
+    if let Ok(g) = std::env::var("GOAL") {
+        params.coverage_goal_pct = g.parse().map_err(|_| format!("GOAL {g:?}: a percentage"))?;
+    }
     let mut medians = Vec::new();
-    for path in &args {
-        let img = image::open(path).expect("map").to_luma8();
-        let (w, h) = (img.width() as usize, img.height() as usize);
-        let mut words = vec![0u64; plane_words(w, h)];
-        let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
-        for (x, y, px) in img.enumerate_pixels() {
-            p.set(x as i32, y as i32, px.0[0] >= 128);
-        }
-        let map = BitPlane::new(w, h, &words).unwrap();
-        let layout = layout_of(&map, mcu.then_some(sure));
+    for path in &o.maps {
+        let (words, w, h) = load(path)?;
+        let map =
+            BitPlane::new(w, h, &words).ok_or_else(|| format!("{path}: {w} x {h} px is no map"))?;
+        let layout = layout_of(&map, o.mcu.then_some(o.sure))?;
         let mut arena = vec![0u64; layout.arena_words()];
         let mut out = vec![Waypoint::default(); layout.max_waypoints];
-        let mut params = PlanParams { approach, angle_deg: angle, ..PlanParams::default() };
-        if let Ok(g) = std::env::var("GOAL") {
-            params.coverage_goal_pct = g.parse().expect("GOAL: a percentage");
-        }
         let mut times = Vec::new();
         let mut last = None;
-        for _ in 0..repeat {
-            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
+        for _ in 0..o.repeat {
+            let mut ws = Workspace::new(&layout, &mut arena).map_err(|e| format!("{path}: {e}"))?;
             let t = Instant::now();
-            let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
+            let s = plan(&map, &params, &mut ws, &mut out).map_err(|e| format!("{path}: {e}"))?;
             times.push(t.elapsed().as_secs_f64() * 1e3);
             last = Some(s);
         }
         times.sort_by(f64::total_cmp);
         let med = times[times.len() / 2];
         medians.push(med);
-        let s = last.unwrap();
+        let Some(s) = last else { continue };
         let ideal = (s.stats.coverable_px as f32 - std::f32::consts::PI * 72.25) / 17.0;
         println!(
             "{:<40} {:<10} angle {:6.1} len {:8.0} eff {:.3} cov {:6.2}% items {:4}+{:<4} median {:7.2} ms  ws {} B",
-            path, approach.name(), s.angle_rad.to_degrees(), s.stats.length_px, ideal / s.stats.length_px,
+            path, o.approach.name(), s.angle_rad.to_degrees(), s.stats.length_px, ideal / s.stats.length_px,
             s.stats.coverage_pct, s.stats.main_segments, s.stats.extra_targets, med, layout.bytes()
         );
     }
@@ -112,6 +167,7 @@ fn main() {
     if !medians.is_empty() {
         println!("median of medians: {:.2} ms", medians[medians.len() / 2]);
     }
+    Ok(())
 }
 
 /// FNV-1a over 32-bit words.
@@ -120,25 +176,22 @@ fn fnv(h: u64, v: u32) -> u64 {
 }
 
 /// One fingerprint line per approach and objective of the map at `path` (see the module docs).
-fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) {
-    let img = image::open(path).expect("map").to_luma8();
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let mut words = vec![0u64; plane_words(w, h)];
-    let mut p = BitPlaneMut::new(w, h, &mut words).unwrap();
-    for (x, y, px) in img.enumerate_pixels() {
-        p.set(x as i32, y as i32, px.0[0] >= 128);
-    }
-    let map = BitPlane::new(w, h, &words).unwrap();
-    let layout = layout_of(&map, mcu);
+fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) -> Result<(), String> {
+    let (words, w, h) = load(path)?;
+    let map =
+        BitPlane::new(w, h, &words).ok_or_else(|| format!("{path}: {w} x {h} px is no map"))?;
+    let layout = layout_of(&map, mcu)?;
     let mut arena = vec![0u64; layout.arena_words()];
     let mut out = vec![Waypoint::default(); layout.max_waypoints];
-    let name = std::path::Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
+    let name = std::path::Path::new(path)
+        .file_stem()
+        .map_or(path.into(), |n| n.to_string_lossy().to_string());
     for turn_cost in [0.0f32, 5.8] {
         for approach in Approach::ALL.into_iter().filter(|a| only.is_none_or(|o| o == *a)) {
             let params =
                 PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
-            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
-            let s = plan(&map, &params, &mut ws, &mut out).expect("plan");
+            let mut ws = Workspace::new(&layout, &mut arena).map_err(|e| format!("{path}: {e}"))?;
+            let s = plan(&map, &params, &mut ws, &mut out).map_err(|e| format!("{path}: {e}"))?;
             let mut hash = 0xcbf2_9ce4_8422_2325u64;
             for wp in &out[..s.waypoints] {
                 hash = fnv(hash, wp.p.x.to_bits());
@@ -167,21 +220,23 @@ fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) {
             );
         }
     }
+    Ok(())
 }
 
 /// `isoc plan`'s layout of `map` for a 17 px robot, or (`mcu`: `Some(sure planes)`) the
 /// Cortex-M images' (the coverable set, the region and the sure planes as run-length rows and
 /// the boundary pieces' region, their counts taken as `embedded/build.rs` takes them:
 /// [`step_a_counts`], default parameters).
-fn layout_of(map: &BitPlane, mcu: Option<bool>) -> WorkspaceLayout {
+fn layout_of(map: &BitPlane, mcu: Option<bool>) -> Result<WorkspaceLayout, String> {
     let layout = WorkspaceLayout::for_map(map.width(), map.height(), 17.0);
     if let Some(sure) = mcu {
         let mut arena = vec![0u64; layout.arena_words()];
-        let mut ws = Workspace::new(&layout, &mut arena).unwrap();
-        let counts = step_a_counts(map, &PlanParams::default(), &mut ws).expect("Step A");
+        let mut ws = Workspace::new(&layout, &mut arena).map_err(|e| e.to_string())?;
+        let counts = step_a_counts(map, &PlanParams::default(), &mut ws)
+            .map_err(|e| format!("Step A: {e}"))?;
         let lean = layout.with_lean_router().with_lean_waypoints().without_obstacle_blocks();
         let lean = if sure {
-            lean.with_sure_runs(counts.sure.expect("the host layout's sure planes"))
+            lean.with_sure_runs(counts.sure.ok_or("the host layout has no sure planes")?)
         } else {
             lean.without_sure_planes()
         };
@@ -194,9 +249,9 @@ fn layout_of(map: &BitPlane, mcu: Option<bool>) -> WorkspaceLayout {
         } else {
             lean
         };
-        lean.with_boundary_pieces(counts.boundary_pieces)
+        Ok(lean.with_boundary_pieces(counts.boundary_pieces))
     } else {
-        layout
+        Ok(layout)
     }
 }
 
