@@ -194,7 +194,7 @@ fn layout_of(map: &BitPlane, mcu: Option<bool>) -> WorkspaceLayout {
         } else {
             lean
         };
-        lean.with_boundary_pieces(counts.boundary_pieces)
+        lean.with_boundary_pieces(counts.boundary_pieces).with_lean_scratch()
     } else {
         layout
     }

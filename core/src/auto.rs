@@ -403,6 +403,8 @@ pub(crate) fn full_builds(
             Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && pick.keep.is_some() => {
                 return Err(PlanError::Capacity(e));
             }
+            // what the full scratch holds but a lean one does not: the plan's capacity error
+            Err(PlanError::Capacity(e)) if lean_short(&e, bufs) => return Err(e.into()),
             // a decomposition or a path that does not fit: BCDC has no plan here (the output
             // may no longer hold the last build's path)
             Err(PlanError::Capacity(_)) => {
@@ -433,6 +435,7 @@ pub(crate) fn full_builds(
             Err(PlanError::Capacity(e)) if e.buffer == Buffer::Waypoints && pick.keep.is_some() => {
                 return Err(PlanError::Capacity(e));
             }
+            Err(PlanError::Capacity(e)) if lean_short(&e, bufs) => return Err(e.into()),
             Err(PlanError::Capacity(_)) => pick.last = None,
             Err(e) => return Err(e),
         }
@@ -558,6 +561,14 @@ impl Pick<'_> {
         self.last = Some((choice, built));
         Ok(score)
     }
+}
+
+/// `true` if `e` is a scratch that the layout's full scratch would hold
+/// ([`Buffers::order_room`]) but its lean one does not
+/// ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]): an error of the plan, not a build
+/// given up, so that a lean scratch never plans otherwise.
+fn lean_short(e: &CapacityError, bufs: &Buffers) -> bool {
+    e.buffer == Buffer::Scratch && e.needed <= bufs.order_room
 }
 
 /// `true` if the wall-anchored beam at `angle` differs from the uniform one. Where more walls

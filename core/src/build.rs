@@ -67,6 +67,11 @@ pub(crate) struct Buffers<'a> {
     /// The order scratch's nominal length, which the cost caches' slot counts are computed from
     /// ([`crate::workspace::WorkspaceLayout::scratch_nominal_words`]).
     pub(crate) order_nominal: usize,
+    /// The words the plan's decisions take the order scratch to have (completion's room; the
+    /// layout's [`crate::workspace::WorkspaceLayout::scratch_words`]), which a lean scratch
+    /// ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]) may not hold: what does not fit
+    /// is a capacity error, never a smaller room.
+    pub(crate) order_room: usize,
     /// What ran out over the plan's builds (without failing it).
     pub(crate) shortfall: Shortfall,
     /// Whether [`Self::saved`] keeps the border laps' hugs ([`crate::completion::laps`]).

@@ -85,6 +85,7 @@
 
 use crate::beam::walls::WALL_SCRATCH_WORDS;
 use crate::beam::RowSpan;
+use crate::completion::prune::PRUNE_SCRATCH_WORDS;
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::grid::bitplane::plane_words;
 use crate::grid::flood::FLOOD_STACK;
@@ -95,7 +96,9 @@ use crate::grid::obstacles::{
 use crate::grid::runrows::run_rows_words;
 use crate::path::Waypoint;
 use crate::route::{route_scratch_words, route_scratch_words_lean};
-use crate::tour::{order_scratch_words, order_scratch_words_within, Item, Visit};
+use crate::tour::{
+    order_scratch_words, order_scratch_words_lean, order_scratch_words_within, Item, Visit,
+};
 
 /// Main segments budgeted per main line (each obstacle a line crosses adds one).
 pub const SEGMENTS_PER_LINE: usize = 10;
@@ -240,6 +243,10 @@ pub struct WorkspaceLayout {
     /// The obstacle index holds the block index (where a query's walk along a row starts);
     /// without ([`Self::without_obstacle_blocks`]) a query searches the row: the same answers.
     pub obstacle_blocks: bool,
+    /// The scratch region holds [`Self::scratch_lean_words`], not [`Self::scratch_words`]
+    /// ([`Self::with_lean_scratch`]); what the plan does is still computed from
+    /// [`Self::scratch_words`] and [`Self::scratch_nominal_words`].
+    pub lean_scratch: bool,
 }
 
 /// Runs of the planes a controller keeps as run-length rows
@@ -305,6 +312,45 @@ impl WorkspaceLayout {
             plane_runs: None,
             sure_runs: None,
             obstacle_blocks: true,
+            lean_scratch: false,
+        }
+    }
+
+    /// This layout with a scratch region of [`Self::scratch_lean_words`] (a controller's: 640 x
+    /// 640, 03_001, 135 000 -> 102 400 B, Step A's two bit planes). Every decision is still
+    /// taken from the scratch's nominal sizes ([`Self::scratch_words`], completion's room and
+    /// the cost caches' slot counts from [`Self::scratch_nominal_words`]), so a plan is the one
+    /// of the full scratch or the [`Buffer::Scratch`] capacity error, never another plan: an
+    /// order whose compact cost cache does not fit keeps its nominal table emulated in fewer
+    /// slots (`tour/costs.rs`, `Costs`), which fails the order when the keys outgrow it.
+    pub const fn with_lean_scratch(self) -> WorkspaceLayout {
+        WorkspaceLayout { lean_scratch: true, ..self }
+    }
+
+    /// `u32` words of a lean scratch ([`Self::with_lean_scratch`]): the most of Step A's two
+    /// bit planes (with [`Self::with_run_planes`]), the histograms and any order of up to
+    /// [`Self::items`] items with its nominal cost cache emulated in half its slots
+    /// ([`order_scratch_words_lean`]); never more than [`Self::scratch_words`].
+    pub const fn scratch_lean_words(&self) -> usize {
+        let planes = if self.plane_runs.is_some() { 4 * self.plane_words } else { 0 };
+        let order = order_scratch_words_lean(self.items, self.scratch_nominal_words);
+        let histogram = histogram_words(self.width, self.height);
+        let mut words = if planes > order { planes } else { order };
+        if histogram > words {
+            words = histogram;
+        }
+        // completion's candidates (gains, costs and ratios: up to three words an item slot) and
+        // the prune's stake and table, which take the room of the nominal scratch
+        if 4 * self.items > words {
+            words = 4 * self.items;
+        }
+        if PRUNE_SCRATCH_WORDS > words {
+            words = PRUNE_SCRATCH_WORDS;
+        }
+        if words < self.scratch_words {
+            words
+        } else {
+            self.scratch_words
         }
     }
 
@@ -420,6 +466,7 @@ impl WorkspaceLayout {
                 Some(runs) => sure_run_words(self.width, self.height, runs) * 8,
                 None => sure_words(self.width, self.height) * 8,
             },
+            Buffer::Scratch if self.lean_scratch => self.scratch_lean_words() * 4,
             Buffer::Scratch => self.scratch_words * 4,
             _ => 0,
         }

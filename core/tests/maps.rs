@@ -428,8 +428,8 @@ fn the_controller_layout_plans_the_same_paths() {
     // rows or none (every clearance test measured run by run), an output of one build (`auto`
     // keeps no copy of its best path and builds the winner again), the coverable set and the
     // region as run-length rows and the boundary pieces' region as many as the map has (all
-    // counted by the core's Step A): the same waypoints, bit for bit, by length and with turns
-    // priced
+    // counted by the core's Step A), the order scratch lean (its cost caches emulated in fewer
+    // slots): the same waypoints, bit for bit, by length and with turns priced
     for name in ["02_001__120x222.png", "02_003__300x300.png"] {
         let (w, h, words) = load(&maps_dir().join(name));
         let full = WorkspaceLayout::for_map(w, h, 17.0);
@@ -447,7 +447,12 @@ fn the_controller_layout_plans_the_same_paths() {
             .with_lean_waypoints()
             .without_obstacle_blocks()
             .with_run_planes(runs)
-            .with_boundary_pieces(pieces);
+            .with_boundary_pieces(pieces)
+            .with_lean_scratch();
+        // the lean scratch: fewer words, the same room for the plan's decisions
+        let scratch = full.region_bytes(Buffer::Scratch);
+        assert!(lean.region_bytes(Buffer::Scratch) < scratch, "{name}: {scratch} B");
+        assert_eq!(lean.scratch_words, full.scratch_words);
         let measured = lean.without_sure_planes();
         let sure_runs = lean.with_sure_runs(sure);
         assert!(measured.bytes() < full.bytes() && measured.max_waypoints < full.max_waypoints);

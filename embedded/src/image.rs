@@ -60,7 +60,9 @@ macro_rules! plan_image {
         /// `ISOC_MCU_SURE_PLANES=0` none (every clearance test measured), the coverable set and
         /// the region as run-length rows (their runs, and the sure planes', counted by
         /// `build.rs`), no block index of the obstacle runs, the boundary pieces' region as many
-        /// as the map has (counted there too): the same plan in less RAM and more instructions.
+        /// as the map has (counted there too), the order scratch lean (Step A's two planes; the
+        /// cost caches emulated in fewer slots where the compact ones do not fit): the same plan
+        /// in less RAM and more instructions.
         const LEAN: WorkspaceLayout =
             WorkspaceLayout::for_map(m::WIDTH, m::HEIGHT, ROBOT_WIDTH_PX)
                 .with_obstacle_runs(m::RUNS)
@@ -69,7 +71,8 @@ macro_rules! plan_image {
                 .with_run_planes(m::PLANE_RUNS)
                 .with_sure_runs(m::SURE_RUNS)
                 .without_obstacle_blocks()
-                .with_boundary_pieces(m::BOUNDARY_PIECES);
+                .with_boundary_pieces(m::BOUNDARY_PIECES)
+                .with_lean_scratch();
         const LAYOUT: WorkspaceLayout =
             if isoc_mcu::map::SURE_PLANES { LEAN } else { LEAN.without_sure_planes() };
         const MAP_WORDS: usize = plane_words(m::WIDTH, m::HEIGHT);

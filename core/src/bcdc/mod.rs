@@ -259,6 +259,10 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
     let ways = CellWays(&cells);
     greedy_priced(&ways, &mut costs, with_lanes, &adj, visited, &mut tour);
     let cost = descend::<f32, _, _>(&ways, &mut costs, &mut tour, &BCDC_SEARCH);
+    // an emulated cache that ran out of slots: not the nominal table's cell order
+    if let Some(cache) = costs.short_of() {
+        return Err(short(cache));
+    }
     if cost + lanes_len >= limit {
         return Ok(None);
     }

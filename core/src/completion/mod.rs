@@ -167,8 +167,10 @@ pub(crate) fn add_completion_targets(
         return Ok(walls_round);
     }
     // candidates into segs[n..], their gains into the order scratch (free at this point)
-    let (room, scratch_room) = (bufs.segs.len() - n, bufs.order_scratch.len() / 4);
+    // (the room of the nominal scratch: a lean one holds it, `scratch_lean_words`)
+    let (room, scratch_room) = (bufs.segs.len() - n, bufs.order_room / 4);
     let cap = room.min(scratch_room);
+    CapacityError::check(Buffer::Scratch, 2 * cap, bufs.order_scratch.len())?;
     let mut hint = 1usize;
     let (mut m, mut lost) = (0usize, 0usize);
     {
@@ -197,7 +199,7 @@ pub(crate) fn add_completion_targets(
             CapacityError { buffer: Buffer::Items, needed: n + m + lost, capacity: n + room }
         } else {
             let needed = 4 * (m + lost);
-            CapacityError { buffer: Buffer::Scratch, needed, capacity: bufs.order_scratch.len() }
+            CapacityError { buffer: Buffer::Scratch, needed, capacity: bufs.order_room }
         });
     }
     // best gain per length first, until the goal is met

@@ -32,6 +32,8 @@ const PRUNE_STAKE_PX: usize = 4096;
 /// Slots of the table of legs found not clear ([`Blocked`]), after the stake in the order's
 /// scratch (where it has room for them).
 const PRUNE_BLOCKED_SLOTS: usize = 1024;
+/// Scratch words the prune takes when it has them (a lean scratch holds them).
+pub(crate) const PRUNE_SCRATCH_WORDS: usize = PRUNE_STAKE_PX + 4 * PRUNE_BLOCKED_SLOTS;
 
 /// The legs `p`-`q` a pass found not clear: a later pass meets most of the same waypoints
 /// between the same neighbours (the passes after the first exist for the few that a cut
@@ -380,6 +382,7 @@ mod tests {
             saved: &mut saved,
             order_scratch: &mut order_scratch,
             order_nominal: 64,
+            order_room: 64,
             shortfall: Shortfall::default(),
             hugs: crate::completion::hug_memo::HugMemo::Off,
             lanes_kept: crate::lane_memo::LaneMemo::new(&mut []),

@@ -80,7 +80,9 @@ pub(crate) fn add_wall_pieces(
     // length plus the way to and from the path (zero for the lane-end pieces)
     // gains in the order scratch's first `count` words, costs in the next `count`, then their
     // ratios
-    let count = (m - n).min(bufs.order_scratch.len() / 4);
+    // (the room of the nominal scratch: a lean one holds three words an item slot)
+    let count = (m - n).min(bufs.order_room / 4);
+    debug_assert!(3 * count <= bufs.order_scratch.len());
     {
         let (head, index_words) = bufs.order_scratch.split_at_mut(2 * count);
         let index = index_path(&scene.coverable, path, index_words);

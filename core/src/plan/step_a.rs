@@ -149,6 +149,7 @@ pub(super) fn step_a<'w>(
         saved,
         order_scratch: scratch,
         order_nominal: layout.scratch_nominal_words,
+        order_room: layout.scratch_words,
         shortfall,
         hugs: HugMemo::Off,
         lanes_kept: LaneMemo::new(idle),

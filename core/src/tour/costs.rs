@@ -49,6 +49,17 @@ impl Ends<'_> {
 /// evict. The order's work is bounded by its calls of the link cost (the perturbation phase
 /// stops after `n` of them, and a call is a miss), so equal hits and misses mean equal orders:
 /// the compact table changes no plan, by construction, only the bytes it takes.
+///
+/// # A table smaller than its slot count (a controller's scratch)
+/// Where the words given do not hold the compact table of the nominal slot count (a layout
+/// whose scratch is smaller than its nominal one, [`crate::workspace::WorkspaceLayout::with_lean_scratch`]),
+/// the nominal table is *emulated* in fewer physical slots ([`sparse_cache_words`]): a physical
+/// slot holds a nominal slot's key, its distance from the key's home (below [`MAX_PROBE`]) and
+/// its value, filed by open addressing from the nominal slot's own number. Every nominal slot
+/// then reads as it would in the nominal table, so every lookup hits, misses and evicts as
+/// there: the same orders. A table whose keys outgrow the physical slots (one is kept empty)
+/// stops caching and the order fails with the [`crate::error::Buffer::Scratch`] capacity error
+/// of the nominal table's words ([`Self::short_of`]): never a different order.
 pub(crate) struct Costs<'s, F> {
     pub(crate) ends: Ends<'s>,
     pub(crate) link: &'s mut F,
@@ -65,6 +76,47 @@ pub(crate) struct Costs<'s, F> {
     pub(crate) calls: u32,
     /// Local-search moves still allowed (a hard bound on the work, whatever the costs).
     pub(crate) moves_left: u32,
+    /// Slots of the nominal table (a power of two): [`Self::values`]' length, or more where
+    /// the table is emulated in fewer physical slots ([`Self::sparse`]).
+    nominal_slots: usize,
+    /// The nominal table emulated in `values.len()` physical slots (a physical slot's key
+    /// holds the nominal key and, above its [`key_bits`], the distance from its home).
+    sparse: Option<Sparse>,
+}
+
+/// The emulated table's book-keeping ([`Costs`], "A table smaller than its slot count").
+#[derive(Clone, Copy)]
+struct Sparse {
+    /// Bits of the nominal key (below the home distance).
+    key_bits: u32,
+    /// Physical slots in use (at most `values.len() - 1`: one stays empty, ending every probe).
+    used: usize,
+    /// Words the nominal compact table needs ([`cache_words`]), when a key found no physical
+    /// slot (the order is then given up).
+    short: Option<usize>,
+}
+
+/// Bits of a physical slot's distance from its key's home in the emulated table (below
+/// [`MAX_PROBE`]).
+const HOME_DISTANCE_BITS: u32 = 4;
+const _: () = assert!(MAX_PROBE <= 1 << HOME_DISTANCE_BITS);
+
+/// `u32` words the emulated table of `slots` physical slots takes for `e` ends (a value word a
+/// slot, then the keys with their home distances, a word of padding); `None` where a key and
+/// its distance exceed 32 bits (the emulation is not offered: the order needs the compact
+/// table).
+pub(crate) const fn sparse_cache_words(slots: usize, e: usize) -> Option<usize> {
+    let bits = key_bits(e) + HOME_DISTANCE_BITS;
+    if bits > 32 {
+        return None;
+    }
+    Some(slots + (slots * bits as usize).div_ceil(32) + 1)
+}
+
+/// Home slot of `key` in a table of `mask + 1` slots.
+#[inline]
+fn home_of(key: u32, mask: usize) -> usize {
+    (key.wrapping_mul(0x9E37_79B1) >> 7) as usize & mask
 }
 
 impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
@@ -85,19 +137,53 @@ impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
             return Err(2 * MIN_CACHE_SLOTS);
         }
         let words = cache_words(slots, ends.e);
-        if words > scratch.len() {
-            return Err(words);
-        }
-        let (values, keys) = scratch[..words].split_at_mut(slots);
+        let mut bits = key_bits(ends.e);
+        let (physical, sparse) = if words <= scratch.len() {
+            (slots, None)
+        } else {
+            // the nominal table emulated in the most physical slots that fit (fewer than its own)
+            let mut physical = slots / 2;
+            while physical >= MIN_CACHE_SLOTS {
+                match sparse_cache_words(physical, ends.e) {
+                    Some(w) if w <= scratch.len() => break,
+                    Some(_) => physical /= 2,
+                    None => return Err(words),
+                }
+            }
+            if physical < MIN_CACHE_SLOTS {
+                return Err(words);
+            }
+            let sparse = Sparse { key_bits: bits, used: 0, short: None };
+            bits += HOME_DISTANCE_BITS;
+            (physical, Some(sparse))
+        };
+        let used = physical + (physical * bits as usize).div_ceil(32) + 1;
+        let (values, keys) = scratch[..used].split_at_mut(physical);
         keys.fill(0); // every slot empty (a value is read only under its key)
-        let bits = key_bits(ends.e);
         let key_mask = (1u64 << bits) - 1;
-        Ok(Costs { ends, link, values, keys, key_bits: bits, key_mask, calls: 0, moves_left: 0 })
+        Ok(Costs {
+            ends,
+            link,
+            values,
+            keys,
+            key_bits: bits,
+            key_mask,
+            calls: 0,
+            moves_left: 0,
+            nominal_slots: slots,
+            sparse,
+        })
     }
 
-    /// Slots of the table (a power of two).
+    /// Slots of the (nominal) table (a power of two).
     pub(crate) fn slots(&self) -> usize {
-        self.values.len()
+        self.nominal_slots
+    }
+
+    /// The words of the nominal compact table, if the emulated one ran out of physical slots
+    /// (the order must then fail: its later lookups were not the nominal table's).
+    pub(crate) fn short_of(&self) -> Option<usize> {
+        self.sparse.and_then(|s| s.short)
     }
 
     /// The word and bit where slot `s`'s key starts.
@@ -153,9 +239,12 @@ impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
         }
         let (lo, hi) = if i < j { (i, j) } else { (j, i) };
         let key = lo * self.ends.e as u32 + hi + 1;
+        if self.sparse.is_some() {
+            return self.cost_emulated(lo, hi, key);
+        }
         let slots = self.slots();
         let mask = slots - 1;
-        let home = (key.wrapping_mul(0x9E37_79B1) >> 7) as usize & mask;
+        let home = home_of(key, mask);
         let mut free = None;
         for k in 0..MAX_PROBE.min(slots) {
             let s = (home + k) & mask;
@@ -178,6 +267,75 @@ impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
         self.set_key(s, key);
         self.values[s] = v.to_bits();
         v
+    }
+}
+
+impl<F: FnMut(Point, Point) -> f32> Costs<'_, F> {
+    /// [`Self::cost`] in the emulated table: the nominal table's probe run, each nominal slot
+    /// read from its physical slot ([`Self::nominal_at`]).
+    #[inline(never)]
+    fn cost_emulated(&mut self, lo: u32, hi: u32, key: u32) -> f32 {
+        let slots = self.nominal_slots;
+        let mask = slots - 1;
+        let home = home_of(key, mask);
+        let mut free = None;
+        for k in 0..MAX_PROBE.min(slots) {
+            let s = (home + k) & mask;
+            match self.nominal_at(s) {
+                (q, Some(stored)) if stored == key => return f32::from_bits(self.values[q]),
+                (_, Some(_)) => {}
+                (_, None) => {
+                    free = Some(s);
+                    break;
+                }
+            }
+        }
+        let mut v = (self.link)(self.ends.pt(lo), self.ends.pt(hi));
+        self.calls = self.calls.wrapping_add(1);
+        if !v.is_finite() {
+            v = UNREACHABLE_COST;
+        }
+        // a full probe run evicts the home slot, as in the nominal table
+        let s = free.unwrap_or(home);
+        let (q, stored) = self.nominal_at(s);
+        let Some(mut sparse) = self.sparse else { return v };
+        if stored.is_none() {
+            if sparse.used + 2 > self.values.len() {
+                // no physical slot left (one stays empty): the nominal table's words
+                sparse.short = Some(cache_words(slots, self.ends.e));
+                self.sparse = Some(sparse);
+                return v;
+            }
+            sparse.used += 1;
+            self.sparse = Some(sparse);
+        }
+        let distance = ((s.wrapping_sub(home)) & mask) as u32;
+        self.set_key(q, key | distance << sparse.key_bits);
+        self.values[q] = v.to_bits();
+        v
+    }
+
+    /// The physical slot of nominal slot `s` and the key it holds (`None`: empty; the physical
+    /// slot is then where it would go). Physical slots are filed by linear probing from `s`'s
+    /// own number; an entry's nominal slot is its key's home plus its distance.
+    #[inline]
+    fn nominal_at(&self, s: usize) -> (usize, Option<u32>) {
+        let Some(sparse) = self.sparse else { return (s, None) };
+        let (mask, pmask) = (self.nominal_slots - 1, self.values.len() - 1);
+        let key_mask = (1u32 << sparse.key_bits) - 1;
+        let mut q = s & pmask;
+        loop {
+            let entry = self.key_at(q);
+            if entry == 0 {
+                return (q, None);
+            }
+            let key = entry & key_mask;
+            let distance = (entry >> sparse.key_bits) as usize;
+            if (home_of(key, mask) + distance) & mask == s {
+                return (q, Some(key));
+            }
+            q = (q + 1) & pmask;
+        }
     }
 }
 

@@ -57,6 +57,8 @@ pub(crate) mod cell_tour;
 mod cells;
 pub(crate) mod costs;
 mod greedy;
+#[cfg(test)]
+mod lean_tests;
 mod local;
 mod neighbours;
 mod perturb;
@@ -294,6 +296,36 @@ pub const fn order_scratch_words_within(max_segments: usize, nominal_words: usiz
     most
 }
 
+/// [`order_scratch_words_within`] with each order's nominal cost cache emulated in half its
+/// slots (`costs.rs`, `Costs`: a table smaller than its slot count), or compact where the
+/// emulation is not offered: a lean scratch's words for the orders
+/// ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]). An order whose keys outgrow the
+/// emulated slots fails with the capacity error of [`Buffer::Scratch`], never another order.
+pub const fn order_scratch_words_lean(max_segments: usize, nominal_words: usize) -> usize {
+    let mut most = 0;
+    let mut n = 1;
+    while n <= max_segments {
+        let fixed = fixed_words(n);
+        if fixed > nominal_words {
+            break;
+        }
+        let slots = cache_slots_for(n, nominal_words - fixed);
+        if slots == 0 {
+            break;
+        }
+        let e = n_ends(n);
+        let cache = match costs::sparse_cache_words(slots / 2, e) {
+            Some(words) if slots / 2 >= MIN_CACHE_SLOTS => words,
+            _ => cache_words(slots, e),
+        };
+        if fixed + cache > most {
+            most = fixed + cache;
+        }
+        n += 1;
+    }
+    most
+}
+
 /// Fewest `u32` words [`order_segments`] accepts: a 64-slot cache. Between this and
 /// [`order_scratch_words`] the cache takes what is left (the largest power of two of slots that
 /// fits): a smaller cache only means more repeated `link_cost` calls. More scratch than
@@ -477,9 +509,14 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
         perturb(&mut ctx, &mut ls, &neigh, &mut act, saved);
     }
 
+    let total = tour_cost(&mut ctx, ls.t);
+    // an emulated cache that ran out of slots: not the nominal table's order
+    if let Some(cache) = ctx.short_of() {
+        return Err(short(cache));
+    }
     for (k, v) in out[..n].iter_mut().enumerate() {
         let entry = ls.t[2 * k + 1];
         *v = Visit::new(entry / 2, (entry & 1) == 1);
     }
-    Ok(tour_cost(&mut ctx, ls.t))
+    Ok(total)
 }

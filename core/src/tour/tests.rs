@@ -6,9 +6,9 @@ use std::collections::HashSet;
 use std::vec;
 use std::vec::Vec;
 
-struct Rng(u64);
+pub(super) struct Rng(pub(super) u64);
 impl Rng {
-    fn next(&mut self) -> u64 {
+    pub(super) fn next(&mut self) -> u64 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;
         self.0 ^= self.0 << 17;
@@ -25,7 +25,7 @@ fn euclid(p: Point, q: Point) -> f32 {
 
 /// Shortest path around vertical walls `(x, y0, y1)`: through the nearer end of the first
 /// wall crossed (symmetric, never below Euclid).
-fn wall_cost(walls: &[(f32, f32, f32)], p: Point, q: Point) -> f32 {
+pub(super) fn wall_cost(walls: &[(f32, f32, f32)], p: Point, q: Point) -> f32 {
     for &(x, y0, y1) in walls {
         if (p.x - x) * (q.x - x) < 0.0 {
             let t = (x - p.x) / (q.x - p.x);
@@ -118,7 +118,7 @@ fn greedy_reference<F: FnMut(Point, Point) -> f32>(
 
 /// A beam-like set: `lines` horizontal lines `gap` apart over [0, width], each split into
 /// 1 to 4 segments by random gaps (obstacles); input order shuffled.
-fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<Item> {
+pub(super) fn beam(rng: &mut Rng, lines: usize, gap: f32, width: f32) -> Vec<Item> {
     let mut segs = Vec::new();
     for k in 0..lines {
         let y = 10.0 + k as f32 * gap;
@@ -591,7 +591,13 @@ fn timing() {
 
 /// The two-word table the compact cache stands for (a key word and a value word a slot, the
 /// same home slot and probe run): whether a lookup hits, and the value.
-fn model_lookup(table: &mut [u32], e: u32, i: u32, j: u32, link: impl Fn() -> f32) -> (bool, f32) {
+pub(super) fn model_lookup(
+    table: &mut [u32],
+    e: u32,
+    i: u32,
+    j: u32,
+    link: impl Fn() -> f32,
+) -> (bool, f32) {
     let (lo, hi) = if i < j { (i, j) } else { (j, i) };
     let key = lo * e + hi + 1;
     let slots = table.len() / 2;
