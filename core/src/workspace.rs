@@ -10,23 +10,27 @@
 //! |---|---|---|
 //! | `FreePlane` | [`WorkspaceLayout::plane_words`] | the map (speck-filtered), then the coverable set |
 //! | `RegionPlane` | the same | the speck filter's marks, then the region being covered |
-//! | (either, [`WorkspaceLayout::with_run_planes`]) | [`crate::grid::runrows::run_rows_words`] of the map's runs | the coverable set / the region as run-length rows (Step A builds both as bits in `Scratch`) |
+//! | (either, [`WorkspaceLayout::with_run_planes`]) | [`crate::grid::runrows::run_rows_words`] of the map's runs | the coverable set / the region as run-length rows (Step A builds both as bits across `Items`, `Visits`, `SavedVisits` and `Scratch`, [`WorkspaceLayout::TAIL`]) |
 //! | `CoverPlane` | the same | the speck filter's marks ([`WorkspaceLayout::with_sure_runs`]: then each sure plane as bits before it is encoded), the c-space, the region's robust pixels, the boundary trace's marks, then the covered area |
 //! | `Router` | [`WorkspaceLayout::route_words`] | the router's coarse grid, best table and heap; the links and routes it keeps for the plan |
-//! | `Items` | [`WorkspaceLayout::items`] [`Item`]s | main segments, then completion items |
 //! | `BoundaryPieces` | [`WorkspaceLayout::boundary_pieces`] [`Item`]s | the region's boundary pieces |
-//! | `Visits` | one [`Visit`] per item | the visiting order |
-//! | `SavedVisits` | [`WorkspaceLayout::saved_visits`] [`Visit`]s | `auto`'s kept lane orders |
 //! | `RowExtents` | one [`RowSpan`] per row | the region's row extents |
 //! | `ObstacleIndex` | [`crate::grid::obstacles::obstacle_index_words`] `u32`s ([`WorkspaceLayout::without_obstacle_blocks`]: [`crate::grid::obstacles::obstacle_row_index_words`]) | where each row's obstacle runs start, and each 64 px block of a row (without the block index: the row starts alone) |
 //! | `ObstacleRuns` | [`WorkspaceLayout::obstacle_runs`] [`Run`]s | the obstacle runs |
 //! | `SurePlanes` | [`crate::grid::obstacles::sure_words`] `u64`s ([`WorkspaceLayout::with_sure_runs`]: [`crate::grid::obstacles::sure_run_words`] of the map's runs) | the sure clear and sure blocked pixels ([`crate::grid::obstacles::SurePixels`]), as bits or run-length rows, and their coarse plane |
+//! | `Items` | [`WorkspaceLayout::items`] [`Item`]s | main segments, then completion items |
+//! | `Visits` | one [`Visit`] per item | the visiting order |
+//! | `SavedVisits` | [`WorkspaceLayout::saved_visits`] [`Visit`]s | `auto`'s kept lane orders |
 //! | `Scratch` | [`WorkspaceLayout::scratch_words`] `u32`s | the order's scratch (tour, neighbour lists, cost cache); completion's gains, costs and path index; the anchored beam's histogram; BCDC's cell tour and cache |
 //!
 //! The `Scratch` region holds the order of up to [`WorkspaceLayout::items`] items with its cost
 //! cache in compact slots, the slot counts those of a *nominal* scratch of two-word slots
 //! ([`WorkspaceLayout::scratch_nominal_words`]), so the orders are the nominal scratch's, bit
-//! for bit, in fewer bytes (640 x 640: 135 000 B where the nominal scratch is 159 604 B).
+//! for bit, in fewer bytes (640 x 640: 135 000 B where the nominal scratch is 159 604 B). A
+//! controller's lean scratch ([`WorkspaceLayout::with_lean_scratch`]) holds less still: the
+//! plan's decisions keep the sizes of the full one, an order whose compact cache does not fit
+//! emulates it in fewer slots, and what the lean scratch cannot hold is a capacity error, never
+//! another plan (03_001: 92 936 B).
 //!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
@@ -266,16 +270,30 @@ impl WorkspaceLayout {
         Buffer::RegionPlane,
         Buffer::CoverPlane,
         Buffer::Router,
-        Buffer::Items,
         Buffer::BoundaryPieces,
-        Buffer::Visits,
-        Buffer::SavedVisits,
         Buffer::RowExtents,
         Buffer::ObstacleIndex,
         Buffer::ObstacleRuns,
         Buffer::SurePlanes,
+        Buffer::Items,
+        Buffer::Visits,
+        Buffer::SavedVisits,
         Buffer::Scratch,
     ];
+
+    /// The last regions of the arena, which Step A does not use: with the run planes
+    /// ([`Self::with_run_planes`]) it builds its two bit planes across them (from the start of
+    /// `Items`), then they are split and zeroed ([`Workspace`]'s tail).
+    pub const TAIL: [Buffer; 4] =
+        [Buffer::Items, Buffer::Visits, Buffer::SavedVisits, Buffer::Scratch];
+
+    /// Bytes of the regions of [`Self::TAIL`] before the scratch, each rounded up to whole
+    /// `u64` words.
+    const fn tail_before_scratch(&self) -> usize {
+        self.region_bytes(Buffer::Items).div_ceil(8) * 8
+            + self.region_bytes(Buffer::Visits).div_ceil(8) * 8
+            + self.region_bytes(Buffer::SavedVisits).div_ceil(8) * 8
+    }
 
     /// The layout of [`Needs::for_map`]: maps up to `width` x `height`, a robot at least
     /// `robot_width_px` wide, the default budgets.
@@ -317,7 +335,7 @@ impl WorkspaceLayout {
     }
 
     /// This layout with a scratch region of [`Self::scratch_lean_words`] (a controller's: 640 x
-    /// 640, 03_001, 135 000 -> 102 400 B, Step A's two bit planes). Every decision is still
+    /// 640, 03_001, 135 000 -> 92 936 B, the order of 1 112 items). Every decision is still
     /// taken from the scratch's nominal sizes ([`Self::scratch_words`], completion's room and
     /// the cost caches' slot counts from [`Self::scratch_nominal_words`]), so a plan is the one
     /// of the full scratch or the [`Buffer::Scratch`] capacity error, never another plan: an
@@ -328,11 +346,18 @@ impl WorkspaceLayout {
     }
 
     /// `u32` words of a lean scratch ([`Self::with_lean_scratch`]): the most of Step A's two
-    /// bit planes (with [`Self::with_run_planes`]), the histograms and any order of up to
+    /// bit planes (with [`Self::with_run_planes`]; what [`Self::TAIL`]'s other regions do not
+    /// hold), the histograms and any order of up to
     /// [`Self::items`] items with its nominal cost cache emulated in half its slots
     /// ([`order_scratch_words_lean`]); never more than [`Self::scratch_words`].
     pub const fn scratch_lean_words(&self) -> usize {
-        let planes = if self.plane_runs.is_some() { 4 * self.plane_words } else { 0 };
+        // Step A's two bit planes, from the items' region on (the tail): what the items, visits
+        // and saved visits do not hold
+        let planes = if self.plane_runs.is_some() {
+            (16 * self.plane_words).saturating_sub(self.tail_before_scratch()).div_ceil(4)
+        } else {
+            0
+        };
         let order = order_scratch_words_lean(self.items, self.scratch_nominal_words);
         let histogram = histogram_words(self.width, self.height);
         let mut words = if planes > order { planes } else { order };
@@ -380,9 +405,10 @@ impl WorkspaceLayout {
 
     /// This layout with the coverable set and the region as run-length rows of `runs` runs (a
     /// controller's: 640 x 640, 03_001, 88 720 B less), counted from the map by
-    /// [`crate::plan::step_a_counts`]. Step A builds both planes as bits in the order scratch
-    /// (idle until the order; it must hold two planes, else a capacity error of
-    /// [`Buffer::Scratch`]), then encodes them; a map with more runs than these fails the plan
+    /// [`crate::plan::step_a_counts`]. Step A builds both planes as bits across the items',
+    /// visits', saved visits' and scratch regions ([`Self::TAIL`], idle until Step A is done;
+    /// they must hold two planes, else a capacity error of [`Buffer::Scratch`]), then encodes
+    /// them; a map with more runs than these fails the plan
     /// with the capacity error of [`Buffer::FreePlane`] or [`Buffer::RegionPlane`], in `u64`
     /// words. The same plans, in a few more instructions (a pixel found among its row's runs).
     pub const fn with_run_planes(self, runs: PlaneRuns) -> WorkspaceLayout {
@@ -513,15 +539,43 @@ pub struct Workspace<'a> {
     pub(crate) region: &'a mut [u64],
     pub(crate) cover: &'a mut [u64],
     pub(crate) route: &'a mut [u64],
-    pub(crate) items: &'a mut [Item],
     pub(crate) boundary: &'a mut [Item],
-    pub(crate) visits: &'a mut [Visit],
-    pub(crate) saved: &'a mut [Visit],
     pub(crate) rows: &'a mut [RowSpan],
     pub(crate) obstacle_index: &'a mut [u32],
     pub(crate) obstacle_runs: &'a mut [Run],
     pub(crate) sure: &'a mut [u64],
+    /// The regions of [`WorkspaceLayout::TAIL`] as one run of words, which Step A may lend
+    /// (its bit planes) before [`Tail::split`] makes them the items, visits, saved visits and
+    /// scratch.
+    pub(crate) tail: &'a mut [u64],
+}
+
+/// The regions of [`WorkspaceLayout::TAIL`], split.
+pub(crate) struct Tail<'a> {
+    pub(crate) items: &'a mut [Item],
+    pub(crate) visits: &'a mut [Visit],
+    pub(crate) saved: &'a mut [Visit],
     pub(crate) scratch: &'a mut [u32],
+}
+
+impl<'a> Tail<'a> {
+    /// `tail` (a workspace's, whatever it held) split as `layout` says, the items and visits
+    /// zeroed (a valid value of each).
+    pub(crate) fn split(layout: &WorkspaceLayout, tail: &'a mut [u64]) -> Result<Self, PlanError> {
+        let mut rest: &'a mut [u8] = bytemuck::cast_slice_mut(tail);
+        let mut take = |buffer: Buffer| -> &'a mut [u8] {
+            let bytes = layout.region_bytes(buffer);
+            let (region, more) = core::mem::take(&mut rest).split_at_mut(bytes.div_ceil(8) * 8);
+            rest = more;
+            &mut region[..bytes]
+        };
+        Ok(Tail {
+            items: checked(take(Buffer::Items))?,
+            visits: checked(take(Buffer::Visits))?,
+            saved: checked(take(Buffer::SavedVisits))?,
+            scratch: cast(take(Buffer::Scratch))?,
+        })
+    }
 }
 
 impl<'a> Workspace<'a> {
@@ -547,22 +601,20 @@ impl<'a> Workspace<'a> {
         };
         let words = |b: &'a mut [u8]| -> Result<&'a mut [u64], PlanError> { cast(b) };
         let ints = |b: &'a mut [u8]| -> Result<&'a mut [u32], PlanError> { cast(b) };
-        Ok(Workspace {
+        let ws = Workspace {
             layout: *layout,
             free: words(take(Buffer::FreePlane))?,
             region: words(take(Buffer::RegionPlane))?,
             cover: words(take(Buffer::CoverPlane))?,
             route: words(take(Buffer::Router))?,
-            items: checked(take(Buffer::Items))?,
             boundary: checked(take(Buffer::BoundaryPieces))?,
-            visits: checked(take(Buffer::Visits))?,
-            saved: checked(take(Buffer::SavedVisits))?,
             rows: cast(take(Buffer::RowExtents))?,
             obstacle_index: ints(take(Buffer::ObstacleIndex))?,
             obstacle_runs: cast(take(Buffer::ObstacleRuns))?,
             sure: words(take(Buffer::SurePlanes))?,
-            scratch: ints(take(Buffer::Scratch))?,
-        })
+            tail: words(core::mem::take(&mut rest))?,
+        };
+        Ok(ws)
     }
 
     /// The layout this workspace was built for.

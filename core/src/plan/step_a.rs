@@ -20,7 +20,7 @@ use crate::lane_memo::LaneMemo;
 use crate::path::Shortfall;
 use crate::route::Router;
 use crate::tour::Item;
-use crate::workspace::Workspace;
+use crate::workspace::{Tail, Workspace};
 
 use super::validate::Checked;
 use super::{PlanError, PlanParams};
@@ -43,8 +43,9 @@ pub(super) struct Counts {
 ///
 /// The free and region planes are built as bit planes: in their own regions (the host's
 /// layout), or, when the layout keeps them as run-length rows
-/// ([`crate::workspace::WorkspaceLayout::with_run_planes`]), in the order scratch (idle until
-/// the order), then encoded into their regions ([`RunRows::encode`]: a capacity error of the
+/// ([`crate::workspace::WorkspaceLayout::with_run_planes`]), across the workspace's tail (the
+/// items', visits', saved visits' and scratch regions, idle until Step A is done:
+/// [`crate::workspace::WorkspaceLayout::TAIL`]), then encoded into their regions ([`RunRows::encode`]: a capacity error of the
 /// plane's region when the map has more runs than the layout counted).
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
 pub(super) fn step_a<'w>(
@@ -65,15 +66,12 @@ pub(super) fn step_a<'w>(
         region,
         cover,
         route,
-        items,
         boundary,
-        visits,
-        saved,
         rows,
         obstacle_index,
         obstacle_runs,
         sure,
-        scratch,
+        tail,
     } = ws;
     let parts = Parts {
         sure_planes: layout.sure_planes,
@@ -86,12 +84,16 @@ pub(super) fn step_a<'w>(
         sure,
     };
     let runs = layout.plane_runs.is_some();
-    // the bit planes: in the scratch's first words until they are encoded, or in their regions
+    // the bit planes: in the tail's first words (the items', visits' and saved visits' regions
+    // and the scratch, idle until Step A is done) until they are encoded, or in their regions
     let (free_w, region_w) = if runs {
-        CapacityError::check(Buffer::Scratch, 4 * pw, scratch.len())?;
-        let bits: &mut [u64] = bytemuck::try_cast_slice_mut(&mut scratch[..4 * pw])
-            .map_err(|_| CapacityError { buffer: Buffer::Scratch, needed: 4 * pw, capacity: 0 })?;
-        bits.split_at_mut(pw)
+        if 2 * pw > tail.len() {
+            // what the scratch lacks, in its `u32` words
+            let scratch = layout.region_bytes(Buffer::Scratch) / 4;
+            let needed = scratch + 2 * (2 * pw - tail.len());
+            return Err(CapacityError { buffer: Buffer::Scratch, needed, capacity: scratch }.into());
+        }
+        tail[..2 * pw].split_at_mut(pw)
     } else {
         plane_of(Buffer::FreePlane, free)?;
         plane_of(Buffer::RegionPlane, region)?;
@@ -100,8 +102,7 @@ pub(super) fn step_a<'w>(
     let made =
         bit_planes(map, params, checked, (free_w, region_w), &mut cover[..pw], route, parts)?;
     let (region, coverable) = if runs {
-        let bits: &[u64] = bytemuck::cast_slice(&scratch[..4 * pw]);
-        let (coverable_bits, region_bits) = bits.split_at(pw);
+        let (coverable_bits, region_bits) = tail[..2 * pw].split_at(pw);
         let region_bits = plane(w, h, region_bits)?;
         let region = RunRows::encode(&region_bits, region, Buffer::RegionPlane)?;
         let coverable_bits = plane(w, h, coverable_bits)?;
@@ -115,6 +116,8 @@ pub(super) fn step_a<'w>(
     };
     let Made { counts, coverable_px, obstacles, start, ext, n_border, border_needed, border } =
         made;
+    // Step A is done with the tail: the items, visits, saved visits and scratch
+    let Tail { items, visits, saved, scratch } = Tail::split(layout, tail)?;
     let rw = checked.rw;
     let capacity = border.len();
     // the pieces' region past the pieces: idle for the plan, it keeps cut lanes
