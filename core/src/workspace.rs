@@ -30,7 +30,7 @@
 //! controller's lean scratch ([`WorkspaceLayout::with_lean_scratch`]) holds less still: the
 //! plan's decisions keep the sizes of the full one, an order whose compact cache does not fit
 //! emulates it in fewer slots, and what the lean scratch cannot hold is a capacity error, never
-//! another plan (03_001: 92 936 B).
+//! another plan (03_001: 92 932 B).
 //!
 //! The output waypoints are a slice of their own ([`WorkspaceLayout::max_waypoints`]): they
 //! outlive the workspace's next plan.
@@ -47,6 +47,9 @@
 //! obstacle runs: 12 800 B less). [`WorkspaceLayout::with_boundary_pieces`] sizes the pieces' region to the
 //! map's count. The counts of the last three come from the map, exactly:
 //! [`crate::plan::step_a_counts`] runs Step A on the host (`embedded/build.rs` does so).
+//! [`WorkspaceLayout::with_lean_scratch`] makes the order scratch smaller than the sizes the
+//! plan's decisions are taken from (03_001: 135 000 -> 92 932 B): the same plans, or the
+//! scratch's capacity error.
 //!
 //! # Stack
 //! Beside the arena the planner needs only a small stack. **Budget: no core function reserves a
@@ -335,7 +338,7 @@ impl WorkspaceLayout {
     }
 
     /// This layout with a scratch region of [`Self::scratch_lean_words`] (a controller's: 640 x
-    /// 640, 03_001, 135 000 -> 92 936 B, the order of 1 112 items). Every decision is still
+    /// 640, 03_001, 135 000 -> 92 932 B, the order of 1 112 items). Every decision is still
     /// taken from the scratch's nominal sizes ([`Self::scratch_words`], completion's room and
     /// the cost caches' slot counts from [`Self::scratch_nominal_words`]), so a plan is the one
     /// of the full scratch or the [`Buffer::Scratch`] capacity error, never another plan: an

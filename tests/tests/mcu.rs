@@ -66,19 +66,12 @@ const KNOWN_OVER_BUDGET: [(&str, &str); 0] = [];
 /// workspace that fits the part; embedded/README.md, "What 03_001 in 192 KiB needs"). The test
 /// fails on any map of [`F405_MAPS`] that does not fit and is not listed, and on a listed one
 /// that fits now.
-const KNOWN_F405_MISFITS: [(&str, &str); 2] = [
-    (
-        "02_003__300x300",
-        "the statics (SRAM 133 576 B, of which 5 592 B sure planes) exceed the 128 KiB SRAM by \
-         2 504 B; the CCM has 36 204 B to spare beside the waypoints and the stack",
-    ),
-    (
-        "03_001__640x640",
-        "the statics (SRAM 308 896 B) exceed the 128 KiB SRAM by 177 824 B: the order scratch \
-         (135 000 B), the cover plane (51 200 B), the items (26 688 B) and the router (26 496 B) \
-         take the most; the CCM holds the waypoints (40 032 B) and the stack (8 336 B)",
-    ),
-];
+const KNOWN_F405_MISFITS: [(&str, &str); 1] = [(
+    "03_001__640x640",
+    "the statics (SRAM 266 832 B) exceed the 128 KiB SRAM by 135 760 B: the order scratch \
+     (92 932 B, the lean scratch), the cover plane (51 200 B), the items (26 688 B) and the router \
+     (26 496 B) take the most; the CCM holds the waypoints (40 032 B) and the stack (8 392 B)",
+)];
 
 /// One `mcu:` line.
 #[derive(Clone, Debug)]
