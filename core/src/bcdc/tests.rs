@@ -43,6 +43,7 @@ fn run(words: &[u64], w: usize, h: usize, b: f32, angle: f32, start: Point) -> O
         visits: &mut visits,
         scratch: &mut scratch,
         nominal_words: 0,
+        lean: false,
     };
     let res = bcdc_order(&sweep, bufs, &mut cost).unwrap();
     segs.truncate(res.segments);
@@ -500,6 +501,7 @@ fn maps_decomposition_stats() {
                 visits: &mut visits,
                 scratch: &mut scratch,
                 nominal_words: 0,
+                lean: false,
             };
             let r = bcdc_order(&sweep, bufs, &mut cost).unwrap();
             let t_all = t.elapsed().as_secs_f64() * 1e3;

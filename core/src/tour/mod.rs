@@ -437,7 +437,9 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
         needed: fixed + cache,
         capacity: scratch_len,
     };
-    let mut ctx = Costs::new(ends, link_cost, rest, nominal_extra).map_err(short)?;
+    // (the emulated table only where the compact one does not fit: a lean scratch, as a
+    // workspace's scratch holds every order of its item slots compact)
+    let mut ctx = Costs::new(ends, link_cost, rest, nominal_extra, true).map_err(short)?;
     ctx.moves_left = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
 
     let initial = mode == Mode::Improve && {
