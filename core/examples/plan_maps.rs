@@ -249,7 +249,7 @@ fn layout_of(map: &BitPlane, mcu: Option<bool>) -> Result<WorkspaceLayout, Strin
         } else {
             lean
         };
-        Ok(lean.with_boundary_pieces(counts.boundary_pieces))
+        Ok(lean.with_boundary_pieces(counts.boundary_pieces).with_lean_scratch())
     } else {
         Ok(layout)
     }
