@@ -438,9 +438,10 @@ impl<'a> Router<'a> {
         let found = self.route_between(cs, (a, ea), (b, eb), linked, out);
         // routes found by a search (a straight one is cheap to find again)
         if memo && self.stats.searches > 0 {
+            let cost = self.stats.expanded;
             match found {
-                Ok(len) => self.memo.put(a, b, Some((len, out))),
-                Err(RouteError::Unreachable) => self.memo.put(a, b, None),
+                Ok(len) => self.memo.put(a, b, Some((len, out)), cost),
+                Err(RouteError::Unreachable) => self.memo.put(a, b, None, cost),
                 Err(_) => {}
             }
         }

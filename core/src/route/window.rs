@@ -245,11 +245,11 @@ impl Router<'_> {
             Ok(len) => {
                 // the last point (the one reached) kept as an inner one: a placeholder after it
                 if out.push(key).is_ok() {
-                    self.memo.put(key, b, Some((len, out)));
+                    self.memo.put(key, b, Some((len, out)), self.stats.expanded);
                     out.truncate(out.len() - 1);
                 }
             }
-            Err(RouteError::Unreachable) => self.memo.put(key, b, None),
+            Err(RouteError::Unreachable) => self.memo.put(key, b, None, self.stats.expanded),
             Err(_) => {}
         }
         found
