@@ -320,3 +320,50 @@ impl Search<'_> {
         self.heap[..w].sort_unstable();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every pop gives the least entry held, whatever the order of pushes and pops, against a
+    /// plain array scanned for its least.
+    #[test]
+    fn pops_give_the_least_entry() {
+        let mut heap = [0u64; 300];
+        let mut st = Search { nib: &mut [], best: &mut [], heap: &mut heap, len: 0, peak: 0 };
+        let mut held = [0u64; 300];
+        let mut n = 0;
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x % 1000 // repeated keys too
+        };
+        for round in 0..60 {
+            for _ in 0..(round % 7) + 3 {
+                let e = next();
+                st.push(e);
+                held[n] = e;
+                n += 1;
+            }
+            for _ in 0..(round % 9) + 1 {
+                let Some(e) = st.pop() else {
+                    assert_eq!(n, 0);
+                    break;
+                };
+                let k = (0..n).min_by_key(|&k| held[k]).unwrap();
+                assert_eq!(e, held[k]);
+                n -= 1;
+                held[k] = held[n];
+            }
+        }
+        while let Some(e) = st.pop() {
+            let k = (0..n).min_by_key(|&k| held[k]).unwrap();
+            assert_eq!(e, held[k]);
+            n -= 1;
+            held[k] = held[n];
+        }
+        assert_eq!((st.len, n), (0, 0));
+    }
+}
