@@ -18,9 +18,29 @@ use crate::path::{LegKind, Waypoint};
 
 /// A cut must shorten the path by at least this, px (shorter ones are not worth a test).
 const PRUNE_MIN_SAVING_PX: f32 = 0.1;
-/// Passes over the path (a cut can make the waypoint before it a candidate again: it is tried
-/// at once; the later passes catch the detours that a later cut freed).
+/// Passes over the path that take every cut keeping the goal, after the ordered passes
+/// ([`PRUNE_FIRST_RATIO`]), until one makes none (a cut can make the waypoint before it a
+/// candidate again: it is tried at once; the later passes catch the detours that a later cut
+/// freed).
 const PRUNE_PASSES: usize = 3;
+/// The coverage above the goal is a budget the cuts spend: a cut that gives up coverable pixels
+/// (those no other leg covers, less those its new leg adds) is made, in path order, while the
+/// budget lasts, so a cut early in the path that saves little could use up what a later one
+/// saving more length per pixel would have needed. The first passes therefore take only the
+/// cuts that save at least this many px of length per pixel they give up (a cut that gives up
+/// none: any that saves this much), the next [`PRUNE_RATIO_STEP`] times less, before the
+/// passes that take any cut ([`PRUNE_PASSES`]): a greedy order by saving per pixel, a band
+/// at a time.
+const PRUNE_FIRST_RATIO: f32 = 2.0;
+/// Each ordered pass asks this many times less saving per pixel than the one before.
+const PRUNE_RATIO_STEP: f32 = 4.0;
+/// The ordered passes: 2 and 1/2 px per pixel. Measured on the 23 maps of `maps` and
+/// `maps/generated` (`plan_maps --fingerprint --approach auto`), every `auto` plan as long or
+/// shorter than with the passes in path order alone: these two shortened the paper maps by
+/// 0.39 % on average and the furnished ones by 0.43 % for about 1.5 % more instructions; six
+/// passes halving from 4 to 1/8 by 0.42 % and 0.57 % for about 7 % more; one at 1/2 by 0.32 %
+/// and 0.34 %.
+const PRUNE_RATIO_PASSES: usize = 2;
 /// A waypoint on a main leg is cut only where both its legs are at most this many robot widths
 /// long (lap pieces, short lanes): the pixels a cut may lose are listed one by one.
 const PRUNE_MAIN_LEG_WIDTHS: f32 = 4.0;
@@ -136,7 +156,12 @@ pub(crate) fn prune(
     let slots = &mut rest[..table];
     slots.fill(0);
     let mut blocked = Blocked { slots };
-    for _ in 0..PRUNE_PASSES {
+    for pass in 0..PRUNE_RATIO_PASSES + PRUNE_PASSES {
+        // the least saving per pixel given up in this pass (0: any cut that keeps the goal)
+        let ratio = match pass < PRUNE_RATIO_PASSES {
+            true => (0..pass).fold(PRUNE_FIRST_RATIO, |r, _| r / PRUNE_RATIO_STEP),
+            false => 0.0,
+        };
         let mut cuts = 0usize;
         let mut k = 1usize;
         while k + 1 < n {
@@ -154,11 +179,11 @@ pub(crate) fn prune(
                 clear
             };
             let cut = (aux || short)
-                && saving >= PRUNE_MIN_SAVING_PX
+                && saving >= PRUNE_MIN_SAVING_PX.max(ratio)
                 && !blocked.holds(p, q)
                 && at_stake(scene, p, c, q, &mut stake)
                 && clear(&mut blocked)
-                && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, covered, need);
+                && keeps_goal(scene, &bufs.cover, &out[..n], k, &mut stake, (covered, need), ratio);
             if !cut {
                 k += 1;
                 continue;
@@ -190,7 +215,7 @@ pub(crate) fn prune(
                 n -= 1;
             }
         }
-        if cuts == 0 {
+        if cuts == 0 && pass >= PRUNE_RATIO_PASSES {
             break;
         }
     }
@@ -211,20 +236,26 @@ fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> b
         for y in leg.y0..=leg.y1 {
             let Some((x0, x1)) = leg.row_span(y) else { continue };
             let row = |wi: usize| scene.coverable.word(y, wi);
-            let inside =
-                |span: Option<(i32, i32)>, x: i32| span.is_some_and(|(a, b)| a <= x && x <= b);
             let new_span = if y >= new.y0 && y <= new.y1 { new.row_span(y) } else { None };
             let first_span =
                 if second && y >= first.y0 && y <= first.y1 { first.row_span(y) } else { None };
-            for x in x0.max(0)..=x1.min(w - 1) {
-                // listed with the first leg, or still covered by the new one
-                let kept = inside(first_span, x) || inside(new_span, x);
-                let x = x as usize;
-                if kept || row(x / 64) >> (x % 64) & 1 == 0 {
-                    continue;
-                }
-                if !stake.push(x, y) {
-                    return false;
+            let (x0, x1) = (x0.max(0), x1.min(w - 1));
+            if x0 > x1 {
+                continue;
+            }
+            // a word at a time: the coverable pixels of the leg's span, less those listed with
+            // the first leg or still covered by the new one
+            for wi in x0 as usize / 64..=x1 as usize / 64 {
+                let mut bits = span_bits(Some((x0, x1)), wi)
+                    & !span_bits(first_span, wi)
+                    & !span_bits(new_span, wi)
+                    & row(wi);
+                while bits != 0 {
+                    let x = wi * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    if !stake.push(x, y) {
+                        return false;
+                    }
                 }
             }
         }
@@ -232,16 +263,34 @@ fn at_stake(scene: &Scene, p: Point, c: Point, q: Point, stake: &mut Stake) -> b
     true
 }
 
-/// `true` if the path `path` without its waypoint `k` still covers `need` pixels: of the pixels
-/// at stake, those no other leg covers are lost. Leaves only the lost pixels in `stake`.
+/// The bits of word `wi` of a row (pixels `64 wi..64 wi + 64`) inside `span` (`a..=b`; none
+/// for `None`).
+fn span_bits(span: Option<(i32, i32)>, wi: usize) -> u64 {
+    let Some((a, b)) = span else { return 0 };
+    let lo = (wi * 64) as i32;
+    let (a, b) = (a.max(lo), b.min(lo + 63));
+    if a > b {
+        return 0;
+    }
+    let ones = match (b - a + 1) as u32 {
+        64 => u64::MAX,
+        n => (1u64 << n) - 1,
+    };
+    ones << (a - lo) as u32
+}
+
+/// `true` if the path `path` without its waypoint `k` still covers `need` pixels (of `covered`
+/// now) and, with `ratio` > 0, the cut saves at least `ratio` px of length per pixel it gives up:
+/// of the pixels at stake, those no other leg covers are lost, less those the new leg adds.
+/// Leaves only the lost pixels in `stake`.
 fn keeps_goal(
     scene: &Scene,
     cover: &BitPlaneMut,
     path: &[Waypoint],
     k: usize,
     stake: &mut Stake,
-    covered: u64,
-    need: f64,
+    (covered, need): (u64, f64),
+    ratio: f32,
 ) -> bool {
     let (p, q) = (path[k - 1].p, path[k + 1].p);
     // what the new leg adds, counted only when the loss needs it
@@ -282,6 +331,16 @@ fn keeps_goal(
         }
     }
     let left = covered - stake.len as u64;
+    if ratio > 0.0 {
+        let saving = path[k - 1].p.dist(path[k].p) + path[k].p.dist(q) - p.dist(q);
+        // what the new leg adds can only help: counted only where the cut needs it
+        if saving >= ratio * stake.len as f32 && (left as f64) >= need {
+            return true;
+        }
+        let gain = gain();
+        let lost = (stake.len as u64).saturating_sub(gain);
+        return (lost == 0 || saving >= ratio * lost as f32) && ((left + gain) as f64) >= need;
+    }
     (left as f64) >= need || ((left + gain()) as f64) >= need
 }
 
@@ -323,11 +382,16 @@ mod tests {
     use crate::tour::{Item, Visit};
     use std::vec;
 
-    /// An 80 x 48 room (the map's outside is the wall), a lane along its middle and a detour
-    /// off it to `(40, 30)` on the way back: the detour is cut exactly when the coverable set
-    /// does not need the pixels only it covers.
-    fn pruned(coverable_is_lane_only: bool) -> (Built, std::vec::Vec<Waypoint>, u64, u64) {
-        let (w, h, r) = (80usize, 48usize, 8.5f32);
+    /// Step A of an 80 x 48 room (the map's outside is the wall) with the robot of 17 px, and
+    /// the prune of `path` in it, the coverable set `cov_w` (a plane's words), the goal
+    /// `goal_pct`. Returns the pruned path's figures, the path, its count of covered coverable
+    /// pixels and the count of coverable ones.
+    fn prune_in_room(
+        mut path: std::vec::Vec<Waypoint>,
+        cov_w: &[u64],
+        goal_pct: f32,
+    ) -> (Built, std::vec::Vec<Waypoint>, u64, u64) {
+        let (w, h, r) = (ROOM.0, ROOM.1, 8.5f32);
         let mut free_w = vec![u64::MAX; plane_words(w, h)];
         let mut free_m = BitPlaneMut::new(w, h, &mut free_w).unwrap();
         free_m.mask_padding();
@@ -340,19 +404,7 @@ mod tests {
         let space = st.space(&free, region, r);
         let mut spans = vec![RowSpan::default(); h];
         let ext = RowExtents::compute(&region, &mut spans);
-        let wp = |x: f32, y: f32, leg| Waypoint { p: Point::new(x, y), leg };
-        let mut path = vec![
-            wp(12.0, 20.0, LegKind::Auxiliary),
-            wp(68.0, 20.0, LegKind::Main),
-            wp(40.0, 30.0, LegKind::Auxiliary),
-            wp(12.0, 20.0, LegKind::Auxiliary),
-        ];
-        // the coverable set: what the lane covers, or what the whole path covers
-        let mut cov_w = vec![0u64; plane_words(w, h)];
-        let mut cov_m = BitPlaneMut::new(w, h, &mut cov_w).unwrap();
-        let reach = if coverable_is_lane_only { 2 } else { path.len() };
-        rasterize_path(&mut cov_m, path[..reach].iter().map(|w| w.p), r);
-        let coverable = BitPlane::new(w, h, &cov_w).unwrap();
+        let coverable = BitPlane::new(w, h, cov_w).unwrap();
         let coverable_px = covered_free(&coverable, &coverable);
         let scene = Scene {
             coverable: coverable.into(),
@@ -364,7 +416,7 @@ mod tests {
             r,
             b: 2.0 * r,
             start: path[0].p,
-            goal_pct: 100.0,
+            goal_pct,
             turn_cost: 0.0,
         };
         let mut scratch_w = vec![0u64; plane_words(w, h)];
@@ -384,7 +436,7 @@ mod tests {
             hugs: crate::completion::hug_memo::HugMemo::Off,
             lanes_kept: crate::lane_memo::LaneMemo::new(&mut []),
         };
-        let length = path.windows(2).map(|p| p[0].p.dist(p[1].p)).sum();
+        let length = path_length(&path);
         let built = Built { waypoints: path.len(), length, ..Built::default() };
         let built = prune(&scene, &mut bufs, built, &mut path);
         // the plane holds the pruned path's coverage, as drawn from scratch
@@ -392,7 +444,42 @@ mod tests {
         bufs.cover.clear();
         rasterize_path(&mut bufs.cover, path[..built.waypoints].iter().map(|w| w.p), r);
         assert_eq!(kept, covered_free(&scene.coverable, &bufs.cover.view()));
+        assert!((built.length - path_length(&path[..built.waypoints])).abs() < 1e-3);
         (built, path, kept, coverable_px)
+    }
+
+    /// The room of [`prune_in_room`], px.
+    const ROOM: (usize, usize) = (80, 48);
+
+    fn path_length(path: &[Waypoint]) -> f32 {
+        path.windows(2).map(|p| p[0].p.dist(p[1].p)).sum()
+    }
+
+    fn wp(x: f32, y: f32, leg: LegKind) -> Waypoint {
+        Waypoint { p: Point::new(x, y), leg }
+    }
+
+    /// The words of a plane of the room holding what `path` covers.
+    fn cover_of(path: &[Waypoint]) -> std::vec::Vec<u64> {
+        let mut words = vec![0u64; plane_words(ROOM.0, ROOM.1)];
+        let mut plane = BitPlaneMut::new(ROOM.0, ROOM.1, &mut words).unwrap();
+        rasterize_path(&mut plane, path.iter().map(|w| w.p), 8.5);
+        words
+    }
+
+    /// A lane along the room's middle and a detour off it to `(40, 30)` on the way back: the
+    /// detour is cut exactly when the coverable set does not need the pixels only it covers.
+    fn pruned(coverable_is_lane_only: bool) -> (Built, std::vec::Vec<Waypoint>, u64, u64) {
+        let path = vec![
+            wp(12.0, 20.0, LegKind::Auxiliary),
+            wp(68.0, 20.0, LegKind::Main),
+            wp(40.0, 30.0, LegKind::Auxiliary),
+            wp(12.0, 20.0, LegKind::Auxiliary),
+        ];
+        // the coverable set: what the lane covers, or what the whole path covers
+        let reach = if coverable_is_lane_only { 2 } else { path.len() };
+        let cov_w = cover_of(&path[..reach]);
+        prune_in_room(path, &cov_w, 100.0)
     }
 
     #[test]
@@ -412,5 +499,66 @@ mod tests {
         assert_eq!(built.waypoints, 4, "{:?}", &path[..built.waypoints]);
         assert_eq!(path[2].p, Point::new(40.0, 30.0));
         assert_eq!(covered, coverable);
+    }
+
+    /// Two detours on the way back, each the only leg over four coverable pixels (at its tip),
+    /// and a goal that lets four go: the first, a bump to `(56, 25)`, saves 2 px if cut, the
+    /// later one, a spike to `(30, 38)`, far more. In path order alone the bump would spend the
+    /// budget; the ordered passes cut the spike (more length per pixel given up) and keep
+    /// the bump.
+    #[test]
+    fn the_cut_saving_more_per_pixel_goes_first() {
+        let path = vec![
+            wp(12.0, 20.0, LegKind::Auxiliary),
+            wp(68.0, 20.0, LegKind::Main),
+            wp(56.0, 25.0, LegKind::Auxiliary),
+            wp(44.0, 20.0, LegKind::Auxiliary),
+            wp(30.0, 38.0, LegKind::Auxiliary),
+            wp(16.0, 20.0, LegKind::Auxiliary),
+        ];
+        let (bump, spike) = (2, 4);
+        let words = plane_words(ROOM.0, ROOM.1);
+        // the pixels only the detour to waypoint k covers (the path without it does not)
+        let only = |k: usize| {
+            let mut without = path.clone();
+            without.remove(k);
+            let (all, rest) = (cover_of(&path), cover_of(&without));
+            (0..words).map(|i| all[i] & !rest[i]).collect::<std::vec::Vec<u64>>()
+        };
+        // the last four of them in scan order: those at the tip
+        let tip = |k: usize| {
+            let mut bits = only(k);
+            let mut left = 4;
+            for word in bits.iter_mut().rev() {
+                let mut keep = 0u64;
+                while *word != 0 && left > 0 {
+                    let top = 63 - word.leading_zeros();
+                    keep |= 1u64 << top;
+                    *word &= !(1u64 << top);
+                    left -= 1;
+                }
+                *word = keep;
+            }
+            assert_eq!(left, 0, "the detour to {k} covers four pixels of its own");
+            bits
+        };
+        let lane = cover_of(&path[..2]);
+        let (tb, ts) = (tip(bump), tip(spike));
+        assert!((0..words).all(|i| tb[i] & ts[i] == 0 && lane[i] & (tb[i] | ts[i]) == 0));
+        let cov_w: std::vec::Vec<u64> = (0..words).map(|i| lane[i] | tb[i] | ts[i]).collect();
+        let coverable = BitPlane::new(ROOM.0, ROOM.1, &cov_w).unwrap();
+        let px = covered_free(&coverable, &coverable) as f32;
+        // the goal lets four pixels go (half a pixel below, against the rounding of the goal)
+        let goal = 100.0 * (px - 4.5) / px;
+        let full = path_length(&path);
+        let (built, out, covered, coverable_px) = prune_in_room(path.clone(), &cov_w, goal);
+        let out = &out[..built.waypoints];
+        assert!(out.iter().any(|w| w.p == path[bump].p), "the bump is kept: {out:?}");
+        assert!(out.iter().all(|w| w.p != path[spike].p), "the spike is cut: {out:?}");
+        assert_eq!(covered, coverable_px - 4);
+        // the spike's own saving, at least (the bump alone would save 2 px)
+        let spike_saving =
+            path[3].p.dist(path[4].p) + path[4].p.dist(path[5].p) - path[3].p.dist(path[5].p);
+        assert!(built.length <= full - spike_saving + 1e-3, "{} of {full}", built.length);
     }
 }
