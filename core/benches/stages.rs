@@ -272,7 +272,7 @@ fn bcdc_order(bencher: Bencher, map: &str) {
             visits: &mut visits,
             scratch: &mut scratch,
             nominal_words: 0,
-            lean: false,
+            room: 0,
         };
         isoc_core::bcdc::bcdc_order(&sweep, bufs, &mut cost).unwrap()
     });

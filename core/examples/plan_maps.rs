@@ -4,7 +4,8 @@
 //! `--fingerprint` instead plans every map with every approach and both objectives (turn cost 0
 //! and 5.8 px per radian, the default coverage goal) once and prints, per plan, the angle and
 //! length bits, the waypoint count and an FNV-1a hash of every waypoint's `f32` bits and leg
-//! kind: two trees plan identically when their fingerprints are equal line by line. With
+//! kind (a plan that fails: its error): two trees plan identically when their fingerprints are
+//! equal line by line. With
 //! `--approach NAME`, only that approach (both objectives).
 //!
 //! `--mcu`: in the Cortex-M images' layout instead of `isoc plan`'s (the lean router, the lean
@@ -121,10 +122,15 @@ fn load(path: &str) -> Result<(Vec<u64>, usize, usize), String> {
 
 fn run(o: &Options) -> Result<(), String> {
     if o.fingerprint {
+        // every map's lines, then the first map that failed
+        let mut first_error = None;
         for path in &o.maps {
-            fingerprints(path, o.mcu.then_some(o.sure), o.only)?;
+            if let Err(e) = fingerprints(path, o.mcu.then_some(o.sure), o.only) {
+                eprintln!("plan_maps: {e}");
+                first_error.get_or_insert(e);
+            }
         }
-        return Ok(());
+        return first_error.map_or(Ok(()), Err);
     }
     if std::env::var("LAYOUT").is_ok() {
         layout_report(640, 640);
@@ -186,12 +192,21 @@ fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) -> Result
     let name = std::path::Path::new(path)
         .file_stem()
         .map_or(path.into(), |n| n.to_string_lossy().to_string());
+    let mut failed = 0;
     for turn_cost in [0.0f32, 5.8] {
         for approach in Approach::ALL.into_iter().filter(|a| only.is_none_or(|o| o == *a)) {
             let params =
                 PlanParams { approach, turn_cost_px_per_rad: turn_cost, ..PlanParams::default() };
             let mut ws = Workspace::new(&layout, &mut arena).map_err(|e| format!("{path}: {e}"))?;
-            let s = plan(&map, &params, &mut ws, &mut out).map_err(|e| format!("{path}: {e}"))?;
+            // a plan that fails is a line of its own (two layouts compare by their errors too)
+            let s = match plan(&map, &params, &mut ws, &mut out) {
+                Ok(s) => s,
+                Err(e) => {
+                    println!("{name} {:<10} turn {turn_cost:3.1} error: {e}", approach.name());
+                    failed += 1;
+                    continue;
+                }
+            };
             let mut hash = 0xcbf2_9ce4_8422_2325u64;
             for wp in &out[..s.waypoints] {
                 hash = fnv(hash, wp.p.x.to_bits());
@@ -220,6 +235,9 @@ fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) -> Result
             );
         }
     }
+    if failed > 0 {
+        return Err(format!("{path}: {failed} plans failed"));
+    }
     Ok(())
 }
 
@@ -240,9 +258,10 @@ fn layout_of(map: &BitPlane, mcu: Option<bool>) -> Result<WorkspaceLayout, Strin
         } else {
             lean.without_sure_planes()
         };
-        // Step A builds the run planes as two bit planes in the order scratch: where it is
-        // smaller (the larger furnished maps), the planes stay bits (no Cortex-M image plans
-        // those maps)
+        // Step A builds the run planes as two bit planes across the workspace's tail (the items,
+        // the visits and the order scratch): where the scratch alone is smaller (the larger
+        // furnished maps), the planes stay bits here, a conservative test (no Cortex-M image
+        // plans those maps)
         let planes_bytes = 2 * 8 * plane_words(map.width(), map.height());
         let lean = if lean.region_bytes(Buffer::Scratch) >= planes_bytes {
             lean.with_run_planes(counts.runs)

@@ -563,10 +563,12 @@ impl Pick<'_> {
     }
 }
 
-/// `true` if `e` is a scratch that the layout's full scratch would hold
-/// ([`Buffers::order_room`]) but its lean one does not
+/// `true` if `e` is a scratch shortfall within the layout's full scratch
+/// ([`Buffers::order_room`]) of a lean one
 /// ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]): an error of the plan, not a build
-/// given up, so that a lean scratch never plans otherwise.
+/// given up, so that a lean scratch never plans otherwise. (An error's `needed` may be a lower
+/// bound, at the step that failed: then the lean scratch fails where the full one might have
+/// given the build up and planned; a capacity error, never another plan.)
 fn lean_short(e: &CapacityError, bufs: &Buffers) -> bool {
     e.buffer == Buffer::Scratch && e.needed <= bufs.order_room
 }

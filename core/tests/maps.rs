@@ -487,6 +487,27 @@ fn the_controller_layout_plans_the_same_paths() {
 }
 
 #[test]
+fn a_lean_scratch_fails_where_the_full_one_fails() {
+    // furn_05 planned by BCDC: its cell order's compact cost cache does not fit the host's
+    // full scratch (a capacity error there); the lean scratch must not emulate that table in
+    // fewer slots and plan, but fail too (found in review: it planned)
+    let (w, h, words) = load(&maps_dir().join("generated/furn_05__450x600.png"));
+    let full = WorkspaceLayout::for_map(w, h, 17.0);
+    let lean = full.with_lean_scratch();
+    for approach in [Approach::Bcdc, Approach::BcdcBest] {
+        let params = PlanParams { approach, ..PlanParams::default() };
+        let a = plan_words(w, h, words.clone(), &params, &full).result;
+        let b = plan_words(w, h, words.clone(), &params, &lean).result;
+        match (a, b) {
+            (Ok(sa), Ok(sb)) => assert_eq!(sa.stats, sb.stats, "{}", approach.name()),
+            (Ok(_), Err(PlanError::Capacity(e))) => assert_eq!(e.buffer, Buffer::Scratch),
+            (Err(_), Err(_)) => {}
+            (a, b) => panic!("{}: full {a:?}, lean {b:?}", approach.name()),
+        }
+    }
+}
+
+#[test]
 fn run_planes_short_of_the_maps_runs_are_a_capacity_error() {
     // a layout counted for fewer runs than the map's region or coverable set has: the plan
     // fails with the capacity error of that plane's region (in u64 words), not a wrong plan

@@ -48,13 +48,12 @@ pub(crate) fn build_bcdc_within(
             |p: Point, q: Point| router.distance(space, p, q).unwrap_or(UNREACHABLE_COST);
         let sweep =
             Sweep { space: &scene.space, ext: &scene.ext, b: scene.b, angle, start: scene.start };
-        let lean = bufs.order_scratch.len() < bufs.order_room;
         let out = BcdcBuffers {
             segs: bufs.segs,
             visits: bufs.visits,
             scratch: bufs.order_scratch,
             nominal_words: bufs.order_nominal,
-            lean,
+            room: bufs.order_room,
         };
         match bcdc_order_within(&sweep, out, &mut cost, limit, max_cells)? {
             Some(order) => order.segments,

@@ -144,10 +144,13 @@ pub struct BcdcBuffers<'b> {
     /// workspace's [`crate::workspace::WorkspaceLayout::scratch_nominal_words`]; a value not
     /// above `scratch.len()`, e.g. 0, means the scratch's own length).
     pub nominal_words: usize,
-    /// The scratch is a lean one ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]):
-    /// a cost cache whose compact table does not fit is emulated in fewer slots (the same cell
-    /// order, or the scratch's capacity error); else that is the capacity error.
-    pub lean: bool,
+    /// The words of the layout's full scratch ([`crate::build::Buffers::order_room`]), where
+    /// `scratch` is a lean one ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]): a
+    /// cost cache whose compact table does not fit `scratch` but would fit the full one is
+    /// emulated in fewer slots (the same cell order, or the scratch's capacity error); one the
+    /// full scratch would not hold either is the capacity error, as there. A value not above
+    /// `scratch.len()` (e.g. 0): the scratch is the full one.
+    pub room: usize,
 }
 
 /// Decomposes the region into cells for `sweep`, orders the cells, writes every cell's lanes to
@@ -205,7 +208,7 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
     max_cells: usize,
 ) -> Result<Option<BcdcResult>, CapacityError> {
     let (ext, start) = (sweep.ext, sweep.start);
-    let BcdcBuffers { segs, visits, scratch, nominal_words, lean } = bufs;
+    let BcdcBuffers { segs, visits, scratch, nominal_words, room } = bufs;
     let mut result = BcdcResult {
         segments: 0,
         lanes: 0,
@@ -253,7 +256,9 @@ pub(crate) fn bcdc_order_within<F: FnMut(Point, Point) -> f32>(
     };
     // the cache's slots those of the nominal scratch (the tour's `Costs`: the same cell order)
     let extra = nominal_words.saturating_sub(scratch_len);
-    let mut costs = Costs::new(ends, link_cost, rest, extra, lean).map_err(short)?;
+    // what the full scratch has for the cache after the same fixed words
+    let cache_room = room.max(scratch_len) - used;
+    let mut costs = Costs::new(ends, link_cost, rest, extra, cache_room).map_err(short)?;
     let mut tour = CellTour {
         steps: bytemuck::cast_slice_mut(steps),
         links: bytemuck::cast_slice_mut(links),

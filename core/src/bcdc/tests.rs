@@ -43,7 +43,7 @@ fn run(words: &[u64], w: usize, h: usize, b: f32, angle: f32, start: Point) -> O
         visits: &mut visits,
         scratch: &mut scratch,
         nominal_words: 0,
-        lean: false,
+        room: 0,
     };
     let res = bcdc_order(&sweep, bufs, &mut cost).unwrap();
     segs.truncate(res.segments);
@@ -501,7 +501,7 @@ fn maps_decomposition_stats() {
                 visits: &mut visits,
                 scratch: &mut scratch,
                 nominal_words: 0,
-                lean: false,
+                room: 0,
             };
             let r = bcdc_order(&sweep, bufs, &mut cost).unwrap();
             let t_all = t.elapsed().as_secs_f64() * 1e3;
@@ -540,4 +540,67 @@ fn cell_lanes_are_the_lanes_of_the_cell_order() {
         let capped = cell_lanes(&sweep, &mut segs, 4096, &mut scratch, 3).unwrap();
         assert!(capped.is_none(), "angle {angle}");
     }
+}
+
+/// BCDC's cell order of the ring at `angle` in a scratch of `len` words whose nominal length is
+/// `nominal`, `room` the words of the layout's full scratch (0: this one is the full one).
+fn order_in_scratch(
+    angle: f32,
+    len: usize,
+    nominal: usize,
+    room: usize,
+) -> Result<(BcdcResult, StdVec<Visit>), CapacityError> {
+    let (w, h) = (200usize, 120usize);
+    let words = plane(w, h, ring);
+    let region = BitPlane::new(w, h, &words).unwrap();
+    let mut buf = vec![RowSpan::default(); h];
+    let ext = RowExtents::compute(&region, &mut buf);
+    let mut segs = vec![Item::default(); 4096];
+    let mut visits = vec![Visit::default(); 4096];
+    let mut scratch = vec![0u32; len];
+    let mut cost = |p: Point, q: Point| p.dist(q);
+    let mut st = Storage::new(&region);
+    let space = region_space(&mut st, region);
+    let sweep = Sweep { space: &space, ext: &ext, b: 17.0, angle, start: Point::new(11.0, 11.0) };
+    let bufs = BcdcBuffers {
+        segs: &mut segs,
+        visits: &mut visits,
+        scratch: &mut scratch,
+        nominal_words: nominal,
+        room,
+    };
+    let res = bcdc_order(&sweep, bufs, &mut cost)?;
+    visits.truncate(res.segments);
+    Ok((res, visits))
+}
+
+#[test]
+fn a_lean_scratch_orders_the_cells_as_the_full_one_or_fails() {
+    // for full scratches from too small to ample, a lean one of three quarters of it (the same
+    // nominal length, so the same cache slots): the full scratch's cell order, or a capacity
+    // error; and an error wherever the full scratch has one (a cache the full scratch cannot
+    // hold compact is not emulated in the lean one: `core/tests/maps.rs` has a map where it
+    // would be)
+    let nominal = 1 << 14;
+    let (mut both_ordered, mut full_failed) = (0, 0);
+    for angle in [0.0, 0.3, PI / 2.0] {
+        for full_len in (256..8192).step_by(64) {
+            let full = order_in_scratch(angle, full_len, nominal, 0);
+            let lean = order_in_scratch(angle, full_len * 3 / 4, nominal, full_len);
+            match (&full, &lean) {
+                (Ok((f, fv)), Ok((l, lv))) => {
+                    assert_eq!((f.segments, f.cost.to_bits()), (l.segments, l.cost.to_bits()));
+                    assert_eq!(fv, lv, "angle {angle}, full scratch {full_len} words");
+                    both_ordered += 1;
+                }
+                (Ok(_), Err(e)) => assert_eq!(e.buffer, Buffer::Scratch, "{e}"),
+                (Err(_), Ok(_)) => {
+                    panic!("angle {angle}, full scratch {full_len}: only the lean one ordered")
+                }
+                (Err(_), Err(_)) => full_failed += 1,
+            }
+        }
+    }
+    // both sides of the rule were met
+    assert!(both_ordered > 0 && full_failed > 0, "{both_ordered} ordered, {full_failed} failed");
 }

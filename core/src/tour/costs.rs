@@ -123,17 +123,21 @@ impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
     /// The cache over `scratch` for the ends of `n` segments, its slot count that of a scratch
     /// of `scratch.len() + nominal_extra` words of two-word slots ([`cache_slots_for`]: the
     /// largest power of two that fits, at most [`CACHE_GROWTH`] times the recommended count),
-    /// stored compact ([`cache_words`]), or, with `emulate`, emulated in fewer slots where the
-    /// compact table does not fit (a lean scratch). No move budget ([`Self::moves_left`]: set
-    /// it). `Err(words)`: the cache words it needs and `scratch` does not hold (the nominal
-    /// scratch holds fewer than [`MIN_CACHE_SLOTS`] two-word slots, or `scratch` holds neither
-    /// the compact table nor, with `emulate`, an emulated one of [`MIN_CACHE_SLOTS`] slots).
+    /// stored compact ([`cache_words`]), or emulated in fewer slots where the compact table
+    /// does not fit `scratch` but does fit `room` (a lean scratch: `room` is what the layout's
+    /// full scratch has for the cache at this step, so that a lean scratch emulates exactly the
+    /// tables a full one holds, and fails where the full one fails; `room` not above
+    /// `scratch.len()`, e.g. 0, never emulates; `usize::MAX` where the full scratch is sized to
+    /// hold every table it is asked for). No move budget ([`Self::moves_left`]: set it).
+    /// `Err(words)`: the cache words it needs and `scratch` does not hold (the nominal scratch
+    /// holds fewer than [`MIN_CACHE_SLOTS`] two-word slots, or `scratch` holds neither the
+    /// compact table nor, within `room`, an emulated one of [`MIN_CACHE_SLOTS`] slots).
     pub(crate) fn new(
         ends: Ends<'s>,
         link: &'s mut F,
         scratch: &'s mut [u32],
         nominal_extra: usize,
-        emulate: bool,
+        room: usize,
     ) -> Result<Self, usize> {
         let slots = cache_slots_for(ends.segs.len(), scratch.len() + nominal_extra);
         if slots == 0 {
@@ -143,8 +147,8 @@ impl<'s, F: FnMut(Point, Point) -> f32> Costs<'s, F> {
         let mut bits = key_bits(ends.e);
         let (physical, sparse) = if words <= scratch.len() {
             (slots, None)
-        } else if !emulate {
-            return Err(words);
+        } else if words > room {
+            return Err(words); // the full scratch would not hold it either
         } else {
             // the nominal table emulated in the most physical slots that fit (fewer than its own)
             let mut physical = slots / 2;

@@ -35,7 +35,7 @@ fn emulated_cache_hits_and_misses_as_two_word_slots() {
         let extra = rest - words;
         let mut model = vec![0u32; 2 * slots];
         let mut link = |p: Point, q: Point| p.dist(q);
-        let mut c = Costs::new(ends, &mut link, &mut scratch, extra, true).unwrap();
+        let mut c = Costs::new(ends, &mut link, &mut scratch, extra, usize::MAX).unwrap();
         assert_eq!(c.slots(), slots, "the nominal slot count");
         let mut rng = Rng(n as u64);
         let (mut misses, mut lookups) = (0usize, 0usize);

@@ -439,7 +439,7 @@ fn order_impl<F: FnMut(Point, Point) -> f32>(
     };
     // (the emulated table only where the compact one does not fit: a lean scratch, as a
     // workspace's scratch holds every order of its item slots compact)
-    let mut ctx = Costs::new(ends, link_cost, rest, nominal_extra, true).map_err(short)?;
+    let mut ctx = Costs::new(ends, link_cost, rest, nominal_extra, usize::MAX).map_err(short)?;
     ctx.moves_left = (MOVES_PER_SEGMENT * n as u64 + 1000).min(u64::from(u32::MAX)) as u32;
 
     let initial = mode == Mode::Improve && {

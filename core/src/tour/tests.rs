@@ -641,7 +641,7 @@ fn compact_cache_hits_and_misses_as_two_word_slots() {
         assert!(scratch.len() <= model.len() + 1);
         let extra = rest.saturating_sub(scratch.len());
         let mut link = |p: Point, q: Point| p.dist(q);
-        let mut c = Costs::new(ends, &mut link, &mut scratch, extra, false).unwrap();
+        let mut c = Costs::new(ends, &mut link, &mut scratch, extra, 0).unwrap();
         assert_eq!(c.slots(), slots);
         let mut rng = Rng(n as u64);
         let mut misses = 0;
