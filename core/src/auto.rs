@@ -4,7 +4,9 @@
 //! axis, the best local minima of a cheap proxy: `Gamma` plus a link per segment), ranks them
 //! by an estimate of the complete path, builds the best few in full (each with the uniform and
 //! the wall-anchored beam and three ways of completion) and keeps the best by
-//! [`crate::build::path_score`].
+//! [`crate::build::path_score`]. On small maps it names the neighbours of the orientations
+//! built in full (a degree or two beside them), which the plan builds and prunes after it
+//! ([`crate::plan::neighbours`]).
 
 use core::f32::consts::PI;
 
@@ -22,6 +24,7 @@ use crate::completion::prune::prune;
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::path::Waypoint;
+use crate::plan::neighbours::{Neighbours, NEIGHBOUR_CENTRES};
 use crate::tour::ItemKind;
 
 /// `auto`: orientations scanned by the proxy.
@@ -81,6 +84,9 @@ pub(crate) struct Winner {
     /// and turns are not priced: the prune may make it the shorter ([`crate::plan`] prunes
     /// both and keeps the shorter).
     pub(crate) runner_up: Option<RunnerUp>,
+    /// The orientations beside the candidates built in full that the plan builds too, on
+    /// small maps ([`Neighbours::of`]).
+    pub(crate) neighbours: Neighbours,
 }
 
 /// `auto`'s second best build, and its figures if its path is kept in the output: at the end
@@ -154,12 +160,24 @@ pub(crate) fn auto_angle(
         AUTO_FULL_BUILDS
     };
     let cands = &cands[..cands.len().min(full)];
+    // by length alone, the full breadth and the usual builds: their neighbours where cheap
+    let mut centres = [0f32; NEIGHBOUR_CENTRES];
+    let nc = cands.len().min(NEIGHBOUR_CENTRES);
+    for (c, &(_, a)) in centres.iter_mut().zip(cands) {
+        *c = a;
+    }
+    let neighbours = if breadth == Breadth::Full && full == AUTO_FULL_BUILDS {
+        Neighbours::of(scene, &centres[..nc])
+    } else {
+        Neighbours::default()
+    };
+    let with = |w: Winner| Winner { neighbours, ..w };
     // the best path so far is kept in the second half of `out` (no rebuild of the winner);
     // a path that needs more than half builds again with all of it; BCDC's plans are builds
     // too (not in a hurry, nor on the large maps)
     let cells = full > 1;
     if !keep_best {
-        return full_builds(scene, bufs, cands, breadth, cells, out, None);
+        return full_builds(scene, bufs, cands, breadth, cells, out, None).map(with);
     }
     let half = out.len() / 2;
     let (work, keep) = out.split_at_mut(half);
@@ -170,11 +188,11 @@ pub(crate) fn auto_angle(
             if let Some(RunnerUp { built: Some(second), .. }) = w.runner_up {
                 out.copy_within(out.len() - second.waypoints.., built.waypoints);
             }
-            Ok(w)
+            Ok(with(w))
         }
         Err(PlanError::Capacity(CapacityError { buffer: Buffer::Waypoints, .. }))
         | Ok(Winner { built: None, .. }) => {
-            full_builds(scene, bufs, cands, breadth, cells, out, None)
+            full_builds(scene, bufs, cands, breadth, cells, out, None).map(with)
         }
         Err(e) => Err(e),
     }
@@ -454,7 +472,8 @@ pub(crate) fn full_builds(
         }
         _ => None,
     };
-    Ok(Winner { angle: best.angle, variant: best.variant, built, runner_up })
+    let neighbours = Neighbours::default();
+    Ok(Winner { angle: best.angle, variant: best.variant, built, runner_up, neighbours })
 }
 
 /// Beams that `auto` completes in all three ways.

@@ -407,13 +407,25 @@ fn auto_with_a_tight_output_buffer_plans_the_same_path() {
         let layout = WorkspaceLayout::for_map(w, h, 17.0);
         let mut arena = vec![0u64; layout.arena_words()];
         // half of the first is less than the plan (the path as built is longer: the prune
-        // cuts it after); in the second the best path fits the kept half, and on 02_002 the
-        // runner-up's beside it
+        // cuts it after), or than the build it reports does not fit where the whole output is
+        // less (02_002: a neighbour's build is the plan, half the waypoints of `auto`'s, which
+        // an output that small cannot hold); in the second the best path fits the kept half,
+        // and on 02_002 the runner-up's beside it
         let n = s.waypoints;
-        for len in [n * 2 - 1, n * 4] {
-            let mut ws = Workspace::new(&layout, &mut arena).unwrap();
-            let mut out = vec![Waypoint::default(); len];
-            let tight = plan(&map, &params, &mut ws, &mut out).unwrap();
+        for mut len in [n * 2 - 1, n * 4] {
+            let tight = loop {
+                let mut ws = Workspace::new(&layout, &mut arena).unwrap();
+                let mut out = vec![Waypoint::default(); len];
+                match plan(&map, &params, &mut ws, &mut out) {
+                    Err(PlanError::Capacity(e))
+                        if e.buffer == Buffer::Waypoints && e.needed > len =>
+                    {
+                        len = e.needed * 2 - 1;
+                    }
+                    r => break (r.unwrap(), out),
+                }
+            };
+            let (tight, out) = tight;
             let what = format!("{name}, an output of {len}");
             assert_eq!(tight.waypoints, s.waypoints, "{what}");
             assert_eq!(tight.stats.length_px, s.stats.length_px, "{what}");

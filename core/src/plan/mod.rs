@@ -12,7 +12,7 @@
 //! [`plan`] runs five stages, a file each: `validate.rs` (the parameters against the map and
 //! the workspace), `step_a.rs` (Step A: the map, the configuration space, the region, its
 //! exact geometry), `orient.rs` (the beam's orientation), `build.rs` (the complete path of
-//! it) and `measure.rs` (its figures). Step B is [`crate::beam`] (orientation) and
+//! it, and `neighbours.rs`: `auto`'s neighbour builds) and `measure.rs` (its figures). Step B is [`crate::beam`] (orientation) and
 //! [`crate::segments`] (main segments); Step C is [`crate::tour`] (visiting order) and
 //! [`crate::route`] (auxiliary segments), put together per orientation by the crate's
 //! `build.rs`; beyond the paper are [`crate::completion`], `auto.rs` and the baseline
@@ -20,6 +20,7 @@
 
 mod build;
 mod measure;
+pub(crate) mod neighbours;
 mod orient;
 mod step_a;
 mod validate;
