@@ -24,7 +24,7 @@ use crate::completion::prune::prune;
 use crate::completion::{add_completion_targets, finish, finish_from, FirstRound};
 use crate::error::{Buffer, CapacityError, PlanError};
 use crate::path::Waypoint;
-use crate::plan::neighbours::{Neighbours, NEIGHBOUR_CENTRES};
+use crate::plan::neighbours::Centres;
 use crate::tour::ItemKind;
 
 /// `auto`: orientations scanned by the proxy.
@@ -84,9 +84,9 @@ pub(crate) struct Winner {
     /// and turns are not priced: the prune may make it the shorter ([`crate::plan`] prunes
     /// both and keeps the shorter).
     pub(crate) runner_up: Option<RunnerUp>,
-    /// The orientations beside the candidates built in full that the plan builds too, on
-    /// small maps ([`Neighbours::of`]).
-    pub(crate) neighbours: Neighbours,
+    /// The candidates built in full, whose neighbours the plan builds too on small maps
+    /// ([`crate::plan::neighbours::Neighbours::of`]).
+    pub(crate) centres: Centres,
 }
 
 /// `auto`'s second best build, and its figures if its path is kept in the output: at the end
@@ -161,17 +161,12 @@ pub(crate) fn auto_angle(
     };
     let cands = &cands[..cands.len().min(full)];
     // by length alone, the full breadth and the usual builds: their neighbours where cheap
-    let mut centres = [0f32; NEIGHBOUR_CENTRES];
-    let nc = cands.len().min(NEIGHBOUR_CENTRES);
-    for (c, &(_, a)) in centres.iter_mut().zip(cands) {
-        *c = a;
-    }
-    let neighbours = if breadth == Breadth::Full && full == AUTO_FULL_BUILDS {
-        Neighbours::of(scene, &centres[..nc])
+    let centres = if breadth == Breadth::Full && full == AUTO_FULL_BUILDS {
+        Centres::of(cands.iter().map(|c| c.1))
     } else {
-        Neighbours::default()
+        Centres::default()
     };
-    let with = |w: Winner| Winner { neighbours, ..w };
+    let with = |w: Winner| Winner { centres, ..w };
     // the best path so far is kept in the second half of `out` (no rebuild of the winner);
     // a path that needs more than half builds again with all of it; BCDC's plans are builds
     // too (not in a hurry, nor on the large maps)
@@ -472,8 +467,8 @@ pub(crate) fn full_builds(
         }
         _ => None,
     };
-    let neighbours = Neighbours::default();
-    Ok(Winner { angle: best.angle, variant: best.variant, built, runner_up, neighbours })
+    let centres = Centres::default();
+    Ok(Winner { angle: best.angle, variant: best.variant, built, runner_up, centres })
 }
 
 /// Beams that `auto` completes in all three ways.

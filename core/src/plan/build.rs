@@ -8,7 +8,7 @@ use crate::completion::prune::prune;
 use crate::error::Buffer;
 use crate::path::Waypoint;
 
-use super::neighbours::shortest_neighbour;
+use super::neighbours::{shortest_neighbour, Neighbours};
 use super::orient::Orientation;
 use super::{Approach, PlanError, PlanParams};
 
@@ -18,7 +18,7 @@ use super::{Approach, PlanError, PlanParams};
 /// ([`crate::auto::Winner::runner_up`]), it is pruned too (built again unless `auto` kept its
 /// path after the winner's: the same path, as every step is deterministic, so the plan does not
 /// depend on the output's size) and the shorter kept. Then, where `auto` names neighbours of its
-/// candidates ([`Orientation::neighbours`]), the shortest of their builds pruned replaces that
+/// candidates ([`Orientation::centres`]), the shortest of their builds pruned replaces that
 /// path if shorter ([`super::neighbours::shortest_neighbour`]). Returns the path's figures and
 /// the angle of the orientation it was built at.
 #[inline(never)] // a frame of its own (not summed into plan's: the 1 KiB frame budget)
@@ -30,14 +30,15 @@ pub(super) fn build(
     out: &mut [Waypoint],
 ) -> Result<(f32, Built), PlanError> {
     let first = chosen(params, scene, bufs, o, out)?;
-    if o.neighbours.as_slice().is_empty() {
+    let neighbours = Neighbours::of(scene, o.centres.as_slice());
+    if neighbours.as_slice().is_empty() {
         return Ok(first);
     }
     // built again over a neighbour's path: without the kept paths (the same path)
     let again = Orientation { prebuilt: None, ..o };
     let rebuild =
         |bufs: &mut Buffers, out: &mut [Waypoint]| chosen(params, scene, bufs, again, out);
-    shortest_neighbour(scene, bufs, &o.neighbours, first, out, rebuild)
+    shortest_neighbour(scene, bufs, &neighbours, first, out, rebuild)
 }
 
 /// The complete path of the orientation `o` and its runner-up's, pruned, the shorter kept

@@ -37,6 +37,32 @@ const MAX_NEIGHBOURS: usize = NEIGHBOUR_CENTRES * 2 * NEIGHBOUR_DEG.len();
 /// Orientations closer than this (radians) count as one.
 const SAME_ANGLE: f32 = 0.75 * PI / 180.0;
 
+/// The orientations whose neighbours are built: `auto`'s candidates built in full, best first
+/// (none where it names none). Small, as it rides in `auto`'s answer through frames that the
+/// Cortex-M budget of 1 KiB a frame bounds; the neighbours are found from it where built.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Centres {
+    angles: [f32; NEIGHBOUR_CENTRES],
+    len: usize,
+}
+
+impl Centres {
+    /// The first [`NEIGHBOUR_CENTRES`] of `angles`.
+    pub(crate) fn of(angles: impl Iterator<Item = f32>) -> Centres {
+        let mut c = Centres::default();
+        for (slot, a) in c.angles.iter_mut().zip(angles) {
+            *slot = a;
+            c.len += 1;
+        }
+        c
+    }
+
+    /// The angles, best first.
+    pub(crate) fn as_slice(&self) -> &[f32] {
+        &self.angles[..self.len]
+    }
+}
+
 /// The orientations of the neighbour builds, in the order they are built.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Neighbours {

@@ -9,7 +9,7 @@ use crate::beam::{exhaustive_search, inertia_axis, quadrant_search};
 use crate::build::{Buffers, Built, Scene, Variant};
 use crate::path::Waypoint;
 
-use super::neighbours::Neighbours;
+use super::neighbours::Centres;
 use super::{Approach, PlanError, PlanParams};
 
 /// The orientation chosen: the angle, the variant to build it with, and the winner's figures
@@ -22,9 +22,9 @@ pub(super) struct Orientation {
     /// `auto`: a second build to prune beside the winner, the shorter kept (its path after
     /// the winner's where [`RunnerUp::built`] says so).
     pub(super) runner_up: Option<RunnerUp>,
-    /// `auto`: orientations beside its candidates, built and pruned after it, the shortest
-    /// kept if shorter ([`super::neighbours`]).
-    pub(super) neighbours: Neighbours,
+    /// `auto`: the candidates it built in full, whose neighbours are built and pruned after
+    /// it, the shortest kept if shorter ([`super::neighbours`]).
+    pub(super) centres: Centres,
 }
 
 /// The beam's orientation for `params` (its fixed angle, or its approach's choice); `keep_best`:
@@ -40,7 +40,7 @@ pub(super) fn orient(
 ) -> Result<Orientation, PlanError> {
     let mut prebuilt: Option<Built> = None;
     let mut runner_up = None;
-    let mut neighbours = Neighbours::default();
+    let mut centres = Centres::default();
     let mut variant = Variant::DEFAULT;
     let angle = match (params.angle_deg, params.approach) {
         (Some(deg), _) => crate::beam::normalize_angle(deg * PI / 180.0),
@@ -52,7 +52,7 @@ pub(super) fn orient(
                 if params.approach == Approach::AutoQuick { Breadth::Quick } else { Breadth::Full };
             let winner = auto_angle(scene, bufs, breadth, keep_best, out)?;
             (prebuilt, variant, runner_up) = (winner.built, winner.variant, winner.runner_up);
-            neighbours = winner.neighbours;
+            centres = winner.centres;
             winner.angle
         }
         (None, Approach::Bcdc | Approach::BcdcBest) => {
@@ -66,5 +66,5 @@ pub(super) fn orient(
             a
         }
     };
-    Ok(Orientation { angle, variant, prebuilt, runner_up, neighbours })
+    Ok(Orientation { angle, variant, prebuilt, runner_up, centres })
 }
