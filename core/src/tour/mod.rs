@@ -276,24 +276,7 @@ pub(crate) const fn cache_words(slots: usize, e: usize) -> usize {
 /// this ([`crate::workspace::WorkspaceLayout::scratch_words`]); 0 where the nominal scratch
 /// holds no order.
 pub const fn order_scratch_words_within(max_segments: usize, nominal_words: usize) -> usize {
-    let mut most = 0;
-    let mut n = 1;
-    while n <= max_segments {
-        let fixed = fixed_words(n);
-        if fixed > nominal_words {
-            break;
-        }
-        let slots = cache_slots_for(n, nominal_words - fixed);
-        if slots == 0 {
-            break;
-        }
-        let words = fixed + cache_words(slots, n_ends(n));
-        if words > most {
-            most = words;
-        }
-        n += 1;
-    }
-    most
+    most_order_words(max_segments, nominal_words, false)
 }
 
 /// [`order_scratch_words_within`] with each order's nominal cost cache emulated in half its
@@ -302,6 +285,13 @@ pub const fn order_scratch_words_within(max_segments: usize, nominal_words: usiz
 /// ([`crate::workspace::WorkspaceLayout::with_lean_scratch`]). An order whose keys outgrow the
 /// emulated slots fails with the capacity error of [`Buffer::Scratch`], never another order.
 pub const fn order_scratch_words_lean(max_segments: usize, nominal_words: usize) -> usize {
+    most_order_words(max_segments, nominal_words, true)
+}
+
+/// The most words an order of up to `max_segments` segments takes of a scratch of nominal
+/// length `nominal_words`, over every segment count: its fixed words and its cost cache,
+/// compact, or (`lean`) emulated in half its slots where the emulation is offered.
+const fn most_order_words(max_segments: usize, nominal_words: usize, lean: bool) -> usize {
     let mut most = 0;
     let mut n = 1;
     while n <= max_segments {
@@ -314,9 +304,14 @@ pub const fn order_scratch_words_lean(max_segments: usize, nominal_words: usize)
             break;
         }
         let e = n_ends(n);
-        let cache = match costs::sparse_cache_words(slots / 2, e) {
-            Some(words) if slots / 2 >= MIN_CACHE_SLOTS => words,
-            _ => cache_words(slots, e),
+        let emulated = if lean && slots / 2 >= MIN_CACHE_SLOTS {
+            costs::sparse_cache_words(slots / 2, e)
+        } else {
+            None
+        };
+        let cache = match emulated {
+            Some(words) => words,
+            None => cache_words(slots, e),
         };
         if fixed + cache > most {
             most = fixed + cache;
