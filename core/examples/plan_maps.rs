@@ -22,6 +22,17 @@ use isoc_core::grid::bitplane::{plane_words, BitPlane, BitPlaneMut};
 use isoc_core::plan::{plan, step_a_counts, Approach, LegKind, PlanParams, Shortfall, Waypoint};
 use isoc_core::workspace::{Workspace, WorkspaceLayout};
 
+/// `println!` that ends the process quietly when stdout is closed (`plan_maps ... | head`), as
+/// a pipe's writer ends by SIGPIPE, instead of panicking.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(141);
+        }
+    }};
+}
+
 const USAGE: &str =
     "usage: plan_maps [--approach NAME] [--repeat N] [--angle DEG] [--fingerprint] \
 [--mcu [--no-sure-planes]] MAP.png...";
@@ -97,7 +108,7 @@ fn main() -> ExitCode {
             }
         },
         Ok(None) => {
-            println!("{USAGE}");
+            out!("{USAGE}");
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -163,7 +174,7 @@ fn run(o: &Options) -> Result<(), String> {
         medians.push(med);
         let Some(s) = last else { continue };
         let ideal = (s.stats.coverable_px as f32 - std::f32::consts::PI * 72.25) / 17.0;
-        println!(
+        out!(
             "{:<40} {:<10} angle {:6.1} len {:8.0} eff {:.3} cov {:6.2}% items {:4}+{:<4} median {:7.2} ms  ws {} B",
             path, o.approach.name(), s.angle_rad.to_degrees(), s.stats.length_px, ideal / s.stats.length_px,
             s.stats.coverage_pct, s.stats.main_segments, s.stats.extra_targets, med, layout.bytes()
@@ -171,7 +182,7 @@ fn run(o: &Options) -> Result<(), String> {
     }
     medians.sort_by(f64::total_cmp);
     if !medians.is_empty() {
-        println!("median of medians: {:.2} ms", medians[medians.len() / 2]);
+        out!("median of medians: {:.2} ms", medians[medians.len() / 2]);
     }
     Ok(())
 }
@@ -202,7 +213,7 @@ fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) -> Result
             let s = match plan(&map, &params, &mut ws, &mut out) {
                 Ok(s) => s,
                 Err(e) => {
-                    println!("{name} {:<10} turn {turn_cost:3.1} error: {e}", approach.name());
+                    out!("{name} {:<10} turn {turn_cost:3.1} error: {e}", approach.name());
                     failed += 1;
                     continue;
                 }
@@ -222,7 +233,7 @@ fn fingerprints(path: &str, mcu: Option<bool>, only: Option<Approach>) -> Result
             if s.stats.shortfall != Shortfall::default() {
                 skip += &format!(" shortfall {:?}", s.stats.shortfall);
             }
-            println!(
+            out!(
                 "{name} {:<10} turn {turn_cost:3.1} angle {:08x} len {:08x} ({:8.1} px) cov {:08x} wps {:5} items {:4}+{:<4} skip {skip} hash {hash:016x}",
                 approach.name(),
                 s.angle_rad.to_bits(),
@@ -277,8 +288,8 @@ fn layout_of(map: &BitPlane, mcu: Option<bool>) -> Result<WorkspaceLayout, Strin
 /// The workspace regions of a `w` x `h` map for a 17 px robot (`LAYOUT=1`).
 fn layout_report(w: usize, h: usize) {
     let l = WorkspaceLayout::for_map(w, h, 17.0);
-    println!("{w}x{h}: workspace {} B, waypoints {} B", l.bytes(), l.waypoint_bytes());
+    out!("{w}x{h}: workspace {} B, waypoints {} B", l.bytes(), l.waypoint_bytes());
     for r in WorkspaceLayout::REGIONS {
-        println!("  {:<36} {:>9} B", r.name(), l.region_bytes(r));
+        out!("  {:<36} {:>9} B", r.name(), l.region_bytes(r));
     }
 }
